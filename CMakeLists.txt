@@ -1,0 +1,64 @@
+cmake_minimum_required(VERSION 3.24)
+project(celbound VERSION 0.1.0 LANGUAGES CXX)
+
+option(CELBOUND_BUILD_PYTHON "Build the Python extension celbound._core" ON)
+option(CELBOUND_BUILD_TESTS "Build the C++ unit tests (GoogleTest)" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(glm REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(celbound STATIC
+  native/src/bvh.cpp
+  native/src/camera.cpp
+  native/src/light.cpp
+  native/src/mesh.cpp
+  native/src/outline.cpp
+  native/src/render.cpp
+  native/src/scene.cpp
+  native/src/shade.cpp
+  native/src/texture.cpp
+  native/src/thread_pool.cpp
+  native/src/toon.cpp
+  native/src/triangle.cpp
+)
+target_include_directories(celbound PUBLIC native/include)
+target_link_libraries(celbound PUBLIC glm::glm Threads::Threads)
+# Bit-exact results across runs and (later) between pruned and unpruned paths need IEEE semantics:
+# no -ffast-math, no contraction of a*b+c into FMAs that one path would get and another not.
+target_compile_options(celbound PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+                                        -ffp-contract=off)
+target_compile_options(celbound PUBLIC -ffp-contract=off)
+target_compile_definitions(celbound PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+
+if(CELBOUND_BUILD_PYTHON)
+  find_package(Python 3.8 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_core native/python/bindings.cpp)
+  target_link_libraries(_core PRIVATE celbound)
+  target_compile_options(_core PRIVATE -Wall -Wextra)
+  install(TARGETS _core LIBRARY DESTINATION celbound)
+endif()
+
+if(CELBOUND_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_executable(celbound_tests
+    native/tests/test_bvh.cpp
+    native/tests/test_camera.cpp
+    native/tests/test_light.cpp
+    native/tests/test_render.cpp
+    native/tests/test_toon.cpp
+  )
+  target_link_libraries(celbound_tests PRIVATE celbound GTest::gtest GTest::gtest_main)
+  target_compile_options(celbound_tests PRIVATE -Wall -Wextra)
+  include(GoogleTest)
+  gtest_discover_tests(celbound_tests)
+endif()

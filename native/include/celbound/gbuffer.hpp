@@ -1,0 +1,29 @@
+// The G-buffer: what the primary ray of each pixel found, for shading and outlines to read.
+#pragma once
+
+#include "celbound/scene.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace celbound {
+
+struct GBuffer {
+    int width = 0;
+    int height = 0;
+    std::vector<SurfacePoint> surface;    // valid where instance != kInvalidIndex
+    std::vector<std::uint32_t> instance;  // kInvalidIndex where the ray hit nothing
+    std::vector<std::uint32_t> leaf;      // BVH leaf of the instance's mesh that held the hit
+    std::vector<float> depth;             // view depth, +inf on background
+    std::vector<std::uint32_t> material;  // scene material id (kInvalidIndex on background)
+
+    explicit GBuffer(int w = 0, int h = 0)
+        : width(w), height(h), surface(pixels()), instance(pixels(), kInvalidIndex), leaf(pixels(), 0),
+          depth(pixels(), kInfinity), material(pixels(), kInvalidIndex) {}
+
+    std::size_t pixels() const { return static_cast<std::size_t>(width) * static_cast<std::size_t>(height); }
+    static constexpr std::size_t bytes_per_pixel = sizeof(SurfacePoint) + 4 * sizeof(std::uint32_t);
+};
+
+}  // namespace celbound

@@ -1,0 +1,84 @@
+// Small value types of 3D geometry: boxes and rays, with the math in free functions beside them.
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace celbound {
+
+using glm::mat3;
+using glm::mat4;
+using glm::uvec3;
+using glm::vec2;
+using glm::vec3;
+using glm::vec4;
+
+inline constexpr float kInfinity = std::numeric_limits<float>::infinity();
+inline constexpr float kPi = 3.14159265358979323846f;
+inline constexpr std::uint32_t kInvalidIndex = 0xffffffffu;
+
+// Axis-aligned box. The default box is empty (lo > hi), so growing it by anything gives that thing.
+struct Bounds3 {
+    vec3 lo{kInfinity};
+    vec3 hi{-kInfinity};
+};
+
+inline void grow(Bounds3& b, const vec3& p) {
+    b.lo = glm::min(b.lo, p);
+    b.hi = glm::max(b.hi, p);
+}
+
+inline void grow(Bounds3& b, const Bounds3& other) {
+    b.lo = glm::min(b.lo, other.lo);
+    b.hi = glm::max(b.hi, other.hi);
+}
+
+inline bool is_empty(const Bounds3& b) { return !(b.lo.x <= b.hi.x && b.lo.y <= b.hi.y && b.lo.z <= b.hi.z); }
+
+inline vec3 centre(const Bounds3& b) { return 0.5f * (b.lo + b.hi); }
+
+inline vec3 extent(const Bounds3& b) { return glm::max(b.hi - b.lo, vec3(0.0f)); }
+
+// Half the surface area: the SAH only ever compares areas, so the factor 2 is dropped.
+inline float half_area(const Bounds3& b) {
+    if (is_empty(b)) return 0.0f;
+    const vec3 e = b.hi - b.lo;
+    return e.x * e.y + e.y * e.z + e.z * e.x;
+}
+
+// The box of `b` after an affine transform (the box of its eight transformed corners).
+Bounds3 transform_bounds(const mat4& m, const Bounds3& b);
+
+// A ray with the reciprocal direction precomputed for slab tests. Valid hits have t in (t_min, t_max).
+struct Ray {
+    vec3 origin{0.0f};
+    vec3 direction{0.0f, 0.0f, -1.0f};
+    float t_min = 0.0f;
+    float t_max = kInfinity;
+};
+
+inline vec3 safe_reciprocal(const vec3& d) {
+    // A zero component becomes a huge finite value of the right sign, so slab tests never see 0 * inf.
+    constexpr float big = 1e30f;
+    auto rcp = [](float x) { return x != 0.0f ? 1.0f / x : (std::signbit(x) ? -big : big); };
+    return {rcp(d.x), rcp(d.y), rcp(d.z)};
+}
+
+inline bool all_finite(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+inline float luminance(const vec3& rgb) { return 0.2126f * rgb.x + 0.7152f * rgb.y + 0.0722f * rgb.z; }
+
+// An orthonormal basis around a unit vector n (Duff et al. 2017, "Building an orthonormal basis, revisited").
+inline void orthonormal_basis(const vec3& n, vec3& t, vec3& b) {
+    const float sign = std::copysign(1.0f, n.z);
+    const float a = -1.0f / (sign + n.z);
+    const float c = n.x * n.y * a;
+    t = vec3(1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x);
+    b = vec3(c, sign + n.y * n.y * a, -n.y);
+}
+
+}  // namespace celbound

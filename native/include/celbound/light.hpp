@@ -1,0 +1,43 @@
+// Lights in Blender's units and conventions, and the irradiance each delivers to a point.
+#pragma once
+
+#include "celbound/geometry.hpp"
+
+namespace celbound {
+
+enum class LightType { Sun, Point, Spot, Area };
+enum class AreaShape { Square, Rectangle, Disk, Ellipse };
+
+struct Light {
+    LightType type = LightType::Sun;
+    vec3 color{1.0f};
+    float energy = 1.0f;               // sun: strength in W/m²; point, spot, area: power in W
+    vec3 position{0.0f};               // point, spot, area
+    vec3 direction{0.0f, 0.0f, -1.0f};  // where the light points (the light object's -Z axis), unit length
+    float angle = 0.0f;                // sun: angular diameter in radians
+    float radius = 0.0f;               // point, spot: radius of the emitting sphere
+    float spot_size = 0.785398f;       // spot: full cone angle in radians
+    float spot_blend = 0.15f;          // spot: softness of the cone edge, 0..1
+    AreaShape shape = AreaShape::Square;
+    float size_x = 1.0f;  // area: size along the light's local X (diameter for disks)
+    float size_y = 1.0f;  // area: size along local Y (Rectangle and Ellipse only)
+};
+
+// Checks the ranges and normalises the direction; throws InvalidArgument naming the field.
+Light validated(Light light);
+
+// What a light delivers to a point: the unit direction towards the light, the distance to it (infinite for
+// a sun) and the scalar irradiance at normal incidence `E` (W/m², the light colour taken by its luminance),
+// so that the lighting term of the shading model is `max(0, n·to_light) · irradiance / π`.
+struct LightSample {
+    vec3 to_light{0.0f, 0.0f, 1.0f};
+    float distance = kInfinity;
+    float irradiance = 0.0f;
+};
+
+LightSample sample_light(const Light& light, const vec3& point);
+
+// The spot cone factor for the cosine of the angle between the spot's axis and the direction to the point.
+float spot_factor(const Light& light, float cos_to_axis);
+
+}  // namespace celbound

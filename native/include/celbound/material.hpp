@@ -1,0 +1,23 @@
+// A toon material: the colours of its bands and how lighting is cut into them.
+#pragma once
+
+#include "celbound/geometry.hpp"
+#include "celbound/texture.hpp"
+
+#include <memory>
+#include <vector>
+
+namespace celbound {
+
+struct Material {
+    vec3 base_color{0.8f};          // the lit colour (top band)
+    vec3 shade_color{0.8f * 0.4f};  // the colour of band 0
+    int bands = 0;                  // 0: use the render settings' band count
+    std::vector<float> thresholds;  // ascending lighting values; non-empty overrides `bands` and the quantizer
+    std::shared_ptr<const Texture> texture;  // multiplies the band colour; shared, never copied per use
+};
+
+// The default shade colour for a base colour: the same hue, darker.
+inline vec3 default_shade_color(const vec3& base) { return base * 0.4f; }
+
+}  // namespace celbound

@@ -1,0 +1,47 @@
+// Triangle meshes in object space, with the BVH over their triangles.
+#pragma once
+
+#include "celbound/bvh.hpp"
+#include "celbound/geometry.hpp"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace celbound {
+
+struct MeshData {
+    std::vector<vec3> positions;
+    std::vector<uvec3> triangles;
+    std::vector<vec3> normals;                  // per vertex; empty: flat shading
+    std::vector<vec2> uvs;                      // per vertex; empty: no texture coordinates
+    std::vector<std::uint32_t> material_slots;  // per triangle; empty: slot 0 everywhere
+};
+
+// Checks shapes, index ranges and finiteness; throws InvalidArgument naming the offending array.
+void validate(const MeshData& data);
+
+// A mesh ready for ray queries. Triangles of zero area are left out of the BVH and counted.
+struct Mesh {
+    MeshData data;
+    Bvh bvh;
+    // The vertices of the triangles the BVH holds, in the order of `bvh.primitives`, so that a leaf's
+    // triangles are contiguous in memory: leaf_vertices[k] belongs to triangle bvh.primitives[k].
+    std::vector<std::array<vec3, 3>> leaf_vertices;
+    Bounds3 bounds;
+    std::size_t degenerate_count = 0;
+    bool built = false;
+
+    std::size_t memory_bytes() const;
+};
+
+Mesh make_mesh(MeshData data);
+
+// Builds the BVH if it is not built yet; returns true when it did.
+bool ensure_built(Mesh& mesh);
+
+// The geometric normal of a triangle (unit length, counter-clockwise front).
+vec3 face_normal(const MeshData& data, std::uint32_t triangle);
+
+}  // namespace celbound

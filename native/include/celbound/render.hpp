@@ -1,0 +1,68 @@
+// One render call: settings in, image, passes and statistics out.
+#pragma once
+
+#include "celbound/outline.hpp"
+#include "celbound/scene.hpp"
+#include "celbound/thread_pool.hpp"
+#include "celbound/toon.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace celbound {
+
+struct RenderSettings {
+    int width = 640;
+    int height = 480;
+    int bands = 2;
+    Quantizer quantizer = Quantizer::Uniform;
+    float tau = 0.05f;
+    bool shadows = true;
+    int bounces = 1;          // 0 or 1
+    int bounce_samples = 8;
+    OutlineSettings outline;
+    int threads = 0;          // 0: all cores
+    std::uint32_t seed = 0;
+    int tile_size = 32;
+};
+
+// Throws InvalidArgument for settings no render can honour (sizes, counts, τ).
+void validate(const RenderSettings& settings);
+
+struct RenderStats {
+    double time_build = 0.0;
+    double time_visibility = 0.0;
+    double time_shading = 0.0;
+    double time_outline = 0.0;
+    double time_total = 0.0;
+    std::uint64_t rays_primary = 0;
+    std::uint64_t rays_shadow = 0;
+    std::uint64_t rays_bounce = 0;
+    std::uint64_t shading_invocations = 0;
+    std::uint64_t triangles = 0;
+    std::uint64_t triangles_instanced = 0;
+    std::uint64_t triangles_degenerate = 0;
+    std::uint64_t bvh_nodes = 0;
+    std::uint64_t memory_bytes = 0;
+    int threads = 0;
+};
+
+// Image and passes, row-major with the top row first.
+struct RenderResult {
+    int width = 0;
+    int height = 0;
+    std::vector<vec4> image;          // linear RGBA
+    std::vector<float> depth;         // +inf on background
+    std::vector<vec3> normal;         // world shading normal, 0 on background
+    std::vector<std::int32_t> band;   // -1 on background
+    std::vector<float> outline;       // 1 where a line is drawn
+    std::vector<std::int32_t> object; // -1 on background
+    RenderStats stats;
+};
+
+// Renders the scene's camera view. `poll` (optional) is called on the calling thread with the fraction
+// done and returns false to cancel, which throws Cancelled.
+RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll = {});
+
+}  // namespace celbound

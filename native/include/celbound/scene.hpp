@@ -1,0 +1,115 @@
+// A scene: meshes, their instances in the world, materials, lights, world and camera; and ray queries
+// against all of it through a two-level BVH (a top level over instances, one BVH per mesh).
+#pragma once
+
+#include "celbound/bvh.hpp"
+#include "celbound/camera.hpp"
+#include "celbound/light.hpp"
+#include "celbound/material.hpp"
+#include "celbound/mesh.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+namespace celbound {
+
+struct Instance {
+    std::uint32_t mesh = 0;
+    mat4 object_to_world{1.0f};
+    mat4 world_to_object{1.0f};
+    mat3 normal_to_world{1.0f};  // inverse transpose of the linear part
+    std::int32_t object_id = 0;
+    std::vector<std::uint32_t> material_map;  // mesh slot -> scene material; empty: slot is the material
+};
+
+struct World {
+    vec3 color{0.05f};
+    float strength = 1.0f;
+    bool transparent = false;
+};
+
+// A closest hit: which instance and triangle, where along the ray, and the BVH leaf that held it.
+struct Hit {
+    float t = kInfinity;
+    std::uint32_t instance = kInvalidIndex;
+    std::uint32_t triangle = 0;
+    std::uint32_t leaf = 0;  // node index in the instance's mesh BVH
+    float b1 = 0.0f, b2 = 0.0f;
+    bool found() const { return instance != kInvalidIndex; }
+};
+
+// The surface a hit lands on, in world space, with normals turned to face the incoming ray.
+struct SurfacePoint {
+    vec3 position{0.0f};
+    vec3 geometric_normal{0.0f, 0.0f, 1.0f};
+    vec3 shading_normal{0.0f, 0.0f, 1.0f};
+    vec2 uv{0.0f};
+    std::uint32_t material = 0;
+    std::int32_t object_id = 0;
+};
+
+// Statistics of the hierarchy build that a render performs (lazily, only what changed).
+struct BuildStats {
+    double seconds = 0.0;
+    std::size_t meshes_built = 0;
+};
+
+class Scene {
+public:
+    Scene() = default;
+    Scene(const Scene&) = delete;
+    Scene& operator=(const Scene&) = delete;
+
+    std::uint32_t add_mesh(MeshData data);
+    std::uint32_t add_instance(std::uint32_t mesh, const mat4& object_to_world, std::int32_t object_id,
+                               std::vector<std::uint32_t> material_map);
+    std::uint32_t add_material(Material material);
+    std::uint32_t add_light(Light light);
+    void set_world(const World& world);
+    void set_camera(const Camera& camera);
+
+    const std::vector<std::shared_ptr<Mesh>>& meshes() const { return meshes_; }
+    const std::vector<Instance>& instances() const { return instances_; }
+    const std::vector<Material>& materials() const { return materials_; }
+    const std::vector<Light>& lights() const { return lights_; }
+    const World& world() const { return world_; }
+    const Camera& camera() const { return camera_; }
+
+    std::size_t triangle_count() const;            // over meshes, each counted once
+    std::size_t instanced_triangle_count() const;  // over instances
+    std::size_t degenerate_triangle_count() const;
+    std::size_t bvh_node_count() const;
+    std::size_t memory_bytes() const;
+
+    // Builds what is missing (mesh BVHs, the top level). Safe to call from several threads at once.
+    BuildStats prepare();
+
+    // Ray queries; valid only after prepare(). `closest_hit` fills `hit` and returns hit.found().
+    bool closest_hit(const Ray& ray, Hit& hit) const;
+    bool any_hit(const Ray& ray) const;
+    SurfacePoint surface_at(const Ray& ray, const Hit& hit) const;
+
+    // The material a triangle of an instance uses, or nullptr for the default material.
+    const Material* material_of(const Instance& instance, std::uint32_t triangle) const;
+    std::uint32_t material_index_of(const Instance& instance, std::uint32_t triangle) const;
+
+private:
+    std::vector<std::shared_ptr<Mesh>> meshes_;  // shared: instances and later frames reuse them
+    std::vector<Instance> instances_;
+    std::vector<Material> materials_;
+    std::vector<Light> lights_;
+    World world_;
+    Camera camera_;
+
+    Bvh top_level_;  // over instances' world boxes
+    bool top_level_built_ = false;
+    std::mutex build_mutex_;
+};
+
+// The material of a slot that maps to nothing.
+const Material& default_material();
+
+}  // namespace celbound

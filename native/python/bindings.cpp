@@ -1,0 +1,446 @@
+// The Python module celbound._core: numpy in, numpy out. The only file that includes pybind11.
+#include "celbound/errors.hpp"
+#include "celbound/render.hpp"
+#include "celbound/scene.hpp"
+
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstring>
+#include <memory>
+#include <string>
+
+namespace py = pybind11;
+using namespace celbound;
+
+namespace {
+
+std::string lower(std::string s) {
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return s;
+}
+
+[[noreturn]] void bad(const std::string& message) { throw InvalidArgument(message); }
+
+// Converts any array-like to a C-ordered array of T with `columns` columns (0: one-dimensional), naming
+// the argument in every error.
+template <class T>
+py::array_t<T, py::array::c_style | py::array::forcecast> as_array(const py::handle& obj, const char* name,
+                                                                    int columns) {
+    py::array raw;
+    try {
+        raw = py::array::ensure(obj);
+    } catch (const py::error_already_set&) {
+    }
+    if (!raw) bad(std::string(name) + ": expected an array");
+    const char kind = raw.dtype().kind();
+    if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'b')
+        bad(std::string(name) + ": expected a numeric array, got dtype " + std::string(py::str(raw.dtype())));
+    if constexpr (std::is_integral_v<T>) {
+        if (kind == 'f') bad(std::string(name) + ": expected an integer array, got dtype " +
+                             std::string(py::str(raw.dtype())));
+    }
+    auto arr = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(raw);
+    if (!arr) bad(std::string(name) + ": cannot convert to the required type");
+    if (columns == 0) {
+        if (arr.ndim() != 1) bad(std::string(name) + ": expected a one-dimensional array");
+    } else if (arr.ndim() != 2 || arr.shape(1) != columns) {
+        std::string shape = "(";
+        for (py::ssize_t d = 0; d < arr.ndim(); ++d) {
+            if (d) shape += ", ";
+            shape += std::to_string(arr.shape(d));
+        }
+        bad(std::string(name) + ": expected shape (N, " + std::to_string(columns) + "), got " + shape + ")");
+    }
+    return arr;
+}
+
+template <class V>
+std::vector<V> rows_of(const py::handle& obj, const char* name) {
+    constexpr int n = V::length();
+    auto arr = as_array<float>(obj, name, n);
+    std::vector<V> out(static_cast<std::size_t>(arr.shape(0)));
+    if (!out.empty()) std::memcpy(out.data(), arr.data(), out.size() * sizeof(V));
+    return out;
+}
+
+vec3 to_vec3(const py::handle& obj, const char* name) {
+    auto arr = as_array<float>(obj, name, 0);
+    if (arr.shape(0) != 3) bad(std::string(name) + ": expected 3 values");
+    const vec3 v(arr.at(0), arr.at(1), arr.at(2));
+    if (!all_finite(v)) bad(std::string(name) + ": must be finite");
+    return v;
+}
+
+mat4 to_mat4(const py::handle& obj, const char* name) {
+    if (obj.is_none()) return mat4(1.0f);
+    auto arr = as_array<float>(obj, name, 4);
+    if (arr.shape(0) != 4) bad(std::string(name) + ": expected a 4x4 matrix");
+    mat4 m;
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c) m[c][r] = arr.at(r, c);  // numpy is row-major, glm column-major
+    for (int c = 0; c < 4; ++c)
+        if (!all_finite(vec3(m[c])) || !std::isfinite(m[c].w)) bad(std::string(name) + ": must be finite");
+    return m;
+}
+
+std::vector<std::uint32_t> indices_of(const py::handle& obj, const char* name, std::size_t columns,
+                                      std::size_t limit, const char* what) {
+    auto arr = as_array<std::int64_t>(obj, name, static_cast<int>(columns));
+    std::vector<std::uint32_t> out(static_cast<std::size_t>(arr.size()));
+    const std::int64_t* data = arr.data();
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        if (data[i] < 0 || static_cast<std::uint64_t>(data[i]) >= limit)
+            bad(std::string(name) + ": index " + std::to_string(data[i]) + " out of range (" + what + " " +
+                std::to_string(limit) + ")");
+        out[i] = static_cast<std::uint32_t>(data[i]);
+    }
+    return out;
+}
+
+template <class E>
+E parse_enum(const std::string& value, const char* name, std::initializer_list<std::pair<const char*, E>> options) {
+    const std::string v = lower(value);
+    std::string known;
+    for (const auto& [key, e] : options) {
+        if (v == key) return e;
+        if (!known.empty()) known += ", ";
+        known += key;
+    }
+    bad(std::string(name) + ": unknown value '" + value + "' (expected one of " + known + ")");
+}
+
+// Hands a vector's buffer to numpy without copying; the capsule owns it from then on.
+template <class Scalar, class T>
+py::array to_numpy(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
+    auto owner = std::make_unique<std::vector<T>>(std::move(values));
+    auto* data = reinterpret_cast<Scalar*>(owner->data());
+    py::capsule capsule(owner.get(), [](void* p) { std::unique_ptr<std::vector<T>>(static_cast<std::vector<T>*>(p)); });
+    owner.release();
+    return py::array_t<Scalar>(shape, data, capsule);
+}
+
+Texture texture_of(const py::handle& obj) {
+    py::array raw;
+    try {
+        raw = py::array::ensure(obj);
+    } catch (const py::error_already_set&) {
+    }
+    if (!raw || raw.ndim() != 3 || (raw.shape(2) != 3 && raw.shape(2) != 4))
+        bad("texture: expected an (H, W, 3) or (H, W, 4) array");
+    const char kind = raw.dtype().kind();
+    if (kind != 'f' && kind != 'u' && kind != 'i') bad("texture: expected a numeric array");
+    auto arr = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(raw);
+    const auto h = static_cast<int>(arr.shape(0));
+    const auto w = static_cast<int>(arr.shape(1));
+    const auto c = static_cast<int>(arr.shape(2));
+    std::vector<vec4> texels(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+    const float* src = arr.data();
+    for (std::size_t i = 0; i < texels.size(); ++i)
+        texels[i] = vec4(src[i * c], src[i * c + 1], src[i * c + 2], c == 4 ? src[i * c + 3] : 1.0f);
+    return make_texture(w, h, std::move(texels));
+}
+
+py::dict stats_dict(const RenderStats& s) {
+    py::dict d;
+    d["time_build"] = s.time_build;
+    d["time_visibility"] = s.time_visibility;
+    d["time_shading"] = s.time_shading;
+    d["time_outline"] = s.time_outline;
+    d["time_total"] = s.time_total;
+    d["rays_primary"] = s.rays_primary;
+    d["rays_shadow"] = s.rays_shadow;
+    d["rays_bounce"] = s.rays_bounce;
+    d["shading_invocations"] = s.shading_invocations;
+    d["triangles"] = s.triangles;
+    d["triangles_instanced"] = s.triangles_instanced;
+    d["triangles_degenerate"] = s.triangles_degenerate;
+    d["bvh_nodes"] = s.bvh_nodes;
+    d["memory_bytes"] = s.memory_bytes;
+    d["threads"] = s.threads;
+    return d;
+}
+
+// The settings as Python sees them: flat attributes, strings for enums.
+void set_setting(RenderSettings& s, const std::string& key, const py::handle& value) {
+    OutlineSettings& o = s.outline;
+    if (key == "width") s.width = value.cast<int>();
+    else if (key == "height") s.height = value.cast<int>();
+    else if (key == "bands") s.bands = value.cast<int>();
+    else if (key == "quantizer")
+        s.quantizer = parse_enum<Quantizer>(value.cast<std::string>(), "quantizer",
+                                            {{"uniform", Quantizer::Uniform}, {"tau", Quantizer::Tau}});
+    else if (key == "tau") s.tau = value.cast<float>();
+    else if (key == "shadows") s.shadows = value.cast<bool>();
+    else if (key == "bounces") s.bounces = value.cast<int>();
+    else if (key == "bounce_samples") s.bounce_samples = value.cast<int>();
+    else if (key == "threads") s.threads = value.cast<int>();
+    else if (key == "seed") s.seed = value.cast<std::uint32_t>();
+    else if (key == "tile_size") s.tile_size = value.cast<int>();
+    else if (key == "outline") o.enabled = value.cast<bool>();
+    else if (key == "outline_width") o.width = value.cast<float>();
+    else if (key == "outline_width_relative") o.width_relative = value.cast<bool>();
+    else if (key == "outline_color") o.color = to_vec3(value, "outline_color");
+    else if (key == "outline_depth") o.depth = value.cast<bool>();
+    else if (key == "outline_depth_threshold") o.depth_threshold = value.cast<float>();
+    else if (key == "outline_normal") o.normal = value.cast<bool>();
+    else if (key == "outline_angle") o.normal_angle = value.cast<float>();
+    else if (key == "outline_object") o.object = value.cast<bool>();
+    else if (key == "outline_material") o.material = value.cast<bool>();
+    else throw py::type_error("RenderSettings: unknown setting '" + key + "'");
+}
+
+const char* const kSettingNames[] = {"width", "height", "bands", "quantizer", "tau", "shadows", "bounces",
+                                     "bounce_samples", "threads", "seed", "tile_size", "outline",
+                                     "outline_width", "outline_width_relative", "outline_color", "outline_depth",
+                                     "outline_depth_threshold", "outline_normal", "outline_angle",
+                                     "outline_object", "outline_material"};
+
+py::object get_setting(const RenderSettings& s, const std::string& key) {
+    const OutlineSettings& o = s.outline;
+    if (key == "width") return py::int_(s.width);
+    if (key == "height") return py::int_(s.height);
+    if (key == "bands") return py::int_(s.bands);
+    if (key == "quantizer") return py::str(s.quantizer == Quantizer::Tau ? "tau" : "uniform");
+    if (key == "tau") return py::float_(s.tau);
+    if (key == "shadows") return py::bool_(s.shadows);
+    if (key == "bounces") return py::int_(s.bounces);
+    if (key == "bounce_samples") return py::int_(s.bounce_samples);
+    if (key == "threads") return py::int_(s.threads);
+    if (key == "seed") return py::int_(s.seed);
+    if (key == "tile_size") return py::int_(s.tile_size);
+    if (key == "outline") return py::bool_(o.enabled);
+    if (key == "outline_width") return py::float_(o.width);
+    if (key == "outline_width_relative") return py::bool_(o.width_relative);
+    if (key == "outline_color") return py::make_tuple(o.color.x, o.color.y, o.color.z);
+    if (key == "outline_depth") return py::bool_(o.depth);
+    if (key == "outline_depth_threshold") return py::float_(o.depth_threshold);
+    if (key == "outline_normal") return py::bool_(o.normal);
+    if (key == "outline_angle") return py::float_(o.normal_angle);
+    if (key == "outline_object") return py::bool_(o.object);
+    if (key == "outline_material") return py::bool_(o.material);
+    throw py::attribute_error("RenderSettings has no setting '" + key + "'");
+}
+
+py::tuple render_to_python(Scene& scene, const RenderSettings& settings, const py::object& progress,
+                           const py::object& cancel) {
+    PollFn poll;
+    if (!progress.is_none() || !cancel.is_none()) {
+        poll = [&progress, &cancel](double fraction) {
+            py::gil_scoped_acquire gil;
+            if (!progress.is_none()) progress(fraction);
+            return cancel.is_none() || !py::cast<bool>(cancel());
+        };
+    }
+    RenderResult r;
+    {
+        py::gil_scoped_release release;
+        r = render(scene, settings, poll);
+    }
+    const auto h = static_cast<py::ssize_t>(r.height);
+    const auto w = static_cast<py::ssize_t>(r.width);
+    py::dict passes;
+    passes["depth"] = to_numpy<float>(std::move(r.depth), {h, w});
+    passes["normal"] = to_numpy<float>(std::move(r.normal), {h, w, 3});
+    passes["band"] = to_numpy<std::int32_t>(std::move(r.band), {h, w});
+    passes["outline"] = to_numpy<float>(std::move(r.outline), {h, w});
+    passes["object"] = to_numpy<std::int32_t>(std::move(r.object), {h, w});
+    return py::make_tuple(to_numpy<float>(std::move(r.image), {h, w, 4}), passes, stats_dict(r.stats));
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_core, m) {
+    m.doc() = "Celbound's C++ core: scene, hierarchy, toon shading, outlines";
+
+    static py::exception<Cancelled> cancelled_error(m, "CancelledError", PyExc_RuntimeError);
+    py::register_exception_translator([](std::exception_ptr p) {
+        try {
+            if (p) std::rethrow_exception(p);
+        } catch (const Cancelled& e) {
+            py::set_error(cancelled_error, e.what());
+        } catch (const InvalidArgument& e) {
+            py::set_error(PyExc_ValueError, e.what());
+        } catch (const OutOfMemory& e) {
+            py::set_error(PyExc_MemoryError, e.what());
+        }
+    });
+
+    py::class_<Scene, std::shared_ptr<Scene>>(m, "Scene")
+        .def(py::init<>())
+        .def(
+            "add_mesh",
+            [](Scene& s, const py::object& positions, const py::object& triangles, const py::object& normals,
+               const py::object& uvs, const py::object& material_indices) {
+                MeshData d;
+                d.positions = rows_of<vec3>(positions, "positions");
+                const auto tri = indices_of(triangles, "triangles", 3, d.positions.size(), "vertex count");
+                d.triangles.resize(tri.size() / 3);
+                if (!tri.empty()) std::memcpy(d.triangles.data(), tri.data(), tri.size() * sizeof(std::uint32_t));
+                if (!normals.is_none()) d.normals = rows_of<vec3>(normals, "normals");
+                if (!uvs.is_none()) d.uvs = rows_of<vec2>(uvs, "uvs");
+                if (!material_indices.is_none())
+                    d.material_slots = indices_of(material_indices, "material_indices", 0, 1u << 20, "limit");
+                return s.add_mesh(std::move(d));
+            },
+            py::arg("positions"), py::arg("triangles"), py::arg("normals") = py::none(), py::arg("uvs") = py::none(),
+            py::arg("material_indices") = py::none())
+        .def(
+            "add_instance",
+            [](Scene& s, std::int64_t mesh, const py::object& transform, std::int64_t object_id,
+               const py::object& materials) {
+                if (mesh < 0 || static_cast<std::size_t>(mesh) >= s.meshes().size())
+                    bad("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
+                        std::to_string(s.meshes().size()) + ")");
+                if (object_id < -1 || object_id > std::numeric_limits<std::int32_t>::max())
+                    bad("object_id: must be -1 or a non-negative 32-bit integer");
+                std::vector<std::uint32_t> map;
+                if (!materials.is_none())
+                    map = indices_of(materials, "materials", 0, std::numeric_limits<std::uint32_t>::max(), "limit");
+                return s.add_instance(static_cast<std::uint32_t>(mesh), to_mat4(transform, "transform"),
+                                      static_cast<std::int32_t>(object_id), std::move(map));
+            },
+            py::arg("mesh"), py::arg("transform") = py::none(), py::arg("object_id") = -1,
+            py::arg("materials") = py::none())
+        .def(
+            "add_material",
+            [](Scene& s, const py::object& base_color, const py::object& shade_color, int bands,
+               const py::object& thresholds, const py::object& texture) {
+                Material mat;
+                mat.base_color = to_vec3(base_color, "base_color");
+                mat.shade_color =
+                    shade_color.is_none() ? default_shade_color(mat.base_color) : to_vec3(shade_color, "shade_color");
+                mat.bands = bands;
+                if (!thresholds.is_none()) {
+                    auto t = as_array<float>(thresholds, "thresholds", 0);
+                    mat.thresholds.assign(t.data(), t.data() + t.size());
+                }
+                if (!texture.is_none()) mat.texture = std::make_shared<const Texture>(texture_of(texture));
+                return s.add_material(std::move(mat));
+            },
+            py::arg("base_color") = py::make_tuple(0.8, 0.8, 0.8), py::arg("shade_color") = py::none(),
+            py::arg("bands") = 0, py::arg("thresholds") = py::none(), py::arg("texture") = py::none())
+        .def(
+            "_add_light",
+            [](Scene& s, const std::string& type, const py::object& color, float energy, const py::object& position,
+               const py::object& direction, float angle, float radius, float spot_size, float spot_blend,
+               const std::string& shape, float size, float size_y) {
+                Light l;
+                l.type = parse_enum<LightType>(type, "type",
+                                               {{"sun", LightType::Sun},
+                                                {"point", LightType::Point},
+                                                {"spot", LightType::Spot},
+                                                {"area", LightType::Area}});
+                l.color = to_vec3(color, "color");
+                l.energy = energy;
+                l.position = to_vec3(position, "position");
+                l.direction = to_vec3(direction, "direction");
+                l.angle = angle;
+                l.radius = radius;
+                l.spot_size = spot_size;
+                l.spot_blend = spot_blend;
+                l.shape = parse_enum<AreaShape>(shape, "shape",
+                                                {{"square", AreaShape::Square},
+                                                 {"rectangle", AreaShape::Rectangle},
+                                                 {"disk", AreaShape::Disk},
+                                                 {"ellipse", AreaShape::Ellipse}});
+                l.size_x = size;
+                l.size_y = size_y;
+                return s.add_light(l);
+            },
+            py::arg("type"), py::arg("color"), py::arg("energy"), py::arg("position"), py::arg("direction"),
+            py::arg("angle"), py::arg("radius"), py::arg("spot_size"), py::arg("spot_blend"), py::arg("shape"),
+            py::arg("size"), py::arg("size_y"))
+        .def(
+            "set_world",
+            [](Scene& s, const py::object& color, float strength, bool transparent) {
+                s.set_world(World{to_vec3(color, "color"), strength, transparent});
+            },
+            py::arg("color") = py::make_tuple(0.05, 0.05, 0.05), py::arg("strength") = 1.0f,
+            py::arg("transparent") = false)
+        .def(
+            "_set_camera",
+            [](Scene& s, const std::string& type, const py::object& transform, float lens, float sensor_width,
+               float sensor_height, const std::string& sensor_fit, float shift_x, float shift_y, float ortho_scale,
+               float clip_start, float clip_end, float pixel_aspect) {
+                Camera c;
+                c.type = parse_enum<ProjectionType>(type, "type",
+                                                    {{"perspective", ProjectionType::Perspective},
+                                                     {"persp", ProjectionType::Perspective},
+                                                     {"orthographic", ProjectionType::Orthographic},
+                                                     {"ortho", ProjectionType::Orthographic}});
+                c.camera_to_world = to_mat4(transform, "transform");
+                c.lens = lens;
+                c.sensor_width = sensor_width;
+                c.sensor_height = sensor_height;
+                c.sensor_fit = parse_enum<SensorFit>(sensor_fit, "sensor_fit",
+                                                     {{"auto", SensorFit::Auto},
+                                                      {"horizontal", SensorFit::Horizontal},
+                                                      {"vertical", SensorFit::Vertical}});
+                c.shift_x = shift_x;
+                c.shift_y = shift_y;
+                c.ortho_scale = ortho_scale;
+                c.clip_start = clip_start;
+                c.clip_end = clip_end;
+                c.pixel_aspect = pixel_aspect;
+                s.set_camera(c);
+            },
+            py::arg("type"), py::arg("transform"), py::arg("lens"), py::arg("sensor_width"), py::arg("sensor_height"),
+            py::arg("sensor_fit"), py::arg("shift_x"), py::arg("shift_y"), py::arg("ortho_scale"),
+            py::arg("clip_start"), py::arg("clip_end"), py::arg("pixel_aspect"))
+        .def(
+            "set_camera_matrices",
+            [](Scene& s, const py::object& view, const py::object& projection) {
+                Camera c;
+                c.type = ProjectionType::Matrices;
+                c.view = to_mat4(view, "view");
+                c.projection = to_mat4(projection, "projection");
+                s.set_camera(c);
+            },
+            py::arg("view"), py::arg("projection"))
+        .def_property_readonly("mesh_count", [](const Scene& s) { return s.meshes().size(); })
+        .def_property_readonly("instance_count", [](const Scene& s) { return s.instances().size(); })
+        .def_property_readonly("material_count", [](const Scene& s) { return s.materials().size(); })
+        .def_property_readonly("light_count", [](const Scene& s) { return s.lights().size(); })
+        .def_property_readonly("triangle_count", [](const Scene& s) { return s.triangle_count(); });
+
+    py::class_<RenderSettings>(m, "RenderSettings")
+        .def(py::init([](const py::kwargs& kwargs) {
+            RenderSettings s;
+            for (const auto& [key, value] : kwargs) set_setting(s, py::cast<std::string>(key), value);
+            return s;
+        }))
+        .def("__getattr__", [](const RenderSettings& s, const std::string& key) { return get_setting(s, key); })
+        .def("__setattr__", [](RenderSettings& s, const std::string& key, const py::object& value) {
+            set_setting(s, key, value);
+        })
+        .def("__dir__", [](const RenderSettings&) {
+            py::list names;
+            for (const char* n : kSettingNames) names.append(n);
+            return names;
+        })
+        .def("to_dict", [](const RenderSettings& s) {
+            py::dict d;
+            for (const char* n : kSettingNames) d[n] = get_setting(s, n);
+            return d;
+        })
+        .def("__repr__", [](const RenderSettings& s) {
+            std::string out = "RenderSettings(";
+            bool first = true;
+            for (const char* n : kSettingNames) {
+                if (!first) out += ", ";
+                out += n;
+                out += "=";
+                out += std::string(py::repr(get_setting(s, n)));
+                first = false;
+            }
+            return out + ")";
+        });
+
+    m.def("_render", &render_to_python, py::arg("scene"), py::arg("settings"), py::arg("progress") = py::none(),
+          py::arg("cancel") = py::none());
+}

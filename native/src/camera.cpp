@@ -1,0 +1,131 @@
+#include "celbound/camera.hpp"
+
+#include "celbound/errors.hpp"
+
+#include <cmath>
+#include <string>
+
+namespace celbound {
+
+namespace {
+
+void require(bool ok, const char* what) {
+    if (!ok) throw InvalidArgument(std::string("camera: ") + what);
+}
+
+bool finite_matrix(const mat4& m) {
+    for (int c = 0; c < 4; ++c)
+        if (!all_finite(vec3(m[c])) || !std::isfinite(m[c].w)) return false;
+    return true;
+}
+
+}  // namespace
+
+Camera validated(Camera camera) {
+    require(finite_matrix(camera.camera_to_world), "transform must be finite");
+    const mat3 linear(camera.camera_to_world);
+    require(std::abs(glm::determinant(linear)) > 1e-20f, "transform must not be singular");
+    require(std::isfinite(camera.lens) && camera.lens > 0.0f, "lens must be positive");
+    require(std::isfinite(camera.sensor_width) && camera.sensor_width > 0.0f, "sensor_width must be positive");
+    require(std::isfinite(camera.sensor_height) && camera.sensor_height > 0.0f, "sensor_height must be positive");
+    require(std::isfinite(camera.shift_x) && std::isfinite(camera.shift_y), "shift must be finite");
+    require(std::isfinite(camera.ortho_scale) && camera.ortho_scale > 0.0f, "ortho_scale must be positive");
+    require(std::isfinite(camera.clip_start) && std::isfinite(camera.clip_end) && camera.clip_start >= 0.0f &&
+                camera.clip_end > camera.clip_start,
+            "clip range must satisfy 0 <= clip_start < clip_end");
+    require(camera.type != ProjectionType::Perspective || camera.clip_start > 0.0f,
+            "clip_start must be positive for a perspective camera");
+    require(std::isfinite(camera.pixel_aspect) && camera.pixel_aspect > 0.0f, "pixel_aspect must be positive");
+    if (camera.type == ProjectionType::Matrices) {
+        require(finite_matrix(camera.view) && finite_matrix(camera.projection), "matrices must be finite");
+        require(std::abs(glm::determinant(camera.projection * camera.view)) > 0.0f,
+                "view * projection must be invertible");
+    }
+    return camera;
+}
+
+CameraFrame make_camera_frame(const Camera& camera, int width, int height) {
+    CameraFrame f;
+    f.width = width;
+    f.height = height;
+    if (camera.type == ProjectionType::Matrices) {
+        f.from_matrices = true;
+        f.world_to_camera = camera.view;
+        f.world_from_clip = glm::inverse(camera.projection * camera.view);
+        const mat4 camera_to_world = glm::inverse(camera.view);
+        f.eye = vec3(camera_to_world[3]);
+        return f;
+    }
+    // Blender drops the camera's scale: only its rotation and position count.
+    const mat4& m = camera.camera_to_world;
+    f.rotation = mat3(glm::normalize(vec3(m[0])), glm::normalize(vec3(m[1])), glm::normalize(vec3(m[2])));
+    f.eye = vec3(m[3]);
+    mat4 camera_to_world(1.0f);
+    camera_to_world[0] = vec4(f.rotation[0], 0.0f);
+    camera_to_world[1] = vec4(f.rotation[1], 0.0f);
+    camera_to_world[2] = vec4(f.rotation[2], 0.0f);
+    camera_to_world[3] = vec4(f.eye, 1.0f);
+    f.world_to_camera = glm::inverse(camera_to_world);
+    f.orthographic = camera.type == ProjectionType::Orthographic;
+    f.clip_start = camera.clip_start;
+    f.clip_end = camera.clip_end;
+
+    // As Blender's camera view plane: the sensor (or the ortho scale) spans the fitted image dimension,
+    // and the shift moves the plane in units of that dimension.
+    const float aspect_x = camera.pixel_aspect >= 1.0f ? 1.0f : 1.0f / camera.pixel_aspect;
+    const float aspect_y = camera.pixel_aspect >= 1.0f ? camera.pixel_aspect : 1.0f;
+    const float image_x = aspect_x * static_cast<float>(width);
+    const float image_y = aspect_y * static_cast<float>(height);
+    SensorFit fit = camera.sensor_fit;
+    if (fit == SensorFit::Auto) fit = image_x >= image_y ? SensorFit::Horizontal : SensorFit::Vertical;
+    const float sensor = (camera.sensor_fit == SensorFit::Vertical) ? camera.sensor_height : camera.sensor_width;
+    // At z = -1 for perspective (the plane's size scales with depth), at the film for orthographic.
+    const float span = f.orthographic ? camera.ortho_scale : sensor / camera.lens;
+    const float fitted = fit == SensorFit::Horizontal ? image_x : image_y;
+    const float unit = span / fitted;  // view-plane size of one (aspect-corrected) pixel
+    const float dx = camera.shift_x * span;
+    const float dy = camera.shift_y * span;
+    f.x_min = -0.5f * image_x * unit + dx;
+    f.x_max = 0.5f * image_x * unit + dx;
+    f.y_min = -0.5f * image_y * unit + dy;
+    f.y_max = 0.5f * image_y * unit + dy;
+    return f;
+}
+
+Ray primary_ray(const CameraFrame& f, float x, float y) {
+    const float u = x / static_cast<float>(f.width);
+    const float v = y / static_cast<float>(f.height);
+    Ray ray;
+    if (f.from_matrices) {
+        const vec2 ndc(2.0f * u - 1.0f, 1.0f - 2.0f * v);
+        const vec4 near_h = f.world_from_clip * vec4(ndc, -1.0f, 1.0f);
+        const vec4 far_h = f.world_from_clip * vec4(ndc, 1.0f, 1.0f);
+        const vec3 near_p = vec3(near_h) / near_h.w;
+        const vec3 far_p = vec3(far_h) / far_h.w;
+        const vec3 span = far_p - near_p;
+        const float length = glm::length(span);
+        ray.origin = near_p;
+        ray.direction = span / length;
+        ray.t_min = 0.0f;
+        ray.t_max = length;
+        return ray;
+    }
+    const float px = f.x_min + u * (f.x_max - f.x_min);
+    const float py = f.y_max - v * (f.y_max - f.y_min);
+    if (f.orthographic) {
+        ray.origin = f.eye + f.rotation * vec3(px, py, 0.0f);
+        ray.direction = -f.rotation[2];
+        ray.t_min = f.clip_start;
+        ray.t_max = f.clip_end;
+        return ray;
+    }
+    const vec3 local = glm::normalize(vec3(px, py, -1.0f));
+    ray.origin = f.eye;
+    ray.direction = f.rotation * local;
+    // The clip planes are planes of constant depth: along this ray depth grows by -local.z per unit.
+    ray.t_min = f.clip_start / -local.z;
+    ray.t_max = f.clip_end / -local.z;
+    return ray;
+}
+
+}  // namespace celbound

@@ -1,0 +1,91 @@
+#include "celbound/outline.hpp"
+
+#include <cmath>
+
+namespace celbound {
+
+float outline_width_pixels(const OutlineSettings& settings, int image_height) {
+    return settings.width_relative ? settings.width * static_cast<float>(image_height) : settings.width;
+}
+
+namespace {
+
+// Whether an edge lies between pixels a and b; when it does, `a_marked` says whether a is the one to mark.
+bool edge_between(const EdgeInputs& in, const OutlineSettings& s, float cos_angle, std::size_t a, std::size_t b,
+                  bool& a_marked) {
+    const bool hit_a = in.object[a] >= 0;
+    const bool hit_b = in.object[b] >= 0;
+    if (!hit_a && !hit_b) return false;
+    if (hit_a != hit_b) {  // silhouette against the background: always an edge, on the object's side
+        a_marked = hit_a;
+        return true;
+    }
+    const float da = in.depth[a];
+    const float db = in.depth[b];
+    a_marked = da <= db;
+    if (s.object && in.object[a] != in.object[b]) return true;
+    if (s.material && in.material[a] != in.material[b]) return true;
+    if (s.depth && std::abs(da - db) > s.depth_threshold * std::min(da, db)) return true;
+    if (s.normal && glm::dot(in.normal[a], in.normal[b]) < cos_angle) return true;
+    return false;
+}
+
+}  // namespace
+
+void mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row_begin, int row_end,
+                std::span<std::uint8_t> marks) {
+    const float cos_angle = std::cos(s.normal_angle);
+    const int w = in.width;
+    const int h = in.height;
+    for (int y = row_begin; y < row_end; ++y) {
+        for (int x = 0; x < w; ++x) {
+            const std::size_t p = static_cast<std::size_t>(y) * w + x;
+            std::uint8_t mark = 0;
+            // Each pixel looks at its four neighbours and keeps the mark when it is the nearer side; the
+            // decision is symmetric, so neighbours on other rows (other threads) agree without sharing.
+            const int dxs[4] = {1, -1, 0, 0};
+            const int dys[4] = {0, 0, 1, -1};
+            for (int k = 0; k < 4 && !mark; ++k) {
+                const int nx = x + dxs[k];
+                const int ny = y + dys[k];
+                if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+                const std::size_t q = static_cast<std::size_t>(ny) * w + nx;
+                bool p_marked = false;
+                if (!edge_between(in, s, cos_angle, p, q, p_marked)) continue;
+                // Ties in depth (normal, material or object edges on one surface) go to the left/top pixel.
+                if (in.object[p] >= 0 && in.object[q] >= 0 && in.depth[p] == in.depth[q]) p_marked = k == 0 || k == 2;
+                if (p_marked) mark = 1;
+            }
+            marks[p] = mark;
+        }
+    }
+}
+
+void widen_edges(std::span<const std::uint8_t> marks, int width, int height, float line_width, int row_begin,
+                 int row_end, std::span<float> outline) {
+    // A disk of diameter line_width centred on each marked pixel; width 1 or less keeps the marks as they are.
+    const float r = std::max(0.0f, 0.5f * (line_width - 1.0f));
+    const int ri = static_cast<int>(std::ceil(r));
+    const float r2 = r * r + 1e-3f;
+    for (int y = row_begin; y < row_end; ++y) {
+        for (int x = 0; x < width; ++x) {
+            float v = 0.0f;
+            for (int dy = -ri; dy <= ri && v == 0.0f; ++dy) {
+                const int ny = y + dy;
+                if (ny < 0 || ny >= height) continue;
+                for (int dx = -ri; dx <= ri; ++dx) {
+                    const int nx = x + dx;
+                    if (nx < 0 || nx >= width) continue;
+                    if (static_cast<float>(dx * dx + dy * dy) > r2) continue;
+                    if (marks[static_cast<std::size_t>(ny) * width + nx]) {
+                        v = 1.0f;
+                        break;
+                    }
+                }
+            }
+            outline[static_cast<std::size_t>(y) * width + x] = v;
+        }
+    }
+}
+
+}  // namespace celbound

@@ -1,0 +1,230 @@
+#include "celbound/render.hpp"
+
+#include "celbound/errors.hpp"
+#include "celbound/gbuffer.hpp"
+#include "celbound/shade.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <string>
+
+namespace celbound {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+void require(bool ok, const std::string& what) {
+    if (!ok) throw InvalidArgument(what);
+}
+
+// Bytes of the per-pixel buffers of one render: G-buffer, image and passes.
+std::size_t frame_bytes(std::size_t pixels) {
+    return pixels * (GBuffer::bytes_per_pixel + sizeof(vec4) + 2 * sizeof(float) + sizeof(vec3) +
+                     2 * sizeof(std::int32_t) + 1);
+}
+
+// Refuses up front what the machine cannot hold: with overcommit, a failed allocation would otherwise
+// surface as the process being killed part-way through filling the buffers.
+void require_memory(std::size_t bytes) {
+    const long pages = sysconf(_SC_PHYS_PAGES);
+    const long page_size = sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || page_size <= 0) return;
+    const double physical = static_cast<double>(pages) * static_cast<double>(page_size);
+    if (static_cast<double>(bytes) > 0.8 * physical)
+        throw OutOfMemory("render: the image needs " + std::to_string(bytes >> 20) + " MiB for its buffers, more than " +
+                          std::to_string(static_cast<long long>(0.8 * physical) >> 20) + " MiB this machine can give");
+}
+
+struct Tile {
+    int x0, y0, x1, y1;
+};
+
+std::vector<Tile> make_tiles(int width, int height, int size) {
+    std::vector<Tile> tiles;
+    for (int y = 0; y < height; y += size)
+        for (int x = 0; x < width; x += size)
+            tiles.push_back({x, y, std::min(width, x + size), std::min(height, y + size)});
+    return tiles;
+}
+
+// A poll for one stage: maps the stage's own fraction into the whole render's progress.
+PollFn stage_poll(const PollFn& poll, double begin, double end) {
+    if (!poll) return {};
+    return [&poll, begin, end](double f) { return poll(begin + (end - begin) * f); };
+}
+
+}  // namespace
+
+void validate(const RenderSettings& s) {
+    require(s.width > 0 && s.height > 0, "width and height must be positive, got " + std::to_string(s.width) + "x" +
+                                             std::to_string(s.height));
+    require(s.width <= 65536 && s.height <= 65536, "width and height must be at most 65536");
+    require(s.bands >= 1 && s.bands <= 65536, "bands must lie in [1, 65536]");
+    require(std::isfinite(s.tau) && s.tau > 0.0f, "tau must be positive and finite");
+    require(s.bounces == 0 || s.bounces == 1, "bounces must be 0 or 1");
+    require(s.bounce_samples >= 0 && s.bounce_samples <= 4096, "bounce_samples must lie in [0, 4096]");
+    require(s.threads >= 0 && s.threads <= 1024, "threads must lie in [0, 1024]");
+    require(s.tile_size >= 1 && s.tile_size <= 4096, "tile_size must lie in [1, 4096]");
+    const OutlineSettings& o = s.outline;
+    require(std::isfinite(o.width) && o.width >= 0.0f, "outline_width must be finite and non-negative");
+    require(outline_width_pixels(o, s.height) <= 512.0f, "outline_width must give at most 512 pixels");
+    require(all_finite(o.color), "outline_color must be finite");
+    require(std::isfinite(o.depth_threshold) && o.depth_threshold >= 0.0f,
+            "outline_depth_threshold must be finite and non-negative");
+    require(std::isfinite(o.normal_angle) && o.normal_angle >= 0.0f, "outline_angle must be finite and non-negative");
+}
+
+RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll) {
+    validate(settings);
+    const auto start = Clock::now();
+    const int width = settings.width;
+    const int height = settings.height;
+    const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+    require_memory(frame_bytes(pixels) + scene.memory_bytes());
+
+    RenderResult result;
+    RenderStats& stats = result.stats;
+    const BuildStats build = scene.prepare();
+    stats.time_build = build.seconds;
+
+    ThreadPool pool(settings.threads);
+    stats.threads = pool.size();
+    const CameraFrame frame = make_camera_frame(scene.camera(), width, height);
+    const std::vector<Tile> tiles = make_tiles(width, height, settings.tile_size);
+
+    // Visibility: one primary ray through each pixel centre.
+    auto stage_start = Clock::now();
+    GBuffer g(width, height);
+    pool.parallel_for(
+        tiles.size(),
+        [&](std::size_t i) {
+            const Tile& tile = tiles[i];
+            for (int y = tile.y0; y < tile.y1; ++y)
+                for (int x = tile.x0; x < tile.x1; ++x) {
+                    const std::size_t p = static_cast<std::size_t>(y) * width + x;
+                    const Ray ray = primary_ray(frame, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
+                    Hit hit;
+                    if (!scene.closest_hit(ray, hit)) continue;
+                    g.instance[p] = hit.instance;
+                    g.leaf[p] = hit.leaf;
+                    g.surface[p] = scene.surface_at(ray, hit);
+                    g.depth[p] = view_depth(frame, g.surface[p].position);
+                    g.material[p] = g.surface[p].material;
+                }
+        },
+        stage_poll(poll, 0.0, 0.2));
+    stats.time_visibility = seconds_since(stage_start);
+    stats.rays_primary = pixels;
+
+    // Shading: lighting, band, colour.
+    stage_start = Clock::now();
+    result.width = width;
+    result.height = height;
+    result.image.assign(pixels, vec4(0.0f));
+    result.band.assign(pixels, -1);
+    result.object.assign(pixels, -1);
+    result.normal.assign(pixels, vec3(0.0f));
+    const World& world = scene.world();
+    const vec4 background = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
+    const float ambient = ambient_lighting(world);
+    const ShadingOptions shading{settings.shadows, settings.bounces, settings.bounce_samples, settings.seed};
+    std::vector<BandRule> rules;
+    for (const Material& m : scene.materials())
+        rules.push_back(band_rule(m, settings.quantizer, settings.bands, settings.tau));
+    const BandRule default_rule = band_rule(default_material(), settings.quantizer, settings.bands, settings.tau);
+    std::atomic<std::uint64_t> shadow_rays{0}, bounce_rays{0}, invocations{0};
+    pool.parallel_for(
+        tiles.size(),
+        [&](std::size_t i) {
+            const Tile& tile = tiles[i];
+            ShadingCounters counters;
+            std::uint64_t shaded = 0;
+            for (int y = tile.y0; y < tile.y1; ++y)
+                for (int x = tile.x0; x < tile.x1; ++x) {
+                    const std::size_t p = static_cast<std::size_t>(y) * width + x;
+                    if (g.instance[p] == kInvalidIndex) {
+                        result.image[p] = background;
+                        continue;
+                    }
+                    const SurfacePoint& s = g.surface[p];
+                    const bool has_material = s.material < scene.materials().size();
+                    const Material& material = has_material ? scene.materials()[s.material] : default_material();
+                    const BandRule& rule = has_material ? rules[s.material] : default_rule;
+                    const float lighting =
+                        ambient + direct_lighting(scene, s, settings.shadows, counters) +
+                        indirect_lighting(scene, s, shading, static_cast<std::uint32_t>(x),
+                                          static_cast<std::uint32_t>(y), counters);
+                    ++shaded;
+                    const std::int32_t band = band_of(rule, lighting);
+                    const vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
+                    result.image[p] = vec4(band_color(material, band_value(rule, band), texel), 1.0f);
+                    result.band[p] = band;
+                    result.object[p] = s.object_id;
+                    result.normal[p] = s.shading_normal;
+                }
+            shadow_rays += counters.shadow_rays;
+            bounce_rays += counters.bounce_rays;
+            invocations += shaded;
+        },
+        stage_poll(poll, 0.2, 0.95));
+    stats.time_shading = seconds_since(stage_start);
+    stats.rays_shadow = shadow_rays;
+    stats.rays_bounce = bounce_rays;
+    stats.shading_invocations = invocations;
+
+    // Outlines from the G-buffer, drawn over the shaded image.
+    stage_start = Clock::now();
+    result.outline.assign(pixels, 0.0f);
+    const OutlineSettings& outline = settings.outline;
+    if (outline.enabled && outline_width_pixels(outline, height) > 0.0f) {
+        std::vector<std::uint8_t> marks(pixels, 0);
+        const EdgeInputs inputs{width, height, g.depth, result.normal, result.object, g.material};
+        const int rows_per_job = 16;
+        const auto jobs = static_cast<std::size_t>((height + rows_per_job - 1) / rows_per_job);
+        auto rows = [&](std::size_t j) {
+            const int begin = static_cast<int>(j) * rows_per_job;
+            return std::pair{begin, std::min(height, begin + rows_per_job)};
+        };
+        pool.parallel_for(
+            jobs,
+            [&](std::size_t j) {
+                const auto [begin, end] = rows(j);
+                mark_edges(inputs, outline, begin, end, marks);
+            },
+            stage_poll(poll, 0.95, 0.975));
+        const float line_width = outline_width_pixels(outline, height);
+        const vec4 line_color(outline.color, 1.0f);
+        pool.parallel_for(
+            jobs,
+            [&](std::size_t j) {
+                const auto [begin, end] = rows(j);
+                widen_edges(marks, width, height, line_width, begin, end, result.outline);
+                for (std::size_t p = static_cast<std::size_t>(begin) * width; p < static_cast<std::size_t>(end) * width;
+                     ++p)
+                    if (result.outline[p] != 0.0f) result.image[p] = line_color;
+            },
+            stage_poll(poll, 0.975, 1.0));
+    }
+    stats.time_outline = seconds_since(stage_start);
+
+    result.depth = std::move(g.depth);
+    stats.triangles = scene.triangle_count();
+    stats.triangles_instanced = scene.instanced_triangle_count();
+    stats.triangles_degenerate = scene.degenerate_triangle_count();
+    stats.bvh_nodes = scene.bvh_node_count();
+    stats.memory_bytes = scene.memory_bytes() + frame_bytes(pixels);
+    stats.time_total = seconds_since(start);
+    if (poll) poll(1.0);  // the work is done: a late cancel keeps the finished image
+    return result;
+}
+
+}  // namespace celbound
