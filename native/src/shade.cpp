@@ -47,10 +47,11 @@ float albedo(const Material& material, const vec2& uv) {
 float indirect_lighting(const Scene& scene, const SurfacePoint& surface, const ShadingOptions& options,
                         std::uint32_t pixel_x, std::uint32_t pixel_y, ShadingCounters& counters) {
     if (options.bounces <= 0 || options.bounce_samples <= 0) return 0.0f;
+    const vec2 rotation = pixel_rotation(options.seed, pixel_x, pixel_y);
     float sum = 0.0f;
     for (int k = 0; k < options.bounce_samples; ++k) {
-        const std::uint32_t key = sample_key(options.seed, pixel_x, pixel_y, static_cast<std::uint32_t>(k));
-        const vec3 dir = cosine_direction(surface.shading_normal, unit_float(key), unit_float(pcg_hash(key)));
+        const vec2 u = bounce_sample(rotation, k, options.bounce_samples);
+        const vec3 dir = cosine_direction(surface.shading_normal, u.x, u.y);
         // Directions under the geometric surface (possible with interpolated normals) gather nothing.
         if (!(glm::dot(dir, surface.geometric_normal) > 0.0f)) continue;
         Ray ray;

@@ -84,8 +84,7 @@ def uv_sphere(radius=1.0, center=(0.0, 0.0, 0.0), n_lon=96, n_lat=48, pole_axis=
     theta = np.pi * np.arange(1, n_lat) / n_lat
     phi = 2.0 * np.pi * np.arange(n_lon) / n_lon
     st, ct = np.sin(theta)[:, None], np.cos(theta)[:, None]
-    ring = np.stack([st * np.cos(phi), st * np.sin(phi), np.broadcast_to(ct, st.shape * np.array([1, 1]))
-                     if False else np.repeat(ct, n_lon, axis=1)], axis=-1).reshape(-1, 3)
+    ring = np.stack([st * np.cos(phi), st * np.sin(phi), np.repeat(ct, n_lon, axis=1)], axis=-1).reshape(-1, 3)
     unit = np.vstack([[0.0, 0.0, 1.0], ring, [0.0, 0.0, -1.0]])
     south = len(unit) - 1
     k = np.arange(n_lon)
