@@ -18,9 +18,13 @@ find_package(Threads REQUIRED)
 add_library(celbound STATIC
   native/src/bvh.cpp
   native/src/camera.cpp
+  native/src/cone.cpp
+  native/src/hierarchy.cpp
+  native/src/light_bounds.cpp
   native/src/light.cpp
   native/src/mesh.cpp
   native/src/outline.cpp
+  native/src/prune.cpp
   native/src/render.cpp
   native/src/scene.cpp
   native/src/shade.cpp
@@ -54,8 +58,12 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_bvh.cpp
     native/tests/test_camera.cpp
     native/tests/test_light.cpp
+    native/tests/test_outline.cpp
     native/tests/test_render.cpp
+    native/tests/test_shade.cpp
+    native/tests/test_thread_pool.cpp
     native/tests/test_toon.cpp
+    native/tests/test_triangle.cpp
   )
   target_link_libraries(celbound_tests PRIVATE celbound GTest::gtest GTest::gtest_main)
   target_compile_options(celbound_tests PRIVATE -Wall -Wextra)

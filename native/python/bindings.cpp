@@ -162,6 +162,24 @@ py::dict stats_dict(const RenderStats& s) {
     d["bvh_nodes"] = s.bvh_nodes;
     d["memory_bytes"] = s.memory_bytes;
     d["threads"] = s.threads;
+    d["tau"] = s.tau;
+    d["memory_hierarchy_bytes"] = s.memory_hierarchy_bytes;
+    d["time_prune"] = s.time_prune;
+    d["nodes_total"] = s.nodes_total;
+    d["nodes_visited"] = s.nodes_visited;
+    d["nodes_pruned"] = s.nodes_pruned;
+    d["nodes_evaluated"] = s.nodes_evaluated;
+    d["nodes_reused"] = s.nodes_reused;
+    d["pruned_node_percent"] = s.nodes_visited ? 100.0 * static_cast<double>(s.nodes_pruned) / static_cast<double>(s.nodes_visited) : 0.0;
+    d["pixels_shaded"] = s.pixels_shaded;
+    d["pixels_pruned"] = s.pixels_pruned;
+    d["pruned_pixel_percent"] = s.pixels_shaded ? 100.0 * static_cast<double>(s.pixels_pruned) / static_cast<double>(s.pixels_shaded) : 0.0;
+    d["pixels_no_rays"] = s.pixels_no_rays;
+    d["pixels_shadow_rays"] = s.pixels_shadow_rays;
+    d["pixels_bounce_rays"] = s.pixels_bounce_rays;
+    d["shadow_rays_skipped"] = s.shadow_rays_skipped;
+    d["bounce_samples_skipped"] = s.bounce_samples_skipped;
+    d["paper_pixels_differing"] = s.paper_pixels_differing;
     return d;
 }
 
@@ -174,7 +192,35 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
     else if (key == "quantizer")
         s.quantizer = parse_enum<Quantizer>(value.cast<std::string>(), "quantizer",
                                             {{"uniform", Quantizer::Uniform}, {"tau", Quantizer::Tau}});
-    else if (key == "tau") s.tau = value.cast<float>();
+    else if (key == "tau") {
+        if (py::isinstance<py::str>(value)) {
+            if (lower(value.cast<std::string>()) != "auto") bad("tau: expected a number or 'auto'");
+            s.tau_auto = true;
+        } else {
+            s.tau = value.cast<float>();
+            s.tau_auto = false;
+        }
+    }
+    else if (key == "pruning")
+        s.prune.mode = parse_enum<PruningMode>(value.cast<std::string>(), "pruning",
+                                               {{"off", PruningMode::Off},
+                                                {"exact", PruningMode::Exact},
+                                                {"paper", PruningMode::Paper}});
+    else if (key == "hierarchy")
+        s.prune.hierarchy.kind = parse_enum<HierarchyKind>(value.cast<std::string>(), "hierarchy",
+                                                           {{"bvh", HierarchyKind::Bvh}, {"octree", HierarchyKind::Octree}});
+    else if (key == "prune_order")
+        s.prune.order = parse_enum<QueueOrder>(value.cast<std::string>(), "prune_order",
+                                               {{"depth_first", QueueOrder::DepthFirst},
+                                                {"best_first", QueueOrder::BestFirst}});
+    else if (key == "bvh_cone_split") s.prune.cone_split = value.cast<bool>();
+    else if (key == "octree_max_depth") s.prune.hierarchy.octree_max_depth = value.cast<int>();
+    else if (key == "octree_min_primitives") {
+        const int v = value.cast<int>();
+        if (v < 1) bad("octree_min_primitives: must be at least 1");
+        s.prune.hierarchy.octree_min_primitives = static_cast<std::uint32_t>(v);
+    }
+    else if (key == "paper_verify") s.prune.paper_verify = value.cast<bool>();
     else if (key == "shadows") s.shadows = value.cast<bool>();
     else if (key == "bounces") s.bounces = value.cast<int>();
     else if (key == "bounce_samples") s.bounce_samples = value.cast<int>();
@@ -198,7 +244,8 @@ const char* const kSettingNames[] = {"width", "height", "bands", "quantizer", "t
                                      "bounce_samples", "threads", "seed", "tile_size", "outline",
                                      "outline_width", "outline_width_relative", "outline_color", "outline_depth",
                                      "outline_depth_threshold", "outline_normal", "outline_angle",
-                                     "outline_object", "outline_material"};
+                                     "outline_object", "outline_material", "pruning", "hierarchy", "prune_order",
+                                     "bvh_cone_split", "octree_max_depth", "octree_min_primitives", "paper_verify"};
 
 py::object get_setting(const RenderSettings& s, const std::string& key) {
     const OutlineSettings& o = s.outline;
@@ -206,7 +253,17 @@ py::object get_setting(const RenderSettings& s, const std::string& key) {
     if (key == "height") return py::int_(s.height);
     if (key == "bands") return py::int_(s.bands);
     if (key == "quantizer") return py::str(s.quantizer == Quantizer::Tau ? "tau" : "uniform");
-    if (key == "tau") return py::float_(s.tau);
+    if (key == "tau") return s.tau_auto ? py::object(py::str("auto")) : py::object(py::float_(s.tau));
+    if (key == "pruning") {
+        const char* names[] = {"off", "exact", "paper"};
+        return py::str(names[static_cast<int>(s.prune.mode)]);
+    }
+    if (key == "hierarchy") return py::str(s.prune.hierarchy.kind == HierarchyKind::Bvh ? "bvh" : "octree");
+    if (key == "prune_order") return py::str(s.prune.order == QueueOrder::DepthFirst ? "depth_first" : "best_first");
+    if (key == "bvh_cone_split") return py::bool_(s.prune.cone_split);
+    if (key == "octree_max_depth") return py::int_(s.prune.hierarchy.octree_max_depth);
+    if (key == "octree_min_primitives") return py::int_(s.prune.hierarchy.octree_min_primitives);
+    if (key == "paper_verify") return py::bool_(s.prune.paper_verify);
     if (key == "shadows") return py::bool_(s.shadows);
     if (key == "bounces") return py::int_(s.bounces);
     if (key == "bounce_samples") return py::int_(s.bounce_samples);
@@ -249,6 +306,7 @@ py::tuple render_to_python(Scene& scene, const RenderSettings& settings, const p
     passes["band"] = to_numpy<std::int32_t>(std::move(r.band), {h, w});
     passes["outline"] = to_numpy<float>(std::move(r.outline), {h, w});
     passes["object"] = to_numpy<std::int32_t>(std::move(r.object), {h, w});
+    if (!r.prune.empty()) passes["prune"] = to_numpy<std::int32_t>(std::move(r.prune), {h, w});
     return py::make_tuple(to_numpy<float>(std::move(r.image), {h, w, 4}), passes, stats_dict(r.stats));
 }
 

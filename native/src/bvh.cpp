@@ -12,6 +12,7 @@ namespace {
 
 struct Bin {
     Bounds3 box;
+    NormalCone cone;
     std::uint32_t count = 0;
 };
 
@@ -23,8 +24,10 @@ struct Split {
 
 class BinnedSahBuilder {
 public:
-    BinnedSahBuilder(std::span<const Bounds3> boxes, const BvhBuildOptions& options)
-        : boxes_(boxes), options_(options), centroids_(boxes.size()) {
+    BinnedSahBuilder(std::span<const Bounds3> boxes, const BvhBuildOptions& options,
+                     std::span<const NormalCone> cones)
+        : boxes_(boxes), cones_(cones), options_(options), centroids_(boxes.size()) {
+        use_cones_ = options.cone_weight > 0.0f && cones.size() == boxes.size();
         for (std::size_t i = 0; i < boxes.size(); ++i) centroids_[i] = centre(boxes[i]);
     }
 
@@ -101,6 +104,7 @@ private:
         const int n = options_.bin_count;
         std::array<Bin, 64> bins{};
         std::array<float, 64> right_area{};
+        std::array<float, 64> right_angle{};
         std::array<std::uint32_t, 64> right_count{};
         for (int axis = 0; axis < 3; ++axis) {
             const float scale = bin_scale(centroid_box, axis);
@@ -111,24 +115,31 @@ private:
                 const std::uint32_t p = bvh.primitives[k];
                 Bin& bin = bins[static_cast<std::size_t>(bin_index(centroids_[p][axis], lo, scale))];
                 grow(bin.box, boxes_[p]);
+                if (use_cones_) bin.cone = merge(bin.cone, cones_[p]);
                 ++bin.count;
             }
             Bounds3 acc;
+            NormalCone acc_cone;
             std::uint32_t acc_count = 0;
             for (int b = n - 1; b > 0; --b) {
                 grow(acc, bins[b].box);
+                if (use_cones_) acc_cone = merge(acc_cone, bins[b].cone);
                 acc_count += bins[b].count;
                 right_area[b] = half_area(acc);
+                right_angle[b] = cone_factor(acc_cone);
                 right_count[b] = acc_count;
             }
             acc = Bounds3{};
+            acc_cone = NormalCone{};
             acc_count = 0;
             for (int b = 0; b < n - 1; ++b) {
                 grow(acc, bins[b].box);
+                if (use_cones_) acc_cone = merge(acc_cone, bins[b].cone);
                 acc_count += bins[b].count;
                 if (acc_count == 0 || right_count[b + 1] == 0) continue;
-                const float cost = half_area(acc) * static_cast<float>(acc_count) +
-                                   right_area[b + 1] * static_cast<float>(right_count[b + 1]);
+                const float cost =
+                    half_area(acc) * static_cast<float>(acc_count) * cone_factor(acc_cone) +
+                    right_area[b + 1] * static_cast<float>(right_count[b + 1]) * right_angle[b + 1];
                 if (cost < best.cost) best = Split{axis, b, cost};
             }
         }
@@ -143,21 +154,32 @@ private:
         return best;
     }
 
+    // 1 without cones; 1 + w·θ/π with them.
+    float cone_factor(const NormalCone& cone) const {
+        if (!use_cones_ || cone.is_empty()) return 1.0f;
+        return 1.0f + options_.cone_weight * cone.half_angle / kPi;
+    }
+
     std::span<const Bounds3> boxes_;
+    std::span<const NormalCone> cones_;
+    bool use_cones_ = false;
     BvhBuildOptions options_;
     std::vector<vec3> centroids_;
 };
 
 }  // namespace
 
-Bvh build_bvh(std::span<const Bounds3> primitive_boxes, const BvhBuildOptions& options) {
+Bvh build_bvh(std::span<const Bounds3> primitive_boxes, const BvhBuildOptions& options,
+              std::span<const NormalCone> primitive_cones) {
     if (options.bin_count < 2 || options.bin_count > 64)
         throw InvalidArgument("bvh: bin_count must lie in [2, 64]");
     if (options.max_leaf_size < 1) throw InvalidArgument("bvh: max_leaf_size must be at least 1");
     for (const Bounds3& b : primitive_boxes)
         if (is_empty(b) || !all_finite(b.lo) || !all_finite(b.hi))
             throw InvalidArgument("bvh: primitive boxes must be finite and non-empty");
-    return BinnedSahBuilder(primitive_boxes, options).build();
+    if (options.cone_weight > 0.0f && primitive_cones.size() != primitive_boxes.size())
+        throw InvalidArgument("bvh: cone_weight needs one normal cone per primitive");
+    return BinnedSahBuilder(primitive_boxes, options, primitive_cones).build();
 }
 
 Bounds3 transform_bounds(const mat4& m, const Bounds3& b) {

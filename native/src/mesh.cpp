@@ -1,6 +1,7 @@
 #include "celbound/mesh.hpp"
 
 #include "celbound/errors.hpp"
+#include "celbound/hierarchy.hpp"
 
 #include <cmath>
 #include <string>
@@ -45,10 +46,11 @@ vec3 face_normal(const MeshData& data, std::uint32_t triangle) {
     return len > 0.0f ? n / len : vec3(0.0f, 0.0f, 1.0f);
 }
 
-bool ensure_built(Mesh& mesh) {
-    if (mesh.built) return false;
+bool ensure_built(Mesh& mesh, float cone_weight) {
+    if (mesh.built && mesh.bvh_cone_weight == cone_weight) return false;
     const MeshData& d = mesh.data;
     std::vector<Bounds3> boxes;
+    std::vector<NormalCone> cones;
     std::vector<std::uint32_t> kept;
     boxes.reserve(d.triangles.size());
     kept.reserve(d.triangles.size());
@@ -68,8 +70,12 @@ bool ensure_built(Mesh& mesh) {
         grow(box, c);
         boxes.push_back(box);
         kept.push_back(i);
+        if (cone_weight > 0.0f) {
+            float deviation;
+            cones.push_back(triangle_normal_cone(d, i, deviation));
+        }
     }
-    mesh.bvh = build_bvh(boxes);
+    mesh.bvh = build_bvh(boxes, BvhBuildOptions{.cone_weight = cone_weight}, cones);
     // Map BVH primitive slots back to triangle ids and lay the vertices out in leaf order.
     mesh.leaf_vertices.resize(mesh.bvh.primitives.size());
     for (std::size_t k = 0; k < mesh.bvh.primitives.size(); ++k) {
@@ -79,6 +85,8 @@ bool ensure_built(Mesh& mesh) {
         mesh.leaf_vertices[k] = {d.positions[t.x], d.positions[t.y], d.positions[t.z]};
     }
     mesh.built = true;
+    mesh.bvh_cone_weight = cone_weight;
+    ++mesh.version;
     return true;
 }
 

@@ -62,6 +62,42 @@ PollFn stage_poll(const PollFn& poll, double begin, double end) {
     return [&poll, begin, end](double f) { return poll(begin + (end - begin) * f); };
 }
 
+// Weber's law: a just-noticeable difference of 4% of the mean lighting of the visible surfaces (ambient
+// plus unshadowed direct light, no rays), as τ.
+float weber_tau(const Scene& scene, const GBuffer& g, float ambient) {
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t p = 0; p < g.pixels(); ++p) {
+        if (g.instance[p] == kInvalidIndex) continue;
+        double direct = 0.0;
+        for (const Light& light : scene.lights()) direct += light_term(light, g.surface[p]).value;
+        sum += ambient + direct / kPi;
+        ++n;
+    }
+    const double mean = n ? sum / static_cast<double>(n) : 0.0;
+    const double tau = 0.04 * mean;
+    return tau > 1e-6 ? static_cast<float>(tau) : 1e-6f;
+}
+
+// Everything that node results depend on, except the camera: a changed signature drops them.
+std::string prune_signature(const Scene& scene, const RenderSettings& s, float tau) {
+    std::string sig;
+    auto put = [&sig](const auto& v) { sig.append(reinterpret_cast<const char*>(&v), sizeof(v)); };
+    put(scene.content_version());
+    put(s.prune.mode);
+    put(s.prune.hierarchy.kind);
+    put(s.prune.hierarchy.octree_max_depth);
+    put(s.prune.hierarchy.octree_min_primitives);
+    put(s.prune.cone_split);
+    put(s.shadows);
+    put(s.bounces);
+    put(s.bounce_samples);
+    put(s.quantizer);
+    put(s.bands);
+    put(tau);
+    return sig;
+}
+
 }  // namespace
 
 void validate(const RenderSettings& s) {
@@ -74,6 +110,9 @@ void validate(const RenderSettings& s) {
     require(s.bounce_samples >= 0 && s.bounce_samples <= 4096, "bounce_samples must lie in [0, 4096]");
     require(s.threads >= 0 && s.threads <= 1024, "threads must lie in [0, 1024]");
     require(s.tile_size >= 1 && s.tile_size <= 4096, "tile_size must lie in [1, 4096]");
+    require(s.prune.hierarchy.octree_max_depth >= 0 && s.prune.hierarchy.octree_max_depth <= 30,
+            "octree_max_depth must lie in [0, 30]");
+    require(s.prune.hierarchy.octree_min_primitives >= 1, "octree_min_primitives must be at least 1");
     const OutlineSettings& o = s.outline;
     require(std::isfinite(o.width) && o.width >= 0.0f, "outline_width must be finite and non-negative");
     require(outline_width_pixels(o, s.height) <= 512.0f, "outline_width must give at most 512 pixels");
@@ -93,7 +132,11 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
 
     RenderResult result;
     RenderStats& stats = result.stats;
-    const BuildStats build = scene.prepare();
+    const PruneSettings& prune = settings.prune;
+    const bool pruning = prune.mode != PruningMode::Off;
+    // The cone-narrowing split shapes the traversal BVH too, so it applies with pruning off as well:
+    // "off" and "exact" with the same settings trace the same hierarchy.
+    const BuildStats build = scene.prepare(prune.cone_split ? 1.0f : 0.0f);
     stats.time_build = build.seconds;
 
     ThreadPool pool(settings.threads);
@@ -116,7 +159,9 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
                     if (!scene.closest_hit(ray, hit)) continue;
                     g.instance[p] = hit.instance;
                     g.leaf[p] = hit.leaf;
+                    g.triangle[p] = hit.triangle;
                     g.surface[p] = scene.surface_at(ray, hit);
+                    g.back_facing[p] = g.surface[p].back_facing ? 1 : 0;
                     g.depth[p] = view_depth(frame, g.surface[p].position);
                     g.material[p] = g.surface[p].material;
                 }
@@ -126,7 +171,6 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
     stats.rays_primary = pixels;
 
     // Shading: lighting, band, colour.
-    stage_start = Clock::now();
     result.width = width;
     result.height = height;
     result.image.assign(pixels, vec4(0.0f));
@@ -135,19 +179,58 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
     result.normal.assign(pixels, vec3(0.0f));
     const World& world = scene.world();
     const vec4 background = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
-    const float ambient = ambient_lighting(world);
-    const ShadingOptions shading{settings.shadows, settings.bounces, settings.bounce_samples, settings.seed};
+    LightingContext lighting;
+    lighting.scene = &scene;
+    lighting.options = ShadingOptions{settings.shadows, settings.bounces, settings.bounce_samples, settings.seed};
+    lighting.ambient = ambient_lighting(world);
+    lighting.sample_bound = pruning && settings.bounces > 0 && settings.bounce_samples > 0
+                                ? bounce_sample_bound(scene)
+                                : kInfinity;
+    const float tau = settings.tau_auto ? weber_tau(scene, g, lighting.ambient) : settings.tau;
+    stats.tau = tau;
     std::vector<BandRule> rules;
-    for (const Material& m : scene.materials())
-        rules.push_back(band_rule(m, settings.quantizer, settings.bands, settings.tau));
-    const BandRule default_rule = band_rule(default_material(), settings.quantizer, settings.bands, settings.tau);
-    std::atomic<std::uint64_t> shadow_rays{0}, bounce_rays{0}, invocations{0};
+    for (const Material& m : scene.materials()) rules.push_back(band_rule(m, settings.quantizer, settings.bands, tau));
+    const BandRule default_rule = band_rule(default_material(), settings.quantizer, settings.bands, tau);
+
+    // The prune pass, holding the scene's pruning state for the rest of the render.
+    std::unique_lock<std::mutex> prune_lock;
+    PruneCache* cache = nullptr;
+    if (pruning) {
+        stage_start = Clock::now();
+        prune_lock = std::unique_lock(scene.prune_mutex());
+        cache = &scene.prune_cache();
+        stats.time_build += cache->prepare_hierarchies(scene, prune);
+        PruneInputs inputs;
+        inputs.lighting = &lighting;
+        inputs.rules = &rules;
+        inputs.default_rule = &default_rule;
+        inputs.indirect_hi = indirect_upper_bound(lighting);
+        inputs.tau = tau;
+        inputs.signature = prune_signature(scene, settings, tau);
+        const PruneStats ps = cache->run(scene, prune, inputs, g.instance, g.triangle, g.back_facing);
+        stats.time_prune = seconds_since(stage_start);
+        stats.nodes_total = ps.nodes_total;
+        stats.nodes_visited = ps.nodes_visited;
+        stats.nodes_pruned = ps.nodes_pruned;
+        stats.nodes_evaluated = ps.nodes_evaluated;
+        stats.nodes_reused = ps.nodes_reused;
+        result.prune.assign(pixels, -1);
+    }
+    const bool paper_verify = prune.mode == PruningMode::Paper && prune.paper_verify;
+
+    stage_start = Clock::now();
+    struct Counts {
+        std::atomic<std::uint64_t> shadow{0}, bounce{0}, shadow_skipped{0}, bounce_skipped{0}, shaded{0},
+            invocations{0}, pruned{0}, no_rays{0}, shadow_path{0}, bounce_path{0}, differing{0};
+    } counts;
     pool.parallel_for(
         tiles.size(),
         [&](std::size_t i) {
             const Tile& tile = tiles[i];
             ShadingCounters counters;
-            std::uint64_t shaded = 0;
+            ShadingScratch scratch;
+            std::uint64_t shaded = 0, invocations = 0, differing = 0;
+            std::uint64_t per_path[4] = {0, 0, 0, 0};
             for (int y = tile.y0; y < tile.y1; ++y)
                 for (int x = tile.x0; x < tile.x1; ++x) {
                     const std::size_t p = static_cast<std::size_t>(y) * width + x;
@@ -155,31 +238,62 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
                         result.image[p] = background;
                         continue;
                     }
+                    ++shaded;
                     const SurfacePoint& s = g.surface[p];
                     const bool has_material = s.material < scene.materials().size();
                     const Material& material = has_material ? scene.materials()[s.material] : default_material();
                     const BandRule& rule = has_material ? rules[s.material] : default_rule;
-                    const float lighting =
-                        ambient + direct_lighting(scene, s, settings.shadows, counters) +
-                        indirect_lighting(scene, s, shading, static_cast<std::uint32_t>(x),
-                                          static_cast<std::uint32_t>(y), counters);
-                    ++shaded;
-                    const std::int32_t band = band_of(rule, lighting);
+                    const auto px = static_cast<std::uint32_t>(x);
+                    const auto py = static_cast<std::uint32_t>(y);
+                    PointShading shading;
+                    const LeafDecision* decision =
+                        cache ? &cache->decision(g.instance[p], g.triangle[p], g.back_facing[p] != 0) : nullptr;
+                    if (decision && decision->pruned) {
+                        shading.band = band_of(rule, decision->lighting_lo);
+                        shading.path = ShadingPath::Pruned;
+                        if (paper_verify) {
+                            ShadingCounters unused;
+                            const PointShading exact =
+                                shade_point(lighting, s, rule, px, py, true, scratch, unused);
+                            if (exact.band != shading.band) ++differing;
+                        }
+                    } else {
+                        shading = shade_point(lighting, s, rule, px, py, pruning, scratch, counters);
+                        ++invocations;
+                    }
+                    ++per_path[static_cast<int>(shading.path)];
                     const vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
-                    result.image[p] = vec4(band_color(material, band_value(rule, band), texel), 1.0f);
-                    result.band[p] = band;
+                    result.image[p] = vec4(band_color(material, band_value(rule, shading.band), texel), 1.0f);
+                    result.band[p] = shading.band;
                     result.object[p] = s.object_id;
                     result.normal[p] = s.shading_normal;
+                    if (pruning) result.prune[p] = static_cast<std::int32_t>(shading.path);
                 }
-            shadow_rays += counters.shadow_rays;
-            bounce_rays += counters.bounce_rays;
-            invocations += shaded;
+            counts.shadow += counters.shadow_rays;
+            counts.bounce += counters.bounce_rays;
+            counts.shadow_skipped += counters.shadow_rays_skipped;
+            counts.bounce_skipped += counters.bounce_samples_skipped;
+            counts.shaded += shaded;
+            counts.invocations += invocations;
+            counts.pruned += per_path[0];
+            counts.no_rays += per_path[1];
+            counts.shadow_path += per_path[2];
+            counts.bounce_path += per_path[3];
+            counts.differing += differing;
         },
         stage_poll(poll, 0.2, 0.95));
     stats.time_shading = seconds_since(stage_start);
-    stats.rays_shadow = shadow_rays;
-    stats.rays_bounce = bounce_rays;
-    stats.shading_invocations = invocations;
+    stats.rays_shadow = counts.shadow;
+    stats.rays_bounce = counts.bounce;
+    stats.shadow_rays_skipped = counts.shadow_skipped;
+    stats.bounce_samples_skipped = counts.bounce_skipped;
+    stats.shading_invocations = counts.invocations;
+    stats.pixels_shaded = counts.shaded;
+    stats.pixels_pruned = counts.pruned;
+    stats.pixels_no_rays = counts.no_rays;
+    stats.pixels_shadow_rays = counts.shadow_path;
+    stats.pixels_bounce_rays = counts.bounce_path;
+    if (paper_verify) stats.paper_pixels_differing = static_cast<std::int64_t>(counts.differing.load());
 
     // Outlines from the G-buffer, drawn over the shaded image.
     stage_start = Clock::now();
@@ -221,7 +335,8 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
     stats.triangles_instanced = scene.instanced_triangle_count();
     stats.triangles_degenerate = scene.degenerate_triangle_count();
     stats.bvh_nodes = scene.bvh_node_count();
-    stats.memory_bytes = scene.memory_bytes() + frame_bytes(pixels);
+    stats.memory_hierarchy_bytes = cache ? cache->memory_bytes() : 0;
+    stats.memory_bytes = scene.memory_bytes() + frame_bytes(pixels) + stats.memory_hierarchy_bytes;
     stats.time_total = seconds_since(start);
     if (poll) poll(1.0);  // the work is done: a late cancel keeps the finished image
     return result;

@@ -1,6 +1,7 @@
 #include "celbound/scene.hpp"
 
 #include "celbound/errors.hpp"
+#include "celbound/prune.hpp"
 #include "celbound/triangle.hpp"
 
 #include <chrono>
@@ -14,7 +15,11 @@ const Material& default_material() {
     return material;
 }
 
+Scene::Scene() : prune_cache_(std::make_unique<PruneCache>()) {}
+Scene::~Scene() = default;
+
 std::uint32_t Scene::add_mesh(MeshData data) {
+    ++content_version_;
     meshes_.push_back(std::make_shared<Mesh>(make_mesh(std::move(data))));
     return static_cast<std::uint32_t>(meshes_.size() - 1);
 }
@@ -40,6 +45,7 @@ std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_worl
     inst.material_map = std::move(material_map);
     instances_.push_back(std::move(inst));
     top_level_built_ = false;
+    ++content_version_;
     return static_cast<std::uint32_t>(instances_.size() - 1);
 }
 
@@ -56,11 +62,13 @@ std::uint32_t Scene::add_material(Material material) {
             throw InvalidArgument("thresholds: must be ascending");
     }
     materials_.push_back(std::move(material));
+    ++content_version_;
     return static_cast<std::uint32_t>(materials_.size() - 1);
 }
 
 std::uint32_t Scene::add_light(Light light) {
     lights_.push_back(validated(light));
+    ++content_version_;
     return static_cast<std::uint32_t>(lights_.size() - 1);
 }
 
@@ -70,6 +78,7 @@ void Scene::set_world(const World& world) {
     if (!std::isfinite(world.strength) || world.strength < 0.0f)
         throw InvalidArgument("world strength: must be finite and non-negative");
     world_ = world;
+    ++content_version_;
 }
 
 void Scene::set_camera(const Camera& camera) { camera_ = validated(camera); }
@@ -107,12 +116,12 @@ std::size_t Scene::memory_bytes() const {
     return n;
 }
 
-BuildStats Scene::prepare() {
+BuildStats Scene::prepare(float cone_weight) {
     std::lock_guard lock(build_mutex_);
     const auto start = std::chrono::steady_clock::now();
     BuildStats stats;
     for (const Instance& inst : instances_)
-        if (ensure_built(*meshes_[inst.mesh])) ++stats.meshes_built;
+        if (ensure_built(*meshes_[inst.mesh], cone_weight)) ++stats.meshes_built;
     if (!top_level_built_ || stats.meshes_built > 0) {
         // Instances of meshes with no hittable triangle stay out of the top level.
         std::vector<Bounds3> boxes;
@@ -234,12 +243,14 @@ SurfacePoint Scene::surface_at(const Ray& ray, const Hit& hit) const {
         }
     }
     // Two-sided: face the ray.
-    if (glm::dot(ng, ray.direction) > 0.0f) {
+    const bool back_facing = glm::dot(ng, ray.direction) > 0.0f;
+    if (back_facing) {
         ng = -ng;
         ns = -ns;
     }
     s.geometric_normal = ng;
     s.shading_normal = ns;
+    s.back_facing = back_facing;
     if (!d.uvs.empty()) s.uv = d.uvs[tri.x] * b0 + d.uvs[tri.y] * hit.b1 + d.uvs[tri.z] * hit.b2;
     s.material = material_index_of(inst, hit.triangle);
     s.object_id = inst.object_id;

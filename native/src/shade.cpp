@@ -1,10 +1,22 @@
 #include "celbound/shade.hpp"
 
+#include "celbound/light_bounds.hpp"
 #include "celbound/sampling.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace celbound {
+
+float float_below(double x) {
+    const auto f = static_cast<float>(x);
+    return static_cast<double>(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
+}
+
+float float_above(double x) {
+    const auto f = static_cast<float>(x);
+    return static_cast<double>(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
 
 float ambient_lighting(const World& world) { return luminance(world.color) * world.strength; }
 
@@ -17,23 +29,36 @@ vec3 offset_origin(const SurfacePoint& surface, const vec3& direction) {
     return p + n * margin;
 }
 
+LightTerm light_term(const Light& light, const SurfacePoint& surface) {
+    const LightSample s = sample_light(light, surface.position);
+    LightTerm t;
+    t.to_light = s.to_light;
+    t.distance = s.distance;
+    const float cos_theta = glm::dot(surface.shading_normal, s.to_light);
+    if (cos_theta > 0.0f && s.irradiance > 0.0f) t.value = cos_theta * s.irradiance;
+    return t;
+}
+
+bool light_visible(const Scene& scene, const SurfacePoint& surface, const LightTerm& term) {
+    Ray shadow;
+    shadow.origin = offset_origin(surface, term.to_light);
+    shadow.direction = term.to_light;
+    shadow.t_min = 0.0f;
+    // Stop short of the light so that geometry at (or behind) it does not count.
+    shadow.t_max = std::isinf(term.distance) ? kInfinity : term.distance * (1.0f - 1e-4f);
+    return !scene.any_hit(shadow);
+}
+
 float direct_lighting(const Scene& scene, const SurfacePoint& surface, bool shadows, ShadingCounters& counters) {
     float sum = 0.0f;
     for (const Light& light : scene.lights()) {
-        const LightSample s = sample_light(light, surface.position);
-        const float cos_theta = glm::dot(surface.shading_normal, s.to_light);
-        if (!(cos_theta > 0.0f) || !(s.irradiance > 0.0f)) continue;
+        const LightTerm t = light_term(light, surface);
+        if (!(t.value > 0.0f)) continue;
         if (shadows) {
-            Ray shadow;
-            shadow.origin = offset_origin(surface, s.to_light);
-            shadow.direction = s.to_light;
-            shadow.t_min = 0.0f;
-            // Stop short of the light so that geometry at (or behind) it does not count.
-            shadow.t_max = std::isinf(s.distance) ? kInfinity : s.distance * (1.0f - 1e-4f);
             ++counters.shadow_rays;
-            if (scene.any_hit(shadow)) continue;
+            if (!light_visible(scene, surface, t)) continue;
         }
-        sum += cos_theta * s.irradiance;
+        sum += t.value;
     }
     return sum / kPi;
 }
@@ -44,29 +69,189 @@ float albedo(const Material& material, const vec2& uv) {
     return std::min(1.0f, luminance(c));
 }
 
-float indirect_lighting(const Scene& scene, const SurfacePoint& surface, const ShadingOptions& options,
-                        std::uint32_t pixel_x, std::uint32_t pixel_y, ShadingCounters& counters) {
-    if (options.bounces <= 0 || options.bounce_samples <= 0) return 0.0f;
-    const vec2 rotation = pixel_rotation(options.seed, pixel_x, pixel_y);
+float max_albedo(const Material& material) {
+    float a = std::min(1.0f, luminance(material.base_color));
+    if (material.texture) {
+        a = 0.0f;
+        for (const vec4& t : material.texture->texels)
+            a = std::max(a, std::min(1.0f, luminance(material.base_color * vec3(t))));
+    }
+    return a;
+}
+
+double completed_sum_bound(double partial, int remaining, double bound) {
+    if (remaining <= 0) return partial;
+    constexpr double unit = 1.0 / 8388608.0;  // 2^-23: twice float's unit roundoff
+    return (partial + static_cast<double>(remaining) * bound) * (1.0 + static_cast<double>(remaining + 1) * unit);
+}
+
+namespace {
+
+// The largest float that min distance … from a light to any geometry could give: a lower bound of the
+// distance from p to the scene's geometry, by branch and bound over the two BVH levels (node boxes taken
+// into world space).
+double distance_to_geometry(const Scene& scene, const vec3& p) {
+    double best = kInfinity;
+    for (const Instance& inst : scene.instances()) {
+        const Mesh& mesh = *scene.meshes()[inst.mesh];
+        if (mesh.bvh.nodes.empty()) continue;
+        std::vector<std::uint32_t> stack{0};
+        while (!stack.empty()) {
+            const std::uint32_t i = stack.back();
+            stack.pop_back();
+            const BvhNode& node = mesh.bvh.nodes[i];
+            const Bounds3 box = transform_bounds(inst.object_to_world, node.box);
+            const glm::dvec3 q(p);
+            const glm::dvec3 nearest = glm::clamp(q, glm::dvec3(box.lo), glm::dvec3(box.hi));
+            const double d = glm::length(q - nearest);
+            if (d >= best) continue;
+            if (node.is_leaf()) {
+                best = d;
+                continue;
+            }
+            stack.push_back(node.first);
+            stack.push_back(node.first + 1);
+        }
+    }
+    return best;
+}
+
+}  // namespace
+
+double bounce_sample_bound(const Scene& scene) {
+    double a_max = scene.instances().empty() ? 0.0 : static_cast<double>(max_albedo(default_material()));
+    for (const Material& m : scene.materials()) a_max = std::max(a_max, static_cast<double>(max_albedo(m)));
+    if (a_max <= 0.0) return 0.0;
+    double e_sum = 0.0;
+    for (const Light& light : scene.lights()) {
+        if (!(light.energy > 0.0f)) continue;
+        const double d = light.type == LightType::Sun ? kInfinity : distance_to_geometry(scene, light.position);
+        e_sum += max_irradiance(light, d * (1.0 - 1e-5));
+    }
+    // Cosines of float unit vectors can exceed 1 by a few ulps; the margin covers those and the rounding of
+    // the sum over lights and of the albedo product.
+    const double margin = 1.0 + 1e-4 + 2.4e-7 * static_cast<double>(scene.lights().size());
+    return a_max * (1.0 + 1e-5) * e_sum / kPi * margin;
+}
+
+float indirect_upper_bound(const LightingContext& c) {
+    if (c.options.bounces <= 0 || c.options.bounce_samples <= 0) return 0.0f;
+    const double k = static_cast<double>(c.options.bounce_samples);
+    return float_above(completed_sum_bound(0.0, c.options.bounce_samples, c.sample_bound) / k * (1.0 + 1.0 / 8388608.0));
+}
+
+namespace {
+
+// The band of fl(fl(ambient + direct) + indirect) for the float bounds given, when both ends agree.
+bool decided(const BandRule& rule, float ambient, float direct_lo, float direct_hi, float indirect_lo,
+             float indirect_hi, std::int32_t& band) {
+    const float lo = (ambient + direct_lo) + indirect_lo;
+    const float hi = (ambient + direct_hi) + indirect_hi;
+    band = band_of(rule, lo);
+    return band == band_of(rule, hi);
+}
+
+}  // namespace
+
+PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, const BandRule& rule,
+                         std::uint32_t pixel_x, std::uint32_t pixel_y, bool branch_and_bound,
+                         ShadingScratch& scratch, ShadingCounters& counters) {
+    const Scene& scene = *c.scene;
+    const auto& lights = scene.lights();
+    const ShadingOptions& o = c.options;
+    const bool with_bounce = o.bounces > 0 && o.bounce_samples > 0;
+    PointShading out;
+
+    // Exact n·l of every light; visibility still unknown where shadows are on.
+    std::vector<LightTerm>& terms = scratch.terms;
+    terms.resize(lights.size());
+    for (std::size_t i = 0; i < lights.size(); ++i) terms[i] = light_term(lights[i], surface);
+
+    // visible: 1 lit, 0 shadowed or facing away, -1 not yet tested. The lower sum counts only the lights
+    // proven lit, the upper one every light not proven shadowed; both keep the order of the full sum.
+    std::vector<std::int8_t>& visible = scratch.visible;
+    visible.assign(lights.size(), o.shadows ? -1 : 1);
+    for (std::size_t i = 0; i < lights.size(); ++i)
+        if (!(terms[i].value > 0.0f)) visible[i] = 0;
+    auto direct_bounds = [&](float& lo, float& hi) {
+        float s_lo = 0.0f, s_hi = 0.0f;
+        for (std::size_t i = 0; i < terms.size(); ++i) {
+            if (visible[i] == 1) s_lo += terms[i].value;
+            if (visible[i] != 0) s_hi += terms[i].value;
+        }
+        lo = s_lo / kPi;
+        hi = s_hi / kPi;
+    };
+
+    const float indirect_hi = with_bounce ? indirect_upper_bound(c) : 0.0f;
+    float d_lo, d_hi;
+    direct_bounds(d_lo, d_hi);
+    if (branch_and_bound && decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out.band)) {
+        for (const std::int8_t v : visible) counters.shadow_rays_skipped += v == -1 ? 1 : 0;
+        if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
+        out.path = ShadingPath::NoRays;
+        return out;
+    }
+
+    // Shadow rays, one light at a time, until the band is decided.
+    bool cast_shadow = false;
+    for (std::size_t i = 0; i < lights.size(); ++i) {
+        if (visible[i] != -1) continue;
+        ++counters.shadow_rays;
+        cast_shadow = true;
+        visible[i] = light_visible(scene, surface, terms[i]) ? 1 : 0;
+        if (!branch_and_bound) continue;
+        direct_bounds(d_lo, d_hi);
+        if (decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out.band)) {
+            for (std::size_t j = i + 1; j < lights.size(); ++j) counters.shadow_rays_skipped += visible[j] == -1 ? 1 : 0;
+            if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
+            out.path = ShadingPath::ShadowRays;
+            return out;
+        }
+    }
+    direct_bounds(d_lo, d_hi);
+    const float direct = d_lo;  // every visibility is known now: d_lo == d_hi == the full direct term
+    out.path = cast_shadow ? ShadingPath::ShadowRays : ShadingPath::NoRays;
+    if (!with_bounce) {
+        out.band = band_of(rule, (c.ambient + direct) + 0.0f);
+        return out;
+    }
+
+    // Bounce samples: after k of K the final estimate lies in [S_k/K, bound(S_k + (K−k)·L̂)/K].
+    out.path = ShadingPath::BounceRays;
+    const int samples = o.bounce_samples;
+    const float inv = static_cast<float>(samples);
+    const vec2 rotation = pixel_rotation(o.seed, pixel_x, pixel_y);
     float sum = 0.0f;
-    for (int k = 0; k < options.bounce_samples; ++k) {
-        const vec2 u = bounce_sample(rotation, k, options.bounce_samples);
+    for (int k = 0; k < samples; ++k) {
+        const vec2 u = bounce_sample(rotation, k, samples);
         const vec3 dir = cosine_direction(surface.shading_normal, u.x, u.y);
         // Directions under the geometric surface (possible with interpolated normals) gather nothing.
-        if (!(glm::dot(dir, surface.geometric_normal) > 0.0f)) continue;
-        Ray ray;
-        ray.origin = offset_origin(surface, dir);
-        ray.direction = dir;
-        ++counters.bounce_rays;
-        Hit hit;
-        if (!scene.closest_hit(ray, hit)) continue;
-        const SurfacePoint q = scene.surface_at(ray, hit);
-        const Material* m = scene.materials().size() > q.material ? &scene.materials()[q.material] : nullptr;
-        const float a = albedo(m ? *m : default_material(), q.uv);
-        if (a <= 0.0f) continue;
-        sum += a * direct_lighting(scene, q, options.shadows, counters);
+        if (glm::dot(dir, surface.geometric_normal) > 0.0f) {
+            Ray ray;
+            ray.origin = offset_origin(surface, dir);
+            ray.direction = dir;
+            ++counters.bounce_rays;
+            Hit hit;
+            if (scene.closest_hit(ray, hit)) {
+                const SurfacePoint q = scene.surface_at(ray, hit);
+                const Material* m = q.material < scene.materials().size() ? &scene.materials()[q.material] : nullptr;
+                const float a = albedo(m ? *m : default_material(), q.uv);
+                if (a > 0.0f) sum += a * direct_lighting(scene, q, o.shadows, counters);
+            }
+        }
+        if (branch_and_bound && k + 1 < samples) {
+            const float lo = sum / inv;
+            const float hi = float_above(completed_sum_bound(sum, samples - k - 1, c.sample_bound) / samples *
+                                         (1.0 + 1.0 / 8388608.0));
+            if (decided(rule, c.ambient, direct, direct, lo, hi, out.band)) {
+                counters.bounce_samples_skipped += static_cast<std::uint64_t>(samples - k - 1);
+                return out;
+            }
+        }
     }
-    return sum / static_cast<float>(options.bounce_samples);
+    out.band = band_of(rule, (c.ambient + direct) + sum / inv);
+    return out;
 }
 
 }  // namespace celbound

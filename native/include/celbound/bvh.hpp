@@ -2,6 +2,7 @@
 // The builder (binned SAH) and the traversal are separate: traversal takes the leaf test as a callback.
 #pragma once
 
+#include "celbound/cone.hpp"
 #include "celbound/geometry.hpp"
 
 #include <cstdint>
@@ -29,11 +30,16 @@ struct BvhBuildOptions {
     std::uint32_t max_leaf_size = 8;
     float traversal_cost = 1.0f;    // relative to one primitive test
     float intersection_cost = 1.0f;
+    // > 0: the split cost also charges each child for the spread of its normals, A·N·(1 + w·θ/π), which
+    // biases splits towards children of narrow normal cones (and so narrow lighting intervals).
+    float cone_weight = 0.0f;
 };
 
 // Builds over the primitives' boxes (all must be non-empty and finite). Splits by the binned surface area
 // heuristic on centroids; a node becomes a leaf when no split beats testing all its primitives.
-Bvh build_bvh(std::span<const Bounds3> primitive_boxes, const BvhBuildOptions& options = {});
+// With options.cone_weight > 0, `primitive_cones` (one per primitive) feeds the cone term of the cost.
+Bvh build_bvh(std::span<const Bounds3> primitive_boxes, const BvhBuildOptions& options = {},
+              std::span<const NormalCone> primitive_cones = {});
 
 // Slab test of a box against a ray given as origin and reciprocal direction; returns the entry distance
 // or +inf for a miss of the range (t_min, t_max).

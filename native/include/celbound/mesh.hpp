@@ -32,14 +32,16 @@ struct Mesh {
     Bounds3 bounds;
     std::size_t degenerate_count = 0;
     bool built = false;
+    float bvh_cone_weight = 0.0f;  // the BvhBuildOptions::cone_weight the BVH was built with
+    std::uint64_t version = 0;     // counts builds, so that data derived from the BVH knows it is stale
 
     std::size_t memory_bytes() const;
 };
 
 Mesh make_mesh(MeshData data);
 
-// Builds the BVH if it is not built yet; returns true when it did.
-bool ensure_built(Mesh& mesh);
+// Builds the BVH if it is not built yet or was built with another cone weight; returns true when it did.
+bool ensure_built(Mesh& mesh, float cone_weight = 0.0f);
 
 // The geometric normal of a triangle (unit length, counter-clockwise front).
 vec3 face_normal(const MeshData& data, std::uint32_t triangle);

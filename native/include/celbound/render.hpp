@@ -2,6 +2,7 @@
 #pragma once
 
 #include "celbound/outline.hpp"
+#include "celbound/prune.hpp"
 #include "celbound/scene.hpp"
 #include "celbound/thread_pool.hpp"
 #include "celbound/toon.hpp"
@@ -18,6 +19,7 @@ struct RenderSettings {
     int bands = 2;
     Quantizer quantizer = Quantizer::Uniform;
     float tau = 0.05f;
+    bool tau_auto = false;  // τ = 0.04 · mean scene lighting (Weber's law), measured per frame
     bool shadows = true;
     int bounces = 1;          // 0 or 1
     int bounce_samples = 8;
@@ -25,6 +27,7 @@ struct RenderSettings {
     int threads = 0;          // 0: all cores
     std::uint32_t seed = 0;
     int tile_size = 32;
+    PruneSettings prune;
 };
 
 // Throws InvalidArgument for settings no render can honour (sizes, counts, τ).
@@ -45,7 +48,24 @@ struct RenderStats {
     std::uint64_t triangles_degenerate = 0;
     std::uint64_t bvh_nodes = 0;
     std::uint64_t memory_bytes = 0;
+    std::uint64_t memory_hierarchy_bytes = 0;  // what pruning's hierarchies and node results add
     int threads = 0;
+    float tau = 0.0f;  // the τ used (the measured one with tau_auto)
+    // Pruning (zero with pruning off).
+    double time_prune = 0.0;
+    std::uint64_t nodes_total = 0;
+    std::uint64_t nodes_visited = 0;
+    std::uint64_t nodes_pruned = 0;
+    std::uint64_t nodes_evaluated = 0;
+    std::uint64_t nodes_reused = 0;
+    std::uint64_t pixels_shaded = 0;  // pixels that hit geometry
+    std::uint64_t pixels_pruned = 0;  // of those, decided by a pruned node
+    std::uint64_t pixels_no_rays = 0;
+    std::uint64_t pixels_shadow_rays = 0;
+    std::uint64_t pixels_bounce_rays = 0;
+    std::uint64_t shadow_rays_skipped = 0;
+    std::uint64_t bounce_samples_skipped = 0;
+    std::int64_t paper_pixels_differing = -1;  // paper mode with paper_verify: pixels whose band differs from exact
 };
 
 // Image and passes, row-major with the top row first.
@@ -58,6 +78,7 @@ struct RenderResult {
     std::vector<std::int32_t> band;   // -1 on background
     std::vector<float> outline;       // 1 where a line is drawn
     std::vector<std::int32_t> object; // -1 on background
+    std::vector<std::int32_t> prune;  // with pruning: 0 pruned node, 1 no rays, 2 shadow rays, 3 bounce rays; -1 background
     RenderStats stats;
 };
 

@@ -44,6 +44,7 @@ struct Hit {
 // The surface a hit lands on, in world space, with normals turned to face the incoming ray.
 struct SurfacePoint {
     vec3 position{0.0f};
+    bool back_facing = false;  // the ray met the triangle's back: the normals were turned to face it
     vec3 geometric_normal{0.0f, 0.0f, 1.0f};
     vec3 shading_normal{0.0f, 0.0f, 1.0f};
     vec2 uv{0.0f};
@@ -57,9 +58,12 @@ struct BuildStats {
     std::size_t meshes_built = 0;
 };
 
+class PruneCache;
+
 class Scene {
 public:
-    Scene() = default;
+    Scene();
+    ~Scene();
     Scene(const Scene&) = delete;
     Scene& operator=(const Scene&) = delete;
 
@@ -85,7 +89,16 @@ public:
     std::size_t memory_bytes() const;
 
     // Builds what is missing (mesh BVHs, the top level). Safe to call from several threads at once.
-    BuildStats prepare();
+    // `cone_weight` > 0 asks for mesh BVHs whose splits also narrow normal cones.
+    BuildStats prepare(float cone_weight = 0.0f);
+
+    // Pruning's per-scene state (hierarchies and node results, kept across renders); use it while
+    // holding prune_mutex().
+    PruneCache& prune_cache() { return *prune_cache_; }
+    std::mutex& prune_mutex() { return prune_mutex_; }
+
+    // Changes whenever anything but the camera changes, so that cached lighting results can tell.
+    std::uint64_t content_version() const { return content_version_; }
 
     // Ray queries; valid only after prepare(). `closest_hit` fills `hit` and returns hit.found().
     bool closest_hit(const Ray& ray, Hit& hit) const;
@@ -107,6 +120,9 @@ private:
     Bvh top_level_;  // over instances' world boxes
     bool top_level_built_ = false;
     std::mutex build_mutex_;
+    std::unique_ptr<PruneCache> prune_cache_;
+    std::mutex prune_mutex_;
+    std::uint64_t content_version_ = 0;
 };
 
 // The material of a slot that maps to nothing.

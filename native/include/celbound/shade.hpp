@@ -1,10 +1,14 @@
 // The lighting term of the shading model at one surface point (DESIGN.md, "The shading model"):
-// L = ambient + (1/π) Σ V·max(0, n·l)·E + L_indirect.
+// L = ambient + (1/π) Σ V·max(0, n·l)·E + L_indirect, and its branch-and-bound evaluation, which casts a
+// shadow or bounce ray only while the band of L is still undecided and always gives the band that the
+// full evaluation gives (the float expressions are the same, and every partial bound is monotone).
 #pragma once
 
 #include "celbound/scene.hpp"
+#include "celbound/toon.hpp"
 
 #include <cstdint>
+#include <vector>
 
 namespace celbound {
 
@@ -15,27 +19,84 @@ struct ShadingOptions {
     std::uint32_t seed = 0;
 };
 
-// Ray counts of one pixel's shading.
+// Ray counts of shading.
 struct ShadingCounters {
     std::uint64_t shadow_rays = 0;
     std::uint64_t bounce_rays = 0;
+    std::uint64_t shadow_rays_skipped = 0;  // shadow tests at the shaded point that the bounds made needless
+    std::uint64_t bounce_samples_skipped = 0;
 };
+
+// What one light gives a surface point before shadowing: value = max(0, n·l)·E (0 when facing away).
+struct LightTerm {
+    float value = 0.0f;
+    vec3 to_light{0.0f, 0.0f, 1.0f};
+    float distance = kInfinity;
+};
+
+LightTerm light_term(const Light& light, const SurfacePoint& surface);
+
+// Whether nothing blocks the segment from the surface towards the light (one shadow ray).
+bool light_visible(const Scene& scene, const SurfacePoint& surface, const LightTerm& term);
 
 float ambient_lighting(const World& world);
 
 // (1/π) Σ V·max(0, n·l)·E at a surface point, casting one shadow ray per light that faces it.
 float direct_lighting(const Scene& scene, const SurfacePoint& surface, bool shadows, ShadingCounters& counters);
 
-// The one-bounce diffuse estimate: the mean over the samples of albedo · direct lighting at what each
-// cosine-distributed ray from the surface hits (a miss adds 0). Deterministic in (seed, pixel).
-float indirect_lighting(const Scene& scene, const SurfacePoint& surface, const ShadingOptions& options,
-                        std::uint32_t pixel_x, std::uint32_t pixel_y, ShadingCounters& counters);
-
-// The diffuse albedo (luminance) of a material at a texture coordinate.
+// The diffuse albedo (luminance, at most 1) of a material at a texture coordinate.
 float albedo(const Material& material, const vec2& uv);
+
+// An upper bound of albedo over the whole material (its texture's brightest texel).
+float max_albedo(const Material& material);
 
 // The origin for a secondary ray leaving a surface: pushed off along the normal by a margin that grows
 // with the magnitude of the position, so that the ray does not hit the surface it starts on.
 vec3 offset_origin(const SurfacePoint& surface, const vec3& direction);
+
+// Everything per render that shading a point needs.
+struct LightingContext {
+    const Scene* scene = nullptr;
+    ShadingOptions options;
+    float ambient = 0.0f;
+    // An upper bound of one bounce sample's float value albedo·L_direct anywhere in the scene (may be ∞).
+    double sample_bound = kInfinity;
+};
+
+// The bound above, from the lights' largest irradiance at the geometry and the largest albedo.
+double bounce_sample_bound(const Scene& scene);
+
+// An upper bound of the float value of the whole indirect estimate (all samples at sample_bound).
+float indirect_upper_bound(const LightingContext& context);
+
+// How a point's band was found, for the prune pass image: 1 without rays, 2 after shadow rays, 3 after
+// bounce rays. (0 is a pixel of a pruned node, decided without shading.)
+enum class ShadingPath : std::uint8_t { Pruned = 0, NoRays = 1, ShadowRays = 2, BounceRays = 3 };
+
+// Per-thread buffers of shade_point, reused between calls.
+struct ShadingScratch {
+    std::vector<LightTerm> terms;
+    std::vector<std::int8_t> visible;
+};
+
+struct PointShading {
+    std::int32_t band = 0;
+    ShadingPath path = ShadingPath::NoRays;
+};
+
+// The band of the point under `rule`. With branch_and_bound false this is the plain full evaluation
+// (every shadow and bounce ray); with it true, rays stop as soon as the band is decided. Both give the
+// same band.
+PointShading shade_point(const LightingContext& context, const SurfacePoint& surface, const BandRule& rule,
+                         std::uint32_t pixel_x, std::uint32_t pixel_y, bool branch_and_bound,
+                         ShadingScratch& scratch, ShadingCounters& counters);
+
+// The float sum of 0 + v_0 + … in order is monotone in each v_i; this adds one rounding step's worth of
+// slack per remaining addition so that `partial + remaining·bound` bounds every completion from above.
+double completed_sum_bound(double partial, int remaining, double bound);
+
+// Rounds a double to the nearest float at or below / at or above it.
+float float_below(double x);
+float float_above(double x);
 
 }  // namespace celbound

@@ -1,0 +1,86 @@
+// The prune pass (DESIGN.md, step 4): a work queue over each visible instance's pruning hierarchy that
+// marks a node "pruned" when every value its pixels' lighting could take lies in one band, and splits the
+// others. Node results do not depend on the camera, so they are kept across renders while the lighting,
+// the settings that shape it and the geometry stay the same.
+#pragma once
+
+#include "celbound/hierarchy.hpp"
+#include "celbound/shade.hpp"
+#include "celbound/toon.hpp"
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace celbound {
+
+class Scene;
+
+enum class PruningMode { Off, Exact, Paper };
+enum class QueueOrder { DepthFirst, BestFirst };
+
+struct PruneSettings {
+    PruningMode mode = PruningMode::Exact;
+    HierarchyOptions hierarchy;
+    QueueOrder order = QueueOrder::DepthFirst;
+    bool cone_split = false;    // BVH: split cost that also narrows normal cones
+    bool paper_verify = false;  // paper mode: also shade pruned pixels exactly, to count the differences
+};
+
+struct PruneStats {
+    std::uint64_t nodes_total = 0;    // nodes of the hierarchies of the visible instances
+    std::uint64_t nodes_visited = 0;  // nodes the queue reached this render
+    std::uint64_t nodes_pruned = 0;   // of those, marked pruned
+    std::uint64_t nodes_evaluated = 0;  // intervals computed this render (the rest reused)
+    std::uint64_t nodes_reused = 0;
+    double seconds = 0.0;
+};
+
+// A pixel's lookup: whether its leaf (on the side the camera sees) lies in a pruned node, and the lower
+// end of that node's lighting interval, whose band is the pixel's band.
+struct LeafDecision {
+    float lighting_lo = 0.0f;
+    bool pruned = false;
+};
+
+// Everything the pass needs from the render.
+struct PruneInputs {
+    const LightingContext* lighting = nullptr;
+    const std::vector<BandRule>* rules = nullptr;  // per scene material
+    const BandRule* default_rule = nullptr;
+    float indirect_hi = 0.0f;  // upper bound of the float indirect estimate
+    float tau = 0.05f;         // paper mode's width limit
+    std::string signature;     // every input that node results depend on
+};
+
+// Per-scene state of pruning: the hierarchies per mesh and the node results per instance.
+class PruneCache {
+public:
+    PruneCache();
+    ~PruneCache();
+    PruneCache(const PruneCache&) = delete;
+    PruneCache& operator=(const PruneCache&) = delete;
+
+    // The pruning hierarchy of a mesh (built on first use, rebuilt when the mesh's BVH or the options
+    // changed). Returns the seconds spent building.
+    double prepare_hierarchies(const Scene& scene, const PruneSettings& settings);
+    const PruneHierarchy& hierarchy(std::uint32_t mesh) const;
+
+    // Runs the pass for the visible (instance, triangle, side) triples of a frame, given as per-pixel arrays
+    // (instance == kInvalidIndex for background), and resolves each visible leaf.
+    PruneStats run(const Scene& scene, const PruneSettings& settings, const PruneInputs& inputs,
+                   const std::vector<std::uint32_t>& pixel_instance, const std::vector<std::uint32_t>& pixel_triangle,
+                   const std::vector<std::uint8_t>& pixel_back_facing);
+
+    // After run(): the decision for a pixel's leaf.
+    const LeafDecision& decision(std::uint32_t instance, std::uint32_t triangle, bool back_facing) const;
+
+    std::size_t memory_bytes() const;
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace celbound

@@ -1,0 +1,319 @@
+#include "celbound/prune.hpp"
+
+#include "celbound/light_bounds.hpp"
+#include "celbound/scene.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <queue>
+
+namespace celbound {
+
+namespace {
+
+enum NodeVerdict : std::uint8_t { kUnknown = 0, kPruned = 1, kRefine = 2 };
+
+struct NodeState {
+    std::uint8_t verdict[2] = {kUnknown, kUnknown};  // per side: front, back
+    float lo[2] = {0.0f, 0.0f};
+    float width[2] = {0.0f, 0.0f};
+};
+
+struct MeshEntry {
+    std::uint64_t bvh_version = 0;
+    HierarchyOptions options;
+    bool valid = false;
+    PruneHierarchy hierarchy;
+};
+
+struct InstanceState {
+    std::uint32_t mesh = 0;
+    std::vector<NodeState> nodes;
+    std::vector<std::uint8_t> visible;  // per node: bit 0 front seen, bit 1 back seen (this frame)
+    std::vector<LeafDecision> resolved;  // per node and side, meaningful for visible leaves
+    std::vector<std::uint32_t> visible_leaves;
+    bool seen = false;
+};
+
+bool same_options(const HierarchyOptions& a, const HierarchyOptions& b) {
+    return a.kind == b.kind && (a.kind == HierarchyKind::Bvh || (a.octree_max_depth == b.octree_max_depth &&
+                                                                  a.octree_min_primitives == b.octree_min_primitives));
+}
+
+// A box grown by a relative margin: hit points are computed in float and may stray from their triangle's
+// box by a few ulps of their coordinates.
+Bounds3 padded(const Bounds3& b) {
+    const vec3 m = (glm::abs(b.lo) + glm::abs(b.hi)) * 1e-5f + vec3(1e-20f);
+    return Bounds3{b.lo - m, b.hi + m};
+}
+
+}  // namespace
+
+struct PruneCache::Impl {
+    std::vector<MeshEntry> meshes;
+    std::vector<InstanceState> instances;
+    std::string signature;
+    bool states_valid = false;
+};
+
+PruneCache::PruneCache() : impl_(std::make_unique<Impl>()) {}
+PruneCache::~PruneCache() = default;
+
+double PruneCache::prepare_hierarchies(const Scene& scene, const PruneSettings& settings) {
+    const auto start = std::chrono::steady_clock::now();
+    Impl& s = *impl_;
+    s.meshes.resize(scene.meshes().size());
+    for (std::size_t i = 0; i < scene.meshes().size(); ++i) {
+        const Mesh& mesh = *scene.meshes()[i];
+        MeshEntry& e = s.meshes[i];
+        if (!mesh.built) continue;
+        if (e.valid && e.bvh_version == mesh.version && same_options(e.options, settings.hierarchy)) continue;
+        e.hierarchy = build_prune_hierarchy(mesh, settings.hierarchy);
+        e.options = settings.hierarchy;
+        e.bvh_version = mesh.version;
+        e.valid = true;
+        s.states_valid = false;  // node indices changed
+    }
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+const PruneHierarchy& PruneCache::hierarchy(std::uint32_t mesh) const { return impl_->meshes[mesh].hierarchy; }
+
+const LeafDecision& PruneCache::decision(std::uint32_t instance, std::uint32_t triangle, bool back_facing) const {
+    const InstanceState& st = impl_->instances[instance];
+    const std::uint32_t leaf = impl_->meshes[st.mesh].hierarchy.leaf_of_triangle[triangle];
+    return st.resolved[2 * static_cast<std::size_t>(leaf) + (back_facing ? 1 : 0)];
+}
+
+namespace {
+
+// One node's lighting interval, on one side, for one instance; and whether it prunes.
+class NodeEvaluator {
+public:
+    NodeEvaluator(const Scene& scene, const PruneSettings& settings, const PruneInputs& in)
+        : scene_(scene), settings_(settings), in_(in) {}
+
+    void set_instance(const Instance& instance) {
+        instance_ = &instance;
+        kappa_ = condition_number(instance.normal_to_world);
+    }
+
+    // Fills verdict, lo and width of `state` for `side`.
+    void evaluate(const PruneNode& node, int side, NodeState& state) const {
+        const Bounds3 box = padded(transform_bounds(instance_->object_to_world, node.box));
+        NormalCone cone = transform_cone(instance_->normal_to_world, kappa_, node.cone);
+        // The renderer turns a shading normal to its face's side when they disagree; that cannot happen
+        // while the deviation stays under 90° after the transform, and otherwise any normal is possible.
+        if (node.normal_deviation >= 0.5f * kPi || kappa_ * std::tan(node.normal_deviation) >= 1.0f)
+            cone.half_angle = kPi;
+        if (side == 1) cone.axis = -cone.axis;
+
+        const LightingContext& lighting = *in_.lighting;
+        const bool shadows = lighting.options.shadows;
+        const bool paper = settings_.mode == PruningMode::Paper;
+        double sum_lo = 0.0, sum_hi = 0.0;
+        for (const Light& light : scene_.lights()) {
+            const Interval t = light_term_bounds(light, box, cone);
+            // Shadow visibility is unknown: a light may add nothing. The paper's rule ignores shadows.
+            if (!shadows || paper) sum_lo += t.lo;
+            sum_hi += t.hi;
+        }
+        // The per-pixel sum runs in float over the lights in order: relative error under n·2^-24.
+        const double margin = 1e-6 + 1.2e-7 * static_cast<double>(scene_.lights().size() + 2);
+        const float direct_lo = float_below(sum_lo * (1.0 - margin) / kPi);
+        const float direct_hi = float_above(sum_hi * (1.0 + margin) / kPi);
+        const float ambient = lighting.ambient;
+        // The pixel computes fl(fl(ambient + direct) + indirect): monotone in both, so these bound it.
+        const float lo = (ambient + direct_lo) + 0.0f;
+        const float hi = (ambient + direct_hi) + (paper ? 0.0f : in_.indirect_hi);
+        state.lo[side] = lo;
+        state.width[side] = hi - lo;
+        bool one_band;
+        if (paper) {
+            one_band = (hi - lo) < in_.tau;
+        } else {
+            one_band = true;
+            for_each_rule(node, [&](const BandRule& rule) {
+                if (one_band && band_of(rule, lo) != band_of(rule, hi)) one_band = false;
+            });
+        }
+        state.verdict[side] = one_band ? kPruned : kRefine;
+    }
+
+private:
+    template <class Fn>
+    void for_each_rule(const PruneNode& node, Fn&& fn) const {
+        const auto& rules = *in_.rules;
+        auto rule_of_slot = [&](std::uint32_t slot) -> const BandRule& {
+            const auto& map = instance_->material_map;
+            const std::uint32_t m = map.empty() ? slot : (slot < map.size() ? map[slot] : kInvalidIndex);
+            return m < rules.size() ? rules[m] : *in_.default_rule;
+        };
+        for (std::uint64_t mask = node.slot_mask; mask != 0; mask &= mask - 1)
+            fn(rule_of_slot(static_cast<std::uint32_t>(std::countr_zero(mask))));
+        if (node.high_slots) {  // slots past 64: any material the instance can reach
+            for (const BandRule& r : rules) fn(r);
+            fn(*in_.default_rule);
+        }
+    }
+
+    const Scene& scene_;
+    const PruneSettings& settings_;
+    const PruneInputs& in_;
+    const Instance* instance_ = nullptr;
+    float kappa_ = 1.0f;
+};
+
+}  // namespace
+
+PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, const PruneInputs& inputs,
+                           const std::vector<std::uint32_t>& pixel_instance,
+                           const std::vector<std::uint32_t>& pixel_triangle,
+                           const std::vector<std::uint8_t>& pixel_back_facing) {
+    const auto start = std::chrono::steady_clock::now();
+    Impl& s = *impl_;
+    PruneStats stats;
+    if (!s.states_valid || s.signature != inputs.signature) {
+        for (InstanceState& st : s.instances) st.nodes.clear();
+        s.signature = inputs.signature;
+        s.states_valid = true;
+    }
+    s.instances.resize(scene.instances().size());
+
+    // Mark the leaves the camera sees, and their ancestors, per side.
+    for (InstanceState& st : s.instances) {
+        st.seen = false;
+        st.visible_leaves.clear();
+    }
+    for (std::size_t p = 0; p < pixel_instance.size(); ++p) {
+        const std::uint32_t i = pixel_instance[p];
+        if (i == kInvalidIndex) continue;
+        InstanceState& st = s.instances[i];
+        const std::uint32_t mesh = scene.instances()[i].mesh;
+        const PruneHierarchy& h = s.meshes[mesh].hierarchy;
+        if (!st.seen) {
+            st.seen = true;
+            st.mesh = mesh;
+            st.visible.assign(h.nodes.size(), 0);
+            st.resolved.resize(2 * h.nodes.size());
+            if (st.nodes.size() != h.nodes.size()) st.nodes.assign(h.nodes.size(), NodeState{});
+        }
+        const std::uint32_t leaf = h.leaf_of_triangle[pixel_triangle[p]];
+        const auto bit = static_cast<std::uint8_t>(pixel_back_facing[p] ? 2 : 1);
+        if (st.visible[leaf] & bit) continue;
+        if (st.visible[leaf] == 0) st.visible_leaves.push_back(leaf);
+        for (std::uint32_t n = leaf; n != kInvalidIndex && !(st.visible[n] & bit); n = h.nodes[n].parent)
+            st.visible[n] |= bit;
+    }
+
+    NodeEvaluator evaluator(scene, settings, inputs);
+    struct Item {
+        std::uint32_t node;
+        std::uint8_t sides;  // sides still undecided at this node
+        float width;
+    };
+    auto narrower = [](const Item& a, const Item& b) { return a.width > b.width; };
+    std::vector<Item> stack;
+    std::priority_queue<Item, std::vector<Item>, decltype(narrower)> heap(narrower);
+    std::vector<std::pair<std::uint32_t, int>> pruned_nodes;
+
+    for (std::uint32_t i = 0; i < s.instances.size(); ++i) {
+        InstanceState& st = s.instances[i];
+        if (!st.seen) continue;
+        const PruneHierarchy& h = s.meshes[st.mesh].hierarchy;
+        stats.nodes_total += h.nodes.size();
+        evaluator.set_instance(scene.instances()[i]);
+        pruned_nodes.clear();
+        for (std::uint32_t leaf : st.visible_leaves) st.resolved[2 * leaf] = st.resolved[2 * leaf + 1] = LeafDecision{};
+
+        // Visits a node: decides each of its visible sides (reusing earlier results) and returns the sides
+        // that still need splitting.
+        auto visit = [&](std::uint32_t n, std::uint8_t sides, float& width) -> std::uint8_t {
+            ++stats.nodes_visited;
+            NodeState& ns = st.nodes[n];
+            std::uint8_t open = 0;
+            width = 0.0f;
+            for (int side = 0; side < 2; ++side) {
+                if (!(sides & (1 << side))) continue;
+                if (ns.verdict[side] == kUnknown) {
+                    evaluator.evaluate(h.nodes[n], side, ns);
+                    ++stats.nodes_evaluated;
+                } else {
+                    ++stats.nodes_reused;
+                }
+                width = std::max(width, ns.width[side]);
+                if (ns.verdict[side] == kPruned) pruned_nodes.emplace_back(n, side);
+                else open |= static_cast<std::uint8_t>(1 << side);
+            }
+            return open;
+        };
+        auto push_children = [&](std::uint32_t n, std::uint8_t open, auto&& push) {
+            const PruneNode& node = h.nodes[n];
+            for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) {
+                const auto sides = static_cast<std::uint8_t>(st.visible[c] & open);
+                if (sides) push(c, sides);
+            }
+        };
+        const auto root_sides = st.visible[0];
+        if (settings.order == QueueOrder::DepthFirst) {
+            stack.clear();
+            stack.push_back({0, root_sides, 0.0f});
+            while (!stack.empty()) {
+                const Item item = stack.back();
+                stack.pop_back();
+                float width;
+                const std::uint8_t open = visit(item.node, item.sides, width);
+                if (open) push_children(item.node, open, [&](std::uint32_t c, std::uint8_t sd) { stack.push_back({c, sd, 0.0f}); });
+            }
+        } else {
+            // Best first: the narrowest interval first (the nodes closest to pruning).
+            float width;
+            const std::uint8_t open = visit(0, root_sides, width);
+            if (open) heap.push({0, open, width});
+            while (!heap.empty()) {
+                const Item item = heap.top();
+                heap.pop();
+                push_children(item.node, item.sides, [&](std::uint32_t c, std::uint8_t sd) {
+                    float w;
+                    const std::uint8_t o = visit(c, sd, w);
+                    if (o) heap.push({c, o, w});
+                });
+            }
+        }
+        stats.nodes_pruned += pruned_nodes.size();
+
+        // Every visible leaf under a pruned node takes that node's result.
+        for (const auto& [n, side] : pruned_nodes) {
+            const LeafDecision d{st.nodes[n].lo[side], true};
+            const auto bit = static_cast<std::uint8_t>(1 << side);
+            stack.clear();
+            stack.push_back({n, bit, 0.0f});
+            while (!stack.empty()) {
+                const std::uint32_t m = stack.back().node;
+                stack.pop_back();
+                const PruneNode& node = h.nodes[m];
+                if (node.is_leaf()) {
+                    st.resolved[2 * m + static_cast<std::uint32_t>(side)] = d;
+                    continue;
+                }
+                for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c)
+                    if (st.visible[c] & bit) stack.push_back({c, bit, 0.0f});
+            }
+        }
+    }
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return stats;
+}
+
+std::size_t PruneCache::memory_bytes() const {
+    std::size_t n = 0;
+    for (const MeshEntry& e : impl_->meshes) n += e.hierarchy.memory_bytes();
+    for (const InstanceState& st : impl_->instances)
+        n += st.nodes.capacity() * sizeof(NodeState) + st.visible.capacity() + st.resolved.capacity() * sizeof(LeafDecision) +
+             st.visible_leaves.capacity() * sizeof(std::uint32_t);
+    return n;
+}
+
+}  // namespace celbound

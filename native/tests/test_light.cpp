@@ -1,0 +1,171 @@
+// Lights in Blender's units: what each delivers to a point, the spot cone, and validation.
+#include "celbound/errors.hpp"
+#include "celbound/light.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace celbound {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+void expect_vec_near(const vec3& a, const vec3& b, float tol) {
+    EXPECT_NEAR(a.x, b.x, tol);
+    EXPECT_NEAR(a.y, b.y, tol);
+    EXPECT_NEAR(a.z, b.z, tol);
+}
+
+Light make(LightType type, float energy, const vec3& position = vec3(0.0f), const vec3& direction = vec3(0, 0, -1)) {
+    Light l;
+    l.type = type;
+    l.energy = energy;
+    l.position = position;
+    l.direction = direction;
+    return validated(l);
+}
+
+TEST(SunLight, IrradianceIsStrengthTimesLuminance) {
+    Light l;
+    l.type = LightType::Sun;
+    l.energy = 3.0f;
+    l.color = vec3(1.0f, 0.5f, 0.25f);
+    l.direction = vec3(0, 0, -2);  // not unit: validated() normalises it
+    l = validated(l);
+    expect_vec_near(l.direction, vec3(0, 0, -1), 1e-7f);
+    for (const vec3& p : {vec3(0.0f), vec3(100, -40, 3), vec3(-1e4f)}) {
+        const LightSample s = sample_light(l, p);
+        expect_vec_near(s.to_light, vec3(0, 0, 1), 1e-7f);
+        EXPECT_TRUE(std::isinf(s.distance));
+        EXPECT_NEAR(s.irradiance, 3.0f * (0.2126f + 0.7152f * 0.5f + 0.0722f * 0.25f), 1e-6f);
+    }
+    Light slanted = make(LightType::Sun, kPi, vec3(0.0f), vec3(1, -1, -1));
+    const LightSample s = sample_light(slanted, vec3(2, 3, 4));
+    expect_vec_near(s.to_light, -glm::normalize(vec3(1, -1, -1)), 1e-6f);
+    EXPECT_NEAR(s.irradiance, kPi, 1e-6f);  // white: luminance 1
+}
+
+TEST(PointLight, InverseSquareFalloff) {
+    const Light l = make(LightType::Point, 100.0f, vec3(1, 2, 3));
+    for (const vec3& p : {vec3(1, 2, 1), vec3(4, 6, 3), vec3(-5, 2, 3), vec3(1.5f, 2.5f, 3.5f)}) {
+        const vec3 offset = vec3(1, 2, 3) - p;
+        const float d = glm::length(offset);
+        const LightSample s = sample_light(l, p);
+        EXPECT_NEAR(s.distance, d, 1e-5f * d);
+        expect_vec_near(s.to_light, offset / d, 1e-6f);
+        EXPECT_NEAR(s.irradiance, 100.0f / (4.0f * kPi * d * d), 1e-6f * s.irradiance);
+    }
+    // Direction does not matter for a point light; the colour counts by its luminance.
+    Light red = make(LightType::Point, 100.0f, vec3(0.0f), vec3(1, 0, 0));
+    red.color = vec3(1, 0, 0);
+    EXPECT_NEAR(sample_light(red, vec3(0, 0, -2)).irradiance, 0.2126f * 100.0f / (16.0f * kPi), 1e-6f);
+    // A point on the light itself receives nothing (and no NaN).
+    const LightSample on = sample_light(l, vec3(1, 2, 3));
+    EXPECT_EQ(on.irradiance, 0.0f);
+    EXPECT_FALSE(std::isnan(on.to_light.x));
+}
+
+TEST(SpotLight, PointFalloffTimesTheCone) {
+    Light l;
+    l.type = LightType::Spot;
+    l.energy = 50.0f;
+    l.position = vec3(0, 0, 4);
+    l.direction = vec3(0, 0, -1);
+    l.spot_size = kPi / 3.0f;  // 60°: the cone's half angle is 30°
+    l.spot_blend = 0.2f;
+    l = validated(l);
+    const float cos_half = std::cos(kPi / 6.0f);
+    const float spread = (1.0f - cos_half) * 0.2f;
+    // Straight below: well inside, factor 1, the point light's irradiance.
+    EXPECT_FLOAT_EQ(spot_factor(l, 1.0f), 1.0f);
+    EXPECT_NEAR(sample_light(l, vec3(0, 0, 0)).irradiance, 50.0f / (4.0f * kPi * 16.0f), 1e-6f);
+    // Outside the cone (45° off axis): nothing.
+    EXPECT_EQ(sample_light(l, vec3(4, 0, 0)).irradiance, 0.0f);
+    EXPECT_EQ(spot_factor(l, std::cos(0.6f)), 0.0f);
+    EXPECT_EQ(spot_factor(l, cos_half), 0.0f);
+    EXPECT_EQ(spot_factor(l, -1.0f), 0.0f);
+    // In the blend region: smoothstep of (cos - cos_half) / spread.
+    for (float x : {0.1f, 0.25f, 0.5f, 0.75f, 0.9f}) {
+        const float c = cos_half + x * spread;
+        EXPECT_NEAR(spot_factor(l, c), x * x * (3.0f - 2.0f * x), 2e-4f) << x;
+    }
+    // Through sample_light, at a point whose angle to the axis falls halfway in the blend.
+    const float c = cos_half + 0.5f * spread;
+    const float angle = std::acos(c);
+    const vec3 p = vec3(0, 0, 4) + 3.0f * vec3(std::sin(angle), 0.0f, -std::cos(angle));
+    EXPECT_NEAR(sample_light(l, p).irradiance, 0.5f * 50.0f / (4.0f * kPi * 9.0f), 2e-4f * 50.0f / (4.0f * kPi * 9.0f));
+    // Just past the blend region: full strength.
+    EXPECT_FLOAT_EQ(spot_factor(l, cos_half + 1.01f * spread), 1.0f);
+    // Monotone in the angle.
+    float last = 0.0f;
+    for (int k = 0; k <= 1000; ++k) {
+        const float f = spot_factor(l, cos_half - 0.01f + (1.0f - cos_half + 0.01f) * static_cast<float>(k) / 1000.0f);
+        EXPECT_GE(f, last);
+        EXPECT_GE(f, 0.0f);
+        EXPECT_LE(f, 1.0f);
+        last = f;
+    }
+}
+
+TEST(SpotLight, HardEdgeWithoutBlend) {
+    Light l;
+    l.type = LightType::Spot;
+    l.spot_size = 1.0f;
+    l.spot_blend = 0.0f;
+    l = validated(l);
+    const float cos_half = std::cos(0.5f);
+    EXPECT_EQ(spot_factor(l, cos_half + 1e-6f), 1.0f);
+    EXPECT_EQ(spot_factor(l, cos_half - 1e-6f), 0.0f);
+    EXPECT_EQ(spot_factor(l, 1.0f), 1.0f);
+}
+
+TEST(AreaLight, CosineAtTheLightOverFourDSquared) {
+    const Light l = make(LightType::Area, 40.0f, vec3(0, 0, 5), vec3(0, 0, -1));
+    // Straight below: cos = 1.
+    LightSample s = sample_light(l, vec3(0.0f));
+    EXPECT_NEAR(s.irradiance, 40.0f / (4.0f * 25.0f), 1e-6f);
+    expect_vec_near(s.to_light, vec3(0, 0, 1), 1e-7f);
+    EXPECT_NEAR(s.distance, 5.0f, 1e-6f);
+    // Off to the side: the light's own cosine.
+    s = sample_light(l, vec3(3, 0, 0));
+    const float d2 = 34.0f;
+    EXPECT_NEAR(s.irradiance, 40.0f * (5.0f / std::sqrt(d2)) / (4.0f * d2), 1e-6f);
+    // Behind the light, and level with it: nothing.
+    EXPECT_EQ(sample_light(l, vec3(0, 0, 10)).irradiance, 0.0f);
+    EXPECT_EQ(sample_light(l, vec3(2, 3, 5)).irradiance, 0.0f);
+}
+
+TEST(LightValidation, NormalisesAndRejects) {
+    Light l;
+    l.type = LightType::Spot;
+    l.direction = vec3(3, 0, 4);
+    expect_vec_near(validated(l).direction, vec3(0.6f, 0, 0.8f), 1e-7f);
+    auto rejects = [](auto change) {
+        Light x;
+        change(x);
+        EXPECT_THROW(validated(x), InvalidArgument);
+    };
+    rejects([](Light& x) { x.energy = -1.0f; });
+    rejects([](Light& x) { x.energy = kNaN; });
+    rejects([](Light& x) { x.energy = kInfinity; });
+    rejects([](Light& x) { x.color = vec3(1, kNaN, 1); });
+    rejects([](Light& x) { x.color = vec3(1, -0.5f, 1); });
+    rejects([](Light& x) { x.position = vec3(kInfinity, 0, 0); });
+    rejects([](Light& x) { x.direction = vec3(0.0f); });
+    rejects([](Light& x) { x.direction = vec3(kNaN, 0, -1); });
+    rejects([](Light& x) { x.angle = -0.1f; });
+    rejects([](Light& x) { x.radius = -1.0f; });
+    rejects([](Light& x) { x.spot_size = 0.0f; });
+    rejects([](Light& x) { x.spot_size = 4.0f; });
+    rejects([](Light& x) { x.spot_blend = 1.5f; });
+    rejects([](Light& x) { x.spot_blend = kNaN; });
+    rejects([](Light& x) { x.size_x = -2.0f; });
+    Light zero;
+    zero.energy = 0.0f;
+    EXPECT_NO_THROW(validated(zero));
+}
+
+}  // namespace
+}  // namespace celbound

@@ -1,0 +1,132 @@
+// Outlines from G-buffer inputs: silhouettes, object, depth and normal edges, and widening.
+#include "celbound/outline.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace celbound {
+namespace {
+
+struct Buffers {
+    int w, h;
+    std::vector<float> depth;
+    std::vector<vec3> normal;
+    std::vector<std::int32_t> object;
+    std::vector<std::uint32_t> material;
+    Buffers(int width, int height)
+        : w(width), h(height), depth(static_cast<std::size_t>(width * height), kInfinity),
+          normal(static_cast<std::size_t>(width * height), vec3(0.0f)),
+          object(static_cast<std::size_t>(width * height), -1),
+          material(static_cast<std::size_t>(width * height), kInvalidIndex) {}
+    std::size_t at(int x, int y) const { return static_cast<std::size_t>(y * w + x); }
+    void fill(int x0, int y0, int x1, int y1, std::int32_t obj, float d, const vec3& n = vec3(0, 0, 1),
+              std::uint32_t mat = 0) {
+        for (int y = y0; y < y1; ++y)
+            for (int x = x0; x < x1; ++x) {
+                object[at(x, y)] = obj;
+                depth[at(x, y)] = d;
+                normal[at(x, y)] = n;
+                material[at(x, y)] = mat;
+            }
+    }
+    EdgeInputs inputs() const { return {w, h, depth, normal, object, material}; }
+    std::vector<std::uint8_t> marks(const OutlineSettings& s) const {
+        std::vector<std::uint8_t> m(static_cast<std::size_t>(w * h), 7);
+        mark_edges(inputs(), s, 0, h, m);
+        return m;
+    }
+};
+
+std::string picture(const std::vector<std::uint8_t>& m, int w, int h) {
+    std::string s;
+    for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) s += m[static_cast<std::size_t>(y * w + x)] ? '#' : '.';
+        s += '\n';
+    }
+    return s;
+}
+
+TEST(MarkEdges, SilhouetteRingOnTheObjectSide) {
+    Buffers b(8, 8);
+    b.fill(2, 2, 6, 6, 1, 3.0f);
+    const auto m = b.marks(OutlineSettings{});
+    EXPECT_EQ(picture(m, 8, 8),
+              "........\n"
+              "........\n"
+              "..####..\n"
+              "..#..#..\n"
+              "..#..#..\n"
+              "..####..\n"
+              "........\n"
+              "........\n");
+}
+
+TEST(MarkEdges, NearerObjectCarriesTheLineAndTiesGoLeftOrUp) {
+    Buffers b(6, 3);
+    b.fill(0, 0, 3, 3, 1, 2.0f);
+    b.fill(3, 0, 6, 3, 2, 5.0f);  // farther
+    OutlineSettings s;
+    EXPECT_EQ(picture(b.marks(s), 6, 3), "..#...\n..#...\n..#...\n");
+    b.fill(3, 0, 6, 3, 2, 1.0f);  // nearer now
+    EXPECT_EQ(picture(b.marks(s), 6, 3), "...#..\n...#..\n...#..\n");
+    b.fill(3, 0, 6, 3, 2, 2.0f);  // a tie: the left pixel
+    EXPECT_EQ(picture(b.marks(s), 6, 3), "..#...\n..#...\n..#...\n");
+    s.object = false;
+    s.material = false;
+    EXPECT_EQ(picture(b.marks(s), 6, 3), "......\n......\n......\n");
+}
+
+TEST(MarkEdges, DepthAndNormalThresholds) {
+    OutlineSettings s;
+    s.object = false;
+    s.material = false;
+    Buffers b(4, 1);
+    b.fill(0, 0, 2, 1, 1, 1.0f);
+    b.fill(2, 0, 4, 1, 1, 1.01f);  // 1 % apart: under the 5 % threshold
+    EXPECT_EQ(picture(b.marks(s), 4, 1), "....\n");
+    b.fill(2, 0, 4, 1, 1, 1.2f);
+    EXPECT_EQ(picture(b.marks(s), 4, 1), ".#..\n");
+    s.depth = false;
+    EXPECT_EQ(picture(b.marks(s), 4, 1), "....\n");
+    b.fill(2, 0, 4, 1, 1, 1.0f, glm::normalize(vec3(1, 0, 1)));  // 45°: under 60°
+    EXPECT_EQ(picture(b.marks(s), 4, 1), "....\n");
+    b.fill(2, 0, 4, 1, 1, 1.0f, vec3(1, 0, 0));  // 90°
+    EXPECT_EQ(picture(b.marks(s), 4, 1), ".#..\n");
+    s.normal = false;
+    EXPECT_EQ(picture(b.marks(s), 4, 1), "....\n");
+}
+
+TEST(MarkEdges, RowRangesAgreeWithTheWholeImage) {
+    Buffers b(9, 9);
+    b.fill(1, 1, 7, 5, 1, 2.0f);
+    b.fill(3, 3, 8, 8, 2, 1.5f, vec3(0, 1, 0), 3);
+    const auto whole = b.marks(OutlineSettings{});
+    std::vector<std::uint8_t> parts(81, 9);
+    for (int y0 = 0; y0 < 9; y0 += 2) mark_edges(b.inputs(), OutlineSettings{}, y0, std::min(9, y0 + 2), parts);
+    EXPECT_EQ(whole, parts);
+}
+
+TEST(WidenEdges, DisksOfTheLineWidth) {
+    const int w = 7, h = 7;
+    std::vector<std::uint8_t> marks(49, 0);
+    marks[3 * 7 + 3] = 1;
+    std::vector<float> out(49, -1.0f);
+    auto widen = [&](float width) {
+        widen_edges(marks, w, h, width, 0, h, out);
+        std::vector<std::uint8_t> m(49);
+        for (std::size_t i = 0; i < 49; ++i) m[i] = out[i] != 0.0f;
+        for (float v : out) EXPECT_TRUE(v == 0.0f || v == 1.0f);
+        return picture(m, w, h);
+    };
+    EXPECT_EQ(widen(1.0f), ".......\n.......\n.......\n...#...\n.......\n.......\n.......\n");
+    EXPECT_EQ(widen(3.0f), ".......\n.......\n...#...\n..###..\n...#...\n.......\n.......\n");
+    EXPECT_EQ(widen(5.0f), ".......\n...#...\n..###..\n.#####.\n..###..\n...#...\n.......\n");
+    EXPECT_FLOAT_EQ(outline_width_pixels(OutlineSettings{.width = 0.01f, .width_relative = true}, 480), 4.8f);
+    EXPECT_EQ(outline_width_pixels(OutlineSettings{.width = 3.0f}, 480), 3.0f);
+}
+
+}  // namespace
+}  // namespace celbound

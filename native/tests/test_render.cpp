@@ -1,0 +1,438 @@
+// Whole render calls: a tiny scene, determinism across runs, threads and tiles, the empty scene,
+// cancellation, settings validation and statistics.
+#include "celbound/errors.hpp"
+#include "celbound/render.hpp"
+
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <thread>
+#include <vector>
+
+namespace celbound {
+namespace {
+
+// A 2 x 2 quad at z = -5 facing the default camera, lit head-on by a sun of strength π (L = 1 + ambient).
+void quad_scene(Scene& scene) {
+    const auto q = scene.add_mesh(test::quad(-1, -1, 1, 1, -5));
+    scene.add_instance(q, mat4(1.0f), 7, {});
+    Light sun;
+    sun.type = LightType::Sun;
+    sun.energy = kPi;
+    sun.direction = vec3(0, 0, -1);
+    scene.add_light(sun);
+    scene.set_camera(Camera{});
+}
+
+RenderSettings small_settings(int w = 48, int h = 32) {
+    RenderSettings s;
+    s.width = w;
+    s.height = h;
+    s.threads = 2;
+    s.bounces = 0;
+    return s;
+}
+
+std::size_t pixel(const RenderResult& r, int x, int y) { return static_cast<std::size_t>(y) * r.width + x; }
+
+std::size_t hit_pixels(const RenderResult& r) {
+    std::size_t n = 0;
+    for (std::int32_t b : r.band) n += b >= 0;
+    return n;
+}
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+void expect_identical(const RenderResult& a, const RenderResult& b) {
+    EXPECT_EQ(a.width, b.width);
+    EXPECT_EQ(a.height, b.height);
+    EXPECT_TRUE(same_bits(a.image, b.image)) << "image differs";
+    EXPECT_TRUE(same_bits(a.depth, b.depth)) << "depth differs";
+    EXPECT_TRUE(same_bits(a.normal, b.normal)) << "normal differs";
+    EXPECT_TRUE(same_bits(a.band, b.band)) << "band differs";
+    EXPECT_TRUE(same_bits(a.outline, b.outline)) << "outline differs";
+    EXPECT_TRUE(same_bits(a.object, b.object)) << "object differs";
+    EXPECT_EQ(a.stats.rays_primary, b.stats.rays_primary);
+    EXPECT_EQ(a.stats.rays_shadow, b.stats.rays_shadow);
+    EXPECT_EQ(a.stats.rays_bounce, b.stats.rays_bounce);
+    EXPECT_EQ(a.stats.shading_invocations, b.stats.shading_invocations);
+}
+
+TEST(Render, TinySceneRenders) {
+    Scene scene;
+    quad_scene(scene);
+    const RenderSettings s = small_settings();
+    const RenderResult r = render(scene, s);
+    ASSERT_EQ(r.width, 48);
+    ASSERT_EQ(r.height, 32);
+    const std::size_t n = 48 * 32;
+    ASSERT_EQ(r.image.size(), n);
+    ASSERT_EQ(r.depth.size(), n);
+    ASSERT_EQ(r.normal.size(), n);
+    ASSERT_EQ(r.band.size(), n);
+    ASSERT_EQ(r.outline.size(), n);
+    ASSERT_EQ(r.object.size(), n);
+
+    // The centre sees the lit quad: top band, base colour of the default material, depth 5, normal +Z.
+    const std::size_t c = pixel(r, 24, 16);
+    EXPECT_EQ(r.band[c], 1);
+    EXPECT_EQ(r.object[c], 7);
+    EXPECT_NEAR(r.depth[c], 5.0f, 1e-4f);
+    EXPECT_NEAR(r.normal[c].z, 1.0f, 1e-6f);
+    EXPECT_NEAR(r.image[c].x, 0.8f, 1e-6f);
+    EXPECT_NEAR(r.image[c].y, 0.8f, 1e-6f);
+    EXPECT_NEAR(r.image[c].z, 0.8f, 1e-6f);
+    EXPECT_EQ(r.image[c].w, 1.0f);
+    EXPECT_EQ(r.outline[c], 0.0f);
+    // A corner sees the world colour.
+    const std::size_t corner = pixel(r, 0, 0);
+    EXPECT_EQ(r.band[corner], -1);
+    EXPECT_EQ(r.object[corner], -1);
+    EXPECT_TRUE(std::isinf(r.depth[corner]));
+    EXPECT_EQ(r.normal[corner], vec3(0.0f));
+    EXPECT_NEAR(r.image[corner].x, 0.05f, 1e-6f);
+    EXPECT_EQ(r.image[corner].w, 1.0f);
+
+    // The quad covers |x| < 1 / (5 · 0.36) of the half-width: count the pixels whose centre ray meets it.
+    const CameraFrame f = make_camera_frame(scene.camera(), 48, 32);
+    std::size_t expected_hits = 0;
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 48; ++x) {
+            const Ray ray = primary_ray(f, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
+            const vec3 p = ray.origin + ray.direction * (5.0f / -ray.direction.z);
+            const bool inside = std::abs(p.x) < 1.0f && std::abs(p.y) < 1.0f;
+            expected_hits += inside;
+            EXPECT_EQ(r.band[pixel(r, x, y)] >= 0, inside) << x << ", " << y;
+            EXPECT_EQ(std::isfinite(r.depth[pixel(r, x, y)]), inside);
+            EXPECT_EQ(r.object[pixel(r, x, y)] == 7, inside);
+        }
+    EXPECT_GT(expected_hits, 100u);
+
+    // Statistics.
+    EXPECT_EQ(r.stats.rays_primary, n);
+    EXPECT_EQ(r.stats.shading_invocations, hit_pixels(r));
+    EXPECT_EQ(r.stats.shading_invocations, expected_hits);
+    EXPECT_EQ(r.stats.rays_bounce, 0u);
+    EXPECT_EQ(r.stats.rays_shadow, expected_hits);  // one light, facing every hit pixel
+    EXPECT_EQ(r.stats.triangles, 2u);
+    EXPECT_EQ(r.stats.triangles_instanced, 2u);
+    EXPECT_EQ(r.stats.triangles_degenerate, 0u);
+    EXPECT_EQ(r.stats.bvh_nodes, scene.bvh_node_count());
+    EXPECT_GE(r.stats.bvh_nodes, 2u);
+    EXPECT_EQ(r.stats.threads, 2);
+    EXPECT_GE(r.stats.time_total, 0.0);
+    EXPECT_GT(r.stats.memory_bytes, 0u);
+
+    // Outlines (1 px) lie on the quad's side of its silhouette and are drawn in the line colour.
+    std::size_t lines = 0;
+    for (std::size_t p = 0; p < n; ++p) {
+        if (r.outline[p] == 0.0f) continue;
+        ++lines;
+        EXPECT_GE(r.band[p], 0) << "outline on background at " << p;
+        EXPECT_EQ(r.image[p], vec4(0.0f, 0.0f, 0.0f, 1.0f));
+    }
+    EXPECT_GT(lines, 20u);
+}
+
+TEST(Render, OutlinesCanBeTurnedOff) {
+    Scene scene;
+    quad_scene(scene);
+    RenderSettings s = small_settings();
+    s.outline.enabled = false;
+    const RenderResult r = render(scene, s);
+    for (std::size_t p = 0; p < r.outline.size(); ++p) {
+        EXPECT_EQ(r.outline[p], 0.0f);
+        if (r.band[p] == 1) EXPECT_NEAR(r.image[p].x, 0.8f, 1e-6f);
+    }
+}
+
+TEST(Render, MaterialsPickTheBandColour) {
+    Scene scene;
+    quad_scene(scene);
+    Material red;
+    red.base_color = vec3(1, 0, 0);
+    red.shade_color = vec3(0, 0, 1);
+    scene.add_material(red);
+    RenderSettings s = small_settings();
+    s.outline.enabled = false;
+    RenderResult r = render(scene, s);
+    const std::size_t c = pixel(r, 24, 16);
+    EXPECT_EQ(r.image[c], vec4(1, 0, 0, 1));
+    // A sun from behind the quad leaves only the ambient light: band 0, the shade colour.
+    Scene dark;
+    const auto q = dark.add_mesh(test::quad(-1, -1, 1, 1, -5));
+    dark.add_instance(q, mat4(1.0f), 0, {});
+    dark.add_material(red);
+    Light sun;
+    sun.energy = kPi;
+    sun.direction = vec3(0, 0, 1);
+    dark.add_light(sun);
+    r = render(dark, s);
+    EXPECT_EQ(r.band[c], 0);
+    EXPECT_EQ(r.image[c], vec4(0, 0, 1, 1));
+}
+
+// A slanted sun, a quad, and a small occluder that casts its shadow onto the quad's left part.
+void shadow_scene(Scene& scene) {
+    scene.add_instance(scene.add_mesh(test::quad(-1, -1, 1, 1, -5)), mat4(1.0f), 0, {});
+    scene.add_instance(scene.add_mesh(test::quad(0.0f, -0.3f, 0.4f, 0.3f, -4)), mat4(1.0f), 1, {});
+    Light sun;
+    sun.energy = kPi;
+    sun.direction = vec3(-1, 0, -1);  // towards the light: (1, 0, 1) / √2
+    scene.add_light(sun);
+}
+
+TEST(Render, ShadowsDarkenWhatTheOccluderHides) {
+    Scene scene;
+    shadow_scene(scene);
+    RenderSettings s = small_settings(96, 64);
+    s.outline.enabled = false;
+    const RenderResult lit = [&] {
+        RenderSettings no = s;
+        no.shadows = false;
+        return render(scene, no);
+    }();
+    const RenderResult shadowed = render(scene, s);
+    EXPECT_EQ(lit.stats.rays_shadow, 0u);
+    EXPECT_EQ(shadowed.stats.rays_shadow, hit_pixels(shadowed));
+    const CameraFrame f = make_camera_frame(scene.camera(), 96, 64);
+    std::size_t dark = 0;
+    for (int y = 0; y < 64; ++y)
+        for (int x = 0; x < 96; ++x) {
+            const std::size_t p = pixel(shadowed, x, y);
+            EXPECT_EQ(lit.band[p] >= 0, shadowed.band[p] >= 0);
+            if (lit.band[p] < 0) continue;
+            EXPECT_EQ(lit.band[p], 1) << "without shadows every surface facing the sun is lit";
+            // Where the pixel's ray meets the big quad, and whether the sun's ray from there meets the occluder.
+            const Ray ray = primary_ray(f, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
+            if (shadowed.object[p] != 0) continue;  // the occluder itself: lit from above
+            const vec3 q = ray.origin + ray.direction * (5.0f / -ray.direction.z);
+            const vec3 o = q + vec3(1, 0, 1);  // up to z = -4
+            const bool in_shadow = o.x > 0.0f && o.x < 0.4f && std::abs(o.y) < 0.3f;
+            const bool near_edge = std::abs(o.x) < 0.02f || std::abs(o.x - 0.4f) < 0.02f || std::abs(std::abs(o.y) - 0.3f) < 0.02f;
+            if (!near_edge) EXPECT_EQ(shadowed.band[p], in_shadow ? 0 : 1) << x << ", " << y;
+            dark += shadowed.band[p] == 0;
+        }
+    EXPECT_GT(dark, 30u);
+}
+
+// A richer scene for determinism: shared-vertex spheres, a floor, two lights, bounces and outlines.
+void rich_scene(Scene& scene) {
+    const auto sphere = scene.add_mesh(test::uv_sphere(1.0f, 24, 12));
+    const auto floor = scene.add_mesh(test::grid(8, 1.0f, -4.0f));
+    scene.add_instance(sphere, test::translate(vec3(-0.8f, 0, -6)), 1, {});
+    scene.add_instance(sphere, test::translate(vec3(1.2f, 0.3f, -7)) * test::scale(vec3(0.6f, 1.2f, 0.6f)), 2, {1});
+    scene.add_instance(floor, test::translate(vec3(0, -1.1f, -6)) * test::rotate(-kPi / 2, vec3(1, 0, 0)), 3, {});
+    Material a;
+    a.base_color = vec3(0.9f, 0.6f, 0.2f);
+    Material b;
+    b.base_color = vec3(0.2f, 0.5f, 0.9f);
+    b.bands = 4;
+    scene.add_material(a);
+    scene.add_material(b);
+    Light sun;
+    sun.energy = 2.0f;
+    sun.direction = vec3(0.4f, -1, -0.5f);
+    scene.add_light(sun);
+    Light point;
+    point.type = LightType::Point;
+    point.energy = 300.0f;
+    point.position = vec3(2, 3, -3);
+    scene.add_light(point);
+    World w;
+    w.color = vec3(0.1f, 0.12f, 0.15f);
+    scene.set_world(w);
+}
+
+RenderSettings rich_settings() {
+    RenderSettings s;
+    s.width = 80;
+    s.height = 60;
+    s.bands = 3;
+    s.bounces = 1;
+    s.bounce_samples = 4;
+    s.seed = 42;
+    s.threads = 2;
+    s.outline.width = 2.5f;
+    return s;
+}
+
+TEST(Render, DeterministicAcrossRunsThreadsAndTiles) {
+    Scene scene;
+    rich_scene(scene);
+    RenderSettings s = rich_settings();
+    const RenderResult first = render(scene, s);
+    EXPECT_GT(first.stats.rays_bounce, 0u);
+    EXPECT_GT(first.stats.rays_shadow, 0u);
+    EXPECT_GT(hit_pixels(first), 500u);
+    {
+        SCOPED_TRACE("same settings again");
+        expect_identical(first, render(scene, s));
+    }
+    {
+        SCOPED_TRACE("threads = 1");
+        s.threads = 1;
+        expect_identical(first, render(scene, s));
+    }
+    {
+        SCOPED_TRACE("threads = 3, tile_size = 7");
+        s.threads = 3;
+        s.tile_size = 7;
+        expect_identical(first, render(scene, s));
+    }
+    {
+        SCOPED_TRACE("a fresh scene");
+        Scene again;
+        rich_scene(again);
+        expect_identical(first, render(again, rich_settings()));
+    }
+    // A different seed changes the bounce samples (but not what is visible).
+    RenderSettings other = rich_settings();
+    other.seed = 43;
+    const RenderResult reseeded = render(scene, other);
+    EXPECT_TRUE(same_bits(first.depth, reseeded.depth));
+    EXPECT_TRUE(same_bits(first.object, reseeded.object));
+}
+
+TEST(Render, EmptySceneShowsTheBackground) {
+    Scene scene;
+    World w;
+    w.color = vec3(0.2f, 0.3f, 0.4f);
+    w.strength = 2.0f;
+    scene.set_world(w);
+    RenderSettings s = small_settings(17, 9);
+    RenderResult r = render(scene, s);
+    for (std::size_t p = 0; p < r.image.size(); ++p) {
+        EXPECT_NEAR(r.image[p].x, 0.4f, 1e-6f);
+        EXPECT_NEAR(r.image[p].y, 0.6f, 1e-6f);
+        EXPECT_NEAR(r.image[p].z, 0.8f, 1e-6f);
+        EXPECT_EQ(r.image[p].w, 1.0f);
+        EXPECT_EQ(r.band[p], -1);
+        EXPECT_EQ(r.object[p], -1);
+        EXPECT_TRUE(std::isinf(r.depth[p]));
+        EXPECT_EQ(r.outline[p], 0.0f);
+    }
+    EXPECT_EQ(r.stats.rays_primary, 17u * 9u);
+    EXPECT_EQ(r.stats.shading_invocations, 0u);
+    EXPECT_EQ(r.stats.rays_shadow, 0u);
+    // A transparent film: alpha 0 (and no colour) everywhere the background shows.
+    w.transparent = true;
+    scene.set_world(w);
+    r = render(scene, s);
+    for (const vec4& px : r.image) EXPECT_EQ(px, vec4(0.0f));
+    // A scene whose geometry is all out of view renders the same background.
+    Scene away;
+    away.set_world(w);
+    away.add_instance(away.add_mesh(test::quad(-1, -1, 1, 1, 5)), mat4(1.0f), 0, {});  // behind the camera
+    r = render(away, s);
+    for (const vec4& px : r.image) EXPECT_EQ(px, vec4(0.0f));
+    EXPECT_EQ(r.stats.shading_invocations, 0u);
+}
+
+// Enough work (many bounce samples) that every stage of it runs for well over the pool's 10 ms poll period.
+void heavy_scene(Scene& scene, RenderSettings& s) {
+    rich_scene(scene);
+    s = rich_settings();
+    s.width = 160;
+    s.height = 120;
+    s.bounce_samples = 512;
+    s.tile_size = 8;  // small tiles: a cancel waits only for the tiles in flight
+}
+
+TEST(Render, PollReturningFalseThrowsCancelled) {
+    Scene scene;
+    RenderSettings s;
+    heavy_scene(scene, s);
+    int calls = 0;
+    const auto start = std::chrono::steady_clock::now();
+    EXPECT_THROW(render(scene, s, [&](double) {
+        ++calls;
+        return false;
+    }),
+                 Cancelled);
+    EXPECT_GE(calls, 1);
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0);
+    // Cancelling during shading (past the visibility stage's share of the progress).
+    EXPECT_THROW(render(scene, s, [&](double f) { return f < 0.25; }), Cancelled);
+}
+
+TEST(Render, PollSeesMonotoneProgressOnTheCallingThread) {
+    Scene scene;
+    rich_scene(scene);
+    RenderSettings s = rich_settings();
+    s.bounce_samples = 32;
+    std::vector<double> fractions;
+    bool other_thread = false;
+    const auto caller = std::this_thread::get_id();
+    const RenderResult r = render(scene, s, [&](double f) {
+        fractions.push_back(f);
+        other_thread = other_thread || std::this_thread::get_id() != caller;
+        return true;
+    });
+    ASSERT_FALSE(fractions.empty());
+    EXPECT_FALSE(other_thread);
+    for (std::size_t i = 0; i < fractions.size(); ++i) {
+        EXPECT_GE(fractions[i], 0.0);
+        EXPECT_LE(fractions[i], 1.0);
+        if (i > 0) EXPECT_GE(fractions[i], fractions[i - 1]);
+    }
+    EXPECT_EQ(fractions.back(), 1.0);
+    EXPECT_GT(hit_pixels(r), 0u);
+}
+
+TEST(RenderSettingsValidation, RejectsWhatNoRenderCanHonour) {
+    EXPECT_NO_THROW(validate(RenderSettings{}));
+    auto rejects = [](auto change) {
+        RenderSettings s;
+        change(s);
+        EXPECT_THROW(validate(s), InvalidArgument);
+    };
+    rejects([](RenderSettings& s) { s.width = 0; });
+    rejects([](RenderSettings& s) { s.height = 0; });
+    rejects([](RenderSettings& s) { s.width = -4; });
+    rejects([](RenderSettings& s) { s.width = 70000; });
+    rejects([](RenderSettings& s) { s.bands = 0; });
+    rejects([](RenderSettings& s) { s.bands = -1; });
+    rejects([](RenderSettings& s) { s.tau = 0.0f; });
+    rejects([](RenderSettings& s) { s.tau = -0.1f; });
+    rejects([](RenderSettings& s) { s.tau = std::numeric_limits<float>::quiet_NaN(); });
+    rejects([](RenderSettings& s) { s.bounces = 2; });
+    rejects([](RenderSettings& s) { s.bounces = -1; });
+    rejects([](RenderSettings& s) { s.bounce_samples = -1; });
+    rejects([](RenderSettings& s) { s.threads = -1; });
+    rejects([](RenderSettings& s) { s.tile_size = 0; });
+    rejects([](RenderSettings& s) { s.outline.width = -1.0f; });
+    rejects([](RenderSettings& s) { s.outline.color = vec3(std::numeric_limits<float>::quiet_NaN()); });
+    // render() validates before it does anything.
+    Scene scene;
+    RenderSettings bad;
+    bad.bands = 0;
+    EXPECT_THROW(render(scene, bad), InvalidArgument);
+}
+
+TEST(Render, StatisticsCountInstancesAndDegenerates) {
+    Scene scene;
+    quad_scene(scene);
+    MeshData d = test::quad(-1, -1, 1, 1, -6);
+    d.triangles.push_back(uvec3(0, 1, 1));  // degenerate
+    const auto m = scene.add_mesh(d);
+    scene.add_instance(m, test::translate(vec3(3, 0, 0)), 8, {});
+    scene.add_instance(m, test::translate(vec3(-3, 0, 0)), 9, {});
+    const RenderResult r = render(scene, small_settings());
+    EXPECT_EQ(r.stats.triangles, 2u + 3u);
+    EXPECT_EQ(r.stats.triangles_instanced, 2u + 3u + 3u);
+    EXPECT_EQ(r.stats.triangles_degenerate, 1u);
+    EXPECT_EQ(r.stats.shading_invocations, hit_pixels(r));
+    EXPECT_EQ(r.stats.rays_primary, 48u * 32u);
+}
+
+}  // namespace
+}  // namespace celbound

@@ -1,0 +1,107 @@
+// The lighting term at a surface point: ambient, direct light with hard shadows, one-bounce indirect light.
+#include "celbound/shade.hpp"
+
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace celbound {
+namespace {
+
+SurfacePoint facing_up(const vec3& p, const vec3& normal = vec3(0, 0, 1)) {
+    SurfacePoint s;
+    s.position = p;
+    s.geometric_normal = glm::normalize(normal);
+    s.shading_normal = glm::normalize(normal);
+    return s;
+}
+
+Light sun_towards(const vec3& to_light, float strength) {
+    Light l;
+    l.type = LightType::Sun;
+    l.energy = strength;
+    l.direction = -to_light;
+    return l;
+}
+
+TEST(Ambient, LuminanceTimesStrength) {
+    World w;
+    w.color = vec3(0.5f, 0.25f, 1.0f);
+    w.strength = 2.0f;
+    EXPECT_NEAR(ambient_lighting(w), 2.0f * (0.2126f * 0.5f + 0.7152f * 0.25f + 0.0722f), 1e-6f);
+}
+
+TEST(DirectLighting, SunOfStrengthPiGivesOneAtNormalIncidence) {
+    Scene scene;
+    scene.add_light(sun_towards(vec3(0, 0, 1), kPi));
+    scene.prepare();
+    ShadingCounters c;
+    EXPECT_NEAR(direct_lighting(scene, facing_up(vec3(0.0f)), true, c), 1.0f, 1e-6f);
+    EXPECT_EQ(c.shadow_rays, 1u);
+    // n·l = cos 60° = 0.5.
+    EXPECT_NEAR(direct_lighting(scene, facing_up(vec3(0.0f), vec3(std::sqrt(3.0f), 0, 1)), true, c), 0.5f, 1e-6f);
+    // Facing away: nothing, and no shadow ray spent on it.
+    ShadingCounters away;
+    EXPECT_EQ(direct_lighting(scene, facing_up(vec3(0.0f), vec3(0, 0, -1)), true, away), 0.0f);
+    EXPECT_EQ(away.shadow_rays, 0u);
+    // Two lights add.
+    scene.add_light(sun_towards(vec3(1, 0, 0), 2.0f * kPi));
+    EXPECT_NEAR(direct_lighting(scene, facing_up(vec3(0.0f), vec3(1, 0, 1)), false, c),
+                (1.0f + 2.0f) * std::sqrt(0.5f), 1e-5f);
+}
+
+TEST(DirectLighting, HardShadowsFromOccluders) {
+    Scene scene;
+    scene.add_instance(scene.add_mesh(test::quad(-1, -1, 1, 1, 2)), mat4(1.0f), 0, {});  // a roof above
+    scene.add_light(sun_towards(vec3(0, 0, 1), kPi));
+    Light point;
+    point.type = LightType::Point;
+    point.energy = 4.0f * kPi * kPi;  // E = π at distance 1, so the lighting term is 1
+    point.position = vec3(0, 0, 1);   // under the roof
+    scene.add_light(point);
+    scene.prepare();
+    ShadingCounters c;
+    const SurfacePoint s = facing_up(vec3(0.0f));
+    EXPECT_NEAR(direct_lighting(scene, s, false, c), 2.0f, 1e-5f);
+    EXPECT_EQ(c.shadow_rays, 0u);
+    EXPECT_NEAR(direct_lighting(scene, s, true, c), 1.0f, 1e-5f);  // the sun is blocked, the point light is not
+    EXPECT_EQ(c.shadow_rays, 2u);
+    // Outside the roof's shadow both lights count.
+    EXPECT_NEAR(direct_lighting(scene, facing_up(vec3(3, 0, 0)), true, c), 1.0f + 1.0f / (10.0f * std::sqrt(10.0f)), 1e-5f);
+}
+
+TEST(DirectLighting, GeometryBeyondAPointLightDoesNotShadow) {
+    Scene scene;
+    scene.add_instance(scene.add_mesh(test::quad(-1, -1, 1, 1, 2)), mat4(1.0f), 0, {});
+    Light point;
+    point.type = LightType::Point;
+    point.energy = 100.0f;
+    point.position = vec3(0, 0, 1.999f);  // just below the roof
+    scene.add_light(point);
+    scene.prepare();
+    ShadingCounters c;
+    EXPECT_GT(direct_lighting(scene, facing_up(vec3(0.0f)), true, c), 0.0f);
+}
+
+TEST(OffsetOrigin, LeavesOnTheSideOfTheDirection) {
+    const SurfacePoint s = facing_up(vec3(1000, 0, 0));
+    const vec3 up = offset_origin(s, vec3(0, 0, 1));
+    const vec3 down = offset_origin(s, vec3(0.3f, 0, -1));
+    EXPECT_GT(up.z, 0.0f);
+    EXPECT_LT(down.z, 0.0f);
+    EXPECT_LT(glm::length(up - s.position), 1.0f);
+    EXPECT_GT(glm::length(up - s.position), 1e-3f);  // grows with the position's magnitude
+}
+
+TEST(Albedo, LuminanceOfTheBaseColourClampedToOne) {
+    Material m;
+    m.base_color = vec3(0.5f, 0.5f, 0.5f);
+    EXPECT_NEAR(albedo(m, vec2(0.0f)), 0.5f, 1e-6f);
+    m.base_color = vec3(3.0f);
+    EXPECT_EQ(albedo(m, vec2(0.0f)), 1.0f);
+}
+
+}  // namespace
+}  // namespace celbound
