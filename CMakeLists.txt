@@ -58,6 +58,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_bvh.cpp
     native/tests/test_camera.cpp
     native/tests/test_light.cpp
+    native/tests/test_light_bounds.cpp
     native/tests/test_outline.cpp
     native/tests/test_render.cpp
     native/tests/test_shade.cpp

@@ -72,10 +72,9 @@ CameraFrame make_camera_frame(const Camera& camera, int width, int height) {
 
     // As Blender's camera view plane: the sensor (or the ortho scale) spans the fitted image dimension,
     // and the shift moves the plane in units of that dimension.
-    const float aspect_x = camera.pixel_aspect >= 1.0f ? 1.0f : 1.0f / camera.pixel_aspect;
-    const float aspect_y = camera.pixel_aspect >= 1.0f ? camera.pixel_aspect : 1.0f;
-    const float image_x = aspect_x * static_cast<float>(width);
-    const float image_y = aspect_y * static_cast<float>(height);
+    // Pixels pixel_aspect times as wide as tall stretch the film along x (Blender's aspx·winx, aspy·winy).
+    const float image_x = camera.pixel_aspect * static_cast<float>(width);
+    const float image_y = static_cast<float>(height);
     SensorFit fit = camera.sensor_fit;
     if (fit == SensorFit::Auto) fit = image_x >= image_y ? SensorFit::Horizontal : SensorFit::Vertical;
     const float sensor = (camera.sensor_fit == SensorFit::Vertical) ? camera.sensor_height : camera.sensor_width;

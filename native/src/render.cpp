@@ -57,8 +57,10 @@ std::vector<Tile> make_tiles(int width, int height, int size) {
 }
 
 // A poll for one stage: maps the stage's own fraction into the whole render's progress.
+// Also asks once up front, so that a cancel is seen before a stage starts, however short it is.
 PollFn stage_poll(const PollFn& poll, double begin, double end) {
     if (!poll) return {};
+    if (!poll(begin)) throw Cancelled();
     return [&poll, begin, end](double f) { return poll(begin + (end - begin) * f); };
 }
 

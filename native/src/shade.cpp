@@ -142,6 +142,24 @@ float indirect_upper_bound(const LightingContext& c) {
 
 namespace {
 
+// Traces bounce direction `u` from the surface; true when it hits a surface of positive albedo, which it
+// returns. Directions under the geometric surface (possible with interpolated normals) gather nothing.
+bool trace_bounce(const Scene& scene, const SurfacePoint& surface, const vec2& u, ShadingCounters& counters,
+                  SurfacePoint& q, float& a) {
+    const vec3 dir = cosine_direction(surface.shading_normal, u.x, u.y);
+    if (!(glm::dot(dir, surface.geometric_normal) > 0.0f)) return false;
+    Ray ray;
+    ray.origin = offset_origin(surface, dir);
+    ray.direction = dir;
+    ++counters.bounce_rays;
+    Hit hit;
+    if (!scene.closest_hit(ray, hit)) return false;
+    q = scene.surface_at(ray, hit);
+    const Material* m = q.material < scene.materials().size() ? &scene.materials()[q.material] : nullptr;
+    a = albedo(m ? *m : default_material(), q.uv);
+    return a > 0.0f;
+}
+
 // The band of fl(fl(ambient + direct) + indirect) for the float bounds given, when both ends agree.
 bool decided(const BandRule& rule, float ambient, float direct_lo, float direct_hi, float indirect_lo,
              float indirect_hi, std::int32_t& band) {
@@ -217,41 +235,95 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
         return out;
     }
 
-    // Bounce samples: after k of K the final estimate lies in [S_k/K, bound(S_k + (K−k)·L̂)/K].
+    // Bounce samples. The plain evaluation sums a·L_direct(q) over the samples in order; the branch and
+    // bound keeps each sample's value as an interval (visibility at q unknown until its shadow ray is
+    // cast, untraced samples anywhere in [0, L̂]) and stops as soon as the band is decided.
     out.path = ShadingPath::BounceRays;
     const int samples = o.bounce_samples;
-    const float inv = static_cast<float>(samples);
+    const float count = static_cast<float>(samples);
     const vec2 rotation = pixel_rotation(o.seed, pixel_x, pixel_y);
-    float sum = 0.0f;
-    for (int k = 0; k < samples; ++k) {
-        const vec2 u = bounce_sample(rotation, k, samples);
-        const vec3 dir = cosine_direction(surface.shading_normal, u.x, u.y);
-        // Directions under the geometric surface (possible with interpolated normals) gather nothing.
-        if (glm::dot(dir, surface.geometric_normal) > 0.0f) {
-            Ray ray;
-            ray.origin = offset_origin(surface, dir);
-            ray.direction = dir;
-            ++counters.bounce_rays;
-            Hit hit;
-            if (scene.closest_hit(ray, hit)) {
-                const SurfacePoint q = scene.surface_at(ray, hit);
-                const Material* m = q.material < scene.materials().size() ? &scene.materials()[q.material] : nullptr;
-                const float a = albedo(m ? *m : default_material(), q.uv);
-                if (a > 0.0f) sum += a * direct_lighting(scene, q, o.shadows, counters);
-            }
+    if (!branch_and_bound) {
+        float sum = 0.0f;
+        for (int k = 0; k < samples; ++k) {
+            float a;
+            SurfacePoint q;
+            if (trace_bounce(scene, surface, bounce_sample(rotation, k, samples), counters, q, a))
+                sum += a * direct_lighting(scene, q, o.shadows, counters);
         }
-        if (branch_and_bound && k + 1 < samples) {
-            const float lo = sum / inv;
-            const float hi = float_above(completed_sum_bound(sum, samples - k - 1, c.sample_bound) / samples *
-                                         (1.0 + 1.0 / 8388608.0));
-            if (decided(rule, c.ambient, direct, direct, lo, hi, out.band)) {
-                counters.bounce_samples_skipped += static_cast<std::uint64_t>(samples - k - 1);
-                return out;
+        out.band = band_of(rule, (c.ambient + direct) + sum / count);
+        return out;
+    }
+
+    const std::size_t n = lights.size();
+    auto& sample = scratch.samples;
+    sample.assign(static_cast<std::size_t>(samples), BounceSample{});
+    scratch.sample_terms.resize(static_cast<std::size_t>(samples) * n);
+    scratch.sample_visible.resize(static_cast<std::size_t>(samples) * n);
+    // A sample's value bounds from its lights: lo counts lights proven lit, hi also the untested ones.
+    auto update = [&](int k) {
+        BounceSample& b = sample[static_cast<std::size_t>(k)];
+        const LightTerm* t = &scratch.sample_terms[static_cast<std::size_t>(k) * n];
+        const std::int8_t* v = &scratch.sample_visible[static_cast<std::size_t>(k) * n];
+        float s_lo = 0.0f, s_hi = 0.0f;
+        b.unknown = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (v[i] == 1) s_lo += t[i].value;
+            if (v[i] != 0) s_hi += t[i].value;
+            if (v[i] == -1) ++b.unknown;
+        }
+        b.lo = b.albedo * (s_lo / kPi);
+        b.hi = b.albedo * (s_hi / kPi);
+    };
+    // Is the band decided with `traced` samples known as intervals and the rest in [0, L̂]? (With every
+    // sample traced and every visibility known, the sums are the plain evaluation's sums, term for term.)
+    auto check = [&](int traced) {
+        float sum_lo = 0.0f, sum_hi = 0.0f;
+        for (int k = 0; k < traced; ++k) {
+            sum_lo += sample[static_cast<std::size_t>(k)].lo;
+            sum_hi += sample[static_cast<std::size_t>(k)].hi;
+        }
+        const float lo = sum_lo / count;
+        const float hi = traced == samples
+                             ? sum_hi / count
+                             : float_above(completed_sum_bound(sum_hi, samples - traced, c.sample_bound) / samples *
+                                           (1.0 + 1.0 / 8388608.0));
+        return decided(rule, c.ambient, direct, direct, lo, hi, out.band);
+    };
+    auto skipped_shadows = [&](int traced) {
+        std::uint64_t left = 0;
+        for (int k = 0; k < traced; ++k) left += sample[static_cast<std::size_t>(k)].unknown;
+        counters.shadow_rays_skipped += left;
+    };
+    for (int k = 0; k < samples; ++k) {
+        BounceSample& b = sample[static_cast<std::size_t>(k)];
+        LightTerm* t = &scratch.sample_terms[static_cast<std::size_t>(k) * n];
+        std::int8_t* v = &scratch.sample_visible[static_cast<std::size_t>(k) * n];
+        if (trace_bounce(scene, surface, bounce_sample(rotation, k, samples), counters, b.point, b.albedo)) {
+            for (std::size_t i = 0; i < n; ++i) {
+                t[i] = light_term(lights[i], b.point);
+                v[i] = !(t[i].value > 0.0f) ? 0 : (o.shadows ? -1 : 1);
             }
+        } else {
+            std::fill(v, v + n, std::int8_t{0});
+            b.albedo = 0.0f;
+        }
+        update(k);
+        // Decided with this sample still unshadowed? Otherwise test its lights one at a time.
+        bool done = check(k + 1);
+        for (std::size_t i = 0; i < n && !done; ++i) {
+            if (v[i] != -1) continue;
+            ++counters.shadow_rays;
+            v[i] = light_visible(scene, b.point, t[i]) ? 1 : 0;
+            update(k);
+            done = check(k + 1);
+        }
+        if (done) {
+            counters.bounce_samples_skipped += static_cast<std::uint64_t>(samples - k - 1);
+            skipped_shadows(k + 1);
+            return out;
         }
     }
-    out.band = band_of(rule, (c.ambient + direct) + sum / inv);
-    return out;
+    return out;  // the last check() saw every sample exactly and set the band
 }
 
 }  // namespace celbound

@@ -16,7 +16,7 @@ BandRule band_rule(const Material& material, Quantizer quantizer, int bands, flo
 }
 
 std::int32_t band_of(const BandRule& rule, float lighting) {
-    if (!(lighting > 0.0f)) lighting = 0.0f;  // also maps NaN to the lowest band
+    if (!(lighting >= 0.0f)) return 0;  // negative or NaN: the lowest band (never above band_of(0))
     if (rule.thresholds) {
         const auto& t = *rule.thresholds;
         return static_cast<std::int32_t>(std::upper_bound(t.begin(), t.end(), lighting) - t.begin());

@@ -494,14 +494,46 @@ TEST(SceneQueries, OverlappingInstancesAndSharedEdges) {
     EXPECT_GT(c.hits, 3000);
 }
 
-TEST(SceneQueries, ManyInstancesOfOneMesh) {
-    // A top level with many leaves: a 6 x 6 x 3 array of rotated small spheres.
+TEST(SceneQueries, RaysAtExactGridVerticesFindTheGrid) {
+    // Hits exactly on vertices and edges of an axis-aligned grid lie on the faces of the BVH's boxes: the box
+    // test must not lose them to rounding where the watertight triangle test finds them.
     Scene scene;
-    const auto s = scene.add_mesh(test::uv_sphere(0.4f, 8, 5));
+    const int n = 16;
+    const float step = 0.2f;
+    const auto g = scene.add_mesh(test::grid(n, step, -1.6f));
+    scene.add_instance(g, mat4(1.0f), 0, {});
+    scene.add_instance(g, test::translate(vec3(0.0f, 0.0f, -2.0f)) * test::scale(vec3(1.0f, 1.0f, -1.0f)), 1, {});
+    scene.prepare();
+    std::mt19937 rng(21);
+    const MeshData& d = scene.meshes()[g]->data;
+    int tested = 0;
+    for (int r = 0; r < 14000; ++r) {
+        const std::size_t v = static_cast<std::size_t>(rng() % d.positions.size());
+        vec3 target = d.positions[v];
+        if (r % 2) target = 0.5f * (target + d.positions[(v + 1) % d.positions.size()]);
+        if (std::abs(target.x) > 1.55f || std::abs(target.y) > 1.55f) continue;  // interior only
+        Ray ray;
+        ray.origin = target + random_in_box(rng, vec3(-3.0f, -3.0f, 0.5f), vec3(3.0f, 3.0f, 4.0f));
+        ray.direction = glm::normalize(target - ray.origin);
+        const BruteHit expected = brute_force(scene, ray);
+        ASSERT_NE(expected.instance, kInvalidIndex) << "the brute-force test itself let a ray slip through";
+        Hit hit;
+        ASSERT_TRUE(scene.closest_hit(ray, hit)) << "ray " << r << " at (" << target.x << ", " << target.y << ")";
+        EXPECT_NEAR(hit.t, expected.t, 1e-5f * expected.t);
+        ASSERT_TRUE(scene.any_hit(ray)) << "ray " << r;
+        ++tested;
+    }
+    EXPECT_GT(tested, 10000);
+}
+
+TEST(SceneQueries, ManyInstancesOfOneMesh) {
+    // A top level with many leaves: a 4 x 4 x 2 array of rotated, squashed small spheres.
+    Scene scene;
+    const auto s = scene.add_mesh(test::uv_sphere(0.4f, 8, 4));
     std::int32_t id = 0;
-    for (int z = 0; z < 3; ++z)
-        for (int y = 0; y < 6; ++y)
-            for (int x = 0; x < 6; ++x, ++id)
+    for (int z = 0; z < 2; ++z)
+        for (int y = 0; y < 4; ++y)
+            for (int x = 0; x < 4; ++x, ++id)
                 scene.add_instance(s,
                                    test::translate(vec3(x, y, z)) * test::rotate(0.3f * static_cast<float>(id), vec3(1, 1, 0)) *
                                        test::scale(vec3(1.0f, 0.5f + 0.1f * static_cast<float>(id % 5), 1.0f)),

@@ -150,7 +150,9 @@ TEST(Render, OutlinesCanBeTurnedOff) {
     const RenderResult r = render(scene, s);
     for (std::size_t p = 0; p < r.outline.size(); ++p) {
         EXPECT_EQ(r.outline[p], 0.0f);
-        if (r.band[p] == 1) EXPECT_NEAR(r.image[p].x, 0.8f, 1e-6f);
+        if (r.band[p] == 1) {
+            EXPECT_NEAR(r.image[p].x, 0.8f, 1e-6f);
+        }
     }
 }
 
@@ -217,8 +219,11 @@ TEST(Render, ShadowsDarkenWhatTheOccluderHides) {
             const vec3 q = ray.origin + ray.direction * (5.0f / -ray.direction.z);
             const vec3 o = q + vec3(1, 0, 1);  // up to z = -4
             const bool in_shadow = o.x > 0.0f && o.x < 0.4f && std::abs(o.y) < 0.3f;
-            const bool near_edge = std::abs(o.x) < 0.02f || std::abs(o.x - 0.4f) < 0.02f || std::abs(std::abs(o.y) - 0.3f) < 0.02f;
-            if (!near_edge) EXPECT_EQ(shadowed.band[p], in_shadow ? 0 : 1) << x << ", " << y;
+            const bool near_edge =
+                std::abs(o.x) < 0.02f || std::abs(o.x - 0.4f) < 0.02f || std::abs(std::abs(o.y) - 0.3f) < 0.02f;
+            if (!near_edge) {
+                EXPECT_EQ(shadowed.band[p], in_shadow ? 0 : 1) << x << ", " << y;
+            }
             dark += shadowed.band[p] == 0;
         }
     EXPECT_GT(dark, 30u);
@@ -271,6 +276,8 @@ TEST(Render, DeterministicAcrossRunsThreadsAndTiles) {
     RenderSettings s = rich_settings();
     const RenderResult first = render(scene, s);
     EXPECT_GT(first.stats.rays_bounce, 0u);
+    EXPECT_LE(first.stats.rays_bounce, 4u * hit_pixels(first));  // at most bounce_samples per shaded pixel
+    EXPECT_EQ(first.stats.shading_invocations, hit_pixels(first));
     EXPECT_GT(first.stats.rays_shadow, 0u);
     EXPECT_GT(hit_pixels(first), 500u);
     {
@@ -382,7 +389,9 @@ TEST(Render, PollSeesMonotoneProgressOnTheCallingThread) {
     for (std::size_t i = 0; i < fractions.size(); ++i) {
         EXPECT_GE(fractions[i], 0.0);
         EXPECT_LE(fractions[i], 1.0);
-        if (i > 0) EXPECT_GE(fractions[i], fractions[i - 1]);
+        if (i > 0) {
+            EXPECT_GE(fractions[i], fractions[i - 1]);
+        }
     }
     EXPECT_EQ(fractions.back(), 1.0);
     EXPECT_GT(hit_pixels(r), 0u);

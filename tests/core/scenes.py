@@ -11,10 +11,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import celbound
 import numpy as np
 import pytest
-
-import celbound
 
 ASSETS = Path(__file__).resolve().parents[2].parent / "shared" / "assets"
 
@@ -84,7 +83,9 @@ def uv_sphere(radius=1.0, center=(0.0, 0.0, 0.0), n_lon=96, n_lat=48, pole_axis=
     theta = np.pi * np.arange(1, n_lat) / n_lat
     phi = 2.0 * np.pi * np.arange(n_lon) / n_lon
     st, ct = np.sin(theta)[:, None], np.cos(theta)[:, None]
-    ring = np.stack([st * np.cos(phi), st * np.sin(phi), np.repeat(ct, n_lon, axis=1)], axis=-1).reshape(-1, 3)
+    ring = np.stack([st * np.cos(phi), st * np.sin(phi), np.repeat(ct, n_lon, axis=1)], axis=-1).reshape(
+        -1, 3
+    )
     unit = np.vstack([[0.0, 0.0, 1.0], ring, [0.0, 0.0, -1.0]])
     south = len(unit) - 1
     k = np.arange(n_lon)
@@ -162,15 +163,24 @@ def add_object(scene, positions, triangles, transform=None, object_id=-1, materi
 
 def analytic_settings(width=64, height=64, **overrides) -> celbound.RenderSettings:
     """Settings for analytic checks: no shadows, no bounces, no outlines unless asked for."""
-    kwargs = dict(width=width, height=height, bands=2, quantizer="uniform", shadows=False, bounces=0,
-                  outline=False, seed=0)
+    kwargs = dict(
+        width=width,
+        height=height,
+        bands=2,
+        quantizer="uniform",
+        shadows=False,
+        bounces=0,
+        outline=False,
+        seed=0,
+    )
     kwargs.update(overrides)
     return celbound.RenderSettings(**kwargs)
 
 
 def set_ortho_camera(scene, cam_to_world, ortho_scale):
-    scene.set_camera(transform=cam_to_world, type="orthographic", ortho_scale=ortho_scale,
-                     clip_start=0.01, clip_end=1000.0)
+    scene.set_camera(
+        transform=cam_to_world, type="orthographic", ortho_scale=ortho_scale, clip_start=0.01, clip_end=1000.0
+    )
 
 
 TOP_DOWN = translate((0.0, 0.0, 10.0))  # an identity-rotation camera at z = 10 looks straight down -Z
@@ -200,8 +210,9 @@ def hit_plane_z(origins, direction, z=0.0):
     return origins + t[..., None] * direction
 
 
-def project_perspective(points, cam_to_world, width, height, lens=50.0, sensor_width=36.0, shift_x=0.0,
-                        shift_y=0.0):
+def project_perspective(
+    points, cam_to_world, width, height, lens=50.0, sensor_width=36.0, shift_x=0.0, shift_y=0.0
+):
     """Continuous pixel coordinates (column, row) of world points; sensor_fit "auto"."""
     p = apply(np.linalg.inv(cam_to_world), points)
     focal_px = lens / sensor_width * max(width, height)

@@ -8,14 +8,29 @@ from __future__ import annotations
 
 import math
 
+import celbound
 import numpy as np
 import pytest
 
-import celbound
-
-from .scenes import (TAU, TOP_DOWN, add_object, analytic_settings, dark_scene, hit_plane_z, look_at,
-                     normalize, ortho_rays, pixel_size_ortho, plane, rect, rotate, set_ortho_camera,
-                     transitions, translate, uv_sphere)
+from .scenes import (
+    TAU,
+    TOP_DOWN,
+    add_object,
+    analytic_settings,
+    dark_scene,
+    hit_plane_z,
+    look_at,
+    normalize,
+    ortho_rays,
+    pixel_size_ortho,
+    plane,
+    rect,
+    rotate,
+    set_ortho_camera,
+    transitions,
+    translate,
+    uv_sphere,
+)
 
 # ---------------------------------------------------------------------------------------------- sphere
 
@@ -47,7 +62,6 @@ def test_sphere_two_band_boundary_is_where_cos_is_one_half(phi_deg):
     origins, _ = ortho_rays(TOP_DOWN, W, H, ortho_scale)
     x, y = origins[..., 0], origins[..., 1]
     r2 = x**2 + y**2
-    inside = r2 < R**2
     z = np.sqrt(np.maximum(R**2 - r2, 0.0))
     ndotl = (x * light[0] + z * light[2]) / R
 
@@ -134,12 +148,24 @@ def _add_plane_light(scene, kind):
     elif kind == "point":
         scene.add_light("point", position=(0.7, -0.4, 2.0), energy=120.0, radius=0.0)
     elif kind == "spot":
-        scene.add_light("spot", position=(0.0, 0.0, 2.5), direction=(0.0, 0.0, -1.0), energy=150.0,
-                        spot_size=1.2, spot_blend=0.0, radius=0.0)
+        scene.add_light(
+            "spot",
+            position=(0.0, 0.0, 2.5),
+            direction=(0.0, 0.0, -1.0),
+            energy=150.0,
+            spot_size=1.2,
+            spot_blend=0.0,
+            radius=0.0,
+        )
     elif kind == "area":
         # A small light: the spec's formula is taken from the light's centre.
-        scene.add_light("area", position=(0.3, 0.2, 2.0), direction=tuple(normalize((0.2, 0.0, -1.0))),
-                        energy=60.0, size=0.02)
+        scene.add_light(
+            "area",
+            position=(0.3, 0.2, 2.0),
+            direction=tuple(normalize((0.2, 0.0, -1.0))),
+            energy=60.0,
+            size=0.02,
+        )
 
 
 @pytest.mark.parametrize("kind", ["sun", "point", "spot", "area"])
@@ -161,7 +187,8 @@ def test_plane_lighting_value_matches_irradiance_formula(kind):
     err = measured - L
     bad = robust & ((err > 1e-5) | (err < -TAU - 1e-5))
     assert not bad.any(), (
-        f"{bad.sum()} pixels off; worst measured-analytic {err[robust].min():.5f} .. {err[robust].max():.5f}")
+        f"{bad.sum()} pixels off; worst measured-analytic {err[robust].min():.5f} .. {err[robust].max():.5f}"
+    )
     if kind == "spot":
         outside = robust & (L == 0.0)
         assert outside.any() and np.all(band[outside] == 0), "outside the cone the spot adds nothing"
@@ -174,7 +201,11 @@ def test_light_transform_equals_position_and_direction(kind):
     rot = rotate("x", 0.35) @ rotate("y", -0.25)
     direction = -rot[:3, 2]
     matrix = translate(pos) @ rot
-    extra = {"sun": {}, "point": {"radius": 0.0}, "spot": {"spot_size": 1.4, "spot_blend": 0.1, "radius": 0.0}}
+    extra = {
+        "sun": {},
+        "point": {"radius": 0.0},
+        "spot": {"spot_size": 1.4, "spot_blend": 0.1, "radius": 0.0},
+    }
     energy = {"sun": 2.0, "point": 100.0, "spot": 150.0}[kind]
 
     images = []
@@ -233,6 +264,48 @@ def test_quantizers_and_band_colour(L, settings_kw, material_kw, band_expected, 
 
 
 # ---------------------------------------------------------------------------------------------- shadows
+
+
+@pytest.mark.parametrize("sx, sy", [(1.5, 0.8)])
+def test_instanced_ellipsoid_shadow(sx, sy):
+    """Shadow rays go through instance transforms: a unit sphere instanced with scale (sx, sy, 1) 2 units
+    above the plane casts the ellipse x^2/sx^2 + y^2/sy^2 < 1 under an overhead sun."""
+    W = H = 160
+    ortho_scale, elevation = 8.0, math.radians(30.0)
+    scene = dark_scene()
+    pp, pt, _, _ = plane(20.0)
+    add_object(scene, pp, pt, object_id=1)
+    sp, st, sn = uv_sphere(1.0, n_lon=128, n_lat=64)
+    add_object(
+        scene, sp, st, normals=sn, object_id=2, transform=translate((0.0, 0.0, 2.5)) @ np.diag([sx, sy, 1, 1])
+    )
+    scene.add_light("sun", direction=(0.0, 0.0, -1.0), energy=math.pi)
+    cam = look_at((0.0, -10.0 * math.cos(elevation), 10.0 * math.sin(elevation)), (0.0, 0.0, 0.0))
+    set_ortho_camera(scene, cam, ortho_scale)
+    result = celbound.render(scene, analytic_settings(W, H, bands=2, shadows=True))
+    band, obj = result.passes["band"], result.passes["object"]
+    origins, direction = ortho_rays(cam, W, H, ortho_scale)
+    p = hit_plane_z(origins, direction, 0.0)
+    e = np.sqrt((p[..., 0] / sx) ** 2 + (p[..., 1] / sy) ** 2)
+    on_plane = obj == 1
+    assert (on_plane & (e < 0.9)).sum() > 300
+    assert np.all(band[on_plane & (e < 0.9)] == 0)
+    assert np.all(band[on_plane & (e > 1.1)] == 1)
+
+
+@pytest.mark.parametrize("camera_below", [False, True])
+@pytest.mark.parametrize("with_normals", [False, True])
+def test_plane_is_not_lit_through_its_back(camera_below, with_normals):
+    """Shading uses the normal facing the camera: a plane lit from above is dark seen from below."""
+    scene = dark_scene()
+    pp, pt, pn, _ = plane(20.0)
+    add_object(scene, pp, pt, normals=pn if with_normals else None)
+    scene.add_light("sun", direction=(0.0, 0.0, -1.0), energy=math.pi)
+    cam = rotate("x", math.pi) @ TOP_DOWN if camera_below else TOP_DOWN  # at z = -10 looking up
+    set_ortho_camera(scene, cam, 4.0)
+    res = celbound.render(scene, analytic_settings(16, 16, bands=2))
+    assert np.all(res.passes["band"] == (0 if camera_below else 1))
+    np.testing.assert_allclose(res.passes["normal"][..., 2], -1.0 if camera_below else 1.0)
 
 
 def test_sphere_shadow_on_plane_under_overhead_sun():
@@ -312,8 +385,9 @@ def test_ambient_is_world_luminance_and_background_is_world_colour(color, streng
     value = np.minimum(1.0, band[hit] * TAU)[:, None]
     np.testing.assert_allclose(img[hit][:, :3], shade + (base - shade) * value, atol=1e-5)
     np.testing.assert_array_equal(img[hit][:, 3], 1.0)
-    np.testing.assert_allclose(img[bg], np.broadcast_to([*(np.array(color) * strength), 1.0], img[bg].shape),
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        img[bg], np.broadcast_to([*(np.array(color) * strength), 1.0], img[bg].shape), atol=1e-6
+    )
     assert np.all(band[bg] == -1)
 
     res_t = build(True)
@@ -325,18 +399,25 @@ def test_ambient_is_world_luminance_and_background_is_world_colour(color, streng
 # ---------------------------------------------------------------------------------------------- bounce
 
 
-def _bounce_scene_render(bounces, seed=0, samples=16):
+def _bounce_scene_render(
+    bounces, seed=0, samples=16, floor_color=(1.0, 1.0, 1.0), sun=True, world=0.0, floor=True
+):
     """A white floor lit by an overhead sun, a wall standing on it (lit edge-on: n.l = 0, no direct light)."""
     scene = dark_scene()
+    scene.set_world(color=(1.0, 1.0, 1.0), strength=world)
     white = scene.add_material(base_color=(1.0, 1.0, 1.0), shade_color=(0.0, 0.0, 0.0))
-    fp, ft, _, _ = plane(10.0)
-    add_object(scene, fp, ft, object_id=1, materials=[white], material_indices=np.zeros(2, np.int32))
+    floor_mat = scene.add_material(base_color=floor_color, shade_color=(0.0, 0.0, 0.0))
+    if floor:
+        fp, ft, _, _ = plane(10.0)
+        add_object(scene, fp, ft, object_id=1, materials=[floor_mat], material_indices=np.zeros(2, np.int32))
     wp, wt, wn, _ = rect((0.0, -2.0, 0.0), (0.0, 4.0, 0.0), (0.0, 0.0, 3.0))  # faces +X
     add_object(scene, wp, wt, object_id=2, materials=[white], material_indices=np.zeros(2, np.int32))
-    scene.add_light("sun", direction=(0.0, 0.0, -1.0), energy=math.pi)
+    if sun:
+        scene.add_light("sun", direction=(0.0, 0.0, -1.0), energy=math.pi)
     set_ortho_camera(scene, look_at((8.0, 1.0, 4.0), (0.0, 0.0, 1.5)), 7.0)
-    settings = analytic_settings(96, 96, quantizer="tau", tau=TAU, shadows=True, bounces=bounces,
-                                 bounce_samples=samples, seed=seed)
+    settings = analytic_settings(
+        96, 96, quantizer="tau", tau=TAU, shadows=True, bounces=bounces, bounce_samples=samples, seed=seed
+    )
     return celbound.render(scene, settings)
 
 
@@ -367,3 +448,188 @@ def test_bounce_is_deterministic_and_depends_on_seed():
     c = _bounce_scene_render(1, seed=12345, samples=8)
     wall = a.passes["object"] == 2
     assert np.any(a.passes["band"][wall] != c.passes["band"][wall]), "the estimate must depend on the seed"
+
+
+def test_spot_blend_is_cycles_smoothstep():
+    """In the blend region the factor is smoothstep((cos a - cos h) / ((1 - cos h) * blend)), as Cycles 4."""
+    size, blend, P, h = 1.2, 0.4, 150.0, 2.5
+    scene = dark_scene()
+    positions, triangles, _, _ = plane(20.0)
+    add_object(scene, positions, triangles)
+    scene.add_light(
+        "spot",
+        position=(0.0, 0.0, h),
+        direction=(0.0, 0.0, -1.0),
+        energy=P,
+        spot_size=size,
+        spot_blend=blend,
+        radius=0.0,
+    )
+    set_ortho_camera(scene, TOP_DOWN, PLANE_ORTHO)
+    band = celbound.render(scene, analytic_settings(PLANE_W, PLANE_H, quantizer="tau", tau=TAU)).passes[
+        "band"
+    ]
+    p = _plane_world_xy()
+    to_light = np.array([0.0, 0.0, h]) - p
+    d2 = np.einsum("...i,...i", to_light, to_light)
+    cos_a = to_light[..., 2] / np.sqrt(d2)
+    cos_h = math.cos(size / 2)
+    t = np.clip((cos_a - cos_h) / ((1 - cos_h) * blend), 0.0, 1.0)
+    factor = t * t * (3 - 2 * t)
+    L = P / (4 * math.pi * d2) * cos_a / math.pi * factor
+    partial = (factor > 0.05) & (factor < 0.95)
+    assert partial.sum() > 200
+    err = band * TAU - L
+    assert np.all((err <= 1e-5) & (err >= -TAU - 1e-5)), (err.min(), err.max())
+
+
+def test_lights_add_and_colour_enters_by_luminance():
+    """L is the sum over lights; a coloured light counts with luminance(color)."""
+
+    def render_with(lights):
+        scene = dark_scene()
+        positions, triangles, _, _ = plane(20.0)
+        add_object(scene, positions, triangles)
+        for kind, kw in lights:
+            scene.add_light(kind, **kw)
+        set_ortho_camera(scene, TOP_DOWN, PLANE_ORTHO)
+        res = celbound.render(scene, analytic_settings(PLANE_W, PLANE_H, quantizer="tau", tau=TAU))
+        return res.passes["band"] * TAU
+
+    sun = ("sun", dict(direction=(0.0, 0.0, -1.0), energy=1.0, color=(1.0, 0.5, 0.25)))
+    point = ("point", dict(position=(1.0, 1.0, 2.0), energy=80.0, radius=0.0))
+    L_sun, L_point, L_both = render_with([sun]), render_with([point]), render_with([sun, point])
+    lum = 0.2126 * 1.0 + 0.7152 * 0.5 + 0.0722 * 0.25
+    np.testing.assert_allclose(L_sun, lum / math.pi, atol=TAU + 1e-5)
+    np.testing.assert_allclose(L_both, L_sun + L_point, atol=2 * TAU + 1e-5)  # two floors, each within tau
+    assert L_point.max() > 0.3
+
+
+def test_sphere_normal_pass_is_the_smooth_normal():
+    W = H = 96
+    R, ortho_scale = 1.6, 4.0
+    scene = dark_scene()
+    positions, triangles, normals = uv_sphere(R, n_lon=192, n_lat=96, pole_axis="y")
+    add_object(scene, positions, triangles, normals=normals)
+    set_ortho_camera(scene, TOP_DOWN, ortho_scale)
+    res = celbound.render(scene, analytic_settings(W, H))
+    origins, _ = ortho_rays(TOP_DOWN, W, H, ortho_scale)
+    x, y = origins[..., 0], origins[..., 1]
+    r2 = x**2 + y**2
+    inner = r2 < (0.95 * R) ** 2
+    expected = np.stack([x, y, np.sqrt(np.maximum(R**2 - r2, 0))], axis=-1) / R
+    # Interpolated vertex normals of a 192 x 96 sphere stay within ~1e-3 of the true normal.
+    np.testing.assert_allclose(res.passes["normal"][inner], expected[inner], atol=3e-3)
+    np.testing.assert_allclose(res.passes["depth"][inner], 10.0 - expected[inner][:, 2] * R, atol=2e-3)
+
+
+@pytest.mark.parametrize("a, b, c", [(2.0, 1.0, 0.5), (-2.0, 1.0, 0.5)], ids=["scale", "mirrored"])
+def test_nonuniform_instance_scale_transforms_normals_by_the_inverse_transpose(a, b, c):
+    """A unit sphere instanced with scale (a, b, c) is an ellipsoid: normal ~ (x/a^2, y/b^2, z/c^2).
+    A negative scale mirrors the mesh (and flips its winding): the normals must still point outwards."""
+    W = H = 96
+    ortho_scale = 6.0
+    scene = dark_scene()
+    positions, triangles, normals = uv_sphere(1.0, n_lon=192, n_lat=96, pole_axis="y")
+    m = np.diag([a, b, c, 1.0])
+    add_object(scene, positions, triangles, normals=normals, transform=m)
+    sun = normalize((0.4, 0.3, 1.0))
+    scene.add_light("sun", direction=tuple(-sun), energy=math.pi)
+    set_ortho_camera(scene, TOP_DOWN, ortho_scale)
+    res = celbound.render(scene, analytic_settings(W, H, quantizer="tau", tau=TAU))
+    origins, _ = ortho_rays(TOP_DOWN, W, H, ortho_scale)
+    x, y = origins[..., 0], origins[..., 1]
+    q = (x / a) ** 2 + (y / b) ** 2
+    inner = q < 0.9**2
+    z = c * np.sqrt(np.maximum(1 - q, 0))
+    n = normalize(np.stack([x / a**2, y / b**2, z / c**2], axis=-1))
+    assert inner.sum() > 1000
+    # Tessellation of the unit sphere is stretched 2x here: allow 1e-2 on the normal.
+    np.testing.assert_allclose(res.passes["normal"][inner], n[inner], atol=1e-2)
+    L = np.maximum(n @ sun, 0.0)
+    np.testing.assert_allclose(res.passes["band"][inner] * TAU, L[inner], atol=1e-2)
+
+
+@pytest.mark.parametrize("kw", [dict(radius=0.1), dict(radius=0.5)], ids=["r0.1", "r0.5"])
+def test_point_light_radius_keeps_irradiance(kw):
+    """A spherical light of uniform radiance gives a facing point the irradiance of a point light,
+    E = P / (4 pi d^2) (shadows off, the light entirely above the plane)."""
+    scene = dark_scene()
+    positions, triangles, _, _ = plane(20.0)
+    add_object(scene, positions, triangles)
+    scene.add_light("point", position=(0.7, -0.4, 2.0), energy=120.0, **kw)
+    set_ortho_camera(scene, TOP_DOWN, PLANE_ORTHO)
+    band = celbound.render(scene, analytic_settings(PLANE_W, PLANE_H, quantizer="tau", tau=TAU)).passes[
+        "band"
+    ]
+    L, _ = _analytic_plane_L("point", _plane_world_xy())
+    # Directly under the light the formula is exact for a sphere; far off-axis a sphere light differs from a
+    # point by O((r/d)^2) of the cosine: compare within 2 % there.
+    np.testing.assert_allclose(band * TAU, L, atol=TAU + 0.02 * L.max())
+
+
+def test_sun_angle_does_not_change_unshadowed_irradiance():
+    def render(angle):
+        scene = dark_scene()
+        positions, triangles, _, _ = plane(20.0)
+        add_object(scene, positions, triangles)
+        scene.add_light("sun", direction=tuple(normalize((0.3, -0.4, -1.0))), energy=2.5, angle=angle)
+        set_ortho_camera(scene, TOP_DOWN, PLANE_ORTHO)
+        return celbound.render(scene, analytic_settings(32, 32, quantizer="tau", tau=TAU)).passes["band"]
+
+    np.testing.assert_array_equal(render(0.2), render(0.0))
+
+
+def test_bounce_scales_with_the_albedo_of_what_it_hits():
+    """Same seed, same rays: a floor of albedo 0.5 gives the wall exactly half the indirect light."""
+    white = _bounce_scene_render(1, samples=16)
+    grey = _bounce_scene_render(1, samples=16, floor_color=(0.5, 0.5, 0.5))
+    wall = white.passes["object"] == 2
+    L_white, L_grey = white.passes["band"][wall] * TAU, grey.passes["band"][wall] * TAU
+    assert L_white.mean() > 0.25
+    np.testing.assert_allclose(L_grey, 0.5 * L_white, atol=TAU + 1e-6)
+
+
+def test_bounce_carries_direct_light_only_and_misses_add_nothing():
+    """L_indirect averages albedo * L_direct at the hits: a floor lit only by the world (ambient) gives the
+    wall nothing more than its own ambient, and rays that miss (no floor) add 0, not the world."""
+    for kw in (dict(sun=False, world=0.25), dict(sun=True, world=0.25, floor=False)):
+        zero = _bounce_scene_render(0, **kw)
+        one = _bounce_scene_render(1, **kw)
+        wall = zero.passes["object"] == 2
+        assert wall.sum() > 500
+        np.testing.assert_array_equal(one.passes["band"][wall], zero.passes["band"][wall], err_msg=str(kw))
+        L = zero.passes["band"][wall] * TAU
+        assert np.all((L <= 0.25 + 1e-6) & (L > 0.25 - TAU - 1e-6)), str(kw)
+
+
+@pytest.mark.parametrize(
+    "shape, size_y", [("square", None), ("rectangle", 0.01), ("disk", None), ("ellipse", 0.01)]
+)
+@pytest.mark.parametrize("axis", [(0.2, 0.0, -1.0), (1.0, 0.0, -0.25)], ids=["down", "tilted"])
+def test_small_area_light_is_one_sided_cosine_emitter(shape, size_y, axis):
+    """E = P cos(theta_light) / (4 d^2) from the light's centre, 0 behind it (Blender shapes, small size)."""
+    pos, P = np.array([0.3, 0.2, 1.5]), 60.0
+    axis = normalize(axis)
+    scene = dark_scene()
+    positions, triangles, _, _ = plane(20.0)
+    add_object(scene, positions, triangles)
+    scene.add_light(
+        "area", position=tuple(pos), direction=tuple(axis), energy=P, size=0.02, size_y=size_y, shape=shape
+    )
+    set_ortho_camera(scene, TOP_DOWN, PLANE_ORTHO)
+    band = celbound.render(scene, analytic_settings(PLANE_W, PLANE_H, quantizer="tau", tau=TAU)).passes[
+        "band"
+    ]
+    p = _plane_world_xy()
+    to_light = pos - p
+    d2 = np.einsum("...i,...i", to_light, to_light)
+    d = np.sqrt(d2)
+    cos_l = np.einsum("...i,i", -to_light, axis) / d
+    L = P * np.maximum(cos_l, 0.0) / (4 * d2) * np.maximum(to_light[..., 2] / d, 0.0) / math.pi
+    robust = np.abs(cos_l) > 0.02  # away from the light's own plane, where its size matters
+    if axis[0] > 0.5:
+        assert (robust & (cos_l < 0)).sum() > 1000, "test set-up: part of the plane is behind the light"
+    err = band * TAU - L
+    bad = robust & ((err > 1e-4) | (err < -TAU - 1e-4))
+    assert not bad.any(), (bad.sum(), err[robust].min(), err[robust].max())

@@ -73,10 +73,22 @@ float indirect_upper_bound(const LightingContext& context);
 // bounce rays. (0 is a pixel of a pruned node, decided without shading.)
 enum class ShadingPath : std::uint8_t { Pruned = 0, NoRays = 1, ShadowRays = 2, BounceRays = 3 };
 
+// One bounce sample under branch and bound: where it landed and the interval of its value a·L_direct.
+struct BounceSample {
+    SurfacePoint point;
+    float albedo = 0.0f;
+    float lo = 0.0f;
+    float hi = 0.0f;
+    std::uint32_t unknown = 0;  // lights at the point whose visibility is not tested yet
+};
+
 // Per-thread buffers of shade_point, reused between calls.
 struct ShadingScratch {
     std::vector<LightTerm> terms;
-    std::vector<std::int8_t> visible;
+    std::vector<std::int8_t> visible;  // per light: 1 lit, 0 shadowed or facing away, -1 untested
+    std::vector<BounceSample> samples;
+    std::vector<LightTerm> sample_terms;  // samples × lights
+    std::vector<std::int8_t> sample_visible;
 };
 
 struct PointShading {

@@ -1,0 +1,155 @@
+// Soundness of the bounds pruning relies on: every sampled point and normal of a region gives a light
+// term inside the region's interval; cones hold what they claim to hold.
+#include "celbound/cone.hpp"
+#include "celbound/light_bounds.hpp"
+#include "celbound/shade.hpp"
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace celbound {
+namespace {
+
+using test::random_in_box;
+using test::random_unit;
+
+// A unit vector within `half_angle` of `axis`, drawn uniformly in angle (reaching the rim often).
+vec3 random_in_cone(std::mt19937& rng, const vec3& axis, float half_angle) {
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    const float theta = half_angle * std::sqrt(u(rng));
+    const float phi = 2.0f * kPi * u(rng);
+    vec3 t, b;
+    orthonormal_basis(axis, t, b);
+    return glm::normalize(axis * std::cos(theta) + (t * std::cos(phi) + b * std::sin(phi)) * std::sin(theta));
+}
+
+Light random_light(std::mt19937& rng, int type) {
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    Light l;
+    l.type = static_cast<LightType>(type);
+    l.energy = 1.0f + 1000.0f * u(rng);
+    l.color = vec3(0.2f + u(rng), 0.2f + u(rng), 0.2f + u(rng));
+    l.position = random_in_box(rng, vec3(-6.0f), vec3(6.0f));
+    l.direction = random_unit(rng);
+    l.spot_size = 0.1f + 2.9f * u(rng);
+    l.spot_blend = u(rng) < 0.3f ? 0.0f : u(rng);
+    return validated(l);
+}
+
+TEST(LightBounds, EverySampledPointAndNormalLiesInsideTheNodeInterval) {
+    std::mt19937 rng(1234);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    int checked = 0, nonzero = 0;
+    for (int trial = 0; trial < 4000; ++trial) {
+        const Light light = random_light(rng, trial % 4);
+        const vec3 c = random_in_box(rng, vec3(-4.0f), vec3(4.0f));
+        const vec3 half = random_in_box(rng, vec3(0.0f), vec3(trial % 7 == 0 ? 0.0f : 1.5f));
+        const Bounds3 box{c - half, c + half};
+        const NormalCone cone{random_unit(rng), (trial % 5 == 0) ? 0.0f : 1.6f * u(rng) * u(rng)};
+        const Interval bound = light_term_bounds(light, box, cone);
+        ASSERT_LE(bound.lo, bound.hi);
+        for (int s = 0; s < 64; ++s) {
+            SurfacePoint p;
+            // Corners and faces too: the extremes of the bounds sit there.
+            p.position = s < 8 ? vec3((s & 1) ? box.hi.x : box.lo.x, (s & 2) ? box.hi.y : box.lo.y,
+                                      (s & 4) ? box.hi.z : box.lo.z)
+                               : random_in_box(rng, box.lo, box.hi);
+            p.shading_normal = s % 3 == 0 ? cone.axis : random_in_cone(rng, cone.axis, cone.half_angle);
+            p.geometric_normal = p.shading_normal;
+            const float value = light_term(light, p).value;
+            ASSERT_GE(static_cast<double>(value), bound.lo) << "trial " << trial << " type " << trial % 4;
+            ASSERT_LE(static_cast<double>(value), bound.hi) << "trial " << trial << " type " << trial % 4;
+            ++checked;
+            nonzero += value > 0.0f;
+        }
+    }
+    EXPECT_GT(checked, 200000);
+    EXPECT_GT(nonzero, checked / 10);  // the property is not vacuous
+}
+
+TEST(LightBounds, SunIntervalIsTightForANarrowCone) {
+    Light sun;
+    sun.type = LightType::Sun;
+    sun.energy = 2.0f;
+    sun.direction = glm::normalize(vec3(0.0f, -1.0f, -1.0f));
+    const Interval b = light_term_bounds(validated(sun), Bounds3{vec3(-1.0f), vec3(1.0f)},
+                                         NormalCone{vec3(0.0f, 0.0f, 1.0f), 0.0f});
+    EXPECT_NEAR(b.lo, 2.0 * std::sqrt(0.5), 1e-3);
+    EXPECT_NEAR(b.hi, 2.0 * std::sqrt(0.5), 1e-3);
+}
+
+TEST(LightBounds, PointLightInsideTheBoxIsUnbounded) {
+    Light point;
+    point.type = LightType::Point;
+    point.energy = 100.0f;
+    point.position = vec3(0.0f);
+    const Interval b =
+        light_term_bounds(validated(point), Bounds3{vec3(-1.0f), vec3(1.0f)}, NormalCone{vec3(0, 0, 1), 0.2f});
+    EXPECT_EQ(b.lo, 0.0);
+    EXPECT_TRUE(std::isinf(b.hi));
+}
+
+TEST(NormalCone, MergeHoldsBothCones) {
+    std::mt19937 rng(99);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (int trial = 0; trial < 2000; ++trial) {
+        const NormalCone a{random_unit(rng), 1.2f * u(rng)};
+        const NormalCone b{random_unit(rng), 1.2f * u(rng)};
+        const NormalCone m = merge(a, b);
+        for (int s = 0; s < 32; ++s) {
+            const vec3 da = random_in_cone(rng, a.axis, a.half_angle);
+            const vec3 db = random_in_cone(rng, b.axis, b.half_angle);
+            if (m.half_angle < kPi) {
+                EXPECT_LE(angle_between(m.axis, da), m.half_angle + 1e-5f);
+                EXPECT_LE(angle_between(m.axis, db), m.half_angle + 1e-5f);
+            }
+        }
+    }
+}
+
+TEST(NormalCone, TransformedConeHoldsTransformedNormals) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    int bounded = 0;
+    for (int trial = 0; trial < 2000; ++trial) {
+        mat3 linear(1.0f);
+        for (int c = 0; c < 3; ++c) linear[c] = random_in_box(rng, vec3(-1.0f), vec3(1.0f)) + vec3(c == 0, c == 1, c == 2) * 1.5f;
+        if (std::abs(glm::determinant(linear)) < 0.05f) continue;
+        const mat3 normal_matrix = glm::transpose(glm::inverse(linear));
+        const NormalCone cone{random_unit(rng), 0.8f * u(rng)};
+        const NormalCone world = transform_cone(normal_matrix, condition_number(normal_matrix), cone);
+        if (world.half_angle >= kPi) continue;
+        ++bounded;
+        for (int s = 0; s < 32; ++s) {
+            const vec3 n = glm::normalize(normal_matrix * random_in_cone(rng, cone.axis, cone.half_angle));
+            EXPECT_LE(angle_between(world.axis, n), world.half_angle + 1e-5f);
+        }
+    }
+    EXPECT_GT(bounded, 200);
+}
+
+TEST(NormalCone, ConditionNumberOfRotationAndScale) {
+    EXPECT_NEAR(condition_number(mat3(1.0f)), 1.0f, 1e-4f);
+    const mat3 s = glm::mat3(glm::vec3(2, 0, 0), glm::vec3(0, 1, 0), glm::vec3(0, 0, 0.5f));
+    EXPECT_NEAR(condition_number(s), 4.0f, 1e-3f);
+    EXPECT_TRUE(std::isinf(condition_number(mat3(0.0f))));
+}
+
+TEST(BounceBound, CompletedSumBoundsTheFloatSum) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    for (int trial = 0; trial < 10000; ++trial) {
+        const int n = 1 + trial % 64;
+        const float bound = 0.1f + 10.0f * u(rng);
+        float sum = 0.0f;
+        for (int k = 0; k < n; ++k) sum += bound * (u(rng) < 0.5f ? 1.0f : u(rng));
+        EXPECT_LE(static_cast<double>(sum), completed_sum_bound(0.0, n, bound));
+    }
+    EXPECT_LE(static_cast<double>(float_below(0.1)), 0.1);
+    EXPECT_GE(static_cast<double>(float_above(0.1)), 0.1);
+}
+
+}  // namespace
+}  // namespace celbound

@@ -1,0 +1,240 @@
+"""Outlines (docs/python-api.md "Outlines"): edges between neighbouring pixels, the nearer pixel marked,
+widened to a disk of `outline_width` pixels (or `outline_width * height` when relative)."""
+
+from __future__ import annotations
+
+import math
+
+import celbound
+import numpy as np
+import pytest
+
+from .scenes import (
+    TOP_DOWN,
+    add_object,
+    analytic_settings,
+    box,
+    look_at,
+    rect,
+    rotate,
+    run_length_at,
+    set_ortho_camera,
+    uv_sphere,
+)
+
+GREY = (0.6, 0.6, 0.6)
+RED = (1.0, 0.0, 0.0)
+
+
+def world_lit_scene():
+    """World light only (L = 1.5: every surface in its top band), black opaque background."""
+    scene = celbound.Scene()
+    scene.set_world(color=(1.0, 1.0, 1.0), strength=1.5, transparent=True)
+    return scene
+
+
+def outline_settings(W, H, **kw):
+    base = dict(
+        outline=True,
+        outline_width=1.0,
+        outline_color=RED,
+        outline_depth=True,
+        outline_normal=True,
+        outline_object=True,
+        outline_material=True,
+    )
+    base.update(kw)
+    return analytic_settings(W, H, **base)
+
+
+def shift_any(mask):
+    """Pixels with a 4-neighbour in `mask` (edges of the image count as not in the mask)."""
+    out = np.zeros_like(mask)
+    out[1:] |= mask[:-1]
+    out[:-1] |= mask[1:]
+    out[:, 1:] |= mask[:, :-1]
+    out[:, :-1] |= mask[:, 1:]
+    return out
+
+
+def shift_any8(mask):
+    out = shift_any(mask)
+    out[1:, 1:] |= mask[:-1, :-1]
+    out[1:, :-1] |= mask[:-1, 1:]
+    out[:-1, 1:] |= mask[1:, :-1]
+    out[:-1, :-1] |= mask[1:, 1:]
+    return out
+
+
+def face_on_cube_scene():
+    """A cube seen face-on from above: one square face, 50 x 50 px in a 100 x 100 view."""
+    scene = world_lit_scene()
+    mat = scene.add_material(base_color=GREY)
+    bp, bt = box(half=1.0)
+    add_object(scene, bp, bt, materials=[mat], material_indices=np.zeros(len(bt), np.int32))
+    set_ortho_camera(scene, TOP_DOWN, 4.0)
+    return scene
+
+
+def sphere_scene():
+    scene = world_lit_scene()
+    mat = scene.add_material(base_color=GREY)
+    sp, st, sn = uv_sphere(1.6, n_lon=96, n_lat=48)
+    add_object(scene, sp, st, normals=sn, materials=[mat], material_indices=np.zeros(len(st), np.int32))
+    set_ortho_camera(scene, TOP_DOWN, 4.0)
+    return scene
+
+
+@pytest.mark.parametrize("make_scene", [face_on_cube_scene, sphere_scene], ids=["cube", "sphere"])
+def test_silhouette_is_marked_on_the_object_side(make_scene):
+    res = celbound.render(make_scene(), outline_settings(100, 100))
+    outline, obj, img = res.passes["outline"], res.passes["object"], res.image
+    hit = obj >= 0
+    miss = ~hit
+    assert set(np.unique(outline).tolist()) <= {0.0, 1.0}
+    ring4 = hit & shift_any(miss)
+    ring8 = hit & shift_any8(miss)
+    # Width 1: exactly the hit pixels next to a miss (whether diagonal neighbours count is not specified).
+    assert np.all(outline[ring4] == 1.0), "every silhouette pixel on the object side is marked"
+    assert np.all(outline[~ring8] == 0.0), "nothing else is marked: not the background, not the interior"
+    if make_scene is face_on_cube_scene:
+        rows, cols = np.nonzero(hit)
+        assert (rows.min(), rows.max(), cols.min(), cols.max()) == (25, 74, 25, 74)
+        np.testing.assert_array_equal(outline == 1.0, ring4)
+    # Drawn in the outline colour, opaque; elsewhere the object keeps its own colour.
+    drawn = outline == 1.0
+    np.testing.assert_allclose(img[drawn], np.broadcast_to([*RED, 1.0], img[drawn].shape), atol=1e-6)
+    interior = hit & ~drawn
+    np.testing.assert_allclose(img[interior][:, :3], np.broadcast_to(GREY, (interior.sum(), 3)), atol=1e-6)
+
+
+def test_outline_off_gives_an_empty_pass_and_no_outline_colour():
+    res = celbound.render(face_on_cube_scene(), outline_settings(100, 100, outline=False))
+    np.testing.assert_array_equal(res.passes["outline"], 0.0)
+    hit = res.passes["object"] >= 0
+    np.testing.assert_allclose(res.image[hit][:, :3], np.broadcast_to(GREY, (hit.sum(), 3)), atol=1e-6)
+
+
+def _left_line_width(res):
+    """Width in pixels of the outline run at the left silhouette, along the centre row."""
+    H = res.image.shape[0]
+    row = H // 2
+    hit_cols = np.nonzero(res.passes["object"][row] >= 0)[0]
+    return run_length_at(res.passes["outline"][row] == 1.0, hit_cols.min())
+
+
+def test_absolute_width_is_in_pixels():
+    widths = [
+        _left_line_width(celbound.render(face_on_cube_scene(), outline_settings(W, H, outline_width=3.0)))
+        for W, H in [(160, 120), (320, 240)]
+    ]
+    assert widths[0] == widths[1], widths
+    assert abs(widths[0] - 3) <= 1, widths  # a disk 3 px across, centred on a pixel
+
+
+def test_relative_width_scales_with_resolution():
+    widths = []
+    for W, H in [(160, 120), (320, 240)]:
+        res = celbound.render(
+            face_on_cube_scene(), outline_settings(W, H, outline_width=0.05, outline_width_relative=True)
+        )
+        widths.append(_left_line_width(res))
+    # 0.05 * height: 6 px, then 12 px; a disk centred on a pixel covers that +-1 px along a row.
+    assert abs(widths[0] - 6) <= 1, widths
+    assert abs(widths[1] - 2 * widths[0]) <= 1, widths
+
+
+def crease_scene():
+    """A flat-shaded cube turned 45 deg about Z, seen horizontally: two faces meet at a vertical edge in the
+    middle of the view, their normals 90 deg apart, depth continuous across it."""
+    scene = world_lit_scene()
+    mat = scene.add_material(base_color=GREY)
+    bp, bt = box(half=1.0)
+    add_object(
+        scene,
+        bp,
+        bt,
+        transform=rotate("z", math.pi / 4),
+        materials=[mat],
+        material_indices=np.zeros(len(bt), np.int32),
+    )
+    set_ortho_camera(scene, look_at((0.0, -10.0, 0.0), (0.0, 0.0, 0.0)), 4.0)
+    return scene
+
+
+@pytest.mark.parametrize(
+    "angle_deg, use_normal, drawn", [(80.0, True, True), (100.0, True, False), (80.0, False, False)]
+)
+def test_normal_angle_edge(angle_deg, use_normal, drawn):
+    res = celbound.render(
+        crease_scene(),
+        outline_settings(
+            100, 100, outline_depth=False, outline_normal=use_normal, outline_angle=math.radians(angle_deg)
+        ),
+    )
+    outline, normal = res.passes["outline"], res.passes["normal"]
+    rows = slice(30, 70)  # z in (-0.8, 0.8): away from the top and bottom silhouette
+    # Test set-up: the two faces are where they should be, normals 90 deg apart.
+    np.testing.assert_allclose(normal[50, 30], [-math.sqrt(0.5), -math.sqrt(0.5), 0.0], atol=1e-5)
+    np.testing.assert_allclose(normal[50, 70], [math.sqrt(0.5), -math.sqrt(0.5), 0.0], atol=1e-5)
+    # The crease is at x = 0, the edge between columns 49 and 50.
+    crease = outline[rows, 49:51].max(axis=1)
+    assert np.all(crease == (1.0 if drawn else 0.0)), crease
+    assert np.all(outline[rows, 20:48] == 0.0) and np.all(outline[rows, 52:80] == 0.0)
+    if drawn:
+        assert np.all(outline[rows, 49:51].sum(axis=1) <= 2)
+
+
+def _two_squares(scene, same_object, same_material):
+    """Two unit squares side by side at z = 0, touching along x = 0."""
+    m0 = scene.add_material(base_color=GREY)
+    m1 = m0 if same_material else scene.add_material(base_color=(0.3, 0.6, 0.9))
+    lp, lt, _, _ = rect((-1.0, -0.5, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+    rp, rt, _, _ = rect((0.0, -0.5, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+    if same_object:
+        add_object(
+            scene,
+            np.vstack([lp, rp]),
+            np.vstack([lt, rt + 4]),
+            materials=[m0, m1],
+            material_indices=[0, 0, 1, 1],
+        )
+    else:
+        add_object(scene, lp, lt, object_id=1, materials=[m0], material_indices=[0, 0])
+        add_object(scene, rp, rt, object_id=2, materials=[m1], material_indices=[0, 0])
+
+
+@pytest.mark.parametrize("which", ["object", "material"])
+@pytest.mark.parametrize("enabled", [True, False])
+def test_object_and_material_id_edges(which, enabled):
+    scene = world_lit_scene()
+    _two_squares(scene, same_object=which == "material", same_material=which == "object")
+    set_ortho_camera(scene, TOP_DOWN, 4.0)
+    flags = {"outline_object": True, "outline_material": True, f"outline_{which}": enabled}
+    res = celbound.render(scene, outline_settings(64, 64, outline_depth=False, outline_normal=False, **flags))
+    outline = res.passes["outline"]
+    # 16 px per unit: the squares span rows 24..39 and the seam is between columns 31 and 32.
+    rows = slice(26, 38)
+    seam = outline[rows, 31:33].max(axis=1)
+    assert np.all(seam == (1.0 if enabled else 0.0)), seam
+    assert np.all(outline[rows, 19:30] == 0.0) and np.all(outline[rows, 34:45] == 0.0)
+
+
+@pytest.mark.parametrize("use_depth", [True, False])
+def test_depth_edge_marks_the_nearer_pixel(use_depth):
+    """A small square 2 units above a big one (relative depth step 0.25 > 0.05): one mesh, one material,
+    same normals, so only the depth test can draw the edge, and it must be drawn on the near square."""
+    scene = world_lit_scene()
+    bp, bt, _, _ = rect((-5.0, -5.0, 0.0), (10.0, 0.0, 0.0), (0.0, 10.0, 0.0))  # fills the view
+    sp, st, _, _ = rect((-1.0, -1.0, 2.0), (2.0, 0.0, 0.0), (0.0, 2.0, 0.0))
+    add_object(scene, np.vstack([bp, sp]), np.vstack([bt, st + 4]))
+    set_ortho_camera(scene, TOP_DOWN, 4.0)
+    res = celbound.render(scene, outline_settings(64, 64, outline_depth=use_depth, outline_normal=True))
+    outline, depth = res.passes["outline"], res.passes["depth"]
+    near = depth < 9.0
+    assert near.sum() == 32 * 32
+    if not use_depth:
+        np.testing.assert_array_equal(outline, 0.0)
+        return
+    ring = near & shift_any(~near)
+    np.testing.assert_array_equal(outline == 1.0, ring)

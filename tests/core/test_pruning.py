@@ -1,0 +1,305 @@
+"""Branch-and-bound pruning (issue #3): `exact` is bit-identical to `off`, `paper` differs in a reported
+number of pixels, and camera-only changes reuse node results without changing the image."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import celbound
+from celbound import primitives as prim
+
+from .scenes import ASSETS, require_asset
+
+PASSES = ("depth", "normal", "band", "outline", "object")
+
+
+def assert_identical(a: celbound.RenderResult, b: celbound.RenderResult) -> None:
+    """Bit-for-bit equality of the image and every pass the unpruned renderer makes."""
+    diff = np.any(a.image != b.image, axis=-1)
+    assert not diff.any(), f"{int(diff.sum())} pixels of the image differ"
+    for name in PASSES:
+        x, y = a.passes[name], b.passes[name]
+        assert x.dtype == y.dtype and x.shape == y.shape
+        assert np.array_equal(x, y), f"pass {name!r} differs in {int(np.sum(x != y))} values"
+
+
+def render(scene, **kw) -> celbound.RenderResult:
+    return celbound.render(scene, celbound.RenderSettings(**kw))
+
+
+def random_rotation(rng) -> np.ndarray:
+    q = rng.normal(size=4)
+    q /= np.linalg.norm(q)
+    w, x, y, z = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def random_mesh(rng):
+    kind = rng.integers(0, 5)
+    if kind == 0:
+        return prim.uv_sphere(1.0, int(rng.integers(8, 40)), int(rng.integers(5, 20)))
+    if kind == 1:
+        return prim.box(tuple(rng.uniform(0.3, 2.0, size=3)))
+    if kind == 2:
+        return prim.torus(1.0, float(rng.uniform(0.1, 0.5)), int(rng.integers(8, 32)), int(rng.integers(4, 12)))
+    if kind == 3:  # a bumpy height field with smooth normals
+        p, t, n = prim.plane(4.0, int(rng.integers(3, 16)))
+        p = p.copy()
+        p[:, 2] = 0.3 * np.sin(p[:, 0] * rng.uniform(0.5, 3)) * np.cos(p[:, 1] * rng.uniform(0.5, 3))
+        return p, t, None
+    # a random triangle soup, flat-shaded
+    m = int(rng.integers(5, 60))
+    p = rng.uniform(-1.0, 1.0, size=(3 * m, 3))
+    return p, np.arange(3 * m).reshape(m, 3), None
+
+
+def random_scene(seed: int) -> celbound.Scene:
+    rng = np.random.default_rng(seed)
+    scene = celbound.Scene()
+    materials = []
+    for k in range(int(rng.integers(1, 5))):
+        kwargs = {"base_color": tuple(rng.uniform(0.05, 1.0, size=3))}
+        choice = rng.integers(0, 4)
+        if choice == 1:
+            kwargs["thresholds"] = np.sort(rng.uniform(0.0, 1.2, size=int(rng.integers(1, 4))))
+        elif choice == 2:
+            kwargs["bands"] = int(rng.integers(2, 6))
+        elif choice == 3:
+            kwargs["texture"] = rng.uniform(0.0, 1.0, size=(4, 4, 3))
+        materials.append(scene.add_material(**kwargs))
+    ground = scene.add_mesh(*prim.plane(30.0, 2)[:2])
+    scene.add_instance(ground, transform=prim.transform((0, 0, -1.5)), materials=[materials[0]])
+    meshes = []
+    for _ in range(int(rng.integers(1, 5))):
+        p, t, n = random_mesh(rng)
+        slots = rng.integers(0, 3, size=len(t))
+        uvs = rng.uniform(0, 1, size=(len(p), 2))
+        meshes.append(scene.add_mesh(p, t, normals=n, uvs=uvs, material_indices=slots))
+    for _ in range(int(rng.integers(1, 12))):
+        m = np.eye(4)
+        scale = rng.uniform(0.3, 1.5, size=3) * (1.0 if rng.uniform() < 0.6 else rng.choice([-1.0, 1.0], size=3))
+        if rng.uniform() < 0.4:
+            scale[:] = scale[0]  # uniform scale
+        m[:3, :3] = random_rotation(rng) @ np.diag(scale)
+        m[:3, 3] = rng.uniform(-4, 4, size=3) * (1, 1, 0.3)
+        scene.add_instance(int(rng.choice(meshes)), transform=m,
+                           materials=[int(rng.choice(materials)) for _ in range(3)])
+    for _ in range(int(rng.integers(1, 4))):
+        kind = rng.choice(["sun", "point", "spot", "area"])
+        pos = rng.uniform(-6, 6, size=3) * (1, 1, 0) + (0, 0, rng.uniform(2, 8))
+        direction = -pos + rng.normal(scale=2.0, size=3)
+        energy = {"sun": rng.uniform(0.5, 5.0)}.get(kind, rng.uniform(50.0, 3000.0))
+        scene.add_light(kind, position=pos, direction=direction, energy=float(energy),
+                        color=tuple(rng.uniform(0.5, 1.0, size=3)), spot_size=float(rng.uniform(0.3, 2.5)),
+                        spot_blend=float(rng.choice([0.0, rng.uniform(0, 1)])), size=float(rng.uniform(0.1, 2)))
+    scene.set_world(color=tuple(rng.uniform(0, 1, size=3)), strength=float(rng.uniform(0.0, 0.5)))
+    eye = np.array([rng.uniform(-3, 3), -rng.uniform(8, 14), rng.uniform(2, 7)])
+    if rng.uniform() < 0.25:
+        scene.set_camera(prim.look_at(eye, (0, 0, 0)), type="orthographic", ortho_scale=12.0)
+    else:
+        scene.set_camera(prim.look_at(eye, (0, 0, 0)), lens=float(rng.uniform(20, 60)))
+    return scene
+
+
+SETTINGS_VARIANTS = [
+    dict(bands=2),
+    dict(bands=3, hierarchy="octree"),
+    dict(bands=4, prune_order="best_first"),
+    dict(quantizer="tau", tau=0.25, hierarchy="octree", prune_order="best_first"),
+    dict(bands=2, shadows=False, bounces=0),
+    dict(bands=2, bvh_cone_split=True),
+]
+
+
+@pytest.mark.parametrize("seed", range(24))
+def test_exact_equals_off_on_random_scenes(seed):
+    scene = random_scene(seed)
+    variant = SETTINGS_VARIANTS[seed % len(SETTINGS_VARIANTS)]
+    kw = dict(width=80, height=60, shadows=True, bounces=1, bounce_samples=4, seed=seed) | variant
+    off = render(scene, pruning="off", **kw)
+    exact = render(scene, pruning="exact", **kw)
+    assert_identical(off, exact)
+    assert exact.stats["nodes_visited"] > 0
+
+
+@pytest.mark.parametrize("hierarchy", ["bvh", "octree"])
+@pytest.mark.parametrize("order", ["depth_first", "best_first"])
+@pytest.mark.parametrize("bands,quantizer,tau", [(2, "uniform", 0.05), (3, "uniform", 0.05), (0, "tau", 0.1)])
+def test_exact_equals_off_every_hierarchy_and_order(hierarchy, order, bands, quantizer, tau):
+    scene = random_scene(1000 + bands)
+    kw = dict(width=96, height=72, bands=max(bands, 1), quantizer=quantizer, tau=tau, bounce_samples=4)
+    off = render(scene, pruning="off", **kw)
+    exact = render(scene, pruning="exact", hierarchy=hierarchy, prune_order=order, **kw)
+    assert_identical(off, exact)
+
+
+def test_queue_order_changes_no_decision():
+    scene = random_scene(7)
+    a = render(scene, width=96, height=72, prune_order="depth_first", shadows=False, bounces=0)
+    b = render(scene, width=96, height=72, prune_order="best_first", shadows=False, bounces=0)
+    assert np.array_equal(a.passes["prune"], b.passes["prune"])
+    assert a.stats["nodes_pruned"] == b.stats["nodes_pruned"]
+
+
+def vertex_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Area-weighted smooth normals (the test builds them itself rather than ask trimesh, which needs scipy)."""
+    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    n = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(n, f[:, k], fn)
+    return n
+
+
+def _load_asset_scene(name: str) -> celbound.Scene:
+    trimesh = pytest.importorskip("trimesh")
+    path = require_asset(name)
+    loaded = trimesh.load(path, force="mesh", process=False)
+    scene = celbound.Scene()
+    mat = scene.add_material(base_color=(0.8, 0.7, 0.6))
+    v = np.asarray(loaded.vertices, dtype=np.float64)
+    centre = 0.5 * (v.min(0) + v.max(0))
+    size = float(np.max(v.max(0) - v.min(0)))
+    v = (v - centre) / size * 4.0
+    f = np.asarray(loaded.faces)
+    mesh = scene.add_mesh(v, f, normals=vertex_normals(v, f))
+    scene.add_instance(mesh, materials=[mat])
+    scene.add_instance(mesh, transform=prim.transform((3.0, 1.0, 0.0), (1.0, 0.6, 1.3), 0.7), materials=[mat])
+    ground = scene.add_mesh(*prim.plane(30.0, 1)[:2])
+    scene.add_instance(ground, transform=prim.transform((0, 0, -2.0)), materials=[mat])
+    scene.add_light("sun", direction=(0.4, 0.5, -1.0), energy=3.0)
+    scene.add_light("point", position=(-3.0, -3.0, 4.0), energy=400.0)
+    scene.add_light("spot", position=(3.0, -4.0, 5.0), direction=(-0.3, 0.5, -1.0), energy=800.0)
+    scene.add_light("area", position=(0.0, -2.0, 6.0), direction=(0, 0.2, -1.0), energy=300.0)
+    scene.set_world(color=(1.0, 1.0, 1.0), strength=0.1)
+    scene.set_camera(prim.look_at((1.0, -11.0, 4.0), (1.0, 0.0, 0.0)), lens=40.0)
+    return scene
+
+
+@pytest.mark.parametrize("name", ["stanford-bunny.obj", "spot_triangulated.obj", "teapot.obj",
+                                  "CornellBox-Original.obj", "Suzanne.glb", "Duck.glb", "CesiumMan.glb",
+                                  "cryptovoxels.vrm"])
+@pytest.mark.parametrize("hierarchy", ["bvh", "octree"])
+def test_exact_equals_off_on_shared_models(name, hierarchy):
+    if name.endswith(".vrm"):
+        pytest.importorskip("trimesh")
+        # A .vrm is a glTF binary: give trimesh the extension it knows.
+        import shutil
+        import tempfile
+        from pathlib import Path
+
+        src = require_asset(name)
+        tmp = Path(tempfile.mkdtemp()) / "model.glb"
+        shutil.copy(src, tmp)
+        scene = _load_scene_from(tmp)
+    else:
+        scene = _load_asset_scene(name)
+    for bands in (2, 3):
+        kw = dict(width=96, height=72, bands=bands, bounce_samples=4, hierarchy=hierarchy)
+        assert_identical(render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw))
+
+
+def _load_scene_from(path) -> celbound.Scene:
+    import trimesh
+
+    loaded = trimesh.load(path, force="mesh", process=False)
+    scene = celbound.Scene()
+    mat = scene.add_material(base_color=(0.6, 0.8, 0.7))
+    v = np.asarray(loaded.vertices, dtype=np.float64)
+    v = (v - v.mean(0)) / float(np.ptp(v, axis=0).max()) * 4.0
+    f = np.asarray(loaded.faces)
+    mesh = scene.add_mesh(v, f, normals=vertex_normals(v, f))
+    scene.add_instance(mesh, materials=[mat])
+    scene.add_light("sun", direction=(0.3, 0.6, -1.0), energy=3.0)
+    scene.add_light("point", position=(-2.0, -4.0, 3.0), energy=300.0)
+    scene.set_world(color=(1, 1, 1), strength=0.15)
+    scene.set_camera(prim.look_at((0.0, -9.0, 2.0), (0.0, 0.0, 0.0)), lens=40.0)
+    return scene
+
+
+def test_paper_mode_differs_in_a_reported_small_number_of_pixels():
+    from celbound.demo import build_demo_scene
+
+    scene = build_demo_scene()
+    kw = dict(width=160, height=90, bands=2, bounce_samples=4)
+    off = render(scene, pruning="off", **kw)
+    paper = render(scene, pruning="paper", paper_verify=True, **kw)
+    differing = int(np.count_nonzero(paper.passes["band"] != off.passes["band"]))
+    assert paper.stats["paper_pixels_differing"] == differing
+    assert 0 < differing < 0.25 * off.stats["pixels_shaded"]
+    assert paper.stats["pruned_pixel_percent"] > 0
+    assert render(scene, pruning="exact", **kw).stats["paper_pixels_differing"] == -1
+
+
+def test_camera_only_change_reuses_node_results():
+    from celbound.demo import build_demo_scene
+
+    scene = build_demo_scene()
+    kw = dict(width=120, height=68, bands=2, shadows=False, bounces=0)
+    first = render(scene, **kw)
+    assert first.stats["nodes_evaluated"] > 0
+    again = render(scene, **kw)
+    assert again.stats["nodes_evaluated"] == 0 and again.stats["nodes_reused"] == first.stats["nodes_visited"]
+    assert_identical(first, again)
+    # Move the camera: results come from the cache where the new view sees the same nodes ...
+    scene.set_camera(prim.look_at((2.0, -12.0, 5.0), (0.0, 0.0, 1.5)), lens=35.0)
+    moved = render(scene, **kw)
+    assert moved.stats["nodes_reused"] > 0
+    # ... and the image is the one a fresh scene gives.
+    fresh_scene = build_demo_scene()
+    fresh_scene.set_camera(prim.look_at((2.0, -12.0, 5.0), (0.0, 0.0, 1.5)), lens=35.0)
+    fresh = render(fresh_scene, **kw)
+    assert fresh.stats["nodes_reused"] == 0
+    assert_identical(moved, fresh)
+    assert np.array_equal(moved.passes["prune"], fresh.passes["prune"])
+    # A lighting change drops the cached results.
+    scene.add_light("point", position=(0.0, -3.0, 3.0), energy=100.0)
+    relit = render(scene, **kw)
+    assert relit.stats["nodes_reused"] == 0
+
+
+def test_prune_pass_codes():
+    from celbound.demo import build_demo_scene
+
+    r = render(build_demo_scene(), width=160, height=90, bands=2, bounce_samples=4)
+    prune = r.passes["prune"]
+    hit = r.passes["object"] >= 0
+    assert np.all(prune[~hit] == -1)
+    assert set(np.unique(prune[hit])) <= {0, 1, 2, 3}
+    assert r.stats["pixels_pruned"] == int(np.sum(prune == 0))
+    assert r.stats["pixels_shadow_rays"] == int(np.sum(prune == 2))
+    assert r.stats["pixels_bounce_rays"] == int(np.sum(prune == 3))
+    assert "prune" not in render(build_demo_scene(), width=32, height=18, pruning="off").passes
+
+
+def test_pruning_saves_rays_without_changing_pixels():
+    from celbound.demo import build_demo_scene
+
+    scene = build_demo_scene()
+    kw = dict(width=160, height=90, bands=2, bounce_samples=8)
+    off = render(scene, pruning="off", **kw)
+    exact = render(scene, pruning="exact", **kw)
+    assert_identical(off, exact)
+    assert exact.stats["rays_shadow"] + exact.stats["rays_bounce"] < 0.5 * (
+        off.stats["rays_shadow"] + off.stats["rays_bounce"])
+    assert exact.stats["bounce_samples_skipped"] > 0
+
+
+def test_tau_auto_follows_webers_law():
+    from celbound.demo import build_demo_scene
+
+    scene = build_demo_scene()
+    r = render(scene, width=64, height=36, quantizer="tau", tau="auto", bounces=0)
+    assert 0.0 < r.stats["tau"] < 0.2
+    s = celbound.RenderSettings(tau="auto")
+    assert s.tau == "auto"
+    s.tau = 0.1
+    assert s.tau == pytest.approx(0.1)
+    off = render(scene, width=64, height=36, quantizer="tau", tau="auto", bounces=0, pruning="off")
+    assert_identical(off, r)
