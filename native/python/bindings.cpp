@@ -221,6 +221,19 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
         s.prune.hierarchy.octree_min_primitives = static_cast<std::uint32_t>(v);
     }
     else if (key == "paper_verify") s.prune.paper_verify = value.cast<bool>();
+    else if (key == "region") {
+        if (value.is_none()) {
+            s.region_x0 = s.region_y0 = 0;
+            s.region_x1 = s.region_y1 = -1;
+        } else {
+            const auto r = value.cast<std::vector<int>>();
+            if (r.size() != 4) bad("region: expected (x0, y0, x1, y1) in pixels");
+            s.region_x0 = r[0];
+            s.region_y0 = r[1];
+            s.region_x1 = r[2];
+            s.region_y1 = r[3];
+        }
+    }
     else if (key == "shadows") s.shadows = value.cast<bool>();
     else if (key == "bounces") s.bounces = value.cast<int>();
     else if (key == "bounce_samples") s.bounce_samples = value.cast<int>();
@@ -245,7 +258,7 @@ const char* const kSettingNames[] = {"width", "height", "bands", "quantizer", "t
                                      "outline_width", "outline_width_relative", "outline_color", "outline_depth",
                                      "outline_depth_threshold", "outline_normal", "outline_angle",
                                      "outline_object", "outline_material", "pruning", "hierarchy", "prune_order",
-                                     "bvh_cone_split", "octree_max_depth", "octree_min_primitives", "paper_verify"};
+                                     "bvh_cone_split", "octree_max_depth", "octree_min_primitives", "paper_verify", "region"};
 
 py::object get_setting(const RenderSettings& s, const std::string& key) {
     const OutlineSettings& o = s.outline;
@@ -264,6 +277,11 @@ py::object get_setting(const RenderSettings& s, const std::string& key) {
     if (key == "octree_max_depth") return py::int_(s.prune.hierarchy.octree_max_depth);
     if (key == "octree_min_primitives") return py::int_(s.prune.hierarchy.octree_min_primitives);
     if (key == "paper_verify") return py::bool_(s.prune.paper_verify);
+    if (key == "region") {
+        if (s.region_x0 == 0 && s.region_y0 == 0 && s.region_x1 < 0 && s.region_y1 < 0) return py::none();
+        return py::make_tuple(s.region_x0, s.region_y0, s.region_x1 < 0 ? s.width : s.region_x1,
+                              s.region_y1 < 0 ? s.height : s.region_y1);
+    }
     if (key == "shadows") return py::bool_(s.shadows);
     if (key == "bounces") return py::int_(s.bounces);
     if (key == "bounce_samples") return py::int_(s.bounce_samples);

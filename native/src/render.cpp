@@ -118,6 +118,11 @@ void validate(const RenderSettings& s) {
     const OutlineSettings& o = s.outline;
     require(std::isfinite(o.width) && o.width >= 0.0f, "outline_width must be finite and non-negative");
     require(outline_width_pixels(o, s.height) <= 512.0f, "outline_width must give at most 512 pixels");
+    const int x1 = s.region_x1 < 0 ? s.width : s.region_x1;
+    const int y1 = s.region_y1 < 0 ? s.height : s.region_y1;
+    require(s.region_x0 >= 0 && s.region_y0 >= 0 && s.region_x0 < x1 && s.region_y0 < y1 && x1 <= s.width &&
+                y1 <= s.height,
+            "region must be a non-empty rectangle inside the image (x0 < x1 <= width, y0 < y1 <= height)");
     require(all_finite(o.color), "outline_color must be finite");
     require(std::isfinite(o.depth_threshold) && o.depth_threshold >= 0.0f,
             "outline_depth_threshold must be finite and non-negative");
@@ -127,8 +132,12 @@ void validate(const RenderSettings& s) {
 RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll) {
     validate(settings);
     const auto start = Clock::now();
-    const int width = settings.width;
-    const int height = settings.height;
+    // The image is the settings' region of the full frame (Blender's border render); pixel coordinates
+    // below are within the region, and (x + x0, y + y0) in the full frame.
+    const int x0 = settings.region_x0;
+    const int y0 = settings.region_y0;
+    const int width = (settings.region_x1 < 0 ? settings.width : settings.region_x1) - x0;
+    const int height = (settings.region_y1 < 0 ? settings.height : settings.region_y1) - y0;
     const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
     require_memory(frame_bytes(pixels) + scene.memory_bytes());
 
@@ -143,7 +152,7 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
 
     ThreadPool pool(settings.threads);
     stats.threads = pool.size();
-    const CameraFrame frame = make_camera_frame(scene.camera(), width, height);
+    const CameraFrame frame = make_camera_frame(scene.camera(), settings.width, settings.height);
     const std::vector<Tile> tiles = make_tiles(width, height, settings.tile_size);
 
     // Visibility: one primary ray through each pixel centre.
@@ -156,7 +165,8 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
             for (int y = tile.y0; y < tile.y1; ++y)
                 for (int x = tile.x0; x < tile.x1; ++x) {
                     const std::size_t p = static_cast<std::size_t>(y) * width + x;
-                    const Ray ray = primary_ray(frame, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f);
+                    const Ray ray =
+                        primary_ray(frame, static_cast<float>(x + x0) + 0.5f, static_cast<float>(y + y0) + 0.5f);
                     Hit hit;
                     if (!scene.closest_hit(ray, hit)) continue;
                     g.instance[p] = hit.instance;
@@ -245,8 +255,8 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
                     const bool has_material = s.material < scene.materials().size();
                     const Material& material = has_material ? scene.materials()[s.material] : default_material();
                     const BandRule& rule = has_material ? rules[s.material] : default_rule;
-                    const auto px = static_cast<std::uint32_t>(x);
-                    const auto py = static_cast<std::uint32_t>(y);
+                    const auto px = static_cast<std::uint32_t>(x + x0);  // full-frame: same samples as a full render
+                    const auto py = static_cast<std::uint32_t>(y + y0);
                     PointShading shading;
                     const LeafDecision* decision =
                         cache ? &cache->decision(g.instance[p], g.triangle[p], g.back_facing[p] != 0) : nullptr;
@@ -301,7 +311,7 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
     stage_start = Clock::now();
     result.outline.assign(pixels, 0.0f);
     const OutlineSettings& outline = settings.outline;
-    if (outline.enabled && outline_width_pixels(outline, height) > 0.0f) {
+    if (outline.enabled && outline_width_pixels(outline, settings.height) > 0.0f) {
         std::vector<std::uint8_t> marks(pixels, 0);
         const EdgeInputs inputs{width, height, g.depth, result.normal, result.object, g.material};
         const int rows_per_job = 16;
@@ -317,7 +327,7 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
                 mark_edges(inputs, outline, begin, end, marks);
             },
             stage_poll(poll, 0.95, 0.975));
-        const float line_width = outline_width_pixels(outline, height);
+        const float line_width = outline_width_pixels(outline, settings.height);
         const vec4 line_color(outline.color, 1.0f);
         pool.parallel_for(
             jobs,

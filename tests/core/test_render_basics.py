@@ -754,3 +754,20 @@ def test_bounce_samples_zero_gives_no_indirect_light():
     none = celbound.render(scene, analytic_settings(40, 30, shadows=True, bounces=0))
     np.testing.assert_array_equal(zero.passes["band"], none.passes["band"])
     assert np.all(np.isfinite(zero.image))
+
+
+def test_region_renders_the_same_pixels_as_the_full_frame():
+    """A border render (region) gives exactly the full frame's pixels there, bounce samples included."""
+    from celbound.demo import build_demo_scene
+
+    scene = build_demo_scene()
+    kw = dict(width=120, height=80, bands=3, bounce_samples=4, outline=False)
+    full = celbound.render(scene, celbound.RenderSettings(**kw))
+    part = celbound.render(scene, celbound.RenderSettings(region=(30, 20, 100, 64), **kw))
+    assert part.image.shape == (44, 70, 4)
+    assert np.array_equal(part.image, full.image[20:64, 30:100])
+    for name in ("depth", "band", "object", "prune"):
+        assert np.array_equal(part.passes[name], full.passes[name][20:64, 30:100])
+    assert celbound.RenderSettings(region=(1, 2, 3, 4)).region == (1, 2, 3, 4)
+    with pytest.raises(ValueError, match="region"):
+        celbound.render(scene, celbound.RenderSettings(width=10, height=10, region=(5, 5, 20, 8)))

@@ -27,6 +27,12 @@ struct RenderSettings {
     int threads = 0;          // 0: all cores
     std::uint32_t seed = 0;
     int tile_size = 32;
+    // The part of the width × height frame to render, in pixels from the top-left corner, x1 and y1
+    // exclusive (−1: to the edge). The result is region-sized (Blender's border render with crop).
+    int region_x0 = 0;
+    int region_y0 = 0;
+    int region_x1 = -1;
+    int region_y1 = -1;
     PruneSettings prune;
 };
 
