@@ -224,6 +224,34 @@ TEST(BvhBuild, DepthStaysWithinTheLimit) {
         const BvhShape shape = check_bvh(build_bvh(boxes, options), boxes, options);
         EXPECT_LE(shape.max_depth, kMaxBvhDepth);
     }
+    // With two bins, each level of boxes at 2^-124 .. 2^126 splits off only the largest: a chain of ~250
+    // levels unless the builder stops at the depth limit (the traversal stack holds 64 entries).
+    std::vector<Bounds3> chain;
+    for (int i = 0; i <= 250; ++i) {
+        const float lo = std::ldexp(1.0f, i - 124);
+        chain.push_back(box_at(vec3(lo, 0, 0), vec3(1.25f * lo, 1, 1)));
+    }
+    const BvhBuildOptions two_bins{.bin_count = 2, .max_leaf_size = 1};
+    const Bvh deep = build_bvh(chain, two_bins);
+    const BvhShape shape = check_bvh(deep, chain, two_bins);
+    EXPECT_EQ(shape.max_depth, kMaxBvhDepth);
+    // Traversal at the full depth still visits every leaf whose box the ray meets (the stack holds 64).
+    const vec3 o(0.0f, 0.5f, 0.5f), d(1.0f, 0.0f, 0.0f);
+    const vec3 inv = safe_reciprocal(d);
+    std::vector<int> visited(deep.nodes.size(), 0);
+    float t_max = kInfinity;
+    traverse_bvh(deep, o, d, 0.0f, t_max, [&](std::uint32_t index, const BvhNode&) {
+        ++visited[index];
+        return false;
+    });
+    std::size_t met = 0;
+    for (std::size_t i = 0; i < deep.nodes.size(); ++i) {
+        if (!deep.nodes[i].is_leaf()) continue;
+        const bool meets = intersect_box(deep.nodes[i].box, o, inv, 0.0f, kInfinity) != kInfinity;
+        met += meets;
+        EXPECT_EQ(visited[i], meets ? 1 : 0) << "leaf " << i;
+    }
+    EXPECT_GT(met, 150u);
 }
 
 TEST(BvhBuild, RejectsBadInput) {

@@ -229,6 +229,8 @@ TEST(OrthographicCamera, RaysAreParallelAndSpanTheOrthoScale) {
     const vec3 forward = -vec3(moved.camera_to_world[2]);
     for (float x : {0.0f, 150.0f, 299.5f}) expect_vec_near(primary_ray(m, x, 20.0f).direction, forward, 1e-6f);
     expect_vec_near(primary_ray(m, 150.0f, 100.0f).origin, vec3(4, 0, 2), 1e-5f);
+    // The film turns with the camera: the top edge lies 2 units along the camera's +Y.
+    expect_vec_near(primary_ray(m, 150.0f, 0.0f).origin, vec3(4, 0, 2) + 2.0f * vec3(moved.camera_to_world[1]), 1e-5f);
     // Ortho depth of a point is its distance along the view axis.
     EXPECT_NEAR(view_depth(m, vec3(4, 0, 2) + forward * 9.0f), 9.0f, 1e-5f);
 }

@@ -61,7 +61,11 @@ void traverse_bvh(const Bvh& bvh, const vec3& origin, const vec3& direction, flo
                   LeafFn&& leaf_fn) {
     if (bvh.nodes.empty()) return;
     const vec3 inv_dir = safe_reciprocal(direction);
-    std::uint32_t stack[64];
+    struct Entry {
+        std::uint32_t node;
+        float t_enter;
+    };
+    Entry stack[64];
     int top = 0;
     std::uint32_t index = 0;
     if (intersect_box(bvh.nodes[0].box, origin, inv_dir, t_min, t_max) == kInfinity) return;
@@ -78,7 +82,7 @@ void traverse_bvh(const Bvh& bvh, const vec3& origin, const vec3& direction, flo
             const bool hit_right = t_right != kInfinity;
             if (hit_left && hit_right) {
                 const bool left_first = t_left <= t_right;
-                stack[top++] = left_first ? right : left;
+                stack[top++] = left_first ? Entry{right, t_right} : Entry{left, t_left};
                 index = left_first ? left : right;
                 continue;
             }
@@ -90,8 +94,11 @@ void traverse_bvh(const Bvh& bvh, const vec3& origin, const vec3& direction, flo
         // Pop, skipping nodes whose entry lies beyond a hit found since they were pushed.
         for (;;) {
             if (top == 0) return;
-            index = stack[--top];
-            if (intersect_box(bvh.nodes[index].box, origin, inv_dir, t_min, t_max) != kInfinity) break;
+            const Entry e = stack[--top];
+            if (e.t_enter <= t_max) {
+                index = e.node;
+                break;
+            }
         }
     }
 }
