@@ -33,22 +33,11 @@ def build_demo_scene() -> Scene:
     ground = scene.add_mesh(*prim.plane(40.0, 8)[:2])
     scene.add_instance(ground, object_id=0, materials=[ground_mat])
 
-    sphere = scene.add_mesh(*_with_normals(prim.uv_sphere(1.0, 48, 24)))
-    ring = scene.add_mesh(*_with_normals(prim.torus(0.9, 0.18)))
+    figures = prim.FigureMeshes(scene, detail=48)
     crate = scene.add_mesh(*prim.box((1.0, 1.0, 1.0))[:2])
     object_id = 1
     for k, x in enumerate((-4.5, -1.5, 1.5, 4.5)):
-        body = body_mats[k]
-        # A figure: body, head, two eyes and a ring for a collar, sharing meshes through instances.
-        parts = [
-            (sphere, prim.transform((x, 0.0, 1.2), (1.0, 1.0, 1.2)), body),
-            (sphere, prim.transform((x, 0.0, 2.9), (0.7, 0.7, 0.7)), body),
-            (sphere, prim.transform((x - 0.25, -0.62, 3.05), (0.14, 0.14, 0.14)), dark),
-            (sphere, prim.transform((x + 0.25, -0.62, 3.05), (0.14, 0.14, 0.14)), dark),
-            (ring, prim.transform((x, 0.0, 2.25), (0.8, 0.8, 0.8)), white),
-        ]
-        for mesh, m, mat in parts:
-            scene.add_instance(mesh, transform=m, object_id=object_id, materials=[mat])
+        prim.add_figure(scene, figures, (x, 0.0, 0.0), body_mats[k], white, dark, object_id=object_id)
         object_id += 1
     rng = np.random.default_rng(7)
     for _ in range(12):
@@ -62,11 +51,6 @@ def build_demo_scene() -> Scene:
     scene.set_world(color=(0.55, 0.65, 0.8), strength=0.25)
     scene.set_camera(prim.look_at((0.0, -13.0, 4.5), (0.0, 0.0, 1.8)), lens=35.0)
     return scene
-
-
-def _with_normals(mesh: prim.Mesh) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    positions, triangles, normals = mesh
-    return positions, triangles, normals
 
 
 def demo_settings(width: int, height: int) -> RenderSettings:

@@ -87,3 +87,43 @@ def look_at(eye, target, up=(0.0, 0.0, 1.0)) -> np.ndarray:
     m = np.eye(4)
     m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, np.cross(right, forward), -forward, eye
     return m
+
+
+class FigureMeshes:
+    """The shared meshes of a toon figure (body and head spheres, eyes, a collar ring), added to a scene
+    once and instanced for every figure."""
+
+    def __init__(self, scene, detail: int = 32) -> None:
+        self.sphere = scene.add_mesh(*uv_sphere(1.0, detail, max(4, detail // 2)))
+        self.eye = scene.add_mesh(*uv_sphere(1.0, max(8, detail // 3), max(4, detail // 6)))
+        self.ring = scene.add_mesh(*torus(0.9, 0.18, detail, max(6, detail // 3)))
+
+
+def add_figure(
+    scene,
+    meshes: FigureMeshes,
+    position,
+    body: int,
+    trim: int,
+    eyes: int,
+    object_id: int = -1,
+    scale: float = 1.0,
+    turn: float = 0.0,
+) -> None:
+    """A figure standing at `position` (its feet), about 3.6·scale tall, facing -Y turned by `turn`."""
+    x, y, z = position
+    c, s = np.cos(turn), np.sin(turn)
+
+    def at(dx: float, dy: float, dz: float) -> tuple[float, float, float]:
+        return (x + scale * (c * dx - s * dy), y + scale * (s * dx + c * dy), z + scale * dz)
+
+    k = scale
+    parts = [
+        (meshes.sphere, at(0.0, 0.0, 1.2), (k, k, 1.2 * k), body),
+        (meshes.sphere, at(0.0, 0.0, 2.9), (0.7 * k,) * 3, body),
+        (meshes.eye, at(-0.25, -0.62, 3.05), (0.14 * k,) * 3, eyes),
+        (meshes.eye, at(0.25, -0.62, 3.05), (0.14 * k,) * 3, eyes),
+        (meshes.ring, at(0.0, 0.0, 2.25), (0.8 * k,) * 3, trim),
+    ]
+    for mesh, where, size, material in parts:
+        scene.add_instance(mesh, transform=transform(where, size, turn), object_id=object_id, materials=[material])

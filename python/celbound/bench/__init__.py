@@ -1,0 +1,1 @@
+"""Benchmarks: the paper's three canonical scenes and the table (``python -m celbound.bench``)."""

@@ -1,0 +1,188 @@
+"""``python -m celbound.bench``: renders the canonical scenes in every mode, alternating, in one process,
+and prints the table as it goes (median of the repeats after a warm-up)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import resource
+import statistics
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from .. import RenderSettings, render
+from . import scenes
+
+MODES = ("off", "exact", "paper", "floor")
+
+
+@dataclass
+class Row:
+    scene: str
+    hierarchy: str
+    order: str
+    triangles: int
+    instances: int
+    objects: int
+    lights: int
+    width: int
+    height: int
+    samples: int
+    median_ms: dict[str, float] = field(default_factory=dict)
+    speedup: dict[str, float] = field(default_factory=dict)
+    differing_pixels: dict[str, int] = field(default_factory=dict)
+    stats: dict[str, dict[str, float]] = field(default_factory=dict)
+
+
+def settings_for(mode: str, args: argparse.Namespace, hierarchy: str, order: str) -> RenderSettings:
+    """The paper's baseline (two bands, τ = 0.05, normal-based outlines) plus shadows and one bounce.
+    "floor" is primary visibility alone: no lights, no shadows, no bounces, no outlines."""
+    common = dict(width=args.width, height=args.height, bands=2, tau=0.05, hierarchy=hierarchy,
+                  prune_order=order, threads=args.threads)
+    if mode == "floor":
+        return RenderSettings(pruning="off", shadows=False, bounces=0, outline=False, **common)
+    return RenderSettings(pruning=mode, shadows=True, bounces=1, bounce_samples=args.samples, outline=True,
+                          outline_depth=False, outline_object=False, outline_material=False, **common)
+
+
+def log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def bench_scene(bs: scenes.BenchScene, args: argparse.Namespace, hierarchy: str, order: str) -> Row:
+    row = Row(bs.name, hierarchy, order, bs.triangles, bs.instances, bs.objects, bs.lights, args.width,
+              args.height, args.samples)
+    times: dict[str, list[float]] = {m: [] for m in args.modes}
+    # The floor scene: the same geometry and camera without lights; mode "floor" renders with the
+    # lights' contribution switched off by its settings (no shading work but the band look-up).
+    log(f"[{bs.name}/{hierarchy}/{order}] warm-up")
+    for mode in args.modes:
+        render(bs.scene, settings_for(mode, args, hierarchy, order))
+    for rep in range(args.repeats):
+        reference = None
+        for mode in args.modes:  # alternating modes within each repeat
+            start = time.perf_counter()
+            r = render(bs.scene, settings_for(mode, args, hierarchy, order))
+            times[mode].append(time.perf_counter() - start)
+            if mode == "off":
+                reference = r
+            if rep == 0:
+                row.stats[mode] = {k: float(v) for k, v in r.stats.items()}
+            if reference is not None and mode in ("exact", "paper") and rep == 0:
+                row.differing_pixels[mode] = int(np.count_nonzero(np.any(r.image != reference.image, axis=-1)))
+        log(f"[{bs.name}/{hierarchy}/{order}] repeat {rep + 1}/{args.repeats}: " +
+            ", ".join(f"{m} {1000 * times[m][-1]:.0f} ms" for m in args.modes))
+    row.median_ms = {m: 1000.0 * statistics.median(v) for m, v in times.items()}
+    if "off" in row.median_ms:
+        row.speedup = {m: row.median_ms["off"] / t for m, t in row.median_ms.items() if m != "off" and t > 0}
+    return row
+
+
+def pan_reuse(args: argparse.Namespace) -> dict[str, float]:
+    """Frames of the pan rendered in sequence with one scene (node results reused while only the camera
+    moves) against the same frames each in a freshly built scene."""
+    frames = [1, 2, 3, 4, 5] if args.quick else list(range(100, 110))
+    kw = settings_for("exact", args, "bvh", "depth_first")
+    bs = scenes.build("pan", args.quick)
+    render(bs.scene, kw)
+    reused, evaluated, t_reuse = 0, 0, 0.0
+    for f in frames:
+        bs.set_frame(f)
+        r = render(bs.scene, kw)
+        t_reuse += r.stats["time_prune"]
+        reused += int(r.stats["nodes_reused"])
+        evaluated += int(r.stats["nodes_evaluated"])
+    t_fresh = 0.0
+    for f in frames:
+        fresh = scenes.build("pan", args.quick)
+        fresh.set_frame(f)
+        r = render(fresh.scene, kw)
+        t_fresh += r.stats["time_prune"]
+    return {"frames": len(frames), "nodes_reused": reused, "nodes_evaluated": evaluated,
+            "prune_ms_per_frame_reused": 1000 * t_reuse / len(frames),
+            "prune_ms_per_frame_fresh": 1000 * t_fresh / len(frames)}
+
+
+HEAD = ("| Scene | Hier. | Queue | Tris | Inst. | Off ms | Exact ms | Paper ms | Floor ms | Exact × | Paper × "
+            "| Pruned nodes % | Pruned px % | Shading inv. (off → exact) | Shadow rays (off → exact) "
+            "| Bounce rays (off → exact) | Prune ms | Diff px exact | Diff px paper | Hier. MB |")
+RULE = "|" + "---|" * (HEAD.count("|") - 1)
+
+
+def table_row(r: Row) -> str:
+    ex, off = r.stats.get("exact", {}), r.stats.get("off", {})
+    return (f"| {r.scene} | {r.hierarchy} | {r.order} | {r.triangles:,} | {r.instances:,} "
+            f"| {r.median_ms.get('off', float('nan')):.0f} | {r.median_ms.get('exact', float('nan')):.0f} "
+            f"| {r.median_ms.get('paper', float('nan')):.0f} | {r.median_ms.get('floor', float('nan')):.0f} "
+            f"| {r.speedup.get('exact', float('nan')):.2f} | {r.speedup.get('paper', float('nan')):.2f} "
+            f"| {ex.get('pruned_node_percent', 0):.1f} | {ex.get('pruned_pixel_percent', 0):.1f} "
+            f"| {off.get('shading_invocations', 0):,.0f} → {ex.get('shading_invocations', 0):,.0f} "
+            f"| {off.get('rays_shadow', 0):,.0f} → {ex.get('rays_shadow', 0):,.0f} "
+            f"| {off.get('rays_bounce', 0):,.0f} → {ex.get('rays_bounce', 0):,.0f} "
+            f"| {ex.get('time_prune', 0) * 1000:.1f} | {r.differing_pixels.get('exact', -1)} "
+            f"| {r.differing_pixels.get('paper', -1)} | {ex.get('memory_hierarchy_bytes', 0) / 2**20:.1f} |")
+
+
+def table(rows: list[Row]) -> str:
+    return "\n".join([HEAD, RULE] + [table_row(r) for r in rows])
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m celbound.bench", description=__doc__.splitlines()[0])
+    p.add_argument("--scene", default="pan,layered,crowd", help="comma-separated: pan, layered, crowd")
+    p.add_argument("--width", type=int, default=1920)
+    p.add_argument("--height", type=int, default=1080)
+    p.add_argument("--modes", default=",".join(MODES), help="comma-separated of " + ", ".join(MODES))
+    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--samples", type=int, default=8, help="bounce samples per pixel")
+    p.add_argument("--hierarchy", default="bvh", help="comma-separated: bvh, octree")
+    p.add_argument("--order", default="depth_first", help="comma-separated: depth_first, best_first")
+    p.add_argument("--threads", type=int, default=0)
+    p.add_argument("--no-reuse", action="store_true", help="skip the pan's frame-to-frame reuse measurement")
+    p.add_argument("--json", help="write every figure to this file")
+    p.add_argument("--quick", action="store_true", help="a small smoke run: small scenes, 320x180, 1 repeat")
+    args = p.parse_args(argv)
+    if args.quick:
+        args.width, args.height, args.repeats = 320, 180, 1
+    args.modes = [m for m in args.modes.split(",") if m]
+    for m in args.modes:
+        if m not in MODES:
+            p.error(f"unknown mode {m!r}")
+    if "off" in args.modes:  # the reference renders first in each repeat
+        args.modes.remove("off")
+        args.modes.insert(0, "off")
+    rows = []
+    print(HEAD + "\n" + RULE, flush=True)
+    for name in args.scene.split(","):
+        bs = scenes.build(name, args.quick)
+        log(f"{name}: {bs.description}; {bs.triangles:,} triangles, {bs.instances:,} instances, "
+            f"{bs.lights} light(s)")
+        for hierarchy in args.hierarchy.split(","):
+            for order in args.order.split(","):
+                rows.append(bench_scene(bs, args, hierarchy, order))
+                print(table_row(rows[-1]), flush=True)
+    reuse = None
+    if not args.no_reuse and "pan" in args.scene:
+        reuse = pan_reuse(args)
+        print(f"\npan, frames in sequence: {reuse['nodes_reused']:,} node results reused, "
+              f"{reuse['nodes_evaluated']:,} evaluated over {reuse['frames']} frames; prune pass "
+              f"{reuse['prune_ms_per_frame_reused']:.1f} ms/frame reused vs "
+              f"{reuse['prune_ms_per_frame_fresh']:.1f} ms/frame fresh")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"\npeak memory (process) {peak:.0f} MiB; {platform.machine()}, {platform.processor() or ''} "
+          f"python {platform.python_version()}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"rows": [asdict(r) for r in rows], "pan_reuse": reuse, "peak_mib": peak,
+                       "argv": sys.argv, "settings": {"width": args.width, "height": args.height,
+                                                      "samples": args.samples, "repeats": args.repeats}},
+                      f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,24 @@
+"""The benchmark command works end to end (speed is never asserted: CI only proves the table is made)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+
+def test_bench_quick_prints_the_table_and_writes_json(tmp_path):
+    out = tmp_path / "bench.json"
+    run = subprocess.run([sys.executable, "-m", "celbound.bench", "--quick", "--json", str(out)],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    lines = [line for line in run.stdout.splitlines() if line.startswith("| ")]
+    assert lines[0].startswith("| Scene") and len(lines) == 1 + 3  # header and one row per scene
+    data = json.loads(out.read_text())
+    rows = {r["scene"]: r for r in data["rows"]}
+    assert set(rows) == {"pan", "layered", "crowd"}
+    for r in rows.values():
+        assert set(r["median_ms"]) == {"off", "exact", "paper", "floor"}
+        assert r["differing_pixels"]["exact"] == 0  # the contract, on every benchmark scene
+        assert r["triangles"] > 0 and r["instances"] > 0
+    assert data["pan_reuse"]["nodes_reused"] > 0
