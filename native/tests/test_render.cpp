@@ -69,7 +69,8 @@ void expect_identical(const RenderResult& a, const RenderResult& b) {
 TEST(Render, TinySceneRenders) {
     Scene scene;
     quad_scene(scene);
-    const RenderSettings s = small_settings();
+    RenderSettings s = small_settings();
+    s.prune.mode = PruningMode::Off;  // every hit pixel is shaded (none decided by a pruned node)
     const RenderResult r = render(scene, s);
     ASSERT_EQ(r.width, 48);
     ASSERT_EQ(r.height, 32);
@@ -140,6 +141,14 @@ TEST(Render, TinySceneRenders) {
         EXPECT_EQ(r.image[p], vec4(0.0f, 0.0f, 0.0f, 1.0f));
     }
     EXPECT_GT(lines, 20u);
+
+    // With pruning (the default) the picture is the same, and every hit pixel is either shaded or pruned.
+    s.prune.mode = PruningMode::Exact;
+    const RenderResult pruned = render(scene, s);
+    EXPECT_TRUE(same_bits(pruned.image, r.image));
+    EXPECT_EQ(pruned.stats.pixels_shaded, expected_hits);
+    EXPECT_EQ(pruned.stats.shading_invocations + pruned.stats.pixels_pruned, expected_hits);
+    EXPECT_EQ(pruned.stats.rays_primary, n);
 }
 
 TEST(Render, OutlinesCanBeTurnedOff) {
@@ -277,7 +286,8 @@ TEST(Render, DeterministicAcrossRunsThreadsAndTiles) {
     const RenderResult first = render(scene, s);
     EXPECT_GT(first.stats.rays_bounce, 0u);
     EXPECT_LE(first.stats.rays_bounce, 4u * hit_pixels(first));  // at most bounce_samples per shaded pixel
-    EXPECT_EQ(first.stats.shading_invocations, hit_pixels(first));
+    EXPECT_EQ(first.stats.pixels_shaded, hit_pixels(first));
+    EXPECT_EQ(first.stats.shading_invocations + first.stats.pixels_pruned, hit_pixels(first));
     EXPECT_GT(first.stats.rays_shadow, 0u);
     EXPECT_GT(hit_pixels(first), 500u);
     {
@@ -307,6 +317,60 @@ TEST(Render, DeterministicAcrossRunsThreadsAndTiles) {
     const RenderResult reseeded = render(scene, other);
     EXPECT_TRUE(same_bits(first.depth, reseeded.depth));
     EXPECT_TRUE(same_bits(first.object, reseeded.object));
+}
+
+TEST(Render, ExactPruningIsBitIdenticalToNoPruning) {
+    // DESIGN.md's default contract: with the same settings, pruning on gives the render with pruning off.
+    Scene scene;
+    rich_scene(scene);
+    Material stepped;
+    stepped.base_color = vec3(0.7f);
+    stepped.thresholds = {0.05f, 0.3f, 0.31f, 0.9f};
+    scene.add_material(stepped);
+    scene.add_instance(0u, test::translate(vec3(0.5f, 1.3f, -8)), 4, {2});
+    std::uint64_t pruned_pixels = 0;
+    struct Variant {
+        Quantizer quantizer;
+        bool shadows;
+        int bounces;
+    };
+    for (const Variant v : {Variant{Quantizer::Uniform, true, 1}, Variant{Quantizer::Tau, true, 1},
+                            Variant{Quantizer::Uniform, false, 0}, Variant{Quantizer::Tau, true, 0}}) {
+        const Quantizer q = v.quantizer;
+        RenderSettings base = rich_settings();
+        base.quantizer = q;
+        base.tau = 0.1f;
+        base.shadows = v.shadows;
+        base.bounces = v.bounces;
+        RenderSettings off = base;
+        off.prune.mode = PruningMode::Off;
+        const RenderResult reference = render(scene, off);
+        for (HierarchyKind kind : {HierarchyKind::Bvh, HierarchyKind::Octree})
+            for (QueueOrder order : {QueueOrder::DepthFirst, QueueOrder::BestFirst})
+                for (bool cone_split : {false, true}) {
+                    SCOPED_TRACE(::testing::Message() << "quantizer " << static_cast<int>(q) << " shadows " << v.shadows
+                                                      << " bounces " << v.bounces << " hierarchy "
+                                                      << static_cast<int>(kind) << " order " << static_cast<int>(order)
+                                                      << " cone_split " << cone_split);
+                    RenderSettings s = base;
+                    s.prune.mode = PruningMode::Exact;
+                    s.prune.hierarchy.kind = kind;
+                    s.prune.order = order;
+                    s.prune.cone_split = cone_split;
+                    const RenderResult r = render(scene, s);
+                    EXPECT_TRUE(same_bits(r.image, reference.image)) << "image differs from the unpruned render";
+                    EXPECT_TRUE(same_bits(r.band, reference.band)) << "bands differ from the unpruned render";
+                    EXPECT_TRUE(same_bits(r.depth, reference.depth));
+                    EXPECT_TRUE(same_bits(r.outline, reference.outline));
+                    EXPECT_EQ(r.stats.pixels_shaded, reference.stats.pixels_shaded);
+                    EXPECT_EQ(r.stats.shading_invocations + r.stats.pixels_pruned, r.stats.pixels_shaded);
+                    pruned_pixels += r.stats.pixels_pruned;
+                    EXPECT_LE(r.stats.rays_shadow + r.stats.rays_bounce,
+                              reference.stats.rays_shadow + reference.stats.rays_bounce)
+                        << "pruning must never cast more rays";
+                }
+    }
+    EXPECT_GT(pruned_pixels, 0u) << "no variant pruned anything: the comparison above proves little";
 }
 
 TEST(Render, EmptySceneShowsTheBackground) {
@@ -369,6 +433,10 @@ TEST(Render, PollReturningFalseThrowsCancelled) {
     EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0);
     // Cancelling during shading (past the visibility stage's share of the progress).
     EXPECT_THROW(render(scene, s, [&](double f) { return f < 0.25; }), Cancelled);
+    // However short the render, a poll that always says no is asked before the work and cancels it.
+    Scene tiny;
+    quad_scene(tiny);
+    EXPECT_THROW(render(tiny, small_settings(4, 3), [](double) { return false; }), Cancelled);
 }
 
 TEST(Render, PollSeesMonotoneProgressOnTheCallingThread) {
@@ -439,7 +507,7 @@ TEST(Render, StatisticsCountInstancesAndDegenerates) {
     EXPECT_EQ(r.stats.triangles, 2u + 3u);
     EXPECT_EQ(r.stats.triangles_instanced, 2u + 3u + 3u);
     EXPECT_EQ(r.stats.triangles_degenerate, 1u);
-    EXPECT_EQ(r.stats.shading_invocations, hit_pixels(r));
+    EXPECT_EQ(r.stats.shading_invocations + r.stats.pixels_pruned, hit_pixels(r));
     EXPECT_EQ(r.stats.rays_primary, 48u * 32u);
 }
 

@@ -56,7 +56,7 @@ TEST(ThreadPool, UsesSeveralThreads) {
     std::mutex m;
     std::vector<std::thread::id> ids;
     pool.parallel_for(
-        64,
+        200,
         [&](std::size_t) {
             std::this_thread::sleep_for(std::chrono::milliseconds(1));
             std::lock_guard lock(m);
