@@ -148,6 +148,7 @@ Texture texture_of(const py::handle& obj) {
 py::dict stats_dict(const RenderStats& s) {
     py::dict d;
     d["time_build"] = s.time_build;
+    d["time_hierarchy"] = s.time_hierarchy;
     d["time_visibility"] = s.time_visibility;
     d["time_shading"] = s.time_shading;
     d["time_outline"] = s.time_outline;

@@ -58,7 +58,7 @@ private:
         node.box = box;
         if (count <= 1 || depth >= kMaxBvhDepth) return;
 
-        const Split split = find_split(bvh, first, count, centroid_box);
+        const Split split = find_split(bvh, first, count, box, centroid_box);
         const float leaf_cost = options_.intersection_cost * static_cast<float>(count);
         std::uint32_t middle;
         if (split.axis >= 0 && (split.cost < leaf_cost || count > options_.max_leaf_size)) {
@@ -99,7 +99,8 @@ private:
         return std::clamp(b, 0, options_.bin_count - 1);
     }
 
-    Split find_split(const Bvh& bvh, std::uint32_t first, std::uint32_t count, const Bounds3& centroid_box) const {
+    Split find_split(const Bvh& bvh, std::uint32_t first, std::uint32_t count, const Bounds3& box,
+                     const Bounds3& centroid_box) const {
         Split best;
         const int n = options_.bin_count;
         std::array<Bin, 64> bins{};
@@ -145,8 +146,6 @@ private:
         }
         if (best.axis >= 0) {
             // Normalise to the SAH expected cost relative to the parent box.
-            Bounds3 box;
-            for (std::uint32_t k = first; k < first + count; ++k) grow(box, boxes_[bvh.primitives[k]]);
             const float parent = half_area(box);
             best.cost = parent > 0.0f ? options_.traversal_cost + options_.intersection_cost * best.cost / parent
                                       : kInfinity;

@@ -211,7 +211,7 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
         stage_start = Clock::now();
         prune_lock = std::unique_lock(scene.prune_mutex());
         cache = &scene.prune_cache();
-        stats.time_build += cache->prepare_hierarchies(scene, prune);
+        stats.time_hierarchy = cache->prepare_hierarchies(scene, prune);
         PruneInputs inputs;
         inputs.lighting = &lighting;
         inputs.rules = &rules;

@@ -40,7 +40,8 @@ struct RenderSettings {
 void validate(const RenderSettings& settings);
 
 struct RenderStats {
-    double time_build = 0.0;
+    double time_build = 0.0;      // BVHs built this render (meshes and the top level)
+    double time_hierarchy = 0.0;  // pruning hierarchies built this render
     double time_visibility = 0.0;
     double time_shading = 0.0;
     double time_outline = 0.0;
