@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import resource
 import statistics
@@ -127,6 +128,53 @@ def table_row(r: Row) -> str:
             f"| {r.differing_pixels.get('paper', -1)} | {ex.get('memory_hierarchy_bytes', 0) / 2**20:.1f} |")
 
 
+def scaling(args: argparse.Namespace) -> dict[str, list[dict[str, float]]]:
+    """Frame time against triangle count (one finely tessellated sphere field) and against resolution
+    (the crowd), the BVH build rate and the primary-ray rate (the floor render: primary rays only)."""
+    from .. import Scene
+    from .. import primitives as prim
+
+    out: dict[str, list[dict[str, float]]] = {"triangles": [], "resolution": []}
+    counts = [10_000, 100_000] if args.quick else [10_000, 100_000, 1_000_000, 3_000_000]
+    w, h = (320, 180) if args.quick else (960, 540)
+    for target in counts:
+        # Nine spheres whose tessellation gives about `target` triangles in all.
+        seg = max(8, int(math.sqrt(target / 9.0)))
+        scene = Scene()
+        mesh = scene.add_mesh(*prim.uv_sphere(1.0, seg, seg))
+        mat = scene.add_material(base_color=(0.8, 0.6, 0.5))
+        for i in range(9):
+            scene.add_instance(mesh, prim.transform(((i % 3 - 1) * 2.5, (i // 3 - 1) * 2.5, 0.0)), materials=[mat])
+        scene.add_light("sun", direction=(0.3, 0.5, -1.0), energy=3.0)
+        scene.set_world(color=(1, 1, 1), strength=0.15)
+        scene.set_camera(prim.look_at((0.0, -9.0, 6.0), (0.0, 0.0, 0.0)), lens=35.0)
+        entry: dict[str, float] = {"triangles": float(scene.triangle_count * 9)}
+        for mode in ("floor", "off", "exact"):
+            st = settings_for(mode, args, "bvh", "depth_first")
+            st.width, st.height = w, h
+            first = render(scene, st)
+            if mode == "floor":
+                entry["build_mtris_per_s"] = scene.triangle_count / max(first.stats["time_build"], 1e-9) / 1e6
+            r = render(scene, st)
+            entry[f"{mode}_ms"] = 1000.0 * r.stats["time_total"]
+            if mode == "floor":
+                entry["primary_mrays_per_s"] = r.stats["rays_primary"] / r.stats["time_visibility"] / 1e6
+        out["triangles"].append(entry)
+        log(f"scaling: {entry}")
+    bs = scenes.build("crowd", args.quick)
+    sizes = [(320, 180), (640, 360)] if args.quick else [(960, 540), (1920, 1080), (3840, 2160)]
+    for w, h in sizes:
+        entry = {"width": float(w), "height": float(h)}
+        for mode in ("floor", "exact"):
+            st = settings_for(mode, args, "bvh", "depth_first")
+            st.width, st.height = w, h
+            r = render(bs.scene, st)
+            entry[f"{mode}_ms"] = 1000.0 * r.stats["time_total"]
+        out["resolution"].append(entry)
+        log(f"scaling: {entry}")
+    return out
+
+
 def table(rows: list[Row]) -> str:
     return "\n".join([HEAD, RULE] + [table_row(r) for r in rows])
 
@@ -143,6 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--order", default="depth_first", help="comma-separated: depth_first, best_first")
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--no-reuse", action="store_true", help="skip the pan's frame-to-frame reuse measurement")
+    p.add_argument("--scaling", action="store_true", help="also measure scaling with triangles and resolution")
     p.add_argument("--json", help="write every figure to this file")
     p.add_argument("--quick", action="store_true", help="a small smoke run: small scenes, 320x180, 1 repeat")
     args = p.parse_args(argv)
@@ -172,12 +221,21 @@ def main(argv: list[str] | None = None) -> int:
               f"{reuse['nodes_evaluated']:,} evaluated over {reuse['frames']} frames; prune pass "
               f"{reuse['prune_ms_per_frame_reused']:.1f} ms/frame reused vs "
               f"{reuse['prune_ms_per_frame_fresh']:.1f} ms/frame fresh")
+    scale = scaling(args) if args.scaling else None
+    if scale:
+        print("\n| Triangles | BVH build Mtris/s | Primary Mrays/s | Floor ms | Off ms | Exact ms |\n|---|---|---|---|---|---|")
+        for e in scale["triangles"]:
+            print(f"| {e['triangles']:,.0f} | {e['build_mtris_per_s']:.2f} | {e['primary_mrays_per_s']:.2f} "
+                  f"| {e['floor_ms']:.0f} | {e['off_ms']:.0f} | {e['exact_ms']:.0f} |")
+        print("\n| Resolution | Floor ms | Exact ms |\n|---|---|---|")
+        for e in scale["resolution"]:
+            print(f"| {e['width']:.0f}×{e['height']:.0f} | {e['floor_ms']:.0f} | {e['exact_ms']:.0f} |")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"\npeak memory (process) {peak:.0f} MiB; {platform.machine()}, {platform.processor() or ''} "
           f"python {platform.python_version()}")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"rows": [asdict(r) for r in rows], "pan_reuse": reuse, "peak_mib": peak,
+            json.dump({"rows": [asdict(r) for r in rows], "pan_reuse": reuse, "scaling": scale, "peak_mib": peak,
                        "argv": sys.argv, "settings": {"width": args.width, "height": args.height,
                                                       "samples": args.samples, "repeats": args.repeats}},
                       f, indent=1)
