@@ -154,6 +154,9 @@ py::dict stats_dict(const RenderStats& s) {
     d["time_outline"] = s.time_outline;
     d["time_total"] = s.time_total;
     d["rays_primary"] = s.rays_primary;
+    d["tiles_total"] = s.tiles_total;
+    d["tiles_culled"] = s.tiles_culled;
+    d["pixels_culled"] = s.pixels_culled;
     d["rays_shadow"] = s.rays_shadow;
     d["rays_bounce"] = s.rays_bounce;
     d["shading_invocations"] = s.shading_invocations;

@@ -100,6 +100,51 @@ std::string prune_signature(const Scene& scene, const RenderSettings& s, float t
     return sig;
 }
 
+// Image-space pruning: whether any primary ray of the pixel rectangle [x0, x1) × [y0, y1) (full-frame
+// pixels) can meet an instance's world box. The rectangle's four side planes (through its corner rays,
+// pushed out by half a pixel, more than any rounding) bound every pixel-centre ray; a box wholly outside
+// one plane meets none of them. Walks the top-level BVH.
+bool rect_may_hit(const Scene& scene, const CameraFrame& frame, float x0, float y0, float x1, float y1) {
+    const Bvh& top = scene.top_level();
+    if (top.nodes.empty()) return false;
+    const Ray corner[4] = {primary_ray(frame, x0, y0), primary_ray(frame, x1, y0), primary_ray(frame, x1, y1),
+                           primary_ray(frame, x0, y1)};
+    const Ray middle = primary_ray(frame, 0.5f * (x0 + x1), 0.5f * (y0 + y1));
+    struct Plane {
+        vec3 point, normal;
+    };
+    Plane planes[4];
+    for (int i = 0; i < 4; ++i) {
+        const Ray& a = corner[i];
+        const Ray& b = corner[(i + 1) % 4];
+        // The plane holding ray a and a point of ray b (perspective, orthographic and matrix cameras alike).
+        vec3 n = glm::cross(a.direction, (b.origin + b.direction) - a.origin);
+        if (glm::dot(n, (middle.origin + middle.direction) - a.origin) < 0.0f) n = -n;
+        if (!all_finite(n) || glm::dot(n, n) == 0.0f) return true;  // degenerate: do not prune
+        planes[i] = {a.origin, n};
+    }
+    std::uint32_t stack[64];
+    int top_index = 0;
+    stack[top_index++] = 0;
+    while (top_index > 0) {
+        const BvhNode& node = top.nodes[stack[--top_index]];
+        bool outside = false;
+        for (const Plane& p : planes) {
+            const vec3 far(p.normal.x > 0.0f ? node.box.hi.x : node.box.lo.x, p.normal.y > 0.0f ? node.box.hi.y : node.box.lo.y,
+                           p.normal.z > 0.0f ? node.box.hi.z : node.box.lo.z);
+            if (glm::dot(p.normal, far - p.point) < 0.0f) {
+                outside = true;
+                break;
+            }
+        }
+        if (outside) continue;
+        if (node.is_leaf()) return true;
+        stack[top_index++] = node.first;
+        stack[top_index++] = node.first + 1;
+    }
+    return false;
+}
+
 }  // namespace
 
 void validate(const RenderSettings& s) {
@@ -158,10 +203,18 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
     // Visibility: one primary ray through each pixel centre.
     auto stage_start = Clock::now();
     GBuffer g(width, height);
+    std::atomic<std::uint64_t> culled_tiles{0}, culled_pixels{0};
     pool.parallel_for(
         tiles.size(),
         [&](std::size_t i) {
             const Tile& tile = tiles[i];
+            if (!rect_may_hit(scene, frame, static_cast<float>(tile.x0 + x0) - 0.5f, static_cast<float>(tile.y0 + y0) - 0.5f,
+                              static_cast<float>(tile.x1 + x0) + 0.5f, static_cast<float>(tile.y1 + y0) + 0.5f)) {
+                culled_tiles.fetch_add(1, std::memory_order_relaxed);
+                culled_pixels.fetch_add(static_cast<std::uint64_t>(tile.x1 - tile.x0) * (tile.y1 - tile.y0),
+                                        std::memory_order_relaxed);
+                return;  // the G-buffer already says "background" there
+            }
             for (int y = tile.y0; y < tile.y1; ++y)
                 for (int x = tile.x0; x < tile.x1; ++x) {
                     const std::size_t p = static_cast<std::size_t>(y) * width + x;
@@ -180,7 +233,10 @@ RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& 
         },
         stage_poll(poll, 0.0, 0.2));
     stats.time_visibility = seconds_since(stage_start);
-    stats.rays_primary = pixels;
+    stats.tiles_total = tiles.size();
+    stats.tiles_culled = culled_tiles;
+    stats.pixels_culled = culled_pixels;
+    stats.rays_primary = pixels - culled_pixels;
 
     // Shading: lighting, band, colour.
     result.width = width;

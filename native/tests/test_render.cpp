@@ -60,7 +60,8 @@ void expect_identical(const RenderResult& a, const RenderResult& b) {
     EXPECT_TRUE(same_bits(a.band, b.band)) << "band differs";
     EXPECT_TRUE(same_bits(a.outline, b.outline)) << "outline differs";
     EXPECT_TRUE(same_bits(a.object, b.object)) << "object differs";
-    EXPECT_EQ(a.stats.rays_primary, b.stats.rays_primary);
+    // Culled tiles depend on the tile size; the pixels they and the primary rays cover do not.
+    EXPECT_EQ(a.stats.rays_primary + a.stats.pixels_culled, b.stats.rays_primary + b.stats.pixels_culled);
     EXPECT_EQ(a.stats.rays_shadow, b.stats.rays_shadow);
     EXPECT_EQ(a.stats.rays_bounce, b.stats.rays_bounce);
     EXPECT_EQ(a.stats.shading_invocations, b.stats.shading_invocations);
@@ -118,7 +119,7 @@ TEST(Render, TinySceneRenders) {
     EXPECT_GT(expected_hits, 100u);
 
     // Statistics.
-    EXPECT_EQ(r.stats.rays_primary, n);
+    EXPECT_EQ(r.stats.rays_primary + r.stats.pixels_culled, n);
     EXPECT_EQ(r.stats.shading_invocations, hit_pixels(r));
     EXPECT_EQ(r.stats.shading_invocations, expected_hits);
     EXPECT_EQ(r.stats.rays_bounce, 0u);
@@ -148,7 +149,7 @@ TEST(Render, TinySceneRenders) {
     EXPECT_TRUE(same_bits(pruned.image, r.image));
     EXPECT_EQ(pruned.stats.pixels_shaded, expected_hits);
     EXPECT_EQ(pruned.stats.shading_invocations + pruned.stats.pixels_pruned, expected_hits);
-    EXPECT_EQ(pruned.stats.rays_primary, n);
+    EXPECT_EQ(pruned.stats.rays_primary + pruned.stats.pixels_culled, n);
 }
 
 TEST(Render, OutlinesCanBeTurnedOff) {
@@ -391,7 +392,7 @@ TEST(Render, EmptySceneShowsTheBackground) {
         EXPECT_TRUE(std::isinf(r.depth[p]));
         EXPECT_EQ(r.outline[p], 0.0f);
     }
-    EXPECT_EQ(r.stats.rays_primary, 17u * 9u);
+    EXPECT_EQ(r.stats.rays_primary + r.stats.pixels_culled, 17u * 9u);
     EXPECT_EQ(r.stats.shading_invocations, 0u);
     EXPECT_EQ(r.stats.rays_shadow, 0u);
     // A transparent film: alpha 0 (and no colour) everywhere the background shows.
@@ -508,7 +509,7 @@ TEST(Render, StatisticsCountInstancesAndDegenerates) {
     EXPECT_EQ(r.stats.triangles_instanced, 2u + 3u + 3u);
     EXPECT_EQ(r.stats.triangles_degenerate, 1u);
     EXPECT_EQ(r.stats.shading_invocations + r.stats.pixels_pruned, hit_pixels(r));
-    EXPECT_EQ(r.stats.rays_primary, 48u * 32u);
+    EXPECT_EQ(r.stats.rays_primary + r.stats.pixels_culled, 48u * 32u);
 }
 
 }  // namespace

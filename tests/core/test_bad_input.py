@@ -429,7 +429,8 @@ def test_empty_scene_renders_the_background():
     assert np.all(res.passes["object"] == -1) and np.all(res.passes["band"] == -1)
     assert np.all(np.isposinf(res.passes["depth"]))
     np.testing.assert_array_equal(res.passes["outline"], 0.0)
-    assert res.stats["triangles"] == 0 and res.stats["rays_primary"] == 32 * 32
+    assert res.stats["triangles"] == 0 and res.stats["rays_primary"] + res.stats["pixels_culled"] == 32 * 32
+    assert res.stats["rays_primary"] == 0  # nothing to meet: image-space pruning culls every tile
 
 
 def test_scene_with_mesh_but_no_instance_renders_the_background():

@@ -43,6 +43,8 @@ STAT_KEYS = [
     "time_outline",
     "time_total",
     "rays_primary",
+    "pixels_culled",
+    "tiles_culled",
     "rays_shadow",
     "rays_bounce",
     "shading_invocations",
@@ -183,7 +185,8 @@ def test_stats_keys_and_values():
         assert key in stats, key
         assert isinstance(stats[key], (int, float)) and math.isfinite(stats[key]), (key, stats[key])
         assert stats[key] >= 0, (key, stats[key])
-    assert stats["rays_primary"] == W * H  # one primary ray per pixel
+    # One primary ray per pixel, except in tiles whose frustum meets no geometry (image-space pruning).
+    assert stats["rays_primary"] + stats["pixels_culled"] == W * H
     n_tris = 2 + 2 * 48 * 23
     assert stats["triangles"] == n_tris == scene.triangle_count
     assert stats["triangles_instanced"] == n_tris

@@ -46,7 +46,10 @@ struct RenderStats {
     double time_shading = 0.0;
     double time_outline = 0.0;
     double time_total = 0.0;
-    std::uint64_t rays_primary = 0;
+    std::uint64_t rays_primary = 0;  // primary rays cast (none in culled tiles)
+    std::uint64_t tiles_total = 0;
+    std::uint64_t tiles_culled = 0;  // tiles whose frustum meets no instance box: no primary rays
+    std::uint64_t pixels_culled = 0;  // their pixels (rays_primary + pixels_culled = image pixels)
     std::uint64_t rays_shadow = 0;
     std::uint64_t rays_bounce = 0;
     std::uint64_t shading_invocations = 0;

@@ -102,6 +102,8 @@ public:
 
     // Ray queries; valid only after prepare(). `closest_hit` fills `hit` and returns hit.found().
     bool closest_hit(const Ray& ray, Hit& hit) const;
+    // The top level over instances' world boxes (valid after prepare()).
+    const Bvh& top_level() const { return top_level_; }
     bool any_hit(const Ray& ray) const;
     SurfacePoint surface_at(const Ray& ray, const Hit& hit) const;
 
