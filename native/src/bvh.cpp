@@ -5,143 +5,253 @@
 #include <algorithm>
 #include <array>
 #include <numeric>
+#include <thread>
+#include <type_traits>
 
 namespace celbound {
 
 namespace {
 
+// Trivially constructible (glm vectors leave their values unset), so that an array of bins costs nothing
+// until the bins in use are reset.
 struct Bin {
-    Bounds3 box;
-    NormalCone cone;
-    std::uint32_t count = 0;
+    vec3 lo, hi;    // box
+    vec3 clo, chi;  // centroid bounds
+    vec3 cone_axis;
+    float cone_angle;
+    std::uint32_t count;
+
+    void reset() {
+        lo = clo = vec3(kInfinity);
+        hi = chi = vec3(-kInfinity);
+        cone_angle = -1.0f;
+        count = 0;
+    }
+    Bounds3 box() const { return {lo, hi}; }
+    Bounds3 centroids() const { return {clo, chi}; }
+    NormalCone cone() const { return {cone_axis, cone_angle}; }
+    void add(const vec3& b_lo, const vec3& b_hi, const vec3& c_lo, const vec3& c_hi) {
+        lo = glm::min(lo, b_lo);
+        hi = glm::max(hi, b_hi);
+        clo = glm::min(clo, c_lo);
+        chi = glm::max(chi, c_hi);
+    }
+    void add_cone(const NormalCone& c) {
+        const NormalCone m = merge(cone(), c);
+        cone_axis = m.axis;
+        cone_angle = m.half_angle;
+    }
+};
+static_assert(std::is_trivially_default_constructible_v<Bin>);
+
+// A primitive as the builder moves it around: its box and id together, so that binning and partitioning
+// read memory in order.
+struct PrimRef {
+    vec3 lo;
+    std::uint32_t id;
+    vec3 hi;
+    vec3 centroid() const { return 0.5f * (lo + hi); }
 };
 
 struct Split {
     int axis = -1;
     int bin = 0;  // primitives in bins [0, bin] go left
     float cost = kInfinity;
+    Bounds3 left_box, left_centroids, right_box, right_centroids;
 };
 
 class BinnedSahBuilder {
 public:
     BinnedSahBuilder(std::span<const Bounds3> boxes, const BvhBuildOptions& options,
                      std::span<const NormalCone> cones)
-        : boxes_(boxes), cones_(cones), options_(options), centroids_(boxes.size()) {
+        : cones_(cones), options_(options), refs_(boxes.size()) {
         use_cones_ = options.cone_weight > 0.0f && cones.size() == boxes.size();
-        for (std::size_t i = 0; i < boxes.size(); ++i) centroids_[i] = centre(boxes[i]);
+        for (std::size_t i = 0; i < boxes.size(); ++i)
+            refs_[i] = PrimRef{boxes[i].lo, static_cast<std::uint32_t>(i), boxes[i].hi};
     }
 
     Bvh build() {
         Bvh bvh;
-        if (boxes_.empty()) return bvh;
-        bvh.primitives.resize(boxes_.size());
-        std::iota(bvh.primitives.begin(), bvh.primitives.end(), 0u);
-        bvh.nodes.reserve(2 * boxes_.size() - 1);
-        bvh.nodes.emplace_back();
-        bvh.nodes[0].first = 0;
-        bvh.nodes[0].count = static_cast<std::uint32_t>(boxes_.size());
-        build_node(bvh, 0, 0);
-        bvh.nodes.shrink_to_fit();
+        if (refs_.empty()) return bvh;
+        Bounds3 box, centroids;
+        for (const PrimRef& r : refs_) {
+            grow(box, Bounds3{r.lo, r.hi});
+            grow(centroids, r.centroid());
+        }
+        bvh.nodes = build_subtree(0, static_cast<std::uint32_t>(refs_.size()), box, centroids, 0, true);
+        bvh.primitives.resize(refs_.size());
+        for (std::size_t k = 0; k < refs_.size(); ++k) bvh.primitives[k] = refs_[k].id;
         return bvh;
     }
 
 private:
-    void build_node(Bvh& bvh, std::uint32_t index, int depth) {
-        BvhNode& node = bvh.nodes[index];
-        const std::uint32_t first = node.first;
-        const std::uint32_t count = node.count;
-        Bounds3 box, centroid_box;
-        for (std::uint32_t k = first; k < first + count; ++k) {
-            grow(box, boxes_[bvh.primitives[k]]);
-            grow(centroid_box, centroids_[bvh.primitives[k]]);
-        }
-        node.box = box;
-        if (count <= 1 || depth >= kMaxBvhDepth) return;
+    // Large trees build their two halves on two threads, each into its own node array, then merge them
+    // in a fixed order: the result is the same as the serial build's, node for node.
+    static constexpr std::uint32_t kParallelThreshold = 65536;
 
-        const Split split = find_split(bvh, first, count, box, centroid_box);
+    std::vector<BvhNode> build_subtree(std::uint32_t first, std::uint32_t count, const Bounds3& box,
+                                       const Bounds3& centroids, int depth, bool may_fork) {
+        Bvh local;
+        local.nodes.reserve(2 * static_cast<std::size_t>(count) - 1);
+        local.nodes.push_back(BvhNode{box, first, count});
+        if (!may_fork || count < kParallelThreshold) {
+            build_node(local, 0, centroids, depth);
+            return std::move(local.nodes);
+        }
+        Bounds3 child_centroids[2];
+        if (!split_node(local, 0, centroids, child_centroids)) return std::move(local.nodes);
+        const BvhNode left = local.nodes[1];
+        const BvhNode right = local.nodes[2];
+        std::vector<BvhNode> left_nodes, right_nodes;
+        {
+            std::jthread worker([&] {
+                left_nodes = build_subtree(left.first, left.count, left.box, child_centroids[0], depth + 1, false);
+            });
+            right_nodes = build_subtree(right.first, right.count, right.box, child_centroids[1], depth + 1, false);
+        }
+        // Layout: root, left root, right root, then the rest of the left and of the right subtree.
+        const auto left_rest = static_cast<std::uint32_t>(left_nodes.size() - 1);
+        // Local child indices k >= 1 (children are never a local root) move to rest_at + k - 1.
+        auto place = [](std::vector<BvhNode>& nodes, std::uint32_t rest_at) {
+            for (BvhNode& n : nodes)
+                if (!n.is_leaf()) n.first = rest_at + n.first - 1;
+        };
+        place(left_nodes, 3);
+        place(right_nodes, 3 + left_rest);
+        std::vector<BvhNode> out;
+        out.reserve(1 + left_nodes.size() + right_nodes.size());
+        out.push_back(local.nodes[0]);
+        out.push_back(left_nodes[0]);
+        out.push_back(right_nodes[0]);
+        out.insert(out.end(), left_nodes.begin() + 1, left_nodes.end());
+        out.insert(out.end(), right_nodes.begin() + 1, right_nodes.end());
+        return out;
+    }
+
+private:
+    // Splits node `index` and recurses, or leaves it a leaf.
+    void build_node(Bvh& bvh, std::uint32_t index, const Bounds3& centroids, int depth) {
+        Bounds3 child_centroids[2];
+        if (depth >= kMaxBvhDepth || !split_node(bvh, index, centroids, child_centroids)) return;
+        const std::uint32_t left = bvh.nodes[index].first;
+        build_node(bvh, left, child_centroids[0], depth + 1);
+        build_node(bvh, left + 1, child_centroids[1], depth + 1);
+    }
+
+    // Splits node `index` (its box set, its primitives refs_[first, first + count)) into two children
+    // appended to the node array; false when it stays a leaf.
+    bool split_node(Bvh& bvh, std::uint32_t index, const Bounds3& centroids, Bounds3 (&child_centroids)[2]) {
+        const std::uint32_t first = bvh.nodes[index].first;
+        const std::uint32_t count = bvh.nodes[index].count;
+        if (count <= 1) return false;
+
+        Split split = find_split(first, count, bvh.nodes[index].box, centroids);
         const float leaf_cost = options_.intersection_cost * static_cast<float>(count);
         std::uint32_t middle;
         if (split.axis >= 0 && (split.cost < leaf_cost || count > options_.max_leaf_size)) {
             const int axis = split.axis;
-            const float lo = centroid_box.lo[axis];
-            const float scale = bin_scale(centroid_box, axis);
-            auto* begin = bvh.primitives.data() + first;
-            auto* mid = std::partition(begin, begin + count, [&](std::uint32_t p) {
-                return bin_index(centroids_[p][axis], lo, scale) <= split.bin;
+            const float lo = centroids.lo[axis];
+            const int bins = bins_for(count);
+            const float scale = bin_scale(centroids, axis, bins);
+            auto* begin = refs_.data() + first;
+            auto* mid = std::partition(begin, begin + count, [&](const PrimRef& r) {
+                return bin_index(r.centroid()[axis], lo, scale, bins) <= split.bin;
             });
             middle = first + static_cast<std::uint32_t>(mid - begin);
         } else if (count > options_.max_leaf_size) {
             // All centroids coincide (or no split separates them): split by order to bound leaf size.
             middle = first + count / 2;
+            split.axis = -1;
         } else {
-            return;
+            return false;
         }
-        if (middle == first || middle == first + count) middle = first + count / 2;
-
-        const auto left = static_cast<std::uint32_t>(bvh.nodes.size());
-        bvh.nodes.emplace_back();
-        bvh.nodes.emplace_back();
-        bvh.nodes[left] = BvhNode{{}, first, middle - first};
-        bvh.nodes[left + 1] = BvhNode{{}, middle, first + count - middle};
-        bvh.nodes[index].first = left;  // `node` may dangle after emplace_back: index again
-        bvh.nodes[index].count = 0;
-        build_node(bvh, left, depth + 1);
-        build_node(bvh, left + 1, depth + 1);
-    }
-
-    float bin_scale(const Bounds3& centroid_box, int axis) const {
-        const float e = centroid_box.hi[axis] - centroid_box.lo[axis];
-        return e > 0.0f ? static_cast<float>(options_.bin_count) / e : 0.0f;
-    }
-
-    int bin_index(float c, float lo, float scale) const {
-        const int b = static_cast<int>((c - lo) * scale);
-        return std::clamp(b, 0, options_.bin_count - 1);
-    }
-
-    Split find_split(const Bvh& bvh, std::uint32_t first, std::uint32_t count, const Bounds3& box,
-                     const Bounds3& centroid_box) const {
-        Split best;
-        const int n = options_.bin_count;
-        std::array<Bin, 64> bins{};
-        std::array<float, 64> right_area{};
-        std::array<float, 64> right_angle{};
-        std::array<std::uint32_t, 64> right_count{};
-        for (int axis = 0; axis < 3; ++axis) {
-            const float scale = bin_scale(centroid_box, axis);
-            if (scale == 0.0f) continue;
-            const float lo = centroid_box.lo[axis];
-            std::fill(bins.begin(), bins.begin() + n, Bin{});
+        if (middle == first || middle == first + count) {
+            middle = first + count / 2;
+            split.axis = -1;
+        }
+        if (split.axis < 0) {  // not a binned split: measure the halves
+            split.left_box = split.left_centroids = split.right_box = split.right_centroids = Bounds3{};
             for (std::uint32_t k = first; k < first + count; ++k) {
-                const std::uint32_t p = bvh.primitives[k];
-                Bin& bin = bins[static_cast<std::size_t>(bin_index(centroids_[p][axis], lo, scale))];
-                grow(bin.box, boxes_[p]);
-                if (use_cones_) bin.cone = merge(bin.cone, cones_[p]);
+                const PrimRef& r = refs_[k];
+                Bounds3& b = k < middle ? split.left_box : split.right_box;
+                Bounds3& c = k < middle ? split.left_centroids : split.right_centroids;
+                grow(b, Bounds3{r.lo, r.hi});
+                grow(c, r.centroid());
+            }
+        }
+        const auto left = static_cast<std::uint32_t>(bvh.nodes.size());
+        bvh.nodes.push_back(BvhNode{split.left_box, first, middle - first});
+        bvh.nodes.push_back(BvhNode{split.right_box, middle, first + count - middle});
+        bvh.nodes[index].first = left;
+        bvh.nodes[index].count = 0;
+        child_centroids[0] = split.left_centroids;
+        child_centroids[1] = split.right_centroids;
+        return true;
+    }
+
+    // Small nodes get as many bins as primitives: more would only cost time.
+    int bins_for(std::uint32_t count) const {
+        return std::clamp(static_cast<int>(count), 2, options_.bin_count);
+    }
+
+    float bin_scale(const Bounds3& centroids, int axis, int bins) const {
+        const float e = centroids.hi[axis] - centroids.lo[axis];
+        return e > 0.0f ? static_cast<float>(bins) / e : 0.0f;
+    }
+
+    static int bin_index(float c, float lo, float scale, int bins) {
+        const int b = static_cast<int>((c - lo) * scale);
+        return std::clamp(b, 0, bins - 1);
+    }
+
+    Split find_split(std::uint32_t first, std::uint32_t count, const Bounds3& box, const Bounds3& centroids) const {
+        Split best;
+        const int n = bins_for(count);
+        // Only the n bins in use are initialised: small nodes are the many, and clearing 64 bins each would
+        // cost more than binning them.
+        std::array<std::array<Bin, 64>, 3> bins;
+        for (auto& axis_bins : bins)
+            for (int b = 0; b < n; ++b) axis_bins[static_cast<std::size_t>(b)].reset();
+        float scale[3], lo[3];
+        for (int axis = 0; axis < 3; ++axis) {
+            scale[axis] = bin_scale(centroids, axis, n);
+            lo[axis] = centroids.lo[axis];
+        }
+        // One pass over the primitives fills the bins of all three axes.
+        for (std::uint32_t k = first; k < first + count; ++k) {
+            const PrimRef& r = refs_[k];
+            const vec3 c = r.centroid();
+            for (int axis = 0; axis < 3; ++axis) {
+                if (scale[axis] == 0.0f) continue;
+                Bin& bin = bins[static_cast<std::size_t>(axis)][static_cast<std::size_t>(bin_index(c[axis], lo[axis], scale[axis], n))];
+                bin.add(r.lo, r.hi, c, c);
+                if (use_cones_) bin.add_cone(cones_[r.id]);
                 ++bin.count;
             }
-            Bounds3 acc;
-            NormalCone acc_cone;
-            std::uint32_t acc_count = 0;
+        }
+        std::array<Bin, 64> right;  // right[b]: bins b .. n-1 merged (filled before use)
+        for (int axis = 0; axis < 3; ++axis) {
+            if (scale[axis] == 0.0f) continue;
+            const auto& ab = bins[static_cast<std::size_t>(axis)];
+            auto accumulate = [&](Bin& acc, const Bin& bin) {
+                acc.add(bin.lo, bin.hi, bin.clo, bin.chi);
+                if (use_cones_) acc.add_cone(bin.cone());
+                acc.count += bin.count;
+            };
+            Bin acc;
+            acc.reset();
             for (int b = n - 1; b > 0; --b) {
-                grow(acc, bins[b].box);
-                if (use_cones_) acc_cone = merge(acc_cone, bins[b].cone);
-                acc_count += bins[b].count;
-                right_area[b] = half_area(acc);
-                right_angle[b] = cone_factor(acc_cone);
-                right_count[b] = acc_count;
+                accumulate(acc, ab[b]);
+                right[b] = acc;
             }
-            acc = Bounds3{};
-            acc_cone = NormalCone{};
-            acc_count = 0;
+            acc.reset();
             for (int b = 0; b < n - 1; ++b) {
-                grow(acc, bins[b].box);
-                if (use_cones_) acc_cone = merge(acc_cone, bins[b].cone);
-                acc_count += bins[b].count;
-                if (acc_count == 0 || right_count[b + 1] == 0) continue;
-                const float cost =
-                    half_area(acc) * static_cast<float>(acc_count) * cone_factor(acc_cone) +
-                    right_area[b + 1] * static_cast<float>(right_count[b + 1]) * right_angle[b + 1];
-                if (cost < best.cost) best = Split{axis, b, cost};
+                accumulate(acc, ab[b]);
+                const Bin& r = right[b + 1];
+                if (acc.count == 0 || r.count == 0) continue;
+                const float cost = half_area(acc.box()) * static_cast<float>(acc.count) * cone_factor(acc.cone()) +
+                                   half_area(r.box()) * static_cast<float>(r.count) * cone_factor(r.cone());
+                if (cost < best.cost) best = Split{axis, b, cost, acc.box(), acc.centroids(), r.box(), r.centroids()};
             }
         }
         if (best.axis >= 0) {
@@ -159,11 +269,10 @@ private:
         return 1.0f + options_.cone_weight * cone.half_angle / kPi;
     }
 
-    std::span<const Bounds3> boxes_;
     std::span<const NormalCone> cones_;
-    bool use_cones_ = false;
     BvhBuildOptions options_;
-    std::vector<vec3> centroids_;
+    bool use_cones_ = false;
+    std::vector<PrimRef> refs_;
 };
 
 }  // namespace

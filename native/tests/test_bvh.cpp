@@ -174,6 +174,22 @@ TEST(BvhBuild, RandomSoups) {
     }
 }
 
+TEST(BvhBuild, LargeTreesBuiltOnTwoThreadsAreValidAndReproducible) {
+    // Above 65536 primitives the two halves of the root build in parallel and are merged.
+    std::mt19937 rng(4321);
+    const MeshData soup = test::random_soup(rng, 150000, -50.0f, 50.0f, 0.5f);
+    const std::vector<Bounds3> boxes = triangle_boxes(soup);
+    const Bvh a = build_bvh(boxes);
+    check_bvh(a, boxes);
+    const Bvh b = build_bvh(boxes);
+    ASSERT_EQ(a.nodes.size(), b.nodes.size());
+    EXPECT_EQ(a.primitives, b.primitives);
+    for (std::size_t i = 0; i < a.nodes.size(); ++i) {
+        EXPECT_EQ(a.nodes[i].first, b.nodes[i].first);
+        EXPECT_EQ(a.nodes[i].count, b.nodes[i].count);
+    }
+}
+
 TEST(BvhBuild, RandomSoupsWithOtherOptions) {
     std::mt19937 rng(99);
     const MeshData soup = test::random_soup(rng, 2000, -5.0f, 5.0f, 2.0f);
