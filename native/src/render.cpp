@@ -174,240 +174,283 @@ void validate(const RenderSettings& s) {
     require(std::isfinite(o.normal_angle) && o.normal_angle >= 0.0f, "outline_angle must be finite and non-negative");
 }
 
-RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll) {
-    validate(settings);
-    const auto start = Clock::now();
-    // The image is the settings' region of the full frame (Blender's border render); pixel coordinates
-    // below are within the region, and (x + x0, y + y0) in the full frame.
-    const int x0 = settings.region_x0;
-    const int y0 = settings.region_y0;
-    const int width = (settings.region_x1 < 0 ? settings.width : settings.region_x1) - x0;
-    const int height = (settings.region_y1 < 0 ? settings.height : settings.region_y1) - y0;
-    const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
-    require_memory(frame_bytes(pixels) + scene.memory_bytes());
+namespace {
 
-    RenderResult result;
-    RenderStats& stats = result.stats;
-    const PruneSettings& prune = settings.prune;
-    const bool pruning = prune.mode != PruningMode::Off;
-    // The cone-narrowing split shapes the traversal BVH too, so it applies with pruning off as well:
-    // "off" and "exact" with the same settings trace the same hierarchy.
-    const BuildStats build = scene.prepare(prune.cone_split ? 1.0f : 0.0f);
-    stats.time_build = build.seconds;
+// One render call, stage by stage (DESIGN.md, "Data flow of one frame"): visibility, prune pass, shading,
+// outlines. The image is the settings' region of the full frame (Blender's border render); pixel
+// coordinates are within the region, and (x + x0, y + y0) in the full frame.
+class FrameRenderer {
+public:
+    FrameRenderer(Scene& scene, const RenderSettings& settings, const PollFn& poll)
+        : scene_(scene), settings_(settings), poll_(poll), x0_(settings.region_x0), y0_(settings.region_y0),
+          width_((settings.region_x1 < 0 ? settings.width : settings.region_x1) - x0_),
+          height_((settings.region_y1 < 0 ? settings.height : settings.region_y1) - y0_),
+          pixels_(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_)),
+          pruning_(settings.prune.mode != PruningMode::Off), pool_(settings.threads) {}
 
-    ThreadPool pool(settings.threads);
-    stats.threads = pool.size();
-    const CameraFrame frame = make_camera_frame(scene.camera(), settings.width, settings.height);
-    const std::vector<Tile> tiles = make_tiles(width, height, settings.tile_size);
+    RenderResult run() {
+        const auto start = Clock::now();
+        require_memory(frame_bytes(pixels_) + scene_.memory_bytes());
+        RenderStats& stats = result_.stats;
+        // The cone-narrowing split shapes the traversal BVH too, so it applies with pruning off as well:
+        // "off" and "exact" with the same settings trace the same hierarchy.
+        stats.time_build = scene_.prepare(settings_.prune.cone_split ? 1.0f : 0.0f).seconds;
+        stats.threads = pool_.size();
+        frame_ = make_camera_frame(scene_.camera(), settings_.width, settings_.height);
+        tiles_ = make_tiles(width_, height_, settings_.tile_size);
+        g_ = GBuffer(width_, height_);
 
-    // Visibility: one primary ray through each pixel centre.
-    auto stage_start = Clock::now();
-    GBuffer g(width, height);
-    std::atomic<std::uint64_t> culled_tiles{0}, culled_pixels{0};
-    pool.parallel_for(
-        tiles.size(),
-        [&](std::size_t i) {
-            const Tile& tile = tiles[i];
-            if (!rect_may_hit(scene, frame, static_cast<float>(tile.x0 + x0) - 0.5f, static_cast<float>(tile.y0 + y0) - 0.5f,
-                              static_cast<float>(tile.x1 + x0) + 0.5f, static_cast<float>(tile.y1 + y0) + 0.5f)) {
-                culled_tiles.fetch_add(1, std::memory_order_relaxed);
-                culled_pixels.fetch_add(static_cast<std::uint64_t>(tile.x1 - tile.x0) * (tile.y1 - tile.y0),
-                                        std::memory_order_relaxed);
-                return;  // the G-buffer already says "background" there
-            }
-            for (int y = tile.y0; y < tile.y1; ++y)
-                for (int x = tile.x0; x < tile.x1; ++x) {
-                    const std::size_t p = static_cast<std::size_t>(y) * width + x;
-                    const Ray ray =
-                        primary_ray(frame, static_cast<float>(x + x0) + 0.5f, static_cast<float>(y + y0) + 0.5f);
-                    Hit hit;
-                    if (!scene.closest_hit(ray, hit)) continue;
-                    g.instance[p] = hit.instance;
-                    g.leaf[p] = hit.leaf;
-                    g.triangle[p] = hit.triangle;
-                    g.surface[p] = scene.surface_at(ray, hit);
-                    g.back_facing[p] = g.surface[p].back_facing ? 1 : 0;
-                    g.depth[p] = view_depth(frame, g.surface[p].position);
-                    g.material[p] = g.surface[p].material;
+        trace_visibility();
+        prepare_lighting();
+        // The prune pass holds the scene's pruning state for the rest of the render.
+        std::unique_lock<std::mutex> prune_lock;
+        if (pruning_) {
+            prune_lock = std::unique_lock(scene_.prune_mutex());
+            cache_ = &scene_.prune_cache();
+            run_prune_pass();
+        }
+        shade();
+        draw_outlines();
+
+        result_.depth = std::move(g_.depth);
+        stats.triangles = scene_.triangle_count();
+        stats.triangles_instanced = scene_.instanced_triangle_count();
+        stats.triangles_degenerate = scene_.degenerate_triangle_count();
+        stats.bvh_nodes = scene_.bvh_node_count();
+        stats.memory_hierarchy_bytes = cache_ ? cache_->memory_bytes() : 0;
+        stats.memory_bytes = scene_.memory_bytes() + frame_bytes(pixels_) + stats.memory_hierarchy_bytes;
+        stats.time_total = seconds_since(start);
+        if (poll_) poll_(1.0);  // the work is done: a late cancel keeps the finished image
+        return std::move(result_);
+    }
+
+private:
+    // One primary ray through each pixel centre, except in tiles no ray of which can meet an instance.
+    void trace_visibility() {
+        const auto start = Clock::now();
+        std::atomic<std::uint64_t> culled_tiles{0}, culled_pixels{0};
+        pool_.parallel_for(
+            tiles_.size(),
+            [&](std::size_t i) {
+                const Tile& tile = tiles_[i];
+                if (!rect_may_hit(scene_, frame_, static_cast<float>(tile.x0 + x0_) - 0.5f,
+                                  static_cast<float>(tile.y0 + y0_) - 0.5f, static_cast<float>(tile.x1 + x0_) + 0.5f,
+                                  static_cast<float>(tile.y1 + y0_) + 0.5f)) {
+                    culled_tiles.fetch_add(1, std::memory_order_relaxed);
+                    culled_pixels.fetch_add(static_cast<std::uint64_t>(tile.x1 - tile.x0) * (tile.y1 - tile.y0),
+                                            std::memory_order_relaxed);
+                    return;  // the G-buffer already says "background" there
                 }
-        },
-        stage_poll(poll, 0.0, 0.2));
-    stats.time_visibility = seconds_since(stage_start);
-    stats.tiles_total = tiles.size();
-    stats.tiles_culled = culled_tiles;
-    stats.pixels_culled = culled_pixels;
-    stats.rays_primary = pixels - culled_pixels;
+                for (int y = tile.y0; y < tile.y1; ++y)
+                    for (int x = tile.x0; x < tile.x1; ++x) {
+                        const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
+                        const Ray ray = primary_ray(frame_, static_cast<float>(x + x0_) + 0.5f,
+                                                    static_cast<float>(y + y0_) + 0.5f);
+                        Hit hit;
+                        if (!scene_.closest_hit(ray, hit)) continue;
+                        g_.instance[p] = hit.instance;
+                        g_.leaf[p] = hit.leaf;
+                        g_.triangle[p] = hit.triangle;
+                        g_.surface[p] = scene_.surface_at(ray, hit);
+                        g_.back_facing[p] = g_.surface[p].back_facing ? 1 : 0;
+                        g_.depth[p] = view_depth(frame_, g_.surface[p].position);
+                        g_.material[p] = g_.surface[p].material;
+                    }
+            },
+            stage_poll(poll_, 0.0, 0.2));
+        RenderStats& stats = result_.stats;
+        stats.time_visibility = seconds_since(start);
+        stats.tiles_total = tiles_.size();
+        stats.tiles_culled = culled_tiles;
+        stats.pixels_culled = culled_pixels;
+        stats.rays_primary = pixels_ - culled_pixels;
+    }
 
-    // Shading: lighting, band, colour.
-    result.width = width;
-    result.height = height;
-    result.image.assign(pixels, vec4(0.0f));
-    result.band.assign(pixels, -1);
-    result.object.assign(pixels, -1);
-    result.normal.assign(pixels, vec3(0.0f));
-    const World& world = scene.world();
-    const vec4 background = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
-    LightingContext lighting;
-    lighting.scene = &scene;
-    lighting.options = ShadingOptions{settings.shadows, settings.bounces, settings.bounce_samples, settings.seed};
-    lighting.ambient = ambient_lighting(world);
-    lighting.sample_bound = pruning && settings.bounces > 0 && settings.bounce_samples > 0
-                                ? bounce_sample_bound(scene)
-                                : kInfinity;
-    const float tau = settings.tau_auto ? weber_tau(scene, g, lighting.ambient) : settings.tau;
-    stats.tau = tau;
-    std::vector<BandRule> rules;
-    for (const Material& m : scene.materials()) rules.push_back(band_rule(m, settings.quantizer, settings.bands, tau));
-    const BandRule default_rule = band_rule(default_material(), settings.quantizer, settings.bands, tau);
+    // What shading needs once per frame: the lighting context, τ and the band rule of every material.
+    void prepare_lighting() {
+        lighting_.scene = &scene_;
+        lighting_.options =
+            ShadingOptions{settings_.shadows, settings_.bounces, settings_.bounce_samples, settings_.seed};
+        lighting_.ambient = ambient_lighting(scene_.world());
+        lighting_.sample_bound = pruning_ && settings_.bounces > 0 && settings_.bounce_samples > 0
+                                     ? bounce_sample_bound(scene_)
+                                     : kInfinity;
+        tau_ = settings_.tau_auto ? weber_tau(scene_, g_, lighting_.ambient) : settings_.tau;
+        result_.stats.tau = tau_;
+        for (const Material& m : scene_.materials())
+            rules_.push_back(band_rule(m, settings_.quantizer, settings_.bands, tau_));
+        default_rule_ = band_rule(default_material(), settings_.quantizer, settings_.bands, tau_);
+    }
 
-    // The prune pass, holding the scene's pruning state for the rest of the render.
-    std::unique_lock<std::mutex> prune_lock;
-    PruneCache* cache = nullptr;
-    if (pruning) {
-        stage_start = Clock::now();
-        prune_lock = std::unique_lock(scene.prune_mutex());
-        cache = &scene.prune_cache();
-        stats.time_hierarchy = cache->prepare_hierarchies(scene, prune);
+    void run_prune_pass() {
+        const auto start = Clock::now();
+        RenderStats& stats = result_.stats;
+        stats.time_hierarchy = cache_->prepare_hierarchies(scene_, settings_.prune);
         PruneInputs inputs;
-        inputs.lighting = &lighting;
-        inputs.rules = &rules;
-        inputs.default_rule = &default_rule;
-        inputs.indirect_hi = indirect_upper_bound(lighting);
-        inputs.tau = tau;
-        inputs.signature = prune_signature(scene, settings, tau);
-        const PruneStats ps = cache->run(scene, prune, inputs, g.instance, g.triangle, g.back_facing);
-        stats.time_prune = seconds_since(stage_start);
+        inputs.lighting = &lighting_;
+        inputs.rules = &rules_;
+        inputs.default_rule = &default_rule_;
+        inputs.indirect_hi = indirect_upper_bound(lighting_);
+        inputs.tau = tau_;
+        inputs.signature = prune_signature(scene_, settings_, tau_);
+        const PruneStats ps = cache_->run(scene_, settings_.prune, inputs, g_.instance, g_.triangle, g_.back_facing);
+        stats.time_prune = seconds_since(start);
         stats.nodes_total = ps.nodes_total;
         stats.nodes_visited = ps.nodes_visited;
         stats.nodes_pruned = ps.nodes_pruned;
         stats.nodes_evaluated = ps.nodes_evaluated;
         stats.nodes_reused = ps.nodes_reused;
-        result.prune.assign(pixels, -1);
+        result_.prune.assign(pixels_, -1);
     }
-    const bool paper_verify = prune.mode == PruningMode::Paper && prune.paper_verify;
 
-    stage_start = Clock::now();
-    struct Counts {
-        std::atomic<std::uint64_t> shadow{0}, bounce{0}, shadow_skipped{0}, bounce_skipped{0}, shaded{0},
-            invocations{0}, pruned{0}, no_rays{0}, shadow_path{0}, bounce_path{0}, differing{0};
-    } counts;
-    pool.parallel_for(
-        tiles.size(),
-        [&](std::size_t i) {
-            const Tile& tile = tiles[i];
-            ShadingCounters counters;
-            ShadingScratch scratch;
-            std::uint64_t shaded = 0, invocations = 0, differing = 0;
-            std::uint64_t per_path[4] = {0, 0, 0, 0};
-            for (int y = tile.y0; y < tile.y1; ++y)
-                for (int x = tile.x0; x < tile.x1; ++x) {
-                    const std::size_t p = static_cast<std::size_t>(y) * width + x;
-                    if (g.instance[p] == kInvalidIndex) {
-                        result.image[p] = background;
-                        continue;
-                    }
-                    ++shaded;
-                    const SurfacePoint& s = g.surface[p];
-                    const bool has_material = s.material < scene.materials().size();
-                    const Material& material = has_material ? scene.materials()[s.material] : default_material();
-                    const BandRule& rule = has_material ? rules[s.material] : default_rule;
-                    const auto px = static_cast<std::uint32_t>(x + x0);  // full-frame: same samples as a full render
-                    const auto py = static_cast<std::uint32_t>(y + y0);
-                    PointShading shading;
-                    const LeafDecision* decision =
-                        cache ? &cache->decision(g.instance[p], g.triangle[p], g.back_facing[p] != 0) : nullptr;
-                    if (decision && decision->pruned) {
-                        shading.band = band_of(rule, decision->lighting_lo);
-                        shading.path = ShadingPath::Pruned;
-                        if (paper_verify) {
-                            ShadingCounters unused;
-                            const PointShading exact =
-                                shade_point(lighting, s, rule, px, py, true, scratch, unused);
-                            if (exact.band != shading.band) ++differing;
+    // Lighting, band and colour of every pixel: a table look-up in pruned nodes, the branch and bound (or,
+    // with pruning off, the full evaluation) elsewhere.
+    void shade() {
+        const auto start = Clock::now();
+        result_.width = width_;
+        result_.height = height_;
+        result_.image.assign(pixels_, vec4(0.0f));
+        result_.band.assign(pixels_, -1);
+        result_.object.assign(pixels_, -1);
+        result_.normal.assign(pixels_, vec3(0.0f));
+        const World& world = scene_.world();
+        const vec4 background = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
+        const bool paper_verify = settings_.prune.mode == PruningMode::Paper && settings_.prune.paper_verify;
+        struct Counts {
+            std::atomic<std::uint64_t> shadow{0}, bounce{0}, shadow_skipped{0}, bounce_skipped{0}, shaded{0},
+                invocations{0}, differing{0};
+            std::atomic<std::uint64_t> per_path[4] = {0, 0, 0, 0};
+        } counts;
+        pool_.parallel_for(
+            tiles_.size(),
+            [&](std::size_t i) {
+                const Tile& tile = tiles_[i];
+                ShadingCounters counters;
+                ShadingScratch scratch;
+                std::uint64_t shaded = 0, invocations = 0, differing = 0;
+                std::uint64_t per_path[4] = {0, 0, 0, 0};
+                for (int y = tile.y0; y < tile.y1; ++y)
+                    for (int x = tile.x0; x < tile.x1; ++x) {
+                        const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
+                        if (g_.instance[p] == kInvalidIndex) {
+                            result_.image[p] = background;
+                            continue;
                         }
-                    } else {
-                        shading = shade_point(lighting, s, rule, px, py, pruning, scratch, counters);
-                        ++invocations;
+                        ++shaded;
+                        const SurfacePoint& s = g_.surface[p];
+                        const bool has_material = s.material < scene_.materials().size();
+                        const Material& material = has_material ? scene_.materials()[s.material] : default_material();
+                        const BandRule& rule = has_material ? rules_[s.material] : default_rule_;
+                        // Full-frame coordinates: a region gets the same samples as a full render.
+                        const auto px = static_cast<std::uint32_t>(x + x0_);
+                        const auto py = static_cast<std::uint32_t>(y + y0_);
+                        PointShading shading;
+                        const LeafDecision* decision =
+                            cache_ ? &cache_->decision(g_.instance[p], g_.triangle[p], g_.back_facing[p] != 0) : nullptr;
+                        if (decision && decision->pruned) {
+                            shading.band = band_of(rule, decision->lighting_lo);
+                            shading.path = ShadingPath::Pruned;
+                            if (paper_verify) {
+                                ShadingCounters unused;
+                                if (shade_point(lighting_, s, rule, px, py, true, scratch, unused).band != shading.band)
+                                    ++differing;
+                            }
+                        } else {
+                            shading = shade_point(lighting_, s, rule, px, py, pruning_, scratch, counters);
+                            ++invocations;
+                        }
+                        ++per_path[static_cast<int>(shading.path)];
+                        const vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
+                        result_.image[p] = vec4(band_color(material, band_value(rule, shading.band), texel), 1.0f);
+                        result_.band[p] = shading.band;
+                        result_.object[p] = s.object_id;
+                        result_.normal[p] = s.shading_normal;
+                        if (pruning_) result_.prune[p] = static_cast<std::int32_t>(shading.path);
                     }
-                    ++per_path[static_cast<int>(shading.path)];
-                    const vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
-                    result.image[p] = vec4(band_color(material, band_value(rule, shading.band), texel), 1.0f);
-                    result.band[p] = shading.band;
-                    result.object[p] = s.object_id;
-                    result.normal[p] = s.shading_normal;
-                    if (pruning) result.prune[p] = static_cast<std::int32_t>(shading.path);
-                }
-            counts.shadow += counters.shadow_rays;
-            counts.bounce += counters.bounce_rays;
-            counts.shadow_skipped += counters.shadow_rays_skipped;
-            counts.bounce_skipped += counters.bounce_samples_skipped;
-            counts.shaded += shaded;
-            counts.invocations += invocations;
-            counts.pruned += per_path[0];
-            counts.no_rays += per_path[1];
-            counts.shadow_path += per_path[2];
-            counts.bounce_path += per_path[3];
-            counts.differing += differing;
-        },
-        stage_poll(poll, 0.2, 0.95));
-    stats.time_shading = seconds_since(stage_start);
-    stats.rays_shadow = counts.shadow;
-    stats.rays_bounce = counts.bounce;
-    stats.shadow_rays_skipped = counts.shadow_skipped;
-    stats.bounce_samples_skipped = counts.bounce_skipped;
-    stats.shading_invocations = counts.invocations;
-    stats.pixels_shaded = counts.shaded;
-    stats.pixels_pruned = counts.pruned;
-    stats.pixels_no_rays = counts.no_rays;
-    stats.pixels_shadow_rays = counts.shadow_path;
-    stats.pixels_bounce_rays = counts.bounce_path;
-    if (paper_verify) stats.paper_pixels_differing = static_cast<std::int64_t>(counts.differing.load());
-
-    // Outlines from the G-buffer, drawn over the shaded image.
-    stage_start = Clock::now();
-    result.outline.assign(pixels, 0.0f);
-    const OutlineSettings& outline = settings.outline;
-    if (outline.enabled && outline_width_pixels(outline, settings.height) > 0.0f) {
-        std::vector<std::uint8_t> marks(pixels, 0);
-        const EdgeInputs inputs{width, height, g.depth, result.normal, result.object, g.material};
-        const int rows_per_job = 16;
-        const auto jobs = static_cast<std::size_t>((height + rows_per_job - 1) / rows_per_job);
-        auto rows = [&](std::size_t j) {
-            const int begin = static_cast<int>(j) * rows_per_job;
-            return std::pair{begin, std::min(height, begin + rows_per_job)};
-        };
-        pool.parallel_for(
-            jobs,
-            [&](std::size_t j) {
-                const auto [begin, end] = rows(j);
-                mark_edges(inputs, outline, begin, end, marks);
+                counts.shadow += counters.shadow_rays;
+                counts.bounce += counters.bounce_rays;
+                counts.shadow_skipped += counters.shadow_rays_skipped;
+                counts.bounce_skipped += counters.bounce_samples_skipped;
+                counts.shaded += shaded;
+                counts.invocations += invocations;
+                counts.differing += differing;
+                for (int k = 0; k < 4; ++k) counts.per_path[k] += per_path[k];
             },
-            stage_poll(poll, 0.95, 0.975));
-        const float line_width = outline_width_pixels(outline, settings.height);
-        const vec4 line_color(outline.color, 1.0f);
-        pool.parallel_for(
-            jobs,
-            [&](std::size_t j) {
-                const auto [begin, end] = rows(j);
-                widen_edges(marks, width, height, line_width, begin, end, result.outline);
-                for (std::size_t p = static_cast<std::size_t>(begin) * width; p < static_cast<std::size_t>(end) * width;
-                     ++p)
-                    if (result.outline[p] != 0.0f) result.image[p] = line_color;
-            },
-            stage_poll(poll, 0.975, 1.0));
+            stage_poll(poll_, 0.2, 0.95));
+        RenderStats& stats = result_.stats;
+        stats.time_shading = seconds_since(start);
+        stats.rays_shadow = counts.shadow;
+        stats.rays_bounce = counts.bounce;
+        stats.shadow_rays_skipped = counts.shadow_skipped;
+        stats.bounce_samples_skipped = counts.bounce_skipped;
+        stats.shading_invocations = counts.invocations;
+        stats.pixels_shaded = counts.shaded;
+        stats.pixels_pruned = counts.per_path[0];
+        stats.pixels_no_rays = counts.per_path[1];
+        stats.pixels_shadow_rays = counts.per_path[2];
+        stats.pixels_bounce_rays = counts.per_path[3];
+        if (paper_verify) stats.paper_pixels_differing = static_cast<std::int64_t>(counts.differing.load());
     }
-    stats.time_outline = seconds_since(stage_start);
 
-    result.depth = std::move(g.depth);
-    stats.triangles = scene.triangle_count();
-    stats.triangles_instanced = scene.instanced_triangle_count();
-    stats.triangles_degenerate = scene.degenerate_triangle_count();
-    stats.bvh_nodes = scene.bvh_node_count();
-    stats.memory_hierarchy_bytes = cache ? cache->memory_bytes() : 0;
-    stats.memory_bytes = scene.memory_bytes() + frame_bytes(pixels) + stats.memory_hierarchy_bytes;
-    stats.time_total = seconds_since(start);
-    if (poll) poll(1.0);  // the work is done: a late cancel keeps the finished image
-    return result;
+    // Edges from the G-buffer, widened to the line width and drawn over the shaded image.
+    void draw_outlines() {
+        const auto start = Clock::now();
+        result_.outline.assign(pixels_, 0.0f);
+        const OutlineSettings& outline = settings_.outline;
+        const float line_width = outline_width_pixels(outline, settings_.height);
+        if (outline.enabled && line_width > 0.0f) {
+            std::vector<std::uint8_t> marks(pixels_, 0);
+            const EdgeInputs inputs{width_, height_, g_.depth, result_.normal, result_.object, g_.material};
+            const int rows_per_job = 16;
+            const auto jobs = static_cast<std::size_t>((height_ + rows_per_job - 1) / rows_per_job);
+            auto rows = [&](std::size_t j) {
+                const int begin = static_cast<int>(j) * rows_per_job;
+                return std::pair{begin, std::min(height_, begin + rows_per_job)};
+            };
+            pool_.parallel_for(
+                jobs,
+                [&](std::size_t j) {
+                    const auto [begin, end] = rows(j);
+                    mark_edges(inputs, outline, begin, end, marks);
+                },
+                stage_poll(poll_, 0.95, 0.975));
+            const vec4 line_color(outline.color, 1.0f);
+            pool_.parallel_for(
+                jobs,
+                [&](std::size_t j) {
+                    const auto [begin, end] = rows(j);
+                    widen_edges(marks, width_, height_, line_width, begin, end, result_.outline);
+                    for (auto p = static_cast<std::size_t>(begin) * width_; p < static_cast<std::size_t>(end) * width_; ++p)
+                        if (result_.outline[p] != 0.0f) result_.image[p] = line_color;
+                },
+                stage_poll(poll_, 0.975, 1.0));
+        }
+        result_.stats.time_outline = seconds_since(start);
+    }
+
+    Scene& scene_;
+    const RenderSettings& settings_;
+    const PollFn& poll_;
+    const int x0_, y0_, width_, height_;
+    const std::size_t pixels_;
+    const bool pruning_;
+    ThreadPool pool_;
+    CameraFrame frame_;
+    std::vector<Tile> tiles_;
+    GBuffer g_;
+    LightingContext lighting_;
+    float tau_ = 0.05f;
+    std::vector<BandRule> rules_;
+    BandRule default_rule_;
+    PruneCache* cache_ = nullptr;
+    RenderResult result_;
+};
+
+}  // namespace
+
+RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll) {
+    validate(settings);
+    return FrameRenderer(scene, settings, poll).run();
 }
 
 }  // namespace celbound
