@@ -71,10 +71,11 @@ LightSample sample_light(const Light& light, const vec3& point) {
             s.irradiance = power / (4.0f * kPi * d2) * spot_factor(light, glm::dot(light.direction, -s.to_light));
             break;
         case LightType::Area: {
-            // Cycles gives an area light the radiance P / (4A); seen from a distance it delivers
-            // (P / 4) · cos θ_light / d², one-sided along its direction.
+            // As Cycles (measured against Cycles 4.5 by tests/blender/test_light_units.py): seen from a
+            // distance, an area light of power P delivers P · cos θ_light / (π d²), one-sided along its
+            // direction.
             const float cos_light = glm::dot(light.direction, -s.to_light);
-            s.irradiance = cos_light > 0.0f ? power * cos_light / (4.0f * d2) : 0.0f;
+            s.irradiance = cos_light > 0.0f ? power * cos_light / (kPi * d2) : 0.0f;
             break;
         }
         case LightType::Sun:

@@ -83,7 +83,7 @@ Interval light_term_bounds(const Light& light, const Bounds3& box, const NormalC
         }
         case LightType::Area: {
             const Interval a = widened_cosines(axis_cosine_range(light, box));
-            e = {power * std::max(0.0, a.lo) / (4.0 * d2.hi), power * std::max(0.0, a.hi) / (4.0 * d2.lo)};
+            e = {power * std::max(0.0, a.lo) / (kPi * d2.hi), power * std::max(0.0, a.hi) / (kPi * d2.lo)};
             break;
         }
         case LightType::Sun:
@@ -101,7 +101,7 @@ double max_irradiance(const Light& light, double min_distance) {
     if (light.type == LightType::Sun) return power;
     if (!(min_distance > 0.0)) return kInfinity;
     const double d2 = min_distance * min_distance;
-    return light.type == LightType::Area ? power / (4.0 * d2) : power / (4.0 * kPi * d2);
+    return light.type == LightType::Area ? power / (kPi * d2) : power / (4.0 * kPi * d2);
 }
 
 }  // namespace celbound

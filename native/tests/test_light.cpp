@@ -121,17 +121,17 @@ TEST(SpotLight, HardEdgeWithoutBlend) {
     EXPECT_EQ(spot_factor(l, 1.0f), 1.0f);
 }
 
-TEST(AreaLight, CosineAtTheLightOverFourDSquared) {
+TEST(AreaLight, CosineAtTheLightOverPiDSquared) {
     const Light l = make(LightType::Area, 40.0f, vec3(0, 0, 5), vec3(0, 0, -1));
     // Straight below: cos = 1.
     LightSample s = sample_light(l, vec3(0.0f));
-    EXPECT_NEAR(s.irradiance, 40.0f / (4.0f * 25.0f), 1e-6f);
+    EXPECT_NEAR(s.irradiance, 40.0f / (kPi * 25.0f), 1e-6f);
     expect_vec_near(s.to_light, vec3(0, 0, 1), 1e-7f);
     EXPECT_NEAR(s.distance, 5.0f, 1e-6f);
     // Off to the side: the light's own cosine.
     s = sample_light(l, vec3(3, 0, 0));
     const float d2 = 34.0f;
-    EXPECT_NEAR(s.irradiance, 40.0f * (5.0f / std::sqrt(d2)) / (4.0f * d2), 1e-6f);
+    EXPECT_NEAR(s.irradiance, 40.0f * (5.0f / std::sqrt(d2)) / (kPi * d2), 1e-6f);
     // Behind the light, and level with it: nothing.
     EXPECT_EQ(sample_light(l, vec3(0, 0, 10)).irradiance, 0.0f);
     EXPECT_EQ(sample_light(l, vec3(2, 3, 5)).irradiance, 0.0f);

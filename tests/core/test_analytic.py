@@ -137,7 +137,7 @@ def _analytic_plane_L(kind, p):
         d = np.sqrt(d2)
         cos_s = to_light[..., 2] / d
         cos_l = np.einsum("...i,i", -to_light, axis) / d
-        E = P * np.maximum(cos_l, 0.0) / (4.0 * d2)
+        E = P * np.maximum(cos_l, 0.0) / (math.pi * d2)
         return E * np.maximum(cos_s, 0.0) / math.pi, np.ones(p.shape[:2], bool)
     raise AssertionError(kind)
 
@@ -608,7 +608,7 @@ def test_bounce_carries_direct_light_only_and_misses_add_nothing():
 )
 @pytest.mark.parametrize("axis", [(0.2, 0.0, -1.0), (1.0, 0.0, -0.25)], ids=["down", "tilted"])
 def test_small_area_light_is_one_sided_cosine_emitter(shape, size_y, axis):
-    """E = P cos(theta_light) / (4 d^2) from the light's centre, 0 behind it (Blender shapes, small size)."""
+    """E = P cos(theta_light) / (pi d^2) from the light's centre, 0 behind it (Blender shapes, small size)."""
     pos, P = np.array([0.3, 0.2, 1.5]), 60.0
     axis = normalize(axis)
     scene = dark_scene()
@@ -626,7 +626,7 @@ def test_small_area_light_is_one_sided_cosine_emitter(shape, size_y, axis):
     d2 = np.einsum("...i,...i", to_light, to_light)
     d = np.sqrt(d2)
     cos_l = np.einsum("...i,i", -to_light, axis) / d
-    L = P * np.maximum(cos_l, 0.0) / (4 * d2) * np.maximum(to_light[..., 2] / d, 0.0) / math.pi
+    L = P * np.maximum(cos_l, 0.0) / (math.pi * d2) * np.maximum(to_light[..., 2] / d, 0.0) / math.pi
     robust = np.abs(cos_l) > 0.02  # away from the light's own plane, where its size matters
     if axis[0] > 0.5:
         assert (robust & (cos_l < 0)).sum() > 1000, "test set-up: part of the plane is behind the light"

@@ -1,0 +1,92 @@
+"""Every difference between the Blender versions we support (3.4 to 4.5, written for 5.x too) lives here."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import bpy
+import numpy as np
+
+VERSION: tuple[int, int, int] = tuple(bpy.app.version)  # type: ignore[assignment]
+
+# The engines whose panels Blender's own UI marks as compatible; we add ourselves next to them.
+# EEVEE is "BLENDER_EEVEE_NEXT" in 4.2-4.5 and "BLENDER_EEVEE" before and after.
+BUILTIN_ENGINES = ("BLENDER_RENDER", "BLENDER_EEVEE", "BLENDER_EEVEE_NEXT", "BLENDER_WORKBENCH")
+
+
+def write_pass(render_pass: Any, pixels: np.ndarray) -> None:
+    """Writes (N, channels) float32 pixels, bottom row first, into a RenderPass. Before 4.1 ``rect`` is a
+    (pixels, channels) array and ``foreach_set`` takes rows; from 4.1 on it is flat."""
+    pixels = np.ascontiguousarray(pixels, dtype=np.float32).reshape(-1, render_pass.channels)
+    if VERSION >= (4, 1, 0):
+        render_pass.rect.foreach_set(pixels.ravel())
+    else:
+        render_pass.rect.foreach_set(pixels)
+
+
+def prepare_mesh(mesh: Any) -> None:
+    """Makes ``loop_triangles`` and the per-corner normals available (computed lazily from 4.1 on)."""
+    if VERSION < (4, 1, 0):
+        mesh.calc_loop_triangles()
+        mesh.calc_normals_split()
+    elif hasattr(mesh, "calc_loop_triangles") and len(mesh.loop_triangles) == 0 and len(mesh.polygons):
+        mesh.calc_loop_triangles()
+
+
+def corner_normals(mesh: Any) -> np.ndarray:
+    """(loops, 3) float32 shading normals per face corner: smooth, flat (sharp faces/edges) and custom.
+    4.1 removed ``calc_normals_split``/``MeshLoop.normal`` for ``Mesh.corner_normals``."""
+    out = np.empty(len(mesh.loops) * 3, dtype=np.float32)
+    if hasattr(mesh, "corner_normals"):
+        mesh.corner_normals.foreach_get("vector", out)
+    else:
+        mesh.loops.foreach_get("normal", out)
+    return out.reshape(-1, 3)
+
+
+def area_shape(light: Any) -> str:
+    """The core's area shape name from Blender's enum ('SQUARE', 'RECTANGLE', 'DISK', 'ELLIPSE')."""
+    return str(light.shape).lower()
+
+
+def light_power(light: Any) -> float:
+    """Power (W) or sun strength (W/m²) with the exposure of newer Blenders folded in."""
+    return float(light.energy) * 2.0 ** float(getattr(light, "exposure", 0.0))
+
+
+def light_color(light: Any) -> tuple[float, float, float]:
+    return tuple(light.color)  # type: ignore[return-value]
+
+
+def world_node_tree(world: Any) -> Any:
+    """The world's node tree if it uses nodes (5.0 always does and drops ``use_nodes``)."""
+    if world is None or world.node_tree is None:
+        return None
+    if VERSION < (5, 0, 0) and not world.use_nodes:
+        return None
+    return world.node_tree
+
+
+def material_node_tree(material: Any) -> Any:
+    if material is None or material.node_tree is None:
+        return None
+    if VERSION < (5, 0, 0) and not material.use_nodes:
+        return None
+    return material.node_tree
+
+
+# Shader node type -> name of its colour socket.
+BSDF_COLOR_SOCKETS = {
+    "BSDF_PRINCIPLED": "Base Color",
+    "BSDF_DIFFUSE": "Color",
+    "BSDF_TOON": "Color",
+    "PRINCIPLED_BSDF": "Base Color",
+}
+
+
+def camera_override(engine: Any, scene: Any) -> Any:
+    return getattr(engine, "camera_override", None) or scene.camera
+
+
+def view_layer_name(depsgraph: Any) -> str:
+    return depsgraph.view_layer.name

@@ -1,0 +1,142 @@
+"""The Celbound RenderEngine: F12, ``blender -b ... -f/-a``, material previews and viewport rendered mode."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import bpy
+
+from . import compat, result, viewport
+
+# The statistics of the last final render (scripts and the demo read them; Blender shows a summary).
+last_stats: dict[str, float] = {}
+last_info: dict[str, object] = {}
+
+
+def format_stats(stats: dict[str, float], kept: bool) -> str:
+    parts = [f"Time {stats.get('time_total', 0.0):.2f} s", f"Tris {int(stats.get('triangles_instanced', 0))}"]
+    if "nodes_pruned" in stats:
+        parts.append(f"Pruned {int(stats['nodes_pruned'])}/{int(stats.get('nodes_visited', 0))} nodes "
+                     f"({stats.get('pruned_pixel_percent', 0.0):.0f}% px)")
+        parts.append(f"Shadow rays skipped {int(stats.get('shadow_rays_skipped', 0))}")
+    if kept:
+        parts.append(f"Reused {int(stats.get('nodes_reused', 0))} nodes")
+    return " | ".join(parts)
+
+
+class CelboundRenderEngine(bpy.types.RenderEngine):
+    bl_idname = "CELBOUND"
+    bl_label = "Celbound"
+    bl_use_preview = True
+    bl_use_postprocess = True
+    bl_use_eevee_viewport = True  # Material Preview shading mode uses EEVEE
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.viewport = viewport.ViewportSession()
+
+    # ------------------------------------------------------------------------------------------ final
+    def render(self, depsgraph: Any) -> None:
+        try:
+            self._render(depsgraph)
+        except Exception as exc:  # never let Blender go down; report instead
+            from .export.description import ExportError
+
+            self._end_with_empty_result(depsgraph)
+            if type(exc).__name__ == "CancelledError":
+                self.report({"INFO"}, "Celbound: render cancelled")
+                last_info.clear()
+                last_info["cancelled"] = True
+                return
+            kind = "" if isinstance(exc, (ExportError, ValueError)) else f"{type(exc).__name__}: "
+            self.report({"ERROR"}, f"Celbound: {kind}{exc}")
+
+    def _end_with_empty_result(self, depsgraph: Any) -> None:
+        """Ends the frame with a blank result: Blender 4.5 crashes writing an EXR for a frame that has none
+        (or one ended with ``cancel=True``)."""
+        try:
+            from .export.settings import frame_of
+
+            width, height = frame_of(depsgraph.scene.render).size
+        except Exception:
+            width, height = self.resolution_x, self.resolution_y
+        try:
+            self.end_result(self.begin_result(0, 0, width, height))
+        except Exception:
+            pass
+
+    def _render(self, depsgraph: Any) -> None:
+        import celbound  # here, so that a missing core is an error report, not a failed add-on
+
+        from . import session
+        from .export.build import material_outline_warning
+        from .export.settings import frame_of, render_settings
+
+        scene = depsgraph.scene
+        frame = frame_of(scene.render)
+        settings = render_settings(scene, frame)
+        key = "preview" if self.is_preview else f"{scene.name}/{compat.view_layer_name(depsgraph)}"
+        state = session.job_state(key)
+        if not self.is_preview:
+            last_stats.clear()
+            last_info.clear()
+        self.update_stats("Celbound", "Exporting scene")
+        t0 = time.perf_counter()
+        settings_key = repr(sorted((k, v) for k, v in settings.to_dict().items() if k != "region"))
+        desc, core_scene, kept = session.prepare_frame(
+            state, depsgraph, compat.camera_override(self, scene), frame.width, frame.height, settings_key)
+        t_export = time.perf_counter() - t0
+        warning = material_outline_warning(desc)
+        if warning and not self.is_preview:
+            self.report({"WARNING"}, f"Celbound: {warning}")
+        self.update_stats("Celbound", "Rendering")
+        out = celbound.render(core_scene, settings, progress=self.update_progress, cancel=self.cancel_requested)
+        width, height = frame.size
+        result.write_result(self, out, width, height, compat.view_layer_name(depsgraph))
+        if not self.is_preview:
+            last_stats.update(out.stats)
+            last_info.update(time_export=t_export, scene_kept=kept, meshes_exported=state.meshes.exported,
+                             meshes_reused=state.meshes.reused, frame=scene.frame_current,
+                             size=(width, height))
+        self.update_stats("Celbound", format_stats(out.stats, kept))
+        self.update_progress(1.0)
+
+    def cancel_requested(self) -> bool:
+        """Polled by the core between tiles (Esc in the UI, or a cancelled job)."""
+        return bool(self.test_break())
+
+    def update_render_passes(self, scene: Any = None, renderlayer: Any = None) -> None:
+        if scene is None:
+            return
+        for spec in result.passes_for(scene.celbound.pruning):
+            self.register_pass(scene, renderlayer, spec.name, spec.channels, spec.chan_id, spec.kind)
+
+    # ------------------------------------------------------------------------------------------ viewport
+    def view_update(self, context: Any, depsgraph: Any) -> None:
+        self.viewport.update(depsgraph)
+
+    def view_draw(self, context: Any, depsgraph: Any) -> None:
+        try:
+            self.viewport.draw(self, context, depsgraph)
+        except Exception as exc:
+            self.viewport.error = str(exc)
+            self.update_stats("Celbound", f"Error: {exc}")
+
+
+def register() -> None:
+    from . import session
+
+    bpy.utils.register_class(CelboundRenderEngine)
+    for handlers in (bpy.app.handlers.render_complete, bpy.app.handlers.render_cancel):
+        if session.end_jobs not in handlers:
+            handlers.append(session.end_jobs)
+
+
+def unregister() -> None:
+    from . import session
+
+    for handlers in (bpy.app.handlers.render_complete, bpy.app.handlers.render_cancel):
+        if session.end_jobs in handlers:
+            handlers.remove(session.end_jobs)
+    bpy.utils.unregister_class(CelboundRenderEngine)

@@ -1,0 +1,27 @@
+"""Blender data → a :class:`~.description.SceneDescription` (numpy arrays, no core objects), one module per
+datatype like Cycles' ``blender/`` sync code; :mod:`.build` turns a description into a ``celbound.Scene``."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from . import camera, light, material, mesh, object, world
+from .description import CameraData, ExportError, SceneDescription
+
+
+def export_depsgraph(depsgraph: Any, meshes: mesh.MeshCache, view: CameraData) -> SceneDescription:
+    """Everything Celbound renders from the evaluated depsgraph, seen through ``view``
+    (:func:`.camera.export_camera` or, in the viewport, :func:`.camera.view_camera`)."""
+    materials = material.MaterialTable()
+    instances, lights = object.export_instances(depsgraph, meshes, materials)
+    return SceneDescription(
+        meshes=meshes.used(),
+        instances=instances,
+        materials=materials.materials,
+        lights=lights,
+        world=world.export_world(depsgraph.scene_eval),
+        camera=view,
+    )
+
+
+__all__ = ["ExportError", "SceneDescription", "camera", "export_depsgraph", "light", "mesh"]

@@ -1,0 +1,60 @@
+"""A :class:`SceneDescription` → a ``celbound.Scene`` (the only place that calls the core's scene API)."""
+
+from __future__ import annotations
+
+import functools
+
+import celbound
+
+from .description import MaterialData, SceneDescription
+
+
+@functools.lru_cache(maxsize=None)
+def core_has_material_outlines() -> bool:
+    """Whether the core takes per-material outline settings (not yet: see README, "Core features")."""
+    try:
+        celbound.Scene().add_material(outline=True, outline_width=0.0, outline_color=None)
+    except TypeError:
+        return False
+    return True
+
+
+def _material_kwargs(mat: MaterialData) -> dict[str, object]:
+    kwargs: dict[str, object] = {"base_color": mat.base_color, "shade_color": mat.shade_color,
+                                 "bands": mat.bands, "thresholds": mat.thresholds, "texture": mat.texture}
+    if core_has_material_outlines():
+        kwargs.update(outline=mat.outline, outline_width=mat.outline_width, outline_color=mat.outline_color)
+    return kwargs
+
+
+def build_scene(desc: SceneDescription) -> celbound.Scene:
+    scene = celbound.Scene()
+    mesh_ids = {}
+    for key, m in desc.meshes.items():
+        mesh_ids[key] = scene.add_mesh(m.positions, m.triangles, normals=m.normals, uvs=m.uvs,
+                                       material_indices=m.material_indices)
+    material_ids = [scene.add_material(**_material_kwargs(mat)) for mat in desc.materials]
+    for inst in desc.instances:
+        if inst.mesh in mesh_ids:
+            scene.add_instance(mesh_ids[inst.mesh], transform=inst.transform,
+                               materials=[material_ids[i] for i in inst.materials])
+    for li in desc.lights:
+        scene.add_light(li.type, transform=li.transform, energy=li.energy, color=li.color, **li.params)
+    scene.set_world(color=desc.world.color, strength=desc.world.strength, transparent=desc.world.transparent)
+    set_camera(scene, desc)
+    return scene
+
+
+def set_camera(scene: celbound.Scene, desc: SceneDescription) -> None:
+    scene.set_camera_matrices(desc.camera.view, desc.camera.projection)
+
+
+def material_outline_warning(desc: SceneDescription) -> str | None:
+    if core_has_material_outlines():
+        return None
+    custom = [m.name for m in desc.materials
+              if not m.outline or m.outline_width > 0.0 or m.outline_color is not None]
+    if custom:
+        return ("per-material outline settings are not supported by this core yet (ignored for: "
+                + ", ".join(sorted(custom)) + ")")
+    return None

@@ -1,0 +1,95 @@
+"""What the export produces: plain values and numpy arrays that :mod:`.build` hands to the core."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class ExportError(Exception):
+    """A scene Celbound cannot render; the message is shown to the user."""
+
+
+@dataclass
+class MeshData:
+    """Triangles over per-corner vertices (a vertex per face corner, so split/custom normals survive)."""
+
+    key: str  # a digest of the content: equal keys mean equal arrays
+    positions: np.ndarray  # (N, 3) float32
+    triangles: np.ndarray  # (M, 3) int32
+    normals: np.ndarray  # (N, 3) float32
+    uvs: np.ndarray | None  # (N, 2) float32
+    material_indices: np.ndarray  # (M,) int32, material slots
+
+
+@dataclass
+class InstanceData:
+    mesh: str  # MeshData.key
+    transform: np.ndarray  # (4, 4) float64, row-major like matrix_world
+    materials: list[int]  # slot -> index into SceneDescription.materials
+    name: str
+
+
+@dataclass
+class MaterialData:
+    name: str
+    base_color: tuple[float, float, float]
+    shade_color: tuple[float, float, float] | None
+    bands: int = 0
+    thresholds: list[float] | None = None
+    texture: np.ndarray | None = None  # (H, W, 4) float32 linear, top row first
+    texture_key: str = ""
+    outline: bool = True
+    outline_width: float = 0.0
+    outline_color: tuple[float, float, float] | None = None
+
+
+@dataclass
+class LightData:
+    type: str  # "sun", "point", "spot", "area"
+    transform: np.ndarray
+    energy: float
+    color: tuple[float, float, float]
+    params: dict[str, object] = field(default_factory=dict)
+
+
+@dataclass
+class WorldData:
+    color: tuple[float, float, float] = (0.05, 0.05, 0.05)
+    strength: float = 1.0
+    transparent: bool = False
+
+
+@dataclass
+class CameraData:
+    view: np.ndarray  # world -> camera (4, 4)
+    projection: np.ndarray  # camera -> clip (4, 4), OpenGL style, from calc_matrix_camera
+
+
+@dataclass
+class SceneDescription:
+    meshes: dict[str, MeshData]
+    instances: list[InstanceData]
+    materials: list[MaterialData]
+    lights: list[LightData]
+    world: WorldData
+    camera: CameraData
+
+    def content_digest(self) -> str:
+        """A digest of everything but the camera: equal digests mean a core scene can be kept and only its
+        camera moved (the core then reuses its per-node lighting)."""
+        h = hashlib.blake2b(digest_size=16)
+        for inst in self.instances:
+            h.update(inst.mesh.encode())
+            h.update(np.ascontiguousarray(inst.transform, dtype=np.float64).tobytes())
+            h.update(repr(inst.materials).encode())
+        for mat in self.materials:
+            h.update(repr((mat.base_color, mat.shade_color, mat.bands, mat.thresholds, mat.texture_key,
+                           mat.outline, mat.outline_width, mat.outline_color)).encode())
+        for li in self.lights:
+            h.update(repr((li.type, li.energy, li.color, sorted(li.params.items()))).encode())
+            h.update(np.ascontiguousarray(li.transform, dtype=np.float64).tobytes())
+        h.update(repr((self.world.color, self.world.strength, self.world.transparent)).encode())
+        return h.hexdigest()

@@ -1,0 +1,130 @@
+"""Materials: ``material.celbound`` plus the Principled/Diffuse BSDF base colour and its image texture."""
+
+from __future__ import annotations
+
+import hashlib
+from typing import Any
+
+import numpy as np
+
+from .. import compat
+from .description import ExportError, MaterialData
+
+DEFAULT = MaterialData(name="(none)", base_color=(0.8, 0.8, 0.8), shade_color=None)
+
+# Textures by image identity; images rarely change between frames of a render job.
+_textures: dict[tuple, tuple[np.ndarray, str]] = {}
+
+
+class MaterialTable:
+    """Blender materials in first-use order; ``index`` gives a material's place in :attr:`materials`."""
+
+    def __init__(self) -> None:
+        self.materials: list[MaterialData] = []
+        self._index: dict[int, int] = {}
+
+    def index(self, material: Any) -> int:
+        key = 0 if material is None else material.as_pointer()
+        if key not in self._index:
+            self._index[key] = len(self.materials)
+            self.materials.append(DEFAULT if material is None else export_material(material))
+        return self._index[key]
+
+
+def export_material(material: Any) -> MaterialData:
+    settings = material.celbound
+    node_color, image = _bsdf_color(material)
+    base = tuple(settings.lit_color) if settings.use_custom_lit_color else node_color
+    data = MaterialData(
+        name=material.name,
+        base_color=base,
+        shade_color=tuple(settings.shade_color) if settings.use_custom_shade_color else None,
+        outline=bool(settings.outline),
+        outline_width=float(settings.outline_width),
+        outline_color=tuple(settings.outline_color) if settings.use_outline_color else None,
+    )
+    if settings.band_mode == "COUNT":
+        data.bands = int(settings.bands)
+    elif settings.band_mode == "THRESHOLDS":
+        data.thresholds = parse_thresholds(settings.thresholds, material.name)
+    if image is not None and settings.use_texture:
+        texture = image_pixels(image)
+        if texture is not None:
+            data.texture, data.texture_key = texture
+            if not settings.use_custom_lit_color:
+                data.base_color = (1.0, 1.0, 1.0)
+    return data
+
+
+def parse_thresholds(text: str, name: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.replace(";", ",").split(",") if v.strip()]
+    except ValueError:
+        raise ExportError(f"material {name!r}: thresholds must be numbers separated by commas, got {text!r}")
+    if not values or any(b <= a for a, b in zip(values, values[1:])):
+        raise ExportError(f"material {name!r}: thresholds must be ascending, got {text!r}")
+    return values
+
+
+def _bsdf_color(material: Any) -> tuple[tuple[float, float, float], Any]:
+    """(base colour, linked image or None) of the first BSDF reached from the material output, else of any
+    BSDF in the tree, else the viewport colour ``diffuse_color``."""
+    tree = compat.material_node_tree(material)
+    if tree is not None:
+        bsdf = _surface_bsdf(tree)
+        if bsdf is not None:
+            socket = bsdf.inputs[compat.BSDF_COLOR_SOCKETS[bsdf.type]]
+            image = None
+            if socket.is_linked:
+                source = socket.links[0].from_node
+                if source.type == "TEX_IMAGE" and source.image is not None:
+                    image = source.image
+            return tuple(socket.default_value)[:3], image
+    return tuple(material.diffuse_color)[:3], None
+
+
+def _surface_bsdf(tree: Any) -> Any:
+    outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL"]
+    outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
+    for out in outputs:
+        surface = out.inputs.get("Surface")
+        stack = [surface.links[0].from_node] if surface is not None and surface.is_linked else []
+        seen = set()
+        while stack:  # through mix/add shaders
+            node = stack.pop()
+            if node.name in seen:
+                continue
+            seen.add(node.name)
+            if node.type in compat.BSDF_COLOR_SOCKETS:
+                return node
+            stack.extend(link.from_node for sock in node.inputs if sock.is_linked for link in sock.links)
+    return next((n for n in tree.nodes if n.type in compat.BSDF_COLOR_SOCKETS), None)
+
+
+def srgb_to_linear(x: np.ndarray) -> np.ndarray:
+    return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4).astype(np.float32)
+
+
+def image_pixels(image: Any) -> tuple[np.ndarray, str] | None:
+    """(H, W, 4) linear float32, top row first (Blender stores the bottom row first), and a key."""
+    w, h = image.size
+    key = (image.name_full, w, h, image.filepath_raw, image.colorspace_settings.name, image.is_float,
+           bool(image.is_dirty))
+    if not image.is_dirty and key in _textures:
+        return _textures[key]
+    if w == 0 or h == 0 or not image.has_data and not image.pixels:
+        return None
+    channels = image.channels
+    buf = np.empty(w * h * channels, dtype=np.float32)
+    image.pixels.foreach_get(buf)
+    px = buf.reshape(h, w, channels)[::-1]
+    rgba = np.ones((h, w, 4), dtype=np.float32)
+    rgba[..., : min(channels, 4)] = px[..., :4]
+    if channels < 3:
+        rgba[..., 1:3] = rgba[..., :1]
+    if not image.is_float and image.colorspace_settings.name == "sRGB":
+        rgba[..., :3] = srgb_to_linear(rgba[..., :3])
+    digest = hashlib.blake2b(rgba.tobytes(), digest_size=16).hexdigest()
+    _textures.clear()  # keep the textures of one frame at most
+    _textures[key] = (np.ascontiguousarray(rgba), digest)
+    return _textures[key]

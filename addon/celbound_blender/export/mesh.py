@@ -1,0 +1,106 @@
+"""Meshes: evaluated Blender meshes → per-corner triangle arrays, through ``foreach_get`` only.
+
+:class:`MeshCache` keys exports by the evaluated mesh datablock within a frame (instances share one export)
+and by a digest of its content across frames (an unchanged mesh is not exported again)."""
+
+from __future__ import annotations
+
+import hashlib
+from typing import Any
+
+import numpy as np
+
+from .. import compat
+from .description import ExportError, MeshData
+
+
+def _get(collection: Any, attr: str, count: int, dtype: type, width: int = 1) -> np.ndarray:
+    out = np.empty(count * width, dtype=dtype)
+    if count:
+        collection.foreach_get(attr, out)
+    return out.reshape(-1, width) if width > 1 else out
+
+
+def _quantized(values: np.ndarray, step: float) -> bytes:
+    """Float arrays are hashed on a grid: some modifiers (Bevel's UVs) differ by an ulp between evaluations of
+    the same frame, which must not count as a change."""
+    return np.round(values.astype(np.float64) / step).astype(np.int64).tobytes()
+
+
+def content_key(mesh: Any) -> str:
+    """A digest of what the export reads: vertex positions, corners, faces, UVs, normals' inputs."""
+    h = hashlib.blake2b(digest_size=16)
+    nv, nl, nf = len(mesh.vertices), len(mesh.loops), len(mesh.polygons)
+    h.update(np.array([nv, nl, nf], dtype=np.int64).tobytes())
+    h.update(_quantized(_get(mesh.vertices, "co", nv, np.float32, 3), 2.0**-20))
+    h.update(_get(mesh.loops, "vertex_index", nl, np.int32).tobytes())
+    h.update(_get(mesh.polygons, "loop_start", nf, np.int32).tobytes())
+    h.update(_get(mesh.polygons, "material_index", nf, np.int32).tobytes())
+    h.update(_get(mesh.polygons, "use_smooth", nf, bool).tobytes())
+    uv = mesh.uv_layers.active
+    if uv is not None:
+        h.update(_quantized(_get(uv.data, "uv", nl, np.float32, 2), 2.0**-16))
+    if getattr(mesh, "has_custom_normals", False):
+        h.update(_quantized(compat.corner_normals(mesh), 2.0**-16))
+    h.update(repr((getattr(mesh, "use_auto_smooth", False), getattr(mesh, "auto_smooth_angle", 0.0))).encode())
+    return h.hexdigest()
+
+
+def export_mesh(mesh: Any, key: str) -> MeshData | None:
+    """Per-corner arrays of an evaluated mesh, or None when it has no triangles."""
+    compat.prepare_mesh(mesh)
+    nt = len(mesh.loop_triangles)
+    if nt == 0:
+        return None
+    nl = len(mesh.loops)
+    triangles = _get(mesh.loop_triangles, "loops", nt, np.int32, 3)
+    material_indices = _get(mesh.loop_triangles, "material_index", nt, np.int32)
+    co = _get(mesh.vertices, "co", len(mesh.vertices), np.float32, 3)
+    corner_vertex = _get(mesh.loops, "vertex_index", nl, np.int32)
+    positions = co[corner_vertex]
+    if not np.all(np.isfinite(positions)):
+        raise ExportError(f"mesh {mesh.name!r}: vertex positions are not finite (NaN or infinity)")
+    normals = compat.corner_normals(mesh)
+    uv_layer = mesh.uv_layers.active
+    uvs = _get(uv_layer.data, "uv", nl, np.float32, 2) if uv_layer is not None else None
+    return MeshData(key=key, positions=positions, triangles=triangles, normals=normals, uvs=uvs,
+                    material_indices=material_indices)
+
+
+class MeshCache:
+    """Exports by evaluated datablock (this frame) and by content digest (across frames)."""
+
+    def __init__(self) -> None:
+        self._by_content: dict[str, MeshData | None] = {}
+        self._by_datablock: dict[int, str] = {}
+        self._used: set[str] = set()
+        self.exported = 0  # meshes exported from Blender data (the rest were cache hits)
+        self.reused = 0
+
+    def begin_frame(self) -> None:
+        """Forgets the datablocks of the last frame (evaluated meshes are rebuilt per frame) and drops
+        exports the last frame did not use."""
+        self._by_content = {k: v for k, v in self._by_content.items() if k in self._used}
+        self._by_datablock.clear()
+        self._used = set()
+        self.exported = self.reused = 0
+
+    def get(self, mesh: Any, by_datablock: bool = True) -> MeshData | None:
+        """The export of an evaluated mesh. ``by_datablock=False`` for temporary meshes (``to_mesh``), whose
+        address Blender reuses."""
+        pointer = mesh.as_pointer()
+        key = self._by_datablock.get(pointer) if by_datablock else None
+        if key is None:
+            key = content_key(mesh)
+            if by_datablock:
+                self._by_datablock[pointer] = key
+            if key in self._by_content:
+                self.reused += 1
+            else:
+                self._by_content[key] = export_mesh(mesh, key)
+                self.exported += 1
+        self._used.add(key)
+        return self._by_content[key]
+
+    def used(self) -> dict[str, MeshData]:
+        return {k: m for k in sorted(self._used) if (m := self._by_content.get(k)) is not None}

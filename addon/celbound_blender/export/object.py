@@ -1,0 +1,64 @@
+"""Objects: ``depsgraph.object_instances`` → mesh instances (world matrices copied) and lights."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from . import light as light_export
+from .description import InstanceData, LightData
+from .material import MaterialTable
+from .mesh import MeshCache
+
+# Object types whose evaluated geometry becomes triangles (non-mesh ones through ``to_mesh``).
+GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+
+
+def matrix(m: Any) -> np.ndarray:
+    return np.array(m, dtype=np.float64).reshape(4, 4)
+
+
+def export_instances(depsgraph: Any, meshes: MeshCache, materials: MaterialTable
+                     ) -> tuple[list[InstanceData], list[LightData]]:
+    """Instances and lights sorted by name and transform, so that the same scene always gives the same
+    description (``object_instances`` does not promise an order), and materials numbered in that order."""
+    found: list[tuple[str, bytes, str, np.ndarray, list[Any]]] = []
+    lights: list[LightData] = []
+    for inst in depsgraph.object_instances:
+        ob = inst.object
+        if ob.type == "LIGHT":
+            lights.append(light_export.export_light(ob.data, matrix(inst.matrix_world)))
+            continue
+        if ob.type not in GEOMETRY_TYPES or not _visible(inst):
+            continue
+        if ob.type == "MESH":
+            data = meshes.get(ob.data)
+        else:
+            temp = ob.to_mesh()
+            try:
+                data = meshes.get(temp, by_datablock=False) if temp is not None else None
+            finally:
+                ob.to_mesh_clear()
+        if data is None:
+            continue
+        slots = [slot.material for slot in ob.material_slots]
+        if not slots and ob.type == "MESH":
+            slots = list(ob.data.materials)
+        name = ob.name if not inst.is_instance else f"{inst.parent.name}/{ob.name}"
+        transform = matrix(inst.matrix_world)
+        found.append((name, transform.tobytes(), data.key, transform, slots))
+    found.sort(key=lambda f: (f[0], f[1], f[2]))
+    instances = [
+        InstanceData(mesh=key, transform=transform, name=name,
+                     materials=[materials.index(m) for m in slots] or [materials.index(None)])
+        for name, _, key, transform, slots in found
+    ]
+    lights.sort(key=lambda li: (li.type, li.transform.tobytes(), li.energy))
+    return instances, lights
+
+
+def _visible(inst: Any) -> bool:
+    """Camera-ray visibility (``visible_camera`` exists from 3.0 on)."""
+    ob = inst.object
+    return bool(getattr(ob, "visible_camera", True))
