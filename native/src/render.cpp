@@ -182,9 +182,8 @@ namespace {
 class FrameRenderer {
 public:
     FrameRenderer(Scene& scene, const RenderSettings& settings, const PollFn& poll)
-        : scene_(scene), settings_(settings), poll_(poll), x0_(settings.region_x0), y0_(settings.region_y0),
-          width_((settings.region_x1 < 0 ? settings.width : settings.region_x1) - x0_),
-          height_((settings.region_y1 < 0 ? settings.height : settings.region_y1) - y0_),
+        : scene_(scene), settings_(settings), poll_(poll), region_(traced_region(settings)), x0_(region_.x0),
+          y0_(region_.y0), width_(region_.x1 - region_.x0), height_(region_.y1 - region_.y0),
           pixels_(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_)),
           pruning_(settings.prune.mode != PruningMode::Off), pool_(settings.threads) {}
 
@@ -213,6 +212,7 @@ public:
         draw_outlines();
 
         result_.depth = std::move(g_.depth);
+        crop_to_region();
         stats.triangles = scene_.triangle_count();
         stats.triangles_instanced = scene_.instanced_triangle_count();
         stats.triangles_degenerate = scene_.degenerate_triangle_count();
@@ -428,9 +428,48 @@ private:
         result_.stats.time_outline = seconds_since(start);
     }
 
+    // The requested region, grown by the reach of the outlines (the widened line radius plus the one-pixel
+    // neighbourhood of an edge test) so that lines at the region's border are the full frame's lines.
+    static Tile traced_region(const RenderSettings& s) {
+        Tile r{s.region_x0, s.region_y0, s.region_x1 < 0 ? s.width : s.region_x1, s.region_y1 < 0 ? s.height : s.region_y1};
+        if (!s.outline.enabled) return r;
+        const float radius = std::max(0.0f, 0.5f * (outline_width_pixels(s.outline, s.height) - 1.0f));
+        const int reach = static_cast<int>(std::ceil(radius)) + 1;
+        return Tile{std::max(0, r.x0 - reach), std::max(0, r.y0 - reach), std::min(s.width, r.x1 + reach),
+                    std::min(s.height, r.y1 + reach)};
+    }
+
+    // Cuts the traced region down to the requested one.
+    void crop_to_region() {
+        const int rx0 = settings_.region_x0;
+        const int ry0 = settings_.region_y0;
+        const int w = (settings_.region_x1 < 0 ? settings_.width : settings_.region_x1) - rx0;
+        const int h = (settings_.region_y1 < 0 ? settings_.height : settings_.region_y1) - ry0;
+        if (w == width_ && h == height_) return;
+        auto crop = [&](auto& v) {
+            if (v.empty()) return;
+            std::remove_reference_t<decltype(v)> out(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+            for (int y = 0; y < h; ++y) {
+                const auto src = v.begin() + static_cast<std::ptrdiff_t>(y + ry0 - y0_) * width_ + (rx0 - x0_);
+                std::copy(src, src + w, out.begin() + static_cast<std::ptrdiff_t>(y) * w);
+            }
+            v = std::move(out);
+        };
+        crop(result_.image);
+        crop(result_.depth);
+        crop(result_.normal);
+        crop(result_.band);
+        crop(result_.outline);
+        crop(result_.object);
+        crop(result_.prune);
+        result_.width = w;
+        result_.height = h;
+    }
+
     Scene& scene_;
     const RenderSettings& settings_;
     const PollFn& poll_;
+    const Tile region_;
     const int x0_, y0_, width_, height_;
     const std::size_t pixels_;
     const bool pruning_;

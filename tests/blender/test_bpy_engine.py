@@ -139,9 +139,8 @@ out["outside_max"] = float(np.abs(nocrop[mask]).max())
     assert out["outside_max"] == 0.0
 
 
-@pytest.mark.xfail(reason="core bug: a region render with outlines differs from the full frame near the "
-                          "region's edges (reported to the core)", strict=False)
 def test_core_region_with_outlines(tmp_path):
+    """A region (border) render traces a margin for its outlines: lines at its border are the full frame's."""
     out = run_bpy(TEST_SCENE + """
 import celbound
 scene.render.resolution_x, scene.render.resolution_y = 200, 120

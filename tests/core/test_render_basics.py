@@ -764,13 +764,14 @@ def test_region_renders_the_same_pixels_as_the_full_frame():
     from celbound.demo import build_demo_scene
 
     scene = build_demo_scene()
-    kw = dict(width=120, height=80, bands=3, bounce_samples=4, outline=False)
-    full = celbound.render(scene, celbound.RenderSettings(**kw))
-    part = celbound.render(scene, celbound.RenderSettings(region=(30, 20, 100, 64), **kw))
-    assert part.image.shape == (44, 70, 4)
-    assert np.array_equal(part.image, full.image[20:64, 30:100])
-    for name in ("depth", "band", "object", "prune"):
-        assert np.array_equal(part.passes[name], full.passes[name][20:64, 30:100])
+    for outline in (dict(outline=False), dict(outline=True, outline_width=3.0)):
+        kw = dict(width=120, height=80, bands=3, bounce_samples=4) | outline
+        full = celbound.render(scene, celbound.RenderSettings(**kw))
+        part = celbound.render(scene, celbound.RenderSettings(region=(30, 20, 100, 64), **kw))
+        assert part.image.shape == (44, 70, 4)
+        assert np.array_equal(part.image, full.image[20:64, 30:100])
+        for name in ("depth", "band", "object", "prune", "outline", "normal"):
+            assert np.array_equal(part.passes[name], full.passes[name][20:64, 30:100])
     assert celbound.RenderSettings(region=(1, 2, 3, 4)).region == (1, 2, 3, 4)
     with pytest.raises(ValueError, match="region"):
         celbound.render(scene, celbound.RenderSettings(width=10, height=10, region=(5, 5, 20, 8)))
