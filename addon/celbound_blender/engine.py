@@ -70,7 +70,6 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         import celbound  # here, so that a missing core is an error report, not a failed add-on
 
         from . import session
-        from .export.build import material_outline_warning
         from .export.settings import frame_of, render_settings
 
         scene = depsgraph.scene
@@ -84,12 +83,9 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         self.update_stats("Celbound", "Exporting scene")
         t0 = time.perf_counter()
         settings_key = repr(sorted((k, v) for k, v in settings.to_dict().items() if k != "region"))
-        desc, core_scene, kept = session.prepare_frame(
+        _, core_scene, kept = session.prepare_frame(
             state, depsgraph, compat.camera_override(self, scene), frame.width, frame.height, settings_key)
         t_export = time.perf_counter() - t0
-        warning = material_outline_warning(desc)
-        if warning and not self.is_preview:
-            self.report({"WARNING"}, f"Celbound: {warning}")
         self.update_stats("Celbound", "Rendering")
         out = celbound.render(core_scene, settings, progress=self.update_progress, cancel=self.cancel_requested)
         width, height = frame.size

@@ -389,7 +389,8 @@ PYBIND11_MODULE(_core, m) {
         .def(
             "add_material",
             [](Scene& s, const py::object& base_color, const py::object& shade_color, int bands,
-               const py::object& thresholds, const py::object& texture) {
+               const py::object& thresholds, const py::object& texture, bool outline, float outline_width,
+               const py::object& outline_color) {
                 Material mat;
                 mat.base_color = to_vec3(base_color, "base_color");
                 mat.shade_color =
@@ -400,10 +401,17 @@ PYBIND11_MODULE(_core, m) {
                     mat.thresholds.assign(t.data(), t.data() + t.size());
                 }
                 if (!texture.is_none()) mat.texture = std::make_shared<const Texture>(texture_of(texture));
+                mat.outline = outline;
+                mat.outline_width = outline_width;
+                if (!outline_color.is_none()) {
+                    mat.has_outline_color = true;
+                    mat.outline_color = to_vec3(outline_color, "outline_color");
+                }
                 return s.add_material(std::move(mat));
             },
             py::arg("base_color") = py::make_tuple(0.8, 0.8, 0.8), py::arg("shade_color") = py::none(),
-            py::arg("bands") = 0, py::arg("thresholds") = py::none(), py::arg("texture") = py::none())
+            py::arg("bands") = 0, py::arg("thresholds") = py::none(), py::arg("texture") = py::none(),
+            py::arg("outline") = true, py::arg("outline_width") = 0.0f, py::arg("outline_color") = py::none())
         .def(
             "_add_light",
             [](Scene& s, const std::string& type, const py::object& color, float energy, const py::object& position,

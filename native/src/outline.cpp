@@ -1,5 +1,6 @@
 #include "celbound/outline.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace celbound {
@@ -56,34 +57,47 @@ void mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row_begin, i
                 if (in.object[p] >= 0 && in.object[q] >= 0 && in.depth[p] == in.depth[q]) p_marked = k == 0 || k == 2;
                 if (p_marked) mark = 1;
             }
+            if (mark) {
+                const LineStyle* style = style_of(in, in.material[p]);
+                if (style && !style->enabled) mark = 0;
+            }
             marks[p] = mark;
         }
     }
 }
 
-void widen_edges(std::span<const std::uint8_t> marks, int width, int height, float line_width, int row_begin,
-                 int row_end, std::span<float> outline) {
-    // A disk of diameter line_width centred on each marked pixel; width 1 or less keeps the marks as they are.
-    const float r = std::max(0.0f, 0.5f * (line_width - 1.0f));
-    const int ri = static_cast<int>(std::ceil(r));
-    const float r2 = r * r + 1e-3f;
+void widen_edges(std::span<const std::uint8_t> marks, const EdgeInputs& in, float line_width, int row_begin,
+                 int row_end, std::span<float> outline, std::span<std::uint32_t> line_material) {
+    // A disk of diameter `width` about each marked pixel; width 1 or less keeps the mark as it is.
+    auto radius = [](float width) { return std::max(0.0f, 0.5f * (width - 1.0f)); };
+    float widest = radius(line_width);
+    for (const LineStyle& st : in.styles) widest = std::max(widest, radius(st.width));
+    const int reach = static_cast<int>(std::ceil(widest));
+    const int width = in.width;
+    const int height = in.height;
     for (int y = row_begin; y < row_end; ++y) {
         for (int x = 0; x < width; ++x) {
-            float v = 0.0f;
-            for (int dy = -ri; dy <= ri && v == 0.0f; ++dy) {
+            std::uint32_t covering = kInvalidIndex;
+            bool covered = false;
+            for (int dy = -reach; dy <= reach && !covered; ++dy) {
                 const int ny = y + dy;
                 if (ny < 0 || ny >= height) continue;
-                for (int dx = -ri; dx <= ri; ++dx) {
+                for (int dx = -reach; dx <= reach; ++dx) {
                     const int nx = x + dx;
                     if (nx < 0 || nx >= width) continue;
-                    if (static_cast<float>(dx * dx + dy * dy) > r2) continue;
-                    if (marks[static_cast<std::size_t>(ny) * width + nx]) {
-                        v = 1.0f;
-                        break;
-                    }
+                    const std::size_t q = static_cast<std::size_t>(ny) * width + nx;
+                    if (!marks[q]) continue;
+                    const LineStyle* style = style_of(in, in.material[q]);
+                    const float r = radius(style ? style->width : line_width);
+                    if (static_cast<float>(dx * dx + dy * dy) > r * r + 1e-3f) continue;
+                    covered = true;
+                    covering = in.material[q];
+                    break;
                 }
             }
-            outline[static_cast<std::size_t>(y) * width + x] = v;
+            const std::size_t p = static_cast<std::size_t>(y) * width + x;
+            outline[p] = covered ? 1.0f : 0.0f;
+            line_material[p] = covering;
         }
     }
 }

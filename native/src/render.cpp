@@ -182,7 +182,7 @@ namespace {
 class FrameRenderer {
 public:
     FrameRenderer(Scene& scene, const RenderSettings& settings, const PollFn& poll)
-        : scene_(scene), settings_(settings), poll_(poll), region_(traced_region(settings)), x0_(region_.x0),
+        : scene_(scene), settings_(settings), poll_(poll), region_(traced_region(scene, settings)), x0_(region_.x0),
           y0_(region_.y0), width_(region_.x1 - region_.x0), height_(region_.y1 - region_.y0),
           pixels_(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_)),
           pruning_(settings.prune.mode != PruningMode::Off), pool_(settings.threads) {}
@@ -399,8 +399,22 @@ private:
         const OutlineSettings& outline = settings_.outline;
         const float line_width = outline_width_pixels(outline, settings_.height);
         if (outline.enabled && line_width > 0.0f) {
+            // Line styles per material (the last one for the default material).
+            std::vector<LineStyle> styles;
+            auto style = [&](const Material& m) {
+                const float w = m.outline_width > 0.0f
+                                    ? outline_width_pixels(OutlineSettings{.width = m.outline_width,
+                                                                           .width_relative = outline.width_relative},
+                                                           settings_.height)
+                                    : line_width;
+                // As the settings' width, a material's is capped at 512 pixels.
+                return LineStyle{m.outline, std::min(w, 512.0f), m.has_outline_color ? m.outline_color : outline.color};
+            };
+            for (const Material& m : scene_.materials()) styles.push_back(style(m));
+            styles.push_back(style(default_material()));
             std::vector<std::uint8_t> marks(pixels_, 0);
-            const EdgeInputs inputs{width_, height_, g_.depth, result_.normal, result_.object, g_.material};
+            std::vector<std::uint32_t> line_material(pixels_, kInvalidIndex);
+            const EdgeInputs inputs{width_, height_, g_.depth, result_.normal, result_.object, g_.material, styles};
             const int rows_per_job = 16;
             const auto jobs = static_cast<std::size_t>((height_ + rows_per_job - 1) / rows_per_job);
             auto rows = [&](std::size_t j) {
@@ -414,14 +428,14 @@ private:
                     mark_edges(inputs, outline, begin, end, marks);
                 },
                 stage_poll(poll_, 0.95, 0.975));
-            const vec4 line_color(outline.color, 1.0f);
             pool_.parallel_for(
                 jobs,
                 [&](std::size_t j) {
                     const auto [begin, end] = rows(j);
-                    widen_edges(marks, width_, height_, line_width, begin, end, result_.outline);
+                    widen_edges(marks, inputs, line_width, begin, end, result_.outline, line_material);
                     for (auto p = static_cast<std::size_t>(begin) * width_; p < static_cast<std::size_t>(end) * width_; ++p)
-                        if (result_.outline[p] != 0.0f) result_.image[p] = line_color;
+                        if (result_.outline[p] != 0.0f)
+                            result_.image[p] = vec4(style_of(inputs, line_material[p])->color, 1.0f);
                 },
                 stage_poll(poll_, 0.975, 1.0));
         }
@@ -430,10 +444,16 @@ private:
 
     // The requested region, grown by the reach of the outlines (the widened line radius plus the one-pixel
     // neighbourhood of an edge test) so that lines at the region's border are the full frame's lines.
-    static Tile traced_region(const RenderSettings& s) {
+    static Tile traced_region(const Scene& scene, const RenderSettings& s) {
         Tile r{s.region_x0, s.region_y0, s.region_x1 < 0 ? s.width : s.region_x1, s.region_y1 < 0 ? s.height : s.region_y1};
         if (!s.outline.enabled) return r;
-        const float radius = std::max(0.0f, 0.5f * (outline_width_pixels(s.outline, s.height) - 1.0f));
+        float widest = outline_width_pixels(s.outline, s.height);
+        for (const Material& m : scene.materials())
+            if (m.outline_width > 0.0f)
+                widest = std::max(widest, std::min(512.0f, outline_width_pixels(OutlineSettings{.width = m.outline_width,
+                                                                               .width_relative = s.outline.width_relative},
+                                                               s.height)));
+        const float radius = std::max(0.0f, 0.5f * (widest - 1.0f));
         const int reach = static_cast<int>(std::ceil(radius)) + 1;
         return Tile{std::max(0, r.x0 - reach), std::max(0, r.y0 - reach), std::min(s.width, r.x1 + reach),
                     std::min(s.height, r.y1 + reach)};

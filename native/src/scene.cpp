@@ -56,6 +56,10 @@ std::uint32_t Scene::add_material(Material material) {
     if (!finite_non_negative(material.shade_color))
         throw InvalidArgument("shade_color: must be finite and non-negative");
     if (material.bands < 0) throw InvalidArgument("bands: must be 0 (use the render setting) or positive");
+    if (!std::isfinite(material.outline_width) || material.outline_width < 0.0f)
+        throw InvalidArgument("outline_width: must be finite and non-negative");
+    if (material.has_outline_color && !finite_non_negative(material.outline_color))
+        throw InvalidArgument("outline_color: must be finite and non-negative");
     for (std::size_t i = 0; i < material.thresholds.size(); ++i) {
         if (!std::isfinite(material.thresholds[i])) throw InvalidArgument("thresholds: must be finite");
         if (i > 0 && material.thresholds[i] < material.thresholds[i - 1])

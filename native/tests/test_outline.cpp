@@ -32,7 +32,9 @@ struct Buffers {
                 material[at(x, y)] = mat;
             }
     }
-    EdgeInputs inputs() const { return {w, h, depth, normal, object, material}; }
+    EdgeInputs inputs(std::span<const LineStyle> styles = {}) const {
+        return {w, h, depth, normal, object, material, styles};
+    }
     std::vector<std::uint8_t> marks(const OutlineSettings& s) const {
         std::vector<std::uint8_t> m(static_cast<std::size_t>(w * h), 7);
         mark_edges(inputs(), s, 0, h, m);
@@ -111,11 +113,13 @@ TEST(MarkEdges, RowRangesAgreeWithTheWholeImage) {
 
 TEST(WidenEdges, DisksOfTheLineWidth) {
     const int w = 7, h = 7;
+    Buffers b(w, h);
     std::vector<std::uint8_t> marks(49, 0);
     marks[3 * 7 + 3] = 1;
     std::vector<float> out(49, -1.0f);
+    std::vector<std::uint32_t> line_material(49, 0);
     auto widen = [&](float width) {
-        widen_edges(marks, w, h, width, 0, h, out);
+        widen_edges(marks, b.inputs(), width, 0, h, out, line_material);
         std::vector<std::uint8_t> m(49);
         for (std::size_t i = 0; i < 49; ++i) m[i] = out[i] != 0.0f;
         for (float v : out) EXPECT_TRUE(v == 0.0f || v == 1.0f);
@@ -126,6 +130,26 @@ TEST(WidenEdges, DisksOfTheLineWidth) {
     EXPECT_EQ(widen(5.0f), ".......\n...#...\n..###..\n.#####.\n..###..\n...#...\n.......\n");
     EXPECT_FLOAT_EQ(outline_width_pixels(OutlineSettings{.width = 0.01f, .width_relative = true}, 480), 4.8f);
     EXPECT_EQ(outline_width_pixels(OutlineSettings{.width = 3.0f}, 480), 3.0f);
+}
+
+TEST(LineStyles, PerMaterialWidthColourAndOnOff) {
+    // Two squares of materials 0 and 1: material 1 draws 3-pixel lines, material 0 none at all.
+    Buffers b(12, 6);
+    b.fill(1, 1, 5, 5, 1, 2.0f, vec3(0, 0, 1), 0);
+    b.fill(7, 1, 11, 5, 2, 2.0f, vec3(0, 0, 1), 1);
+    const std::vector<LineStyle> styles{{false, 1.0f, vec3(1, 0, 0)}, {true, 3.0f, vec3(0, 1, 0)}, {true, 1.0f, vec3(0)}};
+    std::vector<std::uint8_t> marks(72, 0);
+    mark_edges(b.inputs(styles), OutlineSettings{}, 0, 6, marks);
+    for (int y = 0; y < 6; ++y)
+        for (int x = 0; x < 6; ++x) EXPECT_EQ(marks[b.at(x, y)], 0) << x << "," << y;  // material 0: off
+    EXPECT_EQ(marks[b.at(7, 1)], 1);
+    std::vector<float> out(72, 0.0f);
+    std::vector<std::uint32_t> line_material(72, 0);
+    widen_edges(marks, b.inputs(styles), 1.0f, 0, 6, out, line_material);
+    EXPECT_EQ(out[b.at(6, 2)], 1.0f);  // widened one pixel outwards from x = 7
+    EXPECT_EQ(line_material[b.at(6, 2)], 1u);
+    EXPECT_EQ(out[b.at(5, 2)], 0.0f);
+    EXPECT_EQ(line_material[b.at(5, 2)], kInvalidIndex);
 }
 
 }  // namespace

@@ -2,29 +2,15 @@
 
 from __future__ import annotations
 
-import functools
-
 import celbound
 
 from .description import MaterialData, SceneDescription
 
 
-@functools.lru_cache(maxsize=None)
-def core_has_material_outlines() -> bool:
-    """Whether the core takes per-material outline settings (not yet: see README, "Core features")."""
-    try:
-        celbound.Scene().add_material(outline=True, outline_width=0.0, outline_color=None)
-    except TypeError:
-        return False
-    return True
-
-
 def _material_kwargs(mat: MaterialData) -> dict[str, object]:
-    kwargs: dict[str, object] = {"base_color": mat.base_color, "shade_color": mat.shade_color,
-                                 "bands": mat.bands, "thresholds": mat.thresholds, "texture": mat.texture}
-    if core_has_material_outlines():
-        kwargs.update(outline=mat.outline, outline_width=mat.outline_width, outline_color=mat.outline_color)
-    return kwargs
+    return {"base_color": mat.base_color, "shade_color": mat.shade_color, "bands": mat.bands,
+            "thresholds": mat.thresholds, "texture": mat.texture, "outline": mat.outline,
+            "outline_width": mat.outline_width, "outline_color": mat.outline_color}
 
 
 def build_scene(desc: SceneDescription) -> celbound.Scene:
@@ -47,14 +33,3 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
 
 def set_camera(scene: celbound.Scene, desc: SceneDescription) -> None:
     scene.set_camera_matrices(desc.camera.view, desc.camera.projection)
-
-
-def material_outline_warning(desc: SceneDescription) -> str | None:
-    if core_has_material_outlines():
-        return None
-    custom = [m.name for m in desc.materials
-              if not m.outline or m.outline_width > 0.0 or m.outline_color is not None]
-    if custom:
-        return ("per-material outline settings are not supported by this core yet (ignored for: "
-                + ", ".join(sorted(custom)) + ")")
-    return None

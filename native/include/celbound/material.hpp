@@ -15,6 +15,10 @@ struct Material {
     int bands = 0;                  // 0: use the render settings' band count
     std::vector<float> thresholds;  // ascending lighting values; non-empty overrides `bands` and the quantizer
     std::shared_ptr<const Texture> texture;  // multiplies the band colour; shared, never copied per use
+    bool outline = true;          // draw lines on this material's edges
+    float outline_width = 0.0f;   // > 0: this material's line width (in the settings' unit); 0: the settings'
+    bool has_outline_color = false;
+    vec3 outline_color{0.0f};     // with has_outline_color: this material's line colour
 };
 
 // The default shade colour for a base colour: the same hue, darker.
