@@ -108,7 +108,7 @@ def pan_reuse(args: argparse.Namespace) -> dict[str, float]:
             "prune_ms_per_frame_fresh": 1000 * t_fresh / len(frames)}
 
 
-HEAD = ("| Scene | Hier. | Queue | Tris | Inst. | Off ms | Exact ms | Paper ms | Floor ms | Exact × | Paper × "
+HEAD = ("| Scene | Hier. | Queue | Tris (unique / instanced) | Inst. | Off ms | Exact ms | Paper ms | Floor ms | Exact × | Paper × "
             "| Pruned nodes % | Pruned px % | Shading inv. (off → exact) | Shadow rays (off → exact) "
             "| Bounce rays (off → exact) | Prune ms | Diff px exact | Diff px paper | Hier. MB |")
 RULE = "|" + "---|" * (HEAD.count("|") - 1)
@@ -116,7 +116,8 @@ RULE = "|" + "---|" * (HEAD.count("|") - 1)
 
 def table_row(r: Row) -> str:
     ex, off = r.stats.get("exact", {}), r.stats.get("off", {})
-    return (f"| {r.scene} | {r.hierarchy} | {r.order} | {r.triangles:,} | {r.instances:,} "
+    tris = f"{r.triangles:,} / {off.get('triangles_instanced', ex.get('triangles_instanced', 0)):,.0f}"
+    return (f"| {r.scene} | {r.hierarchy} | {r.order} | {tris} | {r.instances:,} "
             f"| {r.median_ms.get('off', float('nan')):.0f} | {r.median_ms.get('exact', float('nan')):.0f} "
             f"| {r.median_ms.get('paper', float('nan')):.0f} | {r.median_ms.get('floor', float('nan')):.0f} "
             f"| {r.speedup.get('exact', float('nan')):.2f} | {r.speedup.get('paper', float('nan')):.2f} "

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import primitives as prim
+from ..recorder import SceneRecorder
 from ..scene import Scene
 
 PAN_FRAMES = 240
@@ -20,12 +21,22 @@ PAN_FPS = 24
 @dataclass
 class BenchScene:
     name: str
-    scene: Scene
+    recording: SceneRecorder  # the scene as calls: replayed into the core here, into Blender by the peers
     description: str
     lights: int
     objects: int
-    set_frame: Callable[[int], None] | None = None
+    camera_at: Callable[[int], np.ndarray] | None = None  # the pan's camera-to-world matrix per frame
+    lens: float = 50.0
     frames: list[int] = field(default_factory=list)
+    scene: Scene = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.scene = self.recording.to_core()
+
+    def set_frame(self, frame: int) -> None:
+        if self.camera_at is None:
+            raise ValueError(f"{self.name}: a still scene has no frames")
+        self.scene.set_camera(self.camera_at(frame), lens=self.lens)
 
     @property
     def triangles(self) -> int:
@@ -36,11 +47,12 @@ class BenchScene:
         return self.scene.instance_count
 
 
-def _palette(scene: Scene, rng: np.random.Generator, n: int) -> list[int]:
+def _palette(scene: SceneRecorder, rng: np.random.Generator, n: int) -> list[int]:
     return [scene.add_material(base_color=tuple(rng.uniform(0.25, 0.95, 3))) for _ in range(n)]
 
 
-def _pan_camera(frame: int) -> np.ndarray:
+def pan_camera(frame: int) -> np.ndarray:
+    """The pan's camera-to-world matrix at a frame (1 to 240, at 24 fps)."""
     t = (frame - 1) / (PAN_FRAMES - 1)
     x = -36.0 + 72.0 * t
     eye = (x, -22.0, 7.0)
@@ -52,7 +64,7 @@ def cinematic_pan(scale: float = 1.0) -> BenchScene:
     """A street of buildings and props with characters, and a camera sweeping along it over 240 frames
     at 24 fps."""
     rng = np.random.default_rng(2024)
-    scene = Scene()
+    scene = SceneRecorder()
     ground = scene.add_material(base_color=(0.45, 0.55, 0.4))
     walls = _palette(scene, rng, 6)
     bodies = _palette(scene, rng, 5)
@@ -88,19 +100,15 @@ def cinematic_pan(scale: float = 1.0) -> BenchScene:
         oid += 1
     scene.add_light("sun", direction=(0.35, 0.55, -0.75), energy=3.2, angle=math.radians(1.0))
     scene.set_world(color=(0.6, 0.7, 0.9), strength=0.22)
-
-    def set_frame(frame: int) -> None:
-        scene.set_camera(_pan_camera(frame), lens=28.0)
-
-    set_frame(1)
+    scene.set_camera(pan_camera(1), lens=28.0)
     return BenchScene("pan", scene, "cinematic pan: street, buildings, props, characters; camera sweep",
-                      lights=1, objects=oid, set_frame=set_frame, frames=[1, 60, 120, 180, 240])
+                      lights=1, objects=oid, camera_at=pan_camera, lens=28.0, frames=[1, 60, 120, 180, 240])
 
 
 def layered(scale: float = 1.0) -> BenchScene:
     """Foreground characters, background props, and thousands of small instanced particles."""
     rng = np.random.default_rng(7)
-    scene = Scene()
+    scene = SceneRecorder()
     ground = scene.add_material(base_color=(0.5, 0.5, 0.6))
     bodies = _palette(scene, rng, 4)
     props = _palette(scene, rng, 4)
@@ -140,7 +148,7 @@ def layered(scale: float = 1.0) -> BenchScene:
 def crowd(count: int = 400, scale: float = 1.0) -> BenchScene:
     """Hundreds of stylized figures (instances of shared meshes) under a single sun."""
     rng = np.random.default_rng(3)
-    scene = Scene()
+    scene = SceneRecorder()
     ground = scene.add_material(base_color=(0.5, 0.6, 0.45))
     bodies = _palette(scene, rng, 6)
     white = scene.add_material(base_color=(0.95, 0.95, 0.95))
