@@ -46,7 +46,7 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
     bounce_samples: IntProperty(name="Bounce Samples", default=8, min=1, max=1024)
     seed: IntProperty(name="Seed", default=0, min=0)
     outline: BoolProperty(name="Outlines", default=True)
-    outline_width: FloatProperty(name="Width", default=1.0, min=0.0, soft_max=20.0,
+    outline_width: FloatProperty(name="Width", default=1.0, min=0.0, soft_max=20.0, precision=4,
                                  description="Pixels, or a fraction of the image height when relative")
     outline_width_relative: BoolProperty(name="Relative Width", default=False,
                                          description="Width is a fraction of the image height")
@@ -86,8 +86,9 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
     thresholds: StringProperty(name="Thresholds", default="0.3, 0.7",
                                description="Ascending lighting values, comma separated")
     outline: BoolProperty(name="Outline", default=True)
-    outline_width: FloatProperty(name="Outline Width", default=0.0, min=0.0, soft_max=20.0,
-                                 description="0: the scene's width")
+    outline_width: FloatProperty(name="Outline Width", default=0.0, min=0.0, soft_max=20.0, precision=4,
+                                 description="In the scene's unit (pixels or a fraction of the height); 0: the "
+                                             "scene's width")
     use_outline_color: BoolProperty(name="Custom Outline Color", default=False)
     outline_color: FloatVectorProperty(name="Outline Color", subtype="COLOR", size=3, default=(0.0, 0.0, 0.0),
                                        min=0.0, soft_max=1.0)
