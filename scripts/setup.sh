@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 # Debian's Blender 3.4 (system Python 3.11) with numpy for `blender -b` runs; and the X11/GL client libraries
 # that the bpy wheel (Blender 4.5 as a module) loads even headless.
 APT_PACKAGES=(build-essential libglm-dev libgtest-dev clang libclang-rt-dev
-              blender python3-numpy
+              blender python3-numpy ffmpeg
               libgl1 libglx0 libegl1 libx11-6 libxext6 libxfixes3 libxi6 libxrender1 libxxf86vm1 libxkbcommon0
               libsm6 libice6)
 missing=()
