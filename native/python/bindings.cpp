@@ -184,6 +184,7 @@ py::dict stats_dict(const RenderStats& s) {
     d["shadow_rays_skipped"] = s.shadow_rays_skipped;
     d["bounce_samples_skipped"] = s.bounce_samples_skipped;
     d["paper_pixels_differing"] = s.paper_pixels_differing;
+    d["outline_tests_reduced"] = s.outline_tests_reduced;
     return d;
 }
 

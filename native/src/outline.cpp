@@ -13,7 +13,7 @@ namespace {
 
 // Whether an edge lies between pixels a and b; when it does, `a_marked` says whether a is the one to mark.
 bool edge_between(const EdgeInputs& in, const OutlineSettings& s, float cos_angle, std::size_t a, std::size_t b,
-                  bool& a_marked) {
+                  bool& a_marked, std::uint64_t& reduced) {
     const bool hit_a = in.object[a] >= 0;
     const bool hit_b = in.object[b] >= 0;
     if (!hit_a && !hit_b) return false;
@@ -24,17 +24,23 @@ bool edge_between(const EdgeInputs& in, const OutlineSettings& s, float cos_angl
     const float da = in.depth[a];
     const float db = in.depth[b];
     a_marked = da <= db;
+    const bool depth_edge = s.depth && std::abs(da - db) > s.depth_threshold * std::min(da, db);
+    if (!in.smooth_region.empty() && in.smooth_region[a] != 0 && in.smooth_region[a] == in.smooth_region[b]) {
+        ++reduced;  // one pruned node, one material, a narrow cone: only a depth edge is possible
+        return depth_edge;
+    }
     if (s.object && in.object[a] != in.object[b]) return true;
     if (s.material && in.material[a] != in.material[b]) return true;
-    if (s.depth && std::abs(da - db) > s.depth_threshold * std::min(da, db)) return true;
+    if (depth_edge) return true;
     if (s.normal && glm::dot(in.normal[a], in.normal[b]) < cos_angle) return true;
     return false;
 }
 
 }  // namespace
 
-void mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row_begin, int row_end,
-                std::span<std::uint8_t> marks) {
+std::uint64_t mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row_begin, int row_end,
+                         std::span<std::uint8_t> marks) {
+    std::uint64_t reduced = 0;
     const float cos_angle = std::cos(s.normal_angle);
     const int w = in.width;
     const int h = in.height;
@@ -52,7 +58,7 @@ void mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row_begin, i
                 if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
                 const std::size_t q = static_cast<std::size_t>(ny) * w + nx;
                 bool p_marked = false;
-                if (!edge_between(in, s, cos_angle, p, q, p_marked)) continue;
+                if (!edge_between(in, s, cos_angle, p, q, p_marked, reduced)) continue;
                 // Ties in depth (normal, material or object edges on one surface) go to the left/top pixel.
                 if (in.object[p] >= 0 && in.object[q] >= 0 && in.depth[p] == in.depth[q]) p_marked = k == 0 || k == 2;
                 if (p_marked) mark = 1;
@@ -64,6 +70,7 @@ void mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row_begin, i
             marks[p] = mark;
         }
     }
+    return reduced;
 }
 
 void widen_edges(std::span<const std::uint8_t> marks, const EdgeInputs& in, float line_width, int row_begin,

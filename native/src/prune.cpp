@@ -19,6 +19,8 @@ struct NodeState {
     std::uint8_t verdict[2] = {kUnknown, kUnknown};  // per side: front, back
     float lo[2] = {0.0f, 0.0f};
     float width[2] = {0.0f, 0.0f};
+    float cone_angle = kPi;     // the node's world normal cone (either side)
+    bool one_material = false;  // a single material covers the node
 };
 
 struct MeshEntry {
@@ -109,6 +111,8 @@ public:
         if (node.normal_deviation >= 0.5f * kPi || kappa_ * std::tan(node.normal_deviation) >= 1.0f)
             cone.half_angle = kPi;
         if (side == 1) cone.axis = -cone.axis;
+        state.cone_angle = cone.half_angle;
+        state.one_material = !node.high_slots && std::popcount(node.slot_mask) == 1;
 
         const LightingContext& lighting = *in_.lighting;
         const bool shadows = lighting.options.shadows;
@@ -286,7 +290,8 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
 
         // Every visible leaf under a pruned node takes that node's result.
         for (const auto& [n, side] : pruned_nodes) {
-            const LeafDecision d{st.nodes[n].lo[side], true};
+            const NodeState& ns = st.nodes[n];
+            const LeafDecision d{ns.lo[side], true, n, ns.cone_angle, ns.one_material};
             const auto bit = static_cast<std::uint8_t>(1 << side);
             stack.clear();
             stack.push_back({n, bit, 0.0f});

@@ -316,6 +316,8 @@ private:
         const World& world = scene_.world();
         const vec4 background = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
         const bool paper_verify = settings_.prune.mode == PruningMode::Paper && settings_.prune.paper_verify;
+        const OutlineSettings& outline = settings_.outline;
+        if (pruning_ && outline.enabled) smooth_region_.assign(pixels_, 0);
         struct Counts {
             std::atomic<std::uint64_t> shadow{0}, bounce{0}, shadow_skipped{0}, bounce_skipped{0}, shaded{0},
                 invocations{0}, differing{0};
@@ -350,6 +352,11 @@ private:
                         if (decision && decision->pruned) {
                             shading.band = band_of(rule, decision->lighting_lo);
                             shading.path = ShadingPath::Pruned;
+                            // Two normals in a cone of half-angle θ are at most 2θ apart.
+                            if (!smooth_region_.empty() && decision->one_material &&
+                                (!outline.normal || 2.0f * decision->cone_angle + 1e-3f < outline.normal_angle))
+                                smooth_region_[p] = ((std::uint64_t{g_.instance[p]} << 33) ^
+                                                     (std::uint64_t{decision->node} << 1) ^ g_.back_facing[p]) + 1;
                             if (paper_verify) {
                                 ShadingCounters unused;
                                 if (shade_point(lighting_, s, rule, px, py, true, scratch, unused).band != shading.band)
@@ -414,7 +421,9 @@ private:
             styles.push_back(style(default_material()));
             std::vector<std::uint8_t> marks(pixels_, 0);
             std::vector<std::uint32_t> line_material(pixels_, kInvalidIndex);
-            const EdgeInputs inputs{width_, height_, g_.depth, result_.normal, result_.object, g_.material, styles};
+            const EdgeInputs inputs{width_,         height_, g_.depth, result_.normal, result_.object, g_.material,
+                                    styles,         smooth_region_};
+            std::atomic<std::uint64_t> reduced{0};
             const int rows_per_job = 16;
             const auto jobs = static_cast<std::size_t>((height_ + rows_per_job - 1) / rows_per_job);
             auto rows = [&](std::size_t j) {
@@ -425,9 +434,10 @@ private:
                 jobs,
                 [&](std::size_t j) {
                     const auto [begin, end] = rows(j);
-                    mark_edges(inputs, outline, begin, end, marks);
+                    reduced += mark_edges(inputs, outline, begin, end, marks);
                 },
                 stage_poll(poll_, 0.95, 0.975));
+            reduced_tests_ = reduced;
             pool_.parallel_for(
                 jobs,
                 [&](std::size_t j) {
@@ -440,6 +450,7 @@ private:
                 stage_poll(poll_, 0.975, 1.0));
         }
         result_.stats.time_outline = seconds_since(start);
+        result_.stats.outline_tests_reduced = reduced_tests_;
     }
 
     // The requested region, grown by the reach of the outlines (the widened line radius plus the one-pixel
@@ -502,6 +513,8 @@ private:
     std::vector<BandRule> rules_;
     BandRule default_rule_;
     PruneCache* cache_ = nullptr;
+    std::vector<std::uint64_t> smooth_region_;  // per pixel: its pruned node's id where edges need only depth
+    std::uint64_t reduced_tests_ = 0;
     RenderResult result_;
 };
 

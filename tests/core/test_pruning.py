@@ -303,3 +303,19 @@ def test_tau_auto_follows_webers_law():
     assert s.tau == pytest.approx(0.1)
     off = render(scene, width=64, height=36, quantizer="tau", tau="auto", bounces=0, pruning="off")
     assert_identical(off, r)
+
+
+def test_outline_tests_reduced_in_pruned_nodes_give_identical_lines():
+    """Inside a pruned node with one material and a narrow cone only depth edges can exist: the outline
+    pass tests only depth there, and its lines stay the unpruned ones."""
+    from celbound.demo import build_demo_scene
+
+    scene = build_demo_scene()
+    for angle in (1.0472, 0.2):  # with a small edge angle fewer nodes qualify
+        kw = dict(width=200, height=112, bands=2, shadows=False, bounces=0, outline_angle=angle, outline_width=2.0)
+        off = render(scene, pruning="off", **kw)
+        exact = render(scene, pruning="exact", **kw)
+        assert_identical(off, exact)
+        assert off.stats["outline_tests_reduced"] == 0
+        if angle > 1.0:
+            assert exact.stats["outline_tests_reduced"] > 0

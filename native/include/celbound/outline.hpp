@@ -40,6 +40,9 @@ struct EdgeInputs {
     std::span<const std::int32_t> object;
     std::span<const std::uint32_t> material;
     std::span<const LineStyle> styles;
+    // Optional: pixels with the same non-zero id are known to share object and material and to have
+    // normals closer than the edge angle (they lie in one pruned node); between them only depth is tested.
+    std::span<const std::uint64_t> smooth_region;
 };
 
 // The line width in pixels the settings give at an image height.
@@ -47,8 +50,9 @@ float outline_width_pixels(const OutlineSettings& settings, int image_height);
 
 // Marks pixel rows [row_begin, row_end): 1 where an edge lies between the pixel and a neighbour, the
 // pixel is the nearer of the two and its material draws lines, else 0. `marks` covers the whole image.
-void mark_edges(const EdgeInputs& inputs, const OutlineSettings& settings, int row_begin, int row_end,
-                std::span<std::uint8_t> marks);
+// Returns how many neighbour tests the smooth regions reduced to the depth test.
+std::uint64_t mark_edges(const EdgeInputs& inputs, const OutlineSettings& settings, int row_begin, int row_end,
+                         std::span<std::uint8_t> marks);
 
 // Widens each mark to a disk of its material's line width (`line_width` without styles) for rows
 // [row_begin, row_end): `outline` gets 1 or 0 and `line_material` the material whose line covers the pixel

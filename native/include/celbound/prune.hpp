@@ -42,6 +42,12 @@ struct PruneStats {
 struct LeafDecision {
     float lighting_lo = 0.0f;
     bool pruned = false;
+    // Of the pruned node: its index, its world normal cone's half-angle, and whether one material covers
+    // it. Pixels of one such node with a narrow cone can have no object, material or normal edge between
+    // them: the outline pass skips those tests there.
+    std::uint32_t node = kInvalidIndex;
+    float cone_angle = kPi;
+    bool one_material = false;
 };
 
 // Everything the pass needs from the render.

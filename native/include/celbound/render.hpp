@@ -75,7 +75,8 @@ struct RenderStats {
     std::uint64_t pixels_bounce_rays = 0;
     std::uint64_t shadow_rays_skipped = 0;
     std::uint64_t bounce_samples_skipped = 0;
-    std::int64_t paper_pixels_differing = -1;  // paper mode with paper_verify: pixels whose band differs from exact
+    std::int64_t paper_pixels_differing = -1;
+    std::uint64_t outline_tests_reduced = 0;  // neighbour tests that pruned nodes reduced to the depth test  // paper mode with paper_verify: pixels whose band differs from exact
 };
 
 // Image and passes, row-major with the top row first.
