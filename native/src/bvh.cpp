@@ -194,14 +194,18 @@ private:
         return std::clamp(static_cast<int>(count), 2, options_.bin_count);
     }
 
+    // 0 (no split on the axis) when the centroids have no extent, or one so small that bins / extent
+    // overflows float.
     float bin_scale(const Bounds3& centroids, int axis, int bins) const {
         const float e = centroids.hi[axis] - centroids.lo[axis];
-        return e > 0.0f ? static_cast<float>(bins) / e : 0.0f;
+        const float scale = e > 0.0f ? static_cast<float>(bins) / e : 0.0f;
+        return std::isfinite(scale) ? scale : 0.0f;
     }
 
+    // Clamped in float before the conversion, which is undefined for values out of int's range.
     static int bin_index(float c, float lo, float scale, int bins) {
-        const int b = static_cast<int>((c - lo) * scale);
-        return std::clamp(b, 0, bins - 1);
+        const float b = std::clamp((c - lo) * scale, 0.0f, static_cast<float>(bins - 1));
+        return static_cast<int>(b);
     }
 
     Split find_split(std::uint32_t first, std::uint32_t count, const Bounds3& box, const Bounds3& centroids) const {

@@ -23,8 +23,11 @@ bool finite_matrix(const mat4& m) {
 
 Camera validated(Camera camera) {
     require(finite_matrix(camera.camera_to_world), "transform must be finite");
+    // Scale is ignored: what must hold is that the axes, each made unit length, span space.
     const mat3 linear(camera.camera_to_world);
-    require(std::abs(glm::determinant(linear)) > 1e-20f, "transform must not be singular");
+    const vec3 zero(0.0f);
+    const mat3 axes(unit_vector(linear[0], zero), unit_vector(linear[1], zero), unit_vector(linear[2], zero));
+    require(std::abs(glm::determinant(axes)) > 1e-6f, "transform must not be singular");
     require(std::isfinite(camera.lens) && camera.lens > 0.0f, "lens must be positive");
     require(std::isfinite(camera.sensor_width) && camera.sensor_width > 0.0f, "sensor_width must be positive");
     require(std::isfinite(camera.sensor_height) && camera.sensor_height > 0.0f, "sensor_height must be positive");
@@ -58,7 +61,8 @@ CameraFrame make_camera_frame(const Camera& camera, int width, int height) {
     }
     // Blender drops the camera's scale: only its rotation and position count.
     const mat4& m = camera.camera_to_world;
-    f.rotation = mat3(glm::normalize(vec3(m[0])), glm::normalize(vec3(m[1])), glm::normalize(vec3(m[2])));
+    f.rotation = mat3(unit_vector(vec3(m[0]), vec3(1, 0, 0)), unit_vector(vec3(m[1]), vec3(0, 1, 0)),
+                      unit_vector(vec3(m[2]), vec3(0, 0, 1)));
     f.eye = vec3(m[3]);
     mat4 camera_to_world(1.0f);
     camera_to_world[0] = vec4(f.rotation[0], 0.0f);

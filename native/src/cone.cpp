@@ -27,7 +27,7 @@ NormalCone merge(const NormalCone& a, const NormalCone& b) {
     const vec3 axis = a.axis * std::cos(turn) + glm::cross(w, a.axis) * std::sin(turn) +
                       w * glm::dot(w, a.axis) * (1.0f - std::cos(turn));
     // A small safety margin: the merged cone must hold both in float as well.
-    return NormalCone{glm::normalize(axis), std::min(kPi, spread + 1e-5f)};
+    return NormalCone{unit_vector(axis, a.axis), std::min(kPi, spread + 1e-5f)};
 }
 
 float condition_number(const mat3& m) {
@@ -56,12 +56,12 @@ float condition_number(const mat3& m) {
 
 NormalCone transform_cone(const mat3& m, float kappa, const NormalCone& cone) {
     if (cone.is_empty()) return cone;
-    const vec3 axis = m * cone.axis;
-    const float len = glm::length(axis);
-    if (!(len > 0.0f) || !std::isfinite(kappa) || cone.half_angle >= 0.5f * kPi) return NormalCone{cone.axis, kPi};
+    const vec3 zero(0.0f);
+    const vec3 axis = unit_vector(m * cone.axis, zero);
+    if (axis == zero || !std::isfinite(kappa) || cone.half_angle >= 0.5f * kPi) return NormalCone{cone.axis, kPi};
     const float s = std::sin(cone.half_angle);
-    if (kappa * std::tan(cone.half_angle) >= 1.0f) return NormalCone{axis / len, kPi};
-    return NormalCone{axis / len, std::min(kPi, std::asin(std::min(1.0f, kappa * s)) + 1e-5f)};
+    if (kappa * std::tan(cone.half_angle) >= 1.0f) return NormalCone{axis, kPi};
+    return NormalCone{axis, std::min(kPi, std::asin(std::min(1.0f, kappa * s)) + 1e-5f)};
 }
 
 }  // namespace celbound

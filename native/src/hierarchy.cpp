@@ -14,10 +14,8 @@ NormalCone triangle_normal_cone(const MeshData& data, std::uint32_t triangle, fl
     if (data.normals.empty()) return cone;
     const uvec3 t = data.triangles[triangle];
     for (const std::uint32_t v : {t.x, t.y, t.z}) {
-        const vec3 n = data.normals[v];
-        const float len = glm::length(n);
-        if (!(len > 0.0f)) continue;
-        const vec3 u = n / len;
+        const vec3 u = unit_vector(data.normals[v], vec3(0.0f));
+        if (u == vec3(0.0f)) continue;  // a zero normal adds nothing to the interpolation
         deviation = std::max(deviation, angle_between(u, ng));
         cone = merge(cone, cone_of(u));
     }

@@ -19,9 +19,8 @@ Light validated(Light light) {
             "color must be finite and non-negative");
     require(std::isfinite(light.energy) && light.energy >= 0.0f, "energy must be finite and non-negative");
     require(all_finite(light.position), "position must be finite");
-    require(all_finite(light.direction) && glm::length(light.direction) > 0.0f,
-            "direction must be finite and non-zero");
-    light.direction = glm::normalize(light.direction);
+    require(all_finite(light.direction) && light.direction != vec3(0.0f), "direction must be finite and non-zero");
+    light.direction = unit_vector(light.direction, vec3(0.0f, 0.0f, -1.0f));
     require(std::isfinite(light.angle) && light.angle >= 0.0f && light.angle <= kPi, "angle must lie in [0, pi]");
     require(std::isfinite(light.radius) && light.radius >= 0.0f, "radius must be finite and non-negative");
     require(std::isfinite(light.spot_size) && light.spot_size > 0.0f && light.spot_size <= kPi,

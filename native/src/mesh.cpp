@@ -42,8 +42,7 @@ Mesh make_mesh(MeshData data) {
 vec3 face_normal(const MeshData& data, std::uint32_t triangle) {
     const uvec3 t = data.triangles[triangle];
     const vec3 n = glm::cross(data.positions[t.y] - data.positions[t.x], data.positions[t.z] - data.positions[t.x]);
-    const float len = glm::length(n);
-    return len > 0.0f ? n / len : vec3(0.0f, 0.0f, 1.0f);
+    return unit_vector(n, vec3(0.0f, 0.0f, 1.0f));
 }
 
 bool ensure_built(Mesh& mesh, float cone_weight) {

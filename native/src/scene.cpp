@@ -40,7 +40,19 @@ std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_worl
     inst.mesh = mesh;
     inst.object_to_world = object_to_world;
     inst.world_to_object = glm::inverse(object_to_world);
-    inst.normal_to_world = glm::transpose(glm::inverse(linear));
+    // The normal matrix in double (the inverse of a nearly singular float matrix can overflow float).
+    const glm::dmat3 normal_matrix = glm::transpose(glm::inverse(glm::dmat3(linear)));
+    double largest = 0.0;
+    for (int c = 0; c < 3; ++c) largest = std::max({largest, std::abs(normal_matrix[c].x), std::abs(normal_matrix[c].y),
+                                                    std::abs(normal_matrix[c].z)});
+    bool finite_inverse = std::isfinite(largest) && largest > 0.0;
+    for (int c = 0; c < 4; ++c)
+        finite_inverse = finite_inverse && all_finite(vec3(inst.world_to_object[c])) && std::isfinite(inst.world_to_object[c].w);
+    if (!finite_inverse)
+        throw InvalidArgument("transform: the matrix is nearly singular (its inverse overflows float)");
+    // Normals are renormalised after the transform: scaling the matrix to entries <= 1 changes no
+    // direction and keeps the products finite.
+    inst.normal_to_world = mat3(normal_matrix * (1.0 / largest));
     inst.object_id = object_id < 0 ? static_cast<std::int32_t>(instances_.size()) : object_id;
     inst.material_map = std::move(material_map);
     instances_.push_back(std::move(inst));
@@ -233,16 +245,17 @@ SurfacePoint Scene::surface_at(const Ray& ray, const Hit& hit) const {
     SurfacePoint s;
     s.position = ray.origin + ray.direction * hit.t;
     const vec3 object_ng = glm::cross(d.positions[tri.y] - d.positions[tri.x], d.positions[tri.z] - d.positions[tri.x]);
-    vec3 ng = inst.normal_to_world * object_ng;
-    ng = glm::normalize(ng);
+    // Only directions matter: each vector is made unit length before and after the normal matrix, so that
+    // huge triangles, normals or scales cannot overflow (the normal matrix itself is scaled to entries <= 1).
+    vec3 ng = unit_vector(inst.normal_to_world * unit_vector(object_ng, vec3(0.0f, 0.0f, 1.0f)), vec3(0.0f, 0.0f, 1.0f));
     vec3 ns = ng;
     if (!d.normals.empty()) {
         const vec3 object_ns = d.normals[tri.x] * b0 + d.normals[tri.y] * hit.b1 + d.normals[tri.z] * hit.b2;
-        const vec3 world_ns = inst.normal_to_world * object_ns;
-        const float len = glm::length(world_ns);
         // Zero-length or cancelling vertex normals fall back to the face normal.
-        if (len > 0.0f && std::isfinite(len)) {
-            ns = world_ns / len;
+        const vec3 zero(0.0f);
+        const vec3 world_ns = unit_vector(inst.normal_to_world * unit_vector(object_ns, zero), zero);
+        if (world_ns != zero) {
+            ns = world_ns;
             if (glm::dot(ns, ng) < 0.0f) ns = -ns;  // normals given inward: keep them on the face's side
         }
     }

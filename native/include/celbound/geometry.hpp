@@ -70,6 +70,16 @@ inline vec3 safe_reciprocal(const vec3& d) {
 
 inline bool all_finite(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
+// The unit vector along v, for any finite v: it is first divided by its largest component, so that
+// squaring cannot overflow or underflow float (glm::normalize of a vector longer than ~1.8e19 gives 0).
+// Returns `fallback` for a zero or non-finite v.
+inline vec3 unit_vector(const vec3& v, const vec3& fallback) {
+    const float m = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+    if (!(m > 0.0f) || !std::isfinite(m)) return fallback;
+    const vec3 s = v / m;
+    return s / std::sqrt(glm::dot(s, s));
+}
+
 inline float luminance(const vec3& rgb) { return 0.2126f * rgb.x + 0.7152f * rgb.y + 0.0722f * rgb.z; }
 
 // An orthonormal basis around a unit vector n (Duff et al. 2017, "Building an orthonormal basis, revisited").
