@@ -71,3 +71,46 @@ if(CELBOUND_BUILD_TESTS)
   include(GoogleTest)
   gtest_discover_tests(celbound_tests)
 endif()
+
+# Robustness builds (issue #7). Both leave the targets above as they are when OFF.
+option(CELBOUND_SANITIZE "Build the library and the C++ tests with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(CELBOUND_FUZZ "Build the libFuzzer target celbound_fuzz_render (clang only; ASan + UBSan)" OFF)
+
+# Sanitizer reports must fail the run: UBSan normally prints and goes on, so recovery is turned off.
+# float-cast-overflow (a float -> int conversion out of range: undefined behaviour) is part of clang's
+# "undefined" group but not GCC's; name it so both compilers check it.
+set(CELBOUND_SANITIZER_FLAGS -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
+                             -fno-omit-frame-pointer -g)
+if(CELBOUND_SANITIZE)
+  target_compile_options(celbound PUBLIC ${CELBOUND_SANITIZER_FLAGS})
+  target_link_options(celbound PUBLIC ${CELBOUND_SANITIZER_FLAGS})
+  # A program that leaks on purpose: scripts/test_sanitizers.sh runs it to learn whether LeakSanitizer
+  # works on this machine (it needs ptrace), so that a missing leak check is said, not silently skipped.
+  add_executable(celbound_lsan_probe native/fuzz/lsan_probe.cpp)
+  target_compile_options(celbound_lsan_probe PRIVATE ${CELBOUND_SANITIZER_FLAGS})
+  target_link_options(celbound_lsan_probe PRIVATE ${CELBOUND_SANITIZER_FLAGS})
+endif()
+
+if(CELBOUND_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "CELBOUND_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  if(CELBOUND_SANITIZE)
+    message(FATAL_ERROR "CELBOUND_FUZZ already builds with ASan + UBSan: leave CELBOUND_SANITIZE off")
+  endif()
+  # The library gets coverage instrumentation (fuzzer-no-link) and the sanitizers; the target links libFuzzer.
+  set(CELBOUND_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  target_compile_options(celbound PUBLIC ${CELBOUND_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
+  target_link_options(celbound PUBLIC ${CELBOUND_FUZZ_FLAGS})
+  add_executable(celbound_fuzz_render native/fuzz/fuzz_render.cpp)
+  target_link_libraries(celbound_fuzz_render PRIVATE celbound)
+  target_compile_options(celbound_fuzz_render PRIVATE -fsanitize=fuzzer -Wall -Wextra)
+  target_link_options(celbound_fuzz_render PRIVATE -fsanitize=fuzzer)
+endif()
+
+if(CELBOUND_BUILD_TESTS AND NOT CELBOUND_FUZZ)
+  # The fuzz target without libFuzzer, run over the seed corpus as a test (so also under CELBOUND_SANITIZE).
+  add_executable(celbound_fuzz_replay native/fuzz/fuzz_render.cpp native/fuzz/replay_main.cpp)
+  target_link_libraries(celbound_fuzz_replay PRIVATE celbound)
+  add_test(NAME fuzz_corpus_replay COMMAND celbound_fuzz_replay ${CMAKE_CURRENT_SOURCE_DIR}/native/fuzz/corpus)
+endif()
