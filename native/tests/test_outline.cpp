@@ -33,7 +33,7 @@ struct Buffers {
             }
     }
     EdgeInputs inputs(std::span<const LineStyle> styles = {}) const {
-        return {w, h, depth, normal, object, material, styles};
+        return {w, h, depth, normal, object, material, styles, {}};
     }
     std::vector<std::uint8_t> marks(const OutlineSettings& s) const {
         std::vector<std::uint8_t> m(static_cast<std::size_t>(w * h), 7);
