@@ -31,7 +31,6 @@ Materials depend on the *look*, the set-up an artist would make for each rendere
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 from typing import Any
@@ -49,7 +48,9 @@ import numpy as np  # noqa: E402
 from mathutils import Matrix, Vector  # noqa: E402
 
 LOOKS = ("celbound", "cycles_toon", "eevee_toon")
-SHADE_FACTOR = 0.4  # the core's default shade colour: 0.4 × base colour (native/include/celbound/material.hpp)
+SHADE_FACTOR = (
+    0.4  # the core's default shade colour: 0.4 × base colour (native/include/celbound/material.hpp)
+)
 # Toon BSDF: lit within size·90° of the light, hard edge. 0.75 (67.5°) puts the terminator near Celbound's band
 # edge (L = 0.5) under the benchmark suns; Blender's default 0.5 (45°) leaves their ground planes unlit.
 TOON_SIZE, TOON_SMOOTH = 0.75, 0.0
@@ -170,7 +171,9 @@ def make_material(name: str, kw: dict[str, Any], look: str) -> bpy.types.Materia
 # ------------------------------------------------------------------------------------ lights and world
 def make_light(index: int, type_: str, kw: dict[str, Any], scene: bpy.types.Scene) -> bpy.types.Object:
     light = bpy.data.lights.new(f"{type_}.{index}", type_.upper())
-    light.energy = float(kw.get("energy", 3.14159 if type_ == "sun" else 1000.0 if type_ != "area" else 100.0))
+    light.energy = float(
+        kw.get("energy", 3.14159 if type_ == "sun" else 1000.0 if type_ != "area" else 100.0)
+    )
     light.color = tuple(kw.get("color", (1.0, 1.0, 1.0)))
     if type_ == "sun":
         light.angle = float(kw.get("angle", 0.0))
@@ -209,9 +212,13 @@ def make_world(kw: dict[str, Any], scene: bpy.types.Scene) -> None:
     scene.render.film_transparent = bool(kw.get("transparent", False))
 
 
-def make_camera(kw: dict[str, Any], scene: bpy.types.Scene, camera_at=None, frames: int = 0) -> bpy.types.Object:
+def make_camera(
+    kw: dict[str, Any], scene: bpy.types.Scene, camera_at=None, frames: int = 0
+) -> bpy.types.Object:
     cam = bpy.data.cameras.new("Camera")
-    cam.type = {"perspective": "PERSP", "orthographic": "ORTHO", "ortho": "ORTHO"}[kw.get("type", "perspective")]
+    cam.type = {"perspective": "PERSP", "orthographic": "ORTHO", "ortho": "ORTHO"}[
+        kw.get("type", "perspective")
+    ]
     cam.sensor_width = float(kw.get("sensor_width", 36.0))
     cam.sensor_height = float(kw.get("sensor_height", 24.0))
     cam.sensor_fit = str(kw.get("sensor_fit", "auto")).upper()
@@ -252,8 +259,15 @@ def new_scene(width: int, height: int) -> bpy.types.Scene:
     return scene
 
 
-def from_recording(recording: Any, look: str = "celbound", width: int = 1920, height: int = 1080,
-                   camera_at=None, frames: int = 0, fps: int = 24) -> dict[str, Any]:
+def from_recording(
+    recording: Any,
+    look: str = "celbound",
+    width: int = 1920,
+    height: int = 1080,
+    camera_at=None,
+    frames: int = 0,
+    fps: int = 24,
+) -> dict[str, Any]:
     """Builds a fresh Blender scene (factory settings, empty) from a ``SceneRecorder``; returns counts."""
     if look not in LOOKS:
         raise ValueError(f"look: unknown {look!r} (expected one of {', '.join(LOOKS)})")
@@ -307,9 +321,14 @@ def counts(scene: bpy.types.Scene) -> dict[str, int]:
             unique[key] = len(mesh.loop_triangles)
         instanced += unique[key]
         objects += 1
-    return {"meshes": len(unique), "triangles": sum(unique.values()), "triangles_instanced": instanced,
-            "instances": objects, "lights": sum(1 for ob in scene.objects if ob.type == "LIGHT"),
-            "mesh_datablocks": len(bpy.data.meshes)}
+    return {
+        "meshes": len(unique),
+        "triangles": sum(unique.values()),
+        "triangles_instanced": instanced,
+        "instances": objects,
+        "lights": sum(1 for ob in scene.objects if ob.type == "LIGHT"),
+        "mesh_datablocks": len(bpy.data.meshes),
+    }
 
 
 def build(name: str, quick: bool = False, look: str = "celbound", width: int = 1920, height: int = 1080):
@@ -319,11 +338,23 @@ def build(name: str, quick: bool = False, look: str = "celbound", width: int = 1
 
     bs = scenes.build(name, quick)
     rec = bs.recording
-    got = from_recording(rec, look, width, height, camera_at=bs.camera_at,
-                         frames=scenes.PAN_FRAMES if bs.camera_at is not None else 0, fps=scenes.PAN_FPS)
+    got = from_recording(
+        rec,
+        look,
+        width,
+        height,
+        camera_at=bs.camera_at,
+        frames=scenes.PAN_FRAMES if bs.camera_at is not None else 0,
+        fps=scenes.PAN_FPS,
+    )
     want_instanced = sum(len(rec.meshes[i["mesh"]]["triangles"]) for i in rec.instances)
-    want = {"triangles": rec.triangle_count, "triangles_instanced": want_instanced,
-            "instances": rec.instance_count, "meshes": len(rec.meshes), "lights": len(rec.lights)}
+    want = {
+        "triangles": rec.triangle_count,
+        "triangles_instanced": want_instanced,
+        "instances": rec.instance_count,
+        "meshes": len(rec.meshes),
+        "lights": len(rec.lights),
+    }
     bad = {k: (got[k], v) for k, v in want.items() if got[k] != v}
     if bad:
         raise RuntimeError(f"{name}: the Blender scene differs from the core's (blender, core): {bad}")
@@ -332,7 +363,9 @@ def build(name: str, quick: bool = False, look: str = "celbound", width: int = 1
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description="Builds a benchmark scene in Blender (bpy) from the core's recording")
+    p = argparse.ArgumentParser(
+        description="Builds a benchmark scene in Blender (bpy) from the core's recording"
+    )
     p.add_argument("--scene", default="crowd", help="pan, layered or crowd")
     p.add_argument("--quick", action="store_true", help="the small version of the scene")
     p.add_argument("--look", default="celbound", choices=LOOKS)

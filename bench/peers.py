@@ -45,10 +45,24 @@ CELBOUND_MODES = ("exact", "off", "paper")
 LOOK = {"celbound": "celbound", "cycles": "cycles_toon", "eevee": "eevee_toon"}
 PICTURE_WIDTH = 480
 SAMPLES = 16  # Cycles path samples and EEVEE anti-aliasing samples
-CELBOUND_SETTINGS = dict(bands=2, quantizer="UNIFORM", tau=0.05, use_auto_tau=False, shadows=True, bounces=1,
-                         bounce_samples=8, hierarchy="BVH", prune_order="DEPTH_FIRST", outline=True,
-                         outline_width=1.0, outline_normal=True, outline_depth=False, outline_object=False,
-                         outline_material=False, threads=0)
+CELBOUND_SETTINGS = dict(
+    bands=2,
+    quantizer="UNIFORM",
+    tau=0.05,
+    use_auto_tau=False,
+    shadows=True,
+    bounces=1,
+    bounce_samples=8,
+    hierarchy="BVH",
+    prune_order="DEPTH_FIRST",
+    outline=True,
+    outline_width=1.0,
+    outline_normal=True,
+    outline_depth=False,
+    outline_object=False,
+    outline_material=False,
+    threads=0,
+)
 FREESTYLE_CREASE_DEG = 120.0
 LINE_PX = 1.0
 
@@ -94,21 +108,39 @@ def configure(scene: Any, renderer: str, args: argparse.Namespace) -> dict[str, 
         c.use_adaptive_sampling = False
         c.use_denoising = False
         c.max_bounces = 1
-        for attr in ("diffuse_bounces", "glossy_bounces", "transmission_bounces", "volume_bounces",
-                     "transparent_max_bounces"):
+        for attr in (
+            "diffuse_bounces",
+            "glossy_bounces",
+            "transmission_bounces",
+            "volume_bounces",
+            "transparent_max_bounces",
+        ):
             setattr(c, attr, min(getattr(c, attr), 1))
         lines = args.cycles_lines == "freestyle"
         if lines:
             _freestyle(scene)
-        return {"engine": "CYCLES", "device": "CPU", "samples": SAMPLES, "adaptive": False, "denoise": False,
-                "max_bounces": 1, "toon_size": blender_scenes.TOON_SIZE, "toon_smooth": blender_scenes.TOON_SMOOTH,
-                "lines": "freestyle" if lines else "none", "threads": scene.render.threads}
+        return {
+            "engine": "CYCLES",
+            "device": "CPU",
+            "samples": SAMPLES,
+            "adaptive": False,
+            "denoise": False,
+            "max_bounces": 1,
+            "toon_size": blender_scenes.TOON_SIZE,
+            "toon_smooth": blender_scenes.TOON_SMOOTH,
+            "lines": "freestyle" if lines else "none",
+            "threads": scene.render.threads,
+        }
     if renderer == "eevee":
         scene.render.engine = "BLENDER_EEVEE_NEXT"
         scene.eevee.taa_render_samples = SAMPLES
         _freestyle(scene)
-        return {"engine": "BLENDER_EEVEE_NEXT", "samples": SAMPLES, "lines": "freestyle",
-                "ramp": "constant, shade colour below 0.5, base colour from 0.5"}
+        return {
+            "engine": "BLENDER_EEVEE_NEXT",
+            "samples": SAMPLES,
+            "lines": "freestyle",
+            "ramp": "constant, shade colour below 0.5, base colour from 0.5",
+        }
     scene.render.engine = "CELBOUND"
     cb = scene.celbound
     for k, v in CELBOUND_SETTINGS.items():
@@ -171,8 +203,14 @@ def worker_scene(renderer: str, name: str, args: argparse.Namespace, tmpdir: Pat
 
     t0 = time.perf_counter()
     bs, counts = blender_scenes.build(name, args.quick, LOOK[renderer], args.width, args.height)
-    entry: dict[str, Any] = {"scene": name, "renderer": renderer, "counts": counts,
-                             "build_s": time.perf_counter() - t0, "frame": 1, "description": bs.description}
+    entry: dict[str, Any] = {
+        "scene": name,
+        "renderer": renderer,
+        "counts": counts,
+        "build_s": time.perf_counter() - t0,
+        "frame": 1,
+        "description": bs.description,
+    }
     scene = bpy.context.scene
     scene.frame_set(1)
     entry["settings"] = configure(scene, renderer, args)
@@ -192,8 +230,10 @@ def worker_scene(renderer: str, name: str, args: argparse.Namespace, tmpdir: Pat
                 raise RuntimeError(f"Celbound rendered nothing: {engine.last_info or 'no stats'}")
             core_ms[mode].append(1000.0 * float(engine.last_stats.get("time_total", float("nan"))))
 
-    log(f"[{renderer}/{name}] {counts['triangles']:,} triangles ({counts['triangles_instanced']:,} instanced), "
-        f"{counts['instances']:,} objects; warm-up")
+    log(
+        f"[{renderer}/{name}] {counts['triangles']:,} triangles ({counts['triangles_instanced']:,} instanced), "
+        f"{counts['instances']:,} objects; warm-up"
+    )
     warm: dict[str, float] = {}
     for mode in modes:
         set_mode(mode)
@@ -207,8 +247,10 @@ def worker_scene(renderer: str, name: str, args: argparse.Namespace, tmpdir: Pat
             set_mode(mode)
             times[mode].append(_timed_render())
             record_core(mode)
-        log(f"[{renderer}/{name}] repeat {rep + 1}/{repeats}: " +
-            ", ".join(f"{m} {times[m][-1]:.0f} ms" for m in modes))
+        log(
+            f"[{renderer}/{name}] repeat {rep + 1}/{repeats}: "
+            + ", ".join(f"{m} {times[m][-1]:.0f} ms" for m in modes)
+        )
     entry["times_ms"] = times
     entry["median_ms"] = {m: statistics.median(v) for m, v in times.items()}
     if renderer == "celbound":
@@ -236,8 +278,10 @@ def worker_scene(renderer: str, name: str, args: argparse.Namespace, tmpdir: Pat
         try:
             import gpu
 
-            entry["gpu"] = f"{gpu.platform.vendor_get()} / {gpu.platform.renderer_get()} / " \
-                           f"{gpu.platform.version_get()} ({gpu.platform.backend_type_get()})"
+            entry["gpu"] = (
+                f"{gpu.platform.vendor_get()} / {gpu.platform.renderer_get()} / "
+                f"{gpu.platform.version_get()} ({gpu.platform.backend_type_get()})"
+            )
         except Exception as exc:  # noqa: BLE001
             entry["gpu"] = f"unknown ({exc})"
     return entry
@@ -248,8 +292,12 @@ def worker(args: argparse.Namespace) -> int:
     import blender_scenes  # noqa: F401  (puts addon/ and python/ first on sys.path)
     import bpy
 
-    out: dict[str, Any] = {"renderer": args.worker, "blender": bpy.app.version_string, "scenes": {},
-                           "errors": {}}
+    out: dict[str, Any] = {
+        "renderer": args.worker,
+        "blender": bpy.app.version_string,
+        "scenes": {},
+        "errors": {},
+    }
 
     def dump() -> None:
         with open(args.json, "w") as f:
@@ -286,29 +334,52 @@ def machine() -> dict[str, Any]:
         pass
     mem = ""
     try:
-        kb = int(next(line for line in Path("/proc/meminfo").read_text().splitlines()
-                      if line.startswith("MemTotal")).split()[1])
+        kb = int(
+            next(
+                line for line in Path("/proc/meminfo").read_text().splitlines() if line.startswith("MemTotal")
+            ).split()[1]
+        )
         mem = f"{kb / 2**20:.1f} GiB"
     except (OSError, StopIteration, ValueError):
         pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "memory": mem, "os": platform.platform(),
-            "python": platform.python_version()}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "memory": mem,
+        "os": platform.platform(),
+        "python": platform.python_version(),
+    }
 
 
 def error_of(log_text: str, rc: int | None) -> str:
     """The lines of a dead worker's output that say why (Blender's own error lines first)."""
     lines = [ln for ln in log_text.splitlines() if ln.strip() and not ln.startswith("Fra:")]
     errs = [ln for ln in lines if "rror" in ln or "EGL" in ln or "GPU" in ln or "ailed" in ln]
-    tail = (errs[-6:] if errs else lines[-6:])
+    tail = errs[-6:] if errs else lines[-6:]
     return f"worker exited with rc {rc}: " + " | ".join(tail)
 
 
 def run_worker(renderer: str, args: argparse.Namespace, tmp: Path) -> dict[str, Any]:
     out_json = tmp / f"{renderer}.json"
     log_file = tmp / f"{renderer}.log"
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", renderer, "--scenes", args.scenes,
-           "--width", str(args.width), "--height", str(args.height), "--repeats", str(args.repeats),
-           "--json", str(out_json), "--cycles-lines", args.cycles_lines]
+    cmd = [
+        sys.executable,
+        str(Path(__file__).resolve()),
+        "--worker",
+        renderer,
+        "--scenes",
+        args.scenes,
+        "--width",
+        str(args.width),
+        "--height",
+        str(args.height),
+        "--repeats",
+        str(args.repeats),
+        "--json",
+        str(out_json),
+        "--cycles-lines",
+        args.cycles_lines,
+    ]
     if args.eevee_repeats:
         cmd += ["--eevee-repeats", str(args.eevee_repeats)]
     if args.quick:
@@ -316,8 +387,9 @@ def run_worker(renderer: str, args: argparse.Namespace, tmp: Path) -> dict[str, 
     if args.pictures:
         cmd += ["--pictures", str(Path(args.pictures).resolve())]
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT / "python"), str(ROOT / "addon")] +
-                                        ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(ROOT / "python"), str(ROOT / "addon")] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
+    )
     log(f"== {renderer}: {' '.join(cmd)}")
     t0 = time.perf_counter()
     rc: int | None
@@ -337,15 +409,18 @@ def run_worker(renderer: str, args: argparse.Namespace, tmp: Path) -> dict[str, 
                         rc = "timeout"  # type: ignore[assignment]
                 pos = _relay(log_file, pos)
         except OSError as exc:
-            return {"renderer": renderer, "scenes": {}, "errors": {s: f"could not start: {exc}"
-                                                                 for s in args.scenes.split(",")}}
+            return {
+                "renderer": renderer,
+                "scenes": {},
+                "errors": {s: f"could not start: {exc}" for s in args.scenes.split(",")},
+            }
     text = log_file.read_text(errors="replace")
     data: dict[str, Any] = {"renderer": renderer, "scenes": {}, "errors": {}}
     if out_json.exists():
         data = json.loads(out_json.read_text())
     missing = [s for s in args.scenes.split(",") if s not in data["scenes"] and s not in data["errors"]]
     for s in missing:
-        data["errors"][s] = (f"timed out after {args.timeout:.0f} s" if rc == "timeout" else error_of(text, rc))
+        data["errors"][s] = f"timed out after {args.timeout:.0f} s" if rc == "timeout" else error_of(text, rc)
     data["wall_s"] = time.perf_counter() - t0
     data["log_tail"] = "\n".join([ln for ln in text.splitlines() if not ln.startswith("Fra:")][-40:])
     return data
@@ -361,21 +436,32 @@ def _relay(log_file: Path, pos: int) -> int:
         return f.tell()
 
 
-LABELS = {("celbound", "exact"): "Celbound exact (F12)", ("celbound", "off"): "Celbound off (F12)",
-          ("celbound", "paper"): "Celbound paper (F12)", ("cycles", "cycles"): "Cycles Toon BSDF",
-          ("eevee", "eevee"): "EEVEE Shader-to-RGB ramp"}
+LABELS = {
+    ("celbound", "exact"): "Celbound exact (F12)",
+    ("celbound", "off"): "Celbound off (F12)",
+    ("celbound", "paper"): "Celbound paper (F12)",
+    ("cycles", "cycles"): "Cycles Toon BSDF",
+    ("eevee", "eevee"): "EEVEE Shader-to-RGB ramp",
+}
 
 
 def table(results: dict[str, dict[str, Any]], scenes: list[str]) -> tuple[str, list[dict[str, Any]]]:
-    head = ("| Scene | Tris (unique / instanced) | Objects | Renderer | Median ms | × Celbound exact |\n"
-            "|---|---|---|---|---|---|")
+    head = (
+        "| Scene | Tris (unique / instanced) | Objects | Renderer | Median ms | × Celbound exact |\n"
+        "|---|---|---|---|---|---|"
+    )
     lines, rows = [head], []
     for name in scenes:
         cb = results.get("celbound", {}).get("scenes", {}).get(name)
         ref = cb["median_ms"].get("exact") if cb else None
-        counts = next((r["scenes"][name]["counts"] for r in results.values() if name in r.get("scenes", {})), None)
-        size = (f"{counts['triangles']:,} / {counts['triangles_instanced']:,}", f"{counts['instances']:,}") \
-            if counts else ("?", "?")
+        counts = next(
+            (r["scenes"][name]["counts"] for r in results.values() if name in r.get("scenes", {})), None
+        )
+        size = (
+            (f"{counts['triangles']:,} / {counts['triangles_instanced']:,}", f"{counts['instances']:,}")
+            if counts
+            else ("?", "?")
+        )
         for renderer in RENDERERS:
             if renderer not in results:
                 continue
@@ -383,19 +469,37 @@ def table(results: dict[str, dict[str, Any]], scenes: list[str]) -> tuple[str, l
             entry = res.get("scenes", {}).get(name)
             if entry is None:
                 err = res.get("errors", {}).get(name, "not run")
-                row = {"scene": name, "renderer": renderer, "mode": renderer, "median_ms": None,
-                       "ratio_to_celbound_exact": None, "error": err}
+                row = {
+                    "scene": name,
+                    "renderer": renderer,
+                    "mode": renderer,
+                    "median_ms": None,
+                    "ratio_to_celbound_exact": None,
+                    "error": err,
+                }
                 rows.append(row)
                 short = err if len(err) < 160 else err[:157] + "..."
-                lines.append(f"| {name} | {size[0]} | {size[1]} | {LABELS.get((renderer, renderer), renderer)} "
-                             f"| error: {short.replace('|', '/')} | — |")
+                lines.append(
+                    f"| {name} | {size[0]} | {size[1]} | {LABELS.get((renderer, renderer), renderer)} "
+                    f"| error: {short.replace('|', '/')} | — |"
+                )
                 continue
             for mode, ms in entry["median_ms"].items():
                 ratio = ms / ref if ref else None
-                rows.append({"scene": name, "renderer": renderer, "mode": mode, "median_ms": ms,
-                             "ratio_to_celbound_exact": ratio, "times_ms": entry["times_ms"][mode]})
-                lines.append(f"| {name} | {size[0]} | {size[1]} | {LABELS.get((renderer, mode), mode)} "
-                             f"| {ms:,.0f} | {'—' if ratio is None else f'{ratio:.2f}'} |")
+                rows.append(
+                    {
+                        "scene": name,
+                        "renderer": renderer,
+                        "mode": mode,
+                        "median_ms": ms,
+                        "ratio_to_celbound_exact": ratio,
+                        "times_ms": entry["times_ms"][mode],
+                    }
+                )
+                lines.append(
+                    f"| {name} | {size[0]} | {size[1]} | {LABELS.get((renderer, mode), mode)} "
+                    f"| {ms:,.0f} | {'—' if ratio is None else f'{ratio:.2f}'} |"
+                )
     return "\n".join(lines), rows
 
 
@@ -409,13 +513,18 @@ def side_by_side(results: dict[str, dict[str, Any]], scenes: list[str], pictures
     made = []
     for name in scenes:
         panels = []
-        for renderer, title in (("celbound", "Celbound exact"), ("cycles", "Cycles Toon BSDF"),
-                                ("eevee", "EEVEE ramp + Freestyle")):
+        for renderer, title in (
+            ("celbound", "Celbound exact"),
+            ("cycles", "Cycles Toon BSDF"),
+            ("eevee", "EEVEE ramp + Freestyle"),
+        ):
             entry = results.get(renderer, {}).get("scenes", {}).get(name)
             pic = entry.get("picture") if entry else None
             if pic and Path(pic).exists():
                 im = Image.open(pic).convert("RGB")
-                text = f"{title}: {entry['median_ms'].get('exact', entry['median_ms'].get(renderer, 0)):,.0f} ms"
+                text = (
+                    f"{title}: {entry['median_ms'].get('exact', entry['median_ms'].get(renderer, 0)):,.0f} ms"
+                )
             else:
                 im = None
                 err = results.get(renderer, {}).get("errors", {}).get(name, "not run")
@@ -452,16 +561,29 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scenes", default=",".join(SCENES), help="comma-separated: pan, layered, crowd")
     p.add_argument("--width", type=int, default=None, help="default 1920 (quick: 320)")
     p.add_argument("--height", type=int, default=None, help="default 1080 (quick: 180)")
-    p.add_argument("--repeats", type=int, default=None, help="timed renders after the warm-up (default 3; quick 1)")
-    p.add_argument("--eevee-repeats", type=int, default=None,
-                   help="EEVEE's timed renders, where it is too slow for --repeats (software OpenGL)")
-    p.add_argument("--renderers", default=",".join(RENDERERS), help="comma-separated: celbound, cycles, eevee")
-    p.add_argument("--cycles-lines", choices=("freestyle", "none"), default="freestyle",
-                   help="Cycles' outlines: Freestyle (default) or none")
+    p.add_argument(
+        "--repeats", type=int, default=None, help="timed renders after the warm-up (default 3; quick 1)"
+    )
+    p.add_argument(
+        "--eevee-repeats",
+        type=int,
+        default=None,
+        help="EEVEE's timed renders, where it is too slow for --repeats (software OpenGL)",
+    )
+    p.add_argument(
+        "--renderers", default=",".join(RENDERERS), help="comma-separated: celbound, cycles, eevee"
+    )
+    p.add_argument(
+        "--cycles-lines",
+        choices=("freestyle", "none"),
+        default="freestyle",
+        help="Cycles' outlines: Freestyle (default) or none",
+    )
     p.add_argument("--json", help="write every figure to this file")
     p.add_argument("--pictures", help="folder for the frames (default bench/pictures; quick: none)")
-    p.add_argument("--timeout", type=float, default=None,
-                   help="seconds per renderer process (default 3600; quick 600)")
+    p.add_argument(
+        "--timeout", type=float, default=None, help="seconds per renderer process (default 3600; quick 600)"
+    )
     p.add_argument("--worker", choices=RENDERERS, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.worker:
@@ -496,13 +618,17 @@ def main(argv: list[str] | None = None) -> int:
     blender = next((r.get("blender") for r in results.values() if r.get("blender")), "?")
     host = machine()
     eevee_note = f" (EEVEE: {args.eevee_repeats})" if args.eevee_repeats else ""
-    print(f"\n{args.width}x{args.height}, median of {args.repeats}{eevee_note} after a warm-up, frame 1 of the pan; "
-          f"Blender {blender} (bpy); {host['cpu']}, {host['cores']} cores")
+    print(
+        f"\n{args.width}x{args.height}, median of {args.repeats}{eevee_note} after a warm-up, frame 1 of the pan; "
+        f"Blender {blender} (bpy); {host['cpu']}, {host['cores']} cores"
+    )
     for name in scenes:
         cb = results.get("celbound", {}).get("scenes", {}).get(name)
         if cb and "pixels_differing_from_core" in cb:
-            print(f"{name}: Celbound through Blender vs the core's own render of the recording: "
-                  f"{cb['pixels_differing_from_core']} differing pixels")
+            print(
+                f"{name}: Celbound through Blender vs the core's own render of the recording: "
+                f"{cb['pixels_differing_from_core']} differing pixels"
+            )
     gpu = next((e["gpu"] for e in results.get("eevee", {}).get("scenes", {}).values() if e.get("gpu")), None)
     if gpu:
         print(f"EEVEE's OpenGL: {gpu}")
@@ -512,14 +638,33 @@ def main(argv: list[str] | None = None) -> int:
     sheets = side_by_side(results, scenes, Path(args.pictures)) if args.pictures else []
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"rows": rows, "results": results, "machine": host, "blender": blender,
-                       "settings": {"width": args.width, "height": args.height, "repeats": args.repeats,
-                                    "eevee_repeats": args.eevee_repeats or args.repeats,
-                                    "quick": args.quick, "scenes": scenes, "renderers": renderers,
-                                    "samples": SAMPLES, "celbound": CELBOUND_SETTINGS,
-                                    "cycles_lines": args.cycles_lines, "freestyle_crease_deg": FREESTYLE_CREASE_DEG,
-                                    "line_px": LINE_PX},
-                       "pictures": sheets, "argv": sys.argv, "wall_s": time.perf_counter() - t0}, f, indent=1)
+            json.dump(
+                {
+                    "rows": rows,
+                    "results": results,
+                    "machine": host,
+                    "blender": blender,
+                    "settings": {
+                        "width": args.width,
+                        "height": args.height,
+                        "repeats": args.repeats,
+                        "eevee_repeats": args.eevee_repeats or args.repeats,
+                        "quick": args.quick,
+                        "scenes": scenes,
+                        "renderers": renderers,
+                        "samples": SAMPLES,
+                        "celbound": CELBOUND_SETTINGS,
+                        "cycles_lines": args.cycles_lines,
+                        "freestyle_crease_deg": FREESTYLE_CREASE_DEG,
+                        "line_px": LINE_PX,
+                    },
+                    "pictures": sheets,
+                    "argv": sys.argv,
+                    "wall_s": time.perf_counter() - t0,
+                },
+                f,
+                indent=1,
+            )
     return 0
 
 

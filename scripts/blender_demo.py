@@ -23,15 +23,19 @@ def ensure_addon() -> None:
     """Under the bpy wheel (no --addons) register the add-on from the checkout."""
     if "CELBOUND" in {getattr(e, "bl_idname", "") for e in bpy.types.RenderEngine.__subclasses__()}:
         return
-    sys.path.insert(0, os.environ.get("CELBOUND_ADDON_PATH") or os.path.join(os.path.dirname(
-        os.path.abspath(__file__)), "..", "addon"))
+    sys.path.insert(
+        0,
+        os.environ.get("CELBOUND_ADDON_PATH")
+        or os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "addon"),
+    )
     import celbound_blender
 
     celbound_blender.register()
 
 
-def material(name: str, color: tuple[float, float, float], shade: tuple[float, float, float] | None = None
-             ) -> bpy.types.Material:
+def material(
+    name: str, color: tuple[float, float, float], shade: tuple[float, float, float] | None = None
+) -> bpy.types.Material:
     mat = bpy.data.materials.new(name)
     mat.use_nodes = True
     bsdf = next(n for n in mat.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
@@ -55,8 +59,10 @@ def build_scene() -> bpy.types.Scene:
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     ground = material("Ground", (0.55, 0.75, 0.45), (0.25, 0.38, 0.3))
-    bodies = [material(f"Body{k}", c) for k, c in enumerate(((0.9, 0.35, 0.3), (0.3, 0.55, 0.9),
-                                                              (0.95, 0.8, 0.3), (0.7, 0.4, 0.85)))]
+    bodies = [
+        material(f"Body{k}", c)
+        for k, c in enumerate(((0.9, 0.35, 0.3), (0.3, 0.55, 0.9), (0.95, 0.8, 0.3), (0.7, 0.4, 0.85)))
+    ]
     white = material("White", (0.95, 0.95, 0.95))
     crate = material("Crate", (0.85, 0.6, 0.35))
 
@@ -74,8 +80,11 @@ def build_scene() -> bpy.types.Scene:
     rng = random.Random(7)
     for _ in range(10):
         s = rng.uniform(0.6, 1.3)
-        bpy.ops.mesh.primitive_cube_add(size=s, location=(rng.uniform(-9, 9), rng.uniform(2.5, 9), 0.5 * s),
-                                        rotation=(0, 0, rng.uniform(0, math.pi)))
+        bpy.ops.mesh.primitive_cube_add(
+            size=s,
+            location=(rng.uniform(-9, 9), rng.uniform(2.5, 9), 0.5 * s),
+            rotation=(0, 0, rng.uniform(0, math.pi)),
+        )
         add(bpy.context.object, crate, smooth=False)
 
     bpy.ops.object.light_add(type="SUN", rotation=(math.radians(40), math.radians(-25), math.radians(-35)))
@@ -128,16 +137,20 @@ def main(argv: list[str]) -> int:
     elapsed = time.perf_counter() - start
     from celbound_blender import engine  # the add-on module under either install
 
-    print(f"Celbound demo: wrote {args.output} ({args.width}x{args.height}) with Blender "
-          f"{bpy.app.version_string} in {elapsed:.2f} s")
-    print("Celbound statistics:", json.dumps({**engine.last_info, **engine.last_stats}, indent=2, default=str))
+    print(
+        f"Celbound demo: wrote {args.output} ({args.width}x{args.height}) with Blender "
+        f"{bpy.app.version_string} in {elapsed:.2f} s"
+    )
+    print(
+        "Celbound statistics:", json.dumps({**engine.last_info, **engine.last_stats}, indent=2, default=str)
+    )
     return 0
 
 
 if __name__ == "__main__":
     as_module = sys.argv[0].endswith(".py")  # `python blender_demo.py ARGS` with the bpy wheel
     if "--" in sys.argv:
-        argv = sys.argv[sys.argv.index("--") + 1:]
+        argv = sys.argv[sys.argv.index("--") + 1 :]
     else:
         argv = sys.argv[1:] if as_module else []
     code = main(argv)

@@ -52,8 +52,10 @@ def setup() -> None:
         view.overlay.show_overlays = True
     for ob in bpy.data.objects:  # a figure body, for the Material properties
         ob.select_set(False)
-    body = next((ob for ob in bpy.data.objects
-                 if ob.active_material and ob.active_material.name.startswith("Body")), None)
+    body = next(
+        (ob for ob in bpy.data.objects if ob.active_material and ob.active_material.name.startswith("Body")),
+        None,
+    )
     if body is not None:
         bpy.context.view_layer.objects.active = body
         body.select_set(True)
@@ -77,8 +79,9 @@ def shot_window() -> None:
 def shot_render_properties() -> None:
     _, areas = window_and_areas()
     with override(areas["PROPERTIES"]):
-        bpy.ops.screen.screenshot_area(filepath=os.path.join(ARGS.out, "render-properties.png"),
-                                       check_existing=False)
+        bpy.ops.screen.screenshot_area(
+            filepath=os.path.join(ARGS.out, "render-properties.png"), check_existing=False
+        )
 
 
 def show_material() -> None:
@@ -90,8 +93,9 @@ def show_material() -> None:
 def shot_material_properties() -> None:
     _, areas = window_and_areas()
     with override(areas["PROPERTIES"]):
-        bpy.ops.screen.screenshot_area(filepath=os.path.join(ARGS.out, "material-properties.png"),
-                                       check_existing=False)
+        bpy.ops.screen.screenshot_area(
+            filepath=os.path.join(ARGS.out, "material-properties.png"), check_existing=False
+        )
 
 
 def finish() -> None:
@@ -113,7 +117,7 @@ def tick():
 
 
 def main() -> None:
-    argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+    argv = sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []
     p = argparse.ArgumentParser()
     p.add_argument("--out", default="out/screenshots")
     p.add_argument("--wait", type=float, default=4.0, help="seconds for Blender to draw between steps")
@@ -121,8 +125,17 @@ def main() -> None:
     ARGS.out = os.path.abspath(ARGS.out)
     os.makedirs(ARGS.out, exist_ok=True)
     w = ARGS.wait
-    STEPS.extend([(setup, w), (view_all_camera, 2 * w), (shot_window, 1.0), (shot_render_properties, 1.0),
-                  (show_material, w), (shot_material_properties, 1.0), (finish, 1.0)])
+    STEPS.extend(
+        [
+            (setup, w),
+            (view_all_camera, 2 * w),
+            (shot_window, 1.0),
+            (shot_render_properties, 1.0),
+            (show_material, w),
+            (shot_material_properties, 1.0),
+            (finish, 1.0),
+        ]
+    )
     bpy.app.timers.register(tick, first_interval=w)
 
 

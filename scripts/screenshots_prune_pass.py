@@ -15,8 +15,13 @@ import sys
 import bpy
 
 # linear RGB, as celbound.bench.figures.PRUNE_COLOURS (background first)
-RAMP = [(0.0, (0.02, 0.02, 0.02)), (0.2, (0.05, 0.6, 0.15)), (0.45, (0.2, 0.45, 0.95)),
-        (0.7, (0.95, 0.8, 0.1)), (0.95, (0.85, 0.15, 0.1))]
+RAMP = [
+    (0.0, (0.02, 0.02, 0.02)),
+    (0.2, (0.05, 0.6, 0.15)),
+    (0.45, (0.2, 0.45, 0.95)),
+    (0.7, (0.95, 0.8, 0.1)),
+    (0.95, (0.85, 0.15, 0.1)),
+]
 
 
 def prune_compositor(scene: bpy.types.Scene) -> None:
@@ -66,4 +71,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []))
+    sys.exit(main(sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else []))

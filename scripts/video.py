@@ -80,8 +80,9 @@ class Compositor:
         self.width += self.width % 2  # yuv420p wants even sizes
         self.height += self.height % 2
 
-    def frame(self, panels: list[np.ndarray], titles: list[str], caption: str,
-              legend: bool = False) -> np.ndarray:
+    def frame(
+        self, panels: list[np.ndarray], titles: list[str], caption: str, legend: bool = False
+    ) -> np.ndarray:
         canvas = Image.new("RGB", (self.width, self.height), (16, 16, 16))
         draw = ImageDraw.Draw(canvas)
         pad = max(2, self.size // 4)
@@ -99,8 +100,14 @@ class Compositor:
             for colour, label in zip(PRUNE_COLOURS, ("pruned", "no rays", "shadow", "bounce")):
                 rgb = tuple(int(c) for c in to_srgb8(colour[None, None, :])[0, 0])
                 draw.rectangle((x, y, x + box - 1, y + box - 1), fill=rgb, outline=(0, 0, 0))
-                draw.text((x + box + 2, y - 1), label, font=self.font, fill=(255, 255, 255),
-                          stroke_width=1, stroke_fill=(0, 0, 0))
+                draw.text(
+                    (x + box + 2, y - 1),
+                    label,
+                    font=self.font,
+                    fill=(255, 255, 255),
+                    stroke_width=1,
+                    stroke_fill=(0, 0, 0),
+                )
                 x += box + 4 + int(draw.textlength(label, font=self.font)) + 2 * pad
         lines = caption.split("\n")  # the full caption, then shorter forms for narrow frames
         fits = [t for t in lines if draw.textlength(t, font=self.font) <= self.width - 2 * pad]
@@ -121,11 +128,39 @@ class Encoder:
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         self.path = path
         self.proc = subprocess.Popen(
-            [ffmpeg, "-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgb24",
-             "-s", f"{width}x{height}", "-r", str(FPS), "-i", "-", "-an", "-c:v", "libx264",
-             "-preset", "medium", "-crf", str(crf), "-pix_fmt", "yuv420p", "-r", str(FPS),
-             "-movflags", "+faststart", path],
-            stdin=subprocess.PIPE)
+            [
+                ffmpeg,
+                "-hide_banner",
+                "-loglevel",
+                "error",
+                "-y",
+                "-f",
+                "rawvideo",
+                "-pix_fmt",
+                "rgb24",
+                "-s",
+                f"{width}x{height}",
+                "-r",
+                str(FPS),
+                "-i",
+                "-",
+                "-an",
+                "-c:v",
+                "libx264",
+                "-preset",
+                "medium",
+                "-crf",
+                str(crf),
+                "-pix_fmt",
+                "yuv420p",
+                "-r",
+                str(FPS),
+                "-movflags",
+                "+faststart",
+                path,
+            ],
+            stdin=subprocess.PIPE,
+        )
 
     def write(self, frame: np.ndarray) -> None:
         assert self.proc.stdin is not None
@@ -143,8 +178,9 @@ def same_render(a: celbound.RenderResult, b: celbound.RenderResult) -> bool:
     if not np.array_equal(a.image, b.image):
         return False
     keys = (set(a.passes) & set(b.passes)) - {"prune"}
-    return all(np.array_equal(a.passes[k], b.passes[k], equal_nan=a.passes[k].dtype.kind == "f")
-               for k in keys)
+    return all(
+        np.array_equal(a.passes[k], b.passes[k], equal_nan=a.passes[k].dtype.kind == "f") for k in keys
+    )
 
 
 def secondary_rays(stats: dict) -> int:
@@ -153,29 +189,41 @@ def secondary_rays(stats: dict) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="scripts/video.py", description=__doc__.splitlines()[0])
-    p.add_argument("--output", default="out/pan.mp4",
-                   help="clip 1: off | exact | prune pass (default %(default)s)")
-    p.add_argument("--paper-output", help="clip 2: off | paper, differences in magenta | prune pass "
-                                          "(default: OUTPUT's stem + '-paper.mp4')")
+    p.add_argument(
+        "--output", default="out/pan.mp4", help="clip 1: off | exact | prune pass (default %(default)s)"
+    )
+    p.add_argument(
+        "--paper-output",
+        help="clip 2: off | paper, differences in magenta | prune pass "
+        "(default: OUTPUT's stem + '-paper.mp4')",
+    )
     p.add_argument("--no-paper", action="store_true", help="skip clip 2 (and the paper renders)")
     p.add_argument("--width", type=int, default=640, help="width of one panel (default %(default)s)")
     p.add_argument("--height", type=int, default=360, help="height of one panel (default %(default)s)")
-    p.add_argument("--frames", type=parse_frames, default=parse_frames(f"1-{scenes.PAN_FRAMES}"),
-                   help=f"frames to render, e.g. 1-{scenes.PAN_FRAMES} (default) or 1-12,100-111")
+    p.add_argument(
+        "--frames",
+        type=parse_frames,
+        default=parse_frames(f"1-{scenes.PAN_FRAMES}"),
+        help=f"frames to render, e.g. 1-{scenes.PAN_FRAMES} (default) or 1-12,100-111",
+    )
     p.add_argument("--bands", type=int, default=2)
     p.add_argument("--samples", type=int, default=8, help="bounce samples (default %(default)s)")
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--crf", type=int, default=18, help="x264 quality, lower is better (default %(default)s)")
-    p.add_argument("--png-dir", help="also write every composited frame as lossless PNG here "
-                                     "(pan-NNNN.png, pan-paper-NNNN.png)")
+    p.add_argument(
+        "--png-dir",
+        help="also write every composited frame as lossless PNG here (pan-NNNN.png, pan-paper-NNNN.png)",
+    )
     p.add_argument("--json", help="write per-frame statistics here")
     p.add_argument("--ffmpeg", default=os.environ.get("FFMPEG", "ffmpeg"))
     args = p.parse_args(argv)
     if args.width < 16 or args.height < 16:
         p.error("--width and --height must be at least 16")
     if shutil.which(args.ffmpeg) is None:
-        print(f"video: no {args.ffmpeg!r} (Debian: apt-get install ffmpeg; scripts/setup.sh installs it)",
-              file=sys.stderr)
+        print(
+            f"video: no {args.ffmpeg!r} (Debian: apt-get install ffmpeg; scripts/setup.sh installs it)",
+            file=sys.stderr,
+        )
         return 2
     paper_out = None
     if not args.no_paper:
@@ -183,8 +231,15 @@ def main(argv: list[str] | None = None) -> int:
 
     bs = scenes.build("pan")
     comp = Compositor(args.width, args.height)
-    common = dict(width=args.width, height=args.height, bands=args.bands, shadows=True, bounces=1,
-                  bounce_samples=args.samples, threads=args.threads)
+    common = dict(
+        width=args.width,
+        height=args.height,
+        bands=args.bands,
+        shadows=True,
+        bounces=1,
+        bounce_samples=args.samples,
+        threads=args.threads,
+    )
     modes = ["off", "exact"] + ([] if paper_out is None else ["paper"])
     settings = {m: celbound.RenderSettings(pruning=m, **common) for m in modes}
     clips = {"exact": Encoder(args.output, comp.width, comp.height, args.crf, args.ffmpeg)}
@@ -210,9 +265,14 @@ def main(argv: list[str] | None = None) -> int:
             identical = same_render(exact, off)
             if not identical:
                 mismatched.append(frame)
-            entry = dict(frame=frame, ms=ms, identical=identical, rays_off=rays_off,
-                         rays_exact=secondary_rays(exact.stats),
-                         pruned_pixel_percent_exact=exact.stats["pruned_pixel_percent"])
+            entry = dict(
+                frame=frame,
+                ms=ms,
+                identical=identical,
+                rays_off=rays_off,
+                rays_exact=secondary_rays(exact.stats),
+                pruned_pixel_percent_exact=exact.stats["pruned_pixel_percent"],
+            )
             off8 = to_srgb8(off.image)
 
             def caption(mode: str) -> str:
@@ -220,38 +280,53 @@ def main(argv: list[str] | None = None) -> int:
                 rays = secondary_rays(st)
                 skipped = 100.0 * (1.0 - rays / rays_off) if rays_off else 0.0
                 speed = ms["off"] / max(ms[mode], 1e-6)
-                return (f"frame {frame}/{scenes.PAN_FRAMES}   off {ms['off']:.0f} ms   "
-                        f"{mode} {ms[mode]:.0f} ms ({speed:.1f}x)   "
-                        f"pixels pruned {st['pruned_pixel_percent']:.1f}%"
-                        f"   shadow+bounce rays {rays_off / 1e3:.0f}k -> {rays / 1e3:.0f}k "
-                        f"({skipped:.0f}% skipped)\n"
-                        f"frame {frame}  off {ms['off']:.0f} ms  {mode} {ms[mode]:.0f} ms  "
-                        f"pruned {st['pruned_pixel_percent']:.0f}%  rays -{skipped:.0f}%\n"
-                        f"f{frame} {ms['off']:.0f}/{ms[mode]:.0f} ms -{skipped:.0f}% rays")
+                return (
+                    f"frame {frame}/{scenes.PAN_FRAMES}   off {ms['off']:.0f} ms   "
+                    f"{mode} {ms[mode]:.0f} ms ({speed:.1f}x)   "
+                    f"pixels pruned {st['pruned_pixel_percent']:.1f}%"
+                    f"   shadow+bounce rays {rays_off / 1e3:.0f}k -> {rays / 1e3:.0f}k "
+                    f"({skipped:.0f}% skipped)\n"
+                    f"frame {frame}  off {ms['off']:.0f} ms  {mode} {ms[mode]:.0f} ms  "
+                    f"pruned {st['pruned_pixel_percent']:.0f}%  rays -{skipped:.0f}%\n"
+                    f"f{frame} {ms['off']:.0f}/{ms[mode]:.0f} ms -{skipped:.0f}% rays"
+                )
 
-            pictures = {"exact": comp.frame(
-                [off8, to_srgb8(exact.image), to_srgb8(prune_picture(exact.passes["prune"]))],
-                [f"pruning off  {ms['off']:.0f} ms\noff {ms['off']:.0f} ms",
-                 f"pruning exact  {ms['exact']:.0f} ms  {'= off' if identical else '!= OFF'}\n"
-                 f"exact {ms['exact']:.0f} ms {'=' if identical else '!='}",
-                 "prune pass (exact)\nprune pass"],
-                caption("exact"), legend=True)}
+            pictures = {
+                "exact": comp.frame(
+                    [off8, to_srgb8(exact.image), to_srgb8(prune_picture(exact.passes["prune"]))],
+                    [
+                        f"pruning off  {ms['off']:.0f} ms\noff {ms['off']:.0f} ms",
+                        f"pruning exact  {ms['exact']:.0f} ms  {'= off' if identical else '!= OFF'}\n"
+                        f"exact {ms['exact']:.0f} ms {'=' if identical else '!='}",
+                        "prune pass (exact)\nprune pass",
+                    ],
+                    caption("exact"),
+                    legend=True,
+                )
+            }
             if "paper" in res:
                 paper = res["paper"]
                 differ = np.any(paper.image != off.image, axis=-1)
                 marked = to_srgb8(paper.image)
                 marked[differ] = MAGENTA
                 count = int(differ.sum())
-                entry.update(paper_pixels_differing=count, rays_paper=secondary_rays(paper.stats),
-                             pruned_pixel_percent_paper=paper.stats["pruned_pixel_percent"])
+                entry.update(
+                    paper_pixels_differing=count,
+                    rays_paper=secondary_rays(paper.stats),
+                    pruned_pixel_percent_paper=paper.stats["pruned_pixel_percent"],
+                )
                 pictures["paper"] = comp.frame(
                     [off8, marked, to_srgb8(prune_picture(paper.passes["prune"]))],
-                    [f"pruning off  {ms['off']:.0f} ms\noff {ms['off']:.0f} ms",
-                     f"pruning paper  {ms['paper']:.0f} ms  {count} px differ "
-                     f"({100.0 * count / differ.size:.1f}%)\n"
-                     f"paper {ms['paper']:.0f} ms, {100.0 * count / differ.size:.1f}% differ",
-                     "prune pass (paper)\nprune pass"],
-                    caption("paper"), legend=True)
+                    [
+                        f"pruning off  {ms['off']:.0f} ms\noff {ms['off']:.0f} ms",
+                        f"pruning paper  {ms['paper']:.0f} ms  {count} px differ "
+                        f"({100.0 * count / differ.size:.1f}%)\n"
+                        f"paper {ms['paper']:.0f} ms, {100.0 * count / differ.size:.1f}% differ",
+                        "prune pass (paper)\nprune pass",
+                    ],
+                    caption("paper"),
+                    legend=True,
+                )
             for mode, picture in pictures.items():
                 clips[mode].write(picture)
                 if args.png_dir:
@@ -259,9 +334,12 @@ def main(argv: list[str] | None = None) -> int:
                     Image.fromarray(picture).save(os.path.join(args.png_dir, f"{name}-{frame:04d}.png"))
             log.append(entry)
             elapsed = time.perf_counter() - t_start
-            print(f"video: frame {frame} ({n + 1}/{len(args.frames)}) "
-                  + " ".join(f"{m} {v:.0f} ms" for m, v in ms.items())
-                  + f"  exact {'=' if identical else '!='} off  [{elapsed:.0f} s]", flush=True)
+            print(
+                f"video: frame {frame} ({n + 1}/{len(args.frames)}) "
+                + " ".join(f"{m} {v:.0f} ms" for m, v in ms.items())
+                + f"  exact {'=' if identical else '!='} off  [{elapsed:.0f} s]",
+                flush=True,
+            )
     finally:
         for clip in clips.values():
             clip.close()
@@ -269,11 +347,19 @@ def main(argv: list[str] | None = None) -> int:
         print("video: wrote", clip.path)
     if args.json:
         os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
-        summary = dict(scene="pan", width=args.width, height=args.height,
-                       frame_size=[comp.width, comp.height],
-                       panels=[comp.panel_box(i) for i in range(3)], fps=FPS, bands=args.bands,
-                       samples=args.samples, outputs={m: c.path for m, c in clips.items()},
-                       frames=log, mismatched_frames=mismatched)
+        summary = dict(
+            scene="pan",
+            width=args.width,
+            height=args.height,
+            frame_size=[comp.width, comp.height],
+            panels=[comp.panel_box(i) for i in range(3)],
+            fps=FPS,
+            bands=args.bands,
+            samples=args.samples,
+            outputs={m: c.path for m, c in clips.items()},
+            frames=log,
+            mismatched_frames=mismatched,
+        )
         with open(args.json, "w") as f:
             json.dump(summary, f, indent=1)
     if mismatched:

@@ -17,8 +17,10 @@ last_info: dict[str, object] = {}
 def format_stats(stats: dict[str, float], kept: bool) -> str:
     parts = [f"Time {stats.get('time_total', 0.0):.2f} s", f"Tris {int(stats.get('triangles_instanced', 0))}"]
     if "nodes_pruned" in stats:
-        parts.append(f"Pruned {int(stats['nodes_pruned'])}/{int(stats.get('nodes_visited', 0))} nodes "
-                     f"({stats.get('pruned_pixel_percent', 0.0):.0f}% px)")
+        parts.append(
+            f"Pruned {int(stats['nodes_pruned'])}/{int(stats.get('nodes_visited', 0))} nodes "
+            f"({stats.get('pruned_pixel_percent', 0.0):.0f}% px)"
+        )
         parts.append(f"Shadow rays skipped {int(stats.get('shadow_rays_skipped', 0))}")
     if kept:
         parts.append(f"Reused {int(stats.get('nodes_reused', 0))} nodes")
@@ -84,17 +86,25 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         t0 = time.perf_counter()
         settings_key = repr(sorted((k, v) for k, v in settings.to_dict().items() if k != "region"))
         _, core_scene, kept = session.prepare_frame(
-            state, depsgraph, compat.camera_override(self, scene), frame.width, frame.height, settings_key)
+            state, depsgraph, compat.camera_override(self, scene), frame.width, frame.height, settings_key
+        )
         t_export = time.perf_counter() - t0
         self.update_stats("Celbound", "Rendering")
-        out = celbound.render(core_scene, settings, progress=self.update_progress, cancel=self.cancel_requested)
+        out = celbound.render(
+            core_scene, settings, progress=self.update_progress, cancel=self.cancel_requested
+        )
         width, height = frame.size
         result.write_result(self, out, width, height, compat.view_layer_name(depsgraph))
         if not self.is_preview:
             last_stats.update(out.stats)
-            last_info.update(time_export=t_export, scene_kept=kept, meshes_exported=state.meshes.exported,
-                             meshes_reused=state.meshes.reused, frame=scene.frame_current,
-                             size=(width, height))
+            last_info.update(
+                time_export=t_export,
+                scene_kept=kept,
+                meshes_exported=state.meshes.exported,
+                meshes_reused=state.meshes.reused,
+                frame=scene.frame_current,
+                size=(width, height),
+            )
         self.update_stats("Celbound", format_stats(out.stats, kept))
         self.update_progress(1.0)
 

@@ -64,8 +64,10 @@ def write_result(engine: Any, result: Any, width: int, height: int, layer_name: 
             if pixels is None:
                 continue
             if pixels.shape[0] != len(render_pass.rect):
-                raise RuntimeError(f"pass {spec.name}: {pixels.shape[0]} pixels for a render result of "
-                                   f"{len(render_pass.rect)}")
+                raise RuntimeError(
+                    f"pass {spec.name}: {pixels.shape[0]} pixels for a render result of "
+                    f"{len(render_pass.rect)}"
+                )
             compat.write_pass(render_pass, pixels)
     finally:
         engine.end_result(blender_result)

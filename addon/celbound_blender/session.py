@@ -38,13 +38,15 @@ def end_jobs(*_args: Any) -> None:
     _jobs.clear()
 
 
-def prepare_frame(state: JobState, depsgraph: Any, camera_object: Any, width: int, height: int,
-                  settings_key: str = "") -> tuple[SceneDescription, celbound.Scene, bool]:
+def prepare_frame(
+    state: JobState, depsgraph: Any, camera_object: Any, width: int, height: int, settings_key: str = ""
+) -> tuple[SceneDescription, celbound.Scene, bool]:
     """Exports the frame and returns (description, core scene, whether the core scene was kept: only when
     nothing but the camera changed, geometry, materials, lights, world and ``settings_key`` alike)."""
     state.meshes.begin_frame()
-    desc = export_depsgraph(depsgraph, state.meshes,
-                            camera.export_camera(depsgraph, camera_object, width, height))
+    desc = export_depsgraph(
+        depsgraph, state.meshes, camera.export_camera(depsgraph, camera_object, width, height)
+    )
     digest = desc.content_digest() + settings_key
     kept = state.scene is not None and digest == state.digest
     if kept:

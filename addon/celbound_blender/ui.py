@@ -13,13 +13,32 @@ ENGINE = "CELBOUND"
 # Blender's panels (by class-name prefix) that stay visible for Celbound: light and camera data, output,
 # format, frame range, colour management, material preview and context, world context and viewport display.
 BUILTIN_PANEL_PREFIXES = (
-    "DATA_PT_context_", "DATA_PT_light", "DATA_PT_spot", "DATA_PT_area",
-    "DATA_PT_sunlight", "DATA_PT_camera", "DATA_PT_lens", "DATA_PT_camera_dof", "DATA_PT_custom_props",
-    "RENDER_PT_format", "RENDER_PT_frame_range", "RENDER_PT_time_stretching", "RENDER_PT_output",
-    "RENDER_PT_encoding", "RENDER_PT_stamp", "RENDER_PT_post_processing", "RENDER_PT_stereoscopy",
-    "RENDER_PT_color_management", "RENDER_PT_dimensions", "RENDER_PT_views",
-    "MATERIAL_PT_preview", "MATERIAL_PT_context_material", "MATERIAL_PT_viewport",
-    "WORLD_PT_context_world", "WORLD_PT_viewport_display", "VIEWLAYER_PT_layer",
+    "DATA_PT_context_",
+    "DATA_PT_light",
+    "DATA_PT_spot",
+    "DATA_PT_area",
+    "DATA_PT_sunlight",
+    "DATA_PT_camera",
+    "DATA_PT_lens",
+    "DATA_PT_camera_dof",
+    "DATA_PT_custom_props",
+    "RENDER_PT_format",
+    "RENDER_PT_frame_range",
+    "RENDER_PT_time_stretching",
+    "RENDER_PT_output",
+    "RENDER_PT_encoding",
+    "RENDER_PT_stamp",
+    "RENDER_PT_post_processing",
+    "RENDER_PT_stereoscopy",
+    "RENDER_PT_color_management",
+    "RENDER_PT_dimensions",
+    "RENDER_PT_views",
+    "MATERIAL_PT_preview",
+    "MATERIAL_PT_context_material",
+    "MATERIAL_PT_viewport",
+    "WORLD_PT_context_world",
+    "WORLD_PT_viewport_display",
+    "VIEWLAYER_PT_layer",
 )
 
 
@@ -180,8 +199,14 @@ class MATERIAL_PT_celbound(CelboundPanel, bpy.types.Panel):
         row.prop(cb, "outline_color", text="")
 
 
-_CLASSES = (RENDER_PT_celbound_shading, RENDER_PT_celbound_light, RENDER_PT_celbound_outline,
-            RENDER_PT_celbound_pruning, RENDER_PT_celbound_performance, MATERIAL_PT_celbound)
+_CLASSES = (
+    RENDER_PT_celbound_shading,
+    RENDER_PT_celbound_light,
+    RENDER_PT_celbound_outline,
+    RENDER_PT_celbound_pruning,
+    RENDER_PT_celbound_performance,
+    MATERIAL_PT_celbound,
+)
 _added_to: list[type] = []
 
 

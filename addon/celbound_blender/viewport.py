@@ -54,8 +54,9 @@ class ViewKey:
     @staticmethod
     def of(region: Any, region_data: Any) -> "ViewKey":
         flat = lambda m: tuple(round(float(v), 7) for row in m for v in row)  # noqa: E731
-        return ViewKey(region.width, region.height, flat(region_data.view_matrix),
-                       flat(region_data.window_matrix))
+        return ViewKey(
+            region.width, region.height, flat(region_data.view_matrix), flat(region_data.window_matrix)
+        )
 
 
 class ViewportSession:
@@ -79,8 +80,12 @@ class ViewportSession:
     def needs_render(self, key: ViewKey, settings_key: str = "") -> bool:
         """Render settings are compared too: editing them redraws the viewport but does not always send a
         depsgraph update."""
-        return (self.pending != NONE or key != self.view or self.image is None
-                or settings_key != self.settings_key)
+        return (
+            self.pending != NONE
+            or key != self.view
+            or self.image is None
+            or settings_key != self.settings_key
+        )
 
     def draw(self, engine: Any, context: Any, depsgraph: Any) -> None:
         from .export.settings import Frame, render_settings

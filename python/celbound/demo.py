@@ -55,8 +55,15 @@ def build_demo_scene() -> Scene:
 
 def demo_settings(width: int, height: int) -> RenderSettings:
     return RenderSettings(
-        width=width, height=height, bands=3, shadows=True, bounces=1, bounce_samples=8,
-        outline=True, outline_width=0.002, outline_width_relative=True,
+        width=width,
+        height=height,
+        bands=3,
+        shadows=True,
+        bounces=1,
+        bounce_samples=8,
+        outline=True,
+        outline_width=0.002,
+        outline_width_relative=True,
     )
 
 

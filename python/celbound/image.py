@@ -28,7 +28,9 @@ def write_png(path: str | os.PathLike[str], image: np.ndarray) -> None:
     raw = np.concatenate([np.zeros((h, 1), dtype=np.uint8), out.reshape(h, w * c)], axis=1)
 
     def chunk(tag: bytes, data: bytes) -> bytes:
-        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
+        return (
+            struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
+        )
 
     header = struct.pack(">IIBBBBB", w, h, 8, 6 if c == 4 else 2, 0, 0, 0)
     with open(path, "wb") as f:

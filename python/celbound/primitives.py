@@ -126,4 +126,6 @@ def add_figure(
         (meshes.ring, at(0.0, 0.0, 2.25), (0.8 * k,) * 3, trim),
     ]
     for mesh, where, size, material in parts:
-        scene.add_instance(mesh, transform=transform(where, size, turn), object_id=object_id, materials=[material])
+        scene.add_instance(
+            mesh, transform=transform(where, size, turn), object_id=object_id, materials=[material]
+        )

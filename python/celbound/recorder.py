@@ -24,13 +24,26 @@ class SceneRecorder:
 
     def add_mesh(self, positions, triangles, normals=None, uvs=None, material_indices=None) -> int:
         copy = lambda a: None if a is None else np.array(a)  # noqa: E731
-        self.meshes.append(dict(positions=copy(positions), triangles=copy(triangles), normals=copy(normals),
-                                uvs=copy(uvs), material_indices=copy(material_indices)))
+        self.meshes.append(
+            dict(
+                positions=copy(positions),
+                triangles=copy(triangles),
+                normals=copy(normals),
+                uvs=copy(uvs),
+                material_indices=copy(material_indices),
+            )
+        )
         return len(self.meshes) - 1
 
     def add_instance(self, mesh: int, transform=None, object_id: int = -1, materials=None) -> int:
-        self.instances.append(dict(mesh=mesh, transform=None if transform is None else np.array(transform),
-                                   object_id=object_id, materials=None if materials is None else list(materials)))
+        self.instances.append(
+            dict(
+                mesh=mesh,
+                transform=None if transform is None else np.array(transform),
+                object_id=object_id,
+                materials=None if materials is None else list(materials),
+            )
+        )
         return len(self.instances) - 1
 
     def add_material(self, **kwargs) -> int:

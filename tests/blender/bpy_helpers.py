@@ -23,8 +23,21 @@ from celbound_blender.export.mesh import MeshCache  # noqa: E402
 from celbound_blender.export.settings import frame_of, render_settings  # noqa: E402
 
 __all__ = [
-    "bpy", "np", "math", "cb_engine", "celbound_blender", "new_scene", "add_camera", "diffuse_material", "principled_material",
-    "render_exr", "read_image", "core_render", "export", "finish", "look_at_rotation",
+    "bpy",
+    "np",
+    "math",
+    "cb_engine",
+    "celbound_blender",
+    "new_scene",
+    "add_camera",
+    "diffuse_material",
+    "principled_material",
+    "render_exr",
+    "read_image",
+    "core_render",
+    "export",
+    "finish",
+    "look_at_rotation",
 ]
 
 

@@ -20,9 +20,12 @@ HAS_BPY = importlib.util.find_spec("bpy") is not None
 BLENDER = os.environ.get("BLENDER", "blender")
 HAS_BLENDER = shutil.which(BLENDER) is not None
 
-needs_bpy = pytest.mark.skipif(not HAS_BPY, reason="the bpy wheel is not installed (scripts/setup.sh installs it)")
-needs_blender = pytest.mark.skipif(not HAS_BLENDER,
-                                   reason=f"no Blender binary {BLENDER!r} (scripts/setup.sh installs Debian's)")
+needs_bpy = pytest.mark.skipif(
+    not HAS_BPY, reason="the bpy wheel is not installed (scripts/setup.sh installs it)"
+)
+needs_blender = pytest.mark.skipif(
+    not HAS_BLENDER, reason=f"no Blender binary {BLENDER!r} (scripts/setup.sh installs Debian's)"
+)
 
 
 def run_bpy(body: str, tmp_path: Path, timeout: float = 300) -> dict:
@@ -39,11 +42,13 @@ def run_bpy(body: str, tmp_path: Path, timeout: float = 300) -> dict:
         "finally:\n"
         f"    finish(out, {str(result_file)!r})\n"
     )
-    proc = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
-                          timeout=timeout)
+    proc = subprocess.run(
+        [sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=timeout
+    )
     if not result_file.exists():
-        raise AssertionError(f"bpy subprocess died (rc {proc.returncode}):\n{proc.stdout[-4000:]}\n"
-                             f"{proc.stderr[-4000:]}")
+        raise AssertionError(
+            f"bpy subprocess died (rc {proc.returncode}):\n{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}"
+        )
     data = json.loads(result_file.read_text())
     if "exception" in data:
         raise AssertionError(f"bpy script failed:\n{data['exception']}\n--- output:\n{proc.stdout[-3000:]}")
@@ -53,5 +58,11 @@ def run_bpy(body: str, tmp_path: Path, timeout: float = 300) -> dict:
 def run_blender(args: list[str], timeout: float = 300) -> subprocess.CompletedProcess:
     """``blender -b --factory-startup --addons celbound_blender ARGS`` with the add-on from this checkout."""
     env = dict(os.environ, BLENDER=BLENDER)
-    return subprocess.run(["bash", str(ROOT / "scripts" / "blender_run.sh"), *args], cwd=ROOT, env=env,
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        ["bash", str(ROOT / "scripts" / "blender_run.sh"), *args],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )

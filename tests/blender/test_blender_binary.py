@@ -7,7 +7,6 @@ import struct
 import zlib
 from pathlib import Path
 
-import pytest
 
 from .conftest import ROOT, needs_blender, run_blender
 
@@ -43,8 +42,8 @@ def png_size_and_colors(path: Path) -> tuple[tuple[int, int], int]:
     assert data[:8] == b"\x89PNG\r\n\x1a\n"
     pos, idat, w, h, channels = 8, b"", 0, 0, 4
     while pos < len(data):
-        n, tag = struct.unpack(">I4s", data[pos:pos + 8])
-        body = data[pos + 8:pos + 8 + n]
+        n, tag = struct.unpack(">I4s", data[pos : pos + 8])
+        body = data[pos + 8 : pos + 8 + n]
         if tag == b"IHDR":
             w, h, depth, ctype = struct.unpack(">IIBB", body[:10])
             channels = {2: 3, 6: 4}[ctype]
@@ -56,7 +55,7 @@ def png_size_and_colors(path: Path) -> tuple[tuple[int, int], int]:
     stride = w * channels
     rows, prev = [], bytearray(stride)
     for y in range(h):
-        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1 : (y + 1) * (stride + 1)])
         for i in range(stride):
             a = line[i - channels] if i >= channels else 0
             b, c = prev[i], prev[i - channels] if i >= channels else 0
@@ -67,13 +66,15 @@ def png_size_and_colors(path: Path) -> tuple[tuple[int, int], int]:
             line[i] = (line[i] + p) & 255
         rows.append(bytes(line))
         prev = line
-    colors = {row[i:i + 3] for row in rows for i in range(0, stride, channels)}
+    colors = {row[i : i + 3] for row in rows for i in range(0, stride, channels)}
     return (w, h), len(colors)
 
 
 def test_render_frame_writes_png(tmp_path):
     blend = make_blend(tmp_path, "good")
-    proc = run_blender([str(blend), "-E", "CELBOUND", "-o", str(tmp_path / "frame_####"), "-F", "PNG", "-f", "1"])
+    proc = run_blender(
+        [str(blend), "-E", "CELBOUND", "-o", str(tmp_path / "frame_####"), "-F", "PNG", "-f", "1"]
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     png = tmp_path / "frame_0001.png"
     assert png.exists(), proc.stdout
@@ -90,15 +91,28 @@ def test_render_animation(tmp_path):
 
 def test_bad_scene_exits_nonzero_with_message(tmp_path):
     blend = make_blend(tmp_path, "bad")
-    proc = run_blender([str(blend), "-E", "CELBOUND", "-o", str(tmp_path / "bad_####"), "-F", "PNG", "-f", "1"])
+    proc = run_blender(
+        [str(blend), "-E", "CELBOUND", "-o", str(tmp_path / "bad_####"), "-F", "PNG", "-f", "1"]
+    )
     assert proc.returncode != 0
     assert "Celbound: mesh 'Broken': vertex positions are not finite" in proc.stdout + proc.stderr
 
 
 def test_demo_command(tmp_path):
     out = tmp_path / "demo.png"
-    proc = run_blender(["--python", str(ROOT / "scripts" / "blender_demo.py"), "--", "--output", str(out),
-                        "--width", "160", "--height", "90"])
+    proc = run_blender(
+        [
+            "--python",
+            str(ROOT / "scripts" / "blender_demo.py"),
+            "--",
+            "--output",
+            str(out),
+            "--width",
+            "160",
+            "--height",
+            "90",
+        ]
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "Celbound statistics" in proc.stdout and "rays_primary" in proc.stdout
     size, colors = png_size_and_colors(out)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from .conftest import needs_bpy, run_bpy
 
@@ -34,7 +33,8 @@ scene.world.color = (0.1, 0.1, 0.12)
 
 
 def test_engine_registers(tmp_path):
-    out = run_bpy("""
+    out = run_bpy(
+        """
 import celbound_blender.ui as ui
 engines = lambda: [getattr(e, "bl_idname", "") for e in bpy.types.RenderEngine.__subclasses__() if e.is_registered]
 out["engines"] = engines()
@@ -48,18 +48,30 @@ out["own_panels"] = [c.__name__ for c in ui._CLASSES]
 celbound_blender.unregister()
 out["after"] = engines()
 out["has_props"] = hasattr(bpy.types.Scene, "celbound")
-""", tmp_path)
+""",
+        tmp_path,
+    )
     assert "CELBOUND" in out["engines"] and out["engine"] == "CELBOUND"
     assert out["bands"] == 3 and out["mat_outline"] is True
-    for name in ("DATA_PT_light", "DATA_PT_camera", "DATA_PT_lens", "RENDER_PT_format", "RENDER_PT_output",
-                 "RENDER_PT_color_management", "RENDER_PT_frame_range", "MATERIAL_PT_preview"):
+    for name in (
+        "DATA_PT_light",
+        "DATA_PT_camera",
+        "DATA_PT_lens",
+        "RENDER_PT_format",
+        "RENDER_PT_output",
+        "RENDER_PT_color_management",
+        "RENDER_PT_frame_range",
+        "MATERIAL_PT_preview",
+    ):
         assert name in out["panels"], name
     assert "MATERIAL_PT_celbound" in out["own_panels"]
     assert "CELBOUND" not in out["after"] and not out["has_props"]
 
 
 def test_render_matches_core(tmp_path):
-    out = run_bpy(TEST_SCENE + """
+    out = run_bpy(
+        TEST_SCENE
+        + """
 render_exr(scene, str(tmp_path / "f.exr") if False else "f.exr")
 blender = read_image("f.exr")
 direct, desc = core_render(scene)
@@ -69,7 +81,9 @@ out["lit"] = float((blender[..., :3].sum(-1) > 0.3).mean())
 out["instances"] = len(desc.instances)
 out["lights"] = [l.type for l in desc.lights]
 out["colors"] = len(np.unique(np.round(blender[..., :3], 3).reshape(-1, 3), axis=0))
-""", tmp_path)
+""",
+        tmp_path,
+    )
     assert out["shape"] == [64, 96, 4]
     assert out["max_diff"] == 0.0
     assert out["instances"] == 3 and sorted(out["lights"]) == ["point", "sun"]
@@ -77,7 +91,9 @@ out["colors"] = len(np.unique(np.round(blender[..., :3], 3).reshape(-1, 3), axis
 
 
 def test_passes_exist_with_sizes(tmp_path):
-    out = run_bpy(TEST_SCENE + """
+    out = run_bpy(
+        TEST_SCENE
+        + """
 from celbound_blender import result as cb_result
 seen = {}
 original = cb_result.write_result
@@ -96,16 +112,26 @@ scene.celbound.pruning = "OFF"
 seen.clear()
 render_exr(scene, "q.exr")
 out["passes_off"] = dict(seen)
-""", tmp_path)
+""",
+        tmp_path,
+    )
     n = 48 * 32
-    expected = {"Combined": [n, 4], "Depth": [n, 1], "Normal": [n, 3], "CelBand": [n, 1], "Outline": [n, 1],
-                "PruneMap": [n, 1]}
+    expected = {
+        "Combined": [n, 4],
+        "Depth": [n, 1],
+        "Normal": [n, 3],
+        "CelBand": [n, 1],
+        "Outline": [n, 1],
+        "PruneMap": [n, 1],
+    }
     assert out["passes"] == expected
     assert "PruneMap" not in out["passes_off"] and out["passes_off"]["CelBand"] == [n, 1]
 
 
 def test_border_and_percentage(tmp_path):
-    out = run_bpy(TEST_SCENE + """
+    out = run_bpy(
+        TEST_SCENE
+        + """
 scene.render.resolution_x, scene.render.resolution_y = 200, 120
 scene.render.resolution_percentage = 50
 scene.celbound.outline = False  # see test_core_region_with_outlines
@@ -130,7 +156,9 @@ out["nocrop_shape"] = nocrop.shape
 out["nocrop_diff"] = float(np.abs(nocrop[y0:y1, x0:x1] - full.image[y0:y1, x0:x1]).max())
 mask = np.ones(nocrop.shape[:2], bool); mask[y0:y1, x0:x1] = False
 out["outside_max"] = float(np.abs(nocrop[mask]).max())
-""", tmp_path)
+""",
+        tmp_path,
+    )
     # 100x60 pixels; border x 0.1..0.65 -> 10..65, y (bottom-up) 0.25..0.9 -> 15..54 (truncated)
     assert out["frame"] == [10, 15, 65, 54]
     assert out["region"] == [10, 6, 65, 45]
@@ -141,7 +169,9 @@ out["outside_max"] = float(np.abs(nocrop[mask]).max())
 
 def test_core_region_with_outlines(tmp_path):
     """A region (border) render traces a margin for its outlines: lines at its border are the full frame's."""
-    out = run_bpy(TEST_SCENE + """
+    out = run_bpy(
+        TEST_SCENE
+        + """
 import celbound
 scene.render.resolution_x, scene.render.resolution_y = 200, 120
 scene.render.resolution_percentage = 50
@@ -150,12 +180,15 @@ full = celbound.render(cs, st)
 st.region = (10, 6, 65, 45)
 part = celbound.render(cs, st)
 out["diff"] = float(np.abs(part.image - full.image[6:45, 10:65]).max())
-""", tmp_path)
+""",
+        tmp_path,
+    )
     assert out["diff"] == 0.0
 
 
 def test_instanced_collection_renders_every_instance(tmp_path):
-    out = run_bpy("""
+    out = run_bpy(
+        """
 scene = new_scene(120, 40)
 add_camera(scene, location=(0, 0, 10), target=(0, 0, 0), ortho_scale=12.0)
 coll = bpy.data.collections.new("Thing")
@@ -182,14 +215,18 @@ out["info"] = dict(cb_engine.last_info)
 desc, *_ = __import__("bpy_helpers").export(scene)
 out["instances"] = [i.name for i in desc.instances]
 out["meshes"] = len(desc.meshes)
-""", tmp_path)
+""",
+        tmp_path,
+    )
     assert out["runs"] == 3
     assert len(out["instances"]) == 3 and out["meshes"] == 1
     assert out["info"]["meshes_exported"] == 1
 
 
 def test_broken_mesh_reports_error(tmp_path):
-    out = run_bpy(TEST_SCENE + """
+    out = run_bpy(
+        TEST_SCENE
+        + """
 bad = bpy.data.meshes.new("Broken")
 bad.from_pydata([(0, 0, 0), (1, 0, 0), (float("nan"), 1, 0)], [], [(0, 1, 2)])
 scene.collection.objects.link(bpy.data.objects.new("Broken", bad))
@@ -201,13 +238,17 @@ except RuntimeError as e:
 bpy.data.objects.remove(bpy.data.objects["Broken"])
 render_exr(scene, "good.exr")
 out["good"] = float(read_image("good.exr")[..., :3].max())
-""", tmp_path)
+""",
+        tmp_path,
+    )
     assert out["raised"] is not None and "Celbound" in out["raised"] and "not finite" in out["raised"]
     assert out["good"] > 0.1
 
 
 def test_cancel(tmp_path):
-    out = run_bpy(TEST_SCENE + """
+    out = run_bpy(
+        TEST_SCENE
+        + """
 import time
 calls = []
 def test_break(self):
@@ -222,7 +263,9 @@ out["seconds"] = time.perf_counter() - t
 out["calls"] = len(calls)
 out["info"] = dict(cb_engine.last_info)
 out["stats"] = dict(cb_engine.last_stats)
-""", tmp_path)
+""",
+        tmp_path,
+    )
     assert out["calls"] >= 1
     assert out["info"] == {"cancelled": True}
     assert out["stats"] == {}
@@ -230,7 +273,9 @@ out["stats"] = dict(cb_engine.last_stats)
 
 
 def test_animation_keeps_scene_when_only_camera_moves(tmp_path):
-    out = run_bpy(TEST_SCENE + """
+    out = run_bpy(
+        TEST_SCENE
+        + """
 cam = scene.camera
 cam.location = (0, -8, 3); cam.keyframe_insert("location", frame=1)
 cam.location = (1, -8, 3); cam.keyframe_insert("location", frame=3)
@@ -245,7 +290,9 @@ bpy.ops.render.render(animation=True)
 out["infos"] = infos
 import os
 out["files"] = sorted(os.listdir("frames"))
-""", tmp_path)
+""",
+        tmp_path,
+    )
     infos = out["infos"]
     assert out["files"] == ["f_0001.png", "f_0002.png", "f_0003.png"]
     assert [i["scene_kept"] for i in infos] == [False, True, True]
@@ -254,7 +301,8 @@ out["files"] = sorted(os.listdir("frames"))
 
 
 def test_material_colors_from_nodes(tmp_path):
-    out = run_bpy("""
+    out = run_bpy(
+        """
 mat = principled_material("P", (0.2, 0.4, 0.6))
 from celbound_blender.export.material import export_material
 d = export_material(mat)
@@ -273,7 +321,9 @@ out["tex_px"] = d.texture[0, 0]
 out["base2"] = d.base_color; out["shade2"] = d.shade_color; out["thr"] = d.thresholds
 diffuse = diffuse_material("D", (0.3, 0.6, 0.9))
 out["diffuse"] = export_material(diffuse).base_color
-""", tmp_path)
+""",
+        tmp_path,
+    )
     assert np.allclose(out["base"], (0.2, 0.4, 0.6)) and out["shade"] is None
     assert out["tex_shape"] == [2, 4, 4] and np.allclose(out["base2"], (1, 1, 1))
     srgb = lambda x: ((x + 0.055) / 1.055) ** 2.4  # noqa: E731  (an 8-bit sRGB image is linearized)

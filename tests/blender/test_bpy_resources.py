@@ -10,7 +10,9 @@ pytestmark = needs_bpy
 
 
 def test_rss_grows_under_5_percent_over_100_renders(tmp_path):
-    out = run_bpy(TEST_SCENE + """
+    out = run_bpy(
+        TEST_SCENE
+        + """
 import resource
 def rss_mib():
     with open("/proc/self/status") as f:
@@ -26,7 +28,10 @@ for k in range(100):
     scene.frame_set(1 + k % 3)  # frames: the kept core scene is checked and reused each time
     bpy.ops.render.render()
 out["before"], out["after"] = before, rss_mib()
-""", tmp_path, timeout=600)
+""",
+        tmp_path,
+        timeout=600,
+    )
     growth = (out["after"] - out["before"]) / out["before"]
     print(f"RSS {out['before']:.1f} -> {out['after']:.1f} MiB ({100 * growth:+.2f}%)")
     assert growth < 0.05, out

@@ -13,10 +13,14 @@ pytestmark = needs_bpy
 LIGHTS = {
     "SUN": "light.energy = 2.0; light.angle = 0.0; ob.rotation_euler = (0.5, 0.2, 0.0)",
     "POINT": "light.energy = 400.0; light.shadow_soft_size = 0.0; ob.location = (0.5, 0.3, 2.0)",
-    "SPOT": ("light.energy = 600.0; light.shadow_soft_size = 0.0; light.spot_size = 1.2; light.spot_blend = 0.3;"
-             " ob.location = (0.2, -0.3, 3.0); ob.rotation_euler = (0.15, 0.0, 0.0)"),
-    "AREA": ("light.energy = 200.0; light.size = 0.2; light.shape = 'SQUARE'; ob.location = (-0.3, 0.2, 2.5);"
-             " ob.rotation_euler = (0.3, 0.0, 0.0)"),
+    "SPOT": (
+        "light.energy = 600.0; light.shadow_soft_size = 0.0; light.spot_size = 1.2; light.spot_blend = 0.3;"
+        " ob.location = (0.2, -0.3, 3.0); ob.rotation_euler = (0.15, 0.0, 0.0)"
+    ),
+    "AREA": (
+        "light.energy = 200.0; light.size = 0.2; light.shape = 'SQUARE'; ob.location = (-0.3, 0.2, 2.5);"
+        " ob.rotation_euler = (0.3, 0.0, 0.0)"
+    ),
 }
 
 
@@ -26,7 +30,8 @@ LIGHTS = {
 
 @pytest.mark.parametrize("kind", sorted(LIGHTS))
 def test_light_matches_cycles(tmp_path, kind):
-    out = run_bpy(f"""
+    out = run_bpy(
+        f"""
 scene = new_scene(48, 48)
 add_camera(scene, location=(0, 0, 10), target=(0, 0, 0), ortho_scale=6.0)
 bpy.ops.mesh.primitive_plane_add(size=12.0)
@@ -57,7 +62,10 @@ out["ratio_mean"] = float(cycles_L[mask].mean() / celbound_L[mask].mean())
 out["ratio_p05"] = float(np.percentile(ratio, 5)); out["ratio_p95"] = float(np.percentile(ratio, 95))
 out["pixels"] = int(mask.sum())
 out["peak"] = float(celbound_L.max())
-""", tmp_path, timeout=600)
+""",
+        tmp_path,
+        timeout=600,
+    )
     print(kind, out)
     assert out["pixels"] > 100
     assert abs(out["ratio_mean"] - 1.0) < 0.02, out

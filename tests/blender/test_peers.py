@@ -16,9 +16,24 @@ def test_peers_quick_crowd(tmp_path):
     out_json = tmp_path / "peers.json"
     pictures = tmp_path / "pictures"
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "bench" / "peers.py"), "--quick", "--scenes", "crowd", "--json", str(out_json),
-         "--pictures", str(pictures), "--timeout", "240"],
-        cwd=tmp_path, capture_output=True, text=True, timeout=600)
+        [
+            sys.executable,
+            str(ROOT / "bench" / "peers.py"),
+            "--quick",
+            "--scenes",
+            "crowd",
+            "--json",
+            str(out_json),
+            "--pictures",
+            str(pictures),
+            "--timeout",
+            "240",
+        ],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     table = [line for line in proc.stdout.splitlines() if line.startswith("| crowd |")]
     assert any("Celbound exact" in line for line in table), proc.stdout
@@ -29,7 +44,10 @@ def test_peers_quick_crowd(tmp_path):
     assert data["settings"]["width"] == 320 and data["settings"]["quick"] is True
     rows = {(r["renderer"], r["mode"]): r for r in data["rows"]}
     for key in (("celbound", "exact"), ("celbound", "off"), ("celbound", "paper"), ("cycles", "cycles")):
-        assert key in rows and rows[key]["median_ms"] > 0, (key, data["results"].get(key[0], {}).get("errors"))
+        assert key in rows and rows[key]["median_ms"] > 0, (
+            key,
+            data["results"].get(key[0], {}).get("errors"),
+        )
     assert rows[("celbound", "exact")]["ratio_to_celbound_exact"] == 1.0
     eevee = [r for r in data["rows"] if r["renderer"] == "eevee"]
     assert len(eevee) == 1 and (eevee[0]["median_ms"] or eevee[0]["error"])

@@ -9,15 +9,21 @@ from types import SimpleNamespace as NS
 
 from .conftest import ROOT, needs_bpy, run_bpy
 
-spec = importlib.util.spec_from_file_location("cb_viewport", ROOT / "addon" / "celbound_blender" / "viewport.py")
+spec = importlib.util.spec_from_file_location(
+    "cb_viewport", ROOT / "addon" / "celbound_blender" / "viewport.py"
+)
 viewport = importlib.util.module_from_spec(spec)
 sys.modules["cb_viewport"] = viewport  # the module has no bpy import at the top: it loads alone
 spec.loader.exec_module(viewport)
 
 
 def upd(id_type, obj_type="", geometry=False, transform=False, shading=False):
-    return NS(id=NS(id_type=id_type, type=obj_type), is_updated_geometry=geometry,
-              is_updated_transform=transform, is_updated_shading=shading)
+    return NS(
+        id=NS(id_type=id_type, type=obj_type),
+        is_updated_geometry=geometry,
+        is_updated_transform=transform,
+        is_updated_shading=shading,
+    )
 
 
 def test_classify_updates():
@@ -47,7 +53,8 @@ def test_view_change_needs_render():
 
 @needs_bpy
 def test_real_depsgraph_updates(tmp_path):
-    out = run_bpy("""
+    out = run_bpy(
+        """
 from celbound_blender import viewport
 scene = new_scene()
 add_camera(scene)
@@ -64,5 +71,7 @@ def step(name, fn):
 step("move_cube", lambda: setattr(cube, "location", (1, 0, 0)))
 step("move_camera", lambda: setattr(scene.camera, "location", (0, -9, 3)))
 step("material", lambda: mat.node_tree.nodes["Principled BSDF"].inputs["Base Color"].__setattr__("default_value", (0, 1, 0, 1)))
-""", tmp_path)
+""",
+        tmp_path,
+    )
     assert out["move_cube"] == 2 and out["move_camera"] == 0 and out["material"] == 2

@@ -251,8 +251,7 @@ def test_per_material_outline_on_off_width_and_colour():
     for k, mat in enumerate((plain, styled, hidden)):
         scene.add_instance(cube, transform=prim.transform(((k - 1) * 3.0, 0.0, 0.0)), materials=[mat])
     scene.set_world(color=(1.0, 1.0, 1.0), strength=1.0)
-    scene.set_camera(prim.look_at((0.0, -10.0, 0.0), (0.0, 0.0, 0.0)), type="orthographic",
-                     ortho_scale=10.0)
+    scene.set_camera(prim.look_at((0.0, -10.0, 0.0), (0.0, 0.0, 0.0)), type="orthographic", ortho_scale=10.0)
     r = celbound.render(scene, celbound.RenderSettings(width=200, height=100, shadows=False, bounces=0))
     obj = r.passes["object"]
     line = r.passes["outline"] > 0
@@ -261,7 +260,9 @@ def test_per_material_outline_on_off_width_and_colour():
     assert counts[0] > 0 and counts[1] > 2 * counts[0] and counts[2] == 0
     red = np.all(r.image[..., :3] == (1.0, 0.0, 0.0), axis=-1)
     assert np.array_equal(red[:, third[1]], line[:, third[1]])  # the styled cube's lines are red ...
-    assert not red[:, third[0]].any() and np.all(r.image[:, third[0]][line[:, third[0]]][:, :3] == 0.0)  # ... only
+    assert not red[:, third[0]].any() and np.all(
+        r.image[:, third[0]][line[:, third[0]]][:, :3] == 0.0
+    )  # ... only
     assert np.any(obj[:, third[2]] >= 0)
     with pytest.raises(ValueError, match="outline_width"):
         scene.add_material(outline_width=-1.0)

@@ -3,7 +3,6 @@ number of pixels, and camera-only changes reuse node results without changing th
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
@@ -11,7 +10,7 @@ import pytest
 import celbound
 from celbound import primitives as prim
 
-from .scenes import ASSETS, require_asset
+from .scenes import require_asset
 
 PASSES = ("depth", "normal", "band", "outline", "object")
 
@@ -34,11 +33,13 @@ def random_rotation(rng) -> np.ndarray:
     q = rng.normal(size=4)
     q /= np.linalg.norm(q)
     w, x, y, z = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def random_mesh(rng):
@@ -48,7 +49,9 @@ def random_mesh(rng):
     if kind == 1:
         return prim.box(tuple(rng.uniform(0.3, 2.0, size=3)))
     if kind == 2:
-        return prim.torus(1.0, float(rng.uniform(0.1, 0.5)), int(rng.integers(8, 32)), int(rng.integers(4, 12)))
+        return prim.torus(
+            1.0, float(rng.uniform(0.1, 0.5)), int(rng.integers(8, 32)), int(rng.integers(4, 12))
+        )
     if kind == 3:  # a bumpy height field with smooth normals
         p, t, n = prim.plane(4.0, int(rng.integers(3, 16)))
         p = p.copy()
@@ -84,21 +87,31 @@ def random_scene(seed: int) -> celbound.Scene:
         meshes.append(scene.add_mesh(p, t, normals=n, uvs=uvs, material_indices=slots))
     for _ in range(int(rng.integers(1, 12))):
         m = np.eye(4)
-        scale = rng.uniform(0.3, 1.5, size=3) * (1.0 if rng.uniform() < 0.6 else rng.choice([-1.0, 1.0], size=3))
+        scale = rng.uniform(0.3, 1.5, size=3) * (
+            1.0 if rng.uniform() < 0.6 else rng.choice([-1.0, 1.0], size=3)
+        )
         if rng.uniform() < 0.4:
             scale[:] = scale[0]  # uniform scale
         m[:3, :3] = random_rotation(rng) @ np.diag(scale)
         m[:3, 3] = rng.uniform(-4, 4, size=3) * (1, 1, 0.3)
-        scene.add_instance(int(rng.choice(meshes)), transform=m,
-                           materials=[int(rng.choice(materials)) for _ in range(3)])
+        scene.add_instance(
+            int(rng.choice(meshes)), transform=m, materials=[int(rng.choice(materials)) for _ in range(3)]
+        )
     for _ in range(int(rng.integers(1, 4))):
         kind = rng.choice(["sun", "point", "spot", "area"])
         pos = rng.uniform(-6, 6, size=3) * (1, 1, 0) + (0, 0, rng.uniform(2, 8))
         direction = -pos + rng.normal(scale=2.0, size=3)
         energy = {"sun": rng.uniform(0.5, 5.0)}.get(kind, rng.uniform(50.0, 3000.0))
-        scene.add_light(kind, position=pos, direction=direction, energy=float(energy),
-                        color=tuple(rng.uniform(0.5, 1.0, size=3)), spot_size=float(rng.uniform(0.3, 2.5)),
-                        spot_blend=float(rng.choice([0.0, rng.uniform(0, 1)])), size=float(rng.uniform(0.1, 2)))
+        scene.add_light(
+            kind,
+            position=pos,
+            direction=direction,
+            energy=float(energy),
+            color=tuple(rng.uniform(0.5, 1.0, size=3)),
+            spot_size=float(rng.uniform(0.3, 2.5)),
+            spot_blend=float(rng.choice([0.0, rng.uniform(0, 1)])),
+            size=float(rng.uniform(0.1, 2)),
+        )
     scene.set_world(color=tuple(rng.uniform(0, 1, size=3)), strength=float(rng.uniform(0.0, 0.5)))
     eye = np.array([rng.uniform(-3, 3), -rng.uniform(8, 14), rng.uniform(2, 7)])
     if rng.uniform() < 0.25:
@@ -182,9 +195,19 @@ def _load_asset_scene(name: str) -> celbound.Scene:
     return scene
 
 
-@pytest.mark.parametrize("name", ["stanford-bunny.obj", "spot_triangulated.obj", "teapot.obj",
-                                  "CornellBox-Original.obj", "Suzanne.glb", "Duck.glb", "CesiumMan.glb",
-                                  "cryptovoxels.vrm"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "stanford-bunny.obj",
+        "spot_triangulated.obj",
+        "teapot.obj",
+        "CornellBox-Original.obj",
+        "Suzanne.glb",
+        "Duck.glb",
+        "CesiumMan.glb",
+        "cryptovoxels.vrm",
+    ],
+)
 @pytest.mark.parametrize("hierarchy", ["bvh", "octree"])
 def test_exact_equals_off_on_shared_models(name, hierarchy):
     if name.endswith(".vrm"):
@@ -287,7 +310,8 @@ def test_pruning_saves_rays_without_changing_pixels():
     exact = render(scene, pruning="exact", **kw)
     assert_identical(off, exact)
     assert exact.stats["rays_shadow"] + exact.stats["rays_bounce"] < 0.5 * (
-        off.stats["rays_shadow"] + off.stats["rays_bounce"])
+        off.stats["rays_shadow"] + off.stats["rays_bounce"]
+    )
     assert exact.stats["bounce_samples_skipped"] > 0
 
 
@@ -312,7 +336,9 @@ def test_outline_tests_reduced_in_pruned_nodes_give_identical_lines():
 
     scene = build_demo_scene()
     for angle in (1.0472, 0.2):  # with a small edge angle fewer nodes qualify
-        kw = dict(width=200, height=112, bands=2, shadows=False, bounces=0, outline_angle=angle, outline_width=2.0)
+        kw = dict(
+            width=200, height=112, bands=2, shadows=False, bounces=0, outline_angle=angle, outline_width=2.0
+        )
         off = render(scene, pruning="off", **kw)
         exact = render(scene, pruning="exact", **kw)
         assert_identical(off, exact)

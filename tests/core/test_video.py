@@ -19,33 +19,67 @@ WIDTH, HEIGHT = 160, 90
 
 pytestmark = pytest.mark.skipif(
     shutil.which("ffmpeg") is None or shutil.which("ffprobe") is None,
-    reason="no ffmpeg/ffprobe (Debian: apt-get install ffmpeg; scripts/setup.sh does)")
+    reason="no ffmpeg/ffprobe (Debian: apt-get install ffmpeg; scripts/setup.sh does)",
+)
 
 
 @pytest.fixture(scope="module")
 def video(tmp_path_factory):
     out = tmp_path_factory.mktemp("video")
     run = subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / "video.py"), "--output", str(out / "pan.mp4"),
-         "--width", str(WIDTH), "--height", str(HEIGHT), "--frames", f"1-{FRAMES}",
-         "--png-dir", str(out / "png"), "--json", str(out / "pan.json")],
-        capture_output=True, text=True, timeout=300)
+        [
+            sys.executable,
+            str(ROOT / "scripts" / "video.py"),
+            "--output",
+            str(out / "pan.mp4"),
+            "--width",
+            str(WIDTH),
+            "--height",
+            str(HEIGHT),
+            "--frames",
+            f"1-{FRAMES}",
+            "--png-dir",
+            str(out / "png"),
+            "--json",
+            str(out / "pan.json"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stdout + run.stderr
     return out, json.loads((out / "pan.json").read_text())
 
 
 def probe(path: Path) -> dict:
-    run = subprocess.run(["ffprobe", "-v", "error", "-select_streams", "v:0", "-count_frames",
-                          "-show_entries",
-                          "stream=codec_name,width,height,r_frame_rate,nb_read_frames,pix_fmt",
-                          "-of", "json", str(path)], capture_output=True, text=True, check=True)
+    run = subprocess.run(
+        [
+            "ffprobe",
+            "-v",
+            "error",
+            "-select_streams",
+            "v:0",
+            "-count_frames",
+            "-show_entries",
+            "stream=codec_name,width,height,r_frame_rate,nb_read_frames,pix_fmt",
+            "-of",
+            "json",
+            str(path),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     return json.loads(run.stdout)["streams"][0]
 
 
 def decode(path: Path, width: int, height: int) -> np.ndarray:
     """Every frame of the clip as (N, H, W, 3) uint8 RGB."""
-    raw = subprocess.run(["ffmpeg", "-v", "error", "-i", str(path), "-f", "rawvideo", "-pix_fmt", "rgb24",
-                          "-"], capture_output=True, check=True).stdout
+    raw = subprocess.run(
+        ["ffmpeg", "-v", "error", "-i", str(path), "-f", "rawvideo", "-pix_fmt", "rgb24", "-"],
+        capture_output=True,
+        check=True,
+    ).stdout
     return np.frombuffer(raw, np.uint8).reshape(-1, height, width, 3)
 
 

@@ -19,13 +19,16 @@ def export_camera(depsgraph: Any, camera_object: Any, width: int, height: int) -
     if cam.data.type == "PANO":
         raise ExportError(f"camera {cam.name!r}: panoramic cameras are not supported")
     render = depsgraph.scene_eval.render
-    projection = cam.calc_matrix_camera(depsgraph, x=width, y=height, scale_x=render.pixel_aspect_x,
-                                        scale_y=render.pixel_aspect_y)
+    projection = cam.calc_matrix_camera(
+        depsgraph, x=width, y=height, scale_x=render.pixel_aspect_x, scale_y=render.pixel_aspect_y
+    )
     view = np.linalg.inv(np.array(cam.matrix_world, dtype=np.float64))
     return CameraData(view=view, projection=np.array(projection, dtype=np.float64))
 
 
 def view_camera(region_data: Any) -> CameraData:
     """The 3D viewport's view (viewport rendered mode)."""
-    return CameraData(view=np.array(region_data.view_matrix, dtype=np.float64),
-                      projection=np.array(region_data.window_matrix, dtype=np.float64))
+    return CameraData(
+        view=np.array(region_data.view_matrix, dtype=np.float64),
+        projection=np.array(region_data.window_matrix, dtype=np.float64),
+    )

@@ -86,8 +86,20 @@ class SceneDescription:
             h.update(np.ascontiguousarray(inst.transform, dtype=np.float64).tobytes())
             h.update(repr(inst.materials).encode())
         for mat in self.materials:
-            h.update(repr((mat.base_color, mat.shade_color, mat.bands, mat.thresholds, mat.texture_key,
-                           mat.outline, mat.outline_width, mat.outline_color)).encode())
+            h.update(
+                repr(
+                    (
+                        mat.base_color,
+                        mat.shade_color,
+                        mat.bands,
+                        mat.thresholds,
+                        mat.texture_key,
+                        mat.outline,
+                        mat.outline_width,
+                        mat.outline_color,
+                    )
+                ).encode()
+            )
         for li in self.lights:
             h.update(repr((li.type, li.energy, li.color, sorted(li.params.items()))).encode())
             h.update(np.ascontiguousarray(li.transform, dtype=np.float64).tobytes())

@@ -16,15 +16,22 @@ from .description import ExportError, LightData
 
 def export_light(light: Any, transform: np.ndarray) -> LightData:
     kind = str(light.type)
-    data = LightData(type=kind.lower(), transform=transform, energy=compat.light_power(light),
-                     color=compat.light_color(light))
+    data = LightData(
+        type=kind.lower(),
+        transform=transform,
+        energy=compat.light_power(light),
+        color=compat.light_color(light),
+    )
     if kind == "SUN":
         data.params = {"angle": float(light.angle)}
     elif kind == "POINT":
         data.params = {"radius": float(light.shadow_soft_size)}
     elif kind == "SPOT":
-        data.params = {"radius": float(light.shadow_soft_size), "spot_size": float(light.spot_size),
-                       "spot_blend": float(light.spot_blend)}
+        data.params = {
+            "radius": float(light.shadow_soft_size),
+            "spot_size": float(light.spot_size),
+            "spot_blend": float(light.spot_blend),
+        }
     elif kind == "AREA":
         sx = float(np.linalg.norm(transform[:3, 0]))
         sy = float(np.linalg.norm(transform[:3, 1]))

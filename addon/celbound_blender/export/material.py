@@ -108,8 +108,15 @@ def srgb_to_linear(x: np.ndarray) -> np.ndarray:
 def image_pixels(image: Any) -> tuple[np.ndarray, str] | None:
     """(H, W, 4) linear float32, top row first (Blender stores the bottom row first), and a key."""
     w, h = image.size
-    key = (image.name_full, w, h, image.filepath_raw, image.colorspace_settings.name, image.is_float,
-           bool(image.is_dirty))
+    key = (
+        image.name_full,
+        w,
+        h,
+        image.filepath_raw,
+        image.colorspace_settings.name,
+        image.is_float,
+        bool(image.is_dirty),
+    )
     if not image.is_dirty and key in _textures:
         return _textures[key]
     if w == 0 or h == 0 or not image.has_data and not image.pixels:

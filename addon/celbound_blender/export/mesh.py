@@ -42,7 +42,9 @@ def content_key(mesh: Any) -> str:
         h.update(_quantized(_get(uv.data, "uv", nl, np.float32, 2), 2.0**-16))
     if getattr(mesh, "has_custom_normals", False):
         h.update(_quantized(compat.corner_normals(mesh), 2.0**-16))
-    h.update(repr((getattr(mesh, "use_auto_smooth", False), getattr(mesh, "auto_smooth_angle", 0.0))).encode())
+    h.update(
+        repr((getattr(mesh, "use_auto_smooth", False), getattr(mesh, "auto_smooth_angle", 0.0))).encode()
+    )
     return h.hexdigest()
 
 
@@ -63,8 +65,14 @@ def export_mesh(mesh: Any, key: str) -> MeshData | None:
     normals = compat.corner_normals(mesh)
     uv_layer = mesh.uv_layers.active
     uvs = _get(uv_layer.data, "uv", nl, np.float32, 2) if uv_layer is not None else None
-    return MeshData(key=key, positions=positions, triangles=triangles, normals=normals, uvs=uvs,
-                    material_indices=material_indices)
+    return MeshData(
+        key=key,
+        positions=positions,
+        triangles=triangles,
+        normals=normals,
+        uvs=uvs,
+        material_indices=material_indices,
+    )
 
 
 class MeshCache:

@@ -19,8 +19,9 @@ def matrix(m: Any) -> np.ndarray:
     return np.array(m, dtype=np.float64).reshape(4, 4)
 
 
-def export_instances(depsgraph: Any, meshes: MeshCache, materials: MaterialTable
-                     ) -> tuple[list[InstanceData], list[LightData]]:
+def export_instances(
+    depsgraph: Any, meshes: MeshCache, materials: MaterialTable
+) -> tuple[list[InstanceData], list[LightData]]:
     """Instances and lights sorted by name and transform, so that the same scene always gives the same
     description (``object_instances`` does not promise an order), and materials numbered in that order."""
     found: list[tuple[str, bytes, str, np.ndarray, list[Any]]] = []
@@ -50,8 +51,12 @@ def export_instances(depsgraph: Any, meshes: MeshCache, materials: MaterialTable
         found.append((name, transform.tobytes(), data.key, transform, slots))
     found.sort(key=lambda f: (f[0], f[1], f[2]))
     instances = [
-        InstanceData(mesh=key, transform=transform, name=name,
-                     materials=[materials.index(m) for m in slots] or [materials.index(None)])
+        InstanceData(
+            mesh=key,
+            transform=transform,
+            name=name,
+            materials=[materials.index(m) for m in slots] or [materials.index(None)],
+        )
         for name, _, key, transform, slots in found
     ]
     lights.sort(key=lambda li: (li.type, li.transform.tobytes(), li.energy))

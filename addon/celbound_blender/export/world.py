@@ -19,8 +19,11 @@ def export_world(scene: Any) -> WorldData:
         if background is not None:
             color = background.inputs["Color"]
             strength = background.inputs["Strength"]
-            return WorldData(color=tuple(color.default_value)[:3], strength=float(strength.default_value),
-                             transparent=transparent)
+            return WorldData(
+                color=tuple(color.default_value)[:3],
+                strength=float(strength.default_value),
+                transparent=transparent,
+            )
     return WorldData(color=tuple(world.color)[:3], strength=1.0, transparent=transparent)
 
 

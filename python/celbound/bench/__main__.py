@@ -42,12 +42,28 @@ class Row:
 def settings_for(mode: str, args: argparse.Namespace, hierarchy: str, order: str) -> RenderSettings:
     """The paper's baseline (two bands, τ = 0.05, normal-based outlines) plus shadows and one bounce.
     "floor" is primary visibility alone: no lights, no shadows, no bounces, no outlines."""
-    common = dict(width=args.width, height=args.height, bands=2, tau=0.05, hierarchy=hierarchy,
-                  prune_order=order, threads=args.threads)
+    common = dict(
+        width=args.width,
+        height=args.height,
+        bands=2,
+        tau=0.05,
+        hierarchy=hierarchy,
+        prune_order=order,
+        threads=args.threads,
+    )
     if mode == "floor":
         return RenderSettings(pruning="off", shadows=False, bounces=0, outline=False, **common)
-    return RenderSettings(pruning=mode, shadows=True, bounces=1, bounce_samples=args.samples, outline=True,
-                          outline_depth=False, outline_object=False, outline_material=False, **common)
+    return RenderSettings(
+        pruning=mode,
+        shadows=True,
+        bounces=1,
+        bounce_samples=args.samples,
+        outline=True,
+        outline_depth=False,
+        outline_object=False,
+        outline_material=False,
+        **common,
+    )
 
 
 def log(msg: str) -> None:
@@ -55,8 +71,18 @@ def log(msg: str) -> None:
 
 
 def bench_scene(bs: scenes.BenchScene, args: argparse.Namespace, hierarchy: str, order: str) -> Row:
-    row = Row(bs.name, hierarchy, order, bs.triangles, bs.instances, bs.objects, bs.lights, args.width,
-              args.height, args.samples)
+    row = Row(
+        bs.name,
+        hierarchy,
+        order,
+        bs.triangles,
+        bs.instances,
+        bs.objects,
+        bs.lights,
+        args.width,
+        args.height,
+        args.samples,
+    )
     times: dict[str, list[float]] = {m: [] for m in args.modes}
     # The floor scene: the same geometry and camera without lights; mode "floor" renders with the
     # lights' contribution switched off by its settings (no shading work but the band look-up).
@@ -74,9 +100,13 @@ def bench_scene(bs: scenes.BenchScene, args: argparse.Namespace, hierarchy: str,
             if rep == 0:
                 row.stats[mode] = {k: float(v) for k, v in r.stats.items()}
             if reference is not None and mode in ("exact", "paper") and rep == 0:
-                row.differing_pixels[mode] = int(np.count_nonzero(np.any(r.image != reference.image, axis=-1)))
-        log(f"[{bs.name}/{hierarchy}/{order}] repeat {rep + 1}/{args.repeats}: " +
-            ", ".join(f"{m} {1000 * times[m][-1]:.0f} ms" for m in args.modes))
+                row.differing_pixels[mode] = int(
+                    np.count_nonzero(np.any(r.image != reference.image, axis=-1))
+                )
+        log(
+            f"[{bs.name}/{hierarchy}/{order}] repeat {rep + 1}/{args.repeats}: "
+            + ", ".join(f"{m} {1000 * times[m][-1]:.0f} ms" for m in args.modes)
+        )
     row.median_ms = {m: 1000.0 * statistics.median(v) for m, v in times.items()}
     if "off" in row.median_ms:
         row.speedup = {m: row.median_ms["off"] / t for m, t in row.median_ms.items() if m != "off" and t > 0}
@@ -103,30 +133,38 @@ def pan_reuse(args: argparse.Namespace) -> dict[str, float]:
         fresh.set_frame(f)
         r = render(fresh.scene, kw)
         t_fresh += r.stats["time_prune"]
-    return {"frames": len(frames), "nodes_reused": reused, "nodes_evaluated": evaluated,
-            "prune_ms_per_frame_reused": 1000 * t_reuse / len(frames),
-            "prune_ms_per_frame_fresh": 1000 * t_fresh / len(frames)}
+    return {
+        "frames": len(frames),
+        "nodes_reused": reused,
+        "nodes_evaluated": evaluated,
+        "prune_ms_per_frame_reused": 1000 * t_reuse / len(frames),
+        "prune_ms_per_frame_fresh": 1000 * t_fresh / len(frames),
+    }
 
 
-HEAD = ("| Scene | Hier. | Queue | Tris (unique / instanced) | Inst. | Off ms | Exact ms | Paper ms | Floor ms | Exact × | Paper × "
-            "| Pruned nodes % | Pruned px % | Shading inv. (off → exact) | Shadow rays (off → exact) "
-            "| Bounce rays (off → exact) | Prune ms | Diff px exact | Diff px paper | Hier. MB |")
+HEAD = (
+    "| Scene | Hier. | Queue | Tris (unique / instanced) | Inst. | Off ms | Exact ms | Paper ms | Floor ms | Exact × | Paper × "
+    "| Pruned nodes % | Pruned px % | Shading inv. (off → exact) | Shadow rays (off → exact) "
+    "| Bounce rays (off → exact) | Prune ms | Diff px exact | Diff px paper | Hier. MB |"
+)
 RULE = "|" + "---|" * (HEAD.count("|") - 1)
 
 
 def table_row(r: Row) -> str:
     ex, off = r.stats.get("exact", {}), r.stats.get("off", {})
     tris = f"{r.triangles:,} / {off.get('triangles_instanced', ex.get('triangles_instanced', 0)):,.0f}"
-    return (f"| {r.scene} | {r.hierarchy} | {r.order} | {tris} | {r.instances:,} "
-            f"| {r.median_ms.get('off', float('nan')):.0f} | {r.median_ms.get('exact', float('nan')):.0f} "
-            f"| {r.median_ms.get('paper', float('nan')):.0f} | {r.median_ms.get('floor', float('nan')):.0f} "
-            f"| {r.speedup.get('exact', float('nan')):.2f} | {r.speedup.get('paper', float('nan')):.2f} "
-            f"| {ex.get('pruned_node_percent', 0):.1f} | {ex.get('pruned_pixel_percent', 0):.1f} "
-            f"| {off.get('shading_invocations', 0):,.0f} → {ex.get('shading_invocations', 0):,.0f} "
-            f"| {off.get('rays_shadow', 0):,.0f} → {ex.get('rays_shadow', 0):,.0f} "
-            f"| {off.get('rays_bounce', 0):,.0f} → {ex.get('rays_bounce', 0):,.0f} "
-            f"| {ex.get('time_prune', 0) * 1000:.1f} | {r.differing_pixels.get('exact', -1)} "
-            f"| {r.differing_pixels.get('paper', -1)} | {ex.get('memory_hierarchy_bytes', 0) / 2**20:.1f} |")
+    return (
+        f"| {r.scene} | {r.hierarchy} | {r.order} | {tris} | {r.instances:,} "
+        f"| {r.median_ms.get('off', float('nan')):.0f} | {r.median_ms.get('exact', float('nan')):.0f} "
+        f"| {r.median_ms.get('paper', float('nan')):.0f} | {r.median_ms.get('floor', float('nan')):.0f} "
+        f"| {r.speedup.get('exact', float('nan')):.2f} | {r.speedup.get('paper', float('nan')):.2f} "
+        f"| {ex.get('pruned_node_percent', 0):.1f} | {ex.get('pruned_pixel_percent', 0):.1f} "
+        f"| {off.get('shading_invocations', 0):,.0f} → {ex.get('shading_invocations', 0):,.0f} "
+        f"| {off.get('rays_shadow', 0):,.0f} → {ex.get('rays_shadow', 0):,.0f} "
+        f"| {off.get('rays_bounce', 0):,.0f} → {ex.get('rays_bounce', 0):,.0f} "
+        f"| {ex.get('time_prune', 0) * 1000:.1f} | {r.differing_pixels.get('exact', -1)} "
+        f"| {r.differing_pixels.get('paper', -1)} | {ex.get('memory_hierarchy_bytes', 0) / 2**20:.1f} |"
+    )
 
 
 def scaling(args: argparse.Namespace) -> dict[str, list[dict[str, float]]]:
@@ -145,7 +183,9 @@ def scaling(args: argparse.Namespace) -> dict[str, list[dict[str, float]]]:
         mesh = scene.add_mesh(*prim.uv_sphere(1.0, seg, seg))
         mat = scene.add_material(base_color=(0.8, 0.6, 0.5))
         for i in range(9):
-            scene.add_instance(mesh, prim.transform(((i % 3 - 1) * 2.5, (i // 3 - 1) * 2.5, 0.0)), materials=[mat])
+            scene.add_instance(
+                mesh, prim.transform(((i % 3 - 1) * 2.5, (i // 3 - 1) * 2.5, 0.0)), materials=[mat]
+            )
         scene.add_light("sun", direction=(0.3, 0.5, -1.0), energy=3.0)
         scene.set_world(color=(1, 1, 1), strength=0.15)
         scene.set_camera(prim.look_at((0.0, -9.0, 6.0), (0.0, 0.0, 0.0)), lens=35.0)
@@ -192,7 +232,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--order", default="depth_first", help="comma-separated: depth_first, best_first")
     p.add_argument("--threads", type=int, default=0)
     p.add_argument("--no-reuse", action="store_true", help="skip the pan's frame-to-frame reuse measurement")
-    p.add_argument("--scaling", action="store_true", help="also measure scaling with triangles and resolution")
+    p.add_argument(
+        "--scaling", action="store_true", help="also measure scaling with triangles and resolution"
+    )
     p.add_argument("--json", help="write every figure to this file")
     p.add_argument("--quick", action="store_true", help="a small smoke run: small scenes, 320x180, 1 repeat")
     args = p.parse_args(argv)
@@ -209,8 +251,10 @@ def main(argv: list[str] | None = None) -> int:
     print(HEAD + "\n" + RULE, flush=True)
     for name in args.scene.split(","):
         bs = scenes.build(name, args.quick)
-        log(f"{name}: {bs.description}; {bs.triangles:,} triangles, {bs.instances:,} instances, "
-            f"{bs.lights} light(s)")
+        log(
+            f"{name}: {bs.description}; {bs.triangles:,} triangles, {bs.instances:,} instances, "
+            f"{bs.lights} light(s)"
+        )
         for hierarchy in args.hierarchy.split(","):
             for order in args.order.split(","):
                 rows.append(bench_scene(bs, args, hierarchy, order))
@@ -218,28 +262,49 @@ def main(argv: list[str] | None = None) -> int:
     reuse = None
     if not args.no_reuse and "pan" in args.scene:
         reuse = pan_reuse(args)
-        print(f"\npan, frames in sequence: {reuse['nodes_reused']:,} node results reused, "
-              f"{reuse['nodes_evaluated']:,} evaluated over {reuse['frames']} frames; prune pass "
-              f"{reuse['prune_ms_per_frame_reused']:.1f} ms/frame reused vs "
-              f"{reuse['prune_ms_per_frame_fresh']:.1f} ms/frame fresh")
+        print(
+            f"\npan, frames in sequence: {reuse['nodes_reused']:,} node results reused, "
+            f"{reuse['nodes_evaluated']:,} evaluated over {reuse['frames']} frames; prune pass "
+            f"{reuse['prune_ms_per_frame_reused']:.1f} ms/frame reused vs "
+            f"{reuse['prune_ms_per_frame_fresh']:.1f} ms/frame fresh"
+        )
     scale = scaling(args) if args.scaling else None
     if scale:
-        print("\n| Triangles | BVH build Mtris/s | Primary Mrays/s | Floor ms | Off ms | Exact ms |\n|---|---|---|---|---|---|")
+        print(
+            "\n| Triangles | BVH build Mtris/s | Primary Mrays/s | Floor ms | Off ms | Exact ms |\n|---|---|---|---|---|---|"
+        )
         for e in scale["triangles"]:
-            print(f"| {e['triangles']:,.0f} | {e['build_mtris_per_s']:.2f} | {e['primary_mrays_per_s']:.2f} "
-                  f"| {e['floor_ms']:.0f} | {e['off_ms']:.0f} | {e['exact_ms']:.0f} |")
+            print(
+                f"| {e['triangles']:,.0f} | {e['build_mtris_per_s']:.2f} | {e['primary_mrays_per_s']:.2f} "
+                f"| {e['floor_ms']:.0f} | {e['off_ms']:.0f} | {e['exact_ms']:.0f} |"
+            )
         print("\n| Resolution | Floor ms | Exact ms |\n|---|---|---|")
         for e in scale["resolution"]:
             print(f"| {e['width']:.0f}×{e['height']:.0f} | {e['floor_ms']:.0f} | {e['exact_ms']:.0f} |")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"\npeak memory (process) {peak:.0f} MiB; {platform.machine()}, {platform.processor() or ''} "
-          f"python {platform.python_version()}")
+    print(
+        f"\npeak memory (process) {peak:.0f} MiB; {platform.machine()}, {platform.processor() or ''} "
+        f"python {platform.python_version()}"
+    )
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"rows": [asdict(r) for r in rows], "pan_reuse": reuse, "scaling": scale, "peak_mib": peak,
-                       "argv": sys.argv, "settings": {"width": args.width, "height": args.height,
-                                                      "samples": args.samples, "repeats": args.repeats}},
-                      f, indent=1)
+            json.dump(
+                {
+                    "rows": [asdict(r) for r in rows],
+                    "pan_reuse": reuse,
+                    "scaling": scale,
+                    "peak_mib": peak,
+                    "argv": sys.argv,
+                    "settings": {
+                        "width": args.width,
+                        "height": args.height,
+                        "samples": args.samples,
+                        "repeats": args.repeats,
+                    },
+                },
+                f,
+                indent=1,
+            )
     return 0
 
 

@@ -17,7 +17,9 @@ from .. import RenderSettings, render, write_png
 from . import scenes
 
 # The prune pass as colours: pruned node, refined without rays, shadow rays, bounce rays; background.
-PRUNE_COLOURS = np.array([[0.05, 0.6, 0.15], [0.2, 0.45, 0.95], [0.95, 0.8, 0.1], [0.85, 0.15, 0.1]], np.float32)
+PRUNE_COLOURS = np.array(
+    [[0.05, 0.6, 0.15], [0.2, 0.45, 0.95], [0.95, 0.8, 0.1], [0.85, 0.15, 0.1]], np.float32
+)
 
 
 def prune_picture(prune: np.ndarray) -> np.ndarray:
@@ -35,8 +37,13 @@ def side_by_side(name: str, width: int, height: int, samples: int, out_dir: str)
     diff = np.any(frames["paper"].image != frames["off"].image, axis=-1)
     paper_marked = frames["paper"].image[..., :3].copy()
     paper_marked[diff] = (1.0, 0.0, 1.0)  # differing pixels in magenta
-    panels = [frames["off"].image[..., :3], frames["exact"].image[..., :3], paper_marked,
-              prune_picture(frames["exact"].passes["prune"]), prune_picture(frames["paper"].passes["prune"])]
+    panels = [
+        frames["off"].image[..., :3],
+        frames["exact"].image[..., :3],
+        paper_marked,
+        prune_picture(frames["exact"].passes["prune"]),
+        prune_picture(frames["paper"].passes["prune"]),
+    ]
     gap = np.ones((height, 4, 3), np.float32)
     strip = np.concatenate([x for p in panels for x in (p, gap)][:-1], axis=1)
     path = os.path.join(out_dir, f"{name}.png")
@@ -51,7 +58,9 @@ def charts(data: dict, out_dir: str) -> list[str]:
     import matplotlib.pyplot as plt
 
     paths = []
-    rows = [r for r in data["rows"] if r["hierarchy"] == "bvh" and r["order"] == "depth_first"] or data["rows"]
+    rows = [r for r in data["rows"] if r["hierarchy"] == "bvh" and r["order"] == "depth_first"] or data[
+        "rows"
+    ]
     modes = [m for m in ("off", "exact", "paper", "floor") if m in rows[0]["median_ms"]]
     fig, ax = plt.subplots(figsize=(7, 3.2), dpi=100)
     x = np.arange(len(rows))
@@ -59,8 +68,10 @@ def charts(data: dict, out_dir: str) -> list[str]:
         ax.bar(x + (i - len(modes) / 2 + 0.5) * 0.2, [r["median_ms"][m] for r in rows], 0.2, label=m)
     ax.set_xticks(x, [r["scene"] for r in rows])
     ax.set_ylabel("frame time (ms, median)")
-    ax.set_title(f"{data['settings']['width']}×{data['settings']['height']}, shadows, 1 bounce × "
-                 f"{data['settings']['samples']} samples")
+    ax.set_title(
+        f"{data['settings']['width']}×{data['settings']['height']}, shadows, 1 bounce × "
+        f"{data['settings']['samples']} samples"
+    )
     ax.legend()
     fig.tight_layout()
     paths.append(os.path.join(out_dir, "frame_times.png"))

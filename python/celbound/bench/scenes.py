@@ -83,26 +83,53 @@ def cinematic_pan(scale: float = 1.0) -> BenchScene:
         w, d, h = rng.uniform(3, 8), rng.uniform(3, 8), rng.uniform(4, 16)
         turn = rng.uniform(-0.3, 0.3)
         mat = walls[i % len(walls)]
-        scene.add_instance(box, prim.transform((x, y, h / 2), (w, d, h), turn), object_id=oid, materials=[mat])
-        scene.add_instance(roof, prim.transform((x, y, h), (w / 2, d / 2, 1.5), turn), object_id=oid,
-                           materials=[walls[(i + 2) % len(walls)]])
+        scene.add_instance(
+            box, prim.transform((x, y, h / 2), (w, d, h), turn), object_id=oid, materials=[mat]
+        )
+        scene.add_instance(
+            roof,
+            prim.transform((x, y, h), (w / 2, d / 2, 1.5), turn),
+            object_id=oid,
+            materials=[walls[(i + 2) % len(walls)]],
+        )
         oid += 1
     for i in range(int(30 * scale) or 3):
         x, y = rng.uniform(-55, 55), rng.uniform(-6, 6)
         s = rng.uniform(0.4, 1.0)
-        scene.add_instance(prop, prim.transform((x, y, s * 0.35), (s, s, s), rng.uniform(0, math.pi)),
-                           object_id=oid, materials=[walls[i % len(walls)]])
+        scene.add_instance(
+            prop,
+            prim.transform((x, y, s * 0.35), (s, s, s), rng.uniform(0, math.pi)),
+            object_id=oid,
+            materials=[walls[i % len(walls)]],
+        )
         oid += 1
     for i in range(int(24 * scale) or 3):
         x, y = rng.uniform(-50, 50), rng.uniform(-3, 5)
-        prim.add_figure(scene, figures, (x, y, 0.0), bodies[i % len(bodies)], white, dark, object_id=oid,
-                        scale=rng.uniform(0.8, 1.1), turn=rng.uniform(-0.6, 0.6))
+        prim.add_figure(
+            scene,
+            figures,
+            (x, y, 0.0),
+            bodies[i % len(bodies)],
+            white,
+            dark,
+            object_id=oid,
+            scale=rng.uniform(0.8, 1.1),
+            turn=rng.uniform(-0.6, 0.6),
+        )
         oid += 1
     scene.add_light("sun", direction=(0.35, 0.55, -0.75), energy=3.2, angle=math.radians(1.0))
     scene.set_world(color=(0.6, 0.7, 0.9), strength=0.22)
     scene.set_camera(pan_camera(1), lens=28.0)
-    return BenchScene("pan", scene, "cinematic pan: street, buildings, props, characters; camera sweep",
-                      lights=1, objects=oid, camera_at=pan_camera, lens=28.0, frames=[1, 60, 120, 180, 240])
+    return BenchScene(
+        "pan",
+        scene,
+        "cinematic pan: street, buildings, props, characters; camera sweep",
+        lights=1,
+        objects=oid,
+        camera_at=pan_camera,
+        lens=28.0,
+        frames=[1, 60, 120, 180, 240],
+    )
 
 
 def layered(scale: float = 1.0) -> BenchScene:
@@ -141,8 +168,13 @@ def layered(scale: float = 1.0) -> BenchScene:
     scene.add_light("point", position=(4.0, -6.0, 6.0), energy=1500.0, radius=0.2)
     scene.set_world(color=(0.5, 0.55, 0.8), strength=0.2)
     scene.set_camera(prim.look_at((0.0, -15.0, 4.5), (0.0, 4.0, 2.5)), lens=32.0)
-    return BenchScene("layered", scene, "multi-layered: 4 foreground characters, 40 background props, "
-                      f"{n_particles} instanced particles", lights=2, objects=oid)
+    return BenchScene(
+        "layered",
+        scene,
+        f"multi-layered: 4 foreground characters, 40 background props, {n_particles} instanced particles",
+        lights=2,
+        objects=oid,
+    )
 
 
 def crowd(count: int = 400, scale: float = 1.0) -> BenchScene:
@@ -159,8 +191,17 @@ def crowd(count: int = 400, scale: float = 1.0) -> BenchScene:
     for i in range(count):
         x = (i % side - side / 2) * 3.0 + rng.uniform(-0.6, 0.6)
         y = (i // side) * 3.0 + rng.uniform(-0.6, 0.6)
-        prim.add_figure(scene, figures, (x, y, 0.0), bodies[i % len(bodies)], white, dark, object_id=i + 1,
-                        scale=rng.uniform(0.85, 1.1), turn=rng.uniform(-0.5, 0.5))
+        prim.add_figure(
+            scene,
+            figures,
+            (x, y, 0.0),
+            bodies[i % len(bodies)],
+            white,
+            dark,
+            object_id=i + 1,
+            scale=rng.uniform(0.85, 1.1),
+            turn=rng.uniform(-0.5, 0.5),
+        )
     scene.add_light("sun", direction=(0.4, 0.6, -0.7), energy=3.0)
     scene.set_world(color=(0.6, 0.7, 0.9), strength=0.2)
     scene.set_camera(prim.look_at((0.0, -16.0, 13.0), (0.0, 22.0, 0.0)), lens=30.0)
