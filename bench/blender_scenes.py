@@ -36,12 +36,11 @@ import sys
 from typing import Any
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-for _p in (os.path.join(ROOT, "addon"), os.path.join(ROOT, "python")):
-    # First, ahead of an installed copy of celbound in site-packages (the checkout's python/ may be on
-    # the path already through a .pth file, but after site-packages).
-    while _p in sys.path:
-        sys.path.remove(_p)
-    sys.path.insert(0, _p)
+# The add-on from this checkout; the celbound package is the installed one (scripts/setup.sh builds it:
+# the checkout's python/ has no compiled _core).
+_addon = os.path.join(ROOT, "addon")
+if _addon not in sys.path:
+    sys.path.insert(0, _addon)
 
 import bpy  # noqa: E402
 import numpy as np  # noqa: E402

@@ -289,7 +289,7 @@ def worker_scene(renderer: str, name: str, args: argparse.Namespace, tmpdir: Pat
 
 def worker(args: argparse.Namespace) -> int:
     sys.path[:0] = [str(HERE)]
-    import blender_scenes  # noqa: F401  (puts addon/ and python/ first on sys.path)
+    import blender_scenes  # noqa: F401  (puts addon/ on sys.path)
     import bpy
 
     out: dict[str, Any] = {
@@ -388,7 +388,7 @@ def run_worker(renderer: str, args: argparse.Namespace, tmp: Path) -> dict[str, 
         cmd += ["--pictures", str(Path(args.pictures).resolve())]
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(
-        [str(ROOT / "python"), str(ROOT / "addon")] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
+        [str(ROOT / "addon")] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
     )
     log(f"== {renderer}: {' '.join(cmd)}")
     t0 = time.perf_counter()
