@@ -21,6 +21,20 @@ ASSETS = Path(__file__).resolve().parents[2].parent / "shared" / "assets"
 TAU = 2.0**-10
 
 
+def vertex_normals(positions, triangles, unit: bool = True) -> np.ndarray:
+    """Area-weighted smooth normals (trimesh's own need scipy, which the tests do not depend on). With
+    unit=False they keep their lengths (zero where no triangle has area), as a user might pass them."""
+    p = np.asarray(positions)[triangles]
+    face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    normals = np.zeros_like(positions, dtype=float)
+    for k in range(3):
+        np.add.at(normals, triangles[:, k], face)
+    if not unit:
+        return normals
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.where(length > 0, normals / np.maximum(length, 1e-30), [0.0, 0.0, 1.0])
+
+
 def require_asset(name: str) -> Path:
     path = ASSETS / name
     if not path.is_file():

@@ -10,7 +10,7 @@ import celbound
 import numpy as np
 import pytest
 
-from .scenes import ASSETS, look_at, normalize, require_asset
+from .scenes import ASSETS, look_at, normalize, require_asset, vertex_normals
 
 trimesh = pytest.importorskip("trimesh")
 PIL_Image = pytest.importorskip("PIL.Image")
@@ -56,17 +56,6 @@ def _absolute_obj_text(path):
             tokens = ["f"] + fixed
         out.append(" ".join(tokens))
     return "\n".join(out) + "\n"
-
-
-def vertex_normals(positions, triangles):
-    """Area-weighted smooth normals (trimesh's own needs scipy, which the tests do not depend on)."""
-    p = positions[triangles]
-    face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    normals = np.zeros_like(positions, dtype=float)
-    for k in range(3):
-        np.add.at(normals, triangles[:, k], face)
-    length = np.linalg.norm(normals, axis=1, keepdims=True)
-    return np.where(length > 0, normals / np.maximum(length, 1e-30), [0.0, 0.0, 1.0])
 
 
 def load_single_mesh(name, smooth=False, with_uvs=False, up=(0.0, 1.0, 0.0)):

@@ -10,7 +10,7 @@ import pytest
 import celbound
 from celbound import primitives as prim
 
-from .scenes import require_asset
+from .scenes import require_asset, vertex_normals
 
 PASSES = ("depth", "normal", "band", "outline", "object")
 
@@ -161,19 +161,12 @@ def test_queue_order_changes_no_decision():
     assert a.stats["nodes_pruned"] == b.stats["nodes_pruned"]
 
 
-def vertex_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """Area-weighted smooth normals (the test builds them itself rather than ask trimesh, which needs scipy)."""
-    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    n = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(n, f[:, k], fn)
-    return n
-
-
 def _load_asset_scene(name: str) -> celbound.Scene:
     trimesh = pytest.importorskip("trimesh")
     path = require_asset(name)
-    loaded = trimesh.load(path, force="mesh", process=False)
+    # A .vrm is a glTF binary: tell trimesh so.
+    file_type = "glb" if name.endswith(".vrm") else None
+    loaded = trimesh.load(path, file_type=file_type, force="mesh", process=False)
     scene = celbound.Scene()
     mat = scene.add_material(base_color=(0.8, 0.7, 0.6))
     v = np.asarray(loaded.vertices, dtype=np.float64)
@@ -181,7 +174,8 @@ def _load_asset_scene(name: str) -> celbound.Scene:
     size = float(np.max(v.max(0) - v.min(0)))
     v = (v - centre) / size * 4.0
     f = np.asarray(loaded.faces)
-    mesh = scene.add_mesh(v, f, normals=vertex_normals(v, f))
+    # Normals as a user might give them: not unit length, zero where no triangle has area.
+    mesh = scene.add_mesh(v, f, normals=vertex_normals(v, f, unit=False))
     scene.add_instance(mesh, materials=[mat])
     scene.add_instance(mesh, transform=prim.transform((3.0, 1.0, 0.0), (1.0, 0.6, 1.3), 0.7), materials=[mat])
     ground = scene.add_mesh(*prim.plane(30.0, 1)[:2])
@@ -210,40 +204,10 @@ def _load_asset_scene(name: str) -> celbound.Scene:
 )
 @pytest.mark.parametrize("hierarchy", ["bvh", "octree"])
 def test_exact_equals_off_on_shared_models(name, hierarchy):
-    if name.endswith(".vrm"):
-        pytest.importorskip("trimesh")
-        # A .vrm is a glTF binary: give trimesh the extension it knows.
-        import shutil
-        import tempfile
-        from pathlib import Path
-
-        src = require_asset(name)
-        tmp = Path(tempfile.mkdtemp()) / "model.glb"
-        shutil.copy(src, tmp)
-        scene = _load_scene_from(tmp)
-    else:
-        scene = _load_asset_scene(name)
+    scene = _load_asset_scene(name)
     for bands in (2, 3):
         kw = dict(width=96, height=72, bands=bands, bounce_samples=4, hierarchy=hierarchy)
         assert_identical(render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw))
-
-
-def _load_scene_from(path) -> celbound.Scene:
-    import trimesh
-
-    loaded = trimesh.load(path, force="mesh", process=False)
-    scene = celbound.Scene()
-    mat = scene.add_material(base_color=(0.6, 0.8, 0.7))
-    v = np.asarray(loaded.vertices, dtype=np.float64)
-    v = (v - v.mean(0)) / float(np.ptp(v, axis=0).max()) * 4.0
-    f = np.asarray(loaded.faces)
-    mesh = scene.add_mesh(v, f, normals=vertex_normals(v, f))
-    scene.add_instance(mesh, materials=[mat])
-    scene.add_light("sun", direction=(0.3, 0.6, -1.0), energy=3.0)
-    scene.add_light("point", position=(-2.0, -4.0, 3.0), energy=300.0)
-    scene.set_world(color=(1, 1, 1), strength=0.15)
-    scene.set_camera(prim.look_at((0.0, -9.0, 2.0), (0.0, 0.0, 0.0)), lens=40.0)
-    return scene
 
 
 def test_paper_mode_differs_in_a_reported_small_number_of_pixels():
