@@ -249,7 +249,6 @@ private:
                         Hit hit;
                         if (!scene_.closest_hit(ray, hit)) continue;
                         g_.instance[p] = hit.instance;
-                        g_.leaf[p] = hit.leaf;
                         g_.triangle[p] = hit.triangle;
                         g_.surface[p] = scene_.surface_at(ray, hit);
                         g_.back_facing[p] = g_.surface[p].back_facing ? 1 : 0;

@@ -232,11 +232,6 @@ std::uint32_t Scene::material_index_of(const Instance& instance, std::uint32_t t
     return slot < instance.material_map.size() ? instance.material_map[slot] : kInvalidIndex;
 }
 
-const Material* Scene::material_of(const Instance& instance, std::uint32_t triangle) const {
-    const std::uint32_t m = material_index_of(instance, triangle);
-    return m < materials_.size() ? &materials_[m] : nullptr;
-}
-
 SurfacePoint Scene::surface_at(const Ray& ray, const Hit& hit) const {
     const Instance& inst = instances_[hit.instance];
     const MeshData& d = meshes_[inst.mesh]->data;

@@ -107,8 +107,6 @@ public:
     bool any_hit(const Ray& ray) const;
     SurfacePoint surface_at(const Ray& ray, const Hit& hit) const;
 
-    // The material a triangle of an instance uses, or nullptr for the default material.
-    const Material* material_of(const Instance& instance, std::uint32_t triangle) const;
     std::uint32_t material_index_of(const Instance& instance, std::uint32_t triangle) const;
 
 private:
