@@ -404,6 +404,7 @@ private:
         result_.outline.assign(pixels_, 0.0f);
         const OutlineSettings& outline = settings_.outline;
         const float line_width = outline_width_pixels(outline, settings_.height);
+        std::atomic<std::uint64_t> reduced{0};  // edge tests that smooth regions cut to the depth test
         if (outline.enabled && line_width > 0.0f) {
             // Line styles per material (the last one for the default material).
             std::vector<LineStyle> styles;
@@ -422,7 +423,6 @@ private:
             std::vector<std::uint32_t> line_material(pixels_, kInvalidIndex);
             const EdgeInputs inputs{width_,         height_, g_.depth, result_.normal, result_.object, g_.material,
                                     styles,         smooth_region_};
-            std::atomic<std::uint64_t> reduced{0};
             const int rows_per_job = 16;
             const auto jobs = static_cast<std::size_t>((height_ + rows_per_job - 1) / rows_per_job);
             auto rows = [&](std::size_t j) {
@@ -436,7 +436,6 @@ private:
                     reduced += mark_edges(inputs, outline, begin, end, marks);
                 },
                 stage_poll(poll_, 0.95, 0.975));
-            reduced_tests_ = reduced;
             pool_.parallel_for(
                 jobs,
                 [&](std::size_t j) {
@@ -449,7 +448,7 @@ private:
                 stage_poll(poll_, 0.975, 1.0));
         }
         result_.stats.time_outline = seconds_since(start);
-        result_.stats.outline_tests_reduced = reduced_tests_;
+        result_.stats.outline_tests_reduced = reduced;
     }
 
     // The requested region, grown by the reach of the outlines (the widened line radius plus the one-pixel
@@ -513,7 +512,6 @@ private:
     BandRule default_rule_;
     PruneCache* cache_ = nullptr;
     std::vector<std::uint64_t> smooth_region_;  // per pixel: its pruned node's id where edges need only depth
-    std::uint64_t reduced_tests_ = 0;
     RenderResult result_;
 };
 
