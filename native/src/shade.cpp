@@ -160,6 +160,22 @@ bool trace_bounce(const Scene& scene, const SurfacePoint& surface, const vec2& u
     return a > 0.0f;
 }
 
+// The direct term's bounds from per-light terms and visibilities (1 lit, 0 shadowed or facing away, -1
+// untested): the lower sum counts the lights proven lit, the upper one every light not proven shadowed,
+// both in light order as the plain evaluation sums them. Returns how many lights are untested.
+std::uint32_t direct_bounds(const LightTerm* terms, const std::int8_t* visible, std::size_t n, float& lo, float& hi) {
+    float s_lo = 0.0f, s_hi = 0.0f;
+    std::uint32_t untested = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (visible[i] == 1) s_lo += terms[i].value;
+        if (visible[i] != 0) s_hi += terms[i].value;
+        if (visible[i] == -1) ++untested;
+    }
+    lo = s_lo / kPi;
+    hi = s_hi / kPi;
+    return untested;
+}
+
 // The band of fl(fl(ambient + direct) + indirect) for the float bounds given, when both ends agree.
 bool decided(const BandRule& rule, float ambient, float direct_lo, float direct_hi, float indirect_lo,
              float indirect_hi, std::int32_t& band) {
@@ -191,19 +207,11 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     visible.assign(lights.size(), o.shadows ? -1 : 1);
     for (std::size_t i = 0; i < lights.size(); ++i)
         if (!(terms[i].value > 0.0f)) visible[i] = 0;
-    auto direct_bounds = [&](float& lo, float& hi) {
-        float s_lo = 0.0f, s_hi = 0.0f;
-        for (std::size_t i = 0; i < terms.size(); ++i) {
-            if (visible[i] == 1) s_lo += terms[i].value;
-            if (visible[i] != 0) s_hi += terms[i].value;
-        }
-        lo = s_lo / kPi;
-        hi = s_hi / kPi;
-    };
+    auto point_bounds = [&](float& lo, float& hi) { direct_bounds(terms.data(), visible.data(), terms.size(), lo, hi); };
 
     const float indirect_hi = with_bounce ? indirect_upper_bound(c) : 0.0f;
     float d_lo, d_hi;
-    direct_bounds(d_lo, d_hi);
+    point_bounds(d_lo, d_hi);
     if (branch_and_bound && decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out.band)) {
         for (const std::int8_t v : visible) counters.shadow_rays_skipped += v == -1 ? 1 : 0;
         if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
@@ -219,7 +227,7 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
         cast_shadow = true;
         visible[i] = light_visible(scene, surface, terms[i]) ? 1 : 0;
         if (!branch_and_bound) continue;
-        direct_bounds(d_lo, d_hi);
+        point_bounds(d_lo, d_hi);
         if (decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out.band)) {
             for (std::size_t j = i + 1; j < lights.size(); ++j) counters.shadow_rays_skipped += visible[j] == -1 ? 1 : 0;
             if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
@@ -227,7 +235,7 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
             return out;
         }
     }
-    direct_bounds(d_lo, d_hi);
+    point_bounds(d_lo, d_hi);
     const float direct = d_lo;  // every visibility is known now: d_lo == d_hi == the full direct term
     out.path = cast_shadow ? ShadingPath::ShadowRays : ShadingPath::NoRays;
     if (!with_bounce) {
@@ -264,15 +272,10 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
         BounceSample& b = sample[static_cast<std::size_t>(k)];
         const LightTerm* t = &scratch.sample_terms[static_cast<std::size_t>(k) * n];
         const std::int8_t* v = &scratch.sample_visible[static_cast<std::size_t>(k) * n];
-        float s_lo = 0.0f, s_hi = 0.0f;
-        b.unknown = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-            if (v[i] == 1) s_lo += t[i].value;
-            if (v[i] != 0) s_hi += t[i].value;
-            if (v[i] == -1) ++b.unknown;
-        }
-        b.lo = b.albedo * (s_lo / kPi);
-        b.hi = b.albedo * (s_hi / kPi);
+        float q_lo, q_hi;  // the direct term at the sample's point
+        b.unknown = direct_bounds(t, v, n, q_lo, q_hi);
+        b.lo = b.albedo * q_lo;
+        b.hi = b.albedo * q_hi;
     };
     // Is the band decided with `traced` samples known as intervals and the rest in [0, L̂]? (With every
     // sample traced and every visibility known, the sums are the plain evaluation's sums, term for term.)
