@@ -20,6 +20,7 @@ add_library(celbound STATIC
   native/src/camera.cpp
   native/src/cone.cpp
   native/src/hierarchy.cpp
+  native/src/highlight.cpp
   native/src/light_bounds.cpp
   native/src/light.cpp
   native/src/mesh.cpp

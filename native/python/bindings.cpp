@@ -185,6 +185,7 @@ py::dict stats_dict(const RenderStats& s) {
     d["bounce_samples_skipped"] = s.bounce_samples_skipped;
     d["paper_pixels_differing"] = s.paper_pixels_differing;
     d["outline_tests_reduced"] = s.outline_tests_reduced;
+    d["pruning_suspended"] = s.pruning_suspended;
     return d;
 }
 
@@ -255,6 +256,13 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
     else if (key == "outline_angle") o.normal_angle = value.cast<float>();
     else if (key == "outline_object") o.object = value.cast<bool>();
     else if (key == "outline_material") o.material = value.cast<bool>();
+    else if (key == "outline_silhouette") o.silhouette = value.cast<bool>();
+    else if (key == "outline_reference_height") o.reference_height = value.cast<int>();
+    else if (key == "outline_falloff_start") o.falloff_start = value.cast<float>();
+    else if (key == "outline_falloff_end") o.falloff_end = value.cast<float>();
+    else if (key == "outline_falloff_min") o.falloff_min = value.cast<float>();
+    else if (key == "per_light_bands") s.per_light_bands = value.cast<bool>();
+    else if (key == "lighting_pass") s.lighting_pass = value.cast<bool>();
     else throw py::type_error("RenderSettings: unknown setting '" + key + "'");
 }
 
@@ -262,7 +270,9 @@ const char* const kSettingNames[] = {"width", "height", "bands", "quantizer", "t
                                      "bounce_samples", "threads", "seed", "tile_size", "outline",
                                      "outline_width", "outline_width_relative", "outline_color", "outline_depth",
                                      "outline_depth_threshold", "outline_normal", "outline_angle",
-                                     "outline_object", "outline_material", "pruning", "hierarchy", "prune_order",
+                                     "outline_object", "outline_material", "outline_silhouette",
+                                     "outline_reference_height", "outline_falloff_start", "outline_falloff_end",
+                                     "outline_falloff_min", "per_light_bands", "lighting_pass", "pruning", "hierarchy", "prune_order",
                                      "bvh_cone_split", "octree_max_depth", "octree_min_primitives", "paper_verify", "region"};
 
 py::object get_setting(const RenderSettings& s, const std::string& key) {
@@ -303,6 +313,13 @@ py::object get_setting(const RenderSettings& s, const std::string& key) {
     if (key == "outline_angle") return py::float_(o.normal_angle);
     if (key == "outline_object") return py::bool_(o.object);
     if (key == "outline_material") return py::bool_(o.material);
+    if (key == "outline_silhouette") return py::bool_(o.silhouette);
+    if (key == "outline_reference_height") return py::int_(o.reference_height);
+    if (key == "outline_falloff_start") return py::float_(o.falloff_start);
+    if (key == "outline_falloff_end") return py::float_(o.falloff_end);
+    if (key == "outline_falloff_min") return py::float_(o.falloff_min);
+    if (key == "per_light_bands") return py::bool_(s.per_light_bands);
+    if (key == "lighting_pass") return py::bool_(s.lighting_pass);
     throw py::attribute_error("RenderSettings has no setting '" + key + "'");
 }
 
@@ -330,6 +347,7 @@ py::tuple render_to_python(Scene& scene, const RenderSettings& settings, const p
     passes["outline"] = to_numpy<float>(std::move(r.outline), {h, w});
     passes["object"] = to_numpy<std::int32_t>(std::move(r.object), {h, w});
     if (!r.prune.empty()) passes["prune"] = to_numpy<std::int32_t>(std::move(r.prune), {h, w});
+    if (!r.lighting.empty()) passes["lighting"] = to_numpy<float>(std::move(r.lighting), {h, w});
     return py::make_tuple(to_numpy<float>(std::move(r.image), {h, w, 4}), passes, stats_dict(r.stats));
 }
 
@@ -373,7 +391,8 @@ PYBIND11_MODULE(_core, m) {
         .def(
             "add_instance",
             [](Scene& s, std::int64_t mesh, const py::object& transform, std::int64_t object_id,
-               const py::object& materials) {
+               const py::object& materials, bool casts_shadows, bool outline, float outline_width,
+               const py::object& outline_color) {
                 if (mesh < 0 || static_cast<std::size_t>(mesh) >= s.meshes().size())
                     bad("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
                         std::to_string(s.meshes().size()) + ")");
@@ -382,16 +401,27 @@ PYBIND11_MODULE(_core, m) {
                 std::vector<std::uint32_t> map;
                 if (!materials.is_none())
                     map = indices_of(materials, "materials", 0, std::numeric_limits<std::uint32_t>::max(), "limit");
+                ObjectOptions options;
+                options.casts_shadows = casts_shadows;
+                options.outline = outline;
+                options.outline_width = outline_width;
+                if (!outline_color.is_none()) {
+                    options.has_outline_color = true;
+                    options.outline_color = to_vec3(outline_color, "outline_color");
+                }
                 return s.add_instance(static_cast<std::uint32_t>(mesh), to_mat4(transform, "transform"),
-                                      static_cast<std::int32_t>(object_id), std::move(map));
+                                      static_cast<std::int32_t>(object_id), std::move(map), options);
             },
             py::arg("mesh"), py::arg("transform") = py::none(), py::arg("object_id") = -1,
-            py::arg("materials") = py::none())
+            py::arg("materials") = py::none(), py::kw_only(), py::arg("casts_shadows") = true,
+            py::arg("outline") = true, py::arg("outline_width") = 0.0f, py::arg("outline_color") = py::none())
         .def(
             "add_material",
             [](Scene& s, const py::object& base_color, const py::object& shade_color, int bands,
                const py::object& thresholds, const py::object& texture, bool outline, float outline_width,
-               const py::object& outline_color) {
+               const py::object& outline_color, float softness, float specular_size, float specular_threshold,
+               const py::object& specular_color, float rim_width, const py::object& rim_color, bool rim_facing_light,
+               const py::object& emission_color, float emission_strength, bool receives_shadows) {
                 Material mat;
                 mat.base_color = to_vec3(base_color, "base_color");
                 mat.shade_color =
@@ -408,16 +438,31 @@ PYBIND11_MODULE(_core, m) {
                     mat.has_outline_color = true;
                     mat.outline_color = to_vec3(outline_color, "outline_color");
                 }
+                mat.softness = softness;
+                mat.specular_size = specular_size;
+                mat.specular_threshold = specular_threshold;
+                mat.specular_color = to_vec3(specular_color, "specular_color");
+                mat.rim_width = rim_width;
+                mat.rim_color = to_vec3(rim_color, "rim_color");
+                mat.rim_facing_light = rim_facing_light;
+                mat.emission_color = to_vec3(emission_color, "emission_color");
+                mat.emission_strength = emission_strength;
+                mat.receives_shadows = receives_shadows;
                 return s.add_material(std::move(mat));
             },
             py::arg("base_color") = py::make_tuple(0.8, 0.8, 0.8), py::arg("shade_color") = py::none(),
             py::arg("bands") = 0, py::arg("thresholds") = py::none(), py::arg("texture") = py::none(),
-            py::arg("outline") = true, py::arg("outline_width") = 0.0f, py::arg("outline_color") = py::none())
+            py::arg("outline") = true, py::arg("outline_width") = 0.0f, py::arg("outline_color") = py::none(),
+            py::kw_only(), py::arg("softness") = 0.0f, py::arg("specular_size") = 0.0f,
+            py::arg("specular_threshold") = 0.0f, py::arg("specular_color") = py::make_tuple(1.0, 1.0, 1.0),
+            py::arg("rim_width") = 0.0f, py::arg("rim_color") = py::make_tuple(1.0, 1.0, 1.0),
+            py::arg("rim_facing_light") = false, py::arg("emission_color") = py::make_tuple(0.0, 0.0, 0.0),
+            py::arg("emission_strength") = 0.0f, py::arg("receives_shadows") = true)
         .def(
             "_add_light",
             [](Scene& s, const std::string& type, const py::object& color, float energy, const py::object& position,
                const py::object& direction, float angle, float radius, float spot_size, float spot_blend,
-               const std::string& shape, float size, float size_y) {
+               const std::string& shape, float size, float size_y, bool cast_shadows) {
                 Light l;
                 l.type = parse_enum<LightType>(type, "type",
                                                {{"sun", LightType::Sun},
@@ -439,11 +484,12 @@ PYBIND11_MODULE(_core, m) {
                                                  {"ellipse", AreaShape::Ellipse}});
                 l.size_x = size;
                 l.size_y = size_y;
+                l.cast_shadows = cast_shadows;
                 return s.add_light(l);
             },
             py::arg("type"), py::arg("color"), py::arg("energy"), py::arg("position"), py::arg("direction"),
             py::arg("angle"), py::arg("radius"), py::arg("spot_size"), py::arg("spot_blend"), py::arg("shape"),
-            py::arg("size"), py::arg("size_y"))
+            py::arg("size"), py::arg("size_y"), py::arg("cast_shadows"))
         .def(
             "set_world",
             [](Scene& s, const py::object& color, float strength, bool transparent) {

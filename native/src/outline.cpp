@@ -5,8 +5,18 @@
 
 namespace celbound {
 
-float outline_width_pixels(const OutlineSettings& settings, int image_height) {
-    return settings.width_relative ? settings.width * static_cast<float>(image_height) : settings.width;
+float line_width_pixels(const OutlineSettings& settings, float width, int image_height) {
+    if (settings.width_relative) return width * static_cast<float>(image_height);
+    if (settings.reference_height > 0)
+        return width * (static_cast<float>(image_height) / static_cast<float>(settings.reference_height));
+    return width;
+}
+
+float falloff_scale(const OutlineSettings& s, float depth) {
+    if (!(s.falloff_end > s.falloff_start) || !(depth > s.falloff_start)) return 1.0f;
+    if (depth >= s.falloff_end) return s.falloff_min;
+    const float f = (depth - s.falloff_start) / (s.falloff_end - s.falloff_start);
+    return 1.0f + (s.falloff_min - 1.0f) * f;
 }
 
 namespace {
@@ -17,9 +27,9 @@ bool edge_between(const EdgeInputs& in, const OutlineSettings& s, float cos_angl
     const bool hit_a = in.object[a] >= 0;
     const bool hit_b = in.object[b] >= 0;
     if (!hit_a && !hit_b) return false;
-    if (hit_a != hit_b) {  // silhouette against the background: always an edge, on the object's side
+    if (hit_a != hit_b) {  // silhouette against the background, on the object's side
         a_marked = hit_a;
-        return true;
+        return s.silhouette;
     }
     const float da = in.depth[a];
     const float db = in.depth[b];
@@ -64,7 +74,7 @@ std::uint64_t mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row
                 if (p_marked) mark = 1;
             }
             if (mark) {
-                const LineStyle* style = style_of(in, in.material[p]);
+                const LineStyle* style = style_of(in, style_index(in, p));
                 if (style && !style->enabled) mark = 0;
             }
             marks[p] = mark;
@@ -73,8 +83,9 @@ std::uint64_t mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row
     return reduced;
 }
 
-void widen_edges(std::span<const std::uint8_t> marks, const EdgeInputs& in, float line_width, int row_begin,
-                 int row_end, std::span<float> outline, std::span<std::uint32_t> line_material) {
+void widen_edges(std::span<const std::uint8_t> marks, const EdgeInputs& in, const OutlineSettings& settings,
+                 float line_width, int row_begin, int row_end, std::span<float> outline,
+                 std::span<std::uint32_t> line_style) {
     // A disk of diameter `width` about each marked pixel; width 1 or less keeps the mark as it is.
     auto radius = [](float width) { return std::max(0.0f, 0.5f * (width - 1.0f)); };
     float widest = radius(line_width);
@@ -94,17 +105,18 @@ void widen_edges(std::span<const std::uint8_t> marks, const EdgeInputs& in, floa
                     if (nx < 0 || nx >= width) continue;
                     const std::size_t q = static_cast<std::size_t>(ny) * width + nx;
                     if (!marks[q]) continue;
-                    const LineStyle* style = style_of(in, in.material[q]);
-                    const float r = radius(style ? style->width : line_width);
+                    const std::uint32_t index = style_index(in, q);
+                    const LineStyle* style = style_of(in, index);
+                    const float r = radius((style ? style->width : line_width) * falloff_scale(settings, in.depth[q]));
                     if (static_cast<float>(dx * dx + dy * dy) > r * r + 1e-3f) continue;
                     covered = true;
-                    covering = in.material[q];
+                    covering = index;
                     break;
                 }
             }
             const std::size_t p = static_cast<std::size_t>(y) * width + x;
             outline[p] = covered ? 1.0f : 0.0f;
-            line_material[p] = covering;
+            line_style[p] = covering;
         }
     }
 }

@@ -120,8 +120,9 @@ public:
         double sum_lo = 0.0, sum_hi = 0.0;
         for (const Light& light : scene_.lights()) {
             const Interval t = light_term_bounds(light, box, cone);
-            // Shadow visibility is unknown: a light may add nothing. The paper's rule ignores shadows.
-            if (!shadows || paper) sum_lo += t.lo;
+            // Shadow visibility is unknown: a light may add nothing, unless it casts no shadows. The paper's
+            // rule ignores shadows.
+            if (!shadows || paper || !light.cast_shadows) sum_lo += t.lo;
             sum_hi += t.hi;
         }
         // The per-pixel sum runs in float over the lights in order: relative error under n·2^-24.
@@ -140,7 +141,7 @@ public:
         } else {
             one_band = true;
             for_each_rule(node, [&](const BandRule& rule) {
-                if (one_band && band_of(rule, lo) != band_of(rule, hi)) one_band = false;
+                if (one_band && !flat_range(rule, lo, hi)) one_band = false;
             });
         }
         state.verdict[side] = one_band ? kPruned : kRefine;

@@ -2,6 +2,7 @@
 
 #include "celbound/errors.hpp"
 #include "celbound/gbuffer.hpp"
+#include "celbound/highlight.hpp"
 #include "celbound/shade.hpp"
 
 #include <unistd.h>
@@ -97,6 +98,7 @@ std::string prune_signature(const Scene& scene, const RenderSettings& s, float t
     put(s.quantizer);
     put(s.bands);
     put(tau);
+    put(s.per_light_bands);
     return sig;
 }
 
@@ -172,6 +174,12 @@ void validate(const RenderSettings& s) {
     require(std::isfinite(o.depth_threshold) && o.depth_threshold >= 0.0f,
             "outline_depth_threshold must be finite and non-negative");
     require(std::isfinite(o.normal_angle) && o.normal_angle >= 0.0f, "outline_angle must be finite and non-negative");
+    require(o.reference_height >= 0 && o.reference_height <= 65536, "outline_reference_height must lie in [0, 65536]");
+    require(std::isfinite(o.falloff_start) && std::isfinite(o.falloff_end) && o.falloff_start >= 0.0f &&
+                o.falloff_end >= 0.0f,
+            "outline_falloff_start and outline_falloff_end must be finite and non-negative");
+    require(std::isfinite(o.falloff_min) && o.falloff_min >= 0.0f && o.falloff_min <= 1.0f,
+            "outline_falloff_min must lie in [0, 1]");
 }
 
 namespace {
@@ -185,7 +193,8 @@ public:
         : scene_(scene), settings_(settings), poll_(poll), region_(traced_region(scene, settings)), x0_(region_.x0),
           y0_(region_.y0), width_(region_.x1 - region_.x0), height_(region_.y1 - region_.y0),
           pixels_(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_)),
-          pruning_(settings.prune.mode != PruningMode::Off), pool_(settings.threads) {}
+          pruning_(settings.prune.mode != PruningMode::Off && !settings.lighting_pass && !settings.per_light_bands),
+          pool_(settings.threads) {}
 
     RenderResult run() {
         const auto start = Clock::now();
@@ -195,6 +204,7 @@ public:
         // "off" and "exact" with the same settings trace the same hierarchy.
         stats.time_build = scene_.prepare(settings_.prune.cone_split ? 1.0f : 0.0f).seconds;
         stats.threads = pool_.size();
+        stats.pruning_suspended = settings_.prune.mode != PruningMode::Off && !pruning_;
         frame_ = make_camera_frame(scene_.camera(), settings_.width, settings_.height);
         tiles_ = make_tiles(width_, height_, settings_.tile_size);
         g_ = GBuffer(width_, height_);
@@ -269,7 +279,8 @@ private:
     void prepare_lighting() {
         lighting_.scene = &scene_;
         lighting_.options =
-            ShadingOptions{settings_.shadows, settings_.bounces, settings_.bounce_samples, settings_.seed};
+            ShadingOptions{settings_.shadows, settings_.bounces, settings_.bounce_samples, settings_.seed,
+                           settings_.per_light_bands};
         lighting_.ambient = ambient_lighting(scene_.world());
         lighting_.sample_bound = pruning_ && settings_.bounces > 0 && settings_.bounce_samples > 0
                                      ? bounce_sample_bound(scene_)
@@ -312,6 +323,7 @@ private:
         result_.band.assign(pixels_, -1);
         result_.object.assign(pixels_, -1);
         result_.normal.assign(pixels_, vec3(0.0f));
+        if (settings_.lighting_pass) result_.lighting.assign(pixels_, 0.0f);
         const World& world = scene_.world();
         const vec4 background = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
         const bool paper_verify = settings_.prune.mode == PruningMode::Paper && settings_.prune.paper_verify;
@@ -339,17 +351,18 @@ private:
                         }
                         ++shaded;
                         const SurfacePoint& s = g_.surface[p];
-                        const bool has_material = s.material < scene_.materials().size();
-                        const Material& material = has_material ? scene_.materials()[s.material] : default_material();
-                        const BandRule& rule = has_material ? rules_[s.material] : default_rule_;
+                        const Material& material = scene_.material(s.material);
+                        const BandRule& rule = s.material < rules_.size() ? rules_[s.material] : default_rule_;
                         // Full-frame coordinates: a region gets the same samples as a full render.
                         const auto px = static_cast<std::uint32_t>(x + x0_);
                         const auto py = static_cast<std::uint32_t>(y + y0_);
                         PointShading shading;
                         const LeafDecision* decision =
                             cache_ ? &cache_->decision(g_.instance[p], g_.triangle[p], g_.back_facing[p] != 0) : nullptr;
-                        if (decision && decision->pruned) {
+                        const bool pruned = decision && decision->pruned;
+                        if (pruned) {
                             shading.band = band_of(rule, decision->lighting_lo);
+                            shading.value = band_value(rule, shading.band);  // the node lies off soft ramps
                             shading.path = ShadingPath::Pruned;
                             // Two normals in a cone of half-angle θ are at most 2θ apart.
                             if (!smooth_region_.empty() && decision->one_material &&
@@ -367,10 +380,21 @@ private:
                         }
                         ++per_path[static_cast<int>(shading.path)];
                         const vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
-                        result_.image[p] = vec4(band_color(material, band_value(rule, shading.band), texel), 1.0f);
+                        vec3 color = band_color(material, shading.value, texel);
+                        if (material.has_highlights()) {
+                            const vec3 to_eye = -primary_ray(frame_, static_cast<float>(px) + 0.5f,
+                                                             static_cast<float>(py) + 0.5f).direction;
+                            const Highlight h = highlight_at(lighting_, material, s, unit_vector(to_eye, s.shading_normal),
+                                                             !pruned, scratch, counters);
+                            if (h == Highlight::Specular) color = material.specular_color;
+                            if (h == Highlight::Rim) color = material.rim_color;
+                        }
+                        color += material.emission_color * material.emission_strength;
+                        result_.image[p] = vec4(color, 1.0f);
                         result_.band[p] = shading.band;
                         result_.object[p] = s.object_id;
                         result_.normal[p] = s.shading_normal;
+                        if (!result_.lighting.empty()) result_.lighting[p] = shading.lighting;
                         if (pruning_) result_.prune[p] = static_cast<std::int32_t>(shading.path);
                     }
                 counts.shadow += counters.shadow_rays;
@@ -398,6 +422,46 @@ private:
         if (paper_verify) stats.paper_pixels_differing = static_cast<std::int64_t>(counts.differing.load());
     }
 
+    // The line style of a material on an object: the material's own width and colour first, then the
+    // object's, then the settings'; drawn where both material and object draw lines. Widths are capped at
+    // 512 pixels, as the settings' width is.
+    static LineStyle line_style(const OutlineSettings& o, int height, const Material& m, const ObjectOptions& obj) {
+        const float width = m.outline_width > 0.0f ? m.outline_width : obj.outline_width > 0.0f ? obj.outline_width : o.width;
+        const vec3 color = m.has_outline_color ? m.outline_color : obj.has_outline_color ? obj.outline_color : o.color;
+        return LineStyle{m.outline && obj.outline, std::min(line_width_pixels(o, width, height), 512.0f), color};
+    }
+
+    static bool has_line_options(const ObjectOptions& o) {
+        return !o.outline || o.outline_width > 0.0f || o.has_outline_color;
+    }
+
+    // Fills styles_ (a block of one style per material plus the default material's, then one such block per
+    // object with line options of its own) and returns each pixel's style index; empty when no object has
+    // options, so that the material ids index the first block.
+    std::vector<std::uint32_t> line_styles() {
+        const OutlineSettings& o = settings_.outline;
+        const auto& instances = scene_.instances();
+        const std::size_t block = scene_.materials().size() + 1;
+        styles_.clear();
+        auto add_block = [&](const ObjectOptions& obj) {
+            for (std::size_t m = 0; m < block; ++m)
+                styles_.push_back(line_style(o, settings_.height, scene_.material(static_cast<std::uint32_t>(m)), obj));
+        };
+        add_block(ObjectOptions{});
+        std::vector<std::uint32_t> base(instances.size(), 0);
+        for (std::size_t i = 0; i < instances.size(); ++i)
+            if (has_line_options(instances[i].options)) {
+                base[i] = static_cast<std::uint32_t>(styles_.size());
+                add_block(instances[i].options);
+            }
+        if (styles_.size() == block) return {};
+        std::vector<std::uint32_t> style(pixels_, kInvalidIndex);
+        for (std::size_t p = 0; p < pixels_; ++p)
+            if (g_.instance[p] != kInvalidIndex)
+                style[p] = base[g_.instance[p]] + std::min<std::uint32_t>(g_.material[p], static_cast<std::uint32_t>(block - 1));
+        return style;
+    }
+
     // Edges from the G-buffer, widened to the line width and drawn over the shaded image.
     void draw_outlines() {
         const auto start = Clock::now();
@@ -406,23 +470,11 @@ private:
         const float line_width = outline_width_pixels(outline, settings_.height);
         std::atomic<std::uint64_t> reduced{0};  // edge tests that smooth regions cut to the depth test
         if (outline.enabled && line_width > 0.0f) {
-            // Line styles per material (the last one for the default material).
-            std::vector<LineStyle> styles;
-            auto style = [&](const Material& m) {
-                const float w = m.outline_width > 0.0f
-                                    ? outline_width_pixels(OutlineSettings{.width = m.outline_width,
-                                                                           .width_relative = outline.width_relative},
-                                                           settings_.height)
-                                    : line_width;
-                // As the settings' width, a material's is capped at 512 pixels.
-                return LineStyle{m.outline, std::min(w, 512.0f), m.has_outline_color ? m.outline_color : outline.color};
-            };
-            for (const Material& m : scene_.materials()) styles.push_back(style(m));
-            styles.push_back(style(default_material()));
+            const std::vector<std::uint32_t> style = line_styles();
             std::vector<std::uint8_t> marks(pixels_, 0);
-            std::vector<std::uint32_t> line_material(pixels_, kInvalidIndex);
-            const EdgeInputs inputs{width_,         height_, g_.depth, result_.normal, result_.object, g_.material,
-                                    styles,         smooth_region_};
+            std::vector<std::uint32_t> line_style(pixels_, kInvalidIndex);
+            const EdgeInputs inputs{width_,  height_, g_.depth, result_.normal, result_.object, g_.material,
+                                    styles_, style,   smooth_region_};
             const int rows_per_job = 16;
             const auto jobs = static_cast<std::size_t>((height_ + rows_per_job - 1) / rows_per_job);
             auto rows = [&](std::size_t j) {
@@ -440,10 +492,10 @@ private:
                 jobs,
                 [&](std::size_t j) {
                     const auto [begin, end] = rows(j);
-                    widen_edges(marks, inputs, line_width, begin, end, result_.outline, line_material);
+                    widen_edges(marks, inputs, outline, line_width, begin, end, result_.outline, line_style);
                     for (auto p = static_cast<std::size_t>(begin) * width_; p < static_cast<std::size_t>(end) * width_; ++p)
                         if (result_.outline[p] != 0.0f)
-                            result_.image[p] = vec4(style_of(inputs, line_material[p])->color, 1.0f);
+                            result_.image[p] = vec4(style_of(inputs, line_style[p])->color, 1.0f);
                 },
                 stage_poll(poll_, 0.975, 1.0));
         }
@@ -457,11 +509,11 @@ private:
         Tile r{s.region_x0, s.region_y0, s.region_x1 < 0 ? s.width : s.region_x1, s.region_y1 < 0 ? s.height : s.region_y1};
         if (!s.outline.enabled) return r;
         float widest = outline_width_pixels(s.outline, s.height);
-        for (const Material& m : scene.materials())
-            if (m.outline_width > 0.0f)
-                widest = std::max(widest, std::min(512.0f, outline_width_pixels(OutlineSettings{.width = m.outline_width,
-                                                                               .width_relative = s.outline.width_relative},
-                                                               s.height)));
+        auto widen = [&](float width) {
+            if (width > 0.0f) widest = std::max(widest, std::min(512.0f, line_width_pixels(s.outline, width, s.height)));
+        };
+        for (const Material& m : scene.materials()) widen(m.outline_width);
+        for (const Instance& inst : scene.instances()) widen(inst.options.outline_width);
         const float radius = std::max(0.0f, 0.5f * (widest - 1.0f));
         const int reach = static_cast<int>(std::ceil(radius)) + 1;
         return Tile{std::max(0, r.x0 - reach), std::max(0, r.y0 - reach), std::min(s.width, r.x1 + reach),
@@ -491,6 +543,7 @@ private:
         crop(result_.outline);
         crop(result_.object);
         crop(result_.prune);
+        crop(result_.lighting);
         result_.width = w;
         result_.height = h;
     }
@@ -511,7 +564,8 @@ private:
     std::vector<BandRule> rules_;
     BandRule default_rule_;
     PruneCache* cache_ = nullptr;
-    std::vector<std::uint64_t> smooth_region_;  // per pixel: its pruned node's id where edges need only depth
+    std::vector<std::uint64_t> smooth_region_;
+    std::vector<LineStyle> styles_;  // line styles (line_styles())  // per pixel: its pruned node's id where edges need only depth
     RenderResult result_;
 };
 

@@ -25,7 +25,12 @@ std::uint32_t Scene::add_mesh(MeshData data) {
 }
 
 std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_world, std::int32_t object_id,
-                                  std::vector<std::uint32_t> material_map) {
+                                  std::vector<std::uint32_t> material_map, const ObjectOptions& options) {
+    if (!std::isfinite(options.outline_width) || options.outline_width < 0.0f)
+        throw InvalidArgument("outline_width: must be finite and non-negative");
+    if (options.has_outline_color &&
+        !(all_finite(options.outline_color) && glm::all(glm::greaterThanEqual(options.outline_color, vec3(0.0f)))))
+        throw InvalidArgument("outline_color: must be finite and non-negative");
     if (mesh >= meshes_.size())
         throw InvalidArgument("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
                               std::to_string(meshes_.size()) + ")");
@@ -55,6 +60,7 @@ std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_worl
     inst.normal_to_world = mat3(normal_matrix * (1.0 / largest));
     inst.object_id = object_id < 0 ? static_cast<std::int32_t>(instances_.size()) : object_id;
     inst.material_map = std::move(material_map);
+    inst.options = options;
     instances_.push_back(std::move(inst));
     top_level_built_ = false;
     ++content_version_;
@@ -72,6 +78,20 @@ std::uint32_t Scene::add_material(Material material) {
         throw InvalidArgument("outline_width: must be finite and non-negative");
     if (material.has_outline_color && !finite_non_negative(material.outline_color))
         throw InvalidArgument("outline_color: must be finite and non-negative");
+    auto in_range = [](float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+    if (!in_range(material.softness, 0.0f, 1e30f)) throw InvalidArgument("softness: must be finite and non-negative");
+    if (!in_range(material.specular_size, 0.0f, 0.5f * kPi))
+        throw InvalidArgument("specular_size: must lie in [0, pi/2] radians");
+    if (!in_range(material.specular_threshold, 0.0f, 1e30f))
+        throw InvalidArgument("specular_threshold: must be finite and non-negative");
+    if (!finite_non_negative(material.specular_color))
+        throw InvalidArgument("specular_color: must be finite and non-negative");
+    if (!in_range(material.rim_width, 0.0f, 1.0f)) throw InvalidArgument("rim_width: must lie in [0, 1]");
+    if (!finite_non_negative(material.rim_color)) throw InvalidArgument("rim_color: must be finite and non-negative");
+    if (!finite_non_negative(material.emission_color))
+        throw InvalidArgument("emission_color: must be finite and non-negative");
+    if (!in_range(material.emission_strength, 0.0f, 1e30f))
+        throw InvalidArgument("emission_strength: must be finite and non-negative");
     for (std::size_t i = 0; i < material.thresholds.size(); ++i) {
         if (!std::isfinite(material.thresholds[i])) throw InvalidArgument("thresholds: must be finite");
         if (i > 0 && material.thresholds[i] < material.thresholds[i - 1])
@@ -214,6 +234,7 @@ bool Scene::any_hit(const Ray& ray) const {
     traverse_bvh(top_level_, ray.origin, ray.direction, ray.t_min, t_max,
                  [&](std::uint32_t, const BvhNode& node) {
                      for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                         if (!instances_[top_level_.primitives[k]].options.casts_shadows) continue;
                          float t = t_max;
                          if (intersect_instance<true>(*this, top_level_.primitives[k], ray, t, nullptr)) {
                              occluded = true;

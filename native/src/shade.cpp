@@ -49,12 +49,19 @@ bool light_visible(const Scene& scene, const SurfacePoint& surface, const LightT
     return !scene.any_hit(shadow);
 }
 
+std::int8_t initial_visibility(bool shadows, const Light& light, const Material& material, const LightTerm& term) {
+    if (!(term.value > 0.0f)) return 0;
+    return shadows && light.cast_shadows && material.receives_shadows ? -1 : 1;
+}
+
 float direct_lighting(const Scene& scene, const SurfacePoint& surface, bool shadows, ShadingCounters& counters) {
+    const Material& material = scene.material(surface.material);
     float sum = 0.0f;
     for (const Light& light : scene.lights()) {
         const LightTerm t = light_term(light, surface);
-        if (!(t.value > 0.0f)) continue;
-        if (shadows) {
+        const std::int8_t v = initial_visibility(shadows, light, material, t);
+        if (v == 0) continue;
+        if (v == -1) {
             ++counters.shadow_rays;
             if (!light_visible(scene, surface, t)) continue;
         }
@@ -155,8 +162,7 @@ bool trace_bounce(const Scene& scene, const SurfacePoint& surface, const vec2& u
     Hit hit;
     if (!scene.closest_hit(ray, hit)) return false;
     q = scene.surface_at(ray, hit);
-    const Material* m = q.material < scene.materials().size() ? &scene.materials()[q.material] : nullptr;
-    a = albedo(m ? *m : default_material(), q.uv);
+    a = albedo(scene.material(q.material), q.uv);
     return a > 0.0f;
 }
 
@@ -176,13 +182,69 @@ std::uint32_t direct_bounds(const LightTerm* terms, const std::int8_t* visible, 
     return untested;
 }
 
-// The band of fl(fl(ambient + direct) + indirect) for the float bounds given, when both ends agree.
+// Whether fl(fl(ambient + direct) + indirect) is decided for the float bounds given: both ends in one band,
+// off its soft ramps. Then `out` gets that band and its flat value.
 bool decided(const BandRule& rule, float ambient, float direct_lo, float direct_hi, float indirect_lo,
-             float indirect_hi, std::int32_t& band) {
+             float indirect_hi, PointShading& out) {
     const float lo = (ambient + direct_lo) + indirect_lo;
     const float hi = (ambient + direct_hi) + indirect_hi;
-    band = band_of(rule, lo);
-    return band == band_of(rule, hi);
+    if (!flat_range(rule, lo, hi)) return false;
+    out.band = band_of(rule, lo);
+    out.value = band_value(rule, out.band);
+    return true;
+}
+
+// The shading of a point whose lighting is known exactly.
+void finish(const BandRule& rule, float lighting, PointShading& out) {
+    out.lighting = lighting;
+    out.band = band_of(rule, lighting);
+    out.value = tone_value(rule, lighting);
+}
+
+// The plain full evaluation: every shadow ray, then every bounce sample with its shadow rays. With
+// per-light bands each light is banded on its own, over the same ambient and indirect terms.
+PointShading full_shading(const LightingContext& c, const SurfacePoint& surface, const BandRule& rule,
+                          std::uint32_t pixel_x, std::uint32_t pixel_y, ShadingScratch& scratch,
+                          ShadingCounters& counters) {
+    const Scene& scene = *c.scene;
+    const ShadingOptions& o = c.options;
+    std::vector<LightTerm>& terms = scratch.terms;
+    std::vector<std::int8_t>& visible = scratch.visible;
+    PointShading out;
+    bool cast_shadow = false;
+    for (std::size_t i = 0; i < terms.size(); ++i) {
+        if (visible[i] != -1) continue;
+        ++counters.shadow_rays;
+        cast_shadow = true;
+        visible[i] = light_visible(scene, surface, terms[i]) ? 1 : 0;
+    }
+    float direct, unused;
+    direct_bounds(terms.data(), visible.data(), terms.size(), direct, unused);
+    out.path = cast_shadow ? ShadingPath::ShadowRays : ShadingPath::NoRays;
+    float indirect = 0.0f;
+    if (o.bounces > 0 && o.bounce_samples > 0) {
+        out.path = ShadingPath::BounceRays;
+        const vec2 rotation = pixel_rotation(o.seed, pixel_x, pixel_y);
+        float sum = 0.0f;
+        for (int k = 0; k < o.bounce_samples; ++k) {
+            float a;
+            SurfacePoint q;
+            if (trace_bounce(scene, surface, bounce_sample(rotation, k, o.bounce_samples), counters, q, a))
+                sum += a * direct_lighting(scene, q, o.shadows, counters);
+        }
+        indirect = sum / static_cast<float>(o.bounce_samples);
+    }
+    finish(rule, (c.ambient + direct) + indirect, out);
+    if (o.per_light_bands && !terms.empty()) {
+        out.band = 0;
+        out.value = 0.0f;
+        for (std::size_t i = 0; i < terms.size(); ++i) {
+            const float own = (c.ambient + (visible[i] == 1 ? terms[i].value / kPi : 0.0f)) + indirect;
+            out.band += band_of(rule, own);
+            out.value += tone_value(rule, own);
+        }
+    }
+    return out;
 }
 
 }  // namespace
@@ -194,25 +256,28 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     const auto& lights = scene.lights();
     const ShadingOptions& o = c.options;
     const bool with_bounce = o.bounces > 0 && o.bounce_samples > 0;
-    PointShading out;
+    const Material& material = scene.material(surface.material);
 
-    // Exact n·l of every light; visibility still unknown where shadows are on.
+    // Exact n·l of every light. visible: 1 lit, 0 shadowed or facing away, -1 not yet tested.
     std::vector<LightTerm>& terms = scratch.terms;
-    terms.resize(lights.size());
-    for (std::size_t i = 0; i < lights.size(); ++i) terms[i] = light_term(lights[i], surface);
-
-    // visible: 1 lit, 0 shadowed or facing away, -1 not yet tested. The lower sum counts only the lights
-    // proven lit, the upper one every light not proven shadowed; both keep the order of the full sum.
     std::vector<std::int8_t>& visible = scratch.visible;
-    visible.assign(lights.size(), o.shadows ? -1 : 1);
-    for (std::size_t i = 0; i < lights.size(); ++i)
-        if (!(terms[i].value > 0.0f)) visible[i] = 0;
-    auto point_bounds = [&](float& lo, float& hi) { direct_bounds(terms.data(), visible.data(), terms.size(), lo, hi); };
+    terms.resize(lights.size());
+    visible.resize(lights.size());
+    for (std::size_t i = 0; i < lights.size(); ++i) {
+        terms[i] = light_term(lights[i], surface);
+        visible[i] = initial_visibility(o.shadows, lights[i], material, terms[i]);
+    }
+    if (!branch_and_bound || o.per_light_bands)
+        return full_shading(c, surface, rule, pixel_x, pixel_y, scratch, counters);
 
+    // The lower sum counts only the lights proven lit, the upper one every light not proven shadowed; both
+    // keep the order of the full sum.
+    PointShading out;
+    auto point_bounds = [&](float& lo, float& hi) { direct_bounds(terms.data(), visible.data(), terms.size(), lo, hi); };
     const float indirect_hi = with_bounce ? indirect_upper_bound(c) : 0.0f;
     float d_lo, d_hi;
     point_bounds(d_lo, d_hi);
-    if (branch_and_bound && decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out.band)) {
+    if (decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out)) {
         for (const std::int8_t v : visible) counters.shadow_rays_skipped += v == -1 ? 1 : 0;
         if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
         out.path = ShadingPath::NoRays;
@@ -226,9 +291,8 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
         ++counters.shadow_rays;
         cast_shadow = true;
         visible[i] = light_visible(scene, surface, terms[i]) ? 1 : 0;
-        if (!branch_and_bound) continue;
         point_bounds(d_lo, d_hi);
-        if (decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out.band)) {
+        if (decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out)) {
             for (std::size_t j = i + 1; j < lights.size(); ++j) counters.shadow_rays_skipped += visible[j] == -1 ? 1 : 0;
             if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
             out.path = ShadingPath::ShadowRays;
@@ -239,7 +303,7 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     const float direct = d_lo;  // every visibility is known now: d_lo == d_hi == the full direct term
     out.path = cast_shadow ? ShadingPath::ShadowRays : ShadingPath::NoRays;
     if (!with_bounce) {
-        out.band = band_of(rule, (c.ambient + direct) + 0.0f);
+        finish(rule, (c.ambient + direct) + 0.0f, out);
         return out;
     }
 
@@ -250,18 +314,6 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     const int samples = o.bounce_samples;
     const float count = static_cast<float>(samples);
     const vec2 rotation = pixel_rotation(o.seed, pixel_x, pixel_y);
-    if (!branch_and_bound) {
-        float sum = 0.0f;
-        for (int k = 0; k < samples; ++k) {
-            float a;
-            SurfacePoint q;
-            if (trace_bounce(scene, surface, bounce_sample(rotation, k, samples), counters, q, a))
-                sum += a * direct_lighting(scene, q, o.shadows, counters);
-        }
-        out.band = band_of(rule, (c.ambient + direct) + sum / count);
-        return out;
-    }
-
     const std::size_t n = lights.size();
     auto& sample = scratch.samples;
     sample.assign(static_cast<std::size_t>(samples), BounceSample{});
@@ -278,7 +330,9 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
         b.hi = b.albedo * q_hi;
     };
     // Is the band decided with `traced` samples known as intervals and the rest in [0, L̂]? (With every
-    // sample traced and every visibility known, the sums are the plain evaluation's sums, term for term.)
+    // sample traced and every visibility known, the sums are the plain evaluation's sums, term for term,
+    // and `exact` is its lighting value.)
+    float exact = 0.0f;
     auto check = [&](int traced) {
         float sum_lo = 0.0f, sum_hi = 0.0f;
         for (int k = 0; k < traced; ++k) {
@@ -290,7 +344,8 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
                              ? sum_hi / count
                              : float_above(completed_sum_bound(sum_hi, samples - traced, c.sample_bound) / samples *
                                            (1.0 + 1.0 / 8388608.0));
-        return decided(rule, c.ambient, direct, direct, lo, hi, out.band);
+        exact = (c.ambient + direct) + lo;
+        return decided(rule, c.ambient, direct, direct, lo, hi, out);
     };
     auto skipped_shadows = [&](int traced) {
         std::uint64_t left = 0;
@@ -302,9 +357,10 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
         LightTerm* t = &scratch.sample_terms[static_cast<std::size_t>(k) * n];
         std::int8_t* v = &scratch.sample_visible[static_cast<std::size_t>(k) * n];
         if (trace_bounce(scene, surface, bounce_sample(rotation, k, samples), counters, b.point, b.albedo)) {
+            const Material& at = scene.material(b.point.material);
             for (std::size_t i = 0; i < n; ++i) {
                 t[i] = light_term(lights[i], b.point);
-                v[i] = !(t[i].value > 0.0f) ? 0 : (o.shadows ? -1 : 1);
+                v[i] = initial_visibility(o.shadows, lights[i], at, t[i]);
             }
         } else {
             std::fill(v, v + n, std::int8_t{0});
@@ -326,7 +382,8 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
             return out;
         }
     }
-    return out;  // the last check() saw every sample exactly and set the band
+    finish(rule, exact, out);  // every sample and visibility known: on a soft ramp, the exact value decides
+    return out;
 }
 
 }  // namespace celbound

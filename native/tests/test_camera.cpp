@@ -14,7 +14,6 @@
 namespace celbound {
 namespace {
 
-constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 // The slope of a camera-space direction: x / -z and y / -z.
 vec2 slope(const vec3& camera_dir) { return vec2(camera_dir.x, camera_dir.y) / -camera_dir.z; }

@@ -10,7 +10,6 @@
 namespace celbound {
 namespace {
 
-constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 void expect_vec_near(const vec3& a, const vec3& b, float tol) {
     EXPECT_NEAR(a.x, b.x, tol);

@@ -33,7 +33,7 @@ struct Buffers {
             }
     }
     EdgeInputs inputs(std::span<const LineStyle> styles = {}) const {
-        return {w, h, depth, normal, object, material, styles, {}};
+        return {w, h, depth, normal, object, material, styles, {}, {}};
     }
     std::vector<std::uint8_t> marks(const OutlineSettings& s) const {
         std::vector<std::uint8_t> m(static_cast<std::size_t>(w * h), 7);
@@ -119,7 +119,7 @@ TEST(WidenEdges, DisksOfTheLineWidth) {
     std::vector<float> out(49, -1.0f);
     std::vector<std::uint32_t> line_material(49, 0);
     auto widen = [&](float width) {
-        widen_edges(marks, b.inputs(), width, 0, h, out, line_material);
+        widen_edges(marks, b.inputs(), OutlineSettings{}, width, 0, h, out, line_material);
         std::vector<std::uint8_t> m(49);
         for (std::size_t i = 0; i < 49; ++i) m[i] = out[i] != 0.0f;
         for (float v : out) EXPECT_TRUE(v == 0.0f || v == 1.0f);
@@ -145,7 +145,7 @@ TEST(LineStyles, PerMaterialWidthColourAndOnOff) {
     EXPECT_EQ(marks[b.at(7, 1)], 1);
     std::vector<float> out(72, 0.0f);
     std::vector<std::uint32_t> line_material(72, 0);
-    widen_edges(marks, b.inputs(styles), 1.0f, 0, 6, out, line_material);
+    widen_edges(marks, b.inputs(styles), OutlineSettings{}, 1.0f, 0, 6, out, line_material);
     EXPECT_EQ(out[b.at(6, 2)], 1.0f);  // widened one pixel outwards from x = 7
     EXPECT_EQ(line_material[b.at(6, 2)], 1u);
     EXPECT_EQ(out[b.at(5, 2)], 0.0f);

@@ -10,7 +10,6 @@
 namespace celbound {
 namespace {
 
-constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 BandRule uniform(int bands) { return band_rule(Material{}, Quantizer::Uniform, bands, 0.05f); }
 BandRule tau(float t) { return band_rule(Material{}, Quantizer::Tau, 2, t); }

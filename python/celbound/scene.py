@@ -40,6 +40,7 @@ class Scene(_core.Scene):
         shape: str = "square",
         size: float = 1.0,
         size_y: float | None = None,
+        cast_shadows: bool = True,
     ) -> int:
         """Adds a light. ``transform`` (a light object's ``matrix_world``) gives position and direction
         (its -Z axis) unless they are given explicitly."""
@@ -62,6 +63,7 @@ class Scene(_core.Scene):
             shape=shape,
             size=size,
             size_y=size if size_y is None else size_y,
+            cast_shadows=cast_shadows,
         )
 
     def set_camera(

@@ -19,6 +19,7 @@ using glm::vec4;
 
 inline constexpr float kInfinity = std::numeric_limits<float>::infinity();
 inline constexpr float kPi = 3.14159265358979323846f;
+inline constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 inline constexpr std::uint32_t kInvalidIndex = 0xffffffffu;
 
 // Axis-aligned box. The default box is empty (lo > hi), so growing it by anything gives that thing.

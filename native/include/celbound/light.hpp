@@ -21,6 +21,7 @@ struct Light {
     AreaShape shape = AreaShape::Square;
     float size_x = 1.0f;  // area: size along the light's local X (diameter for disks)
     float size_y = 1.0f;  // area: size along local Y (Rectangle and Ellipse only)
+    bool cast_shadows = true;  // false: nothing shadows this light (no shadow rays towards it)
 };
 
 // Checks the ranges and normalises the direction; throws InvalidArgument naming the field.

@@ -19,6 +19,26 @@ struct Material {
     float outline_width = 0.0f;   // > 0: this material's line width (in the settings' unit); 0: the settings'
     bool has_outline_color = false;
     vec3 outline_color{0.0f};     // with has_outline_color: this material's line colour
+
+    // Band edges: each is a smooth ramp of this width in lighting units, centred on the edge (0: hard).
+    float softness = 0.0f;
+    // A specular band: where a light lights the point unshadowed with at least `specular_threshold` and
+    // the half-vector between light and eye lies within `specular_size` radians of the normal, the colour
+    // is `specular_color`. Size 0: none.
+    float specular_size = 0.0f;
+    float specular_threshold = 0.0f;
+    vec3 specular_color{1.0f};
+    // A rim band: where n·v (v towards the eye) is at most `rim_width`, the colour is `rim_color`; with
+    // rim_facing_light only where some light faces the point. Width 0: none.
+    float rim_width = 0.0f;
+    vec3 rim_color{1.0f};
+    bool rim_facing_light = false;
+    // Added to the colour; it does not light other surfaces.
+    vec3 emission_color{0.0f};
+    float emission_strength = 0.0f;
+    bool receives_shadows = true;  // false: shadow rays are never cast from this material's points
+
+    bool has_highlights() const { return specular_size > 0.0f || rim_width > 0.0f; }
 };
 
 // The default shade colour for a base colour: the same hue, darker.

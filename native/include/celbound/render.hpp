@@ -23,6 +23,12 @@ struct RenderSettings {
     bool shadows = true;
     int bounces = 1;          // 0 or 1
     int bounce_samples = 8;
+    // Each light banded on its own and the bands summed (stacked bands where lights overlap). Evaluated in
+    // full: pruning is suspended.
+    bool per_light_bands = false;
+    // Also return the unquantized lighting value of every pixel. It needs every pixel's exact lighting:
+    // pruning is suspended.
+    bool lighting_pass = false;
     OutlineSettings outline;
     int threads = 0;          // 0: all cores
     std::uint32_t seed = 0;
@@ -75,8 +81,9 @@ struct RenderStats {
     std::uint64_t pixels_bounce_rays = 0;
     std::uint64_t shadow_rays_skipped = 0;
     std::uint64_t bounce_samples_skipped = 0;
-    std::int64_t paper_pixels_differing = -1;
-    std::uint64_t outline_tests_reduced = 0;  // neighbour tests that pruned nodes reduced to the depth test  // paper mode with paper_verify: pixels whose band differs from exact
+    std::int64_t paper_pixels_differing = -1;  // paper mode with paper_verify: pixels whose band differs from exact
+    std::uint64_t outline_tests_reduced = 0;  // neighbour tests that pruned nodes reduced to the depth test
+    bool pruning_suspended = false;  // pruning was asked for, but the lighting pass or per-light bands need every pixel in full
 };
 
 // Image and passes, row-major with the top row first.
@@ -90,6 +97,7 @@ struct RenderResult {
     std::vector<float> outline;       // 1 where a line is drawn
     std::vector<std::int32_t> object; // -1 on background
     std::vector<std::int32_t> prune;  // with pruning: 0 pruned node, 1 no rays, 2 shadow rays, 3 bounce rays; -1 background
+    std::vector<float> lighting;      // with lighting_pass: the lighting value L before banding, 0 on background
     RenderStats stats;
 };
 

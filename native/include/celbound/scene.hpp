@@ -16,6 +16,16 @@
 
 namespace celbound {
 
+// What an object adds to its instance: whether it blocks shadow rays and how its lines look (a material's
+// own line width or colour wins over these; these win over the render settings').
+struct ObjectOptions {
+    bool casts_shadows = true;
+    bool outline = true;          // false: no lines on this object
+    float outline_width = 0.0f;   // > 0: its line width (in the settings' unit)
+    bool has_outline_color = false;
+    vec3 outline_color{0.0f};
+};
+
 struct Instance {
     std::uint32_t mesh = 0;
     mat4 object_to_world{1.0f};
@@ -23,6 +33,7 @@ struct Instance {
     mat3 normal_to_world{1.0f};  // inverse transpose of the linear part
     std::int32_t object_id = 0;
     std::vector<std::uint32_t> material_map;  // mesh slot -> scene material; empty: slot is the material
+    ObjectOptions options;
 };
 
 struct World {
@@ -60,6 +71,9 @@ struct BuildStats {
 
 class PruneCache;
 
+// The material of a slot that maps to nothing.
+const Material& default_material();
+
 class Scene {
 public:
     Scene();
@@ -69,7 +83,7 @@ public:
 
     std::uint32_t add_mesh(MeshData data);
     std::uint32_t add_instance(std::uint32_t mesh, const mat4& object_to_world, std::int32_t object_id,
-                               std::vector<std::uint32_t> material_map);
+                               std::vector<std::uint32_t> material_map, const ObjectOptions& options = {});
     std::uint32_t add_material(Material material);
     std::uint32_t add_light(Light light);
     void set_world(const World& world);
@@ -78,6 +92,10 @@ public:
     const std::vector<std::shared_ptr<Mesh>>& meshes() const { return meshes_; }
     const std::vector<Instance>& instances() const { return instances_; }
     const std::vector<Material>& materials() const { return materials_; }
+    // A scene material by id; the default material for ids past the end (slots that map to nothing).
+    const Material& material(std::uint32_t id) const {
+        return id < materials_.size() ? materials_[id] : default_material();
+    }
     const std::vector<Light>& lights() const { return lights_; }
     const World& world() const { return world_; }
     const Camera& camera() const { return camera_; }
@@ -124,8 +142,5 @@ private:
     std::mutex prune_mutex_;
     std::uint64_t content_version_ = 0;
 };
-
-// The material of a slot that maps to nothing.
-const Material& default_material();
 
 }  // namespace celbound

@@ -17,6 +17,9 @@ struct ShadingOptions {
     int bounces = 1;
     int bounce_samples = 8;
     std::uint32_t seed = 0;
+    // Each light banded on its own (ambient + that light + indirect) and the bands' values summed, so that
+    // bands stack where lights overlap; evaluated in full (no branch and bound).
+    bool per_light_bands = false;
 };
 
 // Ray counts of shading.
@@ -38,6 +41,10 @@ LightTerm light_term(const Light& light, const SurfacePoint& surface);
 
 // Whether nothing blocks the segment from the surface towards the light (one shadow ray).
 bool light_visible(const Scene& scene, const SurfacePoint& surface, const LightTerm& term);
+
+// A light's visibility at a point before any shadow ray: 0 when its term adds nothing, 1 when nothing can
+// shadow it (shadows off, a light that casts none, a material that receives none), -1 when a ray must tell.
+std::int8_t initial_visibility(bool shadows, const Light& light, const Material& material, const LightTerm& term);
 
 float ambient_lighting(const World& world);
 
@@ -93,12 +100,15 @@ struct ShadingScratch {
 
 struct PointShading {
     std::int32_t band = 0;
+    float value = 0.0f;     // the position between shade and lit colour (tone_value of the lighting)
+    float lighting = kNaN;  // the lighting value L where it was evaluated in full (NaN where the bounds decided)
     ShadingPath path = ShadingPath::NoRays;
 };
 
-// The band of the point under `rule`. With branch_and_bound false this is the plain full evaluation
-// (every shadow and bounce ray); with it true, rays stop as soon as the band is decided. Both give the
-// same band.
+// The band and tone value of the point under `rule`. With branch_and_bound false this is the plain full
+// evaluation (every shadow and bounce ray); with it true, rays stop as soon as the band is decided and the
+// point lies off the soft ramps of its band's edges. Both give the same band and value. Afterwards
+// scratch.terms and scratch.visible hold the point's light terms and what is known of their visibility.
 PointShading shade_point(const LightingContext& context, const SurfacePoint& surface, const BandRule& rule,
                          std::uint32_t pixel_x, std::uint32_t pixel_y, bool branch_and_bound,
                          ShadingScratch& scratch, ShadingCounters& counters);
