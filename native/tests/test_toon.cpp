@@ -136,5 +136,52 @@ TEST(BandColor, MixesShadeToBaseAndMultipliesTheTexel) {
     EXPECT_EQ(default_shade_color(vec3(1.0f, 0.5f, 0.0f)), vec3(0.4f, 0.2f, 0.0f));
 }
 
+TEST(Softness, FlatRangesAndRampsAroundEachEdge) {
+    Material m;
+    m.softness = 0.2f;
+    const BandRule r = band_rule(m, Quantizer::Uniform, 2, 0.05f);  // one edge at 0.5, ramp [0.4, 0.6)
+    EXPECT_TRUE(flat_range(r, 0.0f, 0.39f));
+    EXPECT_FALSE(flat_range(r, 0.0f, 0.41f));
+    EXPECT_FALSE(flat_range(r, 0.45f, 0.45f));  // a point on the ramp is not flat
+    EXPECT_TRUE(flat_range(r, 0.61f, 5.0f));
+    EXPECT_FLOAT_EQ(tone_value(r, 0.3f), 0.0f);
+    EXPECT_FLOAT_EQ(tone_value(r, 0.5f), 0.5f);
+    EXPECT_NEAR(tone_value(r, 0.45f), 0.15625f, 1e-6f);  // smoothstep(0.25)
+    EXPECT_FLOAT_EQ(tone_value(r, 0.7f), 1.0f);
+    float last = -1.0f;  // monotone across the ramp
+    for (float l = 0.3f; l < 0.7f; l += 0.001f) {
+        const float v = tone_value(r, l);
+        EXPECT_GE(v, last);
+        last = v;
+    }
+    EXPECT_EQ(tone_value(r, kNaN), 0.0f);
+}
+
+TEST(Softness, ZeroIsTheHardRule) {
+    for (const BandRule& r : {uniform(3), tau(0.25f)})
+        for (float l = -0.5f; l < 2.0f; l += 0.01f) {
+            EXPECT_EQ(flat_range(r, l, l), true);
+            EXPECT_EQ(tone_value(r, l), band_value(r, band_of(r, l)));
+            EXPECT_EQ(flat_range(r, l, l + 0.01f), band_of(r, l) == band_of(r, l + 0.01f));
+        }
+}
+
+TEST(Softness, ThresholdsAndTauEdges) {
+    Material m;
+    m.thresholds = {0.2f, 0.5f};
+    m.softness = 0.1f;
+    const BandRule r = band_rule(m, Quantizer::Uniform, 2, 0.05f);
+    EXPECT_FLOAT_EQ(band_edge(r, 0), 0.2f);
+    EXPECT_FLOAT_EQ(band_edge(r, 1), 0.5f);
+    EXPECT_EQ(band_edge(r, 2), kInfinity);
+    EXPECT_FLOAT_EQ(tone_value(r, 0.2f), 0.25f);  // half-way between 0 and 1/2
+    EXPECT_TRUE(flat_range(r, 0.26f, 0.44f));
+    Material soft;
+    soft.softness = 0.1f;
+    const BandRule t = band_rule(soft, Quantizer::Tau, 2, 0.25f);
+    EXPECT_FLOAT_EQ(band_edge(t, 1), 0.5f);
+    EXPECT_FLOAT_EQ(tone_value(t, 0.5f), 0.375f);
+}
+
 }  // namespace
 }  // namespace celbound

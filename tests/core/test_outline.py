@@ -20,6 +20,7 @@ from .scenes import (
     rotate,
     run_length_at,
     set_ortho_camera,
+    translate,
     uv_sphere,
 )
 
@@ -266,3 +267,93 @@ def test_per_material_outline_on_off_width_and_colour():
     assert np.any(obj[:, third[2]] >= 0)
     with pytest.raises(ValueError, match="outline_width"):
         scene.add_material(outline_width=-1.0)
+
+
+def test_silhouette_toggle_removes_only_background_edges():
+    on = celbound.render(sphere_scene(), outline_settings(100, 100))
+    off = celbound.render(sphere_scene(), outline_settings(100, 100, outline_silhouette=False))
+    assert on.passes["outline"].sum() > 100
+    # A smooth sphere against the background has no other edge: nothing is left.
+    np.testing.assert_array_equal(off.passes["outline"], 0.0)
+
+
+def test_reference_height_widths_scale_with_resolution():
+    widths = []
+    for W, H in [(160, 120), (320, 240), (640, 480)]:
+        s = outline_settings(W, H, outline_width=3.0, outline_reference_height=120)
+        widths.append(_left_line_width(celbound.render(face_on_cube_scene(), s)))
+    # 3 px at 120 rows, 6 at 240, 12 at 480 (a disk centred on a pixel: +-1 along a row).
+    assert abs(widths[0] - 3) <= 1 and abs(widths[1] - 6) <= 1 and abs(widths[2] - 12) <= 1, widths
+    assert widths[0] < widths[1] < widths[2]
+
+
+def two_boxes_scene(object_options=({}, {}), material_kwargs=({}, {})):
+    """Two unit boxes seen from above, left (object 0) and right (object 1), each of its own material."""
+    scene = world_lit_scene()
+    bp, bt = box(half=0.6)
+    for k, x in enumerate((-1.0, 1.0)):
+        mat = scene.add_material(base_color=GREY, **material_kwargs[k])
+        mesh = scene.add_mesh(bp, bt, material_indices=np.zeros(len(bt), np.int32))
+        scene.add_instance(mesh, transform=translate((x, 0.0, 0.0)), materials=[mat], **object_options[k])
+    set_ortho_camera(scene, TOP_DOWN, 4.0)
+    return scene
+
+
+def _colour_mask(res, colour):
+    return np.all(np.abs(res.image[..., :3] - np.asarray(colour)) < 1e-6, axis=-1)
+
+
+def test_per_object_line_colour_width_and_off():
+    W = H = 100
+    plain = celbound.render(two_boxes_scene(), outline_settings(W, H))
+    styled = celbound.render(
+        two_boxes_scene(({"outline_color": (0, 0, 1), "outline_width": 3.0}, {"outline": False})),
+        outline_settings(W, H),
+    )
+    left = np.zeros((H, W), bool)
+    left[:, : W // 2] = True
+    # Object 0: blue lines, wider than the plain ones; object 1: no lines at all.
+    blue = _colour_mask(styled, (0, 0, 1))
+    assert blue.any() and not (blue & ~left).any()
+    assert (styled.passes["outline"][left] == 1.0).sum() > 1.5 * (plain.passes["outline"][left] == 1.0).sum()
+    np.testing.assert_array_equal(styled.passes["outline"][~left], 0.0)
+    # A material's own line colour wins over its object's.
+    mixed = celbound.render(
+        two_boxes_scene(({"outline_color": (0, 0, 1)}, {}), ({"outline_color": (0, 1, 0)}, {})),
+        outline_settings(W, H),
+    )
+    assert _colour_mask(mixed, (0, 1, 0)).any() and not _colour_mask(mixed, (0, 0, 1)).any()
+
+
+def test_width_falloff_with_depth():
+    """Two equal boxes, one far below the other, seen by a perspective camera: with the falloff the far
+    box's lines thin to the minimum width, the near box's keep theirs."""
+
+    def scene():
+        s = world_lit_scene()
+        mat = s.add_material(base_color=GREY)
+        bp, bt = box(half=0.5)
+        for x, z in ((-0.8, 0.0), (0.8, -6.0)):
+            mesh = s.add_mesh(bp, bt, material_indices=np.zeros(len(bt), np.int32))
+            s.add_instance(mesh, transform=translate((x, 0.0, z)), materials=[mat])
+        s.set_camera(transform=translate((0.0, 0.0, 5.0)), lens=30.0)
+        return s
+
+    W = H = 160
+    full = celbound.render(scene(), outline_settings(W, H, outline_width=5.0))
+    fall = celbound.render(
+        scene(),
+        outline_settings(
+            W, H, outline_width=5.0, outline_falloff_start=6.0, outline_falloff_end=10.0, outline_falloff_min=0.2
+        ),
+    )
+    depth = full.passes["depth"]
+    near = np.isfinite(depth) & (depth < 6.0)
+    lines_full, lines_fall = full.passes["outline"] == 1.0, fall.passes["outline"] == 1.0
+    left = np.zeros((H, W), bool)
+    left[:, : W // 2] = True
+    # The near box (left, depth < 6) keeps its lines pixel for pixel; the far one's shrink to width 1.
+    np.testing.assert_array_equal(lines_full[left], lines_fall[left])
+    assert near[left].any()
+    far_full, far_fall = lines_full[~left].sum(), lines_fall[~left].sum()
+    assert 0 < far_fall < 0.5 * far_full, (far_fall, far_full)

@@ -63,8 +63,27 @@ def random_mesh(rng):
     return p, np.arange(3 * m).reshape(m, 3), None
 
 
-def random_scene(seed: int) -> celbound.Scene:
+def random_controls(rng) -> dict:
+    """Random values of the artist controls of a material, each on or off."""
+    on = rng.uniform(size=6) < 0.6
+    kwargs = {}
+    if on[0]:
+        kwargs["softness"] = float(rng.uniform(0.0, 0.3))
+    if on[1]:
+        kwargs |= dict(specular_size=float(rng.uniform(0.05, 0.8)), specular_threshold=float(rng.uniform(0, 0.5)))
+    if on[2]:
+        kwargs |= dict(rim_width=float(rng.uniform(0.05, 0.6)), rim_facing_light=bool(rng.uniform() < 0.5))
+    if on[3]:
+        kwargs |= dict(emission_color=tuple(rng.uniform(0, 1, size=3)), emission_strength=float(rng.uniform(0, 0.5)))
+    kwargs["receives_shadows"] = bool(on[4])
+    return kwargs
+
+
+def random_scene(seed: int, controls: bool = False) -> celbound.Scene:
+    """A random scene; with `controls`, random artist controls on its materials, objects and lights (drawn from
+    a second generator, so that the scene is otherwise the one without them)."""
     rng = np.random.default_rng(seed)
+    crng = np.random.default_rng(seed + 7919) if controls else None
     scene = celbound.Scene()
     materials = []
     for k in range(int(rng.integers(1, 5))):
@@ -76,6 +95,8 @@ def random_scene(seed: int) -> celbound.Scene:
             kwargs["bands"] = int(rng.integers(2, 6))
         elif choice == 3:
             kwargs["texture"] = rng.uniform(0.0, 1.0, size=(4, 4, 3))
+        if crng is not None:
+            kwargs |= random_controls(crng)
         materials.append(scene.add_material(**kwargs))
     ground = scene.add_mesh(*prim.plane(30.0, 2)[:2])
     scene.add_instance(ground, transform=prim.transform((0, 0, -1.5)), materials=[materials[0]])
@@ -94,8 +115,11 @@ def random_scene(seed: int) -> celbound.Scene:
             scale[:] = scale[0]  # uniform scale
         m[:3, :3] = random_rotation(rng) @ np.diag(scale)
         m[:3, 3] = rng.uniform(-4, 4, size=3) * (1, 1, 0.3)
+        options = {}
+        if crng is not None:
+            options = dict(casts_shadows=bool(crng.uniform() < 0.7), outline_width=float(crng.choice([0.0, 2.0])))
         scene.add_instance(
-            int(rng.choice(meshes)), transform=m, materials=[int(rng.choice(materials)) for _ in range(3)]
+            int(rng.choice(meshes)), transform=m, materials=[int(rng.choice(materials)) for _ in range(3)], **options
         )
     for _ in range(int(rng.integers(1, 4))):
         kind = rng.choice(["sun", "point", "spot", "area"])
@@ -111,6 +135,7 @@ def random_scene(seed: int) -> celbound.Scene:
             spot_size=float(rng.uniform(0.3, 2.5)),
             spot_blend=float(rng.choice([0.0, rng.uniform(0, 1)])),
             size=float(rng.uniform(0.1, 2)),
+            cast_shadows=bool(crng.uniform() < 0.7) if crng is not None else True,
         )
     scene.set_world(color=tuple(rng.uniform(0, 1, size=3)), strength=float(rng.uniform(0.0, 0.5)))
     eye = np.array([rng.uniform(-3, 3), -rng.uniform(8, 14), rng.uniform(2, 7)])
@@ -142,6 +167,14 @@ def test_exact_equals_off_on_random_scenes(seed):
     assert exact.stats["nodes_visited"] > 0
 
 
+@pytest.mark.parametrize("seed", range(24))
+def test_exact_equals_off_on_random_scenes_with_controls(seed):
+    scene = random_scene(500 + seed, controls=True)
+    variant = SETTINGS_VARIANTS[seed % len(SETTINGS_VARIANTS)]
+    kw = dict(width=80, height=60, shadows=True, bounces=1, bounce_samples=4, seed=seed) | variant
+    assert_identical(render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw))
+
+
 @pytest.mark.parametrize("hierarchy", ["bvh", "octree"])
 @pytest.mark.parametrize("order", ["depth_first", "best_first"])
 @pytest.mark.parametrize("bands,quantizer,tau", [(2, "uniform", 0.05), (3, "uniform", 0.05), (0, "tau", 0.1)])
@@ -161,14 +194,36 @@ def test_queue_order_changes_no_decision():
     assert a.stats["nodes_pruned"] == b.stats["nodes_pruned"]
 
 
-def _load_asset_scene(name: str) -> celbound.Scene:
+# Every artist control on at once (docs/python-api.md, "Artist controls").
+CONTROLS = dict(
+    softness=0.08,
+    specular_size=0.3,
+    specular_threshold=0.2,
+    specular_color=(1.0, 1.0, 0.8),
+    rim_width=0.25,
+    rim_color=(0.3, 0.5, 1.0),
+    rim_facing_light=True,
+    emission_color=(0.05, 0.0, 0.1),
+    emission_strength=1.0,
+    outline_width=2.0,
+)
+CONTROL_SETTINGS = dict(
+    outline_reference_height=48,
+    outline_falloff_start=8.0,
+    outline_falloff_end=16.0,
+    outline_falloff_min=0.5,
+)
+
+
+def _load_asset_scene(name: str, controls: bool = False) -> celbound.Scene:
     trimesh = pytest.importorskip("trimesh")
     path = require_asset(name)
     # A .vrm is a glTF binary: tell trimesh so.
     file_type = "glb" if name.endswith(".vrm") else None
     loaded = trimesh.load(path, file_type=file_type, force="mesh", process=False)
     scene = celbound.Scene()
-    mat = scene.add_material(base_color=(0.8, 0.7, 0.6))
+    mat = scene.add_material(base_color=(0.8, 0.7, 0.6), **(CONTROLS if controls else {}))
+    ground_mat = scene.add_material(base_color=(0.5, 0.6, 0.5), receives_shadows=not controls) if controls else mat
     v = np.asarray(loaded.vertices, dtype=np.float64)
     centre = 0.5 * (v.min(0) + v.max(0))
     size = float(np.max(v.max(0) - v.min(0)))
@@ -177,10 +232,14 @@ def _load_asset_scene(name: str) -> celbound.Scene:
     # Normals as a user might give them: not unit length, zero where no triangle has area.
     mesh = scene.add_mesh(v, f, normals=vertex_normals(v, f, unit=False))
     scene.add_instance(mesh, materials=[mat])
-    scene.add_instance(mesh, transform=prim.transform((3.0, 1.0, 0.0), (1.0, 0.6, 1.3), 0.7), materials=[mat])
+    # With the controls: the second copy casts no shadows and has lines of its own.
+    options = dict(casts_shadows=False, outline_color=(0.6, 0.0, 0.0), outline_width=3.0) if controls else {}
+    scene.add_instance(
+        mesh, transform=prim.transform((3.0, 1.0, 0.0), (1.0, 0.6, 1.3), 0.7), materials=[mat], **options
+    )
     ground = scene.add_mesh(*prim.plane(30.0, 1)[:2])
-    scene.add_instance(ground, transform=prim.transform((0, 0, -2.0)), materials=[mat])
-    scene.add_light("sun", direction=(0.4, 0.5, -1.0), energy=3.0)
+    scene.add_instance(ground, transform=prim.transform((0, 0, -2.0)), materials=[ground_mat])
+    scene.add_light("sun", direction=(0.4, 0.5, -1.0), energy=3.0, cast_shadows=not controls)
     scene.add_light("point", position=(-3.0, -3.0, 4.0), energy=400.0)
     scene.add_light("spot", position=(3.0, -4.0, 5.0), direction=(-0.3, 0.5, -1.0), energy=800.0)
     scene.add_light("area", position=(0.0, -2.0, 6.0), direction=(0, 0.2, -1.0), energy=300.0)
@@ -208,6 +267,28 @@ def test_exact_equals_off_on_shared_models(name, hierarchy):
     for bands in (2, 3):
         kw = dict(width=96, height=72, bands=bands, bounce_samples=4, hierarchy=hierarchy)
         assert_identical(render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw))
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "stanford-bunny.obj",
+        "spot_triangulated.obj",
+        "teapot.obj",
+        "CornellBox-Original.obj",
+        "Suzanne.glb",
+        "Duck.glb",
+        "CesiumMan.glb",
+        "cryptovoxels.vrm",
+    ],
+)
+def test_exact_equals_off_with_every_control_on(name):
+    scene = _load_asset_scene(name, controls=True)
+    for bands in (2, 3):
+        kw = dict(width=96, height=72, bands=bands, bounce_samples=4, **CONTROL_SETTINGS)
+        off, exact = render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw)
+        assert_identical(off, exact)
+        assert exact.stats["pixels_pruned"] + exact.stats["shadow_rays_skipped"] > 0  # pruning did work
 
 
 def test_paper_mode_differs_in_a_reported_small_number_of_pixels():
