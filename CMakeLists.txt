@@ -21,6 +21,7 @@ add_library(celbound STATIC
   native/src/cone.cpp
   native/src/hierarchy.cpp
   native/src/highlight.cpp
+  native/src/hull.cpp
   native/src/light_bounds.cpp
   native/src/light.cpp
   native/src/mesh.cpp
@@ -58,6 +59,7 @@ if(CELBOUND_BUILD_TESTS)
   add_executable(celbound_tests
     native/tests/test_bvh.cpp
     native/tests/test_camera.cpp
+    native/tests/test_hull.cpp
     native/tests/test_light.cpp
     native/tests/test_light_bounds.cpp
     native/tests/test_outline.cpp

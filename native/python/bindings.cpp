@@ -152,6 +152,8 @@ py::dict stats_dict(const RenderStats& s) {
     d["time_visibility"] = s.time_visibility;
     d["time_shading"] = s.time_shading;
     d["time_outline"] = s.time_outline;
+    d["time_hull"] = s.time_hull;
+    d["hull_triangles"] = s.hull_triangles;
     d["time_total"] = s.time_total;
     d["rays_primary"] = s.rays_primary;
     d["tiles_total"] = s.tiles_total;
@@ -263,6 +265,7 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
     else if (key == "outline_falloff_min") o.falloff_min = value.cast<float>();
     else if (key == "per_light_bands") s.per_light_bands = value.cast<bool>();
     else if (key == "lighting_pass") s.lighting_pass = value.cast<bool>();
+    else if (key == "hull") s.hull = value.cast<bool>();
     else throw py::type_error("RenderSettings: unknown setting '" + key + "'");
 }
 
@@ -272,7 +275,7 @@ const char* const kSettingNames[] = {"width", "height", "bands", "quantizer", "t
                                      "outline_depth_threshold", "outline_normal", "outline_angle",
                                      "outline_object", "outline_material", "outline_silhouette",
                                      "outline_reference_height", "outline_falloff_start", "outline_falloff_end",
-                                     "outline_falloff_min", "per_light_bands", "lighting_pass", "pruning", "hierarchy", "prune_order",
+                                     "outline_falloff_min", "per_light_bands", "lighting_pass", "hull", "pruning", "hierarchy", "prune_order",
                                      "bvh_cone_split", "octree_max_depth", "octree_min_primitives", "paper_verify", "region"};
 
 py::object get_setting(const RenderSettings& s, const std::string& key) {
@@ -320,6 +323,7 @@ py::object get_setting(const RenderSettings& s, const std::string& key) {
     if (key == "outline_falloff_min") return py::float_(o.falloff_min);
     if (key == "per_light_bands") return py::bool_(s.per_light_bands);
     if (key == "lighting_pass") return py::bool_(s.lighting_pass);
+    if (key == "hull") return py::bool_(s.hull);
     throw py::attribute_error("RenderSettings has no setting '" + key + "'");
 }
 
@@ -421,7 +425,8 @@ PYBIND11_MODULE(_core, m) {
                const py::object& thresholds, const py::object& texture, bool outline, float outline_width,
                const py::object& outline_color, float softness, float specular_size, float specular_threshold,
                const py::object& specular_color, float rim_width, const py::object& rim_color, bool rim_facing_light,
-               const py::object& emission_color, float emission_strength, bool receives_shadows) {
+               const py::object& emission_color, float emission_strength, bool receives_shadows, bool hull,
+               float hull_width, bool hull_width_pixels, const py::object& hull_color) {
                 Material mat;
                 mat.base_color = to_vec3(base_color, "base_color");
                 mat.shade_color =
@@ -448,6 +453,10 @@ PYBIND11_MODULE(_core, m) {
                 mat.emission_color = to_vec3(emission_color, "emission_color");
                 mat.emission_strength = emission_strength;
                 mat.receives_shadows = receives_shadows;
+                mat.hull = hull;
+                mat.hull_width = hull_width;
+                mat.hull_width_pixels = hull_width_pixels;
+                mat.hull_color = to_vec3(hull_color, "hull_color");
                 return s.add_material(std::move(mat));
             },
             py::arg("base_color") = py::make_tuple(0.8, 0.8, 0.8), py::arg("shade_color") = py::none(),
@@ -457,7 +466,9 @@ PYBIND11_MODULE(_core, m) {
             py::arg("specular_threshold") = 0.0f, py::arg("specular_color") = py::make_tuple(1.0, 1.0, 1.0),
             py::arg("rim_width") = 0.0f, py::arg("rim_color") = py::make_tuple(1.0, 1.0, 1.0),
             py::arg("rim_facing_light") = false, py::arg("emission_color") = py::make_tuple(0.0, 0.0, 0.0),
-            py::arg("emission_strength") = 0.0f, py::arg("receives_shadows") = true)
+            py::arg("emission_strength") = 0.0f, py::arg("receives_shadows") = true, py::arg("hull") = false,
+            py::arg("hull_width") = 0.02f, py::arg("hull_width_pixels") = false,
+            py::arg("hull_color") = py::make_tuple(0.0, 0.0, 0.0))
         .def(
             "_add_light",
             [](Scene& s, const std::string& type, const py::object& color, float energy, const py::object& position,

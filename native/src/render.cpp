@@ -3,6 +3,7 @@
 #include "celbound/errors.hpp"
 #include "celbound/gbuffer.hpp"
 #include "celbound/highlight.hpp"
+#include "celbound/hull.hpp"
 #include "celbound/shade.hpp"
 
 #include <unistd.h>
@@ -11,6 +12,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <string>
 
 namespace celbound {
@@ -105,9 +107,8 @@ std::string prune_signature(const Scene& scene, const RenderSettings& s, float t
 // Image-space pruning: whether any primary ray of the pixel rectangle [x0, x1) × [y0, y1) (full-frame
 // pixels) can meet an instance's world box. The rectangle's four side planes (through its corner rays,
 // pushed out by half a pixel, more than any rounding) bound every pixel-centre ray; a box wholly outside
-// one plane meets none of them. Walks the top-level BVH.
-bool rect_may_hit(const Scene& scene, const CameraFrame& frame, float x0, float y0, float x1, float y1) {
-    const Bvh& top = scene.top_level();
+// one plane meets none of them. Walks a top-level BVH (the scene's or the hulls').
+bool rect_may_hit(const Bvh& top, const CameraFrame& frame, float x0, float y0, float x1, float y1) {
     if (top.nodes.empty()) return false;
     const Ray corner[4] = {primary_ray(frame, x0, y0), primary_ray(frame, x1, y0), primary_ray(frame, x1, y1),
                            primary_ray(frame, x0, y1)};
@@ -208,6 +209,7 @@ public:
         frame_ = make_camera_frame(scene_.camera(), settings_.width, settings_.height);
         tiles_ = make_tiles(width_, height_, settings_.tile_size);
         g_ = GBuffer(width_, height_);
+        build_hulls();
 
         trace_visibility();
         prepare_lighting();
@@ -235,7 +237,22 @@ public:
     }
 
 private:
-    // One primary ray through each pixel centre, except in tiles no ray of which can meet an instance.
+    // This frame's hull shells, when some material asks for one.
+    void build_hulls() {
+        if (!settings_.hull) return;
+        if (std::none_of(scene_.materials().begin(), scene_.materials().end(), [](const Material& m) { return m.hull; }))
+            return;
+        const auto start = Clock::now();
+        auto layer = std::make_unique<HullLayer>(scene_, frame_, settings_.outline, settings_.height);
+        result_.stats.time_hull = seconds_since(start);
+        result_.stats.hull_triangles = layer->triangle_count();
+        if (layer->empty()) return;
+        hulls_ = std::move(layer);
+        hull_.assign(pixels_, kInvalidIndex);
+    }
+
+    // One primary ray through each pixel centre, except in tiles no ray of which can meet an instance (or a
+    // hull). A hull met before the surface marks the pixel with the hull's material.
     void trace_visibility() {
         const auto start = Clock::now();
         std::atomic<std::uint64_t> culled_tiles{0}, culled_pixels{0};
@@ -243,9 +260,12 @@ private:
             tiles_.size(),
             [&](std::size_t i) {
                 const Tile& tile = tiles_[i];
-                if (!rect_may_hit(scene_, frame_, static_cast<float>(tile.x0 + x0_) - 0.5f,
-                                  static_cast<float>(tile.y0 + y0_) - 0.5f, static_cast<float>(tile.x1 + x0_) + 0.5f,
-                                  static_cast<float>(tile.y1 + y0_) + 0.5f)) {
+                auto may_hit = [&](const Bvh& top) {
+                    return rect_may_hit(top, frame_, static_cast<float>(tile.x0 + x0_) - 0.5f,
+                                        static_cast<float>(tile.y0 + y0_) - 0.5f, static_cast<float>(tile.x1 + x0_) + 0.5f,
+                                        static_cast<float>(tile.y1 + y0_) + 0.5f);
+                };
+                if (!may_hit(scene_.top_level()) && !(hulls_ && may_hit(hulls_->top_level()))) {
                     culled_tiles.fetch_add(1, std::memory_order_relaxed);
                     culled_pixels.fetch_add(static_cast<std::uint64_t>(tile.x1 - tile.x0) * (tile.y1 - tile.y0),
                                             std::memory_order_relaxed);
@@ -257,7 +277,13 @@ private:
                         const Ray ray = primary_ray(frame_, static_cast<float>(x + x0_) + 0.5f,
                                                     static_cast<float>(y + y0_) + 0.5f);
                         Hit hit;
-                        if (!scene_.closest_hit(ray, hit)) continue;
+                        const bool found = scene_.closest_hit(ray, hit);
+                        if (hulls_) {
+                            Ray to_surface = ray;
+                            if (found) to_surface.t_max = hit.t;
+                            hull_[p] = hulls_->hull_at(to_surface);
+                        }
+                        if (!found) continue;
                         g_.instance[p] = hit.instance;
                         g_.triangle[p] = hit.triangle;
                         g_.surface[p] = scene_.surface_at(ray, hit);
@@ -466,6 +492,11 @@ private:
     void draw_outlines() {
         const auto start = Clock::now();
         result_.outline.assign(pixels_, 0.0f);
+        for (std::size_t p = 0; p < hull_.size(); ++p)
+            if (hull_[p] != kInvalidIndex) {
+                result_.image[p] = vec4(scene_.material(hull_[p]).hull_color, 1.0f);
+                result_.outline[p] = 1.0f;
+            }
         const OutlineSettings& outline = settings_.outline;
         const float line_width = outline_width_pixels(outline, settings_.height);
         std::atomic<std::uint64_t> reduced{0};  // edge tests that smooth regions cut to the depth test
@@ -564,8 +595,10 @@ private:
     std::vector<BandRule> rules_;
     BandRule default_rule_;
     PruneCache* cache_ = nullptr;
-    std::vector<std::uint64_t> smooth_region_;
-    std::vector<LineStyle> styles_;  // line styles (line_styles())  // per pixel: its pruned node's id where edges need only depth
+    std::vector<std::uint64_t> smooth_region_;  // per pixel: its pruned node's id where edges need only depth
+    std::vector<LineStyle> styles_;             // line styles (line_styles())
+    std::unique_ptr<HullLayer> hulls_;          // this frame's hull shells (null: none)
+    std::vector<std::uint32_t> hull_;           // per pixel: the material whose hull covers it, or kInvalidIndex
     RenderResult result_;
 };
 

@@ -92,6 +92,8 @@ std::uint32_t Scene::add_material(Material material) {
         throw InvalidArgument("emission_color: must be finite and non-negative");
     if (!in_range(material.emission_strength, 0.0f, 1e30f))
         throw InvalidArgument("emission_strength: must be finite and non-negative");
+    if (!in_range(material.hull_width, 0.0f, 1e30f)) throw InvalidArgument("hull_width: must be finite and non-negative");
+    if (!finite_non_negative(material.hull_color)) throw InvalidArgument("hull_color: must be finite and non-negative");
     for (std::size_t i = 0; i < material.thresholds.size(); ++i) {
         if (!std::isfinite(material.thresholds[i])) throw InvalidArgument("thresholds: must be finite");
         if (i > 0 && material.thresholds[i] < material.thresholds[i - 1])
@@ -182,8 +184,9 @@ BuildStats Scene::prepare(float cone_weight) {
 
 namespace {
 
-// Tests the ray against one instance's mesh, lowering t_max on a hit. With `any`, returns at the first hit.
-template <bool Any>
+// Tests the ray against one instance's mesh, lowering t_max on a hit. With `Any`, returns at the first hit;
+// with `CullFront`, triangles whose front (counter-clockwise side, in object space) faces the ray are skipped.
+template <bool Any, bool CullFront = false>
 bool intersect_instance(const Scene& scene, std::uint32_t instance_index, const Ray& world_ray, float& t_max,
                         Hit* hit) {
     const Instance& inst = scene.instances()[instance_index];
@@ -199,6 +202,9 @@ bool intersect_instance(const Scene& scene, std::uint32_t instance_index, const 
                          const auto& v = mesh.leaf_vertices[k];
                          TriangleHit th;
                          if (!intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, t_max, th)) continue;
+                         if constexpr (CullFront) {
+                             if (glm::dot(glm::cross(v[1] - v[0], v[2] - v[0]), direction) < 0.0f) continue;
+                         }
                          found = true;
                          if constexpr (Any) return true;
                          t_max = th.t;
@@ -216,13 +222,17 @@ bool intersect_instance(const Scene& scene, std::uint32_t instance_index, const 
 
 }  // namespace
 
-bool Scene::closest_hit(const Ray& ray, Hit& hit) const {
+bool Scene::closest_hit(const Ray& ray, Hit& hit, Culling culling) const {
     hit = Hit{};
     float t_max = ray.t_max;
     traverse_bvh(top_level_, ray.origin, ray.direction, ray.t_min, t_max,
                  [&](std::uint32_t, const BvhNode& node) {
-                     for (std::uint32_t k = node.first; k < node.first + node.count; ++k)
-                         intersect_instance<false>(*this, top_level_.primitives[k], ray, t_max, &hit);
+                     for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                         if (culling == Culling::FrontFaces)
+                             intersect_instance<false, true>(*this, top_level_.primitives[k], ray, t_max, &hit);
+                         else
+                             intersect_instance<false>(*this, top_level_.primitives[k], ray, t_max, &hit);
+                     }
                      return false;
                  });
     return hit.found();

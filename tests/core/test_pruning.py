@@ -76,6 +76,9 @@ def random_controls(rng) -> dict:
     if on[3]:
         kwargs |= dict(emission_color=tuple(rng.uniform(0, 1, size=3)), emission_strength=float(rng.uniform(0, 0.5)))
     kwargs["receives_shadows"] = bool(on[4])
+    if on[5]:
+        pixels = bool(rng.uniform() < 0.5)
+        kwargs |= dict(hull=True, hull_width_pixels=pixels, hull_width=float(rng.uniform(0.5, 3) if pixels else rng.uniform(0.01, 0.2)))
     return kwargs
 
 
@@ -206,6 +209,10 @@ CONTROLS = dict(
     emission_color=(0.05, 0.0, 0.1),
     emission_strength=1.0,
     outline_width=2.0,
+    hull=True,
+    hull_width=2.0,
+    hull_width_pixels=True,
+    hull_color=(0.1, 0.0, 0.3),
 )
 CONTROL_SETTINGS = dict(
     outline_reference_height=48,

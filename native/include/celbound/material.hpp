@@ -37,6 +37,12 @@ struct Material {
     vec3 emission_color{0.0f};
     float emission_strength = 0.0f;
     bool receives_shadows = true;  // false: shadow rays are never cast from this material's points
+    // An inverted hull around this material's triangles (hull.hpp): its width in world units, or in pixels
+    // (the settings' line unit) with hull_width_pixels, and its colour.
+    bool hull = false;
+    float hull_width = 0.02f;
+    bool hull_width_pixels = false;
+    vec3 hull_color{0.0f};
 
     bool has_highlights() const { return specular_size > 0.0f || rim_width > 0.0f; }
 };

@@ -30,6 +30,7 @@ struct RenderSettings {
     // pruning is suspended.
     bool lighting_pass = false;
     OutlineSettings outline;
+    bool hull = true;  // inverted-hull outlines of the materials that ask for one (independent of `outline`)
     int threads = 0;          // 0: all cores
     std::uint32_t seed = 0;
     int tile_size = 32;
@@ -51,6 +52,8 @@ struct RenderStats {
     double time_visibility = 0.0;
     double time_shading = 0.0;
     double time_outline = 0.0;
+    double time_hull = 0.0;            // building this frame's hull shells
+    std::uint64_t hull_triangles = 0;  // their triangles
     double time_total = 0.0;
     std::uint64_t rays_primary = 0;  // primary rays cast (none in culled tiles)
     std::uint64_t tiles_total = 0;

@@ -71,6 +71,10 @@ struct BuildStats {
 
 class PruneCache;
 
+// Which triangles a closest-hit query skips: none, or those whose front faces the ray (in object space;
+// an instance whose transform mirrors keeps its object-space winding).
+enum class Culling { None, FrontFaces };
+
 // The material of a slot that maps to nothing.
 const Material& default_material();
 
@@ -119,7 +123,7 @@ public:
     std::uint64_t content_version() const { return content_version_; }
 
     // Ray queries; valid only after prepare(). `closest_hit` fills `hit` and returns hit.found().
-    bool closest_hit(const Ray& ray, Hit& hit) const;
+    bool closest_hit(const Ray& ray, Hit& hit, Culling culling = Culling::None) const;
     // The top level over instances' world boxes (valid after prepare()).
     const Bvh& top_level() const { return top_level_; }
     bool any_hit(const Ray& ray) const;
