@@ -154,6 +154,9 @@ py::dict stats_dict(const RenderStats& s) {
     d["time_outline"] = s.time_outline;
     d["time_hull"] = s.time_hull;
     d["hull_triangles"] = s.hull_triangles;
+    d["time_antialias"] = s.time_antialias;
+    d["pixels_antialiased"] = s.pixels_antialiased;
+    d["rays_antialias"] = s.rays_antialias;
     d["time_total"] = s.time_total;
     d["rays_primary"] = s.rays_primary;
     d["tiles_total"] = s.tiles_total;
@@ -266,6 +269,7 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
     else if (key == "per_light_bands") s.per_light_bands = value.cast<bool>();
     else if (key == "lighting_pass") s.lighting_pass = value.cast<bool>();
     else if (key == "hull") s.hull = value.cast<bool>();
+    else if (key == "antialias") s.antialias = value.cast<int>();
     else throw py::type_error("RenderSettings: unknown setting '" + key + "'");
 }
 
@@ -275,7 +279,7 @@ const char* const kSettingNames[] = {"width", "height", "bands", "quantizer", "t
                                      "outline_depth_threshold", "outline_normal", "outline_angle",
                                      "outline_object", "outline_material", "outline_silhouette",
                                      "outline_reference_height", "outline_falloff_start", "outline_falloff_end",
-                                     "outline_falloff_min", "per_light_bands", "lighting_pass", "hull", "pruning", "hierarchy", "prune_order",
+                                     "outline_falloff_min", "per_light_bands", "lighting_pass", "hull", "antialias", "pruning", "hierarchy", "prune_order",
                                      "bvh_cone_split", "octree_max_depth", "octree_min_primitives", "paper_verify", "region"};
 
 py::object get_setting(const RenderSettings& s, const std::string& key) {
@@ -324,6 +328,7 @@ py::object get_setting(const RenderSettings& s, const std::string& key) {
     if (key == "per_light_bands") return py::bool_(s.per_light_bands);
     if (key == "lighting_pass") return py::bool_(s.lighting_pass);
     if (key == "hull") return py::bool_(s.hull);
+    if (key == "antialias") return py::int_(s.antialias);
     throw py::attribute_error("RenderSettings has no setting '" + key + "'");
 }
 

@@ -85,19 +85,21 @@ std::uint64_t mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row
 
 void widen_edges(std::span<const std::uint8_t> marks, const EdgeInputs& in, const OutlineSettings& settings,
                  float line_width, int row_begin, int row_end, std::span<float> outline,
-                 std::span<std::uint32_t> line_style) {
-    // A disk of diameter `width` about each marked pixel; width 1 or less keeps the mark as it is.
-    auto radius = [](float width) { return std::max(0.0f, 0.5f * (width - 1.0f)); };
+                 std::span<std::uint32_t> line_style, bool coverage) {
+    // Hard: a disk of radius (width - 1) / 2 about each marked pixel's centre (width 1 or less keeps the
+    // mark as it is). Coverage: a disk of radius width / 2, each pixel covered by R + 1/2 − distance (so
+    // width 1 still keeps just the mark), the most covering mark winning.
+    auto radius = [coverage](float width) { return coverage ? 0.5f * width : std::max(0.0f, 0.5f * (width - 1.0f)); };
     float widest = radius(line_width);
     for (const LineStyle& st : in.styles) widest = std::max(widest, radius(st.width));
-    const int reach = static_cast<int>(std::ceil(widest));
+    const int reach = static_cast<int>(std::ceil(coverage ? widest + 0.5f : widest));
     const int width = in.width;
     const int height = in.height;
     for (int y = row_begin; y < row_end; ++y) {
         for (int x = 0; x < width; ++x) {
             std::uint32_t covering = kInvalidIndex;
-            bool covered = false;
-            for (int dy = -reach; dy <= reach && !covered; ++dy) {
+            float best = 0.0f;
+            for (int dy = -reach; dy <= reach && best < 1.0f; ++dy) {
                 const int ny = y + dy;
                 if (ny < 0 || ny >= height) continue;
                 for (int dx = -reach; dx <= reach; ++dx) {
@@ -108,14 +110,21 @@ void widen_edges(std::span<const std::uint8_t> marks, const EdgeInputs& in, cons
                     const std::uint32_t index = style_index(in, q);
                     const LineStyle* style = style_of(in, index);
                     const float r = radius((style ? style->width : line_width) * falloff_scale(settings, in.depth[q]));
-                    if (static_cast<float>(dx * dx + dy * dy) > r * r + 1e-3f) continue;
-                    covered = true;
+                    const float d2 = static_cast<float>(dx * dx + dy * dy);
+                    float c;
+                    if (coverage) {
+                        c = std::clamp(r + 0.5f - std::sqrt(d2), 0.0f, 1.0f);
+                    } else {
+                        c = d2 > r * r + 1e-3f ? 0.0f : 1.0f;
+                    }
+                    if (c <= best) continue;
+                    best = c;
                     covering = index;
-                    break;
+                    if (best >= 1.0f) break;
                 }
             }
             const std::size_t p = static_cast<std::size_t>(y) * width + x;
-            outline[p] = covered ? 1.0f : 0.0f;
+            outline[p] = best;
             line_style[p] = covering;
         }
     }

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <string>
 
 namespace celbound {
@@ -175,6 +176,7 @@ void validate(const RenderSettings& s) {
     require(std::isfinite(o.depth_threshold) && o.depth_threshold >= 0.0f,
             "outline_depth_threshold must be finite and non-negative");
     require(std::isfinite(o.normal_angle) && o.normal_angle >= 0.0f, "outline_angle must be finite and non-negative");
+    require(s.antialias >= 0 && s.antialias <= 64, "antialias must lie in [0, 64]");
     require(o.reference_height >= 0 && o.reference_height <= 65536, "outline_reference_height must lie in [0, 65536]");
     require(std::isfinite(o.falloff_start) && std::isfinite(o.falloff_end) && o.falloff_start >= 0.0f &&
                 o.falloff_end >= 0.0f,
@@ -221,6 +223,7 @@ public:
             run_prune_pass();
         }
         shade();
+        antialias_edges();
         draw_outlines();
 
         result_.depth = std::move(g_.depth);
@@ -339,6 +342,47 @@ private:
         result_.prune.assign(pixels_, -1);
     }
 
+    // The highlight band at a point that the primary ray `ray` found; terms_known as for highlight_at.
+    Highlight highlight_of(const SurfacePoint& s, const Material& material, const Ray& ray, bool terms_known,
+                           ShadingScratch& scratch, ShadingCounters& counters) const {
+        if (!material.has_highlights()) return Highlight::None;
+        const vec3 to_eye = unit_vector(-ray.direction, s.shading_normal);
+        return highlight_at(lighting_, material, s, to_eye, terms_known, scratch, counters);
+    }
+
+    // The colour one primary ray through full-frame position (fx, fy) of pixel (px, py) sees: a hull, the
+    // background or a surface shaded by the branch and bound (exact in every mode; no node look-up, as the
+    // prune pass resolved only the leaves the pixel centres see).
+    vec4 sample_color(float fx, float fy, std::uint32_t px, std::uint32_t py, ShadingScratch& scratch,
+                      ShadingCounters& counters) const {
+        const Ray ray = primary_ray(frame_, fx, fy);
+        Hit hit;
+        const bool found = scene_.closest_hit(ray, hit);
+        if (hulls_) {
+            Ray to_surface = ray;
+            if (found) to_surface.t_max = hit.t;
+            const std::uint32_t h = hulls_->hull_at(to_surface);
+            if (h != kInvalidIndex) return vec4(scene_.material(h).hull_color, 1.0f);
+        }
+        if (!found) return background_;
+        const SurfacePoint s = scene_.surface_at(ray, hit);
+        const Material& material = scene_.material(s.material);
+        const BandRule& rule = s.material < rules_.size() ? rules_[s.material] : default_rule_;
+        const PointShading shading = shade_point(lighting_, s, rule, px, py, pruning_, scratch, counters);
+        const Highlight highlight = highlight_of(s, material, ray, true, scratch, counters);
+        return vec4(surface_color(s, material, shading.value, highlight), 1.0f);
+    }
+
+    // The colour of a shaded point: the band colour (times the texture), a highlight band's colour over it,
+    // plus emission.
+    static vec3 surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight) {
+        const vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
+        vec3 color = band_color(material, value, texel);
+        if (highlight == Highlight::Specular) color = material.specular_color;
+        if (highlight == Highlight::Rim) color = material.rim_color;
+        return color + material.emission_color * material.emission_strength;
+    }
+
     // Lighting, band and colour of every pixel: a table look-up in pruned nodes, the branch and bound (or,
     // with pruning off, the full evaluation) elsewhere.
     void shade() {
@@ -350,8 +394,9 @@ private:
         result_.object.assign(pixels_, -1);
         result_.normal.assign(pixels_, vec3(0.0f));
         if (settings_.lighting_pass) result_.lighting.assign(pixels_, 0.0f);
+        if (settings_.antialias > 0) highlight_.assign(pixels_, 0);
         const World& world = scene_.world();
-        const vec4 background = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
+        background_ = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
         const bool paper_verify = settings_.prune.mode == PruningMode::Paper && settings_.prune.paper_verify;
         const OutlineSettings& outline = settings_.outline;
         if (pruning_ && outline.enabled) smooth_region_.assign(pixels_, 0);
@@ -372,7 +417,7 @@ private:
                     for (int x = tile.x0; x < tile.x1; ++x) {
                         const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
                         if (g_.instance[p] == kInvalidIndex) {
-                            result_.image[p] = background;
+                            result_.image[p] = background_;
                             continue;
                         }
                         ++shaded;
@@ -405,17 +450,10 @@ private:
                             ++invocations;
                         }
                         ++per_path[static_cast<int>(shading.path)];
-                        const vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
-                        vec3 color = band_color(material, shading.value, texel);
-                        if (material.has_highlights()) {
-                            const vec3 to_eye = -primary_ray(frame_, static_cast<float>(px) + 0.5f,
-                                                             static_cast<float>(py) + 0.5f).direction;
-                            const Highlight h = highlight_at(lighting_, material, s, unit_vector(to_eye, s.shading_normal),
-                                                             !pruned, scratch, counters);
-                            if (h == Highlight::Specular) color = material.specular_color;
-                            if (h == Highlight::Rim) color = material.rim_color;
-                        }
-                        color += material.emission_color * material.emission_strength;
+                        const Ray ray = primary_ray(frame_, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f);
+                        const Highlight highlight = highlight_of(s, material, ray, !pruned, scratch, counters);
+                        if (!highlight_.empty()) highlight_[p] = static_cast<std::uint8_t>(highlight);
+                        const vec3 color = surface_color(s, material, shading.value, highlight);
                         result_.image[p] = vec4(color, 1.0f);
                         result_.band[p] = shading.band;
                         result_.object[p] = s.object_id;
@@ -432,7 +470,9 @@ private:
                 counts.differing += differing;
                 for (int k = 0; k < 4; ++k) counts.per_path[k] += per_path[k];
             },
-            stage_poll(poll_, 0.2, 0.95));
+            stage_poll(poll_, 0.2, 0.9));
+        for (std::size_t p = 0; p < hull_.size(); ++p)  // hulls cover what lies behind them
+            if (hull_[p] != kInvalidIndex) result_.image[p] = vec4(scene_.material(hull_[p]).hull_color, 1.0f);
         RenderStats& stats = result_.stats;
         stats.time_shading = seconds_since(start);
         stats.rays_shadow = counts.shadow;
@@ -446,6 +486,61 @@ private:
         stats.pixels_shadow_rays = counts.per_path[2];
         stats.pixels_bounce_rays = counts.per_path[3];
         if (paper_verify) stats.paper_pixels_differing = static_cast<std::int64_t>(counts.differing.load());
+    }
+
+    // Anti-aliasing where it shows: a pixel whose band, object, material, hull or highlight band differs
+    // from a 4-neighbour's gets `antialias` more samples (an R2 low-discrepancy pattern in the pixel), each
+    // traced and shaded as sample_color does, and the mean of them and its centre sample. Those images are
+    // bit-identical with pruning on or off, so are the pixels chosen and their samples.
+    void antialias_edges() {
+        const int extra = settings_.antialias;
+        if (extra <= 0) return;
+        const auto start = Clock::now();
+        auto differs = [&](std::size_t p, std::size_t q) {
+            return result_.band[p] != result_.band[q] || result_.object[p] != result_.object[q] ||
+                   g_.material[p] != g_.material[q] || highlight_[p] != highlight_[q] ||
+                   (!hull_.empty() && hull_[p] != hull_[q]);
+        };
+        std::atomic<std::uint64_t> edge_pixels{0};
+        ShadingCounters total;
+        std::mutex total_mutex;
+        pool_.parallel_for(
+            tiles_.size(),
+            [&](std::size_t i) {
+                const Tile& tile = tiles_[i];
+                ShadingCounters counters;
+                ShadingScratch scratch;
+                std::uint64_t edges = 0;
+                for (int y = tile.y0; y < tile.y1; ++y)
+                    for (int x = tile.x0; x < tile.x1; ++x) {
+                        const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
+                        const bool edge = (x > 0 && differs(p, p - 1)) || (x + 1 < width_ && differs(p, p + 1)) ||
+                                          (y > 0 && differs(p, p - width_)) || (y + 1 < height_ && differs(p, p + width_));
+                        if (!edge) continue;
+                        ++edges;
+                        const auto px = static_cast<std::uint32_t>(x + x0_);
+                        const auto py = static_cast<std::uint32_t>(y + y0_);
+                        vec4 sum = result_.image[p];
+                        for (int k = 1; k <= extra; ++k) {
+                            const float u = std::fmod(0.5f + 0.7548776662f * static_cast<float>(k), 1.0f);
+                            const float v = std::fmod(0.5f + 0.5698402909f * static_cast<float>(k), 1.0f);
+                            sum += sample_color(static_cast<float>(px) + u, static_cast<float>(py) + v, px, py, scratch,
+                                                counters);
+                        }
+                        result_.image[p] = sum / static_cast<float>(extra + 1);  // only p reads its colour
+                    }
+                edge_pixels += edges;
+                std::lock_guard lock(total_mutex);
+                total.shadow_rays += counters.shadow_rays;
+                total.bounce_rays += counters.bounce_rays;
+            },
+            stage_poll(poll_, 0.9, 0.95));
+        RenderStats& stats = result_.stats;
+        stats.pixels_antialiased = edge_pixels;
+        stats.rays_antialias = edge_pixels * static_cast<std::uint64_t>(extra);
+        stats.rays_shadow += total.shadow_rays;
+        stats.rays_bounce += total.bounce_rays;
+        stats.time_antialias = seconds_since(start);
     }
 
     // The line style of a material on an object: the material's own width and colour first, then the
@@ -492,11 +587,6 @@ private:
     void draw_outlines() {
         const auto start = Clock::now();
         result_.outline.assign(pixels_, 0.0f);
-        for (std::size_t p = 0; p < hull_.size(); ++p)
-            if (hull_[p] != kInvalidIndex) {
-                result_.image[p] = vec4(scene_.material(hull_[p]).hull_color, 1.0f);
-                result_.outline[p] = 1.0f;
-            }
         const OutlineSettings& outline = settings_.outline;
         const float line_width = outline_width_pixels(outline, settings_.height);
         std::atomic<std::uint64_t> reduced{0};  // edge tests that smooth regions cut to the depth test
@@ -523,30 +613,40 @@ private:
                 jobs,
                 [&](std::size_t j) {
                     const auto [begin, end] = rows(j);
-                    widen_edges(marks, inputs, outline, line_width, begin, end, result_.outline, line_style);
-                    for (auto p = static_cast<std::size_t>(begin) * width_; p < static_cast<std::size_t>(end) * width_; ++p)
-                        if (result_.outline[p] != 0.0f)
-                            result_.image[p] = vec4(style_of(inputs, line_style[p])->color, 1.0f);
+                    widen_edges(marks, inputs, outline, line_width, begin, end, result_.outline, line_style,
+                                settings_.antialias > 0);
+                    for (auto p = static_cast<std::size_t>(begin) * width_; p < static_cast<std::size_t>(end) * width_; ++p) {
+                        const float c = result_.outline[p];
+                        if (c == 0.0f) continue;
+                        const vec4 color(style_of(inputs, line_style[p])->color, 1.0f);
+                        result_.image[p] = c >= 1.0f ? color : result_.image[p] + (color - result_.image[p]) * c;
+                    }
                 },
                 stage_poll(poll_, 0.975, 1.0));
         }
+        for (std::size_t p = 0; p < hull_.size(); ++p)  // hull pixels are outline pixels too
+            if (hull_[p] != kInvalidIndex) result_.outline[p] = 1.0f;
         result_.stats.time_outline = seconds_since(start);
         result_.stats.outline_tests_reduced = reduced;
     }
 
-    // The requested region, grown by the reach of the outlines (the widened line radius plus the one-pixel
-    // neighbourhood of an edge test) so that lines at the region's border are the full frame's lines.
+    // The requested region, grown by the reach of the outlines (the widened line radius, one more with soft
+    // edges, plus the one-pixel neighbourhood of an edge test) and of anti-aliasing (one pixel), so that
+    // lines and anti-aliased pixels at the region's border are the full frame's.
     static Tile traced_region(const Scene& scene, const RenderSettings& s) {
         Tile r{s.region_x0, s.region_y0, s.region_x1 < 0 ? s.width : s.region_x1, s.region_y1 < 0 ? s.height : s.region_y1};
-        if (!s.outline.enabled) return r;
-        float widest = outline_width_pixels(s.outline, s.height);
-        auto widen = [&](float width) {
-            if (width > 0.0f) widest = std::max(widest, std::min(512.0f, line_width_pixels(s.outline, width, s.height)));
-        };
-        for (const Material& m : scene.materials()) widen(m.outline_width);
-        for (const Instance& inst : scene.instances()) widen(inst.options.outline_width);
-        const float radius = std::max(0.0f, 0.5f * (widest - 1.0f));
-        const int reach = static_cast<int>(std::ceil(radius)) + 1;
+        if (!s.outline.enabled && s.antialias == 0) return r;
+        int reach = 1;
+        if (s.outline.enabled) {
+            float widest = outline_width_pixels(s.outline, s.height);
+            auto widen = [&](float width) {
+                if (width > 0.0f) widest = std::max(widest, std::min(512.0f, line_width_pixels(s.outline, width, s.height)));
+            };
+            for (const Material& m : scene.materials()) widen(m.outline_width);
+            for (const Instance& inst : scene.instances()) widen(inst.options.outline_width);
+            const float radius = std::max(0.0f, 0.5f * (widest - 1.0f));
+            reach = static_cast<int>(std::ceil(radius)) + 1 + (s.antialias > 0 ? 1 : 0);
+        }
         return Tile{std::max(0, r.x0 - reach), std::max(0, r.y0 - reach), std::min(s.width, r.x1 + reach),
                     std::min(s.height, r.y1 + reach)};
     }
@@ -599,6 +699,8 @@ private:
     std::vector<LineStyle> styles_;             // line styles (line_styles())
     std::unique_ptr<HullLayer> hulls_;          // this frame's hull shells (null: none)
     std::vector<std::uint32_t> hull_;           // per pixel: the material whose hull covers it, or kInvalidIndex
+    std::vector<std::uint8_t> highlight_;       // with antialias: per pixel, its Highlight
+    vec4 background_{0.0f};
     RenderResult result_;
 };
 

@@ -174,7 +174,7 @@ def test_exact_equals_off_on_random_scenes(seed):
 def test_exact_equals_off_on_random_scenes_with_controls(seed):
     scene = random_scene(500 + seed, controls=True)
     variant = SETTINGS_VARIANTS[seed % len(SETTINGS_VARIANTS)]
-    kw = dict(width=80, height=60, shadows=True, bounces=1, bounce_samples=4, seed=seed) | variant
+    kw = dict(width=80, height=60, shadows=True, bounces=1, bounce_samples=4, seed=seed, antialias=seed % 3) | variant
     assert_identical(render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw))
 
 
@@ -291,8 +291,8 @@ def test_exact_equals_off_on_shared_models(name, hierarchy):
 )
 def test_exact_equals_off_with_every_control_on(name):
     scene = _load_asset_scene(name, controls=True)
-    for bands in (2, 3):
-        kw = dict(width=96, height=72, bands=bands, bounce_samples=4, **CONTROL_SETTINGS)
+    for bands, antialias in ((2, 0), (3, 2)):
+        kw = dict(width=96, height=72, bands=bands, bounce_samples=4, antialias=antialias, **CONTROL_SETTINGS)
         off, exact = render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw)
         assert_identical(off, exact)
         assert exact.stats["pixels_pruned"] + exact.stats["shadow_rays_skipped"] > 0  # pruning did work

@@ -764,8 +764,14 @@ def test_region_renders_the_same_pixels_as_the_full_frame():
     from celbound.demo import build_demo_scene
 
     scene = build_demo_scene()
-    for outline in (dict(outline=False), dict(outline=True, outline_width=3.0)):
-        kw = dict(width=120, height=80, bands=3, bounce_samples=4) | outline
+    variants = (
+        dict(outline=False),
+        dict(outline=True, outline_width=3.0),
+        dict(outline=False, antialias=3),
+        dict(outline=True, outline_width=4.0, antialias=2),
+    )
+    for variant in variants:
+        kw = dict(width=120, height=80, bands=3, bounce_samples=4) | variant
         full = celbound.render(scene, celbound.RenderSettings(**kw))
         part = celbound.render(scene, celbound.RenderSettings(region=(30, 20, 100, 64), **kw))
         assert part.image.shape == (44, 70, 4)

@@ -72,12 +72,12 @@ std::uint64_t mark_edges(const EdgeInputs& inputs, const OutlineSettings& settin
                          std::span<std::uint8_t> marks);
 
 // Widens each mark to a disk of its style's line width (`line_width` without styles), scaled by the depth
-// falloff at the mark, for rows [row_begin, row_end): `outline` gets 1 or 0 and `line_style` the style index
-// of the line that covers the pixel (the first mark in scan order of the neighbourhood; kInvalidIndex where
-// none does).
+// falloff at the mark, for rows [row_begin, row_end): `outline` gets 1 or 0 (with `coverage`, the fraction
+// of the pixel the nearest disk's soft edge covers) and `line_style` the style index of the line that covers
+// the pixel most (the first such mark in scan order of the neighbourhood; kInvalidIndex where none does).
 void widen_edges(std::span<const std::uint8_t> marks, const EdgeInputs& inputs, const OutlineSettings& settings,
                  float line_width, int row_begin, int row_end, std::span<float> outline,
-                 std::span<std::uint32_t> line_style);
+                 std::span<std::uint32_t> line_style, bool coverage = false);
 
 // A pixel's style index.
 inline std::uint32_t style_index(const EdgeInputs& inputs, std::size_t pixel) {

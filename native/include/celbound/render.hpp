@@ -31,6 +31,9 @@ struct RenderSettings {
     bool lighting_pass = false;
     OutlineSettings outline;
     bool hull = true;  // inverted-hull outlines of the materials that ask for one (independent of `outline`)
+    // Extra samples for each pixel where a band, object, material, hull or highlight edge passes (0: none),
+    // and soft line edges (the outline pass becomes a coverage in [0, 1]).
+    int antialias = 0;
     int threads = 0;          // 0: all cores
     std::uint32_t seed = 0;
     int tile_size = 32;
@@ -53,6 +56,9 @@ struct RenderStats {
     double time_shading = 0.0;
     double time_outline = 0.0;
     double time_hull = 0.0;            // building this frame's hull shells
+    double time_antialias = 0.0;
+    std::uint64_t pixels_antialiased = 0;  // edge pixels that got extra samples
+    std::uint64_t rays_antialias = 0;      // their extra primary rays
     std::uint64_t hull_triangles = 0;  // their triangles
     double time_total = 0.0;
     std::uint64_t rays_primary = 0;  // primary rays cast (none in culled tiles)
@@ -97,7 +103,7 @@ struct RenderResult {
     std::vector<float> depth;         // +inf on background
     std::vector<vec3> normal;         // world shading normal, 0 on background
     std::vector<std::int32_t> band;   // -1 on background
-    std::vector<float> outline;       // 1 where a line is drawn
+    std::vector<float> outline;       // 1 where a line is drawn (with antialias: its coverage)
     std::vector<std::int32_t> object; // -1 on background
     std::vector<std::int32_t> prune;  // with pruning: 0 pruned node, 1 no rays, 2 shadow rays, 3 bounce rays; -1 background
     std::vector<float> lighting;      // with lighting_pass: the lighting value L before banding, 0 on background
