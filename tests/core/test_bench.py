@@ -22,7 +22,8 @@ def test_bench_quick_prints_the_table_and_writes_json(tmp_path):
     rows = {r["scene"]: r for r in data["rows"]}
     assert set(rows) == {"pan", "layered", "crowd"}
     for r in rows.values():
-        assert set(r["median_ms"]) == {"off", "exact", "paper", "floor"}
+        assert set(r["median_ms"]) == {"off", "exact", "exact_aa", "paper", "floor"}
+        assert r["stats"]["exact_aa"]["pixels_antialiased"] > 0
         assert r["differing_pixels"]["exact"] == 0  # the contract, on every benchmark scene
         assert r["triangles"] > 0 and r["instances"] > 0
     assert data["pan_reuse"]["nodes_reused"] > 0

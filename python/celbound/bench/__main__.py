@@ -18,7 +18,8 @@ import numpy as np
 from .. import RenderSettings, render
 from . import scenes
 
-MODES = ("off", "exact", "paper", "floor")
+MODES = ("off", "exact", "exact_aa", "paper", "floor")
+AA_SAMPLES = 4  # exact_aa: exact pruning with 4 extra samples in edge pixels (docs/python-api.md)
 
 
 @dataclass
@@ -41,7 +42,8 @@ class Row:
 
 def settings_for(mode: str, args: argparse.Namespace, hierarchy: str, order: str) -> RenderSettings:
     """The paper's baseline (two bands, τ = 0.05, normal-based outlines) plus shadows and one bounce.
-    "floor" is primary visibility alone: no lights, no shadows, no bounces, no outlines."""
+    "floor" is primary visibility alone: no lights, no shadows, no bounces, no outlines. "exact_aa" is
+    "exact" with anti-aliasing of edge pixels."""
     common = dict(
         width=args.width,
         height=args.height,
@@ -54,7 +56,8 @@ def settings_for(mode: str, args: argparse.Namespace, hierarchy: str, order: str
     if mode == "floor":
         return RenderSettings(pruning="off", shadows=False, bounces=0, outline=False, **common)
     return RenderSettings(
-        pruning=mode,
+        pruning="exact" if mode == "exact_aa" else mode,
+        antialias=AA_SAMPLES if mode == "exact_aa" else 0,
         shadows=True,
         bounces=1,
         bounce_samples=args.samples,
@@ -144,6 +147,7 @@ def pan_reuse(args: argparse.Namespace) -> dict[str, float]:
 
 HEAD = (
     "| Scene | Hier. | Queue | Tris (unique / instanced) | Inst. | Off ms | Exact ms | Paper ms | Floor ms | Exact × | Paper × "
+    f"| Exact+AA{AA_SAMPLES} ms | AA px % "
     "| Pruned nodes % | Pruned px % | Shading inv. (off → exact) | Shadow rays (off → exact) "
     "| Bounce rays (off → exact) | Prune ms | Diff px exact | Diff px paper | Hier. MB |"
 )
@@ -153,11 +157,14 @@ RULE = "|" + "---|" * (HEAD.count("|") - 1)
 def table_row(r: Row) -> str:
     ex, off = r.stats.get("exact", {}), r.stats.get("off", {})
     tris = f"{r.triangles:,} / {off.get('triangles_instanced', ex.get('triangles_instanced', 0)):,.0f}"
+    aa = r.stats.get("exact_aa", {})
+    aa_percent = 100.0 * aa.get("pixels_antialiased", 0) / max(1, r.width * r.height) if aa else float("nan")
     return (
         f"| {r.scene} | {r.hierarchy} | {r.order} | {tris} | {r.instances:,} "
         f"| {r.median_ms.get('off', float('nan')):.0f} | {r.median_ms.get('exact', float('nan')):.0f} "
         f"| {r.median_ms.get('paper', float('nan')):.0f} | {r.median_ms.get('floor', float('nan')):.0f} "
         f"| {r.speedup.get('exact', float('nan')):.2f} | {r.speedup.get('paper', float('nan')):.2f} "
+        f"| {r.median_ms.get('exact_aa', float('nan')):.0f} | {aa_percent:.1f} "
         f"| {ex.get('pruned_node_percent', 0):.1f} | {ex.get('pruned_pixel_percent', 0):.1f} "
         f"| {off.get('shading_invocations', 0):,.0f} → {ex.get('shading_invocations', 0):,.0f} "
         f"| {off.get('rays_shadow', 0):,.0f} → {ex.get('rays_shadow', 0):,.0f} "
