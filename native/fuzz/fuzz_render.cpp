@@ -29,6 +29,16 @@
 //               positive(0.1,10), near, far as above); 2 16×real(3)
 //   6 render    settings (see read_settings) then renders; later commands may change the scene and render
 //               again (cached hierarchies and node results must notice).
+//   controls    (an opcode byte >= 245, not taken modulo 7) the artist controls that later materials,
+//               instances, lights and renders take: material softness:positive(0,0.5)
+//               specular_size:positive(0,1.6) specular_threshold:positive(0,1) specular_color 3×unit
+//               rim_width:positive(0,1) rim_color 3×unit rim_facing:u8&1 emission 3×unit
+//               emission_strength:positive(0,2) receives_shadows:u8&1 hull:u8&1 hull_width:positive(0,0.5)
+//               hull_pixels:u8&1 hull_color 3×unit; object casts_shadows:u8&1 outline:u8&1
+//               outline_width:positive(0,4) has_color:u8&1 color 3×unit; light cast_shadows:u8&1; render
+//               per_light_bands:u8&1 lighting_pass:u8&1 hull:u8&1 antialias:u8%5 silhouette:u8&1
+//               reference_height:u8 (×4) falloff_start:positive(0,20) falloff_end:positive(0,40)
+//               falloff_min:unit
 //   real(s):        u8 b < 240: (b − 120)/120·s; 240 → 0, 241 NaN, 242 +inf, 243 −inf, 244 1e30, 245 −1e30,
 //                   246 FLT_MAX, 247 1e-40 (denormal), 248 −s; 249–255: a raw little-endian float32 follows
 //   positive(a, b): u8 b < 250: a + (b−a)·u/249; 250 → 0, 251 −1, 252 NaN, 253 +inf, 254 1e30, 255 raw float32
@@ -179,11 +189,58 @@ mat4 look_at_camera_to_world(Bytes& in) {
     return glm::inverse(glm::lookAt(eye, target, up));  // NaN for eye == target: set_camera must refuse it
 }
 
+// The controls command's values, applied to what later commands create.
+struct Controls {
+    Material material;  // only its control fields are used
+    ObjectOptions object;
+    bool light_cast_shadows = true;
+    RenderSettings settings;  // only per_light_bands, lighting_pass, hull, antialias and outline extras
+};
+
 struct Fuzz {
     Scene scene;
     std::size_t triangles = 0;
     int renders = 0;
     mat4 last_instance{1.0f};
+    Controls controls;
+
+    void read_controls(Bytes& in) {
+        Material& m = controls.material;
+        m.softness = in.positive(0.0f, 0.5f);
+        m.specular_size = in.positive(0.0f, 1.6f);
+        m.specular_threshold = in.positive(0.0f, 1.0f);
+        m.specular_color = in.unit3(1.0f);
+        m.rim_width = in.positive(0.0f, 1.0f);
+        m.rim_color = in.unit3(1.0f);
+        m.rim_facing_light = in.bit();
+        m.emission_color = in.unit3(1.0f);
+        m.emission_strength = in.positive(0.0f, 2.0f);
+        m.receives_shadows = in.bit();
+        m.hull = in.bit();
+        m.hull_width = in.positive(0.0f, 0.5f);
+        m.hull_width_pixels = in.bit();
+        m.hull_color = in.unit3(1.0f);
+        ObjectOptions& o = controls.object;
+        o.casts_shadows = in.bit();
+        o.outline = in.bit();
+        o.outline_width = in.positive(0.0f, 4.0f);
+        o.has_outline_color = in.bit();
+        o.outline_color = in.unit3(1.0f);
+        controls.light_cast_shadows = in.bit();
+        RenderSettings& s = controls.settings;
+        s.per_light_bands = in.bit();
+        s.lighting_pass = in.bit();
+        s.hull = in.bit();
+        s.antialias = in.u8() % 5;
+        s.outline.silhouette = in.bit();
+        s.outline.reference_height = 4 * in.u8();
+        s.outline.falloff_start = in.positive(0.0f, 20.0f);
+        s.outline.falloff_end = in.positive(0.0f, 40.0f);
+        s.outline.falloff_min = in.unit();
+        LOG("controls: softness %g specular %g/%g rim %g hull %d %g aa %d per-light %d lighting %d\n", m.softness,
+            m.specular_size, m.specular_threshold, m.rim_width, m.hull, m.hull_width, s.antialias, s.per_light_bands,
+            s.lighting_pass);
+    }
 
     void mesh(Bytes& in) {
         MeshData d;
@@ -235,7 +292,7 @@ struct Fuzz {
         std::vector<std::uint32_t> map(in.u8() % 5);
         for (auto& e : map) e = in.u8() % 20;
         if (scene.instances().size() >= kMaxInstances) return;
-        const auto id = scene.add_instance(mesh, m, object_id, std::move(map));
+        const auto id = scene.add_instance(mesh, m, object_id, std::move(map), controls.object);
         last_instance = m;
         LOG("instance %u of mesh %u\n", id, mesh);
         for (int r = 0; r < 4 && kVerbose; ++r) LOG("  | %.9g %.9g %.9g %.9g\n", m[0][r], m[1][r], m[2][r], m[3][r]);
@@ -263,6 +320,21 @@ struct Fuzz {
         mat.outline_width = in.positive(0.0f, 4.0f);
         mat.has_outline_color = in.bit();
         mat.outline_color = in.unit3(1.0f);
+        const Material& c = controls.material;
+        mat.softness = c.softness;
+        mat.specular_size = c.specular_size;
+        mat.specular_threshold = c.specular_threshold;
+        mat.specular_color = c.specular_color;
+        mat.rim_width = c.rim_width;
+        mat.rim_color = c.rim_color;
+        mat.rim_facing_light = c.rim_facing_light;
+        mat.emission_color = c.emission_color;
+        mat.emission_strength = c.emission_strength;
+        mat.receives_shadows = c.receives_shadows;
+        mat.hull = c.hull;
+        mat.hull_width = c.hull_width;
+        mat.hull_width_pixels = c.hull_width_pixels;
+        mat.hull_color = c.hull_color;
         if (scene.materials().size() >= kMaxMaterials) return;
         const auto id = scene.add_material(std::move(mat));
         LOG("material %u\n", id);
@@ -282,6 +354,7 @@ struct Fuzz {
         l.shape = static_cast<AreaShape>(in.u8() % 4);
         l.size_x = in.positive(0.0f, 4.0f);
         l.size_y = in.positive(0.0f, 4.0f);
+        l.cast_shadows = controls.light_cast_shadows;
         if (scene.lights().size() >= kMaxLights) return;
         const auto id = scene.add_light(l);
         LOG("light %u type %d color %g %g %g energy %g position %g %g %g direction %g %g %g angle %g radius %g "
@@ -348,8 +421,18 @@ struct Fuzz {
             LOG("  | %.9g %.9g %.9g %.9g\n", cm[0][r], cm[1][r], cm[2][r], cm[3][r]);
     }
 
-    static RenderSettings read_settings(Bytes& in, int& cancel_after) {
+    RenderSettings read_settings(Bytes& in, int& cancel_after) const {
         RenderSettings s;
+        const RenderSettings& extra = controls.settings;
+        s.per_light_bands = extra.per_light_bands;
+        s.lighting_pass = extra.lighting_pass;
+        s.hull = extra.hull;
+        s.antialias = extra.antialias;
+        s.outline.silhouette = extra.outline.silhouette;
+        s.outline.reference_height = extra.outline.reference_height;
+        s.outline.falloff_start = extra.outline.falloff_start;
+        s.outline.falloff_end = extra.outline.falloff_end;
+        s.outline.falloff_min = extra.outline.falloff_min;
         const std::uint8_t w = in.u8(), h = in.u8();
         s.width = w == 255 ? 0 : 1 + w % kMaxSize;
         s.height = h == 255 ? -1 : 1 + h % kMaxSize;
@@ -402,13 +485,20 @@ struct Fuzz {
         check(r.image.size() == n && r.depth.size() == n && r.normal.size() == n && r.band.size() == n &&
                   r.outline.size() == n && r.object.size() == n,
               "a pass has the wrong size");
-        const bool pruning = s.prune.mode != PruningMode::Off;
+        const bool pruning = s.prune.mode != PruningMode::Off && !s.lighting_pass && !s.per_light_bands;
         check(r.prune.size() == (pruning ? n : 0), "the prune pass has the wrong size");
+        check(r.lighting.size() == (s.lighting_pass ? n : 0), "the lighting pass has the wrong size");
+        check(r.stats.pruning_suspended == (s.prune.mode != PruningMode::Off && !pruning), "pruning_suspended is wrong");
         for (std::size_t p = 0; p < n; ++p) {
             const vec4& c = r.image[p];
-            check(std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z) && (c.w == 0.0f || c.w == 1.0f),
-                  "image pixel " + std::to_string(p) + " is not finite or its alpha is not 0 or 1");
-            check(r.outline[p] == 0.0f || r.outline[p] == 1.0f, "outline pass is not 0 or 1");
+            // Alpha is 0 or 1, except where anti-aliasing averages a silhouette with a transparent background.
+            const bool alpha_ok = s.antialias == 0 ? (c.w == 0.0f || c.w == 1.0f) : (c.w >= 0.0f && c.w <= 1.0f);
+            check(std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.z) && alpha_ok,
+                  "image pixel " + std::to_string(p) + " is not finite or its alpha is out of range");
+            if (s.antialias == 0)
+                check(r.outline[p] == 0.0f || r.outline[p] == 1.0f, "outline pass is not 0 or 1");
+            else
+                check(r.outline[p] >= 0.0f && r.outline[p] <= 1.0f, "outline coverage outside [0, 1]");
             const bool background = r.object[p] == -1;
             check(background == (r.band[p] == -1), "band and object passes disagree on the background");
             check(r.object[p] >= -1, "object id below -1");
@@ -428,10 +518,10 @@ struct Fuzz {
 
     static bool same(const RenderResult& a, const RenderResult& b) {
         auto eq = [](const auto& x, const auto& y) {
-            return x.size() == y.size() && std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+            return x.size() == y.size() && (x.empty() || std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0);
         };
         return eq(a.image, b.image) && eq(a.band, b.band) && eq(a.depth, b.depth) && eq(a.normal, b.normal) &&
-               eq(a.object, b.object) && eq(a.outline, b.outline);
+               eq(a.object, b.object) && eq(a.outline, b.outline) && eq(a.lighting, b.lighting);
     }
 
     void render_command(Bytes& in) {
@@ -473,7 +563,8 @@ struct Fuzz {
 
     void run(Bytes& in) {
         for (int i = 0; i < kMaxCommands && !in.empty(); ++i) {
-            const int op = in.u8() % 7;
+            const std::uint8_t byte = in.u8();
+            const int op = byte >= 245 ? 7 : byte % 7;
             try {
                 switch (op) {
                     case 0: mesh(in); break;
@@ -482,7 +573,8 @@ struct Fuzz {
                     case 3: light(in); break;
                     case 4: world(in); break;
                     case 5: camera(in); break;
-                    default: render_command(in); break;
+                    case 6: render_command(in); break;
+                    default: read_controls(in); break;
                 }
             } catch (const InvalidArgument& e) {
                 LOG("op %d refused: %s\n", op, e.what());  // bad input; the scene stays usable

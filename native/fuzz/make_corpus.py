@@ -196,6 +196,70 @@ class Encoder:
         self.unit3(outline_color or (0.0, 0.0, 0.0))
         return self
 
+    def controls(
+        self,
+        softness=0.0,
+        specular_size=0.0,
+        specular_threshold=0.0,
+        specular_color=(1, 1, 1),
+        rim_width=0.0,
+        rim_color=(1, 1, 1),
+        rim_facing=False,
+        emission=(0, 0, 0),
+        emission_strength=0.0,
+        receives_shadows=True,
+        hull=False,
+        hull_width=0.0,
+        hull_pixels=False,
+        hull_color=(0, 0, 0),
+        casts_shadows=True,
+        object_outline=True,
+        object_outline_width=0.0,
+        object_outline_color=None,
+        light_cast_shadows=True,
+        per_light_bands=False,
+        lighting_pass=False,
+        render_hull=True,
+        antialias=0,
+        silhouette=True,
+        reference_height=0,
+        falloff_start=0.0,
+        falloff_end=0.0,
+        falloff_min=0.25,
+    ):
+        """The artist controls that the following materials, instances, lights and renders take."""
+        self.u8(245)
+        self.positive(softness, 0.0, 0.5)
+        self.positive(specular_size, 0.0, 1.6)
+        self.positive(specular_threshold, 0.0, 1.0)
+        self.unit3(specular_color)
+        self.positive(rim_width, 0.0, 1.0)
+        self.unit3(rim_color)
+        self.bit(rim_facing)
+        self.unit3(emission)
+        self.positive(emission_strength, 0.0, 2.0)
+        self.bit(receives_shadows)
+        self.bit(hull)
+        self.positive(hull_width, 0.0, 0.5)
+        self.bit(hull_pixels)
+        self.unit3(hull_color)
+        self.bit(casts_shadows)
+        self.bit(object_outline)
+        self.positive(object_outline_width, 0.0, 4.0)
+        self.bit(object_outline_color is not None)
+        self.unit3(object_outline_color or (0, 0, 0))
+        self.bit(light_cast_shadows)
+        self.bit(per_light_bands)
+        self.bit(lighting_pass)
+        self.bit(render_hull)
+        self.u8(antialias)
+        self.bit(silhouette)
+        self.u8(reference_height // 4)
+        self.positive(falloff_start, 0.0, 20.0)
+        self.positive(falloff_end, 0.0, 40.0)
+        self.unit(falloff_min)
+        return self
+
     LIGHTS = {"sun": 0, "point": 1, "spot": 2, "area": 3}
     SHAPES = {"square": 0, "rectangle": 1, "disk": 2, "ellipse": 3}
 
@@ -694,6 +758,26 @@ def seeds():
     e.camera(clip_start=5.0, clip_end=6.0).render()  # everything clipped
     e.camera(clip_start=2.0, clip_end=1.0).render()  # refused
     s["clip_range"] = e
+
+    # Artist controls: every one on, then hulls in pixels with anti-aliasing, then the two settings that
+    # suspend pruning, then values the core must refuse.
+    p, t, n = sphere()
+    e = lit_scene(Encoder())
+    e.controls(
+        softness=0.1, specular_size=0.4, specular_threshold=0.1, rim_width=0.3, rim_facing=True,
+        emission=(0.2, 0, 0), emission_strength=0.5, receives_shadows=False, hull=True, hull_width=0.05,
+        casts_shadows=False, object_outline_width=2.0, object_outline_color=(1, 0, 0), light_cast_shadows=False,
+        antialias=2, reference_height=8, falloff_start=3.0, falloff_end=6.0, falloff_min=0.5,
+    )
+    e.material((0.8, 0.5, 0.3)).light("point", energy=300.0, position=(1.0, 1.0, 0.0))
+    e.mesh(p, t, normals=n).instance(0, t=(0, 0, -4), materials=[0])
+    e.mesh(*quad(6.0)).instance(1, t=(0, 0, -6), materials=[0])
+    e.render(bounces=1, pruning="exact").render(bounces=1, pruning="off", region=(2, 3, 12, 11))
+    e.controls(hull=True, hull_width=0.5, hull_pixels=True, antialias=4, silhouette=False)
+    e.material((0.3, 0.6, 0.9)).instance(0, t=(1, 0, -5), materials=[1]).render(pruning="exact")
+    e.controls(per_light_bands=True, lighting_pass=True).render(pruning="exact")
+    e.controls(softness=-1.0, hull_width=-1.0).material().render()  # refused material
+    s["artist_controls"] = e
     return s
 
 
