@@ -197,6 +197,17 @@ def test_queue_order_changes_no_decision():
     assert a.stats["nodes_pruned"] == b.stats["nodes_pruned"]
 
 
+SHARED_MODELS = [
+    "stanford-bunny.obj",
+    "spot_triangulated.obj",
+    "teapot.obj",
+    "CornellBox-Original.obj",
+    "Suzanne.glb",
+    "Duck.glb",
+    "CesiumMan.glb",
+    "cryptovoxels.vrm",
+]
+
 # Every artist control on at once (docs/python-api.md, "Artist controls").
 CONTROLS = dict(
     softness=0.08,
@@ -255,19 +266,7 @@ def _load_asset_scene(name: str, controls: bool = False) -> celbound.Scene:
     return scene
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        "stanford-bunny.obj",
-        "spot_triangulated.obj",
-        "teapot.obj",
-        "CornellBox-Original.obj",
-        "Suzanne.glb",
-        "Duck.glb",
-        "CesiumMan.glb",
-        "cryptovoxels.vrm",
-    ],
-)
+@pytest.mark.parametrize("name", SHARED_MODELS)
 @pytest.mark.parametrize("hierarchy", ["bvh", "octree"])
 def test_exact_equals_off_on_shared_models(name, hierarchy):
     scene = _load_asset_scene(name)
@@ -276,19 +275,7 @@ def test_exact_equals_off_on_shared_models(name, hierarchy):
         assert_identical(render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw))
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        "stanford-bunny.obj",
-        "spot_triangulated.obj",
-        "teapot.obj",
-        "CornellBox-Original.obj",
-        "Suzanne.glb",
-        "Duck.glb",
-        "CesiumMan.glb",
-        "cryptovoxels.vrm",
-    ],
-)
+@pytest.mark.parametrize("name", SHARED_MODELS)
 def test_exact_equals_off_with_every_control_on(name):
     scene = _load_asset_scene(name, controls=True)
     for bands, antialias in ((2, 0), (3, 2)):
