@@ -764,10 +764,25 @@ def seeds():
     p, t, n = sphere()
     e = lit_scene(Encoder())
     e.controls(
-        softness=0.1, specular_size=0.4, specular_threshold=0.1, rim_width=0.3, rim_facing=True,
-        emission=(0.2, 0, 0), emission_strength=0.5, receives_shadows=False, hull=True, hull_width=0.05,
-        casts_shadows=False, object_outline_width=2.0, object_outline_color=(1, 0, 0), light_cast_shadows=False,
-        antialias=2, reference_height=8, falloff_start=3.0, falloff_end=6.0, falloff_min=0.5,
+        softness=0.1,
+        specular_size=0.4,
+        specular_threshold=0.1,
+        rim_width=0.3,
+        rim_facing=True,
+        emission=(0.2, 0, 0),
+        emission_strength=0.5,
+        receives_shadows=False,
+        hull=True,
+        hull_width=0.05,
+        casts_shadows=False,
+        object_outline_width=2.0,
+        object_outline_color=(1, 0, 0),
+        light_cast_shadows=False,
+        antialias=2,
+        reference_height=8,
+        falloff_start=3.0,
+        falloff_end=6.0,
+        falloff_min=0.5,
     )
     e.material((0.8, 0.5, 0.3)).light("point", energy=300.0, position=(1.0, 1.0, 0.0))
     e.mesh(p, t, normals=n).instance(0, t=(0, 0, -4), materials=[0])

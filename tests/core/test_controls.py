@@ -11,7 +11,16 @@ import celbound
 import numpy as np
 import pytest
 
-from .scenes import TOP_DOWN, add_object, analytic_settings, dark_scene, normalize, plane, set_ortho_camera, uv_sphere
+from .scenes import (
+    TOP_DOWN,
+    add_object,
+    analytic_settings,
+    dark_scene,
+    normalize,
+    plane,
+    set_ortho_camera,
+    uv_sphere,
+)
 
 BASE = (0.8, 0.4, 0.2)
 SHADE = (0.2, 0.1, 0.4)
@@ -27,7 +36,9 @@ def sphere_scene(material: dict | None = None, suns=(SUN,), ground: dict | None 
     sp, st, sn = uv_sphere(1.0, n_lon=128, n_lat=64)
     add_object(scene, sp, st, normals=sn, materials=[mat])
     if ground is not None:
-        g = scene.add_material(base_color=(0.5, 0.5, 0.5), shade_color=(0.1, 0.1, 0.1), **ground.get("material", {}))
+        g = scene.add_material(
+            base_color=(0.5, 0.5, 0.5), shade_color=(0.1, 0.1, 0.1), **ground.get("material", {})
+        )
         gp, gt = plane(6.0, z=-1.2)[:2]
         mesh = scene.add_mesh(gp, gt)
         scene.add_instance(mesh, materials=[g])
@@ -167,7 +178,9 @@ def test_emission_adds_to_its_material_only():
 
 def test_ground_that_receives_no_shadows():
     on = celbound.render(sphere_scene(ground={"material": {}}), settings(shadows=True))
-    off = celbound.render(sphere_scene(ground={"material": {"receives_shadows": False}}), settings(shadows=True))
+    off = celbound.render(
+        sphere_scene(ground={"material": {"receives_shadows": False}}), settings(shadows=True)
+    )
     ground = on.passes["object"] == 1
     # The ground faces the sun everywhere (n·l = 0.89 > 0.5): only the sphere's shadow is band 0.
     assert (on.passes["band"][ground] == 0).sum() > 50

@@ -109,7 +109,9 @@ def test_hull_changes_nothing_but_its_own_pixels():
 def two_spheres(pixels):
     scene = celbound.Scene()
     scene.set_world(color=(1.0, 1.0, 1.0), strength=0.5, transparent=True)
-    mat = scene.add_material(hull=True, hull_width=4.0 if pixels else 0.08, hull_width_pixels=pixels, hull_color=BLUE)
+    mat = scene.add_material(
+        hull=True, hull_width=4.0 if pixels else 0.08, hull_width_pixels=pixels, hull_color=BLUE
+    )
     sp, st, sn = uv_sphere(1.0, n_lon=96, n_lat=48)
     mesh = scene.add_mesh(sp, st, normals=sn)
     scene.add_instance(mesh, transform=prim.transform((-1.6, 0.0, 0.0)), object_id=0, materials=[mat])

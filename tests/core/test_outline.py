@@ -344,7 +344,12 @@ def test_width_falloff_with_depth():
     fall = celbound.render(
         scene(),
         outline_settings(
-            W, H, outline_width=5.0, outline_falloff_start=6.0, outline_falloff_end=10.0, outline_falloff_min=0.2
+            W,
+            H,
+            outline_width=5.0,
+            outline_falloff_start=6.0,
+            outline_falloff_end=10.0,
+            outline_falloff_min=0.2,
         ),
     )
     depth = full.passes["depth"]

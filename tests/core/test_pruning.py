@@ -70,15 +70,23 @@ def random_controls(rng) -> dict:
     if on[0]:
         kwargs["softness"] = float(rng.uniform(0.0, 0.3))
     if on[1]:
-        kwargs |= dict(specular_size=float(rng.uniform(0.05, 0.8)), specular_threshold=float(rng.uniform(0, 0.5)))
+        kwargs |= dict(
+            specular_size=float(rng.uniform(0.05, 0.8)), specular_threshold=float(rng.uniform(0, 0.5))
+        )
     if on[2]:
         kwargs |= dict(rim_width=float(rng.uniform(0.05, 0.6)), rim_facing_light=bool(rng.uniform() < 0.5))
     if on[3]:
-        kwargs |= dict(emission_color=tuple(rng.uniform(0, 1, size=3)), emission_strength=float(rng.uniform(0, 0.5)))
+        kwargs |= dict(
+            emission_color=tuple(rng.uniform(0, 1, size=3)), emission_strength=float(rng.uniform(0, 0.5))
+        )
     kwargs["receives_shadows"] = bool(on[4])
     if on[5]:
         pixels = bool(rng.uniform() < 0.5)
-        kwargs |= dict(hull=True, hull_width_pixels=pixels, hull_width=float(rng.uniform(0.5, 3) if pixels else rng.uniform(0.01, 0.2)))
+        kwargs |= dict(
+            hull=True,
+            hull_width_pixels=pixels,
+            hull_width=float(rng.uniform(0.5, 3) if pixels else rng.uniform(0.01, 0.2)),
+        )
     return kwargs
 
 
@@ -120,9 +128,14 @@ def random_scene(seed: int, controls: bool = False) -> celbound.Scene:
         m[:3, 3] = rng.uniform(-4, 4, size=3) * (1, 1, 0.3)
         options = {}
         if crng is not None:
-            options = dict(casts_shadows=bool(crng.uniform() < 0.7), outline_width=float(crng.choice([0.0, 2.0])))
+            options = dict(
+                casts_shadows=bool(crng.uniform() < 0.7), outline_width=float(crng.choice([0.0, 2.0]))
+            )
         scene.add_instance(
-            int(rng.choice(meshes)), transform=m, materials=[int(rng.choice(materials)) for _ in range(3)], **options
+            int(rng.choice(meshes)),
+            transform=m,
+            materials=[int(rng.choice(materials)) for _ in range(3)],
+            **options,
         )
     for _ in range(int(rng.integers(1, 4))):
         kind = rng.choice(["sun", "point", "spot", "area"])
@@ -174,7 +187,10 @@ def test_exact_equals_off_on_random_scenes(seed):
 def test_exact_equals_off_on_random_scenes_with_controls(seed):
     scene = random_scene(500 + seed, controls=True)
     variant = SETTINGS_VARIANTS[seed % len(SETTINGS_VARIANTS)]
-    kw = dict(width=80, height=60, shadows=True, bounces=1, bounce_samples=4, seed=seed, antialias=seed % 3) | variant
+    kw = (
+        dict(width=80, height=60, shadows=True, bounces=1, bounce_samples=4, seed=seed, antialias=seed % 3)
+        | variant
+    )
     assert_identical(render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw))
 
 
@@ -241,7 +257,9 @@ def _load_asset_scene(name: str, controls: bool = False) -> celbound.Scene:
     loaded = trimesh.load(path, file_type=file_type, force="mesh", process=False)
     scene = celbound.Scene()
     mat = scene.add_material(base_color=(0.8, 0.7, 0.6), **(CONTROLS if controls else {}))
-    ground_mat = scene.add_material(base_color=(0.5, 0.6, 0.5), receives_shadows=not controls) if controls else mat
+    ground_mat = (
+        scene.add_material(base_color=(0.5, 0.6, 0.5), receives_shadows=not controls) if controls else mat
+    )
     v = np.asarray(loaded.vertices, dtype=np.float64)
     centre = 0.5 * (v.min(0) + v.max(0))
     size = float(np.max(v.max(0) - v.min(0)))
