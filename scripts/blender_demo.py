@@ -111,7 +111,7 @@ def build_scene() -> bpy.types.Scene:
     cb = scene.celbound
     cb.bands = 3
     cb.outline_width = 0.002
-    cb.outline_width_relative = True
+    cb.outline_width_unit = "FRACTION"
     cb.bounce_samples = 16
     return scene
 

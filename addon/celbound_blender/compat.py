@@ -58,6 +58,18 @@ def light_color(light: Any) -> tuple[float, float, float]:
     return tuple(light.color)  # type: ignore[return-value]
 
 
+def light_casts_shadows(light: Any) -> bool:
+    """Blender's ``Light.use_shadow`` ("Cast Shadow"). 4.0 on, Cycles and EEVEE share it; in 3.x it is on each
+    light type (EEVEE's toggle; Cycles had its own ``light.cycles.cast_shadow``, which Celbound ignores)."""
+    return bool(getattr(light, "use_shadow", True))
+
+
+# Whether lights have an exposure (4.x), and whether Blender's own panels show the area light's shape and
+# size to other engines (``DATA_PT_area``, 3.x).
+LIGHT_HAS_EXPOSURE = "exposure" in bpy.types.Light.bl_rna.properties
+BLENDER_SHOWS_AREA_SHAPE = hasattr(bpy.types, "DATA_PT_area")
+
+
 def world_node_tree(world: Any) -> Any:
     """The world's node tree if it uses nodes (5.0 always does and drops ``use_nodes``)."""
     if world is None or world.node_tree is None:

@@ -16,7 +16,9 @@ last_info: dict[str, object] = {}
 
 def format_stats(stats: dict[str, float], kept: bool) -> str:
     parts = [f"Time {stats.get('time_total', 0.0):.2f} s", f"Tris {int(stats.get('triangles_instanced', 0))}"]
-    if "nodes_pruned" in stats:
+    if stats.get("pruning_suspended"):
+        parts.append("Pruning suspended (per-light bands or lighting pass)")
+    elif "nodes_pruned" in stats:
         parts.append(
             f"Pruned {int(stats['nodes_pruned'])}/{int(stats.get('nodes_visited', 0))} nodes "
             f"({stats.get('pruned_pixel_percent', 0.0):.0f}% px)"
@@ -76,7 +78,7 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
 
         scene = depsgraph.scene
         frame = frame_of(scene.render)
-        settings = render_settings(scene, frame)
+        settings = render_settings(scene, frame, result.lighting_pass_enabled(depsgraph.view_layer))
         key = "preview" if self.is_preview else f"{scene.name}/{compat.view_layer_name(depsgraph)}"
         state = session.job_state(key)
         if not self.is_preview:
@@ -113,9 +115,11 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         return bool(self.test_break())
 
     def update_render_passes(self, scene: Any = None, renderlayer: Any = None) -> None:
+        """The view layer's passes, for the render result and the compositor's Render Layers node."""
         if scene is None:
             return
-        for spec in result.passes_for(scene.celbound.pruning):
+        lighting = result.lighting_pass_enabled(renderlayer)
+        for spec in result.passes_for(result.pruning_runs(scene, lighting), lighting):
             self.register_pass(scene, renderlayer, spec.name, spec.channels, spec.chan_id, spec.kind)
 
     # ------------------------------------------------------------------------------------------ viewport

@@ -1,8 +1,13 @@
-"""Celbound's settings on Blender data: ``scene.celbound`` (the render) and ``material.celbound`` (toon look)."""
+"""Celbound's settings on Blender data: ``scene.celbound`` (the render), ``material.celbound`` (toon look),
+``object.celbound`` (an object's lines) and ``view_layer.celbound`` (Celbound's optional passes).
+
+Whether an object casts shadows and a light casts them are Blender's own ``Object.visible_shadow`` and
+``Light.use_shadow``; they have no Celbound property."""
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import bpy
 from bpy.props import (
@@ -14,6 +19,16 @@ from bpy.props import (
     PointerProperty,
 )
 from bpy.props import StringProperty
+
+# The tooltips of the material's look controls say that pruning keeps them exact.
+_SAME_PRUNED = "With pruning, the image stays identical to unpruned"
+
+
+def _update_render_passes(self: Any, _context: Any) -> None:
+    """For settings the set of passes depends on: Blender asks the engine for them again (Render Layers nodes
+    in the compositor then show the new set)."""
+    for view_layer in getattr(self.id_data, "view_layers", ()):
+        view_layer.update_render_passes()
 
 
 class CelboundRenderSettings(bpy.types.PropertyGroup):
@@ -47,6 +62,9 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
             ("PAPER", "Paper", "The paper's approximate rule (shadows and bounces vanish where pruned)"),
         ],
         default="EXACT",
+        description="Branch-and-bound spatial pruning. Suspended (the frame is shaded in full, as Off) while "
+        "Per-Light Bands or the view layer's Lighting pass is on",
+        update=_update_render_passes,
     )
     paper_verify: BoolProperty(
         name="Measure Differences",
@@ -67,6 +85,13 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
     shadows: BoolProperty(name="Shadows", default=True)
     bounces: IntProperty(name="Bounces", description="Diffuse bounces (0 or 1)", default=1, min=0, max=1)
     bounce_samples: IntProperty(name="Bounce Samples", default=8, min=1, max=1024)
+    per_light_bands: BoolProperty(
+        name="Per-Light Bands",
+        default=False,
+        description="Band each light on its own (with the ambient and bounce light) and add the bands up, so "
+        "that bands stack where lights overlap. Suspends spatial pruning: every pixel is shaded in full",
+        update=_update_render_passes,
+    )
     seed: IntProperty(name="Seed", default=0, min=0)
     outline: BoolProperty(name="Outlines", default=True)
     outline_width: FloatProperty(
@@ -75,22 +100,90 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         min=0.0,
         soft_max=20.0,
         precision=4,
-        description="Pixels, or a fraction of the image height when relative",
+        description="Line width in the Width Unit: pixels, pixels at the reference height, or a fraction of "
+        "the image height",
     )
-    outline_width_relative: BoolProperty(
-        name="Relative Width", default=False, description="Width is a fraction of the image height"
+    outline_width_unit: EnumProperty(
+        name="Width Unit",
+        items=[
+            ("PIXELS", "Pixels", "Widths are pixels of the rendered image, whatever its size"),
+            (
+                "REFERENCE",
+                "Pixels at Reference Height",
+                "Widths are pixels at the Reference Height and scale with the image height, so that a "
+                "1080p and a 4K render look alike",
+            ),
+            (
+                "FRACTION",
+                "Fraction of Height",
+                "Widths are fractions of the image height (0.002: 2 px at 1000 px)",
+            ),
+        ],
+        default="PIXELS",
+        description="The unit of every line width: this one, the materials' and the objects'",
+    )
+    outline_reference_height: IntProperty(
+        name="Reference Height",
+        default=1080,
+        min=1,
+        max=65536,
+        subtype="PIXEL",
+        description="The image height at which widths are pixels (Width Unit: Pixels at Reference Height)",
     )
     outline_color: FloatVectorProperty(
         name="Color", subtype="COLOR", size=3, default=(0.0, 0.0, 0.0), min=0.0, soft_max=1.0
     )
-    outline_depth: BoolProperty(name="Depth", default=True)
+    outline_silhouette: BoolProperty(
+        name="Silhouette", default=True, description="A line where a surface meets the background"
+    )
+    outline_depth: BoolProperty(
+        name="Depth",
+        default=True,
+        description="A line where the relative depth jumps by more than the threshold",
+    )
     outline_depth_threshold: FloatProperty(name="Depth Threshold", default=0.05, min=0.0, soft_max=1.0)
-    outline_normal: BoolProperty(name="Normal", default=True)
+    outline_normal: BoolProperty(
+        name="Crease",
+        default=True,
+        description="A line where the surface normal turns by more than the angle",
+    )
     outline_angle: FloatProperty(
         name="Angle", subtype="ANGLE", default=math.radians(60.0), min=0.0, max=math.pi
     )
-    outline_object: BoolProperty(name="Object", default=True)
-    outline_material: BoolProperty(name="Material", default=True)
+    outline_object: BoolProperty(name="Object", default=True, description="A line where the object changes")
+    outline_material: BoolProperty(
+        name="Material", default=True, description="A line where the material changes"
+    )
+    use_outline_falloff: BoolProperty(
+        name="Depth Falloff",
+        default=False,
+        description="Lines get thinner with their distance from the camera (view depth)",
+    )
+    outline_falloff_start: FloatProperty(
+        name="Start",
+        default=10.0,
+        min=0.0,
+        soft_max=1000.0,
+        subtype="DISTANCE",
+        description="View depth up to which lines have their full width",
+    )
+    outline_falloff_end: FloatProperty(
+        name="End",
+        default=50.0,
+        min=0.0,
+        soft_max=1000.0,
+        subtype="DISTANCE",
+        description="View depth from which lines have the minimum width (linear between Start and End; no "
+        "falloff while End is not beyond Start)",
+    )
+    outline_falloff_min: FloatProperty(
+        name="Minimum",
+        default=0.25,
+        min=0.0,
+        max=1.0,
+        subtype="FACTOR",
+        description="The fraction of its width a line keeps from the End depth on",
+    )
     threads: IntProperty(
         name="Threads", description="0: Blender's render threads setting", default=0, min=0, max=1024
     )
@@ -143,9 +236,142 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
     outline_color: FloatVectorProperty(
         name="Outline Color", subtype="COLOR", size=3, default=(0.0, 0.0, 0.0), min=0.0, soft_max=1.0
     )
+    softness: FloatProperty(
+        name="Softness",
+        default=0.0,
+        min=0.0,
+        soft_max=0.5,
+        precision=3,
+        step=1,
+        description="Width, in lighting units, of a smooth ramp centred on each band edge (0: hard edges). "
+        + _SAME_PRUNED,
+    )
+    use_specular: BoolProperty(
+        name="Specular",
+        default=False,
+        description="A flat specular band where the half-vector between light and eye is near the normal. "
+        + _SAME_PRUNED,
+    )
+    specular_size: FloatProperty(
+        name="Size",
+        subtype="ANGLE",
+        default=math.radians(15.0),
+        min=0.0,
+        max=math.pi / 2.0,
+        description="Angular radius of the specular band: where the normal is within this angle of the "
+        "half-vector, a light lights the point unshadowed and its direct light reaches the threshold. "
+        + _SAME_PRUNED,
+    )
+    specular_threshold: FloatProperty(
+        name="Threshold",
+        default=0.0,
+        min=0.0,
+        soft_max=1.0,
+        precision=3,
+        description="The least direct light (lighting units) of the light that makes the specular band. "
+        + _SAME_PRUNED,
+    )
+    specular_color: FloatVectorProperty(
+        name="Color",
+        subtype="COLOR",
+        size=3,
+        default=(1.0, 1.0, 1.0),
+        min=0.0,
+        soft_max=1.0,
+        description="The specular band's colour: it replaces the band colour. " + _SAME_PRUNED,
+    )
+    use_rim: BoolProperty(
+        name="Rim",
+        default=False,
+        description="A flat rim band along the silhouette, where the surface turns away from the eye. "
+        + _SAME_PRUNED,
+    )
+    rim_width: FloatProperty(
+        name="Width",
+        default=0.3,
+        min=0.0,
+        max=1.0,
+        subtype="FACTOR",
+        description="The rim band covers the surface where n·v (normal towards eye) is at most this. "
+        + _SAME_PRUNED,
+    )
+    rim_color: FloatVectorProperty(
+        name="Color",
+        subtype="COLOR",
+        size=3,
+        default=(1.0, 1.0, 1.0),
+        min=0.0,
+        soft_max=1.0,
+        description="The rim band's colour: it replaces the band colour (a specular band wins over it). "
+        + _SAME_PRUNED,
+    )
+    rim_facing_light: BoolProperty(
+        name="Facing Light",
+        default=False,
+        description="The rim band only where some light faces the point. " + _SAME_PRUNED,
+    )
+    emission_color: FloatVectorProperty(
+        name="Color",
+        subtype="COLOR",
+        size=3,
+        default=(1.0, 1.0, 1.0),
+        min=0.0,
+        soft_max=1.0,
+        description="Emission colour: colour times strength is added to the pixel; it does not light other "
+        "surfaces. " + _SAME_PRUNED,
+    )
+    emission_strength: FloatProperty(
+        name="Strength",
+        default=0.0,
+        min=0.0,
+        soft_max=10.0,
+        precision=3,
+        description="Emission strength (0: none). " + _SAME_PRUNED,
+    )
+    receives_shadows: BoolProperty(
+        name="Receives Shadows",
+        default=True,
+        description="Off: no shadows fall on this material (no shadow rays from it). " + _SAME_PRUNED,
+    )
 
 
-_CLASSES = (CelboundRenderSettings, CelboundMaterialSettings)
+class CelboundObjectSettings(bpy.types.PropertyGroup):
+    outline: BoolProperty(name="Lines", default=True, description="Off: this object draws no lines")
+    outline_width: FloatProperty(
+        name="Line Width",
+        default=0.0,
+        min=0.0,
+        soft_max=20.0,
+        precision=4,
+        description="This object's line width in the scene's Width Unit; 0: the scene's width. A material's "
+        "own width wins over it",
+    )
+    use_outline_color: BoolProperty(
+        name="Custom Line Color",
+        default=False,
+        description="Draw this object's lines in its own colour; a material's own line colour wins over it",
+    )
+    outline_color: FloatVectorProperty(
+        name="Line Color", subtype="COLOR", size=3, default=(0.0, 0.0, 0.0), min=0.0, soft_max=1.0
+    )
+
+
+class CelboundViewLayerSettings(bpy.types.PropertyGroup):
+    use_pass_lighting: BoolProperty(
+        name="Lighting",
+        default=False,
+        description="The CelLighting pass: each pixel's lighting value before banding (0 on the background). "
+        "Suspends spatial pruning: every pixel is shaded in full",
+        update=_update_render_passes,
+    )
+
+
+_CLASSES = (
+    CelboundRenderSettings,
+    CelboundMaterialSettings,
+    CelboundObjectSettings,
+    CelboundViewLayerSettings,
+)
 
 
 def register() -> None:
@@ -153,9 +379,13 @@ def register() -> None:
         bpy.utils.register_class(cls)
     bpy.types.Scene.celbound = PointerProperty(type=CelboundRenderSettings)
     bpy.types.Material.celbound = PointerProperty(type=CelboundMaterialSettings)
+    bpy.types.Object.celbound = PointerProperty(type=CelboundObjectSettings)
+    bpy.types.ViewLayer.celbound = PointerProperty(type=CelboundViewLayerSettings)
 
 
 def unregister() -> None:
+    del bpy.types.ViewLayer.celbound
+    del bpy.types.Object.celbound
     del bpy.types.Material.celbound
     del bpy.types.Scene.celbound
     for cls in reversed(_CLASSES):

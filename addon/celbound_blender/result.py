@@ -20,7 +20,8 @@ class PassSpec:
     chan_id: str
     kind: str  # 'COLOR', 'VECTOR' or 'VALUE'
     source: str  # "image" or the core's pass key
-    needs_pruning: bool = False
+    needs_pruning: bool = False  # only while the core prunes
+    needs_lighting_pass: bool = False  # only when the view layer asks for it (view_layer.celbound)
 
 
 PASSES = (
@@ -30,11 +31,28 @@ PASSES = (
     PassSpec("CelBand", 1, "X", "VALUE", "band"),
     PassSpec("Outline", 1, "X", "VALUE", "outline"),
     PassSpec("PruneMap", 1, "X", "VALUE", "prune", needs_pruning=True),
+    PassSpec("CelLighting", 1, "X", "VALUE", "lighting", needs_lighting_pass=True),
 )
 
 
-def passes_for(pruning: str) -> tuple[PassSpec, ...]:
-    return tuple(p for p in PASSES if not p.needs_pruning or pruning.upper() != "OFF")
+def lighting_pass_enabled(view_layer: Any) -> bool:
+    """Whether the view layer asks for the CelLighting pass (``view_layer.celbound.use_pass_lighting``)."""
+    return view_layer is not None and bool(view_layer.celbound.use_pass_lighting)
+
+
+def pruning_runs(scene: Any, lighting_pass: bool) -> bool:
+    """Whether the core will prune: pruning is on and neither per-light bands nor the lighting pass suspend
+    it (the core's rule; its ``stats["pruning_suspended"]`` says so after the render)."""
+    cb = scene.celbound
+    return cb.pruning != "OFF" and not cb.per_light_bands and not lighting_pass
+
+
+def passes_for(pruning: bool, lighting_pass: bool = False) -> tuple[PassSpec, ...]:
+    """The passes a render has: ``pruning`` whether the core prunes (not suspended), ``lighting_pass``
+    whether the view layer asks for CelLighting."""
+    return tuple(
+        p for p in PASSES if (pruning or not p.needs_pruning) and (lighting_pass or not p.needs_lighting_pass)
+    )
 
 
 def pass_pixels(spec: PassSpec, result: Any) -> np.ndarray | None:

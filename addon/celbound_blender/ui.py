@@ -1,4 +1,5 @@
-"""Panels: Celbound's Render and Material properties, and Blender's own panels that apply to Celbound."""
+"""Panels: Celbound's Render, View Layer, Material, Object and Light properties, and Blender's own panels that
+apply to Celbound."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ from typing import Any
 import bpy
 
 from . import compat
+from .export.object import GEOMETRY_TYPES
 
 ENGINE = "CELBOUND"
 
@@ -80,6 +82,7 @@ class RENDER_PT_celbound_shading(CelboundPanel, bpy.types.Panel):
         sub = row.row()
         sub.active = not cb.use_auto_tau
         sub.prop(cb, "tau", text="")
+        layout.prop(cb, "per_light_bands")
 
 
 class RENDER_PT_celbound_light(CelboundPanel, bpy.types.Panel):
@@ -111,9 +114,13 @@ class RENDER_PT_celbound_outline(CelboundPanel, bpy.types.Panel):
         layout.use_property_split = True
         layout.active = cb.outline
         layout.prop(cb, "outline_width")
-        layout.prop(cb, "outline_width_relative")
+        layout.prop(cb, "outline_width_unit")
+        sub = layout.column()
+        sub.active = cb.outline_width_unit == "REFERENCE"
+        sub.prop(cb, "outline_reference_height")
         layout.prop(cb, "outline_color")
         col = layout.column(heading="Edges From")
+        col.prop(cb, "outline_silhouette")
         col.prop(cb, "outline_object")
         col.prop(cb, "outline_material")
         col.prop(cb, "outline_depth")
@@ -126,6 +133,26 @@ class RENDER_PT_celbound_outline(CelboundPanel, bpy.types.Panel):
         sub.prop(cb, "outline_angle")
 
 
+class RENDER_PT_celbound_outline_falloff(CelboundPanel, bpy.types.Panel):
+    bl_label = "Depth Falloff"
+    bl_context = "render"
+    bl_parent_id = "RENDER_PT_celbound_outline"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw_header(self, context: Any) -> None:
+        self.layout.prop(context.scene.celbound, "use_outline_falloff", text="")
+
+    def draw(self, context: Any) -> None:
+        cb = context.scene.celbound
+        layout = self.layout
+        layout.use_property_split = True
+        layout.active = cb.outline and cb.use_outline_falloff
+        col = layout.column(align=True)
+        col.prop(cb, "outline_falloff_start")
+        col.prop(cb, "outline_falloff_end")
+        layout.prop(cb, "outline_falloff_min")
+
+
 class RENDER_PT_celbound_pruning(CelboundPanel, bpy.types.Panel):
     bl_label = "Spatial Pruning"
     bl_context = "render"
@@ -135,8 +162,18 @@ class RENDER_PT_celbound_pruning(CelboundPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(cb, "pruning")
+        suspended_by = [
+            name
+            for name, on in (
+                ("Per-Light Bands", cb.per_light_bands),
+                ("the Lighting pass", context.view_layer.celbound.use_pass_lighting),
+            )
+            if on
+        ]
+        if cb.pruning != "OFF" and suspended_by:
+            layout.label(text="Suspended by " + " and ".join(suspended_by), icon="INFO")
         col = layout.column()
-        col.active = cb.pruning != "OFF"
+        col.active = cb.pruning != "OFF" and not suspended_by
         if cb.pruning == "PAPER":
             col.prop(cb, "paper_verify")
         col.prop(cb, "hierarchy")
@@ -161,13 +198,27 @@ class RENDER_PT_celbound_performance(CelboundPanel, bpy.types.Panel):
         layout.prop(cb, "tile_size")
 
 
-class MATERIAL_PT_celbound(CelboundPanel, bpy.types.Panel):
-    bl_label = "Celbound"
+class VIEWLAYER_PT_celbound_passes(CelboundPanel, bpy.types.Panel):
+    bl_label = "Celbound Passes"
+    bl_context = "view_layer"
+
+    def draw(self, context: Any) -> None:
+        layout = self.layout
+        layout.use_property_split = True
+        col = layout.column(heading="Include")
+        col.prop(context.view_layer.celbound, "use_pass_lighting", text="Lighting")
+
+
+class CelboundMaterialPanel(CelboundPanel):
     bl_context = "material"
 
     @classmethod
     def poll(cls, context: Any) -> bool:
         return super().poll(context) and context.material is not None
+
+
+class MATERIAL_PT_celbound(CelboundMaterialPanel, bpy.types.Panel):
+    bl_label = "Celbound"
 
     def draw(self, context: Any) -> None:
         cb = context.material.celbound
@@ -189,6 +240,8 @@ class MATERIAL_PT_celbound(CelboundPanel, bpy.types.Panel):
             layout.prop(cb, "bands")
         elif cb.band_mode == "THRESHOLDS":
             layout.prop(cb, "thresholds")
+        layout.prop(cb, "softness")
+        layout.prop(cb, "receives_shadows")
         col = layout.column(heading="Outline")
         col.prop(cb, "outline", text="")
         sub = col.column()
@@ -199,13 +252,128 @@ class MATERIAL_PT_celbound(CelboundPanel, bpy.types.Panel):
         row.prop(cb, "outline_color", text="")
 
 
+class MATERIAL_PT_celbound_specular(CelboundMaterialPanel, bpy.types.Panel):
+    bl_label = "Specular"
+    bl_parent_id = "MATERIAL_PT_celbound"
+
+    def draw_header(self, context: Any) -> None:
+        self.layout.prop(context.material.celbound, "use_specular", text="")
+
+    def draw(self, context: Any) -> None:
+        cb = context.material.celbound
+        layout = self.layout
+        layout.use_property_split = True
+        layout.active = cb.use_specular
+        layout.prop(cb, "specular_size")
+        layout.prop(cb, "specular_threshold")
+        layout.prop(cb, "specular_color")
+
+
+class MATERIAL_PT_celbound_rim(CelboundMaterialPanel, bpy.types.Panel):
+    bl_label = "Rim"
+    bl_parent_id = "MATERIAL_PT_celbound"
+
+    def draw_header(self, context: Any) -> None:
+        self.layout.prop(context.material.celbound, "use_rim", text="")
+
+    def draw(self, context: Any) -> None:
+        cb = context.material.celbound
+        layout = self.layout
+        layout.use_property_split = True
+        layout.active = cb.use_rim
+        layout.prop(cb, "rim_width")
+        layout.prop(cb, "rim_color")
+        layout.prop(cb, "rim_facing_light")
+
+
+class MATERIAL_PT_celbound_emission(CelboundMaterialPanel, bpy.types.Panel):
+    bl_label = "Emission"
+    bl_parent_id = "MATERIAL_PT_celbound"
+
+    def draw(self, context: Any) -> None:
+        cb = context.material.celbound
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(cb, "emission_color")
+        layout.prop(cb, "emission_strength")
+
+
+class OBJECT_PT_celbound(CelboundPanel, bpy.types.Panel):
+    bl_label = "Celbound"
+    bl_context = "object"
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        ob = context.object
+        return super().poll(context) and ob is not None and ob.type in GEOMETRY_TYPES
+
+    def draw(self, context: Any) -> None:
+        ob = context.object
+        cb = ob.celbound
+        layout = self.layout
+        layout.use_property_split = True
+        col = layout.column(heading="Visible To")
+        col.prop(ob, "visible_camera", text="Camera")
+        col.prop(ob, "visible_shadow", text="Casts Shadows")
+        col = layout.column(heading="Lines")
+        col.prop(cb, "outline", text="")
+        sub = col.column()
+        sub.active = cb.outline
+        sub.prop(cb, "outline_width")
+        row = sub.row(heading="Line Color")
+        row.prop(cb, "use_outline_color", text="")
+        row.prop(cb, "outline_color", text="")
+
+
+class DATA_PT_celbound_light(CelboundPanel, bpy.types.Panel):
+    """What Celbound reads from a light (Blender's own Light panel shows only the type to other engines)."""
+
+    bl_label = "Celbound"
+    bl_context = "data"
+
+    @classmethod
+    def poll(cls, context: Any) -> bool:
+        return super().poll(context) and getattr(context, "light", None) is not None
+
+    def draw(self, context: Any) -> None:
+        light = context.light
+        layout = self.layout
+        layout.use_property_split = True
+        col = layout.column()
+        col.prop(light, "color")
+        col.prop(light, "energy")
+        if compat.LIGHT_HAS_EXPOSURE:
+            col.prop(light, "exposure")
+        col = layout.column()
+        if light.type in {"POINT", "SPOT"}:
+            col.prop(light, "shadow_soft_size", text="Radius")
+        elif light.type == "SUN":
+            col.prop(light, "angle")
+        elif light.type == "AREA" and not compat.BLENDER_SHOWS_AREA_SHAPE:
+            col.prop(light, "shape")
+            sub = col.column(align=True)
+            if light.shape in {"SQUARE", "DISK"}:
+                sub.prop(light, "size")
+            else:
+                sub.prop(light, "size", text="Size X")
+                sub.prop(light, "size_y", text="Y")
+        layout.prop(light, "use_shadow", text="Cast Shadow")
+
+
 _CLASSES = (
     RENDER_PT_celbound_shading,
     RENDER_PT_celbound_light,
     RENDER_PT_celbound_outline,
+    RENDER_PT_celbound_outline_falloff,
     RENDER_PT_celbound_pruning,
     RENDER_PT_celbound_performance,
+    VIEWLAYER_PT_celbound_passes,
     MATERIAL_PT_celbound,
+    MATERIAL_PT_celbound_specular,
+    MATERIAL_PT_celbound_rim,
+    MATERIAL_PT_celbound_emission,
+    OBJECT_PT_celbound,
+    DATA_PT_celbound_light,
 )
 _added_to: list[type] = []
 

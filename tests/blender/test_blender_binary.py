@@ -1,14 +1,16 @@
 """Debian's ``blender`` binary (3.4) through scripts/blender_run.sh: ``-b --factory-startup --addons
-celbound_blender FILE -E CELBOUND -f 1`` (and ``-a``), and the demo command at a small resolution."""
+celbound_blender FILE -E CELBOUND -f 1`` (and ``-a``), the demo command at a small resolution, and the artist
+controls' panels, passes and renders in 3.4 (test_bpy_controls.py has them in 4.5)."""
 
 from __future__ import annotations
 
+import json
 import struct
 import zlib
 from pathlib import Path
 
 
-from .conftest import ROOT, needs_blender, run_blender
+from .conftest import HERE, ROOT, needs_blender, run_blender
 
 pytestmark = needs_blender
 
@@ -118,3 +120,126 @@ def test_demo_command(tmp_path):
     size, colors = png_size_and_colors(out)
     assert size == (160, 90)
     assert colors >= 12, colors  # figures, ground, sky, shades, outlines
+
+
+CONTROLS_3_4 = """
+import json, math, sys, traceback
+sys.path.insert(0, {here!r})
+import bpy
+import numpy as np
+import celbound
+from panel_stub import drawn
+from celbound_blender import ui
+from celbound_blender.export import camera, export_depsgraph
+from celbound_blender.export.build import build_scene
+from celbound_blender.export.mesh import MeshCache
+from celbound_blender.export.settings import frame_of, render_settings
+
+out = {{}}
+try:
+    scene = bpy.context.scene
+    for ob in list(bpy.data.objects):
+        bpy.data.objects.remove(ob)
+    scene.render.engine = "CELBOUND"
+    scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 64, 48, 100
+    scene.view_settings.view_transform = "Standard"
+    scene.world.use_nodes = False
+    scene.world.color = (0.1, 0.1, 0.1)
+    cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
+    scene.collection.objects.link(cam)
+    cam.location, cam.rotation_euler = (0.0, -6.0, 3.0), (1.13, 0.0, 0.0)
+    scene.camera = cam
+    bpy.ops.mesh.primitive_plane_add(size=12.0)
+    bpy.context.object.name = "Ground"
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=1.0, location=(0.0, 0.0, 1.1))
+    ball = bpy.context.object
+    ball.name = "Ball"
+    mat = bpy.data.materials.new("BallMat")
+    ball.data.materials.append(mat)
+    bpy.ops.object.light_add(type="SUN", rotation=(0.5, 0.8, 0.0))
+    sun = bpy.context.object
+    sun.data.energy = 3.0
+    scene.celbound.bounces = 0
+
+    context = dict(engine="CELBOUND", scene=scene, view_layer=scene.view_layers[0])
+    out["panels"] = {{p.__name__: drawn(p, material=mat, object=ball, light=sun.data, **context)
+                     for p in ui._CLASSES}}
+    lights = {{}}
+    for kind in ("POINT", "SPOT", "AREA", "SUN"):
+        sun.data.type = kind
+        lights[kind] = drawn(ui.DATA_PT_celbound_light, light=sun.data, **context)
+    out["lights"] = lights
+
+    def render(name):
+        scene.render.image_settings.file_format = "OPEN_EXR"
+        scene.render.image_settings.color_depth = "32"
+        scene.render.filepath = {tmp!r} + "/" + name + ".exr"
+        bpy.ops.render.render(write_still=True)
+        img = bpy.data.images.load(scene.render.filepath)
+        buf = np.empty(64 * 48 * 4, dtype=np.float32)
+        img.pixels.foreach_get(buf)
+        return buf.reshape(48, 64, 4)[::-1, :, :3].astype(np.float64)
+
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    frame = frame_of(scene.render)
+    view = camera.export_camera(depsgraph, scene.camera, frame.width, frame.height)
+    desc = export_depsgraph(depsgraph, MeshCache(), view)
+    core = celbound.render(build_scene(desc), render_settings(scene, frame))
+    on_ball, on_ground = core.passes["object"] == 0, core.passes["object"] == 1
+    changed = lambda a, b: np.abs(a - b).max(axis=-1) > 0
+    base = render("base")
+    scene.celbound.shadows = False
+    no_shadows = render("no_shadows")
+    scene.celbound.shadows = True
+    out["shadow_pixels"] = int(changed(base, no_shadows).sum())
+    ball.visible_shadow = False
+    img = render("no_cast")
+    out["no_cast_vs_no_shadows"] = float(np.abs(img - no_shadows)[on_ground].max())
+    ball.visible_shadow = True
+    sun.data.use_shadow = False
+    out["light_vs_no_shadows"] = float(np.abs(render("light") - no_shadows).max())
+    sun.data.use_shadow = True
+    mat.celbound.emission_strength = 0.5
+    out["emission_off_ball"] = int((changed(render("emission"), base) & ~on_ball).sum())
+    out["emission_on_ball"] = int((changed(render("emission"), base) & on_ball).sum())
+
+    scene.use_nodes = True
+    tree = scene.node_tree
+    layers = tree.nodes["Render Layers"]
+    scene.view_layers[0].celbound.use_pass_lighting = True
+    out["outputs"] = [o.name for o in layers.outputs if o.enabled]
+    tree.links.new(layers.outputs["CelLighting"], tree.nodes["Composite"].inputs["Image"])
+    lighting = render("lighting")[..., 0]
+    out["lighting_background_max"] = float(lighting[core.passes["object"] < 0].max())
+    out["lighting_surface_min"] = float(lighting[core.passes["object"] >= 0].min())
+except Exception:
+    out["exception"] = traceback.format_exc()
+with open({result!r}, "w") as f:
+    json.dump(out, f)
+"""
+
+
+def test_controls_in_blender_3_4(tmp_path):
+    script = tmp_path / "controls.py"
+    result = tmp_path / "controls.json"
+    script.write_text(CONTROLS_3_4.format(here=str(HERE), tmp=str(tmp_path), result=str(result)))
+    proc = run_blender(["--python", str(script)])
+    assert result.exists(), proc.stdout + proc.stderr
+    out = json.loads(result.read_text())
+    assert "exception" not in out, out["exception"]
+    panels = out["panels"]
+    assert "visible_shadow" in panels["OBJECT_PT_celbound"]
+    assert (
+        "use_shadow" in panels["DATA_PT_celbound_light"]
+        and "exposure" not in panels["DATA_PT_celbound_light"]
+    )
+    assert "shape" not in out["lights"]["AREA"]  # Blender 3.4's own DATA_PT_area shows it
+    assert "specular_size" in panels["MATERIAL_PT_celbound_specular"]
+    assert "use_pass_lighting" in panels["VIEWLAYER_PT_celbound_passes"]
+    assert out["shadow_pixels"] > 20
+    assert out["no_cast_vs_no_shadows"] == 0.0 and out["light_vs_no_shadows"] == 0.0
+    assert out["emission_off_ball"] == 0 and out["emission_on_ball"] > 100
+    assert (
+        "CelLighting" in out["outputs"] and "CelBand" in out["outputs"] and "PruneMap" not in out["outputs"]
+    )
+    assert out["lighting_background_max"] == 0.0 and out["lighting_surface_min"] > 0.0

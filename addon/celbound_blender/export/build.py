@@ -17,6 +17,16 @@ def _material_kwargs(mat: MaterialData) -> dict[str, object]:
         "outline": mat.outline,
         "outline_width": mat.outline_width,
         "outline_color": mat.outline_color,
+        "softness": mat.softness,
+        "specular_size": mat.specular_size,
+        "specular_threshold": mat.specular_threshold,
+        "specular_color": mat.specular_color,
+        "rim_width": mat.rim_width,
+        "rim_color": mat.rim_color,
+        "rim_facing_light": mat.rim_facing_light,
+        "emission_color": mat.emission_color,
+        "emission_strength": mat.emission_strength,
+        "receives_shadows": mat.receives_shadows,
     }
 
 
@@ -34,9 +44,20 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
                 mesh_ids[inst.mesh],
                 transform=inst.transform,
                 materials=[material_ids[i] for i in inst.materials],
+                casts_shadows=inst.casts_shadows,
+                outline=inst.outline,
+                outline_width=inst.outline_width,
+                outline_color=inst.outline_color,
             )
     for li in desc.lights:
-        scene.add_light(li.type, transform=li.transform, energy=li.energy, color=li.color, **li.params)
+        scene.add_light(
+            li.type,
+            transform=li.transform,
+            energy=li.energy,
+            color=li.color,
+            cast_shadows=li.cast_shadows,
+            **li.params,
+        )
     scene.set_world(color=desc.world.color, strength=desc.world.strength, transparent=desc.world.transparent)
     set_camera(scene, desc)
     return scene

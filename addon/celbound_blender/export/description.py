@@ -30,6 +30,13 @@ class InstanceData:
     transform: np.ndarray  # (4, 4) float64, row-major like matrix_world
     materials: list[int]  # slot -> index into SceneDescription.materials
     name: str
+    casts_shadows: bool = True
+    outline: bool = True
+    outline_width: float = 0.0  # 0: the settings' width
+    outline_color: tuple[float, float, float] | None = None  # None: the settings' colour
+
+    def options(self) -> tuple[object, ...]:
+        return (self.casts_shadows, self.outline, self.outline_width, self.outline_color)
 
 
 @dataclass
@@ -44,6 +51,39 @@ class MaterialData:
     outline: bool = True
     outline_width: float = 0.0
     outline_color: tuple[float, float, float] | None = None
+    softness: float = 0.0
+    specular_size: float = 0.0  # radians; 0: no specular band
+    specular_threshold: float = 0.0
+    specular_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    rim_width: float = 0.0  # 0: no rim band
+    rim_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    rim_facing_light: bool = False
+    emission_color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    emission_strength: float = 0.0
+    receives_shadows: bool = True
+
+    def look(self) -> tuple[object, ...]:
+        """Everything but the texture's pixels (its key stands for them)."""
+        return (
+            self.base_color,
+            self.shade_color,
+            self.bands,
+            self.thresholds,
+            self.texture_key,
+            self.outline,
+            self.outline_width,
+            self.outline_color,
+            self.softness,
+            self.specular_size,
+            self.specular_threshold,
+            self.specular_color,
+            self.rim_width,
+            self.rim_color,
+            self.rim_facing_light,
+            self.emission_color,
+            self.emission_strength,
+            self.receives_shadows,
+        )
 
 
 @dataclass
@@ -53,6 +93,7 @@ class LightData:
     energy: float
     color: tuple[float, float, float]
     params: dict[str, object] = field(default_factory=dict)
+    cast_shadows: bool = True
 
 
 @dataclass
@@ -84,24 +125,13 @@ class SceneDescription:
         for inst in self.instances:
             h.update(inst.mesh.encode())
             h.update(np.ascontiguousarray(inst.transform, dtype=np.float64).tobytes())
-            h.update(repr(inst.materials).encode())
+            h.update(repr((inst.materials, inst.options())).encode())
         for mat in self.materials:
-            h.update(
-                repr(
-                    (
-                        mat.base_color,
-                        mat.shade_color,
-                        mat.bands,
-                        mat.thresholds,
-                        mat.texture_key,
-                        mat.outline,
-                        mat.outline_width,
-                        mat.outline_color,
-                    )
-                ).encode()
-            )
+            h.update(repr(mat.look()).encode())
         for li in self.lights:
-            h.update(repr((li.type, li.energy, li.color, sorted(li.params.items()))).encode())
+            h.update(
+                repr((li.type, li.energy, li.color, sorted(li.params.items()), li.cast_shadows)).encode()
+            )
             h.update(np.ascontiguousarray(li.transform, dtype=np.float64).tobytes())
         h.update(repr((self.world.color, self.world.strength, self.world.transparent)).encode())
         return h.hexdigest()

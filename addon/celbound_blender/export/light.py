@@ -2,7 +2,8 @@
 
 Units as Cycles: sun ``energy`` is strength (W/m²) and ``angle`` its angular diameter; point, spot and area
 ``energy`` is power (W); point/spot ``shadow_soft_size`` is the radius; spot ``spot_size`` is the full cone
-angle; area ``size``/``size_y`` are scaled by the object's scale, like Blender does."""
+angle; area ``size``/``size_y`` are scaled by the object's scale, like Blender does. ``use_shadow`` off:
+nothing shadows the light."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
         transform=transform,
         energy=compat.light_power(light),
         color=compat.light_color(light),
+        cast_shadows=compat.light_casts_shadows(light),
     )
     if kind == "SUN":
         data.params = {"angle": float(light.angle)}

@@ -42,6 +42,16 @@ def export_material(material: Any) -> MaterialData:
         outline=bool(settings.outline),
         outline_width=float(settings.outline_width),
         outline_color=tuple(settings.outline_color) if settings.use_outline_color else None,
+        softness=float(settings.softness),
+        specular_size=float(settings.specular_size) if settings.use_specular else 0.0,
+        specular_threshold=float(settings.specular_threshold),
+        specular_color=tuple(settings.specular_color),
+        rim_width=float(settings.rim_width) if settings.use_rim else 0.0,
+        rim_color=tuple(settings.rim_color),
+        rim_facing_light=bool(settings.rim_facing_light),
+        emission_color=tuple(settings.emission_color),
+        emission_strength=float(settings.emission_strength),
+        receives_shadows=bool(settings.receives_shadows),
     )
     if settings.band_mode == "COUNT":
         data.bands = int(settings.bands)

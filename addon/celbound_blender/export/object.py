@@ -1,4 +1,5 @@
-"""Objects: ``depsgraph.object_instances`` → mesh instances (world matrices copied) and lights."""
+"""Objects: ``depsgraph.object_instances`` → mesh instances (world matrices copied, with Blender's shadow
+visibility and ``object.celbound``'s line options) and lights."""
 
 from __future__ import annotations
 
@@ -24,7 +25,7 @@ def export_instances(
 ) -> tuple[list[InstanceData], list[LightData]]:
     """Instances and lights sorted by name and transform, so that the same scene always gives the same
     description (``object_instances`` does not promise an order), and materials numbered in that order."""
-    found: list[tuple[str, bytes, str, np.ndarray, list[Any]]] = []
+    found: list[tuple[str, bytes, str, np.ndarray, list[Any], dict[str, Any]]] = []
     lights: list[LightData] = []
     for inst in depsgraph.object_instances:
         ob = inst.object
@@ -48,7 +49,8 @@ def export_instances(
             slots = list(ob.data.materials)
         name = ob.name if not inst.is_instance else f"{inst.parent.name}/{ob.name}"
         transform = matrix(inst.matrix_world)
-        found.append((name, transform.tobytes(), data.key, transform, slots))
+        # Read now: an instance's object (geometry nodes instances) may not outlive the iteration.
+        found.append((name, transform.tobytes(), data.key, transform, slots, object_options(ob)))
     found.sort(key=lambda f: (f[0], f[1], f[2]))
     instances = [
         InstanceData(
@@ -56,11 +58,24 @@ def export_instances(
             transform=transform,
             name=name,
             materials=[materials.index(m) for m in slots] or [materials.index(None)],
+            **options,
         )
-        for name, _, key, transform, slots in found
+        for name, _, key, transform, slots, options in found
     ]
     lights.sort(key=lambda li: (li.type, li.transform.tobytes(), li.energy))
     return instances, lights
+
+
+def object_options(ob: Any) -> dict[str, Any]:
+    """What an object adds to its instances (:class:`InstanceData`'s fields): Blender's shadow ray visibility
+    (``visible_shadow``, from 3.0 on) and ``object.celbound``'s lines."""
+    lines = ob.celbound
+    return {
+        "casts_shadows": bool(getattr(ob, "visible_shadow", True)),
+        "outline": bool(lines.outline),
+        "outline_width": float(lines.outline_width),
+        "outline_color": tuple(lines.outline_color) if lines.use_outline_color else None,
+    }
 
 
 def _visible(inst: Any) -> bool:

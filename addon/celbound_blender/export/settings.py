@@ -55,7 +55,27 @@ def frame_of(render: Any) -> Frame:
     return Frame(width, height, x0, y0, x1, y1)
 
 
-def render_settings(scene: Any, frame: Frame) -> celbound.RenderSettings:
+def _outline_units(cb: Any) -> dict[str, Any]:
+    """The width unit → the core's ``outline_width_relative`` and ``outline_reference_height``."""
+    unit = cb.outline_width_unit
+    return {
+        "outline_width_relative": unit == "FRACTION",
+        "outline_reference_height": cb.outline_reference_height if unit == "REFERENCE" else 0,
+    }
+
+
+def _outline_falloff(cb: Any) -> dict[str, Any]:
+    """Depth falloff → start, end, minimum (the core has none while end <= start: both 0 when off)."""
+    on = cb.use_outline_falloff
+    return {
+        "outline_falloff_start": cb.outline_falloff_start if on else 0.0,
+        "outline_falloff_end": cb.outline_falloff_end if on else 0.0,
+        "outline_falloff_min": cb.outline_falloff_min,
+    }
+
+
+def render_settings(scene: Any, frame: Frame, lighting_pass: bool = False) -> celbound.RenderSettings:
+    """``lighting_pass``: also compute the CelLighting pass (the final render, when the view layer asks)."""
     cb = scene.celbound
     threads = cb.threads
     if threads == 0 and scene.render.threads_mode == "FIXED":
@@ -70,19 +90,23 @@ def render_settings(scene: Any, frame: Frame) -> celbound.RenderSettings:
         shadows=cb.shadows,
         bounces=cb.bounces,
         bounce_samples=cb.bounce_samples,
+        per_light_bands=cb.per_light_bands,
+        lighting_pass=lighting_pass,
         threads=threads,
         seed=cb.seed,
         tile_size=cb.tile_size,
         outline=cb.outline,
         outline_width=cb.outline_width,
-        outline_width_relative=cb.outline_width_relative,
         outline_color=tuple(cb.outline_color),
+        outline_silhouette=cb.outline_silhouette,
         outline_depth=cb.outline_depth,
         outline_depth_threshold=cb.outline_depth_threshold,
         outline_normal=cb.outline_normal,
         outline_angle=cb.outline_angle,
         outline_object=cb.outline_object,
         outline_material=cb.outline_material,
+        **_outline_units(cb),
+        **_outline_falloff(cb),
         pruning=cb.pruning.lower(),
         hierarchy=cb.hierarchy.lower(),
         prune_order=cb.prune_order.lower(),
