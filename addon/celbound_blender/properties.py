@@ -93,6 +93,19 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         update=_update_render_passes,
     )
     seed: IntProperty(name="Seed", default=0, min=0)
+    antialias: IntProperty(
+        name="Edge Samples",
+        default=0,
+        min=0,
+        max=64,
+        description="Extra samples for each pixel that a band, object, material, hull or highlight edge "
+        "crosses (0: none), and soft line edges; other pixels keep one sample. " + _SAME_PRUNED,
+    )
+    hull: BoolProperty(
+        name="Inverted Hulls",
+        default=True,
+        description="Draw the inverted hulls of the materials that have one (Material > Celbound)",
+    )
     outline: BoolProperty(name="Outlines", default=True)
     outline_width: FloatProperty(
         name="Width",
@@ -332,6 +345,38 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         name="Receives Shadows",
         default=True,
         description="Off: no shadows fall on this material (no shadow rays from it). " + _SAME_PRUNED,
+    )
+    hull: BoolProperty(
+        name="Inverted Hull",
+        default=False,
+        description="A shell around this material's faces, pushed out along smoothed normals and seen only "
+        "from inside: a line around silhouettes that hard edges do not break. Seen by camera rays only (it "
+        "casts no shadows and lights nothing). Works with the edge lines. " + _SAME_PRUNED,
+    )
+    hull_width_unit: EnumProperty(
+        name="Width Unit",
+        items=[
+            ("WORLD", "World", "Hull width in scene units: thinner with distance, like real geometry"),
+            ("PIXELS", "Pixels", "Hull width in pixels on screen (the render's line width unit)"),
+        ],
+        default="PIXELS",
+    )
+    hull_width: FloatProperty(
+        name="Width",
+        default=2.0,
+        min=0.0,
+        soft_max=20.0,
+        precision=3,
+        description="How far the shell stands out: pixels on screen, or scene units",
+    )
+    hull_color: FloatVectorProperty(
+        name="Color",
+        subtype="COLOR",
+        size=3,
+        default=(0.0, 0.0, 0.0),
+        min=0.0,
+        soft_max=1.0,
+        description="The hull's colour",
     )
 
 

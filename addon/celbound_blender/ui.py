@@ -153,6 +153,28 @@ class RENDER_PT_celbound_outline_falloff(CelboundPanel, bpy.types.Panel):
         layout.prop(cb, "outline_falloff_min")
 
 
+class RENDER_PT_celbound_hull(CelboundPanel, bpy.types.Panel):
+    bl_label = "Inverted Hulls"
+    bl_context = "render"
+    bl_parent_id = "RENDER_PT_celbound_outline"
+
+    def draw_header(self, context: Any) -> None:
+        self.layout.prop(context.scene.celbound, "hull", text="")
+
+    def draw(self, context: Any) -> None:
+        self.layout.label(text="Width and colour: Material > Celbound > Inverted Hull")
+
+
+class RENDER_PT_celbound_antialias(CelboundPanel, bpy.types.Panel):
+    bl_label = "Anti-Aliasing"
+    bl_context = "render"
+
+    def draw(self, context: Any) -> None:
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(context.scene.celbound, "antialias")
+
+
 class RENDER_PT_celbound_pruning(CelboundPanel, bpy.types.Panel):
     bl_label = "Spatial Pruning"
     bl_context = "render"
@@ -286,6 +308,23 @@ class MATERIAL_PT_celbound_rim(CelboundMaterialPanel, bpy.types.Panel):
         layout.prop(cb, "rim_facing_light")
 
 
+class MATERIAL_PT_celbound_hull(CelboundMaterialPanel, bpy.types.Panel):
+    bl_label = "Inverted Hull"
+    bl_parent_id = "MATERIAL_PT_celbound"
+
+    def draw_header(self, context: Any) -> None:
+        self.layout.prop(context.material.celbound, "hull", text="")
+
+    def draw(self, context: Any) -> None:
+        cb = context.material.celbound
+        layout = self.layout
+        layout.use_property_split = True
+        layout.active = cb.hull
+        layout.prop(cb, "hull_width_unit")
+        layout.prop(cb, "hull_width")
+        layout.prop(cb, "hull_color")
+
+
 class MATERIAL_PT_celbound_emission(CelboundMaterialPanel, bpy.types.Panel):
     bl_label = "Emission"
     bl_parent_id = "MATERIAL_PT_celbound"
@@ -365,12 +404,15 @@ _CLASSES = (
     RENDER_PT_celbound_light,
     RENDER_PT_celbound_outline,
     RENDER_PT_celbound_outline_falloff,
+    RENDER_PT_celbound_hull,
+    RENDER_PT_celbound_antialias,
     RENDER_PT_celbound_pruning,
     RENDER_PT_celbound_performance,
     VIEWLAYER_PT_celbound_passes,
     MATERIAL_PT_celbound,
     MATERIAL_PT_celbound_specular,
     MATERIAL_PT_celbound_rim,
+    MATERIAL_PT_celbound_hull,
     MATERIAL_PT_celbound_emission,
     OBJECT_PT_celbound,
     DATA_PT_celbound_light,

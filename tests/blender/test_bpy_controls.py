@@ -65,7 +65,7 @@ ball_mat.celbound.band_mode = "COUNT"
 out["material"] = {
     p.__name__: drawn(p, material=ball_mat)
     for p in (ui.MATERIAL_PT_celbound, ui.MATERIAL_PT_celbound_specular, ui.MATERIAL_PT_celbound_rim,
-              ui.MATERIAL_PT_celbound_emission)
+              ui.MATERIAL_PT_celbound_hull, ui.MATERIAL_PT_celbound_emission)
 }
 out["object"] = drawn(ui.OBJECT_PT_celbound, object=ball)
 out["object_on_light"] = drawn(ui.OBJECT_PT_celbound, object=sun)
@@ -79,7 +79,8 @@ out["no_light"] = drawn(ui.DATA_PT_celbound_light, light=None)
 out["render"] = {
     p.__name__: drawn(p)
     for p in (ui.RENDER_PT_celbound_shading, ui.RENDER_PT_celbound_outline,
-              ui.RENDER_PT_celbound_outline_falloff, ui.RENDER_PT_celbound_pruning)
+              ui.RENDER_PT_celbound_outline_falloff, ui.RENDER_PT_celbound_hull,
+              ui.RENDER_PT_celbound_antialias, ui.RENDER_PT_celbound_pruning)
 }
 out["view_layer"] = drawn(ui.VIEWLAYER_PT_celbound_passes)
 cb.per_light_bands = True
@@ -95,7 +96,7 @@ out["props"] = {
     "material": {n: describe(ball_mat.celbound, n) for n in (
         "softness", "use_specular", "specular_size", "specular_threshold", "specular_color", "use_rim",
         "rim_width", "rim_color", "rim_facing_light", "emission_color", "emission_strength",
-        "receives_shadows")},
+        "receives_shadows", "hull")},
     "scene": {n: describe(cb, n) for n in ("per_light_bands", "pruning", "outline_silhouette",
                                             "outline_width_unit", "outline_reference_height")},
     "view_layer": {"use_pass_lighting": describe(scene.view_layers[0].celbound, "use_pass_lighting")},
@@ -136,6 +137,7 @@ out["after"] = [hasattr(bpy.types.Object, "celbound"), hasattr(bpy.types.ViewLay
     ]
     assert mat["MATERIAL_PT_celbound_rim"] == ["use_rim", "rim_width", "rim_color", "rim_facing_light"]
     assert mat["MATERIAL_PT_celbound_emission"] == ["emission_color", "emission_strength"]
+    assert mat["MATERIAL_PT_celbound_hull"] == ["hull", "hull_width_unit", "hull_width", "hull_color"]
     assert out["object"] == [
         "visible_camera",
         "visible_shadow",
@@ -167,6 +169,8 @@ out["after"] = [hasattr(bpy.types.Object, "celbound"), hasattr(bpy.types.ViewLay
         "outline_falloff_end",
         "outline_falloff_min",
     ]
+    assert render["RENDER_PT_celbound_hull"][0] == "hull"
+    assert render["RENDER_PT_celbound_antialias"] == ["antialias"]
     assert not any(e.startswith("label:") for e in render["RENDER_PT_celbound_pruning"])
     assert "label:Suspended by Per-Light Bands" in out["pruning_suspended_panel"]
     assert out["view_layer"] == ["use_pass_lighting"]
@@ -570,3 +574,57 @@ out["expected_near_light"] = 0.05 + irradiance / math.pi
     assert out["background"] > 100 and out["background_max"] == 0.0
     assert 0.05 <= out["min"] < out["max"] and out["band_mismatch"] == 0, out
     assert abs(out["near_light"] - out["expected_near_light"]) < 0.01 * out["expected_near_light"], out
+
+
+def test_hull_and_antialias(tmp_path):
+    out = run_bpy(
+        BALL_SCENE
+        + """
+obj, line = core_passes()
+ball_px = obj == BALL
+base = render("base")
+HULL = (0.0, 0.2, 1.0)
+m = ball_mat.celbound
+m.hull, m.hull_width_unit, m.hull_width, m.hull_color = True, "PIXELS", 3.0, HULL
+img = render("hull")
+hull = is_color(img, HULL)
+out["hull_pixels"] = int(hull.sum())
+# The shell shows around the ball's silhouette, outside the ball or over its own edge lines.
+out["hull_on_ball_interior"] = int((hull & ball_px & ~line).sum())
+out["hull_changed_elsewhere"] = int((changed(img, base) & ~hull).sum())
+cb.hull = False
+out["hull_off_diff"] = float(np.abs(render("hull_off") - base).max())
+cb.hull = True
+m.hull = False
+
+cb.antialias = 4
+img = render("aa")
+d = changed(img, base)
+out["aa_changed"] = int(d.sum())
+# Only where an edge passes: next to a change of object (silhouettes, the ground's border) or of band
+# (the shadow's and the terminator's edges) in the core's own passes.
+res, _ = core_render(scene)
+band = res.passes["band"].astype(np.int64) * 100 + res.passes["object"]
+edge = np.zeros(band.shape, bool)
+edge[:, 1:] |= band[:, 1:] != band[:, :-1]
+edge[:, :-1] |= band[:, 1:] != band[:, :-1]
+edge[1:] |= band[1:] != band[:-1]
+edge[:-1] |= band[1:] != band[:-1]
+lines = res.passes["outline"] > 0
+near_line = lines.copy()
+for axis in (0, 1):
+    for shift in (-1, 1):
+        near_line |= np.roll(lines, shift, axis=axis)
+out["aa_changed_away_from_edges"] = int((d & ~edge & ~near_line).sum())
+out["aa_stats"] = [res.stats["pixels_antialiased"], res.stats["rays_antialias"]]
+cb.antialias = 0
+""",
+        tmp_path,
+    )
+    assert out["hull_pixels"] > 30
+    assert out["hull_on_ball_interior"] < 0.1 * out["hull_pixels"]
+    assert out["hull_changed_elsewhere"] == 0
+    assert out["hull_off_diff"] == 0.0
+    assert out["aa_changed"] > 20
+    assert out["aa_changed_away_from_edges"] == 0
+    assert out["aa_stats"][0] > 0 and out["aa_stats"][1] == 4 * out["aa_stats"][0]

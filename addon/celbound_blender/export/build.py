@@ -4,30 +4,7 @@ from __future__ import annotations
 
 import celbound
 
-from .description import MaterialData, SceneDescription
-
-
-def _material_kwargs(mat: MaterialData) -> dict[str, object]:
-    return {
-        "base_color": mat.base_color,
-        "shade_color": mat.shade_color,
-        "bands": mat.bands,
-        "thresholds": mat.thresholds,
-        "texture": mat.texture,
-        "outline": mat.outline,
-        "outline_width": mat.outline_width,
-        "outline_color": mat.outline_color,
-        "softness": mat.softness,
-        "specular_size": mat.specular_size,
-        "specular_threshold": mat.specular_threshold,
-        "specular_color": mat.specular_color,
-        "rim_width": mat.rim_width,
-        "rim_color": mat.rim_color,
-        "rim_facing_light": mat.rim_facing_light,
-        "emission_color": mat.emission_color,
-        "emission_strength": mat.emission_strength,
-        "receives_shadows": mat.receives_shadows,
-    }
+from .description import SceneDescription
 
 
 def build_scene(desc: SceneDescription) -> celbound.Scene:
@@ -37,7 +14,7 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
         mesh_ids[key] = scene.add_mesh(
             m.positions, m.triangles, normals=m.normals, uvs=m.uvs, material_indices=m.material_indices
         )
-    material_ids = [scene.add_material(**_material_kwargs(mat)) for mat in desc.materials]
+    material_ids = [scene.add_material(**mat.core_kwargs()) for mat in desc.materials]
     for inst in desc.instances:
         if inst.mesh in mesh_ids:
             scene.add_instance(

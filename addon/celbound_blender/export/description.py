@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -61,29 +61,18 @@ class MaterialData:
     emission_color: tuple[float, float, float] = (0.0, 0.0, 0.0)
     emission_strength: float = 0.0
     receives_shadows: bool = True
+    hull: bool = False
+    hull_width: float = 0.02  # world units, or pixels with hull_width_pixels
+    hull_width_pixels: bool = False
+    hull_color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def core_kwargs(self) -> dict[str, object]:
+        """The keyword arguments of the core's ``Scene.add_material``: every field but the name and key."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key")}
 
     def look(self) -> tuple[object, ...]:
-        """Everything but the texture's pixels (its key stands for them)."""
-        return (
-            self.base_color,
-            self.shade_color,
-            self.bands,
-            self.thresholds,
-            self.texture_key,
-            self.outline,
-            self.outline_width,
-            self.outline_color,
-            self.softness,
-            self.specular_size,
-            self.specular_threshold,
-            self.specular_color,
-            self.rim_width,
-            self.rim_color,
-            self.rim_facing_light,
-            self.emission_color,
-            self.emission_strength,
-            self.receives_shadows,
-        )
+        """Everything but the name and the texture's pixels (its key stands for them)."""
+        return tuple(getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture"))
 
 
 @dataclass

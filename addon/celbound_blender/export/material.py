@@ -52,6 +52,10 @@ def export_material(material: Any) -> MaterialData:
         emission_color=tuple(settings.emission_color),
         emission_strength=float(settings.emission_strength),
         receives_shadows=bool(settings.receives_shadows),
+        hull=bool(settings.hull),
+        hull_width=float(settings.hull_width),
+        hull_width_pixels=settings.hull_width_unit == "PIXELS",
+        hull_color=tuple(settings.hull_color),
     )
     if settings.band_mode == "COUNT":
         data.bands = int(settings.bands)
