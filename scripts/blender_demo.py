@@ -1,5 +1,6 @@
 """The Celbound demo inside Blender: toon figures built from Blender primitives (Suzanne heads on UV-sphere
-bodies, torus collars, a few crates) on a ground plane under a sun, with outlines, rendered headless by the
+bodies, torus collars, a few crates) on a ground plane under a sun, with outlines, specular and rim bands, inverted hulls on the crates and
+edge anti-aliasing, rendered headless by the
 Celbound engine to a PNG; the Celbound statistics are printed. Needs nothing outside this repository.
 
     blender -b --factory-startup --addons celbound_blender --python scripts/blender_demo.py -- --output out/demo.png
@@ -65,6 +66,13 @@ def build_scene() -> bpy.types.Scene:
     ]
     white = material("White", (0.95, 0.95, 0.95))
     crate = material("Crate", (0.85, 0.6, 0.35))
+    # The artist controls: a specular band and a rim facing the light on the figures, inverted hulls on the
+    # crates (constant on screen, in the line unit: 0.004 of the image height).
+    for body in bodies:
+        cb = body.celbound
+        cb.use_specular, cb.specular_size, cb.specular_color = True, math.radians(9.0), (1.0, 0.97, 0.9)
+        cb.use_rim, cb.rim_width, cb.rim_facing_light, cb.rim_color = True, 0.22, True, (1.0, 0.93, 0.8)
+    crate.celbound.hull, crate.celbound.hull_width, crate.celbound.hull_color = True, 0.004, (0.25, 0.12, 0.05)
 
     bpy.ops.mesh.primitive_plane_add(size=40.0)
     add(bpy.context.object, ground, smooth=False)
@@ -113,6 +121,7 @@ def build_scene() -> bpy.types.Scene:
     cb.outline_width = 0.002
     cb.outline_width_unit = "FRACTION"
     cb.bounce_samples = 16
+    cb.antialias = 4
     return scene
 
 
