@@ -1,7 +1,7 @@
 """The Celbound demo inside Blender: toon figures built from Blender primitives (Suzanne heads on UV-sphere
-bodies, torus collars, a few crates) on a ground plane under a sun, with outlines, specular and rim bands, inverted hulls on the crates and
-edge anti-aliasing, rendered headless by the
-Celbound engine to a PNG; the Celbound statistics are printed. Needs nothing outside this repository.
+bodies, torus collars, a few crates) on a ground plane under a sun, with outlines, specular and rim bands,
+inverted hulls on the crates and edge anti-aliasing, rendered headless by the Celbound engine to a PNG; the
+Celbound statistics are printed. Needs nothing outside this repository.
 
     blender -b --factory-startup --addons celbound_blender --python scripts/blender_demo.py -- --output out/demo.png
     bash scripts/demo.sh           # the same through scripts/blender_run.sh, after set-up
