@@ -14,27 +14,25 @@ namespace {
 
 // Trivially constructible (glm vectors leave their values unset), so that an array of bins costs nothing
 // until the bins in use are reset.
+// The children's centroid bounds are measured after the partition, in one pass, rather than kept per bin
+// for every axis.
 struct Bin {
-    vec3 lo, hi;    // box
-    vec3 clo, chi;  // centroid bounds
+    vec3 lo, hi;  // box
     vec3 cone_axis;
     float cone_angle;
     std::uint32_t count;
 
     void reset() {
-        lo = clo = vec3(kInfinity);
-        hi = chi = vec3(-kInfinity);
+        lo = vec3(kInfinity);
+        hi = vec3(-kInfinity);
         cone_angle = -1.0f;
         count = 0;
     }
     Bounds3 box() const { return {lo, hi}; }
-    Bounds3 centroids() const { return {clo, chi}; }
     NormalCone cone() const { return {cone_axis, cone_angle}; }
-    void add(const vec3& b_lo, const vec3& b_hi, const vec3& c_lo, const vec3& c_hi) {
+    void add(const vec3& b_lo, const vec3& b_hi) {
         lo = glm::min(lo, b_lo);
         hi = glm::max(hi, b_hi);
-        clo = glm::min(clo, c_lo);
-        chi = glm::max(chi, c_hi);
     }
     void add_cone(const NormalCone& c) {
         const NormalCone m = merge(cone(), c);
@@ -57,7 +55,7 @@ struct Split {
     int axis = -1;
     int bin = 0;  // primitives in bins [0, bin] go left
     float cost = kInfinity;
-    Bounds3 left_box, left_centroids, right_box, right_centroids;
+    Bounds3 left_box, right_box;
 };
 
 class BinnedSahBuilder {
@@ -169,23 +167,21 @@ private:
             middle = first + count / 2;
             split.axis = -1;
         }
-        if (split.axis < 0) {  // not a binned split: measure the halves
-            split.left_box = split.left_centroids = split.right_box = split.right_centroids = Bounds3{};
-            for (std::uint32_t k = first; k < first + count; ++k) {
-                const PrimRef& r = refs_[k];
-                Bounds3& b = k < middle ? split.left_box : split.right_box;
-                Bounds3& c = k < middle ? split.left_centroids : split.right_centroids;
-                grow(b, Bounds3{r.lo, r.hi});
-                grow(c, r.centroid());
-            }
+        // The children's centroid bounds (and, for a split that is not binned, their boxes).
+        const bool measure_boxes = split.axis < 0;
+        if (measure_boxes) split.left_box = split.right_box = Bounds3{};
+        child_centroids[0] = child_centroids[1] = Bounds3{};
+        for (std::uint32_t k = first; k < first + count; ++k) {
+            const PrimRef& r = refs_[k];
+            const int side = k < middle ? 0 : 1;
+            grow(child_centroids[side], r.centroid());
+            if (measure_boxes) grow(side == 0 ? split.left_box : split.right_box, Bounds3{r.lo, r.hi});
         }
         const auto left = static_cast<std::uint32_t>(bvh.nodes.size());
         bvh.nodes.push_back(BvhNode{split.left_box, first, middle - first});
         bvh.nodes.push_back(BvhNode{split.right_box, middle, first + count - middle});
         bvh.nodes[index].first = left;
         bvh.nodes[index].count = 0;
-        child_centroids[0] = split.left_centroids;
-        child_centroids[1] = split.right_centroids;
         return true;
     }
 
@@ -228,7 +224,7 @@ private:
             for (int axis = 0; axis < 3; ++axis) {
                 if (scale[axis] == 0.0f) continue;
                 Bin& bin = bins[static_cast<std::size_t>(axis)][static_cast<std::size_t>(bin_index(c[axis], lo[axis], scale[axis], n))];
-                bin.add(r.lo, r.hi, c, c);
+                bin.add(r.lo, r.hi);
                 if (use_cones_) bin.add_cone(cones_[r.id]);
                 ++bin.count;
             }
@@ -238,7 +234,7 @@ private:
             if (scale[axis] == 0.0f) continue;
             const auto& ab = bins[static_cast<std::size_t>(axis)];
             auto accumulate = [&](Bin& acc, const Bin& bin) {
-                acc.add(bin.lo, bin.hi, bin.clo, bin.chi);
+                acc.add(bin.lo, bin.hi);
                 if (use_cones_) acc.add_cone(bin.cone());
                 acc.count += bin.count;
             };
@@ -255,7 +251,7 @@ private:
                 if (acc.count == 0 || r.count == 0) continue;
                 const float cost = half_area(acc.box()) * static_cast<float>(acc.count) * cone_factor(acc.cone()) +
                                    half_area(r.box()) * static_cast<float>(r.count) * cone_factor(r.cone());
-                if (cost < best.cost) best = Split{axis, b, cost, acc.box(), acc.centroids(), r.box(), r.centroids()};
+                if (cost < best.cost) best = Split{axis, b, cost, acc.box(), r.box()};
             }
         }
         if (best.axis >= 0) {
