@@ -345,7 +345,6 @@ private:
     // The highlight band at a point that the primary ray `ray` found; terms_known as for highlight_at.
     Highlight highlight_of(const SurfacePoint& s, const Material& material, const Ray& ray, bool terms_known,
                            ShadingScratch& scratch, ShadingCounters& counters) const {
-        if (!material.has_highlights()) return Highlight::None;
         const vec3 to_eye = unit_vector(-ray.direction, s.shading_normal);
         return highlight_at(lighting_, material, s, to_eye, terms_known, scratch, counters);
     }
@@ -369,7 +368,8 @@ private:
         const Material& material = scene_.material(s.material);
         const BandRule& rule = s.material < rules_.size() ? rules_[s.material] : default_rule_;
         const PointShading shading = shade_point(lighting_, s, rule, px, py, pruning_, scratch, counters);
-        const Highlight highlight = highlight_of(s, material, ray, true, scratch, counters);
+        const Highlight highlight =
+            material.has_highlights() ? highlight_of(s, material, ray, true, scratch, counters) : Highlight::None;
         return vec4(surface_color(s, material, shading.value, highlight), 1.0f);
     }
 
@@ -450,8 +450,12 @@ private:
                             ++invocations;
                         }
                         ++per_path[static_cast<int>(shading.path)];
-                        const Ray ray = primary_ray(frame_, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f);
-                        const Highlight highlight = highlight_of(s, material, ray, !pruned, scratch, counters);
+                        const Highlight highlight =
+                            material.has_highlights()
+                                ? highlight_of(s, material,
+                                               primary_ray(frame_, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f),
+                                               !pruned, scratch, counters)
+                                : Highlight::None;
                         if (!highlight_.empty()) highlight_[p] = static_cast<std::uint8_t>(highlight);
                         const vec3 color = surface_color(s, material, shading.value, highlight);
                         result_.image[p] = vec4(color, 1.0f);
