@@ -1,6 +1,7 @@
 #include "celbound/scene.hpp"
 
 #include "celbound/errors.hpp"
+#include "celbound/hit_order.hpp"
 #include "celbound/prune.hpp"
 #include "celbound/triangle.hpp"
 
@@ -182,59 +183,82 @@ BuildStats Scene::prepare(float cone_weight) {
     return stats;
 }
 
+ObjectRay to_object_space(const Instance& instance, const vec3& origin, const vec3& direction) {
+    return ObjectRay{vec3(instance.world_to_object * vec4(origin, 1.0f)), mat3(instance.world_to_object) * direction};
+}
+
 namespace {
 
-// Tests the ray against one instance's mesh, lowering t_max on a hit. With `Any`, returns at the first hit;
-// with `CullFront`, triangles whose front (counter-clockwise side, in object space) faces the ray are skipped.
-template <bool Any, bool CullFront = false>
-bool intersect_instance(const Scene& scene, std::uint32_t instance_index, const Ray& world_ray, float& t_max,
-                        Hit* hit) {
+// Tests the ray against one instance's mesh, lowering t_max on a hit; returns at the first hit (any_hit).
+bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const Ray& world_ray, float& t_max) {
     const Instance& inst = scene.instances()[instance_index];
     const Mesh& mesh = *scene.meshes()[inst.mesh];
-    // The direction is not renormalised, so t means the same distance in both spaces.
-    const vec3 origin = vec3(inst.world_to_object * vec4(world_ray.origin, 1.0f));
-    const vec3 direction = mat3(inst.world_to_object) * world_ray.direction;
-    const WatertightRay wray = make_watertight_ray(origin, direction);
+    const ObjectRay ray = to_object_space(inst, world_ray.origin, world_ray.direction);
+    const WatertightRay wray = make_watertight_ray(ray.origin, ray.direction);
     bool found = false;
-    traverse_bvh(mesh.bvh, origin, direction, world_ray.t_min, t_max,
-                 [&](std::uint32_t node_index, const BvhNode& node) {
-                     for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-                         const auto& v = mesh.leaf_vertices[k];
-                         TriangleHit th;
-                         if (!intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, t_max, th)) continue;
-                         if constexpr (CullFront) {
-                             if (glm::dot(glm::cross(v[1] - v[0], v[2] - v[0]), direction) < 0.0f) continue;
-                         }
-                         found = true;
-                         if constexpr (Any) return true;
-                         t_max = th.t;
-                         hit->t = th.t;
-                         hit->instance = instance_index;
-                         hit->triangle = mesh.bvh.primitives[k];
-                         hit->leaf = node_index;
-                         hit->b1 = th.b1;
-                         hit->b2 = th.b2;
-                     }
-                     return false;
-                 });
+    traverse_bvh(mesh.bvh, ray.origin, ray.direction, world_ray.t_min, t_max, [&](std::uint32_t, const BvhNode& node) {
+        for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+            const auto& v = mesh.leaf_vertices[k];
+            TriangleHit th;
+            if (!intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, t_max, th)) continue;
+            found = true;
+            return true;
+        }
+        return false;
+    });
     return found;
+}
+
+// Ranks the hits of the ray in one instance's mesh against `best` (hit_order.hpp), updating `best` and
+// `hit` when one outranks it. `top_entry` is the ray's entry distance into the top-level leaf holding the
+// instance. With `CullFront`, triangles whose front (counter-clockwise side, in object space) faces the
+// ray are skipped.
+template <bool CullFront>
+void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const Ray& world_ray, float top_entry,
+                         HitRank& best, Hit& hit) {
+    const Instance& inst = scene.instances()[instance_index];
+    const Mesh& mesh = *scene.meshes()[inst.mesh];
+    const ObjectRay ray = to_object_space(inst, world_ray.origin, world_ray.direction);
+    const WatertightRay wray = make_watertight_ray(ray.origin, ray.direction);
+    traverse_bvh_closest(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max,
+                         best.bound, [&](std::uint32_t node_index, const BvhNode& node, float entry) {
+                             const float leaf_entry = std::max(top_entry, entry);
+                             for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                                 const auto& v = mesh.leaf_vertices[k];
+                                 TriangleHit th;
+                                 if (!intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, world_ray.t_max, th))
+                                     continue;
+                                 if constexpr (CullFront) {
+                                     if (glm::dot(glm::cross(v[1] - v[0], v[2] - v[0]), ray.direction) < 0.0f) continue;
+                                 }
+                                 const HitRank rank{rank_bound(th.t, leaf_entry), th.t, instance_index,
+                                                    mesh.bvh.primitives[k]};
+                                 if (!outranks(rank, best)) continue;
+                                 best = rank;
+                                 hit.t = th.t;
+                                 hit.instance = instance_index;
+                                 hit.triangle = rank.triangle;
+                                 hit.leaf = node_index;
+                                 hit.b1 = th.b1;
+                                 hit.b2 = th.b2;
+                             }
+                         });
 }
 
 }  // namespace
 
 bool Scene::closest_hit(const Ray& ray, Hit& hit, Culling culling) const {
     hit = Hit{};
-    float t_max = ray.t_max;
-    traverse_bvh(top_level_, ray.origin, ray.direction, ray.t_min, t_max,
-                 [&](std::uint32_t, const BvhNode& node) {
-                     for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-                         if (culling == Culling::FrontFaces)
-                             intersect_instance<false, true>(*this, top_level_.primitives[k], ray, t_max, &hit);
-                         else
-                             intersect_instance<false>(*this, top_level_.primitives[k], ray, t_max, &hit);
-                     }
-                     return false;
-                 });
+    HitRank best;
+    traverse_bvh_closest(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max, best.bound,
+                         [&](std::uint32_t, const BvhNode& node, float entry) {
+                             for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                                 if (culling == Culling::FrontFaces)
+                                     closest_in_instance<true>(*this, top_level_.primitives[k], ray, entry, best, hit);
+                                 else
+                                     closest_in_instance<false>(*this, top_level_.primitives[k], ray, entry, best, hit);
+                             }
+                         });
     return hit.found();
 }
 
@@ -246,7 +270,7 @@ bool Scene::any_hit(const Ray& ray) const {
                      for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
                          if (!instances_[top_level_.primitives[k]].options.casts_shadows) continue;
                          float t = t_max;
-                         if (intersect_instance<true>(*this, top_level_.primitives[k], ray, t, nullptr)) {
+                         if (any_hit_in_instance(*this, top_level_.primitives[k], ray, t)) {
                              occluded = true;
                              return true;
                          }

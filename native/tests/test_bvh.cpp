@@ -586,6 +586,34 @@ TEST(SceneQueries, ManyInstancesOfOneMesh) {
     EXPECT_GT(c.hits, 3000);
 }
 
+TEST(SceneQueries, TiesGoToTheLowerInstanceAndTriangle) {
+    // Exact ties in t: the same triangles twice in one mesh, and two instances of it at one place. The
+    // closest-hit rule (hit_order.hpp) gives the lower instance, then the lower triangle, whatever order the
+    // traversal found them in.
+    MeshData d = test::grid(4, 0.5f, -1.0f);
+    const std::size_t n = d.triangles.size();
+    for (std::size_t i = 0; i < n; ++i) d.triangles.push_back(d.triangles[i]);
+    Scene scene;
+    const auto m = scene.add_mesh(d);
+    scene.add_instance(m, test::translate(vec3(0.0f, 0.0f, -1.0f)), 0, {});
+    scene.add_instance(m, test::translate(vec3(0.0f, 0.0f, -1.0f)), 1, {});
+    scene.prepare();
+    std::mt19937 rng(5);
+    int hits = 0;
+    for (int r = 0; r < 2000; ++r) {
+        Ray ray;
+        ray.origin = random_in_box(rng, vec3(-1.0f, -1.0f, 1.0f), vec3(1.0f, 1.0f, 3.0f));
+        const vec3 target = random_in_box(rng, vec3(-0.9f, -0.9f, -1.0f), vec3(0.9f, 0.9f, -1.0f));
+        ray.direction = glm::normalize(target - ray.origin);
+        Hit hit;
+        if (!scene.closest_hit(ray, hit)) continue;
+        ++hits;
+        EXPECT_EQ(hit.instance, 0u) << "ray " << r;
+        EXPECT_LT(hit.triangle, n) << "ray " << r;
+    }
+    EXPECT_GT(hits, 1900);
+}
+
 TEST(SceneQueries, EmptyScenesHitNothing) {
     Scene empty;
     empty.prepare();

@@ -103,6 +103,60 @@ void traverse_bvh(const Bvh& bvh, const vec3& origin, const vec3& direction, flo
     }
 }
 
+// The closest-hit traversal (the rule is in hit_order.hpp). A node is entered when the ray meets its box
+// within the ray's own range (t_min, t_max), a property of ray and box alone, and its entry distance is at
+// most `bound`, the rank bound of the best hit so far, which `leaf_fn` may lower (it reads it through the
+// reference). `leaf_fn(node_index, node, entry)` gets the leaf's entry distance. Nearer child first.
+template <class LeafFn>
+void traverse_bvh_closest(const Bvh& bvh, const vec3& origin, const vec3& inv_dir, float t_min, float t_max,
+                          const float& bound, LeafFn&& leaf_fn) {
+    if (bvh.nodes.empty()) return;
+    struct Entry {
+        std::uint32_t node;
+        float t_enter;
+    };
+    Entry stack[64];
+    int top = 0;
+    std::uint32_t index = 0;
+    float index_enter = intersect_box(bvh.nodes[0].box, origin, inv_dir, t_min, t_max);
+    if (index_enter == kInfinity || !(index_enter <= bound)) return;
+    for (;;) {
+        const BvhNode& node = bvh.nodes[index];
+        if (node.is_leaf()) {
+            leaf_fn(index, node, index_enter);
+        } else {
+            const std::uint32_t left = node.first;
+            const std::uint32_t right = node.first + 1;
+            const float t_left = intersect_box(bvh.nodes[left].box, origin, inv_dir, t_min, t_max);
+            const float t_right = intersect_box(bvh.nodes[right].box, origin, inv_dir, t_min, t_max);
+            const bool hit_left = t_left != kInfinity && t_left <= bound;
+            const bool hit_right = t_right != kInfinity && t_right <= bound;
+            if (hit_left && hit_right) {
+                const bool left_first = t_left <= t_right;
+                stack[top++] = left_first ? Entry{right, t_right} : Entry{left, t_left};
+                index = left_first ? left : right;
+                index_enter = left_first ? t_left : t_right;
+                continue;
+            }
+            if (hit_left || hit_right) {
+                index = hit_left ? left : right;
+                index_enter = hit_left ? t_left : t_right;
+                continue;
+            }
+        }
+        // Pop, skipping nodes entered beyond the bound of a hit found since they were pushed.
+        for (;;) {
+            if (top == 0) return;
+            const Entry e = stack[--top];
+            if (e.t_enter <= bound) {
+                index = e.node;
+                index_enter = e.t_enter;
+                break;
+            }
+        }
+    }
+}
+
 // Nodes of a BVH of `n` primitives never exceed 2n - 1, and its depth stays under the stack size because
 // the builder splits at most to depth 60 (see bvh.cpp).
 inline constexpr int kMaxBvhDepth = 60;

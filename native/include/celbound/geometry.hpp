@@ -63,9 +63,14 @@ struct Ray {
 };
 
 inline vec3 safe_reciprocal(const vec3& d) {
-    // A zero component becomes a huge finite value of the right sign, so slab tests never see 0 * inf.
+    // A zero component, or one so small that its reciprocal overflows, becomes a huge finite value of the
+    // right sign: slab tests never see 0 * inf (no NaN), and their distances are monotone in the box's
+    // planes, which the closest-hit rule relies on (hit_order.hpp).
     constexpr float big = 1e30f;
-    auto rcp = [](float x) { return x != 0.0f ? 1.0f / x : (std::signbit(x) ? -big : big); };
+    auto rcp = [](float x) {
+        const float r = 1.0f / x;
+        return std::isfinite(r) ? r : (std::signbit(x) ? -big : big);
+    };
     return {rcp(d.x), rcp(d.y), rcp(d.z)};
 }
 

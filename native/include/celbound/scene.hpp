@@ -52,6 +52,14 @@ struct Hit {
     bool found() const { return instance != kInvalidIndex; }
 };
 
+// A world-space ray in an instance's object space. The direction is not renormalised, so t means the same
+// distance in both spaces. Every traversal transforms rays with this one function (bit-identical hits).
+struct ObjectRay {
+    vec3 origin{0.0f};
+    vec3 direction{0.0f};
+};
+ObjectRay to_object_space(const Instance& instance, const vec3& origin, const vec3& direction);
+
 // The surface a hit lands on, in world space, with normals turned to face the incoming ray.
 struct SurfacePoint {
     vec3 position{0.0f};
@@ -122,7 +130,8 @@ public:
     // Changes whenever anything but the camera changes, so that cached lighting results can tell.
     std::uint64_t content_version() const { return content_version_; }
 
-    // Ray queries; valid only after prepare(). `closest_hit` fills `hit` and returns hit.found().
+    // Ray queries; valid only after prepare(). `closest_hit` fills `hit` and returns hit.found(); the hit
+    // is the best-ranked one by the order-independent rule of hit_order.hpp (packet.hpp gives the same).
     bool closest_hit(const Ray& ray, Hit& hit, Culling culling = Culling::None) const;
     // The top level over instances' world boxes (valid after prepare()).
     const Bvh& top_level() const { return top_level_; }
