@@ -2,6 +2,8 @@
 
 #include "celbound/errors.hpp"
 
+#include "simd_lanes.hpp"
+
 #include <cmath>
 #include <string>
 
@@ -95,6 +97,9 @@ CameraFrame make_camera_frame(const Camera& camera, int width, int height) {
     return f;
 }
 
+// The perspective and orthographic rays below are written out operation by operation (as glm evaluates
+// normalize, mat3 * vec3 and the rest), because primary_rays repeats the same operations four rays at a time.
+
 Ray primary_ray(const CameraFrame& f, float x, float y) {
     const float u = x / static_cast<float>(f.width);
     const float v = y / static_cast<float>(f.height);
@@ -115,20 +120,95 @@ Ray primary_ray(const CameraFrame& f, float x, float y) {
     }
     const float px = f.x_min + u * (f.x_max - f.x_min);
     const float py = f.y_max - v * (f.y_max - f.y_min);
+    const mat3& r = f.rotation;
     if (f.orthographic) {
-        ray.origin = f.eye + f.rotation * vec3(px, py, 0.0f);
-        ray.direction = -f.rotation[2];
+        // eye + rotation * (px, py, 0)
+        for (int i = 0; i < 3; ++i) ray.origin[i] = f.eye[i] + ((r[0][i] * px + r[1][i] * py) + r[2][i] * 0.0f);
+        ray.direction = -r[2];
         ray.t_min = f.clip_start;
         ray.t_max = f.clip_end;
         return ray;
     }
-    const vec3 local = glm::normalize(vec3(px, py, -1.0f));
+    // local = normalize((px, py, -1)): times 1 / sqrt(dot), the dot summed left to right.
+    const float s = 1.0f / std::sqrt((px * px + py * py) + 1.0f);
+    const vec3 local(px * s, py * s, -1.0f * s);
     ray.origin = f.eye;
-    ray.direction = f.rotation * local;
+    for (int i = 0; i < 3; ++i) ray.direction[i] = (r[0][i] * local.x + r[1][i] * local.y) + r[2][i] * local.z;
     // The clip planes are planes of constant depth: along this ray depth grows by -local.z per unit.
     ray.t_min = f.clip_start / -local.z;
     ray.t_max = f.clip_end / -local.z;
     return ray;
+}
+
+namespace {
+
+// primary_rays for the perspective and orthographic cameras, width rays per vector; each lane performs
+// primary_ray's operations in its order (IEEE single precision, no contraction), so the rays are its rays.
+template <class V>
+void camera_rays(const CameraFrame& f, int x0, int y0, int w, int h, Ray* rays) {
+    using F = typename V::F;
+    constexpr int n = V::width;
+    const F width = V::splat(static_cast<float>(f.width)), height = V::splat(static_cast<float>(f.height));
+    const F x_min = V::splat(f.x_min), x_span = V::splat(f.x_max - f.x_min);
+    const F y_max = V::splat(f.y_max), y_span = V::splat(f.y_max - f.y_min);
+    const mat3& r = f.rotation;
+    const vec3 back = -r[2];
+    alignas(64) float xs[n], out[6][n];
+    for (int j = 0; j < h; ++j) {
+        const float y = static_cast<float>(y0 + j) + 0.5f;
+        const F py = V::sub(y_max, V::mul(V::div(V::splat(y), height), y_span));
+        for (int i = 0; i < w; i += n) {
+            for (int k = 0; k < n; ++k) xs[k] = static_cast<float>(x0 + i + k) + 0.5f;
+            const F px = V::add(x_min, V::mul(V::div(V::load(xs), width), x_span));
+            if (f.orthographic) {
+                for (int c = 0; c < 3; ++c)
+                    V::store(out[c], V::add(V::splat(f.eye[c]),
+                                            V::add(V::add(V::mul(V::splat(r[0][c]), px), V::mul(V::splat(r[1][c]), py)),
+                                                   V::splat(r[2][c] * 0.0f))));
+            } else {
+                const F dot = V::add(V::add(V::mul(px, px), V::mul(py, py)), V::splat(1.0f));
+                const F s = V::div(V::splat(1.0f), V::sqrt(dot));
+                const F lx = V::mul(px, s), ly = V::mul(py, s), lz = V::mul(V::splat(-1.0f), s);
+                for (int c = 0; c < 3; ++c)
+                    V::store(out[c], V::add(V::add(V::mul(V::splat(r[0][c]), lx), V::mul(V::splat(r[1][c]), ly)),
+                                            V::mul(V::splat(r[2][c]), lz)));
+                const F depth_rate = V::neg(lz);  // -local.z
+                V::store(out[3], V::div(V::splat(f.clip_start), depth_rate));
+                V::store(out[4], V::div(V::splat(f.clip_end), depth_rate));
+            }
+            for (int k = 0; k < n && i + k < w; ++k) {
+                Ray& ray = rays[static_cast<std::size_t>(j) * w + i + k];
+                if (f.orthographic) {
+                    ray.origin = vec3(out[0][k], out[1][k], out[2][k]);
+                    ray.direction = back;
+                    ray.t_min = f.clip_start;
+                    ray.t_max = f.clip_end;
+                } else {
+                    ray.origin = f.eye;
+                    ray.direction = vec3(out[0][k], out[1][k], out[2][k]);
+                    ray.t_min = out[3][k];
+                    ray.t_max = out[4][k];
+                }
+            }
+        }
+    }
+}
+
+}  // namespace
+
+void primary_rays(const CameraFrame& f, int x0, int y0, int w, int h, Ray* rays) {
+    if (f.from_matrices) {
+        for (int j = 0; j < h; ++j)
+            for (int i = 0; i < w; ++i)
+                rays[static_cast<std::size_t>(j) * w + i] =
+                    primary_ray(f, static_cast<float>(x0 + i) + 0.5f, static_cast<float>(y0 + j) + 0.5f);
+        return;
+    }
+#if defined(CELBOUND_LANES_SSE2)
+    camera_rays<lanes::Sse2>(f, x0, y0, w, h, rays);
+#else
+    camera_rays<lanes::Portable>(f, x0, y0, w, h, rays);
+#endif
 }
 
 }  // namespace celbound

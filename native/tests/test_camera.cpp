@@ -9,7 +9,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <random>
+#include <tuple>
+#include <vector>
 
 namespace celbound {
 namespace {
@@ -265,6 +269,93 @@ TEST(MatricesCamera, LookAtPerspectiveMatchesTheEquivalentCamera) {
             EXPECT_NEAR(view_depth(fp, rp.origin + rp.direction * 20.0f), view_depth(fm, rp.origin + rp.direction * 20.0f),
                         1e-3f);
         }
+}
+
+// primary_ray as glm writes it (the formulas camera.cpp spells out operation by operation).
+Ray glm_primary_ray(const CameraFrame& f, float x, float y) {
+    const float u = x / static_cast<float>(f.width);
+    const float v = y / static_cast<float>(f.height);
+    const float px = f.x_min + u * (f.x_max - f.x_min);
+    const float py = f.y_max - v * (f.y_max - f.y_min);
+    Ray ray;
+    if (f.orthographic) {
+        ray.origin = f.eye + f.rotation * vec3(px, py, 0.0f);
+        ray.direction = -f.rotation[2];
+        ray.t_min = f.clip_start;
+        ray.t_max = f.clip_end;
+        return ray;
+    }
+    const vec3 local = glm::normalize(vec3(px, py, -1.0f));
+    ray.origin = f.eye;
+    ray.direction = f.rotation * local;
+    ray.t_min = f.clip_start / -local.z;
+    ray.t_max = f.clip_end / -local.z;
+    return ray;
+}
+
+bool same_ray(const Ray& a, const Ray& b) { return std::memcmp(&a, &b, sizeof(Ray)) == 0; }
+
+// Cameras of every kind, turned, shifted, fitted and clipped in various ways.
+std::vector<Camera> assorted_cameras() {
+    std::vector<Camera> cams;
+    std::mt19937 rng(12);
+    std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+    for (int i = 0; i < 12; ++i) {
+        Camera c;
+        c.type = i % 3 == 0 ? ProjectionType::Orthographic : ProjectionType::Perspective;
+        c.camera_to_world = test::translate(vec3(3.0f * u(rng), 3.0f * u(rng), 3.0f * u(rng))) *
+                            test::rotate(3.0f * u(rng), glm::normalize(vec3(u(rng), u(rng), u(rng)) + vec3(0.01f)));
+        if (i == 4) c.camera_to_world = mat4(1.0f);
+        c.lens = 20.0f + 30.0f * (u(rng) + 1.0f);
+        c.sensor_fit = i % 4 == 1 ? SensorFit::Vertical : SensorFit::Auto;
+        c.shift_x = 0.2f * u(rng);
+        c.shift_y = 0.2f * u(rng);
+        c.ortho_scale = 2.0f + 5.0f * (u(rng) + 1.0f);
+        c.clip_start = i % 3 == 0 && i % 2 == 0 ? 0.0f : 0.05f + 0.2f * (u(rng) + 1.0f);
+        c.pixel_aspect = i % 5 == 2 ? 1.5f : 1.0f;
+        cams.push_back(validated(c));
+    }
+    Camera m;
+    m.type = ProjectionType::Matrices;
+    m.view = glm::lookAt(vec3(4, -3, 2), vec3(0.0f), vec3(0, 0, 1));
+    m.projection = glm::perspective(0.8f, 1.3f, 0.1f, 50.0f);
+    cams.push_back(validated(m));
+    return cams;
+}
+
+TEST(PrimaryRays, WrittenOutFormulasAreGlms) {
+    for (const Camera& c : assorted_cameras()) {
+        if (c.type == ProjectionType::Matrices) continue;
+        for (auto [w, h] : {std::pair{97, 61}, std::pair{64, 64}, std::pair{1920, 1080}}) {
+            const CameraFrame f = make_camera_frame(c, w, h);
+            for (int y = 0; y < h; y += (h > 100 ? 37 : 1))
+                for (int x = 0; x < w; x += (w > 100 ? 13 : 1)) {
+                    const float fx = static_cast<float>(x) + 0.5f, fy = static_cast<float>(y) + 0.5f;
+                    ASSERT_TRUE(same_ray(primary_ray(f, fx, fy), glm_primary_ray(f, fx, fy))) << x << ", " << y;
+                }
+        }
+    }
+}
+
+TEST(PrimaryRays, BlocksAreTheRaysOfTheirPixels) {
+    for (const Camera& c : assorted_cameras()) {
+        for (auto [w, h] : {std::pair{97, 61}, std::pair{1920, 1080}}) {
+            const CameraFrame f = make_camera_frame(c, w, h);
+            // Blocks of assorted sizes and places, partial ones at the image edge included.
+            for (auto [x0, y0, bw, bh] : {std::tuple{0, 0, 8, 8}, std::tuple{w - 5, h - 3, 5, 3},
+                                          std::tuple{17, 9, 13, 7}, std::tuple{3, 1, 1, 1}, std::tuple{0, 0, w, 2}}) {
+                std::vector<Ray> rays(static_cast<std::size_t>(bw) * bh);
+                primary_rays(f, x0, y0, bw, bh, rays.data());
+                for (int j = 0; j < bh; ++j)
+                    for (int i = 0; i < bw; ++i) {
+                        const Ray want =
+                            primary_ray(f, static_cast<float>(x0 + i) + 0.5f, static_cast<float>(y0 + j) + 0.5f);
+                        ASSERT_TRUE(same_ray(rays[static_cast<std::size_t>(j) * bw + i], want))
+                            << "pixel " << x0 + i << ", " << y0 + j << " of a " << w << " x " << h << " image";
+                    }
+            }
+        }
+    }
 }
 
 TEST(CameraValidation, RejectsBadParameters) {

@@ -50,6 +50,10 @@ CameraFrame make_camera_frame(const Camera& camera, int width, int height);
 // corner; pixel (i, j) has its centre at (i + 0.5, j + 0.5). Rays span the clip range: t in (t_min, t_max).
 Ray primary_ray(const CameraFrame& frame, float x, float y);
 
+// The primary rays through the pixel centres of the block [x0, x0 + w) x [y0, y0 + h), row by row:
+// rays[j * w + i] is primary_ray(frame, x0 + i + 0.5, y0 + j + 0.5) bit for bit, computed several at a time.
+void primary_rays(const CameraFrame& frame, int x0, int y0, int w, int h, Ray* rays);
+
 // Camera-space distance along the view axis of a world-space point (the depth pass).
 inline float view_depth(const CameraFrame& frame, const vec3& point) {
     return -(frame.world_to_camera * vec4(point, 1.0f)).z;
