@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <string>
@@ -612,6 +613,88 @@ TEST(SceneQueries, TiesGoToTheLowerInstanceAndTriangle) {
         EXPECT_LT(hit.triangle, n) << "ray " << r;
     }
     EXPECT_GT(hits, 1900);
+}
+
+TEST(SceneQueries, ObjectSpaceIsGlmsTransform) {
+    // to_object_space writes out glm's m * vec4(o, 1) and mat3(m) * d; the kernels repeat its operations.
+    std::mt19937 rng(8);
+    std::uniform_real_distribution<float> u(-3.0f, 3.0f);
+    for (int i = 0; i < 2000; ++i) {
+        Instance inst;
+        for (int c = 0; c < 4; ++c)
+            for (int r = 0; r < 4; ++r) inst.world_to_object[c][r] = r == 3 ? (c == 3 ? 1.0f : 0.0f) : u(rng);
+        const vec3 o(u(rng), u(rng), i % 5 == 0 ? -0.0f : u(rng)), d = random_unit(rng);
+        const ObjectRay r = to_object_space(inst, o, d);
+        const vec3 go = vec3(inst.world_to_object * vec4(o, 1.0f));
+        const vec3 gd = mat3(inst.world_to_object) * d;
+        EXPECT_EQ(std::memcmp(&r.origin, &go, sizeof(vec3)), 0);
+        EXPECT_EQ(std::memcmp(&r.direction, &gd, sizeof(vec3)), 0);
+    }
+}
+
+TEST(SceneQueries, SurfacesAtIsSurfaceAt) {
+    // The batched surface points against surface_at: smooth and flat meshes, mirrored and squashed instances,
+    // uv coordinates, zero, cancelling and overflowing vertex normals (the fallbacks), hits from both sides.
+    Scene scene;
+    std::mt19937 build_rng(10);
+    const auto soup = scene.add_mesh(test::random_soup(build_rng, 300, -1.5f, 1.5f, 0.5f));
+    const auto sphere = scene.add_mesh(test::uv_sphere(1.0f, 24, 12));
+    scene.add_instance(soup, test::rotate(0.7f, glm::normalize(vec3(1, 2, 3))), 0, {});
+    scene.add_instance(sphere, test::translate(vec3(2.5f, 1, -0.5f)) * test::scale(vec3(1.0f, 2.0f, 0.5f)), 1, {});
+    scene.add_instance(sphere, test::translate(vec3(-1, -2.5f, 1)) * test::scale(vec3(0.7f, -1.2f, 1.0f)), 2, {});
+    MeshData odd = test::grid(6, 0.5f, -1.5f, 0.1f, 3);
+    odd.normals.assign(odd.positions.size(), vec3(0.0f, 0.0f, 1.0f));
+    for (std::size_t v = 0; v < odd.normals.size(); v += 3) odd.normals[v] = vec3(0.0f);  // zero
+    for (std::size_t v = 1; v < odd.normals.size(); v += 5) odd.normals[v] = vec3(0, 0, -1);  // cancelling
+    for (const vec3& p : odd.positions) odd.uvs.push_back(vec2(p.x, p.y));
+    const auto m = scene.add_mesh(odd);
+    scene.add_instance(m, test::translate(vec3(0, 0, 3)) * test::scale(vec3(1e-3f, 2.0f, -1.0f)), 100, {});
+    scene.add_instance(m, test::translate(vec3(0, 0, -3)) * test::rotate(1.0f, vec3(1, 0, 0)), 101, {});
+    odd.normals.assign(odd.positions.size(), vec3(0.0f));  // no usable normal anywhere: ns = ng
+    const mat4 right = test::translate(vec3(3, 0, 0)) * test::rotate(0.5f * kPi, vec3(0, 1, 0));
+    scene.add_instance(scene.add_mesh(odd), right, 102, {});
+    odd.normals.assign(odd.positions.size(), vec3(3e38f, -3e38f, 3e38f));  // overflows when interpolated
+    const mat4 left = test::translate(vec3(-3, 0, 0)) * test::rotate(-0.5f * kPi, vec3(0, 1, 0));
+    scene.add_instance(scene.add_mesh(odd), left, 103, {});
+    scene.prepare();
+    std::mt19937 rng(11);
+    std::vector<Ray> rays;
+    for (int i = 0; i < 6000; ++i) {
+        Ray r;
+        r.origin = random_in_box(rng, vec3(-6.0f), vec3(6.0f));
+        r.direction = i % 2 ? random_unit(rng) : glm::normalize(random_in_box(rng, vec3(-1.5f), vec3(1.5f)) - r.origin);
+        rays.push_back(r);
+    }
+    std::vector<Hit> hits(rays.size());
+    int found = 0;
+    for (std::size_t i = 0; i < rays.size(); ++i) found += scene.closest_hit(rays[i], hits[i]);
+    ASSERT_GT(found, 2000);
+    for (std::size_t size : {std::size_t{64}, std::size_t{5}, std::size_t{1}}) {
+        std::vector<SurfacePoint> got(rays.size());
+        for (std::size_t first = 0; first < rays.size(); first += size) {
+            const std::size_t n = std::min(size, rays.size() - first);
+            scene.surfaces_at(std::span<const Ray>(rays.data() + first, n),
+                              std::span<const Hit>(hits.data() + first, n), std::span<SurfacePoint>(got.data() + first, n));
+        }
+        int failures = 0;
+        for (std::size_t i = 0; i < rays.size() && failures < 5; ++i) {
+            if (!hits[i].found()) continue;
+            const SurfacePoint want = scene.surface_at(rays[i], hits[i]);
+            const SurfacePoint& g = got[i];
+            const bool same = std::memcmp(&g.position, &want.position, sizeof(vec3)) == 0 &&
+                              std::memcmp(&g.geometric_normal, &want.geometric_normal, sizeof(vec3)) == 0 &&
+                              std::memcmp(&g.shading_normal, &want.shading_normal, sizeof(vec3)) == 0 &&
+                              std::memcmp(&g.uv, &want.uv, sizeof(vec2)) == 0 && g.back_facing == want.back_facing &&
+                              g.material == want.material && g.object_id == want.object_id;
+            if (!same) {
+                ++failures;
+                ADD_FAILURE() << "hit " << i << " (instance " << hits[i].instance << ", triangle " << hits[i].triangle
+                              << "): shading normal " << g.shading_normal.x << " " << g.shading_normal.y << " "
+                              << g.shading_normal.z << " vs " << want.shading_normal.x << " " << want.shading_normal.y
+                              << " " << want.shading_normal.z;
+            }
+        }
+    }
 }
 
 TEST(SceneQueries, EmptyScenesHitNothing) {

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <vector>
 
 namespace celbound {
@@ -137,6 +138,9 @@ public:
     const Bvh& top_level() const { return top_level_; }
     bool any_hit(const Ray& ray) const;
     SurfacePoint surface_at(const Ray& ray, const Hit& hit) const;
+    // surface_at for many hits at once, several per SIMD instruction, bit for bit: out[i] =
+    // surface_at(rays[i], hits[i]) where hits[i].found(); out[i] is left as it is elsewhere.
+    void surfaces_at(std::span<const Ray> rays, std::span<const Hit> hits, std::span<SurfacePoint> out) const;
 
     std::uint32_t material_index_of(const Instance& instance, std::uint32_t triangle) const;
 
