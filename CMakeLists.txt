@@ -26,6 +26,7 @@ add_library(celbound STATIC
   native/src/light.cpp
   native/src/mesh.cpp
   native/src/outline.cpp
+  native/src/packet.cpp
   native/src/prune.cpp
   native/src/render.cpp
   native/src/scene.cpp
@@ -63,6 +64,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_light.cpp
     native/tests/test_light_bounds.cpp
     native/tests/test_outline.cpp
+    native/tests/test_packet.cpp
     native/tests/test_render.cpp
     native/tests/test_shade.cpp
     native/tests/test_thread_pool.cpp

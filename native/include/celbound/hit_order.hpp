@@ -11,10 +11,11 @@
 //
 // Traversals cull a node when the ray misses its box within the ray's own (t_min, t_max) (a property of the
 // ray and the box alone), or when its entry distance exceeds the bound of the best hit found so far.
-// Why that is order-independent: with inverse directions finite (safe_reciprocal) a box's computed entry
-// distance only grows from a node to its children, so every ancestor of the best-ranked hit g has
-// entry <= entry(g) <= bound(g) <= bound(best so far), whatever was found first: no ancestor of g is ever
-// culled by the bound, g is always tested, and then nothing else outranks it.
+// Why that is order-independent: with inverse directions finite and non-zero (safe_reciprocal; only
+// flushing denormals to zero could make one 0) no slab distance is NaN, and as rounding is monotone a box's
+// computed entry distance only grows from a node to its children: every ancestor of the best-ranked hit g
+// has entry <= entry(g) <= bound(g) <= bound(best so far), whatever was found first. So no ancestor of g is
+// ever culled by the bound, g is always tested, and then nothing else outranks it.
 #pragma once
 
 #include "celbound/geometry.hpp"

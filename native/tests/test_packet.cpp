@@ -1,0 +1,300 @@
+// Ray packets (packet.hpp) against Scene::closest_hit, bit for bit, with every kernel this machine runs:
+// random instanced scenes (mirrored, non-uniformly scaled, sheared transforms), perspective, orthographic and
+// matrix cameras, rays on shared edges and vertices, exact ties, partial and incoherent packets, empty scenes.
+#include "celbound/errors.hpp"
+#include "celbound/packet.hpp"
+#include "celbound/camera.hpp"
+
+#include "test_support.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace celbound {
+namespace {
+
+using test::random_in_box;
+using test::random_unit;
+using test::rotate;
+using test::scale;
+using test::translate;
+
+std::vector<PacketKernel> kernels() {
+    std::vector<PacketKernel> ks;
+    for (PacketKernel k : {PacketKernel::Best, PacketKernel::Avx2, PacketKernel::Sse2, PacketKernel::Portable})
+        if (packet_kernel_available(k)) ks.push_back(k);
+    return ks;
+}
+
+const char* name(PacketKernel k) {
+    switch (k) {
+    case PacketKernel::Best: return "best";
+    case PacketKernel::Avx2: return "avx2";
+    case PacketKernel::Sse2: return "sse2";
+    case PacketKernel::Portable: return "portable";
+    }
+    return "?";
+}
+
+bool same_hit(const Hit& a, const Hit& b) { return std::memcmp(&a, &b, sizeof(Hit)) == 0; }
+
+std::string describe(const Ray& r, const Hit& got, const Hit& want) {
+    auto hit = [](const Hit& h) {
+        return "(instance " + std::to_string(h.instance) + ", triangle " + std::to_string(h.triangle) + ", leaf " +
+               std::to_string(h.leaf) + ", t " + std::to_string(h.t) + ", b " + std::to_string(h.b1) + " " +
+               std::to_string(h.b2) + ")";
+    };
+    return "ray from (" + std::to_string(r.origin.x) + ", " + std::to_string(r.origin.y) + ", " +
+           std::to_string(r.origin.z) + ") dir (" + std::to_string(r.direction.x) + ", " +
+           std::to_string(r.direction.y) + ", " + std::to_string(r.direction.z) + "): packet " + hit(got) +
+           ", closest_hit " + hit(want);
+}
+
+// Traces `rays` in packets of `size` with every kernel and compares each hit with closest_hit's. Returns
+// the number of rays that hit.
+int expect_packets_match(const Scene& scene, const std::vector<Ray>& rays, std::size_t size = kMaxPacketRays) {
+    std::vector<Hit> want(rays.size());
+    int hits = 0;
+    for (std::size_t i = 0; i < rays.size(); ++i) hits += scene.closest_hit(rays[i], want[i]);
+    for (PacketKernel k : kernels()) {
+        int failures = 0;
+        for (std::size_t first = 0; first < rays.size() && failures < 5; first += size) {
+            const std::size_t n = std::min(size, rays.size() - first);
+            std::vector<Hit> got(n);
+            closest_hits(scene, std::span<const Ray>(rays.data() + first, n), got, k);
+            for (std::size_t i = 0; i < n; ++i)
+                if (!same_hit(got[i], want[first + i])) {
+                    ADD_FAILURE() << name(k) << " kernel, ray " << first + i << ": "
+                                  << describe(rays[first + i], got[i], want[first + i]);
+                    ++failures;
+                }
+        }
+    }
+    return hits;
+}
+
+// The primary rays of a width x height image in blocks of bw x bh pixels, block after block (the order
+// the renderer traces them in).
+std::vector<Ray> block_rays(const Camera& camera, int width, int height, int bw = 8, int bh = 8) {
+    const CameraFrame f = make_camera_frame(validated(camera), width, height);
+    std::vector<Ray> rays;
+    for (int by = 0; by < height; by += bh)
+        for (int bx = 0; bx < width; bx += bw)
+            for (int y = by; y < std::min(height, by + bh); ++y)
+                for (int x = bx; x < std::min(width, bx + bw); ++x)
+                    rays.push_back(primary_ray(f, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f));
+    return rays;
+}
+
+mat4 look_at(const vec3& eye, const vec3& target, const vec3& up = vec3(0, 0, 1)) {
+    const vec3 f = glm::normalize(target - eye);
+    const vec3 r = glm::normalize(glm::cross(f, up));
+    mat4 m(1.0f);
+    m[0] = vec4(r, 0.0f);
+    m[1] = vec4(glm::cross(r, f), 0.0f);
+    m[2] = vec4(-f, 0.0f);
+    m[3] = vec4(eye, 1.0f);
+    return m;
+}
+
+// Meshes instanced with rotations, non-uniform and mirroring scales and a shear, some overlapping.
+void instanced_scene(Scene& scene, std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    const auto soup = scene.add_mesh(test::random_soup(rng, 300, -1.5f, 1.5f, 0.5f));
+    const auto sphere = scene.add_mesh(test::uv_sphere(1.0f, 24, 12));
+    const auto grid = scene.add_mesh(test::grid(12, 0.25f, -1.5f, 0.05f, seed));
+    mat4 shear(1.0f);
+    shear[1][0] = 0.6f;
+    shear[2][1] = -0.3f;
+    scene.add_instance(soup, rotate(0.7f, glm::normalize(vec3(1, 2, 3))), 0, {});
+    scene.add_instance(sphere, translate(vec3(2.5f, 1, -0.5f)) * scale(vec3(1.0f, 2.0f, 0.5f)), 1, {});
+    const mat4 mirrored = translate(vec3(-2, 1, 0.5f)) * rotate(-0.4f, vec3(1, 0, 0)) * scale(vec3(-1, 1.5f, 2));
+    scene.add_instance(grid, mirrored, 2, {});
+    scene.add_instance(sphere, translate(vec3(-1, -2.5f, 1)) * shear * scale(vec3(0.7f, -1.2f, 1.0f)), 3, {});
+    const mat4 squashed = translate(vec3(1.5f, -1.5f, 1.5f)) * rotate(2.5f, vec3(0, 1, 0)) * scale(vec3(2, 0.5f, -1));
+    scene.add_instance(soup, squashed, 4, {});
+    scene.add_instance(grid, mat4(1.0f), 5, {});
+    scene.add_instance(grid, mat4(1.0f), 6, {});  // the same place as 5: every hit there ties
+    for (int i = 0; i < 40; ++i)
+        scene.add_instance(sphere, translate(random_in_box(rng, vec3(-4, -4, -2), vec3(4, 4, 2))) *
+                                       rotate(static_cast<float>(i), random_unit(rng)) * scale(vec3(0.3f, 0.2f, 0.4f)),
+                           7 + i, {});
+    scene.prepare();
+}
+
+TEST(Packet, KernelsAreReported) {
+    EXPECT_TRUE(packet_kernel_available(PacketKernel::Best));
+    EXPECT_TRUE(packet_kernel_available(PacketKernel::Portable));
+    EXPECT_TRUE(packet_kernel_available(best_packet_kernel()));
+    EXPECT_NE(best_packet_kernel(), PacketKernel::Best);
+#if (defined(__x86_64__) || defined(_M_X64)) && !defined(CELBOUND_PORTABLE_LANES)
+    EXPECT_TRUE(packet_kernel_available(PacketKernel::Sse2));
+#endif
+}
+
+TEST(Packet, RejectsOversizedPackets) {
+    Scene scene;
+    scene.prepare();
+    std::vector<Ray> rays(kMaxPacketRays + 1);
+    std::vector<Hit> hits(rays.size());
+    EXPECT_THROW(closest_hits(scene, rays, hits), InvalidArgument);
+    std::vector<Hit> fewer(3);
+    EXPECT_THROW(closest_hits(scene, std::span<const Ray>(rays.data(), 4), fewer), InvalidArgument);
+}
+
+TEST(Packet, PerspectiveCameraOverInstances) {
+    Scene scene;
+    instanced_scene(scene, 1);
+    for (const vec3& eye : {vec3(0, -9, 3), vec3(7, 6, -4), vec3(0.1f, 0.2f, 9.0f), vec3(0.3f, -0.2f, 0.1f)}) {
+        Camera c;
+        c.camera_to_world = look_at(eye, vec3(0.0f));
+        c.lens = 30.0f;
+        const std::vector<Ray> rays = block_rays(c, 96, 64);
+        EXPECT_GT(expect_packets_match(scene, rays), 400) << "eye " << eye.x << ", " << eye.y << ", " << eye.z;
+    }
+}
+
+TEST(Packet, OrthographicAndMatrixCameras) {
+    Scene scene;
+    instanced_scene(scene, 2);
+    Camera ortho;
+    ortho.type = ProjectionType::Orthographic;
+    ortho.camera_to_world = look_at(vec3(3, -8, 4), vec3(0.0f));
+    ortho.ortho_scale = 9.0f;
+    EXPECT_GT(expect_packets_match(scene, block_rays(ortho, 80, 48)), 800);
+    Camera m;
+    m.type = ProjectionType::Matrices;
+    m.view = glm::inverse(look_at(vec3(-6, 5, 3), vec3(0.0f)));
+    m.projection = glm::perspective(0.9f, 1.5f, 0.5f, 40.0f);
+    EXPECT_GT(expect_packets_match(scene, block_rays(m, 72, 48)), 800);
+    m.projection = glm::ortho(-4.0f, 4.0f, -3.0f, 3.0f, 0.5f, 40.0f);
+    EXPECT_GT(expect_packets_match(scene, block_rays(m, 72, 48)), 800);
+}
+
+TEST(Packet, PixelCentresOnGridVerticesAndEdges) {
+    // An orthographic camera looking straight down on axis-aligned grids whose vertices and edges lie
+    // exactly under pixel centres: hits on shared edges and vertices (equal t from several triangles), two
+    // instances at one place (equal t from two instances), a mirrored instance, and box faces in the grid's
+    // plane. The rank rule (hit_order.hpp) must settle every tie the same way in both paths.
+    Scene scene;
+    const auto g = scene.add_mesh(test::grid(16, 0.25f, -2.0f));
+    scene.add_instance(g, mat4(1.0f), 0, {});
+    scene.add_instance(g, mat4(1.0f), 1, {});
+    scene.add_instance(g, translate(vec3(0.125f, 0.0f, -1.0f)) * scale(vec3(-1.0f, 1.0f, 1.0f)), 2, {});
+    scene.add_instance(g, translate(vec3(0.0f, 0.0f, -2.0f)) * rotate(0.5f * kPi, vec3(0, 0, 1)), 3, {});
+    scene.prepare();
+    for (const int size : {32, 64, 40}) {
+        // 0.125 per pixel, shifted by half a pixel: pixel centres at multiples of 0.125, every second one on
+        // a grid line (exactly so for the power-of-two sizes).
+        Camera c;
+        c.type = ProjectionType::Orthographic;
+        c.camera_to_world = translate(vec3(0.0f, 0.0f, 5.0f));
+        c.ortho_scale = 0.125f * static_cast<float>(size);
+        c.shift_x = c.shift_y = 0.5f / static_cast<float>(size);
+        EXPECT_GT(expect_packets_match(scene, block_rays(c, size, size)), 900);
+    }
+    // Perspective rays through the grid's vertices from random eyes.
+    std::mt19937 rng(3);
+    const MeshData& d = scene.meshes()[g]->data;
+    std::vector<Ray> rays;
+    const vec3 eye = vec3(0.3f, -0.4f, 3.0f);
+    for (int r = 0; r < 4096; ++r) {
+        vec3 target = d.positions[rng() % d.positions.size()];
+        if (r % 3 == 1) target = 0.5f * (target + d.positions[rng() % d.positions.size()]);
+        Ray ray;
+        ray.origin = r % 64 < 32 ? eye : eye + random_in_box(rng, vec3(-0.01f), vec3(0.01f));
+        ray.direction = glm::normalize(target - ray.origin);
+        rays.push_back(ray);
+    }
+    EXPECT_GT(expect_packets_match(scene, rays), 3500);
+}
+
+TEST(Packet, GrazingAndAxisAlignedRays) {
+    // Rays in the plane of a grid, along the axes (zero direction components), with tiny components, and
+    // with limited ranges.
+    Scene scene;
+    const auto g = scene.add_mesh(test::grid(8, 0.5f, -2.0f, 0.0f));
+    const auto cube_side = scene.add_mesh(test::quad(-1, -1, 1, 1, 1));
+    scene.add_instance(g, mat4(1.0f), 0, {});
+    for (int i = 0; i < 4; ++i)
+        scene.add_instance(cube_side, rotate(0.5f * kPi * static_cast<float>(i), vec3(1, 0, 0)), 1 + i, {});
+    scene.prepare();
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    std::vector<Ray> rays;
+    for (int r = 0; r < 4096; ++r) {
+        Ray ray;
+        const int kind = r % 4;
+        if (kind == 0) {  // in the grid's plane z = 0
+            ray.origin = vec3(-3.0f, -2.0f + 4.0f * u(rng), 0.0f);
+            ray.direction = glm::normalize(vec3(1.0f, 0.2f * (u(rng) - 0.5f), 0.0f));
+        } else if (kind == 1) {  // along an axis
+            ray.origin = random_in_box(rng, vec3(-2.5f), vec3(2.5f));
+            ray.direction = vec3(0.0f);
+            ray.direction[static_cast<int>(rng() % 3)] = u(rng) < 0.5f ? -1.0f : 1.0f;
+        } else if (kind == 2) {  // nearly along an axis (components that underflow their reciprocal)
+            ray.origin = random_in_box(rng, vec3(-2.5f), vec3(2.5f));
+            ray.direction = vec3(u(rng) < 0.5f ? 1e-39f : -1e-30f, 1e-20f, u(rng) < 0.5f ? -1.0f : 1.0f);
+        } else {  // through the cube's corners and edges
+            ray.origin = random_in_box(rng, vec3(-4.0f), vec3(4.0f));
+            vec3 target(u(rng) < 0.5f ? -1.0f : 1.0f, u(rng) < 0.5f ? -1.0f : 1.0f, u(rng) < 0.5f ? -1.0f : 1.0f);
+            target[static_cast<int>(rng() % 3)] = 2.0f * u(rng) - 1.0f;
+            ray.direction = glm::normalize(target - ray.origin);
+        }
+        if (r % 7 == 0) ray.t_max = 2.0f * u(rng);
+        if (r % 5 == 0) ray.t_min = 0.5f * u(rng);
+        rays.push_back(ray);
+    }
+    EXPECT_GT(expect_packets_match(scene, rays), 1000);
+    // The same rays in packets of other sizes.
+    for (std::size_t size : {1u, 3u, 17u, 63u}) expect_packets_match(scene, rays, size);
+}
+
+TEST(Packet, PartialAndIncoherentPackets) {
+    Scene scene;
+    instanced_scene(scene, 5);
+    Camera c;
+    c.camera_to_world = look_at(vec3(2, -8, 3), vec3(0.0f));
+    std::vector<Ray> rays = block_rays(c, 64, 64);
+    std::mt19937 rng(6);
+    // Packets of random sizes from random pixels (some active, some not), then wholly incoherent rays.
+    for (int trial = 0; trial < 200; ++trial) {
+        const std::size_t n = 1 + rng() % kMaxPacketRays;
+        std::vector<Ray> some;
+        for (std::size_t i = 0; i < n; ++i) some.push_back(rays[rng() % rays.size()]);
+        expect_packets_match(scene, some);
+    }
+    std::shuffle(rays.begin(), rays.end(), rng);
+    EXPECT_GT(expect_packets_match(scene, rays), 500);
+    std::vector<Ray> random;
+    for (int i = 0; i < 2048; ++i) {
+        Ray r;
+        r.origin = random_in_box(rng, vec3(-6.0f), vec3(6.0f));
+        r.direction = random_unit(rng);
+        random.push_back(r);
+    }
+    expect_packets_match(scene, random);
+}
+
+TEST(Packet, EmptyScenes) {
+    Camera c;
+    c.camera_to_world = look_at(vec3(0, -5, 0), vec3(0.0f));
+    const std::vector<Ray> rays = block_rays(c, 16, 8);
+    Scene empty;
+    empty.prepare();
+    EXPECT_EQ(expect_packets_match(empty, rays), 0);
+    Scene no_triangles;
+    no_triangles.add_instance(no_triangles.add_mesh(MeshData{}), mat4(1.0f), 0, {});
+    no_triangles.prepare();
+    EXPECT_EQ(expect_packets_match(no_triangles, rays), 0);
+    std::vector<Hit> none;
+    closest_hits(empty, std::span<const Ray>(), none);
+}
+
+}  // namespace
+}  // namespace celbound
