@@ -251,6 +251,7 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
     else if (key == "threads") s.threads = value.cast<int>();
     else if (key == "seed") s.seed = value.cast<std::uint32_t>();
     else if (key == "tile_size") s.tile_size = value.cast<int>();
+    else if (key == "packets") s.packets = value.cast<bool>();
     else if (key == "outline") o.enabled = value.cast<bool>();
     else if (key == "outline_width") o.width = value.cast<float>();
     else if (key == "outline_width_relative") o.width_relative = value.cast<bool>();
@@ -274,7 +275,7 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
 }
 
 const char* const kSettingNames[] = {"width", "height", "bands", "quantizer", "tau", "shadows", "bounces",
-                                     "bounce_samples", "threads", "seed", "tile_size", "outline",
+                                     "bounce_samples", "threads", "seed", "tile_size", "packets", "outline",
                                      "outline_width", "outline_width_relative", "outline_color", "outline_depth",
                                      "outline_depth_threshold", "outline_normal", "outline_angle",
                                      "outline_object", "outline_material", "outline_silhouette",
@@ -310,6 +311,7 @@ py::object get_setting(const RenderSettings& s, const std::string& key) {
     if (key == "threads") return py::int_(s.threads);
     if (key == "seed") return py::int_(s.seed);
     if (key == "tile_size") return py::int_(s.tile_size);
+    if (key == "packets") return py::bool_(s.packets);
     if (key == "outline") return py::bool_(o.enabled);
     if (key == "outline_width") return py::float_(o.width);
     if (key == "outline_width_relative") return py::bool_(o.width_relative);

@@ -4,6 +4,7 @@
 #include "celbound/gbuffer.hpp"
 #include "celbound/highlight.hpp"
 #include "celbound/hull.hpp"
+#include "celbound/packet.hpp"
 #include "celbound/shade.hpp"
 
 #include <unistd.h>
@@ -47,6 +48,10 @@ void require_memory(std::size_t bytes) {
         throw OutOfMemory("render: the image needs " + std::to_string(bytes >> 20) + " MiB for its buffers, more than " +
                           std::to_string(static_cast<long long>(0.8 * physical) >> 20) + " MiB this machine can give");
 }
+
+// Primary visibility works in blocks of kPacketBlock x kPacketBlock pixels (one packet each).
+constexpr int kPacketBlock = 8;
+static_assert(kPacketBlock * kPacketBlock <= kMaxPacketRays);
 
 struct Tile {
     int x0, y0, x1, y1;
@@ -255,7 +260,9 @@ private:
     }
 
     // One primary ray through each pixel centre, except in tiles no ray of which can meet an instance (or a
-    // hull). A hull met before the surface marks the pixel with the hull's material.
+    // hull). Each 8 x 8 block of a tile gets its rays, hits and surface points together: with
+    // settings.packets its rays are traced as one packet (packet.hpp), else one at a time, with the same
+    // hits either way. A hull met before the surface marks the pixel with the hull's material.
     void trace_visibility() {
         const auto start = Clock::now();
         std::atomic<std::uint64_t> culled_tiles{0}, culled_pixels{0};
@@ -274,25 +281,27 @@ private:
                                             std::memory_order_relaxed);
                     return;  // the G-buffer already says "background" there
                 }
-                for (int y = tile.y0; y < tile.y1; ++y)
-                    for (int x = tile.x0; x < tile.x1; ++x) {
-                        const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
-                        const Ray ray = primary_ray(frame_, static_cast<float>(x + x0_) + 0.5f,
-                                                    static_cast<float>(y + y0_) + 0.5f);
-                        Hit hit;
-                        const bool found = scene_.closest_hit(ray, hit);
-                        if (hulls_) {
-                            Ray to_surface = ray;
-                            if (found) to_surface.t_max = hit.t;
-                            hull_[p] = hulls_->hull_at(to_surface);
+                Ray rays[kMaxPacketRays];
+                Hit hits[kMaxPacketRays];
+                SurfacePoint surfaces[kMaxPacketRays];
+                for (int by = tile.y0; by < tile.y1; by += kPacketBlock)
+                    for (int bx = tile.x0; bx < tile.x1; bx += kPacketBlock) {
+                        const int w = std::min(tile.x1, bx + kPacketBlock) - bx;
+                        const int h = std::min(tile.y1, by + kPacketBlock) - by;
+                        const auto n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+                        primary_rays(frame_, bx + x0_, by + y0_, w, h, rays);
+                        if (settings_.packets) {
+                            closest_hits(scene_, std::span<const Ray>(rays, n), std::span<Hit>(hits, n));
+                        } else {
+                            for (std::size_t k = 0; k < n; ++k) scene_.closest_hit(rays[k], hits[k]);
                         }
-                        if (!found) continue;
-                        g_.instance[p] = hit.instance;
-                        g_.triangle[p] = hit.triangle;
-                        g_.surface[p] = scene_.surface_at(ray, hit);
-                        g_.back_facing[p] = g_.surface[p].back_facing ? 1 : 0;
-                        g_.depth[p] = view_depth(frame_, g_.surface[p].position);
-                        g_.material[p] = g_.surface[p].material;
+                        scene_.surfaces_at(std::span<const Ray>(rays, n), std::span<const Hit>(hits, n),
+                                           std::span<SurfacePoint>(surfaces, n));
+                        for (int dy = 0; dy < h; ++dy)
+                            for (int dx = 0; dx < w; ++dx) {
+                                const std::size_t k = static_cast<std::size_t>(dy) * w + dx;
+                                store_primary_hit(bx + dx, by + dy, rays[k], hits[k], surfaces[k]);
+                            }
                     }
             },
             stage_poll(poll_, 0.0, 0.2));
@@ -302,6 +311,24 @@ private:
         stats.tiles_culled = culled_tiles;
         stats.pixels_culled = culled_pixels;
         stats.rays_primary = pixels_ - culled_pixels;
+    }
+
+    // The G-buffer entry (and hull) of pixel (x, y) of the traced region from its primary ray, that ray's
+    // closest hit and, where it hit, the surface there.
+    void store_primary_hit(int x, int y, const Ray& ray, const Hit& hit, const SurfacePoint& surface) {
+        const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
+        if (hulls_) {
+            Ray to_surface = ray;
+            if (hit.found()) to_surface.t_max = hit.t;
+            hull_[p] = hulls_->hull_at(to_surface);
+        }
+        if (!hit.found()) return;
+        g_.instance[p] = hit.instance;
+        g_.triangle[p] = hit.triangle;
+        g_.surface[p] = surface;
+        g_.back_facing[p] = surface.back_facing ? 1 : 0;
+        g_.depth[p] = view_depth(frame_, surface.position);
+        g_.material[p] = surface.material;
     }
 
     // What shading needs once per frame: the lighting context, τ and the band rule of every material.

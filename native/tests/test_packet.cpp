@@ -1,9 +1,10 @@
 // Ray packets (packet.hpp) against Scene::closest_hit, bit for bit, with every kernel this machine runs:
 // random instanced scenes (mirrored, non-uniformly scaled, sheared transforms), perspective, orthographic and
-// matrix cameras, rays on shared edges and vertices, exact ties, partial and incoherent packets, empty scenes.
+// matrix cameras, rays on shared edges and vertices, exact ties, partial and incoherent packets, empty scenes;
+// and renders with packets on and off.
 #include "celbound/errors.hpp"
 #include "celbound/packet.hpp"
-#include "celbound/camera.hpp"
+#include "celbound/render.hpp"
 
 #include "test_support.hpp"
 
@@ -294,6 +295,98 @@ TEST(Packet, EmptyScenes) {
     EXPECT_EQ(expect_packets_match(no_triangles, rays), 0);
     std::vector<Hit> none;
     closest_hits(empty, std::span<const Ray>(), none);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Renders with packets on and off
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+void expect_same_render(const RenderResult& a, const RenderResult& b) {
+    EXPECT_TRUE(same_bits(a.image, b.image)) << "image differs";
+    EXPECT_TRUE(same_bits(a.depth, b.depth)) << "depth differs";
+    EXPECT_TRUE(same_bits(a.normal, b.normal)) << "normal differs";
+    EXPECT_TRUE(same_bits(a.band, b.band)) << "band differs";
+    EXPECT_TRUE(same_bits(a.outline, b.outline)) << "outline differs";
+    EXPECT_TRUE(same_bits(a.object, b.object)) << "object differs";
+    EXPECT_EQ(a.stats.rays_primary, b.stats.rays_primary);
+    EXPECT_EQ(a.stats.tiles_culled, b.stats.tiles_culled);
+    EXPECT_EQ(a.stats.pixels_culled, b.stats.pixels_culled);
+    EXPECT_EQ(a.stats.rays_shadow, b.stats.rays_shadow);
+}
+
+TEST(Packet, RendersMatchSingleRays) {
+    Scene scene;
+    instanced_scene(scene, 9);
+    Light sun;
+    sun.type = LightType::Sun;
+    sun.energy = 3.0f;
+    sun.direction = glm::normalize(vec3(0.3f, 0.5f, -1.0f));
+    scene.add_light(sun);
+    for (const ProjectionType type : {ProjectionType::Perspective, ProjectionType::Orthographic}) {
+        Camera c;
+        c.type = type;
+        c.camera_to_world = look_at(vec3(9, -6, 5), vec3(0.0f));
+        c.ortho_scale = 14.0f;
+        scene.set_camera(c);
+        for (const int tile : {32, 7, 13}) {
+            RenderSettings s;
+            s.width = 150;
+            s.height = 90;
+            s.tile_size = tile;
+            s.bounces = 0;
+            s.threads = 2;
+            s.antialias = tile == 7 ? 2 : 0;
+            s.prune.mode = tile == 13 ? PruningMode::Off : PruningMode::Exact;
+            RenderSettings single = s;
+            single.packets = false;
+            const RenderResult packed = render(scene, s);
+            expect_same_render(packed, render(scene, single));
+            EXPECT_GT(packed.stats.rays_primary, 0u);
+            EXPECT_EQ(packed.stats.rays_primary + packed.stats.pixels_culled, 150u * 90u);
+            // A region: the full frame's pixels there.
+            s.region_x0 = 37;
+            s.region_y0 = 11;
+            s.region_x1 = 120;
+            s.region_y1 = 70;
+            single.region_x0 = s.region_x0;
+            single.region_y0 = s.region_y0;
+            single.region_x1 = s.region_x1;
+            single.region_y1 = s.region_y1;
+            const RenderResult region = render(scene, s);
+            expect_same_render(region, render(scene, single));
+            for (int y = 0; y < region.height; ++y)
+                for (int x = 0; x < region.width; ++x) {
+                    const std::size_t p = static_cast<std::size_t>(y) * region.width + x;
+                    const std::size_t q = static_cast<std::size_t>(y + 11) * packed.width + (x + 37);
+                    ASSERT_EQ(std::memcmp(&region.image[p], &packed.image[q], sizeof(vec4)), 0) << x << ", " << y;
+                }
+        }
+    }
+}
+
+TEST(Packet, CulledTilesCastNoRays) {
+    // A small object in one corner: most tiles' frusta meet nothing and skip their rays, with packets as
+    // without.
+    Scene scene;
+    scene.add_instance(scene.add_mesh(test::uv_sphere(0.3f, 12, 6)), translate(vec3(-2.0f, 1.2f, -5.0f)), 0, {});
+    scene.set_camera(Camera{});
+    RenderSettings s;
+    s.width = 256;
+    s.height = 160;
+    s.bounces = 0;
+    s.outline.enabled = false;
+    RenderSettings single = s;
+    single.packets = false;
+    const RenderResult a = render(scene, s);
+    const RenderResult b = render(scene, single);
+    expect_same_render(a, b);
+    EXPECT_GT(a.stats.tiles_culled, a.stats.tiles_total / 2);
+    EXPECT_EQ(a.stats.rays_primary + a.stats.pixels_culled, 256u * 160u);
+    EXPECT_LT(a.stats.rays_primary, 256u * 160u / 4);
 }
 
 }  // namespace
