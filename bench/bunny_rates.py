@@ -1,8 +1,11 @@
-"""Primary-ray rate and BVH build rate on the Stanford bunny (issue #2's closing figures):
-``.venv/bin/python bench/bunny_rates.py`` (needs ../shared/assets/stanford-bunny.obj and trimesh)."""
+"""Primary-ray rate and BVH build rate on the Stanford bunny (issue #2's closing figures; issue #8 adds the
+packet path): ``.venv/bin/python bench/bunny_rates.py [--repeats N]`` (needs the bunny of ../shared/assets
+and trimesh). Primary rays are traced as packets (the default) and one at a time (``packets=False``),
+alternating in this process; each rate is the best of the repeats."""
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +13,10 @@ import trimesh
 
 import celbound
 from celbound import primitives as prim
+
+p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+p.add_argument("--repeats", type=int, default=3)
+args = p.parse_args()
 
 path = Path(__file__).resolve().parents[1].parent / "shared" / "assets" / "stanford-bunny.obj"
 m = trimesh.load(path, force="mesh", process=False)
@@ -28,11 +35,15 @@ for threads in (1, 2):
     kw = dict(
         width=1920, height=1080, shadows=False, bounces=0, outline=False, pruning="off", threads=threads
     )
-    r = min(
-        (celbound.render(scene, celbound.RenderSettings(**kw)) for _ in range(3)),
-        key=lambda r: r.stats["time_visibility"],
-    )
+    best: dict[bool, celbound.RenderResult] = {}
+    for _ in range(args.repeats):
+        for packets in (True, False):
+            r = celbound.render(scene, celbound.RenderSettings(packets=packets, **kw))
+            if packets not in best or r.stats["time_visibility"] < best[packets].stats["time_visibility"]:
+                best[packets] = r
+    rate = {k: r.stats["rays_primary"] / r.stats["time_visibility"] / 1e6 for k, r in best.items()}
     print(
-        f"primary rays, {threads} thread(s): {r.stats['rays_primary'] / r.stats['time_visibility'] / 1e6:.2f} Mrays/s "
-        f"({r.stats['rays_primary']:,} rays, best of 3)"
+        f"primary rays, {threads} thread(s): packets {rate[True]:.2f} Mrays/s, single rays {rate[False]:.2f} "
+        f"Mrays/s (x{rate[True] / rate[False]:.2f}; {best[True].stats['rays_primary']:,} rays, "
+        f"best of {args.repeats})"
     )

@@ -1,7 +1,9 @@
-// Reference for our traversal (issue #5, benchmark only): the same primary rays traced by Celbound's BVH and
-// by Embree 3 (rtcIntersect1 and 16-wide packets), on one procedural mesh, single-threaded.
-// Build and run: bash bench/embree/run.sh [triangles] [width] [height]
+// Reference for our traversal (issue #5, benchmark only): the same primary rays traced by Celbound's BVH (one
+// ray at a time, and 8 x 8 packets: issue #8) and by Embree 3 (rtcIntersect1 and 16-wide packets), on one
+// procedural mesh, single-threaded.
+// Build and run: bash bench/embree/run.sh [triangles] [width] [height] [repeats]
 #include "celbound/camera.hpp"
+#include "celbound/packet.hpp"
 #include "celbound/scene.hpp"
 
 #include <embree3/rtcore.h>
@@ -10,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <vector>
 
 using namespace celbound;
@@ -51,6 +54,7 @@ int main(int argc, char** argv) {
     const int target = argc > 1 ? std::atoi(argv[1]) : 1700000;
     const int width = argc > 2 ? std::atoi(argv[2]) : 1920;
     const int height = argc > 3 ? std::atoi(argv[3]) : 1080;
+    const int repeats = argc > 4 ? std::max(1, std::atoi(argv[4])) : 5;
     const MeshData mesh = sphere(target);
     Scene scene;
     scene.add_instance(scene.add_mesh(mesh), mat4(1.0f), -1, {});
@@ -67,15 +71,6 @@ int main(int argc, char** argv) {
     rays.reserve(static_cast<std::size_t>(width) * height);
     for (int y = 0; y < height; ++y)
         for (int x = 0; x < width; ++x) rays.push_back(primary_ray(frame, x + 0.5f, y + 0.5f));
-
-    // Celbound.
-    t = std::chrono::steady_clock::now();
-    std::size_t hits_ours = 0;
-    for (const Ray& r : rays) {
-        Hit h;
-        hits_ours += scene.closest_hit(r, h) ? 1 : 0;
-    }
-    const double ours = seconds(t);
 
     // Embree: one triangle geometry with the same vertices.
     RTCDevice device = rtcNewDevice(nullptr);
@@ -97,42 +92,97 @@ int main(int argc, char** argv) {
     const double build_embree = seconds(t);
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    t = std::chrono::steady_clock::now();
-    std::size_t hits_e1 = 0;
-    for (const Ray& r : rays) {
-        RTCRayHit rh{};
-        rh.ray.org_x = r.origin.x, rh.ray.org_y = r.origin.y, rh.ray.org_z = r.origin.z;
-        rh.ray.dir_x = r.direction.x, rh.ray.dir_y = r.direction.y, rh.ray.dir_z = r.direction.z;
-        rh.ray.tnear = r.t_min, rh.ray.tfar = r.t_max, rh.ray.mask = 0xffffffffu;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(es, &ctx, &rh);
-        hits_e1 += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
-    }
-    const double e1 = seconds(t);
-    // 16-wide packets of 4x4 pixel blocks (coherent primary rays).
-    t = std::chrono::steady_clock::now();
-    std::size_t hits_e16 = 0;
-    for (int by = 0; by < height; by += 4)
-        for (int bx = 0; bx < width; bx += 4) {
-            alignas(64) RTCRayHit16 p{};
-            alignas(64) int valid[16];
-            for (int k = 0; k < 16; ++k) {
-                const int x = bx + k % 4, y = by + k / 4;
-                valid[k] = (x < width && y < height) ? -1 : 0;
-                const Ray& r = rays[static_cast<std::size_t>(std::min(y, height - 1)) * width + std::min(x, width - 1)];
-                p.ray.org_x[k] = r.origin.x, p.ray.org_y[k] = r.origin.y, p.ray.org_z[k] = r.origin.z;
-                p.ray.dir_x[k] = r.direction.x, p.ray.dir_y[k] = r.direction.y, p.ray.dir_z[k] = r.direction.z;
-                p.ray.tnear[k] = r.t_min, p.ray.tfar[k] = r.t_max, p.ray.mask[k] = 0xffffffffu;
-                p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+
+    // The tracers, each counting its hits.
+    std::vector<Hit> single(rays.size());
+    auto celbound_single = [&] {
+        std::size_t hits = 0;
+        for (std::size_t i = 0; i < rays.size(); ++i) hits += scene.closest_hit(rays[i], single[i]) ? 1 : 0;
+        return hits;
+    };
+    // Celbound packets of 8 x 8 pixel blocks; `differing` counts hits unlike the single rays' (bitwise).
+    std::size_t differing = 0;
+    auto celbound_packets = [&] {
+        std::size_t hits = 0;
+        differing = 0;
+        for (int by = 0; by < height; by += 8)
+            for (int bx = 0; bx < width; bx += 8) {
+                Ray block[kMaxPacketRays];
+                Hit found[kMaxPacketRays];
+                std::size_t n = 0;
+                for (int y = by; y < std::min(height, by + 8); ++y)
+                    for (int x = bx; x < std::min(width, bx + 8); ++x)
+                        block[n++] = rays[static_cast<std::size_t>(y) * width + x];
+                closest_hits(scene, std::span<const Ray>(block, n), std::span<Hit>(found, n));
+                n = 0;
+                for (int y = by; y < std::min(height, by + 8); ++y)
+                    for (int x = bx; x < std::min(width, bx + 8); ++x, ++n) {
+                        hits += found[n].found() ? 1 : 0;
+                        const Hit& want = single[static_cast<std::size_t>(y) * width + x];
+                        differing += std::memcmp(&found[n], &want, sizeof(Hit)) != 0 ? 1 : 0;
+                    }
             }
-            rtcIntersect16(valid, es, &ctx, &p);
-            for (int k = 0; k < 16; ++k) hits_e16 += valid[k] && p.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+        return hits;
+    };
+    auto embree_single = [&] {
+        std::size_t hits = 0;
+        for (const Ray& r : rays) {
+            RTCRayHit rh{};
+            rh.ray.org_x = r.origin.x, rh.ray.org_y = r.origin.y, rh.ray.org_z = r.origin.z;
+            rh.ray.dir_x = r.direction.x, rh.ray.dir_y = r.direction.y, rh.ray.dir_z = r.direction.z;
+            rh.ray.tnear = r.t_min, rh.ray.tfar = r.t_max, rh.ray.mask = 0xffffffffu;
+            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            rtcIntersect1(es, &ctx, &rh);
+            hits += rh.hit.geomID != RTC_INVALID_GEOMETRY_ID;
         }
-    const double e16 = seconds(t);
+        return hits;
+    };
+    // 16-wide packets of 4x4 pixel blocks (coherent primary rays).
+    auto embree_packets = [&] {
+        std::size_t hits = 0;
+        for (int by = 0; by < height; by += 4)
+            for (int bx = 0; bx < width; bx += 4) {
+                alignas(64) RTCRayHit16 p{};
+                alignas(64) int valid[16];
+                for (int k = 0; k < 16; ++k) {
+                    const int x = bx + k % 4, y = by + k / 4;
+                    valid[k] = (x < width && y < height) ? -1 : 0;
+                    const Ray& r =
+                        rays[static_cast<std::size_t>(std::min(y, height - 1)) * width + std::min(x, width - 1)];
+                    p.ray.org_x[k] = r.origin.x, p.ray.org_y[k] = r.origin.y, p.ray.org_z[k] = r.origin.z;
+                    p.ray.dir_x[k] = r.direction.x, p.ray.dir_y[k] = r.direction.y, p.ray.dir_z[k] = r.direction.z;
+                    p.ray.tnear[k] = r.t_min, p.ray.tfar[k] = r.t_max, p.ray.mask[k] = 0xffffffffu;
+                    p.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+                }
+                rtcIntersect16(valid, es, &ctx, &p);
+                for (int k = 0; k < 16; ++k) hits += valid[k] && p.hit.geomID[k] != RTC_INVALID_GEOMETRY_ID;
+            }
+        return hits;
+    };
+    // Best of `repeats`, the tracers alternating within each repeat (the machine may be shared).
+    double ours = 1e30, packets = 1e30, e1 = 1e30, e16 = 1e30;
+    std::size_t hits_ours = 0, hits_packets = 0, hits_e1 = 0, hits_e16 = 0;
+    for (int rep = 0; rep < repeats; ++rep) {
+        t = std::chrono::steady_clock::now();
+        hits_ours = celbound_single();
+        ours = std::min(ours, seconds(t));
+        t = std::chrono::steady_clock::now();
+        hits_packets = celbound_packets();
+        packets = std::min(packets, seconds(t));
+        t = std::chrono::steady_clock::now();
+        hits_e1 = embree_single();
+        e1 = std::min(e1, seconds(t));
+        t = std::chrono::steady_clock::now();
+        hits_e16 = embree_packets();
+        e16 = std::min(e16, seconds(t));
+    }
     const double n = static_cast<double>(rays.size());
-    std::printf("triangles %zu, rays %zu (%dx%d), single thread\n", mesh.triangles.size(), rays.size(), width, height);
+    std::printf("triangles %zu, rays %zu (%dx%d), single thread, best of %d\n", mesh.triangles.size(), rays.size(),
+                width, height, repeats);
     std::printf("| tracer | build s | Mrays/s | hits |\n|---|---|---|---|\n");
     std::printf("| Celbound (binary BVH, scalar) | %.3f | %.2f | %zu |\n", build_ours, n / ours / 1e6, hits_ours);
+    std::printf("| Celbound packets (8x8, binary BVH) | %.3f | %.2f | %zu (%zu differ from scalar) |\n", build_ours,
+                n / packets / 1e6, hits_packets, differing);
     std::printf("| Embree 3 rtcIntersect1 | %.3f | %.2f | %zu |\n", build_embree, n / e1 / 1e6, hits_e1);
     std::printf("| Embree 3 rtcIntersect16 (4x4 packets) | %.3f | %.2f | %zu |\n", build_embree, n / e16 / 1e6, hits_e16);
     rtcReleaseScene(es);

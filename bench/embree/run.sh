@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Embree reference for the primary-ray rate (benchmark only; Embree is not a dependency of Celbound):
-#   apt-get install libembree-dev; bash bench/embree/run.sh [triangles] [width] [height]
+#   apt-get install libembree-dev; bash bench/embree/run.sh [triangles] [width] [height] [repeats]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 .venv/bin/cmake -S . -B build/embree-bench -G Ninja -DCMAKE_BUILD_TYPE=Release -DCELBOUND_BUILD_PYTHON=OFF \

@@ -19,6 +19,8 @@ from .. import RenderSettings, render
 from . import scenes
 
 MODES = ("off", "exact", "exact_aa", "paper", "floor")
+# Also accepted by --modes: primary visibility alone with one ray at a time (the packets' baseline).
+EXTRA_MODES = ("floor_single",)
 AA_SAMPLES = 4  # exact_aa: exact pruning with 4 extra samples in edge pixels (docs/python-api.md)
 
 
@@ -42,8 +44,9 @@ class Row:
 
 def settings_for(mode: str, args: argparse.Namespace, hierarchy: str, order: str) -> RenderSettings:
     """The paper's baseline (two bands, τ = 0.05, normal-based outlines) plus shadows and one bounce.
-    "floor" is primary visibility alone: no lights, no shadows, no bounces, no outlines. "exact_aa" is
-    "exact" with anti-aliasing of edge pixels."""
+    "floor" is primary visibility alone: no lights, no shadows, no bounces, no outlines; "floor_single"
+    the same with primary rays traced one at a time instead of in packets. "exact_aa" is "exact" with
+    anti-aliasing of edge pixels."""
     common = dict(
         width=args.width,
         height=args.height,
@@ -53,8 +56,10 @@ def settings_for(mode: str, args: argparse.Namespace, hierarchy: str, order: str
         prune_order=order,
         threads=args.threads,
     )
-    if mode == "floor":
-        return RenderSettings(pruning="off", shadows=False, bounces=0, outline=False, **common)
+    if mode in ("floor", "floor_single"):
+        return RenderSettings(
+            pruning="off", shadows=False, bounces=0, outline=False, packets=mode == "floor", **common
+        )
     return RenderSettings(
         pruning="exact" if mode == "exact_aa" else mode,
         antialias=AA_SAMPLES if mode == "exact_aa" else 0,
@@ -232,7 +237,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scene", default="pan,layered,crowd", help="comma-separated: pan, layered, crowd")
     p.add_argument("--width", type=int, default=1920)
     p.add_argument("--height", type=int, default=1080)
-    p.add_argument("--modes", default=",".join(MODES), help="comma-separated of " + ", ".join(MODES))
+    p.add_argument(
+        "--modes", default=",".join(MODES), help="comma-separated of " + ", ".join(MODES + EXTRA_MODES)
+    )
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--samples", type=int, default=8, help="bounce samples per pixel")
     p.add_argument("--hierarchy", default="bvh", help="comma-separated: bvh, octree")
@@ -249,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
         args.width, args.height, args.repeats = 320, 180, 1
     args.modes = [m for m in args.modes.split(",") if m]
     for m in args.modes:
-        if m not in MODES:
+        if m not in MODES + EXTRA_MODES:
             p.error(f"unknown mode {m!r}")
     if "off" in args.modes:  # the reference renders first in each repeat
         args.modes.remove("off")
@@ -266,6 +273,16 @@ def main(argv: list[str] | None = None) -> int:
             for order in args.order.split(","):
                 rows.append(bench_scene(bs, args, hierarchy, order))
                 print(table_row(rows[-1]), flush=True)
+    for r in rows:
+        if "floor" in r.median_ms and "floor_single" in r.median_ms:
+            vis = {m: 1000 * r.stats[m]["time_visibility"] for m in ("floor", "floor_single")}
+            packed, single = r.median_ms["floor"], r.median_ms["floor_single"]
+            print(
+                f"{r.scene}: floor {packed:.0f} ms with packets, {single:.0f} ms one ray at a time "
+                f"(x{single / packed:.2f}); visibility {vis['floor']:.0f} vs {vis['floor_single']:.0f} ms "
+                "in the first repeat",
+                flush=True,
+            )
     reuse = None
     if not args.no_reuse and "pan" in args.scene:
         reuse = pan_reuse(args)
