@@ -898,6 +898,14 @@ def crash_reproducers():
         pruning="exact",
     )
     s["exact-pruning-near-singular-instance"] = e
+
+    # No lights, and a soft band edge around the ambient value (the bounds never decide it): exact pruning's
+    # bounce samples took references into the empty per-light arrays (UBSan).
+    e = Encoder().world((0.3, 0.3, 0.3), 1.0).controls(softness=0.5)
+    e.material()
+    e.mesh(*octahedron()).instance(0, t=(0, 0, -4), materials=(0,))
+    e.render(16, 16, bands=2, shadows=False, bounces=1, bounce_samples=2, pruning="exact")
+    s["bounces-without-lights"] = e
     return s
 
 

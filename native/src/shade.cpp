@@ -322,8 +322,8 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     // A sample's value bounds from its lights: lo counts lights proven lit, hi also the untested ones.
     auto update = [&](int k) {
         BounceSample& b = sample[static_cast<std::size_t>(k)];
-        const LightTerm* t = &scratch.sample_terms[static_cast<std::size_t>(k) * n];
-        const std::int8_t* v = &scratch.sample_visible[static_cast<std::size_t>(k) * n];
+        const LightTerm* t = scratch.sample_terms.data() + static_cast<std::size_t>(k) * n;
+        const std::int8_t* v = scratch.sample_visible.data() + static_cast<std::size_t>(k) * n;
         float q_lo, q_hi;  // the direct term at the sample's point
         b.unknown = direct_bounds(t, v, n, q_lo, q_hi);
         b.lo = b.albedo * q_lo;
@@ -354,8 +354,8 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     };
     for (int k = 0; k < samples; ++k) {
         BounceSample& b = sample[static_cast<std::size_t>(k)];
-        LightTerm* t = &scratch.sample_terms[static_cast<std::size_t>(k) * n];
-        std::int8_t* v = &scratch.sample_visible[static_cast<std::size_t>(k) * n];
+        LightTerm* t = scratch.sample_terms.data() + static_cast<std::size_t>(k) * n;
+        std::int8_t* v = scratch.sample_visible.data() + static_cast<std::size_t>(k) * n;
         if (trace_bounce(scene, surface, bounce_sample(rotation, k, samples), counters, b.point, b.albedo)) {
             const Material& at = scene.material(b.point.material);
             for (std::size_t i = 0; i < n; ++i) {

@@ -512,5 +512,25 @@ TEST(Render, StatisticsCountInstancesAndDegenerates) {
     EXPECT_EQ(r.stats.rays_primary + r.stats.pixels_culled, 48u * 32u);
 }
 
+TEST(Render, BouncesWithoutLights) {
+    // Bounce samples in a scene without lights (no per-light terms at all) on a soft band edge, which the
+    // bounds never decide: the branch and bound reaches its bounce samples; the sanitizer build checks the
+    // accesses to the empty per-light arrays.
+    Scene scene;
+    Material soft;
+    soft.softness = 1.0f;  // a ramp over [0, 1] around the band edge at 0.5: ambient 0.05 lies on it
+    const auto m = scene.add_material(soft);
+    scene.add_instance(scene.add_mesh(test::uv_sphere(1.0f, 16, 8)), test::translate(vec3(0, 0, -4)), 0, {m});
+    scene.set_camera(Camera{});
+    RenderSettings s = small_settings();
+    s.bounces = 1;
+    s.bounce_samples = 4;
+    RenderSettings off = s;
+    off.prune.mode = PruningMode::Off;
+    const RenderResult exact = render(scene, s);
+    EXPECT_GT(exact.stats.pixels_bounce_rays, 0u);
+    EXPECT_TRUE(same_bits(exact.image, render(scene, off).image));
+}
+
 }  // namespace
 }  // namespace celbound
