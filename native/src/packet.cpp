@@ -116,7 +116,10 @@ namespace {
 
 bool cpu_has_avx2() {
 #if defined(CELBOUND_LANES_AVX2)
-    static const bool has = __builtin_cpu_supports("avx2");
+    static const bool has = [] {
+        __builtin_cpu_init();  // idempotent; needed where this could run before the library's constructors
+        return __builtin_cpu_supports("avx2") != 0;
+    }();
     return has;
 #else
     return false;
