@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <span>
 #include <vector>
 
 namespace celbound {
@@ -51,6 +52,14 @@ struct Hit {
     float b1 = 0.0f, b2 = 0.0f;
     bool found() const { return instance != kInvalidIndex; }
 };
+
+// A world-space ray in an instance's object space. The direction is not renormalised, so t means the same
+// distance in both spaces. Every traversal transforms rays with this one function (bit-identical hits).
+struct ObjectRay {
+    vec3 origin{0.0f};
+    vec3 direction{0.0f};
+};
+ObjectRay to_object_space(const Instance& instance, const vec3& origin, const vec3& direction);
 
 // The surface a hit lands on, in world space, with normals turned to face the incoming ray.
 struct SurfacePoint {
@@ -122,12 +131,16 @@ public:
     // Changes whenever anything but the camera changes, so that cached lighting results can tell.
     std::uint64_t content_version() const { return content_version_; }
 
-    // Ray queries; valid only after prepare(). `closest_hit` fills `hit` and returns hit.found().
+    // Ray queries; valid only after prepare(). `closest_hit` fills `hit` and returns hit.found(); the hit
+    // is the best-ranked one by the order-independent rule of hit_order.hpp (packet.hpp gives the same).
     bool closest_hit(const Ray& ray, Hit& hit, Culling culling = Culling::None) const;
     // The top level over instances' world boxes (valid after prepare()).
     const Bvh& top_level() const { return top_level_; }
     bool any_hit(const Ray& ray) const;
     SurfacePoint surface_at(const Ray& ray, const Hit& hit) const;
+    // surface_at for many hits at once, several per SIMD instruction, bit for bit: out[i] =
+    // surface_at(rays[i], hits[i]) where hits[i].found(); out[i] is left as it is elsewhere.
+    void surfaces_at(std::span<const Ray> rays, std::span<const Hit> hits, std::span<SurfacePoint> out) const;
 
     std::uint32_t material_index_of(const Instance& instance, std::uint32_t triangle) const;
 
