@@ -132,6 +132,24 @@ bool rect_may_hit(const Bvh& top, const CameraFrame& frame, float x0, float y0, 
         if (!all_finite(n) || glm::dot(n, n) == 0.0f) return true;  // degenerate: do not prune
         planes[i] = {a.origin, n};
     }
+    // The planes bound every pixel ray only if they hold the corner rays' segments, which they do when the
+    // rays meet in one eye point or are parallel and the segments lie on one side of the eye. A matrix camera
+    // can break that (skew rays, or a near plane behind the eye): then every segment end of the corner rays
+    // and of the middle ray must still lie inside, or nothing is culled.
+    auto inside = [&](const vec3& q, float slack) {
+        for (const Plane& p : planes) {
+            const vec3 d = q - p.point;
+            if (glm::dot(p.normal, d) < -slack * glm::length(p.normal) * (glm::length(d) + 1.0f)) return false;
+        }
+        return true;
+    };
+    auto segment_inside = [&](const Ray& r, float slack) {
+        const float far = std::isfinite(r.t_max) ? r.t_max : r.t_min + 1.0f;
+        return inside(r.origin + r.direction * r.t_min, slack) && inside(r.origin + r.direction * far, slack);
+    };
+    for (const Ray& r : corner)
+        if (!segment_inside(r, 1e-4f)) return true;
+    if (!segment_inside(middle, 0.0f)) return true;
     std::uint32_t stack[64];
     int top_index = 0;
     stack[top_index++] = 0;

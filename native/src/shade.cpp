@@ -236,13 +236,14 @@ PointShading full_shading(const LightingContext& c, const SurfacePoint& surface,
     }
     finish(rule, (c.ambient + direct) + indirect, out);
     if (o.per_light_bands && !terms.empty()) {
-        out.band = 0;
+        std::int64_t bands = 0;  // τ bands can be huge: the sum saturates at the int32 range
         out.value = 0.0f;
         for (std::size_t i = 0; i < terms.size(); ++i) {
             const float own = (c.ambient + (visible[i] == 1 ? terms[i].value / kPi : 0.0f)) + indirect;
-            out.band += band_of(rule, own);
+            bands = std::min<std::int64_t>(bands + band_of(rule, own), std::numeric_limits<std::int32_t>::max());
             out.value += tone_value(rule, own);
         }
+        out.band = static_cast<std::int32_t>(bands);
     }
     return out;
 }

@@ -533,4 +533,30 @@ TEST(Render, BouncesWithoutLights) {
 }
 
 }  // namespace
+TEST(Render, PerLightBandsOfTinyTauSaturate) {
+    // Two lights at τ = 1e-38: each band index is near INT32_MAX / 2, and their sum must not overflow.
+    Scene scene;
+    MeshData d;
+    d.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+    d.triangles = {uvec3(0, 1, 2), uvec3(0, 2, 3)};
+    scene.add_instance(scene.add_mesh(std::move(d)), mat4(1.0f), -1, {});
+    for (int k = 0; k < 3; ++k) {
+        Light l;
+        l.energy = 3.0f;
+        scene.add_light(l);
+    }
+    Camera c;
+    c.camera_to_world = glm::translate(mat4(1.0f), vec3(0, 0, 4));
+    scene.set_camera(c);
+    RenderSettings s;
+    s.width = s.height = 8;
+    s.quantizer = Quantizer::Tau;
+    s.tau = 1e-38f;
+    s.per_light_bands = true;
+    s.bounces = 0;
+    const RenderResult r = render(scene, s);
+    const std::int32_t centre = r.band[4 * 8 + 4];
+    EXPECT_EQ(centre, std::numeric_limits<std::int32_t>::max());
+}
+
 }  // namespace celbound
