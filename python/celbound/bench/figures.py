@@ -61,11 +61,12 @@ def charts(data: dict, out_dir: str) -> list[str]:
     rows = [r for r in data["rows"] if r["hierarchy"] == "bvh" and r["order"] == "depth_first"] or data[
         "rows"
     ]
-    modes = [m for m in ("off", "exact", "paper", "floor") if m in rows[0]["median_ms"]]
+    modes = [m for m in ("off", "exact", "exact_aa", "paper", "floor") if m in rows[0]["median_ms"]]
     fig, ax = plt.subplots(figsize=(7, 3.2), dpi=100)
     x = np.arange(len(rows))
+    width = 0.8 / len(modes)
     for i, m in enumerate(modes):
-        ax.bar(x + (i - len(modes) / 2 + 0.5) * 0.2, [r["median_ms"][m] for r in rows], 0.2, label=m)
+        ax.bar(x + (i - len(modes) / 2 + 0.5) * width, [r["median_ms"][m] for r in rows], width, label=m)
     ax.set_xticks(x, [r["scene"] for r in rows])
     ax.set_ylabel("frame time (ms, median)")
     ax.set_title(
