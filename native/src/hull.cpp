@@ -129,9 +129,11 @@ HullLayer::HullLayer(const Scene& scene, const CameraFrame& frame, const Outline
     shells_->prepare();
 }
 
-std::uint32_t HullLayer::hull_at(const Ray& ray) const {
+std::uint32_t HullLayer::hull_before(const Ray& ray, const Hit& surface) const {
+    Ray to_surface = ray;
+    if (surface.found()) to_surface.t_max = surface.t;
     Hit hit;
-    if (!shells_->closest_hit(ray, hit, Culling::FrontFaces)) return kInvalidIndex;
+    if (!shells_->closest_hit(to_surface, hit, Culling::FrontFaces)) return kInvalidIndex;
     const MeshData& d = shells_->meshes()[shells_->instances()[hit.instance].mesh]->data;
     return d.material_slots[hit.triangle];
 }

@@ -106,7 +106,6 @@ std::string prune_signature(const Scene& scene, const RenderSettings& s, float t
     put(s.quantizer);
     put(s.bands);
     put(tau);
-    put(s.per_light_bands);
     return sig;
 }
 
@@ -335,11 +334,7 @@ private:
     // closest hit and, where it hit, the surface there.
     void store_primary_hit(int x, int y, const Ray& ray, const Hit& hit, const SurfacePoint& surface) {
         const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
-        if (hulls_) {
-            Ray to_surface = ray;
-            if (hit.found()) to_surface.t_max = hit.t;
-            hull_[p] = hulls_->hull_at(to_surface);
-        }
+        if (hulls_) hull_[p] = hulls_->hull_before(ray, hit);
         if (!hit.found()) return;
         g_.instance[p] = hit.instance;
         g_.triangle[p] = hit.triangle;
@@ -403,9 +398,7 @@ private:
         Hit hit;
         const bool found = scene_.closest_hit(ray, hit);
         if (hulls_) {
-            Ray to_surface = ray;
-            if (found) to_surface.t_max = hit.t;
-            const std::uint32_t h = hulls_->hull_at(to_surface);
+            const std::uint32_t h = hulls_->hull_before(ray, hit);
             if (h != kInvalidIndex) return vec4(scene_.material(h).hull_color, 1.0f);
         }
         if (!found) return background_;

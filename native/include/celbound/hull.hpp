@@ -34,8 +34,9 @@ public:
     bool empty() const { return shells_->instances().empty(); }
     std::size_t triangle_count() const { return shells_->instanced_triangle_count(); }
 
-    // The material of the hull that the ray meets from inside before t_max, or kInvalidIndex.
-    std::uint32_t hull_at(const Ray& ray) const;
+    // The material of the hull that a primary ray meets from inside before its surface hit `surface` (or
+    // within its range where it hit nothing), or kInvalidIndex.
+    std::uint32_t hull_before(const Ray& ray, const Hit& surface) const;
 
     // The top level over the shells' boxes (for tile culling).
     const Bvh& top_level() const { return shells_->top_level(); }
