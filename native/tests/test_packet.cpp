@@ -6,6 +6,7 @@
 #include "celbound/packet.hpp"
 #include "celbound/render.hpp"
 
+#include "render_checks.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -300,18 +301,8 @@ TEST(Packet, EmptyScenes) {
 // ---------------------------------------------------------------------------------------------------------
 // Renders with packets on and off
 
-template <class T>
-bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
-    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
-}
-
 void expect_same_render(const RenderResult& a, const RenderResult& b) {
-    EXPECT_TRUE(same_bits(a.image, b.image)) << "image differs";
-    EXPECT_TRUE(same_bits(a.depth, b.depth)) << "depth differs";
-    EXPECT_TRUE(same_bits(a.normal, b.normal)) << "normal differs";
-    EXPECT_TRUE(same_bits(a.band, b.band)) << "band differs";
-    EXPECT_TRUE(same_bits(a.outline, b.outline)) << "outline differs";
-    EXPECT_TRUE(same_bits(a.object, b.object)) << "object differs";
+    test::expect_same_pixels(a, b);
     EXPECT_EQ(a.stats.rays_primary, b.stats.rays_primary);
     EXPECT_EQ(a.stats.tiles_culled, b.stats.tiles_culled);
     EXPECT_EQ(a.stats.pixels_culled, b.stats.pixels_culled);

@@ -3,6 +3,7 @@
 #include "celbound/errors.hpp"
 #include "celbound/render.hpp"
 
+#include "render_checks.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -46,20 +47,12 @@ std::size_t hit_pixels(const RenderResult& r) {
     return n;
 }
 
-template <class T>
-bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
-    return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
-}
+using test::same_bits;
 
 void expect_identical(const RenderResult& a, const RenderResult& b) {
     EXPECT_EQ(a.width, b.width);
     EXPECT_EQ(a.height, b.height);
-    EXPECT_TRUE(same_bits(a.image, b.image)) << "image differs";
-    EXPECT_TRUE(same_bits(a.depth, b.depth)) << "depth differs";
-    EXPECT_TRUE(same_bits(a.normal, b.normal)) << "normal differs";
-    EXPECT_TRUE(same_bits(a.band, b.band)) << "band differs";
-    EXPECT_TRUE(same_bits(a.outline, b.outline)) << "outline differs";
-    EXPECT_TRUE(same_bits(a.object, b.object)) << "object differs";
+    test::expect_same_pixels(a, b);
     // Culled tiles depend on the tile size; the pixels they and the primary rays cover do not.
     EXPECT_EQ(a.stats.rays_primary + a.stats.pixels_culled, b.stats.rays_primary + b.stats.pixels_culled);
     EXPECT_EQ(a.stats.rays_shadow, b.stats.rays_shadow);
@@ -534,7 +527,7 @@ TEST(Render, BouncesWithoutLights) {
 
 }  // namespace
 TEST(Render, PerLightBandsOfTinyTauSaturate) {
-    // Two lights at τ = 1e-38: each band index is near INT32_MAX / 2, and their sum must not overflow.
+    // Three lights at τ = 1e-38: each band index is near INT32_MAX / 2, and their sum must not overflow.
     Scene scene;
     MeshData d;
     d.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
