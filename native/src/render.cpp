@@ -543,9 +543,7 @@ private:
                    g_.material[p] != g_.material[q] || highlight_[p] != highlight_[q] ||
                    (!hull_.empty() && hull_[p] != hull_[q]);
         };
-        std::atomic<std::uint64_t> edge_pixels{0};
-        ShadingCounters total;
-        std::mutex total_mutex;
+        std::atomic<std::uint64_t> edge_pixels{0}, shadow_rays{0}, bounce_rays{0};
         pool_.parallel_for(
             tiles_.size(),
             [&](std::size_t i) {
@@ -572,16 +570,15 @@ private:
                         result_.image[p] = sum / static_cast<float>(extra + 1);  // only p reads its colour
                     }
                 edge_pixels += edges;
-                std::lock_guard lock(total_mutex);
-                total.shadow_rays += counters.shadow_rays;
-                total.bounce_rays += counters.bounce_rays;
+                shadow_rays += counters.shadow_rays;
+                bounce_rays += counters.bounce_rays;
             },
             stage_poll(poll_, 0.9, 0.95));
         RenderStats& stats = result_.stats;
         stats.pixels_antialiased = edge_pixels;
         stats.rays_antialias = edge_pixels * static_cast<std::uint64_t>(extra);
-        stats.rays_shadow += total.shadow_rays;
-        stats.rays_bounce += total.bounce_rays;
+        stats.rays_shadow += shadow_rays;
+        stats.rays_bounce += bounce_rays;
         stats.time_antialias = seconds_since(start);
     }
 
