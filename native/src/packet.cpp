@@ -72,6 +72,7 @@ struct Packet {
     alignas(64) float bound[kMaxPacketRays];
     alignas(64) float top_entry[kMaxPacketRays];  // entry into the top-level leaf of the current instance
     float group_bound[Shear::kMaxGroups];         // per lane group of the kernel: the largest bound in it
+    std::uint64_t settled = 0;                    // any-hit traces: the lanes found occluded
 };
 
 // Bounds over a packet's lanes of the box test's inputs (the kernels' lane_bounds and misses_all).
@@ -152,26 +153,49 @@ PacketKernel best_packet_kernel() {
 #endif
 }
 
-void closest_hits(const Scene& scene, std::span<const Ray> rays, std::span<Hit> hits, PacketKernel kernel) {
-    if (rays.size() != hits.size() || rays.size() > static_cast<std::size_t>(kMaxPacketRays))
-        throw InvalidArgument("closest_hits: at most " + std::to_string(kMaxPacketRays) +
-                              " rays, and as many hits as rays");
-    if (kernel == PacketKernel::Best) kernel = best_packet_kernel();
-    if (!packet_kernel_available(kernel)) throw InvalidArgument("closest_hits: kernel not available here");
-    for (Hit& h : hits) h = Hit{};
-    if (rays.empty() || scene.top_level().nodes.empty()) return;
+namespace {
 
-    Packet p;
-    p.hits = hits.data();
+// The checks both entry points make; returns the kernel to run.
+PacketKernel checked_kernel(const char* what, std::size_t rays, std::size_t results, PacketKernel kernel) {
+    if (rays != results || rays > static_cast<std::size_t>(kMaxPacketRays))
+        throw InvalidArgument(std::string(what) + ": at most " + std::to_string(kMaxPacketRays) +
+                              " rays, and as many results as rays");
+    if (kernel == PacketKernel::Best) kernel = best_packet_kernel();
+    if (!packet_kernel_available(kernel)) throw InvalidArgument(std::string(what) + ": kernel not available here");
+    return kernel;
+}
+
+template <bool Occlusion>
+void run_kernel(PacketKernel kernel, Packet& p, const Scene& scene, std::span<const Ray> rays) {
     switch (kernel) {
 #if defined(CELBOUND_LANES_AVX2)
-    case PacketKernel::Avx2: avx2::trace(p, scene, rays); break;
+    case PacketKernel::Avx2: avx2::trace<Occlusion>(p, scene, rays); break;
 #endif
 #if defined(CELBOUND_LANES_SSE2)
-    case PacketKernel::Sse2: sse2::trace(p, scene, rays); break;
+    case PacketKernel::Sse2: sse2::trace<Occlusion>(p, scene, rays); break;
 #endif
-    default: portable::trace(p, scene, rays); break;
+    default: portable::trace<Occlusion>(p, scene, rays); break;
     }
+}
+
+}  // namespace
+
+void closest_hits(const Scene& scene, std::span<const Ray> rays, std::span<Hit> hits, PacketKernel kernel) {
+    kernel = checked_kernel("closest_hits", rays.size(), hits.size(), kernel);
+    for (Hit& h : hits) h = Hit{};
+    if (rays.empty() || scene.top_level().nodes.empty()) return;
+    Packet p;
+    p.hits = hits.data();
+    run_kernel<false>(kernel, p, scene, rays);
+}
+
+void any_hits(const Scene& scene, std::span<const Ray> rays, std::span<std::uint8_t> occluded, PacketKernel kernel) {
+    kernel = checked_kernel("any_hits", rays.size(), occluded.size(), kernel);
+    std::fill(occluded.begin(), occluded.end(), std::uint8_t{0});
+    if (rays.empty() || scene.top_level().nodes.empty()) return;
+    Packet p;
+    run_kernel<true>(kernel, p, scene, rays);
+    for (std::size_t i = 0; i < rays.size(); ++i) occluded[i] = (p.settled >> i) & 1u;
 }
 
 }  // namespace celbound

@@ -13,6 +13,9 @@
 //   bound, which the rule allows in any order.
 // - Triangle tests repeat intersect_triangle's operations lane by lane (or call it), hits are ranked by the
 //   same rule, and objects' rays are made by to_object_space's operations.
+// Any-hit (occlusion) traces walk the same way with every bound at +inf: a lane meets exactly the leaves
+// whose boxes Scene::any_hit's walk meets, so it is occluded exactly when any_hit says so; an occluded lane
+// is settled and leaves the packet.
 
 constexpr int kWidth = V::width;
 constexpr std::uint64_t kGroupBits = (std::uint64_t{1} << kWidth) - 1;
@@ -177,8 +180,10 @@ void traverse_packet(const Bvh& bvh, const Lanes& r, const LaneBounds& bounds, c
     int top = 0;
     std::uint32_t index = 0;
     for (;;) {
+        mask &= ~p.settled;  // lanes an any-hit trace has answered leave the packet
         const BvhNode& node = bvh.nodes[index];
-        if (!node.is_leaf()) {
+        if (mask == 0) {
+        } else if (!node.is_leaf()) {
             float entry_left = 0.0f, entry_right = 0.0f;
             const std::uint64_t ml = lane_range(bvh.nodes[node.first].box, r, bounds, p, mask, entry, entry_left);
             const std::uint64_t mr = lane_range(bvh.nodes[node.first + 1].box, r, bounds, p, mask, entry, entry_right);
@@ -205,9 +210,82 @@ void traverse_packet(const Bvh& bvh, const Lanes& r, const LaneBounds& bounds, c
     }
 }
 
-// The triangles of a mesh leaf against the lanes of group g, SIMD-wide: intersect_triangle(wray, v0, v1,
-// v2, t_min, t_max) lane by lane, for a group whose lanes share the shear's axes (kx, ky, kz). A lane whose
-// edge function is exactly 0 takes the scalar test, which decides such hits in double.
+// The rays of lane group g in the current instance's object space, loaded for triangle tests: origin and
+// make_watertight_ray's shear on the axes (kx, ky, kz) that every active lane of the group shares.
+struct GroupRays {
+    typename V::F okx, oky, okz, sx, sy, sz, t_min, t_max;
+    int kx, ky, kz;
+};
+
+inline GroupRays group_rays(const Packet& p, int g, int code) {
+    const Lanes& r = p.object;
+    const int o = g * kWidth;
+    GroupRays q;
+    q.kx = code & 3;
+    q.ky = (code >> 2) & 3;
+    q.kz = (code >> 4) & 3;
+    const float* origin[3] = {r.ox + o, r.oy + o, r.oz + o};
+    q.okx = V::load(origin[q.kx]);
+    q.oky = V::load(origin[q.ky]);
+    q.okz = V::load(origin[q.kz]);
+    q.sx = V::load(p.shear.sx + o);
+    q.sy = V::load(p.shear.sy + o);
+    q.sz = V::load(p.shear.sz + o);
+    q.t_min = V::load(r.t_min + o);
+    q.t_max = V::load(r.t_max + o);
+    return q;
+}
+
+// One triangle against the lanes `active` of a group: intersect_triangle(wray, v0, v1, v2, t_min, t_max)
+// lane by lane, its operations in order. `hits`: the lanes it reports a hit for, with t = t_scaled / det and
+// the barycentric numerators v, w; `on_edge`: lanes whose edge function is exactly 0, which the scalar test
+// decides in double (the caller calls it for those).
+struct GroupHits {
+    unsigned hits, on_edge;
+    typename V::F t, v, w, inv_det;
+};
+
+inline GroupHits triangle_group(const GroupRays& r, const std::array<vec3, 3>& v, unsigned active) {
+    using F = typename V::F;
+    const F zero = V::splat(0.0f);
+    // a = v0 - origin, b = v1 - origin, c = v2 - origin, then sheared onto the ray's z axis.
+    const F akz = V::sub(V::splat(v[0][r.kz]), r.okz);
+    const F bkz = V::sub(V::splat(v[1][r.kz]), r.okz);
+    const F ckz = V::sub(V::splat(v[2][r.kz]), r.okz);
+    const F ax = V::sub(V::sub(V::splat(v[0][r.kx]), r.okx), V::mul(r.sx, akz));
+    const F ay = V::sub(V::sub(V::splat(v[0][r.ky]), r.oky), V::mul(r.sy, akz));
+    const F bx = V::sub(V::sub(V::splat(v[1][r.kx]), r.okx), V::mul(r.sx, bkz));
+    const F by = V::sub(V::sub(V::splat(v[1][r.ky]), r.oky), V::mul(r.sy, bkz));
+    const F cx = V::sub(V::sub(V::splat(v[2][r.kx]), r.okx), V::mul(r.sx, ckz));
+    const F cy = V::sub(V::sub(V::splat(v[2][r.ky]), r.oky), V::mul(r.sy, ckz));
+    GroupHits h{};
+    const F u = V::sub(V::mul(cx, by), V::mul(cy, bx));
+    h.v = V::sub(V::mul(ax, cy), V::mul(ay, cx));
+    h.w = V::sub(V::mul(bx, ay), V::mul(by, ax));
+    h.on_edge = V::bits(V::either(V::either(V::eq(u, zero), V::eq(h.v, zero)), V::eq(h.w, zero))) & active;
+    const typename V::M negative = V::either(V::either(V::lt(u, zero), V::lt(h.v, zero)), V::lt(h.w, zero));
+    const typename V::M positive = V::either(V::either(V::gt(u, zero), V::gt(h.v, zero)), V::gt(h.w, zero));
+    const F det = V::add(V::add(u, h.v), h.w);
+    const unsigned outside = V::bits(V::either(V::both(negative, positive), V::eq(det, zero)));
+    h.hits = active & ~h.on_edge & ~outside;
+    if (h.hits == 0) return h;
+    const F t_scaled =
+        V::add(V::add(V::mul(u, V::mul(r.sz, akz)), V::mul(h.v, V::mul(r.sz, bkz))), V::mul(h.w, V::mul(r.sz, ckz)));
+    h.inv_det = V::div(V::splat(1.0f), det);
+    h.t = V::mul(t_scaled, h.inv_det);
+    h.hits &= V::bits(V::both(V::gt(h.t, r.t_min), V::lt(h.t, r.t_max)));
+    return h;
+}
+
+// The largest bound of lane group g, after one of its lanes' bound changed.
+inline void refresh_group_bound(Packet& p, int g) {
+    float m = p.bound[g * kWidth];
+    for (int lane = 1; lane < kWidth; ++lane) m = std::max(m, p.bound[g * kWidth + lane]);
+    p.group_bound[g] = m;
+}
+
+// The triangles of a mesh leaf against the lanes of group g, SIMD-wide (triangle_group) where the group's
+// lanes share the shear's axes, lane by lane with intersect_triangle where they do not.
 struct MeshLeaf {
     Packet& p;
     const Mesh& mesh;
@@ -219,10 +297,7 @@ struct MeshLeaf {
         Hit& hit = p.hits[i];
         if (!outranks(r, HitRank{p.bound[i], hit.t, hit.instance, hit.triangle})) return;
         p.bound[i] = r.bound;
-        const int g = i / kWidth;
-        float m = p.bound[g * kWidth];
-        for (int lane = 1; lane < kWidth; ++lane) m = std::max(m, p.bound[g * kWidth + lane]);
-        p.group_bound[g] = m;
+        refresh_group_bound(p, i / kWidth);
         hit.t = t;
         hit.instance = instance;
         hit.triangle = r.triangle;
@@ -243,7 +318,6 @@ struct MeshLeaf {
 
     void operator()(std::uint32_t node_index, const BvhNode& node, std::uint64_t lanes, const float* entry) {
         using F = typename V::F;
-        const Lanes& r = p.object;
         for (std::uint64_t m = lanes; m != 0;) {
             const int g = std::countr_zero(m) / kWidth;
             const int o = g * kWidth;
@@ -261,55 +335,24 @@ struct MeshLeaf {
                 }
                 continue;
             }
-            const int kx = code & 3, ky = (code >> 2) & 3, kz = (code >> 4) & 3;
-            const float* origin[3] = {r.ox + o, r.oy + o, r.oz + o};
-            const F okx = V::load(origin[kx]), oky = V::load(origin[ky]), okz = V::load(origin[kz]);
-            const F sx = V::load(p.shear.sx + o), sy = V::load(p.shear.sy + o), sz = V::load(p.shear.sz + o);
-            const F t_min = V::load(r.t_min + o), t_max = V::load(r.t_max + o);
-            const F zero = V::splat(0.0f);
+            const GroupRays r = group_rays(p, g, code);
             for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
                 const auto& v = mesh.leaf_vertices[k];
-                // a = v0 - origin, b = v1 - origin, c = v2 - origin, then sheared onto the ray's z axis.
-                const F akz = V::sub(V::splat(v[0][kz]), okz);
-                const F bkz = V::sub(V::splat(v[1][kz]), okz);
-                const F ckz = V::sub(V::splat(v[2][kz]), okz);
-                const F ax = V::sub(V::sub(V::splat(v[0][kx]), okx), V::mul(sx, akz));
-                const F ay = V::sub(V::sub(V::splat(v[0][ky]), oky), V::mul(sy, akz));
-                const F bx = V::sub(V::sub(V::splat(v[1][kx]), okx), V::mul(sx, bkz));
-                const F by = V::sub(V::sub(V::splat(v[1][ky]), oky), V::mul(sy, bkz));
-                const F cx = V::sub(V::sub(V::splat(v[2][kx]), okx), V::mul(sx, ckz));
-                const F cy = V::sub(V::sub(V::splat(v[2][ky]), oky), V::mul(sy, ckz));
-                const F u = V::sub(V::mul(cx, by), V::mul(cy, bx));
-                const F vv = V::sub(V::mul(ax, cy), V::mul(ay, cx));
-                const F w = V::sub(V::mul(bx, ay), V::mul(by, ax));
-                const unsigned on_edge =
-                    V::bits(V::either(V::either(V::eq(u, zero), V::eq(vv, zero)), V::eq(w, zero))) & active;
-                const typename V::M negative = V::either(V::either(V::lt(u, zero), V::lt(vv, zero)), V::lt(w, zero));
-                const typename V::M positive = V::either(V::either(V::gt(u, zero), V::gt(vv, zero)), V::gt(w, zero));
-                const F det = V::add(V::add(u, vv), w);
-                const unsigned outside = V::bits(V::either(V::both(negative, positive), V::eq(det, zero)));
-                unsigned candidates = active & ~on_edge & ~outside;
+                const GroupHits h = triangle_group(r, v, active);
+                // Only a hit whose rank bound (max(t, leaf entry)) is at most the lane's best can outrank it.
+                const unsigned candidates =
+                    h.hits != 0 ? h.hits & V::bits(V::le(V::std_max(h.t, leaf_entry), V::load(p.bound + o))) : 0u;
                 if (candidates != 0) {
-                    const F t_scaled = V::add(V::add(V::mul(u, V::mul(sz, akz)), V::mul(vv, V::mul(sz, bkz))),
-                                              V::mul(w, V::mul(sz, ckz)));
-                    const F inv_det = V::div(V::splat(1.0f), det);
-                    const F t = V::mul(t_scaled, inv_det);
-                    const F bound = V::std_max(t, leaf_entry);  // rank_bound(t, leaf_entry)
-                    // Only a hit whose rank bound is at most the lane's best can outrank it.
-                    candidates &= V::bits(V::both(V::both(V::gt(t, t_min), V::lt(t, t_max)),
-                                                  V::le(bound, V::load(p.bound + o))));
-                    if (candidates != 0) {
-                        alignas(64) float ts[kWidth], b1s[kWidth], b2s[kWidth];
-                        V::store(ts, t);
-                        V::store(b1s, V::mul(vv, inv_det));
-                        V::store(b2s, V::mul(w, inv_det));
-                        for (unsigned c = candidates; c != 0; c &= c - 1) {
-                            const int lane = std::countr_zero(c);
-                            rank(o + lane, ts[lane], b1s[lane], b2s[lane], entries[lane], k, node_index);
-                        }
+                    alignas(64) float ts[kWidth], b1s[kWidth], b2s[kWidth];
+                    V::store(ts, h.t);
+                    V::store(b1s, V::mul(h.v, h.inv_det));
+                    V::store(b2s, V::mul(h.w, h.inv_det));
+                    for (unsigned c = candidates; c != 0; c &= c - 1) {
+                        const int lane = std::countr_zero(c);
+                        rank(o + lane, ts[lane], b1s[lane], b2s[lane], entries[lane], k, node_index);
                     }
                 }
-                for (unsigned e = on_edge; e != 0; e &= e - 1) {
+                for (unsigned e = h.on_edge; e != 0; e &= e - 1) {
                     const int lane = std::countr_zero(e);
                     const int i = o + lane;
                     TriangleHit th;
@@ -322,8 +365,69 @@ struct MeshLeaf {
     }
 };
 
+// Any hit in a mesh leaf: a lane whose ray meets one of the leaf's triangles within its (t_min, t_max), as
+// intersect_triangle decides, is settled (occluded) and leaves the packet: its bound becomes -inf, which no
+// box test passes. Which triangle it meets does not matter, so the order of the tests does not either.
+struct OcclusionLeaf {
+    Packet& p;
+    const Mesh& mesh;
+
+    void settle(int g, unsigned lanes) {
+        const int o = g * kWidth;
+        p.settled |= std::uint64_t{lanes} << o;
+        for (unsigned a = lanes; a != 0; a &= a - 1) p.bound[o + std::countr_zero(a)] = -kInfinity;
+        refresh_group_bound(p, g);
+    }
+
+    void operator()(std::uint32_t, const BvhNode& node, std::uint64_t lanes, const float*) {
+        for (std::uint64_t m = lanes; m != 0;) {
+            const int g = std::countr_zero(m) / kWidth;
+            const int o = g * kWidth;
+            const std::uint64_t group = kGroupBits << o;
+            m &= ~group;
+            unsigned active = static_cast<unsigned>((lanes & group) >> o);
+            const int code = p.shear.group_axes[g];
+            if (code < 0) {  // lanes with different shear axes: one by one
+                for (unsigned a = active; a != 0; a &= a - 1) {
+                    const int i = o + std::countr_zero(a);
+                    const WatertightRay wray = p.shear.ray(p.object, i);
+                    for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                        const auto& v = mesh.leaf_vertices[k];
+                        TriangleHit th;
+                        if (intersect_triangle(wray, v[0], v[1], v[2], p.object.t_min[i], p.object.t_max[i], th)) {
+                            settle(g, 1u << (i - o));
+                            break;
+                        }
+                    }
+                }
+                continue;
+            }
+            const GroupRays r = group_rays(p, g, code);
+            for (std::uint32_t k = node.first; k < node.first + node.count && active != 0; ++k) {
+                const auto& v = mesh.leaf_vertices[k];
+                const GroupHits h = triangle_group(r, v, active);
+                unsigned blocked = h.hits;
+                for (unsigned e = h.on_edge; e != 0; e &= e - 1) {
+                    const int i = o + std::countr_zero(e);
+                    TriangleHit th;
+                    if (intersect_triangle(p.shear.ray(p.object, i), v[0], v[1], v[2], p.object.t_min[i],
+                                           p.object.t_max[i], th))
+                        blocked |= 1u << (i - o);
+                }
+                if (blocked != 0) {
+                    settle(g, blocked);
+                    active &= ~blocked;
+                }
+            }
+        }
+    }
+};
+
 // The top level: each instance of a leaf gets the lanes that met the leaf, in its object space. Per group:
 // to_object_space, safe_reciprocal and make_watertight_ray's shear, each as the scalar function computes it.
+// With Occlusion, instances that cast no shadows are skipped (as Scene::any_hit skips them) and mesh leaves
+// are OcclusionLeaf's.
+template <bool Occlusion>
 struct TopLeaf {
     Packet& p;
     const Scene& scene;
@@ -386,20 +490,33 @@ struct TopLeaf {
         for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
             const std::uint32_t instance = top.primitives[k];
             const Instance& inst = scene.instances()[instance];
+            if constexpr (Occlusion) {
+                if (!inst.options.casts_shadows) continue;
+                lanes &= ~p.settled;
+                if (lanes == 0) return;
+            }
             for (std::uint64_t m = lanes; m != 0;) {
                 const int g = std::countr_zero(m) / kWidth;
                 const std::uint64_t group = kGroupBits << (g * kWidth);
                 m &= ~group;
                 to_object(inst, g, static_cast<unsigned>((lanes & group) >> (g * kWidth)), entry);
             }
-            MeshLeaf leaf{p, *scene.meshes()[inst.mesh], instance};
-            traverse_packet(scene.meshes()[inst.mesh]->bvh, p.object, lane_bounds(p.object, lanes), p, lanes, leaf);
+            const Mesh& mesh = *scene.meshes()[inst.mesh];
+            if constexpr (Occlusion) {
+                OcclusionLeaf leaf{p, mesh};
+                traverse_packet(mesh.bvh, p.object, lane_bounds(p.object, lanes), p, lanes, leaf);
+            } else {
+                MeshLeaf leaf{p, mesh, instance};
+                traverse_packet(mesh.bvh, p.object, lane_bounds(p.object, lanes), p, lanes, leaf);
+            }
         }
     }
 };
 
-// Traces rays (at most kMaxPacketRays) into p.hits. Lanes past the rays copy ray 0 and stay inactive.
-inline void trace(Packet& p, const Scene& scene, std::span<const Ray> rays) {
+// Traces rays (at most kMaxPacketRays): closest hits into p.hits, or with Occlusion whether each lane meets
+// anything that casts shadows (p.settled). Lanes past the rays copy ray 0 and stay inactive.
+template <bool Occlusion>
+void trace(Packet& p, const Scene& scene, std::span<const Ray> rays) {
     using F = typename V::F;
     Lanes& w = p.world;
     for (int i = 0; i < kMaxPacketRays; ++i) {
@@ -426,6 +543,7 @@ inline void trace(Packet& p, const Scene& scene, std::span<const Ray> rays) {
     }
     for (float& b : p.group_bound) b = kInfinity;
     const std::uint64_t lanes = rays.size() == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << rays.size()) - 1;
-    TopLeaf leaf{p, scene};
+    p.settled = 0;
+    TopLeaf<Occlusion> leaf{p, scene};
     traverse_packet(scene.top_level(), p.world, lane_bounds(p.world, lanes), p, lanes, leaf);
 }

@@ -404,7 +404,7 @@ private:
         if (!found) return background_;
         const SurfacePoint s = scene_.surface_at(ray, hit);
         const Material& material = scene_.material(s.material);
-        const BandRule& rule = s.material < rules_.size() ? rules_[s.material] : default_rule_;
+        const BandRule& rule = rule_of(s);
         const PointShading shading = shade_point(lighting_, s, rule, px, py, pruning_, scratch, counters);
         const Highlight highlight =
             material.has_highlights() ? highlight_of(s, material, ray, true, scratch, counters) : Highlight::None;
@@ -419,6 +419,41 @@ private:
         if (highlight == Highlight::Specular) color = material.specular_color;
         if (highlight == Highlight::Rim) color = material.rim_color;
         return color + material.emission_color * material.emission_strength;
+    }
+
+    const BandRule& rule_of(const SurfacePoint& s) const {
+        return s.material < rules_.size() ? rules_[s.material] : default_rule_;
+    }
+
+    // The prune pass's decision for the leaf that pixel p sees (none without pruning).
+    const LeafDecision* decision_at(std::size_t p) const {
+        return cache_ ? &cache_->decision(g_.instance[p], g_.triangle[p], g_.back_facing[p] != 0) : nullptr;
+    }
+
+    // The shadow rays that shade_point casts first in the pixels of the w x h block at (bx, by) of the
+    // region, traced together as one packet (any_hits gives each exactly any_hit's answer); known[k] gets
+    // block pixel k's answer, or none where its shading casts no shadow ray or the pixel is not shaded.
+    void first_shadow_rays(int bx, int by, int w, int h, ShadingScratch& scratch, KnownVisibility* known) const {
+        Ray rays[kMaxPacketRays];
+        int slot[kMaxPacketRays];
+        std::size_t n = 0;
+        for (int k = 0; k < w * h; ++k) {
+            known[k] = KnownVisibility{};
+            const std::size_t p = static_cast<std::size_t>(by + k / w) * width_ + static_cast<std::size_t>(bx + k % w);
+            if (g_.instance[p] == kInvalidIndex) continue;
+            const LeafDecision* decision = decision_at(p);
+            if (decision && decision->pruned) continue;
+            const SurfacePoint& s = g_.surface[p];
+            const std::uint32_t light = first_shadow_light(lighting_, s, rule_of(s), pruning_, scratch);
+            if (light == kInvalidIndex) continue;
+            known[k].light = light;
+            rays[n] = shadow_ray(s, scratch.terms[light]);
+            slot[n++] = k;
+        }
+        if (n == 0) return;
+        std::uint8_t occluded[kMaxPacketRays];
+        any_hits(scene_, std::span<const Ray>(rays, n), std::span<std::uint8_t>(occluded, n));
+        for (std::size_t i = 0; i < n; ++i) known[slot[i]].visible = occluded[i] == 0;
     }
 
     // Lighting, band and colour of every pixel: a table look-up in pruned nodes, the branch and bound (or,
@@ -443,6 +478,8 @@ private:
                 invocations{0}, differing{0};
             std::atomic<std::uint64_t> per_path[4] = {0, 0, 0, 0};
         } counts;
+        // With packets, the first shadow ray of each pixel of an 8 x 8 block is traced with its neighbours'.
+        const bool shadow_packets = settings_.packets && settings_.shadows && !scene_.lights().empty();
         pool_.parallel_for(
             tiles_.size(),
             [&](std::size_t i) {
@@ -451,57 +488,64 @@ private:
                 ShadingScratch scratch;
                 std::uint64_t shaded = 0, invocations = 0, differing = 0;
                 std::uint64_t per_path[4] = {0, 0, 0, 0};
-                for (int y = tile.y0; y < tile.y1; ++y)
-                    for (int x = tile.x0; x < tile.x1; ++x) {
-                        const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
-                        if (g_.instance[p] == kInvalidIndex) {
-                            result_.image[p] = background_;
-                            continue;
+                auto shade_pixel = [&](int x, int y, const KnownVisibility& known) {
+                    const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
+                    if (g_.instance[p] == kInvalidIndex) {
+                        result_.image[p] = background_;
+                        return;
+                    }
+                    ++shaded;
+                    const SurfacePoint& s = g_.surface[p];
+                    const Material& material = scene_.material(s.material);
+                    const BandRule& rule = rule_of(s);
+                    // Full-frame coordinates: a region gets the same samples as a full render.
+                    const auto px = static_cast<std::uint32_t>(x + x0_);
+                    const auto py = static_cast<std::uint32_t>(y + y0_);
+                    PointShading shading;
+                    const LeafDecision* decision = decision_at(p);
+                    const bool pruned = decision && decision->pruned;
+                    if (pruned) {
+                        shading.band = band_of(rule, decision->lighting_lo);
+                        shading.value = band_value(rule, shading.band);  // the node lies off soft ramps
+                        shading.path = ShadingPath::Pruned;
+                        // Two normals in a cone of half-angle θ are at most 2θ apart.
+                        if (!smooth_region_.empty() && decision->one_material &&
+                            (!outline.normal || 2.0f * decision->cone_angle + 1e-3f < outline.normal_angle))
+                            smooth_region_[p] = ((std::uint64_t{g_.instance[p]} << 33) ^
+                                                 (std::uint64_t{decision->node} << 1) ^ g_.back_facing[p]) + 1;
+                        if (paper_verify) {
+                            ShadingCounters unused;
+                            if (shade_point(lighting_, s, rule, px, py, true, scratch, unused).band != shading.band)
+                                ++differing;
                         }
-                        ++shaded;
-                        const SurfacePoint& s = g_.surface[p];
-                        const Material& material = scene_.material(s.material);
-                        const BandRule& rule = s.material < rules_.size() ? rules_[s.material] : default_rule_;
-                        // Full-frame coordinates: a region gets the same samples as a full render.
-                        const auto px = static_cast<std::uint32_t>(x + x0_);
-                        const auto py = static_cast<std::uint32_t>(y + y0_);
-                        PointShading shading;
-                        const LeafDecision* decision =
-                            cache_ ? &cache_->decision(g_.instance[p], g_.triangle[p], g_.back_facing[p] != 0) : nullptr;
-                        const bool pruned = decision && decision->pruned;
-                        if (pruned) {
-                            shading.band = band_of(rule, decision->lighting_lo);
-                            shading.value = band_value(rule, shading.band);  // the node lies off soft ramps
-                            shading.path = ShadingPath::Pruned;
-                            // Two normals in a cone of half-angle θ are at most 2θ apart.
-                            if (!smooth_region_.empty() && decision->one_material &&
-                                (!outline.normal || 2.0f * decision->cone_angle + 1e-3f < outline.normal_angle))
-                                smooth_region_[p] = ((std::uint64_t{g_.instance[p]} << 33) ^
-                                                     (std::uint64_t{decision->node} << 1) ^ g_.back_facing[p]) + 1;
-                            if (paper_verify) {
-                                ShadingCounters unused;
-                                if (shade_point(lighting_, s, rule, px, py, true, scratch, unused).band != shading.band)
-                                    ++differing;
-                            }
-                        } else {
-                            shading = shade_point(lighting_, s, rule, px, py, pruning_, scratch, counters);
-                            ++invocations;
-                        }
-                        ++per_path[static_cast<int>(shading.path)];
-                        const Highlight highlight =
-                            material.has_highlights()
-                                ? highlight_of(s, material,
-                                               primary_ray(frame_, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f),
-                                               !pruned, scratch, counters)
-                                : Highlight::None;
-                        if (!highlight_.empty()) highlight_[p] = static_cast<std::uint8_t>(highlight);
-                        const vec3 color = surface_color(s, material, shading.value, highlight);
-                        result_.image[p] = vec4(color, 1.0f);
-                        result_.band[p] = shading.band;
-                        result_.object[p] = s.object_id;
-                        result_.normal[p] = s.shading_normal;
-                        if (!result_.lighting.empty()) result_.lighting[p] = shading.lighting;
-                        if (pruning_) result_.prune[p] = static_cast<std::int32_t>(shading.path);
+                    } else {
+                        shading = shade_point(lighting_, s, rule, px, py, pruning_, scratch, counters, known);
+                        ++invocations;
+                    }
+                    ++per_path[static_cast<int>(shading.path)];
+                    const Highlight highlight =
+                        material.has_highlights()
+                            ? highlight_of(s, material,
+                                           primary_ray(frame_, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f),
+                                           !pruned, scratch, counters)
+                            : Highlight::None;
+                    if (!highlight_.empty()) highlight_[p] = static_cast<std::uint8_t>(highlight);
+                    const vec3 color = surface_color(s, material, shading.value, highlight);
+                    result_.image[p] = vec4(color, 1.0f);
+                    result_.band[p] = shading.band;
+                    result_.object[p] = s.object_id;
+                    result_.normal[p] = s.shading_normal;
+                    if (!result_.lighting.empty()) result_.lighting[p] = shading.lighting;
+                    if (pruning_) result_.prune[p] = static_cast<std::int32_t>(shading.path);
+                };
+                KnownVisibility known[kMaxPacketRays];
+                for (int by = tile.y0; by < tile.y1; by += kPacketBlock)
+                    for (int bx = tile.x0; bx < tile.x1; bx += kPacketBlock) {
+                        const int w = std::min(tile.x1, bx + kPacketBlock) - bx;
+                        const int h = std::min(tile.y1, by + kPacketBlock) - by;
+                        if (shadow_packets) first_shadow_rays(bx, by, w, h, scratch, known);
+                        for (int dy = 0; dy < h; ++dy)
+                            for (int dx = 0; dx < w; ++dx) shade_pixel(bx + dx, by + dy, known[dy * w + dx]);
                     }
                 counts.shadow += counters.shadow_rays;
                 counts.bounce += counters.bounce_rays;

@@ -3,6 +3,7 @@
 #include "celbound/light_bounds.hpp"
 #include "celbound/sampling.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -39,14 +40,18 @@ LightTerm light_term(const Light& light, const SurfacePoint& surface) {
     return t;
 }
 
-bool light_visible(const Scene& scene, const SurfacePoint& surface, const LightTerm& term) {
+Ray shadow_ray(const SurfacePoint& surface, const LightTerm& term) {
     Ray shadow;
     shadow.origin = offset_origin(surface, term.to_light);
     shadow.direction = term.to_light;
     shadow.t_min = 0.0f;
     // Stop short of the light so that geometry at (or behind) it does not count.
     shadow.t_max = std::isinf(term.distance) ? kInfinity : term.distance * (1.0f - 1e-4f);
-    return !scene.any_hit(shadow);
+    return shadow;
+}
+
+bool light_visible(const Scene& scene, const SurfacePoint& surface, const LightTerm& term) {
+    return !scene.any_hit(shadow_ray(surface, term));
 }
 
 std::int8_t initial_visibility(bool shadows, const Light& light, const Material& material, const LightTerm& term) {
@@ -201,11 +206,39 @@ void finish(const BandRule& rule, float lighting, PointShading& out) {
     out.value = tone_value(rule, lighting);
 }
 
+// Light i's visibility at the shaded point: the answer traced beforehand where there is one, else a ray.
+bool visible_at(const Scene& scene, const SurfacePoint& surface, const LightTerm& term, std::size_t i,
+                const KnownVisibility& known) {
+    return i == known.light ? known.visible : light_visible(scene, surface, term);
+}
+
+// Every light's exact n·l at the point (scratch.terms) and its visibility before any ray (scratch.visible).
+void point_terms(const LightingContext& c, const SurfacePoint& surface, ShadingScratch& scratch) {
+    const auto& lights = c.scene->lights();
+    const Material& material = c.scene->material(surface.material);
+    scratch.terms.resize(lights.size());
+    scratch.visible.resize(lights.size());
+    for (std::size_t i = 0; i < lights.size(); ++i) {
+        scratch.terms[i] = light_term(lights[i], surface);
+        scratch.visible[i] = initial_visibility(c.options.shadows, lights[i], material, scratch.terms[i]);
+    }
+}
+
+// Whether the branch and bound decides the band from the point's terms alone: the lights not yet tested
+// anywhere in [shadowed, lit], the indirect term anywhere in [0, its bound].
+bool decided_without_rays(const LightingContext& c, const BandRule& rule, const ShadingScratch& scratch,
+                          PointShading& out) {
+    const bool with_bounce = c.options.bounces > 0 && c.options.bounce_samples > 0;
+    float d_lo, d_hi;
+    direct_bounds(scratch.terms.data(), scratch.visible.data(), scratch.terms.size(), d_lo, d_hi);
+    return decided(rule, c.ambient, d_lo, d_hi, 0.0f, with_bounce ? indirect_upper_bound(c) : 0.0f, out);
+}
+
 // The plain full evaluation: every shadow ray, then every bounce sample with its shadow rays. With
 // per-light bands each light is banded on its own, over the same ambient and indirect terms.
 PointShading full_shading(const LightingContext& c, const SurfacePoint& surface, const BandRule& rule,
                           std::uint32_t pixel_x, std::uint32_t pixel_y, ShadingScratch& scratch,
-                          ShadingCounters& counters) {
+                          ShadingCounters& counters, const KnownVisibility& known) {
     const Scene& scene = *c.scene;
     const ShadingOptions& o = c.options;
     std::vector<LightTerm>& terms = scratch.terms;
@@ -216,7 +249,7 @@ PointShading full_shading(const LightingContext& c, const SurfacePoint& surface,
         if (visible[i] != -1) continue;
         ++counters.shadow_rays;
         cast_shadow = true;
-        visible[i] = light_visible(scene, surface, terms[i]) ? 1 : 0;
+        visible[i] = visible_at(scene, surface, terms[i], i, known) ? 1 : 0;
     }
     float direct, unused;
     direct_bounds(terms.data(), visible.data(), terms.size(), direct, unused);
@@ -250,26 +283,31 @@ PointShading full_shading(const LightingContext& c, const SurfacePoint& surface,
 
 }  // namespace
 
+std::uint32_t first_shadow_light(const LightingContext& c, const SurfacePoint& surface, const BandRule& rule,
+                                 bool branch_and_bound, ShadingScratch& scratch) {
+    point_terms(c, surface, scratch);
+    const auto untested = std::find(scratch.visible.begin(), scratch.visible.end(), std::int8_t{-1});
+    if (untested == scratch.visible.end()) return kInvalidIndex;
+    PointShading unused;
+    if (branch_and_bound && !c.options.per_light_bands && decided_without_rays(c, rule, scratch, unused))
+        return kInvalidIndex;
+    return static_cast<std::uint32_t>(untested - scratch.visible.begin());
+}
+
 PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, const BandRule& rule,
                          std::uint32_t pixel_x, std::uint32_t pixel_y, bool branch_and_bound,
-                         ShadingScratch& scratch, ShadingCounters& counters) {
+                         ShadingScratch& scratch, ShadingCounters& counters, const KnownVisibility& known) {
     const Scene& scene = *c.scene;
     const auto& lights = scene.lights();
     const ShadingOptions& o = c.options;
     const bool with_bounce = o.bounces > 0 && o.bounce_samples > 0;
-    const Material& material = scene.material(surface.material);
 
     // Exact n·l of every light. visible: 1 lit, 0 shadowed or facing away, -1 not yet tested.
+    point_terms(c, surface, scratch);
     std::vector<LightTerm>& terms = scratch.terms;
     std::vector<std::int8_t>& visible = scratch.visible;
-    terms.resize(lights.size());
-    visible.resize(lights.size());
-    for (std::size_t i = 0; i < lights.size(); ++i) {
-        terms[i] = light_term(lights[i], surface);
-        visible[i] = initial_visibility(o.shadows, lights[i], material, terms[i]);
-    }
     if (!branch_and_bound || o.per_light_bands)
-        return full_shading(c, surface, rule, pixel_x, pixel_y, scratch, counters);
+        return full_shading(c, surface, rule, pixel_x, pixel_y, scratch, counters, known);
 
     // The lower sum counts only the lights proven lit, the upper one every light not proven shadowed; both
     // keep the order of the full sum.
@@ -277,8 +315,7 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     auto point_bounds = [&](float& lo, float& hi) { direct_bounds(terms.data(), visible.data(), terms.size(), lo, hi); };
     const float indirect_hi = with_bounce ? indirect_upper_bound(c) : 0.0f;
     float d_lo, d_hi;
-    point_bounds(d_lo, d_hi);
-    if (decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out)) {
+    if (decided_without_rays(c, rule, scratch, out)) {
         for (const std::int8_t v : visible) counters.shadow_rays_skipped += v == -1 ? 1 : 0;
         if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
         out.path = ShadingPath::NoRays;
@@ -291,7 +328,7 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
         if (visible[i] != -1) continue;
         ++counters.shadow_rays;
         cast_shadow = true;
-        visible[i] = light_visible(scene, surface, terms[i]) ? 1 : 0;
+        visible[i] = visible_at(scene, surface, terms[i], i, known) ? 1 : 0;
         point_bounds(d_lo, d_hi);
         if (decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out)) {
             for (std::size_t j = i + 1; j < lights.size(); ++j) counters.shadow_rays_skipped += visible[j] == -1 ? 1 : 0;

@@ -57,24 +57,37 @@ std::string describe(const Ray& r, const Hit& got, const Hit& want) {
            ", closest_hit " + hit(want);
 }
 
-// Traces `rays` in packets of `size` with every kernel and compares each hit with closest_hit's. Returns
-// the number of rays that hit.
+// Traces `rays` in packets of `size` with every kernel and compares each hit with closest_hit's, and each
+// occlusion with any_hit's. Returns the number of rays that hit.
 int expect_packets_match(const Scene& scene, const std::vector<Ray>& rays, std::size_t size = kMaxPacketRays) {
     std::vector<Hit> want(rays.size());
+    std::vector<std::uint8_t> want_occluded(rays.size());
     int hits = 0;
-    for (std::size_t i = 0; i < rays.size(); ++i) hits += scene.closest_hit(rays[i], want[i]);
+    for (std::size_t i = 0; i < rays.size(); ++i) {
+        hits += scene.closest_hit(rays[i], want[i]);
+        want_occluded[i] = scene.any_hit(rays[i]) ? 1 : 0;
+    }
     for (PacketKernel k : kernels()) {
         int failures = 0;
         for (std::size_t first = 0; first < rays.size() && failures < 5; first += size) {
             const std::size_t n = std::min(size, rays.size() - first);
+            const std::span<const Ray> packet(rays.data() + first, n);
             std::vector<Hit> got(n);
-            closest_hits(scene, std::span<const Ray>(rays.data() + first, n), got, k);
-            for (std::size_t i = 0; i < n; ++i)
+            closest_hits(scene, packet, got, k);
+            std::vector<std::uint8_t> occluded(n, 7);
+            any_hits(scene, packet, occluded, k);
+            for (std::size_t i = 0; i < n; ++i) {
                 if (!same_hit(got[i], want[first + i])) {
                     ADD_FAILURE() << name(k) << " kernel, ray " << first + i << ": "
                                   << describe(rays[first + i], got[i], want[first + i]);
                     ++failures;
                 }
+                if (occluded[i] != want_occluded[first + i]) {
+                    ADD_FAILURE() << name(k) << " kernel, ray " << first + i << ": any_hits says "
+                                  << int{occluded[i]} << ", any_hit " << int{want_occluded[first + i]};
+                    ++failures;
+                }
+            }
         }
     }
     return hits;
@@ -104,26 +117,32 @@ mat4 look_at(const vec3& eye, const vec3& target, const vec3& up = vec3(0, 0, 1)
     return m;
 }
 
-// Meshes instanced with rotations, non-uniform and mirroring scales and a shear, some overlapping.
-void instanced_scene(Scene& scene, std::uint32_t seed) {
+// Meshes instanced with rotations, non-uniform and mirroring scales and a shear, some overlapping; with
+// `shadowless_thirds`, every third instance casts no shadows.
+void instanced_scene(Scene& scene, std::uint32_t seed, bool shadowless_thirds = false) {
     std::mt19937 rng(seed);
+    auto add_instance = [&](std::uint32_t mesh, const mat4& m, std::int32_t id, std::vector<std::uint32_t> map) {
+        ObjectOptions o;
+        o.casts_shadows = !(shadowless_thirds && id % 3 == 0);
+        scene.add_instance(mesh, m, id, std::move(map), o);
+    };
     const auto soup = scene.add_mesh(test::random_soup(rng, 300, -1.5f, 1.5f, 0.5f));
     const auto sphere = scene.add_mesh(test::uv_sphere(1.0f, 24, 12));
     const auto grid = scene.add_mesh(test::grid(12, 0.25f, -1.5f, 0.05f, seed));
     mat4 shear(1.0f);
     shear[1][0] = 0.6f;
     shear[2][1] = -0.3f;
-    scene.add_instance(soup, rotate(0.7f, glm::normalize(vec3(1, 2, 3))), 0, {});
-    scene.add_instance(sphere, translate(vec3(2.5f, 1, -0.5f)) * scale(vec3(1.0f, 2.0f, 0.5f)), 1, {});
+    add_instance(soup, rotate(0.7f, glm::normalize(vec3(1, 2, 3))), 0, {});
+    add_instance(sphere, translate(vec3(2.5f, 1, -0.5f)) * scale(vec3(1.0f, 2.0f, 0.5f)), 1, {});
     const mat4 mirrored = translate(vec3(-2, 1, 0.5f)) * rotate(-0.4f, vec3(1, 0, 0)) * scale(vec3(-1, 1.5f, 2));
-    scene.add_instance(grid, mirrored, 2, {});
-    scene.add_instance(sphere, translate(vec3(-1, -2.5f, 1)) * shear * scale(vec3(0.7f, -1.2f, 1.0f)), 3, {});
+    add_instance(grid, mirrored, 2, {});
+    add_instance(sphere, translate(vec3(-1, -2.5f, 1)) * shear * scale(vec3(0.7f, -1.2f, 1.0f)), 3, {});
     const mat4 squashed = translate(vec3(1.5f, -1.5f, 1.5f)) * rotate(2.5f, vec3(0, 1, 0)) * scale(vec3(2, 0.5f, -1));
-    scene.add_instance(soup, squashed, 4, {});
-    scene.add_instance(grid, mat4(1.0f), 5, {});
-    scene.add_instance(grid, mat4(1.0f), 6, {});  // the same place as 5: every hit there ties
+    add_instance(soup, squashed, 4, {});
+    add_instance(grid, mat4(1.0f), 5, {});
+    add_instance(grid, mat4(1.0f), 6, {});  // the same place as 5: every hit there ties
     for (int i = 0; i < 40; ++i)
-        scene.add_instance(sphere, translate(random_in_box(rng, vec3(-4, -4, -2), vec3(4, 4, 2))) *
+        add_instance(sphere, translate(random_in_box(rng, vec3(-4, -4, -2), vec3(4, 4, 2))) *
                                        rotate(static_cast<float>(i), random_unit(rng)) * scale(vec3(0.3f, 0.2f, 0.4f)),
                            7 + i, {});
     scene.prepare();
@@ -147,6 +166,49 @@ TEST(Packet, RejectsOversizedPackets) {
     EXPECT_THROW(closest_hits(scene, rays, hits), InvalidArgument);
     std::vector<Hit> fewer(3);
     EXPECT_THROW(closest_hits(scene, std::span<const Ray>(rays.data(), 4), fewer), InvalidArgument);
+    std::vector<std::uint8_t> occluded(rays.size());
+    EXPECT_THROW(any_hits(scene, rays, occluded), InvalidArgument);
+    EXPECT_THROW(any_hits(scene, std::span<const Ray>(rays.data(), 4), std::span<std::uint8_t>(occluded.data(), 3)),
+                 InvalidArgument);
+}
+
+TEST(Packet, ShadowRaysOfNeighbouringPoints) {
+    // The renderer's shadow packets: from the surface points of an 8 x 8 block of pixels towards a sun
+    // (parallel rays, t_max = inf) and towards a point light (converging rays, finite t_max), over instances
+    // some of which cast no shadows (any_hit skips those, so must the packets).
+    Scene scene;
+    instanced_scene(scene, 11, true);
+    Camera c;
+    c.camera_to_world = look_at(vec3(8, -7, 6), vec3(0.0f));
+    const std::vector<Ray> primary = block_rays(c, 96, 64);
+    const vec3 sun = glm::normalize(vec3(0.4f, -0.3f, 1.0f));
+    const vec3 lamp(1.0f, -2.0f, 3.5f);
+    std::vector<Ray> to_sun, to_lamp;
+    for (const Ray& r : primary) {
+        Hit hit;
+        if (!scene.closest_hit(r, hit)) continue;
+        const vec3 p = r.origin + r.direction * hit.t;
+        Ray s;
+        s.origin = p + 1e-4f * sun;
+        s.direction = sun;
+        to_sun.push_back(s);
+        const vec3 d = lamp - p;
+        s.origin = p;
+        s.direction = glm::normalize(d);
+        s.t_min = 1e-4f;
+        s.t_max = glm::length(d) * (1.0f - 1e-4f);
+        to_lamp.push_back(s);
+    }
+    expect_packets_match(scene, to_sun);
+    expect_packets_match(scene, to_lamp);
+    auto occluded_count = [&](const std::vector<Ray>& rays) {
+        return std::count_if(rays.begin(), rays.end(), [&](const Ray& r) { return scene.any_hit(r); });
+    };
+    // Both kinds of ray, lit and shadowed, in numbers.
+    for (const auto* rays : {&to_sun, &to_lamp}) {
+        EXPECT_GT(occluded_count(*rays), 100);
+        EXPECT_GT(static_cast<long>(rays->size()) - occluded_count(*rays), 100);
+    }
 }
 
 TEST(Packet, PerspectiveCameraOverInstances) {
@@ -307,6 +369,58 @@ void expect_same_render(const RenderResult& a, const RenderResult& b) {
     EXPECT_EQ(a.stats.tiles_culled, b.stats.tiles_culled);
     EXPECT_EQ(a.stats.pixels_culled, b.stats.pixels_culled);
     EXPECT_EQ(a.stats.rays_shadow, b.stats.rays_shadow);
+}
+
+TEST(Packet, ShadowPacketsInRenders) {
+    // The first shadow ray of each shaded pixel is traced in 8 x 8 packets (render.cpp, first_shadow_rays):
+    // with several lights, instances that cast no shadows, a material that receives none, soft band
+    // edges, bounces, per-light bands and pruning on and off, packets and single rays give the same images,
+    // passes and ray counts.
+    Scene scene;
+    instanced_scene(scene, 12, true);
+    scene.add_material(Material{});  // material 0, which the other instances' slot 0 names
+    Material unshadowed;
+    unshadowed.receives_shadows = false;
+    unshadowed.softness = 0.1f;
+    const auto floor_mesh = scene.add_mesh(test::quad(-6, -6, 6, 6, -2.2f));
+    scene.add_instance(floor_mesh, mat4(1.0f), 100, {scene.add_material(unshadowed)});
+    Light sun;
+    sun.type = LightType::Sun;
+    sun.energy = 2.0f;
+    sun.direction = glm::normalize(vec3(-0.3f, 0.4f, -1.0f));
+    scene.add_light(sun);
+    Light lamp;
+    lamp.type = LightType::Point;
+    lamp.energy = 400.0f;
+    lamp.position = vec3(1.0f, -3.0f, 4.0f);
+    scene.add_light(lamp);
+    Camera c;
+    c.camera_to_world = look_at(vec3(8, -7, 6), vec3(0.0f));
+    scene.set_camera(c);
+    for (const PruningMode mode : {PruningMode::Exact, PruningMode::Off}) {
+        for (const bool per_light : {false, true}) {
+            RenderSettings s;
+            s.width = 120;
+            s.height = 80;
+            s.tile_size = 24;
+            s.threads = 2;
+            s.bounces = 1;
+            s.bounce_samples = 4;
+            s.shadows = true;
+            s.prune.mode = mode;
+            s.per_light_bands = per_light;
+            RenderSettings single = s;
+            single.packets = false;
+            const RenderResult packed = render(scene, s);
+            const RenderResult one = render(scene, single);
+            expect_same_render(packed, one);
+            EXPECT_GT(packed.stats.rays_shadow, 1000u);
+            EXPECT_EQ(packed.stats.rays_bounce, one.stats.rays_bounce);
+            EXPECT_EQ(packed.stats.shadow_rays_skipped, one.stats.shadow_rays_skipped);
+            EXPECT_EQ(packed.stats.bounce_samples_skipped, one.stats.bounce_samples_skipped);
+            EXPECT_EQ(packed.stats.pixels_shadow_rays, one.stats.pixels_shadow_rays);
+        }
+    }
 }
 
 TEST(Packet, RendersMatchSingleRays) {

@@ -1,4 +1,4 @@
-// Closest hits of coherent rays traced together: packet traversal of the scene's two-level BVH. Each node
+// Closest hits (and any hits) of coherent rays traced together: packet traversal of the scene's two-level BVH. Each node
 // is tested against every ray of the packet that reached it, several rays per SIMD instruction; a node is
 // entered where any ray meets it, each ray keeps its own culling bound, and leaves test their triangles for
 // the rays that met the leaf only. The result is, per ray, exactly Scene::closest_hit's (the closest-hit rule
@@ -8,6 +8,7 @@
 
 #include "celbound/scene.hpp"
 
+#include <cstdint>
 #include <span>
 
 namespace celbound {
@@ -29,5 +30,12 @@ PacketKernel best_packet_kernel();
 // rays), correct for any. Valid after scene.prepare(). Throws InvalidArgument for a kernel not available.
 void closest_hits(const Scene& scene, std::span<const Ray> rays, std::span<Hit> hits,
                   PacketKernel kernel = PacketKernel::Best);
+
+// Sets occluded[i] to exactly scene.any_hit(rays[i]) (1: something that casts shadows lies on the ray
+// within its (t_min, t_max)) for each of at most kMaxPacketRays rays (as many results as rays). Fast for
+// coherent rays, such as the shadow rays of neighbouring surface points towards one light. Valid after
+// scene.prepare(). Throws InvalidArgument for a kernel not available.
+void any_hits(const Scene& scene, std::span<const Ray> rays, std::span<std::uint8_t> occluded,
+              PacketKernel kernel = PacketKernel::Best);
 
 }  // namespace celbound

@@ -39,6 +39,9 @@ struct LightTerm {
 
 LightTerm light_term(const Light& light, const SurfacePoint& surface);
 
+// The shadow ray from a surface point towards a light: from the offset origin, stopping short of the light.
+Ray shadow_ray(const SurfacePoint& surface, const LightTerm& term);
+
 // Whether nothing blocks the segment from the surface towards the light (one shadow ray).
 bool light_visible(const Scene& scene, const SurfacePoint& surface, const LightTerm& term);
 
@@ -105,13 +108,26 @@ struct PointShading {
     ShadingPath path = ShadingPath::NoRays;
 };
 
+// The answer of a shadow ray at the shaded point traced before shade_point runs (the renderer traces the
+// first shadow rays of neighbouring pixels together, as one packet): light `light` is visible or not.
+// shade_point takes it where it would cast that ray, and counts the ray there as cast.
+struct KnownVisibility {
+    std::uint32_t light = kInvalidIndex;
+    bool visible = false;
+};
+
+// The light whose shadow ray shade_point (with the same arguments) casts first at this point, or
+// kInvalidIndex when it casts none. Leaves scratch.terms as shade_point computes them.
+std::uint32_t first_shadow_light(const LightingContext& context, const SurfacePoint& surface, const BandRule& rule,
+                                 bool branch_and_bound, ShadingScratch& scratch);
+
 // The band and tone value of the point under `rule`. With branch_and_bound false this is the plain full
 // evaluation (every shadow and bounce ray); with it true, rays stop as soon as the band is decided and the
 // point lies off the soft ramps of its band's edges. Both give the same band and value. Afterwards
 // scratch.terms and scratch.visible hold the point's light terms and what is known of their visibility.
 PointShading shade_point(const LightingContext& context, const SurfacePoint& surface, const BandRule& rule,
                          std::uint32_t pixel_x, std::uint32_t pixel_y, bool branch_and_bound,
-                         ShadingScratch& scratch, ShadingCounters& counters);
+                         ShadingScratch& scratch, ShadingCounters& counters, const KnownVisibility& known = {});
 
 // The float sum of 0 + v_0 + … in order is monotone in each v_i; this adds one rounding step's worth of
 // slack per remaining addition so that `partial + remaining·bound` bounds every completion from above.
