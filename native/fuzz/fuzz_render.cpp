@@ -553,7 +553,8 @@ struct Fuzz {
         RenderSettings other = s;
         other.threads = s.threads == 1 ? 2 : 1;
         other.tile_size = s.tile_size == 3 ? 5 : 3;
-        check(same(r, render(scene, other)), "the image depends on the thread count or tile size");
+        other.packets = !s.packets;  // packets (primary and first shadow rays) against one ray at a time
+        check(same(r, render(scene, other)), "the image depends on the thread count, tile size or packets");
         if (s.prune.mode == PruningMode::Exact) {
             RenderSettings off = s;
             off.prune.mode = PruningMode::Off;
