@@ -72,6 +72,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_triangle.cpp
   )
   target_link_libraries(celbound_tests PRIVATE celbound GTest::gtest GTest::gtest_main)
+  target_include_directories(celbound_tests PRIVATE native/src)  # private headers under test (wide_traversal.hpp)
   target_compile_options(celbound_tests PRIVATE -Wall -Wextra)
   include(GoogleTest)
   gtest_discover_tests(celbound_tests)

@@ -277,6 +277,63 @@ private:
 
 }  // namespace
 
+namespace {
+
+// Fills wide[w] with the children of binary node `n` (opened to at most four), then their wide nodes.
+void fill_wide(std::span<const BvhNode> nodes, std::uint32_t n, std::size_t w, std::vector<WideNode>& wide) {
+    std::uint32_t children[4];
+    int count = 0;
+    if (nodes[n].is_leaf()) {
+        children[count++] = n;
+    } else {
+        children[count++] = nodes[n].first;
+        children[count++] = nodes[n].first + 1;
+    }
+    while (count < 4) {  // open the interior child of the largest area
+        int best = -1;
+        for (int i = 0; i < count; ++i)
+            if (!nodes[children[i]].is_leaf() &&
+                (best < 0 || half_area(nodes[children[i]].box) > half_area(nodes[children[best]].box)))
+                best = i;
+        if (best < 0) break;
+        const BvhNode& open = nodes[children[best]];
+        children[best] = open.first;
+        children[count++] = open.first + 1;
+    }
+    WideNode node;
+    node.count = static_cast<std::uint32_t>(count);
+    for (int i = 0; i < 4; ++i) {
+        const Bounds3& box = nodes[children[i < count ? i : 0]].box;  // unused slots repeat the first
+        for (int a = 0; a < 3; ++a) {
+            node.lo[a][i] = box.lo[a];
+            node.hi[a][i] = box.hi[a];
+        }
+        node.child[i] = kWideLeaf | children[i < count ? i : 0];
+    }
+    std::uint32_t interior[4];
+    int n_interior = 0;
+    for (int i = 0; i < count; ++i) {
+        if (nodes[children[i]].is_leaf()) continue;
+        node.child[i] = static_cast<std::uint32_t>(wide.size());
+        interior[n_interior++] = static_cast<std::uint32_t>(i);
+        wide.emplace_back();
+    }
+    wide[w] = node;
+    for (int k = 0; k < n_interior; ++k) fill_wide(nodes, children[interior[k]], node.child[interior[k]], wide);
+}
+
+}  // namespace
+
+std::vector<WideNode> collapse_to_wide(std::span<const BvhNode> nodes) {
+    std::vector<WideNode> wide;
+    if (nodes.empty()) return wide;
+    if (nodes.size() >= kWideLeaf) throw InvalidArgument("bvh: too many nodes for the wide view");
+    wide.reserve(nodes.size() / 2 + 1);
+    wide.emplace_back();
+    fill_wide(nodes, 0, 0, wide);
+    return wide;
+}
+
 Bvh build_bvh(std::span<const Bounds3> primitive_boxes, const BvhBuildOptions& options,
               std::span<const NormalCone> primitive_cones) {
     if (options.bin_count < 2 || options.bin_count > 64)
@@ -287,7 +344,9 @@ Bvh build_bvh(std::span<const Bounds3> primitive_boxes, const BvhBuildOptions& o
             throw InvalidArgument("bvh: primitive boxes must be finite and non-empty");
     if (options.cone_weight > 0.0f && primitive_cones.size() != primitive_boxes.size())
         throw InvalidArgument("bvh: cone_weight needs one normal cone per primitive");
-    return BinnedSahBuilder(primitive_boxes, options, primitive_cones).build();
+    Bvh bvh = BinnedSahBuilder(primitive_boxes, options, primitive_cones).build();
+    bvh.wide = collapse_to_wide(bvh.nodes);
+    return bvh;
 }
 
 Bounds3 transform_bounds(const mat4& m, const Bounds3& b) {

@@ -92,8 +92,8 @@ bool ensure_built(Mesh& mesh, float cone_weight) {
 std::size_t Mesh::memory_bytes() const {
     return data.positions.capacity() * sizeof(vec3) + data.triangles.capacity() * sizeof(uvec3) +
            data.normals.capacity() * sizeof(vec3) + data.uvs.capacity() * sizeof(vec2) +
-           data.material_slots.capacity() * sizeof(std::uint32_t) + bvh.nodes.capacity() * sizeof(BvhNode) +
-           bvh.primitives.capacity() * sizeof(std::uint32_t) + leaf_vertices.capacity() * sizeof(leaf_vertices[0]);
+           data.material_slots.capacity() * sizeof(std::uint32_t) + bvh.memory_bytes() +
+           leaf_vertices.capacity() * sizeof(leaf_vertices[0]);
 }
 
 }  // namespace celbound

@@ -6,6 +6,7 @@
 #include "celbound/triangle.hpp"
 
 #include "simd_lanes.hpp"
+#include "wide_traversal.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -150,8 +151,7 @@ std::size_t Scene::bvh_node_count() const {
 }
 
 std::size_t Scene::memory_bytes() const {
-    std::size_t n = top_level_.nodes.capacity() * sizeof(BvhNode) + top_level_.primitives.capacity() * 4 +
-                    instances_.capacity() * sizeof(Instance);
+    std::size_t n = top_level_.memory_bytes() + instances_.capacity() * sizeof(Instance);
     for (const auto& m : meshes_) n += m->memory_bytes();
     for (const Material& mat : materials_)
         if (mat.texture) n += mat.texture->texels.capacity() * sizeof(vec4);
@@ -200,23 +200,25 @@ ObjectRay to_object_space(const Instance& instance, const vec3& origin, const ve
 
 namespace {
 
-// Tests the ray against one instance's mesh, lowering t_max on a hit; returns at the first hit (any_hit).
-bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const Ray& world_ray, float& t_max) {
+// Whether the ray meets a triangle of one instance's mesh within its (t_min, t_max); stops at the first.
+bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const Ray& world_ray) {
     const Instance& inst = scene.instances()[instance_index];
     const Mesh& mesh = *scene.meshes()[inst.mesh];
     const ObjectRay ray = to_object_space(inst, world_ray.origin, world_ray.direction);
     const WatertightRay wray = make_watertight_ray(ray.origin, ray.direction);
     bool found = false;
-    traverse_bvh(mesh.bvh, ray.origin, ray.direction, world_ray.t_min, t_max, [&](std::uint32_t, const BvhNode& node) {
-        for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-            const auto& v = mesh.leaf_vertices[k];
-            TriangleHit th;
-            if (!intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, t_max, th)) continue;
-            found = true;
-            return true;
-        }
-        return false;
-    });
+    traverse_wide_any(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max,
+                      [&](std::uint32_t, const BvhNode& node) {
+                          for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                              const auto& v = mesh.leaf_vertices[k];
+                              TriangleHit th;
+                              if (intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, world_ray.t_max, th)) {
+                                  found = true;
+                                  return true;
+                              }
+                          }
+                          return false;
+                      });
     return found;
 }
 
@@ -231,29 +233,29 @@ void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const
     const Mesh& mesh = *scene.meshes()[inst.mesh];
     const ObjectRay ray = to_object_space(inst, world_ray.origin, world_ray.direction);
     const WatertightRay wray = make_watertight_ray(ray.origin, ray.direction);
-    traverse_bvh_closest(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max,
-                         best.bound, [&](std::uint32_t node_index, const BvhNode& node, float entry) {
-                             const float leaf_entry = std::max(top_entry, entry);
-                             for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-                                 const auto& v = mesh.leaf_vertices[k];
-                                 TriangleHit th;
-                                 if (!intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, world_ray.t_max, th))
-                                     continue;
-                                 if constexpr (CullFront) {
-                                     if (glm::dot(glm::cross(v[1] - v[0], v[2] - v[0]), ray.direction) < 0.0f) continue;
-                                 }
-                                 const HitRank rank{rank_bound(th.t, leaf_entry), th.t, instance_index,
-                                                    mesh.bvh.primitives[k]};
-                                 if (!outranks(rank, best)) continue;
-                                 best = rank;
-                                 hit.t = th.t;
-                                 hit.instance = instance_index;
-                                 hit.triangle = rank.triangle;
-                                 hit.leaf = node_index;
-                                 hit.b1 = th.b1;
-                                 hit.b2 = th.b2;
-                             }
-                         });
+    traverse_wide_closest(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max,
+                           best.bound, [&](std::uint32_t node_index, const BvhNode& node, float entry) {
+                              const float leaf_entry = std::max(top_entry, entry);
+                              for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                                  const auto& v = mesh.leaf_vertices[k];
+                                  TriangleHit th;
+                                  if (!intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, world_ray.t_max, th))
+                                      continue;
+                                  if constexpr (CullFront) {
+                                      if (glm::dot(glm::cross(v[1] - v[0], v[2] - v[0]), ray.direction) < 0.0f) continue;
+                                  }
+                                  const HitRank rank{rank_bound(th.t, leaf_entry), th.t, instance_index,
+                                                     mesh.bvh.primitives[k]};
+                                  if (!outranks(rank, best)) continue;
+                                  best = rank;
+                                  hit.t = th.t;
+                                  hit.instance = instance_index;
+                                  hit.triangle = rank.triangle;
+                                  hit.leaf = node_index;
+                                  hit.b1 = th.b1;
+                                  hit.b2 = th.b2;
+                              }
+                          });
 }
 
 }  // namespace
@@ -261,33 +263,31 @@ void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const
 bool Scene::closest_hit(const Ray& ray, Hit& hit, Culling culling) const {
     hit = Hit{};
     HitRank best;
-    traverse_bvh_closest(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max, best.bound,
-                         [&](std::uint32_t, const BvhNode& node, float entry) {
-                             for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-                                 if (culling == Culling::FrontFaces)
-                                     closest_in_instance<true>(*this, top_level_.primitives[k], ray, entry, best, hit);
-                                 else
-                                     closest_in_instance<false>(*this, top_level_.primitives[k], ray, entry, best, hit);
-                             }
-                         });
+    traverse_wide_closest(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max, best.bound,
+                          [&](std::uint32_t, const BvhNode& node, float entry) {
+                              for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                                  if (culling == Culling::FrontFaces)
+                                      closest_in_instance<true>(*this, top_level_.primitives[k], ray, entry, best, hit);
+                                  else
+                                      closest_in_instance<false>(*this, top_level_.primitives[k], ray, entry, best, hit);
+                              }
+                          });
     return hit.found();
 }
 
 bool Scene::any_hit(const Ray& ray) const {
-    float t_max = ray.t_max;
     bool occluded = false;
-    traverse_bvh(top_level_, ray.origin, ray.direction, ray.t_min, t_max,
-                 [&](std::uint32_t, const BvhNode& node) {
-                     for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-                         if (!instances_[top_level_.primitives[k]].options.casts_shadows) continue;
-                         float t = t_max;
-                         if (any_hit_in_instance(*this, top_level_.primitives[k], ray, t)) {
-                             occluded = true;
-                             return true;
-                         }
-                     }
-                     return false;
-                 });
+    traverse_wide_any(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max,
+                      [&](std::uint32_t, const BvhNode& node) {
+                          for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                              if (!instances_[top_level_.primitives[k]].options.casts_shadows) continue;
+                              if (any_hit_in_instance(*this, top_level_.primitives[k], ray)) {
+                                  occluded = true;
+                                  return true;
+                              }
+                          }
+                          return false;
+                      });
     return occluded;
 }
 

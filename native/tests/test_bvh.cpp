@@ -1,4 +1,5 @@
-// The BVH builder's structural invariants, and scene ray queries against brute force.
+// The BVH builder's structural invariants, its wide view and walks, and scene ray queries against brute
+// force.
 #include "celbound/bvh.hpp"
 #include "celbound/errors.hpp"
 #include "celbound/mesh.hpp"
@@ -6,6 +7,7 @@
 #include "celbound/triangle.hpp"
 
 #include "test_support.hpp"
+#include "wide_traversal.hpp"
 
 #include <gtest/gtest.h>
 
@@ -143,12 +145,13 @@ TEST(BvhBuild, ZeroPrimitives) {
     const Bvh bvh = build_bvh(boxes);
     EXPECT_TRUE(bvh.nodes.empty());
     EXPECT_TRUE(bvh.primitives.empty());
-    float t_max = kInfinity;
+    EXPECT_TRUE(bvh.wide.empty());
     int visits = 0;
-    traverse_bvh(bvh, vec3(0.0f), vec3(0, 0, -1), 0.0f, t_max, [&](std::uint32_t, const BvhNode&) {
-        ++visits;
-        return false;
-    });
+    traverse_wide_any(bvh, vec3(0.0f), safe_reciprocal(vec3(0, 0, -1)), 0.0f, kInfinity,
+                      [&](std::uint32_t, const BvhNode&) {
+                          ++visits;
+                          return false;
+                      });
     EXPECT_EQ(visits, 0);
 }
 
@@ -256,8 +259,7 @@ TEST(BvhBuild, DepthStaysWithinTheLimit) {
     const vec3 o(0.0f, 0.5f, 0.5f), d(1.0f, 0.0f, 0.0f);
     const vec3 inv = safe_reciprocal(d);
     std::vector<int> visited(deep.nodes.size(), 0);
-    float t_max = kInfinity;
-    traverse_bvh(deep, o, d, 0.0f, t_max, [&](std::uint32_t index, const BvhNode&) {
+    traverse_wide_any(deep, o, inv, 0.0f, kInfinity, [&](std::uint32_t index, const BvhNode&) {
         ++visited[index];
         return false;
     });
@@ -294,12 +296,11 @@ TEST(BvhTraversal, VisitsEveryLeafTheRayMeets) {
         const vec3 o = random_in_box(rng, vec3(-6.0f), vec3(6.0f));
         const vec3 d = random_unit(rng);
         std::vector<int> visited(bvh.nodes.size(), 0);
-        float t_max = kInfinity;
-        traverse_bvh(bvh, o, d, 0.0f, t_max, [&](std::uint32_t index, const BvhNode&) {
+        const vec3 inv = safe_reciprocal(d);
+        traverse_wide_any(bvh, o, inv, 0.0f, kInfinity, [&](std::uint32_t index, const BvhNode&) {
             ++visited[index];
             return false;
         });
-        const vec3 inv = safe_reciprocal(d);
         for (std::size_t i = 0; i < bvh.nodes.size(); ++i) {
             if (!bvh.nodes[i].is_leaf()) {
                 EXPECT_EQ(visited[i], 0);
@@ -325,6 +326,114 @@ TEST(BvhTraversal, VisitsEveryLeafTheRayMeets) {
             EXPECT_LE(visited[i], 1);
         }
         if (::testing::Test::HasFailure()) return;
+    }
+}
+
+// The wide view holds every binary leaf exactly once, with the binary nodes' own boxes, each wide node
+// 1 to 4 children, and every binary node below a wide child inside that child's box.
+void check_wide(const Bvh& bvh) {
+    if (bvh.nodes.empty()) {
+        EXPECT_TRUE(bvh.wide.empty());
+        return;
+    }
+    ASSERT_FALSE(bvh.wide.empty());
+    std::vector<int> leaf_seen(bvh.nodes.size(), 0), wide_seen(bvh.wide.size(), 0);
+    std::vector<std::uint32_t> stack{0};
+    wide_seen[0] = 1;
+    while (!stack.empty()) {
+        const WideNode& w = bvh.wide[stack.back()];
+        stack.pop_back();
+        ASSERT_GE(w.count, 1u);
+        ASSERT_LE(w.count, 4u);
+        for (std::uint32_t i = 0; i < w.count; ++i) {
+            Bounds3 box;
+            for (int a = 0; a < 3; ++a) {
+                box.lo[a] = w.lo[a][i];
+                box.hi[a] = w.hi[a][i];
+            }
+            if (w.child[i] & kWideLeaf) {
+                const std::uint32_t leaf = w.child[i] & ~kWideLeaf;
+                ASSERT_LT(leaf, bvh.nodes.size());
+                EXPECT_TRUE(bvh.nodes[leaf].is_leaf());
+                EXPECT_TRUE(same_box(box, bvh.nodes[leaf].box));
+                ++leaf_seen[leaf];
+            } else {
+                ASSERT_LT(w.child[i], bvh.wide.size());
+                ++wide_seen[w.child[i]];
+                stack.push_back(w.child[i]);
+                const WideNode& c = bvh.wide[w.child[i]];
+                for (std::uint32_t j = 0; j < c.count; ++j) {
+                    Bounds3 inner;
+                    for (int a = 0; a < 3; ++a) {
+                        inner.lo[a] = c.lo[a][j];
+                        inner.hi[a] = c.hi[a][j];
+                    }
+                    EXPECT_TRUE(box_inside(inner, box));
+                }
+            }
+        }
+    }
+    for (std::size_t i = 0; i < bvh.nodes.size(); ++i) EXPECT_EQ(leaf_seen[i], bvh.nodes[i].is_leaf() ? 1 : 0) << i;
+    for (std::size_t i = 0; i < bvh.wide.size(); ++i) EXPECT_EQ(wide_seen[i], 1) << "wide node " << i;
+}
+
+TEST(BvhWide, HoldsEveryLeafOnce) {
+    std::mt19937 rng(11);
+    for (const std::size_t n : {1u, 2u, 3u, 5u, 17u, 500u, 4000u}) {
+        std::vector<Bounds3> boxes;
+        for (std::size_t i = 0; i < n; ++i) {
+            const vec3 c = random_in_box(rng, vec3(-10.0f), vec3(10.0f));
+            boxes.push_back(box_at(c, c + random_in_box(rng, vec3(0.01f), vec3(2.0f))));
+        }
+        for (const std::uint32_t leaf : {1u, 4u, 8u}) check_wide(build_bvh(boxes, BvhBuildOptions{.max_leaf_size = leaf}));
+    }
+}
+
+TEST(BvhWide, ClosestWalkGivesIntersectBoxEntries) {
+    // The closest-hit walk with an infinite bound meets every leaf the ray meets, once, and hands it
+    // exactly intersect_box's entry distance; with a bound, no leaf entered beyond it.
+    std::mt19937 rng(12);
+    const MeshData soup = test::random_soup(rng, 800, -4.0f, 4.0f, 0.5f);
+    const Bvh bvh = build_bvh(triangle_boxes(soup));
+    for (int r = 0; r < 2000; ++r) {
+        const vec3 o = random_in_box(rng, vec3(-6.0f), vec3(6.0f));
+        vec3 d = random_unit(rng);
+        if (r % 10 == 0) d = vec3(0.0f, r % 20 == 0 ? 1.0f : -1.0f, 0.0f);  // zero components
+        const vec3 inv = safe_reciprocal(d);
+        const float t_min = r % 3 == 0 ? 0.5f : 0.0f;
+        const float t_max = r % 4 == 0 ? 5.0f : kInfinity;
+        const float bound = r % 2 == 0 ? kInfinity : 3.0f;
+        std::vector<int> visited(bvh.nodes.size(), 0);
+        traverse_wide_closest(bvh, o, inv, t_min, t_max, bound, [&](std::uint32_t index, const BvhNode& node, float entry) {
+            ++visited[index];
+            EXPECT_EQ(entry, intersect_box(node.box, o, inv, t_min, t_max));
+            EXPECT_LE(entry, bound);
+        });
+        for (std::size_t i = 0; i < bvh.nodes.size(); ++i) {
+            if (!bvh.nodes[i].is_leaf()) continue;
+            const float e = intersect_box(bvh.nodes[i].box, o, inv, t_min, t_max);
+            EXPECT_EQ(visited[i], e != kInfinity && e <= bound ? 1 : 0) << "leaf " << i << ", ray " << r;
+        }
+        if (::testing::Test::HasFailure()) return;
+    }
+}
+
+TEST(BvhWide, AnyWalkStopsAtTheFirstTrue) {
+    std::mt19937 rng(13);
+    const MeshData soup = test::random_soup(rng, 300, -4.0f, 4.0f, 0.5f);
+    const Bvh bvh = build_bvh(triangle_boxes(soup));
+    // A ray through a triangle meets at least its leaf; told to stop, the walk visits one leaf.
+    const uvec3 t = soup.triangles[0];
+    const vec3 target = (soup.positions[t.x] + soup.positions[t.y] + soup.positions[t.z]) / 3.0f;
+    const vec3 o(-10.0f, 0.0f, 0.0f), inv = safe_reciprocal(glm::normalize(target - o));
+    for (const bool stop : {false, true}) {
+        int calls = 0;
+        traverse_wide_any(bvh, o, inv, 0.0f, kInfinity, [&](std::uint32_t, const BvhNode&) {
+            ++calls;
+            return stop;
+        });
+        if (stop) EXPECT_EQ(calls, 1);
+        else EXPECT_GE(calls, 1);
     }
 }
 

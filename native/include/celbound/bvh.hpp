@@ -1,9 +1,11 @@
 // A bounding volume hierarchy as a flat node array plus a primitive index array (madmann91/bvh style).
-// The builder (binned SAH) and the traversal are separate: traversal takes the leaf test as a callback.
+// The builder (binned SAH) also makes the four-wide view single rays walk (wide_bvh.hpp; the walks are in
+// src/wide_traversal.hpp and take the leaf test as a callback; packets walk the binary nodes, packet.hpp).
 #pragma once
 
 #include "celbound/cone.hpp"
 #include "celbound/geometry.hpp"
+#include "celbound/wide_bvh.hpp"
 
 #include <cstdint>
 #include <span>
@@ -23,6 +25,12 @@ struct BvhNode {
 struct Bvh {
     std::vector<BvhNode> nodes;  // nodes[0] is the root; empty when there are no primitives
     std::vector<std::uint32_t> primitives;
+    std::vector<WideNode> wide;  // the same tree four-wide, for single-ray traversal (wide_bvh.hpp)
+
+    std::size_t memory_bytes() const {
+        return nodes.capacity() * sizeof(BvhNode) + primitives.capacity() * sizeof(std::uint32_t) +
+               wide.capacity() * sizeof(WideNode);
+    }
 };
 
 struct BvhBuildOptions {
@@ -52,109 +60,6 @@ inline float intersect_box(const Bounds3& box, const vec3& origin, const vec3& i
     // Robust slab test (Ize 2013): widen the exit distance by 2 ulps so rounding never loses a hit.
     const float exit = std::min(std::min(far.x, far.y), std::min(far.z, t_max)) * 1.0000004f;
     return enter <= exit ? enter : kInfinity;
-}
-
-// Visits the leaves a ray meets, nearer child first. `leaf_fn(node_index, node)` tests the leaf's
-// primitives, may lower `t_max` (closest hit) and returns true to stop the traversal (any hit).
-template <class LeafFn>
-void traverse_bvh(const Bvh& bvh, const vec3& origin, const vec3& direction, float t_min, float& t_max,
-                  LeafFn&& leaf_fn) {
-    if (bvh.nodes.empty()) return;
-    const vec3 inv_dir = safe_reciprocal(direction);
-    struct Entry {
-        std::uint32_t node;
-        float t_enter;
-    };
-    Entry stack[64];
-    int top = 0;
-    std::uint32_t index = 0;
-    if (intersect_box(bvh.nodes[0].box, origin, inv_dir, t_min, t_max) == kInfinity) return;
-    for (;;) {
-        const BvhNode& node = bvh.nodes[index];
-        if (node.is_leaf()) {
-            if (leaf_fn(index, node)) return;
-        } else {
-            const std::uint32_t left = node.first;
-            const std::uint32_t right = node.first + 1;
-            const float t_left = intersect_box(bvh.nodes[left].box, origin, inv_dir, t_min, t_max);
-            const float t_right = intersect_box(bvh.nodes[right].box, origin, inv_dir, t_min, t_max);
-            const bool hit_left = t_left != kInfinity;
-            const bool hit_right = t_right != kInfinity;
-            if (hit_left && hit_right) {
-                const bool left_first = t_left <= t_right;
-                stack[top++] = left_first ? Entry{right, t_right} : Entry{left, t_left};
-                index = left_first ? left : right;
-                continue;
-            }
-            if (hit_left || hit_right) {
-                index = hit_left ? left : right;
-                continue;
-            }
-        }
-        // Pop, skipping nodes whose entry lies beyond a hit found since they were pushed.
-        for (;;) {
-            if (top == 0) return;
-            const Entry e = stack[--top];
-            if (e.t_enter <= t_max) {
-                index = e.node;
-                break;
-            }
-        }
-    }
-}
-
-// The closest-hit traversal (the rule is in hit_order.hpp). A node is entered when the ray meets its box
-// within the ray's own range (t_min, t_max), a property of ray and box alone, and its entry distance is at
-// most `bound`, the rank bound of the best hit so far, which `leaf_fn` may lower (it reads it through the
-// reference). `leaf_fn(node_index, node, entry)` gets the leaf's entry distance. Nearer child first.
-template <class LeafFn>
-void traverse_bvh_closest(const Bvh& bvh, const vec3& origin, const vec3& inv_dir, float t_min, float t_max,
-                          const float& bound, LeafFn&& leaf_fn) {
-    if (bvh.nodes.empty()) return;
-    struct Entry {
-        std::uint32_t node;
-        float t_enter;
-    };
-    Entry stack[64];
-    int top = 0;
-    std::uint32_t index = 0;
-    float index_enter = intersect_box(bvh.nodes[0].box, origin, inv_dir, t_min, t_max);
-    if (index_enter == kInfinity || !(index_enter <= bound)) return;
-    for (;;) {
-        const BvhNode& node = bvh.nodes[index];
-        if (node.is_leaf()) {
-            leaf_fn(index, node, index_enter);
-        } else {
-            const std::uint32_t left = node.first;
-            const std::uint32_t right = node.first + 1;
-            const float t_left = intersect_box(bvh.nodes[left].box, origin, inv_dir, t_min, t_max);
-            const float t_right = intersect_box(bvh.nodes[right].box, origin, inv_dir, t_min, t_max);
-            const bool hit_left = t_left != kInfinity && t_left <= bound;
-            const bool hit_right = t_right != kInfinity && t_right <= bound;
-            if (hit_left && hit_right) {
-                const bool left_first = t_left <= t_right;
-                stack[top++] = left_first ? Entry{right, t_right} : Entry{left, t_left};
-                index = left_first ? left : right;
-                index_enter = left_first ? t_left : t_right;
-                continue;
-            }
-            if (hit_left || hit_right) {
-                index = hit_left ? left : right;
-                index_enter = hit_left ? t_left : t_right;
-                continue;
-            }
-        }
-        // Pop, skipping nodes entered beyond the bound of a hit found since they were pushed.
-        for (;;) {
-            if (top == 0) return;
-            const Entry e = stack[--top];
-            if (e.t_enter <= bound) {
-                index = e.node;
-                index_enter = e.t_enter;
-                break;
-            }
-        }
-    }
 }
 
 // Nodes of a BVH of `n` primitives never exceed 2n - 1, and its depth stays under the stack size because
