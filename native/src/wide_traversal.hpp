@@ -69,6 +69,10 @@ inline constexpr int kWideStack = 3 * kMaxBvhDepth + 4;
 
 // Pushes the met children nearest last (so popped first) except the nearest, which it returns.
 inline Entry push_children(const WideNode& node, unsigned met, const float* entry, Entry* stack, int& top) {
+    if ((met & (met - 1)) == 0) {  // one child: nothing to order
+        const int i = std::countr_zero(met);
+        return Entry{node.child[i], entry[i]};
+    }
     Entry hit[4];
     int n = 0;
     for (unsigned m = met; m != 0; m &= m - 1) {
