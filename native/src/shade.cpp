@@ -225,13 +225,12 @@ void point_terms(const LightingContext& c, const SurfacePoint& surface, ShadingS
 }
 
 // Whether the branch and bound decides the band from the point's terms alone: the lights not yet tested
-// anywhere in [shadowed, lit], the indirect term anywhere in [0, its bound].
+// anywhere in [shadowed, lit], the indirect term anywhere in [0, indirect_hi] (indirect_upper_bound).
 bool decided_without_rays(const LightingContext& c, const BandRule& rule, const ShadingScratch& scratch,
-                          PointShading& out) {
-    const bool with_bounce = c.options.bounces > 0 && c.options.bounce_samples > 0;
+                          float indirect_hi, PointShading& out) {
     float d_lo, d_hi;
     direct_bounds(scratch.terms.data(), scratch.visible.data(), scratch.terms.size(), d_lo, d_hi);
-    return decided(rule, c.ambient, d_lo, d_hi, 0.0f, with_bounce ? indirect_upper_bound(c) : 0.0f, out);
+    return decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out);
 }
 
 // The plain full evaluation: every shadow ray, then every bounce sample with its shadow rays. With
@@ -289,7 +288,8 @@ std::uint32_t first_shadow_light(const LightingContext& c, const SurfacePoint& s
     const auto untested = std::find(scratch.visible.begin(), scratch.visible.end(), std::int8_t{-1});
     if (untested == scratch.visible.end()) return kInvalidIndex;
     PointShading unused;
-    if (branch_and_bound && !c.options.per_light_bands && decided_without_rays(c, rule, scratch, unused))
+    if (branch_and_bound && !c.options.per_light_bands &&
+        decided_without_rays(c, rule, scratch, indirect_upper_bound(c), unused))
         return kInvalidIndex;
     return static_cast<std::uint32_t>(untested - scratch.visible.begin());
 }
@@ -313,9 +313,9 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     // keep the order of the full sum.
     PointShading out;
     auto point_bounds = [&](float& lo, float& hi) { direct_bounds(terms.data(), visible.data(), terms.size(), lo, hi); };
-    const float indirect_hi = with_bounce ? indirect_upper_bound(c) : 0.0f;
+    const float indirect_hi = indirect_upper_bound(c);  // 0 without bounces
     float d_lo, d_hi;
-    if (decided_without_rays(c, rule, scratch, out)) {
+    if (decided_without_rays(c, rule, scratch, indirect_hi, out)) {
         for (const std::int8_t v : visible) counters.shadow_rays_skipped += v == -1 ? 1 : 0;
         if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
         out.path = ShadingPath::NoRays;
