@@ -115,11 +115,12 @@ E parse_enum(const std::string& value, const char* name, std::initializer_list<s
 }
 
 // Hands a vector's buffer to numpy without copying; the capsule owns it from then on.
-template <class Scalar, class T>
-py::array to_numpy(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
-    auto owner = std::make_unique<std::vector<T>>(std::move(values));
+template <class Scalar, class T, class Allocator>
+py::array to_numpy(std::vector<T, Allocator>&& values, std::vector<py::ssize_t> shape) {
+    using Vector = std::vector<T, Allocator>;
+    auto owner = std::make_unique<Vector>(std::move(values));
     auto* data = reinterpret_cast<Scalar*>(owner->data());
-    py::capsule capsule(owner.get(), [](void* p) { std::unique_ptr<std::vector<T>>(static_cast<std::vector<T>*>(p)); });
+    py::capsule capsule(owner.get(), [](void* p) { std::unique_ptr<Vector>(static_cast<Vector*>(p)); });
     owner.release();
     return py::array_t<Scalar>(shape, data, capsule);
 }

@@ -174,9 +174,9 @@ private:
 }  // namespace
 
 PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, const PruneInputs& inputs,
-                           const std::vector<std::uint32_t>& pixel_instance,
-                           const std::vector<std::uint32_t>& pixel_triangle,
-                           const std::vector<std::uint8_t>& pixel_back_facing) {
+                           std::span<const std::uint32_t> pixel_instance,
+                           std::span<const std::uint32_t> pixel_triangle,
+                           std::span<const std::uint8_t> pixel_back_facing) {
     const auto start = std::chrono::steady_clock::now();
     Impl& s = *impl_;
     PruneStats stats;

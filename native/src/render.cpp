@@ -296,7 +296,9 @@ private:
                     culled_tiles.fetch_add(1, std::memory_order_relaxed);
                     culled_pixels.fetch_add(static_cast<std::uint64_t>(tile.x1 - tile.x0) * (tile.y1 - tile.y0),
                                             std::memory_order_relaxed);
-                    return;  // the G-buffer already says "background" there
+                    for (int y = tile.y0; y < tile.y1; ++y)
+                        for (int x = tile.x0; x < tile.x1; ++x) g_.set_background(static_cast<std::size_t>(y) * width_ + x);
+                    return;
                 }
                 Ray rays[kMaxPacketRays];
                 Hit hits[kMaxPacketRays];
@@ -335,7 +337,10 @@ private:
     void store_primary_hit(int x, int y, const Ray& ray, const Hit& hit, const SurfacePoint& surface) {
         const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
         if (hulls_) hull_[p] = hulls_->hull_before(ray, hit);
-        if (!hit.found()) return;
+        if (!hit.found()) {
+            g_.set_background(p);
+            return;
+        }
         g_.instance[p] = hit.instance;
         g_.triangle[p] = hit.triangle;
         g_.surface[p] = surface;
@@ -379,7 +384,7 @@ private:
         stats.nodes_pruned = ps.nodes_pruned;
         stats.nodes_evaluated = ps.nodes_evaluated;
         stats.nodes_reused = ps.nodes_reused;
-        result_.prune.assign(pixels_, -1);
+        result_.prune.resize(pixels_);  // shading writes every pixel
     }
 
     // The highlight band at a point that the primary ray `ray` found; terms_known as for highlight_at.
@@ -462,11 +467,12 @@ private:
         const auto start = Clock::now();
         result_.width = width_;
         result_.height = height_;
-        result_.image.assign(pixels_, vec4(0.0f));
-        result_.band.assign(pixels_, -1);
-        result_.object.assign(pixels_, -1);
-        result_.normal.assign(pixels_, vec3(0.0f));
-        if (settings_.lighting_pass) result_.lighting.assign(pixels_, 0.0f);
+        // Sized, not filled: every pixel is written below, by the thread that shades its tile.
+        result_.image.resize(pixels_);
+        result_.band.resize(pixels_);
+        result_.object.resize(pixels_);
+        result_.normal.resize(pixels_);
+        if (settings_.lighting_pass) result_.lighting.resize(pixels_);
         if (settings_.antialias > 0) highlight_.assign(pixels_, 0);
         const World& world = scene_.world();
         background_ = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
@@ -492,6 +498,11 @@ private:
                     const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
                     if (g_.instance[p] == kInvalidIndex) {
                         result_.image[p] = background_;
+                        result_.band[p] = -1;
+                        result_.object[p] = -1;
+                        result_.normal[p] = vec3(0.0f);
+                        if (!result_.lighting.empty()) result_.lighting[p] = 0.0f;
+                        if (pruning_) result_.prune[p] = -1;
                         return;
                     }
                     ++shaded;

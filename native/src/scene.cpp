@@ -303,7 +303,7 @@ SurfacePoint Scene::surface_at(const Ray& ray, const Hit& hit) const {
     const MeshData& d = meshes_[inst.mesh]->data;
     const uvec3 tri = d.triangles[hit.triangle];
     const float b0 = 1.0f - hit.b1 - hit.b2;
-    SurfacePoint s;
+    SurfacePoint s{};
     s.position = ray.origin + ray.direction * hit.t;
     const vec3 object_ng = glm::cross(d.positions[tri.y] - d.positions[tri.x], d.positions[tri.z] - d.positions[tri.x]);
     // Only directions matter: each vector is made unit length before and after the normal matrix, so that

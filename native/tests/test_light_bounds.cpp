@@ -51,7 +51,7 @@ TEST(LightBounds, EverySampledPointAndNormalLiesInsideTheNodeInterval) {
         const Interval bound = light_term_bounds(light, box, cone);
         ASSERT_LE(bound.lo, bound.hi);
         for (int s = 0; s < 64; ++s) {
-            SurfacePoint p;
+            SurfacePoint p{};
             // Corners and faces too: the extremes of the bounds sit there.
             p.position = s < 8 ? vec3((s & 1) ? box.hi.x : box.lo.x, (s & 2) ? box.hi.y : box.lo.y,
                                       (s & 4) ? box.hi.z : box.lo.z)

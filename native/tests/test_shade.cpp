@@ -11,7 +11,7 @@ namespace celbound {
 namespace {
 
 SurfacePoint facing_up(const vec3& p, const vec3& normal = vec3(0, 0, 1)) {
-    SurfacePoint s;
+    SurfacePoint s{};
     s.position = p;
     s.geometric_normal = glm::normalize(normal);
     s.shading_normal = glm::normalize(normal);

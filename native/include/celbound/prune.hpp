@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -76,8 +77,8 @@ public:
     // Runs the pass for the visible (instance, triangle, side) triples of a frame, given as per-pixel arrays
     // (instance == kInvalidIndex for background), and resolves each visible leaf.
     PruneStats run(const Scene& scene, const PruneSettings& settings, const PruneInputs& inputs,
-                   const std::vector<std::uint32_t>& pixel_instance, const std::vector<std::uint32_t>& pixel_triangle,
-                   const std::vector<std::uint8_t>& pixel_back_facing);
+                   std::span<const std::uint32_t> pixel_instance, std::span<const std::uint32_t> pixel_triangle,
+                   std::span<const std::uint8_t> pixel_back_facing);
 
     // After run(): the decision for a pixel's leaf.
     const LeafDecision& decision(std::uint32_t instance, std::uint32_t triangle, bool back_facing) const;

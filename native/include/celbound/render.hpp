@@ -2,6 +2,7 @@
 #pragma once
 
 #include "celbound/outline.hpp"
+#include "celbound/pixel_buffer.hpp"
 #include "celbound/prune.hpp"
 #include "celbound/scene.hpp"
 #include "celbound/thread_pool.hpp"
@@ -102,14 +103,14 @@ struct RenderStats {
 struct RenderResult {
     int width = 0;
     int height = 0;
-    std::vector<vec4> image;          // linear RGBA
-    std::vector<float> depth;         // +inf on background
-    std::vector<vec3> normal;         // world shading normal, 0 on background
-    std::vector<std::int32_t> band;   // -1 on background
-    std::vector<float> outline;       // 1 where a line is drawn (with antialias: its coverage)
-    std::vector<std::int32_t> object; // -1 on background
-    std::vector<std::int32_t> prune;  // with pruning: 0 pruned node, 1 no rays, 2 shadow rays, 3 bounce rays; -1 background
-    std::vector<float> lighting;      // with lighting_pass: the lighting value L before banding, 0 on background
+    PixelVector<vec4> image;          // linear RGBA
+    PixelVector<float> depth;         // +inf on background
+    PixelVector<vec3> normal;         // world shading normal, 0 on background
+    PixelVector<std::int32_t> band;   // -1 on background
+    PixelVector<float> outline;       // 1 where a line is drawn (with antialias: its coverage)
+    PixelVector<std::int32_t> object; // -1 on background
+    PixelVector<std::int32_t> prune;  // with pruning: 0 pruned node, 1 no rays, 2 shadow rays, 3 bounce rays; -1 background
+    PixelVector<float> lighting;      // with lighting_pass: the lighting value L before banding, 0 on background
     RenderStats stats;
 };
 

@@ -61,15 +61,17 @@ struct ObjectRay {
 };
 ObjectRay to_object_space(const Instance& instance, const vec3& origin, const vec3& direction);
 
-// The surface a hit lands on, in world space, with normals turned to face the incoming ray.
+// The surface a hit lands on, in world space, with normals turned to face the incoming ray. Trivially
+// default-constructible, as glm's vectors are (the G-buffer holds one per pixel and sizes its buffer
+// without filling it): `SurfacePoint s{}` for zeros.
 struct SurfacePoint {
-    vec3 position{0.0f};
-    bool back_facing = false;  // the ray met the triangle's back: the normals were turned to face it
-    vec3 geometric_normal{0.0f, 0.0f, 1.0f};
-    vec3 shading_normal{0.0f, 0.0f, 1.0f};
-    vec2 uv{0.0f};
-    std::uint32_t material = 0;
-    std::int32_t object_id = 0;
+    vec3 position;
+    bool back_facing;  // the ray met the triangle's back: the normals were turned to face it
+    vec3 geometric_normal;
+    vec3 shading_normal;
+    vec2 uv;
+    std::uint32_t material;
+    std::int32_t object_id;
 };
 
 // Statistics of the hierarchy build that a render performs (lazily, only what changed).

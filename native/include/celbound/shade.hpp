@@ -85,7 +85,7 @@ enum class ShadingPath : std::uint8_t { Pruned = 0, NoRays = 1, ShadowRays = 2, 
 
 // One bounce sample under branch and bound: where it landed and the interval of its value a·L_direct.
 struct BounceSample {
-    SurfacePoint point;
+    SurfacePoint point{};
     float albedo = 0.0f;
     float lo = 0.0f;
     float hi = 0.0f;
