@@ -72,7 +72,11 @@ def build_scene() -> bpy.types.Scene:
         cb = body.celbound
         cb.use_specular, cb.specular_size, cb.specular_color = True, math.radians(9.0), (1.0, 0.97, 0.9)
         cb.use_rim, cb.rim_width, cb.rim_facing_light, cb.rim_color = True, 0.22, True, (1.0, 0.93, 0.8)
-    crate.celbound.hull, crate.celbound.hull_width, crate.celbound.hull_color = True, 0.004, (0.25, 0.12, 0.05)
+    crate.celbound.hull, crate.celbound.hull_width, crate.celbound.hull_color = (
+        True,
+        0.004,
+        (0.25, 0.12, 0.05),
+    )
 
     bpy.ops.mesh.primitive_plane_add(size=40.0)
     add(bpy.context.object, ground, smooth=False)
