@@ -524,6 +524,15 @@ struct Fuzz {
                eq(a.object, b.object) && eq(a.outline, b.outline) && eq(a.lighting, b.lighting);
     }
 
+    // The same work per pixel: the prune pass image and the ray counts (which thread, tile or packet traced
+    // a ray must not matter; pruning on or off does change them).
+    static bool same_work(const RenderResult& a, const RenderResult& b) {
+        const RenderStats &x = a.stats, &y = b.stats;
+        return a.prune == b.prune && x.rays_shadow == y.rays_shadow && x.rays_bounce == y.rays_bounce &&
+               x.shadow_rays_skipped == y.shadow_rays_skipped && x.bounce_samples_skipped == y.bounce_samples_skipped &&
+               x.pixels_antialiased == y.pixels_antialiased;
+    }
+
     void render_command(Bytes& in) {
         int cancel_after = -1;
         const RenderSettings s = read_settings(in, cancel_after);
@@ -554,7 +563,9 @@ struct Fuzz {
         other.threads = s.threads == 1 ? 2 : 1;
         other.tile_size = s.tile_size == 3 ? 5 : 3;
         other.packets = !s.packets;  // packets (primary and first shadow rays) against one ray at a time
-        check(same(r, render(scene, other)), "the image depends on the thread count, tile size or packets");
+        const RenderResult again = render(scene, other);
+        check(same(r, again), "the image depends on the thread count, tile size or packets");
+        check(same_work(r, again), "the prune pass or ray counts depend on the thread count, tile size or packets");
         if (s.prune.mode == PruningMode::Exact) {
             RenderSettings off = s;
             off.prune.mode = PruningMode::Off;

@@ -8,17 +8,9 @@ Highlight highlight_at(const LightingContext& c, const Material& m, const Surfac
                        bool terms_known, ShadingScratch& scratch, ShadingCounters& counters) {
     if (!m.has_highlights()) return Highlight::None;
     const Scene& scene = *c.scene;
-    const auto& lights = scene.lights();
-    std::vector<LightTerm>& terms = scratch.terms;
+    if (!terms_known) point_terms(c, s, scratch);
+    const std::vector<LightTerm>& terms = scratch.terms;
     std::vector<std::int8_t>& visible = scratch.visible;
-    if (!terms_known) {
-        terms.resize(lights.size());
-        visible.resize(lights.size());
-        for (std::size_t i = 0; i < lights.size(); ++i) {
-            terms[i] = light_term(lights[i], s);
-            visible[i] = initial_visibility(c.options.shadows, lights[i], m, terms[i]);
-        }
-    }
     const vec3& n = s.shading_normal;
     if (m.specular_size > 0.0f) {
         const float cos_size = std::cos(m.specular_size);

@@ -10,6 +10,7 @@
 #include <bit>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 // Every header the kernels use is included above: packet_kernel.inl is compiled below once per instruction

@@ -182,8 +182,7 @@ void traverse_packet(const Bvh& bvh, const Lanes& r, const LaneBounds& bounds, c
     for (;;) {
         mask &= ~p.settled;  // lanes an any-hit trace has answered leave the packet
         const BvhNode& node = bvh.nodes[index];
-        if (mask == 0) {
-        } else if (!node.is_leaf()) {
+        if (mask != 0 && !node.is_leaf()) {
             float entry_left = 0.0f, entry_right = 0.0f;
             const std::uint64_t ml = lane_range(bvh.nodes[node.first].box, r, bounds, p, mask, entry, entry_left);
             const std::uint64_t mr = lane_range(bvh.nodes[node.first + 1].box, r, bounds, p, mask, entry, entry_right);
@@ -199,7 +198,7 @@ void traverse_packet(const Bvh& bvh, const Lanes& r, const LaneBounds& bounds, c
                 mask = ml != 0 ? ml : mr;
                 continue;
             }
-        } else {
+        } else if (mask != 0) {
             const std::uint64_t lanes = box_lanes(node.box, r, bound, mask, entry);
             if (lanes != 0) leaf(index, node, lanes, static_cast<const float*>(entry));
         }
@@ -502,13 +501,11 @@ struct TopLeaf {
                 to_object(inst, g, static_cast<unsigned>((lanes & group) >> (g * kWidth)), entry);
             }
             const Mesh& mesh = *scene.meshes()[inst.mesh];
-            if constexpr (Occlusion) {
-                OcclusionLeaf leaf{p, mesh};
-                traverse_packet(mesh.bvh, p.object, lane_bounds(p.object, lanes), p, lanes, leaf);
-            } else {
-                MeshLeaf leaf{p, mesh, instance};
-                traverse_packet(mesh.bvh, p.object, lane_bounds(p.object, lanes), p, lanes, leaf);
-            }
+            std::conditional_t<Occlusion, OcclusionLeaf, MeshLeaf> leaf = [&] {
+                if constexpr (Occlusion) return OcclusionLeaf{p, mesh};
+                else return MeshLeaf{p, mesh, instance};
+            }();
+            traverse_packet(mesh.bvh, p.object, lane_bounds(p.object, lanes), p, lanes, leaf);
         }
     }
 };

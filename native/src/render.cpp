@@ -49,13 +49,22 @@ void require_memory(std::size_t bytes) {
                           std::to_string(static_cast<long long>(0.8 * physical) >> 20) + " MiB this machine can give");
 }
 
-// Primary visibility works in blocks of kPacketBlock x kPacketBlock pixels (one packet each).
+// Primary visibility and the first shadow rays work in blocks of kPacketBlock x kPacketBlock pixels (one
+// packet each).
 constexpr int kPacketBlock = 8;
 static_assert(kPacketBlock * kPacketBlock <= kMaxPacketRays);
 
 struct Tile {
     int x0, y0, x1, y1;
 };
+
+// Calls block(bx, by, w, h) for each kPacketBlock x kPacketBlock block of the tile (smaller at its edges).
+template <class BlockFn>
+void for_each_block(const Tile& tile, BlockFn&& block) {
+    for (int by = tile.y0; by < tile.y1; by += kPacketBlock)
+        for (int bx = tile.x0; bx < tile.x1; bx += kPacketBlock)
+            block(bx, by, std::min(tile.x1, bx + kPacketBlock) - bx, std::min(tile.y1, by + kPacketBlock) - by);
+}
 
 std::vector<Tile> make_tiles(int width, int height, int size) {
     std::vector<Tile> tiles;
@@ -303,25 +312,22 @@ private:
                 Ray rays[kMaxPacketRays];
                 Hit hits[kMaxPacketRays];
                 SurfacePoint surfaces[kMaxPacketRays];
-                for (int by = tile.y0; by < tile.y1; by += kPacketBlock)
-                    for (int bx = tile.x0; bx < tile.x1; bx += kPacketBlock) {
-                        const int w = std::min(tile.x1, bx + kPacketBlock) - bx;
-                        const int h = std::min(tile.y1, by + kPacketBlock) - by;
-                        const auto n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-                        primary_rays(frame_, bx + x0_, by + y0_, w, h, rays);
-                        if (settings_.packets) {
-                            closest_hits(scene_, std::span<const Ray>(rays, n), std::span<Hit>(hits, n));
-                        } else {
-                            for (std::size_t k = 0; k < n; ++k) scene_.closest_hit(rays[k], hits[k]);
-                        }
-                        scene_.surfaces_at(std::span<const Ray>(rays, n), std::span<const Hit>(hits, n),
-                                           std::span<SurfacePoint>(surfaces, n));
-                        for (int dy = 0; dy < h; ++dy)
-                            for (int dx = 0; dx < w; ++dx) {
-                                const std::size_t k = static_cast<std::size_t>(dy) * w + dx;
-                                store_primary_hit(bx + dx, by + dy, rays[k], hits[k], surfaces[k]);
-                            }
+                for_each_block(tile, [&](int bx, int by, int w, int h) {
+                    const auto n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+                    primary_rays(frame_, bx + x0_, by + y0_, w, h, rays);
+                    if (settings_.packets) {
+                        closest_hits(scene_, std::span<const Ray>(rays, n), std::span<Hit>(hits, n));
+                    } else {
+                        for (std::size_t k = 0; k < n; ++k) scene_.closest_hit(rays[k], hits[k]);
                     }
+                    scene_.surfaces_at(std::span<const Ray>(rays, n), std::span<const Hit>(hits, n),
+                                       std::span<SurfacePoint>(surfaces, n));
+                    for (int dy = 0; dy < h; ++dy)
+                        for (int dx = 0; dx < w; ++dx) {
+                            const std::size_t k = static_cast<std::size_t>(dy) * w + dx;
+                            store_primary_hit(bx + dx, by + dy, rays[k], hits[k], surfaces[k]);
+                        }
+                });
             },
             stage_poll(poll_, 0.0, 0.2));
         RenderStats& stats = result_.stats;
@@ -550,14 +556,11 @@ private:
                     if (pruning_) result_.prune[p] = static_cast<std::int32_t>(shading.path);
                 };
                 KnownVisibility known[kMaxPacketRays];
-                for (int by = tile.y0; by < tile.y1; by += kPacketBlock)
-                    for (int bx = tile.x0; bx < tile.x1; bx += kPacketBlock) {
-                        const int w = std::min(tile.x1, bx + kPacketBlock) - bx;
-                        const int h = std::min(tile.y1, by + kPacketBlock) - by;
-                        if (shadow_packets) first_shadow_rays(bx, by, w, h, scratch, known);
-                        for (int dy = 0; dy < h; ++dy)
-                            for (int dx = 0; dx < w; ++dx) shade_pixel(bx + dx, by + dy, known[dy * w + dx]);
-                    }
+                for_each_block(tile, [&](int bx, int by, int w, int h) {
+                    if (shadow_packets) first_shadow_rays(bx, by, w, h, scratch, known);
+                    for (int dy = 0; dy < h; ++dy)
+                        for (int dx = 0; dx < w; ++dx) shade_pixel(bx + dx, by + dy, known[dy * w + dx]);
+                });
                 counts.shadow += counters.shadow_rays;
                 counts.bounce += counters.bounce_rays;
                 counts.shadow_skipped += counters.shadow_rays_skipped;

@@ -207,18 +207,18 @@ bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const
     const ObjectRay ray = to_object_space(inst, world_ray.origin, world_ray.direction);
     const WatertightRay wray = make_watertight_ray(ray.origin, ray.direction);
     bool found = false;
-    traverse_wide_any(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max,
-                      [&](std::uint32_t, const BvhNode& node) {
-                          for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-                              const auto& v = mesh.leaf_vertices[k];
-                              TriangleHit th;
-                              if (intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, world_ray.t_max, th)) {
-                                  found = true;
-                                  return true;
-                              }
+    traverse_wide(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max, kInfinity,
+                  [&](std::uint32_t, const BvhNode& node, float) {
+                      for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                          const auto& v = mesh.leaf_vertices[k];
+                          TriangleHit th;
+                          if (intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, world_ray.t_max, th)) {
+                              found = true;
+                              return true;
                           }
-                          return false;
-                      });
+                      }
+                      return false;
+                  });
     return found;
 }
 
@@ -233,29 +233,30 @@ void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const
     const Mesh& mesh = *scene.meshes()[inst.mesh];
     const ObjectRay ray = to_object_space(inst, world_ray.origin, world_ray.direction);
     const WatertightRay wray = make_watertight_ray(ray.origin, ray.direction);
-    traverse_wide_closest(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max,
-                           best.bound, [&](std::uint32_t node_index, const BvhNode& node, float entry) {
-                              const float leaf_entry = std::max(top_entry, entry);
-                              for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-                                  const auto& v = mesh.leaf_vertices[k];
-                                  TriangleHit th;
-                                  if (!intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, world_ray.t_max, th))
-                                      continue;
-                                  if constexpr (CullFront) {
-                                      if (glm::dot(glm::cross(v[1] - v[0], v[2] - v[0]), ray.direction) < 0.0f) continue;
-                                  }
-                                  const HitRank rank{rank_bound(th.t, leaf_entry), th.t, instance_index,
-                                                     mesh.bvh.primitives[k]};
-                                  if (!outranks(rank, best)) continue;
-                                  best = rank;
-                                  hit.t = th.t;
-                                  hit.instance = instance_index;
-                                  hit.triangle = rank.triangle;
-                                  hit.leaf = node_index;
-                                  hit.b1 = th.b1;
-                                  hit.b2 = th.b2;
-                              }
-                          });
+    traverse_wide(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max, best.bound,
+                  [&](std::uint32_t node_index, const BvhNode& node, float entry) {
+                      const float leaf_entry = std::max(top_entry, entry);
+                      for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                          const auto& v = mesh.leaf_vertices[k];
+                          TriangleHit th;
+                          if (!intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, world_ray.t_max, th))
+                              continue;
+                          if constexpr (CullFront) {
+                              if (glm::dot(glm::cross(v[1] - v[0], v[2] - v[0]), ray.direction) < 0.0f) continue;
+                          }
+                          const HitRank rank{rank_bound(th.t, leaf_entry), th.t, instance_index,
+                                             mesh.bvh.primitives[k]};
+                          if (!outranks(rank, best)) continue;
+                          best = rank;
+                          hit.t = th.t;
+                          hit.instance = instance_index;
+                          hit.triangle = rank.triangle;
+                          hit.leaf = node_index;
+                          hit.b1 = th.b1;
+                          hit.b2 = th.b2;
+                      }
+                      return false;
+                  });
 }
 
 }  // namespace
@@ -263,31 +264,32 @@ void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const
 bool Scene::closest_hit(const Ray& ray, Hit& hit, Culling culling) const {
     hit = Hit{};
     HitRank best;
-    traverse_wide_closest(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max, best.bound,
-                          [&](std::uint32_t, const BvhNode& node, float entry) {
-                              for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-                                  if (culling == Culling::FrontFaces)
-                                      closest_in_instance<true>(*this, top_level_.primitives[k], ray, entry, best, hit);
-                                  else
-                                      closest_in_instance<false>(*this, top_level_.primitives[k], ray, entry, best, hit);
-                              }
-                          });
+    traverse_wide(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max, best.bound,
+                  [&](std::uint32_t, const BvhNode& node, float entry) {
+                      for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                          if (culling == Culling::FrontFaces)
+                              closest_in_instance<true>(*this, top_level_.primitives[k], ray, entry, best, hit);
+                          else
+                              closest_in_instance<false>(*this, top_level_.primitives[k], ray, entry, best, hit);
+                      }
+                      return false;
+                  });
     return hit.found();
 }
 
 bool Scene::any_hit(const Ray& ray) const {
     bool occluded = false;
-    traverse_wide_any(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max,
-                      [&](std::uint32_t, const BvhNode& node) {
-                          for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-                              if (!instances_[top_level_.primitives[k]].options.casts_shadows) continue;
-                              if (any_hit_in_instance(*this, top_level_.primitives[k], ray)) {
-                                  occluded = true;
-                                  return true;
-                              }
+    traverse_wide(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max, kInfinity,
+                  [&](std::uint32_t, const BvhNode& node, float) {
+                      for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                          if (!instances_[top_level_.primitives[k]].options.casts_shadows) continue;
+                          if (any_hit_in_instance(*this, top_level_.primitives[k], ray)) {
+                              occluded = true;
+                              return true;
                           }
-                          return false;
-                      });
+                      }
+                      return false;
+                  });
     return occluded;
 }
 

@@ -212,18 +212,6 @@ bool visible_at(const Scene& scene, const SurfacePoint& surface, const LightTerm
     return i == known.light ? known.visible : light_visible(scene, surface, term);
 }
 
-// Every light's exact n·l at the point (scratch.terms) and its visibility before any ray (scratch.visible).
-void point_terms(const LightingContext& c, const SurfacePoint& surface, ShadingScratch& scratch) {
-    const auto& lights = c.scene->lights();
-    const Material& material = c.scene->material(surface.material);
-    scratch.terms.resize(lights.size());
-    scratch.visible.resize(lights.size());
-    for (std::size_t i = 0; i < lights.size(); ++i) {
-        scratch.terms[i] = light_term(lights[i], surface);
-        scratch.visible[i] = initial_visibility(c.options.shadows, lights[i], material, scratch.terms[i]);
-    }
-}
-
 // Whether the branch and bound decides the band from the point's terms alone: the lights not yet tested
 // anywhere in [shadowed, lit], the indirect term anywhere in [0, indirect_hi] (indirect_upper_bound).
 bool decided_without_rays(const LightingContext& c, const BandRule& rule, const ShadingScratch& scratch,
@@ -281,6 +269,17 @@ PointShading full_shading(const LightingContext& c, const SurfacePoint& surface,
 }
 
 }  // namespace
+
+void point_terms(const LightingContext& c, const SurfacePoint& surface, ShadingScratch& scratch) {
+    const auto& lights = c.scene->lights();
+    const Material& material = c.scene->material(surface.material);
+    scratch.terms.resize(lights.size());
+    scratch.visible.resize(lights.size());
+    for (std::size_t i = 0; i < lights.size(); ++i) {
+        scratch.terms[i] = light_term(lights[i], surface);
+        scratch.visible[i] = initial_visibility(c.options.shadows, lights[i], material, scratch.terms[i]);
+    }
+}
 
 std::uint32_t first_shadow_light(const LightingContext& c, const SurfacePoint& surface, const BandRule& rule,
                                  bool branch_and_bound, ShadingScratch& scratch) {

@@ -64,7 +64,8 @@ struct Entry {
     float enter;
 };
 
-// Depth of the binary tree is under kMaxBvhDepth, and a wide level pushes at most three children.
+// Interior binary nodes lie at depths below kMaxBvhDepth, so a path crosses at most kMaxBvhDepth wide
+// nodes, each of which pushes at most three children.
 inline constexpr int kWideStack = 3 * kMaxBvhDepth + 4;
 
 // Pushes the met children nearest last (so popped first) except the nearest, which it returns.
@@ -88,11 +89,13 @@ inline Entry push_children(const WideNode& node, unsigned met, const float* entr
 
 }  // namespace wide_detail
 
-// The closest-hit walk: leaf_fn(binary_node_index, node, entry) for each leaf met within (t_min, t_max)
-// at an entry of at most `bound`, which leaf_fn may lower (read through the reference). Nearer first.
+// Walks the leaves the ray meets within (t_min, t_max) at an entry distance of at most `bound`, which
+// leaf_fn may lower (it is read through the reference), nearer first: leaf_fn(binary_node_index, node,
+// entry) returns true to stop. The closest-hit walk passes the rank bound of its best hit (hit_order.hpp),
+// the any-hit walk +inf and stops at the first leaf with a hit.
 template <class LeafFn>
-void traverse_wide_closest(const Bvh& bvh, const vec3& origin, const vec3& inv_dir, float t_min, float t_max,
-                           const float& bound, LeafFn&& leaf_fn) {
+void traverse_wide(const Bvh& bvh, const vec3& origin, const vec3& inv_dir, float t_min, float t_max,
+                   const float& bound, LeafFn&& leaf_fn) {
     using namespace wide_detail;
     if (bvh.wide.empty()) return;
     const WideRay ray(origin, inv_dir, t_min, t_max);
@@ -103,7 +106,7 @@ void traverse_wide_closest(const Bvh& bvh, const vec3& origin, const vec3& inv_d
     for (;;) {
         if (current.child & kWideLeaf) {
             const std::uint32_t index = current.child & ~kWideLeaf;
-            leaf_fn(index, bvh.nodes[index], current.enter);
+            if (leaf_fn(index, bvh.nodes[index], current.enter)) return;
         } else {
             const WideNode& node = bvh.wide[current.child];
             const unsigned met = children_met(node, ray, bound, entry);
@@ -118,35 +121,6 @@ void traverse_wide_closest(const Bvh& bvh, const vec3& origin, const vec3& inv_d
             current = stack[--top];
             if (current.enter <= bound) break;
         }
-    }
-}
-
-// The any-hit walk: leaf_fn(binary_node_index, node) for leaves met within (t_min, t_max), nearer first,
-// until it returns true.
-template <class LeafFn>
-void traverse_wide_any(const Bvh& bvh, const vec3& origin, const vec3& inv_dir, float t_min, float t_max,
-                       LeafFn&& leaf_fn) {
-    using namespace wide_detail;
-    if (bvh.wide.empty()) return;
-    const WideRay ray(origin, inv_dir, t_min, t_max);
-    alignas(16) float entry[4];
-    Entry stack[kWideStack];
-    int top = 0;
-    Entry current{0, 0.0f};
-    for (;;) {
-        if (current.child & kWideLeaf) {
-            const std::uint32_t index = current.child & ~kWideLeaf;
-            if (leaf_fn(index, bvh.nodes[index])) return;
-        } else {
-            const WideNode& node = bvh.wide[current.child];
-            const unsigned met = children_met(node, ray, kInfinity, entry);
-            if (met != 0) {
-                current = push_children(node, met, entry, stack, top);
-                continue;
-            }
-        }
-        if (top == 0) return;
-        current = stack[--top];
     }
 }
 

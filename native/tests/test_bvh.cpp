@@ -147,11 +147,11 @@ TEST(BvhBuild, ZeroPrimitives) {
     EXPECT_TRUE(bvh.primitives.empty());
     EXPECT_TRUE(bvh.wide.empty());
     int visits = 0;
-    traverse_wide_any(bvh, vec3(0.0f), safe_reciprocal(vec3(0, 0, -1)), 0.0f, kInfinity,
-                      [&](std::uint32_t, const BvhNode&) {
-                          ++visits;
-                          return false;
-                      });
+    traverse_wide(bvh, vec3(0.0f), safe_reciprocal(vec3(0, 0, -1)), 0.0f, kInfinity, kInfinity,
+                  [&](std::uint32_t, const BvhNode&, float) {
+                      ++visits;
+                      return false;
+                  });
     EXPECT_EQ(visits, 0);
 }
 
@@ -259,7 +259,7 @@ TEST(BvhBuild, DepthStaysWithinTheLimit) {
     const vec3 o(0.0f, 0.5f, 0.5f), d(1.0f, 0.0f, 0.0f);
     const vec3 inv = safe_reciprocal(d);
     std::vector<int> visited(deep.nodes.size(), 0);
-    traverse_wide_any(deep, o, inv, 0.0f, kInfinity, [&](std::uint32_t index, const BvhNode&) {
+    traverse_wide(deep, o, inv, 0.0f, kInfinity, kInfinity, [&](std::uint32_t index, const BvhNode&, float) {
         ++visited[index];
         return false;
     });
@@ -297,7 +297,7 @@ TEST(BvhTraversal, VisitsEveryLeafTheRayMeets) {
         const vec3 d = random_unit(rng);
         std::vector<int> visited(bvh.nodes.size(), 0);
         const vec3 inv = safe_reciprocal(d);
-        traverse_wide_any(bvh, o, inv, 0.0f, kInfinity, [&](std::uint32_t index, const BvhNode&) {
+        traverse_wide(bvh, o, inv, 0.0f, kInfinity, kInfinity, [&](std::uint32_t index, const BvhNode&, float) {
             ++visited[index];
             return false;
         });
@@ -389,8 +389,8 @@ TEST(BvhWide, HoldsEveryLeafOnce) {
     }
 }
 
-TEST(BvhWide, ClosestWalkGivesIntersectBoxEntries) {
-    // The closest-hit walk with an infinite bound meets every leaf the ray meets, once, and hands it
+TEST(BvhWide, WalkGivesIntersectBoxEntries) {
+    // The walk with an infinite bound meets every leaf the ray meets, once, and hands it
     // exactly intersect_box's entry distance; with a bound, no leaf entered beyond it.
     std::mt19937 rng(12);
     const MeshData soup = test::random_soup(rng, 800, -4.0f, 4.0f, 0.5f);
@@ -404,10 +404,11 @@ TEST(BvhWide, ClosestWalkGivesIntersectBoxEntries) {
         const float t_max = r % 4 == 0 ? 5.0f : kInfinity;
         const float bound = r % 2 == 0 ? kInfinity : 3.0f;
         std::vector<int> visited(bvh.nodes.size(), 0);
-        traverse_wide_closest(bvh, o, inv, t_min, t_max, bound, [&](std::uint32_t index, const BvhNode& node, float entry) {
+        traverse_wide(bvh, o, inv, t_min, t_max, bound, [&](std::uint32_t index, const BvhNode& node, float entry) {
             ++visited[index];
             EXPECT_EQ(entry, intersect_box(node.box, o, inv, t_min, t_max));
             EXPECT_LE(entry, bound);
+            return false;
         });
         for (std::size_t i = 0; i < bvh.nodes.size(); ++i) {
             if (!bvh.nodes[i].is_leaf()) continue;
@@ -418,7 +419,7 @@ TEST(BvhWide, ClosestWalkGivesIntersectBoxEntries) {
     }
 }
 
-TEST(BvhWide, AnyWalkStopsAtTheFirstTrue) {
+TEST(BvhWide, WalkStopsAtTheFirstTrue) {
     std::mt19937 rng(13);
     const MeshData soup = test::random_soup(rng, 300, -4.0f, 4.0f, 0.5f);
     const Bvh bvh = build_bvh(triangle_boxes(soup));
@@ -428,7 +429,7 @@ TEST(BvhWide, AnyWalkStopsAtTheFirstTrue) {
     const vec3 o(-10.0f, 0.0f, 0.0f), inv = safe_reciprocal(glm::normalize(target - o));
     for (const bool stop : {false, true}) {
         int calls = 0;
-        traverse_wide_any(bvh, o, inv, 0.0f, kInfinity, [&](std::uint32_t, const BvhNode&) {
+        traverse_wide(bvh, o, inv, 0.0f, kInfinity, kInfinity, [&](std::uint32_t, const BvhNode&, float) {
             ++calls;
             return stop;
         });

@@ -62,8 +62,8 @@ inline float intersect_box(const Bounds3& box, const vec3& origin, const vec3& i
     return enter <= exit ? enter : kInfinity;
 }
 
-// Nodes of a BVH of `n` primitives never exceed 2n - 1, and its depth stays under the stack size because
-// the builder splits at most to depth 60 (see bvh.cpp).
+// Nodes of a BVH of `n` primitives never exceed 2n - 1, and the builder splits at most to depth 60 (see
+// bvh.cpp), which sizes the walks' stacks (packet_kernel.inl, wide_traversal.hpp).
 inline constexpr int kMaxBvhDepth = 60;
 
 }  // namespace celbound

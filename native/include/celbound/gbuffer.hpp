@@ -6,9 +6,13 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 namespace celbound {
+
+static_assert(std::is_trivially_default_constructible_v<SurfacePoint>,
+              "the G-buffer sizes its surface buffer without filling it (pixel_buffer.hpp)");
 
 // Sized, not filled: the visibility stage writes every pixel's entries (set_background where nothing is hit).
 struct GBuffer {

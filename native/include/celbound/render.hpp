@@ -38,8 +38,9 @@ struct RenderSettings {
     int threads = 0;          // 0: all cores
     std::uint32_t seed = 0;
     int tile_size = 32;
-    // Primary visibility by ray packets (packet.hpp: 8 x 8 pixel blocks traced together) or one ray at a time;
-    // both give the same hits bit for bit. A switch for benchmarks and tests.
+    // Primary rays, and the first shadow ray shading casts at each pixel, by ray packets (packet.hpp: 8 x 8
+    // pixel blocks traced together) or one ray at a time; both give the same hits and answers bit for bit,
+    // so the same images, passes and ray counts. A switch for benchmarks and tests.
     bool packets = true;
     // The part of the width × height frame to render, in pixels from the top-left corner, x1 and y1
     // exclusive (−1: to the edge). The result is region-sized (Blender's border render with crop).

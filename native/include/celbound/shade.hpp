@@ -108,6 +108,10 @@ struct PointShading {
     ShadingPath path = ShadingPath::NoRays;
 };
 
+// Every light's exact n·l at the point (scratch.terms) and its visibility before any ray (scratch.visible:
+// 1 lit, 0 facing away, -1 a shadow ray must tell).
+void point_terms(const LightingContext& context, const SurfacePoint& surface, ShadingScratch& scratch);
+
 // The answer of a shadow ray at the shaded point traced before shade_point runs (the renderer traces the
 // first shadow rays of neighbouring pixels together, as one packet): light `light` is visible or not.
 // shade_point takes it where it would cast that ray, and counts the ray there as cast.
