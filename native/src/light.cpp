@@ -15,8 +15,7 @@ void require(bool ok, const char* what) {
 }  // namespace
 
 Light validated(Light light) {
-    require(all_finite(light.color) && light.color.x >= 0 && light.color.y >= 0 && light.color.z >= 0,
-            "color must be finite and non-negative");
+    require(finite_non_negative(light.color), "color must be finite and non-negative");
     require(std::isfinite(light.energy) && light.energy >= 0.0f, "energy must be finite and non-negative");
     require(all_finite(light.position), "position must be finite");
     require(all_finite(light.direction) && light.direction != vec3(0.0f), "direction must be finite and non-zero");

@@ -29,13 +29,21 @@ std::uint32_t Scene::add_mesh(MeshData data) {
     return static_cast<std::uint32_t>(meshes_.size() - 1);
 }
 
+namespace {
+
+// The line options materials and objects both have: a width (0: the settings') and an optional colour.
+void check_line_options(float outline_width, bool has_outline_color, const vec3& outline_color) {
+    if (!std::isfinite(outline_width) || outline_width < 0.0f)
+        throw InvalidArgument("outline_width: must be finite and non-negative");
+    if (has_outline_color && !finite_non_negative(outline_color))
+        throw InvalidArgument("outline_color: must be finite and non-negative");
+}
+
+}  // namespace
+
 std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_world, std::int32_t object_id,
                                   std::vector<std::uint32_t> material_map, const ObjectOptions& options) {
-    if (!std::isfinite(options.outline_width) || options.outline_width < 0.0f)
-        throw InvalidArgument("outline_width: must be finite and non-negative");
-    if (options.has_outline_color &&
-        !(all_finite(options.outline_color) && glm::all(glm::greaterThanEqual(options.outline_color, vec3(0.0f)))))
-        throw InvalidArgument("outline_color: must be finite and non-negative");
+    check_line_options(options.outline_width, options.has_outline_color, options.outline_color);
     if (mesh >= meshes_.size())
         throw InvalidArgument("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
                               std::to_string(meshes_.size()) + ")");
@@ -73,16 +81,12 @@ std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_worl
 }
 
 std::uint32_t Scene::add_material(Material material) {
-    auto finite_non_negative = [](const vec3& c) { return all_finite(c) && c.x >= 0 && c.y >= 0 && c.z >= 0; };
     if (!finite_non_negative(material.base_color))
         throw InvalidArgument("base_color: must be finite and non-negative");
     if (!finite_non_negative(material.shade_color))
         throw InvalidArgument("shade_color: must be finite and non-negative");
     if (material.bands < 0) throw InvalidArgument("bands: must be 0 (use the render setting) or positive");
-    if (!std::isfinite(material.outline_width) || material.outline_width < 0.0f)
-        throw InvalidArgument("outline_width: must be finite and non-negative");
-    if (material.has_outline_color && !finite_non_negative(material.outline_color))
-        throw InvalidArgument("outline_color: must be finite and non-negative");
+    check_line_options(material.outline_width, material.has_outline_color, material.outline_color);
     auto in_range = [](float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; };
     if (!in_range(material.softness, 0.0f, 1e30f)) throw InvalidArgument("softness: must be finite and non-negative");
     if (!in_range(material.specular_size, 0.0f, 0.5f * kPi))
@@ -116,8 +120,7 @@ std::uint32_t Scene::add_light(Light light) {
 }
 
 void Scene::set_world(const World& world) {
-    if (!all_finite(world.color) || world.color.x < 0 || world.color.y < 0 || world.color.z < 0)
-        throw InvalidArgument("world color: must be finite and non-negative");
+    if (!finite_non_negative(world.color)) throw InvalidArgument("world color: must be finite and non-negative");
     if (!std::isfinite(world.strength) || world.strength < 0.0f)
         throw InvalidArgument("world strength: must be finite and non-negative");
     world_ = world;

@@ -76,6 +76,9 @@ inline vec3 safe_reciprocal(const vec3& d) {
 
 inline bool all_finite(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
+// A valid colour: every component finite and at least 0.
+inline bool finite_non_negative(const vec3& c) { return all_finite(c) && c.x >= 0.0f && c.y >= 0.0f && c.z >= 0.0f; }
+
 // The unit vector along v, for any finite v: it is first divided by its largest component, so that
 // squaring cannot overflow or underflow float (glm::normalize of a vector longer than ~1.8e19 gives 0).
 // Returns `fallback` for a zero or non-finite v.
