@@ -363,12 +363,17 @@ TEST(Packet, EmptyScenes) {
 // ---------------------------------------------------------------------------------------------------------
 // Renders with packets on and off
 
+// The same pixels and passes, and the same work: culled tiles and every ray count.
 void expect_same_render(const RenderResult& a, const RenderResult& b) {
     test::expect_same_pixels(a, b);
     EXPECT_EQ(a.stats.rays_primary, b.stats.rays_primary);
     EXPECT_EQ(a.stats.tiles_culled, b.stats.tiles_culled);
     EXPECT_EQ(a.stats.pixels_culled, b.stats.pixels_culled);
     EXPECT_EQ(a.stats.rays_shadow, b.stats.rays_shadow);
+    EXPECT_EQ(a.stats.rays_bounce, b.stats.rays_bounce);
+    EXPECT_EQ(a.stats.shadow_rays_skipped, b.stats.shadow_rays_skipped);
+    EXPECT_EQ(a.stats.bounce_samples_skipped, b.stats.bounce_samples_skipped);
+    EXPECT_EQ(a.stats.pixels_shadow_rays, b.stats.pixels_shadow_rays);
 }
 
 TEST(Packet, ShadowPacketsInRenders) {
@@ -412,13 +417,8 @@ TEST(Packet, ShadowPacketsInRenders) {
             RenderSettings single = s;
             single.packets = false;
             const RenderResult packed = render(scene, s);
-            const RenderResult one = render(scene, single);
-            expect_same_render(packed, one);
+            expect_same_render(packed, render(scene, single));
             EXPECT_GT(packed.stats.rays_shadow, 1000u);
-            EXPECT_EQ(packed.stats.rays_bounce, one.stats.rays_bounce);
-            EXPECT_EQ(packed.stats.shadow_rays_skipped, one.stats.shadow_rays_skipped);
-            EXPECT_EQ(packed.stats.bounce_samples_skipped, one.stats.bounce_samples_skipped);
-            EXPECT_EQ(packed.stats.pixels_shadow_rays, one.stats.pixels_shadow_rays);
         }
     }
 }
