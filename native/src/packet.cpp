@@ -7,6 +7,7 @@
 #include "simd_lanes.hpp"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cstdint>
 #include <string>

@@ -20,6 +20,17 @@
 constexpr int kWidth = V::width;
 constexpr std::uint64_t kGroupBits = (std::uint64_t{1} << kWidth) - 1;
 
+// Calls group(g, active) for each lane group g that holds lanes of `mask`, in order; bit i of `active` is
+// lane g * kWidth + i of the mask.
+template <class GroupFn>
+inline void for_each_group(std::uint64_t mask, GroupFn&& group) {
+    for (std::uint64_t m = mask; m != 0;) {
+        const int g = std::countr_zero(m) / kWidth;
+        m &= ~(kGroupBits << (g * kWidth));
+        group(g, static_cast<unsigned>((mask >> (g * kWidth)) & kGroupBits));
+    }
+}
+
 // The box test of the lanes of group g: intersect_box(box, origin, inv_dir, t_min, t_max) per lane, and
 // entry <= bound. Stores the entry distances (valid where the bit is set) and returns the lanes' bits.
 inline unsigned box_group(const Bounds3& box, const Lanes& r, const float* bound, int g, float* entry) {
@@ -50,13 +61,10 @@ inline unsigned box_group(const Bounds3& box, const Lanes& r, const float* bound
 inline std::uint64_t box_lanes(const Bounds3& box, const Lanes& r, const float* bound, std::uint64_t mask,
                                float* entry) {
     std::uint64_t result = 0;
-    for (std::uint64_t m = mask; m != 0;) {
-        const int g = std::countr_zero(m) / kWidth;
-        const std::uint64_t group = kGroupBits << (g * kWidth);
-        m &= ~group;
-        result |= (std::uint64_t{box_group(box, r, bound, g, entry)} << (g * kWidth)) & group;
-    }
-    return result & mask;
+    for_each_group(mask, [&](int g, unsigned active) {
+        result |= std::uint64_t{box_group(box, r, bound, g, entry) & active} << (g * kWidth);
+    });
+    return result;
 }
 
 // Bounds over lanes of what box_group reads, for a test of all lanes at once (misses_all). Covers every lane
@@ -69,10 +77,8 @@ inline LaneBounds lane_bounds(const Lanes& r, std::uint64_t mask) {
     unsigned zero_inverse = 0;
     const float* origin[3] = {r.ox, r.oy, r.oz};
     const float* inverse[3] = {r.ix, r.iy, r.iz};
-    for (std::uint64_t m = mask; m != 0;) {
-        const int g = std::countr_zero(m) / kWidth;
+    for_each_group(mask, [&](int g, unsigned) {
         const int o = g * kWidth;
-        m &= ~(kGroupBits << o);
         for (int a = 0; a < 3; ++a) {
             const F org = V::load(origin[a] + o), inv = V::load(inverse[a] + o);
             o_lo[a] = V::std_min(o_lo[a], org);
@@ -83,7 +89,7 @@ inline LaneBounds lane_bounds(const Lanes& r, std::uint64_t mask) {
         }
         t_min_lo = V::std_min(t_min_lo, V::load(r.t_min + o));
         t_max_hi = V::std_max(t_max_hi, V::load(r.t_max + o));
-    }
+    });
     alignas(64) float lanes[6][kWidth];
     LaneBounds b;
     auto reduce = [&lanes](int row, F value, bool low) {
@@ -130,11 +136,7 @@ inline bool misses_all(const Bounds3& box, const LaneBounds& b, float bound_max)
 // The largest bound of the groups of `mask` (no lane there can accept a node entered beyond it).
 inline float bound_max_of(const Packet& p, std::uint64_t mask) {
     float m = -kInfinity;
-    for (std::uint64_t rest = mask; rest != 0;) {
-        const int g = std::countr_zero(rest) / kWidth;
-        rest &= ~(kGroupBits << (g * kWidth));
-        m = std::max(m, p.group_bound[g]);
-    }
+    for_each_group(mask, [&](int g, unsigned) { m = std::max(m, p.group_bound[g]); });
     return m;
 }
 
@@ -276,6 +278,12 @@ inline GroupHits triangle_group(const GroupRays& r, const std::array<vec3, 3>& v
     return h;
 }
 
+// intersect_triangle for lane i of the packet's object-space rays, whose watertight form is `wray`: the
+// scalar test, which decides hits on edges in double.
+inline bool lane_hits(const Packet& p, int i, const WatertightRay& wray, const std::array<vec3, 3>& v, TriangleHit& th) {
+    return intersect_triangle(wray, v[0], v[1], v[2], p.object.t_min[i], p.object.t_max[i], th);
+}
+
 // The largest bound of lane group g, after one of its lanes' bound changed.
 inline void refresh_group_bound(Packet& p, int g) {
     float m = p.bound[g * kWidth];
@@ -310,19 +318,14 @@ struct MeshLeaf {
         for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
             const auto& v = mesh.leaf_vertices[k];
             TriangleHit th;
-            if (intersect_triangle(wray, v[0], v[1], v[2], p.object.t_min[i], p.object.t_max[i], th))
-                rank(i, th.t, th.b1, th.b2, leaf_entry, k, node_index);
+            if (lane_hits(p, i, wray, v, th)) rank(i, th.t, th.b1, th.b2, leaf_entry, k, node_index);
         }
     }
 
     void operator()(std::uint32_t node_index, const BvhNode& node, std::uint64_t lanes, const float* entry) {
         using F = typename V::F;
-        for (std::uint64_t m = lanes; m != 0;) {
-            const int g = std::countr_zero(m) / kWidth;
+        for_each_group(lanes, [&](int g, unsigned active) {
             const int o = g * kWidth;
-            const std::uint64_t group = kGroupBits << o;
-            m &= ~group;
-            const unsigned active = static_cast<unsigned>((lanes & group) >> o);
             const F leaf_entry = V::std_max(V::load(p.top_entry + o), V::load(entry + o));
             alignas(64) float entries[kWidth];
             V::store(entries, leaf_entry);
@@ -332,7 +335,7 @@ struct MeshLeaf {
                     const int lane = std::countr_zero(a);
                     scalar_lane(o + lane, node, entries[lane], node_index);
                 }
-                continue;
+                return;
             }
             const GroupRays r = group_rays(p, g, code);
             for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
@@ -355,12 +358,11 @@ struct MeshLeaf {
                     const int lane = std::countr_zero(e);
                     const int i = o + lane;
                     TriangleHit th;
-                    if (intersect_triangle(p.shear.ray(p.object, i), v[0], v[1], v[2], p.object.t_min[i],
-                                           p.object.t_max[i], th))
+                    if (lane_hits(p, i, p.shear.ray(p.object, i), v, th))
                         rank(i, th.t, th.b1, th.b2, entries[lane], k, node_index);
                 }
             }
-        }
+        });
     }
 };
 
@@ -379,12 +381,8 @@ struct OcclusionLeaf {
     }
 
     void operator()(std::uint32_t, const BvhNode& node, std::uint64_t lanes, const float*) {
-        for (std::uint64_t m = lanes; m != 0;) {
-            const int g = std::countr_zero(m) / kWidth;
+        for_each_group(lanes, [&](int g, unsigned active) {
             const int o = g * kWidth;
-            const std::uint64_t group = kGroupBits << o;
-            m &= ~group;
-            unsigned active = static_cast<unsigned>((lanes & group) >> o);
             const int code = p.shear.group_axes[g];
             if (code < 0) {  // lanes with different shear axes: one by one
                 for (unsigned a = active; a != 0; a &= a - 1) {
@@ -393,13 +391,13 @@ struct OcclusionLeaf {
                     for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
                         const auto& v = mesh.leaf_vertices[k];
                         TriangleHit th;
-                        if (intersect_triangle(wray, v[0], v[1], v[2], p.object.t_min[i], p.object.t_max[i], th)) {
+                        if (lane_hits(p, i, wray, v, th)) {
                             settle(g, 1u << (i - o));
                             break;
                         }
                     }
                 }
-                continue;
+                return;
             }
             const GroupRays r = group_rays(p, g, code);
             for (std::uint32_t k = node.first; k < node.first + node.count && active != 0; ++k) {
@@ -409,16 +407,14 @@ struct OcclusionLeaf {
                 for (unsigned e = h.on_edge; e != 0; e &= e - 1) {
                     const int i = o + std::countr_zero(e);
                     TriangleHit th;
-                    if (intersect_triangle(p.shear.ray(p.object, i), v[0], v[1], v[2], p.object.t_min[i],
-                                           p.object.t_max[i], th))
-                        blocked |= 1u << (i - o);
+                    if (lane_hits(p, i, p.shear.ray(p.object, i), v, th)) blocked |= 1u << (i - o);
                 }
                 if (blocked != 0) {
                     settle(g, blocked);
                     active &= ~blocked;
                 }
             }
-        }
+        });
     }
 };
 
@@ -494,12 +490,7 @@ struct TopLeaf {
                 lanes &= ~p.settled;
                 if (lanes == 0) return;
             }
-            for (std::uint64_t m = lanes; m != 0;) {
-                const int g = std::countr_zero(m) / kWidth;
-                const std::uint64_t group = kGroupBits << (g * kWidth);
-                m &= ~group;
-                to_object(inst, g, static_cast<unsigned>((lanes & group) >> (g * kWidth)), entry);
-            }
+            for_each_group(lanes, [&](int g, unsigned active) { to_object(inst, g, active, entry); });
             const Mesh& mesh = *scene.meshes()[inst.mesh];
             std::conditional_t<Occlusion, OcclusionLeaf, MeshLeaf> leaf = [&] {
                 if constexpr (Occlusion) return OcclusionLeaf{p, mesh};
