@@ -24,6 +24,13 @@ from bpy.props import StringProperty
 _SAME_PRUNED = "With pruning, the image stays identical to unpruned"
 
 
+def _color(name: str, default: tuple[float, float, float] = (0.0, 0.0, 0.0), description: str = "") -> Any:
+    """A colour setting: RGB, each at least 0 (1 at the slider's end)."""
+    return FloatVectorProperty(
+        name=name, subtype="COLOR", size=3, default=default, min=0.0, soft_max=1.0, description=description
+    )
+
+
 def _update_render_passes(self: Any, _context: Any) -> None:
     """For settings the set of passes depends on: Blender asks the engine for them again (Render Layers nodes
     in the compositor then show the new set)."""
@@ -143,9 +150,7 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         subtype="PIXEL",
         description="The image height at which widths are pixels (Width Unit: Pixels at Reference Height)",
     )
-    outline_color: FloatVectorProperty(
-        name="Color", subtype="COLOR", size=3, default=(0.0, 0.0, 0.0), min=0.0, soft_max=1.0
-    )
+    outline_color: _color("Color")
     outline_silhouette: BoolProperty(
         name="Silhouette", default=True, description="A line where a surface meets the background"
     )
@@ -209,9 +214,7 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         default=False,
         description="Off: the lit colour is the Principled/Diffuse BSDF base colour (and its image texture)",
     )
-    lit_color: FloatVectorProperty(
-        name="Lit Color", subtype="COLOR", size=3, default=(0.8, 0.8, 0.8), min=0.0, soft_max=1.0
-    )
+    lit_color: _color("Lit Color", (0.8, 0.8, 0.8))
     use_texture: BoolProperty(
         name="Use Texture",
         default=True,
@@ -220,9 +223,7 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
     use_custom_shade_color: BoolProperty(
         name="Custom Shade Color", default=False, description="Off: a darker tint of the lit colour"
     )
-    shade_color: FloatVectorProperty(
-        name="Shade Color", subtype="COLOR", size=3, default=(0.2, 0.2, 0.25), min=0.0, soft_max=1.0
-    )
+    shade_color: _color("Shade Color", (0.2, 0.2, 0.25))
     band_mode: EnumProperty(
         name="Bands",
         items=[
@@ -246,9 +247,7 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         description="In the scene's unit (pixels or a fraction of the height); 0: the scene's width",
     )
     use_outline_color: BoolProperty(name="Custom Outline Color", default=False)
-    outline_color: FloatVectorProperty(
-        name="Outline Color", subtype="COLOR", size=3, default=(0.0, 0.0, 0.0), min=0.0, soft_max=1.0
-    )
+    outline_color: _color("Outline Color")
     softness: FloatProperty(
         name="Softness",
         default=0.0,
@@ -284,13 +283,9 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         description="The least direct light (lighting units) of the light that makes the specular band. "
         + _SAME_PRUNED,
     )
-    specular_color: FloatVectorProperty(
-        name="Color",
-        subtype="COLOR",
-        size=3,
-        default=(1.0, 1.0, 1.0),
-        min=0.0,
-        soft_max=1.0,
+    specular_color: _color(
+        "Color",
+        (1.0, 1.0, 1.0),
         description="The specular band's colour: it replaces the band colour. " + _SAME_PRUNED,
     )
     use_rim: BoolProperty(
@@ -308,13 +303,9 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         description="The rim band covers the surface where n·v (normal towards eye) is at most this. "
         + _SAME_PRUNED,
     )
-    rim_color: FloatVectorProperty(
-        name="Color",
-        subtype="COLOR",
-        size=3,
-        default=(1.0, 1.0, 1.0),
-        min=0.0,
-        soft_max=1.0,
+    rim_color: _color(
+        "Color",
+        (1.0, 1.0, 1.0),
         description="The rim band's colour: it replaces the band colour (a specular band wins over it). "
         + _SAME_PRUNED,
     )
@@ -323,13 +314,9 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         default=False,
         description="The rim band only where some light faces the point. " + _SAME_PRUNED,
     )
-    emission_color: FloatVectorProperty(
-        name="Color",
-        subtype="COLOR",
-        size=3,
-        default=(1.0, 1.0, 1.0),
-        min=0.0,
-        soft_max=1.0,
+    emission_color: _color(
+        "Color",
+        (1.0, 1.0, 1.0),
         description="Emission colour: colour times strength is added to the pixel; it does not light other "
         "surfaces. " + _SAME_PRUNED,
     )
@@ -369,15 +356,7 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         precision=3,
         description="How far the shell stands out: pixels on screen, or scene units",
     )
-    hull_color: FloatVectorProperty(
-        name="Color",
-        subtype="COLOR",
-        size=3,
-        default=(0.0, 0.0, 0.0),
-        min=0.0,
-        soft_max=1.0,
-        description="The hull's colour",
-    )
+    hull_color: _color("Color", description="The hull's colour")
 
 
 class CelboundObjectSettings(bpy.types.PropertyGroup):
@@ -396,9 +375,7 @@ class CelboundObjectSettings(bpy.types.PropertyGroup):
         default=False,
         description="Draw this object's lines in its own colour; a material's own line colour wins over it",
     )
-    outline_color: FloatVectorProperty(
-        name="Line Color", subtype="COLOR", size=3, default=(0.0, 0.0, 0.0), min=0.0, soft_max=1.0
-    )
+    outline_color: _color("Line Color")
 
 
 class CelboundViewLayerSettings(bpy.types.PropertyGroup):

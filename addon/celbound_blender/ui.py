@@ -56,6 +56,18 @@ def builtin_panels() -> list[type]:
     return panels
 
 
+def draw_line_options(layout: Any, cb: Any, heading: str, color_heading: str) -> None:
+    """A material's or an object's lines: on or off, then their width and optional colour."""
+    col = layout.column(heading=heading)
+    col.prop(cb, "outline", text="")
+    sub = col.column()
+    sub.active = cb.outline
+    sub.prop(cb, "outline_width")
+    row = sub.row(heading=color_heading)
+    row.prop(cb, "use_outline_color", text="")
+    row.prop(cb, "outline_color", text="")
+
+
 class CelboundPanel:
     bl_space_type = "PROPERTIES"
     bl_region_type = "WINDOW"
@@ -264,77 +276,51 @@ class MATERIAL_PT_celbound(CelboundMaterialPanel, bpy.types.Panel):
             layout.prop(cb, "thresholds")
         layout.prop(cb, "softness")
         layout.prop(cb, "receives_shadows")
-        col = layout.column(heading="Outline")
-        col.prop(cb, "outline", text="")
-        sub = col.column()
-        sub.active = cb.outline
-        sub.prop(cb, "outline_width")
-        row = sub.row(heading="Color")
-        row.prop(cb, "use_outline_color", text="")
-        row.prop(cb, "outline_color", text="")
+        draw_line_options(layout, cb, "Outline", "Color")
 
 
-class MATERIAL_PT_celbound_specular(CelboundMaterialPanel, bpy.types.Panel):
+class CelboundMaterialSubPanel(CelboundMaterialPanel):
+    """A sub-panel of Material > Celbound: its `toggle` (if any) in the header turns the `props` below on."""
+
+    bl_parent_id = "MATERIAL_PT_celbound"
+    toggle = ""
+    props = ()  # names of material.celbound settings, drawn in order
+
+    def draw_header(self, context: Any) -> None:
+        if self.toggle:
+            self.layout.prop(context.material.celbound, self.toggle, text="")
+
+    def draw(self, context: Any) -> None:
+        cb = context.material.celbound
+        layout = self.layout
+        layout.use_property_split = True
+        if self.toggle:
+            layout.active = getattr(cb, self.toggle)
+        for name in self.props:
+            layout.prop(cb, name)
+
+
+class MATERIAL_PT_celbound_specular(CelboundMaterialSubPanel, bpy.types.Panel):
     bl_label = "Specular"
-    bl_parent_id = "MATERIAL_PT_celbound"
-
-    def draw_header(self, context: Any) -> None:
-        self.layout.prop(context.material.celbound, "use_specular", text="")
-
-    def draw(self, context: Any) -> None:
-        cb = context.material.celbound
-        layout = self.layout
-        layout.use_property_split = True
-        layout.active = cb.use_specular
-        layout.prop(cb, "specular_size")
-        layout.prop(cb, "specular_threshold")
-        layout.prop(cb, "specular_color")
+    toggle = "use_specular"
+    props = ("specular_size", "specular_threshold", "specular_color")
 
 
-class MATERIAL_PT_celbound_rim(CelboundMaterialPanel, bpy.types.Panel):
+class MATERIAL_PT_celbound_rim(CelboundMaterialSubPanel, bpy.types.Panel):
     bl_label = "Rim"
-    bl_parent_id = "MATERIAL_PT_celbound"
-
-    def draw_header(self, context: Any) -> None:
-        self.layout.prop(context.material.celbound, "use_rim", text="")
-
-    def draw(self, context: Any) -> None:
-        cb = context.material.celbound
-        layout = self.layout
-        layout.use_property_split = True
-        layout.active = cb.use_rim
-        layout.prop(cb, "rim_width")
-        layout.prop(cb, "rim_color")
-        layout.prop(cb, "rim_facing_light")
+    toggle = "use_rim"
+    props = ("rim_width", "rim_color", "rim_facing_light")
 
 
-class MATERIAL_PT_celbound_hull(CelboundMaterialPanel, bpy.types.Panel):
+class MATERIAL_PT_celbound_hull(CelboundMaterialSubPanel, bpy.types.Panel):
     bl_label = "Inverted Hull"
-    bl_parent_id = "MATERIAL_PT_celbound"
-
-    def draw_header(self, context: Any) -> None:
-        self.layout.prop(context.material.celbound, "hull", text="")
-
-    def draw(self, context: Any) -> None:
-        cb = context.material.celbound
-        layout = self.layout
-        layout.use_property_split = True
-        layout.active = cb.hull
-        layout.prop(cb, "hull_width_unit")
-        layout.prop(cb, "hull_width")
-        layout.prop(cb, "hull_color")
+    toggle = "hull"
+    props = ("hull_width_unit", "hull_width", "hull_color")
 
 
-class MATERIAL_PT_celbound_emission(CelboundMaterialPanel, bpy.types.Panel):
+class MATERIAL_PT_celbound_emission(CelboundMaterialSubPanel, bpy.types.Panel):
     bl_label = "Emission"
-    bl_parent_id = "MATERIAL_PT_celbound"
-
-    def draw(self, context: Any) -> None:
-        cb = context.material.celbound
-        layout = self.layout
-        layout.use_property_split = True
-        layout.prop(cb, "emission_color")
-        layout.prop(cb, "emission_strength")
+    props = ("emission_color", "emission_strength")
 
 
 class OBJECT_PT_celbound(CelboundPanel, bpy.types.Panel):
@@ -354,14 +340,7 @@ class OBJECT_PT_celbound(CelboundPanel, bpy.types.Panel):
         col = layout.column(heading="Visible To")
         col.prop(ob, "visible_camera", text="Camera")
         col.prop(ob, "visible_shadow", text="Casts Shadows")
-        col = layout.column(heading="Lines")
-        col.prop(cb, "outline", text="")
-        sub = col.column()
-        sub.active = cb.outline
-        sub.prop(cb, "outline_width")
-        row = sub.row(heading="Line Color")
-        row.prop(cb, "use_outline_color", text="")
-        row.prop(cb, "outline_color", text="")
+        draw_line_options(layout, cb, "Lines", "Line Color")
 
 
 class DATA_PT_celbound_light(CelboundPanel, bpy.types.Panel):

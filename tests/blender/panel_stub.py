@@ -32,6 +32,17 @@ class Recorder:
         pass
 
 
+class PanelSelf:
+    """``self`` for a panel's draw methods: a recording layout, and the panel class's attributes."""
+
+    def __init__(self, panel: type, log: list[str]) -> None:
+        self.panel = panel
+        self.layout = Recorder(log)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.panel, name)
+
+
 def drawn(panel: type, **context: Any) -> list[str] | None:
     """The property names ``panel`` draws in ``context`` (keywords: engine, scene, material, ...), or None
     when its ``poll`` refuses the context."""
@@ -40,6 +51,6 @@ def drawn(panel: type, **context: Any) -> list[str] | None:
         return None
     log: list[str] = []
     if hasattr(panel, "draw_header"):
-        panel.draw_header(SimpleNamespace(layout=Recorder(log)), ctx)
-    panel.draw(SimpleNamespace(layout=Recorder(log)), ctx)
+        panel.draw_header(PanelSelf(panel, log), ctx)
+    panel.draw(PanelSelf(panel, log), ctx)
     return log
