@@ -22,6 +22,7 @@ add_library(celbound STATIC
   native/src/hierarchy.cpp
   native/src/highlight.cpp
   native/src/hull.cpp
+  native/src/indirect/irradiance_cache.cpp
   native/src/light_bounds.cpp
   native/src/light.cpp
   native/src/mesh.cpp
@@ -36,7 +37,7 @@ add_library(celbound STATIC
   native/src/toon.cpp
   native/src/triangle.cpp
 )
-target_include_directories(celbound PUBLIC native/include)
+target_include_directories(celbound PUBLIC native/include PRIVATE native/src)
 target_link_libraries(celbound PUBLIC glm::glm Threads::Threads)
 # Bit-exact results across runs and (later) between pruned and unpruned paths need IEEE semantics:
 # no -ffast-math, no contraction of a*b+c into FMAs that one path would get and another not.
@@ -61,6 +62,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_bvh.cpp
     native/tests/test_camera.cpp
     native/tests/test_hull.cpp
+    native/tests/test_irradiance_cache.cpp
     native/tests/test_light.cpp
     native/tests/test_light_bounds.cpp
     native/tests/test_outline.cpp

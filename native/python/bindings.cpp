@@ -156,6 +156,13 @@ py::dict stats_dict(const RenderStats& s) {
     d["time_hull"] = s.time_hull;
     d["hull_triangles"] = s.hull_triangles;
     d["time_antialias"] = s.time_antialias;
+    d["time_indirect"] = s.time_indirect;
+    d["indirect_reused"] = s.indirect_reused;
+    d["indirect_grids"] = s.indirect_grids;
+    d["indirect_probes"] = s.indirect_probes;
+    d["indirect_probes_invalid"] = s.indirect_probes_invalid;
+    d["indirect_rays"] = s.indirect_rays;
+    d["indirect_memory_bytes"] = s.indirect_memory_bytes;
     d["pixels_antialiased"] = s.pixels_antialiased;
     d["rays_antialias"] = s.rays_antialias;
     d["time_total"] = s.time_total;
@@ -249,6 +256,11 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
     else if (key == "shadows") s.shadows = value.cast<bool>();
     else if (key == "bounces") s.bounces = value.cast<int>();
     else if (key == "bounce_samples") s.bounce_samples = value.cast<int>();
+    else if (key == "indirect")
+        s.indirect = parse_enum<IndirectEstimator>(value.cast<std::string>(), "indirect",
+                                                   {{"cache", IndirectEstimator::Cache}, {"path", IndirectEstimator::Path}});
+    else if (key == "indirect_resolution") s.indirect_resolution = value.cast<int>();
+    else if (key == "indirect_rays") s.indirect_rays = value.cast<int>();
     else if (key == "threads") s.threads = value.cast<int>();
     else if (key == "seed") s.seed = value.cast<std::uint32_t>();
     else if (key == "tile_size") s.tile_size = value.cast<int>();
@@ -276,7 +288,7 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
 }
 
 const char* const kSettingNames[] = {"width", "height", "bands", "quantizer", "tau", "shadows", "bounces",
-                                     "bounce_samples", "threads", "seed", "tile_size", "packets", "outline",
+                                     "bounce_samples", "indirect", "indirect_resolution", "indirect_rays", "threads", "seed", "tile_size", "packets", "outline",
                                      "outline_width", "outline_width_relative", "outline_color", "outline_depth",
                                      "outline_depth_threshold", "outline_normal", "outline_angle",
                                      "outline_object", "outline_material", "outline_silhouette",
@@ -309,6 +321,9 @@ py::object get_setting(const RenderSettings& s, const std::string& key) {
     if (key == "shadows") return py::bool_(s.shadows);
     if (key == "bounces") return py::int_(s.bounces);
     if (key == "bounce_samples") return py::int_(s.bounce_samples);
+    if (key == "indirect") return py::str(s.indirect == IndirectEstimator::Cache ? "cache" : "path");
+    if (key == "indirect_resolution") return py::int_(s.indirect_resolution);
+    if (key == "indirect_rays") return py::int_(s.indirect_rays);
     if (key == "threads") return py::int_(s.threads);
     if (key == "seed") return py::int_(s.seed);
     if (key == "tile_size") return py::int_(s.tile_size);
@@ -509,6 +524,17 @@ PYBIND11_MODULE(_core, m) {
             py::arg("type"), py::arg("color"), py::arg("energy"), py::arg("position"), py::arg("direction"),
             py::arg("angle"), py::arg("radius"), py::arg("spot_size"), py::arg("spot_blend"), py::arg("shape"),
             py::arg("size"), py::arg("size_y"), py::arg("cast_shadows"))
+        .def(
+            "add_irradiance_volume",
+            [](Scene& s, const py::object& lo, const py::object& hi, const py::object& resolution) {
+                const auto r = resolution.cast<std::vector<int>>();
+                if (r.size() != 3) bad("add_irradiance_volume: resolution must be (nx, ny, nz)");
+                return s.add_irradiance_volume(
+                    IrradianceVolume{Bounds3{to_vec3(lo, "lo"), to_vec3(hi, "hi")}, glm::ivec3(r[0], r[1], r[2])});
+            },
+            py::arg("lo"), py::arg("hi"), py::arg("resolution"),
+            "Where the indirect-light cache places a grid of probes (a Blender Irradiance Volume): the world box "
+            "lo..hi and the probe count along each axis. Finer volumes take priority over the automatic grids.")
         .def(
             "set_world",
             [](Scene& s, const py::object& color, float strength, bool transparent) {

@@ -2,6 +2,7 @@
 
 #include "celbound/light_bounds.hpp"
 #include "celbound/scene.hpp"
+#include "indirect/irradiance_cache.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -130,9 +131,17 @@ public:
         const float direct_lo = float_below(sum_lo * (1.0 - margin) / kPi);
         const float direct_hi = float_above(sum_hi * (1.0 + margin) / kPi);
         const float ambient = lighting.ambient;
+        // The indirect term: the cache's interval over the node (its records that can reach the box over
+        // the cone), or the path estimator's global [0, indirect_hi], which the paper's rule ignores.
+        float indirect_lo = 0.0f, indirect_hi = paper ? 0.0f : in_.indirect_hi;
+        if (lighting.cache) {
+            const Interval iv = lighting.cache->bounds(box, cone);
+            indirect_lo = float_below(iv.lo);
+            indirect_hi = float_above(iv.hi);
+        }
         // The pixel computes fl(fl(ambient + direct) + indirect): monotone in both, so these bound it.
-        const float lo = (ambient + direct_lo) + 0.0f;
-        const float hi = (ambient + direct_hi) + (paper ? 0.0f : in_.indirect_hi);
+        const float lo = (ambient + direct_lo) + indirect_lo;
+        const float hi = (ambient + direct_hi) + indirect_hi;
         state.lo[side] = lo;
         state.width[side] = hi - lo;
         bool one_band;

@@ -6,6 +6,7 @@
 #include "celbound/hull.hpp"
 #include "celbound/packet.hpp"
 #include "celbound/shade.hpp"
+#include "indirect/irradiance_cache.hpp"
 
 #include <unistd.h>
 
@@ -112,6 +113,10 @@ std::string prune_signature(const Scene& scene, const RenderSettings& s, float t
     put(s.shadows);
     put(s.bounces);
     put(s.bounce_samples);
+    put(s.indirect);
+    put(s.indirect_resolution);
+    put(s.indirect_rays);
+    put(scene.indirect_cache().version());
     put(s.quantizer);
     put(s.bands);
     put(tau);
@@ -190,6 +195,8 @@ void validate(const RenderSettings& s) {
     require(std::isfinite(s.tau) && s.tau > 0.0f, "tau must be positive and finite");
     require(s.bounces == 0 || s.bounces == 1, "bounces must be 0 or 1");
     require(s.bounce_samples >= 0 && s.bounce_samples <= 4096, "bounce_samples must lie in [0, 4096]");
+    require(s.indirect_resolution >= 2 && s.indirect_resolution <= 128, "indirect_resolution must lie in [2, 128]");
+    require(s.indirect_rays >= 1 && s.indirect_rays <= 65536, "indirect_rays must lie in [1, 65536]");
     require(s.threads >= 0 && s.threads <= 1024, "threads must lie in [0, 1024]");
     require(s.tile_size >= 1 && s.tile_size <= 4096, "tile_size must lie in [1, 4096]");
     require(s.prune.hierarchy.octree_max_depth >= 0 && s.prune.hierarchy.octree_max_depth <= 30,
@@ -245,6 +252,12 @@ public:
         build_hulls();
 
         trace_visibility();
+        // The indirect cache is read by shading (and its bounds by the prune pass) for the rest of the render.
+        std::unique_lock<std::mutex> indirect_lock;
+        if (settings_.bounces > 0 && settings_.indirect == IndirectEstimator::Cache) {
+            indirect_lock = std::unique_lock(scene_.indirect_mutex());
+            prepare_indirect_cache();
+        }
         prepare_lighting();
         // The prune pass holds the scene's pruning state for the rest of the render.
         std::unique_lock<std::mutex> prune_lock;
@@ -264,7 +277,8 @@ public:
         stats.triangles_degenerate = scene_.degenerate_triangle_count();
         stats.bvh_nodes = scene_.bvh_node_count();
         stats.memory_hierarchy_bytes = cache_ ? cache_->memory_bytes() : 0;
-        stats.memory_bytes = scene_.memory_bytes() + frame_bytes(pixels_) + stats.memory_hierarchy_bytes;
+        stats.memory_bytes = scene_.memory_bytes() + frame_bytes(pixels_) + stats.memory_hierarchy_bytes +
+                             stats.indirect_memory_bytes;
         stats.time_total = seconds_since(start);
         if (poll_) poll_(1.0);  // the work is done: a late cancel keeps the finished image
         return std::move(result_);
@@ -329,7 +343,7 @@ private:
                         }
                 });
             },
-            stage_poll(poll_, 0.0, 0.2));
+            stage_poll(poll_, 0.0, 0.15));
         RenderStats& stats = result_.stats;
         stats.time_visibility = seconds_since(start);
         stats.tiles_total = tiles_.size();
@@ -355,16 +369,29 @@ private:
         g_.material[p] = surface.material;
     }
 
+    // The scene's irradiance cache, built for this content or kept from an earlier render.
+    void prepare_indirect_cache() {
+        IrradianceCache& cache = scene_.indirect_cache();
+        const IrradianceCacheOptions options{settings_.shadows, settings_.indirect_resolution, settings_.indirect_rays};
+        const IrradianceCacheStats& cs = cache.prepare(scene_, options, pool_, stage_poll(poll_, 0.15, 0.2));
+        RenderStats& stats = result_.stats;
+        stats.time_indirect = cs.seconds;
+        stats.indirect_reused = cs.reused;
+        stats.indirect_grids = cs.grids;
+        stats.indirect_probes = cs.probes;
+        stats.indirect_probes_invalid = cs.probes_invalid;
+        stats.indirect_rays = cs.reused ? 0 : cs.rays;
+        stats.indirect_memory_bytes = cs.memory_bytes;
+        if (!cache.empty()) lighting_.cache = &cache;
+    }
+
     // What shading needs once per frame: the lighting context, τ and the band rule of every material.
     void prepare_lighting() {
         lighting_.scene = &scene_;
-        lighting_.options =
-            ShadingOptions{settings_.shadows, settings_.bounces, settings_.bounce_samples, settings_.seed,
-                           settings_.per_light_bands};
+        lighting_.options = ShadingOptions{settings_.shadows,  settings_.bounces, settings_.bounce_samples,
+                                           settings_.indirect, settings_.seed,    settings_.per_light_bands};
         lighting_.ambient = ambient_lighting(scene_.world());
-        lighting_.sample_bound = pruning_ && settings_.bounces > 0 && settings_.bounce_samples > 0
-                                     ? bounce_sample_bound(scene_)
-                                     : kInfinity;
+        lighting_.sample_bound = pruning_ && traces_bounces(lighting_.options) ? bounce_sample_bound(scene_) : kInfinity;
         tau_ = settings_.tau_auto ? weber_tau(scene_, g_, lighting_.ambient) : settings_.tau;
         result_.stats.tau = tau_;
         for (const Material& m : scene_.materials())

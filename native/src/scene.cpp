@@ -4,6 +4,7 @@
 #include "celbound/hit_order.hpp"
 #include "celbound/prune.hpp"
 #include "celbound/triangle.hpp"
+#include "indirect/irradiance_cache.hpp"
 
 #include "simd_lanes.hpp"
 #include "wide_traversal.hpp"
@@ -20,7 +21,7 @@ const Material& default_material() {
     return material;
 }
 
-Scene::Scene() : prune_cache_(std::make_unique<PruneCache>()) {}
+Scene::Scene() : prune_cache_(std::make_unique<PruneCache>()), indirect_cache_(std::make_unique<IrradianceCache>()) {}
 Scene::~Scene() = default;
 
 std::uint32_t Scene::add_mesh(MeshData data) {
@@ -128,6 +129,18 @@ void Scene::set_world(const World& world) {
 }
 
 void Scene::set_camera(const Camera& camera) { camera_ = validated(camera); }
+
+std::uint32_t Scene::add_irradiance_volume(const IrradianceVolume& volume) {
+    const Bounds3& b = volume.box;
+    if (!all_finite(b.lo) || !all_finite(b.hi) || !(b.lo.x < b.hi.x && b.lo.y < b.hi.y && b.lo.z < b.hi.z))
+        throw InvalidArgument("irradiance volume: the box must be finite with lo < hi on every axis");
+    for (int a = 0; a < 3; ++a)
+        if (volume.resolution[a] < 1 || volume.resolution[a] > 64)
+            throw InvalidArgument("irradiance volume: resolution must lie in [1, 64] on every axis");
+    volumes_.push_back(volume);
+    ++content_version_;
+    return static_cast<std::uint32_t>(volumes_.size() - 1);
+}
 
 std::size_t Scene::triangle_count() const {
     std::size_t n = 0;

@@ -2,6 +2,7 @@
 
 #include "celbound/light_bounds.hpp"
 #include "celbound/sampling.hpp"
+#include "indirect/irradiance_cache.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -146,8 +147,16 @@ double bounce_sample_bound(const Scene& scene) {
     return a_max * (1.0 + 1e-5) * e_sum / kPi * margin;
 }
 
+bool traces_bounces(const ShadingOptions& o) {
+    return o.bounces > 0 && o.indirect == IndirectEstimator::Path && o.bounce_samples > 0;
+}
+
+float cached_indirect(const LightingContext& c, const SurfacePoint& surface) {
+    return c.cache ? c.cache->evaluate(surface.position, surface.shading_normal) : 0.0f;
+}
+
 float indirect_upper_bound(const LightingContext& c) {
-    if (c.options.bounces <= 0 || c.options.bounce_samples <= 0) return 0.0f;
+    if (!traces_bounces(c.options)) return 0.0f;
     const double k = static_cast<double>(c.options.bounce_samples);
     return float_above(completed_sum_bound(0.0, c.options.bounce_samples, c.sample_bound) / k * (1.0 + 1.0 / 8388608.0));
 }
@@ -212,13 +221,28 @@ bool visible_at(const Scene& scene, const SurfacePoint& surface, const LightTerm
     return i == known.light ? known.visible : light_visible(scene, surface, term);
 }
 
+// The indirect term's interval at a point before any ray: the cached value itself, or the path
+// estimator's [0, indirect_upper_bound] (0 without a bounce).
+struct IndirectRange {
+    float lo = 0.0f;
+    float hi = 0.0f;
+};
+
+IndirectRange indirect_range(const LightingContext& c, const SurfacePoint& surface) {
+    if (c.cache) {
+        const float v = cached_indirect(c, surface);
+        return {v, v};
+    }
+    return {0.0f, indirect_upper_bound(c)};
+}
+
 // Whether the branch and bound decides the band from the point's terms alone: the lights not yet tested
-// anywhere in [shadowed, lit], the indirect term anywhere in [0, indirect_hi] (indirect_upper_bound).
+// anywhere in [shadowed, lit], the indirect term anywhere in its range.
 bool decided_without_rays(const LightingContext& c, const BandRule& rule, const ShadingScratch& scratch,
-                          float indirect_hi, PointShading& out) {
+                          const IndirectRange& indirect, PointShading& out) {
     float d_lo, d_hi;
     direct_bounds(scratch.terms.data(), scratch.visible.data(), scratch.terms.size(), d_lo, d_hi);
-    return decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out);
+    return decided(rule, c.ambient, d_lo, d_hi, indirect.lo, indirect.hi, out);
 }
 
 // The plain full evaluation: every shadow ray, then every bounce sample with its shadow rays. With
@@ -241,8 +265,8 @@ PointShading full_shading(const LightingContext& c, const SurfacePoint& surface,
     float direct, unused;
     direct_bounds(terms.data(), visible.data(), terms.size(), direct, unused);
     out.path = cast_shadow ? ShadingPath::ShadowRays : ShadingPath::NoRays;
-    float indirect = 0.0f;
-    if (o.bounces > 0 && o.bounce_samples > 0) {
+    float indirect = cached_indirect(c, surface);
+    if (traces_bounces(o)) {
         out.path = ShadingPath::BounceRays;
         const vec2 rotation = pixel_rotation(o.seed, pixel_x, pixel_y);
         float sum = 0.0f;
@@ -288,7 +312,7 @@ std::uint32_t first_shadow_light(const LightingContext& c, const SurfacePoint& s
     if (untested == scratch.visible.end()) return kInvalidIndex;
     PointShading unused;
     if (branch_and_bound && !c.options.per_light_bands &&
-        decided_without_rays(c, rule, scratch, indirect_upper_bound(c), unused))
+        decided_without_rays(c, rule, scratch, indirect_range(c, surface), unused))
         return kInvalidIndex;
     return static_cast<std::uint32_t>(untested - scratch.visible.begin());
 }
@@ -299,7 +323,7 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     const Scene& scene = *c.scene;
     const auto& lights = scene.lights();
     const ShadingOptions& o = c.options;
-    const bool with_bounce = o.bounces > 0 && o.bounce_samples > 0;
+    const bool with_bounce = traces_bounces(o);
 
     // Exact n·l of every light. visible: 1 lit, 0 shadowed or facing away, -1 not yet tested.
     point_terms(c, surface, scratch);
@@ -312,9 +336,9 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     // keep the order of the full sum.
     PointShading out;
     auto point_bounds = [&](float& lo, float& hi) { direct_bounds(terms.data(), visible.data(), terms.size(), lo, hi); };
-    const float indirect_hi = indirect_upper_bound(c);  // 0 without bounces
+    const IndirectRange indirect = indirect_range(c, surface);
     float d_lo, d_hi;
-    if (decided_without_rays(c, rule, scratch, indirect_hi, out)) {
+    if (decided_without_rays(c, rule, scratch, indirect, out)) {
         for (const std::int8_t v : visible) counters.shadow_rays_skipped += v == -1 ? 1 : 0;
         if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
         out.path = ShadingPath::NoRays;
@@ -329,7 +353,7 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
         cast_shadow = true;
         visible[i] = visible_at(scene, surface, terms[i], i, known) ? 1 : 0;
         point_bounds(d_lo, d_hi);
-        if (decided(rule, c.ambient, d_lo, d_hi, 0.0f, indirect_hi, out)) {
+        if (decided(rule, c.ambient, d_lo, d_hi, indirect.lo, indirect.hi, out)) {
             for (std::size_t j = i + 1; j < lights.size(); ++j) counters.shadow_rays_skipped += visible[j] == -1 ? 1 : 0;
             if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
             out.path = ShadingPath::ShadowRays;
@@ -339,8 +363,8 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     point_bounds(d_lo, d_hi);
     const float direct = d_lo;  // every visibility is known now: d_lo == d_hi == the full direct term
     out.path = cast_shadow ? ShadingPath::ShadowRays : ShadingPath::NoRays;
-    if (!with_bounce) {
-        finish(rule, (c.ambient + direct) + 0.0f, out);
+    if (!with_bounce) {  // the indirect term is known: the cached value (lo == hi), or 0
+        finish(rule, (c.ambient + direct) + indirect.lo, out);
         return out;
     }
 

@@ -266,6 +266,7 @@ RenderSettings rich_settings() {
     s.height = 60;
     s.bands = 3;
     s.bounces = 1;
+    s.indirect = IndirectEstimator::Path;  // per-pixel bounce rays: the estimator with seeds and samples
     s.bounce_samples = 4;
     s.seed = 42;
     s.threads = 2;
@@ -517,6 +518,7 @@ TEST(Render, BouncesWithoutLights) {
     scene.set_camera(Camera{});
     RenderSettings s = small_settings();
     s.bounces = 1;
+    s.indirect = IndirectEstimator::Path;
     s.bounce_samples = 4;
     RenderSettings off = s;
     off.prune.mode = PruningMode::Off;

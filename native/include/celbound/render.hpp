@@ -23,7 +23,12 @@ struct RenderSettings {
     bool tau_auto = false;  // τ = 0.04 · mean scene lighting (Weber's law), measured per frame
     bool shadows = true;
     int bounces = 1;          // 0 or 1
+    // The one-bounce estimator: the irradiance cache (smooth, view-independent, no rays per pixel) or
+    // per-pixel Monte Carlo with bounce_samples rays (the reference).
+    IndirectEstimator indirect = IndirectEstimator::Cache;
     int bounce_samples = 8;
+    int indirect_resolution = 16;  // the cache's probes along the longest side of each automatic grid
+    int indirect_rays = 128;       // the cache's rays per probe
     // Each light banded on its own and the bands summed (stacked bands where lights overlap). Evaluated in
     // full: pruning is suspended.
     bool per_light_bands = false;
@@ -62,6 +67,14 @@ struct RenderStats {
     double time_outline = 0.0;
     double time_hull = 0.0;            // building this frame's hull shells
     double time_antialias = 0.0;
+    // The irradiance cache (indirect = cache with a bounce): its build this render (0 s when reused).
+    double time_indirect = 0.0;
+    bool indirect_reused = false;
+    std::uint64_t indirect_grids = 0;
+    std::uint64_t indirect_probes = 0;
+    std::uint64_t indirect_probes_invalid = 0;
+    std::uint64_t indirect_rays = 0;  // rays its build traced (probe rays and their shadow rays)
+    std::uint64_t indirect_memory_bytes = 0;
     std::uint64_t pixels_antialiased = 0;  // edge pixels that got extra samples
     std::uint64_t rays_antialias = 0;      // their extra primary rays
     std::uint64_t hull_triangles = 0;  // their triangles

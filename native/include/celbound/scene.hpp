@@ -81,6 +81,14 @@ struct BuildStats {
 };
 
 class PruneCache;
+class IrradianceCache;
+
+// A Blender Irradiance Volume: a box where the indirect-light cache places a grid of probes, and how many
+// along each axis.
+struct IrradianceVolume {
+    Bounds3 box;
+    glm::ivec3 resolution{4};
+};
 
 // Which triangles a closest-hit query skips: none, or those whose front faces the ray (in object space;
 // an instance whose transform mirrors keeps its object-space winding).
@@ -103,6 +111,7 @@ public:
     std::uint32_t add_light(Light light);
     void set_world(const World& world);
     void set_camera(const Camera& camera);
+    std::uint32_t add_irradiance_volume(const IrradianceVolume& volume);
 
     const std::vector<std::shared_ptr<Mesh>>& meshes() const { return meshes_; }
     const std::vector<Instance>& instances() const { return instances_; }
@@ -114,6 +123,7 @@ public:
     const std::vector<Light>& lights() const { return lights_; }
     const World& world() const { return world_; }
     const Camera& camera() const { return camera_; }
+    const std::vector<IrradianceVolume>& irradiance_volumes() const { return volumes_; }
 
     std::size_t triangle_count() const;            // over meshes, each counted once
     std::size_t instanced_triangle_count() const;  // over instances
@@ -129,6 +139,11 @@ public:
     // holding prune_mutex().
     PruneCache& prune_cache() { return *prune_cache_; }
     std::mutex& prune_mutex() { return prune_mutex_; }
+    // The indirect-light cache (kept across renders while the content stays the same); use it while
+    // holding indirect_mutex().
+    IrradianceCache& indirect_cache() { return *indirect_cache_; }
+    const IrradianceCache& indirect_cache() const { return *indirect_cache_; }
+    std::mutex& indirect_mutex() { return indirect_mutex_; }
 
     // Changes whenever anything but the camera changes, so that cached lighting results can tell.
     std::uint64_t content_version() const { return content_version_; }
@@ -153,12 +168,15 @@ private:
     std::vector<Light> lights_;
     World world_;
     Camera camera_;
+    std::vector<IrradianceVolume> volumes_;
 
     Bvh top_level_;  // over instances' world boxes
     bool top_level_built_ = false;
     std::mutex build_mutex_;
     std::unique_ptr<PruneCache> prune_cache_;
     std::mutex prune_mutex_;
+    std::unique_ptr<IrradianceCache> indirect_cache_;
+    std::mutex indirect_mutex_;
     std::uint64_t content_version_ = 0;
 };
 

@@ -12,10 +12,18 @@
 
 namespace celbound {
 
+class IrradianceCache;
+
+// How the one-bounce indirect term is estimated: from the world-space irradiance cache (a smooth function
+// of position and normal, indirect/irradiance_cache.hpp), or per pixel by Monte Carlo (bounce_samples
+// cosine-weighted rays, the reference).
+enum class IndirectEstimator { Cache, Path };
+
 struct ShadingOptions {
     bool shadows = true;
     int bounces = 1;
-    int bounce_samples = 8;
+    int bounce_samples = 8;  // the path estimator's rays per point
+    IndirectEstimator indirect = IndirectEstimator::Cache;
     std::uint32_t seed = 0;
     // Each light banded on its own (ambient + that light + indirect) and the bands' values summed, so that
     // bands stack where lights overlap; evaluated in full (no branch and bound).
@@ -71,12 +79,21 @@ struct LightingContext {
     float ambient = 0.0f;
     // An upper bound of one bounce sample's float value albedo·L_direct anywhere in the scene (may be ∞).
     double sample_bound = kInfinity;
+    // The cache the indirect term reads: set exactly when there is a bounce and the estimator is Cache.
+    const IrradianceCache* cache = nullptr;
 };
+
+// Whether the indirect term is the path estimator's per-pixel rays (a bounce, Path, samples > 0).
+bool traces_bounces(const ShadingOptions& options);
+
+// The cached indirect term at a surface point (0 without a cache).
+float cached_indirect(const LightingContext& context, const SurfacePoint& surface);
 
 // The bound above, from the lights' largest irradiance at the geometry and the largest albedo.
 double bounce_sample_bound(const Scene& scene);
 
-// An upper bound of the float value of the whole indirect estimate (all samples at sample_bound).
+// An upper bound of the float value of the path estimator's whole estimate (all samples at sample_bound);
+// 0 when no bounce rays are traced.
 float indirect_upper_bound(const LightingContext& context);
 
 // How a point's band was found, for the prune pass image: 1 without rays, 2 after shadow rays, 3 after

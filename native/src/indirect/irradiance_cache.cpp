@@ -1,0 +1,352 @@
+#include "indirect/irradiance_cache.hpp"
+
+#include "celbound/errors.hpp"
+#include "celbound/scene.hpp"
+#include "celbound/shade.hpp"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+#include <glm/gtx/component_wise.hpp>
+
+namespace celbound {
+
+namespace {
+
+// The share of a probe's rays that may meet back faces before it counts as inside geometry (as DDGI's
+// probe classification: a probe in the open sees front faces only, one inside a closed mesh or under a
+// one-sided ground sees back faces in a large share of directions).
+constexpr float kBackFaceShare = 0.25f;
+// Interpolation weight of an invalid probe, relative to a valid one.
+constexpr float kInvalidWeight = 1e-3f;
+// The facing weight's floor: a probe behind the surface still counts a little, so that the weights never
+// all vanish and the interpolation stays continuous.
+constexpr float kFacingFloor = 0.05f;
+
+const vec3 kFaceAxis[6] = {{1.0f, 0.0f, 0.0f}, {-1.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f},
+                           {0.0f, -1.0f, 0.0f}, {0.0f, 0.0f, 1.0f}, {0.0f, 0.0f, -1.0f}};
+
+// Direction k of n on the unit sphere: a spherical Fibonacci point set (equal areas, stratified in z).
+vec3 fibonacci_direction(int k, int n) {
+    constexpr double golden_angle = 2.39996322972865332;
+    const double z = 1.0 - (2.0 * k + 1.0) / n;
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    const double phi = golden_angle * k;
+    return vec3(static_cast<float>(r * std::cos(phi)), static_cast<float>(r * std::sin(phi)), static_cast<float>(z));
+}
+
+// The union of the instances' world boxes, skipping boxes that are not finite; empty without geometry.
+Bounds3 geometry_bounds(const Scene& scene, float max_diagonal) {
+    Bounds3 all;
+    for (const Instance& inst : scene.instances()) {
+        const Mesh& mesh = *scene.meshes()[inst.mesh];
+        if (mesh.bvh.nodes.empty()) continue;
+        const Bounds3 b = transform_bounds(inst.object_to_world, mesh.bvh.nodes[0].box);
+        if (is_empty(b) || !all_finite(b.lo) || !all_finite(b.hi)) continue;
+        if (glm::length(b.hi - b.lo) > max_diagonal) continue;
+        grow(all, b);
+    }
+    return all;
+}
+
+// A grid over `box` (grown by `pad` of its size) with `resolution` probes along its longest side.
+ProbeGrid make_grid(Bounds3 box, glm::ivec3 dims, float falloff_cells) {
+    ProbeGrid g;
+    const vec3 size = glm::max(box.hi - box.lo, vec3(1e-6f * std::max(1.0f, glm::length(box.hi - box.lo))));
+    g.box = Bounds3{box.lo, box.lo + size};
+    g.dims = glm::max(dims, glm::ivec3(2));
+    g.cell = size / vec3(g.dims);
+    g.normal_bias = 0.3f * std::min({g.cell.x, g.cell.y, g.cell.z});
+    g.falloff = falloff_cells * std::max({g.cell.x, g.cell.y, g.cell.z});
+    return g;
+}
+
+glm::ivec3 dims_for(const vec3& size, int resolution) {
+    const float longest = std::max({size.x, size.y, size.z});
+    glm::ivec3 d;
+    for (int a = 0; a < 3; ++a)
+        d[a] = longest > 0.0f ? static_cast<int>(std::ceil(static_cast<float>(resolution) * size[a] / longest)) : 2;
+    // At least 4 along every axis: a flat scene still gets probes above and below its figures' middles.
+    return glm::clamp(d, glm::ivec3(4), glm::ivec3(std::max(4, resolution)));
+}
+
+Bounds3 grown(const Bounds3& b, float relative, float absolute) {
+    const vec3 m = (b.hi - b.lo) * relative + vec3(absolute);
+    return Bounds3{b.lo - m, b.hi + m};
+}
+
+// The weight of a grid at p: 1 deep inside, falling linearly to 0 over `falloff` at its faces.
+float grid_weight(const ProbeGrid& g, const vec3& p) {
+    if (g.falloff <= 0.0f) return 1.0f;
+    const vec3 inside = glm::min(p - g.box.lo, g.box.hi - p);
+    const float d = std::min({inside.x, inside.y, inside.z});
+    return std::clamp(d / g.falloff, 0.0f, 1.0f);
+}
+
+// The cube's value for unit normal n with squared components n2.
+float cube_value(const AmbientCube& c, const vec3& n, const vec3& n2) {
+    return n2.x * c.face[n.x > 0.0f ? 0 : 1] + n2.y * c.face[n.y > 0.0f ? 2 : 3] + n2.z * c.face[n.z > 0.0f ? 4 : 5];
+}
+
+float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& n2) {
+    const vec3 q = p + n * g.normal_bias;
+    const vec3 f = glm::clamp((q - g.box.lo) / g.cell - 0.5f, vec3(0.0f), vec3(g.dims - 1));
+    const glm::ivec3 i0 = glm::min(glm::ivec3(glm::floor(f)), g.dims - 2);
+    const vec3 t = f - vec3(i0);
+    const float eps = 1e-3f * std::min({g.cell.x, g.cell.y, g.cell.z});
+    float sum_w = 0.0f, sum_wv = 0.0f;
+    for (int c = 0; c < 8; ++c) {
+        const int dx = c & 1, dy = (c >> 1) & 1, dz = (c >> 2) & 1;
+        const float w_tri = (dx ? t.x : 1.0f - t.x) * (dy ? t.y : 1.0f - t.y) * (dz ? t.z : 1.0f - t.z);
+        const int x = i0.x + dx, y = i0.y + dy, z = i0.z + dz;
+        const std::size_t k = g.index(x, y, z);
+        const vec3 d = g.probe_position(x, y, z) - p;
+        const float facing = 0.5f * (glm::dot(d, n) / (glm::length(d) + eps) + 1.0f);
+        float w = w_tri * (facing * facing + kFacingFloor);
+        if (!g.valid[k]) w *= kInvalidWeight;
+        sum_w += w;
+        sum_wv += w * cube_value(g.probes[k], n, n2);
+    }
+    return sum_w > 0.0f ? sum_wv / sum_w : 0.0f;
+}
+
+// Whether some unit normal in the cone has a positive component along face axis f (with a margin).
+bool face_reachable(const NormalCone& cone, int f) {
+    if (cone.is_empty()) return false;
+    if (cone.half_angle >= 0.5f * kPi) return true;
+    return static_cast<double>(angle_between(cone.axis, kFaceAxis[f])) - cone.half_angle < 0.5 * kPi + 1e-3;
+}
+
+// Probe index range per axis that trilinear interpolation can use for lookup positions in [lo, hi]. The
+// slack covers the float rounding of a pixel's lookup position (relative to its coordinates' magnitude).
+void probe_range(const ProbeGrid& g, const vec3& lo, const vec3& hi, glm::ivec3& first, glm::ivec3& last) {
+    const float magnitude = std::max({glm::compMax(glm::abs(lo)), glm::compMax(glm::abs(hi)), glm::compMax(glm::abs(g.box.lo)),
+                                      glm::compMax(glm::abs(g.box.hi))});
+    const vec3 slack = vec3(1e-3f) + vec3(1e-5f * magnitude) / g.cell;
+    const vec3 f_lo = glm::clamp((lo - g.box.lo) / g.cell - 0.5f - slack, vec3(0.0f), vec3(g.dims - 1));
+    const vec3 f_hi = glm::clamp((hi - g.box.lo) / g.cell - 0.5f + slack, vec3(0.0f), vec3(g.dims - 1));
+    first = glm::min(glm::ivec3(glm::floor(f_lo)), g.dims - 2);
+    last = glm::min(glm::ivec3(glm::floor(f_hi)), g.dims - 2) + 1;
+}
+
+// The one-bounce cube of a probe: for each ray, the radiance a bounce sample would gather there
+// (albedo × direct light with shadows, as the path estimator's samples), weighted by the ray's cosine with
+// each face axis; 4/N · Σ L·max(0, d·ω) estimates (1/π) ∫ L(ω) max(0, d·ω) dω over the sphere.
+void bake_probe(const Scene& scene, const vec3& position, const IrradianceCacheOptions& o, AmbientCube& cube,
+                std::uint8_t& valid, std::uint64_t& rays) {
+    ShadingCounters counters;
+    double sums[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    int back = 0;
+    for (int k = 0; k < o.rays; ++k) {
+        const vec3 dir = fibonacci_direction(k, o.rays);
+        Ray ray;
+        ray.origin = position;
+        ray.direction = dir;
+        ++rays;
+        Hit hit;
+        if (!scene.closest_hit(ray, hit)) continue;
+        const SurfacePoint q = scene.surface_at(ray, hit);
+        if (q.back_facing) ++back;
+        const float a = albedo(scene.material(q.material), q.uv);
+        if (!(a > 0.0f)) continue;
+        const double radiance = static_cast<double>(a) * direct_lighting(scene, q, o.shadows, counters);
+        for (int f = 0; f < 6; ++f) {
+            const double c = glm::dot(dir, kFaceAxis[f]);
+            if (c > 0.0) sums[f] += radiance * c;
+        }
+    }
+    for (int f = 0; f < 6; ++f) cube.face[f] = static_cast<float>(4.0 * sums[f] / o.rays);
+    valid = static_cast<float>(back) <= kBackFaceShare * static_cast<float>(o.rays) ? 1 : 0;
+    rays += counters.shadow_rays;
+}
+
+// Gives each invalid probe the mean of its valid neighbours (26-neighbourhood), a few rings deep; those
+// with none within reach take the grid's mean of valid probes. Probes inside geometry then neither darken
+// nor light the surfaces next to them.
+void fill_invalid(ProbeGrid& g) {
+    std::vector<std::uint8_t> known = g.valid;
+    for (int pass = 0; pass < 3; ++pass) {
+        std::vector<std::uint8_t> next = known;
+        bool changed = false;
+        for (int z = 0; z < g.dims.z; ++z)
+            for (int y = 0; y < g.dims.y; ++y)
+                for (int x = 0; x < g.dims.x; ++x) {
+                    const std::size_t i = g.index(x, y, z);
+                    if (known[i]) continue;
+                    double sum[6] = {0, 0, 0, 0, 0, 0};
+                    int count = 0;
+                    for (int dz = -1; dz <= 1; ++dz)
+                        for (int dy = -1; dy <= 1; ++dy)
+                            for (int dx = -1; dx <= 1; ++dx) {
+                                const int nx = x + dx, ny = y + dy, nz = z + dz;
+                                if (nx < 0 || ny < 0 || nz < 0 || nx >= g.dims.x || ny >= g.dims.y || nz >= g.dims.z) continue;
+                                const std::size_t j = g.index(nx, ny, nz);
+                                if (!known[j]) continue;
+                                for (int f = 0; f < 6; ++f) sum[f] += g.probes[j].face[f];
+                                ++count;
+                            }
+                    if (count == 0) continue;
+                    for (int f = 0; f < 6; ++f) g.probes[i].face[f] = static_cast<float>(sum[f] / count);
+                    next[i] = 1;
+                    changed = true;
+                }
+        known = std::move(next);
+        if (!changed) break;
+    }
+    double mean[6] = {0, 0, 0, 0, 0, 0};
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < g.probes.size(); ++i)
+        if (g.valid[i]) {
+            for (int f = 0; f < 6; ++f) mean[f] += g.probes[i].face[f];
+            ++count;
+        }
+    for (std::size_t i = 0; i < g.probes.size(); ++i)
+        if (!known[i])
+            for (int f = 0; f < 6; ++f) g.probes[i].face[f] = count ? static_cast<float>(mean[f] / static_cast<double>(count)) : 0.0f;
+}
+
+}  // namespace
+
+std::vector<ProbeGrid> plan_grids(const Scene& scene, int resolution) {
+    std::vector<ProbeGrid> grids;
+    const Bounds3 all = geometry_bounds(scene, kInfinity);
+    if (is_empty(all)) return grids;
+    const Bounds3 global = grown(all, 0.02f, 1e-3f);
+    const vec3 global_size = global.hi - global.lo;
+    // Blender's irradiance volumes, as placed by the artist, finest first.
+    for (const IrradianceVolume& v : scene.irradiance_volumes()) grids.push_back(make_grid(v.box, v.resolution, 1.0f));
+    // Without them: a detail grid over the small objects, where the global grid's cells would be far larger
+    // than they are (a figure on a 1 km ground plane). "Small": a box diagonal under a tenth of the scene's.
+    // The grid reaches half the figures' extent beyond them, where their bounce (and the ground's onto
+    // them) still matters.
+    if (grids.empty()) {
+        const Bounds3 small = geometry_bounds(scene, 0.1f * glm::length(global_size));
+        if (!is_empty(small)) {
+            const vec3 small_size = small.hi - small.lo;
+            const Bounds3 detail = grown(small, 0.0f, 0.5f * std::max({small_size.x, small_size.y, small_size.z}) + 1e-3f);
+            const vec3 size = detail.hi - detail.lo;
+            if (std::max({size.x, size.y, size.z}) < 0.35f * std::max({global_size.x, global_size.y, global_size.z}))
+                grids.push_back(make_grid(detail, dims_for(size, resolution), 1.0f));
+        }
+    }
+    grids.push_back(make_grid(global, dims_for(global_size, resolution), 0.0f));
+    for (ProbeGrid& g : grids) {
+        const auto n = static_cast<std::size_t>(g.dims.x) * g.dims.y * g.dims.z;
+        g.probes.assign(n, AmbientCube{});
+        g.valid.assign(n, 1);
+    }
+    return grids;
+}
+
+const IrradianceCacheStats& IrradianceCache::prepare(const Scene& scene, const IrradianceCacheOptions& options,
+                                                     ThreadPool& pool, const PollFn& poll) {
+    if (built_ && options_ == options && content_version_ == scene.content_version()) {
+        stats_.seconds = 0.0;
+        stats_.reused = true;
+        return stats_;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    built_ = false;
+    grids_ = plan_grids(scene, options.resolution);
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> probes;  // (grid, probe)
+    for (std::size_t g = 0; g < grids_.size(); ++g)
+        for (std::size_t i = 0; i < grids_[g].probes.size(); ++i)
+            probes.emplace_back(static_cast<std::uint32_t>(g), static_cast<std::uint32_t>(i));
+    constexpr std::size_t kChunk = 16;
+    std::atomic<std::uint64_t> rays{0};
+    try {
+        pool.parallel_for(
+            (probes.size() + kChunk - 1) / kChunk,
+            [&](std::size_t chunk) {
+                std::uint64_t local = 0;
+                const std::size_t end = std::min(probes.size(), (chunk + 1) * kChunk);
+                for (std::size_t k = chunk * kChunk; k < end; ++k) {
+                    ProbeGrid& g = grids_[probes[k].first];
+                    const std::size_t i = probes[k].second;
+                    const auto x = static_cast<int>(i % static_cast<std::size_t>(g.dims.x));
+                    const auto y = static_cast<int>((i / static_cast<std::size_t>(g.dims.x)) % static_cast<std::size_t>(g.dims.y));
+                    const auto z = static_cast<int>(i / (static_cast<std::size_t>(g.dims.x) * g.dims.y));
+                    bake_probe(scene, g.probe_position(x, y, z), options, g.probes[i], g.valid[i], local);
+                }
+                rays.fetch_add(local, std::memory_order_relaxed);
+            },
+            poll);
+    } catch (...) {
+        grids_.clear();
+        throw;
+    }
+    stats_ = IrradianceCacheStats{};
+    for (ProbeGrid& g : grids_) {
+        for (const std::uint8_t v : g.valid) stats_.probes_invalid += v ? 0 : 1;
+        fill_invalid(g);
+        stats_.probes += g.probes.size();
+        stats_.memory_bytes += g.probes.capacity() * sizeof(AmbientCube) + g.valid.capacity();
+    }
+    stats_.grids = grids_.size();
+    stats_.rays = rays;
+    stats_.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    options_ = options;
+    content_version_ = scene.content_version();
+    ++version_;
+    built_ = true;
+    return stats_;
+}
+
+float IrradianceCache::evaluate(const vec3& p, const vec3& normal) const {
+    const float len2 = glm::dot(normal, normal);
+    if (grids_.empty() || !(len2 > 0.0f)) return 0.0f;
+    const vec3 n = normal / std::sqrt(len2);
+    const vec3 n2 = n * n;
+    const float norm = n2.x + n2.y + n2.z;  // 1 up to rounding: the cube's weights are divided by it
+    const vec3 w3 = n2 / norm;
+    float value = 0.0f, remaining = 1.0f;
+    for (const ProbeGrid& g : grids_) {
+        const float w = grid_weight(g, p);
+        if (!(w > 0.0f)) continue;
+        value += remaining * w * grid_value(g, p, n, w3);
+        remaining *= 1.0f - w;
+        if (!(remaining > 0.0f)) break;
+    }
+    return value;
+}
+
+Interval IrradianceCache::bounds(const Bounds3& box, const NormalCone& cone) const {
+    if (grids_.empty() || cone.is_empty()) return Interval{0.0, 0.0};
+    bool faces[6];
+    for (int f = 0; f < 6; ++f) faces[f] = face_reachable(cone, f);
+    double lo = kInfinity, hi = 0.0;
+    for (const ProbeGrid& g : grids_) {
+        // The grid's weight over the box: none where the box misses its interior, and all of it where the
+        // box lies a falloff inside (the grids after it then have no weight anywhere in the box).
+        const bool reaches = g.falloff <= 0.0f || (glm::all(glm::lessThanEqual(box.lo, g.box.hi)) &&
+                                                   glm::all(glm::greaterThanEqual(box.hi, g.box.lo)));
+        if (!reaches) continue;
+        const vec3 bias(g.normal_bias * 1.001f);
+        glm::ivec3 first, last;
+        probe_range(g, box.lo - bias, box.hi + bias, first, last);
+        for (int z = first.z; z <= last.z; ++z)
+            for (int y = first.y; y <= last.y; ++y)
+                for (int x = first.x; x <= last.x; ++x) {
+                    const AmbientCube& c = g.probes[g.index(x, y, z)];
+                    for (int f = 0; f < 6; ++f) {
+                        if (!faces[f]) continue;
+                        lo = std::min(lo, static_cast<double>(c.face[f]));
+                        hi = std::max(hi, static_cast<double>(c.face[f]));
+                    }
+                }
+        // (A percent of slack: grid_weight's float arithmetic must reach 1 there too.)
+        const vec3 inner(1.01f * g.falloff);
+        const bool covers = g.falloff <= 0.0f || (glm::all(glm::greaterThanEqual(box.lo, g.box.lo + inner)) &&
+                                                  glm::all(glm::lessThanEqual(box.hi, g.box.hi - inner)));
+        if (covers) break;
+    }
+    if (lo > hi) return Interval{0.0, 0.0};
+    // evaluate() forms convex combinations in float: a few dozen roundings, each of relative size 2^-24.
+    constexpr double margin = 1e-5;
+    return Interval{std::max(0.0, lo * (1.0 - margin)), hi * (1.0 + margin)};
+}
+
+}  // namespace celbound
