@@ -51,6 +51,7 @@ if(CELBOUND_BUILD_PYTHON)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core native/python/bindings.cpp)
   target_link_libraries(_core PRIVATE celbound)
+  target_include_directories(_core PRIVATE native/src)  # indirect/irradiance_cache.hpp for Scene.indirect_light
   target_compile_options(_core PRIVATE -Wall -Wextra)
   install(TARGETS _core LIBRARY DESTINATION celbound)
 endif()

@@ -1,6 +1,7 @@
 // The Python module celbound._core: numpy in, numpy out. The only file that includes pybind11.
 #include "celbound/errors.hpp"
 #include "celbound/render.hpp"
+#include "indirect/irradiance_cache.hpp"
 #include "celbound/scene.hpp"
 
 #include <pybind11/functional.h>
@@ -524,6 +525,28 @@ PYBIND11_MODULE(_core, m) {
             py::arg("type"), py::arg("color"), py::arg("energy"), py::arg("position"), py::arg("direction"),
             py::arg("angle"), py::arg("radius"), py::arg("spot_size"), py::arg("spot_blend"), py::arg("shape"),
             py::arg("size"), py::arg("size_y"), py::arg("cast_shadows"))
+        .def(
+            "indirect_light",
+            [](Scene& s, const py::handle& positions, const py::handle& normals) {
+                auto p = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(positions);
+                auto n = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(normals);
+                if (!p || !n || p.ndim() != 2 || p.shape(1) != 3 || n.ndim() != 2 || n.shape(1) != 3 ||
+                    p.shape(0) != n.shape(0))
+                    bad("indirect_light: expected positions and normals as (N, 3) arrays of the same N");
+                py::array_t<float> out(p.shape(0));
+                std::lock_guard lock(s.indirect_mutex());
+                const IrradianceCache& cache = s.indirect_cache();
+                const float* pp = p.data();
+                const float* nn = n.data();
+                float* o = out.mutable_data();
+                for (py::ssize_t i = 0; i < p.shape(0); ++i)
+                    o[i] = cache.evaluate(vec3(pp[3 * i], pp[3 * i + 1], pp[3 * i + 2]),
+                                          vec3(nn[3 * i], nn[3 * i + 1], nn[3 * i + 2]));
+                return out;
+            },
+            py::arg("positions"), py::arg("normals"),
+            "The cached one-bounce indirect term L_indirect at world positions with shading normals, as the last "
+            "render with indirect='cache' built it (0 everywhere before one).")
         .def(
             "add_irradiance_volume",
             [](Scene& s, const py::object& lo, const py::object& hi, const py::object& resolution) {

@@ -400,7 +400,7 @@ def test_ambient_is_world_luminance_and_background_is_world_colour(color, streng
 
 
 def _bounce_scene_render(
-    bounces, seed=0, samples=16, floor_color=(1.0, 1.0, 1.0), sun=True, world=0.0, floor=True
+    bounces, seed=0, samples=16, floor_color=(1.0, 1.0, 1.0), sun=True, world=0.0, floor=True, indirect="path"
 ):
     """A white floor lit by an overhead sun, a wall standing on it (lit edge-on: n.l = 0, no direct light)."""
     scene = dark_scene()
@@ -416,7 +416,8 @@ def _bounce_scene_render(
         scene.add_light("sun", direction=(0.0, 0.0, -1.0), energy=math.pi)
     set_ortho_camera(scene, look_at((8.0, 1.0, 4.0), (0.0, 0.0, 1.5)), 7.0)
     settings = analytic_settings(
-        96, 96, quantizer="tau", tau=TAU, shadows=True, bounces=bounces, bounce_samples=samples, seed=seed
+        96, 96, quantizer="tau", tau=TAU, shadows=True, bounces=bounces, bounce_samples=samples, seed=seed,
+        indirect=indirect,
     )
     return celbound.render(scene, settings)
 
@@ -437,6 +438,20 @@ def test_one_bounce_lights_wall_in_shadow():
     # The floor's own light is the sun's (the wall has nothing to give it back).
     floor = one.passes["object"] == 1
     assert np.median(one.passes["band"][floor] * TAU) == pytest.approx(1.0, abs=2 * TAU)
+
+
+def test_cached_bounce_lights_wall_in_shadow_as_the_path_estimate_does():
+    """The irradiance cache estimates the same one-bounce term: the wall's mean indirect light agrees with a
+    many-sample path estimate (the cache interpolates probes a cell apart: 15% of the mean), without noise
+    (no seed enters) and without bounce rays per pixel."""
+    reference = _bounce_scene_render(1, samples=256)
+    cached = _bounce_scene_render(1, indirect="cache", seed=7)
+    wall = reference.passes["object"] == 2
+    L_ref = reference.passes["band"][wall] * TAU
+    L_cache = cached.passes["band"][wall] * TAU
+    assert L_cache.mean() == pytest.approx(L_ref.mean(), rel=0.15)
+    assert cached.stats["rays_bounce"] == 0 and cached.stats["indirect_probes"] > 0
+    np.testing.assert_array_equal(cached.passes["band"], _bounce_scene_render(1, indirect="cache", seed=8).passes["band"])
 
 
 def test_bounce_is_deterministic_and_depends_on_seed():

@@ -174,7 +174,7 @@ def test_asset_renders(name):
         n,
         n - stats["triangles_degenerate"],
     )  # counted with or without skipped ones
-    assert stats["rays_shadow"] > 0 and stats["rays_bounce"] > 0
+    assert stats["rays_shadow"] > 0 and stats["indirect_probes"] > 0  # one bounce, from the irradiance cache
 
 
 def test_cornell_box_shows_its_material_colours():

@@ -307,7 +307,7 @@ def test_paper_mode_differs_in_a_reported_small_number_of_pixels():
     from celbound.demo import build_demo_scene
 
     scene = build_demo_scene()
-    kw = dict(width=160, height=90, bands=2, bounce_samples=4)
+    kw = dict(width=160, height=90, bands=2, bounce_samples=4, indirect="path")
     off = render(scene, pruning="off", **kw)
     paper = render(scene, pruning="paper", paper_verify=True, **kw)
     differing = int(np.count_nonzero(paper.passes["band"] != off.passes["band"]))
@@ -362,7 +362,7 @@ def test_pruning_saves_rays_without_changing_pixels():
     from celbound.demo import build_demo_scene
 
     scene = build_demo_scene()
-    kw = dict(width=160, height=90, bands=2, bounce_samples=8)
+    kw = dict(width=160, height=90, bands=2, bounce_samples=8, indirect="path")  # the per-pixel bounce's branch and bound
     off = render(scene, pruning="off", **kw)
     exact = render(scene, pruning="exact", **kw)
     assert_identical(off, exact)

@@ -1,0 +1,116 @@
+"""The irradiance cache (indirect="cache", issue #11): exact pruning stays bit-identical to off, the cache is
+deterministic across threads and processes, camera-only changes reuse it and keep every point's indirect
+value bit for bit, and banding it adds no speckle."""
+
+from __future__ import annotations
+
+import hashlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import celbound
+from celbound.bench import scenes as bench_scenes
+
+from .test_pruning import assert_identical, random_scene, render
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("hierarchy,order", [("bvh", "depth_first"), ("octree", "best_first")])
+def test_exact_equals_off_with_the_cache(seed, hierarchy, order):
+    scene = random_scene(2000 + seed)
+    kw = dict(width=64, height=48, bands=3, indirect="cache", indirect_resolution=6, indirect_rays=32)
+    off = render(scene, pruning="off", **kw)
+    exact = render(scene, pruning="exact", hierarchy=hierarchy, prune_order=order, **kw)
+    assert_identical(off, exact)
+    assert exact.stats["rays_bounce"] == 0 and exact.stats["indirect_probes"] > 0
+
+
+def _hash(result: celbound.RenderResult) -> str:
+    h = hashlib.sha256(result.image.tobytes())
+    for name in ("band", "depth", "normal"):
+        h.update(result.passes[name].tobytes())
+    return h.hexdigest()
+
+
+_PROCESS_SCRIPT = """
+import hashlib, celbound
+from celbound.bench import scenes
+bs = scenes.build("pan", quick=True); bs.set_frame(3)
+r = celbound.render(bs.scene, celbound.RenderSettings(width=96, height=54, threads={threads}))
+h = hashlib.sha256(r.image.tobytes())
+for name in ("band", "depth", "normal"):
+    h.update(r.passes[name].tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_same_bits_across_threads_and_processes():
+    bs = bench_scenes.build("pan", quick=True)
+    bs.set_frame(3)
+    here = _hash(render(bs.scene, width=96, height=54, threads=2))
+    for threads in (1, 3):
+        out = subprocess.run(
+            [sys.executable, "-c", _PROCESS_SCRIPT.format(threads=threads)], capture_output=True, text=True, check=True
+        )
+        assert out.stdout.strip() == here, f"threads={threads} in a fresh process"
+
+
+def test_camera_moves_reuse_the_cache_and_keep_each_points_value():
+    bs = bench_scenes.build("pan", quick=True)
+    bs.set_frame(0)
+    first = render(bs.scene, width=96, height=54)
+    assert not first.stats["indirect_reused"] and first.stats["time_indirect"] > 0
+    rng = np.random.default_rng(4)
+    points = rng.uniform(-6, 6, size=(500, 3)).astype(np.float32)
+    normals = rng.normal(size=(500, 3)).astype(np.float32)
+    before = bs.scene.indirect_light(points, normals)
+    assert np.all(before >= 0) and before.max() > 0
+    bs.set_frame(1)
+    second = render(bs.scene, width=96, height=54)
+    assert second.stats["indirect_reused"] and second.stats["time_indirect"] == 0.0
+    assert second.stats["indirect_rays"] == 0
+    np.testing.assert_array_equal(bs.scene.indirect_light(points, normals), before)
+    # A light change rebuilds it.
+    bs.scene.add_light("point", position=(0.0, 0.0, 3.0), energy=50.0)
+    assert not render(bs.scene, width=96, height=54).stats["indirect_reused"]
+
+
+def _islands(result: celbound.RenderResult) -> int:
+    """Single-pixel band islands: pixels whose band differs from all four neighbours on the same object."""
+    b, o = result.passes["band"], result.passes["object"]
+    c, oc = b[1:-1, 1:-1], o[1:-1, 1:-1]
+    lonely = oc >= 0
+    for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0)):
+        nb = b[1 + dy : b.shape[0] - 1 + dy, 1 + dx : b.shape[1] - 1 + dx]
+        no = o[1 + dy : o.shape[0] - 1 + dy, 1 + dx : o.shape[1] - 1 + dx]
+        lonely &= (nb != c) & (no == oc)
+    return int(lonely.sum())
+
+
+def test_cached_bounce_adds_far_less_speckle_than_the_path_estimate():
+    bs = bench_scenes.build("pan")
+    bs.set_frame(0)
+    kw = dict(width=480, height=270)
+    none = _islands(render(bs.scene, bounces=0, **kw))
+    path = _islands(render(bs.scene, indirect="path", **kw))
+    cache = _islands(render(bs.scene, indirect="cache", **kw))
+    # The path estimate's 8 samples speckle every band edge; the cache's field is smooth, so what islands
+    # remain come from geometry and shadows, as without a bounce (a few more where the bounce moves an edge).
+    assert path > none + 60, (none, path)
+    assert cache - none < 0.1 * (path - none), (none, path, cache)
+
+
+def test_irradiance_volumes_set_the_grid_and_are_validated():
+    bs = bench_scenes.build("pan", quick=True)
+    bs.set_frame(0)
+    auto = render(bs.scene, width=64, height=36).stats
+    bs.scene.add_irradiance_volume((-3.0, -3.0, 0.0), (3.0, 3.0, 2.0), (6, 6, 3))
+    placed = render(bs.scene, width=64, height=36).stats
+    assert placed["indirect_grids"] >= 2 and placed["indirect_probes"] != auto["indirect_probes"]
+    with pytest.raises(ValueError, match="irradiance volume"):
+        bs.scene.add_irradiance_volume((0.0, 0.0, 0.0), (0.0, 1.0, 1.0), (4, 4, 4))
+    with pytest.raises(ValueError, match="indirect_resolution"):
+        render(bs.scene, width=8, height=8, indirect_resolution=1)
