@@ -102,3 +102,17 @@ def camera_override(engine: Any, scene: Any) -> Any:
 
 def view_layer_name(depsgraph: Any) -> str:
     return depsgraph.view_layer.name
+
+
+# Irradiance Volume light probes: type "GRID" up to Blender 4.0, "VOLUME" from 4.1 (EEVEE Next).
+IRRADIANCE_VOLUME_TYPES = ("GRID", "VOLUME")
+
+
+def is_irradiance_volume(obj: Any) -> bool:
+    return obj.type == "LIGHT_PROBE" and getattr(obj.data, "type", None) in IRRADIANCE_VOLUME_TYPES
+
+
+def volume_resolution(probe: Any) -> tuple[int, int, int]:
+    # grid_resolution_* up to 4.0; resolution_* on 4.1+'s LightProbeVolume.
+    prefix = "grid_resolution_" if hasattr(probe, "grid_resolution_x") else "resolution_"
+    return tuple(int(getattr(probe, prefix + axis)) for axis in "xyz")

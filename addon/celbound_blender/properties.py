@@ -91,7 +91,47 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
     octree_min_primitives: IntProperty(name="Octree Leaf Size", default=8, min=1, max=1024)
     shadows: BoolProperty(name="Shadows", default=True)
     bounces: IntProperty(name="Bounces", description="Diffuse bounces (0 or 1)", default=1, min=0, max=1)
-    bounce_samples: IntProperty(name="Bounce Samples", default=8, min=1, max=1024)
+    indirect: EnumProperty(
+        name="Indirect",
+        description="How the one-bounce indirect light is estimated. Neither suspends pruning",
+        items=[
+            (
+                "CACHE",
+                "Irradiance Cache",
+                "Probe grids over the scene (and in Irradiance Volumes), baked once and kept while geometry, "
+                "materials and lights stay; smooth, noise-free band edges and no bounce rays per pixel",
+            ),
+            (
+                "PATH",
+                "Path (per pixel)",
+                "Monte Carlo with Bounce Samples rays per pixel: the reference; noisy band edges at low samples",
+            ),
+        ],
+        default="CACHE",
+    )
+    indirect_resolution: IntProperty(
+        name="Cache Resolution",
+        description="Irradiance cache probes along the longest side of the scene (and of the automatic detail "
+        "grid around small figures); Irradiance Volumes use their own resolution",
+        default=16,
+        min=2,
+        max=128,
+    )
+    indirect_rays: IntProperty(
+        name="Cache Rays",
+        description="Rays traced from each irradiance-cache probe (more: less noise in the baked light, longer "
+        "bake)",
+        default=128,
+        min=16,
+        max=4096,
+    )
+    bounce_samples: IntProperty(
+        name="Bounce Samples",
+        description="Path estimator: bounce rays per pixel (more: less noise near band edges, slower)",
+        default=8,
+        min=1,
+        max=1024,
+    )
     per_light_bands: BoolProperty(
         name="Per-Light Bands",
         default=False,

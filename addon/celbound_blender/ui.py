@@ -109,7 +109,14 @@ class RENDER_PT_celbound_light(CelboundPanel, bpy.types.Panel):
         layout.prop(cb, "bounces")
         col = layout.column()
         col.active = cb.bounces > 0
-        col.prop(cb, "bounce_samples")
+        col.prop(cb, "indirect")
+        cache = col.column()
+        cache.active = cb.indirect == "CACHE"
+        cache.prop(cb, "indirect_resolution")
+        cache.prop(cb, "indirect_rays")
+        path = col.column()
+        path.active = cb.indirect == "PATH"
+        path.prop(cb, "bounce_samples")
         layout.prop(cb, "seed")
 
 

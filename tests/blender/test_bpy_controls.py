@@ -4,6 +4,8 @@ and are compared through the render result's pixels (EXR, linear), several contr
 
 from __future__ import annotations
 
+import pytest
+
 from .conftest import needs_bpy, run_bpy
 
 pytestmark = needs_bpy
@@ -628,3 +630,42 @@ cb.antialias = 0
     assert out["aa_changed"] > 20
     assert out["aa_changed_away_from_edges"] == 0
     assert out["aa_stats"][0] > 0 and out["aa_stats"][1] == 4 * out["aa_stats"][0]
+
+
+def test_indirect_estimator_and_irradiance_volumes(tmp_path):
+    """Light Paths › Indirect reaches the core (cache by default, path on request, drawn in the panel), and an
+    Irradiance Volume light probe sets a probe grid of its size and resolution."""
+    out = run_bpy(
+        BALL_SCENE
+        + """
+from celbound_blender import ui
+from panel_stub import drawn as drawn_in
+
+cb.bounces = 1
+out["drawn"] = drawn_in(ui.RENDER_PT_celbound_light, engine="CELBOUND", scene=scene, view_layer=scene.view_layers[0])
+res, desc = core_render(scene)
+out["default"] = [res.stats["indirect_probes"], res.stats["rays_bounce"], len(desc.volumes)]
+cb.indirect = "PATH"
+res, desc = core_render(scene)
+out["path"] = [res.stats["indirect_probes"], res.stats["rays_bounce"]]
+cb.indirect = "CACHE"
+kind = "VOLUME" if bpy.app.version >= (4, 1, 0) else "GRID"
+bpy.ops.object.lightprobe_add(type=kind, location=(0.0, 0.0, 1.0))
+probe = bpy.context.object
+probe.scale = (2.0, 2.0, 1.5)
+prefix = "grid_resolution_" if hasattr(probe.data, "grid_resolution_x") else "resolution_"
+for axis, n in zip("xyz", (5, 6, 3)):
+    setattr(probe.data, prefix + axis, n)
+res, desc = core_render(scene)
+v = desc.volumes[0]
+out["volume"] = [list(v.lo), list(v.hi), list(v.resolution), res.stats["indirect_grids"]]
+""",
+        tmp_path,
+    )
+    assert "indirect" in out["drawn"] and "indirect_resolution" in out["drawn"]
+    probes, bounce_rays, volumes = out["default"]
+    assert probes > 0 and bounce_rays == 0 and volumes == 0
+    assert out["path"][0] == 0 and out["path"][1] > 0
+    lo, hi, resolution, grids = out["volume"]
+    assert lo == pytest.approx([-2.0, -2.0, -0.5], abs=1e-5) and hi == pytest.approx([2.0, 2.0, 2.5], abs=1e-5)
+    assert resolution == [5, 6, 3] and grids == 2

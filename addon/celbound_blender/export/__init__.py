@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from . import camera, light, material, mesh, object, world
+from . import camera, light, material, mesh, object, probe, world
 from .description import CameraData, ExportError, SceneDescription
 
 
@@ -21,6 +21,7 @@ def export_depsgraph(depsgraph: Any, meshes: mesh.MeshCache, view: CameraData) -
         lights=lights,
         world=world.export_world(depsgraph.scene_eval),
         camera=view,
+        volumes=probe.export_irradiance_volumes(depsgraph),
     )
 
 

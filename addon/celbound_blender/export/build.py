@@ -35,6 +35,8 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
             cast_shadows=li.cast_shadows,
             **li.params,
         )
+    for v in desc.volumes:
+        scene.add_irradiance_volume(v.lo, v.hi, v.resolution)
     scene.set_world(color=desc.world.color, strength=desc.world.strength, transparent=desc.world.transparent)
     set_camera(scene, desc)
     return scene

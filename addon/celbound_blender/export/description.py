@@ -93,6 +93,15 @@ class WorldData:
 
 
 @dataclass
+class VolumeData:
+    """An Irradiance Volume: a world box and its probe counts (the indirect cache's grid there)."""
+
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+    resolution: tuple[int, int, int]
+
+
+@dataclass
 class CameraData:
     view: np.ndarray  # world -> camera (4, 4)
     projection: np.ndarray  # camera -> clip (4, 4), OpenGL style, from calc_matrix_camera
@@ -106,6 +115,7 @@ class SceneDescription:
     lights: list[LightData]
     world: WorldData
     camera: CameraData
+    volumes: list[VolumeData] = field(default_factory=list)
 
     def content_digest(self) -> str:
         """A digest of everything but the camera: equal digests mean a core scene can be kept and only its
@@ -123,4 +133,5 @@ class SceneDescription:
             )
             h.update(np.ascontiguousarray(li.transform, dtype=np.float64).tobytes())
         h.update(repr((self.world.color, self.world.strength, self.world.transparent)).encode())
+        h.update(repr([(v.lo, v.hi, v.resolution) for v in self.volumes]).encode())
         return h.hexdigest()
