@@ -13,6 +13,7 @@ import pytest
 
 import celbound
 from celbound.bench import scenes as bench_scenes
+from celbound.bench.metrics import band_islands as _islands
 
 from .test_pruning import assert_identical, random_scene, render
 
@@ -76,18 +77,6 @@ def test_camera_moves_reuse_the_cache_and_keep_each_points_value():
     # A light change rebuilds it.
     bs.scene.add_light("point", position=(0.0, 0.0, 3.0), energy=50.0)
     assert not render(bs.scene, width=96, height=54).stats["indirect_reused"]
-
-
-def _islands(result: celbound.RenderResult) -> int:
-    """Single-pixel band islands: pixels whose band differs from all four neighbours on the same object."""
-    b, o = result.passes["band"], result.passes["object"]
-    c, oc = b[1:-1, 1:-1], o[1:-1, 1:-1]
-    lonely = oc >= 0
-    for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0)):
-        nb = b[1 + dy : b.shape[0] - 1 + dy, 1 + dx : b.shape[1] - 1 + dx]
-        no = o[1 + dy : o.shape[0] - 1 + dy, 1 + dx : o.shape[1] - 1 + dx]
-        lonely &= (nb != c) & (no == oc)
-    return int(lonely.sum())
 
 
 def test_cached_bounce_adds_far_less_speckle_than_the_path_estimate():

@@ -17,6 +17,7 @@ import numpy as np
 
 from .. import RenderSettings, render
 from . import scenes
+from .metrics import islands_per_100k
 
 MODES = ("off", "exact", "exact_aa", "paper", "floor")
 # Also accepted by --modes: primary visibility alone with one ray at a time (the packets' baseline).
@@ -40,6 +41,8 @@ class Row:
     speedup: dict[str, float] = field(default_factory=dict)
     differing_pixels: dict[str, int] = field(default_factory=dict)
     stats: dict[str, dict[str, float]] = field(default_factory=dict)
+    islands: dict[str, float] = field(default_factory=dict)  # per 100k object pixels: "no_bounce", "exact"
+    cache_build_ms: float = 0.0  # building the irradiance cache (once per scene content)
 
 
 def settings_for(mode: str, args: argparse.Namespace, hierarchy: str, order: str) -> RenderSettings:
@@ -65,6 +68,7 @@ def settings_for(mode: str, args: argparse.Namespace, hierarchy: str, order: str
         antialias=AA_SAMPLES if mode == "exact_aa" else 0,
         shadows=True,
         bounces=1,
+        indirect=args.indirect,
         bounce_samples=args.samples,
         outline=True,
         outline_depth=False,
@@ -96,7 +100,9 @@ def bench_scene(bs: scenes.BenchScene, args: argparse.Namespace, hierarchy: str,
     # lights' contribution switched off by its settings (no shading work but the band look-up).
     log(f"[{bs.name}/{hierarchy}/{order}] warm-up")
     for mode in args.modes:
-        render(bs.scene, settings_for(mode, args, hierarchy, order))
+        warm = render(bs.scene, settings_for(mode, args, hierarchy, order))
+        if warm.stats.get("time_indirect", 0.0) > 0.0:  # the cache's build (later frames reuse it)
+            row.cache_build_ms = 1000.0 * warm.stats["time_indirect"]
     for rep in range(args.repeats):
         reference = None
         for mode in args.modes:  # alternating modes within each repeat
@@ -107,6 +113,8 @@ def bench_scene(bs: scenes.BenchScene, args: argparse.Namespace, hierarchy: str,
                 reference = r
             if rep == 0:
                 row.stats[mode] = {k: float(v) for k, v in r.stats.items()}
+            if mode == "exact" and rep == 0:
+                row.islands["exact"] = islands_per_100k(r)
             if reference is not None and mode in ("exact", "paper") and rep == 0:
                 row.differing_pixels[mode] = int(
                     np.count_nonzero(np.any(r.image != reference.image, axis=-1))
@@ -115,6 +123,10 @@ def bench_scene(bs: scenes.BenchScene, args: argparse.Namespace, hierarchy: str,
             f"[{bs.name}/{hierarchy}/{order}] repeat {rep + 1}/{args.repeats}: "
             + ", ".join(f"{m} {1000 * times[m][-1]:.0f} ms" for m in args.modes)
         )
+    if "exact" in args.modes:
+        no_bounce = settings_for("exact", args, hierarchy, order)
+        no_bounce.bounces = 0
+        row.islands["no_bounce"] = islands_per_100k(render(bs.scene, no_bounce))
     row.median_ms = {m: 1000.0 * statistics.median(v) for m, v in times.items()}
     if "off" in row.median_ms:
         row.speedup = {m: row.median_ms["off"] / t for m, t in row.median_ms.items() if m != "off" and t > 0}
@@ -154,7 +166,8 @@ HEAD = (
     "| Scene | Hier. | Queue | Tris (unique / instanced) | Inst. | Off ms | Exact ms | Paper ms | Floor ms | Exact × | Paper × "
     f"| Exact+AA{AA_SAMPLES} ms | AA px % "
     "| Pruned nodes % | Pruned px % | Shading inv. (off → exact) | Shadow rays (off → exact) "
-    "| Bounce rays (off → exact) | Prune ms | Diff px exact | Diff px paper | Hier. MB |"
+    "| Bounce rays (off → exact) | Prune ms | Diff px exact | Diff px paper | Hier. MB "
+    "| Cache ms (probes) | Islands /100k (no bounce → exact) |"
 )
 RULE = "|" + "---|" * (HEAD.count("|") - 1)
 
@@ -175,7 +188,9 @@ def table_row(r: Row) -> str:
         f"| {off.get('rays_shadow', 0):,.0f} → {ex.get('rays_shadow', 0):,.0f} "
         f"| {off.get('rays_bounce', 0):,.0f} → {ex.get('rays_bounce', 0):,.0f} "
         f"| {ex.get('time_prune', 0) * 1000:.1f} | {r.differing_pixels.get('exact', -1)} "
-        f"| {r.differing_pixels.get('paper', -1)} | {ex.get('memory_hierarchy_bytes', 0) / 2**20:.1f} |"
+        f"| {r.differing_pixels.get('paper', -1)} | {ex.get('memory_hierarchy_bytes', 0) / 2**20:.1f} "
+        f"| {r.cache_build_ms:.0f} ({ex.get('indirect_probes', 0):,.0f}) "
+        f"| {r.islands.get('no_bounce', float('nan')):.1f} → {r.islands.get('exact', float('nan')):.1f} |"
     )
 
 
@@ -241,7 +256,8 @@ def main(argv: list[str] | None = None) -> int:
         "--modes", default=",".join(MODES), help="comma-separated of " + ", ".join(MODES + EXTRA_MODES)
     )
     p.add_argument("--repeats", type=int, default=5)
-    p.add_argument("--samples", type=int, default=8, help="bounce samples per pixel")
+    p.add_argument("--samples", type=int, default=8, help="bounce samples per pixel (indirect=path)")
+    p.add_argument("--indirect", choices=("cache", "path"), default="cache", help="the one-bounce estimator")
     p.add_argument("--hierarchy", default="bvh", help="comma-separated: bvh, octree")
     p.add_argument("--order", default="depth_first", help="comma-separated: depth_first, best_first")
     p.add_argument("--threads", type=int, default=0)
