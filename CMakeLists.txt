@@ -31,6 +31,8 @@ add_library(celbound STATIC
   native/src/render.cpp
   native/src/scene.cpp
   native/src/shade.cpp
+  native/src/shaft.cpp
+  native/src/shaft_polytope.cpp
   native/src/texture.cpp
   native/src/thread_pool.cpp
   native/src/toon.cpp
@@ -67,6 +69,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_packet.cpp
     native/tests/test_render.cpp
     native/tests/test_shade.cpp
+    native/tests/test_shaft.cpp
     native/tests/test_thread_pool.cpp
     native/tests/test_toon.cpp
     native/tests/test_triangle.cpp
