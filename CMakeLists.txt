@@ -76,6 +76,8 @@ if(CELBOUND_BUILD_TESTS)
   )
   target_link_libraries(celbound_tests PRIVATE celbound GTest::gtest GTest::gtest_main)
   target_include_directories(celbound_tests PRIVATE native/src)  # private headers under test (wide_traversal.hpp)
+  # The shared models (tests that use them skip when they are absent).
+  target_compile_definitions(celbound_tests PRIVATE CELBOUND_ASSETS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/assets")
   target_compile_options(celbound_tests PRIVATE -Wall -Wextra)
   include(GoogleTest)
   gtest_discover_tests(celbound_tests)

@@ -265,17 +265,20 @@ void make_shaft(const Receiver& r, const Light& light, const Bounds3& scene_box,
     p.finish();
 }
 
-// Step 4: whether occluder triangle `o` takes every ray of the shaft, with `gap` = δ_o + τ to spare.
-bool blocks_every_ray(const ShaftPolytope& p, const Light& light, const std::array<dvec3, 3>& o, double gap) {
+enum class Blocking { NotBetween, Partly, Wholly };
+
+// Step 4: whether occluder triangle `o` takes every ray of the shaft, with `gap` = δ_o + τ to spare
+// (Wholly), or lies between the receiver and the light without covering it (Partly), or neither.
+Blocking blocks_every_ray(const ShaftPolytope& p, const Light& light, const std::array<dvec3, 3>& o, double gap) {
     const dvec3 c = glm::cross(o[1] - o[0], o[2] - o[0]);
     const double len = glm::length(c);
-    if (!(len > 0.0) || !std::isfinite(len)) return false;
+    if (!(len > 0.0) || !std::isfinite(len)) return Blocking::NotBetween;
     dvec3 n = c / len;
     dvec3 inward[3];  // in O's plane, perpendicular to each edge, pointing into O (n is its CCW normal)
     for (int k = 0; k < 3; ++k) {
         const dvec3 e = glm::cross(n, o[(k + 1) % 3] - o[k]);
         const double el = glm::length(e);
-        if (!(el > 0.0)) return false;
+        if (!(el > 0.0)) return Blocking::NotBetween;
         inward[k] = e / el;
     }
     // The crossing point y of a ray with O's plane, at cosine `cos_ray` to it, must lie inside O by the
@@ -292,31 +295,36 @@ bool blocks_every_ray(const ShaftPolytope& p, const Light& light, const std::arr
             n = -n;
             cos_l = -cos_l;
         }
-        if (!(cos_l > 1e-3)) return false;
+        if (!(cos_l > 1e-3)) return Blocking::NotBetween;
+        double h[6];
         for (int j = 0; j < 6; ++j) {
-            const double h = glm::dot(n, p.vertices[j] - o[0]);
-            if (!(h < -gap)) return false;  // every origin below O's plane (the light above)
-            if (!inside(p.vertices[j] + l * (-h / cos_l), cos_l)) return false;
+            h[j] = glm::dot(n, p.vertices[j] - o[0]);
+            if (!(h[j] < -gap)) return Blocking::NotBetween;  // every origin below O's plane (the light above)
         }
-        return true;
+        for (int j = 0; j < 6; ++j)
+            if (!inside(p.vertices[j] + l * (-h[j] / cos_l), cos_l)) return Blocking::Partly;
+        return Blocking::Wholly;
     }
     const dvec3 apex[2] = {p.vertices[6], p.vertices[7]};
     if (glm::dot(n, apex[0] - o[0]) < 0.0) n = -n;
     constexpr double stop = 1.0 - kRayStop - 1e-6;  // rays reach at least this fraction towards the apex
     for (int j = 0; j < 6; ++j) {
         const dvec3& x = p.vertices[j];
+        if (!(glm::dot(n, x - o[0]) < -gap)) return Blocking::NotBetween;
+        for (const dvec3& a : apex)  // crossed before the ray stops
+            if (!(glm::dot(n, x + (a - x) * stop - o[0]) > gap)) return Blocking::NotBetween;
+    }
+    for (int j = 0; j < 6; ++j) {
+        const dvec3& x = p.vertices[j];
         const double hx = glm::dot(n, x - o[0]);
-        if (!(hx < -gap)) return false;
         for (const dvec3& a : apex) {
             const dvec3 d = a - x;
-            if (!(glm::dot(n, x + d * stop - o[0]) > gap)) return false;  // crossed before the ray stops
             const double dn = glm::dot(n, d);
             const double cos_ray = dn / glm::length(d);
-            if (!(cos_ray > 1e-3)) return false;
-            if (!inside(x + d * (-hx / dn), cos_ray)) return false;
+            if (!(cos_ray > 1e-3) || !inside(x + d * (-hx / dn), cos_ray)) return Blocking::Partly;
         }
     }
-    return true;
+    return Blocking::Wholly;
 }
 
 }  // namespace
@@ -345,7 +353,10 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
     ShaftPolytope shaft;
     make_shaft(r, light, c.scene_box, shaft);
 
+    // Occluders that lie between the receiver and the light are tried as the one that blocks all, up to
+    // shadow_candidates of them, among at most four times as many that the shaft meets.
     int blocker_tries = options_.prove_shadowed ? std::max(0, options_.shadow_candidates) : 0;
+    int meetings_left = 4 * blocker_tries;
     // Walks the top level, then each met instance's mesh BVH; returns false at the first triangle that may
     // lie on a shadow ray (after trying it as the blocker of all), true when every triangle is clear.
     const Bvh& top = scene_.top_level();
@@ -410,13 +421,15 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
                     if (separated(shaft, w, gap)) continue;
                     clear = false;
                     if (blocker_tries > 0) {
-                        --blocker_tries;
-                        if (blocks_every_ray(shaft, light, w, gap)) {
+                        --meetings_left;
+                        const Blocking b = blocks_every_ray(shaft, light, w, gap);
+                        if (b == Blocking::Wholly) {
                             verdict = ShaftVerdict::Shadowed;
                             break;
                         }
+                        if (b == Blocking::Partly) --blocker_tries;
                     }
-                    if (blocker_tries == 0) return finish();  // neither proof can succeed now
+                    if (blocker_tries == 0 || meetings_left <= 0) return finish();  // neither proof can succeed now
                 }
             }
             stack.resize(std::min(stack.size(), base));

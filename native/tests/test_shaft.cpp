@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -362,6 +363,100 @@ TEST(ShaftEffectiveness, GroundUnderFloatingCube) {
                 far_lit, far_total, under_shadowed, under, covered, coverable,
                 1e6 * tester.stats().seconds / static_cast<double>(tester.stats().shaft_tests),
                 static_cast<double>(tester.stats().candidates_tested) / static_cast<double>(tester.stats().shaft_tests));
+}
+
+// The vertices and faces of an OBJ file (faces fanned into triangles); empty when it cannot be read.
+MeshData load_obj(const std::string& path) {
+    MeshData d;
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line)) {
+        std::istringstream ls(line);
+        std::string tag;
+        ls >> tag;
+        if (tag == "v") {
+            vec3 p;
+            ls >> p.x >> p.y >> p.z;
+            d.positions.push_back(p);
+        } else if (tag == "f") {
+            std::vector<std::uint32_t> face;
+            std::string corner;
+            while (ls >> corner) {
+                const long i = std::stol(corner.substr(0, corner.find('/')));
+                face.push_back(static_cast<std::uint32_t>(i > 0 ? i - 1 : static_cast<long>(d.positions.size()) + i));
+            }
+            for (std::size_t k = 2; k < face.size(); ++k) d.triangles.push_back(uvec3(face[0], face[k - 1], face[k]));
+        }
+    }
+    return d;
+}
+
+std::string asset_path(const std::string& name) {
+    const char* dir = std::getenv("CELBOUND_ASSETS");
+    return std::string(dir ? dir : CELBOUND_ASSETS_DIR) + "/" + name;
+}
+
+// The proven share on a shared model, lit as tests/core/test_assets.py lights it (a sun from (0.5, 1, 0.8)),
+// alone and standing on a ground plane; a sample of the verdicts is checked against real shadow rays.
+TEST(ShaftModels, BunnyProvenShare) {
+    const MeshData bunny = load_obj(asset_path("stanford-bunny.obj"));
+    if (bunny.triangles.empty()) GTEST_SKIP() << "stanford-bunny.obj not found (the models live in ../shared/assets)";
+    const vec3 l = glm::normalize(vec3(0.5f, 1.0f, 0.8f));
+    for (const bool on_ground : {false, true}) {
+        Scene scene;
+        scene.add_instance(scene.add_mesh(bunny), mat4(1.0f), -1, {});
+        if (on_ground) {
+            Bounds3 b;
+            for (const vec3& p : bunny.positions) grow(b, p);
+            // A subdivided ground (y up) under the bunny, reaching well past its shadow.
+            const mat4 to_y_up = test::translate(vec3(0.0f, b.lo.y, 0.0f)) * test::rotate(-0.5f * kPi, vec3(1, 0, 0));
+            scene.add_instance(scene.add_mesh(test::grid(40, 0.02f, -0.4f)), to_y_up, -1, {});
+        }
+        scene.add_light(sun(l));
+        scene.prepare();
+        ShaftTester tester(scene);
+        std::size_t facing = 0, lit = 0, shadowed = 0, ground_lit = 0, ground = 0;
+        for (std::uint32_t t = 0; t < bunny.triangles.size(); ++t) {
+            const ShaftVerdict v = tester.classify(0, t, scene.lights()[0]);
+            const uvec3 tri = bunny.triangles[t];
+            const vec3 n = glm::cross(bunny.positions[tri.y] - bunny.positions[tri.x],
+                                      bunny.positions[tri.z] - bunny.positions[tri.x]);
+            facing += glm::dot(n, l) > 0.0f;
+            lit += v == ShaftVerdict::Lit;
+            shadowed += v == ShaftVerdict::Shadowed;
+        }
+        if (on_ground) {
+            ground = scene.meshes()[1]->data.triangles.size();
+            for (std::uint32_t t = 0; t < ground; ++t) ground_lit += tester.triangle_proven_lit(1, t, scene.lights()[0]);
+        }
+        const ShaftStats& s = tester.stats();
+        std::printf("bunny%s: %zu triangles, %zu face the sun; proven lit %zu (%.1f%% of all, %.1f%% of those facing), "
+                    "shadowed %zu (%.1f%%)",
+                    on_ground ? " on a ground" : "", bunny.triangles.size(), facing, lit,
+                    100.0 * static_cast<double>(lit) / static_cast<double>(bunny.triangles.size()),
+                    100.0 * static_cast<double>(lit) / static_cast<double>(facing), shadowed,
+                    100.0 * static_cast<double>(shadowed) / static_cast<double>(bunny.triangles.size()));
+        if (on_ground) std::printf("; ground %zu of %zu proven lit", ground_lit, ground);
+        std::printf("; %.2f us per verdict, %.1f boxes and %.1f candidates per shaft\n",
+                    1e6 * s.seconds / static_cast<double>(s.shaft_tests),
+                    static_cast<double>(s.boxes_tested) / static_cast<double>(s.shaft_tests),
+                    static_cast<double>(s.candidates_tested) / static_cast<double>(s.shaft_tests));
+        EXPECT_GT(lit, facing / 4);
+        // A sample of the verdicts against the real shadow rays.
+        Scene& checked = scene;
+        ShaftTester sample_tester(checked);
+        std::mt19937 rng(7);
+        for (std::uint32_t t = 0; t < bunny.triangles.size(); t += 97) {
+            const ShaftVerdict v = sample_tester.classify(0, t, checked.lights()[0]);
+            if (v == ShaftVerdict::Undecided) continue;
+            const uvec3 tri = bunny.triangles[t];
+            for (const vec3& b : sample_barycentrics(rng, 4)) {
+                const vec3 p = bunny.positions[tri.x] * b.x + bunny.positions[tri.y] * b.y + bunny.positions[tri.z] * b.z;
+                const SurfacePoint sp = direct_point(checked, 0, t, p);
+                EXPECT_EQ(light_visible(checked, sp, light_term(checked.lights()[0], sp)), v == ShaftVerdict::Lit) << t;
+            }
+        }
+    }
 }
 
 TEST(ShaftFlags, ShadowlessInstancesAndLightsNeedNoProof) {

@@ -40,7 +40,7 @@ struct ShaftOptions {
     double surface_slack = 0.1;
     bool prove_shadowed = true;
     // Of the occluder triangles that a lit proof meets, how many are tried as the one that blocks all.
-    int shadow_candidates = 16;
+    int shadow_candidates = 4;
 };
 
 struct ShaftStats {
