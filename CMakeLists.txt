@@ -32,6 +32,8 @@ add_library(celbound STATIC
   native/src/render.cpp
   native/src/scene.cpp
   native/src/shade.cpp
+  native/src/shaft.cpp
+  native/src/shaft_polytope.cpp
   native/src/texture.cpp
   native/src/thread_pool.cpp
   native/src/toon.cpp
@@ -70,12 +72,15 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_packet.cpp
     native/tests/test_render.cpp
     native/tests/test_shade.cpp
+    native/tests/test_shaft.cpp
     native/tests/test_thread_pool.cpp
     native/tests/test_toon.cpp
     native/tests/test_triangle.cpp
   )
   target_link_libraries(celbound_tests PRIVATE celbound GTest::gtest GTest::gtest_main)
   target_include_directories(celbound_tests PRIVATE native/src)  # private headers under test (wide_traversal.hpp)
+  # The shared models (tests that use them skip when they are absent).
+  target_compile_definitions(celbound_tests PRIVATE CELBOUND_ASSETS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/assets")
   target_compile_options(celbound_tests PRIVATE -Wall -Wextra)
   include(GoogleTest)
   gtest_discover_tests(celbound_tests)
