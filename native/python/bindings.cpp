@@ -481,7 +481,7 @@ PYBIND11_MODULE(_core, m) {
             "_add_light",
             [](Scene& s, const std::string& type, const py::object& color, float energy, const py::object& position,
                const py::object& direction, float angle, float radius, float spot_size, float spot_blend,
-               const std::string& shape, float size, float size_y, bool cast_shadows) {
+               const std::string& shape, float size, float size_y, const py::object& axis_x, bool cast_shadows) {
                 Light l;
                 l.type = parse_enum<LightType>(type, "type",
                                                {{"sun", LightType::Sun},
@@ -503,12 +503,14 @@ PYBIND11_MODULE(_core, m) {
                                                  {"ellipse", AreaShape::Ellipse}});
                 l.size_x = size;
                 l.size_y = size_y;
+                l.axis_x = to_vec3(axis_x, "axis_x");
                 l.cast_shadows = cast_shadows;
                 return s.add_light(l);
             },
             py::arg("type"), py::arg("color"), py::arg("energy"), py::arg("position"), py::arg("direction"),
             py::arg("angle"), py::arg("radius"), py::arg("spot_size"), py::arg("spot_blend"), py::arg("shape"),
-            py::arg("size"), py::arg("size_y"), py::arg("cast_shadows"))
+            py::arg("size"), py::arg("size_y"), py::arg("axis_x"),
+            py::arg("cast_shadows"))
         .def(
             "set_world",
             [](Scene& s, const py::object& color, float strength, bool transparent) {

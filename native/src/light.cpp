@@ -2,11 +2,71 @@
 
 #include "celbound/errors.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace celbound {
 
 namespace {
+
+constexpr double kPiD = 3.14159265358979323846;
+
+// Disks and ellipses integrate over a regular polygon of equal area: at least kRimEdges edges, more
+// near the rim (the polygon's error there grows as (edge length / distance to the rim)²), at most kMaxRimEdges.
+constexpr int kRimEdges = 64;
+constexpr int kMaxRimEdges = 1024;
+
+// The radius scale that gives a regular n-gon the area of the circle it replaces.
+double equal_area_scale(int n) {
+    const double step = 2.0 * kPiD / n;
+    return std::sqrt(step / std::sin(step));
+}
+
+bool is_round(const Light& light) { return light.shape == AreaShape::Disk || light.shape == AreaShape::Ellipse; }
+
+// Half extents of the shape along the light's local X and Y.
+glm::dvec2 half_extents(const Light& light) {
+    const double sx = light.size_x;
+    const double sy = light.shape == AreaShape::Square || light.shape == AreaShape::Disk ? sx : light.size_y;
+    return {0.5 * sx, 0.5 * sy};
+}
+
+// ∫ n·ω dω over the polygon `corner(i)`, i < count (vertices relative to the shaded point), clipped to
+// n·ω ≥ 0: Lambert's formula Σ_edges γ_e (n · ê), ê the unit normal of the edge's plane through the point,
+// on the polygon Sutherland–Hodgman clips against the plane n·x = 0 (streamed edge by edge: a convex polygon
+// leaves and re-enters the half-space at most once, and the horizon edge closes it).
+template <class Corner>
+double clipped_lambert(const Corner& corner, int count, const glm::dvec3& n) {
+    double sum = 0.0;
+    auto edge = [&](const glm::dvec3& a, const glm::dvec3& b) {
+        const glm::dvec3 c = glm::cross(a, b);
+        const double len = glm::length(c);
+        if (len > 0.0) sum += std::atan2(len, glm::dot(a, b)) * glm::dot(c, n) / len;
+    };
+    glm::dvec3 exit{0.0}, entry{0.0};
+    bool exited = false, entered = false;
+    glm::dvec3 a = corner(count - 1);
+    double sa = glm::dot(a, n);
+    for (int i = 0; i < count; ++i) {
+        const glm::dvec3 b = corner(i);
+        const double sb = glm::dot(b, n);
+        if (sa >= 0.0 && sb >= 0.0) {
+            edge(a, b);
+        } else if (sa >= 0.0) {
+            exit = a + (b - a) * (sa / (sa - sb));
+            exited = true;
+            edge(a, exit);
+        } else if (sb >= 0.0) {
+            entry = a + (b - a) * (sa / (sa - sb));
+            entered = true;
+            edge(entry, b);
+        }
+        a = b;
+        sa = sb;
+    }
+    if (exited && entered) edge(exit, entry);
+    return 0.5 * std::abs(sum);
+}
 
 void require(bool ok, const char* what) {
     if (!ok) throw InvalidArgument(std::string("light: ") + what);
@@ -20,6 +80,18 @@ Light validated(Light light) {
     require(all_finite(light.position), "position must be finite");
     require(all_finite(light.direction) && light.direction != vec3(0.0f), "direction must be finite and non-zero");
     light.direction = unit_vector(light.direction, vec3(0.0f, 0.0f, -1.0f));
+    require(all_finite(light.axis_x), "axis_x must be finite");
+    {
+        // The area light's local X, made perpendicular to its direction (any perpendicular when parallel).
+        const vec3 x = light.axis_x - light.direction * glm::dot(light.axis_x, light.direction);
+        if (glm::dot(x, x) > 1e-12f) {
+            light.axis_x = glm::normalize(x);
+        } else {
+            vec3 t, b;
+            orthonormal_basis(light.direction, t, b);
+            light.axis_x = t;
+        }
+    }
     require(std::isfinite(light.angle) && light.angle >= 0.0f && light.angle <= kPi, "angle must lie in [0, pi]");
     require(std::isfinite(light.radius) && light.radius >= 0.0f, "radius must be finite and non-negative");
     require(std::isfinite(light.spot_size) && light.spot_size > 0.0f && light.spot_size <= kPi,
@@ -80,6 +152,59 @@ LightSample sample_light(const Light& light, const vec3& point) {
             break;
     }
     return s;
+}
+
+double area_of(const Light& light) {
+    const glm::dvec2 h = half_extents(light);
+    return is_round(light) ? kPiD * h.x * h.y : 4.0 * h.x * h.y;
+}
+
+double area_radiance(const Light& light) {
+    const double a = area_of(light);
+    return a > 0.0 ? static_cast<double>(light.energy) * luminance(light.color) / (kPiD * a) : 0.0;
+}
+
+double area_bounding_radius(const Light& light) {
+    const glm::dvec2 h = half_extents(light);
+    const double r = is_round(light) ? std::max(h.x, h.y) * equal_area_scale(kRimEdges) : glm::length(h);
+    return r * (1.0 + 1e-6);
+}
+
+float light_term_value(const Light& light, const LightSample& sample, const vec3& point, const vec3& normal) {
+    if (light.type != LightType::Area || !(area_of(light) > 0.0)) {
+        const float cos_theta = glm::dot(normal, sample.to_light);
+        return cos_theta > 0.0f && sample.irradiance > 0.0f ? cos_theta * sample.irradiance : 0.0f;
+    }
+    const glm::dvec3 dir(light.direction), x_axis(light.axis_x);
+    const glm::dvec3 y_axis = glm::cross(-dir, x_axis);  // the light's local Y: Z × X with Z = -direction
+    const glm::dvec3 centre = glm::dvec3(light.position) - glm::dvec3(point);
+    const double height = -glm::dot(centre, dir);  // the point's distance in front of the light's plane
+    if (!(height > 0.0)) return 0.0f;                // one-sided: behind or on the plane, no light
+    const glm::dvec2 h = half_extents(light);
+    const glm::dvec3 n(normal);
+    double integral = 0.0;
+    if (!is_round(light)) {
+        const auto corner = [&](int i) {
+            const double sx = (i == 0 || i == 3) ? -h.x : h.x;
+            const double sy = i < 2 ? -h.y : h.y;
+            return centre + x_axis * sx + y_axis * sy;
+        };
+        integral = clipped_lambert(corner, 4, n);
+    } else {
+        // How close the point is to the rim, in the light's frame, picks the edge count.
+        const double u = -glm::dot(centre, x_axis) / h.x, v = -glm::dot(centre, y_axis) / h.y;
+        const double r_min = std::min(h.x, h.y);
+        const double rim = std::hypot(height, (std::sqrt(u * u + v * v) - 1.0) * r_min);
+        const double wanted = std::ceil(kRimEdges * 0.05 * r_min / std::max(rim, 1e-30));
+        const int count = static_cast<int>(std::clamp<double>(wanted, kRimEdges, kMaxRimEdges));
+        const double k = equal_area_scale(count), step = 2.0 * kPiD / count;
+        const auto corner = [&](int i) {
+            const double t = step * i;
+            return centre + x_axis * (k * h.x * std::cos(t)) + y_axis * (k * h.y * std::sin(t));
+        };
+        integral = clipped_lambert(corner, count, n);
+    }
+    return static_cast<float>(area_radiance(light) * integral);
 }
 
 }  // namespace celbound

@@ -55,11 +55,44 @@ Interval axis_cosine_range(const Light& light, const Bounds3& box) {
             std::cos(std::max(0.0, phi - towards_light.half_angle))};
 }
 
+// An area light of positive area (light_term_value integrates over its polygon): every direction from a
+// box point to a light point lies within `spread` of the centres' axis (the two bounding spheres); the term
+// ∫ max(0, n·ω) L dω = L ∫ max(0, cos θ) cos θ_light / r² dA lies between A·cos_lo·cos_light_lo / r_max² (no
+// clipping when cos_lo > 0) and A·cos_hi·cos_light_hi / r_min², and never exceeds L·π (the hemisphere).
+Interval area_term_bounds(const Light& light, const Bounds3& box, const NormalCone& cone) {
+    const double radiance = area_radiance(light), area = area_of(light), reach = area_bounding_radius(light);
+    const double cap = kPi * radiance * (1.0 + kRelativeMargin);
+    const vec3 c = centre(box);
+    const double r = 0.5 * glm::length(glm::dvec3(box.hi) - glm::dvec3(box.lo));
+    const glm::dvec3 offset = glm::dvec3(light.position) - glm::dvec3(c);
+    const double d = glm::length(offset);
+    const double radius = r * (1.0 + 1e-5) + 1e-7 * std::max(1.0, d) + reach;
+    if (!(d > radius)) return {0.0, cap};
+    const vec3 axis(offset / d);
+    const auto spread = static_cast<float>(std::min<double>(kPi, std::asin(std::min(1.0, radius / d)) * (1.0 + 1e-6)));
+    const Interval cos_n = widened_cosines(cosine_range(cone, axis, spread));
+    const double phi = angle_between(light.direction, -axis);
+    const Interval cos_l = widened_cosines({std::cos(std::min<double>(kPi, phi + spread)),
+                                            std::cos(std::max(0.0, phi - spread))});
+    const Interval d2 = squared_distance_range(box, light.position);
+    const double r_min = std::max(0.0, std::sqrt(d2.lo) - reach), r_max = std::sqrt(d2.hi) + reach;
+    double hi = 0.0;
+    if (cos_n.hi > 0.0 && cos_l.hi > 0.0)
+        hi = r_min > 0.0 ? std::min(cap, radiance * area * std::min(1.0, cos_n.hi) * std::min(1.0, cos_l.hi) /
+                                             (r_min * r_min) * (1.0 + kRelativeMargin))
+                         : cap;
+    const double lo = cos_n.lo > 0.0 && cos_l.lo > 0.0
+                          ? radiance * area * cos_n.lo * cos_l.lo / (r_max * r_max) * (1.0 - kRelativeMargin)
+                          : 0.0;
+    return {std::min(lo, hi), hi};
+}
+
 }  // namespace
 
 Interval light_term_bounds(const Light& light, const Bounds3& box, const NormalCone& cone) {
     const double power = static_cast<double>(light.energy) * luminance(light.color);
     if (!(power > 0.0)) return {0.0, 0.0};
+    if (light.type == LightType::Area && area_of(light) > 0.0) return area_term_bounds(light, box, cone);
     if (light.type == LightType::Sun) {
         const Interval c = widened_cosines(cosine_range(cone, -light.direction, 0.0f));
         return {std::max(0.0, c.lo) * power * (1.0 - kRelativeMargin),
@@ -100,6 +133,13 @@ double max_irradiance(const Light& light, double min_distance) {
     if (!(power > 0.0)) return 0.0;
     if (light.type == LightType::Sun) return power;
     if (!(min_distance > 0.0)) return kInfinity;
+    if (light.type == LightType::Area && area_of(light) > 0.0) {
+        // Seen from at least min_distance − reach from every point of the polygon: a solid angle of at most
+        // A / r², and never more than the hemisphere's π.
+        const double r = min_distance - area_bounding_radius(light);
+        const double solid = r > 0.0 ? std::min<double>(kPi, area_of(light) / (r * r)) : kPi;
+        return area_radiance(light) * solid * (1.0 + kRelativeMargin);
+    }
     const double d2 = min_distance * min_distance;
     return light.type == LightType::Area ? power / (kPi * d2) : power / (4.0 * kPi * d2);
 }

@@ -35,8 +35,7 @@ LightTerm light_term(const Light& light, const SurfacePoint& surface) {
     LightTerm t;
     t.to_light = s.to_light;
     t.distance = s.distance;
-    const float cos_theta = glm::dot(surface.shading_normal, s.to_light);
-    if (cos_theta > 0.0f && s.irradiance > 0.0f) t.value = cos_theta * s.irradiance;
+    t.value = light_term_value(light, s, surface.position, surface.shading_normal);
     return t;
 }
 

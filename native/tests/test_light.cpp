@@ -136,6 +136,104 @@ TEST(AreaLight, CosineAtTheLightOverPiDSquared) {
     EXPECT_EQ(sample_light(l, vec3(2, 3, 5)).irradiance, 0.0f);
 }
 
+// The exact term by brute force: midpoint quadrature of L ∫ max(0, n·ω) cos θ_light / r² dA over the
+// shape's area, in double, on a fine grid of the light's local rectangle (round shapes keep the cells whose
+// centre lies inside).
+double quadrature_term(const Light& l, const vec3& point, const vec3& normal, int cells = 1200) {
+    const double sx = l.size_x;
+    const double sy = (l.shape == AreaShape::Square || l.shape == AreaShape::Disk) ? sx : l.size_y;
+    const bool round = l.shape == AreaShape::Disk || l.shape == AreaShape::Ellipse;
+    const glm::dvec3 dir(l.direction), x(l.axis_x), y = glm::cross(-dir, x), p(point), n(normal);
+    const double area = round ? kPi * sx * sy / 4.0 : sx * sy;
+    const double radiance = l.energy * luminance(l.color) / (kPi * area);
+    const double du = sx / cells, dv = sy / cells;
+    double sum = 0.0;
+    for (int i = 0; i < cells; ++i) {
+        for (int j = 0; j < cells; ++j) {
+            const double u = -0.5 * sx + (i + 0.5) * du, v = -0.5 * sy + (j + 0.5) * dv;
+            if (round && (4.0 * u * u / (sx * sx) + 4.0 * v * v / (sy * sy)) > 1.0) continue;
+            const glm::dvec3 q = glm::dvec3(l.position) + x * u + y * v - p;
+            const double r2 = glm::dot(q, q), r = std::sqrt(r2);
+            const double cos_n = glm::dot(n, q) / r, cos_l = -glm::dot(dir, q) / r;
+            if (cos_n > 0.0 && cos_l > 0.0) sum += cos_n * cos_l / r2 * du * dv;
+        }
+    }
+    return radiance * sum;
+}
+
+Light area(AreaShape shape, float energy, float sx, float sy, const vec3& position, const vec3& direction,
+           const vec3& axis_x = vec3(1, 0, 0)) {
+    Light l;
+    l.type = LightType::Area;
+    l.shape = shape;
+    l.energy = energy;
+    l.size_x = sx;
+    l.size_y = sy;
+    l.position = position;
+    l.direction = direction;
+    l.axis_x = axis_x;
+    return validated(l);
+}
+
+float exact_term(const Light& l, const vec3& p, const vec3& n) {
+    return light_term_value(l, sample_light(l, p), p, n);
+}
+
+TEST(AreaLight, SquareOnAxisIsLambertsClosedForm) {
+    // A 1 m square of 100 W, 2 m above: four corner rectangles of the parallel-plate form factor
+    // F = (1/2π)[X/√(1+X²) atan(Y/√(1+X²)) + Y/√(1+Y²) atan(X/√(1+Y²))], X = Y = 0.25; E = π·L·4F.
+    const Light l = area(AreaShape::Square, 100.0f, 1.0f, 1.0f, vec3(0, 0, 2), vec3(0, 0, -1));
+    const double X = 0.25, s = X / std::sqrt(1.0 + X * X);
+    const double F = (2.0 * s * std::atan(s)) / (2.0 * kPi);
+    const double E = kPi * (100.0 / kPi) * 4.0 * F;
+    EXPECT_NEAR(exact_term(l, vec3(0.0f), vec3(0, 0, 1)) / E, 1.0, 1e-6);
+    // The lighting term L = E/π: 2.3389 against Cycles 4.5's 2.3345 (issue 17), the point approximation's 2.533.
+    EXPECT_NEAR(E / kPi, 2.3389, 1e-4);
+}
+
+TEST(AreaLight, DiskOnAxisIsExact) {
+    // ∫ cos dω of a disk of radius a at height h on its axis is π a²/(h² + a²): E = P / (π (h² + a²)).
+    for (const float h : {0.05f, 0.5f, 2.0f, 20.0f}) {
+        const Light l = area(AreaShape::Disk, 50.0f, 1.0f, 1.0f, vec3(0, 0, h), vec3(0, 0, -1));
+        const double E = 50.0 / (kPi * (double(h) * h + 0.25));
+        EXPECT_NEAR(exact_term(l, vec3(0.0f), vec3(0, 0, 1)) / E, 1.0, 1e-4) << h;
+    }
+}
+
+TEST(AreaLight, EveryShapeMatchesQuadratureNearAndFar) {
+    const vec3 tilted = glm::normalize(vec3(0.3f, -0.2f, 1.0f));
+    const vec3 sideways = glm::normalize(vec3(1.0f, 0.0f, 0.05f));  // the horizon cuts the light
+    const vec3 axis = glm::normalize(vec3(1.0f, 1.0f, 0.0f));       // a rotated rectangle
+    for (const AreaShape shape : {AreaShape::Square, AreaShape::Rectangle, AreaShape::Disk, AreaShape::Ellipse}) {
+        const Light l = area(shape, 80.0f, 1.2f, 0.6f, vec3(0.1f, 0.0f, 1.0f), glm::normalize(vec3(0.2f, 0, -1)), axis);
+        for (const vec3& p : {vec3(0.0f), vec3(1.0f, 0.0f, 0.0f), vec3(0.3f, 0.2f, 0.7f), vec3(0.5f, -0.4f, 0.9f),
+                              vec3(-3.0f, 2.0f, -1.0f)}) {
+            for (const vec3& n : {vec3(0, 0, 1), tilted, sideways}) {
+                const double want = quadrature_term(l, p, n);
+                const double got = exact_term(l, p, n);
+                if (want < 1e-3) {
+                    EXPECT_NEAR(got, want, 2e-4) << int(shape);
+                } else {
+                    // The grid's own error is ~1e-4; the polygons are better than 1e-3.
+                    EXPECT_NEAR(got / want, 1.0, 1e-3) << int(shape) << " at " << p.x << "," << p.y << "," << p.z;
+                }
+            }
+        }
+    }
+}
+
+TEST(AreaLight, FarAwayItIsThePointApproximationAndItIsOneSided) {
+    const Light l = area(AreaShape::Rectangle, 40.0f, 0.5f, 0.2f, vec3(0, 0, 50), vec3(0, 0, -1));
+    const vec3 p(3.0f, 0.0f, 0.0f);
+    const LightSample s = sample_light(l, p);
+    EXPECT_NEAR(exact_term(l, p, vec3(0, 0, 1)) / (glm::dot(vec3(0, 0, 1), s.to_light) * s.irradiance), 1.0, 1e-4);
+    EXPECT_EQ(exact_term(l, vec3(0, 0, 60), vec3(0, 0, -1)), 0.0f);  // behind the light
+    EXPECT_EQ(exact_term(l, vec3(0, 0, 0), vec3(0, 0, -1)), 0.0f);   // facing away
+    // Zero size: the point approximation, as before.
+    const Light dot = area(AreaShape::Square, 40.0f, 0.0f, 0.0f, vec3(0, 0, 5), vec3(0, 0, -1));
+    EXPECT_NEAR(exact_term(dot, vec3(0.0f), vec3(0, 0, 1)), 40.0f / (kPi * 25.0f), 1e-6f);
+}
+
 TEST(LightValidation, NormalisesAndRejects) {
     Light l;
     l.type = LightType::Spot;

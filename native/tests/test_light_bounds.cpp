@@ -35,6 +35,10 @@ Light random_light(std::mt19937& rng, int type) {
     l.direction = random_unit(rng);
     l.spot_size = 0.1f + 2.9f * u(rng);
     l.spot_blend = u(rng) < 0.3f ? 0.0f : u(rng);
+    l.shape = static_cast<AreaShape>(static_cast<int>(4.0f * u(rng)) % 4);
+    l.size_x = u(rng) < 0.1f ? 0.0f : 4.0f * u(rng) * u(rng);
+    l.size_y = 4.0f * u(rng) * u(rng);
+    l.axis_x = random_unit(rng);
     return validated(l);
 }
 
@@ -67,6 +71,45 @@ TEST(LightBounds, EverySampledPointAndNormalLiesInsideTheNodeInterval) {
     }
     EXPECT_GT(checked, 200000);
     EXPECT_GT(nonzero, checked / 10);  // the property is not vacuous
+}
+
+// Area lights large and close: the exact polygon term stays inside the node interval, for boxes beside,
+// under and touching the light, and the bounce bound's largest irradiance holds too.
+TEST(LightBounds, AreaLightsCloseAndLargeStayInsideTheInterval) {
+    std::mt19937 rng(4321);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    int checked = 0, nonzero = 0, lower = 0;
+    for (int trial = 0; trial < 6000; ++trial) {
+        Light light = random_light(rng, static_cast<int>(LightType::Area));
+        light.size_x = 0.2f + 5.0f * u(rng);
+        light.size_y = 0.2f + 5.0f * u(rng);
+        light.position = random_in_box(rng, vec3(-1.0f), vec3(1.0f));
+        const vec3 c = light.position + random_in_box(rng, vec3(-2.5f), vec3(2.5f)) * (trial % 3 == 0 ? 0.3f : 1.0f);
+        const vec3 half = random_in_box(rng, vec3(0.0f), vec3(trial % 7 == 0 ? 0.0f : 0.8f * u(rng)));
+        const Bounds3 box{c - half, c + half};
+        const NormalCone cone{random_unit(rng), (trial % 5 == 0) ? 0.0f : 1.6f * u(rng) * u(rng)};
+        const Interval bound = light_term_bounds(light, box, cone);
+        ASSERT_LE(bound.lo, bound.hi);
+        lower += bound.lo > 0.0;
+        const double d_min = std::sqrt(squared_distance_range(box, light.position).lo);
+        const double e_max = max_irradiance(light, d_min);
+        for (int s = 0; s < 48; ++s) {
+            SurfacePoint p{};
+            p.position = s < 8 ? vec3((s & 1) ? box.hi.x : box.lo.x, (s & 2) ? box.hi.y : box.lo.y,
+                                      (s & 4) ? box.hi.z : box.lo.z)
+                               : random_in_box(rng, box.lo, box.hi);
+            p.shading_normal = s % 3 == 0 ? cone.axis : random_in_cone(rng, cone.axis, cone.half_angle);
+            p.geometric_normal = p.shading_normal;
+            const float value = light_term(light, p).value;
+            ASSERT_GE(static_cast<double>(value), bound.lo) << "trial " << trial;
+            ASSERT_LE(static_cast<double>(value), bound.hi) << "trial " << trial;
+            ASSERT_LE(static_cast<double>(value), e_max) << "trial " << trial;
+            ++checked;
+            nonzero += value > 0.0f;
+        }
+    }
+    EXPECT_GT(nonzero, checked / 5);
+    EXPECT_GT(lower, 50);  // the lower bound is not always 0 (96 of 6000 boxes, close lights are wide)
 }
 
 TEST(LightBounds, SunIntervalIsTightForANarrowCone) {

@@ -40,16 +40,20 @@ class Scene(_core.Scene):
         shape: str = "square",
         size: float = 1.0,
         size_y: float | None = None,
+        axis_x: Vec3 | None = None,
         cast_shadows: bool = True,
     ) -> int:
-        """Adds a light. ``transform`` (a light object's ``matrix_world``) gives position and direction
-        (its -Z axis) unless they are given explicitly."""
+        """Adds a light. ``transform`` (a light object's ``matrix_world``) gives position, direction (its
+        -Z axis) and an area light's ``axis_x`` (its local X, along ``size``) unless they are given
+        explicitly."""
         if transform is not None:
             m = _matrix(transform, "transform")
             if position is None:
                 position = m[:3, 3]
             if direction is None:
                 direction = -m[:3, 2]
+            if axis_x is None:
+                axis_x = m[:3, 0]
         return self._add_light(
             type,
             color=color,
@@ -63,6 +67,7 @@ class Scene(_core.Scene):
             shape=shape,
             size=size,
             size_y=size if size_y is None else size_y,
+            axis_x=(1.0, 0.0, 0.0) if axis_x is None else axis_x,
             cast_shadows=cast_shadows,
         )
 

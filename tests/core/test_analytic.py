@@ -129,16 +129,24 @@ def _analytic_plane_L(kind, p):
             robust = np.abs(angle - half) > 0.02
         return L, robust
     if kind == "area":
+        # Exact: Lambert's formula over the 0.02 m square (every corner lies above the plane's horizon),
+        # radiance P / (pi A); L = (radiance / 2) |sum over edges of angle * (edge normal . n)| / pi.
         pos = np.array([0.3, 0.2, 2.0])
         axis = normalize((0.2, 0.0, -1.0))
-        P = 60.0
-        to_light = pos - p
-        d2 = np.einsum("...i,...i", to_light, to_light)
-        d = np.sqrt(d2)
-        cos_s = to_light[..., 2] / d
-        cos_l = np.einsum("...i,i", -to_light, axis) / d
-        E = P * np.maximum(cos_l, 0.0) / (math.pi * d2)
-        return E * np.maximum(cos_s, 0.0) / math.pi, np.ones(p.shape[:2], bool)
+        P, size = 60.0, 0.02
+        x = np.array([1.0, 0.0, 0.0]) - axis * axis[0]
+        x /= np.linalg.norm(x)
+        y = np.cross(-axis, x)
+        corners = [pos + (sx * x + sy * y) * size / 2 for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+        total = np.zeros(p.shape[:2])
+        for i in range(4):
+            a, b = corners[i - 1] - p, corners[i] - p
+            c = np.cross(a, b)
+            length = np.linalg.norm(c, axis=-1)
+            total += np.arctan2(length, np.einsum("...i,...i", a, b)) * c[..., 2] / length
+        front = np.einsum("...i,i", p - pos, axis) > 0.0
+        E = np.where(front, P / (math.pi * size * size) * 0.5 * np.abs(total), 0.0)
+        return E / math.pi, np.ones(p.shape[:2], bool)
     raise AssertionError(kind)
 
 
@@ -608,7 +616,8 @@ def test_bounce_carries_direct_light_only_and_misses_add_nothing():
 )
 @pytest.mark.parametrize("axis", [(0.2, 0.0, -1.0), (1.0, 0.0, -0.25)], ids=["down", "tilted"])
 def test_small_area_light_is_one_sided_cosine_emitter(shape, size_y, axis):
-    """E = P cos(theta_light) / (pi d^2) from the light's centre, 0 behind it (Blender shapes, small size)."""
+    """E = P cos(theta_light) / (pi d^2) from the light's centre, 0 behind it (Blender shapes, small size):
+    the exact polygon term differs from this far-field formula by O((size / d)^2), 1e-4 relative here."""
     pos, P = np.array([0.3, 0.2, 1.5]), 60.0
     axis = normalize(axis)
     scene = dark_scene()
@@ -631,5 +640,6 @@ def test_small_area_light_is_one_sided_cosine_emitter(shape, size_y, axis):
     if axis[0] > 0.5:
         assert (robust & (cos_l < 0)).sum() > 1000, "test set-up: part of the plane is behind the light"
     err = band * TAU - L
-    bad = robust & ((err > 1e-4) | (err < -TAU - 1e-4))
+    slack = 1e-4 + 1e-4 * L
+    bad = robust & ((err > slack) | (err < -TAU - slack))
     assert not bad.any(), (bad.sum(), err[robust].min(), err[robust].max())

@@ -21,6 +21,7 @@ struct Light {
     AreaShape shape = AreaShape::Square;
     float size_x = 1.0f;  // area: size along the light's local X (diameter for disks)
     float size_y = 1.0f;  // area: size along local Y (Rectangle and Ellipse only)
+    vec3 axis_x{1.0f, 0.0f, 0.0f};  // area: the light object's local X axis (validated: unit, ⟂ direction)
     bool cast_shadows = true;  // false: nothing shadows this light (no shadow rays towards it)
 };
 
@@ -37,6 +38,20 @@ struct LightSample {
 };
 
 LightSample sample_light(const Light& light, const vec3& point);
+
+// The light's unshadowed term at a point with unit normal `normal`: ∫ max(0, n·ω) L(ω) dω (W/m², colour by
+// luminance), the value the shading model divides by π. Sun, point and spot: max(0, n·to_light)·irradiance
+// of `sample` (sample_light at `point`). Area lights: the exact integral over the emitting polygon clipped
+// to the normal's hemisphere (Lambert's formula, in double), so the term is exact for large and close
+// lights; disks and ellipses are equal-area polygons whose edge count grows near the rim (< 0.1% error,
+// test_light.cpp).
+float light_term_value(const Light& light, const LightSample& sample, const vec3& point, const vec3& normal);
+
+// Area lights: the emitted radiance P/(π·A) (luminance), the true area A of the shape and the radius of a
+// sphere about `position` holding every point of the polygon light_term_value integrates over.
+double area_radiance(const Light& light);
+double area_of(const Light& light);
+double area_bounding_radius(const Light& light);
 
 // The spot cone factor for the cosine of the angle between the spot's axis and the direction to the point.
 float spot_factor(const Light& light, float cos_to_axis);
