@@ -188,6 +188,11 @@ py::dict stats_dict(const RenderStats& s) {
     d["nodes_pruned"] = s.nodes_pruned;
     d["nodes_evaluated"] = s.nodes_evaluated;
     d["nodes_reused"] = s.nodes_reused;
+    d["nodes_proven_lit"] = s.nodes_proven_lit;
+    d["nodes_proven_shadowed"] = s.nodes_proven_shadowed;
+    d["shaft_tests"] = s.shaft_tests;
+    d["time_shaft"] = s.time_shaft;
+    d["pixels_proof_slack"] = s.pixels_proof_slack;
     d["pruned_node_percent"] = s.nodes_visited ? 100.0 * static_cast<double>(s.nodes_pruned) / static_cast<double>(s.nodes_visited) : 0.0;
     d["pixels_shaded"] = s.pixels_shaded;
     d["pixels_pruned"] = s.pixels_pruned;
@@ -266,6 +271,7 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
     else if (key == "seed") s.seed = value.cast<std::uint32_t>();
     else if (key == "tile_size") s.tile_size = value.cast<int>();
     else if (key == "packets") s.packets = value.cast<bool>();
+    else if (key == "prove_visibility") s.prove_visibility = value.cast<bool>();
     else if (key == "outline") o.enabled = value.cast<bool>();
     else if (key == "outline_width") o.width = value.cast<float>();
     else if (key == "outline_width_relative") o.width_relative = value.cast<bool>();
@@ -289,7 +295,7 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
 }
 
 const char* const kSettingNames[] = {"width", "height", "bands", "quantizer", "tau", "shadows", "bounces",
-                                     "bounce_samples", "indirect", "indirect_resolution", "indirect_rays", "threads", "seed", "tile_size", "packets", "outline",
+                                     "bounce_samples", "indirect", "indirect_resolution", "indirect_rays", "threads", "seed", "tile_size", "packets", "prove_visibility", "outline",
                                      "outline_width", "outline_width_relative", "outline_color", "outline_depth",
                                      "outline_depth_threshold", "outline_normal", "outline_angle",
                                      "outline_object", "outline_material", "outline_silhouette",
@@ -329,6 +335,7 @@ py::object get_setting(const RenderSettings& s, const std::string& key) {
     if (key == "seed") return py::int_(s.seed);
     if (key == "tile_size") return py::int_(s.tile_size);
     if (key == "packets") return py::bool_(s.packets);
+    if (key == "prove_visibility") return py::bool_(s.prove_visibility);
     if (key == "outline") return py::bool_(o.enabled);
     if (key == "outline_width") return py::float_(o.width);
     if (key == "outline_width_relative") return py::bool_(o.width_relative);

@@ -2,6 +2,7 @@
 
 #include "celbound/light_bounds.hpp"
 #include "celbound/scene.hpp"
+#include "celbound/shaft.hpp"
 #include "indirect/irradiance_cache.hpp"
 
 #include <algorithm>
@@ -18,6 +19,7 @@ enum NodeVerdict : std::uint8_t { kUnknown = 0, kPruned = 1, kRefine = 2 };
 
 struct NodeState {
     std::uint8_t verdict[2] = {kUnknown, kUnknown};  // per side: front, back
+    bool proven[2] = {false, false};                  // per side: the verdict used visibility proofs
     float lo[2] = {0.0f, 0.0f};
     float width[2] = {0.0f, 0.0f};
     float cone_angle = kPi;     // the node's world normal cone (either side)
@@ -29,7 +31,22 @@ struct MeshEntry {
     HierarchyOptions options;
     bool valid = false;
     PruneHierarchy hierarchy;
+    // Per leaf node, the mesh triangles whose leaf it is (CSR: leaf_triangles[offsets[n] .. offsets[n + 1])).
+    std::vector<std::uint32_t> leaf_offsets;
+    std::vector<std::uint32_t> leaf_triangles;
 };
+
+void index_leaf_triangles(MeshEntry& e) {
+    const PruneHierarchy& h = e.hierarchy;
+    e.leaf_offsets.assign(h.nodes.size() + 1, 0);
+    for (const std::uint32_t leaf : h.leaf_of_triangle)
+        if (leaf != kInvalidIndex) ++e.leaf_offsets[leaf + 1];
+    for (std::size_t n = 0; n < h.nodes.size(); ++n) e.leaf_offsets[n + 1] += e.leaf_offsets[n];
+    e.leaf_triangles.assign(e.leaf_offsets.back(), 0);
+    std::vector<std::uint32_t> cursor(e.leaf_offsets.begin(), e.leaf_offsets.end() - 1);
+    for (std::uint32_t t = 0; t < h.leaf_of_triangle.size(); ++t)
+        if (h.leaf_of_triangle[t] != kInvalidIndex) e.leaf_triangles[cursor[h.leaf_of_triangle[t]]++] = t;
+}
 
 struct InstanceState {
     std::uint32_t mesh = 0;
@@ -54,8 +71,17 @@ Bounds3 padded(const Bounds3& b) {
 
 }  // namespace
 
+bool surface_slack_holds(const vec3& p, float origin_max) {
+    const double o = origin_max;
+    const double pm = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+    // |p − o| ≤ √3 (|p|∞ + |o|∞); 16 ulps of t for the watertight test, 2 of |o| for o + t·d.
+    const double error = (2.0 * o + 16.0 * 1.7320508 * (pm + o)) / 16777216.0;
+    return error <= kProofSurfaceSlack * 1e-4 * std::max(1.0, pm);
+}
+
 struct PruneCache::Impl {
     std::vector<MeshEntry> meshes;
+    ShaftVerdictCache verdicts;  // per (light, instance, triangle), kept while the scene's content stays
     std::vector<InstanceState> instances;
     std::string signature;
     bool states_valid = false;
@@ -74,6 +100,7 @@ double PruneCache::prepare_hierarchies(const Scene& scene, const PruneSettings& 
         if (!mesh.built) continue;
         if (e.valid && e.bvh_version == mesh.version && same_options(e.options, settings.hierarchy)) continue;
         e.hierarchy = build_prune_hierarchy(mesh, settings.hierarchy);
+        index_leaf_triangles(e);
         e.options = settings.hierarchy;
         e.bvh_version = mesh.version;
         e.valid = true;
@@ -92,19 +119,27 @@ const LeafDecision& PruneCache::decision(std::uint32_t instance, std::uint32_t t
 
 namespace {
 
+// The most triangles a node may hold for its visibility to be proven (verdicts are cached per triangle,
+// so a failed proof is not repeated, but a node this large is rarely lit or shadowed as a whole).
+constexpr std::size_t kMaxProofTriangles = 4096;
+
 // One node's lighting interval, on one side, for one instance; and whether it prunes.
 class NodeEvaluator {
 public:
-    NodeEvaluator(const Scene& scene, const PruneSettings& settings, const PruneInputs& in)
-        : scene_(scene), settings_(settings), in_(in) {}
+    NodeEvaluator(const Scene& scene, const PruneSettings& settings, const PruneInputs& in, ShaftVerdictCache* verdicts,
+                  ShaftTester* tester, PruneStats& stats)
+        : scene_(scene), settings_(settings), in_(in), verdicts_(verdicts), tester_(tester), stats_(stats) {}
 
-    void set_instance(const Instance& instance) {
-        instance_ = &instance;
-        kappa_ = condition_number(instance.normal_to_world);
+    void set_instance(std::uint32_t index, const MeshEntry& mesh) {
+        instance_index_ = index;
+        instance_ = &scene_.instances()[index];
+        mesh_ = &mesh;
+        kappa_ = condition_number(instance_->normal_to_world);
     }
 
     // Fills verdict, lo and width of `state` for `side`.
-    void evaluate(const PruneNode& node, int side, NodeState& state) const {
+    void evaluate(std::uint32_t index, int side, NodeState& state) {
+        const PruneNode& node = mesh_->hierarchy.nodes[index];
         const Bounds3 box = padded(transform_bounds(instance_->object_to_world, node.box));
         NormalCone cone = transform_cone(instance_->normal_to_world, kappa_, node.cone);
         // The renderer turns a shading normal to its face's side when they disagree; that cannot happen
@@ -118,45 +153,126 @@ public:
         const LightingContext& lighting = *in_.lighting;
         const bool shadows = lighting.options.shadows;
         const bool paper = settings_.mode == PruningMode::Paper;
-        double sum_lo = 0.0, sum_hi = 0.0;
-        for (const Light& light : scene_.lights()) {
-            const Interval t = light_term_bounds(light, box, cone);
+        const auto& lights = scene_.lights();
+        terms_.resize(lights.size());
+        // Per light: 1 counts at both ends (no shadow can take it), -1 unknown (only at the upper end).
+        visibility_.resize(lights.size());
+        for (std::size_t i = 0; i < lights.size(); ++i) {
+            terms_[i] = light_term_bounds(lights[i], box, cone);
             // Shadow visibility is unknown: a light may add nothing, unless it casts no shadows. The paper's
             // rule ignores shadows.
-            if (!shadows || paper || !light.cast_shadows) sum_lo += t.lo;
-            sum_hi += t.hi;
+            visibility_[i] = (!shadows || paper || !lights[i].cast_shadows || !(terms_[i].hi > 0.0)) ? 1 : -1;
         }
-        // The per-pixel sum runs in float over the lights in order: relative error under n·2^-24.
-        const double margin = 1e-6 + 1.2e-7 * static_cast<double>(scene_.lights().size() + 2);
-        const float direct_lo = float_below(sum_lo * (1.0 - margin) / kPi);
-        const float direct_hi = float_above(sum_hi * (1.0 + margin) / kPi);
-        const float ambient = lighting.ambient;
         // The indirect term: the cache's interval over the node (its records that can reach the box over
         // the cone), or the path estimator's global [0, indirect_hi], which the paper's rule ignores.
-        float indirect_lo = 0.0f, indirect_hi = paper ? 0.0f : in_.indirect_hi;
+        indirect_lo_ = 0.0f;
+        indirect_hi_ = paper ? 0.0f : in_.indirect_hi;
         if (lighting.cache) {
             const Interval iv = lighting.cache->bounds(box, cone);
-            indirect_lo = float_below(iv.lo);
-            indirect_hi = float_above(iv.hi);
+            indirect_lo_ = float_below(iv.lo);
+            indirect_hi_ = float_above(iv.hi);
         }
-        // The pixel computes fl(fl(ambient + direct) + indirect): monotone in both, so these bound it.
-        const float lo = (ambient + direct_lo) + indirect_lo;
-        const float hi = (ambient + direct_hi) + indirect_hi;
+        float lo, hi;
+        interval(lo, hi);
+        bool one_band = decides(node, paper, lo, hi);
+        state.proven[side] = false;
+        // Not decided with the shadowed lights unknown: prove them lit (or shadowed) over the whole node,
+        // where either outcome would decide it.
+        if (!one_band && !paper && prove_pays(node)) {
+            if (prove_visibility(index)) {
+                interval(lo, hi);
+                one_band = decides(node, paper, lo, hi);
+                state.proven[side] = one_band;
+            }
+        }
         state.lo[side] = lo;
         state.width[side] = hi - lo;
-        bool one_band;
-        if (paper) {
-            one_band = (hi - lo) < in_.tau;
-        } else {
-            one_band = true;
-            for_each_rule(node, [&](const BandRule& rule) {
-                if (one_band && !flat_range(rule, lo, hi)) one_band = false;
-            });
-        }
         state.verdict[side] = one_band ? kPruned : kRefine;
     }
 
 private:
+    // The node's float interval of fl(fl(ambient + direct) + indirect), with each light at both ends where
+    // its visibility is 1, at neither where 0 (proven shadowed), at the upper end only where unknown.
+    void interval(float& lo, float& hi) const {
+        double sum_lo = 0.0, sum_hi = 0.0;
+        for (std::size_t i = 0; i < terms_.size(); ++i) {
+            if (visibility_[i] == 1) sum_lo += terms_[i].lo;
+            if (visibility_[i] != 0) sum_hi += terms_[i].hi;
+        }
+        // The per-pixel sum runs in float over the lights in order: relative error under n·2^-24.
+        const double margin = 1e-6 + 1.2e-7 * static_cast<double>(terms_.size() + 2);
+        const float direct_lo = float_below(sum_lo * (1.0 - margin) / kPi);
+        const float direct_hi = float_above(sum_hi * (1.0 + margin) / kPi);
+        const float ambient = in_.lighting->ambient;
+        // The pixel computes fl(fl(ambient + direct) + indirect): monotone in both, so these bound it.
+        lo = (ambient + direct_lo) + indirect_lo_;
+        hi = (ambient + direct_hi) + indirect_hi_;
+    }
+
+    bool decides(const PruneNode& node, bool paper, float lo, float hi) const {
+        if (paper) return (hi - lo) < in_.tau;
+        bool one_band = true;
+        for_each_rule(node, [&](const BandRule& rule) {
+            if (one_band && !flat_range(rule, lo, hi)) one_band = false;
+        });
+        return one_band;
+    }
+
+    // Whether proofs could decide the node: with every unknown light lit, or every one shadowed, the
+    // interval lies in one band.
+    bool prove_pays(const PruneNode& node) {
+        if (!verdicts_ || !in_.prove_visibility) return false;
+        if (std::none_of(visibility_.begin(), visibility_.end(), [](std::int8_t v) { return v == -1; })) return false;
+        const std::vector<std::int8_t> unknown = visibility_;
+        bool pays = false;
+        for (const std::int8_t hypothesis : {std::int8_t{1}, std::int8_t{0}}) {
+            for (std::size_t i = 0; i < unknown.size(); ++i)
+                visibility_[i] = unknown[i] == -1 ? hypothesis : unknown[i];
+            float lo, hi;
+            interval(lo, hi);
+            if (decides(node, false, lo, hi)) pays = true;
+        }
+        visibility_ = unknown;
+        return pays;
+    }
+
+    // Proves each unknown light lit or shadowed over every triangle under the node, where it can; returns
+    // whether any light was resolved.
+    bool prove_visibility(std::uint32_t index) {
+        triangles_.clear();
+        stack_.assign(1, index);
+        const PruneHierarchy& h = mesh_->hierarchy;
+        while (!stack_.empty()) {
+            const std::uint32_t n = stack_.back();
+            stack_.pop_back();
+            const PruneNode& node = h.nodes[n];
+            if (node.is_leaf()) {
+                triangles_.insert(triangles_.end(), mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n],
+                                  mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n + 1]);
+                if (triangles_.size() > kMaxProofTriangles) return false;
+                continue;
+            }
+            for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) stack_.push_back(c);
+        }
+        if (triangles_.empty()) return false;
+        bool resolved = false;
+        for (std::size_t i = 0; i < visibility_.size(); ++i) {
+            if (visibility_[i] != -1) continue;
+            const auto light = static_cast<std::uint32_t>(i);
+            const ShaftVerdict v = verdicts_->node_verdict(*tester_, light, instance_index_, triangles_);
+            if (v == ShaftVerdict::Lit) {
+                visibility_[i] = 1;
+                ++stats_.nodes_proven_lit;
+                resolved = true;
+            } else if (v == ShaftVerdict::Shadowed) {
+                visibility_[i] = 0;
+                ++stats_.nodes_proven_shadowed;
+                resolved = true;
+            }
+        }
+        return resolved;
+    }
+
     template <class Fn>
     void for_each_rule(const PruneNode& node, Fn&& fn) const {
         const auto& rules = *in_.rules;
@@ -176,8 +292,17 @@ private:
     const Scene& scene_;
     const PruneSettings& settings_;
     const PruneInputs& in_;
+    ShaftVerdictCache* verdicts_;
+    ShaftTester* tester_;
+    PruneStats& stats_;
+    std::uint32_t instance_index_ = 0;
     const Instance* instance_ = nullptr;
+    const MeshEntry* mesh_ = nullptr;
     float kappa_ = 1.0f;
+    std::vector<Interval> terms_;
+    std::vector<std::int8_t> visibility_;
+    float indirect_lo_ = 0.0f, indirect_hi_ = 0.0f;
+    std::vector<std::uint32_t> triangles_, stack_;
 };
 
 }  // namespace
@@ -222,7 +347,17 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
             st.visible[n] |= bit;
     }
 
-    NodeEvaluator evaluator(scene, settings, inputs);
+    // Visibility proofs: exact mode with shadows and some light that casts them.
+    const bool proofs = inputs.prove_visibility && settings.mode == PruningMode::Exact && inputs.lighting->options.shadows &&
+                        std::any_of(scene.lights().begin(), scene.lights().end(), [](const Light& l) { return l.cast_shadows; });
+    std::unique_ptr<ShaftTester> tester;
+    if (proofs) {
+        s.verdicts.sync(scene);
+        ShaftOptions options;
+        options.surface_slack = kProofSurfaceSlack;
+        tester = std::make_unique<ShaftTester>(scene, options);
+    }
+    NodeEvaluator evaluator(scene, settings, inputs, proofs ? &s.verdicts : nullptr, tester.get(), stats);
     struct Item {
         std::uint32_t node;
         std::uint8_t sides;  // sides still undecided at this node
@@ -238,7 +373,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         if (!st.seen) continue;
         const PruneHierarchy& h = s.meshes[st.mesh].hierarchy;
         stats.nodes_total += h.nodes.size();
-        evaluator.set_instance(scene.instances()[i]);
+        evaluator.set_instance(i, s.meshes[st.mesh]);
         pruned_nodes.clear();
         for (std::uint32_t leaf : st.visible_leaves) st.resolved[2 * leaf] = st.resolved[2 * leaf + 1] = LeafDecision{};
 
@@ -252,7 +387,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
             for (int side = 0; side < 2; ++side) {
                 if (!(sides & (1 << side))) continue;
                 if (ns.verdict[side] == kUnknown) {
-                    evaluator.evaluate(h.nodes[n], side, ns);
+                    evaluator.evaluate(n, side, ns);
                     ++stats.nodes_evaluated;
                 } else {
                     ++stats.nodes_reused;
@@ -301,7 +436,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         // Every visible leaf under a pruned node takes that node's result.
         for (const auto& [n, side] : pruned_nodes) {
             const NodeState& ns = st.nodes[n];
-            const LeafDecision d{ns.lo[side], true, n, ns.cone_angle, ns.one_material};
+            const LeafDecision d{ns.lo[side], true, n, ns.cone_angle, ns.one_material, ns.proven[side]};
             const auto bit = static_cast<std::uint8_t>(1 << side);
             stack.clear();
             stack.push_back({n, bit, 0.0f});
@@ -317,6 +452,10 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
                     if (st.visible[c] & bit) stack.push_back({c, bit, 0.0f});
             }
         }
+    }
+    if (tester) {
+        stats.shaft_tests = tester->stats().shaft_tests;
+        stats.shaft_seconds = tester->stats().seconds;
     }
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return stats;

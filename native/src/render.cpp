@@ -113,6 +113,7 @@ std::string prune_signature(const Scene& scene, const RenderSettings& s, float t
     put(s.shadows);
     put(s.bounces);
     put(s.bounce_samples);
+    put(s.prove_visibility);
     put(s.indirect);
     put(s.indirect_resolution);
     put(s.indirect_rays);
@@ -409,6 +410,7 @@ private:
         inputs.default_rule = &default_rule_;
         inputs.indirect_hi = indirect_upper_bound(lighting_);
         inputs.tau = tau_;
+        inputs.prove_visibility = settings_.prove_visibility;
         inputs.signature = prune_signature(scene_, settings_, tau_);
         const PruneStats ps = cache_->run(scene_, settings_.prune, inputs, g_.instance, g_.triangle, g_.back_facing);
         stats.time_prune = seconds_since(start);
@@ -417,6 +419,11 @@ private:
         stats.nodes_pruned = ps.nodes_pruned;
         stats.nodes_evaluated = ps.nodes_evaluated;
         stats.nodes_reused = ps.nodes_reused;
+        stats.nodes_proven_lit = ps.nodes_proven_lit;
+        stats.nodes_proven_shadowed = ps.nodes_proven_shadowed;
+        stats.shaft_tests = ps.shaft_tests;
+        stats.time_shaft = ps.shaft_seconds;
+        origin_max_ = primary_origin_magnitude();
         result_.prune.resize(pixels_);  // shading writes every pixel
     }
 
@@ -468,6 +475,31 @@ private:
         return cache_ ? &cache_->decision(g_.instance[p], g_.triangle[p], g_.back_facing[p] != 0) : nullptr;
     }
 
+    // Pixel p's pruned decision, or null where it shades: no pruned node, or one decided by visibility
+    // proofs that do not cover a hit this far from the primary ray's precision (surface_slack_holds).
+    const LeafDecision* pruned_decision(std::size_t p, bool& slack_failed) const {
+        slack_failed = false;
+        const LeafDecision* d = decision_at(p);
+        if (!d || !d->pruned) return nullptr;
+        if (d->proven && !surface_slack_holds(g_.surface[p].position, origin_max_)) {
+            slack_failed = true;
+            return nullptr;
+        }
+        return d;
+    }
+
+    // The largest max-norm of a primary ray origin over the traced region: origins are affine in the pixel
+    // position for every camera, so a convex norm peaks at a corner.
+    float primary_origin_magnitude() const {
+        float m = 0.0f;
+        for (const float x : {static_cast<float>(x0_), static_cast<float>(x0_ + width_)})
+            for (const float y : {static_cast<float>(y0_), static_cast<float>(y0_ + height_)}) {
+                const vec3 o = primary_ray(frame_, x, y).origin;
+                m = std::max({m, std::abs(o.x), std::abs(o.y), std::abs(o.z)});
+            }
+        return m * (1.0f + 1e-5f);
+    }
+
     // The shadow rays that shade_point casts first in the pixels of the w x h block at (bx, by) of the
     // region, traced together as one packet (any_hits gives each exactly any_hit's answer); known[k] gets
     // block pixel k's answer, or none where its shading casts no shadow ray or the pixel is not shaded.
@@ -479,8 +511,8 @@ private:
             known[k] = KnownVisibility{};
             const std::size_t p = static_cast<std::size_t>(by + k / w) * width_ + static_cast<std::size_t>(bx + k % w);
             if (g_.instance[p] == kInvalidIndex) continue;
-            const LeafDecision* decision = decision_at(p);
-            if (decision && decision->pruned) continue;
+            bool unused;
+            if (pruned_decision(p, unused)) continue;
             const SurfacePoint& s = g_.surface[p];
             const std::uint32_t light = first_shadow_light(lighting_, s, rule_of(s), pruning_, scratch);
             if (light == kInvalidIndex) continue;
@@ -514,7 +546,7 @@ private:
         if (pruning_ && outline.enabled) smooth_region_.assign(pixels_, 0);
         struct Counts {
             std::atomic<std::uint64_t> shadow{0}, bounce{0}, shadow_skipped{0}, bounce_skipped{0}, shaded{0},
-                invocations{0}, differing{0};
+                invocations{0}, differing{0}, slack{0};
             std::atomic<std::uint64_t> per_path[4] = {0, 0, 0, 0};
         } counts;
         // With packets, the first shadow ray of each pixel of an 8 x 8 block is traced with its neighbours'.
@@ -525,7 +557,7 @@ private:
                 const Tile& tile = tiles_[i];
                 ShadingCounters counters;
                 ShadingScratch scratch;
-                std::uint64_t shaded = 0, invocations = 0, differing = 0;
+                std::uint64_t shaded = 0, invocations = 0, differing = 0, slack_pixels = 0;
                 std::uint64_t per_path[4] = {0, 0, 0, 0};
                 auto shade_pixel = [&](int x, int y, const KnownVisibility& known) {
                     const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
@@ -546,8 +578,10 @@ private:
                     const auto px = static_cast<std::uint32_t>(x + x0_);
                     const auto py = static_cast<std::uint32_t>(y + y0_);
                     PointShading shading;
-                    const LeafDecision* decision = decision_at(p);
-                    const bool pruned = decision && decision->pruned;
+                    bool slack_failed;
+                    const LeafDecision* decision = pruned_decision(p, slack_failed);
+                    const bool pruned = decision != nullptr;
+                    slack_pixels += slack_failed ? 1 : 0;
                     if (pruned) {
                         shading.band = band_of(rule, decision->lighting_lo);
                         shading.value = band_value(rule, shading.band);  // the node lies off soft ramps
@@ -595,6 +629,7 @@ private:
                 counts.shaded += shaded;
                 counts.invocations += invocations;
                 counts.differing += differing;
+                counts.slack += slack_pixels;
                 for (int k = 0; k < 4; ++k) counts.per_path[k] += per_path[k];
             },
             stage_poll(poll_, 0.2, 0.9));
@@ -612,6 +647,7 @@ private:
         stats.pixels_no_rays = counts.per_path[1];
         stats.pixels_shadow_rays = counts.per_path[2];
         stats.pixels_bounce_rays = counts.per_path[3];
+        stats.pixels_proof_slack = counts.slack;
         if (paper_verify) stats.paper_pixels_differing = static_cast<std::int64_t>(counts.differing.load());
     }
 
@@ -819,6 +855,7 @@ private:
     std::vector<BandRule> rules_;
     BandRule default_rule_;
     PruneCache* cache_ = nullptr;
+    float origin_max_ = 0.0f;  // primary_origin_magnitude() (with pruning)
     std::vector<std::uint64_t> smooth_region_;  // per pixel: its pruned node's id where edges need only depth
     std::vector<LineStyle> styles_;             // line styles (line_styles())
     std::unique_ptr<HullLayer> hulls_;          // this frame's hull shells (null: none)

@@ -207,7 +207,17 @@ TEST(Render, ShadowsDarkenWhatTheOccluderHides) {
     }();
     const RenderResult shadowed = render(scene, s);
     EXPECT_EQ(lit.stats.rays_shadow, 0u);
-    EXPECT_EQ(shadowed.stats.rays_shadow, hit_pixels(shadowed));
+    {
+        // Without visibility proofs every shaded pixel casts its shadow ray; with them (the default) the
+        // occluder, which nothing shadows, is proven lit and its pixels cast none, with the same image.
+        RenderSettings unproven = s;
+        unproven.prove_visibility = false;
+        const RenderResult r = render(scene, unproven);
+        EXPECT_EQ(r.stats.rays_shadow, hit_pixels(r));
+        EXPECT_TRUE(same_bits(r.image, shadowed.image));
+        EXPECT_LT(shadowed.stats.rays_shadow, hit_pixels(shadowed));
+        EXPECT_GT(shadowed.stats.nodes_proven_lit, 0u);
+    }
     const CameraFrame f = make_camera_frame(scene.camera(), 96, 64);
     std::size_t dark = 0;
     for (int y = 0; y < 64; ++y)

@@ -35,6 +35,12 @@ struct PruneStats {
     std::uint64_t nodes_pruned = 0;   // of those, marked pruned
     std::uint64_t nodes_evaluated = 0;  // intervals computed this render (the rest reused)
     std::uint64_t nodes_reused = 0;
+    // Visibility proofs (shaft.hpp) this render: nodes whose every triangle is proven lit / shadowed by a
+    // light (counted per light), triangle verdicts computed, and their time.
+    std::uint64_t nodes_proven_lit = 0;
+    std::uint64_t nodes_proven_shadowed = 0;
+    std::uint64_t shaft_tests = 0;
+    double shaft_seconds = 0.0;
     double seconds = 0.0;
 };
 
@@ -49,7 +55,18 @@ struct LeafDecision {
     std::uint32_t node = kInvalidIndex;
     float cone_angle = kPi;
     bool one_material = false;
+    // The decision relies on visibility proofs, which hold for points within the shaft tests' surface slack
+    // of their triangle: a pixel whose primary hit may stray further (surface_slack_holds) shades in full.
+    bool proven = false;
 };
+
+// The surface slack of the shaft proofs the prune pass uses (ShaftOptions::surface_slack).
+inline constexpr double kProofSurfaceSlack = 0.5;
+
+// Whether a primary hit at world point p, on a ray whose origin has magnitude at most origin_max (max
+// norm), lies within the proofs' surface slack of its exact triangle: p = o + t·d rounds by a few ulps of
+// |o| and t·|d| (the watertight test's t by some more), against the slack's kProofSurfaceSlack·1e-4·max(1, |p|∞).
+bool surface_slack_holds(const vec3& p, float origin_max);
 
 // Everything the pass needs from the render.
 struct PruneInputs {
@@ -58,6 +75,7 @@ struct PruneInputs {
     const BandRule* default_rule = nullptr;
     float indirect_hi = 0.0f;  // upper bound of the float indirect estimate
     float tau = 0.05f;         // paper mode's width limit
+    bool prove_visibility = true;  // exact mode: shaft proofs let lights count at a node's lower end
     std::string signature;     // every input that node results depend on
 };
 

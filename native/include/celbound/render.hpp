@@ -47,6 +47,9 @@ struct RenderSettings {
     // pixel blocks traced together) or one ray at a time; both give the same hits and answers bit for bit,
     // so the same images, passes and ray counts. A switch for benchmarks and tests.
     bool packets = true;
+    // Exact pruning proves nodes lit or shadowed by shaft tests (shaft.hpp), so that shadowed lights can
+    // count at a node's lower end. Off: no proofs (the bounds count no shadowed light), for comparisons.
+    bool prove_visibility = true;
     // The part of the width × height frame to render, in pixels from the top-left corner, x1 and y1
     // exclusive (−1: to the edge). The result is region-sized (Blender's border render with crop).
     int region_x0 = 0;
@@ -101,6 +104,12 @@ struct RenderStats {
     std::uint64_t nodes_pruned = 0;
     std::uint64_t nodes_evaluated = 0;
     std::uint64_t nodes_reused = 0;
+    // Visibility proofs (shaft tests) of the prune pass: node verdicts that a proof decided, per light.
+    std::uint64_t nodes_proven_lit = 0;
+    std::uint64_t nodes_proven_shadowed = 0;
+    std::uint64_t shaft_tests = 0;  // triangle verdicts computed this render (the rest cached)
+    double time_shaft = 0.0;
+    std::uint64_t pixels_proof_slack = 0;  // pixels of proven nodes shaded in full: too far from the camera's precision
     std::uint64_t pixels_shaded = 0;  // pixels that hit geometry
     std::uint64_t pixels_pruned = 0;  // of those, decided by a pruned node
     std::uint64_t pixels_no_rays = 0;
