@@ -33,6 +33,7 @@ add_library(celbound STATIC
   native/src/shade.cpp
   native/src/texture.cpp
   native/src/thread_pool.cpp
+  native/src/tint.cpp
   native/src/toon.cpp
   native/src/triangle.cpp
 )
@@ -62,6 +63,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_camera.cpp
     native/tests/test_hull.cpp
     native/tests/test_light.cpp
+    native/tests/test_tint.cpp
     native/tests/test_light_bounds.cpp
     native/tests/test_outline.cpp
     native/tests/test_packet.cpp

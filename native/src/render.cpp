@@ -6,6 +6,7 @@
 #include "celbound/hull.hpp"
 #include "celbound/packet.hpp"
 #include "celbound/shade.hpp"
+#include "celbound/tint.hpp"
 
 #include <unistd.h>
 
@@ -362,6 +363,7 @@ private:
             ShadingOptions{settings_.shadows, settings_.bounces, settings_.bounce_samples, settings_.seed,
                            settings_.per_light_bands};
         lighting_.ambient = ambient_lighting(scene_.world());
+        tint_ = light_tint(scene_);
         lighting_.sample_bound = pruning_ && settings_.bounces > 0 && settings_.bounce_samples > 0
                                      ? bounce_sample_bound(scene_)
                                      : kInfinity;
@@ -424,9 +426,11 @@ private:
 
     // The colour of a shaded point: the band colour (times the texture), a highlight band's colour over it,
     // plus emission.
-    static vec3 surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight) {
+    // Light and world colour tint it (tint.hpp): a function of the point alone, the same pruned or not.
+    vec3 surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight) const {
         const vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
-        vec3 color = band_color(material, value, texel);
+        const vec3 lit = value > 0.0f ? lit_tint(tint_, scene_, s) : vec3(1.0f);
+        vec3 color = band_color(material, value, texel, tint_.world, lit);
         if (highlight == Highlight::Specular) color = material.specular_color;
         if (highlight == Highlight::Rim) color = material.rim_color;
         return color + material.emission_color * material.emission_strength;
@@ -788,6 +792,7 @@ private:
     std::vector<Tile> tiles_;
     GBuffer g_;
     LightingContext lighting_;
+    LightTint tint_;
     float tau_ = 0.05f;
     std::vector<BandRule> rules_;
     BandRule default_rule_;

@@ -76,4 +76,10 @@ vec3 band_color(const Material& material, float value, const vec4& texel) {
     return c * vec3(texel);
 }
 
+vec3 band_color(const Material& material, float value, const vec4& texel, const vec3& shade_tint, const vec3& lit_tint) {
+    const vec3 shade = material.shade_color * shade_tint;
+    const vec3 c = shade + (material.base_color * lit_tint - shade) * value;
+    return c * vec3(texel);
+}
+
 }  // namespace celbound

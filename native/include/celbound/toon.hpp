@@ -44,4 +44,7 @@ float tone_value(const BandRule& rule, float lighting);
 // The colour of a band: mix(shade, base, value) times the texture (the texture's rgb; alpha is ignored).
 vec3 band_color(const Material& material, float value, const vec4& texel);
 
+// The same with the shade colour times `shade_tint` and the lit colour times `lit_tint` (tint.hpp).
+vec3 band_color(const Material& material, float value, const vec4& texel, const vec3& shade_tint, const vec3& lit_tint);
+
 }  // namespace celbound
