@@ -391,7 +391,9 @@ def test_ambient_is_world_luminance_and_background_is_world_colour(color, streng
     assert np.all((measured <= L + 1e-5) & (measured > L - TAU - 1e-5)), (measured.min(), measured.max(), L)
 
     value = np.minimum(1.0, band[hit] * TAU)[:, None]
-    np.testing.assert_allclose(img[hit][:, :3], shade + (base - shade) * value, atol=1e-5)
+    # With no lights, both the shade and the lit colour take the world's chromaticity (docs/guide.md).
+    tint = np.array(color) / luminance
+    np.testing.assert_allclose(img[hit][:, :3], (shade + (base - shade) * value) * tint, atol=1e-5)
     np.testing.assert_array_equal(img[hit][:, 3], 1.0)
     np.testing.assert_allclose(
         img[bg], np.broadcast_to([*(np.array(color) * strength), 1.0], img[bg].shape), atol=1e-6
