@@ -36,6 +36,7 @@ add_library(celbound STATIC
   native/src/shaft_polytope.cpp
   native/src/texture.cpp
   native/src/thread_pool.cpp
+  native/src/tint.cpp
   native/src/toon.cpp
   native/src/triangle.cpp
 )
@@ -67,6 +68,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_hull.cpp
     native/tests/test_irradiance_cache.cpp
     native/tests/test_light.cpp
+    native/tests/test_tint.cpp
     native/tests/test_light_bounds.cpp
     native/tests/test_outline.cpp
     native/tests/test_packet.cpp
