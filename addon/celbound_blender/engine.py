@@ -124,14 +124,29 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
 
     # ------------------------------------------------------------------------------------------ viewport
     def view_update(self, context: Any, depsgraph: Any) -> None:
-        self.viewport.update(depsgraph)
+        """Main thread: classifies the updates and exports what changed (bpy is read only here)."""
+        try:
+            self.viewport.update(depsgraph, context)
+        except Exception as exc:  # never let Blender go down; report instead
+            self.viewport.error = f"{type(exc).__name__}: {exc}"
+            self.update_stats("Celbound", f"Error: {self.viewport.error}")
 
     def view_draw(self, context: Any, depsgraph: Any) -> None:
+        """Main thread: hands a changed view to the worker and draws its newest image; never waits."""
         try:
             self.viewport.draw(self, context, depsgraph)
         except Exception as exc:
             self.viewport.error = str(exc)
             self.update_stats("Celbound", f"Error: {exc}")
+
+    def __del__(self) -> None:
+        """Blender frees the engine (viewport left Rendered mode, F12 done): stop the viewport's worker."""
+        session = getattr(self, "viewport", None)
+        if session is not None:
+            try:
+                session.free()
+            except Exception:
+                pass
 
 
 def register() -> None:

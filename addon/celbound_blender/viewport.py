@@ -1,21 +1,41 @@
-"""Viewport rendered mode: what a depsgraph update or a view change asks for, and drawing the core's image.
+"""Viewport rendered mode: the export on Blender's main thread, the core's render on a worker thread.
 
-Limits: each redraw that needs a new image renders synchronously at the region's size on Blender's UI
-thread (no progressive or background rendering), so large viewports are slow; the view is the 3D view's own
-(camera view included) and the border of the viewport is ignored. This cannot run under ``blender -b``; the
-update logic (:func:`classify_updates`, :class:`ViewKey`) is tested without a window.
+``view_update`` (main thread) classifies the depsgraph updates and exports again only what changed: the
+meshes of objects whose geometry changed are read again, every other mesh is known by its object's name
+(:meth:`.export.mesh.MeshCache.forget`); the description goes to the worker, which builds the core scene.
+``view_draw`` (main thread) never waits: it hands a new view (or new settings) to the worker as a *job* and
+draws the newest finished image, stretched over the region. The worker renders each job progressively
+(1/8, 1/4, 1/2, then full resolution of the region); a newer job cancels the running render through the
+core's cancel callback (the core raises ``CancelledError``). Only the worker touches the core scene after it
+is handed over (building it, moving its camera, rendering it), so it is never mutated during a render.
+A main-thread timer (:data:`POLL_INTERVAL`) redraws the 3D views when a pass is ready.
+
+The logic (:func:`classify_updates`, :class:`ViewKey`, :class:`ViewportRenderer` with a fake core) is tested
+without a window; this module imports neither bpy nor the core at the top.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Iterable
+import threading
+import time
+import weakref
+from dataclasses import dataclass, field
+from typing import Any, Callable, Iterable
 
 NONE, RENDER, REBUILD = 0, 1, 2
 
 # Data whose change never alters the picture in the viewport (the 3D view's own matrices are compared
 # separately, so camera objects and their data are here too).
 _IGNORED_ID_TYPES = {"SCREEN", "WINDOWMANAGER", "WORKSPACE", "CAMERA", "BRUSH", "PALETTE", "TEXT"}
+
+# Progressive passes: the region's size divided by these, coarse first; passes under MIN_PASS_PIXELS wide
+# are skipped (a small region starts finer).
+DIVISORS = (8, 4, 2, 1)
+MIN_PASS_PIXELS = 48
+POLL_INTERVAL = 0.02  # seconds between the main-thread checks for a finished pass
+
+# The live sessions, for scripts that measure the viewport (scripts/viewport_measure.py).
+SESSIONS: "weakref.WeakSet[ViewportSession]" = weakref.WeakSet()
 
 
 def classify_updates(updates: Iterable[Any]) -> int:
@@ -42,6 +62,20 @@ def classify_updates(updates: Iterable[Any]) -> int:
     return level
 
 
+def changed_geometry(updates: Iterable[Any]) -> tuple[set[str], set[str]]:
+    """(objects, meshes): the names of the objects whose geometry changed and of the mesh datablocks that
+    did; the meshes of those objects are read again, every other object's is kept unread."""
+    objects: set[str] = set()
+    meshes: set[str] = set()
+    for update in updates:
+        id_type = getattr(update.id, "id_type", type(update.id).__name__.upper())
+        if id_type == "OBJECT" and update.is_updated_geometry:
+            objects.add(update.id.name)
+        elif id_type == "MESH":
+            meshes.add(update.id.name)
+    return objects, meshes
+
+
 @dataclass(frozen=True)
 class ViewKey:
     """What the image depends on besides the scene: region size and the view and projection matrices."""
@@ -59,78 +93,409 @@ class ViewKey:
         )
 
 
-class ViewportSession:
-    """The viewport's kept export and core scene; re-exports or re-renders only when needed."""
+def pass_sizes(width: int, height: int) -> list[tuple[int, int, int]]:
+    """(divisor, width, height) of each progressive pass of a ``width × height`` region, coarse first."""
+    out = []
+    for d in DIVISORS:
+        w, h = max(1, -(-width // d)), max(1, -(-height // d))
+        if d == 1 or w >= MIN_PASS_PIXELS:
+            out.append((d, w, h))
+    return out
 
-    def __init__(self) -> None:
-        self.meshes: Any = None
-        self.scene: Any = None
-        self.desc: Any = None
-        self.view: ViewKey | None = None
-        self.pending = REBUILD
-        self.image: Any = None
-        self.texture: Any = None
+
+@dataclass
+class Pass:
+    divisor: int
+    width: int
+    height: int
+    settings: Any  # the core's RenderSettings at this size (made on the main thread, never changed)
+
+
+@dataclass
+class Job:
+    """One view to render: a new scene description to build first (or None: keep the scene), the camera
+    and the passes. Made on the main thread, then owned by the worker."""
+
+    generation: int
+    key: Any
+    view: Any  # world -> camera (4, 4)
+    projection: Any
+    passes: list[Pass]
+    desc: Any = None
+    submitted: float = field(default_factory=time.perf_counter)
+
+
+@dataclass
+class Frame:
+    """A finished pass: ``image`` (H, W, 4) float32, bottom row first, contiguous (ready to upload)."""
+
+    image: Any
+    divisor: int
+    generation: int
+    key: Any
+    stats: dict
+    latency: float  # seconds from the job's submission to this pass
+
+
+def _core_render(scene: Any, settings: Any, cancel: Callable[[], bool]) -> Any:
+    import celbound
+
+    return celbound.render(scene, settings, cancel=cancel)
+
+
+def _core_build(desc: Any) -> Any:
+    from .export.build import build_scene
+
+    return build_scene(desc)
+
+
+def _core_set_camera(scene: Any, view: Any, projection: Any) -> None:
+    scene.set_camera_matrices(view, projection)
+
+
+class ViewportRenderer:
+    """The worker thread. :meth:`submit` replaces the waiting job (a description not yet built is carried
+    over) and cancels the running render; :meth:`newest` is the last finished pass. ``render``, ``build``
+    and ``set_camera`` are the core's (tests pass fakes)."""
+
+    def __init__(
+        self,
+        render: Callable[[Any, Any, Callable[[], bool]], Any] = _core_render,
+        build: Callable[[Any], Any] = _core_build,
+        set_camera: Callable[[Any, Any, Any], None] = _core_set_camera,
+    ) -> None:
+        self._render, self._build, self._set_camera = render, build, set_camera
+        self._lock = threading.Lock()
+        self._wake = threading.Condition(self._lock)
+        self._job: Job | None = None  # waiting
+        self._generation = 0  # of the newest job submitted
+        self._stop = False
+        self._busy = False
+        self._frame: Frame | None = None
+        self._fresh = False  # a frame not yet taken by has_new_frame
+        self.scene: Any = None  # only the worker touches it
         self.error = ""
+        self.cancelled = 0  # renders cancelled by a newer job
+        self.passes_done = 0
+        self.scenes_built = 0
+        self._thread = threading.Thread(target=self._run, name="celbound-viewport", daemon=True)
+        self._thread.start()
+
+    # ------------------------------------------------------------------------------------ main thread
+    def next_generation(self) -> int:
+        with self._lock:
+            return self._generation + 1
+
+    def submit(self, job: Job) -> None:
+        with self._lock:
+            if self._job is not None and job.desc is None:
+                job.desc = self._job.desc  # the waiting job's scene was never built
+            self._job = job
+            self._generation = job.generation
+            self._wake.notify()
+
+    def newest(self) -> Frame | None:
+        with self._lock:
+            return self._frame
+
+    def has_new_frame(self) -> bool:
+        with self._lock:
+            fresh, self._fresh = self._fresh, False
+            return fresh
+
+    @property
+    def idle(self) -> bool:
+        with self._lock:
+            return self._job is None and not self._busy
+
+    def wait_idle(self, timeout: float = 10.0) -> bool:
+        """For tests and scripts; the viewport never waits."""
+        end = time.perf_counter() + timeout
+        while not self.idle:
+            if time.perf_counter() > end:
+                return False
+            time.sleep(0.002)
+        return True
+
+    def shutdown(self, timeout: float = 5.0) -> None:
+        with self._lock:
+            self._stop = True
+            self._job = None
+            self._wake.notify()
+        if self._thread is not threading.current_thread():
+            self._thread.join(timeout)
+        self.scene = None
+
+    @property
+    def alive(self) -> bool:
+        return self._thread.is_alive()
+
+    # ------------------------------------------------------------------------------------ worker
+    def _cancelled(self, generation: int) -> Callable[[], bool]:
+        return lambda: self._stop or self._generation != generation
+
+    def _run(self) -> None:
+        while True:
+            with self._lock:
+                while self._job is None and not self._stop:
+                    self._wake.wait()
+                if self._stop:
+                    return
+                job, self._job = self._job, None
+                self._busy = True
+            try:
+                self._do(job)
+            except Exception as exc:  # reported in the viewport's header; the thread goes on
+                if type(exc).__name__ == "CancelledError":
+                    self.cancelled += 1
+                else:
+                    self.error = f"{type(exc).__name__}: {exc}"
+            finally:
+                with self._lock:
+                    self._busy = False
+
+    def _do(self, job: Job) -> None:
+        if job.desc is not None:
+            self.scene = None  # free the old scene before building the next
+            self.scene = self._build(job.desc)
+            self.scenes_built += 1
+        if self.scene is None:
+            return
+        self._set_camera(self.scene, job.view, job.projection)
+        cancelled = self._cancelled(job.generation)
+        for p in job.passes:
+            if cancelled():
+                self.cancelled += 1
+                return
+            out = self._render(self.scene, p.settings, cancelled)
+            image = out.image[::-1].copy()  # bottom row first, as textures are
+            frame = Frame(image, p.divisor, job.generation, job.key, dict(out.stats),
+                          time.perf_counter() - job.submitted)  # fmt: skip
+            with self._lock:
+                self._frame = frame
+                self._fresh = True
+                self.passes_done += 1
+                self.error = ""
+
+
+class ViewportSession:
+    """The viewport's kept export (meshes by object), the worker and the texture of the newest pass."""
+
+    def __init__(self, renderer_factory: Callable[[], ViewportRenderer] = ViewportRenderer) -> None:
+        self._factory = renderer_factory
+        self.renderer: ViewportRenderer | None = None
+        self.meshes: Any = None
+        self.desc: Any = None  # the last description exported
+        self.digest = ""
+        self.new_desc: Any = None  # exported, not yet handed to the worker
+        self.view: ViewKey | None = None  # of the last job
         self.settings_key = ""
-        self.renders = 0
+        self.pending = REBUILD
+        self.texture: Any = None
+        self.texture_frame: Frame | None = None
+        self.error = ""
+        self.exports = 0
+        self.last_export: dict[str, float] = {}
+        self.jobs = 0
+        self.draws = 0
+        self._timer: Callable[[], float | None] | None = None
+        self._pass_settings: tuple[Any, list[Pass]] | None = None
+        self.drawn: list[tuple[float, Any, int]] = []  # (time, view key, divisor) of each new pass drawn
+        self.draw_times: list[tuple[float, float]] = []  # (start, seconds) of each view_draw
+        SESSIONS.add(self)
 
-    def update(self, depsgraph: Any) -> None:
-        self.pending = max(self.pending, classify_updates(depsgraph.updates))
+    # ------------------------------------------------------------------------------------ updates
+    def update(self, depsgraph: Any, context: Any = None) -> None:
+        """``view_update``: what changed; exports again (main thread) when the scene's content did."""
+        updates = list(depsgraph.updates)
+        level = classify_updates(updates)
+        if self.meshes is not None and level == REBUILD:
+            self.meshes.forget(*changed_geometry(updates))
+        self.pending = max(self.pending, level)
+        if self.pending == REBUILD or self.desc is None:
+            self.export(depsgraph, getattr(context, "region_data", None))
 
-    def needs_render(self, key: ViewKey, settings_key: str = "") -> bool:
-        """Render settings are compared too: editing them redraws the viewport but does not always send a
-        depsgraph update."""
-        return (
-            self.pending != NONE
-            or key != self.view
-            or self.image is None
-            or settings_key != self.settings_key
-        )
-
-    def draw(self, engine: Any, context: Any, depsgraph: Any) -> None:
-        from .export.settings import Frame, render_settings
-
-        key = ViewKey.of(context.region, context.region_data)
-        settings = render_settings(depsgraph.scene, Frame(key.width, key.height, 0, 0, key.width, key.height))
-        settings_key = repr(sorted(settings.to_dict().items()))
-        if self.needs_render(key, settings_key):
-            self._render(depsgraph, context, key, settings)
-            self.settings_key = settings_key
-        self._draw_image(engine, depsgraph.scene)
-
-    def _render(self, depsgraph: Any, context: Any, key: ViewKey, settings: Any) -> None:
-        import celbound
-
-        from .export import camera, export_depsgraph
-        from .export.build import build_scene
+    def export(self, depsgraph: Any, region_data: Any = None) -> None:
+        from .export import export_depsgraph
         from .export.mesh import MeshCache
 
-        view = camera.view_camera(context.region_data)
-        if self.pending == REBUILD or self.scene is None:
-            if self.meshes is None:
-                self.meshes = MeshCache()
-            self.meshes.begin_frame()
-            self.desc = export_depsgraph(depsgraph, self.meshes, view)
-            self.scene = build_scene(self.desc)
-        else:
-            self.scene.set_camera_matrices(view.view, view.projection)
-        out = celbound.render(self.scene, settings)
-        self.image = out.image[::-1].copy()  # bottom row first, as textures are
-        self.texture = None
-        self.view = key
-        self.pending = NONE
-        self.renders += 1
+        t0 = time.perf_counter()
+        if self.meshes is None:
+            self.meshes = MeshCache()
+        self.meshes.begin_frame(keep_owners=True)
+        try:
+            desc = export_depsgraph(depsgraph, self.meshes, _view_camera(depsgraph, region_data))
+        except Exception as exc:
+            self.error = str(exc)
+            self.pending = NONE
+            return
+        self.error = ""
+        digest = desc.content_digest()
+        self.pending = RENDER  # a new job either way (settings may have changed with the scene)
+        self.exports += 1
+        self.last_export = {
+            "time": time.perf_counter() - t0,
+            "objects": len(desc.instances),
+            "meshes_read": self.meshes.read,
+            "meshes_exported": self.meshes.exported,
+            "meshes_kept": self.meshes.reused,
+            "scene_changed": digest != self.digest,
+        }
+        print(
+            f"Celbound viewport: export {self.last_export['time'] * 1000:.1f} ms, {len(desc.instances)} "
+            f"objects: {self.meshes.read} meshes read ({self.meshes.exported} new), "
+            f"{self.meshes.reused} kept unread" + ("" if digest != self.digest else "; scene unchanged")
+        )
+        self.desc = desc
+        if digest != self.digest:
+            self.digest = digest
+            self.new_desc = desc
 
-    def _draw_image(self, engine: Any, scene: Any) -> None:
+    # ------------------------------------------------------------------------------------ drawing
+    def needs_job(self, key: ViewKey, settings_key: str = "") -> bool:
+        """Render settings are compared too: editing them redraws the viewport but does not always send a
+        depsgraph update."""
+        return self.pending != NONE or key != self.view or settings_key != self.settings_key
+
+    def passes_for(self, scene: Any, key: ViewKey) -> tuple[str, list[Pass]]:
+        """The settings key and the passes' settings for a region (made again only when either changes)."""
+        from .export.settings import Frame as Region
+        from .export.settings import render_settings
+
+        def at(w: int, h: int) -> Any:
+            settings = render_settings(scene, Region(w, h, 0, 0, w, h))
+            if settings.threads == 0:  # automatic: leave a core to Blender's UI
+                settings.threads = viewport_threads()
+            return settings
+
+        full = at(key.width, key.height)
+        settings_key = repr(sorted(full.to_dict().items()))
+        cached = self._pass_settings
+        if cached is None or cached[0] != settings_key:
+            passes = [Pass(d, w, h, full if d == 1 else at(w, h)) for d, w, h in pass_sizes(key.width, key.height)]
+            self._pass_settings = cached = (settings_key, passes)
+        return cached
+
+    def request(self, key: ViewKey, view: Any, projection: Any, settings_key: str, passes: list[Pass]) -> None:
+        """Hands a job to the worker (starting it on first use) unless it would render what the last one
+        did."""
+        if not self.needs_job(key, settings_key):
+            return
+        if self.renderer is None:
+            self.renderer = self._factory()
+            self._start_timer()
+        job = Job(self.renderer.next_generation(), key, view, projection, passes, desc=self.new_desc)
+        self.new_desc = None
+        self.renderer.submit(job)
+        self.view, self.settings_key, self.pending = key, settings_key, NONE
+        self.jobs += 1
+
+    def draw(self, engine: Any, context: Any, depsgraph: Any) -> None:
+        """``view_draw``: never waits for the worker."""
+        t0 = time.perf_counter()
+        try:
+            self._draw(engine, context, depsgraph)
+        finally:
+            self.draw_times.append((t0, time.perf_counter() - t0))
+            del self.draw_times[:-200]
+
+    def _draw(self, engine: Any, context: Any, depsgraph: Any) -> None:
+        from .export import camera
+
+        key = ViewKey.of(context.region, context.region_data)
+        if self.desc is None or self.error:  # again after an error (a panoramic camera left, say)
+            self.export(depsgraph, context.region_data)
+        if self.error:
+            engine.update_stats("Celbound", f"Error: {self.error}")
+            return
+        settings_key, passes = self.passes_for(depsgraph.scene, key)
+        view = camera.view_camera(context.region_data, depsgraph)
+        self.request(key, view.view, view.projection, settings_key, passes)
+        if self.renderer is not None and self.renderer.error:
+            engine.update_stats("Celbound", f"Error: {self.renderer.error}")
+        frame = self.renderer.newest() if self.renderer is not None else None
+        if frame is None:
+            return
+        self._draw_frame(engine, depsgraph.scene, frame, key)
+        self.draws += 1
+
+    def _draw_frame(self, engine: Any, scene: Any, frame: Frame, key: ViewKey) -> None:
         import gpu
         from gpu_extras.presets import draw_texture_2d
 
-        h, w = self.image.shape[:2]
-        if self.texture is None:
-            buffer = gpu.types.Buffer("FLOAT", w * h * 4, self.image.ravel().tolist())
-            self.texture = gpu.types.GPUTexture((w, h), format="RGBA16F", data=buffer)
+        from . import compat
+
+        if self.texture_frame is not frame:
+            h, w = frame.image.shape[:2]
+            self.texture = gpu.types.GPUTexture((w, h), format="RGBA16F", data=compat.gpu_float_buffer(frame.image))
+            self.texture_frame = frame
+            self.drawn.append((time.perf_counter(), frame.key, frame.divisor))
+            del self.drawn[:-200]
+            stats = frame.stats
+            scale = "" if frame.divisor == 1 else f" (1/{frame.divisor})"
+            engine.update_stats(
+                "Celbound", f"{w}x{h}{scale} | {stats.get('time_total', 0.0) * 1000:.0f} ms | "
+                f"{frame.latency * 1000:.0f} ms after the change"
+            )  # fmt: skip
         gpu.state.blend_set("ALPHA_PREMULT")
         engine.bind_display_space_shader(scene)
-        draw_texture_2d(self.texture, (0, 0), w, h)
+        draw_texture_2d(self.texture, (0, 0), key.width, key.height)
         engine.unbind_display_space_shader()
         gpu.state.blend_set("NONE")
+
+    # ------------------------------------------------------------------------------------ lifetime
+    def _start_timer(self) -> None:
+        try:
+            import bpy
+
+            from . import compat
+        except ImportError:  # outside Blender (the logic tests load this module alone)
+            return
+
+        renderer = self.renderer
+
+        def poll() -> float | None:
+            if renderer is None or not renderer.alive or renderer is not self.renderer:
+                return None
+            if renderer.has_new_frame():
+                compat.tag_view3d_redraw()
+            return POLL_INTERVAL
+
+        self._timer = poll
+        bpy.app.timers.register(poll, first_interval=POLL_INTERVAL)
+
+    def free(self) -> None:
+        """The engine is freed (or the viewport left Rendered mode): stop the worker, drop the texture."""
+        timer, self._timer = self._timer, None
+        if timer is not None:
+            try:
+                import bpy
+
+                if bpy.app.timers.is_registered(timer):
+                    bpy.app.timers.unregister(timer)
+            except Exception:
+                pass
+        renderer, self.renderer = self.renderer, None
+        if renderer is not None:
+            renderer.shutdown()
+        self.texture = self.texture_frame = None
+
+
+def viewport_threads() -> int:
+    """The viewport's render threads when the settings say automatic: all cores but one, which Blender's
+    main thread (drawing, events) needs to stay responsive while the worker renders."""
+    import os
+
+    return max(1, (os.cpu_count() or 2) - 1)
+
+
+def _view_camera(depsgraph: Any, region_data: Any) -> Any:
+    """The view for the description (the worker sets each job's own); identity when there is no region."""
+    import numpy as np
+
+    from .export import camera
+    from .export.description import CameraData
+
+    if region_data is None:
+        return CameraData(view=np.eye(4), projection=np.eye(4))
+    return camera.view_camera(region_data, depsgraph)

@@ -5,7 +5,11 @@ from __future__ import annotations
 
 import importlib.util
 import sys
+import threading
+import time
 from types import SimpleNamespace as NS
+
+import numpy as np
 
 from .conftest import ROOT, needs_bpy, run_bpy
 
@@ -38,17 +42,196 @@ def test_classify_updates():
     assert c([upd("LIGHT")]) == viewport.REBUILD and c([upd("WORLD")]) == viewport.REBUILD
 
 
-def test_view_change_needs_render():
+def test_view_change_needs_job():
     session = viewport.ViewportSession()
     key = viewport.ViewKey(10, 10, (1.0,), (2.0,))
-    assert session.needs_render(key)
-    session.pending, session.view, session.image, session.settings_key = viewport.NONE, key, object(), "s"
-    assert not session.needs_render(key, "s")
-    assert session.needs_render(key, "s2")  # render settings edited
-    assert session.needs_render(viewport.ViewKey(10, 10, (1.5,), (2.0,)), "s")
-    assert session.needs_render(viewport.ViewKey(12, 10, (1.0,), (2.0,)), "s")
+    assert session.needs_job(key)
+    session.pending, session.view, session.settings_key = viewport.NONE, key, "s"
+    session.desc = object()  # exported already: a SCENE update does not export again
+    assert not session.needs_job(key, "s")
+    assert session.needs_job(key, "s2")  # render settings edited
+    assert session.needs_job(viewport.ViewKey(10, 10, (1.5,), (2.0,)), "s")
+    assert session.needs_job(viewport.ViewKey(12, 10, (1.0,), (2.0,)), "s")
     session.update(NS(updates=[upd("SCENE")]))
-    assert session.needs_render(key, "s") and session.pending == viewport.RENDER
+    assert session.needs_job(key, "s") and session.pending == viewport.RENDER
+
+
+def test_changed_geometry():
+    moved = NS(id=NS(id_type="OBJECT", type="MESH", name="A"), is_updated_geometry=False)
+    edited = NS(id=NS(id_type="OBJECT", type="MESH", name="B"), is_updated_geometry=True)
+    mesh = NS(id=NS(id_type="MESH", name="MeshC"), is_updated_geometry=True)
+    assert viewport.changed_geometry([moved, edited, mesh]) == ({"B"}, {"MeshC"})
+
+
+def test_pass_sizes():
+    assert viewport.pass_sizes(1600, 900) == [(8, 200, 113), (4, 400, 225), (2, 800, 450), (1, 1600, 900)]
+    assert viewport.pass_sizes(200, 100) == [(4, 50, 25), (2, 100, 50), (1, 200, 100)]
+    assert viewport.pass_sizes(20, 20) == [(1, 20, 20)]
+
+
+class CancelledError(RuntimeError):
+    """Stands for celbound.CancelledError (the worker recognises it by name)."""
+
+
+class FakeCore:
+    """render/build/set_camera for ViewportRenderer: each render takes ``pixels × seconds_per_pixel``,
+    polling cancel every millisecond as the core polls between tiles; records the thread of every call and
+    whether the scene was touched during a render."""
+
+    def __init__(self, seconds_per_pixel=0.0, block=None):
+        self.spp = seconds_per_pixel
+        self.block = block  # an Event the first render waits for
+        self.started = threading.Event()
+        self.threads = set()
+        self.rendering = False
+        self.touched_while_rendering = False
+        self.renders, self.builds, self.cameras = [], [], []
+
+    def render(self, scene, settings, cancel):
+        self.threads.add(threading.get_ident())
+        self.rendering = True
+        self.started.set()
+        try:
+            if self.block is not None:
+                self.block.wait(5)
+                self.block = None
+            end = time.perf_counter() + settings.width * settings.height * self.spp
+            while time.perf_counter() < end:
+                if cancel():
+                    raise CancelledError("cancelled")
+                time.sleep(0.001)
+            if cancel():
+                raise CancelledError("cancelled")
+            self.renders.append((scene, settings.width))
+            return NS(image=np.full((settings.height, settings.width, 4), settings.width, np.float32), stats={})
+        finally:
+            self.rendering = False
+
+    def build(self, desc):
+        self.threads.add(threading.get_ident())
+        self.touched_while_rendering |= self.rendering
+        self.builds.append(desc)
+        return {"scene": desc}
+
+    def set_camera(self, scene, view, projection):
+        self.threads.add(threading.get_ident())
+        self.touched_while_rendering |= self.rendering
+        self.cameras.append(view)
+
+    def renderer(self):
+        return viewport.ViewportRenderer(self.render, self.build, self.set_camera)
+
+
+def job(renderer, size=(160, 80), desc=None, view=0):
+    passes = [viewport.Pass(d, w, h, NS(width=w, height=h)) for d, w, h in viewport.pass_sizes(*size)]
+    return viewport.Job(renderer.next_generation(), ("key", view), view, None, passes, desc=desc)
+
+
+def test_worker_renders_progressively_off_the_calling_thread():
+    core = FakeCore(seconds_per_pixel=1e-6)
+    r = core.renderer()
+    try:
+        r.submit(job(r, (400, 200), desc="D"))
+        assert r.wait_idle()
+        assert [w for _, w in core.renders] == [50, 100, 200, 400]  # 1/8, 1/4, 1/2, full
+        frame = r.newest()
+        assert frame.divisor == 1 and frame.image.shape == (200, 400, 4) and frame.image.flags.c_contiguous
+        assert r.has_new_frame() and not r.has_new_frame()
+        assert threading.get_ident() not in core.threads and len(core.threads) == 1
+        assert core.builds == ["D"] and r.scenes_built == 1 and not r.error
+    finally:
+        r.shutdown()
+    assert not r.alive
+
+
+def test_view_change_cancels_the_running_render_and_starts_coarse():
+    core = FakeCore(seconds_per_pixel=2e-5)  # full 400x200: 1.6 s; 1/8: 25 ms
+    r = core.renderer()
+    try:
+        r.submit(job(r, (400, 200), desc="D", view=1))
+        assert r.wait_idle(5)
+        first_renders = len(core.renders)
+        r.submit(job(r, (400, 200), view=2))  # no new scene: only the camera moves
+        time.sleep(0.15)  # inside the 1/2 pass
+        t0 = time.perf_counter()
+        r.submit(job(r, (400, 200), view=3))
+        while (f := r.newest()) is None or f.key != ("key", 3):
+            time.sleep(0.001)
+        first_image = time.perf_counter() - t0
+        assert f.divisor == 8 and first_image < 0.2  # the coarse pass, not the 1.6 s full one
+        assert r.cancelled >= 1
+        r.submit(job(r, (400, 200), view=4))
+        assert r.wait_idle(10)
+        assert r.newest().key == ("key", 4) and r.newest().divisor == 1
+        assert core.builds == ["D"]  # camera moves never rebuild
+        assert core.cameras[-1] == 4 and not core.touched_while_rendering
+        assert len(core.renders) > first_renders
+    finally:
+        r.shutdown()
+
+
+def test_a_waiting_scene_is_built_even_when_a_newer_view_replaces_its_job():
+    gate = threading.Event()
+    core = FakeCore(block=gate)
+    r = core.renderer()
+    try:
+        r.submit(job(r, desc="D1"))
+        assert core.started.wait(5)
+        r.submit(job(r, desc="D2", view=1))  # waits behind the blocked render
+        r.submit(job(r, view=2))  # replaces it: D2 must still be built
+        gate.set()
+        assert r.wait_idle(5)
+        assert core.builds == ["D1", "D2"] and r.newest().key == ("key", 2)
+    finally:
+        r.shutdown()
+
+
+def test_worker_reports_errors_and_goes_on():
+    core = FakeCore()
+    calls = []
+
+    def failing(scene, settings, cancel):
+        calls.append(1)
+        if len(calls) == 1:
+            raise ValueError("broken")
+        return core.render(scene, settings, cancel)
+
+    r = viewport.ViewportRenderer(failing, core.build, core.set_camera)
+    try:
+        r.submit(job(r, desc="D"))
+        assert r.wait_idle(5) and "broken" in r.error and r.newest() is None
+        r.submit(job(r, view=1))
+        assert r.wait_idle(5) and r.error == "" and r.newest().key == ("key", 1)
+    finally:
+        r.shutdown()
+
+
+def test_shutdown_cancels_a_running_render():
+    core = FakeCore(seconds_per_pixel=1e-3)  # would take minutes
+    r = core.renderer()
+    r.submit(job(r, (400, 200), desc="D"))
+    assert core.started.wait(5)
+    t0 = time.perf_counter()
+    r.shutdown()
+    assert not r.alive and time.perf_counter() - t0 < 1.0
+
+
+def test_session_hands_only_changed_views_to_the_worker():
+    core = FakeCore()
+    session = viewport.ViewportSession(core.renderer)
+    try:
+        session.new_desc = "D"
+        key = viewport.ViewKey(64, 32, (1.0,), (2.0,))
+        passes = [viewport.Pass(1, 64, 32, NS(width=64, height=32))]
+        for _ in range(3):
+            session.request(key, "V", "P", "s", passes)
+        assert session.jobs == 1 and session.new_desc is None
+        session.request(viewport.ViewKey(64, 32, (1.5,), (2.0,)), "V2", "P", "s", passes)
+        assert session.jobs == 2 and session.renderer.wait_idle(5)
+        assert core.builds == ["D"] and core.cameras == ["V", "V2"] or core.cameras == ["V2"]
+    finally:
+        session.free()
+    assert session.renderer is None
 
 
 @needs_bpy
@@ -75,3 +258,37 @@ step("material", lambda: mat.node_tree.nodes["Principled BSDF"].inputs["Base Col
         tmp_path,
     )
     assert out["move_cube"] == 2 and out["move_camera"] == 0 and out["material"] == 2
+
+
+@needs_bpy
+def test_viewport_export_reads_only_changed_objects(tmp_path):
+    out = run_bpy(
+        """
+from celbound_blender import viewport
+scene = new_scene()
+add_camera(scene)
+monkeys = []
+for i in range(10):
+    bpy.ops.mesh.primitive_monkey_add(location=(i * 3, 0, 0))
+    monkeys.append(bpy.context.object)
+session = viewport.ViewportSession()
+dg = bpy.context.evaluated_depsgraph_get(); dg.update()
+session.export(dg)
+out["first"] = dict(session.last_export)
+bpy.app.handlers.depsgraph_update_post.append(lambda scene, depsgraph: session.update(depsgraph))
+def step(name, fn):
+    fn(); bpy.context.evaluated_depsgraph_get().update(); out[name] = dict(session.last_export)
+step("move", lambda: setattr(monkeys[3], "location", (0, 5, 0)))
+def edit():
+    monkeys[5].data.vertices[0].co.x += 0.5
+    monkeys[5].data.update()
+step("edit", edit)
+out["new_desc"] = session.new_desc is not None
+""",
+        tmp_path,
+    )
+    first, move, edit = out["first"], out["move"], out["edit"]
+    assert first["meshes_read"] == 10 and first["meshes_exported"] == 1  # ten equal monkeys: one export
+    assert move["meshes_read"] == 0 and move["meshes_kept"] == 10 and move["scene_changed"]
+    assert edit["meshes_read"] == 1 and edit["meshes_exported"] == 1 and edit["meshes_kept"] == 9
+    assert out["new_desc"]

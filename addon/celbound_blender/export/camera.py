@@ -26,8 +26,13 @@ def export_camera(depsgraph: Any, camera_object: Any, width: int, height: int) -
     return CameraData(view=view, projection=np.array(projection, dtype=np.float64))
 
 
-def view_camera(region_data: Any) -> CameraData:
-    """The 3D viewport's view (viewport rendered mode)."""
+def view_camera(region_data: Any, depsgraph: Any = None) -> CameraData:
+    """The 3D viewport's view (viewport rendered mode). Looking through a panoramic camera is refused, as
+    F12 refuses it (the viewport's matrices would be a perspective stand-in)."""
+    if depsgraph is not None and getattr(region_data, "view_perspective", "") == "CAMERA":
+        cam = depsgraph.scene.camera
+        if cam is not None and cam.type == "CAMERA" and cam.data.type == "PANO":
+            raise ExportError(f"camera {cam.name!r}: panoramic cameras are not supported")
     return CameraData(
         view=np.array(region_data.view_matrix, dtype=np.float64),
         projection=np.array(region_data.window_matrix, dtype=np.float64),

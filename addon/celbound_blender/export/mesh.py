@@ -6,7 +6,7 @@ and by a digest of its content across frames (an unchanged mesh is not exported 
 from __future__ import annotations
 
 import hashlib
-from typing import Any
+from typing import Any, Collection
 
 import numpy as np
 
@@ -82,24 +82,52 @@ class MeshCache:
         self._by_content: dict[str, MeshData | None] = {}
         self._by_datablock: dict[int, str] = {}
         self._used: set[str] = set()
+        # Object name -> content key, kept across frames only while the viewport says which objects
+        # changed (``keep_owners``/:meth:`forget`): an unchanged object's mesh is then not even read.
+        self._by_owner: dict[str, str] = {}
+        self._owner_data: dict[str, str] = {}  # object name -> its mesh datablock's name
         self.exported = 0  # meshes exported from Blender data (the rest were cache hits)
         self.reused = 0
+        self.read = 0  # meshes whose content was read to find their key (the rest were known by owner)
 
-    def begin_frame(self) -> None:
+    def begin_frame(self, keep_owners: bool = False) -> None:
         """Forgets the datablocks of the last frame (evaluated meshes are rebuilt per frame) and drops
-        exports the last frame did not use."""
+        exports the last frame did not use. ``keep_owners``: the caller tracks changes (depsgraph updates)
+        and has :meth:`forget`-ten the objects whose geometry changed."""
         self._by_content = {k: v for k, v in self._by_content.items() if k in self._used}
         self._by_datablock.clear()
+        if not keep_owners:
+            self._by_owner.clear()
+        self._by_owner = {o: k for o, k in self._by_owner.items() if k in self._by_content}
         self._used = set()
-        self.exported = self.reused = 0
+        self.exported = self.reused = self.read = 0
 
-    def get(self, mesh: Any, by_datablock: bool = True) -> MeshData | None:
+    def forget(self, owners: set[str] | None = None, meshes: Collection[str] = ()) -> None:
+        """Objects whose geometry changed, and objects whose mesh datablock (by name) changed; None: all."""
+        if owners is None:
+            self._by_owner.clear()
+            return
+        for owner in list(self._by_owner):
+            if owner in owners or self._owner_data.get(owner) in meshes:
+                del self._by_owner[owner]
+
+    def get(self, mesh: Any, by_datablock: bool = True, owner: str = "") -> MeshData | None:
         """The export of an evaluated mesh. ``by_datablock=False`` for temporary meshes (``to_mesh``), whose
-        address Blender reuses."""
+        address Blender reuses. ``owner``: the object's name, for :meth:`begin_frame`'s ``keep_owners``."""
         pointer = mesh.as_pointer()
         key = self._by_datablock.get(pointer) if by_datablock else None
+        if key is None and owner:
+            key = self._by_owner.get(owner)
+            if key is not None:
+                self.reused += 1
+                if by_datablock:
+                    self._by_datablock[pointer] = key
         if key is None:
             key = content_key(mesh)
+            self.read += 1
+            if owner:
+                self._by_owner[owner] = key
+                self._owner_data[owner] = mesh.name
             if by_datablock:
                 self._by_datablock[pointer] = key
             if key in self._by_content:

@@ -35,7 +35,7 @@ def export_instances(
         if ob.type not in GEOMETRY_TYPES or not _visible(inst):
             continue
         if ob.type == "MESH":
-            data = meshes.get(ob.data)
+            data = meshes.get(ob.data, owner="" if inst.is_instance else ob.name)
         else:
             temp = ob.to_mesh()
             try:
