@@ -102,3 +102,45 @@ def camera_override(engine: Any, scene: Any) -> Any:
 
 def view_layer_name(depsgraph: Any) -> str:
     return depsgraph.view_layer.name
+
+
+def gpu_float_buffer(pixels: np.ndarray) -> Any:
+    """A ``gpu.types.Buffer`` of float32 ``pixels`` (flattened) for ``GPUTexture(data=...)``, without a
+    Python list. Fastest first: the Buffer over the array's own memory (3.x and 4.x take an object with the
+    buffer protocol and keep a reference: no copy), a new Buffer filled through its buffer protocol, and
+    the list as the last resort; :data:`GPU_BUFFER_PATH` says which one ran."""
+    import gpu
+
+    global GPU_BUFFER_PATH
+    flat = np.ascontiguousarray(pixels, dtype=np.float32).reshape(-1)
+    if GPU_BUFFER_PATH in ("", "array"):
+        try:
+            buffer = gpu.types.Buffer("FLOAT", flat.size, flat)
+            GPU_BUFFER_PATH = "array"
+            return buffer
+        except (TypeError, ValueError, BufferError):
+            pass
+    if GPU_BUFFER_PATH in ("", "array", "protocol"):
+        try:
+            buffer = gpu.types.Buffer("FLOAT", flat.size)
+            view = np.frombuffer(buffer, dtype=np.float32)  # type: ignore[call-overload]
+            if view.size == flat.size and view.flags.writeable:
+                view[:] = flat
+                GPU_BUFFER_PATH = "protocol"
+                return buffer
+        except (TypeError, ValueError, BufferError):
+            pass
+    GPU_BUFFER_PATH = "list"
+    return gpu.types.Buffer("FLOAT", flat.size, flat.tolist())
+
+
+GPU_BUFFER_PATH = ""  # "array", "protocol" or "list" once gpu_float_buffer has run
+
+
+def tag_view3d_redraw() -> None:
+    """Redraws every 3D view (main thread only: the viewport's timer, when a pass is ready)."""
+    wm = getattr(bpy.context, "window_manager", None)
+    for window in getattr(wm, "windows", ()):
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
