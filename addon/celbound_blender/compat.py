@@ -13,6 +13,14 @@ VERSION: tuple[int, int, int] = tuple(bpy.app.version)  # type: ignore[assignmen
 # EEVEE is "BLENDER_EEVEE_NEXT" in 4.2-4.5 and "BLENDER_EEVEE" before and after.
 BUILTIN_ENGINES = ("BLENDER_RENDER", "BLENDER_EEVEE", "BLENDER_EEVEE_NEXT", "BLENDER_WORKBENCH")
 
+# EEVEE's and Workbench's panels that Celbound shows too (where a version has them): the world's and the
+# material's Surface (the node tree's inputs: the colour Celbound reads) and Film > Transparent.
+EXTRA_PANELS = ("EEVEE_WORLD_PT_surface", "EEVEE_MATERIAL_PT_surface", "RENDER_PT_opengl_film")
+
+
+def extra_panels() -> list[type]:
+    return [p for name in EXTRA_PANELS if isinstance((p := getattr(bpy.types, name, None)), type)]
+
 
 def write_pass(render_pass: Any, pixels: np.ndarray) -> None:
     """Writes (N, channels) float32 pixels, bottom row first, into a RenderPass. Before 4.1 ``rect`` is a

@@ -89,12 +89,17 @@ class RENDER_PT_celbound_shading(CelboundPanel, bpy.types.Panel):
         layout.prop(cb, "quantizer")
         if cb.quantizer == "UNIFORM":
             layout.prop(cb, "bands")
+        adaptive = cb.quantizer != "UNIFORM"  # per-light bands do not apply to uniform bands
+        uses_tau = adaptive or cb.pruning == "PAPER"  # tau: the tau quantizer's and paper pruning's width
         row = layout.row(heading="Tau")
+        row.active = uses_tau
         row.prop(cb, "use_auto_tau", text="Auto")
         sub = row.row()
-        sub.active = not cb.use_auto_tau
+        sub.active = uses_tau and not cb.use_auto_tau
         sub.prop(cb, "tau", text="")
-        layout.prop(cb, "per_light_bands")
+        sub = layout.row()
+        sub.active = adaptive
+        sub.prop(cb, "per_light_bands")
 
 
 class RENDER_PT_celbound_light(CelboundPanel, bpy.types.Panel):
@@ -174,7 +179,27 @@ class RENDER_PT_celbound_hull(CelboundPanel, bpy.types.Panel):
         self.layout.prop(context.scene.celbound, "hull", text="")
 
     def draw(self, context: Any) -> None:
-        self.layout.label(text="Width and colour: Material > Celbound > Inverted Hull")
+        col = self.layout.column(align=True)
+        col.label(text="Width and colour:")
+        col.label(text="Material > Celbound > Inverted Hull")
+
+
+class RENDER_PT_celbound_threads(CelboundPanel, bpy.types.Panel):
+    """Blender's render threads (what the Threads setting's 0 follows), as Cycles' Performance > Threads."""
+
+    bl_label = "Threads"
+    bl_context = "render"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context: Any) -> None:
+        rd = context.scene.render
+        layout = self.layout
+        layout.use_property_split = True
+        layout.prop(rd, "threads_mode")
+        sub = layout.column()
+        sub.enabled = rd.threads_mode == "FIXED"
+        sub.prop(rd, "threads")
+        layout.prop(context.scene.celbound, "threads", text="Celbound Threads")
 
 
 class RENDER_PT_celbound_antialias(CelboundPanel, bpy.types.Panel):
@@ -386,6 +411,7 @@ _CLASSES = (
     RENDER_PT_celbound_hull,
     RENDER_PT_celbound_antialias,
     RENDER_PT_celbound_pruning,
+    RENDER_PT_celbound_threads,
     RENDER_PT_celbound_performance,
     VIEWLAYER_PT_celbound_passes,
     MATERIAL_PT_celbound,
@@ -402,7 +428,7 @@ _added_to: list[type] = []
 def register() -> None:
     for cls in _CLASSES:
         bpy.utils.register_class(cls)
-    for panel in builtin_panels():
+    for panel in builtin_panels() + compat.extra_panels():
         if ENGINE not in panel.COMPAT_ENGINES:
             panel.COMPAT_ENGINES.add(ENGINE)
             _added_to.append(panel)

@@ -628,3 +628,22 @@ cb.antialias = 0
     assert out["aa_changed"] > 20
     assert out["aa_changed_away_from_edges"] == 0
     assert out["aa_stats"][0] > 0 and out["aa_stats"][1] == 4 * out["aa_stats"][0]
+
+
+def test_blender_panels_users_look_for_show_celbound(tmp_path):
+    out = run_bpy(
+        """
+import celbound_blender.ui as ui
+from celbound_blender import compat
+names = ("EEVEE_WORLD_PT_surface", "EEVEE_MATERIAL_PT_surface", "RENDER_PT_opengl_film")
+out["compat"] = {n: "CELBOUND" in getattr(bpy.types, n).COMPAT_ENGINES for n in names if hasattr(bpy.types, n)}
+out["threads"] = "RENDER_PT_celbound_threads" in [c.__name__ for c in ui._CLASSES]
+celbound_blender.unregister()
+out["after"] = {n: "CELBOUND" in getattr(bpy.types, n).COMPAT_ENGINES for n in names if hasattr(bpy.types, n)}
+celbound_blender.register()
+""",
+        tmp_path,
+    )
+    assert out["compat"] and all(out["compat"].values()), out
+    assert len(out["compat"]) == 3 and out["threads"]
+    assert not any(out["after"].values())
