@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs Blender headless with the Celbound add-on installed from this checkout:
+# Runs Blender headless (CELBOUND_WINDOW=1: with a window) with the Celbound add-on installed from this checkout:
 #   bash scripts/blender_run.sh [blender arguments...]   e.g. --python scripts/blender_demo.py -- --output x.png
 # It links addon/celbound_blender into a user scripts folder (build/blender-user) and the built celbound
 # package (from .venv) onto Blender's Python path, then runs `blender -b --factory-startup --addons
@@ -17,7 +17,9 @@ BLENDER=${BLENDER:-blender}
 if command -v "$BLENDER" >/dev/null 2>&1; then
   export BLENDER_USER_SCRIPTS=$USER_DIR/scripts
   export PYTHONPATH=$USER_DIR/python${PYTHONPATH:+:$PYTHONPATH}
-  exec "$BLENDER" -b --factory-startup --addons celbound_blender "$@"
+  MODE=(-b)
+  [ -n "${CELBOUND_WINDOW:-}" ] && MODE=()  # a real window (under Xvfb: scripts/viewport_measure.sh)
+  exec "$BLENDER" "${MODE[@]}" --factory-startup --addons celbound_blender "$@"
 fi
 echo "blender_run: no Blender binary ($BLENDER); using the bpy wheel" >&2
 args=("$@")
