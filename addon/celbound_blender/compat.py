@@ -13,6 +13,14 @@ VERSION: tuple[int, int, int] = tuple(bpy.app.version)  # type: ignore[assignmen
 # EEVEE is "BLENDER_EEVEE_NEXT" in 4.2-4.5 and "BLENDER_EEVEE" before and after.
 BUILTIN_ENGINES = ("BLENDER_RENDER", "BLENDER_EEVEE", "BLENDER_EEVEE_NEXT", "BLENDER_WORKBENCH")
 
+# EEVEE's and Workbench's panels that Celbound shows too (where a version has them): the world's and the
+# material's Surface (the node tree's inputs: the colour Celbound reads) and Film > Transparent.
+EXTRA_PANELS = ("EEVEE_WORLD_PT_surface", "EEVEE_MATERIAL_PT_surface", "RENDER_PT_opengl_film")
+
+
+def extra_panels() -> list[type]:
+    return [p for name in EXTRA_PANELS if isinstance((p := getattr(bpy.types, name, None)), type)]
+
 
 def write_pass(render_pass: Any, pixels: np.ndarray) -> None:
     """Writes (N, channels) float32 pixels, bottom row first, into a RenderPass. Before 4.1 ``rect`` is a
@@ -116,3 +124,45 @@ def volume_resolution(probe: Any) -> tuple[int, int, int]:
     # grid_resolution_* up to 4.0; resolution_* on 4.1+'s LightProbeVolume.
     prefix = "grid_resolution_" if hasattr(probe, "grid_resolution_x") else "resolution_"
     return tuple(int(getattr(probe, prefix + axis)) for axis in "xyz")
+
+
+def gpu_float_buffer(pixels: np.ndarray) -> Any:
+    """A ``gpu.types.Buffer`` of float32 ``pixels`` (flattened) for ``GPUTexture(data=...)``, without a
+    Python list. Fastest first: the Buffer over the array's own memory (3.x and 4.x take an object with the
+    buffer protocol and keep a reference: no copy), a new Buffer filled through its buffer protocol, and
+    the list as the last resort; :data:`GPU_BUFFER_PATH` says which one ran."""
+    import gpu
+
+    global GPU_BUFFER_PATH
+    flat = np.ascontiguousarray(pixels, dtype=np.float32).reshape(-1)
+    if GPU_BUFFER_PATH in ("", "array"):
+        try:
+            buffer = gpu.types.Buffer("FLOAT", flat.size, flat)
+            GPU_BUFFER_PATH = "array"
+            return buffer
+        except (TypeError, ValueError, BufferError):
+            pass
+    if GPU_BUFFER_PATH in ("", "array", "protocol"):
+        try:
+            buffer = gpu.types.Buffer("FLOAT", flat.size)
+            view = np.frombuffer(buffer, dtype=np.float32)  # type: ignore[call-overload]
+            if view.size == flat.size and view.flags.writeable:
+                view[:] = flat
+                GPU_BUFFER_PATH = "protocol"
+                return buffer
+        except (TypeError, ValueError, BufferError):
+            pass
+    GPU_BUFFER_PATH = "list"
+    return gpu.types.Buffer("FLOAT", flat.size, flat.tolist())
+
+
+GPU_BUFFER_PATH = ""  # "array", "protocol" or "list" once gpu_float_buffer has run
+
+
+def tag_view3d_redraw() -> None:
+    """Redraws every 3D view (main thread only: the viewport's timer, when a pass is ready)."""
+    wm = getattr(bpy.context, "window_manager", None)
+    for window in getattr(wm, "windows", ()):
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                area.tag_redraw()

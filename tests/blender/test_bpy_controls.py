@@ -669,3 +669,22 @@ out["volume"] = [list(v.lo), list(v.hi), list(v.resolution), res.stats["indirect
     lo, hi, resolution, grids = out["volume"]
     assert lo == pytest.approx([-2.0, -2.0, -0.5], abs=1e-5) and hi == pytest.approx([2.0, 2.0, 2.5], abs=1e-5)
     assert resolution == [5, 6, 3] and grids == 2
+
+
+def test_blender_panels_users_look_for_show_celbound(tmp_path):
+    out = run_bpy(
+        """
+import celbound_blender.ui as ui
+from celbound_blender import compat
+names = ("EEVEE_WORLD_PT_surface", "EEVEE_MATERIAL_PT_surface", "RENDER_PT_opengl_film")
+out["compat"] = {n: "CELBOUND" in getattr(bpy.types, n).COMPAT_ENGINES for n in names if hasattr(bpy.types, n)}
+out["threads"] = "RENDER_PT_celbound_threads" in [c.__name__ for c in ui._CLASSES]
+celbound_blender.unregister()
+out["after"] = {n: "CELBOUND" in getattr(bpy.types, n).COMPAT_ENGINES for n in names if hasattr(bpy.types, n)}
+celbound_blender.register()
+""",
+        tmp_path,
+    )
+    assert out["compat"] and all(out["compat"].values()), out
+    assert len(out["compat"]) == 3 and out["threads"]
+    assert not any(out["after"].values())
