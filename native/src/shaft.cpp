@@ -25,8 +25,6 @@
 
 #include "shaft_polytope.hpp"
 
-#include <glm/gtc/type_ptr.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>

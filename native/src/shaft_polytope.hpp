@@ -7,8 +7,6 @@
 
 #include "celbound/geometry.hpp"
 
-#include <glm/gtc/type_precision.hpp>
-
 #include <array>
 #include <cstdint>
 

@@ -8,7 +8,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -443,7 +442,7 @@ TEST(ShaftModels, BunnyProvenShare) {
                     static_cast<double>(s.candidates_tested) / static_cast<double>(s.shaft_tests));
         EXPECT_GT(lit, facing / 4);
         // A sample of the verdicts against the real shadow rays.
-        Scene& checked = scene;
+        const Scene& checked = scene;
         ShaftTester sample_tester(checked);
         std::mt19937 rng(7);
         for (std::uint32_t t = 0; t < bunny.triangles.size(); t += 97) {

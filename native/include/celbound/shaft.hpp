@@ -82,9 +82,8 @@ public:
     const ShaftStats& stats() const { return stats_; }
     void reset_stats() { stats_ = {}; }
 
-    struct Context;  // per-scene data (shaft.cpp)
-
 private:
+    struct Context;  // per-scene data and scratch (shaft.cpp)
     const Scene& scene_;
     ShaftOptions options_;
     std::unique_ptr<Context> context_;
