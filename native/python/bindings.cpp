@@ -193,6 +193,7 @@ py::dict stats_dict(const RenderStats& s) {
     d["shaft_tests"] = s.shaft_tests;
     d["time_shaft"] = s.time_shaft;
     d["pixels_proof_slack"] = s.pixels_proof_slack;
+    d["pixels_proven_visibility"] = s.pixels_proven_visibility;
     d["pruned_node_percent"] = s.nodes_visited ? 100.0 * static_cast<double>(s.nodes_pruned) / static_cast<double>(s.nodes_visited) : 0.0;
     d["pixels_shaded"] = s.pixels_shaded;
     d["pixels_pruned"] = s.pixels_pruned;

@@ -82,6 +82,7 @@ bool surface_slack_holds(const vec3& p, float origin_max) {
 struct PruneCache::Impl {
     std::vector<MeshEntry> meshes;
     ShaftVerdictCache verdicts;  // per (light, instance, triangle), kept while the scene's content stays
+    bool proofs = false;         // this render used them
     std::vector<InstanceState> instances;
     std::string signature;
     bool states_valid = false;
@@ -351,6 +352,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
     const bool proofs = inputs.prove_visibility && settings.mode == PruningMode::Exact && inputs.lighting->options.shadows &&
                         std::any_of(scene.lights().begin(), scene.lights().end(), [](const Light& l) { return l.cast_shadows; });
     std::unique_ptr<ShaftTester> tester;
+    s.proofs = proofs;
     if (proofs) {
         s.verdicts.sync(scene);
         ShaftOptions options;
@@ -459,6 +461,15 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
     }
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return stats;
+}
+
+std::int8_t PruneCache::proven_visibility(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle) const {
+    if (!impl_->proofs) return -1;
+    switch (impl_->verdicts.known(light, instance, triangle)) {
+        case ShaftVerdict::Lit: return 1;
+        case ShaftVerdict::Shadowed: return 0;
+        default: return -1;
+    }
 }
 
 std::size_t PruneCache::memory_bytes() const {

@@ -442,6 +442,7 @@ private:
     vec4 sample_color(float fx, float fy, std::uint32_t px, std::uint32_t py, ShadingScratch& scratch,
                       ShadingCounters& counters) const {
         const Ray ray = primary_ray(frame_, fx, fy);
+        scratch.proven.clear();  // a sample's own hit: the proofs of the pixel's hit do not cover it
         Hit hit;
         const bool found = scene_.closest_hit(ray, hit);
         if (hulls_) {
@@ -492,6 +493,21 @@ private:
         return d;
     }
 
+    // Fills scratch.proven with what the prune pass's visibility proofs know of each light at pixel p's
+    // triangle (where they cover its hit), or empties it. Returns whether some light is known.
+    bool set_proven(std::size_t p, ShadingScratch& scratch) const {
+        scratch.proven.clear();
+        if (!cache_ || !surface_slack_holds(g_.surface[p].position, origin_max_)) return false;
+        const std::size_t n = scene_.lights().size();
+        scratch.proven.resize(n);
+        bool any = false;
+        for (std::size_t i = 0; i < n; ++i) {
+            scratch.proven[i] = cache_->proven_visibility(static_cast<std::uint32_t>(i), g_.instance[p], g_.triangle[p]);
+            any = any || scratch.proven[i] != -1;
+        }
+        return any;
+    }
+
     // The largest max-norm of a primary ray origin over the traced region: origins are affine in the pixel
     // position for every camera, so a convex norm peaks at a corner.
     float primary_origin_magnitude() const {
@@ -517,8 +533,9 @@ private:
             if (g_.instance[p] == kInvalidIndex) continue;
             bool unused;
             if (pruned_decision(p, unused)) continue;
+            set_proven(p, scratch);
             const SurfacePoint& s = g_.surface[p];
-            const std::uint32_t light = first_shadow_light(lighting_, s, rule_of(s), pruning_, scratch);
+            const std::uint32_t light = first_shadow_light(lighting_, s, rule_of(s), pruning_, scratch, known[k].indirect);
             if (light == kInvalidIndex) continue;
             known[k].light = light;
             rays[n] = shadow_ray(s, scratch.terms[light]);
@@ -550,7 +567,7 @@ private:
         if (pruning_ && outline.enabled) smooth_region_.assign(pixels_, 0);
         struct Counts {
             std::atomic<std::uint64_t> shadow{0}, bounce{0}, shadow_skipped{0}, bounce_skipped{0}, shaded{0},
-                invocations{0}, differing{0}, slack{0};
+                invocations{0}, differing{0}, slack{0}, proven{0};
             std::atomic<std::uint64_t> per_path[4] = {0, 0, 0, 0};
         } counts;
         // With packets, the first shadow ray of each pixel of an 8 x 8 block is traced with its neighbours'.
@@ -561,7 +578,7 @@ private:
                 const Tile& tile = tiles_[i];
                 ShadingCounters counters;
                 ShadingScratch scratch;
-                std::uint64_t shaded = 0, invocations = 0, differing = 0, slack_pixels = 0;
+                std::uint64_t shaded = 0, invocations = 0, differing = 0, slack_pixels = 0, proven_pixels = 0;
                 std::uint64_t per_path[4] = {0, 0, 0, 0};
                 auto shade_pixel = [&](int x, int y, const KnownVisibility& known) {
                     const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
@@ -586,6 +603,7 @@ private:
                     const LeafDecision* decision = pruned_decision(p, slack_failed);
                     const bool pruned = decision != nullptr;
                     slack_pixels += slack_failed ? 1 : 0;
+                    if (set_proven(p, scratch) && !pruned) ++proven_pixels;
                     if (pruned) {
                         shading.band = band_of(rule, decision->lighting_lo);
                         shading.value = band_value(rule, shading.band);  // the node lies off soft ramps
@@ -634,6 +652,7 @@ private:
                 counts.invocations += invocations;
                 counts.differing += differing;
                 counts.slack += slack_pixels;
+                counts.proven += proven_pixels;
                 for (int k = 0; k < 4; ++k) counts.per_path[k] += per_path[k];
             },
             stage_poll(poll_, 0.2, 0.9));
@@ -652,6 +671,7 @@ private:
         stats.pixels_shadow_rays = counts.per_path[2];
         stats.pixels_bounce_rays = counts.per_path[3];
         stats.pixels_proof_slack = counts.slack;
+        stats.pixels_proven_visibility = counts.proven;
         if (paper_verify) stats.paper_pixels_differing = static_cast<std::int64_t>(counts.differing.load());
     }
 

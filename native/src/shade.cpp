@@ -227,9 +227,9 @@ struct IndirectRange {
     float hi = 0.0f;
 };
 
-IndirectRange indirect_range(const LightingContext& c, const SurfacePoint& surface) {
+IndirectRange indirect_range(const LightingContext& c, const SurfacePoint& surface, float known = kNaN) {
     if (c.cache) {
-        const float v = cached_indirect(c, surface);
+        const float v = std::isnan(known) ? cached_indirect(c, surface) : known;
         return {v, v};
     }
     return {0.0f, indirect_upper_bound(c)};
@@ -298,21 +298,26 @@ void point_terms(const LightingContext& c, const SurfacePoint& surface, ShadingS
     const Material& material = c.scene->material(surface.material);
     scratch.terms.resize(lights.size());
     scratch.visible.resize(lights.size());
+    const bool proofs = scratch.proven.size() == lights.size();
     for (std::size_t i = 0; i < lights.size(); ++i) {
         scratch.terms[i] = light_term(lights[i], surface);
         scratch.visible[i] = initial_visibility(c.options.shadows, lights[i], material, scratch.terms[i]);
+        if (proofs && scratch.visible[i] == -1 && scratch.proven[i] != -1) scratch.visible[i] = scratch.proven[i];
     }
 }
 
 std::uint32_t first_shadow_light(const LightingContext& c, const SurfacePoint& surface, const BandRule& rule,
-                                 bool branch_and_bound, ShadingScratch& scratch) {
+                                 bool branch_and_bound, ShadingScratch& scratch, float& indirect) {
+    indirect = kNaN;
     point_terms(c, surface, scratch);
     const auto untested = std::find(scratch.visible.begin(), scratch.visible.end(), std::int8_t{-1});
     if (untested == scratch.visible.end()) return kInvalidIndex;
     PointShading unused;
-    if (branch_and_bound && !c.options.per_light_bands &&
-        decided_without_rays(c, rule, scratch, indirect_range(c, surface), unused))
-        return kInvalidIndex;
+    if (branch_and_bound && !c.options.per_light_bands) {
+        const IndirectRange range = indirect_range(c, surface);
+        if (c.cache) indirect = range.lo;
+        if (decided_without_rays(c, rule, scratch, range, unused)) return kInvalidIndex;
+    }
     return static_cast<std::uint32_t>(untested - scratch.visible.begin());
 }
 
@@ -335,7 +340,7 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     // keep the order of the full sum.
     PointShading out;
     auto point_bounds = [&](float& lo, float& hi) { direct_bounds(terms.data(), visible.data(), terms.size(), lo, hi); };
-    const IndirectRange indirect = indirect_range(c, surface);
+    const IndirectRange indirect = indirect_range(c, surface, known.indirect);
     float d_lo, d_hi;
     if (decided_without_rays(c, rule, scratch, indirect, out)) {
         for (const std::int8_t v : visible) counters.shadow_rays_skipped += v == -1 ? 1 : 0;

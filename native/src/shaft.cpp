@@ -493,6 +493,14 @@ ShaftVerdict ShaftVerdictCache::verdict(ShaftTester& tester, std::uint32_t light
     return v;
 }
 
+ShaftVerdict ShaftVerdictCache::known(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle) const {
+    if (!scene_ || light >= scene_->lights().size() || instance >= instance_count_) return ShaftVerdict::Unknown;
+    const Slot* s = table_[static_cast<std::size_t>(light) * instance_count_ + instance].load(std::memory_order_acquire);
+    if (!s || triangle >= scene_->meshes()[scene_->instances()[instance].mesh]->data.triangles.size())
+        return ShaftVerdict::Unknown;
+    return static_cast<ShaftVerdict>(s[triangle].load(std::memory_order_relaxed));
+}
+
 ShaftVerdict ShaftVerdictCache::node_verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance,
                                              std::span<const std::uint32_t> triangles) {
     ShaftVerdict all = ShaftVerdict::Lit;

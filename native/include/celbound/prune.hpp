@@ -101,6 +101,11 @@ public:
     // After run(): the decision for a pixel's leaf.
     const LeafDecision& decision(std::uint32_t instance, std::uint32_t triangle, bool back_facing) const;
 
+    // After run(): what the visibility proofs of this render know of light `light` at a triangle: 1 lit
+    // (no shadow ray from it can be blocked), 0 shadowed, -1 unknown (not proven, or no proofs this render).
+    // Valid for points within the proofs' surface slack of the triangle (surface_slack_holds).
+    std::int8_t proven_visibility(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle) const;
+
     std::size_t memory_bytes() const;
 
 private:

@@ -109,7 +109,8 @@ struct RenderStats {
     std::uint64_t nodes_proven_shadowed = 0;
     std::uint64_t shaft_tests = 0;  // triangle verdicts computed this render (the rest cached)
     double time_shaft = 0.0;
-    std::uint64_t pixels_proof_slack = 0;  // pixels of proven nodes shaded in full: too far from the camera's precision
+    std::uint64_t pixels_proof_slack = 0;
+    std::uint64_t pixels_proven_visibility = 0;  // shaded pixels (not pruned) whose shadow test a proof answered for some light  // pixels of proven nodes shaded in full: too far from the camera's precision
     std::uint64_t pixels_shaded = 0;  // pixels that hit geometry
     std::uint64_t pixels_pruned = 0;  // of those, decided by a pruned node
     std::uint64_t pixels_no_rays = 0;

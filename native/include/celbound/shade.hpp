@@ -116,6 +116,9 @@ struct ShadingScratch {
     std::vector<BounceSample> samples;
     std::vector<LightTerm> sample_terms;  // samples × lights
     std::vector<std::int8_t> sample_visible;
+    // Per light, what visibility proofs know at the point to shade (1 lit, 0 shadowed, -1 unknown), set by
+    // the caller before shading it; empty: nothing. point_terms takes it where a shadow ray would be cast.
+    std::vector<std::int8_t> proven;
 };
 
 struct PointShading {
@@ -135,12 +138,14 @@ void point_terms(const LightingContext& context, const SurfacePoint& surface, Sh
 struct KnownVisibility {
     std::uint32_t light = kInvalidIndex;
     bool visible = false;
+    float indirect = kNaN;  // the cached indirect term at the point, where first_shadow_light evaluated it
 };
 
 // The light whose shadow ray shade_point (with the same arguments) casts first at this point, or
-// kInvalidIndex when it casts none. Leaves scratch.terms as shade_point computes them.
+// kInvalidIndex when it casts none. Leaves scratch.terms as shade_point computes them, and `indirect` the
+// cached indirect term where it evaluated it (NaN elsewhere), for shade_point to take (KnownVisibility).
 std::uint32_t first_shadow_light(const LightingContext& context, const SurfacePoint& surface, const BandRule& rule,
-                                 bool branch_and_bound, ShadingScratch& scratch);
+                                 bool branch_and_bound, ShadingScratch& scratch, float& indirect);
 
 // The band and tone value of the point under `rule`. With branch_and_bound false this is the plain full
 // evaluation (every shadow and bounce ray); with it true, rays stop as soon as the band is decided and the

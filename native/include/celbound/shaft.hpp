@@ -108,6 +108,9 @@ public:
     // The verdict of scene.lights()[light] at (instance, triangle); `tester` computes it when unknown.
     ShaftVerdict verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance, std::uint32_t triangle);
 
+    // The verdict if it was computed already, else Unknown (never computes; safe beside verdict()).
+    ShaftVerdict known(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle) const;
+
     // The verdict for a set of triangles of one instance (a hierarchy node's): as ShaftTester::classify_all.
     ShaftVerdict node_verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance,
                               std::span<const std::uint32_t> triangles);

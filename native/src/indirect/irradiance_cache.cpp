@@ -113,11 +113,60 @@ float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& n
     return sum_w > 0.0f ? sum_wv / sum_w : 0.0f;
 }
 
-// Whether some unit normal in the cone has a positive component along face axis f (with a margin).
-bool face_reachable(const NormalCone& cone, int f) {
-    if (cone.is_empty()) return false;
-    if (cone.half_angle >= 0.5f * kPi) return true;
-    return static_cast<double>(angle_between(cone.axis, kFaceAxis[f])) - cone.half_angle < 0.5 * kPi + 1e-3;
+// What a normal cone allows of the cube's weights n_i² (i = x, y, z) and of the faces they pick (the sign of
+// n_i): per axis, the range of n_i² over the cone and whether n_i can be positive / negative there. With a
+// margin of a milliradian on the angles and 1e-6 on the weights, for the rounding of the float normal and
+// of its normalisation.
+struct CubeWeights {
+    double lo[3] = {0.0, 0.0, 0.0};
+    double hi[3] = {1.0, 1.0, 1.0};
+    bool positive[3] = {true, true, true};
+    bool negative[3] = {true, true, true};
+};
+
+CubeWeights cube_weights(const NormalCone& cone) {
+    CubeWeights w;
+    if (cone.half_angle >= 0.5f * kPi) return w;
+    constexpr double margin = 1e-3;
+    const double theta = static_cast<double>(cone.half_angle) + margin;
+    for (int i = 0; i < 3; ++i) {
+        const double to_plus = angle_between(cone.axis, kFaceAxis[2 * i]);  // angle to +e_i, in [0, π]
+        const double to_pole = std::min(to_plus, kPi - to_plus);            // to the nearer of ±e_i
+        w.positive[i] = to_plus - theta < 0.5 * kPi;
+        w.negative[i] = (kPi - to_plus) - theta < 0.5 * kPi;
+        // |n_i| = cos(angle to the nearer pole) over the cone: largest nearest the pole, smallest farthest.
+        const double nearest = std::max(0.0, to_pole - theta);
+        const double farthest = std::min(0.5 * kPi, to_pole + theta);
+        w.hi[i] = std::min(1.0, std::cos(nearest) * std::cos(nearest) + 1e-6);
+        w.lo[i] = std::max(0.0, std::cos(farthest) * std::cos(farthest) - 1e-6);
+    }
+    return w;
+}
+
+// The least (or, with largest, the greatest) value Σ w_i·face_i of a cube over the weights the cone allows
+// (w_i in [lo_i, hi_i], Σ w_i = 1): each axis takes its lower weight, then the rest goes to the axes with
+// the least (greatest) face value first, up to their upper weights — the optimum of a linear function over
+// a box cut by the simplex. An axis whose sign can flip counts with its less (more) favourable face.
+double cube_extreme(const AmbientCube& c, const CubeWeights& w, bool largest) {
+    double value[3];
+    for (int i = 0; i < 3; ++i) {
+        const double plus = c.face[2 * i], minus = c.face[2 * i + 1];
+        if (w.positive[i] && w.negative[i]) value[i] = largest ? std::max(plus, minus) : std::min(plus, minus);
+        else value[i] = w.positive[i] ? plus : minus;
+    }
+    int order[3] = {0, 1, 2};
+    std::sort(order, order + 3, [&](int a, int b) { return largest ? value[a] > value[b] : value[a] < value[b]; });
+    double rest = 1.0, sum = 0.0;
+    for (int i = 0; i < 3; ++i) {
+        sum += w.lo[i] * value[i];
+        rest -= w.lo[i];
+    }
+    for (const int i : order) {
+        const double extra = std::clamp(rest, 0.0, w.hi[i] - w.lo[i]);
+        sum += extra * value[i];
+        rest -= extra;
+    }
+    return sum;
 }
 
 // Probe index range per axis that trilinear interpolation can use for lookup positions in [lo, hi]. The
@@ -315,8 +364,7 @@ float IrradianceCache::evaluate(const vec3& p, const vec3& normal) const {
 
 Interval IrradianceCache::bounds(const Bounds3& box, const NormalCone& cone) const {
     if (grids_.empty() || cone.is_empty()) return Interval{0.0, 0.0};
-    bool faces[6];
-    for (int f = 0; f < 6; ++f) faces[f] = face_reachable(cone, f);
+    const CubeWeights weights = cube_weights(cone);
     double lo = kInfinity, hi = 0.0;
     for (const ProbeGrid& g : grids_) {
         // The grid's weight over the box: none where the box misses its interior, and all of it where the
@@ -331,11 +379,8 @@ Interval IrradianceCache::bounds(const Bounds3& box, const NormalCone& cone) con
             for (int y = first.y; y <= last.y; ++y)
                 for (int x = first.x; x <= last.x; ++x) {
                     const AmbientCube& c = g.probes[g.index(x, y, z)];
-                    for (int f = 0; f < 6; ++f) {
-                        if (!faces[f]) continue;
-                        lo = std::min(lo, static_cast<double>(c.face[f]));
-                        hi = std::max(hi, static_cast<double>(c.face[f]));
-                    }
+                    lo = std::min(lo, cube_extreme(c, weights, false));
+                    hi = std::max(hi, cube_extreme(c, weights, true));
                 }
         // (A percent of slack: grid_weight's float arithmetic must reach 1 there too.)
         const vec3 inner(1.01f * g.falloff);
