@@ -447,6 +447,11 @@ struct Fuzz {
         s.threads = in.u8() % 3;
         s.seed = in.u8();
         s.tile_size = 1 + in.u8() % 16;
+        // The bounce estimator and a small irradiance cache, from bytes already read (the corpus keeps its
+        // meaning): a full-size cache takes seconds under the sanitizers.
+        s.indirect = s.bounce_samples % 2 ? IndirectEstimator::Path : IndirectEstimator::Cache;
+        s.indirect_resolution = 2 + static_cast<int>(s.seed % 5);
+        s.indirect_rays = 4 + 4 * static_cast<int>(s.seed % 8);
         OutlineSettings& o = s.outline;
         o.enabled = in.bit();
         o.width_relative = in.bit();

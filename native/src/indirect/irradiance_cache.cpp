@@ -38,15 +38,25 @@ vec3 fibonacci_direction(int k, int n) {
     return vec3(static_cast<float>(r * std::cos(phi)), static_cast<float>(r * std::sin(phi)), static_cast<float>(z));
 }
 
-// The union of the instances' world boxes, skipping boxes that are not finite; empty without geometry.
-Bounds3 geometry_bounds(const Scene& scene, float max_diagonal) {
+// Positions the cache answers: finite and far from float's range, so that its differences cannot overflow.
+bool in_range(const vec3& p) {
+    constexpr float limit = 1e30f;
+    return std::abs(p.x) < limit && std::abs(p.y) < limit && std::abs(p.z) < limit;
+}
+
+// A box's diagonal, in double: float's length overflows for coordinates past 1e19.
+double diagonal(const vec3& size) { return glm::length(glm::dvec3(size)); }
+
+// The union of the instances' world boxes, skipping boxes beyond in_range (the cache gives no light
+// there); empty without geometry.
+Bounds3 geometry_bounds(const Scene& scene, double max_diagonal) {
     Bounds3 all;
     for (const Instance& inst : scene.instances()) {
         const Mesh& mesh = *scene.meshes()[inst.mesh];
         if (mesh.bvh.nodes.empty()) continue;
         const Bounds3 b = transform_bounds(inst.object_to_world, mesh.bvh.nodes[0].box);
-        if (is_empty(b) || !all_finite(b.lo) || !all_finite(b.hi)) continue;
-        if (glm::length(b.hi - b.lo) > max_diagonal) continue;
+        if (is_empty(b) || !in_range(b.lo) || !in_range(b.hi)) continue;
+        if (diagonal(b.hi - b.lo) > max_diagonal) continue;
         grow(all, b);
     }
     return all;
@@ -55,7 +65,7 @@ Bounds3 geometry_bounds(const Scene& scene, float max_diagonal) {
 // A grid over `box` (grown by `pad` of its size) with `resolution` probes along its longest side.
 ProbeGrid make_grid(Bounds3 box, glm::ivec3 dims, float falloff_cells) {
     ProbeGrid g;
-    const vec3 size = glm::max(box.hi - box.lo, vec3(1e-6f * std::max(1.0f, glm::length(box.hi - box.lo))));
+    const vec3 size = glm::max(box.hi - box.lo, vec3(1e-6f * std::max(1.0f, glm::compMax(box.hi - box.lo))));
     g.box = Bounds3{box.lo, box.lo + size};
     g.dims = glm::max(dims, glm::ivec3(2));
     g.cell = size / vec3(g.dims);
@@ -272,7 +282,7 @@ std::vector<ProbeGrid> plan_grids(const Scene& scene, int resolution) {
     // The grid reaches half the figures' extent beyond them, where their bounce (and the ground's onto
     // them) still matters.
     if (grids.empty()) {
-        const Bounds3 small = geometry_bounds(scene, 0.1f * glm::length(global_size));
+        const Bounds3 small = geometry_bounds(scene, 0.1 * diagonal(global_size));
         if (!is_empty(small)) {
             const vec3 small_size = small.hi - small.lo;
             const Bounds3 detail = grown(small, 0.0f, 0.5f * std::max({small_size.x, small_size.y, small_size.z}) + 1e-3f);
@@ -346,7 +356,9 @@ const IrradianceCacheStats& IrradianceCache::prepare(const Scene& scene, const I
 
 float IrradianceCache::evaluate(const vec3& p, const vec3& normal) const {
     const float len2 = glm::dot(normal, normal);
-    if (grids_.empty() || !(len2 > 0.0f)) return 0.0f;
+    // A point or normal that is not finite (or beyond 1e30) gets no indirect light; bounds() allows 0 for
+    // any box that reaches there.
+    if (grids_.empty() || !(len2 > 0.0f) || !std::isfinite(len2) || !in_range(p)) return 0.0f;
     const vec3 n = normal / std::sqrt(len2);
     const vec3 n2 = n * n;
     const float norm = n2.x + n2.y + n2.z;  // 1 up to rounding: the cube's weights are divided by it
@@ -364,6 +376,14 @@ float IrradianceCache::evaluate(const vec3& p, const vec3& normal) const {
 
 Interval IrradianceCache::bounds(const Bounds3& box, const NormalCone& cone) const {
     if (grids_.empty() || cone.is_empty()) return Interval{0.0, 0.0};
+    constexpr double margin = 1e-5;  // see the end
+    if (!in_range(box.lo) || !in_range(box.hi)) {
+        double top = 0.0;
+        for (const ProbeGrid& g : grids_)
+            for (const AmbientCube& c : g.probes)
+                for (const float f : c.face) top = std::max(top, static_cast<double>(f));
+        return Interval{0.0, top * (1.0 + margin)};
+    }
     const CubeWeights weights = cube_weights(cone);
     double lo = kInfinity, hi = 0.0;
     for (const ProbeGrid& g : grids_) {
@@ -390,7 +410,6 @@ Interval IrradianceCache::bounds(const Bounds3& box, const NormalCone& cone) con
     }
     if (lo > hi) return Interval{0.0, 0.0};
     // evaluate() forms convex combinations in float: a few dozen roundings, each of relative size 2^-24.
-    constexpr double margin = 1e-5;
     return Interval{std::max(0.0, lo * (1.0 - margin)), hi * (1.0 + margin)};
 }
 
