@@ -17,10 +17,11 @@ import bpy
 # linear RGB, as celbound.bench.figures.PRUNE_COLOURS (background first)
 RAMP = [
     (0.0, (0.02, 0.02, 0.02)),
-    (0.2, (0.05, 0.6, 0.15)),
-    (0.45, (0.2, 0.45, 0.95)),
-    (0.7, (0.95, 0.8, 0.1)),
-    (0.95, (0.85, 0.15, 0.1)),
+    (0.15, (0.05, 0.6, 0.15)),
+    (0.35, (0.2, 0.45, 0.95)),
+    (0.55, (0.95, 0.8, 0.1)),
+    (0.75, (0.85, 0.15, 0.1)),
+    (0.95, (0.1, 0.85, 0.85)),
 ]
 
 
@@ -30,7 +31,7 @@ def prune_compositor(scene: bpy.types.Scene) -> None:
     tree.nodes.clear()
     layers = tree.nodes.new("CompositorNodeRLayers")
     remap = tree.nodes.new("CompositorNodeMapRange")
-    remap.inputs["From Min"].default_value, remap.inputs["From Max"].default_value = -1.0, 3.0
+    remap.inputs["From Min"].default_value, remap.inputs["From Max"].default_value = -1.0, 4.0
     remap.inputs["To Min"].default_value, remap.inputs["To Max"].default_value = 0.0, 1.0
     ramp = tree.nodes.new("CompositorNodeValToRGB")
     ramp.color_ramp.interpolation = "CONSTANT"

@@ -516,7 +516,7 @@ struct Fuzz {
                 const vec3& nrm = r.normal[p];
                 check(all_finite(nrm) && std::abs(glm::length(nrm) - 1.0f) < 1e-3f,
                       "the normal of a hit pixel is not a unit vector");
-                if (pruning) check(r.prune[p] >= 0 && r.prune[p] <= 3, "prune value out of [0, 3]");
+                if (pruning) check(r.prune[p] >= 0 && r.prune[p] <= 4, "prune value out of [0, 4]");
             }
         }
     }

@@ -178,9 +178,11 @@ public:
         bool one_band = decides(node, paper, lo, hi);
         state.proven[side] = false;
         // Not decided with the shadowed lights unknown: prove them lit (or shadowed) over the whole node,
-        // where either outcome would decide it.
-        if (!one_band && !paper && prove_pays(node)) {
-            if (prove_visibility(index)) {
+        // where either outcome would decide it — and always at a leaf, whose triangles' verdicts its
+        // shaded pixels then use (so that which pixels use proofs depends on the frame alone, not on
+        // which verdicts earlier renders happened to compute).
+        if (!one_band && !paper && (node.is_leaf() ? has_unknown() : prove_pays(node))) {
+            if (prove_visibility(index, node.is_leaf())) {
                 interval(lo, hi);
                 one_band = decides(node, paper, lo, hi);
                 state.proven[side] = one_band;
@@ -221,9 +223,13 @@ private:
 
     // Whether proofs could decide the node: with every unknown light lit, or every one shadowed, the
     // interval lies in one band.
+    bool has_unknown() const {
+        return verdicts_ && in_.prove_visibility &&
+               std::any_of(visibility_.begin(), visibility_.end(), [](std::int8_t v) { return v == -1; });
+    }
+
     bool prove_pays(const PruneNode& node) {
-        if (!verdicts_ || !in_.prove_visibility) return false;
-        if (std::none_of(visibility_.begin(), visibility_.end(), [](std::int8_t v) { return v == -1; })) return false;
+        if (!has_unknown()) return false;
         const std::vector<std::int8_t> unknown = visibility_;
         bool pays = false;
         for (const std::int8_t hypothesis : {std::int8_t{1}, std::int8_t{0}}) {
@@ -238,8 +244,8 @@ private:
     }
 
     // Proves each unknown light lit or shadowed over every triangle under the node, where it can; returns
-    // whether any light was resolved.
-    bool prove_visibility(std::uint32_t index) {
+    // whether any light was resolved. `complete`: compute every triangle's verdict (no early exit).
+    bool prove_visibility(std::uint32_t index, bool complete) {
         triangles_.clear();
         stack_.assign(1, index);
         const PruneHierarchy& h = mesh_->hierarchy;
@@ -260,7 +266,14 @@ private:
         for (std::size_t i = 0; i < visibility_.size(); ++i) {
             if (visibility_[i] != -1) continue;
             const auto light = static_cast<std::uint32_t>(i);
-            const ShaftVerdict v = verdicts_->node_verdict(*tester_, light, instance_index_, triangles_);
+            ShaftVerdict v;
+            if (complete) {
+                v = triangles_.empty() ? ShaftVerdict::Undecided : verdicts_->verdict(*tester_, light, instance_index_, triangles_[0]);
+                for (std::size_t t = 1; t < triangles_.size(); ++t)
+                    if (verdicts_->verdict(*tester_, light, instance_index_, triangles_[t]) != v) v = ShaftVerdict::Undecided;
+            } else {
+                v = verdicts_->node_verdict(*tester_, light, instance_index_, triangles_);
+            }
             if (v == ShaftVerdict::Lit) {
                 visibility_[i] = 1;
                 ++stats_.nodes_proven_lit;

@@ -51,6 +51,10 @@ void require_memory(std::size_t bytes) {
                           std::to_string(static_cast<long long>(0.8 * physical) >> 20) + " MiB this machine can give");
 }
 
+// The prune pass's code for a pixel shaded without rays because visibility proofs answered its shadow
+// tests (after ShadingPath's 0..3).
+constexpr std::int32_t kPruneProvenNoRays = 4;
+
 // Primary visibility and the first shadow rays work in blocks of kPacketBlock x kPacketBlock pixels (one
 // packet each).
 constexpr int kPacketBlock = 8;
@@ -599,11 +603,12 @@ private:
                     const auto px = static_cast<std::uint32_t>(x + x0_);
                     const auto py = static_cast<std::uint32_t>(y + y0_);
                     PointShading shading;
+                    bool proof_code = false;  // shaded without rays because proofs answered its shadow tests
                     bool slack_failed;
                     const LeafDecision* decision = pruned_decision(p, slack_failed);
                     const bool pruned = decision != nullptr;
                     slack_pixels += slack_failed ? 1 : 0;
-                    if (set_proven(p, scratch) && !pruned) ++proven_pixels;
+                    set_proven(p, scratch);
                     if (pruned) {
                         shading.band = band_of(rule, decision->lighting_lo);
                         shading.value = band_value(rule, shading.band);  // the node lies off soft ramps
@@ -621,6 +626,10 @@ private:
                     } else {
                         shading = shade_point(lighting_, s, rule, px, py, pruning_, scratch, counters, known);
                         ++invocations;
+                        if (scratch.proofs_applied > 0) {
+                            ++proven_pixels;
+                            if (shading.path == ShadingPath::NoRays) proof_code = true;
+                        }
                     }
                     ++per_path[static_cast<int>(shading.path)];
                     const Highlight highlight =
@@ -636,7 +645,7 @@ private:
                     result_.object[p] = s.object_id;
                     result_.normal[p] = s.shading_normal;
                     if (!result_.lighting.empty()) result_.lighting[p] = shading.lighting;
-                    if (pruning_) result_.prune[p] = static_cast<std::int32_t>(shading.path);
+                    if (pruning_) result_.prune[p] = proof_code ? kPruneProvenNoRays : static_cast<std::int32_t>(shading.path);
                 };
                 KnownVisibility known[kMaxPacketRays];
                 for_each_block(tile, [&](int bx, int by, int w, int h) {

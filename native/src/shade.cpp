@@ -299,10 +299,14 @@ void point_terms(const LightingContext& c, const SurfacePoint& surface, ShadingS
     scratch.terms.resize(lights.size());
     scratch.visible.resize(lights.size());
     const bool proofs = scratch.proven.size() == lights.size();
+    scratch.proofs_applied = 0;
     for (std::size_t i = 0; i < lights.size(); ++i) {
         scratch.terms[i] = light_term(lights[i], surface);
         scratch.visible[i] = initial_visibility(c.options.shadows, lights[i], material, scratch.terms[i]);
-        if (proofs && scratch.visible[i] == -1 && scratch.proven[i] != -1) scratch.visible[i] = scratch.proven[i];
+        if (proofs && scratch.visible[i] == -1 && scratch.proven[i] != -1) {
+            scratch.visible[i] = scratch.proven[i];
+            ++scratch.proofs_applied;
+        }
     }
 }
 

@@ -351,7 +351,11 @@ def test_prune_pass_codes():
     prune = r.passes["prune"]
     hit = r.passes["object"] >= 0
     assert np.all(prune[~hit] == -1)
-    assert set(np.unique(prune[hit])) <= {0, 1, 2, 3}
+    assert set(np.unique(prune[hit])) <= {0, 1, 2, 3, 4}
+    # 4: shaded without rays because the shaft proofs answered its shadow tests (the demo's sun proves most
+    # of its lit surfaces); those pixels count as decided without rays.
+    assert np.sum(prune == 4) > 0
+    assert r.stats["pixels_no_rays"] == int(np.sum(prune == 1) + np.sum(prune == 4))
     assert r.stats["pixels_pruned"] == int(np.sum(prune == 0))
     assert r.stats["pixels_shadow_rays"] == int(np.sum(prune == 2))
     assert r.stats["pixels_bounce_rays"] == int(np.sum(prune == 3))

@@ -110,7 +110,7 @@ struct RenderStats {
     std::uint64_t shaft_tests = 0;  // triangle verdicts computed this render (the rest cached)
     double time_shaft = 0.0;
     std::uint64_t pixels_proof_slack = 0;
-    std::uint64_t pixels_proven_visibility = 0;  // shaded pixels (not pruned) whose shadow test a proof answered for some light  // pixels of proven nodes shaded in full: too far from the camera's precision
+    std::uint64_t pixels_proven_visibility = 0;  // shaded pixels (not pruned) where a proof answered some light's shadow test  // pixels of proven nodes shaded in full: too far from the camera's precision
     std::uint64_t pixels_shaded = 0;  // pixels that hit geometry
     std::uint64_t pixels_pruned = 0;  // of those, decided by a pruned node
     std::uint64_t pixels_no_rays = 0;
@@ -133,7 +133,9 @@ struct RenderResult {
     PixelVector<std::int32_t> band;   // -1 on background
     PixelVector<float> outline;       // 1 where a line is drawn (with antialias: its coverage)
     PixelVector<std::int32_t> object; // -1 on background
-    PixelVector<std::int32_t> prune;  // with pruning: 0 pruned node, 1 no rays, 2 shadow rays, 3 bounce rays; -1 background
+    // With pruning: 0 pruned node, 1 no rays, 2 shadow rays, 3 bounce rays, 4 no rays because visibility
+    // proofs answered its shadow tests; -1 background.
+    PixelVector<std::int32_t> prune;
     PixelVector<float> lighting;      // with lighting_pass: the lighting value L before banding, 0 on background
     RenderStats stats;
 };

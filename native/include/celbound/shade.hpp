@@ -119,6 +119,7 @@ struct ShadingScratch {
     // Per light, what visibility proofs know at the point to shade (1 lit, 0 shadowed, -1 unknown), set by
     // the caller before shading it; empty: nothing. point_terms takes it where a shadow ray would be cast.
     std::vector<std::int8_t> proven;
+    std::uint32_t proofs_applied = 0;  // point_terms: lights whose shadow test `proven` answered
 };
 
 struct PointShading {

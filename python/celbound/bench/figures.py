@@ -18,12 +18,12 @@ from . import scenes
 
 # The prune pass as colours: pruned node, refined without rays, shadow rays, bounce rays; background.
 PRUNE_COLOURS = np.array(
-    [[0.05, 0.6, 0.15], [0.2, 0.45, 0.95], [0.95, 0.8, 0.1], [0.85, 0.15, 0.1]], np.float32
+    [[0.05, 0.6, 0.15], [0.2, 0.45, 0.95], [0.95, 0.8, 0.1], [0.85, 0.15, 0.1], [0.1, 0.85, 0.85]], np.float32
 )
 
 
 def prune_picture(prune: np.ndarray) -> np.ndarray:
-    """An (H, W, 3) linear image of a prune pass (codes 0..3, −1 background in dark grey)."""
+    """An (H, W, 3) linear image of a prune pass (codes 0..4, −1 background in dark grey)."""
     out = np.full(prune.shape + (3,), 0.02, dtype=np.float32)
     hit = prune >= 0
     out[hit] = PRUNE_COLOURS[prune[hit]]
