@@ -9,6 +9,11 @@ import bpy
 
 from . import compat, result, viewport
 
+# The progress bar's share of the export (the core's render fills the rest), and how often the export
+# reports (it tests Esc after every object).
+EXPORT_SHARE = 0.1
+EXPORT_REPORT_INTERVAL = 0.05
+
 # The statistics of the last final render (scripts and the demo read them; Blender shows a summary).
 last_stats: dict[str, float] = {}
 last_info: dict[str, object] = {}
@@ -29,6 +34,30 @@ def format_stats(stats: dict[str, float], kept: bool) -> str:
     return " | ".join(parts)
 
 
+class ExportProgress:
+    """The export's per-object callback: tests Esc (``test_break``) before every object and, every
+    :data:`EXPORT_REPORT_INTERVAL` s, shows "Exporting N/M objects" and moves the progress bar through its
+    first :data:`EXPORT_SHARE`. Returns False once Esc was pressed (the export stops)."""
+
+    def __init__(self, engine: Any) -> None:
+        self.engine = engine
+        self.last = 0.0
+        self.calls = 0
+        self.reports: list[tuple[int, int]] = []
+
+    def __call__(self, done: int, total: int) -> bool:
+        self.calls += 1
+        if self.engine.cancel_requested():
+            return False
+        now = time.perf_counter()
+        if now - self.last >= EXPORT_REPORT_INTERVAL:
+            self.last = now
+            self.reports.append((done, total))
+            self.engine.show_stats(f"Exporting scene: {done}/{total} objects")
+            self.engine.show_progress(EXPORT_SHARE * min(1.0, done / max(total, 1)))
+        return True
+
+
 class CelboundRenderEngine(bpy.types.RenderEngine):
     bl_idname = "CELBOUND"
     bl_label = "Celbound"
@@ -39,6 +68,7 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.viewport = viewport.ViewportSession()
+        self.last_header = ""
 
     # ------------------------------------------------------------------------------------------ final
     def render(self, depsgraph: Any) -> None:
@@ -47,8 +77,10 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         except Exception as exc:  # never let Blender go down; report instead
             from .export.description import ExportError
 
+            from .export.description import ExportCancelled
+
             self._end_with_empty_result(depsgraph)
-            if type(exc).__name__ == "CancelledError":
+            if isinstance(exc, ExportCancelled) or type(exc).__name__ == "CancelledError":
                 self.report({"INFO"}, "Celbound: render cancelled")
                 last_info.clear()
                 last_info["cancelled"] = True
@@ -58,7 +90,9 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
 
     def _end_with_empty_result(self, depsgraph: Any) -> None:
         """Ends the frame with a blank result: Blender 4.5 crashes writing an EXR for a frame that has none
-        (or one ended with ``cancel=True``)."""
+        (or one ended with ``cancel=True``). A cancelled render ends here too: the core returns its image
+        only when it completes, so there is nothing partial to keep, and an empty (transparent) but valid
+        result of the frame's size is what Blender shows and saves."""
         try:
             from .export.settings import frame_of
 
@@ -74,6 +108,7 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         import celbound  # here, so that a missing core is an error report, not a failed add-on
 
         from . import session
+        from .export.description import ExportCancelled
         from .export.settings import frame_of, render_settings
 
         scene = depsgraph.scene
@@ -84,18 +119,24 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         if not self.is_preview:
             last_stats.clear()
             last_info.clear()
-        self.update_stats("Celbound", "Exporting scene")
+        self.show_stats("Exporting scene")
+        self.show_progress(0.0)
         t0 = time.perf_counter()
         settings_key = repr(sorted((k, v) for k, v in settings.to_dict().items() if k != "region"))
         _, core_scene, kept = session.prepare_frame(
-            state, depsgraph, compat.camera_override(self, scene), frame.width, frame.height, settings_key
-        )
+            state, depsgraph, compat.camera_override(self, scene), frame.width, frame.height, settings_key,
+            progress=ExportProgress(self),
+        )  # fmt: skip
         t_export = time.perf_counter() - t0
-        self.update_stats("Celbound", "Rendering")
-        out = celbound.render(
-            core_scene, settings, progress=self.update_progress, cancel=self.cancel_requested
-        )
+        if self.cancel_requested():
+            raise ExportCancelled("render cancelled after the export")
+        self.show_stats("Rendering")
+        self.show_progress(EXPORT_SHARE)
+        out = celbound.render(core_scene, settings, progress=self.render_progress, cancel=self.cancel_requested)
         width, height = frame.size
+        summary = format_stats(out.stats, kept)
+        # Before end_result too: Blender keeps the engine's last stats line with the finished result.
+        self.show_stats(summary)
         result.write_result(self, out, width, height, compat.view_layer_name(depsgraph))
         if not self.is_preview:
             last_stats.update(out.stats)
@@ -107,8 +148,21 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
                 frame=scene.frame_current,
                 size=(width, height),
             )
-        self.update_stats("Celbound", format_stats(out.stats, kept))
-        self.update_progress(1.0)
+        self.show_progress(1.0)
+        self.show_stats(summary)  # after end_result: the header keeps Celbound's summary
+        self.last_header = summary
+
+    def render_progress(self, fraction: float) -> None:
+        """The core's progress (0..1) after the export's share of the bar."""
+        self.show_progress(EXPORT_SHARE + (1.0 - EXPORT_SHARE) * float(fraction))
+
+    # Blender's RNA functions, behind Python methods that tests can wrap (an RNA function cannot be
+    # overridden on the class).
+    def show_stats(self, text: str) -> None:
+        self.update_stats("Celbound", text)
+
+    def show_progress(self, fraction: float) -> None:
+        self.update_progress(fraction)
 
     def cancel_requested(self) -> bool:
         """Polled by the core between tiles (Esc in the UI, or a cancelled job)."""

@@ -39,13 +39,20 @@ def end_jobs(*_args: Any) -> None:
 
 
 def prepare_frame(
-    state: JobState, depsgraph: Any, camera_object: Any, width: int, height: int, settings_key: str = ""
+    state: JobState,
+    depsgraph: Any,
+    camera_object: Any,
+    width: int,
+    height: int,
+    settings_key: str = "",
+    progress: Any = None,
 ) -> tuple[SceneDescription, celbound.Scene, bool]:
     """Exports the frame and returns (description, core scene, whether the core scene was kept: only when
-    nothing but the camera changed, geometry, materials, lights, world and ``settings_key`` alike)."""
+    nothing but the camera changed, geometry, materials, lights, world and ``settings_key`` alike).
+    ``progress``: :func:`.export.export_depsgraph`'s (per object; False cancels)."""
     state.meshes.begin_frame()
     desc = export_depsgraph(
-        depsgraph, state.meshes, camera.export_camera(depsgraph, camera_object, width, height)
+        depsgraph, state.meshes, camera.export_camera(depsgraph, camera_object, width, height), progress
     )
     digest = desc.content_digest() + settings_key
     kept = state.scene is not None and digest == state.digest

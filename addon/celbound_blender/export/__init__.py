@@ -6,14 +6,18 @@ from __future__ import annotations
 from typing import Any
 
 from . import camera, light, material, mesh, object, probe, world
-from .description import CameraData, ExportError, SceneDescription
+from .description import CameraData, ExportCancelled, ExportError, SceneDescription
 
 
-def export_depsgraph(depsgraph: Any, meshes: mesh.MeshCache, view: CameraData) -> SceneDescription:
+def export_depsgraph(
+    depsgraph: Any, meshes: mesh.MeshCache, view: CameraData, progress: object.Progress | None = None
+) -> SceneDescription:
     """Everything Celbound renders from the evaluated depsgraph, seen through ``view``
-    (:func:`.camera.export_camera` or, in the viewport, :func:`.camera.view_camera`)."""
+    (:func:`.camera.export_camera` or, in the viewport, :func:`.camera.view_camera`). ``progress(done,
+    total)`` is called after each object (``total`` counts the depsgraph's objects: an estimate when
+    instancing adds more); it returns False to stop the export (:class:`ExportCancelled`)."""
     materials = material.MaterialTable()
-    instances, lights = object.export_instances(depsgraph, meshes, materials)
+    instances, lights = object.export_instances(depsgraph, meshes, materials, progress)
     return SceneDescription(
         meshes=meshes.used(),
         instances=instances,
@@ -25,4 +29,4 @@ def export_depsgraph(depsgraph: Any, meshes: mesh.MeshCache, view: CameraData) -
     )
 
 
-__all__ = ["ExportError", "SceneDescription", "camera", "export_depsgraph", "light", "mesh"]
+__all__ = ["ExportCancelled", "ExportError", "SceneDescription", "camera", "export_depsgraph", "light", "mesh"]

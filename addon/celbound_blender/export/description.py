@@ -12,6 +12,10 @@ class ExportError(Exception):
     """A scene Celbound cannot render; the message is shown to the user."""
 
 
+class ExportCancelled(Exception):
+    """The user cancelled the render (Esc) while the scene was being exported."""
+
+
 @dataclass
 class MeshData:
     """Triangles over per-corner vertices (a vertex per face corner, so split/custom normals survive)."""

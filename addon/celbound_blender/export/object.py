@@ -3,17 +3,20 @@ visibility and ``object.celbound``'s line options) and lights."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
 from . import light as light_export
-from .description import InstanceData, LightData
+from .description import ExportCancelled, InstanceData, LightData
 from .material import MaterialTable
 from .mesh import MeshCache
 
 # Object types whose evaluated geometry becomes triangles (non-mesh ones through ``to_mesh``).
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+
+# progress(objects done, objects in the depsgraph) -> False to stop the export
+Progress = Callable[[int, int], bool]
 
 
 def matrix(m: Any) -> np.ndarray:
@@ -21,13 +24,17 @@ def matrix(m: Any) -> np.ndarray:
 
 
 def export_instances(
-    depsgraph: Any, meshes: MeshCache, materials: MaterialTable
+    depsgraph: Any, meshes: MeshCache, materials: MaterialTable, progress: Progress | None = None
 ) -> tuple[list[InstanceData], list[LightData]]:
     """Instances and lights sorted by name and transform, so that the same scene always gives the same
-    description (``object_instances`` does not promise an order), and materials numbered in that order."""
+    description (``object_instances`` does not promise an order), and materials numbered in that order.
+    ``progress`` (see :func:`.export_depsgraph`) runs after every instance; False raises ExportCancelled."""
     found: list[tuple[str, bytes, str, np.ndarray, list[Any], dict[str, Any]]] = []
     lights: list[LightData] = []
-    for inst in depsgraph.object_instances:
+    total = len(depsgraph.objects) if progress is not None else 0
+    for done, inst in enumerate(depsgraph.object_instances):
+        if progress is not None and not progress(done, max(total, done + 1)):
+            raise ExportCancelled("render cancelled during the export")
         ob = inst.object
         if ob.type == "LIGHT":
             lights.append(light_export.export_light(ob.data, matrix(inst.matrix_world)))
