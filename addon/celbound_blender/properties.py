@@ -40,7 +40,12 @@ def _update_render_passes(self: Any, _context: Any) -> None:
 
 class CelboundRenderSettings(bpy.types.PropertyGroup):
     bands: IntProperty(
-        name="Bands", description="Number of shading bands (uniform quantizer)", default=3, min=1, max=256
+        name="Bands",
+        description="Number of shading bands of the Uniform quantizer: lighting in [0, 1] is cut into "
+        "this many equal steps (count). Pruning stays on",
+        default=3,
+        min=1,
+        max=256,
     )
     quantizer: EnumProperty(
         name="Quantizer",
@@ -49,17 +54,23 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
             ("TAU", "Tau", "Bands of width tau (just-noticeable difference)"),
         ],
         default="UNIFORM",
+        description="How lighting values become bands: Uniform (Bands equal steps) or Tau (steps of width "
+        "Tau). Pruning stays on",
     )
     tau: FloatProperty(
         name="Tau",
-        description="Band width of the tau quantizer and of paper pruning",
+        description="Band width of the Tau quantizer and the tolerance of Paper pruning (lighting units, "
+        "1 = a fully lit white surface). Pruning stays on",
         default=0.05,
         min=1e-6,
         soft_max=1.0,
         precision=4,
     )
     use_auto_tau: BoolProperty(
-        name="Auto Tau", description="Tau = 0.04 x mean lighting (Weber's law)", default=False
+        name="Auto Tau",
+        description="Set Tau to 0.04 x the scene's mean lighting (Weber's law) instead of the Tau value "
+        "(no unit). Pruning stays on",
+        default=False,
     )
     pruning: EnumProperty(
         name="Pruning",
@@ -76,21 +87,58 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
     paper_verify: BoolProperty(
         name="Measure Differences",
         default=False,
-        description="Also shade paper-pruned pixels exactly and count differences",
+        description="With Paper pruning, also shade the pruned pixels exactly and count the pixels that "
+        "differ (a statistic; slower). Pruning stays on",
     )
     hierarchy: EnumProperty(
-        name="Hierarchy", items=[("BVH", "BVH", ""), ("OCTREE", "Octree", "")], default="BVH"
+        name="Hierarchy",
+        items=[("BVH", "BVH", ""), ("OCTREE", "Octree", "")],
+        default="BVH",
+        description="The spatial hierarchy that pruning walks and rays traverse: a BVH or an octree (no "
+        "unit). Pruning stays on",
     )
     prune_order: EnumProperty(
         name="Prune Order",
         items=[("DEPTH_FIRST", "Depth First", ""), ("BEST_FIRST", "Best First", "Narrowest interval first")],
         default="DEPTH_FIRST",
+        description="The order pruning visits hierarchy nodes: depth first, or best first (narrowest "
+        "lighting interval first). Same image either way. Pruning stays on",
     )
-    bvh_cone_split: BoolProperty(name="Cone-Aware Splits", default=False)
-    octree_max_depth: IntProperty(name="Octree Depth", default=10, min=1, max=20)
-    octree_min_primitives: IntProperty(name="Octree Leaf Size", default=8, min=1, max=1024)
-    shadows: BoolProperty(name="Shadows", default=True)
-    bounces: IntProperty(name="Bounces", description="Diffuse bounces (0 or 1)", default=1, min=0, max=1)
+    bvh_cone_split: BoolProperty(
+        name="Cone-Aware Splits",
+        default=False,
+        description="Build the BVH with splits that also keep the normal cones of its nodes narrow, so "
+        "that pruning proves more nodes (slower build; on/off). Pruning stays on",
+    )
+    octree_max_depth: IntProperty(
+        name="Octree Depth",
+        default=10,
+        min=1,
+        max=20,
+        description="The deepest level the octree hierarchy subdivides to (levels). Pruning stays on",
+    )
+    octree_min_primitives: IntProperty(
+        name="Octree Leaf Size",
+        default=8,
+        min=1,
+        max=1024,
+        description="An octree node with at most this many triangles is not subdivided (triangles). "
+        "Pruning stays on",
+    )
+    shadows: BoolProperty(
+        name="Shadows",
+        default=True,
+        description="Trace shadow rays to the lights (off: every light reaches every surface; on/off). "
+        "Pruning stays on",
+    )
+    bounces: IntProperty(
+        name="Bounces",
+        description="Diffuse bounces of indirect light: 0 (direct light and ambient only) or 1 (count). "
+        "Pruning stays on",
+        default=1,
+        min=0,
+        max=1,
+    )
     indirect: EnumProperty(
         name="Indirect",
         description="How the one-bounce indirect light is estimated. Neither suspends pruning",
@@ -111,23 +159,25 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
     )
     indirect_resolution: IntProperty(
         name="Cache Resolution",
-        description="Irradiance cache probes along the longest side of the scene (and of the automatic detail "
-        "grid around small figures); Irradiance Volumes use their own resolution",
+        description="Irradiance cache probes along the longest side of the scene (and of the automatic "
+        "detail grid around small figures); Irradiance Volumes use their own resolution (probes). Pruning "
+        "stays on",
         default=16,
         min=2,
         max=128,
     )
     indirect_rays: IntProperty(
         name="Cache Rays",
-        description="Rays traced from each irradiance-cache probe (more: less noise in the baked light, longer "
-        "bake)",
+        description="Rays traced from each irradiance-cache probe (more: less noise in the baked light, "
+        "longer bake) (rays per probe). Pruning stays on",
         default=128,
         min=16,
         max=4096,
     )
     bounce_samples: IntProperty(
         name="Bounce Samples",
-        description="Path estimator: bounce rays per pixel (more: less noise near band edges, slower)",
+        description="Path estimator: bounce rays per pixel (more: less noise near band edges, slower) "
+        "(rays per pixel). Pruning stays on",
         default=8,
         min=1,
         max=1024,
@@ -139,29 +189,42 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         "that bands stack where lights overlap. Suspends spatial pruning: every pixel is shaded in full",
         update=_update_render_passes,
     )
-    seed: IntProperty(name="Seed", default=0, min=0)
+    seed: IntProperty(
+        name="Seed",
+        default=0,
+        min=0,
+        description="Seed of the random numbers of the bounce and cache rays: another seed gives another "
+        "noise pattern (integer, no unit). Pruning stays on",
+    )
     antialias: IntProperty(
         name="Edge Samples",
         default=0,
         min=0,
         max=64,
         description="Extra samples for each pixel that a band, object, material, hull or highlight edge "
-        "crosses (0: none), and soft line edges; other pixels keep one sample. " + _SAME_PRUNED,
+        "crosses (0: none), and soft line edges; other pixels keep one sample (samples per edge pixel). "
+        + _SAME_PRUNED,
     )
     hull: BoolProperty(
         name="Inverted Hulls",
         default=True,
-        description="Draw the inverted hulls of the materials that have one (Material > Celbound)",
+        description="Draw the inverted hulls of the materials that have one (Material > Celbound; "
+        "on/off). Pruning stays on",
     )
-    outline: BoolProperty(name="Outlines", default=True)
+    outline: BoolProperty(
+        name="Outlines",
+        default=True,
+        description="Draw edge lines (silhouette, depth, crease, object and material edges; on/off). "
+        "Pruning stays on",
+    )
     outline_width: FloatProperty(
         name="Width",
         default=1.0,
         min=0.0,
         soft_max=20.0,
         precision=4,
-        description="Line width in the Width Unit: pixels, pixels at the reference height, or a fraction of "
-        "the image height",
+        description="Line width in the Width Unit: pixels, pixels at the reference height, or a fraction "
+        "of the image height (Width Unit). Pruning stays on",
     )
     outline_width_unit: EnumProperty(
         name="Width Unit",
@@ -180,7 +243,8 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
             ),
         ],
         default="PIXELS",
-        description="The unit of every line width: this one, the materials' and the objects'",
+        description="The unit of every line width: this one, the materials' and the objects'. Pruning "
+        "stays on",
     )
     outline_reference_height: IntProperty(
         name="Reference Height",
@@ -188,34 +252,64 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         min=1,
         max=65536,
         subtype="PIXEL",
-        description="The image height at which widths are pixels (Width Unit: Pixels at Reference Height)",
+        description="The image height at which widths are pixels (Width Unit: Pixels at Reference Height) "
+        "(pixels). Pruning stays on",
     )
-    outline_color: _color("Color")
+    outline_color: _color(
+        "Color",
+        description="The colour of the lines (linear RGB, 0-1), unless a material or object sets its own. "
+        "Pruning stays on",
+    )
     outline_silhouette: BoolProperty(
-        name="Silhouette", default=True, description="A line where a surface meets the background"
+        name="Silhouette",
+        default=True,
+        description="A line where a surface meets the background (on/off). Pruning stays on",
     )
     outline_depth: BoolProperty(
         name="Depth",
         default=True,
-        description="A line where the relative depth jumps by more than the threshold",
+        description="A line where the relative depth between neighbouring pixels jumps by more than Depth "
+        "Threshold (on/off). Pruning stays on",
     )
-    outline_depth_threshold: FloatProperty(name="Depth Threshold", default=0.05, min=0.0, soft_max=1.0)
+    outline_depth_threshold: FloatProperty(
+        name="Depth Threshold",
+        default=0.05,
+        min=0.0,
+        soft_max=1.0,
+        description="The relative depth jump (fraction of the nearer depth, e.g. 0.05 = 5%) above which a "
+        "depth line is drawn. Pruning stays on",
+    )
     outline_normal: BoolProperty(
         name="Crease",
         default=True,
-        description="A line where the surface normal turns by more than the angle",
+        description="A line where the surface normal turns by more than Angle between neighbouring pixels "
+        "(on/off). Pruning stays on",
     )
     outline_angle: FloatProperty(
-        name="Angle", subtype="ANGLE", default=math.radians(60.0), min=0.0, max=math.pi
+        name="Angle",
+        subtype="ANGLE",
+        default=math.radians(60.0),
+        min=0.0,
+        max=math.pi,
+        description="The normal turn above which a crease line is drawn (angle, degrees in the UI). "
+        "Pruning stays on",
     )
-    outline_object: BoolProperty(name="Object", default=True, description="A line where the object changes")
+    outline_object: BoolProperty(
+        name="Object",
+        default=True,
+        description="A line where the object changes between neighbouring pixels (on/off). Pruning stays on",
+    )
     outline_material: BoolProperty(
-        name="Material", default=True, description="A line where the material changes"
+        name="Material",
+        default=True,
+        description="A line where the material changes between neighbouring pixels (on/off). Pruning "
+        "stays on",
     )
     use_outline_falloff: BoolProperty(
         name="Depth Falloff",
         default=False,
-        description="Lines get thinner with their distance from the camera (view depth)",
+        description="Lines get thinner with their distance from the camera (view depth) (on/off). Pruning "
+        "stays on",
     )
     outline_falloff_start: FloatProperty(
         name="Start",
@@ -223,7 +317,7 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         min=0.0,
         soft_max=1000.0,
         subtype="DISTANCE",
-        description="View depth up to which lines have their full width",
+        description="View depth up to which lines have their full width (scene units). Pruning stays on",
     )
     outline_falloff_end: FloatProperty(
         name="End",
@@ -232,7 +326,7 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         soft_max=1000.0,
         subtype="DISTANCE",
         description="View depth from which lines have the minimum width (linear between Start and End; no "
-        "falloff while End is not beyond Start)",
+        "falloff while End is not beyond Start) (scene units). Pruning stays on",
     )
     outline_falloff_min: FloatProperty(
         name="Minimum",
@@ -240,30 +334,58 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         min=0.0,
         max=1.0,
         subtype="FACTOR",
-        description="The fraction of its width a line keeps from the End depth on",
+        description="The fraction of its width a line keeps from the End depth on (fraction 0-1). Pruning "
+        "stays on",
     )
     threads: IntProperty(
-        name="Threads", description="0: Blender's render threads setting", default=0, min=0, max=1024
+        name="Threads",
+        description="Render threads (count); 0: Blender's Render > Threads setting (automatic: all "
+        "cores). Pruning stays on",
+        default=0,
+        min=0,
+        max=1024,
     )
-    tile_size: IntProperty(name="Tile Size", default=32, min=8, max=1024)
+    tile_size: IntProperty(
+        name="Tile Size",
+        default=32,
+        min=8,
+        max=1024,
+        description="Side of the square image tiles the render is split into and scheduled by (pixels). "
+        "Pruning stays on",
+    )
 
 
 class CelboundMaterialSettings(bpy.types.PropertyGroup):
     use_custom_lit_color: BoolProperty(
         name="Custom Lit Color",
         default=False,
-        description="Off: the lit colour is the Principled/Diffuse BSDF base colour (and its image texture)",
+        description="Use Lit Color instead of the Principled/Diffuse BSDF base colour (and its image "
+        "texture; on/off). Pruning stays on",
     )
-    lit_color: _color("Lit Color", (0.8, 0.8, 0.8))
+    lit_color: _color(
+        "Lit Color",
+        (0.8, 0.8, 0.8),
+        description="The colour of this material's brightest band (linear RGB, 0-1), when Custom Lit "
+        "Color is on. Pruning stays on",
+    )
     use_texture: BoolProperty(
         name="Use Texture",
         default=True,
-        description="Multiply by the image texture linked to the base colour",
+        description="Multiply the lit colour by the image texture linked to the base colour (on/off). "
+        "Pruning stays on",
     )
     use_custom_shade_color: BoolProperty(
-        name="Custom Shade Color", default=False, description="Off: a darker tint of the lit colour"
+        name="Custom Shade Color",
+        default=False,
+        description="Use Shade Color for the darkest band; off: a darker tint of the lit colour (on/off). "
+        "Pruning stays on",
     )
-    shade_color: _color("Shade Color", (0.2, 0.2, 0.25))
+    shade_color: _color(
+        "Shade Color",
+        (0.2, 0.2, 0.25),
+        description="The colour of this material's darkest band (linear RGB, 0-1), when Custom Shade "
+        "Color is on. Pruning stays on",
+    )
     band_mode: EnumProperty(
         name="Bands",
         items=[
@@ -272,22 +394,47 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
             ("THRESHOLDS", "Thresholds", "Explicit lighting thresholds"),
         ],
         default="SCENE",
+        description="Where this material's bands come from: the scene's settings, its own Band Count, or "
+        "explicit Thresholds. Pruning stays on",
     )
-    bands: IntProperty(name="Band Count", default=3, min=1, max=256)
+    bands: IntProperty(
+        name="Band Count",
+        default=3,
+        min=1,
+        max=256,
+        description="Number of uniform bands of this material when Bands is Count (count). Pruning stays on",
+    )
     thresholds: StringProperty(
-        name="Thresholds", default="0.3, 0.7", description="Ascending lighting values, comma separated"
+        name="Thresholds",
+        default="0.3, 0.7",
+        description="Ascending lighting values, comma separated, at which this material's bands change "
+        "when Bands is Thresholds (lighting units). Pruning stays on",
     )
-    outline: BoolProperty(name="Outline", default=True)
+    outline: BoolProperty(
+        name="Outline",
+        default=True,
+        description="This material draws edge lines (on/off). Pruning stays on",
+    )
     outline_width: FloatProperty(
         name="Outline Width",
         default=0.0,
         min=0.0,
         soft_max=20.0,
         precision=4,
-        description="In the scene's unit (pixels or a fraction of the height); 0: the scene's width",
+        description="This material's line width in the scene's Width Unit (pixels or a fraction of the "
+        "image height); 0: the scene's width. Pruning stays on",
     )
-    use_outline_color: BoolProperty(name="Custom Outline Color", default=False)
-    outline_color: _color("Outline Color")
+    use_outline_color: BoolProperty(
+        name="Custom Outline Color",
+        default=False,
+        description="Draw this material's lines in Outline Color instead of the scene's line colour "
+        "(on/off). Pruning stays on",
+    )
+    outline_color: _color(
+        "Outline Color",
+        description="This material's line colour (linear RGB, 0-1), when Custom Outline Color is on. "
+        "Pruning stays on",
+    )
     softness: FloatProperty(
         name="Softness",
         default=0.0,
@@ -295,7 +442,8 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         soft_max=0.5,
         precision=3,
         step=1,
-        description="Width, in lighting units, of a smooth ramp centred on each band edge (0: hard edges). "
+        description="Width, in lighting units, of a smooth ramp centred on each band edge (0: hard edges) "
+        "(lighting units). "
         + _SAME_PRUNED,
     )
     use_specular: BoolProperty(
@@ -311,7 +459,8 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         min=0.0,
         max=math.pi / 2.0,
         description="Angular radius of the specular band: where the normal is within this angle of the "
-        "half-vector, a light lights the point unshadowed and its direct light reaches the threshold. "
+        "half-vector, a light lights the point unshadowed and its direct light reaches the threshold "
+        "(angle, degrees in the UI). "
         + _SAME_PRUNED,
     )
     specular_threshold: FloatProperty(
@@ -320,13 +469,15 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         min=0.0,
         soft_max=1.0,
         precision=3,
-        description="The least direct light (lighting units) of the light that makes the specular band. "
+        description="The least direct light (lighting units) of the light that makes the specular band "
+        "(lighting units). "
         + _SAME_PRUNED,
     )
     specular_color: _color(
         "Color",
         (1.0, 1.0, 1.0),
-        description="The specular band's colour: it replaces the band colour. " + _SAME_PRUNED,
+        description="The specular band's colour: it replaces the band colour (linear RGB, 0-1). "
+        + _SAME_PRUNED,
     )
     use_rim: BoolProperty(
         name="Rim",
@@ -340,13 +491,15 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         min=0.0,
         max=1.0,
         subtype="FACTOR",
-        description="The rim band covers the surface where n·v (normal towards eye) is at most this. "
+        description="The rim band covers the surface where n·v (normal towards eye) is at most this (n·v, "
+        "0-1). "
         + _SAME_PRUNED,
     )
     rim_color: _color(
         "Color",
         (1.0, 1.0, 1.0),
-        description="The rim band's colour: it replaces the band colour (a specular band wins over it). "
+        description="The rim band's colour: it replaces the band colour (a specular band wins over it) "
+        "(linear RGB, 0-1). "
         + _SAME_PRUNED,
     )
     rim_facing_light: BoolProperty(
@@ -357,8 +510,9 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
     emission_color: _color(
         "Color",
         (1.0, 1.0, 1.0),
-        description="Emission colour: colour times strength is added to the pixel; it does not light other "
-        "surfaces. " + _SAME_PRUNED,
+        description="Emission colour: colour times strength is added to the pixel; it does not light "
+        "other surfaces (linear RGB, 0-1). "
+        + _SAME_PRUNED,
     )
     emission_strength: FloatProperty(
         name="Strength",
@@ -366,7 +520,7 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         min=0.0,
         soft_max=10.0,
         precision=3,
-        description="Emission strength (0: none). " + _SAME_PRUNED,
+        description="Emission strength (0: none) (multiplier of the colour). " + _SAME_PRUNED,
     )
     receives_shadows: BoolProperty(
         name="Receives Shadows",
@@ -376,9 +530,10 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
     hull: BoolProperty(
         name="Inverted Hull",
         default=False,
-        description="A shell around this material's faces, pushed out along smoothed normals and seen only "
-        "from inside: a line around silhouettes that hard edges do not break. Seen by camera rays only (it "
-        "casts no shadows and lights nothing). Works with the edge lines. " + _SAME_PRUNED,
+        description="A shell around this material's faces, pushed out along smoothed normals and seen "
+        "only from inside: a line around silhouettes that hard edges do not break. Seen by camera rays "
+        "only (it casts no shadows and lights nothing). Works with the edge lines. "
+        + _SAME_PRUNED,
     )
     hull_width_unit: EnumProperty(
         name="Width Unit",
@@ -387,6 +542,8 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
             ("PIXELS", "Pixels", "Hull width in pixels on screen (the render's line width unit)"),
         ],
         default="PIXELS",
+        description="The unit of the hull width: scene units (thinner with distance, like real geometry) "
+        "or pixels on screen. Pruning stays on",
     )
     hull_width: FloatProperty(
         name="Width",
@@ -394,28 +551,38 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         min=0.0,
         soft_max=20.0,
         precision=3,
-        description="How far the shell stands out: pixels on screen, or scene units",
+        description="How far the shell stands out: pixels on screen, or scene units (pixels or scene "
+        "units, see Width Unit). Pruning stays on",
     )
-    hull_color: _color("Color", description="The hull's colour")
+    hull_color: _color("Color", description="The hull's colour (linear RGB, 0-1). Pruning stays on")
 
 
 class CelboundObjectSettings(bpy.types.PropertyGroup):
-    outline: BoolProperty(name="Lines", default=True, description="Off: this object draws no lines")
+    outline: BoolProperty(
+        name="Lines",
+        default=True,
+        description="Off: this object draws no lines (on/off). Pruning stays on",
+    )
     outline_width: FloatProperty(
         name="Line Width",
         default=0.0,
         min=0.0,
         soft_max=20.0,
         precision=4,
-        description="This object's line width in the scene's Width Unit; 0: the scene's width. A material's "
-        "own width wins over it",
+        description="This object's line width in the scene's Width Unit; 0: the scene's width. A "
+        "material's own width wins over it (Width Unit). Pruning stays on",
     )
     use_outline_color: BoolProperty(
         name="Custom Line Color",
         default=False,
-        description="Draw this object's lines in its own colour; a material's own line colour wins over it",
+        description="Draw this object's lines in its own colour; a material's own line colour wins over "
+        "it (on/off). Pruning stays on",
     )
-    outline_color: _color("Line Color")
+    outline_color: _color(
+        "Line Color",
+        description="This object's line colour (linear RGB, 0-1), when Custom Line Color is on; a "
+        "material's own line colour wins over it. Pruning stays on",
+    )
 
 
 class CelboundViewLayerSettings(bpy.types.PropertyGroup):
