@@ -125,7 +125,7 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         settings_key = repr(sorted((k, v) for k, v in settings.to_dict().items() if k != "region"))
         _, core_scene, kept = session.prepare_frame(
             state, depsgraph, compat.camera_override(self, scene), frame.width, frame.height, settings_key,
-            progress=ExportProgress(self),
+            progress=ExportProgress(self), preview=self.is_preview,
         )  # fmt: skip
         t_export = time.perf_counter() - t0
         if self.cancel_requested():
