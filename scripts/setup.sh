@@ -6,11 +6,13 @@ cd "$(dirname "$0")/.."
 
 # The C++ build and tests; clang and libclang-rt-dev (its sanitizer and libFuzzer runtimes) for scripts/fuzz.sh;
 # Debian's Blender 3.4 (system Python 3.11) with numpy for `blender -b` runs; and the X11/GL client libraries
-# that the bpy wheel (Blender 4.5 as a module) loads even headless.
+# that the bpy wheel (Blender 4.5 as a module) loads even headless; Xvfb (with xauth, which xvfb-run needs)
+# for the tests and scripts that open a real Blender window (tests/blender/test_viewport_window.py,
+# scripts/viewport_measure.sh; they skip or stop without it).
 APT_PACKAGES=(build-essential libglm-dev libgtest-dev clang libclang-rt-dev
               blender python3-numpy ffmpeg
               libgl1 libglx0 libegl1 libx11-6 libxext6 libxfixes3 libxi6 libxrender1 libxxf86vm1 libxkbcommon0
-              libsm6 libice6)
+              libsm6 libice6 xvfb xauth)
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

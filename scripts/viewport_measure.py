@@ -35,6 +35,8 @@ def parse() -> argparse.Namespace:
     p.add_argument("--scene", choices=("cube", "suzannes"), default="cube")
     p.add_argument("--output", required=True)
     p.add_argument("--screenshot", default="")
+    p.add_argument("--shading", choices=("RENDERED", "SOLID"), default="RENDERED",
+                   help="SOLID: the same orbit without Celbound (the window's own cost, a control)")
     return p.parse_args(argv)
 
 
@@ -115,9 +117,14 @@ class Measure:
                 bpy.ops.screen.screen_full_area()
             self.maximised = True
             return 0.5  # the new screen exists after the next redraw
-        area.spaces.active.shading.type = "RENDERED"
+        area.spaces.active.shading.type = self.args.shading
         self.out["region"] = [region.width, region.height]
+        self.out["shading"] = self.args.shading
         self.t_switch = time.perf_counter()
+        if self.args.shading != "RENDERED":
+            self.step = 0
+            self.state = self.orbit
+            return 1.0
         self.state = self.first_image
         return 0.01
 
@@ -158,6 +165,12 @@ class Measure:
         return 0.005
 
     def orbit_settle(self) -> float:
+        if self.args.shading != "RENDERED":
+            if time.perf_counter() - self.t_change < 1.0:
+                return 0.05
+            self.out["orbit"] = {"steps": ORBIT_STEPS, "longest_stall_s": self.gaps(self.orbit_t0, time.perf_counter())}
+            self.state = self.screenshot
+            return 0.1
         r = self.wait_for(self.t_change, full=True)
         if r is None:
             if time.perf_counter() - self.t_change > SETTLE_TIMEOUT:

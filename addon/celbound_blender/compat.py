@@ -166,3 +166,38 @@ def tag_view3d_redraw() -> None:
         for area in window.screen.areas:
             if area.type == "VIEW_3D":
                 area.tag_redraw()
+
+
+def image_shader() -> Any:
+    """Blender's built-in shader that draws a texture on 2D positions: "IMAGE" from 3.4 on ("2D_IMAGE", its
+    older name, goes away in 4.0)."""
+    import gpu
+
+    for name in ("IMAGE", "2D_IMAGE"):
+        try:
+            return gpu.shader.from_builtin(name)
+        except (ValueError, TypeError):
+            continue
+    raise RuntimeError("no built-in image shader")
+
+
+def image_quad() -> tuple[Any, Any]:
+    """(shader, batch) of the unit square with texture coordinates, made once and drawn scaled to the
+    region (gpu_extras' ``draw_texture_2d`` makes a new batch at every call)."""
+    from gpu_extras.batch import batch_for_shader
+
+    shader = image_shader()
+    coords = ((0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0))
+    batch = batch_for_shader(shader, "TRI_FAN", {"pos": coords, "texCoord": coords})
+    return shader, batch
+
+
+def upload_texture(texture: Any, pixels: np.ndarray) -> Any:
+    """A texture holding ``pixels`` ((H, W, 4) float32, bottom row first). The Python API has no way to
+    write into an existing texture, so it is a new ``RGBA16F`` one each time, but always of the region's
+    size (the viewport upscales coarse passes first): one texture size, one format, one sampler state, so
+    no driver re-specialises its shaders per pass. ``texture`` (the previous one) is dropped after."""
+    import gpu
+
+    h, w = pixels.shape[:2]
+    return gpu.types.GPUTexture((w, h), format="RGBA16F", data=gpu_float_buffer(pixels))

@@ -33,6 +33,9 @@ _IGNORED_ID_TYPES = {"SCREEN", "WINDOWMANAGER", "WORKSPACE", "CAMERA", "BRUSH", 
 DIVISORS = (8, 4, 2, 1)
 MIN_PASS_PIXELS = 48
 POLL_INTERVAL = 0.02  # seconds between the main-thread checks for a finished pass
+# Whether view_draw calls RenderEngine.bind_display_space_shader (CELBOUND_VIEWPORT_DISPLAY_SHADER=1: for
+# comparisons in scripts/viewport_measure.sh); see ViewportSession._draw_frame.
+BIND_DISPLAY_SHADER = __import__("os").environ.get("CELBOUND_VIEWPORT_DISPLAY_SHADER", "") == "1"
 
 # The live sessions, for scripts that measure the viewport (scripts/viewport_measure.py).
 SESSIONS: "weakref.WeakSet[ViewportSession]" = weakref.WeakSet()
@@ -127,7 +130,9 @@ class Job:
 
 @dataclass
 class Frame:
-    """A finished pass: ``image`` (H, W, 4) float32, bottom row first, contiguous (ready to upload)."""
+    """A finished pass: ``image`` (H, W, 4) float32, bottom row first, contiguous (ready to upload), at the
+    region's size whatever the pass's (a coarse pass is repeated nearest-neighbour on the worker), so the
+    viewport draws every pass into a texture of one size; ``size`` is the pass's own (width, height)."""
 
     image: Any
     divisor: int
@@ -135,6 +140,21 @@ class Frame:
     key: Any
     stats: dict
     latency: float  # seconds from the job's submission to this pass
+    size: tuple[int, int] = (0, 0)
+
+
+def upscale(image: Any, width: int, height: int) -> Any:
+    """``image`` (h, w, C) repeated nearest-neighbour to (height, width, C), contiguous; ``image`` itself
+    when it has that size already. Pass sizes round up (``ceil(size / divisor)``), so every target pixel
+    has a source pixel."""
+    import numpy as np
+
+    h, w = image.shape[:2]
+    if (w, h) == (width, height):
+        return np.ascontiguousarray(image)
+    rows = np.minimum(np.arange(height) * h // height, h - 1)
+    cols = np.minimum(np.arange(width) * w // width, w - 1)
+    return np.ascontiguousarray(image[rows][:, cols])
 
 
 def _core_render(scene: Any, settings: Any, cancel: Callable[[], bool]) -> Any:
@@ -263,14 +283,16 @@ class ViewportRenderer:
             return
         self._set_camera(self.scene, job.view, job.projection)
         cancelled = self._cancelled(job.generation)
+        width = max(p.width for p in job.passes)
+        height = max(p.height for p in job.passes)
         for p in job.passes:
             if cancelled():
                 self.cancelled += 1
                 return
             out = self._render(self.scene, p.settings, cancelled)
-            image = out.image[::-1].copy()  # bottom row first, as textures are
+            image = upscale(out.image[::-1], width, height)  # bottom row first, as textures are
             frame = Frame(image, p.divisor, job.generation, job.key, dict(out.stats),
-                          time.perf_counter() - job.submitted)  # fmt: skip
+                          time.perf_counter() - job.submitted, (p.width, p.height))  # fmt: skip
             with self._lock:
                 self._frame = frame
                 self._fresh = True
@@ -293,6 +315,8 @@ class ViewportSession:
         self.pending = REBUILD
         self.texture: Any = None
         self.texture_frame: Frame | None = None
+        self._quad: Any = None  # (shader, batch) of a unit quad, made once
+        self.upload_times: list[float] = []  # seconds of each texture upload
         self.error = ""
         self.exports = 0
         self.last_export: dict[str, float] = {}
@@ -420,27 +444,44 @@ class ViewportSession:
         self.draws += 1
 
     def _draw_frame(self, engine: Any, scene: Any, frame: Frame, key: ViewKey) -> None:
+        """Uploads a new pass into a texture of the region's size (:func:`.compat.upload_texture`; every pass
+        has that size, see :func:`upscale`) and draws it with one shader and unit quad made once
+        (:func:`.compat.image_quad`), scaled to the region. It does not call ``bind_display_space_shader``:
+        the batch binds its own image shader anyway, and in Blender 3.4 that call set up an OpenColorIO
+        display shader, which gdb caught rebuilding its processor under software GL (issue #18);
+        CELBOUND_VIEWPORT_DISPLAY_SHADER=1 calls it again, for comparisons."""
         import gpu
-        from gpu_extras.presets import draw_texture_2d
 
         from . import compat
 
         if self.texture_frame is not frame:
-            h, w = frame.image.shape[:2]
-            self.texture = gpu.types.GPUTexture((w, h), format="RGBA16F", data=compat.gpu_float_buffer(frame.image))
+            t0 = time.perf_counter()
+            self.texture = compat.upload_texture(self.texture, frame.image)
+            self.upload_times.append(time.perf_counter() - t0)
+            del self.upload_times[:-200]
             self.texture_frame = frame
             self.drawn.append((time.perf_counter(), frame.key, frame.divisor))
             del self.drawn[:-200]
             stats = frame.stats
+            w, h = frame.size if frame.size != (0, 0) else frame.image.shape[1::-1]
             scale = "" if frame.divisor == 1 else f" (1/{frame.divisor})"
             engine.update_stats(
                 "Celbound", f"{w}x{h}{scale} | {stats.get('time_total', 0.0) * 1000:.0f} ms | "
                 f"{frame.latency * 1000:.0f} ms after the change"
             )  # fmt: skip
+        if self._quad is None:
+            self._quad = compat.image_quad()
+        shader, batch = self._quad
         gpu.state.blend_set("ALPHA_PREMULT")
-        engine.bind_display_space_shader(scene)
-        draw_texture_2d(self.texture, (0, 0), key.width, key.height)
-        engine.unbind_display_space_shader()
+        if BIND_DISPLAY_SHADER:
+            engine.bind_display_space_shader(scene)
+        with gpu.matrix.push_pop():
+            gpu.matrix.scale((key.width, key.height))
+            shader.bind()
+            shader.uniform_sampler("image", self.texture)
+            batch.draw(shader)
+        if BIND_DISPLAY_SHADER:
+            engine.unbind_display_space_shader()
         gpu.state.blend_set("NONE")
 
     # ------------------------------------------------------------------------------------ lifetime
@@ -478,7 +519,7 @@ class ViewportSession:
         renderer, self.renderer = self.renderer, None
         if renderer is not None:
             renderer.shutdown()
-        self.texture = self.texture_frame = None
+        self.texture = self.texture_frame = self._quad = None
 
 
 def viewport_threads() -> int:

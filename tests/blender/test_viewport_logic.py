@@ -292,3 +292,30 @@ out["new_desc"] = session.new_desc is not None
     assert move["meshes_read"] == 0 and move["meshes_kept"] == 10 and move["scene_changed"]
     assert edit["meshes_read"] == 1 and edit["meshes_exported"] == 1 and edit["meshes_kept"] == 9
     assert out["new_desc"]
+
+
+def test_every_pass_reaches_the_viewport_at_the_region_size():
+    """One texture size for every pass (issue #18): coarse passes are repeated nearest-neighbour on the
+    worker, so the main thread uploads a region-sized texture each time and never re-specialises."""
+    img = np.arange(3 * 2 * 4, dtype=np.float32).reshape(2, 3, 4)  # 3 x 2 pass of a 9 x 5 region
+    up = viewport.upscale(img, 9, 5)
+    assert up.shape == (5, 9, 4) and up.flags.c_contiguous
+    assert (up[0, :3] == img[0, 0]).all() and (up[4, 8] == img[1, 2]).all()
+    assert viewport.upscale(up, 9, 5) is up or np.shares_memory(viewport.upscale(up, 9, 5), up)
+    core = FakeCore(seconds_per_pixel=1e-7)
+    r = core.renderer()
+    seen = []
+    try:
+        r.submit(job(r, (400, 200), desc="D"))
+        while len(seen) < 4:
+            f = r.newest()
+            if f is not None and (not seen or seen[-1] is not f):
+                seen.append(f)
+            if r.idle and f is not None and f.divisor == 1:
+                break
+            time.sleep(0.0005)
+    finally:
+        r.shutdown()
+    assert all(f.image.shape == (200, 400, 4) for f in seen)
+    assert seen[-1].size == (400, 200)
+    assert {f.size for f in seen} <= {(50, 25), (100, 50), (200, 100), (400, 200)}

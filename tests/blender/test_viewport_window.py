@@ -31,6 +31,13 @@ flat = img.ravel()
 out["same"] = bool(np.allclose(buf[:8], flat[:8]) and np.allclose(buf[-8:], flat[-8:]) and len(buf) == flat.size)
 tex = gpu.types.GPUTexture((1600, 900), format="RGBA16F", data=buf)
 out["texture"] = list(tex.read().dimensions) if hasattr(tex, "read") else None
+# The viewport's draw path: the region-sized texture and the cached unit quad (viewport._draw_frame).
+t0 = time.perf_counter()
+tex2 = compat.upload_texture(tex, img)
+out["upload_texture"] = time.perf_counter() - t0
+out["texture_size"] = [tex2.width, tex2.height]
+shader, batch = compat.image_quad()
+out["quad"] = [type(shader).__name__, type(batch).__name__]
 open(r"{path}", "w").write(json.dumps(out))
 bpy.ops.wm.quit_blender()
 """
@@ -53,6 +60,10 @@ def test_texture_upload_uses_the_array_buffer_not_a_list(tmp_path, monkeypatch):
     )  # fmt: skip
     assert result.exists(), proc.stdout[-3000:] + proc.stderr[-3000:]
     out = json.loads(result.read_text())
-    print(f"upload 1600x900 in Blender 3.4: {out['path']} {out['fast'] * 1000:.2f} ms, list {out['list'] * 1000:.0f} ms")
+    print(
+        f"upload 1600x900 in Blender 3.4: {out['path']} {out['fast'] * 1000:.2f} ms, list "
+        f"{out['list'] * 1000:.0f} ms, GPUTexture {out['upload_texture'] * 1000:.1f} ms"
+    )
     assert out["same"] and out["path"] in ("array", "protocol")
     assert out["fast"] < out["list"] / 10
+    assert out["texture_size"] == [1600, 900] and out["quad"] == ["GPUShader", "GPUBatch"]
