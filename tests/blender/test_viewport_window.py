@@ -39,7 +39,8 @@ out["texture_size"] = [tex2.width, tex2.height]
 shader, batch = compat.image_quad()
 out["quad"] = [type(shader).__name__, type(batch).__name__]
 open(r"{path}", "w").write(json.dumps(out))
-bpy.ops.wm.quit_blender()
+# quit_blender only works from the event loop, not while the start-up runs this script
+bpy.app.timers.register(lambda: bpy.ops.wm.quit_blender() and None, first_interval=0.1)
 """
 
 
