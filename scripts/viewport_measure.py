@@ -168,7 +168,8 @@ class Measure:
         if self.args.shading != "RENDERED":
             if time.perf_counter() - self.t_change < 1.0:
                 return 0.05
-            self.out["orbit"] = {"steps": ORBIT_STEPS, "longest_stall_s": self.gaps(self.orbit_t0, time.perf_counter())}
+            stall = self.gaps(self.orbit_t0, time.perf_counter())
+            self.out["orbit"] = {"steps": ORBIT_STEPS, "longest_stall_s": stall}
             self.state = self.screenshot
             return 0.1
         r = self.wait_for(self.t_change, full=True)

@@ -132,7 +132,9 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
             raise ExportCancelled("render cancelled after the export")
         self.show_stats("Rendering")
         self.show_progress(EXPORT_SHARE)
-        out = celbound.render(core_scene, settings, progress=self.render_progress, cancel=self.cancel_requested)
+        out = celbound.render(
+            core_scene, settings, progress=self.render_progress, cancel=self.cancel_requested
+        )
         width, height = frame.size
         summary = format_stats(out.stats, kept)
         # Before end_result too: Blender keeps the engine's last stats line with the finished result.
@@ -186,7 +188,8 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
             self.update_stats("Celbound", f"Error: {self.viewport.error}")
 
     def view_draw(self, context: Any, depsgraph: Any) -> None:
-        """Main thread: hands a changed view to the worker and draws its newest image; never waits."""
+        """Main thread: hands a changed view to the worker and draws its newest image (waits at most
+        viewport.COARSE_WAIT, for a new view's coarse pass)."""
         try:
             self.viewport.draw(self, context, depsgraph)
         except Exception as exc:

@@ -3,8 +3,9 @@
 ``view_update`` (main thread) classifies the depsgraph updates and exports again only what changed: the
 meshes of objects whose geometry changed are read again, every other mesh is known by its object's name
 (:meth:`.export.mesh.MeshCache.forget`); the description goes to the worker, which builds the core scene.
-``view_draw`` (main thread) never waits: it hands a new view (or new settings) to the worker as a *job* and
-draws the newest finished image, stretched over the region. The worker renders each job progressively
+``view_draw`` (main thread) hands a new view (or new settings) to the worker as a *job* and draws the newest
+finished image, at the region's size; it waits only after handing over a new view, at most
+:data:`COARSE_WAIT`, for that view's coarse pass. The worker renders each job progressively
 (1/8, 1/4, 1/2, then full resolution of the region); a newer job cancels the running render through the
 core's cancel callback (the core raises ``CancelledError``). Only the worker touches the core scene after it
 is handed over (building it, moving its camera, rendering it), so it is never mutated during a render.
@@ -33,6 +34,10 @@ _IGNORED_ID_TYPES = {"SCREEN", "WINDOWMANAGER", "WORKSPACE", "CAMERA", "BRUSH", 
 DIVISORS = (8, 4, 2, 1)
 MIN_PASS_PIXELS = 48
 POLL_INTERVAL = 0.02  # seconds between the main-thread checks for a finished pass
+# How long view_draw waits, after handing a new view to the worker, for that view's first (coarse) pass, so
+# that it is drawn in the same redraw instead of the next one (a redraw under software GL takes 0.5-2 s,
+# see bench/RESULTS.md); well under the UI's 100 ms stall budget. 0: never wait.
+COARSE_WAIT = 0.04
 # Whether view_draw calls RenderEngine.bind_display_space_shader (CELBOUND_VIEWPORT_DISPLAY_SHADER=1: for
 # comparisons in scripts/viewport_measure.sh); see ViewportSession._draw_frame.
 BIND_DISPLAY_SHADER = __import__("os").environ.get("CELBOUND_VIEWPORT_DISPLAY_SHADER", "") == "1"
@@ -187,6 +192,7 @@ class ViewportRenderer:
         self._render, self._build, self._set_camera = render, build, set_camera
         self._lock = threading.Lock()
         self._wake = threading.Condition(self._lock)
+        self._finished = threading.Condition(self._lock)  # notified with every finished pass
         self._job: Job | None = None  # waiting
         self._generation = 0  # of the newest job submitted
         self._stop = False
@@ -218,6 +224,18 @@ class ViewportRenderer:
         with self._lock:
             return self._frame
 
+    def wait_frame(self, generation: int, timeout: float) -> Frame | None:
+        """The newest pass once one of ``generation`` (or a newer job) is finished, waiting at most
+        ``timeout`` s; the newest pass of an older job when the time is up."""
+        end = time.perf_counter() + timeout
+        with self._lock:
+            while self._frame is None or self._frame.generation < generation:
+                left = end - time.perf_counter()
+                if left <= 0 or self._stop:
+                    break
+                self._finished.wait(left)
+            return self._frame
+
     def has_new_frame(self) -> bool:
         with self._lock:
             fresh, self._fresh = self._fresh, False
@@ -229,7 +247,7 @@ class ViewportRenderer:
             return self._job is None and not self._busy
 
     def wait_idle(self, timeout: float = 10.0) -> bool:
-        """For tests and scripts; the viewport never waits."""
+        """For tests and scripts (the viewport itself waits at most COARSE_WAIT, in view_draw)."""
         end = time.perf_counter() + timeout
         while not self.idle:
             if time.perf_counter() > end:
@@ -298,6 +316,7 @@ class ViewportRenderer:
                 self._fresh = True
                 self.passes_done += 1
                 self.error = ""
+                self._finished.notify_all()
 
 
 class ViewportSession:
@@ -400,11 +419,13 @@ class ViewportSession:
             self._pass_settings = cached = (settings_key, passes)
         return cached
 
-    def request(self, key: ViewKey, view: Any, projection: Any, settings_key: str, passes: list[Pass]) -> None:
+    def request(
+        self, key: ViewKey, view: Any, projection: Any, settings_key: str, passes: list[Pass]
+    ) -> int:
         """Hands a job to the worker (starting it on first use) unless it would render what the last one
-        did."""
+        did; its generation, or 0 when there was nothing new to render."""
         if not self.needs_job(key, settings_key):
-            return
+            return 0
         if self.renderer is None:
             self.renderer = self._factory()
             self._start_timer()
@@ -413,9 +434,10 @@ class ViewportSession:
         self.renderer.submit(job)
         self.view, self.settings_key, self.pending = key, settings_key, NONE
         self.jobs += 1
+        return job.generation
 
     def draw(self, engine: Any, context: Any, depsgraph: Any) -> None:
-        """``view_draw``: never waits for the worker."""
+        """``view_draw``: waits for the worker only after a new view, at most :data:`COARSE_WAIT`."""
         t0 = time.perf_counter()
         try:
             self._draw(engine, context, depsgraph)
@@ -434,10 +456,15 @@ class ViewportSession:
             return
         settings_key, passes = self.passes_for(depsgraph.scene, key)
         view = camera.view_camera(context.region_data, depsgraph)
-        self.request(key, view.view, view.projection, settings_key, passes)
+        generation = self.request(key, view.view, view.projection, settings_key, passes)
         if self.renderer is not None and self.renderer.error:
             engine.update_stats("Celbound", f"Error: {self.renderer.error}")
-        frame = self.renderer.newest() if self.renderer is not None else None
+        if self.renderer is None:
+            frame = None
+        elif generation and COARSE_WAIT > 0:  # a new view: its coarse pass in this redraw if it is quick
+            frame = self.renderer.wait_frame(generation, COARSE_WAIT)
+        else:
+            frame = self.renderer.newest()
         if frame is None:
             return
         self._draw_frame(engine, depsgraph.scene, frame, key)

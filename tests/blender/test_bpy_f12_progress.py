@@ -21,7 +21,8 @@ E = cb_engine.CelboundRenderEngine
 events = []
 t0 = time.perf_counter()
 def record(name, args):
-    events.append((time.perf_counter() - t0, name, [a if isinstance(a, (int, float, str)) else None for a in args]))
+    plain = [a if isinstance(a, (int, float, str)) else None for a in args]
+    events.append((time.perf_counter() - t0, name, plain))
 # The engine's wrappers of the RNA functions (headless, nothing shows them anyway).
 E.show_progress = lambda self, *args: record("update_progress", args)
 E.show_stats = lambda self, *args: record("update_stats", ("Celbound",) + args)

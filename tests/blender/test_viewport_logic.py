@@ -319,3 +319,27 @@ def test_every_pass_reaches_the_viewport_at_the_region_size():
     assert all(f.image.shape == (200, 400, 4) for f in seen)
     assert seen[-1].size == (400, 200)
     assert {f.size for f in seen} <= {(50, 25), (100, 50), (200, 100), (400, 200)}
+
+
+def test_a_new_view_waits_briefly_for_its_coarse_pass():
+    """view_draw's bounded wait (COARSE_WAIT): the coarse pass of a quick scene comes in the same call; a
+    slow one returns the old view's image once the time is up."""
+    core = FakeCore(seconds_per_pixel=1e-6)  # 1/8 of 400x200: 1.25 ms
+    r = core.renderer()
+    try:
+        r.submit(job(r, (400, 200), desc="D", view=1))
+        assert r.wait_idle()
+        j = job(r, (400, 200), view=2)
+        r.submit(j)
+        f = r.wait_frame(j.generation, 0.5)
+        assert f.key == ("key", 2) and f.generation == j.generation
+        assert r.wait_idle()
+        core.spp = 2e-4  # 1/8 pass: 250 ms
+        j = job(r, (400, 200), view=3)
+        t0 = time.perf_counter()
+        r.submit(j)
+        f = r.wait_frame(j.generation, 0.04)
+        waited = time.perf_counter() - t0
+        assert f.key == ("key", 2) and 0.03 < waited < 0.2  # the old image, after at most the timeout
+    finally:
+        r.shutdown()

@@ -29,4 +29,12 @@ def export_depsgraph(
     )
 
 
-__all__ = ["ExportCancelled", "ExportError", "SceneDescription", "camera", "export_depsgraph", "light", "mesh"]
+__all__ = [
+    "ExportCancelled",
+    "ExportError",
+    "SceneDescription",
+    "camera",
+    "export_depsgraph",
+    "light",
+    "mesh",
+]
