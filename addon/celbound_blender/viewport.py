@@ -3,8 +3,9 @@
 ``view_update`` (main thread) classifies the depsgraph updates and exports again only what changed: the
 meshes of objects whose geometry changed are read again, every other mesh is known by its object's name
 (:meth:`.export.mesh.MeshCache.forget`); the description goes to the worker, which builds the core scene.
-``view_draw`` (main thread) never waits: it hands a new view (or new settings) to the worker as a *job* and
-draws the newest finished image, stretched over the region. The worker renders each job progressively
+``view_draw`` (main thread) hands a new view (or new settings) to the worker as a *job* and draws the newest
+finished image, at the region's size; it waits only after handing over a new view, at most
+:data:`COARSE_WAIT`, for that view's coarse pass. The worker renders each job progressively
 (1/8, 1/4, 1/2, then full resolution of the region); a newer job cancels the running render through the
 core's cancel callback (the core raises ``CancelledError``). Only the worker touches the core scene after it
 is handed over (building it, moving its camera, rendering it), so it is never mutated during a render.
@@ -33,6 +34,13 @@ _IGNORED_ID_TYPES = {"SCREEN", "WINDOWMANAGER", "WORKSPACE", "CAMERA", "BRUSH", 
 DIVISORS = (8, 4, 2, 1)
 MIN_PASS_PIXELS = 48
 POLL_INTERVAL = 0.02  # seconds between the main-thread checks for a finished pass
+# How long view_draw waits, after handing a new view to the worker, for that view's first (coarse) pass, so
+# that it is drawn in the same redraw instead of the next one (a redraw under software GL takes 0.5-2 s,
+# see bench/RESULTS.md); well under the UI's 100 ms stall budget. 0: never wait.
+COARSE_WAIT = 0.04
+# Whether view_draw calls RenderEngine.bind_display_space_shader (CELBOUND_VIEWPORT_DISPLAY_SHADER=1: for
+# comparisons in scripts/viewport_measure.sh); see ViewportSession._draw_frame.
+BIND_DISPLAY_SHADER = __import__("os").environ.get("CELBOUND_VIEWPORT_DISPLAY_SHADER", "") == "1"
 
 # The live sessions, for scripts that measure the viewport (scripts/viewport_measure.py).
 SESSIONS: "weakref.WeakSet[ViewportSession]" = weakref.WeakSet()
@@ -127,7 +135,9 @@ class Job:
 
 @dataclass
 class Frame:
-    """A finished pass: ``image`` (H, W, 4) float32, bottom row first, contiguous (ready to upload)."""
+    """A finished pass: ``image`` (H, W, 4) float32, bottom row first, contiguous (ready to upload), at the
+    region's size whatever the pass's (a coarse pass is repeated nearest-neighbour on the worker), so the
+    viewport draws every pass into a texture of one size; ``size`` is the pass's own (width, height)."""
 
     image: Any
     divisor: int
@@ -135,6 +145,21 @@ class Frame:
     key: Any
     stats: dict
     latency: float  # seconds from the job's submission to this pass
+    size: tuple[int, int] = (0, 0)
+
+
+def upscale(image: Any, width: int, height: int) -> Any:
+    """``image`` (h, w, C) repeated nearest-neighbour to (height, width, C), contiguous; ``image`` itself
+    when it has that size already. Pass sizes round up (``ceil(size / divisor)``), so every target pixel
+    has a source pixel."""
+    import numpy as np
+
+    h, w = image.shape[:2]
+    if (w, h) == (width, height):
+        return np.ascontiguousarray(image)
+    rows = np.minimum(np.arange(height) * h // height, h - 1)
+    cols = np.minimum(np.arange(width) * w // width, w - 1)
+    return np.ascontiguousarray(image[rows][:, cols])
 
 
 def _core_render(scene: Any, settings: Any, cancel: Callable[[], bool]) -> Any:
@@ -167,6 +192,7 @@ class ViewportRenderer:
         self._render, self._build, self._set_camera = render, build, set_camera
         self._lock = threading.Lock()
         self._wake = threading.Condition(self._lock)
+        self._finished = threading.Condition(self._lock)  # notified with every finished pass
         self._job: Job | None = None  # waiting
         self._generation = 0  # of the newest job submitted
         self._stop = False
@@ -198,6 +224,18 @@ class ViewportRenderer:
         with self._lock:
             return self._frame
 
+    def wait_frame(self, generation: int, timeout: float) -> Frame | None:
+        """The newest pass once one of ``generation`` (or a newer job) is finished, waiting at most
+        ``timeout`` s; the newest pass of an older job when the time is up."""
+        end = time.perf_counter() + timeout
+        with self._lock:
+            while self._frame is None or self._frame.generation < generation:
+                left = end - time.perf_counter()
+                if left <= 0 or self._stop:
+                    break
+                self._finished.wait(left)
+            return self._frame
+
     def has_new_frame(self) -> bool:
         with self._lock:
             fresh, self._fresh = self._fresh, False
@@ -209,7 +247,7 @@ class ViewportRenderer:
             return self._job is None and not self._busy
 
     def wait_idle(self, timeout: float = 10.0) -> bool:
-        """For tests and scripts; the viewport never waits."""
+        """For tests and scripts (the viewport itself waits at most COARSE_WAIT, in view_draw)."""
         end = time.perf_counter() + timeout
         while not self.idle:
             if time.perf_counter() > end:
@@ -263,19 +301,22 @@ class ViewportRenderer:
             return
         self._set_camera(self.scene, job.view, job.projection)
         cancelled = self._cancelled(job.generation)
+        width = max(p.width for p in job.passes)
+        height = max(p.height for p in job.passes)
         for p in job.passes:
             if cancelled():
                 self.cancelled += 1
                 return
             out = self._render(self.scene, p.settings, cancelled)
-            image = out.image[::-1].copy()  # bottom row first, as textures are
+            image = upscale(out.image[::-1], width, height)  # bottom row first, as textures are
             frame = Frame(image, p.divisor, job.generation, job.key, dict(out.stats),
-                          time.perf_counter() - job.submitted)  # fmt: skip
+                          time.perf_counter() - job.submitted, (p.width, p.height))  # fmt: skip
             with self._lock:
                 self._frame = frame
                 self._fresh = True
                 self.passes_done += 1
                 self.error = ""
+                self._finished.notify_all()
 
 
 class ViewportSession:
@@ -293,6 +334,8 @@ class ViewportSession:
         self.pending = REBUILD
         self.texture: Any = None
         self.texture_frame: Frame | None = None
+        self._quad: Any = None  # (shader, batch) of a unit quad, made once
+        self.upload_times: list[float] = []  # seconds of each texture upload
         self.error = ""
         self.exports = 0
         self.last_export: dict[str, float] = {}
@@ -376,11 +419,13 @@ class ViewportSession:
             self._pass_settings = cached = (settings_key, passes)
         return cached
 
-    def request(self, key: ViewKey, view: Any, projection: Any, settings_key: str, passes: list[Pass]) -> None:
+    def request(
+        self, key: ViewKey, view: Any, projection: Any, settings_key: str, passes: list[Pass]
+    ) -> int:
         """Hands a job to the worker (starting it on first use) unless it would render what the last one
-        did."""
+        did; its generation, or 0 when there was nothing new to render."""
         if not self.needs_job(key, settings_key):
-            return
+            return 0
         if self.renderer is None:
             self.renderer = self._factory()
             self._start_timer()
@@ -389,9 +434,10 @@ class ViewportSession:
         self.renderer.submit(job)
         self.view, self.settings_key, self.pending = key, settings_key, NONE
         self.jobs += 1
+        return job.generation
 
     def draw(self, engine: Any, context: Any, depsgraph: Any) -> None:
-        """``view_draw``: never waits for the worker."""
+        """``view_draw``: waits for the worker only after a new view, at most :data:`COARSE_WAIT`."""
         t0 = time.perf_counter()
         try:
             self._draw(engine, context, depsgraph)
@@ -410,37 +456,59 @@ class ViewportSession:
             return
         settings_key, passes = self.passes_for(depsgraph.scene, key)
         view = camera.view_camera(context.region_data, depsgraph)
-        self.request(key, view.view, view.projection, settings_key, passes)
+        generation = self.request(key, view.view, view.projection, settings_key, passes)
         if self.renderer is not None and self.renderer.error:
             engine.update_stats("Celbound", f"Error: {self.renderer.error}")
-        frame = self.renderer.newest() if self.renderer is not None else None
+        if self.renderer is None:
+            frame = None
+        elif generation and COARSE_WAIT > 0:  # a new view: its coarse pass in this redraw if it is quick
+            frame = self.renderer.wait_frame(generation, COARSE_WAIT)
+        else:
+            frame = self.renderer.newest()
         if frame is None:
             return
         self._draw_frame(engine, depsgraph.scene, frame, key)
         self.draws += 1
 
     def _draw_frame(self, engine: Any, scene: Any, frame: Frame, key: ViewKey) -> None:
+        """Uploads a new pass into a texture of the region's size (:func:`.compat.upload_texture`; every pass
+        has that size, see :func:`upscale`) and draws it with one shader and unit quad made once
+        (:func:`.compat.image_quad`), scaled to the region. It does not call ``bind_display_space_shader``:
+        the batch binds its own image shader anyway, and in Blender 3.4 that call set up an OpenColorIO
+        display shader, which gdb caught rebuilding its processor under software GL (issue #18);
+        CELBOUND_VIEWPORT_DISPLAY_SHADER=1 calls it again, for comparisons."""
         import gpu
-        from gpu_extras.presets import draw_texture_2d
 
         from . import compat
 
         if self.texture_frame is not frame:
-            h, w = frame.image.shape[:2]
-            self.texture = gpu.types.GPUTexture((w, h), format="RGBA16F", data=compat.gpu_float_buffer(frame.image))
+            t0 = time.perf_counter()
+            self.texture = compat.upload_texture(self.texture, frame.image)
+            self.upload_times.append(time.perf_counter() - t0)
+            del self.upload_times[:-200]
             self.texture_frame = frame
             self.drawn.append((time.perf_counter(), frame.key, frame.divisor))
             del self.drawn[:-200]
             stats = frame.stats
+            w, h = frame.size if frame.size != (0, 0) else frame.image.shape[1::-1]
             scale = "" if frame.divisor == 1 else f" (1/{frame.divisor})"
             engine.update_stats(
                 "Celbound", f"{w}x{h}{scale} | {stats.get('time_total', 0.0) * 1000:.0f} ms | "
                 f"{frame.latency * 1000:.0f} ms after the change"
             )  # fmt: skip
+        if self._quad is None:
+            self._quad = compat.image_quad()
+        shader, batch = self._quad
         gpu.state.blend_set("ALPHA_PREMULT")
-        engine.bind_display_space_shader(scene)
-        draw_texture_2d(self.texture, (0, 0), key.width, key.height)
-        engine.unbind_display_space_shader()
+        if BIND_DISPLAY_SHADER:
+            engine.bind_display_space_shader(scene)
+        with gpu.matrix.push_pop():
+            gpu.matrix.scale((key.width, key.height))
+            shader.bind()
+            shader.uniform_sampler("image", self.texture)
+            batch.draw(shader)
+        if BIND_DISPLAY_SHADER:
+            engine.unbind_display_space_shader()
         gpu.state.blend_set("NONE")
 
     # ------------------------------------------------------------------------------------ lifetime
@@ -478,7 +546,7 @@ class ViewportSession:
         renderer, self.renderer = self.renderer, None
         if renderer is not None:
             renderer.shutdown()
-        self.texture = self.texture_frame = None
+        self.texture = self.texture_frame = self._quad = None
 
 
 def viewport_threads() -> int:
