@@ -29,6 +29,9 @@ add_library(celbound STATIC
   native/src/outline.cpp
   native/src/packet.cpp
   native/src/prune.cpp
+  native/src/raster/raster_setup.cpp
+  native/src/raster/raster_tile.cpp
+  native/src/raster/visibility_raster.cpp
   native/src/render.cpp
   native/src/scene.cpp
   native/src/shade.cpp
@@ -72,6 +75,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_light_bounds.cpp
     native/tests/test_outline.cpp
     native/tests/test_packet.cpp
+    native/tests/test_raster.cpp
     native/tests/test_render.cpp
     native/tests/test_shade.cpp
     native/tests/test_shaft.cpp

@@ -152,6 +152,9 @@ py::dict stats_dict(const RenderStats& s) {
     d["time_build"] = s.time_build;
     d["time_hierarchy"] = s.time_hierarchy;
     d["time_visibility"] = s.time_visibility;
+    d["time_raster"] = s.time_raster;
+    d["raster_triangles"] = s.raster_triangles;
+    d["pixels_raster_fallback"] = s.pixels_raster_fallback;
     d["time_shading"] = s.time_shading;
     d["time_outline"] = s.time_outline;
     d["time_hull"] = s.time_hull;
@@ -271,6 +274,9 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
     else if (key == "seed") s.seed = value.cast<std::uint32_t>();
     else if (key == "tile_size") s.tile_size = value.cast<int>();
     else if (key == "packets") s.packets = value.cast<bool>();
+    else if (key == "visibility")
+        s.visibility = parse_enum<Visibility>(value.cast<std::string>(), "visibility",
+                                              {{"rays", Visibility::Rays}, {"raster", Visibility::Raster}});
     else if (key == "prove_visibility") s.prove_visibility = value.cast<bool>();
     else if (key == "outline") o.enabled = value.cast<bool>();
     else if (key == "outline_width") o.width = value.cast<float>();
@@ -295,7 +301,7 @@ void set_setting(RenderSettings& s, const std::string& key, const py::handle& va
 }
 
 const char* const kSettingNames[] = {"width", "height", "bands", "quantizer", "tau", "shadows", "bounces",
-                                     "bounce_samples", "indirect", "indirect_resolution", "indirect_rays", "threads", "seed", "tile_size", "packets", "prove_visibility", "outline",
+                                     "bounce_samples", "indirect", "indirect_resolution", "indirect_rays", "threads", "seed", "tile_size", "packets", "visibility", "prove_visibility", "outline",
                                      "outline_width", "outline_width_relative", "outline_color", "outline_depth",
                                      "outline_depth_threshold", "outline_normal", "outline_angle",
                                      "outline_object", "outline_material", "outline_silhouette",
@@ -335,6 +341,7 @@ py::object get_setting(const RenderSettings& s, const std::string& key) {
     if (key == "seed") return py::int_(s.seed);
     if (key == "tile_size") return py::int_(s.tile_size);
     if (key == "packets") return py::bool_(s.packets);
+    if (key == "visibility") return py::str(s.visibility == Visibility::Raster ? "raster" : "rays");
     if (key == "prove_visibility") return py::bool_(s.prove_visibility);
     if (key == "outline") return py::bool_(o.enabled);
     if (key == "outline_width") return py::float_(o.width);

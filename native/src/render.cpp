@@ -8,6 +8,7 @@
 #include "celbound/shade.hpp"
 #include "celbound/tint.hpp"
 #include "indirect/irradiance_cache.hpp"
+#include "raster/visibility_raster.hpp"
 
 #include <unistd.h>
 
@@ -307,7 +308,11 @@ private:
     // hits either way. A hull met before the surface marks the pixel with the hull's material.
     void trace_visibility() {
         const auto start = Clock::now();
-        std::atomic<std::uint64_t> culled_tiles{0}, culled_pixels{0};
+        std::atomic<std::uint64_t> culled_tiles{0}, culled_pixels{0}, fallback{0}, raster_ns{0};
+        std::unique_ptr<raster::VisibilityRaster> raster;
+        if (settings_.visibility == Visibility::Raster)
+            raster = std::make_unique<raster::VisibilityRaster>(
+                scene_, frame_, raster::PixelRect{x0_, y0_, x0_ + width_, y0_ + height_}, settings_.tile_size, pool_);
         pool_.parallel_for(
             tiles_.size(),
             [&](std::size_t i) {
@@ -328,10 +333,18 @@ private:
                 Ray rays[kMaxPacketRays];
                 Hit hits[kMaxPacketRays];
                 SurfacePoint surfaces[kMaxPacketRays];
+                raster::TileSamples samples;
+                if (raster) {
+                    const auto raster_start = Clock::now();
+                    raster->rasterize_tile({tile.x0 + x0_, tile.y0 + y0_, tile.x1 + x0_, tile.y1 + y0_}, samples);
+                    raster_ns += static_cast<std::uint64_t>(1e9 * seconds_since(raster_start));
+                }
                 for_each_block(tile, [&](int bx, int by, int w, int h) {
                     const auto n = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
                     primary_rays(frame_, bx + x0_, by + y0_, w, h, rays);
-                    if (settings_.packets) {
+                    if (raster) {
+                        fallback += raster->resolve(samples, bx + x0_, by + y0_, w, h, rays, hits);
+                    } else if (settings_.packets) {
                         closest_hits(scene_, std::span<const Ray>(rays, n), std::span<Hit>(hits, n));
                     } else {
                         for (std::size_t k = 0; k < n; ++k) scene_.closest_hit(rays[k], hits[k]);
@@ -352,6 +365,11 @@ private:
         stats.tiles_culled = culled_tiles;
         stats.pixels_culled = culled_pixels;
         stats.rays_primary = pixels_ - culled_pixels;
+        if (raster) {
+            stats.time_raster = raster->setup_seconds() + 1e-9 * static_cast<double>(raster_ns) / pool_.size();
+            stats.raster_triangles = raster->triangles();
+            stats.pixels_raster_fallback = fallback;
+        }
     }
 
     // The G-buffer entry (and hull) of pixel (x, y) of the traced region from its primary ray, that ray's

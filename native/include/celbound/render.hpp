@@ -14,6 +14,11 @@
 
 namespace celbound {
 
+// How primary visibility is found: a ray per pixel centre (the reference), or a visibility buffer by
+// software rasterization (raster/visibility_raster.hpp) whose hits are the rays' own, bit for bit: the
+// pixels it is not sure of trace their ray.
+enum class Visibility { Rays, Raster };
+
 struct RenderSettings {
     int width = 640;
     int height = 480;
@@ -47,6 +52,7 @@ struct RenderSettings {
     // pixel blocks traced together) or one ray at a time; both give the same hits and answers bit for bit,
     // so the same images, passes and ray counts. A switch for benchmarks and tests.
     bool packets = true;
+    Visibility visibility = Visibility::Rays;
     // Exact pruning proves nodes lit or shadowed by shaft tests (shaft.hpp), so that shadowed lights can
     // count at a node's lower end. Off: no proofs (the bounds count no shadowed light), for comparisons.
     bool prove_visibility = true;
@@ -66,6 +72,11 @@ struct RenderStats {
     double time_build = 0.0;      // BVHs built this render (meshes and the top level)
     double time_hierarchy = 0.0;  // pruning hierarchies built this render
     double time_visibility = 0.0;
+    // visibility = raster: setup and binning (wall) plus the tiles' rasterization (thread time / threads),
+    // the triangles set up after frustum culling, and the pixels that traced their ray instead.
+    double time_raster = 0.0;
+    std::uint64_t raster_triangles = 0;
+    std::uint64_t pixels_raster_fallback = 0;
     double time_shading = 0.0;
     double time_outline = 0.0;
     double time_hull = 0.0;            // building this frame's hull shells

@@ -1,0 +1,231 @@
+#include "raster/raster_setup.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace celbound::raster {
+
+namespace {
+
+using glm::dvec4;
+
+dvec4 row_of(const glm::dmat4& m, int i) { return dvec4(m[0][i], m[1][i], m[2][i], m[3][i]); }
+
+// A clip-space vertex: the six functionals at one point (they interpolate linearly along an edge).
+struct ClipVertex {
+    double v[6];
+};
+
+ClipVertex clip_vertex(const ClipRows& rows, const vec3& p) {
+    const dvec4 h(p.x, p.y, p.z, 1.0);
+    ClipVertex c{};
+    for (int i = 0; i < 6; ++i) c.v[i] = glm::dot(rows.rows[static_cast<std::size_t>(i)], h);
+    return c;
+}
+
+// Sutherland–Hodgman against functional `plane` >= 0; returns the new vertex count.
+int clip_polygon(const ClipVertex* in, int n, int plane, ClipVertex* out) {
+    int m = 0;
+    for (int i = 0; i < n; ++i) {
+        const ClipVertex& a = in[i];
+        const ClipVertex& b = in[(i + 1) % n];
+        const double da = a.v[plane], db = b.v[plane];
+        if (da >= 0.0) out[m++] = a;
+        if ((da >= 0.0) != (db >= 0.0)) {
+            const double t = da / (da - db);
+            ClipVertex c{};
+            for (int k = 0; k < 6; ++k) c.v[k] = a.v[k] + t * (b.v[k] - a.v[k]);
+            c.v[plane] = 0.0;
+            out[m++] = c;
+        }
+    }
+    return m;
+}
+
+struct ScreenVertex {
+    double x, y, key, w;
+};
+
+bool finite(double v) { return std::isfinite(v); }
+
+// The key's absolute error at a vertex (see kKeySlack): relative rounding plus the error that world
+// coordinates of magnitude `scale` carry into the depth, as seen through the key.
+double key_error(double key, double w, bool perspective_key, double scale) {
+    const double depth_error = 4e-7 * scale;
+    if (perspective_key) return kKeySlack * std::abs(key) + depth_error / (w * w);
+    return kKeySlack * std::abs(key) + depth_error + 1e-6;
+}
+
+void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelRect& rect, bool perspective_key,
+          double scale, std::uint32_t owner, std::vector<ScreenTriangle>& out) {
+    double area2 = (p1.x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (p1.y - p0.y);
+    if (area2 < 0.0) {
+        std::swap(p1, p2);
+        area2 = -area2;
+    }
+    const ScreenVertex* p[3] = {&p0, &p1, &p2};
+    const double min_x = std::min({p0.x, p1.x, p2.x}), max_x = std::max({p0.x, p1.x, p2.x});
+    const double min_y = std::min({p0.y, p1.y, p2.y}), max_y = std::max({p0.y, p1.y, p2.y});
+    const double margin = kEdgeSlack + 1e-3;
+    ScreenTriangle t{};
+    t.owner = owner;
+    t.x0 = std::max(rect.x0, static_cast<int>(std::ceil(std::max(min_x - 0.5 - margin, rect.x0 - 1.0))));
+    t.x1 = std::min(rect.x1, static_cast<int>(std::floor(std::min(max_x - 0.5 + margin, rect.x1 + 1.0))) + 1);
+    t.y0 = std::max(rect.y0, static_cast<int>(std::ceil(std::max(min_y - 0.5 - margin, rect.y0 - 1.0))));
+    t.y1 = std::min(rect.y1, static_cast<int>(std::floor(std::min(max_y - 0.5 + margin, rect.y1 + 1.0))) + 1);
+    if (t.x0 >= t.x1 || t.y0 >= t.y1) return;
+    double key_min = std::min({p0.key, p1.key, p2.key}), key_max = std::max({p0.key, p1.key, p2.key});
+    double err = 0.0;
+    for (const ScreenVertex* v : p) err = std::max(err, key_error(v->key, v->w, perspective_key, scale));
+    double length[3], max_length = 0.0, min_length = kInfinity;
+    for (int i = 0; i < 3; ++i) {
+        const ScreenVertex& a = *p[i];
+        const ScreenVertex& b = *p[(i + 1) % 3];
+        length[i] = std::hypot(b.x - a.x, b.y - a.y);
+        max_length = std::max(max_length, length[i]);
+        min_length = std::min(min_length, length[i]);
+    }
+    // Thinner than the edge slack (or degenerate): its orientation and edges are not to be trusted, so
+    // every pixel of its box is left to a ray.
+    if (!(min_length > 0.0) || !(area2 > max_length * kEdgeSlack) || !finite(area2)) {
+        t.unsure = true;
+        t.key_min = t.key_max = t.kc = static_cast<float>(key_min);
+        t.slack = static_cast<float>(err);
+        out.push_back(t);
+        return;
+    }
+    for (int i = 0; i < 3; ++i) {
+        const ScreenVertex& a = *p[i];
+        const ScreenVertex& b = *p[(i + 1) % 3];
+        const double ea = -(b.y - a.y) / length[i], eb = (b.x - a.x) / length[i];
+        t.a[i] = static_cast<float>(ea);
+        t.b[i] = static_cast<float>(eb);
+        t.c[i] = static_cast<float>(-(ea * a.x + eb * a.y));
+        // Top-left rule (y down, E > 0 inside): a left edge has its inside towards +x, a top edge
+        // (horizontal) towards +y. Pixel centres exactly on an edge belong to the triangle only there.
+        if (t.a[i] > 0.0f || (t.a[i] == 0.0f && t.b[i] > 0.0f)) t.top_left |= 1u << i;
+    }
+    const double dk1 = p1.key - p0.key, dk2 = p2.key - p0.key;
+    const double ka = (dk1 * (p2.y - p0.y) - dk2 * (p1.y - p0.y)) / area2;
+    const double kb = ((p1.x - p0.x) * dk2 - (p2.x - p0.x) * dk1) / area2;
+    const double kc = p0.key - ka * p0.x - kb * p0.y;
+    t.ka = static_cast<float>(ka);
+    t.kb = static_cast<float>(kb);
+    t.kc = static_cast<float>(kc);
+    t.key_min = static_cast<float>(key_min);
+    t.key_max = static_cast<float>(key_max);
+    // The key at a pixel: its vertices' error, a shift of the triangle by up to kEdgeSlack pixels, and the
+    // float evaluation of the plane.
+    const double eval = 4e-7 * (std::abs(ka) * std::max(std::abs(min_x), std::abs(max_x)) +
+                                std::abs(kb) * std::max(std::abs(min_y), std::abs(max_y)) + std::abs(kc));
+    t.slack = static_cast<float>(err + (std::abs(ka) + std::abs(kb)) * kEdgeSlack + eval);
+    out.push_back(t);
+}
+
+}  // namespace
+
+ClipRows world_clip_rows(const CameraFrame& f) {
+    ClipRows r;
+    const dvec4 one(0.0, 0.0, 0.0, 1.0);
+    const double width = f.width, height = f.height;
+    if (f.from_matrices) {
+        const glm::dmat4 clip = glm::inverse(glm::dmat4(f.world_from_clip));
+        const dvec4 cx = row_of(clip, 0), cy = row_of(clip, 1), cz = row_of(clip, 2), cw = row_of(clip, 3);
+        r.rows[ClipRows::X] = (cx + cw) * (0.5 * width);
+        r.rows[ClipRows::Y] = (cw - cy) * (0.5 * height);
+        r.rows[ClipRows::Z] = cz;
+        r.rows[ClipRows::W] = cw;
+        r.rows[ClipRows::Near] = cz + cw * (1.0 + kKeySlack);
+        r.rows[ClipRows::Far] = cw * (1.0 + kKeySlack) - cz;
+        return r;
+    }
+    const glm::dmat4 view(f.world_to_camera);
+    const dvec4 r0 = row_of(view, 0), r1 = row_of(view, 1), r2 = row_of(view, 2);
+    const double sx = width / (static_cast<double>(f.x_max) - f.x_min);
+    const double sy = height / (static_cast<double>(f.y_max) - f.y_min);
+    if (f.orthographic) {
+        const double s = kKeySlack * f.clip_start + 1e-5 * f.clip_end;
+        r.rows[ClipRows::X] = (r0 - one * static_cast<double>(f.x_min)) * sx;
+        r.rows[ClipRows::Y] = (one * static_cast<double>(f.y_max) - r1) * sy;
+        r.rows[ClipRows::Z] = -r2;
+        r.rows[ClipRows::W] = one;
+        r.rows[ClipRows::Near] = -r2 - one * (f.clip_start - s);
+        r.rows[ClipRows::Far] = r2 + one * (f.clip_end + s);
+        return r;
+    }
+    r.rows[ClipRows::X] = (r0 + r2 * static_cast<double>(f.x_min)) * sx;
+    r.rows[ClipRows::Y] = (-r2 * static_cast<double>(f.y_max) - r1) * sy;
+    r.rows[ClipRows::Z] = -one;
+    r.rows[ClipRows::W] = -r2;
+    r.rows[ClipRows::Near] = -r2 - one * (f.clip_start * (1.0 - kKeySlack));
+    r.rows[ClipRows::Far] = r2 + one * (f.clip_end * (1.0 + kKeySlack));
+    return r;
+}
+
+ClipRows object_clip_rows(const ClipRows& world, const mat4& object_to_world) {
+    const glm::dmat4 m(object_to_world);
+    ClipRows r;
+    for (std::size_t i = 0; i < 6; ++i) r.rows[i] = world.rows[i] * m;
+    return r;
+}
+
+bool box_may_be_visible(const ClipRows& rows, const PixelRect& rect, const Bounds3& box) {
+    const dvec4& x = rows.rows[ClipRows::X];
+    const dvec4& y = rows.rows[ClipRows::Y];
+    const dvec4& w = rows.rows[ClipRows::W];
+    const dvec4 planes[6] = {x - w * (rect.x0 - 1.0), w * (rect.x1 + 1.0) - x, y - w * (rect.y0 - 1.0),
+                             w * (rect.y1 + 1.0) - y, rows.rows[ClipRows::Near], rows.rows[ClipRows::Far]};
+    for (const dvec4& p : planes) {
+        // The largest value of an affine function over a box, one axis at a time.
+        double hi = p.w;
+        for (int k = 0; k < 3; ++k) hi += std::max(p[k] * box.lo[k], p[k] * box.hi[k]);
+        if (hi < 0.0) return false;
+    }
+    return true;
+}
+
+int setup_triangle(const ClipRows& rows, const PixelRect& rect, bool perspective_key, double scale, const vec3& v0,
+                   const vec3& v1, const vec3& v2, std::uint32_t owner, std::vector<ScreenTriangle>& out) {
+    ClipVertex poly[8], tmp[8];
+    poly[0] = clip_vertex(rows, v0);
+    poly[1] = clip_vertex(rows, v1);
+    poly[2] = clip_vertex(rows, v2);
+    int n = 3;
+    for (const int plane : {static_cast<int>(ClipRows::Near), static_cast<int>(ClipRows::Far)}) {
+        bool all_in = true;
+        for (int i = 0; i < n; ++i) all_in = all_in && poly[i].v[plane] >= 0.0;
+        if (all_in) continue;
+        n = clip_polygon(poly, n, plane, tmp);
+        std::copy(tmp, tmp + n, poly);
+        if (n < 3) return 0;
+    }
+    ScreenVertex s[8];
+    bool ok = true;
+    double min_x = kInfinity, max_x = -kInfinity, min_y = kInfinity, max_y = -kInfinity;
+    for (int i = 0; i < n; ++i) {
+        const double w = poly[i].v[ClipRows::W];
+        if (!(w > 0.0)) ok = false;
+        s[i] = {poly[i].v[ClipRows::X] / w, poly[i].v[ClipRows::Y] / w, poly[i].v[ClipRows::Z] / w, w};
+        if (!finite(s[i].x) || !finite(s[i].y) || !finite(s[i].key)) ok = false;
+        min_x = std::min(min_x, s[i].x);
+        max_x = std::max(max_x, s[i].x);
+        min_y = std::min(min_y, s[i].y);
+        max_y = std::max(max_y, s[i].y);
+    }
+    const std::size_t before = out.size();
+    if (!ok) {
+        // Nothing on screen can be trusted about it: the whole region is left to rays.
+        ScreenTriangle t{};
+        t.unsure = true;
+        t.owner = owner;
+        t.key_min = t.key_max = t.kc = -kInfinity;
+        t.x0 = rect.x0, t.y0 = rect.y0, t.x1 = rect.x1, t.y1 = rect.y1;
+        out.push_back(t);
+        return 1;
+    }
+    if (max_x < rect.x0 - 1.0 || min_x > rect.x1 + 1.0 || max_y < rect.y0 - 1.0 || min_y > rect.y1 + 1.0) return 0;
+    for (int i = 1; i + 1 < n; ++i) emit(s[0], s[i], s[i + 1], rect, perspective_key, scale, owner, out);
+    return static_cast<int>(out.size() - before);
+}
+
+}  // namespace celbound::raster
