@@ -16,9 +16,9 @@
 namespace celbound::raster {
 
 // Distance in pixels from an edge within which coverage is not trusted: such pixels are resolved by a
-// traced ray. It exceeds, by two orders of magnitude, the float error of projecting a vertex and of the
+// traced ray. It exceeds, by more than an order of magnitude, the float error of projecting a vertex and of the
 // primary ray's direction for scenes whose coordinates are within ~100x the camera distance.
-inline constexpr float kEdgeSlack = 1.0f / 32.0f;
+inline constexpr float kEdgeSlack = 1.0f / 256.0f;
 // Relative depth-key difference below which two candidates of a pixel count as a tie (the ray decides).
 inline constexpr double kKeySlack = 1e-4;
 

@@ -20,8 +20,9 @@ from . import scenes
 from .metrics import islands_per_100k
 
 MODES = ("off", "exact", "exact_aa", "paper", "floor")
-# Also accepted by --modes: primary visibility alone with one ray at a time (the packets' baseline).
-EXTRA_MODES = ("floor_single",)
+# Also accepted by --modes: primary visibility alone with one ray at a time (the packets' baseline), and
+# with visibility="raster" (the rasterized visibility buffer) whatever --visibility says.
+EXTRA_MODES = ("floor_single", "floor_raster")
 AA_SAMPLES = 4  # exact_aa: exact pruning with 4 extra samples in edge pixels (docs/python-api.md)
 
 
@@ -41,6 +42,7 @@ class Row:
     speedup: dict[str, float] = field(default_factory=dict)
     differing_pixels: dict[str, int] = field(default_factory=dict)
     stats: dict[str, dict[str, float]] = field(default_factory=dict)
+    visibility_ms: dict[str, float] = field(default_factory=dict)  # median time_visibility per mode
     islands: dict[str, float] = field(default_factory=dict)  # per 100k object pixels: "no_bounce", "exact"
     cache_build_ms: float = 0.0  # building the irradiance cache (once per scene content)
 
@@ -58,10 +60,11 @@ def settings_for(mode: str, args: argparse.Namespace, hierarchy: str, order: str
         hierarchy=hierarchy,
         prune_order=order,
         threads=args.threads,
+        visibility="raster" if mode == "floor_raster" else args.visibility,
     )
-    if mode in ("floor", "floor_single"):
+    if mode in ("floor", "floor_single", "floor_raster"):
         return RenderSettings(
-            pruning="off", shadows=False, bounces=0, outline=False, packets=mode == "floor", **common
+            pruning="off", shadows=False, bounces=0, outline=False, packets=mode != "floor_single", **common
         )
     return RenderSettings(
         pruning="exact" if mode == "exact_aa" else mode,
@@ -96,6 +99,7 @@ def bench_scene(bs: scenes.BenchScene, args: argparse.Namespace, hierarchy: str,
         args.samples,
     )
     times: dict[str, list[float]] = {m: [] for m in args.modes}
+    vis_times: dict[str, list[float]] = {m: [] for m in args.modes}
     # The floor scene: the same geometry and camera without lights; mode "floor" renders with the
     # lights' contribution switched off by its settings (no shading work but the band look-up).
     log(f"[{bs.name}/{hierarchy}/{order}] warm-up")
@@ -109,6 +113,7 @@ def bench_scene(bs: scenes.BenchScene, args: argparse.Namespace, hierarchy: str,
             start = time.perf_counter()
             r = render(bs.scene, settings_for(mode, args, hierarchy, order))
             times[mode].append(time.perf_counter() - start)
+            vis_times[mode].append(r.stats["time_visibility"])
             if mode == "off":
                 reference = r
             if rep == 0:
@@ -128,6 +133,7 @@ def bench_scene(bs: scenes.BenchScene, args: argparse.Namespace, hierarchy: str,
         no_bounce.bounces = 0
         row.islands["no_bounce"] = islands_per_100k(render(bs.scene, no_bounce))
     row.median_ms = {m: 1000.0 * statistics.median(v) for m, v in times.items()}
+    row.visibility_ms = {m: 1000.0 * statistics.median(v) for m, v in vis_times.items()}
     if "off" in row.median_ms:
         row.speedup = {m: row.median_ms["off"] / t for m, t in row.median_ms.items() if m != "off" and t > 0}
     return row
@@ -261,6 +267,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--hierarchy", default="bvh", help="comma-separated: bvh, octree")
     p.add_argument("--order", default="depth_first", help="comma-separated: depth_first, best_first")
     p.add_argument("--threads", type=int, default=0)
+    p.add_argument(
+        "--visibility", choices=("rays", "raster"), default="rays", help="primary visibility of every mode"
+    )
     p.add_argument("--no-reuse", action="store_true", help="skip the pan's frame-to-frame reuse measurement")
     p.add_argument(
         "--scaling", action="store_true", help="also measure scaling with triangles and resolution"
@@ -290,6 +299,17 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append(bench_scene(bs, args, hierarchy, order))
                 print(table_row(rows[-1]), flush=True)
     for r in rows:
+        if "floor" in r.median_ms and "floor_raster" in r.median_ms:
+            st = r.stats["floor_raster"]
+            print(
+                f"{r.scene}: floor {r.median_ms['floor']:.0f} ms ({args.visibility}), "
+                f"{r.median_ms['floor_raster']:.0f} ms rasterized; visibility "
+                f"{r.visibility_ms['floor']:.0f} vs {r.visibility_ms['floor_raster']:.0f} ms (medians); "
+                f"raster: {1000 * st['time_raster']:.0f} ms, {st['raster_triangles']:.0f} triangles, "
+                f"{st['pixels_raster_fallback']:.0f} pixels traced "
+                f"({100 * st['pixels_raster_fallback'] / max(1.0, st['rays_primary']):.2f}%)",
+                flush=True,
+            )
         if "floor" in r.median_ms and "floor_single" in r.median_ms:
             vis = {m: 1000 * r.stats[m]["time_visibility"] for m in ("floor", "floor_single")}
             packed, single = r.median_ms["floor"], r.median_ms["floor_single"]
