@@ -11,18 +11,6 @@ using glm::dvec4;
 
 dvec4 row_of(const glm::dmat4& m, int i) { return dvec4(m[0][i], m[1][i], m[2][i], m[3][i]); }
 
-// A clip-space vertex: the six functionals at one point (they interpolate linearly along an edge).
-struct ClipVertex {
-    double v[6];
-};
-
-ClipVertex clip_vertex(const ClipRows& rows, const vec3& p) {
-    const dvec4 h(p.x, p.y, p.z, 1.0);
-    ClipVertex c{};
-    for (int i = 0; i < 6; ++i) c.v[i] = glm::dot(rows.rows[static_cast<std::size_t>(i)], h);
-    return c;
-}
-
 // Sutherland–Hodgman against functional `plane` >= 0; returns the new vertex count.
 int clip_polygon(const ClipVertex* in, int n, int plane, ClipVertex* out) {
     int m = 0;
@@ -81,7 +69,7 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
     for (int i = 0; i < 3; ++i) {
         const ScreenVertex& a = *p[i];
         const ScreenVertex& b = *p[(i + 1) % 3];
-        length[i] = std::hypot(b.x - a.x, b.y - a.y);
+        length[i] = std::sqrt((b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y));
         max_length = std::max(max_length, length[i]);
         min_length = std::min(min_length, length[i]);
     }
@@ -97,7 +85,8 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
     for (int i = 0; i < 3; ++i) {
         const ScreenVertex& a = *p[i];
         const ScreenVertex& b = *p[(i + 1) % 3];
-        const double ea = -(b.y - a.y) / length[i], eb = (b.x - a.x) / length[i];
+        const double inv = 1.0 / length[i];
+        const double ea = -(b.y - a.y) * inv, eb = (b.x - a.x) * inv;
         t.a[i] = static_cast<float>(ea);
         t.b[i] = static_cast<float>(eb);
         t.c[i] = static_cast<float>(-(ea * a.x + eb * a.y));
@@ -106,8 +95,9 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
         if (t.a[i] > 0.0f || (t.a[i] == 0.0f && t.b[i] > 0.0f)) t.top_left |= 1u << i;
     }
     const double dk1 = p1.key - p0.key, dk2 = p2.key - p0.key;
-    const double ka = (dk1 * (p2.y - p0.y) - dk2 * (p1.y - p0.y)) / area2;
-    const double kb = ((p1.x - p0.x) * dk2 - (p2.x - p0.x) * dk1) / area2;
+    const double inv_area2 = 1.0 / area2;
+    const double ka = (dk1 * (p2.y - p0.y) - dk2 * (p1.y - p0.y)) * inv_area2;
+    const double kb = ((p1.x - p0.x) * dk2 - (p2.x - p0.x) * dk1) * inv_area2;
     const double kc = p0.key - ka * p0.x - kb * p0.y;
     t.ka = static_cast<float>(ka);
     t.kb = static_cast<float>(kb);
@@ -123,6 +113,13 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
 }
 
 }  // namespace
+
+ClipVertex clip_vertex(const ClipRows& rows, const vec3& p) {
+    const dvec4 h(p.x, p.y, p.z, 1.0);
+    ClipVertex c{};
+    for (int i = 0; i < 6; ++i) c.v[i] = glm::dot(rows.rows[static_cast<std::size_t>(i)], h);
+    return c;
+}
 
 ClipRows world_clip_rows(const CameraFrame& f) {
     ClipRows r;
@@ -184,12 +181,15 @@ bool box_may_be_visible(const ClipRows& rows, const PixelRect& rect, const Bound
     return true;
 }
 
-int setup_triangle(const ClipRows& rows, const PixelRect& rect, bool perspective_key, double scale, const vec3& v0,
-                   const vec3& v1, const vec3& v2, std::uint32_t owner, std::vector<ScreenTriangle>& out) {
+int setup_triangle(const PixelRect& rect, bool perspective_key, double scale, const ClipVertex& v0,
+                   const ClipVertex& v1, const ClipVertex& v2, std::uint32_t owner, std::vector<ScreenTriangle>& out) {
+    // Wholly behind the near or beyond the far plane.
+    for (const int plane : {static_cast<int>(ClipRows::Near), static_cast<int>(ClipRows::Far)})
+        if (v0.v[plane] < 0.0 && v1.v[plane] < 0.0 && v2.v[plane] < 0.0) return 0;
     ClipVertex poly[8], tmp[8];
-    poly[0] = clip_vertex(rows, v0);
-    poly[1] = clip_vertex(rows, v1);
-    poly[2] = clip_vertex(rows, v2);
+    poly[0] = v0;
+    poly[1] = v1;
+    poly[2] = v2;
     int n = 3;
     for (const int plane : {static_cast<int>(ClipRows::Near), static_cast<int>(ClipRows::Far)}) {
         bool all_in = true;
@@ -205,7 +205,8 @@ int setup_triangle(const ClipRows& rows, const PixelRect& rect, bool perspective
     for (int i = 0; i < n; ++i) {
         const double w = poly[i].v[ClipRows::W];
         if (!(w > 0.0)) ok = false;
-        s[i] = {poly[i].v[ClipRows::X] / w, poly[i].v[ClipRows::Y] / w, poly[i].v[ClipRows::Z] / w, w};
+        const double inv_w = 1.0 / w;
+        s[i] = {poly[i].v[ClipRows::X] * inv_w, poly[i].v[ClipRows::Y] * inv_w, poly[i].v[ClipRows::Z] * inv_w, w};
         if (!finite(s[i].x) || !finite(s[i].y) || !finite(s[i].key)) ok = false;
         min_x = std::min(min_x, s[i].x);
         max_x = std::max(max_x, s[i].x);

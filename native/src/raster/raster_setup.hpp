@@ -59,11 +59,17 @@ struct ScreenTriangle {
     int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // pixels whose centre may lie within kEdgeSlack of it, x1/y1 exclusive
 };
 
-// Sets up object-space triangle (v0, v1, v2) under `rows` (object_clip_rows): culls it, clips it against
+// A vertex under the six functionals (they interpolate linearly along an edge).
+struct ClipVertex {
+    double v[6];
+};
+ClipVertex clip_vertex(const ClipRows& rows, const vec3& p);
+
+// Sets up the triangle of clip vertices (v0, v1, v2) (clip_vertex under object_clip_rows): culls it, clips it against
 // the near and far planes and appends its screen triangles (none, one, or a fan of up to three) to `out`.
 // `scale` is the magnitude of the coordinates involved (for the key's absolute error). Returns the number
 // of screen triangles appended.
-int setup_triangle(const ClipRows& rows, const PixelRect& rect, bool perspective_key, double scale, const vec3& v0,
-                   const vec3& v1, const vec3& v2, std::uint32_t owner, std::vector<ScreenTriangle>& out);
+int setup_triangle(const PixelRect& rect, bool perspective_key, double scale, const ClipVertex& v0,
+                   const ClipVertex& v1, const ClipVertex& v2, std::uint32_t owner, std::vector<ScreenTriangle>& out);
 
 }  // namespace celbound::raster

@@ -105,9 +105,9 @@ void VisibilityRaster::rasterize_tile(const PixelRect& tile, TileSamples& out) c
     const std::size_t bin = bin_of(tile);
     for (std::uint32_t i = bin_start_[bin]; i < bin_start_[bin + 1]; ++i) {
 #if defined(CELBOUND_LANES_SSE2)
-        rasterize<lanes::Sse2>(screen_[bin_items_[i]], tile, sources_, out);
+        rasterize<lanes::Sse2>(bin_items_[i], tile, sources_, out);
 #else
-        rasterize<lanes::Portable>(screen_[bin_items_[i]], tile, sources_, out);
+        rasterize<lanes::Portable>(bin_items_[i], tile, sources_, out);
 #endif
     }
     // Sure: nothing else within the winner's key interval, no edge near the centre, clear of the clip planes.

@@ -29,6 +29,14 @@ void setup_instance(const Scene& scene, const CameraFrame& frame, const ClipRows
     const ClipRows rows = object_clip_rows(world, inst.object_to_world);
     const bool perspective_key = !frame.orthographic && !frame.from_matrices;
     const double scale = coordinate_scale(inst, mesh, frame);
+    // Each vertex under the clip functionals once (on first use).
+    const MeshData& d = mesh.data;
+    std::vector<ClipVertex> clip(d.positions.size());
+    std::vector<std::uint8_t> done(d.positions.size(), 0);
+    auto vertex = [&](std::uint32_t i) -> const ClipVertex& {
+        if (!done[i]) clip[i] = clip_vertex(rows, d.positions[i]), done[i] = 1;
+        return clip[i];
+    };
     std::uint32_t stack[2 * kMaxBvhDepth + 2];
     int top = 0;
     stack[top++] = 0;
@@ -42,10 +50,12 @@ void setup_instance(const Scene& scene, const CameraFrame& frame, const ClipRows
             continue;
         }
         for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
-            const auto& v = mesh.leaf_vertices[k];
+            // leaf_vertices[k] are these positions, in this order (mesh.hpp).
+            const std::uint32_t triangle = mesh.bvh.primitives[k];
+            const uvec3 t = d.triangles[triangle];
             const auto owner = static_cast<std::uint32_t>(sources.size());
-            if (setup_triangle(rows, region, perspective_key, scale, v[0], v[1], v[2], owner, screen) > 0)
-                sources.push_back({index, mesh.bvh.primitives[k], node_index, k});
+            if (setup_triangle(region, perspective_key, scale, vertex(t.x), vertex(t.y), vertex(t.z), owner, screen) > 0)
+                sources.push_back({index, triangle, node_index, k});
         }
     }
 }
@@ -91,34 +101,36 @@ VisibilityRaster::VisibilityRaster(const Scene& scene, const CameraFrame& frame,
     pool.parallel_for(
         visible.size(),
         [&](std::size_t i) { setup_instance(scene, frame, world, region, visible[i], screens[i], sources[i]); }, {});
-    std::size_t n_screen = 0, n_sources = 0;
-    for (std::size_t i = 0; i < visible.size(); ++i) n_screen += screens[i].size(), n_sources += sources[i].size();
-    screen_.reserve(n_screen);
-    sources_.reserve(n_sources);
+    std::size_t n_sources = 0;
+    std::vector<std::uint32_t> offsets(visible.size());
     for (std::size_t i = 0; i < visible.size(); ++i) {
-        const auto offset = static_cast<std::uint32_t>(sources_.size());
-        for (ScreenTriangle t : screens[i]) {
-            t.owner += offset;
-            screen_.push_back(t);
-        }
-        sources_.insert(sources_.end(), sources[i].begin(), sources[i].end());
+        offsets[i] = static_cast<std::uint32_t>(n_sources);
+        n_sources += sources[i].size();
+        screen_count_ += screens[i].size();
     }
+    sources_.reserve(n_sources);
+    for (std::size_t i = 0; i < visible.size(); ++i) sources_.insert(sources_.end(), sources[i].begin(), sources[i].end());
 
-    // Bins: every screen triangle in each tile its pixel box meets, in setup order.
+    // Bins: every screen triangle in each tile its pixel box meets, in setup order (instance by instance).
     const auto bins = static_cast<std::size_t>(tiles_x_) * static_cast<std::size_t>(tiles_y_);
     bin_start_.assign(bins + 1, 0);
     auto for_tiles = [&](const ScreenTriangle& t, auto&& fn) {
         const int tx0 = (t.x0 - region_.x0) / tile_size_, tx1 = (t.x1 - 1 - region_.x0) / tile_size_;
         const int ty0 = (t.y0 - region_.y0) / tile_size_, ty1 = (t.y1 - 1 - region_.y0) / tile_size_;
         for (int ty = ty0; ty <= ty1; ++ty)
-            for (int tx = tx0; tx <= tx1; ++tx) fn(static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx));
+            for (int tx = tx0; tx <= tx1; ++tx)
+                fn(static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx));
     };
-    for (const ScreenTriangle& t : screen_) for_tiles(t, [&](std::size_t b) { ++bin_start_[b + 1]; });
+    for (const auto& list : screens)
+        for (const ScreenTriangle& t : list) for_tiles(t, [&](std::size_t b) { ++bin_start_[b + 1]; });
     for (std::size_t b = 0; b < bins; ++b) bin_start_[b + 1] += bin_start_[b];
     bin_items_.resize(bin_start_[bins]);
     std::vector<std::uint32_t> fill(bin_start_.begin(), bin_start_.end() - 1);
-    for (std::size_t i = 0; i < screen_.size(); ++i)
-        for_tiles(screen_[i], [&](std::size_t b) { bin_items_[fill[b]++] = static_cast<std::uint32_t>(i); });
+    for (std::size_t i = 0; i < visible.size(); ++i)
+        for (ScreenTriangle t : screens[i]) {
+            t.owner += offsets[i];
+            for_tiles(t, [&](std::size_t b) { bin_items_[fill[b]++] = t; });
+        }
     setup_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 

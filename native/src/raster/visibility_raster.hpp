@@ -58,7 +58,7 @@ public:
 
     const RasterSource& source(std::uint32_t owner) const { return sources_[owner]; }
     std::size_t triangles() const { return sources_.size(); }  // triangles set up (after culling)
-    std::size_t screen_triangles() const { return screen_.size(); }
+    std::size_t screen_triangles() const { return screen_count_; }
     double setup_seconds() const { return setup_seconds_; }
 
 private:
@@ -70,9 +70,11 @@ private:
     int tiles_x_ = 0, tiles_y_ = 0;
     float near_key_ = 0.0f, far_key_ = 0.0f;
     std::vector<RasterSource> sources_;
-    std::vector<ScreenTriangle> screen_;
-    std::vector<std::uint32_t> bin_start_;  // bin b holds bin_items_[bin_start_[b] .. bin_start_[b + 1])
-    std::vector<std::uint32_t> bin_items_;
+    std::size_t screen_count_ = 0;
+    // Bin b holds bin_items_[bin_start_[b] .. bin_start_[b + 1]): copies of its screen triangles in setup
+    // order, so that a tile reads its triangles from contiguous memory.
+    std::vector<std::uint32_t> bin_start_;
+    std::vector<ScreenTriangle> bin_items_;
     double setup_seconds_ = 0.0;
 };
 
