@@ -8,7 +8,7 @@
 #   CELBOUND_FUZZ_SECONDS  total fuzzing time (default 120)
 #   CELBOUND_FUZZ_JOBS     parallel fuzzing processes (default 1)
 #   CELBOUND_FUZZ_ORACLES  1: also check exact pruning == pruning off, and independence of thread count,
-#                          tile size and packets (one ray at a time)
+#                          tile size, packets (one ray at a time) and visibility (raster against rays)
 #   CELBOUND_FUZZ_ARGS     extra libFuzzer arguments
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -563,9 +563,11 @@ struct Fuzz {
         other.threads = s.threads == 1 ? 2 : 1;
         other.tile_size = s.tile_size == 3 ? 5 : 3;
         other.packets = !s.packets;  // packets (primary and first shadow rays) against one ray at a time
+        // and rasterized visibility against traced rays
+        other.visibility = s.visibility == Visibility::Rays ? Visibility::Raster : Visibility::Rays;
         const RenderResult again = render(scene, other);
-        check(same(r, again), "the image depends on the thread count, tile size or packets");
-        check(same_work(r, again), "the prune pass or ray counts depend on the thread count, tile size or packets");
+        check(same(r, again), "the image depends on the thread count, tile size, packets or visibility");
+        check(same_work(r, again), "the prune pass or ray counts depend on the thread count, tile size, packets or visibility");
         if (s.prune.mode == PruningMode::Exact) {
             RenderSettings off = s;
             off.prune.mode = PruningMode::Off;
