@@ -160,9 +160,10 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
     indirect_resolution: IntProperty(
         name="Cache Resolution",
         description="Irradiance cache probes along the longest side of the scene (and of the automatic "
-        "detail grid around small figures); Irradiance Volumes use their own resolution (probes). Pruning "
+        "detail grid around small figures), at most 16384 a grid; Irradiance Volumes use their own "
+        "resolution (probes). Pruning "
         "stays on",
-        default=16,
+        default=64,
         min=2,
         max=128,
     )
@@ -170,7 +171,7 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         name="Cache Rays",
         description="Rays traced from each irradiance-cache probe (more: less noise in the baked light, "
         "longer bake) (rays per probe). Pruning stays on",
-        default=128,
+        default=64,
         min=16,
         max=4096,
     )

@@ -32,8 +32,8 @@ struct RenderSettings {
     // per-pixel Monte Carlo with bounce_samples rays (the reference).
     IndirectEstimator indirect = IndirectEstimator::Cache;
     int bounce_samples = 8;
-    int indirect_resolution = 16;  // the cache's probes along the longest side of each automatic grid
-    int indirect_rays = 128;       // the cache's rays per probe
+    int indirect_resolution = 64;  // the cache's probes along the longest side of each automatic grid
+    int indirect_rays = 64;        // the cache's rays per probe
     // Each light banded on its own and the bands summed (stacked bands where lights overlap). Evaluated in
     // full: pruning is suspended.
     bool per_light_bands = false;

@@ -20,6 +20,8 @@ namespace {
 // probe classification: a probe in the open sees front faces only, one inside a closed mesh or under a
 // one-sided ground sees back faces in a large share of directions).
 constexpr float kBackFaceShare = 0.25f;
+// The most probes an automatic grid gets (the build traces rays × probes).
+constexpr long long kMaxGridProbes = 16384;
 // Interpolation weight of an invalid probe, relative to a valid one.
 constexpr float kInvalidWeight = 1e-3f;
 // The facing weight's floor: a probe behind the surface still counts a little, so that the weights never
@@ -74,13 +76,18 @@ ProbeGrid make_grid(Bounds3 box, glm::ivec3 dims, float falloff_cells) {
     return g;
 }
 
+// The probe counts of an automatic grid: `resolution` along its longest side and proportionally fewer along
+// the others (at least 4 along every axis: a flat scene still gets probes above and below its figures'
+// middles), coarsened evenly where that would exceed kMaxGridProbes (a cubic scene).
 glm::ivec3 dims_for(const vec3& size, int resolution) {
     const float longest = std::max({size.x, size.y, size.z});
-    glm::ivec3 d;
-    for (int a = 0; a < 3; ++a)
-        d[a] = longest > 0.0f ? static_cast<int>(std::ceil(static_cast<float>(resolution) * size[a] / longest)) : 2;
-    // At least 4 along every axis: a flat scene still gets probes above and below its figures' middles.
-    return glm::clamp(d, glm::ivec3(4), glm::ivec3(std::max(4, resolution)));
+    if (!(longest > 0.0f)) return glm::ivec3(4);
+    for (int r = std::max(4, resolution);; r = std::max(4, r * 7 / 8)) {
+        glm::ivec3 d;
+        for (int a = 0; a < 3; ++a) d[a] = static_cast<int>(std::ceil(static_cast<float>(r) * size[a] / longest));
+        d = glm::clamp(d, glm::ivec3(4), glm::ivec3(r));
+        if (r == 4 || static_cast<long long>(d.x) * d.y * d.z <= kMaxGridProbes) return d;
+    }
 }
 
 Bounds3 grown(const Bounds3& b, float relative, float absolute) {

@@ -21,8 +21,8 @@ class Scene;
 
 struct IrradianceCacheOptions {
     bool shadows = true;  // the probes' bounce hits are lit with hard shadows, as the path estimator's are
-    int resolution = 16;  // probes along the longest side of each automatic grid
-    int rays = 128;       // rays per probe (spherical Fibonacci directions)
+    int resolution = 64;  // probes along the longest side of each automatic grid (at most 16384 a grid)
+    int rays = 64;        // rays per probe (spherical Fibonacci directions)
     bool operator==(const IrradianceCacheOptions&) const = default;
 };
 
