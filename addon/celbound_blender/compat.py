@@ -104,6 +104,45 @@ BSDF_COLOR_SOCKETS = {
 }
 
 
+def multiply_inputs(node: Any) -> list[Any] | None:
+    """The two colour inputs of a MixRGB (legacy, "MIX_RGB") or Mix (3.4+, "MIX", colour data) node in
+    Multiply mode, else None."""
+    if getattr(node, "blend_type", None) != "MULTIPLY":
+        return None
+    if node.type == "MIX_RGB":
+        return [node.inputs["Color1"], node.inputs["Color2"]]
+    if node.type == "MIX" and getattr(node, "data_type", "") == "RGBA":
+        colours = [s for s in node.inputs if s.type == "RGBA"]
+        return colours[:2] if len(colours) >= 2 else None
+    return None
+
+
+def color_attribute(mesh: Any, name: str) -> tuple[Any, str] | None:
+    """(attribute, domain 'POINT' or 'CORNER') of a mesh's colour attribute by name ("" the render colour,
+    else the active one), through ``color_attributes`` (3.2+) or the legacy per-corner ``vertex_colors``.
+    Their ``color`` is linear for byte and float colours alike (3.2+); legacy layers hold sRGB bytes."""
+    attrs = getattr(mesh, "color_attributes", None)
+    if attrs is not None:
+        attr = None
+        if name:
+            attr = attrs.get(name)
+            if attr is None:
+                other = mesh.attributes.get(name)
+                if other is not None and other.data_type in ("FLOAT_COLOR", "BYTE_COLOR", "FLOAT_VECTOR"):
+                    attr = other
+        elif len(attrs):
+            index = getattr(attrs, "render_color_index", -1)
+            attr = attrs[index] if 0 <= index < len(attrs) else attrs.active_color
+        if attr is None or attr.domain not in ("POINT", "CORNER"):
+            return None
+        return attr, attr.domain
+    layers = getattr(mesh, "vertex_colors", None)
+    if layers is None or not len(layers):
+        return None
+    layer = layers.get(name) if name else layers.active
+    return (layer, "CORNER_SRGB") if layer is not None else None
+
+
 def camera_override(engine: Any, scene: Any) -> Any:
     return getattr(engine, "camera_override", None) or scene.camera
 

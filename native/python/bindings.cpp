@@ -409,7 +409,7 @@ PYBIND11_MODULE(_core, m) {
         .def(
             "add_mesh",
             [](Scene& s, const py::object& positions, const py::object& triangles, const py::object& normals,
-               const py::object& uvs, const py::object& material_indices) {
+               const py::object& uvs, const py::object& material_indices, const py::object& colors) {
                 MeshData d;
                 d.positions = rows_of<vec3>(positions, "positions");
                 const auto tri = indices_of(triangles, "triangles", 3, d.positions.size(), "vertex count");
@@ -417,12 +417,13 @@ PYBIND11_MODULE(_core, m) {
                 if (!tri.empty()) std::memcpy(d.triangles.data(), tri.data(), tri.size() * sizeof(std::uint32_t));
                 if (!normals.is_none()) d.normals = rows_of<vec3>(normals, "normals");
                 if (!uvs.is_none()) d.uvs = rows_of<vec2>(uvs, "uvs");
+                if (!colors.is_none()) d.colors = rows_of<vec3>(colors, "colors");
                 if (!material_indices.is_none())
                     d.material_slots = indices_of(material_indices, "material_indices", 0, 1u << 20, "limit");
                 return s.add_mesh(std::move(d));
             },
             py::arg("positions"), py::arg("triangles"), py::arg("normals") = py::none(), py::arg("uvs") = py::none(),
-            py::arg("material_indices") = py::none())
+            py::arg("material_indices") = py::none(), py::arg("colors") = py::none())
         .def(
             "add_instance",
             [](Scene& s, std::int64_t mesh, const py::object& transform, std::int64_t object_id,

@@ -27,6 +27,11 @@ void validate(const MeshData& data) {
             if (!std::isfinite(uv.x) || !std::isfinite(uv.y))
                 throw InvalidArgument("uvs: contain NaN or infinite values");
     }
+    if (!data.colors.empty()) {
+        if (data.colors.size() != n) throw InvalidArgument("colors: expected one colour per position");
+        for (const vec3& c : data.colors)
+            if (!all_finite(c)) throw InvalidArgument("colors: contain NaN or infinite values");
+    }
     if (!data.material_slots.empty() && data.material_slots.size() != data.triangles.size())
         throw InvalidArgument("material_indices: expected one material index per triangle");
 }
@@ -35,6 +40,8 @@ Mesh make_mesh(MeshData data) {
     validate(data);
     Mesh mesh;
     mesh.data = std::move(data);
+    // Clamped so that a colour never raises the albedo above the material's own bound (max_albedo).
+    for (vec3& c : mesh.data.colors) c = glm::clamp(c, vec3(0.0f), vec3(1.0f));
     for (const vec3& p : mesh.data.positions) grow(mesh.bounds, p);
     return mesh;
 }
@@ -91,7 +98,7 @@ bool ensure_built(Mesh& mesh, float cone_weight) {
 
 std::size_t Mesh::memory_bytes() const {
     return data.positions.capacity() * sizeof(vec3) + data.triangles.capacity() * sizeof(uvec3) +
-           data.normals.capacity() * sizeof(vec3) + data.uvs.capacity() * sizeof(vec2) +
+           data.normals.capacity() * sizeof(vec3) + data.uvs.capacity() * sizeof(vec2) + data.colors.capacity() * sizeof(vec3) +
            data.material_slots.capacity() * sizeof(std::uint32_t) + bvh.memory_bytes() +
            leaf_vertices.capacity() * sizeof(leaf_vertices[0]);
 }

@@ -462,7 +462,8 @@ private:
     // plus emission.
     // Light and world colour tint it (tint.hpp): a function of the point alone, the same pruned or not.
     vec3 surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight) const {
-        const vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
+        vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
+        if (s.colored) texel *= vec4(s.color, 1.0f);
         const vec3 lit = value > 0.0f ? lit_tint(tint_, scene_, s) : vec3(1.0f);
         vec3 color = band_color(material, value, texel, tint_.world, lit);
         if (highlight == Highlight::Specular) color = material.specular_color;
@@ -574,8 +575,8 @@ private:
                         if (pruning_) result_.prune[p] = -1;
                         return;
                     }
-                    ++shaded;
                     const SurfacePoint& s = g_.surface[p];
+                    ++shaded;
                     const Material& material = scene_.material(s.material);
                     const BandRule& rule = rule_of(s);
                     // Full-frame coordinates: a region gets the same samples as a full render.

@@ -348,6 +348,10 @@ SurfacePoint Scene::surface_at(const Ray& ray, const Hit& hit) const {
     s.shading_normal = ns;
     s.back_facing = back_facing;
     if (!d.uvs.empty()) s.uv = d.uvs[tri.x] * b0 + d.uvs[tri.y] * hit.b1 + d.uvs[tri.z] * hit.b2;
+    if (!d.colors.empty()) {
+        s.color = d.colors[tri.x] * b0 + d.colors[tri.y] * hit.b1 + d.colors[tri.z] * hit.b2;
+        s.colored = true;
+    }
     s.material = material_index_of(inst, hit.triangle);
     s.object_id = inst.object_id;
     return s;
@@ -504,6 +508,10 @@ void Scene::surfaces_at(std::span<const Ray> rays, std::span<const Hit> hits, st
             const uvec3 tri = md.triangles[hit.triangle];
             const float b0 = 1.0f - hit.b1 - hit.b2;
             if (!md.uvs.empty()) s.uv = md.uvs[tri.x] * b0 + md.uvs[tri.y] * hit.b1 + md.uvs[tri.z] * hit.b2;
+            if (!md.colors.empty()) {
+                s.color = md.colors[tri.x] * b0 + md.colors[tri.y] * hit.b1 + md.colors[tri.z] * hit.b2;
+                s.colored = true;
+            }
             s.material = material_index_of(inst, hit.triangle);
             s.object_id = inst.object_id;
         }

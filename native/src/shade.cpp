@@ -81,6 +81,13 @@ float albedo(const Material& material, const vec2& uv) {
     return std::min(1.0f, luminance(c));
 }
 
+float albedo(const Material& material, const SurfacePoint& surface) {
+    if (!surface.colored) return albedo(material, surface.uv);
+    vec3 c = material.base_color * surface.color;
+    if (material.texture) c *= vec3(sample_bilinear(*material.texture, surface.uv));
+    return std::min(1.0f, luminance(c));
+}
+
 float max_albedo(const Material& material) {
     float a = std::min(1.0f, luminance(material.base_color));
     if (material.texture) {
@@ -175,7 +182,7 @@ bool trace_bounce(const Scene& scene, const SurfacePoint& surface, const vec2& u
     Hit hit;
     if (!scene.closest_hit(ray, hit)) return false;
     q = scene.surface_at(ray, hit);
-    a = albedo(scene.material(q.material), q.uv);
+    a = albedo(scene.material(q.material), q);
     return a > 0.0f;
 }
 

@@ -12,7 +12,12 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
     mesh_ids = {}
     for key, m in desc.meshes.items():
         mesh_ids[key] = scene.add_mesh(
-            m.positions, m.triangles, normals=m.normals, uvs=m.uvs, material_indices=m.material_indices
+            m.positions,
+            m.triangles,
+            normals=m.normals,
+            uvs=m.uvs,
+            material_indices=m.material_indices,
+            colors=m.colors,
         )
     material_ids = [scene.add_material(**mat.core_kwargs()) for mat in desc.materials]
     for inst in desc.instances:

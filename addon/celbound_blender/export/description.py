@@ -22,6 +22,7 @@ class MeshData:
     normals: np.ndarray  # (N, 3) float32
     uvs: np.ndarray | None  # (N, 2) float32
     material_indices: np.ndarray  # (M,) int32, material slots
+    colors: np.ndarray | None = None  # (N, 3) float32 linear vertex colours, per corner
 
 
 @dataclass
@@ -65,10 +66,13 @@ class MaterialData:
     hull_width: float = 0.02  # world units, or pixels with hull_width_pixels
     hull_width_pixels: bool = False
     hull_color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # The colour attribute Base Color reads (a Color Attribute / Attribute node; "" the mesh's render colour),
+    # or None. Not a core argument: the mesh carries the colours.
+    vertex_color: str | None = None
 
     def core_kwargs(self) -> dict[str, object]:
         """The keyword arguments of the core's ``Scene.add_material``: every field but the name and key."""
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key")}
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key", "vertex_color")}
 
     def look(self) -> tuple[object, ...]:
         """Everything but the name and the texture's pixels (its key stands for them)."""

@@ -22,18 +22,27 @@ class MaterialTable:
     def __init__(self) -> None:
         self.materials: list[MaterialData] = []
         self._index: dict[int, int] = {}
+        self._exported: dict[int, MaterialData] = {}
+
+    def data(self, material: Any) -> MaterialData:
+        """The export of a material, without numbering it."""
+        key = 0 if material is None else material.as_pointer()
+        if key not in self._exported:
+            self._exported[key] = DEFAULT if material is None else export_material(material)
+        return self._exported[key]
 
     def index(self, material: Any) -> int:
         key = 0 if material is None else material.as_pointer()
         if key not in self._index:
             self._index[key] = len(self.materials)
-            self.materials.append(DEFAULT if material is None else export_material(material))
+            self.materials.append(self.data(material))
         return self._index[key]
 
 
 def export_material(material: Any) -> MaterialData:
     settings = material.celbound
-    node_color, image = _bsdf_color(material)
+    node_color, image_node, vertex_color = _bsdf_color(material)
+    image = image_node.image if image_node is not None else None
     base = tuple(settings.lit_color) if settings.use_custom_lit_color else node_color
     data = MaterialData(
         name=material.name,
@@ -65,8 +74,7 @@ def export_material(material: Any) -> MaterialData:
         texture = image_pixels(image)
         if texture is not None:
             data.texture, data.texture_key = texture
-            if not settings.use_custom_lit_color:
-                data.base_color = (1.0, 1.0, 1.0)
+    data.vertex_color = vertex_color
     return data
 
 
@@ -80,21 +88,58 @@ def parse_thresholds(text: str, name: str) -> list[float]:
     return values
 
 
-def _bsdf_color(material: Any) -> tuple[tuple[float, float, float], Any]:
-    """(base colour, linked image or None) of the first BSDF reached from the material output, else of any
-    BSDF in the tree, else the viewport colour ``diffuse_color``."""
+def _bsdf_color(material: Any) -> tuple[tuple[float, float, float], Any, str | None]:
+    """(base colour, linked Image Texture node or None, vertex colour layer or None) of the first BSDF reached
+    from the material output, else of any BSDF in the tree, else the viewport colour ``diffuse_color``.
+
+    Base Color may come from an Image Texture, a Color Attribute (legacy Vertex Color) or Attribute node, or a
+    MixRGB / Mix (colour) node in Multiply mode over those (its factor taken as 1); the colour returned is then
+    the product of the unlinked colours on the way (white when none). The layer is "" for the mesh's default
+    (render) colour attribute."""
     tree = compat.material_node_tree(material)
     if tree is not None:
         bsdf = _surface_bsdf(tree)
         if bsdf is not None:
             socket = bsdf.inputs[compat.BSDF_COLOR_SOCKETS[bsdf.type]]
-            image = None
             if socket.is_linked:
-                source = socket.links[0].from_node
-                if source.type == "TEX_IMAGE" and source.image is not None:
-                    image = source.image
-            return tuple(socket.default_value)[:3], image
-    return tuple(material.diffuse_color)[:3], None
+                found = _color_sources(socket.links[0].from_node, socket.links[0].from_socket)
+                if found is not None:
+                    return found
+            return tuple(socket.default_value)[:3], None, None
+    return tuple(material.diffuse_color)[:3], None, None
+
+
+def _color_sources(node: Any, out_socket: Any, depth: int = 0) -> tuple[tuple, Any, str | None] | None:
+    """(colour factor, image node, vertex colour layer) behind a Base Color link, or None where the chain
+    holds a node Celbound does not follow (the socket's own colour is used then)."""
+    if depth > 8:
+        return None
+    kind = node.type
+    if kind == "TEX_IMAGE":
+        return ((1.0, 1.0, 1.0), node if node.image is not None else None, None)
+    if kind == "VERTEX_COLOR":
+        return ((1.0, 1.0, 1.0), None, str(getattr(node, "layer_name", "")))
+    if kind == "ATTRIBUTE" and getattr(node, "attribute_type", "GEOMETRY") == "GEOMETRY":
+        if out_socket is not None and out_socket.name not in ("Color", "Vector"):
+            return None
+        return ((1.0, 1.0, 1.0), None, str(node.attribute_name))
+    inputs = compat.multiply_inputs(node)
+    if inputs is None:
+        return None
+    color = np.ones(3)
+    image, layer = None, None
+    for sock in inputs:
+        if sock.is_linked:
+            found = _color_sources(sock.links[0].from_node, sock.links[0].from_socket, depth + 1)
+            if found is None:
+                return None
+            c, im, la = found
+            color *= np.asarray(c)
+            image = image or im
+            layer = layer if la is None else la
+        else:
+            color *= np.asarray(tuple(sock.default_value)[:3])
+    return (tuple(float(x) for x in color), image, layer)
 
 
 def _surface_bsdf(tree: Any) -> Any:

@@ -27,8 +27,33 @@ def _quantized(values: np.ndarray, step: float) -> bytes:
     return np.round(values.astype(np.float64) / step).astype(np.int64).tobytes()
 
 
-def content_key(mesh: Any) -> str:
-    """A digest of what the export reads: vertex positions, corners, faces, UVs, normals' inputs."""
+def corner_colors(mesh: Any, layer: str | None, corner_vertex: np.ndarray | None = None) -> np.ndarray | None:
+    """(corners, 3) linear RGB of the colour attribute ``layer`` ("" the render colour), or None without one.
+    Point-domain colours are spread to the corners; legacy (pre-3.2) sRGB byte layers are made linear."""
+    if layer is None:
+        return None
+    found = compat.color_attribute(mesh, layer)
+    if found is None:
+        return None
+    attr, domain = found
+    nl = len(mesh.loops)
+    vector = getattr(attr, "data_type", "") == "FLOAT_VECTOR"
+    width, key = (3, "vector") if vector else (4, "color")
+    count = len(mesh.vertices) if domain == "POINT" else nl
+    values = _get(attr.data, key, count, np.float32, width)[:, :3]
+    if domain == "POINT":
+        if corner_vertex is None:
+            corner_vertex = _get(mesh.loops, "vertex_index", nl, np.int32)
+        values = values[corner_vertex]
+    elif domain == "CORNER_SRGB":
+        from .material import srgb_to_linear
+
+        values = srgb_to_linear(values)
+    return np.ascontiguousarray(values, dtype=np.float32)
+
+
+def content_key(mesh: Any, color_layer: str | None = None) -> str:
+    """A digest of what the export reads: vertex positions, corners, faces, UVs, normals' inputs, the colours."""
     h = hashlib.blake2b(digest_size=16)
     nv, nl, nf = len(mesh.vertices), len(mesh.loops), len(mesh.polygons)
     h.update(np.array([nv, nl, nf], dtype=np.int64).tobytes())
@@ -45,10 +70,15 @@ def content_key(mesh: Any) -> str:
     h.update(
         repr((getattr(mesh, "use_auto_smooth", False), getattr(mesh, "auto_smooth_angle", 0.0))).encode()
     )
+    if color_layer is not None:
+        h.update(repr(("colors", color_layer)).encode())
+        colors = corner_colors(mesh, color_layer)
+        if colors is not None:
+            h.update(_quantized(colors, 2.0**-12))
     return h.hexdigest()
 
 
-def export_mesh(mesh: Any, key: str) -> MeshData | None:
+def export_mesh(mesh: Any, key: str, color_layer: str | None = None) -> MeshData | None:
     """Per-corner arrays of an evaluated mesh, or None when it has no triangles."""
     compat.prepare_mesh(mesh)
     nt = len(mesh.loop_triangles)
@@ -72,6 +102,7 @@ def export_mesh(mesh: Any, key: str) -> MeshData | None:
         normals=normals,
         uvs=uvs,
         material_indices=material_indices,
+        colors=corner_colors(mesh, color_layer, corner_vertex),
     )
 
 
@@ -108,13 +139,17 @@ class MeshCache:
             self._by_owner.clear()
             return
         for owner in list(self._by_owner):
-            if owner in owners or self._owner_data.get(owner) in meshes:
+            if owner.split("\0")[0] in owners or self._owner_data.get(owner) in meshes:
                 del self._by_owner[owner]
 
-    def get(self, mesh: Any, by_datablock: bool = True, owner: str = "") -> MeshData | None:
+    def get(
+        self, mesh: Any, by_datablock: bool = True, owner: str = "", color_layer: str | None = None
+    ) -> MeshData | None:
         """The export of an evaluated mesh. ``by_datablock=False`` for temporary meshes (``to_mesh``), whose
         address Blender reuses. ``owner``: the object's name, for :meth:`begin_frame`'s ``keep_owners``."""
-        pointer = mesh.as_pointer()
+        pointer = (mesh.as_pointer(), color_layer)
+        if owner and color_layer is not None:
+            owner = f"{owner}\0{color_layer}"
         key = self._by_datablock.get(pointer) if by_datablock else None
         if key is None and owner:
             key = self._by_owner.get(owner)
@@ -123,7 +158,7 @@ class MeshCache:
                 if by_datablock:
                     self._by_datablock[pointer] = key
         if key is None:
-            key = content_key(mesh)
+            key = content_key(mesh, color_layer)
             self.read += 1
             if owner:
                 self._by_owner[owner] = key
@@ -133,7 +168,7 @@ class MeshCache:
             if key in self._by_content:
                 self.reused += 1
             else:
-                self._by_content[key] = export_mesh(mesh, key)
+                self._by_content[key] = export_mesh(mesh, key, color_layer)
                 self.exported += 1
         self._used.add(key)
         return self._by_content[key]

@@ -34,19 +34,20 @@ def export_instances(
             continue
         if ob.type not in GEOMETRY_TYPES or not _visible(inst):
             continue
+        slots = [slot.material for slot in ob.material_slots]
+        if not slots and ob.type == "MESH":
+            slots = list(ob.data.materials)
+        layer = _color_layer(slots, materials)
         if ob.type == "MESH":
-            data = meshes.get(ob.data, owner="" if inst.is_instance else ob.name)
+            data = meshes.get(ob.data, owner="" if inst.is_instance else ob.name, color_layer=layer)
         else:
             temp = ob.to_mesh()
             try:
-                data = meshes.get(temp, by_datablock=False) if temp is not None else None
+                data = meshes.get(temp, by_datablock=False, color_layer=layer) if temp is not None else None
             finally:
                 ob.to_mesh_clear()
         if data is None:
             continue
-        slots = [slot.material for slot in ob.material_slots]
-        if not slots and ob.type == "MESH":
-            slots = list(ob.data.materials)
         name = ob.name if not inst.is_instance else f"{inst.parent.name}/{ob.name}"
         transform = matrix(inst.matrix_world)
         # Read now: an instance's object (geometry nodes instances) may not outlive the iteration.
@@ -64,6 +65,15 @@ def export_instances(
     ]
     lights.sort(key=lambda li: (li.type, li.transform.tobytes(), li.energy))
     return instances, lights
+
+
+def _color_layer(slots: list[Any], materials: MaterialTable) -> str | None:
+    """The colour attribute the object's materials read into Base Color (the first one named), or None."""
+    for m in slots:
+        layer = materials.data(m).vertex_color
+        if layer is not None:
+            return layer
+    return None
 
 
 def object_options(ob: Any) -> dict[str, Any]:

@@ -16,6 +16,9 @@ struct MeshData {
     std::vector<uvec3> triangles;
     std::vector<vec3> normals;                  // per vertex; empty: flat shading
     std::vector<vec2> uvs;                      // per vertex; empty: no texture coordinates
+    // Per vertex (the add-on's vertices are face corners, so this is Blender's per-corner colour): linear
+    // RGB, clamped to [0, 1] by make_mesh; multiplies the base colour and the albedo. Empty: white.
+    std::vector<vec3> colors;
     std::vector<std::uint32_t> material_slots;  // per triangle; empty: slot 0 everywhere
 };
 

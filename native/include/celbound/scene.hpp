@@ -72,6 +72,8 @@ struct SurfacePoint {
     vec2 uv;
     std::uint32_t material;
     std::int32_t object_id;
+    vec3 color;    // the interpolated vertex colour where `colored` (else unset: white)
+    bool colored;  // the mesh has vertex colours
 };
 
 // Statistics of the hierarchy build that a render performs (lazily, only what changed).

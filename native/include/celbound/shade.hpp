@@ -64,6 +64,9 @@ float direct_lighting(const Scene& scene, const SurfacePoint& surface, bool shad
 
 // The diffuse albedo (luminance, at most 1) of a material at a texture coordinate.
 float albedo(const Material& material, const vec2& uv);
+// The same at a surface point: times its vertex colour where it has one (clamped to [0, 1], so that
+// max_albedo still bounds it).
+float albedo(const Material& material, const SurfacePoint& surface);
 
 // An upper bound of albedo over the whole material (its texture's brightest texel).
 float max_albedo(const Material& material);

@@ -150,7 +150,7 @@ void bake_probe(const Scene& scene, const vec3& position, const IrradianceCacheO
         if (!scene.closest_hit(ray, hit)) continue;
         const SurfacePoint q = scene.surface_at(ray, hit);
         if (q.back_facing) ++back;
-        const float a = albedo(scene.material(q.material), q.uv);
+        const float a = albedo(scene.material(q.material), q);
         if (!(a > 0.0f)) continue;
         const double radiance = static_cast<double>(a) * direct_lighting(scene, q, o.shadows, counters);
         for (int f = 0; f < 6; ++f) {
