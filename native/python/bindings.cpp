@@ -428,7 +428,7 @@ PYBIND11_MODULE(_core, m) {
             "add_instance",
             [](Scene& s, std::int64_t mesh, const py::object& transform, std::int64_t object_id,
                const py::object& materials, bool casts_shadows, bool outline, float outline_width,
-               const py::object& outline_color) {
+               const py::object& outline_color, bool holdout) {
                 if (mesh < 0 || static_cast<std::size_t>(mesh) >= s.meshes().size())
                     bad("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
                         std::to_string(s.meshes().size()) + ")");
@@ -439,6 +439,7 @@ PYBIND11_MODULE(_core, m) {
                     map = indices_of(materials, "materials", 0, std::numeric_limits<std::uint32_t>::max(), "limit");
                 ObjectOptions options;
                 options.casts_shadows = casts_shadows;
+                options.holdout = holdout;
                 options.outline = outline;
                 options.outline_width = outline_width;
                 if (!outline_color.is_none()) {
@@ -450,7 +451,8 @@ PYBIND11_MODULE(_core, m) {
             },
             py::arg("mesh"), py::arg("transform") = py::none(), py::arg("object_id") = -1,
             py::arg("materials") = py::none(), py::kw_only(), py::arg("casts_shadows") = true,
-            py::arg("outline") = true, py::arg("outline_width") = 0.0f, py::arg("outline_color") = py::none())
+            py::arg("outline") = true, py::arg("outline_width") = 0.0f, py::arg("outline_color") = py::none(),
+            py::arg("holdout") = false)
         .def(
             "add_material",
             [](Scene& s, const py::object& base_color, const py::object& shade_color, int bands,

@@ -449,6 +449,7 @@ private:
             if (h != kInvalidIndex) return vec4(scene_.material(h).hull_color, 1.0f);
         }
         if (!found) return background_;
+        if (scene_.instances()[hit.instance].options.holdout) return vec4(0.0f);
         const SurfacePoint s = scene_.surface_at(ray, hit);
         const Material& material = scene_.material(s.material);
         const BandRule& rule = rule_of(s);
@@ -469,6 +470,11 @@ private:
         if (highlight == Highlight::Specular) color = material.specular_color;
         if (highlight == Highlight::Rim) color = material.rim_color;
         return color + material.emission_color * material.emission_strength;
+    }
+
+    // Whether pixel p's visible surface belongs to a holdout instance.
+    bool holdout_at(std::size_t p) const {
+        return g_.instance[p] != kInvalidIndex && scene_.instances()[g_.instance[p]].options.holdout;
     }
 
     const BandRule& rule_of(const SurfacePoint& s) const {
@@ -576,6 +582,15 @@ private:
                         return;
                     }
                     const SurfacePoint& s = g_.surface[p];
+                    if (holdout_at(p)) {  // a hole in the image; the object and normal passes keep it
+                        result_.image[p] = vec4(0.0f);
+                        result_.band[p] = -1;
+                        result_.object[p] = s.object_id;
+                        result_.normal[p] = s.shading_normal;
+                        if (!result_.lighting.empty()) result_.lighting[p] = 0.0f;
+                        if (pruning_) result_.prune[p] = -1;
+                        return;
+                    }
                     ++shaded;
                     const Material& material = scene_.material(s.material);
                     const BandRule& rule = rule_of(s);
@@ -781,6 +796,7 @@ private:
                     widen_edges(marks, inputs, outline, line_width, begin, end, result_.outline, line_style,
                                 settings_.antialias > 0);
                     for (auto p = static_cast<std::size_t>(begin) * width_; p < static_cast<std::size_t>(end) * width_; ++p) {
+                        if (holdout_at(p)) result_.outline[p] = 0.0f;  // no lines on a holdout
                         const float c = result_.outline[p];
                         if (c == 0.0f) continue;
                         const vec4 color(style_of(inputs, line_style[p])->color, 1.0f);

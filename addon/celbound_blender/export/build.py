@@ -30,6 +30,7 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
                 outline=inst.outline,
                 outline_width=inst.outline_width,
                 outline_color=inst.outline_color,
+                holdout=inst.holdout,
             )
     for li in desc.lights:
         scene.add_light(

@@ -35,9 +35,10 @@ class InstanceData:
     outline: bool = True
     outline_width: float = 0.0  # 0: the settings' width
     outline_color: tuple[float, float, float] | None = None  # None: the settings' colour
+    holdout: bool = False  # a holdout object or in a holdout collection: alpha 0 where it is seen
 
     def options(self) -> tuple[object, ...]:
-        return (self.casts_shadows, self.outline, self.outline_width, self.outline_color)
+        return (self.casts_shadows, self.outline, self.outline_width, self.outline_color, self.holdout)
 
 
 @dataclass

@@ -51,7 +51,9 @@ def export_instances(
         name = ob.name if not inst.is_instance else f"{inst.parent.name}/{ob.name}"
         transform = matrix(inst.matrix_world)
         # Read now: an instance's object (geometry nodes instances) may not outlive the iteration.
-        found.append((name, transform.tobytes(), data.key, transform, slots, object_options(ob)))
+        options = object_options(ob)
+        options["holdout"] = is_holdout(inst, depsgraph.view_layer)
+        found.append((name, transform.tobytes(), data.key, transform, slots, options))
     found.sort(key=lambda f: (f[0], f[1], f[2]))
     instances = [
         InstanceData(
@@ -86,6 +88,23 @@ def object_options(ob: Any) -> dict[str, Any]:
         "outline_width": float(lines.outline_width),
         "outline_color": tuple(lines.outline_color) if lines.use_outline_color else None,
     }
+
+
+def is_holdout(inst: Any, view_layer: Any) -> bool:
+    """A holdout object (``Object.is_holdout``, 3.0+) or one in a holdout collection of the view layer
+    (``Object.holdout_get``); an instance follows its instancer as well, as Cycles does."""
+    objects = [inst.object]
+    if inst.is_instance and inst.parent is not None:
+        objects.append(inst.parent)
+    for ob in objects:
+        if getattr(ob, "is_holdout", False):
+            return True
+        try:  # the original object: the evaluated one does not know its collections' layer flags
+            if getattr(ob, "original", ob).holdout_get(view_layer=view_layer):
+                return True
+        except (AttributeError, TypeError, RuntimeError):
+            pass
+    return False
 
 
 def _visible(inst: Any) -> bool:

@@ -21,6 +21,10 @@ namespace celbound {
 // own line width or colour wins over these; these win over the render settings').
 struct ObjectOptions {
     bool casts_shadows = true;
+    // A holdout (Blender's holdout collections and objects): where it is the visible surface the image is
+    // (0, 0, 0, 0) and the band pass -1; the object and normal passes keep it. It still occludes what lies
+    // behind it and casts shadows.
+    bool holdout = false;
     bool outline = true;          // false: no lines on this object
     float outline_width = 0.0f;   // > 0: its line width (in the settings' unit)
     bool has_outline_color = false;

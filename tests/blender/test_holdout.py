@@ -1,0 +1,102 @@
+"""Holdouts (docs/guide.md, "Holdouts"): a sphere marked holdout (``Object.is_holdout``) and a cube in a
+holdout collection (the view layer's ``LayerCollection.holdout``) in front of a lit plane. Their pixels are
+alpha 0 and the rest opaque; the alpha < 0.5 mask matches Cycles' by IoU >= 0.97 (bpy wheel, Blender 4.5), and
+in Debian's ``blender -b`` (3.4, through the engine and an EXR) the holes are where the objects are."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from .conftest import needs_blender, needs_bpy, run_blender, run_bpy
+
+SCENE = """
+scene.render.resolution_x, scene.render.resolution_y = 96, 64
+bpy.ops.mesh.primitive_plane_add(size=12.0)
+bpy.ops.mesh.primitive_uv_sphere_add(radius=0.9, location=(-1.2, 0.0, 1.0))
+bpy.context.object.name = "HeldSphere"
+bpy.context.object.is_holdout = True
+bpy.ops.mesh.primitive_cube_add(size=1.4, location=(1.4, 0.0, 0.7))
+cube = bpy.context.object; cube.name = "HeldCube"
+held = bpy.data.collections.new("Held"); scene.collection.children.link(held)
+for c in list(cube.users_collection): c.objects.unlink(cube)
+held.objects.link(cube)
+bpy.context.view_layer.layer_collection.children["Held"].holdout = True
+light = bpy.data.lights.new("Sun", "SUN"); light.energy = 3.0; light.angle = 0.0
+lo = bpy.data.objects.new("Sun", light); scene.collection.objects.link(lo); lo.rotation_euler = (0.5, 0.3, 0.0)
+cam = bpy.data.cameras.new("C")
+co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
+co.location = (0.0, -8.0, 4.0); co.rotation_euler = (1.15, 0.0, 0.0)
+scene.world.color = (0.1, 0.1, 0.1)
+scene.render.film_transparent = False
+scene.celbound.bands = 2; scene.celbound.bounces = 0
+"""
+
+
+def iou(a, b):
+    a, b = np.asarray(a, bool), np.asarray(b, bool)
+    return float((a & b).sum() / max(1, (a | b).sum()))
+
+
+@needs_bpy
+def test_holdouts_match_cycles_alpha(tmp_path):
+    out = run_bpy(
+        f"""
+scene = new_scene(96, 64)
+{SCENE}
+result, desc = core_render(scene)
+out["held"] = sorted(i.name for i in desc.instances if i.holdout)
+alpha = result.image[..., 3]
+out["celbound"] = (alpha < 0.5).tolist()
+out["opaque_rest"] = bool(np.all(alpha[alpha >= 0.5] == 1.0))
+out["hole_rgb"] = float(np.abs(result.image[alpha < 0.5][:, :3]).max())
+scene.render.engine = "CYCLES"
+c = scene.cycles
+c.device = "CPU"; c.samples = 8; c.use_denoising = False; c.max_bounces = 0
+render_exr(scene, "cycles.exr")
+cy = read_image("cycles.exr")
+out["cycles"] = (cy[..., 3] < 0.5).tolist()
+from celbound.image import write_png
+write_png(r"{tmp_path}/celbound.png", result.image); write_png(r"{tmp_path}/cycles.png", cy)
+""",
+        tmp_path,
+        timeout=600,
+    )
+    assert out["held"] == ["HeldCube", "HeldSphere"], out["held"]
+    mask, ref = np.array(out["celbound"]), np.array(out["cycles"])
+    score = iou(mask, ref)
+    print("holdout mask IoU vs Cycles:", score, int(mask.sum()), int(ref.sum()))
+    assert mask.sum() > 400 and score >= 0.97, score
+    assert out["opaque_rest"] and out["hole_rgb"] == 0.0
+
+
+@needs_blender
+def test_holdouts_in_blender_3_4(tmp_path):
+    script = tmp_path / "holdout.py"
+    result = tmp_path / "holdout.json"
+    script.write_text(
+        f"""
+import bpy, json, numpy as np
+bpy.ops.wm.read_factory_settings(use_empty=True)
+scene = bpy.context.scene
+scene.render.engine = "CELBOUND"
+scene.render.resolution_percentage = 100
+scene.world = bpy.data.worlds.new("W")
+{SCENE}
+scene.render.image_settings.file_format = "OPEN_EXR"; scene.render.image_settings.color_depth = "32"
+scene.render.image_settings.color_mode = "RGBA"
+scene.render.filepath = r"{tmp_path / 'celbound.exr'}"
+bpy.ops.render.render(write_still=True)
+im = bpy.data.images.load(scene.render.filepath)
+px = np.array(im.pixels[:], dtype=np.float64).reshape(64, 96, 4)[::-1]
+json.dump({{"alpha": px[..., 3].tolist()}}, open(r"{result}", "w"))
+"""
+    )
+    proc = run_blender(["--python", str(script)])
+    assert result.exists(), proc.stdout + proc.stderr
+    alpha = np.array(json.loads(result.read_text())["alpha"])
+    holes = alpha < 0.5
+    # The sphere projects left of the centre, the cube right of it; both are holes, the plane and sky not.
+    assert holes[:, :40].sum() > 150 and holes[:, 56:].sum() > 150, holes.sum()
+    assert not holes[:6].any() and not holes[-4:].any()
