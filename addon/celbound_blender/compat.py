@@ -104,6 +104,23 @@ BSDF_COLOR_SOCKETS = {
 }
 
 
+def principled_emission_sockets(node: Any) -> tuple[Any, Any]:
+    """(colour, strength) inputs of a BSDF's emission: 4.x "Emission Color", 3.x "Emission"; (None, None)
+    for BSDFs without emission."""
+    color = node.inputs.get("Emission Color") or node.inputs.get("Emission")
+    strength = node.inputs.get("Emission Strength")
+    if color is None:
+        return None, None
+    return color, strength if strength is not None else _ONE
+
+
+class _One:
+    default_value = 1.0
+
+
+_ONE = _One()
+
+
 def multiply_inputs(node: Any) -> list[Any] | None:
     """The two colour inputs of a MixRGB (legacy, "MIX_RGB") or Mix (3.4+, "MIX", colour data) node in
     Multiply mode, else None."""

@@ -87,9 +87,12 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         self.update_stats("Celbound", "Exporting scene")
         t0 = time.perf_counter()
         settings_key = repr(sorted((k, v) for k, v in settings.to_dict().items() if k != "region"))
-        _, core_scene, kept = session.prepare_frame(
+        desc, core_scene, kept = session.prepare_frame(
             state, depsgraph, compat.camera_override(self, scene), frame.width, frame.height, settings_key
         )
+        warnings = list(dict.fromkeys(desc.warnings))  # each once per render
+        for warning in warnings:
+            self.report({"WARNING"}, f"Celbound: {warning}")
         t_export = time.perf_counter() - t0
         self.update_stats("Celbound", "Rendering")
         out = celbound.render(
@@ -106,6 +109,7 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
                 meshes_reused=state.meshes.reused,
                 frame=scene.frame_current,
                 size=(width, height),
+                warnings=warnings,
             )
         self.update_stats("Celbound", format_stats(out.stats, kept))
         self.update_progress(1.0)

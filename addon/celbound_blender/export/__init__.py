@@ -14,6 +14,11 @@ def export_depsgraph(depsgraph: Any, meshes: mesh.MeshCache, view: CameraData) -
     (:func:`.camera.export_camera` or, in the viewport, :func:`.camera.view_camera`)."""
     materials = material.MaterialTable()
     instances, lights = object.export_instances(depsgraph, meshes, materials)
+    warnings = []
+    glowing = sorted({m.name for m in materials.materials if m.emission_strength > 0 and any(m.emission_color)})
+    if glowing:
+        names = ", ".join(repr(n) for n in glowing[:5]) + (" …" if len(glowing) > 5 else "")
+        warnings.append(f"emissive materials ({names}) glow but do not light other surfaces")
     return SceneDescription(
         meshes=meshes.used(),
         instances=instances,
@@ -22,6 +27,7 @@ def export_depsgraph(depsgraph: Any, meshes: mesh.MeshCache, view: CameraData) -
         world=world.export_world(depsgraph.scene_eval),
         camera=view,
         volumes=probe.export_irradiance_volumes(depsgraph),
+        warnings=warnings,
     )
 
 

@@ -121,6 +121,8 @@ class SceneDescription:
     world: WorldData
     camera: CameraData
     volumes: list[VolumeData] = field(default_factory=list)
+    # Said once per render in Blender's report (engine.report WARNING): skipped objects, what is not drawn.
+    warnings: list[str] = field(default_factory=list)
 
     def content_digest(self) -> str:
         """A digest of everything but the camera: equal digests mean a core scene can be kept and only its

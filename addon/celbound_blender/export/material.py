@@ -66,6 +66,12 @@ def export_material(material: Any) -> MaterialData:
         hull_width_pixels=settings.hull_width_unit == "PIXELS",
         hull_color=tuple(settings.hull_color),
     )
+    if data.emission_strength <= 0.0:  # the panel's emission is off: the node tree's, if any
+        emitted, has_bsdf = node_emission(material)
+        if emitted is not None:
+            data.emission_color, data.emission_strength = emitted, 1.0
+            if not has_bsdf:  # an Emission shader alone: the surface is its glow, not a lit band
+                data.base_color, data.shade_color = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     if settings.band_mode == "COUNT":
         data.bands = int(settings.bands)
     elif settings.band_mode == "THRESHOLDS":
@@ -140,6 +146,54 @@ def _color_sources(node: Any, out_socket: Any, depth: int = 0) -> tuple[tuple, A
         else:
             color *= np.asarray(tuple(sock.default_value)[:3])
     return (tuple(float(x) for x in color), image, layer)
+
+
+def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, bool]:
+    """(the emitted colour × strength of the shaders reached from the material output, or None when nothing
+    emits; whether a BSDF is reached too). Emission shaders count their Color × Strength, Principled BSDFs
+    their emission (4.x "Emission Color" × "Emission Strength", 3.x "Emission" × "Emission Strength"); Mix
+    Shader branches are weighted by an unlinked factor (a linked one counts as 0.5), Add Shader branches
+    add. Linked colour or strength inputs count by their unlinked values (a texture is not followed)."""
+    tree = compat.material_node_tree(material)
+    if tree is None:
+        return None, True
+    outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL"]
+    outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
+    surface = outputs[0].inputs.get("Surface") if outputs else None
+    if surface is None or not surface.is_linked:
+        return None, True
+    total = np.zeros(3)
+    has_bsdf = False
+    stack = [(surface.links[0].from_node, 1.0, 0)]
+    while stack:
+        node, weight, depth = stack.pop()
+        if depth > 16 or weight <= 0.0:
+            continue
+        if node.type == "EMISSION":
+            total += weight * _value(node.inputs["Color"])[:3] * float(_value(node.inputs["Strength"]))
+        elif node.type in compat.BSDF_COLOR_SOCKETS:
+            has_bsdf = True
+            color, strength = compat.principled_emission_sockets(node)
+            if color is not None and strength is not None:
+                total += weight * _value(color)[:3] * float(_value(strength))
+        elif node.type == "MIX_SHADER":
+            fac = 0.5 if node.inputs[0].is_linked else float(node.inputs[0].default_value)
+            for sock, w in ((node.inputs[1], 1.0 - fac), (node.inputs[2], fac)):
+                if sock.is_linked:
+                    stack.append((sock.links[0].from_node, weight * w, depth + 1))
+        elif node.type == "ADD_SHADER":
+            for sock in node.inputs:
+                if sock.is_linked:
+                    stack.append((sock.links[0].from_node, weight, depth + 1))
+        else:
+            has_bsdf = True  # a shader Celbound does not follow: keep the lit bands
+    if not np.any(total > 0.0):
+        return None, has_bsdf
+    return tuple(float(x) for x in total), has_bsdf
+
+
+def _value(socket: Any) -> np.ndarray:
+    return np.atleast_1d(np.asarray(socket.default_value, dtype=np.float64))
 
 
 def _surface_bsdf(tree: Any) -> Any:
