@@ -23,6 +23,7 @@ class JobState:
     digest: str = ""
     frames: int = 0
     scenes_built: int = 0
+    build_warnings: list[str] = field(default_factory=list)  # build_scene's, said again while it is kept
 
 
 _jobs: dict[str, JobState] = {}
@@ -51,9 +52,12 @@ def prepare_frame(
     kept = state.scene is not None and digest == state.digest
     if kept:
         set_camera(state.scene, desc)
+        desc.warnings.extend(state.build_warnings)
     else:
         state.scene = None  # free the old one before building the next
+        before = len(desc.warnings)
         state.scene = build_scene(desc)
+        state.build_warnings = desc.warnings[before:]
         state.digest = digest
         state.scenes_built += 1
     state.frames += 1

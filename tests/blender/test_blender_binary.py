@@ -91,13 +91,14 @@ def test_render_animation(tmp_path):
     assert (tmp_path / "anim_0001.png").exists() and (tmp_path / "anim_0002.png").exists()
 
 
-def test_bad_scene_exits_nonzero_with_message(tmp_path):
+def test_broken_object_is_skipped_with_a_warning(tmp_path):
     blend = make_blend(tmp_path, "bad")
     proc = run_blender(
         [str(blend), "-E", "CELBOUND", "-o", str(tmp_path / "bad_####"), "-F", "PNG", "-f", "1"]
     )
-    assert proc.returncode != 0
-    assert "Celbound: mesh 'Broken': vertex positions are not finite" in proc.stdout + proc.stderr
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert (tmp_path / "bad_0001.png").exists()
+    assert "Celbound: object 'Broken' skipped: mesh 'Broken': vertex positions are not finite" in proc.stdout + proc.stderr
 
 
 def test_demo_command(tmp_path):

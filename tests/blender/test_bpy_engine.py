@@ -223,26 +223,27 @@ out["meshes"] = len(desc.meshes)
     assert out["info"]["meshes_exported"] == 1
 
 
-def test_broken_mesh_reports_error(tmp_path):
+def test_broken_object_is_skipped_with_a_warning(tmp_path):
+    """A NaN vertex skips its object, not the frame (as Cycles renders past broken geometry): the rest renders
+    exactly as without it and the report names the object once (issue #17)."""
     out = run_bpy(
         TEST_SCENE
         + """
+render_exr(scene, "good.exr")
+good = read_image("good.exr")
 bad = bpy.data.meshes.new("Broken")
 bad.from_pydata([(0, 0, 0), (1, 0, 0), (float("nan"), 1, 0)], [], [(0, 1, 2)])
 scene.collection.objects.link(bpy.data.objects.new("Broken", bad))
-try:
-    render_exr(scene, "bad.exr")
-    out["raised"] = None
-except RuntimeError as e:
-    out["raised"] = str(e)
-bpy.data.objects.remove(bpy.data.objects["Broken"])
-render_exr(scene, "good.exr")
-out["good"] = float(read_image("good.exr")[..., :3].max())
+render_exr(scene, "bad.exr")
+out["warnings"] = cb_engine.last_info["warnings"]
+out["same"] = bool(np.array_equal(read_image("bad.exr"), good))
+out["good"] = float(good[..., :3].max())
 """,
         tmp_path,
     )
-    assert out["raised"] is not None and "Celbound" in out["raised"] and "not finite" in out["raised"]
-    assert out["good"] > 0.1
+    skipped = [w for w in out["warnings"] if "'Broken' skipped" in w]
+    assert len(skipped) == 1 and "not finite" in skipped[0], out["warnings"]
+    assert out["same"] and out["good"] > 0.1
 
 
 def test_cancel(tmp_path):

@@ -13,8 +13,8 @@ def export_depsgraph(depsgraph: Any, meshes: mesh.MeshCache, view: CameraData) -
     """Everything Celbound renders from the evaluated depsgraph, seen through ``view``
     (:func:`.camera.export_camera` or, in the viewport, :func:`.camera.view_camera`)."""
     materials = material.MaterialTable()
-    instances, lights = object.export_instances(depsgraph, meshes, materials)
-    warnings = []
+    warnings: list[str] = []
+    instances, lights = object.export_instances(depsgraph, meshes, materials, warnings)
     glowing = sorted({m.name for m in materials.materials if m.emission_strength > 0 and any(m.emission_color)})
     if glowing:
         names = ", ".join(repr(n) for n in glowing[:5]) + (" …" if len(glowing) > 5 else "")

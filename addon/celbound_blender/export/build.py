@@ -10,15 +10,15 @@ from .description import SceneDescription
 def build_scene(desc: SceneDescription) -> celbound.Scene:
     scene = celbound.Scene()
     mesh_ids = {}
+    broken: dict[str, str] = {}
     for key, m in desc.meshes.items():
-        mesh_ids[key] = scene.add_mesh(
-            m.positions,
-            m.triangles,
-            normals=m.normals,
-            uvs=m.uvs,
-            material_indices=m.material_indices,
-            colors=m.colors,
-        )
+        try:
+            mesh_ids[key] = add_mesh(scene, m)
+        except ValueError as exc:  # the core refuses it: the objects using it are skipped, the rest render
+            broken[key] = str(exc)
+    for inst in desc.instances:
+        if inst.mesh in broken:
+            desc.warnings.append(f"object {inst.name!r} skipped: {broken[inst.mesh]}")
     material_ids = [scene.add_material(**mat.core_kwargs()) for mat in desc.materials]
     for inst in desc.instances:
         if inst.mesh in mesh_ids:
@@ -46,6 +46,17 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
     scene.set_world(color=desc.world.color, strength=desc.world.strength, transparent=desc.world.transparent)
     set_camera(scene, desc)
     return scene
+
+
+def add_mesh(scene: celbound.Scene, m) -> int:
+    return scene.add_mesh(
+        m.positions,
+        m.triangles,
+        normals=m.normals,
+        uvs=m.uvs,
+        material_indices=m.material_indices,
+        colors=m.colors,
+    )
 
 
 def set_camera(scene: celbound.Scene, desc: SceneDescription) -> None:

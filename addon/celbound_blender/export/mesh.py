@@ -168,7 +168,12 @@ class MeshCache:
             if key in self._by_content:
                 self.reused += 1
             else:
-                self._by_content[key] = export_mesh(mesh, key, color_layer)
+                try:
+                    self._by_content[key] = export_mesh(mesh, key, color_layer)
+                except ExportError:  # not cached: every object that uses it is told
+                    self._by_owner.pop(owner, None)
+                    self._by_datablock.pop(pointer, None)
+                    raise
                 self.exported += 1
         self._used.add(key)
         return self._by_content[key]

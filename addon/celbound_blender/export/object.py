@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from . import light as light_export
-from .description import InstanceData, LightData
+from .description import ExportError, InstanceData, LightData
 from .material import MaterialTable
 from .mesh import MeshCache
 
@@ -21,31 +21,44 @@ def matrix(m: Any) -> np.ndarray:
 
 
 def export_instances(
-    depsgraph: Any, meshes: MeshCache, materials: MaterialTable
+    depsgraph: Any, meshes: MeshCache, materials: MaterialTable, warnings: list[str] | None = None
 ) -> tuple[list[InstanceData], list[LightData]]:
     """Instances and lights sorted by name and transform, so that the same scene always gives the same
-    description (``object_instances`` does not promise an order), and materials numbered in that order."""
+    description (``object_instances`` does not promise an order), and materials numbered in that order.
+
+    An object whose geometry cannot be exported (NaN or infinite vertices) is skipped with a warning naming
+    it, as Cycles renders past broken geometry; hair (particle Path hair, Curves objects) is not drawn, with
+    one warning."""
+    warnings = [] if warnings is None else warnings
     found: list[tuple[str, bytes, str, np.ndarray, list[Any], dict[str, Any]]] = []
     lights: list[LightData] = []
+    skipped: dict[str, str] = {}
+    hair: set[str] = set()
     for inst in depsgraph.object_instances:
         ob = inst.object
         if ob.type == "LIGHT":
             lights.append(light_export.export_light(ob.data, matrix(inst.matrix_world)))
             continue
-        if ob.type not in GEOMETRY_TYPES or not _visible(inst):
+        if ob.type == "CURVES" or (not inst.is_instance and _has_path_hair(ob)):
+            hair.add(ob.name)
+        if ob.type not in GEOMETRY_TYPES or not _visible(inst) or not _shows_self(inst):
             continue
         slots = [slot.material for slot in ob.material_slots]
         if not slots and ob.type == "MESH":
             slots = list(ob.data.materials)
         layer = _color_layer(slots, materials)
-        if ob.type == "MESH":
-            data = meshes.get(ob.data, owner="" if inst.is_instance else ob.name, color_layer=layer)
-        else:
-            temp = ob.to_mesh()
-            try:
-                data = meshes.get(temp, by_datablock=False, color_layer=layer) if temp is not None else None
-            finally:
-                ob.to_mesh_clear()
+        try:
+            if ob.type == "MESH":
+                data = meshes.get(ob.data, owner="" if inst.is_instance else ob.name, color_layer=layer)
+            else:
+                temp = ob.to_mesh()
+                try:
+                    data = meshes.get(temp, by_datablock=False, color_layer=layer) if temp is not None else None
+                finally:
+                    ob.to_mesh_clear()
+        except ExportError as exc:
+            skipped.setdefault(ob.name, str(exc))
+            continue
         if data is None:
             continue
         name = ob.name if not inst.is_instance else f"{inst.parent.name}/{ob.name}"
@@ -66,6 +79,11 @@ def export_instances(
         for name, _, key, transform, slots, options in found
     ]
     lights.sort(key=lambda li: (li.type, li.transform.tobytes(), li.energy))
+    for name in sorted(skipped):
+        warnings.append(f"object {name!r} skipped: {skipped[name]}")
+    if hair:
+        names = ", ".join(repr(n) for n in sorted(hair)[:5]) + (" …" if len(hair) > 5 else "")
+        warnings.append(f"hair is not drawn ({names})")
     return instances, lights
 
 
@@ -105,6 +123,26 @@ def is_holdout(inst: Any, view_layer: Any) -> bool:
         except (AttributeError, TypeError, RuntimeError):
             pass
     return False
+
+
+def _has_path_hair(ob: Any) -> bool:
+    """Whether an object has a particle hair system that renders as strands (Render As: Path)."""
+    for system in getattr(ob, "particle_systems", ()):
+        settings = system.settings
+        if settings.type == "HAIR" and settings.render_type == "PATH":
+            return True
+    return False
+
+
+def _shows_self(inst: Any) -> bool:
+    """False for a particle emitter whose Show Emitter is off for renders (``show_instancer_for_render``);
+    the depsgraph's ``show_self`` says it for instancers, the object's flag for emitters of particles."""
+    if not getattr(inst, "show_self", True):
+        return False
+    ob = inst.object
+    if not inst.is_instance and len(getattr(ob, "particle_systems", ())):
+        return bool(getattr(ob, "show_instancer_for_render", True))
+    return True
 
 
 def _visible(inst: Any) -> bool:
