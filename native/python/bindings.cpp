@@ -460,7 +460,8 @@ PYBIND11_MODULE(_core, m) {
                const py::object& outline_color, float softness, float specular_size, float specular_threshold,
                const py::object& specular_color, float rim_width, const py::object& rim_color, bool rim_facing_light,
                const py::object& emission_color, float emission_strength, bool receives_shadows, bool hull,
-               float hull_width, bool hull_width_pixels, const py::object& hull_color) {
+               float hull_width, bool hull_width_pixels, const py::object& hull_color,
+               const std::string& texture_interpolation, const std::string& texture_extension) {
                 Material mat;
                 mat.base_color = to_vec3(base_color, "base_color");
                 mat.shade_color =
@@ -470,7 +471,17 @@ PYBIND11_MODULE(_core, m) {
                     auto t = as_array<float>(thresholds, "thresholds", 0);
                     mat.thresholds.assign(t.data(), t.data() + t.size());
                 }
-                if (!texture.is_none()) mat.texture = std::make_shared<const Texture>(texture_of(texture));
+                if (!texture.is_none()) {
+                    Texture t = texture_of(texture);
+                    if (texture_interpolation == "closest") t.interpolation = TextureInterpolation::Closest;
+                    else if (texture_interpolation != "linear")
+                        bad("texture_interpolation: expected 'linear' or 'closest', got '" + texture_interpolation + "'");
+                    if (texture_extension == "extend") t.extension = TextureExtension::Extend;
+                    else if (texture_extension == "clip") t.extension = TextureExtension::Clip;
+                    else if (texture_extension != "repeat")
+                        bad("texture_extension: expected 'repeat', 'extend' or 'clip', got '" + texture_extension + "'");
+                    mat.texture = std::make_shared<const Texture>(std::move(t));
+                }
                 mat.outline = outline;
                 mat.outline_width = outline_width;
                 if (!outline_color.is_none()) {
@@ -502,7 +513,8 @@ PYBIND11_MODULE(_core, m) {
             py::arg("rim_facing_light") = false, py::arg("emission_color") = py::make_tuple(0.0, 0.0, 0.0),
             py::arg("emission_strength") = 0.0f, py::arg("receives_shadows") = true, py::arg("hull") = false,
             py::arg("hull_width") = 0.02f, py::arg("hull_width_pixels") = false,
-            py::arg("hull_color") = py::make_tuple(0.0, 0.0, 0.0))
+            py::arg("hull_color") = py::make_tuple(0.0, 0.0, 0.0), py::arg("texture_interpolation") = "linear",
+            py::arg("texture_extension") = "repeat")
         .def(
             "_add_light",
             [](Scene& s, const std::string& type, const py::object& color, float energy, const py::object& position,

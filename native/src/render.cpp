@@ -463,7 +463,7 @@ private:
     // plus emission.
     // Light and world colour tint it (tint.hpp): a function of the point alone, the same pruned or not.
     vec3 surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight) const {
-        vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
+        vec4 texel = material.texture ? sample_texture(*material.texture, s.uv) : vec4(1.0f);
         if (s.colored) texel *= vec4(s.color, 1.0f);
         const vec3 lit = value > 0.0f ? lit_tint(tint_, scene_, s) : vec3(1.0f);
         vec3 color = band_color(material, value, texel, tint_.world, lit);

@@ -2,6 +2,7 @@
 
 #include "celbound/errors.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -43,6 +44,46 @@ vec4 sample_bilinear(const Texture& texture, vec2 uv) {
     const int x1 = wrap(x0 + 1, texture.width);
     const int y1 = wrap(y0 + 1, texture.height);
     auto at = [&](int xi, int yi) { return texture.texels[static_cast<std::size_t>(yi) * texture.width + xi]; };
+    const vec4 top = at(x0, y0) * (1.0f - ax) + at(x1, y0) * ax;
+    const vec4 bottom = at(x0, y1) * (1.0f - ax) + at(x1, y1) * ax;
+    return top * (1.0f - ay) + bottom * ay;
+}
+
+vec4 sample_texture(const Texture& texture, vec2 uv) {
+    if (texture.interpolation == TextureInterpolation::Linear && texture.extension == TextureExtension::Repeat)
+        return sample_bilinear(texture, uv);
+    if (texture.texels.empty() || !std::isfinite(uv.x) || !std::isfinite(uv.y)) return vec4(1.0f);
+    const float w = static_cast<float>(texture.width);
+    const float h = static_cast<float>(texture.height);
+    const bool clip = texture.extension == TextureExtension::Clip;
+    if (clip && (uv.x < 0.0f || uv.x > 1.0f || uv.y < 0.0f || uv.y > 1.0f)) return vec4(0.0f);
+    // A texel index along one axis: wrapped, clamped, or -1 (transparent black) past a clipped border.
+    // Reduced as a float first, so that huge coordinates cannot overflow the integer conversion.
+    auto index = [&](float f, int n) {
+        if (texture.extension == TextureExtension::Repeat)
+            return wrap(static_cast<int>(std::fmod(f, static_cast<float>(n))), n);
+        const float c = std::clamp(f, -1.0f, static_cast<float>(n));
+        const int i = static_cast<int>(c);
+        if (i < 0 || i >= n) return clip ? -1 : std::clamp(i, 0, n - 1);
+        return i;
+    };
+    auto at = [&](int xi, int yi) {
+        if (xi < 0 || yi < 0) return vec4(0.0f);
+        return texture.texels[static_cast<std::size_t>(yi) * texture.width + xi];
+    };
+    if (texture.interpolation == TextureInterpolation::Closest) {
+        const float x = std::floor(uv.x * w);
+        const float y = std::floor((1.0f - uv.y) * h);
+        return at(index(x, texture.width), index(y, texture.height));
+    }
+    const float x = uv.x * w - 0.5f;
+    const float y = (1.0f - uv.y) * h - 0.5f;
+    const float fx = std::floor(x);
+    const float fy = std::floor(y);
+    const float ax = x - fx;
+    const float ay = y - fy;
+    const int x0 = index(fx, texture.width), x1 = index(fx + 1.0f, texture.width);
+    const int y0 = index(fy, texture.height), y1 = index(fy + 1.0f, texture.height);
     const vec4 top = at(x0, y0) * (1.0f - ax) + at(x1, y0) * ax;
     const vec4 bottom = at(x0, y1) * (1.0f - ax) + at(x1, y1) * ax;
     return top * (1.0f - ay) + bottom * ay;

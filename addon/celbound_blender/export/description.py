@@ -50,6 +50,8 @@ class MaterialData:
     thresholds: list[float] | None = None
     texture: np.ndarray | None = None  # (H, W, 4) float32 linear, top row first
     texture_key: str = ""
+    texture_interpolation: str = "linear"  # the Image Texture node's: "linear" or "closest"
+    texture_extension: str = "repeat"  # "repeat", "extend" or "clip"
     outline: bool = True
     outline_width: float = 0.0
     outline_color: tuple[float, float, float] | None = None

@@ -80,8 +80,17 @@ def export_material(material: Any) -> MaterialData:
         texture = image_pixels(image)
         if texture is not None:
             data.texture, data.texture_key = texture
+            data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
     data.vertex_color = vertex_color
     return data
+
+
+def texture_sampling(node: Any) -> tuple[str, str]:
+    """The core's (interpolation, extension) for an Image Texture node: Closest stays closest, Linear, Cubic
+    and Smart sample bilinearly; Repeat, Extend and Clip as they are, Mirror (3.5+) repeats."""
+    interpolation = "closest" if getattr(node, "interpolation", "Linear") == "Closest" else "linear"
+    extension = {"EXTEND": "extend", "CLIP": "clip"}.get(getattr(node, "extension", "REPEAT"), "repeat")
+    return interpolation, extension
 
 
 def parse_thresholds(text: str, name: str) -> list[float]:

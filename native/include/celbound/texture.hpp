@@ -1,4 +1,5 @@
-// An RGBA float texture sampled bilinearly with repeat wrapping.
+// An RGBA float texture, sampled bilinearly or by the nearest texel, repeated, extended or clipped at its
+// border (Blender's Image Texture node: Linear / Closest; Repeat / Extend / Clip).
 #pragma once
 
 #include "celbound/geometry.hpp"
@@ -10,14 +11,24 @@ namespace celbound {
 
 // Texels are stored top row first, as images are usually given; uv (0, 0) is the bottom-left corner,
 // as in Blender.
+enum class TextureInterpolation { Linear, Closest };
+enum class TextureExtension { Repeat, Extend, Clip };
+
 struct Texture {
     int width = 0;
     int height = 0;
     std::vector<vec4> texels;
+    TextureInterpolation interpolation = TextureInterpolation::Linear;
+    TextureExtension extension = TextureExtension::Repeat;
 };
 
 Texture make_texture(int width, int height, std::vector<vec4> texels);
 
+// Bilinear with repeat wrapping, whatever the texture's own settings.
 vec4 sample_bilinear(const Texture& texture, vec2 uv);
+
+// By the texture's interpolation and extension. Clip: (0, 0, 0, 0) outside the image (texels past the
+// border count as transparent black, as in Blender); Extend: the border texels continue outward.
+vec4 sample_texture(const Texture& texture, vec2 uv);
 
 }  // namespace celbound
