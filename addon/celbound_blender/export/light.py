@@ -3,7 +3,7 @@
 Units as Cycles: sun ``energy`` is strength (W/m²) and ``angle`` its angular diameter; point, spot and area
 ``energy`` is power (W); point/spot ``shadow_soft_size`` is the radius; spot ``spot_size`` is the full cone
 angle; area ``size``/``size_y`` are scaled by the object's scale, like Blender does. ``use_shadow`` off:
-nothing shadows the light."""
+nothing shadows the light. A light node tree's Emission node multiplies power and colour (Cycles)."""
 
 from __future__ import annotations
 
@@ -15,13 +15,36 @@ from .. import compat
 from .description import ExportError, LightData
 
 
+def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
+    """(strength, colour) of the Emission node feeding the light's Light Output when the light uses nodes
+    (``light.use_nodes``), else (1, white): Cycles multiplies the light's power and colour by them. Linked
+    inputs count by their unlinked values (a texture or ramp is not followed)."""
+    tree = getattr(light, "node_tree", None)
+    if not getattr(light, "use_nodes", False) or tree is None:
+        return 1.0, (1.0, 1.0, 1.0)
+    outputs = [n for n in tree.nodes if n.type == "OUTPUT_LIGHT"]
+    outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
+    for out in outputs:
+        surface = out.inputs.get("Surface")
+        if surface is None or not surface.is_linked:
+            continue
+        node = surface.links[0].from_node
+        if node.type == "EMISSION":
+            color = tuple(float(c) for c in node.inputs["Color"].default_value[:3])
+            return float(node.inputs["Strength"].default_value), color  # type: ignore[return-value]
+        return 1.0, (1.0, 1.0, 1.0)
+    return 1.0, (1.0, 1.0, 1.0)
+
+
 def export_light(light: Any, transform: np.ndarray) -> LightData:
     kind = str(light.type)
+    strength, tint = node_emission(light)
+    color = compat.light_color(light)
     data = LightData(
         type=kind.lower(),
         transform=transform,
-        energy=compat.light_power(light),
-        color=compat.light_color(light),
+        energy=compat.light_power(light) * max(0.0, strength),
+        color=tuple(max(0.0, c * t) for c, t in zip(color, tint)),  # type: ignore[arg-type]
         cast_shadows=compat.light_casts_shadows(light),
     )
     if kind == "SUN":

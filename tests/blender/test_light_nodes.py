@@ -1,0 +1,52 @@
+"""Light node trees (docs/guide.md, "Light nodes"), bpy wheel (Blender 4.5) against Cycles: a sun straight down
+on a white diffuse plane whose node tree's Emission node has Strength 2 and Color (1, 0.5, 0.25). The export
+multiplies power and colour by them, and the core's lighting value L = E·cos/π equals the luminance of Cycles'
+pixel within 1%, the lit band's colour/(R+G+B) Cycles' within 0.01."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .conftest import needs_bpy, run_bpy
+
+
+@needs_bpy
+def test_light_emission_node_matches_cycles(tmp_path):
+    out = run_bpy(
+        """
+scene = new_scene(32, 32)
+white = diffuse_material("White")
+bpy.ops.mesh.primitive_plane_add(size=8.0); bpy.context.object.data.materials.append(white)
+light = bpy.data.lights.new("Sun", "SUN"); light.energy = 1.5; light.angle = 0.0
+light.use_nodes = True
+em = next(n for n in light.node_tree.nodes if n.type == "EMISSION")
+em.inputs["Strength"].default_value = 2.0; em.inputs["Color"].default_value = (1.0, 0.5, 0.25, 1.0)
+scene.collection.objects.link(bpy.data.objects.new("Sun", light))
+cam = bpy.data.cameras.new("C"); cam.type = "ORTHO"; cam.ortho_scale = 2.0
+co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
+co.location = (0.0, 0.0, 5.0)
+cb = scene.celbound; cb.bands = 2; cb.bounces = 0; cb.outline = False
+import celbound
+desc, core_scene, settings, frame = export(scene)
+settings.lighting_pass = True
+result = celbound.render(core_scene, settings)
+li = desc.lights[0]
+out["energy"], out["color"] = li.energy, li.color
+out["L"] = float(np.median(result.passes["lighting"]))
+out["rgb"] = np.median(result.image[..., :3].reshape(-1, 3), axis=0).tolist()
+scene.render.engine = "CYCLES"
+c = scene.cycles
+c.device = "CPU"; c.samples = 16; c.use_denoising = False; c.max_bounces = 0
+render_exr(scene, "cycles.exr")
+out["cycles"] = np.median(read_image("cycles.exr")[..., :3].reshape(-1, 3), axis=0).tolist()
+""",
+        tmp_path,
+        timeout=600,
+    )
+    print(out)
+    assert abs(out["energy"] - 3.0) < 1e-6 and np.allclose(out["color"], (1.0, 0.5, 0.25))
+    cy = np.array(out["cycles"])
+    luminance = 0.2126 * cy[0] + 0.7152 * cy[1] + 0.0722 * cy[2]
+    assert abs(out["L"] / luminance - 1.0) < 0.01, (out["L"], luminance)
+    ratio = lambda c: np.asarray(c) / np.sum(c)  # noqa: E731
+    assert np.abs(ratio(out["rgb"]) - ratio(cy)).max() < 0.01, out
