@@ -123,10 +123,13 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         self.show_progress(0.0)
         t0 = time.perf_counter()
         settings_key = repr(sorted((k, v) for k, v in settings.to_dict().items() if k != "region"))
-        _, core_scene, kept = session.prepare_frame(
+        desc, core_scene, kept = session.prepare_frame(
             state, depsgraph, compat.camera_override(self, scene), frame.width, frame.height, settings_key,
             progress=ExportProgress(self), preview=self.is_preview,
         )  # fmt: skip
+        warnings = list(dict.fromkeys(desc.warnings))  # each once per render
+        for warning in warnings:
+            self.report({"WARNING"}, f"Celbound: {warning}")
         t_export = time.perf_counter() - t0
         if self.cancel_requested():
             raise ExportCancelled("render cancelled after the export")
@@ -149,6 +152,7 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
                 meshes_reused=state.meshes.reused,
                 frame=scene.frame_current,
                 size=(width, height),
+                warnings=warnings,
             )
         self.show_progress(1.0)
         self.show_stats(summary)  # after end_result: the header keeps Celbound's summary

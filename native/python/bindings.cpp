@@ -417,7 +417,7 @@ PYBIND11_MODULE(_core, m) {
         .def(
             "add_mesh",
             [](Scene& s, const py::object& positions, const py::object& triangles, const py::object& normals,
-               const py::object& uvs, const py::object& material_indices) {
+               const py::object& uvs, const py::object& material_indices, const py::object& colors) {
                 MeshData d;
                 d.positions = rows_of<vec3>(positions, "positions");
                 const auto tri = indices_of(triangles, "triangles", 3, d.positions.size(), "vertex count");
@@ -425,17 +425,18 @@ PYBIND11_MODULE(_core, m) {
                 if (!tri.empty()) std::memcpy(d.triangles.data(), tri.data(), tri.size() * sizeof(std::uint32_t));
                 if (!normals.is_none()) d.normals = rows_of<vec3>(normals, "normals");
                 if (!uvs.is_none()) d.uvs = rows_of<vec2>(uvs, "uvs");
+                if (!colors.is_none()) d.colors = rows_of<vec3>(colors, "colors");
                 if (!material_indices.is_none())
                     d.material_slots = indices_of(material_indices, "material_indices", 0, 1u << 20, "limit");
                 return s.add_mesh(std::move(d));
             },
             py::arg("positions"), py::arg("triangles"), py::arg("normals") = py::none(), py::arg("uvs") = py::none(),
-            py::arg("material_indices") = py::none())
+            py::arg("material_indices") = py::none(), py::arg("colors") = py::none())
         .def(
             "add_instance",
             [](Scene& s, std::int64_t mesh, const py::object& transform, std::int64_t object_id,
                const py::object& materials, bool casts_shadows, bool outline, float outline_width,
-               const py::object& outline_color) {
+               const py::object& outline_color, bool holdout) {
                 if (mesh < 0 || static_cast<std::size_t>(mesh) >= s.meshes().size())
                     bad("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
                         std::to_string(s.meshes().size()) + ")");
@@ -446,6 +447,7 @@ PYBIND11_MODULE(_core, m) {
                     map = indices_of(materials, "materials", 0, std::numeric_limits<std::uint32_t>::max(), "limit");
                 ObjectOptions options;
                 options.casts_shadows = casts_shadows;
+                options.holdout = holdout;
                 options.outline = outline;
                 options.outline_width = outline_width;
                 if (!outline_color.is_none()) {
@@ -457,7 +459,8 @@ PYBIND11_MODULE(_core, m) {
             },
             py::arg("mesh"), py::arg("transform") = py::none(), py::arg("object_id") = -1,
             py::arg("materials") = py::none(), py::kw_only(), py::arg("casts_shadows") = true,
-            py::arg("outline") = true, py::arg("outline_width") = 0.0f, py::arg("outline_color") = py::none())
+            py::arg("outline") = true, py::arg("outline_width") = 0.0f, py::arg("outline_color") = py::none(),
+            py::arg("holdout") = false)
         .def(
             "add_material",
             [](Scene& s, const py::object& base_color, const py::object& shade_color, int bands,
@@ -465,7 +468,8 @@ PYBIND11_MODULE(_core, m) {
                const py::object& outline_color, float softness, float specular_size, float specular_threshold,
                const py::object& specular_color, float rim_width, const py::object& rim_color, bool rim_facing_light,
                const py::object& emission_color, float emission_strength, bool receives_shadows, bool hull,
-               float hull_width, bool hull_width_pixels, const py::object& hull_color) {
+               float hull_width, bool hull_width_pixels, const py::object& hull_color,
+               const std::string& texture_interpolation, const std::string& texture_extension) {
                 Material mat;
                 mat.base_color = to_vec3(base_color, "base_color");
                 mat.shade_color =
@@ -475,7 +479,17 @@ PYBIND11_MODULE(_core, m) {
                     auto t = as_array<float>(thresholds, "thresholds", 0);
                     mat.thresholds.assign(t.data(), t.data() + t.size());
                 }
-                if (!texture.is_none()) mat.texture = std::make_shared<const Texture>(texture_of(texture));
+                if (!texture.is_none()) {
+                    Texture t = texture_of(texture);
+                    if (texture_interpolation == "closest") t.interpolation = TextureInterpolation::Closest;
+                    else if (texture_interpolation != "linear")
+                        bad("texture_interpolation: expected 'linear' or 'closest', got '" + texture_interpolation + "'");
+                    if (texture_extension == "extend") t.extension = TextureExtension::Extend;
+                    else if (texture_extension == "clip") t.extension = TextureExtension::Clip;
+                    else if (texture_extension != "repeat")
+                        bad("texture_extension: expected 'repeat', 'extend' or 'clip', got '" + texture_extension + "'");
+                    mat.texture = std::make_shared<const Texture>(std::move(t));
+                }
                 mat.outline = outline;
                 mat.outline_width = outline_width;
                 if (!outline_color.is_none()) {
@@ -507,7 +521,8 @@ PYBIND11_MODULE(_core, m) {
             py::arg("rim_facing_light") = false, py::arg("emission_color") = py::make_tuple(0.0, 0.0, 0.0),
             py::arg("emission_strength") = 0.0f, py::arg("receives_shadows") = true, py::arg("hull") = false,
             py::arg("hull_width") = 0.02f, py::arg("hull_width_pixels") = false,
-            py::arg("hull_color") = py::make_tuple(0.0, 0.0, 0.0))
+            py::arg("hull_color") = py::make_tuple(0.0, 0.0, 0.0), py::arg("texture_interpolation") = "linear",
+            py::arg("texture_extension") = "repeat")
         .def(
             "_add_light",
             [](Scene& s, const std::string& type, const py::object& color, float energy, const py::object& position,

@@ -472,6 +472,7 @@ private:
             if (h != kInvalidIndex) return vec4(scene_.material(h).hull_color, 1.0f);
         }
         if (!found) return background_;
+        if (scene_.instances()[hit.instance].options.holdout) return vec4(0.0f);
         const SurfacePoint s = scene_.surface_at(ray, hit);
         const Material& material = scene_.material(s.material);
         const BandRule& rule = rule_of(s);
@@ -485,12 +486,18 @@ private:
     // plus emission.
     // Light and world colour tint it (tint.hpp): a function of the point alone, the same pruned or not.
     vec3 surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight) const {
-        const vec4 texel = material.texture ? sample_bilinear(*material.texture, s.uv) : vec4(1.0f);
+        vec4 texel = material.texture ? sample_texture(*material.texture, s.uv) : vec4(1.0f);
+        if (s.colored) texel *= vec4(s.color, 1.0f);
         const vec3 lit = value > 0.0f ? lit_tint(tint_, scene_, s) : vec3(1.0f);
         vec3 color = band_color(material, value, texel, tint_.world, lit);
         if (highlight == Highlight::Specular) color = material.specular_color;
         if (highlight == Highlight::Rim) color = material.rim_color;
         return color + material.emission_color * material.emission_strength;
+    }
+
+    // Whether pixel p's visible surface belongs to a holdout instance.
+    bool holdout_at(std::size_t p) const {
+        return g_.instance[p] != kInvalidIndex && scene_.instances()[g_.instance[p]].options.holdout;
     }
 
     const BandRule& rule_of(const SurfacePoint& s) const {
@@ -613,8 +620,17 @@ private:
                         if (pruning_) result_.prune[p] = -1;
                         return;
                     }
-                    ++shaded;
                     const SurfacePoint& s = g_.surface[p];
+                    if (holdout_at(p)) {  // a hole in the image; the object and normal passes keep it
+                        result_.image[p] = vec4(0.0f);
+                        result_.band[p] = -1;
+                        result_.object[p] = s.object_id;
+                        result_.normal[p] = s.shading_normal;
+                        if (!result_.lighting.empty()) result_.lighting[p] = 0.0f;
+                        if (pruning_) result_.prune[p] = -1;
+                        return;
+                    }
+                    ++shaded;
                     const Material& material = scene_.material(s.material);
                     const BandRule& rule = rule_of(s);
                     // Full-frame coordinates: a region gets the same samples as a full render.
@@ -827,6 +843,7 @@ private:
                     widen_edges(marks, inputs, outline, line_width, begin, end, result_.outline, line_style,
                                 settings_.antialias > 0);
                     for (auto p = static_cast<std::size_t>(begin) * width_; p < static_cast<std::size_t>(end) * width_; ++p) {
+                        if (holdout_at(p)) result_.outline[p] = 0.0f;  // no lines on a holdout
                         const float c = result_.outline[p];
                         if (c == 0.0f) continue;
                         const vec4 color(style_of(inputs, line_style[p])->color, 1.0f);

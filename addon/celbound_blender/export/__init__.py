@@ -17,7 +17,12 @@ def export_depsgraph(
     total)`` is called after each object (``total`` counts the depsgraph's objects: an estimate when
     instancing adds more); it returns False to stop the export (:class:`ExportCancelled`)."""
     materials = material.MaterialTable()
-    instances, lights = object.export_instances(depsgraph, meshes, materials, progress)
+    warnings: list[str] = []
+    instances, lights = object.export_instances(depsgraph, meshes, materials, progress, warnings)
+    glowing = sorted({m.name for m in materials.materials if m.emission_strength > 0 and any(m.emission_color)})
+    if glowing:
+        names = ", ".join(repr(n) for n in glowing[:5]) + (" …" if len(glowing) > 5 else "")
+        warnings.append(f"emissive materials ({names}) glow but do not light other surfaces")
     return SceneDescription(
         meshes=meshes.used(),
         instances=instances,
@@ -26,6 +31,7 @@ def export_depsgraph(
         world=world.export_world(depsgraph.scene_eval),
         camera=view,
         volumes=probe.export_irradiance_volumes(depsgraph),
+        warnings=warnings,
     )
 
 

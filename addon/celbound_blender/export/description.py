@@ -26,6 +26,7 @@ class MeshData:
     normals: np.ndarray  # (N, 3) float32
     uvs: np.ndarray | None  # (N, 2) float32
     material_indices: np.ndarray  # (M,) int32, material slots
+    colors: np.ndarray | None = None  # (N, 3) float32 linear vertex colours, per corner
 
 
 @dataclass
@@ -38,9 +39,10 @@ class InstanceData:
     outline: bool = True
     outline_width: float = 0.0  # 0: the settings' width
     outline_color: tuple[float, float, float] | None = None  # None: the settings' colour
+    holdout: bool = False  # a holdout object or in a holdout collection: alpha 0 where it is seen
 
     def options(self) -> tuple[object, ...]:
-        return (self.casts_shadows, self.outline, self.outline_width, self.outline_color)
+        return (self.casts_shadows, self.outline, self.outline_width, self.outline_color, self.holdout)
 
 
 @dataclass
@@ -52,6 +54,8 @@ class MaterialData:
     thresholds: list[float] | None = None
     texture: np.ndarray | None = None  # (H, W, 4) float32 linear, top row first
     texture_key: str = ""
+    texture_interpolation: str = "linear"  # the Image Texture node's: "linear" or "closest"
+    texture_extension: str = "repeat"  # "repeat", "extend" or "clip"
     outline: bool = True
     outline_width: float = 0.0
     outline_color: tuple[float, float, float] | None = None
@@ -69,10 +73,13 @@ class MaterialData:
     hull_width: float = 0.02  # world units, or pixels with hull_width_pixels
     hull_width_pixels: bool = False
     hull_color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # The colour attribute Base Color reads (a Color Attribute / Attribute node; "" the mesh's render colour),
+    # or None. Not a core argument: the mesh carries the colours.
+    vertex_color: str | None = None
 
     def core_kwargs(self) -> dict[str, object]:
         """The keyword arguments of the core's ``Scene.add_material``: every field but the name and key."""
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key")}
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key", "vertex_color")}
 
     def look(self) -> tuple[object, ...]:
         """Everything but the name and the texture's pixels (its key stands for them)."""
@@ -120,6 +127,8 @@ class SceneDescription:
     world: WorldData
     camera: CameraData
     volumes: list[VolumeData] = field(default_factory=list)
+    # Said once per render in Blender's report (engine.report WARNING): skipped objects, what is not drawn.
+    warnings: list[str] = field(default_factory=list)
 
     def content_digest(self) -> str:
         """A digest of everything but the camera: equal digests mean a core scene can be kept and only its

@@ -22,18 +22,27 @@ class MaterialTable:
     def __init__(self) -> None:
         self.materials: list[MaterialData] = []
         self._index: dict[int, int] = {}
+        self._exported: dict[int, MaterialData] = {}
+
+    def data(self, material: Any) -> MaterialData:
+        """The export of a material, without numbering it."""
+        key = 0 if material is None else material.as_pointer()
+        if key not in self._exported:
+            self._exported[key] = DEFAULT if material is None else export_material(material)
+        return self._exported[key]
 
     def index(self, material: Any) -> int:
         key = 0 if material is None else material.as_pointer()
         if key not in self._index:
             self._index[key] = len(self.materials)
-            self.materials.append(DEFAULT if material is None else export_material(material))
+            self.materials.append(self.data(material))
         return self._index[key]
 
 
 def export_material(material: Any) -> MaterialData:
     settings = material.celbound
-    node_color, image = _bsdf_color(material)
+    node_color, image_node, vertex_color = _bsdf_color(material)
+    image = image_node.image if image_node is not None else None
     base = tuple(settings.lit_color) if settings.use_custom_lit_color else node_color
     data = MaterialData(
         name=material.name,
@@ -57,6 +66,12 @@ def export_material(material: Any) -> MaterialData:
         hull_width_pixels=settings.hull_width_unit == "PIXELS",
         hull_color=tuple(settings.hull_color),
     )
+    if data.emission_strength <= 0.0:  # the panel's emission is off: the node tree's, if any
+        emitted, has_bsdf = node_emission(material)
+        if emitted is not None:
+            data.emission_color, data.emission_strength = emitted, 1.0
+            if not has_bsdf:  # an Emission shader alone: the surface is its glow, not a lit band
+                data.base_color, data.shade_color = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     if settings.band_mode == "COUNT":
         data.bands = int(settings.bands)
     elif settings.band_mode == "THRESHOLDS":
@@ -65,9 +80,17 @@ def export_material(material: Any) -> MaterialData:
         texture = image_pixels(image)
         if texture is not None:
             data.texture, data.texture_key = texture
-            if not settings.use_custom_lit_color:
-                data.base_color = (1.0, 1.0, 1.0)
+            data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
+    data.vertex_color = vertex_color
     return data
+
+
+def texture_sampling(node: Any) -> tuple[str, str]:
+    """The core's (interpolation, extension) for an Image Texture node: Closest stays closest, Linear, Cubic
+    and Smart sample bilinearly; Repeat, Extend and Clip as they are, Mirror (3.5+) repeats."""
+    interpolation = "closest" if getattr(node, "interpolation", "Linear") == "Closest" else "linear"
+    extension = {"EXTEND": "extend", "CLIP": "clip"}.get(getattr(node, "extension", "REPEAT"), "repeat")
+    return interpolation, extension
 
 
 def parse_thresholds(text: str, name: str) -> list[float]:
@@ -80,21 +103,106 @@ def parse_thresholds(text: str, name: str) -> list[float]:
     return values
 
 
-def _bsdf_color(material: Any) -> tuple[tuple[float, float, float], Any]:
-    """(base colour, linked image or None) of the first BSDF reached from the material output, else of any
-    BSDF in the tree, else the viewport colour ``diffuse_color``."""
+def _bsdf_color(material: Any) -> tuple[tuple[float, float, float], Any, str | None]:
+    """(base colour, linked Image Texture node or None, vertex colour layer or None) of the first BSDF reached
+    from the material output, else of any BSDF in the tree, else the viewport colour ``diffuse_color``.
+
+    Base Color may come from an Image Texture, a Color Attribute (legacy Vertex Color) or Attribute node, or a
+    MixRGB / Mix (colour) node in Multiply mode over those (its factor taken as 1); the colour returned is then
+    the product of the unlinked colours on the way (white when none). The layer is "" for the mesh's default
+    (render) colour attribute."""
     tree = compat.material_node_tree(material)
     if tree is not None:
         bsdf = _surface_bsdf(tree)
         if bsdf is not None:
             socket = bsdf.inputs[compat.BSDF_COLOR_SOCKETS[bsdf.type]]
-            image = None
             if socket.is_linked:
-                source = socket.links[0].from_node
-                if source.type == "TEX_IMAGE" and source.image is not None:
-                    image = source.image
-            return tuple(socket.default_value)[:3], image
-    return tuple(material.diffuse_color)[:3], None
+                found = _color_sources(socket.links[0].from_node, socket.links[0].from_socket)
+                if found is not None:
+                    return found
+            return tuple(socket.default_value)[:3], None, None
+    return tuple(material.diffuse_color)[:3], None, None
+
+
+def _color_sources(node: Any, out_socket: Any, depth: int = 0) -> tuple[tuple, Any, str | None] | None:
+    """(colour factor, image node, vertex colour layer) behind a Base Color link, or None where the chain
+    holds a node Celbound does not follow (the socket's own colour is used then)."""
+    if depth > 8:
+        return None
+    kind = node.type
+    if kind == "TEX_IMAGE":
+        return ((1.0, 1.0, 1.0), node if node.image is not None else None, None)
+    if kind == "VERTEX_COLOR":
+        return ((1.0, 1.0, 1.0), None, str(getattr(node, "layer_name", "")))
+    if kind == "ATTRIBUTE" and getattr(node, "attribute_type", "GEOMETRY") == "GEOMETRY":
+        if out_socket is not None and out_socket.name not in ("Color", "Vector"):
+            return None
+        return ((1.0, 1.0, 1.0), None, str(node.attribute_name))
+    inputs = compat.multiply_inputs(node)
+    if inputs is None:
+        return None
+    color = np.ones(3)
+    image, layer = None, None
+    for sock in inputs:
+        if sock.is_linked:
+            found = _color_sources(sock.links[0].from_node, sock.links[0].from_socket, depth + 1)
+            if found is None:
+                return None
+            c, im, la = found
+            color *= np.asarray(c)
+            image = image or im
+            layer = layer if la is None else la
+        else:
+            color *= np.asarray(tuple(sock.default_value)[:3])
+    return (tuple(float(x) for x in color), image, layer)
+
+
+def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, bool]:
+    """(the emitted colour × strength of the shaders reached from the material output, or None when nothing
+    emits; whether a BSDF is reached too). Emission shaders count their Color × Strength, Principled BSDFs
+    their emission (4.x "Emission Color" × "Emission Strength", 3.x "Emission" × "Emission Strength"); Mix
+    Shader branches are weighted by an unlinked factor (a linked one counts as 0.5), Add Shader branches
+    add. Linked colour or strength inputs count by their unlinked values (a texture is not followed)."""
+    tree = compat.material_node_tree(material)
+    if tree is None:
+        return None, True
+    outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL"]
+    outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
+    surface = outputs[0].inputs.get("Surface") if outputs else None
+    if surface is None or not surface.is_linked:
+        return None, True
+    total = np.zeros(3)
+    has_bsdf = False
+    stack = [(surface.links[0].from_node, 1.0, 0)]
+    while stack:
+        node, weight, depth = stack.pop()
+        if depth > 16 or weight <= 0.0:
+            continue
+        if node.type == "EMISSION":
+            total += weight * _value(node.inputs["Color"])[:3] * float(_value(node.inputs["Strength"]))
+        elif node.type in compat.BSDF_COLOR_SOCKETS:
+            has_bsdf = True
+            color, strength = compat.principled_emission_sockets(node)
+            if color is not None and strength is not None:
+                total += weight * _value(color)[:3] * float(_value(strength))
+        elif node.type == "MIX_SHADER":
+            fac = 0.5 if node.inputs[0].is_linked else float(node.inputs[0].default_value)
+            for sock, w in ((node.inputs[1], 1.0 - fac), (node.inputs[2], fac)):
+                if sock.is_linked:
+                    stack.append((sock.links[0].from_node, weight * w, depth + 1))
+        elif node.type == "ADD_SHADER":
+            for sock in node.inputs:
+                if sock.is_linked:
+                    stack.append((sock.links[0].from_node, weight, depth + 1))
+        else:
+            has_bsdf = True  # a shader Celbound does not follow: keep the lit bands
+    if not np.any(total > 0.0):
+        return None, has_bsdf
+    return tuple(float(x) for x in total), has_bsdf
+
+
+def _value(socket: Any) -> np.ndarray:
+    return np.atleast_1d(np.asarray(socket.default_value, dtype=np.float64))
 
 
 def _surface_bsdf(tree: Any) -> Any:

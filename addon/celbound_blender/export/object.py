@@ -8,7 +8,7 @@ from typing import Any, Callable
 import numpy as np
 
 from . import light as light_export
-from .description import ExportCancelled, InstanceData, LightData
+from .description import ExportCancelled, ExportError, InstanceData, LightData
 from .material import MaterialTable
 from .mesh import MeshCache
 
@@ -24,13 +24,24 @@ def matrix(m: Any) -> np.ndarray:
 
 
 def export_instances(
-    depsgraph: Any, meshes: MeshCache, materials: MaterialTable, progress: Progress | None = None
+    depsgraph: Any,
+    meshes: MeshCache,
+    materials: MaterialTable,
+    progress: Progress | None = None,
+    warnings: list[str] | None = None,
 ) -> tuple[list[InstanceData], list[LightData]]:
     """Instances and lights sorted by name and transform, so that the same scene always gives the same
     description (``object_instances`` does not promise an order), and materials numbered in that order.
-    ``progress`` (see :func:`.export_depsgraph`) runs after every instance; False raises ExportCancelled."""
+    ``progress`` (see :func:`.export_depsgraph`) runs after every instance; False raises ExportCancelled.
+
+    An object whose geometry cannot be exported (NaN or infinite vertices) is skipped with a warning naming
+    it, as Cycles renders past broken geometry; hair (particle Path hair, Curves objects) is not drawn, with
+    one warning."""
+    warnings = [] if warnings is None else warnings
     found: list[tuple[str, bytes, str, np.ndarray, list[Any], dict[str, Any]]] = []
     lights: list[LightData] = []
+    skipped: dict[str, str] = {}
+    hair: set[str] = set()
     total = len(depsgraph.objects) if progress is not None else 0
     for done, inst in enumerate(depsgraph.object_instances):
         if progress is not None and not progress(done, max(total, done + 1)):
@@ -39,25 +50,34 @@ def export_instances(
         if ob.type == "LIGHT":
             lights.append(light_export.export_light(ob.data, matrix(inst.matrix_world)))
             continue
-        if ob.type not in GEOMETRY_TYPES or not _visible(inst):
-            continue
-        if ob.type == "MESH":
-            data = meshes.get(ob.data, owner="" if inst.is_instance else ob.name)
-        else:
-            temp = ob.to_mesh()
-            try:
-                data = meshes.get(temp, by_datablock=False) if temp is not None else None
-            finally:
-                ob.to_mesh_clear()
-        if data is None:
+        if ob.type == "CURVES" or (not inst.is_instance and _has_path_hair(ob)):
+            hair.add(ob.name)
+        if ob.type not in GEOMETRY_TYPES or not _visible(inst) or not _shows_self(inst):
             continue
         slots = [slot.material for slot in ob.material_slots]
         if not slots and ob.type == "MESH":
             slots = list(ob.data.materials)
+        layer = _color_layer(slots, materials)
+        try:
+            if ob.type == "MESH":
+                data = meshes.get(ob.data, owner="" if inst.is_instance else ob.name, color_layer=layer)
+            else:
+                temp = ob.to_mesh()
+                try:
+                    data = meshes.get(temp, by_datablock=False, color_layer=layer) if temp is not None else None
+                finally:
+                    ob.to_mesh_clear()
+        except ExportError as exc:
+            skipped.setdefault(ob.name, str(exc))
+            continue
+        if data is None:
+            continue
         name = ob.name if not inst.is_instance else f"{inst.parent.name}/{ob.name}"
         transform = matrix(inst.matrix_world)
         # Read now: an instance's object (geometry nodes instances) may not outlive the iteration.
-        found.append((name, transform.tobytes(), data.key, transform, slots, object_options(ob)))
+        options = object_options(ob)
+        options["holdout"] = is_holdout(inst, depsgraph.view_layer)
+        found.append((name, transform.tobytes(), data.key, transform, slots, options))
     found.sort(key=lambda f: (f[0], f[1], f[2]))
     instances = [
         InstanceData(
@@ -70,7 +90,21 @@ def export_instances(
         for name, _, key, transform, slots, options in found
     ]
     lights.sort(key=lambda li: (li.type, li.transform.tobytes(), li.energy))
+    for name in sorted(skipped):
+        warnings.append(f"object {name!r} skipped: {skipped[name]}")
+    if hair:
+        names = ", ".join(repr(n) for n in sorted(hair)[:5]) + (" …" if len(hair) > 5 else "")
+        warnings.append(f"hair is not drawn ({names})")
     return instances, lights
+
+
+def _color_layer(slots: list[Any], materials: MaterialTable) -> str | None:
+    """The colour attribute the object's materials read into Base Color (the first one named), or None."""
+    for m in slots:
+        layer = materials.data(m).vertex_color
+        if layer is not None:
+            return layer
+    return None
 
 
 def object_options(ob: Any) -> dict[str, Any]:
@@ -83,6 +117,43 @@ def object_options(ob: Any) -> dict[str, Any]:
         "outline_width": float(lines.outline_width),
         "outline_color": tuple(lines.outline_color) if lines.use_outline_color else None,
     }
+
+
+def is_holdout(inst: Any, view_layer: Any) -> bool:
+    """A holdout object (``Object.is_holdout``, 3.0+) or one in a holdout collection of the view layer
+    (``Object.holdout_get``); an instance follows its instancer as well, as Cycles does."""
+    objects = [inst.object]
+    if inst.is_instance and inst.parent is not None:
+        objects.append(inst.parent)
+    for ob in objects:
+        if getattr(ob, "is_holdout", False):
+            return True
+        try:  # the original object: the evaluated one does not know its collections' layer flags
+            if getattr(ob, "original", ob).holdout_get(view_layer=view_layer):
+                return True
+        except (AttributeError, TypeError, RuntimeError):
+            pass
+    return False
+
+
+def _has_path_hair(ob: Any) -> bool:
+    """Whether an object has a particle hair system that renders as strands (Render As: Path)."""
+    for system in getattr(ob, "particle_systems", ()):
+        settings = system.settings
+        if settings.type == "HAIR" and settings.render_type == "PATH":
+            return True
+    return False
+
+
+def _shows_self(inst: Any) -> bool:
+    """False for a particle emitter whose Show Emitter is off for renders (``show_instancer_for_render``);
+    the depsgraph's ``show_self`` says it for instancers, the object's flag for emitters of particles."""
+    if not getattr(inst, "show_self", True):
+        return False
+    ob = inst.object
+    if not inst.is_instance and len(getattr(ob, "particle_systems", ())):
+        return bool(getattr(ob, "show_instancer_for_render", True))
+    return True
 
 
 def _visible(inst: Any) -> bool:
