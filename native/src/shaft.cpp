@@ -16,7 +16,8 @@
 //    watertight test; every rounding there moves the decision by at most τ, a few float epsilons times the
 //    coordinates involved, in world and in object space (test_slack says which). A triangle separated
 //    from P by more than δ_o + τ on some axis can therefore never be reported hit; BVH boxes separated
-//    by more than the same bound for their coordinates hold only such triangles.
+//    by more than the same bound for their coordinates hold only such triangles. Triangles on the
+//    receiver's own plane, in its instance, are decided exactly instead (step 3b, own_plane below).
 // 4. Shadowed: one occluder triangle O of a shadow-casting instance with every origin on its far side and
 //    every ray (all lie in P) crossing its plane before t_max, at points inside O by more than the slack
 //    each rounding can move a crossing: the watertight test then reports that hit (the robust slab test
@@ -61,6 +62,7 @@ struct InstanceFrame {
     double mixing = 1.0;
     double inverse_error = 0.0;  // ‖object_to_world·world_to_object − I‖∞ (the float inverse's error)
     dmat3 normal_matrix{1.0};    // Instance::normal_to_world, as the renderer rounded it
+    glm::dmat4 world_to_object{1.0};  // Instance::world_to_object, the float matrix to_object_space uses
     bool casts_shadows = true;
 };
 
@@ -87,6 +89,7 @@ InstanceFrame frame_of(const Instance& inst) {
                                                         std::abs(e[3][r]));
     if (!std::isfinite(f.mixing + f.inverse_norm + f.inverse_error)) f.mixing = f.inverse_error = kInfinity;
     f.normal_matrix = dmat3(inst.normal_to_world);
+    f.world_to_object = w;
     f.casts_shadows = inst.options.casts_shadows;
     return f;
 }
@@ -118,6 +121,9 @@ struct Receiver {
     double m_lo = 0.0, m_hi = 0.0;
     double scale = 0.0;         // |p|∞ bound over the origins
     double origin_slack = 0.0;  // δ_o
+    double delta = 0.0;         // δ: how far the shaded points lie from T
+    double eta = 0.0;           // η: the float normal's distance from n
+    double lower = 0.0;         // |p|∞ ≥ lower − δ over the shaded points
 };
 
 }  // namespace
@@ -141,6 +147,7 @@ ShaftStats& ShaftStats::operator+=(const ShaftStats& o) {
     proven_shadowed += o.proven_shadowed;
     boxes_tested += o.boxes_tested;
     candidates_tested += o.candidates_tested;
+    coplanar_skipped += o.coplanar_skipped;
     seconds += o.seconds;
     return *this;
 }
@@ -205,6 +212,9 @@ bool make_receiver(const InstanceFrame& f, const std::array<vec3, 3>& object, co
     r.m_hi = kOffsetScale * std::max(1.0, upper + delta) * (1.0 + 1e-5);
     r.scale = upper + delta + r.m_hi;
     r.origin_slack = delta + eta * r.m_hi + 4.0 * kFloatEpsilon * r.scale;
+    r.delta = delta;
+    r.eta = eta;
+    r.lower = lower;
 
     if (light.type == LightType::Sun) {
         const dvec3 l = -dvec3(light.direction);
@@ -261,6 +271,92 @@ void make_shaft(const Receiver& r, const Light& light, const Bounds3& scene_box,
         for (const dvec3& v : r.w) p.add_edge(pos - v);
     }
     p.finish();
+}
+
+// Step 3b: the receiver's own plane, decided exactly rather than with the slack τ (which, for a receiver
+// many times larger than max(1, |p|∞), exceeds the origins' offset, so that the receiver and its coplanar
+// neighbours could never be told apart from the shaft). Let the receiver's float object-space vertices
+// share coordinate k, = c, so its plane is x_k = c. Suppose every shadow ray's float object-space
+// direction d has |d_k| > |d_j| (j ≠ k) strictly, so that make_watertight_ray picks kz = k whatever its
+// tie rules, with one sign s = sign(d_k), and every float object-space origin has s·(o_k − c) ≥ 0. Then
+// intersect_triangle reports no hit on any triangle whose three vertices have coordinate k equal to c:
+// a_kz = b_kz = c_kz = fl(c − o_k) exactly alike, so az = bz = cz = ζ = fl(sz·fl(c − o_k)), where
+// sign(sz) = s and a rounding never flips a sign, so s·ζ ≤ 0 and ζ has sign −s or is 0. The test goes
+// on only with u, v, w all ≥ 0 or all ≤ 0 (sign σ, not all 0), so det = fl(u + v + w) has sign σ, and
+// T = u·ζ + v·ζ + w·ζ is a sum of terms of sign σ·sign(ζ) (or 0), which every rounding, fused or not and
+// in any order, keeps of that sign or 0: t = T·(1/det) is ≤ 0 or NaN (T = 0, det tiny), never > t_min = 0.
+// The double-precision retry of u, v, w changes nothing of this. What remains is bounding d and o:
+// - d = fl(W·l), W = world_to_object's linear part (float), each component within 3.01ε·|W_i|₁·|l|∞ of
+//   W_i·l (γ3); l = to_light is −direction for a sun (exactly), else fl((pos − p)/|pos − p|), which is
+//   pos − p scaled by a positive factor with each component within 2.01ε more: a positive scale changes
+//   neither kz nor s, so it suffices that (s·W_k ∓ W_j)·y > 8ε·(|W_k|₁ + |W_j|₁)·|y|∞ for every
+//   y = pos − p, p within δ of T. That is affine in p: checked at T's vertices with |s·W_k ∓ W_j|·δ less.
+// - o_k = fl(W·x + W₃)_k for the float origin x = fl(p + n_f·m(p)). Its exact preimage value
+//   (M⁻¹(x − offset))_k − c = row_k(M⁻¹)·(x − w0) = |row_k(M⁻¹)|·h(x), h the signed height above T's plane
+//   along its unit normal ±row_k(M⁻¹)/|·| (checked to be n's side for s), and h(x) ≥ m(p)(1 − η) − δ −
+//   ε(√3|x|∞ + m(p)), m(p) = 1e-4·P, P = max(1, |p|∞) ≥ max(1, lower − δ). The float o_k differs from it
+//   by at most 4.01ε(|W_k|₁·|x|∞ + |W₃k|) (γ3 of the four-term sum) plus |row_k(M⁻¹)|₁·inverse_error·
+//   max(1, |x|∞) (the float inverse's error). Every term scales with P but δ and the translation's, so
+//   checking the inequality at P's lower bound suffices once its coefficient of P is positive.
+struct OwnPlane {
+    bool on = false;
+    int k = 0;
+    float c = 0.0f;
+};
+
+OwnPlane own_plane(const InstanceFrame& f, const std::array<vec3, 3>& object, const Receiver& r, const Light& light) {
+    OwnPlane plane;
+    const dmat3 w(f.world_to_object);  // w[column][row]
+    auto row = [&](int i) { return dvec3(w[0][i], w[1][i], w[2][i]); };
+    auto norm1 = [](const dvec3& v) { return std::abs(v.x) + std::abs(v.y) + std::abs(v.z); };
+    std::array<dvec3, 3> gens;
+    int count = 0;
+    double spread = 0.0, reach = 0.0;  // the directions' slack (δ for local lights) and their |y|∞ bound
+    if (light.type == LightType::Sun) {
+        gens[count++] = -dvec3(light.direction);
+        reach = max_abs(gens[0]);
+    } else {
+        const dvec3 pos(light.position);
+        for (int i = 0; i < 3; ++i) {
+            gens[count++] = pos - r.w[i];
+            reach = std::max(reach, max_abs(gens[i]));
+        }
+        spread = r.delta;
+        reach += r.delta;
+    }
+    const dvec3 d0 = w * gens[0];
+    const int k = std::abs(d0.x) > std::abs(d0.y) ? (std::abs(d0.x) > std::abs(d0.z) ? 0 : 2)
+                                                  : (std::abs(d0.y) > std::abs(d0.z) ? 1 : 2);
+    if (!(d0[k] != 0.0) || !std::isfinite(d0[k])) return plane;
+    const double s = d0[k] > 0.0 ? 1.0 : -1.0;
+    if (!(object[0][k] == object[1][k] && object[1][k] == object[2][k])) return plane;
+    for (int j = 0; j < 3; ++j) {
+        if (j == k) continue;
+        const double err = 8.0 * kFloatEpsilon * (norm1(row(k)) + norm1(row(j))) * reach;
+        for (const double side : {1.0, -1.0}) {
+            const dvec3 a = s * row(k) - side * row(j);
+            for (int g = 0; g < count; ++g)
+                if (!(glm::dot(a, gens[g]) - glm::length(a) * spread > err)) return plane;
+        }
+    }
+    // The origins' side: the exact inverse's row k is the plane's normal (times |row_k(M⁻¹)|).
+    const dvec3 inv_row(f.inverse[0][k], f.inverse[1][k], f.inverse[2][k]);
+    const double k_fac = glm::length(inv_row);
+    if (!(k_fac > 0.0) || !std::isfinite(k_fac)) return plane;
+    const double side = glm::dot(inv_row, r.normal) / k_fac;  // ±1 up to rounding
+    if (!(s * side > 0.999)) return plane;
+    const double p_lo = std::max(1.0, r.lower - r.delta);
+    const double x_over_p = 1.0 + 2.0 * kOffsetScale;  // |x|∞ ≤ P + m(p)(1 + 1e-5) + its rounding
+    const double inverse_error = f.inverse_error + 1e-14 * f.mixing;  // and its own double rounding
+    const double coefficient =
+        k_fac * (kOffsetScale * (1.0 - 1e-5) * (1.0 - r.eta - 1e-9) - kFloatEpsilon * (1.7321 * x_over_p + kOffsetScale)) -
+        x_over_p * (4.01 * kFloatEpsilon * norm1(row(k)) + norm1(inv_row) * inverse_error);
+    const double fixed = k_fac * (r.delta + 1e-14 * r.scale) + 4.01 * kFloatEpsilon * std::abs(f.world_to_object[3][k]);
+    if (!(coefficient > 0.0) || !(coefficient * p_lo > fixed) || !std::isfinite(coefficient + fixed)) return plane;
+    plane.on = true;
+    plane.k = k;
+    plane.c = object[0][k];
+    return plane;
 }
 
 enum class Blocking { NotBetween, Partly, Wholly };
@@ -350,6 +446,8 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
         return finish();
     ShaftPolytope shaft;
     make_shaft(r, light, c.scene_box, shaft);
+    const OwnPlane own =
+        own_plane(c.frames[instance], {data.positions[t.x], data.positions[t.y], data.positions[t.z]}, r, light);
 
     // Occluders that lie between the receiver and the light are tried as the one that blocks all, up to
     // shadow_candidates of them, among at most four times as many that the shaft meets.
@@ -383,6 +481,7 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
             const InstanceFrame& f = c.frames[occluder_instance];
             if (!f.casts_shadows) continue;  // Scene::any_hit skips it
             const Mesh& mesh = *scene_.meshes()[scene_.instances()[occluder_instance].mesh];
+            const bool own_instance = own.on && occluder_instance == instance;
             // The origins' magnitude in this instance's object space.
             double origin_object = 0.0;
             for (int i = 0; i < 6; ++i)
@@ -394,6 +493,11 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
                 const BvhNode& mnode = mesh.bvh.nodes[stack.back()];
                 stack.pop_back();
                 ++stats_.boxes_tested;
+                // A box flat at x_k = c holds only triangles on the receiver's plane (step 3b).
+                if (own_instance && mnode.box.lo[own.k] == own.c && mnode.box.hi[own.k] == own.c) {
+                    stats_.coplanar_skipped += mnode.count;  // of a leaf; an inner box counts 0
+                    continue;
+                }
                 const dvec3 corner = glm::max(glm::abs(dvec3(mnode.box.lo)), glm::abs(dvec3(mnode.box.hi)));
                 const Magnitudes box{r.scale, origin_object,
                                      max_abs(abs_matrix(f.linear) * corner + glm::abs(f.offset)), max_abs(corner)};
@@ -407,6 +511,10 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
                 for (std::uint32_t q = mnode.first; q < mnode.first + mnode.count; ++q) {
                     ++stats_.candidates_tested;
                     const auto& v = mesh.leaf_vertices[q];
+                    if (own_instance && v[0][own.k] == own.c && v[1][own.k] == own.c && v[2][own.k] == own.c) {
+                        ++stats_.coplanar_skipped;  // never reported hit (step 3b)
+                        continue;
+                    }
                     std::array<dvec3, 3> w;
                     double object_scale = 0.0, world_scale = 0.0;
                     for (int i = 0; i < 3; ++i) {

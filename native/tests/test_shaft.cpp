@@ -2,6 +2,7 @@
 // much they prove on scenes where the answer is known.
 #include "celbound/shaft.hpp"
 
+#include "celbound/prune.hpp"
 #include "celbound/shade.hpp"
 
 #include "test_support.hpp"
@@ -129,8 +130,8 @@ struct Tally {
 
 // Every verdict of every (instance, triangle, light) checked against the real shadow rays of sample points
 // of the triangle: proven lit ⇒ light_visible, proven shadowed ⇒ not.
-Tally check_soundness(const Scene& scene, std::mt19937& rng, int interior_samples) {
-    ShaftTester tester(scene);
+Tally check_soundness(const Scene& scene, std::mt19937& rng, int interior_samples, const ShaftOptions& options = {}) {
+    ShaftTester tester(scene, options);
     Tally tally;
     std::uniform_real_distribution<float> u(-1.0f, 1.0f);
     for (std::uint32_t li = 0; li < scene.lights().size(); ++li) {
@@ -362,6 +363,154 @@ TEST(ShaftEffectiveness, GroundUnderFloatingCube) {
                 far_lit, far_total, under_shadowed, under, covered, coverable,
                 1e6 * tester.stats().seconds / static_cast<double>(tester.stats().shaft_tests),
                 static_cast<double>(tester.stats().candidates_tested) / static_cast<double>(tester.stats().shaft_tests));
+}
+
+// One quad of half-side `half` on z = 0 (two triangles, counter-clockwise seen from +Z): a Blender ground.
+MeshData ground_quad(float half) {
+    MeshData d;
+    d.positions = {vec3(-half, -half, 0), vec3(half, -half, 0), vec3(half, half, 0), vec3(-half, half, 0)};
+    d.triangles = {uvec3(0, 1, 2), uvec3(0, 2, 3)};
+    return d;
+}
+
+// Huge ground quads (10 m … 2 km, one quad of two triangles, built large or scaled by the instance, at the
+// origin and far from it, turned about Z) with casters on them, under suns high and low and local lights:
+// every verdict against real shadow rays from vertices, edges and interior points, and from primary hits
+// (Scene::closest_hit + surface_at) seen by cameras at realistic distances, where the proofs' surface slack
+// holds for them.
+TEST(ShaftSoundness, HugeGroundQuadsWithCasters) {
+    Tally total;
+    std::size_t camera_points = 0, ground_lit = 0;
+    std::uint32_t seed = 7;
+    for (const float size : {10.0f, 120.0f, 1000.0f, 2000.0f}) {
+        for (const vec3 centre : {vec3(0.0f), vec3(3000.0f, -2000.0f, 40.0f)}) {
+            for (int form = 0; form < 3; ++form) {
+                std::mt19937 rng(++seed);
+                std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+                Scene scene;
+                const float half = 0.5f * size;
+                mat4 place = test::translate(centre);
+                if (form == 2) place = place * test::rotate(0.4f, vec3(0, 0, 1));
+                // Quad A carries the casters; quad B, beside it, has nothing on it.
+                const vec3 beside = centre + vec3(1.25f * size, 0.0f, 0.0f);
+                auto add_ground = [&](const vec3& at) {
+                    mat4 place = test::translate(at);
+                    if (form == 2) place = place * test::rotate(0.4f, vec3(0, 0, 1));
+                    return form == 1 ? scene.add_instance(scene.add_mesh(ground_quad(1.0f)),
+                                                          place * test::scale(vec3(half, half, 1.0f)), -1, {})
+                                     : scene.add_instance(scene.add_mesh(ground_quad(half)), place, -1, {});
+                };
+                const std::uint32_t grounds[2] = {add_ground(centre), add_ground(beside)};
+                const std::uint32_t box = scene.add_mesh(cube(vec3(-0.5f, -0.5f, 0.0f), vec3(0.5f, 0.5f, 1.0f)));
+                scene.add_instance(box, test::translate(centre + vec3(1.5f, 0.7f, 0.0f)), -1, {});  // standing on it
+                scene.add_instance(box, test::translate(centre + vec3(-2.0f, 1.0f, 0.5f)) * test::scale(vec3(2.0f)), -1,
+                                   {});  // floating
+                scene.add_instance(scene.add_mesh(roof()), test::translate(centre + vec3(0.3f * half, 0, 2.0f)), -1, {});
+                scene.add_light(sun(vec3(0.3f, -0.2f, 1.0f)));
+                scene.add_light(sun(vec3(0.35f, 0.55f, 0.75f)));
+                scene.add_light(sun(vec3(1.0f, 0.3f, 0.15f)));  // low: its ray's largest component is not Z
+                scene.add_light(local(LightType::Point, centre + vec3(3.0f, -2.0f, 6.0f)));
+                scene.add_light(local(LightType::Spot, centre + vec3(-8.0f, 5.0f, 12.0f), vec3(0.3f, -0.2f, -1.0f)));
+                scene.add_light(local(LightType::Area, centre + vec3(2.0f, -0.2f * half, 4.0f), vec3(0, 0.3f, -1.0f)));
+                scene.prepare();
+                ShaftOptions options;
+                options.surface_slack = kProofSurfaceSlack;
+                const Tally t = check_soundness(scene, rng, 10, options);
+                total.lit += t.lit;
+                total.shadowed += t.shadowed;
+                total.undecided += t.undecided;
+                total.points_checked += t.points_checked;
+                // Cameras at eye height to 40 m up, up to a few hundred metres off, looking at the ground.
+                ShaftTester tester(scene, options);
+                for (std::uint32_t li = 0; li < scene.lights().size(); ++li) {
+                    const Light& light = scene.lights()[li];
+                    ShaftVerdict v[2][2];
+                    for (int g = 0; g < 2; ++g)
+                        for (std::uint32_t t = 0; t < 2; ++t) {
+                            v[g][t] = tester.classify(grounds[g], t, light);
+                            ground_lit += v[g][t] == ShaftVerdict::Lit;
+                        }
+                    for (int c = 0; c < 80; ++c) {
+                        const int g = c % 2;
+                        const vec3 at = g == 0 ? centre : beside;
+                        const float reach = std::min(half, 300.0f);
+                        const vec3 eye = at + vec3(reach * u(rng), reach * u(rng), 21.0f + 19.5f * u(rng));
+                        const vec3 target = at + vec3(std::min(half, 60.0f) * u(rng), std::min(half, 60.0f) * u(rng), 0.0f);
+                        Ray ray;
+                        ray.origin = eye;
+                        ray.direction = glm::normalize(target - eye);
+                        Hit hit;
+                        if (!scene.closest_hit(ray, hit) || hit.instance != grounds[g]) continue;
+                        const SurfacePoint s = scene.surface_at(ray, hit);
+                        const float origin_max = std::max({std::abs(eye.x), std::abs(eye.y), std::abs(eye.z)});
+                        if (!surface_slack_holds(s.position, origin_max)) continue;
+                        const ShaftVerdict verdict = v[g][hit.triangle];
+                        if (verdict == ShaftVerdict::Undecided) continue;
+                        ++camera_points;
+                        const bool visible = light_visible(scene, s, light_term(light, s));
+                        EXPECT_EQ(visible, verdict == ShaftVerdict::Lit)
+                            << "size " << size << " form " << form << " light " << li << " triangle " << hit.triangle;
+                    }
+                }
+            }
+        }
+    }
+    std::printf("huge ground quads: %zu lit, %zu shadowed, %zu undecided; %zu shadow rays checked, %zu from cameras; "
+                "%zu ground verdicts lit\n",
+                total.lit, total.shadowed, total.undecided, total.points_checked, camera_points, ground_lit);
+    EXPECT_GT(camera_points, 1000u);
+    EXPECT_GT(ground_lit, 100u);
+}
+
+// A 1 km ground quad with nothing on it is lit by every sun that faces it and by local lights above it,
+// and the 1 km ground as a subdivided grid with a cube on it is lit away from the cube's shadow: the
+// receiver and its coplanar neighbours are told apart from its shaft exactly (shaft.cpp step 3b).
+TEST(ShaftEffectiveness, KilometreGroundIsProvenLit) {
+    for (int form = 0; form < 2; ++form) {
+        for (const vec3 centre : {vec3(0.0f), vec3(-4000.0f, 2500.0f, 30.0f)}) {
+            Scene scene;
+            const std::uint32_t ground =
+                form == 0 ? scene.add_instance(scene.add_mesh(ground_quad(500.0f)), test::translate(centre), -1, {})
+                          : scene.add_instance(scene.add_mesh(ground_quad(1.0f)),
+                                               test::translate(centre) * test::scale(vec3(500.0f, 500.0f, 1.0f)), -1, {});
+            scene.add_light(sun(vec3(0.3f, -0.2f, 1.0f)));
+            scene.add_light(sun(vec3(0.35f, 0.55f, 0.75f)));  // the bench pan scene's
+            scene.add_light(local(LightType::Point, centre + vec3(3.0f, -2.0f, 600.0f)));
+            scene.prepare();
+            ShaftOptions options;
+            options.surface_slack = kProofSurfaceSlack;
+            ShaftTester tester(scene, options);
+            for (std::uint32_t li = 0; li < scene.lights().size(); ++li)
+                for (std::uint32_t t = 0; t < 2; ++t)
+                    EXPECT_EQ(tester.classify(ground, t, scene.lights()[li]), ShaftVerdict::Lit)
+                        << "form " << form << " light " << li << " triangle " << t;
+            EXPECT_GT(tester.stats().coplanar_skipped, 0u);
+        }
+    }
+    Scene scene;
+    const MeshData grid = test::grid(50, 20.0f, -500.0f);  // 1 km, 20 m cells
+    const std::uint32_t ground = scene.add_instance(scene.add_mesh(grid), mat4(1.0f), -1, {});
+    scene.add_instance(scene.add_mesh(cube(vec3(-1, -1, 0), vec3(1, 1, 2))), mat4(1.0f), -1, {});
+    const vec3 l = glm::normalize(vec3(0.35f, 0.55f, 0.75f));
+    scene.add_light(sun(l));
+    scene.prepare();
+    ShaftOptions options;
+    options.surface_slack = kProofSurfaceSlack;
+    ShaftTester tester(scene, options);
+    std::size_t lit = 0, away = 0;
+    for (std::uint32_t t = 0; t < grid.triangles.size(); ++t) {
+        bool near_shadow = false;
+        for (int k = 0; k < 3; ++k) {
+            const vec3 p = grid.positions[grid.triangles[t][k]];
+            near_shadow = near_shadow || glm::length(vec2(p)) < 60.0f;
+        }
+        if (near_shadow) continue;
+        ++away;
+        lit += tester.classify(ground, t, scene.lights()[0]) == ShaftVerdict::Lit;
+    }
+    std::printf("1 km grid: %zu of %zu triangles away from the cube proven lit (%.1f us per verdict)\n", lit, away,
+                1e6 * tester.stats().seconds / static_cast<double>(tester.stats().shaft_tests));
+    EXPECT_EQ(lit, away);
 }
 
 // The vertices and faces of an OBJ file (faces fanned into triangles); empty when it cannot be read.

@@ -49,6 +49,7 @@ struct ShaftStats {
     std::uint64_t proven_shadowed = 0;
     std::uint64_t boxes_tested = 0;       // BVH node boxes (both levels) tested against shafts
     std::uint64_t candidates_tested = 0;  // occluder triangles tested against shafts
+    std::uint64_t coplanar_skipped = 0;   // of them, on the receiver's own plane: never hit (exactly)
     double seconds = 0.0;
 
     ShaftStats& operator+=(const ShaftStats& other);
