@@ -3,12 +3,14 @@
 #include "celbound/light_bounds.hpp"
 #include "celbound/scene.hpp"
 #include "celbound/shaft.hpp"
+#include "celbound/thread_pool.hpp"
 #include "indirect/irradiance_cache.hpp"
 
 #include <algorithm>
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <queue>
 
 namespace celbound {
@@ -311,7 +313,7 @@ private:
 PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, const PruneInputs& inputs,
                            std::span<const std::uint32_t> pixel_instance,
                            std::span<const std::uint32_t> pixel_triangle,
-                           std::span<const std::uint8_t> pixel_back_facing) {
+                           std::span<const std::uint8_t> pixel_back_facing, ThreadPool* pool) {
     const auto start = std::chrono::steady_clock::now();
     Impl& s = *impl_;
     PruneStats stats;
@@ -351,30 +353,27 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
     // Visibility proofs: exact mode with shadows and some light that casts them.
     const bool proofs = inputs.prove_visibility && settings.mode == PruningMode::Exact && inputs.lighting->options.shadows &&
                         std::any_of(scene.lights().begin(), scene.lights().end(), [](const Light& l) { return l.cast_shadows; });
-    std::unique_ptr<ShaftTester> tester;
     s.proofs = proofs;
-    if (proofs) {
-        s.verdicts.sync(scene);
-        ShaftOptions options;
-        options.surface_slack = kProofSurfaceSlack;
-        tester = std::make_unique<ShaftTester>(scene, options);
-    }
-    NodeEvaluator evaluator(scene, settings, inputs, proofs ? &s.verdicts : nullptr, tester.get(), stats);
+    if (proofs) s.verdicts.sync(scene);
     struct Item {
         std::uint32_t node;
         std::uint8_t sides;  // sides still undecided at this node
         float width;
     };
     auto narrower = [](const Item& a, const Item& b) { return a.width > b.width; };
-    std::vector<Item> stack;
-    std::priority_queue<Item, std::vector<Item>, decltype(narrower)> heap(narrower);
-    std::vector<std::pair<std::uint32_t, int>> pruned_nodes;
 
-    for (std::uint32_t i = 0; i < s.instances.size(); ++i) {
+    // Instances are independent (each its own node states and leaves; the verdict cache is thread-safe
+    // and a verdict is a function of its triangle and light alone), so they run in parallel, each with its
+    // own evaluator, scratch and counters, and a tester of a pool (one per thread at a time); the counters
+    // are summed in instance order: the results and the stats do not depend on the thread count.
+    auto run_instance = [&](std::uint32_t i, PruneStats& counts, ShaftTester* tester) {
         InstanceState& st = s.instances[i];
-        if (!st.seen) continue;
+        NodeEvaluator evaluator(scene, settings, inputs, proofs ? &s.verdicts : nullptr, tester, counts);
+        std::vector<Item> stack;
+        std::priority_queue<Item, std::vector<Item>, decltype(narrower)> heap(narrower);
+        std::vector<std::pair<std::uint32_t, int>> pruned_nodes;
         const PruneHierarchy& h = s.meshes[st.mesh].hierarchy;
-        stats.nodes_total += h.nodes.size();
+        counts.nodes_total += h.nodes.size();
         evaluator.set_instance(i, s.meshes[st.mesh]);
         pruned_nodes.clear();
         for (std::uint32_t leaf : st.visible_leaves) st.resolved[2 * leaf] = st.resolved[2 * leaf + 1] = LeafDecision{};
@@ -382,7 +381,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         // Visits a node: decides each of its visible sides (reusing earlier results) and returns the sides
         // that still need splitting.
         auto visit = [&](std::uint32_t n, std::uint8_t sides, float& width) -> std::uint8_t {
-            ++stats.nodes_visited;
+            ++counts.nodes_visited;
             NodeState& ns = st.nodes[n];
             std::uint8_t open = 0;
             width = 0.0f;
@@ -390,9 +389,9 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
                 if (!(sides & (1 << side))) continue;
                 if (ns.verdict[side] == kUnknown) {
                     evaluator.evaluate(n, side, ns);
-                    ++stats.nodes_evaluated;
+                    ++counts.nodes_evaluated;
                 } else {
-                    ++stats.nodes_reused;
+                    ++counts.nodes_reused;
                 }
                 width = std::max(width, ns.width[side]);
                 if (ns.verdict[side] == kPruned) pruned_nodes.emplace_back(n, side);
@@ -433,7 +432,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
                 });
             }
         }
-        stats.nodes_pruned += pruned_nodes.size();
+        counts.nodes_pruned += pruned_nodes.size();
 
         // Every visible leaf under a pruned node takes that node's result.
         for (const auto& [n, side] : pruned_nodes) {
@@ -454,11 +453,56 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
                     if (st.visible[c] & bit) stack.push_back({c, bit, 0.0f});
             }
         }
+    };
+
+    std::vector<std::uint32_t> order;
+    for (std::uint32_t i = 0; i < s.instances.size(); ++i)
+        if (s.instances[i].seen) order.push_back(i);
+    // The largest first, for the balance of the threads.
+    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+        return s.instances[a].visible_leaves.size() > s.instances[b].visible_leaves.size();
+    });
+    std::vector<PruneStats> parts(order.size());
+    std::mutex testers_mutex;
+    std::vector<std::unique_ptr<ShaftTester>> testers, idle;
+    auto work = [&](std::size_t k) {
+        ShaftTester* t = nullptr;
+        if (proofs) {
+            std::lock_guard lock(testers_mutex);
+            if (idle.empty()) {
+                ShaftOptions options;
+                options.surface_slack = kProofSurfaceSlack;
+                idle.push_back(std::make_unique<ShaftTester>(scene, options));
+            }
+            testers.push_back(std::move(idle.back()));
+            idle.pop_back();
+            t = testers.back().get();
+        }
+        run_instance(order[k], parts[k], t);
+        if (proofs) {
+            std::lock_guard lock(testers_mutex);
+            const auto it = std::find_if(testers.begin(), testers.end(), [&](const auto& x) { return x.get() == t; });
+            idle.push_back(std::move(*it));
+            testers.erase(it);
+        }
+    };
+    if (pool && pool->size() > 1 && order.size() > 1)
+        pool->parallel_for(order.size(), work, [](double) { return true; });
+    else
+        for (std::size_t k = 0; k < order.size(); ++k) work(k);
+    ShaftStats shaft;
+    for (const auto& t : idle) shaft += t->stats();
+    for (const PruneStats& part : parts) {
+        stats.nodes_total += part.nodes_total;
+        stats.nodes_visited += part.nodes_visited;
+        stats.nodes_pruned += part.nodes_pruned;
+        stats.nodes_evaluated += part.nodes_evaluated;
+        stats.nodes_reused += part.nodes_reused;
+        stats.nodes_proven_lit += part.nodes_proven_lit;
+        stats.nodes_proven_shadowed += part.nodes_proven_shadowed;
     }
-    if (tester) {
-        stats.shaft_tests = tester->stats().shaft_tests;
-        stats.shaft_seconds = tester->stats().seconds;
-    }
+    stats.shaft_tests = shaft.shaft_tests;
+    stats.shaft_seconds = shaft.seconds;
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return stats;
 }

@@ -17,6 +17,7 @@
 namespace celbound {
 
 class Scene;
+class ThreadPool;
 
 enum class PruningMode { Off, Exact, Paper };
 enum class QueueOrder { DepthFirst, BestFirst };
@@ -93,10 +94,11 @@ public:
     const PruneHierarchy& hierarchy(std::uint32_t mesh) const;
 
     // Runs the pass for the visible (instance, triangle, side) triples of a frame, given as per-pixel arrays
-    // (instance == kInvalidIndex for background), and resolves each visible leaf.
+    // (instance == kInvalidIndex for background), and resolves each visible leaf. With a pool, the visible
+    // instances are processed in parallel; the results and stats are the same for every thread count.
     PruneStats run(const Scene& scene, const PruneSettings& settings, const PruneInputs& inputs,
                    std::span<const std::uint32_t> pixel_instance, std::span<const std::uint32_t> pixel_triangle,
-                   std::span<const std::uint8_t> pixel_back_facing);
+                   std::span<const std::uint8_t> pixel_back_facing, ThreadPool* pool = nullptr);
 
     // After run(): the decision for a pixel's leaf.
     const LeafDecision& decision(std::uint32_t instance, std::uint32_t triangle, bool back_facing) const;
