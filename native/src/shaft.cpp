@@ -139,6 +139,7 @@ struct ShaftTester::Context {
     double mixing_max = 1.0;
     double inverse_error_max = 0.0;
     std::vector<std::uint32_t> stack;  // scratch of the BVH walks
+    ObjectAxes axes, mesh_axes;        // the shaft's axes for the top level's boxes and one mesh's
 };
 
 ShaftStats& ShaftStats::operator+=(const ShaftStats& o) {
@@ -466,11 +467,13 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
     stack.clear();
     if (!top.nodes.empty()) stack.push_back(0);
     bool clear = true;
+    ObjectAxes& axes = c.axes;
+    object_axes(shaft, dmat3(1.0), dvec3(0.0), axes);
     while (!stack.empty() && verdict == ShaftVerdict::Undecided) {
         const BvhNode& node = top.nodes[stack.back()];
         stack.pop_back();
         ++stats_.boxes_tested;
-        if (separated_box(shaft, node.box, dmat3(1.0), dvec3(0.0), top_gap)) continue;
+        if (separated_box(shaft, axes, node.box, top_gap)) continue;
         if (!node.is_leaf()) {
             stack.push_back(node.first);
             stack.push_back(node.first + 1);
@@ -487,6 +490,8 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
             for (int i = 0; i < 6; ++i)
                 origin_object = std::max(origin_object, max_abs(f.inverse * shaft.vertices[i] + f.inverse_offset));
             origin_object += f.inverse_norm * r.origin_slack;
+            ObjectAxes& mesh_axes = c.mesh_axes;
+            object_axes(shaft, f.linear, f.offset, mesh_axes);
             const std::size_t base = stack.size();
             stack.push_back(0);
             while (stack.size() > base && verdict == ShaftVerdict::Undecided) {
@@ -502,7 +507,7 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
                 const Magnitudes box{r.scale, origin_object,
                                      max_abs(abs_matrix(f.linear) * corner + glm::abs(f.offset)), max_abs(corner)};
                 const double box_gap = r.origin_slack + test_slack(f, box);
-                if (separated_box(shaft, mnode.box, f.linear, f.offset, box_gap)) continue;
+                if (separated_box(shaft, mesh_axes, mnode.box, box_gap)) continue;
                 if (!mnode.is_leaf()) {
                     stack.push_back(mnode.first);
                     stack.push_back(mnode.first + 1);

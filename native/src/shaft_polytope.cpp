@@ -96,4 +96,25 @@ bool separated_box(const ShaftPolytope& shaft, const Bounds3& box, const dmat3& 
     return false;
 }
 
+void object_axes(const ShaftPolytope& shaft, const dmat3& linear, const dvec3& offset, ObjectAxes& out) {
+    for (int k = 0; k < shaft.axis_count; ++k) {
+        const dvec3& a = shaft.axes[k];
+        out.b[k] = glm::transpose(linear) * a;
+        out.shift[k] = glm::dot(a, offset);
+    }
+}
+
+bool separated_box(const ShaftPolytope& shaft, const ObjectAxes& axes, const Bounds3& box, double gap) {
+    const dvec3 c = 0.5 * (dvec3(box.lo) + dvec3(box.hi));
+    const dvec3 h = 0.5 * (dvec3(box.hi) - dvec3(box.lo));
+    for (int k = 0; k < shaft.axis_count; ++k) {
+        const dvec3& b = axes.b[k];
+        const double mid = glm::dot(b, c) + axes.shift[k];
+        const double radius = glm::dot(glm::abs(b), h);
+        const Interval projected{mid - radius * (1.0 + 1e-12), mid + radius * (1.0 + 1e-12)};
+        if (apart(shaft.extent[k], projected, gap)) return true;
+    }
+    return false;
+}
+
 }  // namespace celbound

@@ -55,4 +55,14 @@ bool separated(const ShaftPolytope& shaft, const std::array<dvec3, 3>& triangle,
 bool separated_box(const ShaftPolytope& shaft, const Bounds3& box, const dmat3& linear, const dvec3& offset,
                    double gap);
 
+// The polytope's face axes taken to one instance's object space once (linearᵀ·a and a·offset per axis),
+// for the boxes of its BVH: separated_box(shaft, axes, box, gap) decides exactly as
+// separated_box(shaft, box, linear, offset, gap), the same operations, without redoing the transform per box.
+struct ObjectAxes {
+    std::array<dvec3, ShaftPolytope::kMaxAxes> b{};
+    std::array<double, ShaftPolytope::kMaxAxes> shift{};
+};
+void object_axes(const ShaftPolytope& shaft, const dmat3& linear, const dvec3& offset, ObjectAxes& out);
+bool separated_box(const ShaftPolytope& shaft, const ObjectAxes& axes, const Bounds3& box, double gap);
+
 }  // namespace celbound
