@@ -319,6 +319,9 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
     PruneStats stats;
     if (!s.states_valid || s.signature != inputs.signature) {
         for (InstanceState& st : s.instances) st.nodes.clear();
+        // The pixels use the proofs the node evaluations of this signature asked for, none of earlier ones:
+        // what they do is then that of a fresh render.
+        s.verdicts.new_epoch();
         s.signature = inputs.signature;
         s.states_valid = true;
     }

@@ -598,11 +598,16 @@ ShaftVerdict ShaftVerdictCache::verdict(ShaftTester& tester, std::uint32_t light
     if (triangle >= scene_->meshes()[scene_->instances()[instance].mesh]->data.triangles.size())
         return ShaftVerdict::Undecided;
     Slot& slot = slots(light, instance)[triangle];
-    const auto known = static_cast<ShaftVerdict>(slot.load(std::memory_order_relaxed));
-    if (known != ShaftVerdict::Unknown) return known;
+    const std::uint32_t stored = slot.load(std::memory_order_relaxed);
+    const auto known = static_cast<ShaftVerdict>(stored & 3u);
+    const std::uint32_t stamp = epoch_ << 2;
+    if (known != ShaftVerdict::Unknown) {
+        if ((stored & ~3u) != stamp) slot.store(stamp | (stored & 3u), std::memory_order_relaxed);
+        return known;
+    }
     // Two threads may both compute it; they agree, so either store is right.
     const ShaftVerdict v = tester.classify(instance, triangle, scene_->lights()[light]);
-    slot.store(static_cast<std::uint8_t>(v), std::memory_order_relaxed);
+    slot.store(stamp | static_cast<std::uint32_t>(v), std::memory_order_relaxed);
     return v;
 }
 
@@ -611,7 +616,8 @@ ShaftVerdict ShaftVerdictCache::known(std::uint32_t light, std::uint32_t instanc
     const Slot* s = table_[static_cast<std::size_t>(light) * instance_count_ + instance].load(std::memory_order_acquire);
     if (!s || triangle >= scene_->meshes()[scene_->instances()[instance].mesh]->data.triangles.size())
         return ShaftVerdict::Unknown;
-    return static_cast<ShaftVerdict>(s[triangle].load(std::memory_order_relaxed));
+    const std::uint32_t stored = s[triangle].load(std::memory_order_relaxed);
+    return (stored & ~3u) == (epoch_ << 2) ? static_cast<ShaftVerdict>(stored & 3u) : ShaftVerdict::Unknown;
 }
 
 ShaftVerdict ShaftVerdictCache::node_verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance,

@@ -109,8 +109,11 @@ public:
     // The verdict of scene.lights()[light] at (instance, triangle); `tester` computes it when unknown.
     ShaftVerdict verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance, std::uint32_t triangle);
 
-    // The verdict if it was computed already, else Unknown (never computes; safe beside verdict()).
+    // The verdict if verdict() was asked for it since the last new_epoch() (computed then or earlier), else
+    // Unknown (never computes; safe beside verdict()). Epochs let a user see only what its current work
+    // asked for, so that what it does with them does not depend on what earlier work happened to ask.
     ShaftVerdict known(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle) const;
+    void new_epoch() { ++epoch_; }
 
     // The verdict for a set of triangles of one instance (a hierarchy node's): as ShaftTester::classify_all.
     ShaftVerdict node_verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance,
@@ -119,11 +122,12 @@ public:
     std::uint64_t version() const { return version_; }
 
 private:
-    using Slot = std::atomic<std::uint8_t>;
+    using Slot = std::atomic<std::uint32_t>;  // the verdict in the low 2 bits, the epoch it was asked in above
     Slot* slots(std::uint32_t light, std::uint32_t instance);
 
     const Scene* scene_ = nullptr;
     std::uint64_t version_ = 0;
+    std::uint32_t epoch_ = 1;
     std::size_t instance_count_ = 0;
     // Per (light, instance): a verdict per mesh triangle, allocated on first use (under allocate_mutex_).
     std::unique_ptr<std::atomic<Slot*>[]> table_;
