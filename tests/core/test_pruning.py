@@ -406,9 +406,9 @@ def test_outline_tests_reduced_in_pruned_nodes_give_identical_lines():
 
 @pytest.mark.parametrize("seed", [3, 11])
 def test_prune_pass_is_the_same_for_every_thread_count(seed):
-    """The prune pass runs the visible instances in parallel (issue #16): decisions, proofs and their counters,
-    and the image do not depend on the thread count (each render on a fresh copy, so the verdict cache starts
-    empty every time)."""
+    """The prune pass runs the visible instances in parallel (issue #16): decisions, proofs and their
+    counters, and the image do not depend on the thread count (each render on a fresh copy, so the verdict
+    cache starts empty every time)."""
     kw = dict(width=96, height=72, shadows=True, bounces=1, bounce_samples=4, seed=seed, pruning="exact")
     keys = ("nodes_total", "nodes_visited", "nodes_pruned", "nodes_evaluated", "nodes_proven_lit",
             "nodes_proven_shadowed", "shaft_tests", "pixels_proof_slack", "rays_shadow")
