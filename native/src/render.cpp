@@ -314,9 +314,9 @@ private:
         const auto start = Clock::now();
         std::atomic<std::uint64_t> culled_tiles{0}, culled_pixels{0}, fallback{0}, raster_ns{0};
         std::unique_ptr<raster::VisibilityRaster> raster;
-        if (settings_.visibility == Visibility::Raster)
-            raster = std::make_unique<raster::VisibilityRaster>(
-                scene_, frame_, raster::PixelRect{x0_, y0_, x0_ + width_, y0_ + height_}, settings_.tile_size, pool_);
+        const raster::PixelRect region{x0_, y0_, x0_ + width_, y0_ + height_};
+        if (settings_.visibility == Visibility::Raster && raster::VisibilityRaster::supports(frame_, region))
+            raster = std::make_unique<raster::VisibilityRaster>(scene_, frame_, region, settings_.tile_size, pool_);
         pool_.parallel_for(
             tiles_.size(),
             [&](std::size_t i) {

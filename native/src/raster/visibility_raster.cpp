@@ -62,6 +62,26 @@ void setup_instance(const Scene& scene, const CameraFrame& frame, const ClipRows
 
 }  // namespace
 
+bool VisibilityRaster::supports(const CameraFrame& frame, const PixelRect& region) {
+    if (!frame.from_matrices) return true;
+    const ClipRows rows = world_clip_rows(frame);
+    const glm::dvec4& w = rows.rows[ClipRows::W];
+    const float xs[3] = {static_cast<float>(region.x0), 0.5f * static_cast<float>(region.x0 + region.x1),
+                         static_cast<float>(region.x1)};
+    const float ys[3] = {static_cast<float>(region.y0), 0.5f * static_cast<float>(region.y0 + region.y1),
+                         static_cast<float>(region.y1)};
+    for (const float x : xs)
+        for (const float y : ys) {
+            const Ray ray = primary_ray(frame, x, y);
+            const float far = std::isfinite(ray.t_max) ? ray.t_max : ray.t_min + 1.0f;
+            for (const float t : {ray.t_min, far}) {
+                const vec3 p = ray.origin + ray.direction * t;
+                if (!all_finite(p) || !(glm::dot(w, glm::dvec4(p.x, p.y, p.z, 1.0)) > 0.0)) return false;
+            }
+        }
+    return true;
+}
+
 VisibilityRaster::VisibilityRaster(const Scene& scene, const CameraFrame& frame, const PixelRect& region,
                                    int tile_size, ThreadPool& pool)
     : scene_(scene), region_(region), tile_size_(std::max(1, tile_size)) {

@@ -44,6 +44,12 @@ struct TileSamples {
 
 class VisibilityRaster {
 public:
+    // Whether the camera's primary rays are those of one projective map that the rasterizer can invert:
+    // perspective and orthographic cameras always; a matrix camera when clip w stays positive along the
+    // rays of the region's corners and centre, near to far (a skew matrix or a near plane behind the eye
+    // breaks that: its frames are traced instead).
+    static bool supports(const CameraFrame& frame, const PixelRect& region);
+
     // Culls and sets up every triangle that may show in `region` (full-frame pixels) and bins the screen
     // triangles into the tiles of `tile_size` pixels that tile the region from its top-left corner.
     VisibilityRaster(const Scene& scene, const CameraFrame& frame, const PixelRect& region, int tile_size,
