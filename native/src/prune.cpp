@@ -1,5 +1,6 @@
 #include "celbound/prune.hpp"
 
+#include "celbound/errors.hpp"
 #include "celbound/light_bounds.hpp"
 #include "celbound/scene.hpp"
 #include "celbound/shaft.hpp"
@@ -326,7 +327,8 @@ private:
 PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, const PruneInputs& inputs,
                            std::span<const std::uint32_t> pixel_instance,
                            std::span<const std::uint32_t> pixel_triangle,
-                           std::span<const std::uint8_t> pixel_back_facing, ThreadPool* pool) {
+                           std::span<const std::uint8_t> pixel_back_facing, ThreadPool* pool,
+                           const PollFn& poll) {
     const auto start = std::chrono::steady_clock::now();
     Impl& s = *impl_;
     PruneStats stats;
@@ -502,10 +504,15 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
             testers.erase(it);
         }
     };
-    if (pool && pool->size() > 1 && order.size() > 1)
-        pool->parallel_for(order.size(), work, [](double) { return true; });
-    else
-        for (std::size_t k = 0; k < order.size(); ++k) work(k);
+    // A cancel (poll) is seen between instances: node results already written stay valid.
+    if (pool && pool->size() > 1 && order.size() > 1) {
+        pool->parallel_for(order.size(), work, poll);
+    } else {
+        for (std::size_t k = 0; k < order.size(); ++k) {
+            if (poll && !poll(static_cast<double>(k) / static_cast<double>(order.size()))) throw Cancelled();
+            work(k);
+        }
+    }
     ShaftStats shaft;
     for (const auto& t : idle) shaft += t->stats();
     for (const PruneStats& part : parts) {

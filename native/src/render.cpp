@@ -436,7 +436,8 @@ private:
         inputs.tau = tau_;
         inputs.prove_visibility = settings_.prove_visibility;
         inputs.signature = prune_signature(scene_, settings_, tau_);
-        const PruneStats ps = cache_->run(scene_, settings_.prune, inputs, g_.instance, g_.triangle, g_.back_facing, &pool_);
+        const PruneStats ps = cache_->run(scene_, settings_.prune, inputs, g_.instance, g_.triangle, g_.back_facing,
+                                          &pool_, stage_poll(poll_, 0.2, 0.2));
         stats.time_prune = seconds_since(start);
         stats.nodes_total = ps.nodes_total;
         stats.nodes_visited = ps.nodes_visited;

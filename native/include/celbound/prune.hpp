@@ -6,6 +6,7 @@
 
 #include "celbound/hierarchy.hpp"
 #include "celbound/shade.hpp"
+#include "celbound/thread_pool.hpp"
 #include "celbound/toon.hpp"
 
 #include <cstdint>
@@ -17,7 +18,6 @@
 namespace celbound {
 
 class Scene;
-class ThreadPool;
 
 enum class PruningMode { Off, Exact, Paper };
 enum class QueueOrder { DepthFirst, BestFirst };
@@ -98,7 +98,8 @@ public:
     // instances are processed in parallel; the results and stats are the same for every thread count.
     PruneStats run(const Scene& scene, const PruneSettings& settings, const PruneInputs& inputs,
                    std::span<const std::uint32_t> pixel_instance, std::span<const std::uint32_t> pixel_triangle,
-                   std::span<const std::uint8_t> pixel_back_facing, ThreadPool* pool = nullptr);
+                   std::span<const std::uint8_t> pixel_back_facing, ThreadPool* pool = nullptr,
+                   const PollFn& poll = {});
 
     // After run(): the decision for a pixel's leaf.
     const LeafDecision& decision(std::uint32_t instance, std::uint32_t triangle, bool back_facing) const;
