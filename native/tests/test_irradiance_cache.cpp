@@ -63,6 +63,15 @@ double reference_indirect(const Scene& scene, const vec3& p, const vec3& n, int 
     return sum / samples;
 }
 
+// A white material (albedo 0.9) and a one-sided ground quad from −half to half in x and y at z = 0
+// (instance 0); later instances take the material too (slot 0).
+void white_ground(Scene& scene, float half) {
+    Material white;
+    white.base_color = vec3(0.9f);
+    scene.add_material(white);
+    scene.add_instance(scene.add_mesh(test::quad(-half, -half, half, half, 0)), mat4(1.0f), 0, {});
+}
+
 IrradianceCache built_cache(const Scene& scene, int resolution = 12, int rays = 128, int threads = 2) {
     ThreadPool pool(threads);
     IrradianceCache cache;
@@ -196,10 +205,7 @@ TEST(IrradianceCache, CancelLeavesNoCache) {
 // about the reference's indirect light, neither darkened by the probes inside nor lit by them.
 TEST(IrradianceCache, ProbesInsideGeometryNeitherDarkenNorLight) {
     Scene scene;
-    Material white;
-    white.base_color = vec3(0.9f);
-    scene.add_material(white);
-    scene.add_instance(scene.add_mesh(test::quad(-5, -5, 5, 5, 0)), mat4(1.0f), 0, {});
+    white_ground(scene, 5.0f);
     scene.add_instance(scene.add_mesh(cube_mesh(vec3(-1, -1, 0), vec3(1, 1, 2))), mat4(1.0f), 1, {});
     add_sun(scene, vec3(0.4f, 0.3f, -1.0f));
     scene.prepare();
@@ -224,10 +230,7 @@ TEST(IrradianceCache, ProbesInsideGeometryNeitherDarkenNorLight) {
 // to the wall must not pick up the lit side's bounce (light leaking through the wall).
 TEST(IrradianceCache, NoLeakThroughThinWalls) {
     Scene scene;
-    Material white;
-    white.base_color = vec3(0.9f);
-    scene.add_material(white);
-    scene.add_instance(scene.add_mesh(test::quad(-5, -5, 5, 5, 0)), mat4(1.0f), 0, {});
+    white_ground(scene, 5.0f);
     // The wall: the plane x = 0, 3 high, both faces (quad() faces +z; rotate it up).
     const auto wall = scene.add_mesh(test::quad(-5, 0, 5, 3, 0));
     const mat4 up = test::rotate(0.5f * kPi, vec3(1, 0, 0));  // y -> z: the quad now stands in the plane y = 0
@@ -251,10 +254,7 @@ TEST(IrradianceCache, NoLeakThroughThinWalls) {
 // grid over the figures gives them indirect light near the reference.
 TEST(IrradianceCache, DetailGridForSmallFiguresOnAHugeGround) {
     Scene scene;
-    Material white;
-    white.base_color = vec3(0.9f);
-    scene.add_material(white);
-    scene.add_instance(scene.add_mesh(test::quad(-500, -500, 500, 500, 0)), mat4(1.0f), 0, {});
+    white_ground(scene, 500.0f);
     const auto box = scene.add_mesh(cube_mesh(vec3(-0.5f, -0.5f, 0), vec3(0.5f, 0.5f, 1.8f)));
     for (int i = 0; i < 3; ++i) scene.add_instance(box, test::translate(vec3(2.0f * i - 2.0f, 0, 0)), 1 + i, {});
     add_sun(scene, vec3(0.3f, 0.5f, -1.0f));

@@ -25,6 +25,17 @@ vec3 random_in_cone(std::mt19937& rng, const vec3& axis, float half_angle) {
     return glm::normalize(axis * std::cos(theta) + (t * std::cos(phi) + b * std::sin(phi)) * std::sin(theta));
 }
 
+// Sample s of a region (a box whose normals lie in `cone`): its eight corners first and then random points,
+// since the extremes of the bounds sit at corners and faces; every third sample takes the cone's axis.
+SurfacePoint sample_of_region(std::mt19937& rng, const Bounds3& box, const NormalCone& cone, int s) {
+    SurfacePoint p{};
+    p.position = s < 8 ? vec3((s & 1) ? box.hi.x : box.lo.x, (s & 2) ? box.hi.y : box.lo.y, (s & 4) ? box.hi.z : box.lo.z)
+                       : random_in_box(rng, box.lo, box.hi);
+    p.shading_normal = s % 3 == 0 ? cone.axis : random_in_cone(rng, cone.axis, cone.half_angle);
+    p.geometric_normal = p.shading_normal;
+    return p;
+}
+
 Light random_light(std::mt19937& rng, int type) {
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     Light l;
@@ -55,13 +66,7 @@ TEST(LightBounds, EverySampledPointAndNormalLiesInsideTheNodeInterval) {
         const Interval bound = light_term_bounds(light, box, cone);
         ASSERT_LE(bound.lo, bound.hi);
         for (int s = 0; s < 64; ++s) {
-            SurfacePoint p{};
-            // Corners and faces too: the extremes of the bounds sit there.
-            p.position = s < 8 ? vec3((s & 1) ? box.hi.x : box.lo.x, (s & 2) ? box.hi.y : box.lo.y,
-                                      (s & 4) ? box.hi.z : box.lo.z)
-                               : random_in_box(rng, box.lo, box.hi);
-            p.shading_normal = s % 3 == 0 ? cone.axis : random_in_cone(rng, cone.axis, cone.half_angle);
-            p.geometric_normal = p.shading_normal;
+            const SurfacePoint p = sample_of_region(rng, box, cone, s);
             const float value = light_term(light, p).value;
             ASSERT_GE(static_cast<double>(value), bound.lo) << "trial " << trial << " type " << trial % 4;
             ASSERT_LE(static_cast<double>(value), bound.hi) << "trial " << trial << " type " << trial % 4;
@@ -94,12 +99,7 @@ TEST(LightBounds, AreaLightsCloseAndLargeStayInsideTheInterval) {
         const double d_min = std::sqrt(squared_distance_range(box, light.position).lo);
         const double e_max = max_irradiance(light, d_min);
         for (int s = 0; s < 48; ++s) {
-            SurfacePoint p{};
-            p.position = s < 8 ? vec3((s & 1) ? box.hi.x : box.lo.x, (s & 2) ? box.hi.y : box.lo.y,
-                                      (s & 4) ? box.hi.z : box.lo.z)
-                               : random_in_box(rng, box.lo, box.hi);
-            p.shading_normal = s % 3 == 0 ? cone.axis : random_in_cone(rng, cone.axis, cone.half_angle);
-            p.geometric_normal = p.shading_normal;
+            const SurfacePoint p = sample_of_region(rng, box, cone, s);
             const float value = light_term(light, p).value;
             ASSERT_GE(static_cast<double>(value), bound.lo) << "trial " << trial;
             ASSERT_LE(static_cast<double>(value), bound.hi) << "trial " << trial;

@@ -24,6 +24,7 @@ using test::random_in_box;
 using test::random_unit;
 using test::rotate;
 using test::scale;
+using test::look_at;
 using test::translate;
 
 std::vector<PacketKernel> kernels() {
@@ -104,17 +105,6 @@ std::vector<Ray> block_rays(const Camera& camera, int width, int height, int bw 
                 for (int x = bx; x < std::min(width, bx + bw); ++x)
                     rays.push_back(primary_ray(f, static_cast<float>(x) + 0.5f, static_cast<float>(y) + 0.5f));
     return rays;
-}
-
-mat4 look_at(const vec3& eye, const vec3& target, const vec3& up = vec3(0, 0, 1)) {
-    const vec3 f = glm::normalize(target - eye);
-    const vec3 r = glm::normalize(glm::cross(f, up));
-    mat4 m(1.0f);
-    m[0] = vec4(r, 0.0f);
-    m[1] = vec4(glm::cross(r, f), 0.0f);
-    m[2] = vec4(-f, 0.0f);
-    m[3] = vec4(eye, 1.0f);
-    return m;
 }
 
 // Meshes instanced with rotations, non-uniform and mirroring scales and a shear, some overlapping; with

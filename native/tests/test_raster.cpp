@@ -26,17 +26,7 @@ using test::random_unit;
 using test::rotate;
 using test::scale;
 using test::translate;
-
-mat4 look_at(const vec3& eye, const vec3& target, const vec3& up = vec3(0, 0, 1)) {
-    const vec3 f = glm::normalize(target - eye);
-    const vec3 r = glm::normalize(glm::cross(f, up));
-    mat4 m(1.0f);
-    m[0] = vec4(r, 0.0f);
-    m[1] = vec4(glm::cross(r, f), 0.0f);
-    m[2] = vec4(-f, 0.0f);
-    m[3] = vec4(eye, 1.0f);
-    return m;
-}
+using test::look_at;
 
 // Random soups and meshes instanced under random rotations, non-uniform and mirroring scales and shears,
 // overlapping, with a floor that reaches behind the camera (it crosses the near plane) and two coincident

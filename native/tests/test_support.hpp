@@ -114,4 +114,16 @@ inline mat4 translate(const vec3& t) { return glm::translate(mat4(1.0f), t); }
 inline mat4 rotate(float radians, const vec3& axis) { return glm::rotate(mat4(1.0f), radians, axis); }
 inline mat4 scale(const vec3& s) { return glm::scale(mat4(1.0f), s); }
 
+// A camera-to-world matrix looking from `eye` at `target` (the camera's −Z axis), `up` roughly +Y.
+inline mat4 look_at(const vec3& eye, const vec3& target, const vec3& up = vec3(0, 0, 1)) {
+    const vec3 f = glm::normalize(target - eye);
+    const vec3 r = glm::normalize(glm::cross(f, up));
+    mat4 m(1.0f);
+    m[0] = vec4(r, 0.0f);
+    m[1] = vec4(glm::cross(r, f), 0.0f);
+    m[2] = vec4(-f, 0.0f);
+    m[3] = vec4(eye, 1.0f);
+    return m;
+}
+
 }  // namespace celbound::test
