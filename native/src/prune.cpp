@@ -233,16 +233,16 @@ private:
 
     bool prove_pays(const PruneNode& node) {
         if (!has_unknown()) return false;
-        const std::vector<std::int8_t> unknown = visibility_;
+        unknown_ = visibility_;  // a member: no allocation per node
         bool pays = false;
         for (const std::int8_t hypothesis : {std::int8_t{1}, std::int8_t{0}}) {
-            for (std::size_t i = 0; i < unknown.size(); ++i)
-                visibility_[i] = unknown[i] == -1 ? hypothesis : unknown[i];
+            for (std::size_t i = 0; i < unknown_.size(); ++i)
+                visibility_[i] = unknown_[i] == -1 ? hypothesis : unknown_[i];
             float lo, hi;
             interval(lo, hi);
             if (decides(node, false, lo, hi)) pays = true;
         }
-        visibility_ = unknown;
+        visibility_.swap(unknown_);
         return pays;
     }
 
@@ -318,6 +318,7 @@ private:
     float kappa_ = 1.0f;
     std::vector<Interval> terms_;
     std::vector<std::int8_t> visibility_;
+    std::vector<std::int8_t> unknown_;  // prove_pays' copy of visibility_
     float indirect_lo_ = 0.0f, indirect_hi_ = 0.0f;
     std::vector<std::uint32_t> triangles_, stack_;
 };

@@ -34,6 +34,14 @@ namespace celbound {
 
 namespace {
 
+// Turns the unit normal n to the sun's side (towards −direction) and returns their cosine, ≥ 0.
+double face_the_sun(const Light& sun, dvec3& n) {
+    const double c = glm::dot(n, -dvec3(sun.direction));
+    if (c >= 0.0) return c;
+    n = -n;
+    return -c;
+}
+
 constexpr double kFloatEpsilon = 1.0 / 16777216.0;  // 2^-24: float's unit roundoff
 constexpr double kOffsetScale = 1e-4;                // offset_origin: 1e-4·max(1, |p|∞)
 constexpr double kRayStop = 1e-4;                    // shadow_ray: t_max = distance·(1 − 1e-4)
@@ -218,12 +226,7 @@ bool make_receiver(const InstanceFrame& f, const std::array<vec3, 3>& object, co
     r.lower = lower;
 
     if (light.type == LightType::Sun) {
-        const dvec3 l = -dvec3(light.direction);
-        double cos_l = glm::dot(n, l);
-        if (cos_l < 0.0) {
-            n = -n;
-            cos_l = -cos_l;
-        }
+        const double cos_l = face_the_sun(light, n);
         // offset_origin's float dot(l, n_f) must come out positive: n_f is within η of n, the dot a few ε.
         if (!(cos_l > 2.0 * eta + 1e-6)) return false;
     } else {
@@ -385,11 +388,7 @@ Blocking blocks_every_ray(const ShaftPolytope& p, const Light& light, const std:
     };
     if (light.type == LightType::Sun) {
         const dvec3 l = -dvec3(light.direction);
-        double cos_l = glm::dot(n, l);
-        if (cos_l < 0.0) {
-            n = -n;
-            cos_l = -cos_l;
-        }
+        const double cos_l = face_the_sun(light, n);
         if (!(cos_l > 1e-3)) return Blocking::NotBetween;
         double h[6];
         for (int j = 0; j < 6; ++j) {
