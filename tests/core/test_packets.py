@@ -82,8 +82,8 @@ def test_instanced_scene_renders_the_same(camera):
         assert np.array_equal(region.image, full.image[9:64, 23:101])
 
 
-def test_matrix_camera_and_busy_scene():
-    scene = busy_scene()
+def set_matrix_camera(scene) -> None:
+    """A camera given as view and OpenGL projection matrices (as the add-on passes Blender's)."""
     view = np.linalg.inv(look_at((5.0, -4.0, 3.0), (0.0, 0.0, 0.5)))
     f, n, far = 1.0 / math.tan(0.45), 0.1, 50.0
     proj = np.array(
@@ -95,6 +95,11 @@ def test_matrix_camera_and_busy_scene():
         ]
     )
     scene.set_camera_matrices(view, proj)
+
+
+def test_matrix_camera_and_busy_scene():
+    scene = busy_scene()
+    set_matrix_camera(scene)
     both(scene, busy_settings(96, 64, antialias=1), "matrices")
 
 

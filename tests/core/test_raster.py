@@ -5,7 +5,6 @@ regions and tile sizes, and on the three bench scenes; and few pixels left to tr
 
 from __future__ import annotations
 
-import math
 
 import celbound
 import numpy as np
@@ -13,7 +12,7 @@ import pytest
 
 from .robust_support import assert_identical, busy_scene, busy_settings
 from .scenes import look_at
-from .test_packets import instanced_scene
+from .test_packets import instanced_scene, set_matrix_camera
 
 
 def both(scene, settings, what="", max_fallback=0.15):
@@ -66,17 +65,7 @@ def test_instanced_scene_renders_the_same(camera):
 
 def test_matrix_camera_and_busy_scene():
     scene = busy_scene()
-    view = np.linalg.inv(look_at((5.0, -4.0, 3.0), (0.0, 0.0, 0.5)))
-    f, n, far = 1.0 / math.tan(0.45), 0.1, 50.0
-    proj = np.array(
-        [
-            [f / 1.4, 0, 0, 0],
-            [0, f, 0, 0],
-            [0, 0, (far + n) / (n - far), 2 * far * n / (n - far)],
-            [0, 0, -1, 0],
-        ]
-    )
-    scene.set_camera_matrices(view, proj)
+    set_matrix_camera(scene)
     both(scene, busy_settings(96, 64, antialias=1), "matrices", max_fallback=0.3)
 
 
