@@ -66,3 +66,32 @@ def run_blender(args: list[str], timeout: float = 300) -> subprocess.CompletedPr
         text=True,
         timeout=timeout,
     )
+
+
+def render_in_blender(tmp_path: Path, setup: str, analyse: str, timeout: float = 300) -> dict:
+    """Renders a scene with the CELBOUND engine in Debian's ``blender -b`` (:func:`run_blender`) to a 32-bit
+    RGBA EXR: ``setup`` builds the scene (``bpy``, ``np`` and ``scene`` are there), ``analyse`` fills the
+    dict ``out`` from ``px``, the EXR's (H, W, 4) float pixels, top row first; ``out`` comes back."""
+    script, result, exr = tmp_path / "blender_script.py", tmp_path / "blender_result.json", tmp_path / "celbound.exr"
+    script.write_text(
+        f"""
+import bpy, json, numpy as np
+bpy.ops.wm.read_factory_settings(use_empty=True)
+scene = bpy.context.scene
+scene.render.engine = "CELBOUND"
+scene.render.resolution_percentage = 100
+{setup}
+scene.render.image_settings.file_format = "OPEN_EXR"; scene.render.image_settings.color_depth = "32"
+scene.render.image_settings.color_mode = "RGBA"
+scene.render.filepath = r"{exr}"
+bpy.ops.render.render(write_still=True)
+im = bpy.data.images.load(scene.render.filepath)
+px = np.array(im.pixels[:], dtype=np.float64).reshape(im.size[1], im.size[0], 4)[::-1]
+out = {{}}
+{analyse}
+json.dump(out, open(r"{result}", "w"))
+"""
+    )
+    proc = run_blender(["--python", str(script)], timeout=timeout)
+    assert result.exists(), proc.stdout + proc.stderr
+    return json.loads(result.read_text())

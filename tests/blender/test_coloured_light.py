@@ -5,12 +5,11 @@ wheel (Blender 4.5, against Cycles) and in Debian's ``blender -b`` (3.4, against
 
 from __future__ import annotations
 
-import json
 import math
 
 import pytest
 
-from .conftest import needs_blender, needs_bpy, run_blender, run_bpy
+from .conftest import needs_blender, needs_bpy, render_in_blender, run_bpy
 
 SUN, WORLD = (1.0, 0.45, 0.15), (0.15, 0.3, 1.0)
 
@@ -88,32 +87,19 @@ write_png(r"{tmp_path}/celbound.png", result.image); write_png(r"{tmp_path}/cycl
 
 @needs_blender
 def test_coloured_sun_in_blender_3_4(tmp_path):
-    script = tmp_path / "coloured.py"
-    result = tmp_path / "coloured.json"
-    script.write_text(
-        f"""
-import bpy, json, numpy as np
-bpy.ops.wm.read_factory_settings(use_empty=True)
-scene = bpy.context.scene
-scene.render.engine = "CELBOUND"
-scene.render.resolution_x = scene.render.resolution_y = 48; scene.render.resolution_percentage = 100
+    setup = f"""
+scene.render.resolution_x = scene.render.resolution_y = 48
 scene.view_settings.view_transform = "Standard"
 white = bpy.data.materials.new("White"); white.diffuse_color = (1, 1, 1, 1)
 black = bpy.data.materials.new("Black"); black.diffuse_color = (0, 0, 0, 1)
 {SCENE}
 {ANALYSE}
-scene.render.image_settings.file_format = "OPEN_EXR"; scene.render.image_settings.color_depth = "32"
-scene.render.filepath = r"{tmp_path / 'celbound.exr'}"
-bpy.ops.render.render(write_still=True)
-im = bpy.data.images.load(scene.render.filepath)
-px = np.array(im.pixels[:], dtype=np.float64).reshape(-1, 4)[:, :3]
-bright = px[px.sum(axis=-1) > 0.6 * px.sum(axis=-1).max()]
-out = {{"lit": chroma(bright).mean(axis=0).tolist(), "n": int(len(bright))}}
-json.dump(out, open(r"{result}", "w"))
 """
-    )
-    proc = run_blender(["--python", str(script)])
-    assert result.exists(), proc.stdout + proc.stderr
-    out = json.loads(result.read_text())
+    analyse = """
+rgb = px.reshape(-1, 4)[:, :3]
+bright = rgb[rgb.sum(axis=-1) > 0.6 * rgb.sum(axis=-1).max()]
+out = {"lit": chroma(bright).mean(axis=0).tolist(), "n": int(len(bright))}
+"""
+    out = render_in_blender(tmp_path, setup, analyse)
     assert out["n"] > 200, out
     assert close(out["lit"], luminance_chroma([s * 3.0 * math.cos(0.6) / math.pi + w * 0.3 for s, w in zip(SUN, WORLD)])), out

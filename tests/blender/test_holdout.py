@@ -5,11 +5,10 @@ in Debian's ``blender -b`` (3.4, through the engine and an EXR) the holes are wh
 
 from __future__ import annotations
 
-import json
 
 import numpy as np
 
-from .conftest import needs_blender, needs_bpy, run_blender, run_bpy
+from .conftest import needs_blender, needs_bpy, render_in_blender, run_bpy
 
 SCENE = """
 scene.render.resolution_x, scene.render.resolution_y = 96, 64
@@ -73,29 +72,10 @@ write_png(r"{tmp_path}/celbound.png", result.image); write_png(r"{tmp_path}/cycl
 
 @needs_blender
 def test_holdouts_in_blender_3_4(tmp_path):
-    script = tmp_path / "holdout.py"
-    result = tmp_path / "holdout.json"
-    script.write_text(
-        f"""
-import bpy, json, numpy as np
-bpy.ops.wm.read_factory_settings(use_empty=True)
-scene = bpy.context.scene
-scene.render.engine = "CELBOUND"
-scene.render.resolution_percentage = 100
-scene.world = bpy.data.worlds.new("W")
-{SCENE}
-scene.render.image_settings.file_format = "OPEN_EXR"; scene.render.image_settings.color_depth = "32"
-scene.render.image_settings.color_mode = "RGBA"
-scene.render.filepath = r"{tmp_path / 'celbound.exr'}"
-bpy.ops.render.render(write_still=True)
-im = bpy.data.images.load(scene.render.filepath)
-px = np.array(im.pixels[:], dtype=np.float64).reshape(64, 96, 4)[::-1]
-json.dump({{"alpha": px[..., 3].tolist()}}, open(r"{result}", "w"))
-"""
+    out = render_in_blender(
+        tmp_path, f"""scene.world = bpy.data.worlds.new("W")\n{SCENE}""", 'out["alpha"] = px[..., 3].tolist()'
     )
-    proc = run_blender(["--python", str(script)])
-    assert result.exists(), proc.stdout + proc.stderr
-    alpha = np.array(json.loads(result.read_text())["alpha"])
+    alpha = np.array(out["alpha"])
     holes = alpha < 0.5
     # The sphere projects left of the centre, the cube right of it; both are holes, the plane and sky not.
     assert holes[:, :40].sum() > 150 and holes[:, 56:].sum() > 150, holes.sum()

@@ -6,11 +6,10 @@ node in Multiply mode over an image whose top half is (0.2, 1, 1), its bottom wh
 
 from __future__ import annotations
 
-import json
 
 import numpy as np
 
-from .conftest import needs_blender, needs_bpy, run_blender, run_bpy
+from .conftest import needs_blender, needs_bpy, render_in_blender, run_bpy
 
 # The scene, for both Blender versions: {mix} is "MIX" (4.5's Mix node) or "MIX_RGB" (3.4's legacy node),
 # {domain} the colour attribute's domain.
@@ -116,29 +115,13 @@ write_png(r"{tmp_path}/celbound.png", result.image); write_png(r"{tmp_path}/cycl
 
 @needs_blender
 def test_vertex_colours_in_blender_3_4(tmp_path):
-    script = tmp_path / "vc.py"
-    result = tmp_path / "vc.json"
-    script.write_text(
-        f"""
-import bpy, json, numpy as np
-bpy.ops.wm.read_factory_settings(use_empty=True)
-scene = bpy.context.scene
-scene.render.engine = "CELBOUND"
-scene.render.resolution_percentage = 100
+    setup = f"""
 scene.view_settings.view_transform = "Standard"
 w = bpy.data.worlds.new("W"); w.color = (0, 0, 0); scene.world = w
 {SCENE.format(mix="MIX_RGB", domain="POINT")}
-scene.render.image_settings.file_format = "OPEN_EXR"; scene.render.image_settings.color_depth = "32"
-scene.render.filepath = r"{tmp_path / 'celbound.exr'}"
-bpy.ops.render.render(write_still=True)
-im = bpy.data.images.load(scene.render.filepath)
-px = np.array(im.pixels[:], dtype=np.float64).reshape(48, 96, 4)[::-1]
-json.dump({{"probes": [px[r, c, :3].tolist() for r, c in {PROBES!r}]}}, open(r"{result}", "w"))
 """
-    )
-    proc = run_blender(["--python", str(script)])
-    assert result.exists(), proc.stdout + proc.stderr
-    got = json.loads(result.read_text())["probes"]
+    out = render_in_blender(tmp_path, setup, f'out["probes"] = [px[r, c, :3].tolist() for r, c in {PROBES!r}]')
+    got = out["probes"]
     want = [expected(r, c) for r, c in PROBES]
     diff = np.abs(ratio(got) - ratio(want)).max()
     print("max |rgb/sum - set| =", diff)
