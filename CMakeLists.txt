@@ -15,49 +15,55 @@ endif()
 find_package(glm REQUIRED)
 find_package(Threads REQUIRED)
 
-add_library(celbound STATIC
-  native/src/bvh.cpp
-  native/src/camera.cpp
-  native/src/cone.cpp
-  native/src/hierarchy.cpp
-  native/src/highlight.cpp
-  native/src/hull.cpp
-  native/src/indirect/irradiance_cache.cpp
-  native/src/light_bounds.cpp
-  native/src/light.cpp
-  native/src/mesh.cpp
-  native/src/outline.cpp
-  native/src/packet.cpp
-  native/src/prune.cpp
-  native/src/raster/raster_setup.cpp
-  native/src/raster/raster_tile.cpp
-  native/src/raster/visibility_raster.cpp
-  native/src/render.cpp
-  native/src/scene.cpp
-  native/src/shade.cpp
-  native/src/shaft.cpp
-  native/src/shaft_polytope.cpp
-  native/src/texture.cpp
-  native/src/thread_pool.cpp
-  native/src/tint.cpp
-  native/src/toon.cpp
-  native/src/triangle.cpp
-)
-target_include_directories(celbound PUBLIC native/include PRIVATE native/src)
-target_link_libraries(celbound PUBLIC glm::glm Threads::Threads)
-# Bit-exact results across runs and (later) between pruned and unpruned paths need IEEE semantics:
-# no -ffast-math, no contraction of a*b+c into FMAs that one path would get and another not.
-target_compile_options(celbound PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
-                                        -ffp-contract=off)
-target_compile_options(celbound PUBLIC -ffp-contract=off)
-target_compile_definitions(celbound PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+# The library, one static target per part of native/src (docs/architecture.md), each linking only the parts
+# below it: base, geometry, accel, scene, bounds, lighting, indirect, shade, prune, lines, raster, render.
+# Headers: the public API in native/include/celbound; each part's own headers beside its sources.
+# tests/test_layering.py checks that no part includes a header of a part above it.
+add_library(celbound_flags INTERFACE)
+target_include_directories(celbound_flags INTERFACE native/include)
+target_link_libraries(celbound_flags INTERFACE glm::glm Threads::Threads)
+target_compile_options(celbound_flags INTERFACE -ffp-contract=off)
+target_compile_definitions(celbound_flags INTERFACE GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+
+function(celbound_part name)
+  cmake_parse_arguments(PART "" "" "SOURCES;DEPENDS" ${ARGN})
+  add_library(celbound_${name} STATIC ${PART_SOURCES})
+  target_include_directories(celbound_${name} PRIVATE native/src)
+  target_link_libraries(celbound_${name} PUBLIC celbound_flags ${PART_DEPENDS})
+  target_compile_options(celbound_${name} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                                                  -Wno-sign-conversion)
+endfunction()
+
+set(SRC native/src)
+celbound_part(base SOURCES ${SRC}/base/thread_pool.cpp)
+celbound_part(geometry SOURCES ${SRC}/geometry/cone.cpp ${SRC}/geometry/triangle.cpp DEPENDS celbound_base)
+celbound_part(accel SOURCES ${SRC}/accel/bvh.cpp DEPENDS celbound_geometry)
+celbound_part(scene SOURCES ${SRC}/scene/camera.cpp ${SRC}/scene/light.cpp ${SRC}/scene/mesh.cpp
+              ${SRC}/scene/packet.cpp ${SRC}/scene/scene.cpp ${SRC}/scene/texture.cpp DEPENDS celbound_accel)
+celbound_part(bounds SOURCES ${SRC}/bounds/float_rounding.cpp ${SRC}/bounds/light_bounds.cpp DEPENDS celbound_scene)
+celbound_part(lighting SOURCES ${SRC}/lighting/direct_light.cpp DEPENDS celbound_bounds)
+celbound_part(indirect SOURCES ${SRC}/indirect/irradiance_cache.cpp DEPENDS celbound_lighting)
+celbound_part(shade SOURCES ${SRC}/shade/highlight.cpp ${SRC}/shade/shade.cpp ${SRC}/shade/tint.cpp
+              ${SRC}/shade/toon.cpp DEPENDS celbound_indirect)
+celbound_part(prune SOURCES ${SRC}/prune/hierarchy.cpp ${SRC}/prune/prune.cpp ${SRC}/prune/shaft.cpp
+              ${SRC}/prune/shaft_polytope.cpp DEPENDS celbound_shade)
+celbound_part(lines SOURCES ${SRC}/lines/hull.cpp ${SRC}/lines/line_style.cpp ${SRC}/lines/outline.cpp
+              DEPENDS celbound_prune)
+celbound_part(raster SOURCES ${SRC}/raster/raster_setup.cpp ${SRC}/raster/raster_tile.cpp
+              ${SRC}/raster/visibility_raster.cpp DEPENDS celbound_lines)
+celbound_part(render SOURCES ${SRC}/render/antialias_stage.cpp ${SRC}/render/frame_caches.cpp
+              ${SRC}/render/frame_context.cpp ${SRC}/render/lighting_stage.cpp ${SRC}/render/lines_stage.cpp
+              ${SRC}/render/region.cpp ${SRC}/render/render.cpp ${SRC}/render/shading_stage.cpp
+              ${SRC}/render/validate.cpp ${SRC}/render/visibility_stage.cpp DEPENDS celbound_raster)
+# The whole library: what the bindings, the tests and the fuzzer link.
+add_library(celbound INTERFACE)
+target_link_libraries(celbound INTERFACE celbound_render)
 
 if(CELBOUND_BUILD_PYTHON)
   find_package(Python 3.8 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core native/python/bindings.cpp)
   target_link_libraries(_core PRIVATE celbound)
-  target_include_directories(_core PRIVATE native/src)  # indirect/irradiance_cache.hpp for Scene.indirect_light
   target_compile_options(_core PRIVATE -Wall -Wextra)
   install(TARGETS _core LIBRARY DESTINATION celbound)
 endif()
@@ -84,7 +90,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_triangle.cpp
   )
   target_link_libraries(celbound_tests PRIVATE celbound GTest::gtest GTest::gtest_main)
-  target_include_directories(celbound_tests PRIVATE native/src)  # private headers under test (wide_traversal.hpp)
+  target_include_directories(celbound_tests PRIVATE native/src)  # white-box tests: each part's own headers
   # The shared models (tests that use them skip when they are absent).
   target_compile_definitions(celbound_tests PRIVATE CELBOUND_ASSETS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/assets")
   target_compile_options(celbound_tests PRIVATE -Wall -Wextra)
@@ -102,8 +108,8 @@ option(CELBOUND_FUZZ "Build the libFuzzer target celbound_fuzz_render (clang onl
 set(CELBOUND_SANITIZER_FLAGS -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
                              -fno-omit-frame-pointer -g)
 if(CELBOUND_SANITIZE)
-  target_compile_options(celbound PUBLIC ${CELBOUND_SANITIZER_FLAGS})
-  target_link_options(celbound PUBLIC ${CELBOUND_SANITIZER_FLAGS})
+  target_compile_options(celbound_flags INTERFACE ${CELBOUND_SANITIZER_FLAGS})
+  target_link_options(celbound_flags INTERFACE ${CELBOUND_SANITIZER_FLAGS})
   # A program that leaks on purpose: scripts/test_sanitizers.sh runs it to learn whether LeakSanitizer
   # works on this machine (it needs ptrace), so that a missing leak check is said, not silently skipped.
   add_executable(celbound_lsan_probe native/fuzz/lsan_probe.cpp)
@@ -120,8 +126,8 @@ if(CELBOUND_FUZZ)
   endif()
   # The library gets coverage instrumentation (fuzzer-no-link) and the sanitizers; the target links libFuzzer.
   set(CELBOUND_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
-  target_compile_options(celbound PUBLIC ${CELBOUND_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
-  target_link_options(celbound PUBLIC ${CELBOUND_FUZZ_FLAGS})
+  target_compile_options(celbound_flags INTERFACE ${CELBOUND_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
+  target_link_options(celbound_flags INTERFACE ${CELBOUND_FUZZ_FLAGS})
   add_executable(celbound_fuzz_render native/fuzz/fuzz_render.cpp)
   target_link_libraries(celbound_fuzz_render PRIVATE celbound)
   target_compile_options(celbound_fuzz_render PRIVATE -fsanitize=fuzzer -Wall -Wextra)

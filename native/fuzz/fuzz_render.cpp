@@ -199,6 +199,7 @@ struct Controls {
 
 struct Fuzz {
     Scene scene;
+    FrameCaches caches;  // kept across the renders of one input, as the Python Scene keeps them
     std::size_t triangles = 0;
     int renders = 0;
     mat4 last_instance{1.0f};
@@ -554,7 +555,7 @@ struct Fuzz {
         if (cancel_after >= 0) poll = [&polls, cancel_after](double) { return polls++ < cancel_after; };
         RenderResult r;
         try {
-            r = render(scene, s, poll);
+            r = render(scene, s, caches, poll);
         } catch (const Cancelled&) {
             check(cancel_after >= 0, "Cancelled thrown without a cancel request");
             LOG("render %dx%d: cancelled after %d polls\n", s.width, s.height, polls);
@@ -570,13 +571,13 @@ struct Fuzz {
         other.packets = !s.packets;  // packets (primary and first shadow rays) against one ray at a time
         // and rasterized visibility against traced rays
         other.visibility = s.visibility == Visibility::Rays ? Visibility::Raster : Visibility::Rays;
-        const RenderResult again = render(scene, other);
+        const RenderResult again = render(scene, other, caches);
         check(same(r, again), "the image depends on the thread count, tile size, packets or visibility");
         check(same_work(r, again), "the prune pass or ray counts depend on the thread count, tile size, packets or visibility");
         if (s.prune.mode == PruningMode::Exact) {
             RenderSettings off = s;
             off.prune.mode = PruningMode::Off;
-            check(same(r, render(scene, off)), "exact pruning differs from pruning off");
+            check(same(r, render(scene, off, caches)), "exact pruning differs from pruning off");
         }
     }
 

@@ -1,7 +1,7 @@
 // The Python module celbound._core: numpy in, numpy out. The only file that includes pybind11.
 #include "celbound/errors.hpp"
+#include "celbound/frame_caches.hpp"
 #include "celbound/render.hpp"
-#include "indirect/irradiance_cache.hpp"
 #include "celbound/scene.hpp"
 
 #include <pybind11/functional.h>
@@ -26,6 +26,12 @@ std::string lower(std::string s) {
 }
 
 [[noreturn]] void bad(const std::string& message) { throw InvalidArgument(message); }
+
+// The Python Scene: the core's scene with what its renders keep for the next ones (the prune pass's node
+// results and the irradiance cache), as the render call takes them.
+struct BoundScene : Scene {
+    FrameCaches caches;
+};
 
 // Converts any array-like to a C-ordered array of T with `columns` columns (0: one-dimensional), naming
 // the argument in every error.
@@ -366,7 +372,7 @@ py::object get_setting(const RenderSettings& s, const std::string& key) {
     throw py::attribute_error("RenderSettings has no setting '" + key + "'");
 }
 
-py::tuple render_to_python(Scene& scene, const RenderSettings& settings, const py::object& progress,
+py::tuple render_to_python(BoundScene& scene, const RenderSettings& settings, const py::object& progress,
                            const py::object& cancel) {
     PollFn poll;
     if (!progress.is_none() || !cancel.is_none()) {
@@ -379,7 +385,7 @@ py::tuple render_to_python(Scene& scene, const RenderSettings& settings, const p
     RenderResult r;
     {
         py::gil_scoped_release release;
-        r = render(scene, settings, poll);
+        r = render(scene, settings, scene.caches, poll);
     }
     const auto h = static_cast<py::ssize_t>(r.height);
     const auto w = static_cast<py::ssize_t>(r.width);
@@ -412,11 +418,11 @@ PYBIND11_MODULE(_core, m) {
         }
     });
 
-    py::class_<Scene, std::shared_ptr<Scene>>(m, "Scene")
+    py::class_<BoundScene, std::shared_ptr<BoundScene>>(m, "Scene")
         .def(py::init<>())
         .def(
             "add_mesh",
-            [](Scene& s, const py::object& positions, const py::object& triangles, const py::object& normals,
+            [](BoundScene& s, const py::object& positions, const py::object& triangles, const py::object& normals,
                const py::object& uvs, const py::object& material_indices, const py::object& colors) {
                 MeshData d;
                 d.positions = rows_of<vec3>(positions, "positions");
@@ -434,7 +440,7 @@ PYBIND11_MODULE(_core, m) {
             py::arg("material_indices") = py::none(), py::arg("colors") = py::none())
         .def(
             "add_instance",
-            [](Scene& s, std::int64_t mesh, const py::object& transform, std::int64_t object_id,
+            [](BoundScene& s, std::int64_t mesh, const py::object& transform, std::int64_t object_id,
                const py::object& materials, bool casts_shadows, bool outline, float outline_width,
                const py::object& outline_color, bool holdout) {
                 if (mesh < 0 || static_cast<std::size_t>(mesh) >= s.meshes().size())
@@ -463,7 +469,7 @@ PYBIND11_MODULE(_core, m) {
             py::arg("holdout") = false)
         .def(
             "add_material",
-            [](Scene& s, const py::object& base_color, const py::object& shade_color, int bands,
+            [](BoundScene& s, const py::object& base_color, const py::object& shade_color, int bands,
                const py::object& thresholds, const py::object& texture, bool outline, float outline_width,
                const py::object& outline_color, float softness, float specular_size, float specular_threshold,
                const py::object& specular_color, float rim_width, const py::object& rim_color, bool rim_facing_light,
@@ -525,7 +531,7 @@ PYBIND11_MODULE(_core, m) {
             py::arg("texture_extension") = "repeat")
         .def(
             "_add_light",
-            [](Scene& s, const std::string& type, const py::object& color, float energy, const py::object& position,
+            [](BoundScene& s, const std::string& type, const py::object& color, float energy, const py::object& position,
                const py::object& direction, float angle, float radius, float spot_size, float spot_blend,
                const std::string& shape, float size, float size_y, const py::object& axis_x, bool cast_shadows) {
                 Light l;
@@ -559,21 +565,20 @@ PYBIND11_MODULE(_core, m) {
             py::arg("cast_shadows"))
         .def(
             "indirect_light",
-            [](Scene& s, const py::handle& positions, const py::handle& normals) {
+            [](BoundScene& s, const py::handle& positions, const py::handle& normals) {
                 auto p = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(positions);
                 auto n = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(normals);
                 if (!p || !n || p.ndim() != 2 || p.shape(1) != 3 || n.ndim() != 2 || n.shape(1) != 3 ||
                     p.shape(0) != n.shape(0))
                     bad("indirect_light: expected positions and normals as (N, 3) arrays of the same N");
                 py::array_t<float> out(p.shape(0));
-                std::lock_guard lock(s.indirect_mutex());
-                const IrradianceCache& cache = s.indirect_cache();
-                const float* pp = p.data();
-                const float* nn = n.data();
-                float* o = out.mutable_data();
-                for (py::ssize_t i = 0; i < p.shape(0); ++i)
-                    o[i] = cache.evaluate(vec3(pp[3 * i], pp[3 * i + 1], pp[3 * i + 2]),
-                                          vec3(nn[3 * i], nn[3 * i + 1], nn[3 * i + 2]));
+                const auto count = static_cast<std::size_t>(p.shape(0));
+                std::vector<vec3> points(count), directions(count);
+                for (std::size_t i = 0; i < count; ++i) {
+                    points[i] = vec3(p.data()[3 * i], p.data()[3 * i + 1], p.data()[3 * i + 2]);
+                    directions[i] = vec3(n.data()[3 * i], n.data()[3 * i + 1], n.data()[3 * i + 2]);
+                }
+                s.caches.evaluate_indirect(points, directions, std::span(out.mutable_data(), count));
                 return out;
             },
             py::arg("positions"), py::arg("normals"),
@@ -581,7 +586,7 @@ PYBIND11_MODULE(_core, m) {
             "render with indirect='cache' built it (0 everywhere before one).")
         .def(
             "add_irradiance_volume",
-            [](Scene& s, const py::object& lo, const py::object& hi, const py::object& resolution) {
+            [](BoundScene& s, const py::object& lo, const py::object& hi, const py::object& resolution) {
                 const auto r = resolution.cast<std::vector<int>>();
                 if (r.size() != 3) bad("add_irradiance_volume: resolution must be (nx, ny, nz)");
                 return s.add_irradiance_volume(
@@ -592,14 +597,14 @@ PYBIND11_MODULE(_core, m) {
             "lo..hi and the probe count along each axis. Finer volumes take priority over the automatic grids.")
         .def(
             "set_world",
-            [](Scene& s, const py::object& color, float strength, bool transparent) {
+            [](BoundScene& s, const py::object& color, float strength, bool transparent) {
                 s.set_world(World{to_vec3(color, "color"), strength, transparent});
             },
             py::arg("color") = py::make_tuple(0.05, 0.05, 0.05), py::arg("strength") = 1.0f,
             py::arg("transparent") = false)
         .def(
             "_set_camera",
-            [](Scene& s, const std::string& type, const py::object& transform, float lens, float sensor_width,
+            [](BoundScene& s, const std::string& type, const py::object& transform, float lens, float sensor_width,
                float sensor_height, const std::string& sensor_fit, float shift_x, float shift_y, float ortho_scale,
                float clip_start, float clip_end, float pixel_aspect) {
                 Camera c;
@@ -629,7 +634,7 @@ PYBIND11_MODULE(_core, m) {
             py::arg("clip_start"), py::arg("clip_end"), py::arg("pixel_aspect"))
         .def(
             "set_camera_matrices",
-            [](Scene& s, const py::object& view, const py::object& projection) {
+            [](BoundScene& s, const py::object& view, const py::object& projection) {
                 Camera c;
                 c.type = ProjectionType::Matrices;
                 c.view = to_mat4(view, "view");
@@ -637,11 +642,11 @@ PYBIND11_MODULE(_core, m) {
                 s.set_camera(c);
             },
             py::arg("view"), py::arg("projection"))
-        .def_property_readonly("mesh_count", [](const Scene& s) { return s.meshes().size(); })
-        .def_property_readonly("instance_count", [](const Scene& s) { return s.instances().size(); })
-        .def_property_readonly("material_count", [](const Scene& s) { return s.materials().size(); })
-        .def_property_readonly("light_count", [](const Scene& s) { return s.lights().size(); })
-        .def_property_readonly("triangle_count", [](const Scene& s) { return s.triangle_count(); });
+        .def_property_readonly("mesh_count", [](const BoundScene& s) { return s.meshes().size(); })
+        .def_property_readonly("instance_count", [](const BoundScene& s) { return s.instances().size(); })
+        .def_property_readonly("material_count", [](const BoundScene& s) { return s.materials().size(); })
+        .def_property_readonly("light_count", [](const BoundScene& s) { return s.lights().size(); })
+        .def_property_readonly("triangle_count", [](const BoundScene& s) { return s.triangle_count(); });
 
     py::class_<RenderSettings>(m, "RenderSettings")
         .def(py::init([](const py::kwargs& kwargs) {

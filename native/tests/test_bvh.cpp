@@ -4,10 +4,10 @@
 #include "celbound/errors.hpp"
 #include "celbound/mesh.hpp"
 #include "celbound/scene.hpp"
-#include "celbound/triangle.hpp"
+#include "geometry/triangle.hpp"
 
+#include "accel/wide_traversal.hpp"
 #include "test_support.hpp"
-#include "wide_traversal.hpp"
 
 #include <gtest/gtest.h>
 

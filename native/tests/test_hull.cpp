@@ -1,5 +1,5 @@
 // The inverted hull's shell: welded by position, pushed out so that faces move by the width.
-#include "celbound/hull.hpp"
+#include "lines/hull.hpp"
 
 #include <gtest/gtest.h>
 

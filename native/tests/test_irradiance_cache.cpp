@@ -2,10 +2,10 @@
 // it is continuous, deterministic across thread counts, and close to the path estimator's reference where
 // probes lie inside geometry, behind thin walls and in scenes much larger than their figures.
 #include "celbound/errors.hpp"
-#include "celbound/sampling.hpp"
 #include "celbound/scene.hpp"
-#include "celbound/shade.hpp"
+#include "geometry/sampling.hpp"
 #include "indirect/irradiance_cache.hpp"
+#include "shade/shade.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>

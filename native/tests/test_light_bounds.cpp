@@ -1,8 +1,9 @@
 // Soundness of the bounds pruning relies on: every sampled point and normal of a region gives a light
 // term inside the region's interval; cones hold what they claim to hold.
+#include "bounds/float_rounding.hpp"
+#include "bounds/light_bounds.hpp"
 #include "celbound/cone.hpp"
-#include "celbound/light_bounds.hpp"
-#include "celbound/shade.hpp"
+#include "shade/shade.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>

@@ -1,5 +1,5 @@
 // Outlines from G-buffer inputs: silhouettes, object, depth and normal edges, and widening.
-#include "celbound/outline.hpp"
+#include "lines/outline.hpp"
 
 #include <gtest/gtest.h>
 

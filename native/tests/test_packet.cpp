@@ -3,8 +3,8 @@
 // matrix cameras, rays on shared edges and vertices, exact ties, partial and incoherent packets, empty scenes;
 // and renders with packets on and off.
 #include "celbound/errors.hpp"
-#include "celbound/packet.hpp"
 #include "celbound/render.hpp"
+#include "scene/packet.hpp"
 
 #include "render_checks.hpp"
 #include "test_support.hpp"

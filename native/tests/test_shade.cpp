@@ -1,5 +1,5 @@
 // The lighting term at a surface point: ambient, direct light with hard shadows, one-bounce indirect light.
-#include "celbound/shade.hpp"
+#include "shade/shade.hpp"
 
 #include "test_support.hpp"
 

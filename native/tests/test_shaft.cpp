@@ -1,9 +1,9 @@
 // Shaft proofs (shaft.hpp): soundness against the renderer's own shadow rays on random scenes, and how
 // much they prove on scenes where the answer is known.
-#include "celbound/shaft.hpp"
+#include "prune/shaft.hpp"
 
-#include "celbound/prune.hpp"
-#include "celbound/shade.hpp"
+#include "prune/prune.hpp"
+#include "shade/shade.hpp"
 
 #include "test_support.hpp"
 

@@ -1,6 +1,6 @@
 // The thread pool: every index exactly once, exceptions rethrown, cancellation, polling on the caller.
+#include "base/thread_pool.hpp"
 #include "celbound/errors.hpp"
-#include "celbound/thread_pool.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // Coloured light: which tint rule a scene gets, and the lit tint at a point (tint.hpp).
-#include "celbound/tint.hpp"
+#include "shade/tint.hpp"
 
 #include <gtest/gtest.h>
 

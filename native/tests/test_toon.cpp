@@ -1,5 +1,5 @@
 // Quantization of lighting into bands, and band colours.
-#include "celbound/toon.hpp"
+#include "shade/toon.hpp"
 
 #include <gtest/gtest.h>
 

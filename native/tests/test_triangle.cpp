@@ -1,6 +1,6 @@
 // Watertight ray/triangle intersection: no gaps at shared edges and vertices, correct barycentrics,
 // the (t_min, t_max) range, two-sided hits.
-#include "celbound/triangle.hpp"
+#include "geometry/triangle.hpp"
 
 #include "test_support.hpp"
 

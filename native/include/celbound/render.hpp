@@ -1,12 +1,11 @@
 // One render call: settings in, image, passes and statistics out.
 #pragma once
 
-#include "celbound/outline.hpp"
+#include "celbound/frame_caches.hpp"
 #include "celbound/pixel_buffer.hpp"
-#include "celbound/prune.hpp"
+#include "celbound/poll.hpp"
 #include "celbound/scene.hpp"
-#include "celbound/thread_pool.hpp"
-#include "celbound/toon.hpp"
+#include "celbound/settings.hpp"
 
 #include <cstddef>
 #include <cstdint>
@@ -14,56 +13,7 @@
 
 namespace celbound {
 
-// How primary visibility is found: a ray per pixel centre (the reference), or a visibility buffer by
-// software rasterization (raster/visibility_raster.hpp) whose hits are the rays' own, bit for bit: the
-// pixels it is not sure of trace their ray.
-enum class Visibility { Rays, Raster };
 
-struct RenderSettings {
-    int width = 640;
-    int height = 480;
-    int bands = 2;
-    Quantizer quantizer = Quantizer::Uniform;
-    float tau = 0.05f;
-    bool tau_auto = false;  // τ = 0.04 · mean scene lighting (Weber's law), measured per frame
-    bool shadows = true;
-    int bounces = 1;          // 0 or 1
-    // The one-bounce estimator: the irradiance cache (smooth, view-independent, no rays per pixel) or
-    // per-pixel Monte Carlo with bounce_samples rays (the reference).
-    IndirectEstimator indirect = IndirectEstimator::Cache;
-    int bounce_samples = 8;
-    int indirect_resolution = 64;  // the cache's probes along the longest side of each automatic grid
-    int indirect_rays = 64;        // the cache's rays per probe
-    // Each light banded on its own and the bands summed (stacked bands where lights overlap). Evaluated in
-    // full: pruning is suspended.
-    bool per_light_bands = false;
-    // Also return the unquantized lighting value of every pixel. It needs every pixel's exact lighting:
-    // pruning is suspended.
-    bool lighting_pass = false;
-    OutlineSettings outline;
-    bool hull = true;  // inverted-hull outlines of the materials that ask for one (independent of `outline`)
-    // Extra samples for each pixel where a band, object, material, hull or highlight edge passes (0: none),
-    // and soft line edges (the outline pass becomes a coverage in [0, 1]).
-    int antialias = 0;
-    int threads = 0;          // 0: all cores
-    std::uint32_t seed = 0;
-    int tile_size = 32;
-    // Primary rays, and the first shadow ray shading casts at each pixel, by ray packets (packet.hpp: 8 x 8
-    // pixel blocks traced together) or one ray at a time; both give the same hits and answers bit for bit,
-    // so the same images, passes and ray counts. A switch for benchmarks and tests.
-    bool packets = true;
-    Visibility visibility = Visibility::Rays;
-    // Exact pruning proves nodes lit or shadowed by shaft tests (shaft.hpp), so that shadowed lights can
-    // count at a node's lower end. Off: no proofs (the bounds count no shadowed light), for comparisons.
-    bool prove_visibility = true;
-    // The part of the width × height frame to render, in pixels from the top-left corner, x1 and y1
-    // exclusive (−1: to the edge). The result is region-sized (Blender's border render with crop).
-    int region_x0 = 0;
-    int region_y0 = 0;
-    int region_x1 = -1;
-    int region_y1 = -1;
-    PruneSettings prune;
-};
 
 // Throws InvalidArgument for settings no render can honour (sizes, counts, τ).
 void validate(const RenderSettings& settings);
@@ -151,8 +101,16 @@ struct RenderResult {
     RenderStats stats;
 };
 
-// Renders the scene's camera view. `poll` (optional) is called on the calling thread with the fraction
-// done and returns false to cancel, which throws Cancelled.
+// Whether the prune pass runs for these settings: a pruning mode other than off, and no setting that needs
+// every pixel's exact lighting (the lighting pass, per-light bands), which suspends it.
+bool pruning_runs(const RenderSettings& settings);
+
+// Renders the scene's camera view. `caches` keeps what later renders of the same scene reuse (prune
+// hierarchies and node results, the irradiance cache). `poll` (optional) is called on the calling thread
+// with the fraction done and returns false to cancel, which throws Cancelled.
+RenderResult render(Scene& scene, const RenderSettings& settings, FrameCaches& caches, const PollFn& poll = {});
+
+// The same with caches of its own: nothing is kept for the next call.
 RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll = {});
 
 }  // namespace celbound

@@ -86,9 +86,6 @@ struct BuildStats {
     std::size_t meshes_built = 0;
 };
 
-class PruneCache;
-class IrradianceCache;
-
 // A Blender Irradiance Volume: a box where the indirect-light cache places a grid of probes, and how many
 // along each axis.
 struct IrradianceVolume {
@@ -141,16 +138,6 @@ public:
     // `cone_weight` > 0 asks for mesh BVHs whose splits also narrow normal cones.
     BuildStats prepare(float cone_weight = 0.0f);
 
-    // Pruning's per-scene state (hierarchies and node results, kept across renders); use it while
-    // holding prune_mutex().
-    PruneCache& prune_cache() { return *prune_cache_; }
-    std::mutex& prune_mutex() { return prune_mutex_; }
-    // The indirect-light cache (kept across renders while the content stays the same); use it while
-    // holding indirect_mutex().
-    IrradianceCache& indirect_cache() { return *indirect_cache_; }
-    const IrradianceCache& indirect_cache() const { return *indirect_cache_; }
-    std::mutex& indirect_mutex() { return indirect_mutex_; }
-
     // Changes whenever anything but the camera changes, so that cached lighting results can tell.
     std::uint64_t content_version() const { return content_version_; }
 
@@ -179,10 +166,6 @@ private:
     Bvh top_level_;  // over instances' world boxes
     bool top_level_built_ = false;
     std::mutex build_mutex_;
-    std::unique_ptr<PruneCache> prune_cache_;
-    std::mutex prune_mutex_;
-    std::unique_ptr<IrradianceCache> indirect_cache_;
-    std::mutex indirect_mutex_;
     std::uint64_t content_version_ = 0;
 };
 

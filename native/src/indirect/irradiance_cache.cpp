@@ -2,7 +2,7 @@
 
 #include "celbound/errors.hpp"
 #include "celbound/scene.hpp"
-#include "celbound/shade.hpp"
+#include "lighting/direct_light.hpp"
 
 #include <algorithm>
 #include <array>

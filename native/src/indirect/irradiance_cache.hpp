@@ -8,9 +8,9 @@
 // those stay the same (camera-only changes reuse it).
 #pragma once
 
+#include "base/thread_pool.hpp"
+#include "bounds/light_bounds.hpp"
 #include "celbound/cone.hpp"
-#include "celbound/light_bounds.hpp"
-#include "celbound/thread_pool.hpp"
 
 #include <cstdint>
 #include <vector>

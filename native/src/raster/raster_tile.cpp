@@ -3,7 +3,7 @@
 // directly there, never stepped incrementally from a tile corner), so tiles of any size agree.
 #include "raster/visibility_raster.hpp"
 
-#include "simd_lanes.hpp"
+#include "base/simd_lanes.hpp"
 
 #include <algorithm>
 

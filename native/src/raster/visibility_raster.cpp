@@ -1,6 +1,6 @@
 #include "raster/visibility_raster.hpp"
 
-#include "celbound/triangle.hpp"
+#include "geometry/triangle.hpp"
 
 #include <algorithm>
 #include <chrono>

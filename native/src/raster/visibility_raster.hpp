@@ -14,8 +14,8 @@
 // Internal to native/src.
 #pragma once
 
+#include "base/thread_pool.hpp"
 #include "celbound/scene.hpp"
-#include "celbound/thread_pool.hpp"
 #include "raster/raster_setup.hpp"
 
 #include <cstddef>

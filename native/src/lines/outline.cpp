@@ -1,0 +1,133 @@
+#include "lines/outline.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace celbound {
+
+float line_width_pixels(const OutlineSettings& settings, float width, int image_height) {
+    if (settings.width_relative) return width * static_cast<float>(image_height);
+    if (settings.reference_height > 0)
+        return width * (static_cast<float>(image_height) / static_cast<float>(settings.reference_height));
+    return width;
+}
+
+float falloff_scale(const OutlineSettings& s, float depth) {
+    if (!(s.falloff_end > s.falloff_start) || !(depth > s.falloff_start)) return 1.0f;
+    if (depth >= s.falloff_end) return s.falloff_min;
+    const float f = (depth - s.falloff_start) / (s.falloff_end - s.falloff_start);
+    return 1.0f + (s.falloff_min - 1.0f) * f;
+}
+
+namespace {
+
+// Whether an edge lies between pixels a and b; when it does, `a_marked` says whether a is the one to mark.
+bool edge_between(const EdgeInputs& in, const OutlineSettings& s, float cos_angle, std::size_t a, std::size_t b,
+                  bool& a_marked, std::uint64_t& reduced) {
+    const bool hit_a = in.object[a] >= 0;
+    const bool hit_b = in.object[b] >= 0;
+    if (!hit_a && !hit_b) return false;
+    if (hit_a != hit_b) {  // silhouette against the background, on the object's side
+        a_marked = hit_a;
+        return s.silhouette;
+    }
+    const float da = in.depth[a];
+    const float db = in.depth[b];
+    a_marked = da <= db;
+    const bool depth_edge = s.depth && std::abs(da - db) > s.depth_threshold * std::min(da, db);
+    if (!in.smooth_region.empty() && in.smooth_region[a] != 0 && in.smooth_region[a] == in.smooth_region[b]) {
+        ++reduced;  // one pruned node, one material, a narrow cone: only a depth edge is possible
+        return depth_edge;
+    }
+    if (s.object && in.object[a] != in.object[b]) return true;
+    if (s.material && in.material[a] != in.material[b]) return true;
+    if (depth_edge) return true;
+    if (s.normal && glm::dot(in.normal[a], in.normal[b]) < cos_angle) return true;
+    return false;
+}
+
+}  // namespace
+
+std::uint64_t mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row_begin, int row_end,
+                         std::span<std::uint8_t> marks) {
+    std::uint64_t reduced = 0;
+    const float cos_angle = std::cos(s.normal_angle);
+    const int w = in.width;
+    const int h = in.height;
+    for (int y = row_begin; y < row_end; ++y) {
+        for (int x = 0; x < w; ++x) {
+            const std::size_t p = static_cast<std::size_t>(y) * w + x;
+            std::uint8_t mark = 0;
+            // Each pixel looks at its four neighbours and keeps the mark when it is the nearer side; the
+            // decision is symmetric, so neighbours on other rows (other threads) agree without sharing.
+            const int dxs[4] = {1, -1, 0, 0};
+            const int dys[4] = {0, 0, 1, -1};
+            for (int k = 0; k < 4 && !mark; ++k) {
+                const int nx = x + dxs[k];
+                const int ny = y + dys[k];
+                if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+                const std::size_t q = static_cast<std::size_t>(ny) * w + nx;
+                bool p_marked = false;
+                if (!edge_between(in, s, cos_angle, p, q, p_marked, reduced)) continue;
+                // Ties in depth (normal, material or object edges on one surface) go to the left/top pixel.
+                if (in.object[p] >= 0 && in.object[q] >= 0 && in.depth[p] == in.depth[q]) p_marked = k == 0 || k == 2;
+                if (p_marked) mark = 1;
+            }
+            if (mark) {
+                const LineStyle* style = style_of(in, style_index(in, p));
+                if (style && !style->enabled) mark = 0;
+            }
+            marks[p] = mark;
+        }
+    }
+    return reduced;
+}
+
+void widen_edges(std::span<const std::uint8_t> marks, const EdgeInputs& in, const OutlineSettings& settings,
+                 float line_width, int row_begin, int row_end, std::span<float> outline,
+                 std::span<std::uint32_t> line_style, bool coverage) {
+    // Hard: a disk of radius (width - 1) / 2 about each marked pixel's centre (width 1 or less keeps the
+    // mark as it is). Coverage: a disk of radius width / 2, each pixel covered by R + 1/2 − distance (so
+    // width 1 still keeps just the mark), the most covering mark winning.
+    auto radius = [coverage](float width) { return coverage ? 0.5f * width : std::max(0.0f, 0.5f * (width - 1.0f)); };
+    float widest = radius(line_width);
+    for (const LineStyle& st : in.styles) widest = std::max(widest, radius(st.width));
+    const int reach = static_cast<int>(std::ceil(coverage ? widest + 0.5f : widest));
+    const int width = in.width;
+    const int height = in.height;
+    for (int y = row_begin; y < row_end; ++y) {
+        for (int x = 0; x < width; ++x) {
+            std::uint32_t covering = kInvalidIndex;
+            float best = 0.0f;
+            for (int dy = -reach; dy <= reach && best < 1.0f; ++dy) {
+                const int ny = y + dy;
+                if (ny < 0 || ny >= height) continue;
+                for (int dx = -reach; dx <= reach; ++dx) {
+                    const int nx = x + dx;
+                    if (nx < 0 || nx >= width) continue;
+                    const std::size_t q = static_cast<std::size_t>(ny) * width + nx;
+                    if (!marks[q]) continue;
+                    const std::uint32_t index = style_index(in, q);
+                    const LineStyle* style = style_of(in, index);
+                    const float r = radius((style ? style->width : line_width) * falloff_scale(settings, in.depth[q]));
+                    const float d2 = static_cast<float>(dx * dx + dy * dy);
+                    float c;
+                    if (coverage) {
+                        c = std::clamp(r + 0.5f - std::sqrt(d2), 0.0f, 1.0f);
+                    } else {
+                        c = d2 > r * r + 1e-3f ? 0.0f : 1.0f;
+                    }
+                    if (c <= best) continue;
+                    best = c;
+                    covering = index;
+                    if (best >= 1.0f) break;
+                }
+            }
+            const std::size_t p = static_cast<std::size_t>(y) * width + x;
+            outline[p] = best;
+            line_style[p] = covering;
+        }
+    }
+}
+
+}  // namespace celbound

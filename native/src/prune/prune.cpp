@@ -1,0 +1,553 @@
+#include "prune/prune.hpp"
+
+#include "base/thread_pool.hpp"
+#include "bounds/float_rounding.hpp"
+#include "bounds/light_bounds.hpp"
+#include "celbound/errors.hpp"
+#include "celbound/scene.hpp"
+#include "indirect/irradiance_cache.hpp"
+#include "prune/shaft.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <queue>
+
+namespace celbound {
+
+namespace {
+
+enum NodeVerdict : std::uint8_t { kUnknown = 0, kPruned = 1, kRefine = 2 };
+
+struct NodeState {
+    std::uint8_t verdict[2] = {kUnknown, kUnknown};  // per side: front, back
+    bool proven[2] = {false, false};                  // per side: the verdict used visibility proofs
+    float lo[2] = {0.0f, 0.0f};
+    float width[2] = {0.0f, 0.0f};
+    float cone_angle = kPi;     // the node's world normal cone (either side)
+    bool one_material = false;  // a single material covers the node
+};
+
+struct MeshEntry {
+    std::uint64_t bvh_version = 0;
+    HierarchyOptions options;
+    bool valid = false;
+    PruneHierarchy hierarchy;
+    // Per leaf node, the mesh triangles whose leaf it is (CSR: leaf_triangles[offsets[n] .. offsets[n + 1])).
+    std::vector<std::uint32_t> leaf_offsets;
+    std::vector<std::uint32_t> leaf_triangles;
+};
+
+void index_leaf_triangles(MeshEntry& e) {
+    const PruneHierarchy& h = e.hierarchy;
+    e.leaf_offsets.assign(h.nodes.size() + 1, 0);
+    for (const std::uint32_t leaf : h.leaf_of_triangle)
+        if (leaf != kInvalidIndex) ++e.leaf_offsets[leaf + 1];
+    for (std::size_t n = 0; n < h.nodes.size(); ++n) e.leaf_offsets[n + 1] += e.leaf_offsets[n];
+    e.leaf_triangles.assign(e.leaf_offsets.back(), 0);
+    std::vector<std::uint32_t> cursor(e.leaf_offsets.begin(), e.leaf_offsets.end() - 1);
+    for (std::uint32_t t = 0; t < h.leaf_of_triangle.size(); ++t)
+        if (h.leaf_of_triangle[t] != kInvalidIndex) e.leaf_triangles[cursor[h.leaf_of_triangle[t]]++] = t;
+}
+
+struct InstanceState {
+    std::uint32_t mesh = 0;
+    std::vector<NodeState> nodes;
+    std::vector<std::uint8_t> visible;  // per node: bit 0 front seen, bit 1 back seen (this frame)
+    std::vector<LeafDecision> resolved;  // per node and side, meaningful for visible leaves
+    std::vector<std::uint32_t> visible_leaves;
+    bool seen = false;
+};
+
+bool same_options(const HierarchyOptions& a, const HierarchyOptions& b) {
+    return a.kind == b.kind && (a.kind == HierarchyKind::Bvh || (a.octree_max_depth == b.octree_max_depth &&
+                                                                  a.octree_min_primitives == b.octree_min_primitives));
+}
+
+// A box grown by a relative margin: hit points are computed in float and may stray from their triangle's
+// box by a few ulps of their coordinates.
+Bounds3 padded(const Bounds3& b) {
+    const vec3 m = (glm::abs(b.lo) + glm::abs(b.hi)) * 1e-5f + vec3(1e-20f);
+    return Bounds3{b.lo - m, b.hi + m};
+}
+
+}  // namespace
+
+bool surface_slack_holds(const vec3& p, float origin_max) {
+    const double o = origin_max;
+    const double pm = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+    // |p − o| ≤ √3 (|p|∞ + |o|∞); 16 ulps of t for the watertight test, 2 of |o| for o + t·d.
+    const double error = (2.0 * o + 16.0 * 1.7320508 * (pm + o)) / 16777216.0;
+    return error <= kProofSurfaceSlack * 1e-4 * std::max(1.0, pm);
+}
+
+struct PruneCache::Impl {
+    std::vector<MeshEntry> meshes;
+    ShaftVerdictCache verdicts;  // per (light, instance, triangle), kept while the scene's content stays
+    bool proofs = false;         // this render used them
+    std::vector<InstanceState> instances;
+    std::string signature;
+    bool states_valid = false;
+};
+
+PruneCache::PruneCache() : impl_(std::make_unique<Impl>()) {}
+PruneCache::~PruneCache() = default;
+
+double PruneCache::prepare_hierarchies(const Scene& scene, const PruneSettings& settings) {
+    const auto start = std::chrono::steady_clock::now();
+    Impl& s = *impl_;
+    s.meshes.resize(scene.meshes().size());
+    for (std::size_t i = 0; i < scene.meshes().size(); ++i) {
+        const Mesh& mesh = *scene.meshes()[i];
+        MeshEntry& e = s.meshes[i];
+        if (!mesh.built) continue;
+        if (e.valid && e.bvh_version == mesh.version && same_options(e.options, settings.hierarchy)) continue;
+        e.hierarchy = build_prune_hierarchy(mesh, settings.hierarchy);
+        index_leaf_triangles(e);
+        e.options = settings.hierarchy;
+        e.bvh_version = mesh.version;
+        e.valid = true;
+        s.states_valid = false;  // node indices changed
+    }
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+const PruneHierarchy& PruneCache::hierarchy(std::uint32_t mesh) const { return impl_->meshes[mesh].hierarchy; }
+
+const LeafDecision& PruneCache::decision(std::uint32_t instance, std::uint32_t triangle, bool back_facing) const {
+    const InstanceState& st = impl_->instances[instance];
+    const std::uint32_t leaf = impl_->meshes[st.mesh].hierarchy.leaf_of_triangle[triangle];
+    return st.resolved[2 * static_cast<std::size_t>(leaf) + (back_facing ? 1 : 0)];
+}
+
+namespace {
+
+// The most triangles a node may hold for its visibility to be proven (verdicts are cached per triangle,
+// so a failed proof is not repeated, but a node this large is rarely lit or shadowed as a whole).
+constexpr std::size_t kMaxProofTriangles = 4096;
+
+// One node's lighting interval, on one side, for one instance; and whether it prunes.
+class NodeEvaluator {
+public:
+    NodeEvaluator(const Scene& scene, const PruneSettings& settings, const PruneInputs& in, ShaftVerdictCache* verdicts,
+                  ShaftTester* tester, PruneStats& stats)
+        : scene_(scene), settings_(settings), in_(in), verdicts_(verdicts), tester_(tester), stats_(stats) {}
+
+    void set_instance(std::uint32_t index, const MeshEntry& mesh) {
+        instance_index_ = index;
+        instance_ = &scene_.instances()[index];
+        mesh_ = &mesh;
+        kappa_ = condition_number(instance_->normal_to_world);
+    }
+
+    // Fills verdict, lo and width of `state` for `side`.
+    void evaluate(std::uint32_t index, int side, NodeState& state) {
+        const PruneNode& node = mesh_->hierarchy.nodes[index];
+        const Bounds3 box = padded(transform_bounds(instance_->object_to_world, node.box));
+        NormalCone cone = transform_cone(instance_->normal_to_world, kappa_, node.cone);
+        // The renderer turns a shading normal to its face's side when they disagree; that cannot happen
+        // while the deviation stays under 90° after the transform, and otherwise any normal is possible.
+        if (node.normal_deviation >= 0.5f * kPi || kappa_ * std::tan(node.normal_deviation) >= 1.0f)
+            cone.half_angle = kPi;
+        if (side == 1) cone.axis = -cone.axis;
+        state.cone_angle = cone.half_angle;
+        state.one_material = !node.high_slots && std::popcount(node.slot_mask) == 1;
+
+        const LightingContext& lighting = *in_.lighting;
+        const bool shadows = lighting.options.shadows;
+        const bool paper = settings_.mode == PruningMode::Paper;
+        const auto& lights = scene_.lights();
+        terms_.resize(lights.size());
+        // Per light: 1 counts at both ends (no shadow can take it), -1 unknown (only at the upper end).
+        visibility_.resize(lights.size());
+        for (std::size_t i = 0; i < lights.size(); ++i) {
+            terms_[i] = light_term_bounds(lights[i], box, cone);
+            // Shadow visibility is unknown: a light may add nothing, unless it casts no shadows. The paper's
+            // rule ignores shadows.
+            visibility_[i] = (!shadows || paper || !lights[i].cast_shadows || !(terms_[i].hi > 0.0)) ? 1 : -1;
+        }
+        // The indirect term: the cache's interval over the node (its records that can reach the box over
+        // the cone), or the path estimator's global [0, indirect_hi], which the paper's rule ignores.
+        indirect_lo_ = 0.0f;
+        indirect_hi_ = paper ? 0.0f : in_.indirect_hi;
+        if (lighting.cache) {
+            const Interval iv = lighting.cache->bounds(box, cone);
+            indirect_lo_ = float_below(iv.lo);
+            indirect_hi_ = float_above(iv.hi);
+        }
+        float lo, hi;
+        interval(lo, hi);
+        bool one_band = decides(node, paper, lo, hi);
+        state.proven[side] = false;
+        // Not decided with the shadowed lights unknown: prove them lit (or shadowed) over the whole node,
+        // where either outcome would decide it — and always at a leaf, whose triangles' verdicts its
+        // shaded pixels then use (so that which pixels use proofs depends on the frame alone, not on
+        // which verdicts earlier renders happened to compute).
+        if (!one_band && !paper && (node.is_leaf() ? has_unknown() : prove_pays(node))) {
+            if (prove_visibility(index, node.is_leaf())) {
+                interval(lo, hi);
+                one_band = decides(node, paper, lo, hi);
+                state.proven[side] = one_band;
+            }
+        }
+        state.lo[side] = lo;
+        state.width[side] = hi - lo;
+        state.verdict[side] = one_band ? kPruned : kRefine;
+    }
+
+private:
+    // The node's float interval of fl(fl(ambient + direct) + indirect), with each light at both ends where
+    // its visibility is 1, at neither where 0 (proven shadowed), at the upper end only where unknown.
+    void interval(float& lo, float& hi) const {
+        double sum_lo = 0.0, sum_hi = 0.0;
+        for (std::size_t i = 0; i < terms_.size(); ++i) {
+            if (visibility_[i] == 1) sum_lo += terms_[i].lo;
+            if (visibility_[i] != 0) sum_hi += terms_[i].hi;
+        }
+        // The per-pixel sum runs in float over the lights in order: relative error under n·2^-24.
+        const double margin = 1e-6 + 1.2e-7 * static_cast<double>(terms_.size() + 2);
+        const float direct_lo = float_below(sum_lo * (1.0 - margin) / kPi);
+        const float direct_hi = float_above(sum_hi * (1.0 + margin) / kPi);
+        const float ambient = in_.lighting->ambient;
+        // The pixel computes fl(fl(ambient + direct) + indirect): monotone in both, so these bound it.
+        lo = (ambient + direct_lo) + indirect_lo_;
+        hi = (ambient + direct_hi) + indirect_hi_;
+    }
+
+    bool decides(const PruneNode& node, bool paper, float lo, float hi) const {
+        if (paper) return (hi - lo) < in_.tau;
+        bool one_band = true;
+        for_each_rule(node, [&](const BandRule& rule) {
+            if (one_band && !flat_range(rule, lo, hi)) one_band = false;
+        });
+        return one_band;
+    }
+
+    // Whether proofs could decide the node: with every unknown light lit, or every one shadowed, the
+    // interval lies in one band.
+    bool has_unknown() const {
+        return verdicts_ && in_.prove_visibility &&
+               std::any_of(visibility_.begin(), visibility_.end(), [](std::int8_t v) { return v == -1; });
+    }
+
+    bool prove_pays(const PruneNode& node) {
+        if (!has_unknown()) return false;
+        unknown_ = visibility_;  // a member: no allocation per node
+        bool pays = false;
+        for (const std::int8_t hypothesis : {std::int8_t{1}, std::int8_t{0}}) {
+            for (std::size_t i = 0; i < unknown_.size(); ++i)
+                visibility_[i] = unknown_[i] == -1 ? hypothesis : unknown_[i];
+            float lo, hi;
+            interval(lo, hi);
+            if (decides(node, false, lo, hi)) pays = true;
+        }
+        visibility_.swap(unknown_);
+        return pays;
+    }
+
+    // Proves each unknown light lit or shadowed over every triangle under the node, where it can; returns
+    // whether any light was resolved. `complete`: compute every triangle's verdict (no early exit).
+    bool prove_visibility(std::uint32_t index, bool complete) {
+        triangles_.clear();
+        stack_.assign(1, index);
+        const PruneHierarchy& h = mesh_->hierarchy;
+        while (!stack_.empty()) {
+            const std::uint32_t n = stack_.back();
+            stack_.pop_back();
+            const PruneNode& node = h.nodes[n];
+            if (node.is_leaf()) {
+                triangles_.insert(triangles_.end(), mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n],
+                                  mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n + 1]);
+                if (triangles_.size() > kMaxProofTriangles) return false;
+                continue;
+            }
+            for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) stack_.push_back(c);
+        }
+        if (triangles_.empty()) return false;
+        bool resolved = false;
+        for (std::size_t i = 0; i < visibility_.size(); ++i) {
+            if (visibility_[i] != -1) continue;
+            const auto light = static_cast<std::uint32_t>(i);
+            ShaftVerdict v;
+            if (complete) {
+                v = triangles_.empty() ? ShaftVerdict::Undecided : verdicts_->verdict(*tester_, light, instance_index_, triangles_[0]);
+                for (std::size_t t = 1; t < triangles_.size(); ++t)
+                    if (verdicts_->verdict(*tester_, light, instance_index_, triangles_[t]) != v) v = ShaftVerdict::Undecided;
+            } else {
+                v = verdicts_->node_verdict(*tester_, light, instance_index_, triangles_);
+            }
+            if (v == ShaftVerdict::Lit) {
+                visibility_[i] = 1;
+                ++stats_.nodes_proven_lit;
+                resolved = true;
+            } else if (v == ShaftVerdict::Shadowed) {
+                visibility_[i] = 0;
+                ++stats_.nodes_proven_shadowed;
+                resolved = true;
+            }
+        }
+        return resolved;
+    }
+
+    template <class Fn>
+    void for_each_rule(const PruneNode& node, Fn&& fn) const {
+        const auto& rules = *in_.rules;
+        auto rule_of_slot = [&](std::uint32_t slot) -> const BandRule& {
+            const auto& map = instance_->material_map;
+            const std::uint32_t m = map.empty() ? slot : (slot < map.size() ? map[slot] : kInvalidIndex);
+            return m < rules.size() ? rules[m] : *in_.default_rule;
+        };
+        for (std::uint64_t mask = node.slot_mask; mask != 0; mask &= mask - 1)
+            fn(rule_of_slot(static_cast<std::uint32_t>(std::countr_zero(mask))));
+        if (node.high_slots) {  // slots past 64: any material the instance can reach
+            for (const BandRule& r : rules) fn(r);
+            fn(*in_.default_rule);
+        }
+    }
+
+    const Scene& scene_;
+    const PruneSettings& settings_;
+    const PruneInputs& in_;
+    ShaftVerdictCache* verdicts_;
+    ShaftTester* tester_;
+    PruneStats& stats_;
+    std::uint32_t instance_index_ = 0;
+    const Instance* instance_ = nullptr;
+    const MeshEntry* mesh_ = nullptr;
+    float kappa_ = 1.0f;
+    std::vector<Interval> terms_;
+    std::vector<std::int8_t> visibility_;
+    std::vector<std::int8_t> unknown_;  // prove_pays' copy of visibility_
+    float indirect_lo_ = 0.0f, indirect_hi_ = 0.0f;
+    std::vector<std::uint32_t> triangles_, stack_;
+};
+
+}  // namespace
+
+PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, const PruneInputs& inputs,
+                           std::span<const std::uint32_t> pixel_instance,
+                           std::span<const std::uint32_t> pixel_triangle,
+                           std::span<const std::uint8_t> pixel_back_facing, ThreadPool* pool,
+                           const PollFn& poll) {
+    const auto start = std::chrono::steady_clock::now();
+    Impl& s = *impl_;
+    PruneStats stats;
+    if (!s.states_valid || s.signature != inputs.signature) {
+        for (InstanceState& st : s.instances) st.nodes.clear();
+        // The pixels use the proofs the node evaluations of this signature asked for, none of earlier ones:
+        // what they do is then that of a fresh render.
+        s.verdicts.new_epoch();
+        s.signature = inputs.signature;
+        s.states_valid = true;
+    }
+    s.instances.resize(scene.instances().size());
+
+    // Mark the leaves the camera sees, and their ancestors, per side.
+    for (InstanceState& st : s.instances) {
+        st.seen = false;
+        st.visible_leaves.clear();
+    }
+    for (std::size_t p = 0; p < pixel_instance.size(); ++p) {
+        const std::uint32_t i = pixel_instance[p];
+        if (i == kInvalidIndex) continue;
+        InstanceState& st = s.instances[i];
+        const std::uint32_t mesh = scene.instances()[i].mesh;
+        const PruneHierarchy& h = s.meshes[mesh].hierarchy;
+        if (!st.seen) {
+            st.seen = true;
+            st.mesh = mesh;
+            st.visible.assign(h.nodes.size(), 0);
+            st.resolved.resize(2 * h.nodes.size());
+            if (st.nodes.size() != h.nodes.size()) st.nodes.assign(h.nodes.size(), NodeState{});
+        }
+        const std::uint32_t leaf = h.leaf_of_triangle[pixel_triangle[p]];
+        const auto bit = static_cast<std::uint8_t>(pixel_back_facing[p] ? 2 : 1);
+        if (st.visible[leaf] & bit) continue;
+        if (st.visible[leaf] == 0) st.visible_leaves.push_back(leaf);
+        for (std::uint32_t n = leaf; n != kInvalidIndex && !(st.visible[n] & bit); n = h.nodes[n].parent)
+            st.visible[n] |= bit;
+    }
+
+    // Visibility proofs: exact mode with shadows and some light that casts them.
+    const bool proofs = inputs.prove_visibility && settings.mode == PruningMode::Exact && inputs.lighting->options.shadows &&
+                        std::any_of(scene.lights().begin(), scene.lights().end(), [](const Light& l) { return l.cast_shadows; });
+    s.proofs = proofs;
+    if (proofs) s.verdicts.sync(scene);
+    struct Item {
+        std::uint32_t node;
+        std::uint8_t sides;  // sides still undecided at this node
+        float width;
+    };
+    auto narrower = [](const Item& a, const Item& b) { return a.width > b.width; };
+
+    // Instances are independent (each its own node states and leaves; the verdict cache is thread-safe
+    // and a verdict is a function of its triangle and light alone), so they run in parallel, each with its
+    // own evaluator, scratch and counters, and a tester of a pool (one per thread at a time); the counters
+    // are summed in instance order: the results and the stats do not depend on the thread count.
+    auto run_instance = [&](std::uint32_t i, PruneStats& counts, ShaftTester* tester) {
+        InstanceState& st = s.instances[i];
+        NodeEvaluator evaluator(scene, settings, inputs, proofs ? &s.verdicts : nullptr, tester, counts);
+        std::vector<Item> stack;
+        std::priority_queue<Item, std::vector<Item>, decltype(narrower)> heap(narrower);
+        std::vector<std::pair<std::uint32_t, int>> pruned_nodes;
+        const PruneHierarchy& h = s.meshes[st.mesh].hierarchy;
+        counts.nodes_total += h.nodes.size();
+        evaluator.set_instance(i, s.meshes[st.mesh]);
+        pruned_nodes.clear();
+        for (std::uint32_t leaf : st.visible_leaves) st.resolved[2 * leaf] = st.resolved[2 * leaf + 1] = LeafDecision{};
+
+        // Visits a node: decides each of its visible sides (reusing earlier results) and returns the sides
+        // that still need splitting.
+        auto visit = [&](std::uint32_t n, std::uint8_t sides, float& width) -> std::uint8_t {
+            ++counts.nodes_visited;
+            NodeState& ns = st.nodes[n];
+            std::uint8_t open = 0;
+            width = 0.0f;
+            for (int side = 0; side < 2; ++side) {
+                if (!(sides & (1 << side))) continue;
+                if (ns.verdict[side] == kUnknown) {
+                    evaluator.evaluate(n, side, ns);
+                    ++counts.nodes_evaluated;
+                } else {
+                    ++counts.nodes_reused;
+                }
+                width = std::max(width, ns.width[side]);
+                if (ns.verdict[side] == kPruned) pruned_nodes.emplace_back(n, side);
+                else open |= static_cast<std::uint8_t>(1 << side);
+            }
+            return open;
+        };
+        auto push_children = [&](std::uint32_t n, std::uint8_t open, auto&& push) {
+            const PruneNode& node = h.nodes[n];
+            for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) {
+                const auto sides = static_cast<std::uint8_t>(st.visible[c] & open);
+                if (sides) push(c, sides);
+            }
+        };
+        const auto root_sides = st.visible[0];
+        if (settings.order == QueueOrder::DepthFirst) {
+            stack.clear();
+            stack.push_back({0, root_sides, 0.0f});
+            while (!stack.empty()) {
+                const Item item = stack.back();
+                stack.pop_back();
+                float width;
+                const std::uint8_t open = visit(item.node, item.sides, width);
+                if (open) push_children(item.node, open, [&](std::uint32_t c, std::uint8_t sd) { stack.push_back({c, sd, 0.0f}); });
+            }
+        } else {
+            // Best first: the narrowest interval first (the nodes closest to pruning).
+            float width;
+            const std::uint8_t open = visit(0, root_sides, width);
+            if (open) heap.push({0, open, width});
+            while (!heap.empty()) {
+                const Item item = heap.top();
+                heap.pop();
+                push_children(item.node, item.sides, [&](std::uint32_t c, std::uint8_t sd) {
+                    float w;
+                    const std::uint8_t o = visit(c, sd, w);
+                    if (o) heap.push({c, o, w});
+                });
+            }
+        }
+        counts.nodes_pruned += pruned_nodes.size();
+
+        // Every visible leaf under a pruned node takes that node's result.
+        for (const auto& [n, side] : pruned_nodes) {
+            const NodeState& ns = st.nodes[n];
+            const LeafDecision d{ns.lo[side], true, n, ns.cone_angle, ns.one_material, ns.proven[side]};
+            const auto bit = static_cast<std::uint8_t>(1 << side);
+            stack.clear();
+            stack.push_back({n, bit, 0.0f});
+            while (!stack.empty()) {
+                const std::uint32_t m = stack.back().node;
+                stack.pop_back();
+                const PruneNode& node = h.nodes[m];
+                if (node.is_leaf()) {
+                    st.resolved[2 * m + static_cast<std::uint32_t>(side)] = d;
+                    continue;
+                }
+                for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c)
+                    if (st.visible[c] & bit) stack.push_back({c, bit, 0.0f});
+            }
+        }
+    };
+
+    std::vector<std::uint32_t> order;
+    for (std::uint32_t i = 0; i < s.instances.size(); ++i)
+        if (s.instances[i].seen) order.push_back(i);
+    // The largest first, for the balance of the threads.
+    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+        return s.instances[a].visible_leaves.size() > s.instances[b].visible_leaves.size();
+    });
+    std::vector<PruneStats> parts(order.size());
+    std::mutex testers_mutex;
+    std::vector<std::unique_ptr<ShaftTester>> testers, idle;
+    auto work = [&](std::size_t k) {
+        ShaftTester* t = nullptr;
+        if (proofs) {
+            std::lock_guard lock(testers_mutex);
+            if (idle.empty()) {
+                ShaftOptions options;
+                options.surface_slack = kProofSurfaceSlack;
+                idle.push_back(std::make_unique<ShaftTester>(scene, options));
+            }
+            testers.push_back(std::move(idle.back()));
+            idle.pop_back();
+            t = testers.back().get();
+        }
+        run_instance(order[k], parts[k], t);
+        if (proofs) {
+            std::lock_guard lock(testers_mutex);
+            const auto it = std::find_if(testers.begin(), testers.end(), [&](const auto& x) { return x.get() == t; });
+            idle.push_back(std::move(*it));
+            testers.erase(it);
+        }
+    };
+    // A cancel (poll) is seen between instances: node results already written stay valid.
+    if (pool && pool->size() > 1 && order.size() > 1) {
+        pool->parallel_for(order.size(), work, poll);
+    } else {
+        for (std::size_t k = 0; k < order.size(); ++k) {
+            if (poll && !poll(static_cast<double>(k) / static_cast<double>(order.size()))) throw Cancelled();
+            work(k);
+        }
+    }
+    ShaftStats shaft;
+    for (const auto& t : idle) shaft += t->stats();
+    for (const PruneStats& part : parts) {
+        stats.nodes_total += part.nodes_total;
+        stats.nodes_visited += part.nodes_visited;
+        stats.nodes_pruned += part.nodes_pruned;
+        stats.nodes_evaluated += part.nodes_evaluated;
+        stats.nodes_reused += part.nodes_reused;
+        stats.nodes_proven_lit += part.nodes_proven_lit;
+        stats.nodes_proven_shadowed += part.nodes_proven_shadowed;
+    }
+    stats.shaft_tests = shaft.shaft_tests;
+    stats.shaft_seconds = shaft.seconds;
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return stats;
+}
+
+std::int8_t PruneCache::proven_visibility(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle) const {
+    if (!impl_->proofs) return -1;
+    switch (impl_->verdicts.known(light, instance, triangle)) {
+        case ShaftVerdict::Lit: return 1;
+        case ShaftVerdict::Shadowed: return 0;
+        default: return -1;
+    }
+}
+
+std::size_t PruneCache::memory_bytes() const {
+    std::size_t n = 0;
+    for (const MeshEntry& e : impl_->meshes) n += e.hierarchy.memory_bytes();
+    for (const InstanceState& st : impl_->instances)
+        n += st.nodes.capacity() * sizeof(NodeState) + st.visible.capacity() + st.resolved.capacity() * sizeof(LeafDecision) +
+             st.visible_leaves.capacity() * sizeof(std::uint32_t);
+    return n;
+}
+
+}  // namespace celbound

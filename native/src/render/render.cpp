@@ -1,0 +1,81 @@
+// One render call, stage by stage (docs/architecture.md, "A frame, stage by stage"): visibility, the
+// indirect cache, the lighting context, the prune pass, shading, anti-aliasing, lines, the crop. Each stage
+// is a function of the FrameContext in its own file (render/stages.hpp).
+#include "celbound/render.hpp"
+
+#include "celbound/frame_caches.hpp"
+#include "indirect/irradiance_cache.hpp"
+#include "render/frame_context.hpp"
+#include "render/stages.hpp"
+
+#include <mutex>
+
+namespace celbound {
+
+namespace {
+
+RenderResult run_frame(FrameContext& f) {
+    const auto start = Clock::now();
+    require_memory(frame_bytes(f.pixels) + f.scene.memory_bytes());
+    RenderStats& stats = f.result.stats;
+    // The cone-narrowing split shapes the traversal BVH too, so it applies with pruning off as well:
+    // "off" and "exact" with the same settings trace the same hierarchy.
+    stats.time_build = f.scene.prepare(f.settings.prune.cone_split ? 1.0f : 0.0f).seconds;
+    stats.threads = f.pool.size();
+    stats.pruning_suspended = f.settings.prune.mode != PruningMode::Off && !f.pruning;
+    f.frame = make_camera_frame(f.scene.camera(), f.settings.width, f.settings.height);
+    f.tiles = make_tiles(f.width, f.height, f.settings.tile_size);
+    f.g = GBuffer(f.width, f.height);
+    build_hulls(f);
+
+    trace_visibility(f);
+    // The indirect cache is read by shading (and its bounds by the prune pass) for the rest of the render.
+    std::unique_lock<std::mutex> indirect_lock;
+    if (f.settings.bounces > 0 && f.settings.indirect == IndirectEstimator::Cache) {
+        indirect_lock = std::unique_lock(f.caches.indirect_mutex());
+        prepare_indirect_cache(f);
+    }
+    prepare_lighting(f);
+    // The prune pass holds the scene's pruning state for the rest of the render.
+    std::unique_lock<std::mutex> prune_lock;
+    if (f.pruning) {
+        prune_lock = std::unique_lock(f.caches.prune_mutex());
+        f.cache = &f.caches.prune();
+        run_prune_pass(f);
+    }
+    shade_pixels(f);
+    antialias_edges(f);
+    draw_outlines(f);
+
+    f.result.depth = std::move(f.g.depth);
+    crop_to_region(f);
+    stats.triangles = f.scene.triangle_count();
+    stats.triangles_instanced = f.scene.instanced_triangle_count();
+    stats.triangles_degenerate = f.scene.degenerate_triangle_count();
+    stats.bvh_nodes = f.scene.bvh_node_count();
+    stats.memory_hierarchy_bytes = f.cache ? f.cache->memory_bytes() : 0;
+    stats.memory_bytes = f.scene.memory_bytes() + frame_bytes(f.pixels) + stats.memory_hierarchy_bytes +
+                         stats.indirect_memory_bytes;
+    stats.time_total = seconds_since(start);
+    if (f.poll) f.poll(1.0);  // the work is done: a late cancel keeps the finished image
+    return std::move(f.result);
+}
+
+}  // namespace
+
+bool pruning_runs(const RenderSettings& settings) {
+    return settings.prune.mode != PruningMode::Off && !settings.lighting_pass && !settings.per_light_bands;
+}
+
+RenderResult render(Scene& scene, const RenderSettings& settings, FrameCaches& caches, const PollFn& poll) {
+    validate(settings);
+    FrameContext frame(scene, settings, caches, poll);
+    return run_frame(frame);
+}
+
+RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll) {
+    FrameCaches caches;
+    return render(scene, settings, caches, poll);
+}
+
+}  // namespace celbound

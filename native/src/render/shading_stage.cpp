@@ -1,0 +1,182 @@
+#include "render/stages.hpp"
+
+#include "scene/packet.hpp"
+
+#include <atomic>
+
+namespace celbound {
+
+namespace {
+
+// The shadow rays that shade_point casts first in the pixels of the w x h block at (bx, by) of the
+// region, traced together as one packet (any_hits gives each exactly any_hit's answer); known[k] gets
+// block pixel k's answer, or none where its shading casts no shadow ray or the pixel is not shaded.
+void first_shadow_rays(const FrameContext& f, int bx, int by, int w, int h, ShadingScratch& scratch, KnownVisibility* known) {
+    Ray rays[kMaxPacketRays];
+    int slot[kMaxPacketRays];
+    std::size_t n = 0;
+    for (int k = 0; k < w * h; ++k) {
+        known[k] = KnownVisibility{};
+        const std::size_t p = static_cast<std::size_t>(by + k / w) * f.width + static_cast<std::size_t>(bx + k % w);
+        if (f.g.instance[p] == kInvalidIndex) continue;
+        bool unused;
+        if (f.pruned_decision(p, unused)) continue;
+        f.set_proven(p, scratch);
+        const SurfacePoint& s = f.g.surface[p];
+        const std::uint32_t light = first_shadow_light(f.lighting, s, f.rule_of(s), f.pruning, scratch, known[k].indirect);
+        if (light == kInvalidIndex) continue;
+        known[k].light = light;
+        rays[n] = shadow_ray(s, scratch.terms[light]);
+        slot[n++] = k;
+    }
+    if (n == 0) return;
+    std::uint8_t occluded[kMaxPacketRays];
+    any_hits(f.scene, std::span<const Ray>(rays, n), std::span<std::uint8_t>(occluded, n));
+    for (std::size_t i = 0; i < n; ++i) known[slot[i]].visible = occluded[i] == 0;
+}
+
+}  // namespace
+
+// Lighting, band and colour of every pixel: a table look-up in pruned nodes, the branch and bound (or,
+// with pruning off, the full evaluation) elsewhere.
+void shade_pixels(FrameContext& f) {
+    const auto start = Clock::now();
+    f.result.width = f.width;
+    f.result.height = f.height;
+    // Sized, not filled: every pixel is written below, by the thread that shades its tile.
+    f.result.image.resize(f.pixels);
+    f.result.band.resize(f.pixels);
+    f.result.object.resize(f.pixels);
+    f.result.normal.resize(f.pixels);
+    if (f.settings.lighting_pass) f.result.lighting.resize(f.pixels);
+    if (f.settings.antialias > 0) f.highlights.assign(f.pixels, 0);
+    const World& world = f.scene.world();
+    f.background = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
+    const bool paper_verify = f.settings.prune.mode == PruningMode::Paper && f.settings.prune.paper_verify;
+    const OutlineSettings& outline = f.settings.outline;
+    if (f.pruning && outline.enabled) f.smooth_region.assign(f.pixels, 0);
+    struct Counts {
+        std::atomic<std::uint64_t> shadow{0}, bounce{0}, shadow_skipped{0}, bounce_skipped{0}, shaded{0},
+            invocations{0}, differing{0}, slack{0}, proven{0};
+        std::atomic<std::uint64_t> per_path[4] = {0, 0, 0, 0};
+    } counts;
+    // With packets, the first shadow ray of each pixel of an 8 x 8 block is traced with its neighbours'.
+    const bool shadow_packets = f.settings.packets && f.settings.shadows && !f.scene.lights().empty();
+    f.pool.parallel_for(
+        f.tiles.size(),
+        [&](std::size_t i) {
+            const Tile& tile = f.tiles[i];
+            ShadingCounters counters;
+            ShadingScratch scratch;
+            std::uint64_t shaded = 0, invocations = 0, differing = 0, slack_pixels = 0, proven_pixels = 0;
+            std::uint64_t per_path[4] = {0, 0, 0, 0};
+            auto shade_pixel = [&](int x, int y, const KnownVisibility& known) {
+                const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
+                if (f.g.instance[p] == kInvalidIndex) {
+                    f.result.image[p] = f.background;
+                    f.result.band[p] = -1;
+                    f.result.object[p] = -1;
+                    f.result.normal[p] = vec3(0.0f);
+                    if (!f.result.lighting.empty()) f.result.lighting[p] = 0.0f;
+                    if (f.pruning) f.result.prune[p] = -1;
+                    return;
+                }
+                const SurfacePoint& s = f.g.surface[p];
+                if (f.holdout_at(p)) {  // a hole in the image; the object and normal passes keep it
+                    f.result.image[p] = vec4(0.0f);
+                    f.result.band[p] = -1;
+                    f.result.object[p] = s.object_id;
+                    f.result.normal[p] = s.shading_normal;
+                    if (!f.result.lighting.empty()) f.result.lighting[p] = 0.0f;
+                    if (f.pruning) f.result.prune[p] = -1;
+                    return;
+                }
+                ++shaded;
+                const Material& material = f.scene.material(s.material);
+                const BandRule& rule = f.rule_of(s);
+                // Full-frame coordinates: a region gets the same samples as a full render.
+                const auto px = static_cast<std::uint32_t>(x + f.x0);
+                const auto py = static_cast<std::uint32_t>(y + f.y0);
+                PointShading shading;
+                bool proof_code = false;  // shaded without rays because proofs answered its shadow tests
+                bool slack_failed;
+                const LeafDecision* decision = f.pruned_decision(p, slack_failed);
+                const bool pruned = decision != nullptr;
+                slack_pixels += slack_failed ? 1 : 0;
+                f.set_proven(p, scratch);
+                if (pruned) {
+                    shading.band = band_of(rule, decision->lighting_lo);
+                    shading.value = band_value(rule, shading.band);  // the node lies off soft ramps
+                    shading.path = ShadingPath::Pruned;
+                    // Two normals in a cone of half-angle θ are at most 2θ apart.
+                    if (!f.smooth_region.empty() && decision->one_material &&
+                        (!outline.normal || 2.0f * decision->cone_angle + 1e-3f < outline.normal_angle))
+                        f.smooth_region[p] = ((std::uint64_t{f.g.instance[p]} << 33) ^
+                                             (std::uint64_t{decision->node} << 1) ^ f.g.back_facing[p]) + 1;
+                    if (paper_verify) {
+                        ShadingCounters unused;
+                        if (shade_point(f.lighting, s, rule, px, py, true, scratch, unused).band != shading.band)
+                            ++differing;
+                    }
+                } else {
+                    shading = shade_point(f.lighting, s, rule, px, py, f.pruning, scratch, counters, known);
+                    ++invocations;
+                    if (scratch.proofs_applied > 0) {
+                        ++proven_pixels;
+                        if (shading.path == ShadingPath::NoRays) proof_code = true;
+                    }
+                }
+                ++per_path[static_cast<int>(shading.path)];
+                const Highlight highlight =
+                    material.has_highlights()
+                        ? f.highlight_of(s, material,
+                                       primary_ray(f.frame, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f),
+                                       !pruned, scratch, counters)
+                        : Highlight::None;
+                if (!f.highlights.empty()) f.highlights[p] = static_cast<std::uint8_t>(highlight);
+                const vec3 color = f.surface_color(s, material, shading.value, highlight);
+                f.result.image[p] = vec4(color, 1.0f);
+                f.result.band[p] = shading.band;
+                f.result.object[p] = s.object_id;
+                f.result.normal[p] = s.shading_normal;
+                if (!f.result.lighting.empty()) f.result.lighting[p] = shading.lighting;
+                if (f.pruning) f.result.prune[p] = proof_code ? kPruneProvenNoRays : static_cast<std::int32_t>(shading.path);
+            };
+            KnownVisibility known[kMaxPacketRays];
+            for_each_block(tile, [&](int bx, int by, int w, int h) {
+                if (shadow_packets) first_shadow_rays(f, bx, by, w, h, scratch, known);
+                for (int dy = 0; dy < h; ++dy)
+                    for (int dx = 0; dx < w; ++dx) shade_pixel(bx + dx, by + dy, known[dy * w + dx]);
+            });
+            counts.shadow += counters.shadow_rays;
+            counts.bounce += counters.bounce_rays;
+            counts.shadow_skipped += counters.shadow_rays_skipped;
+            counts.bounce_skipped += counters.bounce_samples_skipped;
+            counts.shaded += shaded;
+            counts.invocations += invocations;
+            counts.differing += differing;
+            counts.slack += slack_pixels;
+            counts.proven += proven_pixels;
+            for (int k = 0; k < 4; ++k) counts.per_path[k] += per_path[k];
+        },
+        stage_poll(f.poll, 0.2, 0.9));
+    for (std::size_t p = 0; p < f.hull.size(); ++p)  // hulls cover what lies behind them
+        if (f.hull[p] != kInvalidIndex) f.result.image[p] = vec4(f.scene.material(f.hull[p]).hull_color, 1.0f);
+    RenderStats& stats = f.result.stats;
+    stats.time_shading = seconds_since(start);
+    stats.rays_shadow = counts.shadow;
+    stats.rays_bounce = counts.bounce;
+    stats.shadow_rays_skipped = counts.shadow_skipped;
+    stats.bounce_samples_skipped = counts.bounce_skipped;
+    stats.shading_invocations = counts.invocations;
+    stats.pixels_shaded = counts.shaded;
+    stats.pixels_pruned = counts.per_path[0];
+    stats.pixels_no_rays = counts.per_path[1];
+    stats.pixels_shadow_rays = counts.per_path[2];
+    stats.pixels_bounce_rays = counts.per_path[3];
+    stats.pixels_proof_slack = counts.slack;
+    stats.pixels_proven_visibility = counts.proven;
+    if (paper_verify) stats.paper_pixels_differing = static_cast<std::int64_t>(counts.differing.load());
+}
+
+}  // namespace celbound

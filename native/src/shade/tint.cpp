@@ -1,0 +1,68 @@
+#include "shade/tint.hpp"
+
+#include "shade/shade.hpp"
+
+namespace celbound {
+
+vec3 chromaticity(const vec3& rgb) {
+    const float y = luminance(rgb);
+    return y > 0.0f ? rgb / y : vec3(1.0f);
+}
+
+namespace {
+
+bool grey(const vec3& c) { return c.x == c.y && c.y == c.z; }
+
+}  // namespace
+
+LightTint light_tint(const Scene& scene) {
+    LightTint t;
+    const World& world = scene.world();
+    const vec3 ambient = world.color * world.strength;
+    t.world = grey(world.color) ? vec3(1.0f) : chromaticity(world.color);  // its strength aside
+    bool all_grey = grey(world.color) || !(luminance(ambient) > 0.0f);
+    bool shared = true;
+    bool first = true;
+    vec3 common{1.0f};
+    auto take = [&](const vec3& c) {
+        const vec3 chroma = grey(c) ? vec3(1.0f) : chromaticity(c);
+        if (first) {
+            common = chroma;
+            first = false;
+        } else if (glm::any(glm::greaterThan(glm::abs(chroma - common), vec3(1e-6f)))) {
+            shared = false;
+        }
+    };
+    if (luminance(ambient) > 0.0f) take(world.color);
+    for (const Light& light : scene.lights()) {
+        if (!(light.energy > 0.0f && luminance(light.color) > 0.0f)) continue;
+        all_grey = all_grey && grey(light.color);
+        take(light.color);
+    }
+    if (all_grey) {
+        t.kind = LightTint::Kind::White;
+        t.world = vec3(1.0f);
+    } else if (shared) {
+        t.kind = LightTint::Kind::Constant;
+        t.constant = common;
+    } else {
+        t.kind = LightTint::Kind::PerPoint;
+    }
+    return t;
+}
+
+vec3 lit_tint(const LightTint& tint, const Scene& scene, const SurfacePoint& surface) {
+    if (tint.kind == LightTint::Kind::White) return vec3(1.0f);
+    if (tint.kind == LightTint::Kind::Constant) return tint.constant;
+    const World& world = scene.world();
+    vec3 sum = world.color * world.strength * kPi;  // ambient L·π, in the terms' units
+    for (const Light& light : scene.lights()) {
+        const float y = luminance(light.color);
+        if (!(light.energy > 0.0f && y > 0.0f)) continue;
+        const float term = light_term(light, surface).value;
+        if (term > 0.0f) sum += light.color * (term / y);
+    }
+    return chromaticity(sum);
+}
+
+}  // namespace celbound
