@@ -39,7 +39,8 @@ celbound_part(base SOURCES ${SRC}/base/thread_pool.cpp)
 celbound_part(geometry SOURCES ${SRC}/geometry/cone.cpp ${SRC}/geometry/triangle.cpp DEPENDS celbound_base)
 celbound_part(accel SOURCES ${SRC}/accel/bvh.cpp DEPENDS celbound_geometry)
 celbound_part(scene SOURCES ${SRC}/scene/camera.cpp ${SRC}/scene/light.cpp ${SRC}/scene/mesh.cpp
-              ${SRC}/scene/packet.cpp ${SRC}/scene/scene.cpp ${SRC}/scene/texture.cpp DEPENDS celbound_accel)
+              ${SRC}/scene/packet.cpp ${SRC}/scene/ray_queries.cpp ${SRC}/scene/scene.cpp
+              ${SRC}/scene/surface_points.cpp ${SRC}/scene/texture.cpp DEPENDS celbound_accel)
 celbound_part(bounds SOURCES ${SRC}/bounds/float_rounding.cpp ${SRC}/bounds/light_bounds.cpp DEPENDS celbound_scene)
 celbound_part(lighting SOURCES ${SRC}/lighting/direct_light.cpp DEPENDS celbound_bounds)
 celbound_part(indirect SOURCES ${SRC}/indirect/irradiance_cache.cpp DEPENDS celbound_lighting)
@@ -73,6 +74,7 @@ if(CELBOUND_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_executable(celbound_tests
     native/tests/test_bvh.cpp
+    native/tests/test_scene_queries.cpp
     native/tests/test_camera.cpp
     native/tests/test_hull.cpp
     native/tests/test_irradiance_cache.cpp

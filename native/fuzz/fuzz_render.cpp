@@ -1,3 +1,6 @@
+// Longer than 400 lines: one libFuzzer target, its byte decoder, scene builder and oracles in one
+// translation unit (libFuzzer links one target per program).
+//
 // libFuzzer target (issue #7): builds a scene from arbitrary bytes through the C++ API and renders it
 // small. Bad input may be refused with InvalidArgument, OutOfMemory or Cancelled; anything else -- a
 // crash, another exception, a sanitizer report, a broken invariant of the result, a hang -- is a bug.

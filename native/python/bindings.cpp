@@ -1,3 +1,4 @@
+// Longer than 400 lines: the only file with pybind11, by design: every class and function of the module.
 // The Python module celbound._core: numpy in, numpy out. The only file that includes pybind11.
 #include "celbound/errors.hpp"
 #include "celbound/frame_caches.hpp"

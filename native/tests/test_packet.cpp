@@ -1,3 +1,4 @@
+// Longer than 400 lines: one test suite of the packet kernels, sharing its random scenes and cameras.
 // Ray packets (packet.hpp) against Scene::closest_hit, bit for bit, with every kernel this machine runs:
 // random instanced scenes (mirrored, non-uniformly scaled, sheared transforms), perspective, orthographic and
 // matrix cameras, rays on shared edges and vertices, exact ties, partial and incoherent packets, empty scenes;

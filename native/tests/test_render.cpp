@@ -1,3 +1,4 @@
+// Longer than 400 lines: one test suite of the frame renderer, sharing its small scenes.
 // Whole render calls: a tiny scene, determinism across runs, threads and tiles, the empty scene,
 // cancellation, settings validation and statistics.
 #include "celbound/errors.hpp"

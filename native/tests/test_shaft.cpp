@@ -1,3 +1,4 @@
+// Longer than 400 lines: one test suite of the shaft proofs, sharing its random scenes and soundness check.
 // Shaft proofs (shaft.hpp): soundness against the renderer's own shadow rays on random scenes, and how
 // much they prove on scenes where the answer is known.
 #include "prune/shaft.hpp"

@@ -43,6 +43,11 @@ struct Mesh {
 
 Mesh make_mesh(MeshData data);
 
+// The cone of one triangle's shading normals (face normal and its non-zero vertex normals), in object
+// space, and their largest deviation from the face normal. A cone of 90° or more becomes "any direction":
+// interpolation stays inside a cone only below 90°.
+NormalCone triangle_normal_cone(const MeshData& data, std::uint32_t triangle, float& deviation);
+
 // Builds the BVH if it is not built yet or was built with another cone weight; returns true when it did.
 bool ensure_built(Mesh& mesh, float cone_weight = 0.0f);
 

@@ -1,3 +1,5 @@
+// Longer than 400 lines: building the cache, looking it up and bounding it share the grid and cube
+// conventions at the top of this file (docs/indirect.md).
 #include "indirect/irradiance_cache.hpp"
 
 #include "celbound/errors.hpp"

@@ -7,25 +7,6 @@
 
 namespace celbound {
 
-NormalCone triangle_normal_cone(const MeshData& data, std::uint32_t triangle, float& deviation) {
-    const vec3 ng = face_normal(data, triangle);
-    NormalCone cone = cone_of(ng);
-    deviation = 0.0f;
-    if (data.normals.empty()) return cone;
-    const uvec3 t = data.triangles[triangle];
-    for (const std::uint32_t v : {t.x, t.y, t.z}) {
-        const vec3 u = unit_vector(data.normals[v], vec3(0.0f));
-        if (u == vec3(0.0f)) continue;  // a zero normal adds nothing to the interpolation
-        deviation = std::max(deviation, angle_between(u, ng));
-        cone = merge(cone, cone_of(u));
-    }
-    if (cone.half_angle >= 0.5f * kPi || deviation >= 0.5f * kPi) {
-        cone.half_angle = kPi;
-        deviation = kPi;
-    }
-    return cone;
-}
-
 namespace {
 
 struct TriangleInfo {

@@ -26,6 +26,11 @@ struct PruneNode {
     bool is_leaf() const { return child_count == 0; }
 };
 
+// Pushes a node's children in order (the last is visited first; accel/tree_walk.hpp).
+inline void push_children(const PruneNode& node, std::vector<std::uint32_t>& stack) {
+    for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) stack.push_back(c);
+}
+
 struct PruneHierarchy {
     HierarchyKind kind = HierarchyKind::Bvh;
     std::vector<PruneNode> nodes;                 // nodes[0] is the root
@@ -39,9 +44,5 @@ struct PruneHierarchy {
 // Requires the mesh's BVH (ensure_built). The BVH kind shares the BVH's topology.
 PruneHierarchy build_prune_hierarchy(const Mesh& mesh, const HierarchyOptions& options);
 
-// The cone of one triangle's shading normals (face normal and its non-zero vertex normals), in object
-// space, and their largest deviation from the face normal. A cone of 90° or more becomes "any direction":
-// interpolation stays inside a cone only below 90°.
-NormalCone triangle_normal_cone(const MeshData& data, std::uint32_t triangle, float& deviation);
 
 }  // namespace celbound

@@ -1,5 +1,8 @@
+// Longer than 400 lines: the prune pass's cache, its per-instance state and the node evaluator share
+// private types (node states, mesh entries) that no other file needs to see.
 #include "prune/prune.hpp"
 
+#include "accel/tree_walk.hpp"
 #include "base/thread_pool.hpp"
 #include "bounds/float_rounding.hpp"
 #include "bounds/light_bounds.hpp"
@@ -251,20 +254,14 @@ private:
     // whether any light was resolved. `complete`: compute every triangle's verdict (no early exit).
     bool prove_visibility(std::uint32_t index, bool complete) {
         triangles_.clear();
-        stack_.assign(1, index);
-        const PruneHierarchy& h = mesh_->hierarchy;
-        while (!stack_.empty()) {
-            const std::uint32_t n = stack_.back();
-            stack_.pop_back();
-            const PruneNode& node = h.nodes[n];
-            if (node.is_leaf()) {
+        const bool too_many = walk_top_down(
+            mesh_->hierarchy.nodes, index, stack_, [](std::uint32_t, const PruneNode&) { return true; },
+            [&](std::uint32_t n, const PruneNode&) {
                 triangles_.insert(triangles_.end(), mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n],
                                   mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n + 1]);
-                if (triangles_.size() > kMaxProofTriangles) return false;
-                continue;
-            }
-            for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) stack_.push_back(c);
-        }
+                return triangles_.size() > kMaxProofTriangles;
+            });
+        if (too_many) return false;
         if (triangles_.empty()) return false;
         bool resolved = false;
         for (std::size_t i = 0; i < visibility_.size(); ++i) {
@@ -390,6 +387,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         InstanceState& st = s.instances[i];
         NodeEvaluator evaluator(scene, settings, inputs, proofs ? &s.verdicts : nullptr, tester, counts);
         std::vector<Item> stack;
+        std::vector<std::uint32_t> fill_stack;  // the pruned-leaf fill's walk
         std::priority_queue<Item, std::vector<Item>, decltype(narrower)> heap(narrower);
         std::vector<std::pair<std::uint32_t, int>> pruned_nodes;
         const PruneHierarchy& h = s.meshes[st.mesh].hierarchy;
@@ -459,19 +457,11 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
             const NodeState& ns = st.nodes[n];
             const LeafDecision d{ns.lo[side], true, n, ns.cone_angle, ns.one_material, ns.proven[side]};
             const auto bit = static_cast<std::uint8_t>(1 << side);
-            stack.clear();
-            stack.push_back({n, bit, 0.0f});
-            while (!stack.empty()) {
-                const std::uint32_t m = stack.back().node;
-                stack.pop_back();
-                const PruneNode& node = h.nodes[m];
-                if (node.is_leaf()) {
-                    st.resolved[2 * m + static_cast<std::uint32_t>(side)] = d;
-                    continue;
-                }
-                for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c)
-                    if (st.visible[c] & bit) stack.push_back({c, bit, 0.0f});
-            }
+            auto visible = [&, n = n](std::uint32_t m, const PruneNode&) { return m == n || (st.visible[m] & bit) != 0; };
+            walk_top_down(h.nodes, n, fill_stack, visible, [&, side = side](std::uint32_t m, const PruneNode&) {
+                st.resolved[2 * m + static_cast<std::uint32_t>(side)] = d;
+                return false;
+            });
         }
     };
 

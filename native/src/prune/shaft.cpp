@@ -1,3 +1,6 @@
+// Longer than 400 lines: the soundness argument below and the code that follows it step by step
+// (receiver, shaft, own plane, blocking test, verdict cache) stay together, each step beside its paragraph.
+//
 // Shaft proofs per triangle. The argument, in the order the code follows it:
 //
 // 1. The receiver. T = (w0, w1, w2) is the exact world triangle (object vertices through the instance's

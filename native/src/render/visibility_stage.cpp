@@ -1,10 +1,12 @@
 #include "render/stages.hpp"
 
+#include "accel/tree_walk.hpp"
 #include "raster/visibility_raster.hpp"
 #include "scene/packet.hpp"
 
 #include <algorithm>
 #include <atomic>
+#include <vector>
 
 namespace celbound {
 
@@ -50,26 +52,16 @@ bool rect_may_hit(const Bvh& top, const CameraFrame& frame, float x0, float y0, 
     for (const Ray& r : corner)
         if (!segment_inside(r, 1e-4f)) return true;
     if (!segment_inside(middle, 0.0f)) return true;
-    std::uint32_t stack[64];
-    int top_index = 0;
-    stack[top_index++] = 0;
-    while (top_index > 0) {
-        const BvhNode& node = top.nodes[stack[--top_index]];
-        bool outside = false;
+    std::vector<std::uint32_t> stack;
+    auto meets_box = [&](std::uint32_t, const BvhNode& node) {
         for (const Plane& p : planes) {
             const vec3 far(p.normal.x > 0.0f ? node.box.hi.x : node.box.lo.x, p.normal.y > 0.0f ? node.box.hi.y : node.box.lo.y,
                            p.normal.z > 0.0f ? node.box.hi.z : node.box.lo.z);
-            if (glm::dot(p.normal, far - p.point) < 0.0f) {
-                outside = true;
-                break;
-            }
+            if (glm::dot(p.normal, far - p.point) < 0.0f) return false;
         }
-        if (outside) continue;
-        if (node.is_leaf()) return true;
-        stack[top_index++] = node.first;
-        stack[top_index++] = node.first + 1;
-    }
-    return false;
+        return true;
+    };
+    return walk_top_down(top.nodes, 0, stack, meets_box, [](std::uint32_t, const BvhNode&) { return true; });
 }
 
 // The G-buffer entry (and hull) of pixel (x, y) of the traced region from its primary ray, that ray's

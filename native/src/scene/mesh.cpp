@@ -1,7 +1,6 @@
 #include "celbound/mesh.hpp"
 
 #include "celbound/errors.hpp"
-#include "prune/hierarchy.hpp"
 
 #include <cmath>
 #include <string>
@@ -50,6 +49,25 @@ vec3 face_normal(const MeshData& data, std::uint32_t triangle) {
     const uvec3 t = data.triangles[triangle];
     const vec3 n = glm::cross(data.positions[t.y] - data.positions[t.x], data.positions[t.z] - data.positions[t.x]);
     return unit_vector(n, vec3(0.0f, 0.0f, 1.0f));
+}
+
+NormalCone triangle_normal_cone(const MeshData& data, std::uint32_t triangle, float& deviation) {
+    const vec3 ng = face_normal(data, triangle);
+    NormalCone cone = cone_of(ng);
+    deviation = 0.0f;
+    if (data.normals.empty()) return cone;
+    const uvec3 t = data.triangles[triangle];
+    for (const std::uint32_t v : {t.x, t.y, t.z}) {
+        const vec3 u = unit_vector(data.normals[v], vec3(0.0f));
+        if (u == vec3(0.0f)) continue;  // a zero normal adds nothing to the interpolation
+        deviation = std::max(deviation, angle_between(u, ng));
+        cone = merge(cone, cone_of(u));
+    }
+    if (cone.half_angle >= 0.5f * kPi || deviation >= 0.5f * kPi) {
+        cone.half_angle = kPi;
+        deviation = kPi;
+    }
+    return cone;
 }
 
 bool ensure_built(Mesh& mesh, float cone_weight) {

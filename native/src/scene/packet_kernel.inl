@@ -1,3 +1,5 @@
+// Longer than 400 lines: one kernel template (the closest and occlusion walks over both BVH levels) whose
+// lanes repeat the scalar walk operation for operation; it may include nothing, so it cannot be split.
 // The packet traversal, written once over a lane type V (simd_lanes.hpp). packet.cpp includes this file in
 // one namespace per instruction set, with `V` and the shared types of packet.cpp (Lanes, Shear, Packet,
 // LaneBounds) declared before; it must include nothing itself (a header pulled in here would be compiled

@@ -1,5 +1,6 @@
 #include "shade/shade.hpp"
 
+#include "accel/tree_walk.hpp"
 #include "bounds/float_rounding.hpp"
 #include "bounds/light_bounds.hpp"
 #include "geometry/sampling.hpp"
@@ -18,26 +19,21 @@ namespace {
 // into world space).
 double distance_to_geometry(const Scene& scene, const vec3& p) {
     double best = kInfinity;
+    std::vector<std::uint32_t> stack;
+    const glm::dvec3 q(p);
     for (const Instance& inst : scene.instances()) {
         const Mesh& mesh = *scene.meshes()[inst.mesh];
         if (mesh.bvh.nodes.empty()) continue;
-        std::vector<std::uint32_t> stack{0};
-        while (!stack.empty()) {
-            const std::uint32_t i = stack.back();
-            stack.pop_back();
-            const BvhNode& node = mesh.bvh.nodes[i];
+        double d = 0.0;  // the entered node's distance, for its leaf
+        auto closer = [&](std::uint32_t, const BvhNode& node) {
             const Bounds3 box = transform_bounds(inst.object_to_world, node.box);
-            const glm::dvec3 q(p);
-            const glm::dvec3 nearest = glm::clamp(q, glm::dvec3(box.lo), glm::dvec3(box.hi));
-            const double d = glm::length(q - nearest);
-            if (d >= best) continue;
-            if (node.is_leaf()) {
-                best = d;
-                continue;
-            }
-            stack.push_back(node.first);
-            stack.push_back(node.first + 1);
-        }
+            d = glm::length(q - glm::clamp(q, glm::dvec3(box.lo), glm::dvec3(box.hi)));
+            return d < best;
+        };
+        walk_top_down(mesh.bvh.nodes, 0, stack, closer, [&](std::uint32_t, const BvhNode&) {
+            best = d;
+            return false;
+        });
     }
     return best;
 }
