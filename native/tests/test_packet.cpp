@@ -368,7 +368,7 @@ void expect_same_render(const RenderResult& a, const RenderResult& b) {
 }
 
 TEST(Packet, ShadowPacketsInRenders) {
-    // The first shadow ray of each shaded pixel is traced in 8 x 8 packets (render.cpp, first_shadow_rays):
+    // The first shadow ray of each shaded pixel is traced in 8 x 8 packets (render/shading_stage.cpp, first_shadow_rays):
     // with several lights, instances that cast no shadows, a material that receives none, soft band
     // edges, bounces, per-light bands and pruning on and off, packets and single rays give the same images,
     // passes and ray counts.

@@ -73,7 +73,7 @@ bool passes_inside(const vec3& p, const vec3& l, const std::array<vec3, 3>& t, d
 }
 
 // The surface point that the renderer shades where a ray towards `p` (a point of the triangle) from
-// `eye` lands, when it lands on that triangle: Scene::closest_hit then Scene::surface_at, as render.cpp.
+// `eye` lands, when it lands on that triangle: Scene::closest_hit then Scene::surface_at, as the render does.
 bool renderer_point(const Scene& scene, std::uint32_t instance, std::uint32_t triangle, const vec3& eye,
                     const vec3& p, SurfacePoint& s) {
     Ray ray;

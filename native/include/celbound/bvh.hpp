@@ -1,6 +1,6 @@
 // A bounding volume hierarchy as a flat node array plus a primitive index array (madmann91/bvh style).
 // The builder (binned SAH) also makes the four-wide view single rays walk (wide_bvh.hpp; the walks are in
-// src/wide_traversal.hpp and take the leaf test as a callback; packets walk the binary nodes, packet.hpp).
+// src/accel/wide_traversal.hpp and take the leaf test as a callback; packets walk the binary nodes, packet.hpp).
 #pragma once
 
 #include "celbound/cone.hpp"

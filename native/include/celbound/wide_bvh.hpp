@@ -1,5 +1,5 @@
 // A four-wide view of a binary BVH, for single rays: each node holds up to four children's boxes as arrays,
-// which one SIMD box test checks together (src/wide_traversal.hpp). A child is another wide node or a leaf
+// which one SIMD box test checks together (src/accel/wide_traversal.hpp). A child is another wide node or a leaf
 // of the binary BVH, named by its index there; the boxes are the binary nodes' own. So a walk of the wide
 // nodes meets the same leaves at the same entry distances as a walk of the binary ones, and a hit names the
 // same leaf.

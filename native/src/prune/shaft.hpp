@@ -5,7 +5,7 @@
 // across renders (ShaftVerdictCache) while Scene::content_version() stays the same.
 //
 // What "could cast" covers: a surface point anywhere within `surface_slack` of the origin offset of the
-// triangle (as instance `instance` places it in the world; shade.cpp offset_origin), with its geometric
+// triangle (as instance `instance` places it in the world; lighting/direct_light.cpp offset_origin), with its geometric
 // normal as Scene::surface_at computes it in float, the ray towards the light's position (or a sun's
 // direction) as sample_light gives it, tested against every instance that casts shadows by the float
 // ray/triangle test of the any-hit walks. Every float rounding of that path is bounded from above and kept
