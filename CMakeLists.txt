@@ -34,6 +34,7 @@ add_library(celbound STATIC
   native/src/raster/visibility_raster.cpp
   native/src/render.cpp
   native/src/scene.cpp
+  native/src/scene/alpha.cpp
   native/src/shade.cpp
   native/src/shaft.cpp
   native/src/shaft_polytope.cpp

@@ -4,6 +4,7 @@
 #include "celbound/hit_order.hpp"
 #include "celbound/triangle.hpp"
 
+#include "scene/alpha.hpp"
 #include "simd_lanes.hpp"
 
 #include <algorithm>

@@ -16,6 +16,9 @@
 // Any-hit (occlusion) traces walk the same way with every bound at +inf: a lane meets exactly the leaves
 // whose boxes Scene::any_hit's walk meets, so it is occluded exactly when any_hit says so; an occluded lane
 // is settled and leaves the packet.
+// Transparent surfaces: in instances with alpha (alpha_scene set) a hit is dropped where hit_lets_through
+// says so (scene/alpha.hpp), a function of the lane's (instance, triangle, b1, b2) alone, as in the
+// single-ray walks.
 
 constexpr int kWidth = V::width;
 constexpr std::uint64_t kGroupBits = (std::uint64_t{1} << kWidth) - 1;
@@ -297,12 +300,14 @@ struct MeshLeaf {
     Packet& p;
     const Mesh& mesh;
     std::uint32_t instance;
+    const Scene* alpha_scene;  // the scene where the instance has transparent materials, else null
 
     // Ranks a hit of lane i against its best (hit_order.hpp).
     void rank(int i, float t, float b1, float b2, float leaf_entry, std::uint32_t k, std::uint32_t node_index) {
         const HitRank r{rank_bound(t, leaf_entry), t, instance, mesh.bvh.primitives[k]};
         Hit& hit = p.hits[i];
         if (!outranks(r, HitRank{p.bound[i], hit.t, hit.instance, hit.triangle})) return;
+        if (alpha_scene && hit_lets_through(*alpha_scene, instance, r.triangle, b1, b2, AlphaQuery::Closest)) return;
         p.bound[i] = r.bound;
         refresh_group_bound(p, i / kWidth);
         hit.t = t;
@@ -372,6 +377,14 @@ struct MeshLeaf {
 struct OcclusionLeaf {
     Packet& p;
     const Mesh& mesh;
+    std::uint32_t instance;
+    const Scene* alpha_scene;  // the scene where the instance has transparent materials, else null
+
+    // Whether lane i's hit (th) of the triangle at leaf position k blocks it.
+    bool blocks(std::uint32_t k, float b1, float b2) const {
+        return !alpha_scene ||
+               !hit_lets_through(*alpha_scene, instance, mesh.bvh.primitives[k], b1, b2, AlphaQuery::Shadow);
+    }
 
     void settle(int g, unsigned lanes) {
         const int o = g * kWidth;
@@ -391,7 +404,7 @@ struct OcclusionLeaf {
                     for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
                         const auto& v = mesh.leaf_vertices[k];
                         TriangleHit th;
-                        if (lane_hits(p, i, wray, v, th)) {
+                        if (lane_hits(p, i, wray, v, th) && blocks(k, th.b1, th.b2)) {
                             settle(g, 1u << (i - o));
                             break;
                         }
@@ -404,10 +417,20 @@ struct OcclusionLeaf {
                 const auto& v = mesh.leaf_vertices[k];
                 const GroupHits h = triangle_group(r, v, active);
                 unsigned blocked = h.hits;
+                if (alpha_scene && blocked != 0) {  // b1, b2 as MeshLeaf (and intersect_triangle) compute them
+                    alignas(64) float b1s[kWidth], b2s[kWidth];
+                    V::store(b1s, V::mul(h.v, h.inv_det));
+                    V::store(b2s, V::mul(h.w, h.inv_det));
+                    for (unsigned c = h.hits; c != 0; c &= c - 1) {
+                        const int lane = std::countr_zero(c);
+                        if (!blocks(k, b1s[lane], b2s[lane])) blocked &= ~(1u << lane);
+                    }
+                }
                 for (unsigned e = h.on_edge; e != 0; e &= e - 1) {
                     const int i = o + std::countr_zero(e);
                     TriangleHit th;
-                    if (lane_hits(p, i, p.shear.ray(p.object, i), v, th)) blocked |= 1u << (i - o);
+                    if (lane_hits(p, i, p.shear.ray(p.object, i), v, th) && blocks(k, th.b1, th.b2))
+                        blocked |= 1u << (i - o);
                 }
                 if (blocked != 0) {
                     settle(g, blocked);
@@ -492,9 +515,10 @@ struct TopLeaf {
             }
             for_each_group(lanes, [&](int g, unsigned active) { to_object(inst, g, active, entry); });
             const Mesh& mesh = *scene.meshes()[inst.mesh];
+            const Scene* alpha_scene = scene.instance_has_alpha(instance) ? &scene : nullptr;
             std::conditional_t<Occlusion, OcclusionLeaf, MeshLeaf> leaf = [&] {
-                if constexpr (Occlusion) return OcclusionLeaf{p, mesh};
-                else return MeshLeaf{p, mesh, instance};
+                if constexpr (Occlusion) return OcclusionLeaf{p, mesh, instance, alpha_scene};
+                else return MeshLeaf{p, mesh, instance, alpha_scene};
             }();
             traverse_packet(mesh.bvh, p.object, lane_bounds(p.object, lanes), p, lanes, leaf);
         }

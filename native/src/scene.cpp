@@ -5,6 +5,7 @@
 #include "celbound/prune.hpp"
 #include "celbound/triangle.hpp"
 #include "indirect/irradiance_cache.hpp"
+#include "scene/alpha.hpp"
 
 #include "simd_lanes.hpp"
 #include "wide_traversal.hpp"
@@ -104,6 +105,8 @@ std::uint32_t Scene::add_material(Material material) {
         throw InvalidArgument("emission_strength: must be finite and non-negative");
     if (!in_range(material.hull_width, 0.0f, 1e30f)) throw InvalidArgument("hull_width: must be finite and non-negative");
     if (!finite_non_negative(material.hull_color)) throw InvalidArgument("hull_color: must be finite and non-negative");
+    if (!in_range(material.alpha, 0.0f, 1.0f)) throw InvalidArgument("alpha: must lie in [0, 1]");
+    if (!in_range(material.alpha_threshold, 0.0f, 1.0f)) throw InvalidArgument("alpha_threshold: must lie in [0, 1]");
     for (std::size_t i = 0; i < material.thresholds.size(); ++i) {
         if (!std::isfinite(material.thresholds[i])) throw InvalidArgument("thresholds: must be finite");
         if (i > 0 && material.thresholds[i] < material.thresholds[i - 1])
@@ -198,8 +201,26 @@ BuildStats Scene::prepare(float cone_weight) {
         for (std::uint32_t& p : top_level_.primitives) p = ids[p];
         top_level_built_ = true;
     }
+    update_instance_alpha();
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return stats;
+}
+
+bool Scene::has_transparent_materials() const {
+    return std::any_of(materials_.begin(), materials_.end(), [](const Material& m) { return m.is_transparent(); });
+}
+
+void Scene::update_instance_alpha() {
+    // Conservative: an instance without a material map may use any scene material.
+    const bool any = has_transparent_materials();
+    std::vector<std::uint8_t> flags(instances_.size(), 0);
+    for (std::size_t i = 0; i < instances_.size(); ++i) {
+        const auto& map = instances_[i].material_map;
+        flags[i] = map.empty() ? any : std::any_of(map.begin(), map.end(), [this](std::uint32_t m) {
+            return material(m).is_transparent();
+        });
+    }
+    if (flags != instance_alpha_) instance_alpha_ = std::move(flags);  // untouched while other renders read it
 }
 
 ObjectRay to_object_space(const Instance& instance, const vec3& origin, const vec3& direction) {
@@ -222,6 +243,7 @@ bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const
     const Mesh& mesh = *scene.meshes()[inst.mesh];
     const ObjectRay ray = to_object_space(inst, world_ray.origin, world_ray.direction);
     const WatertightRay wray = make_watertight_ray(ray.origin, ray.direction);
+    const bool alpha = scene.instance_has_alpha(instance_index);
     bool found = false;
     traverse_wide(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max, kInfinity,
                   [&](std::uint32_t, const BvhNode& node, float) {
@@ -229,6 +251,9 @@ bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const
                           const auto& v = mesh.leaf_vertices[k];
                           TriangleHit th;
                           if (intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, world_ray.t_max, th)) {
+                              if (alpha && hit_lets_through(scene, instance_index, mesh.bvh.primitives[k], th.b1,
+                                                            th.b2, AlphaQuery::Shadow))
+                                  continue;
                               found = true;
                               return true;
                           }
@@ -241,14 +266,16 @@ bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const
 // Ranks the hits of the ray in one instance's mesh against `best` (hit_order.hpp), updating `best` and
 // `hit` when one outranks it. `top_entry` is the ray's entry distance into the top-level leaf holding the
 // instance. With `CullFront`, triangles whose front (counter-clockwise side, in object space) faces the
-// ray are skipped.
+// ray are skipped. With `after`, only hits that it outranks count (the layers behind a hit). Transparent
+// surfaces let the ray through where scene/alpha.hpp says so.
 template <bool CullFront>
 void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const Ray& world_ray, float top_entry,
-                         HitRank& best, Hit& hit) {
+                         HitRank& best, Hit& hit, const HitRank* after = nullptr) {
     const Instance& inst = scene.instances()[instance_index];
     const Mesh& mesh = *scene.meshes()[inst.mesh];
     const ObjectRay ray = to_object_space(inst, world_ray.origin, world_ray.direction);
     const WatertightRay wray = make_watertight_ray(ray.origin, ray.direction);
+    const bool alpha = scene.instance_has_alpha(instance_index);
     traverse_wide(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max, best.bound,
                   [&](std::uint32_t node_index, const BvhNode& node, float entry) {
                       const float leaf_entry = std::max(top_entry, entry);
@@ -263,6 +290,10 @@ void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const
                           const HitRank rank{rank_bound(th.t, leaf_entry), th.t, instance_index,
                                              mesh.bvh.primitives[k]};
                           if (!outranks(rank, best)) continue;
+                          if (after && !outranks(*after, rank)) continue;
+                          if (alpha && hit_lets_through(scene, instance_index, rank.triangle, th.b1, th.b2,
+                                                        AlphaQuery::Closest))
+                              continue;
                           best = rank;
                           hit.t = th.t;
                           hit.instance = instance_index;
@@ -290,6 +321,19 @@ bool Scene::closest_hit(const Ray& ray, Hit& hit, Culling culling) const {
                       }
                       return false;
                   });
+    return hit.found();
+}
+
+bool Scene::closest_hit_after(const Ray& ray, HitRank& after, Hit& hit) const {
+    hit = Hit{};
+    HitRank best;
+    traverse_wide(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max, best.bound,
+                  [&](std::uint32_t, const BvhNode& node, float entry) {
+                      for (std::uint32_t k = node.first; k < node.first + node.count; ++k)
+                          closest_in_instance<false>(*this, top_level_.primitives[k], ray, entry, best, hit, &after);
+                      return false;
+                  });
+    if (hit.found()) after = best;
     return hit.found();
 }
 

@@ -9,6 +9,12 @@
 
 namespace celbound {
 
+// How a material's alpha (its `alpha` times the texture's alpha) lets rays through (scene/alpha.hpp):
+// Opaque ignores it; Clip is a hole where alpha < alpha_threshold; Hashed a hole where alpha is below a
+// deterministic per-point threshold; Blend composites the layers that primary rays see and, for shadow
+// rays, clips at alpha_threshold.
+enum class AlphaMode { Opaque, Clip, Hashed, Blend };
+
 struct Material {
     vec3 base_color{0.8f};          // the lit colour (top band)
     vec3 shade_color{0.8f * 0.4f};  // the colour of band 0
@@ -43,8 +49,14 @@ struct Material {
     float hull_width = 0.02f;
     bool hull_width_pixels = false;
     vec3 hull_color{0.0f};
+    // Transparency: alpha in [0, 1] (times the texture's alpha), the mode, and the threshold in [0, 1] of Clip
+    // (and of Blend's shadows).
+    float alpha = 1.0f;
+    AlphaMode alpha_mode = AlphaMode::Opaque;
+    float alpha_threshold = 0.5f;
 
     bool has_highlights() const { return specular_size > 0.0f || rim_width > 0.0f; }
+    bool is_transparent() const { return alpha_mode != AlphaMode::Opaque; }
 };
 
 // The default shade colour for a base colour: the same hue, darker.

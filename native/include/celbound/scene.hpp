@@ -4,6 +4,7 @@
 
 #include "celbound/bvh.hpp"
 #include "celbound/camera.hpp"
+#include "celbound/hit_order.hpp"
 #include "celbound/light.hpp"
 #include "celbound/material.hpp"
 #include "celbound/mesh.hpp"
@@ -160,6 +161,18 @@ public:
     // The top level over instances' world boxes (valid after prepare()).
     const Bvh& top_level() const { return top_level_; }
     bool any_hit(const Ray& ray) const;
+    // The layers along a primary ray, front to back: the best-ranked hit that `after` outranks (hit_order.hpp),
+    // with `after` set to its rank. Start from kBeforeEveryHit for closest_hit's hit. Transparent surfaces
+    // are tested as closest_hit tests them (scene/alpha.hpp).
+    bool closest_hit_after(const Ray& ray, HitRank& after, Hit& hit) const;
+    static constexpr HitRank kBeforeEveryHit{-kInfinity, -kInfinity, 0, 0};
+    // Whether some material of the instance is transparent (valid after prepare()): the traversals run the
+    // alpha test (scene/alpha.hpp) only in those, so opaque geometry never samples a texture there.
+    bool instance_has_alpha(std::uint32_t instance) const {
+        return instance < instance_alpha_.size() && instance_alpha_[instance] != 0;
+    }
+    // Whether some scene material is transparent.
+    bool has_transparent_materials() const;
     SurfacePoint surface_at(const Ray& ray, const Hit& hit) const;
     // surface_at for many hits at once, several per SIMD instruction, bit for bit: out[i] =
     // surface_at(rays[i], hits[i]) where hits[i].found(); out[i] is left as it is elsewhere.
@@ -168,6 +181,8 @@ public:
     std::uint32_t material_index_of(const Instance& instance, std::uint32_t triangle) const;
 
 private:
+    void update_instance_alpha();
+
     std::vector<std::shared_ptr<Mesh>> meshes_;  // shared: instances and later frames reuse them
     std::vector<Instance> instances_;
     std::vector<Material> materials_;
@@ -178,6 +193,7 @@ private:
 
     Bvh top_level_;  // over instances' world boxes
     bool top_level_built_ = false;
+    std::vector<std::uint8_t> instance_alpha_;  // per instance: instance_has_alpha
     std::mutex build_mutex_;
     std::unique_ptr<PruneCache> prune_cache_;
     std::mutex prune_mutex_;

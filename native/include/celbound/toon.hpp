@@ -41,7 +41,8 @@ bool flat_range(const BandRule& rule, float lo, float hi);
 // smoothstep from the value below the edge to the value above it.
 float tone_value(const BandRule& rule, float lighting);
 
-// The colour of a band: mix(shade, base, value) times the texture (the texture's rgb; alpha is ignored).
+// The colour of a band: mix(shade, base, value) times the texture (the texture's rgb; its alpha is the material's
+// transparency, scene/alpha.hpp).
 vec3 band_color(const Material& material, float value, const vec4& texel);
 
 // The same with the shade colour times `shade_tint` and the lit colour times `lit_tint` (tint.hpp).
