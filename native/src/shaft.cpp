@@ -484,6 +484,7 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
             if (!f.casts_shadows) continue;  // Scene::any_hit skips it
             const Mesh& mesh = *scene_.meshes()[scene_.instances()[occluder_instance].mesh];
             const bool own_instance = own.on && occluder_instance == instance;
+            const bool alpha_instance = scene_.instance_has_alpha(occluder_instance);
             // The origins' magnitude in this instance's object space.
             double origin_object = 0.0;
             for (int i = 0; i < 6; ++i)
@@ -532,7 +533,13 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
                     clear = false;
                     if (blocker_tries > 0) {
                         --meetings_left;
-                        const Blocking b = blocks_every_ray(shaft, light, w, gap);
+                        // Only an opaque occluder proves a shadow: a transparent one may let light through
+                        // (its meeting the shaft still rules out "lit").
+                        const bool opaque =
+                            !alpha_instance || !scene_.material(scene_.material_index_of(scene_.instances()[occluder_instance],
+                                                                                         mesh.bvh.primitives[q]))
+                                                    .is_transparent();
+                        const Blocking b = opaque ? blocks_every_ray(shaft, light, w, gap) : Blocking::NotBetween;
                         if (b == Blocking::Wholly) {
                             verdict = ShaftVerdict::Shadowed;
                             break;
