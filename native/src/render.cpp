@@ -9,6 +9,7 @@
 #include "celbound/tint.hpp"
 #include "indirect/irradiance_cache.hpp"
 #include "raster/visibility_raster.hpp"
+#include "scene/alpha.hpp"
 
 #include <unistd.h>
 
@@ -59,6 +60,10 @@ constexpr std::int32_t kPruneProvenNoRays = 4;
 // Primary visibility and the first shadow rays work in blocks of kPacketBlock x kPacketBlock pixels (one
 // packet each).
 constexpr int kPacketBlock = 8;
+
+// Blend materials: at most this many surfaces along a primary ray are composited (the front one included);
+// the last of them counts as opaque.
+constexpr int kBlendLayers = 8;
 static_assert(kPacketBlock * kPacketBlock <= kMaxPacketRays);
 
 struct Tile {
@@ -315,7 +320,7 @@ private:
         std::atomic<std::uint64_t> culled_tiles{0}, culled_pixels{0}, fallback{0}, raster_ns{0};
         std::unique_ptr<raster::VisibilityRaster> raster;
         const raster::PixelRect region{x0_, y0_, x0_ + width_, y0_ + height_};
-        if (settings_.visibility == Visibility::Raster && raster::VisibilityRaster::supports(frame_, region))
+        if (settings_.visibility == Visibility::Raster && raster::VisibilityRaster::supports(scene_, frame_, region))
             raster = std::make_unique<raster::VisibilityRaster>(scene_, frame_, region, settings_.tile_size, pool_);
         pool_.parallel_for(
             tiles_.size(),
@@ -480,7 +485,44 @@ private:
         const PointShading shading = shade_point(lighting_, s, rule, px, py, pruning_, scratch, counters);
         const Highlight highlight =
             material.has_highlights() ? highlight_of(s, material, ray, true, scratch, counters) : Highlight::None;
-        return vec4(surface_color(s, material, shading.value, highlight), 1.0f);
+        return blend_behind(ray, s, vec4(surface_color(s, material, shading.value, highlight), 1.0f), px, py,
+                            scratch, counters);
+    }
+
+    // A primary ray's colour where its front surface `front` (coloured `front_color`) may be blended: with a
+    // Blend material of alpha a < 1, a·front + (1 − a)·(the layers behind, composited the same way, front to
+    // back). The layers behind are found by the closest-hit order (Scene::closest_hit_after) and shaded per
+    // pixel, without the prune pass's decisions or proofs: the same bits with pruning on or off.
+    vec4 blend_behind(const Ray& ray, const SurfacePoint& front, const vec4& front_color, std::uint32_t px,
+                      std::uint32_t py, ShadingScratch& scratch, ShadingCounters& counters) const {
+        const Material& front_material = scene_.material(front.material);
+        if (front_material.alpha_mode != AlphaMode::Blend) return front_color;
+        const float front_alpha = surface_alpha(front_material, front.uv);
+        if (!(front_alpha < 1.0f)) return front_color;
+        HitRank after = Scene::kBeforeEveryHit;
+        Hit hit;
+        scene_.closest_hit_after(ray, after, hit);  // the front surface itself
+        vec4 sum = front_color * front_alpha;
+        float weight = 1.0f - front_alpha;
+        for (int layer = 1; layer < kBlendLayers && weight > 0.0f; ++layer) {
+            if (!scene_.closest_hit_after(ray, after, hit)) {
+                sum += background_ * weight;
+                break;
+            }
+            if (scene_.instances()[hit.instance].options.holdout) break;  // holds out what lies behind: (0, 0, 0, 0)
+            const SurfacePoint s = scene_.surface_at(ray, hit);
+            const Material& material = scene_.material(s.material);
+            scratch.proven.clear();
+            const PointShading shading = shade_point(lighting_, s, rule_of(s), px, py, pruning_, scratch, counters);
+            const Highlight highlight =
+                material.has_highlights() ? highlight_of(s, material, ray, true, scratch, counters) : Highlight::None;
+            const float alpha = material.alpha_mode == AlphaMode::Blend && layer + 1 < kBlendLayers
+                                    ? surface_alpha(material, s.uv)
+                                    : 1.0f;
+            sum += vec4(surface_color(s, material, shading.value, highlight), 1.0f) * (weight * alpha);
+            weight *= 1.0f - alpha;
+        }
+        return sum;
     }
 
     // The colour of a shaded point: the band colour (times the texture), a highlight band's colour over it,
@@ -667,15 +709,13 @@ private:
                         }
                     }
                     ++per_path[static_cast<int>(shading.path)];
-                    const Highlight highlight =
-                        material.has_highlights()
-                            ? highlight_of(s, material,
-                                           primary_ray(frame_, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f),
-                                           !pruned, scratch, counters)
-                            : Highlight::None;
+                    const Ray ray = primary_ray(frame_, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f);
+                    const Highlight highlight = material.has_highlights()
+                                                    ? highlight_of(s, material, ray, !pruned, scratch, counters)
+                                                    : Highlight::None;
                     if (!highlight_.empty()) highlight_[p] = static_cast<std::uint8_t>(highlight);
                     const vec3 color = surface_color(s, material, shading.value, highlight);
-                    result_.image[p] = vec4(color, 1.0f);
+                    result_.image[p] = blend_behind(ray, s, vec4(color, 1.0f), px, py, scratch, counters);
                     result_.band[p] = shading.band;
                     result_.object[p] = s.object_id;
                     result_.normal[p] = s.shading_normal;

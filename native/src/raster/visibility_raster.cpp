@@ -62,6 +62,10 @@ void setup_instance(const Scene& scene, const CameraFrame& frame, const ClipRows
 
 }  // namespace
 
+bool VisibilityRaster::supports(const Scene& scene, const CameraFrame& frame, const PixelRect& region) {
+    return !scene.has_transparent_materials() && supports(frame, region);
+}
+
 bool VisibilityRaster::supports(const CameraFrame& frame, const PixelRect& region) {
     if (!frame.from_matrices) return true;
     const ClipRows rows = world_clip_rows(frame);

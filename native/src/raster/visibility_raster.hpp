@@ -49,6 +49,9 @@ public:
     // rays of the region's corners and centre, near to far (a skew matrix or a near plane behind the eye
     // breaks that: its frames are traced instead).
     static bool supports(const CameraFrame& frame, const PixelRect& region);
+    // The same for a scene: the rasterizer has no alpha test, so a scene with transparent materials
+    // (material.hpp's AlphaMode) is traced instead.
+    static bool supports(const Scene& scene, const CameraFrame& frame, const PixelRect& region);
 
     // Culls and sets up every triangle that may show in `region` (full-frame pixels) and bins the screen
     // triangles into the tiles of `tile_size` pixels that tile the region from its top-left corner.
