@@ -469,8 +469,16 @@ PYBIND11_MODULE(_core, m) {
                const py::object& specular_color, float rim_width, const py::object& rim_color, bool rim_facing_light,
                const py::object& emission_color, float emission_strength, bool receives_shadows, bool hull,
                float hull_width, bool hull_width_pixels, const py::object& hull_color,
-               const std::string& texture_interpolation, const std::string& texture_extension) {
+               const std::string& texture_interpolation, const std::string& texture_extension, float alpha,
+               const std::string& alpha_mode, float alpha_threshold) {
                 Material mat;
+                mat.alpha = alpha;
+                mat.alpha_threshold = alpha_threshold;
+                if (alpha_mode == "clip") mat.alpha_mode = AlphaMode::Clip;
+                else if (alpha_mode == "hashed") mat.alpha_mode = AlphaMode::Hashed;
+                else if (alpha_mode == "blend") mat.alpha_mode = AlphaMode::Blend;
+                else if (alpha_mode != "opaque")
+                    bad("alpha_mode: expected 'opaque', 'clip', 'hashed' or 'blend', got '" + alpha_mode + "'");
                 mat.base_color = to_vec3(base_color, "base_color");
                 mat.shade_color =
                     shade_color.is_none() ? default_shade_color(mat.base_color) : to_vec3(shade_color, "shade_color");
@@ -522,7 +530,8 @@ PYBIND11_MODULE(_core, m) {
             py::arg("emission_strength") = 0.0f, py::arg("receives_shadows") = true, py::arg("hull") = false,
             py::arg("hull_width") = 0.02f, py::arg("hull_width_pixels") = false,
             py::arg("hull_color") = py::make_tuple(0.0, 0.0, 0.0), py::arg("texture_interpolation") = "linear",
-            py::arg("texture_extension") = "repeat")
+            py::arg("texture_extension") = "repeat", py::arg("alpha") = 1.0f, py::arg("alpha_mode") = "opaque",
+            py::arg("alpha_threshold") = 0.5f)
         .def(
             "_add_light",
             [](Scene& s, const std::string& type, const py::object& color, float energy, const py::object& position,
