@@ -67,6 +67,7 @@ if(CELBOUND_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_executable(celbound_tests
+    native/tests/test_alpha.cpp
     native/tests/test_bvh.cpp
     native/tests/test_camera.cpp
     native/tests/test_hull.cpp
