@@ -96,6 +96,19 @@ def material_node_tree(material: Any) -> Any:
 
 
 # Shader node type -> name of its colour socket.
+def material_alpha_mode(material: Any) -> tuple[str, float]:
+    """(mode, threshold) of a material's transparency: 3.x-4.1 ``blend_method`` OPAQUE / CLIP / HASHED / BLEND
+    ("opaque", "clip", "hashed", "blend"); 4.2+ ``surface_render_method`` DITHERED ("dithered": the caller
+    picks clip or hashed by whether alpha is binary) / BLENDED ("blend"). The threshold is
+    ``alpha_threshold`` (Blender's default 0.5; 4.2+ keeps it for the deprecated blend mode)."""
+    threshold = float(getattr(material, "alpha_threshold", 0.5))
+    method = getattr(material, "surface_render_method", None)
+    if method is not None:
+        return ("blend" if method == "BLENDED" else "dithered"), threshold
+    mode = {"CLIP": "clip", "HASHED": "hashed", "BLEND": "blend"}.get(getattr(material, "blend_method", "OPAQUE"), "opaque")
+    return mode, threshold
+
+
 BSDF_COLOR_SOCKETS = {
     "BSDF_PRINCIPLED": "Base Color",
     "BSDF_DIFFUSE": "Color",

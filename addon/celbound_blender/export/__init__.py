@@ -23,6 +23,7 @@ def export_depsgraph(
     if glowing:
         names = ", ".join(repr(n) for n in glowing[:5]) + (" …" if len(glowing) > 5 else "")
         warnings.append(f"emissive materials ({names}) glow but do not light other surfaces")
+    warnings.extend(m.warning for m in materials.materials if m.warning)
     return SceneDescription(
         meshes=meshes.used(),
         instances=instances,

@@ -73,13 +73,21 @@ class MaterialData:
     hull_width: float = 0.02  # world units, or pixels with hull_width_pixels
     hull_width_pixels: bool = False
     hull_color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # Transparency (the Principled BSDF's Alpha times the texture's alpha): "opaque", "clip", "hashed" or
+    # "blend", and the clip threshold (also Blend's shadows').
+    alpha: float = 1.0
+    alpha_mode: str = "opaque"
+    alpha_threshold: float = 0.5
+    # What the export had to change (an alpha out of range, a second image on Alpha), for the render's report.
+    # Not a core argument.
+    warning: str | None = None
     # The colour attribute Base Color reads (a Color Attribute / Attribute node; "" the mesh's render colour),
     # or None. Not a core argument: the mesh carries the colours.
     vertex_color: str | None = None
 
     def core_kwargs(self) -> dict[str, object]:
         """The keyword arguments of the core's ``Scene.add_material``: every field but the name and key."""
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key", "vertex_color")}
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key", "vertex_color", "warning")}
 
     def look(self) -> tuple[object, ...]:
         """Everything but the name and the texture's pixels (its key stands for them)."""

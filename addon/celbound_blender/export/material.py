@@ -1,8 +1,10 @@
-"""Materials: ``material.celbound`` plus the Principled/Diffuse BSDF base colour and its image texture."""
+"""Materials: ``material.celbound`` plus the Principled/Diffuse BSDF base colour and its image texture, and
+the Principled BSDF's Alpha (a value or an Image Texture's Alpha output) with Blender's blend mode."""
 
 from __future__ import annotations
 
 import hashlib
+import math
 from typing import Any
 
 import numpy as np
@@ -82,7 +84,58 @@ def export_material(material: Any) -> MaterialData:
             data.texture, data.texture_key = texture
             data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
     data.vertex_color = vertex_color
+    export_alpha(material, data, image_node if image is not None and settings.use_texture else None)
     return data
+
+
+def export_alpha(material: Any, data: MaterialData, color_node: Any) -> None:
+    """Sets data's alpha, alpha mode and threshold from the Principled BSDF's Alpha input and the material's
+    blend mode (compat.material_alpha_mode). The texture carries the alpha: the Base Color image's own when
+    Alpha is linked to that image's Alpha output, an Alpha-only texture (white RGB) when Base Color has no
+    image, else none (the texture's alpha set to 1). A linked Alpha the export does not follow counts as 1."""
+    tree = compat.material_node_tree(material)
+    bsdf = _surface_bsdf(tree) if tree is not None else None
+    socket = bsdf.inputs.get("Alpha") if bsdf is not None else None
+    alpha, alpha_node, problems = 1.0, None, []
+    if socket is not None and socket.is_linked:
+        link = socket.links[0]
+        node = link.from_node
+        if node.type == "TEX_IMAGE" and link.from_socket.name == "Alpha" and node.image is not None:
+            alpha_node = node
+        else:
+            problems.append(f"its Alpha comes from a {node.type} node, which is not followed (alpha 1)")
+    elif socket is not None:
+        alpha = float(socket.default_value)
+    if not math.isfinite(alpha) or not 0.0 <= alpha <= 1.0:
+        problems.append(f"alpha {alpha!r} is not in [0, 1] (taken as {1.0 if not math.isfinite(alpha) else min(1.0, max(0.0, alpha))})")
+        alpha = 1.0 if not math.isfinite(alpha) else min(1.0, max(0.0, alpha))
+    mode, threshold = compat.material_alpha_mode(material)
+    if not math.isfinite(threshold) or not 0.0 <= threshold <= 1.0:
+        problems.append(f"alpha threshold {threshold!r} is not in [0, 1] (0.5 used)")
+        threshold = 0.5
+    if alpha_node is not None and color_node is not None and alpha_node.image != color_node.image:
+        problems.append("its Alpha and Base Color use different images (the Base Color image's alpha is used)")
+        alpha_node = color_node
+    if alpha_node is not None and data.texture is None:
+        texture = image_pixels(alpha_node.image)
+        if texture is not None:
+            rgba = texture[0].copy()
+            rgba[..., :3] = 1.0
+            data.texture, data.texture_key = rgba, texture[1] + ":alpha"
+            data.texture_interpolation, data.texture_extension = texture_sampling(alpha_node)
+    if alpha_node is None and data.texture is not None and np.any(data.texture[..., 3] != 1.0):
+        rgba = data.texture.copy()
+        rgba[..., 3] = 1.0
+        data.texture, data.texture_key = rgba, data.texture_key + ":rgb"
+    has_texture_alpha = data.texture is not None and bool(np.any(data.texture[..., 3] != 1.0))
+    if alpha >= 1.0 and not has_texture_alpha:
+        mode = "opaque"  # nothing to let through: the fast path
+    elif mode == "dithered":  # 4.2+: clip where alpha is binary, else hashed
+        binary = alpha in (0.0, 1.0) and (not has_texture_alpha or bool(np.all(np.isin(data.texture[..., 3], (0.0, 1.0)))))
+        mode, threshold = ("clip", 0.5) if binary else ("hashed", threshold)
+    data.alpha, data.alpha_mode, data.alpha_threshold = alpha, mode, threshold
+    if problems:
+        data.warning = f"material {material.name!r}: " + "; ".join(problems)
 
 
 def texture_sampling(node: Any) -> tuple[str, str]:
