@@ -18,7 +18,7 @@ find_package(Threads REQUIRED)
 # The library, one static target per part of native/src (docs/architecture.md), each linking only the parts
 # below it: base, geometry, accel, scene, bounds, lighting, indirect, shade, prune, lines, raster, render.
 # Headers: the public API in native/include/celbound; each part's own headers beside its sources.
-# tests/test_layering.py checks that no part includes a header of a part above it.
+# tests/core/test_layout.py checks that no part includes a header of a part above it.
 add_library(celbound_flags INTERFACE)
 target_include_directories(celbound_flags INTERFACE native/include)
 target_link_libraries(celbound_flags INTERFACE glm::glm Threads::Threads)
@@ -38,8 +38,8 @@ set(SRC native/src)
 celbound_part(base SOURCES ${SRC}/base/thread_pool.cpp)
 celbound_part(geometry SOURCES ${SRC}/geometry/cone.cpp ${SRC}/geometry/triangle.cpp DEPENDS celbound_base)
 celbound_part(accel SOURCES ${SRC}/accel/bvh.cpp DEPENDS celbound_geometry)
-celbound_part(scene SOURCES ${SRC}/scene/camera.cpp ${SRC}/scene/light.cpp ${SRC}/scene/mesh.cpp
-              ${SRC}/scene/packet.cpp ${SRC}/scene/ray_queries.cpp ${SRC}/scene/scene.cpp
+celbound_part(scene SOURCES ${SRC}/scene/alpha.cpp ${SRC}/scene/camera.cpp ${SRC}/scene/light.cpp
+              ${SRC}/scene/mesh.cpp ${SRC}/scene/packet.cpp ${SRC}/scene/ray_queries.cpp ${SRC}/scene/scene.cpp
               ${SRC}/scene/surface_points.cpp ${SRC}/scene/texture.cpp DEPENDS celbound_accel)
 celbound_part(bounds SOURCES ${SRC}/bounds/float_rounding.cpp ${SRC}/bounds/light_bounds.cpp DEPENDS celbound_scene)
 celbound_part(lighting SOURCES ${SRC}/lighting/direct_light.cpp DEPENDS celbound_bounds)
@@ -52,10 +52,11 @@ celbound_part(lines SOURCES ${SRC}/lines/hull.cpp ${SRC}/lines/line_style.cpp ${
               DEPENDS celbound_prune)
 celbound_part(raster SOURCES ${SRC}/raster/raster_setup.cpp ${SRC}/raster/raster_tile.cpp
               ${SRC}/raster/visibility_raster.cpp DEPENDS celbound_lines)
-celbound_part(render SOURCES ${SRC}/render/antialias_stage.cpp ${SRC}/render/frame_caches.cpp
-              ${SRC}/render/frame_context.cpp ${SRC}/render/lighting_stage.cpp ${SRC}/render/lines_stage.cpp
-              ${SRC}/render/region.cpp ${SRC}/render/render.cpp ${SRC}/render/shading_stage.cpp
-              ${SRC}/render/validate.cpp ${SRC}/render/visibility_stage.cpp DEPENDS celbound_raster)
+celbound_part(render SOURCES ${SRC}/render/antialias_stage.cpp ${SRC}/render/blend_layers.cpp
+              ${SRC}/render/frame_caches.cpp ${SRC}/render/frame_context.cpp ${SRC}/render/lighting_stage.cpp
+              ${SRC}/render/lines_stage.cpp ${SRC}/render/region.cpp ${SRC}/render/render.cpp
+              ${SRC}/render/shading_stage.cpp ${SRC}/render/validate.cpp ${SRC}/render/visibility_stage.cpp
+              DEPENDS celbound_raster)
 # The whole library: what the bindings, the tests and the fuzzer link.
 add_library(celbound INTERFACE)
 target_link_libraries(celbound INTERFACE celbound_render)
@@ -73,6 +74,7 @@ if(CELBOUND_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_executable(celbound_tests
+    native/tests/test_alpha.cpp
     native/tests/test_bvh.cpp
     native/tests/test_scene_queries.cpp
     native/tests/test_camera.cpp

@@ -15,7 +15,7 @@ PARTS = ["base", "geometry", "accel", "scene", "bounds", "lighting", "indirect",
 # The public headers (native/include/celbound) and the part each belongs to.
 PUBLIC = {
     "errors.hpp": "base", "poll.hpp": "base", "pixel_buffer.hpp": "base",
-    "geometry.hpp": "geometry", "cone.hpp": "geometry", "settings.hpp": "geometry",
+    "geometry.hpp": "geometry", "cone.hpp": "geometry", "hit_order.hpp": "geometry", "settings.hpp": "geometry",
     "bvh.hpp": "accel", "wide_bvh.hpp": "accel",
     "camera.hpp": "scene", "light.hpp": "scene", "material.hpp": "scene", "mesh.hpp": "scene",
     "scene.hpp": "scene", "texture.hpp": "scene",

@@ -28,7 +28,8 @@ vec4 sample_color(const FrameContext& f, float fx, float fy, std::uint32_t px, s
     const PointShading shading = shade_point(f.lighting, s, rule, px, py, f.pruning, scratch, counters);
     const Highlight highlight =
         material.has_highlights() ? f.highlight_of(s, material, ray, true, scratch, counters) : Highlight::None;
-    return vec4(f.surface_color(s, material, shading.value, highlight), 1.0f);
+    return f.blend_behind(ray, s, vec4(f.surface_color(s, material, shading.value, highlight), 1.0f), px, py,
+                          scratch, counters);
 }
 
 }  // namespace

@@ -65,6 +65,11 @@ struct FrameContext {
     Highlight highlight_of(const SurfacePoint& s, const Material& material, const Ray& ray, bool terms_known,
                            ShadingScratch& scratch, ShadingCounters& counters) const;
     vec3 surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight) const;
+    // A primary ray's colour where its front surface `front` (coloured `front_color`) may be blended: with a
+    // Blend material of alpha a < 1, a·front + (1 − a)·(the layers behind, composited the same way, front to
+    // back; render/blend_layers.cpp).
+    vec4 blend_behind(const Ray& ray, const SurfacePoint& front, const vec4& front_color, std::uint32_t px,
+                      std::uint32_t py, ShadingScratch& scratch, ShadingCounters& counters) const;
 
     Scene& scene;
     const RenderSettings& settings;

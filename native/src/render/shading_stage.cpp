@@ -127,15 +127,12 @@ void shade_pixels(FrameContext& f) {
                     }
                 }
                 ++per_path[static_cast<int>(shading.path)];
+                const Ray ray = primary_ray(f.frame, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f);
                 const Highlight highlight =
-                    material.has_highlights()
-                        ? f.highlight_of(s, material,
-                                       primary_ray(f.frame, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f),
-                                       !pruned, scratch, counters)
-                        : Highlight::None;
+                    material.has_highlights() ? f.highlight_of(s, material, ray, !pruned, scratch, counters) : Highlight::None;
                 if (!f.highlights.empty()) f.highlights[p] = static_cast<std::uint8_t>(highlight);
                 const vec3 color = f.surface_color(s, material, shading.value, highlight);
-                f.result.image[p] = vec4(color, 1.0f);
+                f.result.image[p] = f.blend_behind(ray, s, vec4(color, 1.0f), px, py, scratch, counters);
                 f.result.band[p] = shading.band;
                 f.result.object[p] = s.object_id;
                 f.result.normal[p] = s.shading_normal;

@@ -106,7 +106,7 @@ void trace_visibility(FrameContext& f) {
     std::atomic<std::uint64_t> culled_tiles{0}, culled_pixels{0}, fallback{0}, raster_ns{0};
     std::unique_ptr<raster::VisibilityRaster> raster;
     const raster::PixelRect region{f.x0, f.y0, f.x0 + f.width, f.y0 + f.height};
-    if (f.settings.visibility == Visibility::Raster && raster::VisibilityRaster::supports(f.frame, region))
+    if (f.settings.visibility == Visibility::Raster && raster::VisibilityRaster::supports(f.scene, f.frame, region))
         raster = std::make_unique<raster::VisibilityRaster>(f.scene, f.frame, region, f.settings.tile_size, f.pool);
     f.pool.parallel_for(
         f.tiles.size(),

@@ -1,10 +1,11 @@
 #include "scene/packet.hpp"
 
 #include "celbound/errors.hpp"
-#include "geometry/hit_order.hpp"
+#include "celbound/hit_order.hpp"
 #include "geometry/triangle.hpp"
 
 #include "base/simd_lanes.hpp"
+#include "scene/alpha.hpp"
 
 #include <algorithm>
 #include <array>

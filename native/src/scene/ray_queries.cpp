@@ -3,8 +3,9 @@
 #include "celbound/scene.hpp"
 
 #include "accel/wide_traversal.hpp"
-#include "geometry/hit_order.hpp"
+#include "celbound/hit_order.hpp"
 #include "geometry/triangle.hpp"
+#include "scene/alpha.hpp"
 
 #include <algorithm>
 
@@ -30,6 +31,7 @@ bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const
     const Mesh& mesh = *scene.meshes()[inst.mesh];
     const ObjectRay ray = to_object_space(inst, world_ray.origin, world_ray.direction);
     const WatertightRay wray = make_watertight_ray(ray.origin, ray.direction);
+    const bool alpha = scene.instance_has_alpha(instance_index);
     bool found = false;
     traverse_wide(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max, kInfinity,
                   [&](std::uint32_t, const BvhNode& node, float) {
@@ -37,6 +39,9 @@ bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const
                           const auto& v = mesh.leaf_vertices[k];
                           TriangleHit th;
                           if (intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, world_ray.t_max, th)) {
+                              if (alpha && hit_lets_through(scene, instance_index, mesh.bvh.primitives[k], th.b1,
+                                                            th.b2, AlphaQuery::Shadow))
+                                  continue;
                               found = true;
                               return true;
                           }
@@ -49,14 +54,16 @@ bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const
 // Ranks the hits of the ray in one instance's mesh against `best` (hit_order.hpp), updating `best` and
 // `hit` when one outranks it. `top_entry` is the ray's entry distance into the top-level leaf holding the
 // instance. With `CullFront`, triangles whose front (counter-clockwise side, in object space) faces the
-// ray are skipped.
+// ray are skipped. With `after`, only hits that it outranks count (the layers behind a hit). Transparent
+// surfaces let the ray through where scene/alpha.hpp says so.
 template <bool CullFront>
 void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const Ray& world_ray, float top_entry,
-                         HitRank& best, Hit& hit) {
+                         HitRank& best, Hit& hit, const HitRank* after = nullptr) {
     const Instance& inst = scene.instances()[instance_index];
     const Mesh& mesh = *scene.meshes()[inst.mesh];
     const ObjectRay ray = to_object_space(inst, world_ray.origin, world_ray.direction);
     const WatertightRay wray = make_watertight_ray(ray.origin, ray.direction);
+    const bool alpha = scene.instance_has_alpha(instance_index);
     traverse_wide(mesh.bvh, ray.origin, safe_reciprocal(ray.direction), world_ray.t_min, world_ray.t_max, best.bound,
                   [&](std::uint32_t node_index, const BvhNode& node, float entry) {
                       const float leaf_entry = std::max(top_entry, entry);
@@ -71,6 +78,10 @@ void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const
                           const HitRank rank{rank_bound(th.t, leaf_entry), th.t, instance_index,
                                              mesh.bvh.primitives[k]};
                           if (!outranks(rank, best)) continue;
+                          if (after && !outranks(*after, rank)) continue;
+                          if (alpha && hit_lets_through(scene, instance_index, rank.triangle, th.b1, th.b2,
+                                                        AlphaQuery::Closest))
+                              continue;
                           best = rank;
                           hit.t = th.t;
                           hit.instance = instance_index;
@@ -98,6 +109,19 @@ bool Scene::closest_hit(const Ray& ray, Hit& hit, Culling culling) const {
                       }
                       return false;
                   });
+    return hit.found();
+}
+
+bool Scene::closest_hit_after(const Ray& ray, HitRank& after, Hit& hit) const {
+    hit = Hit{};
+    HitRank best;
+    traverse_wide(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max, best.bound,
+                  [&](std::uint32_t, const BvhNode& node, float entry) {
+                      for (std::uint32_t k = node.first; k < node.first + node.count; ++k)
+                          closest_in_instance<false>(*this, top_level_.primitives[k], ray, entry, best, hit, &after);
+                      return false;
+                  });
+    if (hit.found()) after = best;
     return hit.found();
 }
 

@@ -1,8 +1,9 @@
 #include "celbound/scene.hpp"
 
 #include "celbound/errors.hpp"
-#include "geometry/hit_order.hpp"
+#include "celbound/hit_order.hpp"
 #include "geometry/triangle.hpp"
+#include "scene/alpha.hpp"
 
 #include "accel/wide_traversal.hpp"
 #include "base/simd_lanes.hpp"
@@ -102,6 +103,8 @@ std::uint32_t Scene::add_material(Material material) {
         throw InvalidArgument("emission_strength: must be finite and non-negative");
     if (!in_range(material.hull_width, 0.0f, 1e30f)) throw InvalidArgument("hull_width: must be finite and non-negative");
     if (!finite_non_negative(material.hull_color)) throw InvalidArgument("hull_color: must be finite and non-negative");
+    if (!in_range(material.alpha, 0.0f, 1.0f)) throw InvalidArgument("alpha: must lie in [0, 1]");
+    if (!in_range(material.alpha_threshold, 0.0f, 1.0f)) throw InvalidArgument("alpha_threshold: must lie in [0, 1]");
     for (std::size_t i = 0; i < material.thresholds.size(); ++i) {
         if (!std::isfinite(material.thresholds[i])) throw InvalidArgument("thresholds: must be finite");
         if (i > 0 && material.thresholds[i] < material.thresholds[i - 1])
@@ -196,6 +199,7 @@ BuildStats Scene::prepare(float cone_weight) {
         for (std::uint32_t& p : top_level_.primitives) p = ids[p];
         top_level_built_ = true;
     }
+    update_instance_alpha();
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return stats;
 }
@@ -205,6 +209,23 @@ std::uint32_t Scene::material_index_of(const Instance& instance, std::uint32_t t
     const std::uint32_t slot = d.material_slots.empty() ? 0u : d.material_slots[triangle];
     if (instance.material_map.empty()) return slot;
     return slot < instance.material_map.size() ? instance.material_map[slot] : kInvalidIndex;
+}
+
+bool Scene::has_transparent_materials() const {
+    return std::any_of(materials_.begin(), materials_.end(), [](const Material& m) { return m.is_transparent(); });
+}
+
+void Scene::update_instance_alpha() {
+    // Conservative: an instance without a material map may use any scene material.
+    const bool any = has_transparent_materials();
+    std::vector<std::uint8_t> flags(instances_.size(), 0);
+    for (std::size_t i = 0; i < instances_.size(); ++i) {
+        const auto& map = instances_[i].material_map;
+        flags[i] = map.empty() ? any : std::any_of(map.begin(), map.end(), [this](std::uint32_t m) {
+            return material(m).is_transparent();
+        });
+    }
+    if (flags != instance_alpha_) instance_alpha_ = std::move(flags);  // untouched while other renders read it
 }
 
 }  // namespace celbound
