@@ -1,5 +1,5 @@
 // Transparency at a ray's hit: the alpha test every traversal that finds hits applies (the scalar walks of
-// scene.cpp, the packet kernels), so that alpha-clipped, hashed and blended surfaces let rays through.
+// ray_queries.cpp, the packet kernels), so that alpha-clipped, hashed and blended surfaces let rays through.
 //
 // The test is a function of (instance, triangle, b1, b2) and the query alone, which every traversal computes
 // bit for bit alike: so all of them still agree on every hit, whatever order they visit leaves in.
