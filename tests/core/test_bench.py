@@ -27,3 +27,23 @@ def test_bench_quick_prints_the_table_and_writes_json(tmp_path):
         assert r["differing_pixels"]["exact"] == 0  # the contract, on every benchmark scene
         assert r["triangles"] > 0 and r["instances"] > 0
     assert data["pan_reuse"]["nodes_reused"] > 0
+
+
+def test_speckle_table_is_made():
+    """`python -m celbound.bench.speckle` (issue #15's islands against a converged reference), tiny."""
+    run = subprocess.run(
+        [
+            sys.executable, "-m", "celbound.bench.speckle", "--scenes", "pan",
+            "--width", "96", "--height", "54", "--reference-samples", "2", "--reference-seeds", "2",
+            "--cache-variants", ";indirect_rays=16", "--objects", "2",
+        ],  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert run.returncode == 0, run.stderr
+    lines = [line for line in run.stdout.splitlines() if line.startswith("| ")]
+    assert lines[0].startswith("| Scene") and "path 4" in lines[0]
+    assert sum(line.startswith("| pan") for line in lines) == 2
+    assert any(line.startswith("| default") for line in lines)
+    assert any(line.startswith("| indirect_rays=16") for line in lines)

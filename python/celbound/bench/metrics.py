@@ -7,17 +7,24 @@ import numpy as np
 from ..render import RenderResult
 
 
-def band_islands(result: RenderResult) -> int:
-    """Single-pixel band islands: pixels whose band differs from all four neighbours on the same object (the
-    salt-and-pepper that a noisy lighting term makes along band edges)."""
-    b, o = result.passes["band"], result.passes["object"]
-    c, oc = b[1:-1, 1:-1], o[1:-1, 1:-1]
+def island_mask(band: np.ndarray, obj: np.ndarray) -> np.ndarray:
+    """Single-pixel band islands as a mask: pixels whose band differs from all four neighbours on the same
+    object (the salt-and-pepper that a noisy lighting term makes along band edges). The frame's border row
+    and column are never islands."""
+    c, oc = band[1:-1, 1:-1], obj[1:-1, 1:-1]
     lonely = oc >= 0
     for dy, dx in ((0, 1), (0, -1), (1, 0), (-1, 0)):
-        nb = b[1 + dy : b.shape[0] - 1 + dy, 1 + dx : b.shape[1] - 1 + dx]
-        no = o[1 + dy : o.shape[0] - 1 + dy, 1 + dx : o.shape[1] - 1 + dx]
+        nb = band[1 + dy : band.shape[0] - 1 + dy, 1 + dx : band.shape[1] - 1 + dx]
+        no = obj[1 + dy : obj.shape[0] - 1 + dy, 1 + dx : obj.shape[1] - 1 + dx]
         lonely &= (nb != c) & (no == oc)
-    return int(lonely.sum())
+    out = np.zeros(band.shape, bool)
+    out[1:-1, 1:-1] = lonely
+    return out
+
+
+def band_islands(result: RenderResult) -> int:
+    """The number of single-pixel band islands (island_mask) of a render."""
+    return int(island_mask(result.passes["band"], result.passes["object"]).sum())
 
 
 def islands_per_100k(result: RenderResult) -> float:
