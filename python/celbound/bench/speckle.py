@@ -13,7 +13,8 @@ shading settings (two bands, hard shadows, one bounce) at ``--width`` × ``--hei
 - ``path N``: the per-pixel path estimate; ``--reference-seeds`` k independent renders of
   ``--reference-samples`` samples (seeds 0, 1, …) and the means of 2, 4, … of them (estimates with 2, 4, …
   times the samples): the counts' trend shows what is left of the estimate's own noise, and the mean of all
-  k is the converged ``reference``;
+  k is the converged ``reference``; ``reference, in both halves``: the islands that the means of the first and
+  of the second half of the k renders both have (residual noise seldom makes the same island twice);
 - ``shift``: ``bounces=0`` with every object pixel's lighting raised by the cache's mean indirect term (over
   object pixels): a smooth (constant) indirect term of the cache's size;
 - ``object shift``: the same with each object's own mean cache indirect term (a per-object constant).
@@ -133,6 +134,14 @@ def measure(name: str, args: argparse.Namespace) -> dict:
         counts = [per_100k(islands(sum(refs[a : a + g]) / np.float32(g))) for a in range(0, k - g + 1, g)]
         convergence[n * g] = float(np.mean(counts))
         g *= 2
+    # A count that the reference's residual noise hardly reaches: islands of both half-means (each of n·k/2
+    # samples). Noise makes islands in one half or the other, rarely in both; an island of the converged field
+    # with a margin above the noise is in both (so this undercounts those with smaller margins).
+    half = k // 2
+    both_halves = float("nan")
+    if half:
+        first, second = sum(refs[:half]) / np.float32(half), sum(refs[half : 2 * half]) / np.float32(half)
+        both_halves = per_100k(islands(first) & islands(second))
     # The metric under a constant shift of the lighting from 0 to twice the cache's mean indirect term: how
     # far the count moves when only the iso-contour that the band edge follows changes.
     sweep = [per_100k(islands(none + np.float32(t))) for t in np.linspace(0.0, 2.0 * mean_indirect, 9)]
@@ -172,6 +181,7 @@ def measure(name: str, args: argparse.Namespace) -> dict:
         "cache_render_s": cache_seconds,
         "per_100k": {label: per_100k(m) for label, m in masks.items()},
         "convergence": convergence,
+        "both_halves": both_halves,
         "sweep": (min(sweep), max(sweep)),
         "rescaled_reference": rescaled,
         "churn": {label: churn(masks[label]) for label in ("cache", "reference", "shift")},
@@ -203,9 +213,9 @@ def main(argv: list[str] | None = None) -> int:
     print(
         "| Scene | Object px | Mean indirect (cache / reference) | none | cache | "
         + " | ".join(f"path {s}" for s in samples)
-        + " | shift | object shift |"
+        + " | reference, in both halves | shift | object shift |"
     )
-    print("|---|---|---|---|---|" + "---|" * len(samples) + "---|---|")
+    print("|---|---|---|---|---|" + "---|" * len(samples) + "---|---|---|")
     for r in rows:
         v, none = r["per_100k"], r["per_100k"]["none"]
 
@@ -216,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
             f"| {r['scene']} | {r['object_pixels']:,} "
             f"| {r['mean_indirect']:.3f} / {r['mean_indirect_reference']:.3f} "
             f"| {none:.1f} | {cell(v['cache'])} | " + " | ".join(cell(x) for x in r["convergence"].values())
-            + f" | {cell(v['shift'])} | {cell(v['object shift'])} |"
+            + f" | {cell(r['both_halves'])} | {cell(v['shift'])} | {cell(v['object shift'])} |"
         )
     print()
     print(
