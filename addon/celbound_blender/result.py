@@ -40,11 +40,21 @@ def lighting_pass_enabled(view_layer: Any) -> bool:
     return view_layer is not None and bool(view_layer.celbound.use_pass_lighting)
 
 
+def pruning_suspended_reason(scene: Any, lighting_pass: bool) -> str | None:
+    """Why the core will not prune although pruning is on (e.g. "per-light bands"), or None: the core's own
+    rule (``celbound.pruning_suspended_reason``) on the settings the render would get."""
+    import celbound
+
+    from .export.settings import Frame, render_settings
+
+    settings = render_settings(scene, Frame(1, 1, 0, 0, 1, 1), lighting_pass)
+    return celbound.pruning_suspended_reason(settings)
+
+
 def pruning_runs(scene: Any, lighting_pass: bool) -> bool:
-    """Whether the core will prune: pruning is on and neither per-light bands nor the lighting pass suspend
-    it (the core's rule; its ``stats["pruning_suspended"]`` says so after the render)."""
-    cb = scene.celbound
-    return cb.pruning != "OFF" and not cb.per_light_bands and not lighting_pass
+    """Whether the core will prune: pruning is on and not suspended (its ``stats["pruning_suspended"]``
+    says so after the render)."""
+    return scene.celbound.pruning != "OFF" and pruning_suspended_reason(scene, lighting_pass) is None
 
 
 def passes_for(pruning: bool, lighting_pass: bool = False) -> tuple[PassSpec, ...]:

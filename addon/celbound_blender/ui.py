@@ -7,7 +7,7 @@ from typing import Any
 
 import bpy
 
-from . import compat
+from . import compat, result
 from .export.object import GEOMETRY_TYPES
 
 ENGINE = "CELBOUND"
@@ -228,16 +228,9 @@ class RENDER_PT_celbound_pruning(CelboundPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(cb, "pruning")
-        suspended_by = [
-            name
-            for name, on in (
-                ("Per-Light Bands", cb.per_light_bands),
-                ("the Lighting pass", context.view_layer.celbound.use_pass_lighting),
-            )
-            if on
-        ]
-        if cb.pruning != "OFF" and suspended_by:
-            layout.label(text="Suspended by " + " and ".join(suspended_by), icon="INFO")
+        suspended_by = result.pruning_suspended_reason(context.scene, result.lighting_pass_enabled(context.view_layer))
+        if suspended_by:
+            layout.label(text="Suspended by " + suspended_by, icon="INFO")
         col = layout.column()
         col.active = cb.pruning != "OFF" and not suspended_by
         if cb.pruning == "PAPER":

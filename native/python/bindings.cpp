@@ -147,223 +147,289 @@ Texture texture_of(const py::handle& obj) {
     return make_texture(w, h, std::move(texels));
 }
 
-py::dict stats_dict(const RenderStats& s) {
+// A colour as Python shows it: a tuple of three floats (in double, as the literals it replaces were).
+py::tuple rgb(const vec3& c) { return py::make_tuple(c.x, c.y, c.z); }
+
+const Material kMaterial{};
+
+// Scene.add_material's defaults (material.hpp's), for the Python side and the add-on to read instead of
+// repeating the numbers; shade_color is default_shade_color(base_color).
+py::dict material_defaults() {
+    const Material& m = kMaterial;
     py::dict d;
-    d["time_build"] = s.time_build;
-    d["time_hierarchy"] = s.time_hierarchy;
-    d["time_visibility"] = s.time_visibility;
-    d["time_raster"] = s.time_raster;
-    d["raster_triangles"] = s.raster_triangles;
-    d["pixels_raster_fallback"] = s.pixels_raster_fallback;
-    d["time_shading"] = s.time_shading;
-    d["time_outline"] = s.time_outline;
-    d["time_hull"] = s.time_hull;
-    d["hull_triangles"] = s.hull_triangles;
-    d["time_antialias"] = s.time_antialias;
-    d["time_indirect"] = s.time_indirect;
-    d["indirect_reused"] = s.indirect_reused;
-    d["indirect_grids"] = s.indirect_grids;
-    d["indirect_probes"] = s.indirect_probes;
-    d["indirect_probes_invalid"] = s.indirect_probes_invalid;
-    d["indirect_rays"] = s.indirect_rays;
-    d["indirect_memory_bytes"] = s.indirect_memory_bytes;
-    d["pixels_antialiased"] = s.pixels_antialiased;
-    d["rays_antialias"] = s.rays_antialias;
-    d["time_total"] = s.time_total;
-    d["rays_primary"] = s.rays_primary;
-    d["tiles_total"] = s.tiles_total;
-    d["tiles_culled"] = s.tiles_culled;
-    d["pixels_culled"] = s.pixels_culled;
-    d["rays_shadow"] = s.rays_shadow;
-    d["rays_bounce"] = s.rays_bounce;
-    d["shading_invocations"] = s.shading_invocations;
-    d["triangles"] = s.triangles;
-    d["triangles_instanced"] = s.triangles_instanced;
-    d["triangles_degenerate"] = s.triangles_degenerate;
-    d["bvh_nodes"] = s.bvh_nodes;
-    d["memory_bytes"] = s.memory_bytes;
-    d["threads"] = s.threads;
-    d["tau"] = s.tau;
-    d["memory_hierarchy_bytes"] = s.memory_hierarchy_bytes;
-    d["time_prune"] = s.time_prune;
-    d["nodes_total"] = s.nodes_total;
-    d["nodes_visited"] = s.nodes_visited;
-    d["nodes_pruned"] = s.nodes_pruned;
-    d["nodes_evaluated"] = s.nodes_evaluated;
-    d["nodes_reused"] = s.nodes_reused;
-    d["nodes_proven_lit"] = s.nodes_proven_lit;
-    d["nodes_proven_shadowed"] = s.nodes_proven_shadowed;
-    d["shaft_tests"] = s.shaft_tests;
-    d["time_shaft"] = s.time_shaft;
-    d["pixels_proof_slack"] = s.pixels_proof_slack;
-    d["pixels_proven_visibility"] = s.pixels_proven_visibility;
-    d["pruned_node_percent"] = s.nodes_visited ? 100.0 * static_cast<double>(s.nodes_pruned) / static_cast<double>(s.nodes_visited) : 0.0;
-    d["pixels_shaded"] = s.pixels_shaded;
-    d["pixels_pruned"] = s.pixels_pruned;
-    d["pruned_pixel_percent"] = s.pixels_shaded ? 100.0 * static_cast<double>(s.pixels_pruned) / static_cast<double>(s.pixels_shaded) : 0.0;
-    d["pixels_no_rays"] = s.pixels_no_rays;
-    d["pixels_shadow_rays"] = s.pixels_shadow_rays;
-    d["pixels_bounce_rays"] = s.pixels_bounce_rays;
-    d["shadow_rays_skipped"] = s.shadow_rays_skipped;
-    d["bounce_samples_skipped"] = s.bounce_samples_skipped;
-    d["paper_pixels_differing"] = s.paper_pixels_differing;
-    d["outline_tests_reduced"] = s.outline_tests_reduced;
-    d["pruning_suspended"] = s.pruning_suspended;
+    d["base_color"] = rgb(m.base_color);
+    d["shade_color"] = rgb(default_shade_color(m.base_color));
+    d["bands"] = m.bands;
+    d["outline"] = m.outline;
+    d["outline_width"] = m.outline_width;
+    d["softness"] = m.softness;
+    d["specular_size"] = m.specular_size;
+    d["specular_threshold"] = m.specular_threshold;
+    d["specular_color"] = rgb(m.specular_color);
+    d["rim_width"] = m.rim_width;
+    d["rim_color"] = rgb(m.rim_color);
+    d["rim_facing_light"] = m.rim_facing_light;
+    d["emission_color"] = rgb(m.emission_color);
+    d["emission_strength"] = m.emission_strength;
+    d["receives_shadows"] = m.receives_shadows;
+    d["hull"] = m.hull;
+    d["hull_width"] = m.hull_width;
+    d["hull_width_pixels"] = m.hull_width_pixels;
+    d["hull_color"] = rgb(m.hull_color);
     return d;
 }
 
-// The settings as Python sees them: flat attributes, strings for enums.
-void set_setting(RenderSettings& s, const std::string& key, const py::handle& value) {
-    OutlineSettings& o = s.outline;
-    if (key == "width") s.width = value.cast<int>();
-    else if (key == "height") s.height = value.cast<int>();
-    else if (key == "bands") s.bands = value.cast<int>();
-    else if (key == "quantizer")
-        s.quantizer = parse_enum<Quantizer>(value.cast<std::string>(), "quantizer",
-                                            {{"uniform", Quantizer::Uniform}, {"tau", Quantizer::Tau}});
-    else if (key == "tau") {
-        if (py::isinstance<py::str>(value)) {
-            if (lower(value.cast<std::string>()) != "auto") bad("tau: expected a number or 'auto'");
-            s.tau_auto = true;
-        } else {
-            s.tau = value.cast<float>();
-            s.tau_auto = false;
-        }
-    }
-    else if (key == "pruning")
-        s.prune.mode = parse_enum<PruningMode>(value.cast<std::string>(), "pruning",
-                                               {{"off", PruningMode::Off},
-                                                {"exact", PruningMode::Exact},
-                                                {"paper", PruningMode::Paper}});
-    else if (key == "hierarchy")
-        s.prune.hierarchy.kind = parse_enum<HierarchyKind>(value.cast<std::string>(), "hierarchy",
-                                                           {{"bvh", HierarchyKind::Bvh}, {"octree", HierarchyKind::Octree}});
-    else if (key == "prune_order")
-        s.prune.order = parse_enum<QueueOrder>(value.cast<std::string>(), "prune_order",
-                                               {{"depth_first", QueueOrder::DepthFirst},
-                                                {"best_first", QueueOrder::BestFirst}});
-    else if (key == "bvh_cone_split") s.prune.cone_split = value.cast<bool>();
-    else if (key == "octree_max_depth") s.prune.hierarchy.octree_max_depth = value.cast<int>();
-    else if (key == "octree_min_primitives") {
-        const int v = value.cast<int>();
-        if (v < 1) bad("octree_min_primitives: must be at least 1");
-        s.prune.hierarchy.octree_min_primitives = static_cast<std::uint32_t>(v);
-    }
-    else if (key == "paper_verify") s.prune.paper_verify = value.cast<bool>();
-    else if (key == "region") {
-        if (value.is_none()) {
-            s.region_x0 = s.region_y0 = 0;
-            s.region_x1 = s.region_y1 = -1;
-        } else {
-            const auto r = value.cast<std::vector<int>>();
-            if (r.size() != 4) bad("region: expected (x0, y0, x1, y1) in pixels");
-            s.region_x0 = r[0];
-            s.region_y0 = r[1];
-            s.region_x1 = r[2];
-            s.region_y1 = r[3];
-        }
-    }
-    else if (key == "shadows") s.shadows = value.cast<bool>();
-    else if (key == "bounces") s.bounces = value.cast<int>();
-    else if (key == "bounce_samples") s.bounce_samples = value.cast<int>();
-    else if (key == "indirect")
-        s.indirect = parse_enum<IndirectEstimator>(value.cast<std::string>(), "indirect",
-                                                   {{"cache", IndirectEstimator::Cache}, {"path", IndirectEstimator::Path}});
-    else if (key == "indirect_resolution") s.indirect_resolution = value.cast<int>();
-    else if (key == "indirect_rays") s.indirect_rays = value.cast<int>();
-    else if (key == "threads") s.threads = value.cast<int>();
-    else if (key == "seed") s.seed = value.cast<std::uint32_t>();
-    else if (key == "tile_size") s.tile_size = value.cast<int>();
-    else if (key == "packets") s.packets = value.cast<bool>();
-    else if (key == "visibility")
-        s.visibility = parse_enum<Visibility>(value.cast<std::string>(), "visibility",
-                                              {{"rays", Visibility::Rays}, {"raster", Visibility::Raster}});
-    else if (key == "prove_visibility") s.prove_visibility = value.cast<bool>();
-    else if (key == "outline") o.enabled = value.cast<bool>();
-    else if (key == "outline_width") o.width = value.cast<float>();
-    else if (key == "outline_width_relative") o.width_relative = value.cast<bool>();
-    else if (key == "outline_color") o.color = to_vec3(value, "outline_color");
-    else if (key == "outline_depth") o.depth = value.cast<bool>();
-    else if (key == "outline_depth_threshold") o.depth_threshold = value.cast<float>();
-    else if (key == "outline_normal") o.normal = value.cast<bool>();
-    else if (key == "outline_angle") o.normal_angle = value.cast<float>();
-    else if (key == "outline_object") o.object = value.cast<bool>();
-    else if (key == "outline_material") o.material = value.cast<bool>();
-    else if (key == "outline_silhouette") o.silhouette = value.cast<bool>();
-    else if (key == "outline_reference_height") o.reference_height = value.cast<int>();
-    else if (key == "outline_falloff_start") o.falloff_start = value.cast<float>();
-    else if (key == "outline_falloff_end") o.falloff_end = value.cast<float>();
-    else if (key == "outline_falloff_min") o.falloff_min = value.cast<float>();
-    else if (key == "per_light_bands") s.per_light_bands = value.cast<bool>();
-    else if (key == "lighting_pass") s.lighting_pass = value.cast<bool>();
-    else if (key == "hull") s.hull = value.cast<bool>();
-    else if (key == "antialias") s.antialias = value.cast<int>();
-    else throw py::type_error("RenderSettings: unknown setting '" + key + "'");
+// The statistics dict: one row per key, in the order Python sees them.
+struct StatRow {
+    const char* name;
+    py::object (*get)(const RenderStats&);
+};
+
+template <auto Member>
+constexpr StatRow stat(const char* name) {
+    return {name, [](const RenderStats& s) { return py::cast(s.*Member); }};
 }
 
-const char* const kSettingNames[] = {"width", "height", "bands", "quantizer", "tau", "shadows", "bounces",
-                                     "bounce_samples", "indirect", "indirect_resolution", "indirect_rays", "threads", "seed", "tile_size", "packets", "visibility", "prove_visibility", "outline",
-                                     "outline_width", "outline_width_relative", "outline_color", "outline_depth",
-                                     "outline_depth_threshold", "outline_normal", "outline_angle",
-                                     "outline_object", "outline_material", "outline_silhouette",
-                                     "outline_reference_height", "outline_falloff_start", "outline_falloff_end",
-                                     "outline_falloff_min", "per_light_bands", "lighting_pass", "hull", "antialias", "pruning", "hierarchy", "prune_order",
-                                     "bvh_cone_split", "octree_max_depth", "octree_min_primitives", "paper_verify", "region"};
+double percent(std::size_t part, std::size_t whole) {
+    return whole ? 100.0 * static_cast<double>(part) / static_cast<double>(whole) : 0.0;
+}
+
+using RS = RenderStats;
+const StatRow kStats[] = {
+    stat<&RS::time_build>("time_build"),
+    stat<&RS::time_hierarchy>("time_hierarchy"),
+    stat<&RS::time_visibility>("time_visibility"),
+    stat<&RS::time_raster>("time_raster"),
+    stat<&RS::raster_triangles>("raster_triangles"),
+    stat<&RS::pixels_raster_fallback>("pixels_raster_fallback"),
+    stat<&RS::time_shading>("time_shading"),
+    stat<&RS::time_outline>("time_outline"),
+    stat<&RS::time_hull>("time_hull"),
+    stat<&RS::hull_triangles>("hull_triangles"),
+    stat<&RS::time_antialias>("time_antialias"),
+    stat<&RS::time_indirect>("time_indirect"),
+    stat<&RS::indirect_reused>("indirect_reused"),
+    stat<&RS::indirect_grids>("indirect_grids"),
+    stat<&RS::indirect_probes>("indirect_probes"),
+    stat<&RS::indirect_probes_invalid>("indirect_probes_invalid"),
+    stat<&RS::indirect_rays>("indirect_rays"),
+    stat<&RS::indirect_memory_bytes>("indirect_memory_bytes"),
+    stat<&RS::pixels_antialiased>("pixels_antialiased"),
+    stat<&RS::rays_antialias>("rays_antialias"),
+    stat<&RS::time_total>("time_total"),
+    stat<&RS::rays_primary>("rays_primary"),
+    stat<&RS::tiles_total>("tiles_total"),
+    stat<&RS::tiles_culled>("tiles_culled"),
+    stat<&RS::pixels_culled>("pixels_culled"),
+    stat<&RS::rays_shadow>("rays_shadow"),
+    stat<&RS::rays_bounce>("rays_bounce"),
+    stat<&RS::shading_invocations>("shading_invocations"),
+    stat<&RS::triangles>("triangles"),
+    stat<&RS::triangles_instanced>("triangles_instanced"),
+    stat<&RS::triangles_degenerate>("triangles_degenerate"),
+    stat<&RS::bvh_nodes>("bvh_nodes"),
+    stat<&RS::memory_bytes>("memory_bytes"),
+    stat<&RS::threads>("threads"),
+    stat<&RS::tau>("tau"),
+    stat<&RS::memory_hierarchy_bytes>("memory_hierarchy_bytes"),
+    stat<&RS::time_prune>("time_prune"),
+    stat<&RS::nodes_total>("nodes_total"),
+    stat<&RS::nodes_visited>("nodes_visited"),
+    stat<&RS::nodes_pruned>("nodes_pruned"),
+    stat<&RS::nodes_evaluated>("nodes_evaluated"),
+    stat<&RS::nodes_reused>("nodes_reused"),
+    stat<&RS::nodes_proven_lit>("nodes_proven_lit"),
+    stat<&RS::nodes_proven_shadowed>("nodes_proven_shadowed"),
+    stat<&RS::shaft_tests>("shaft_tests"),
+    stat<&RS::time_shaft>("time_shaft"),
+    stat<&RS::pixels_proof_slack>("pixels_proof_slack"),
+    stat<&RS::pixels_proven_visibility>("pixels_proven_visibility"),
+    {"pruned_node_percent", [](const RS& s) { return py::cast(percent(s.nodes_pruned, s.nodes_visited)); }},
+    stat<&RS::pixels_shaded>("pixels_shaded"),
+    stat<&RS::pixels_pruned>("pixels_pruned"),
+    {"pruned_pixel_percent", [](const RS& s) { return py::cast(percent(s.pixels_pruned, s.pixels_shaded)); }},
+    stat<&RS::pixels_no_rays>("pixels_no_rays"),
+    stat<&RS::pixels_shadow_rays>("pixels_shadow_rays"),
+    stat<&RS::pixels_bounce_rays>("pixels_bounce_rays"),
+    stat<&RS::shadow_rays_skipped>("shadow_rays_skipped"),
+    stat<&RS::bounce_samples_skipped>("bounce_samples_skipped"),
+    stat<&RS::paper_pixels_differing>("paper_pixels_differing"),
+    stat<&RS::outline_tests_reduced>("outline_tests_reduced"),
+    stat<&RS::pruning_suspended>("pruning_suspended"),
+};
+
+py::dict stats_dict(const RenderStats& s) {
+    py::dict d;
+    for (const StatRow& row : kStats) d[row.name] = row.get(s);
+    return d;
+}
+
+// The settings as Python sees them (flat attributes, strings for enums): one row per setting, in the
+// order of repr and to_dict, from which the constructor's keywords, attribute access, to_dict, repr and
+// dir() are all made.
+struct SettingRow {
+    const char* name;
+    void (*set)(RenderSettings&, const py::handle&, const char* name);
+    py::object (*get)(const RenderSettings&);
+};
+
+// A setting held as it is shown: `Field` is a generic lambda giving the member of a (const) RenderSettings.
+template <auto Field>
+constexpr SettingRow plain(const char* name) {
+    return {name,
+            [](RenderSettings& s, const py::handle& v, const char*) {
+                auto& field = Field(s);
+                field = v.cast<std::remove_reference_t<decltype(field)>>();
+            },
+            [](const RenderSettings& s) { return py::cast(Field(s)); }};
+}
+
+template <class E>
+struct EnumName {
+    const char* name;
+    E value;
+};
+
+template <class E, std::size_t N>
+E parse_named(const std::string& value, const char* name, const EnumName<E> (&options)[N]) {
+    const std::string v = lower(value);
+    std::string known;
+    for (const auto& [key, e] : options) {
+        if (v == key) return e;
+        if (!known.empty()) known += ", ";
+        known += key;
+    }
+    bad(std::string(name) + ": unknown value '" + value + "' (expected one of " + known + ")");
+}
+
+// An enum shown as one of the strings of `Names`.
+template <auto Field, const auto& Names>
+constexpr SettingRow enumerated(const char* name) {
+    return {name,
+            [](RenderSettings& s, const py::handle& v, const char* key) {
+                Field(s) = parse_named(v.cast<std::string>(), key, Names);
+            },
+            [](const RenderSettings& s) -> py::object {
+                for (const auto& option : Names)
+                    if (option.value == Field(s)) return py::str(option.name);
+                return py::none();
+            }};
+}
+
+constexpr EnumName<Quantizer> kQuantizers[] = {{"uniform", Quantizer::Uniform}, {"tau", Quantizer::Tau}};
+constexpr EnumName<PruningMode> kPruningModes[] = {
+    {"off", PruningMode::Off}, {"exact", PruningMode::Exact}, {"paper", PruningMode::Paper}};
+constexpr EnumName<HierarchyKind> kHierarchies[] = {{"bvh", HierarchyKind::Bvh}, {"octree", HierarchyKind::Octree}};
+constexpr EnumName<QueueOrder> kQueueOrders[] = {{"depth_first", QueueOrder::DepthFirst},
+                                                 {"best_first", QueueOrder::BestFirst}};
+constexpr EnumName<IndirectEstimator> kEstimators[] = {{"cache", IndirectEstimator::Cache},
+                                                       {"path", IndirectEstimator::Path}};
+constexpr EnumName<Visibility> kVisibilities[] = {{"rays", Visibility::Rays}, {"raster", Visibility::Raster}};
+
+#define CELBOUND_FIELD(path) [](auto& s) -> auto& { return s.path; }
+
+const SettingRow kSettings[] = {
+    plain<CELBOUND_FIELD(width)>("width"),
+    plain<CELBOUND_FIELD(height)>("height"),
+    plain<CELBOUND_FIELD(bands)>("bands"),
+    enumerated<CELBOUND_FIELD(quantizer), kQuantizers>("quantizer"),
+    {"tau",
+     [](RenderSettings& s, const py::handle& v, const char*) {
+         if (py::isinstance<py::str>(v)) {
+             if (lower(v.cast<std::string>()) != "auto") bad("tau: expected a number or 'auto'");
+             s.tau_auto = true;
+         } else {
+             s.tau = v.cast<float>();
+             s.tau_auto = false;
+         }
+     },
+     [](const RenderSettings& s) { return s.tau_auto ? py::object(py::str("auto")) : py::object(py::float_(s.tau)); }},
+    plain<CELBOUND_FIELD(shadows)>("shadows"),
+    plain<CELBOUND_FIELD(bounces)>("bounces"),
+    plain<CELBOUND_FIELD(bounce_samples)>("bounce_samples"),
+    enumerated<CELBOUND_FIELD(indirect), kEstimators>("indirect"),
+    plain<CELBOUND_FIELD(indirect_resolution)>("indirect_resolution"),
+    plain<CELBOUND_FIELD(indirect_rays)>("indirect_rays"),
+    plain<CELBOUND_FIELD(threads)>("threads"),
+    plain<CELBOUND_FIELD(seed)>("seed"),
+    plain<CELBOUND_FIELD(tile_size)>("tile_size"),
+    plain<CELBOUND_FIELD(packets)>("packets"),
+    enumerated<CELBOUND_FIELD(visibility), kVisibilities>("visibility"),
+    plain<CELBOUND_FIELD(prove_visibility)>("prove_visibility"),
+    plain<CELBOUND_FIELD(outline.enabled)>("outline"),
+    plain<CELBOUND_FIELD(outline.width)>("outline_width"),
+    plain<CELBOUND_FIELD(outline.width_relative)>("outline_width_relative"),
+    {"outline_color", [](RenderSettings& s, const py::handle& v, const char*) { s.outline.color = to_vec3(v, "outline_color"); },
+     [](const RenderSettings& s) -> py::object {
+         return py::make_tuple(s.outline.color.x, s.outline.color.y, s.outline.color.z);
+     }},
+    plain<CELBOUND_FIELD(outline.depth)>("outline_depth"),
+    plain<CELBOUND_FIELD(outline.depth_threshold)>("outline_depth_threshold"),
+    plain<CELBOUND_FIELD(outline.normal)>("outline_normal"),
+    plain<CELBOUND_FIELD(outline.normal_angle)>("outline_angle"),
+    plain<CELBOUND_FIELD(outline.object)>("outline_object"),
+    plain<CELBOUND_FIELD(outline.material)>("outline_material"),
+    plain<CELBOUND_FIELD(outline.silhouette)>("outline_silhouette"),
+    plain<CELBOUND_FIELD(outline.reference_height)>("outline_reference_height"),
+    plain<CELBOUND_FIELD(outline.falloff_start)>("outline_falloff_start"),
+    plain<CELBOUND_FIELD(outline.falloff_end)>("outline_falloff_end"),
+    plain<CELBOUND_FIELD(outline.falloff_min)>("outline_falloff_min"),
+    plain<CELBOUND_FIELD(per_light_bands)>("per_light_bands"),
+    plain<CELBOUND_FIELD(lighting_pass)>("lighting_pass"),
+    plain<CELBOUND_FIELD(hull)>("hull"),
+    plain<CELBOUND_FIELD(antialias)>("antialias"),
+    enumerated<CELBOUND_FIELD(prune.mode), kPruningModes>("pruning"),
+    enumerated<CELBOUND_FIELD(prune.hierarchy.kind), kHierarchies>("hierarchy"),
+    enumerated<CELBOUND_FIELD(prune.order), kQueueOrders>("prune_order"),
+    plain<CELBOUND_FIELD(prune.cone_split)>("bvh_cone_split"),
+    plain<CELBOUND_FIELD(prune.hierarchy.octree_max_depth)>("octree_max_depth"),
+    {"octree_min_primitives",
+     [](RenderSettings& s, const py::handle& v, const char*) {
+         const int n = v.cast<int>();
+         if (n < 1) bad("octree_min_primitives: must be at least 1");
+         s.prune.hierarchy.octree_min_primitives = static_cast<std::uint32_t>(n);
+     },
+     [](const RenderSettings& s) { return py::cast(s.prune.hierarchy.octree_min_primitives); }},
+    plain<CELBOUND_FIELD(prune.paper_verify)>("paper_verify"),
+    {"region",
+     [](RenderSettings& s, const py::handle& v, const char*) {
+         if (v.is_none()) {
+             s.region_x0 = s.region_y0 = 0;
+             s.region_x1 = s.region_y1 = -1;
+             return;
+         }
+         const auto r = v.cast<std::vector<int>>();
+         if (r.size() != 4) bad("region: expected (x0, y0, x1, y1) in pixels");
+         s.region_x0 = r[0];
+         s.region_y0 = r[1];
+         s.region_x1 = r[2];
+         s.region_y1 = r[3];
+     },
+     [](const RenderSettings& s) -> py::object {
+         if (s.region_x0 == 0 && s.region_y0 == 0 && s.region_x1 < 0 && s.region_y1 < 0) return py::none();
+         return py::make_tuple(s.region_x0, s.region_y0, s.region_x1 < 0 ? s.width : s.region_x1,
+                               s.region_y1 < 0 ? s.height : s.region_y1);
+     }},
+};
+
+#undef CELBOUND_FIELD
+
+const SettingRow* setting_row(const std::string& key) {
+    for (const SettingRow& row : kSettings)
+        if (key == row.name) return &row;
+    return nullptr;
+}
+
+void set_setting(RenderSettings& s, const std::string& key, const py::handle& value) {
+    const SettingRow* row = setting_row(key);
+    if (!row) throw py::type_error("RenderSettings: unknown setting '" + key + "'");
+    row->set(s, value, row->name);
+}
 
 py::object get_setting(const RenderSettings& s, const std::string& key) {
-    const OutlineSettings& o = s.outline;
-    if (key == "width") return py::int_(s.width);
-    if (key == "height") return py::int_(s.height);
-    if (key == "bands") return py::int_(s.bands);
-    if (key == "quantizer") return py::str(s.quantizer == Quantizer::Tau ? "tau" : "uniform");
-    if (key == "tau") return s.tau_auto ? py::object(py::str("auto")) : py::object(py::float_(s.tau));
-    if (key == "pruning") {
-        const char* names[] = {"off", "exact", "paper"};
-        return py::str(names[static_cast<int>(s.prune.mode)]);
-    }
-    if (key == "hierarchy") return py::str(s.prune.hierarchy.kind == HierarchyKind::Bvh ? "bvh" : "octree");
-    if (key == "prune_order") return py::str(s.prune.order == QueueOrder::DepthFirst ? "depth_first" : "best_first");
-    if (key == "bvh_cone_split") return py::bool_(s.prune.cone_split);
-    if (key == "octree_max_depth") return py::int_(s.prune.hierarchy.octree_max_depth);
-    if (key == "octree_min_primitives") return py::int_(s.prune.hierarchy.octree_min_primitives);
-    if (key == "paper_verify") return py::bool_(s.prune.paper_verify);
-    if (key == "region") {
-        if (s.region_x0 == 0 && s.region_y0 == 0 && s.region_x1 < 0 && s.region_y1 < 0) return py::none();
-        return py::make_tuple(s.region_x0, s.region_y0, s.region_x1 < 0 ? s.width : s.region_x1,
-                              s.region_y1 < 0 ? s.height : s.region_y1);
-    }
-    if (key == "shadows") return py::bool_(s.shadows);
-    if (key == "bounces") return py::int_(s.bounces);
-    if (key == "bounce_samples") return py::int_(s.bounce_samples);
-    if (key == "indirect") return py::str(s.indirect == IndirectEstimator::Cache ? "cache" : "path");
-    if (key == "indirect_resolution") return py::int_(s.indirect_resolution);
-    if (key == "indirect_rays") return py::int_(s.indirect_rays);
-    if (key == "threads") return py::int_(s.threads);
-    if (key == "seed") return py::int_(s.seed);
-    if (key == "tile_size") return py::int_(s.tile_size);
-    if (key == "packets") return py::bool_(s.packets);
-    if (key == "visibility") return py::str(s.visibility == Visibility::Raster ? "raster" : "rays");
-    if (key == "prove_visibility") return py::bool_(s.prove_visibility);
-    if (key == "outline") return py::bool_(o.enabled);
-    if (key == "outline_width") return py::float_(o.width);
-    if (key == "outline_width_relative") return py::bool_(o.width_relative);
-    if (key == "outline_color") return py::make_tuple(o.color.x, o.color.y, o.color.z);
-    if (key == "outline_depth") return py::bool_(o.depth);
-    if (key == "outline_depth_threshold") return py::float_(o.depth_threshold);
-    if (key == "outline_normal") return py::bool_(o.normal);
-    if (key == "outline_angle") return py::float_(o.normal_angle);
-    if (key == "outline_object") return py::bool_(o.object);
-    if (key == "outline_material") return py::bool_(o.material);
-    if (key == "outline_silhouette") return py::bool_(o.silhouette);
-    if (key == "outline_reference_height") return py::int_(o.reference_height);
-    if (key == "outline_falloff_start") return py::float_(o.falloff_start);
-    if (key == "outline_falloff_end") return py::float_(o.falloff_end);
-    if (key == "outline_falloff_min") return py::float_(o.falloff_min);
-    if (key == "per_light_bands") return py::bool_(s.per_light_bands);
-    if (key == "lighting_pass") return py::bool_(s.lighting_pass);
-    if (key == "hull") return py::bool_(s.hull);
-    if (key == "antialias") return py::int_(s.antialias);
-    throw py::attribute_error("RenderSettings has no setting '" + key + "'");
+    const SettingRow* row = setting_row(key);
+    if (!row) throw py::attribute_error("RenderSettings has no setting '" + key + "'");
+    return row->get(s);
 }
 
 py::tuple render_to_python(Scene& scene, const RenderSettings& settings, const py::object& progress,
@@ -462,6 +528,17 @@ PYBIND11_MODULE(_core, m) {
             py::arg("outline") = true, py::arg("outline_width") = 0.0f, py::arg("outline_color") = py::none(),
             py::arg("holdout") = false)
         .def(
+            "set_instance_transform",
+            [](Scene& s, std::int64_t instance, const py::object& transform) {
+                if (instance < 0 || static_cast<std::size_t>(instance) >= s.instances().size())
+                    bad("instance: no instance with id " + std::to_string(instance) + " (the scene has " +
+                        std::to_string(s.instances().size()) + ")");
+                s.set_instance_transform(static_cast<std::uint32_t>(instance), to_mat4(transform, "transform"));
+            },
+            py::arg("instance"), py::arg("transform"),
+            "Moves an instance (its object-to-world matrix, row-major). The next render rebuilds only the top "
+            "level of the BVH and renders exactly as a scene built with the instance there.")
+        .def(
             "add_material",
             [](Scene& s, const py::object& base_color, const py::object& shade_color, int bands,
                const py::object& thresholds, const py::object& texture, bool outline, float outline_width,
@@ -512,16 +589,20 @@ PYBIND11_MODULE(_core, m) {
                 mat.hull_color = to_vec3(hull_color, "hull_color");
                 return s.add_material(std::move(mat));
             },
-            py::arg("base_color") = py::make_tuple(0.8, 0.8, 0.8), py::arg("shade_color") = py::none(),
-            py::arg("bands") = 0, py::arg("thresholds") = py::none(), py::arg("texture") = py::none(),
-            py::arg("outline") = true, py::arg("outline_width") = 0.0f, py::arg("outline_color") = py::none(),
-            py::kw_only(), py::arg("softness") = 0.0f, py::arg("specular_size") = 0.0f,
-            py::arg("specular_threshold") = 0.0f, py::arg("specular_color") = py::make_tuple(1.0, 1.0, 1.0),
-            py::arg("rim_width") = 0.0f, py::arg("rim_color") = py::make_tuple(1.0, 1.0, 1.0),
-            py::arg("rim_facing_light") = false, py::arg("emission_color") = py::make_tuple(0.0, 0.0, 0.0),
-            py::arg("emission_strength") = 0.0f, py::arg("receives_shadows") = true, py::arg("hull") = false,
-            py::arg("hull_width") = 0.02f, py::arg("hull_width_pixels") = false,
-            py::arg("hull_color") = py::make_tuple(0.0, 0.0, 0.0), py::arg("texture_interpolation") = "linear",
+            // Every default is material.hpp's (kMaterial, a default Material).
+            py::arg("base_color") = rgb(kMaterial.base_color), py::arg("shade_color") = py::none(),
+            py::arg("bands") = kMaterial.bands, py::arg("thresholds") = py::none(), py::arg("texture") = py::none(),
+            py::arg("outline") = kMaterial.outline, py::arg("outline_width") = kMaterial.outline_width,
+            py::arg("outline_color") = py::none(), py::kw_only(), py::arg("softness") = kMaterial.softness,
+            py::arg("specular_size") = kMaterial.specular_size,
+            py::arg("specular_threshold") = kMaterial.specular_threshold,
+            py::arg("specular_color") = rgb(kMaterial.specular_color), py::arg("rim_width") = kMaterial.rim_width,
+            py::arg("rim_color") = rgb(kMaterial.rim_color), py::arg("rim_facing_light") = kMaterial.rim_facing_light,
+            py::arg("emission_color") = rgb(kMaterial.emission_color),
+            py::arg("emission_strength") = kMaterial.emission_strength,
+            py::arg("receives_shadows") = kMaterial.receives_shadows, py::arg("hull") = kMaterial.hull,
+            py::arg("hull_width") = kMaterial.hull_width, py::arg("hull_width_pixels") = kMaterial.hull_width_pixels,
+            py::arg("hull_color") = rgb(kMaterial.hull_color), py::arg("texture_interpolation") = "linear",
             py::arg("texture_extension") = "repeat")
         .def(
             "_add_light",
@@ -655,26 +736,36 @@ PYBIND11_MODULE(_core, m) {
         })
         .def("__dir__", [](const RenderSettings&) {
             py::list names;
-            for (const char* n : kSettingNames) names.append(n);
+            for (const SettingRow& row : kSettings) names.append(row.name);
             return names;
         })
         .def("to_dict", [](const RenderSettings& s) {
             py::dict d;
-            for (const char* n : kSettingNames) d[n] = get_setting(s, n);
+            for (const SettingRow& row : kSettings) d[row.name] = row.get(s);
             return d;
         })
         .def("__repr__", [](const RenderSettings& s) {
             std::string out = "RenderSettings(";
-            bool first = true;
-            for (const char* n : kSettingNames) {
-                if (!first) out += ", ";
-                out += n;
+            for (const SettingRow& row : kSettings) {
+                if (&row != kSettings) out += ", ";
+                out += row.name;
                 out += "=";
-                out += std::string(py::repr(get_setting(s, n)));
-                first = false;
+                out += std::string(py::repr(row.get(s)));
             }
             return out + ")";
         });
+
+    m.def("material_defaults", &material_defaults,
+          "Scene.add_material's defaults, from the core's Material (shade_color: the base colour's default shade).");
+    m.def(
+        "pruning_suspended_reason",
+        [](const RenderSettings& s) -> py::object {
+            const char* reason = pruning_suspended_reason(s);
+            return reason ? py::object(py::str(reason)) : py::object(py::none());
+        },
+        py::arg("settings"),
+        "Why pruning is asked for but does not run with these settings (e.g. 'per-light bands'), or None when "
+        "it runs or is off: the core's own rule, the one its render follows.");
 
     m.def("_render", &render_to_python, py::arg("scene"), py::arg("settings"), py::arg("progress") = py::none(),
           py::arg("cancel") = py::none());

@@ -194,6 +194,18 @@ bool rect_may_hit(const Bvh& top, const CameraFrame& frame, float x0, float y0, 
 
 }  // namespace
 
+const char* pruning_suspended_reason(const RenderSettings& s) {
+    if (s.prune.mode == PruningMode::Off) return nullptr;
+    if (s.per_light_bands && s.lighting_pass) return "per-light bands and the lighting pass";
+    if (s.per_light_bands) return "per-light bands";
+    if (s.lighting_pass) return "the lighting pass";
+    return nullptr;
+}
+
+bool pruning_runs(const RenderSettings& s) {
+    return s.prune.mode != PruningMode::Off && pruning_suspended_reason(s) == nullptr;
+}
+
 void validate(const RenderSettings& s) {
     require(s.width > 0 && s.height > 0, "width and height must be positive, got " + std::to_string(s.width) + "x" +
                                              std::to_string(s.height));
@@ -241,7 +253,7 @@ public:
         : scene_(scene), settings_(settings), poll_(poll), region_(traced_region(scene, settings)), x0_(region_.x0),
           y0_(region_.y0), width_(region_.x1 - region_.x0), height_(region_.y1 - region_.y0),
           pixels_(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_)),
-          pruning_(settings.prune.mode != PruningMode::Off && !settings.lighting_pass && !settings.per_light_bands),
+          pruning_(pruning_runs(settings)),
           pool_(settings.threads) {}
 
     RenderResult run() {
@@ -252,7 +264,7 @@ public:
         // "off" and "exact" with the same settings trace the same hierarchy.
         stats.time_build = scene_.prepare(settings_.prune.cone_split ? 1.0f : 0.0f).seconds;
         stats.threads = pool_.size();
-        stats.pruning_suspended = settings_.prune.mode != PruningMode::Off && !pruning_;
+        stats.pruning_suspended = pruning_suspended_reason(settings_) != nullptr;
         frame_ = make_camera_frame(scene_.camera(), settings_.width, settings_.height);
         tiles_ = make_tiles(width_, height_, settings_.tile_size);
         g_ = GBuffer(width_, height_);

@@ -40,14 +40,9 @@ void check_line_options(float outline_width, bool has_outline_color, const vec3&
         throw InvalidArgument("outline_color: must be finite and non-negative");
 }
 
-}  // namespace
-
-std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_world, std::int32_t object_id,
-                                  std::vector<std::uint32_t> material_map, const ObjectOptions& options) {
-    check_line_options(options.outline_width, options.has_outline_color, options.outline_color);
-    if (mesh >= meshes_.size())
-        throw InvalidArgument("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
-                              std::to_string(meshes_.size()) + ")");
+// Sets an instance's three matrices from its object-to-world transform, refusing what cannot be inverted
+// in float (the transform's validation for add_instance and set_instance_transform alike).
+void place(Instance& inst, const mat4& object_to_world) {
     for (int c = 0; c < 4; ++c)
         if (!all_finite(vec3(object_to_world[c])) || !std::isfinite(object_to_world[c].w))
             throw InvalidArgument("transform: contains NaN or infinite values");
@@ -55,8 +50,6 @@ std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_worl
     const float det = glm::determinant(linear);
     if (!(std::abs(det) > 0.0f) || !std::isfinite(det))
         throw InvalidArgument("transform: the matrix is singular (zero scale)");
-    Instance inst;
-    inst.mesh = mesh;
     inst.object_to_world = object_to_world;
     inst.world_to_object = glm::inverse(object_to_world);
     // The normal matrix in double (the inverse of a nearly singular float matrix can overflow float).
@@ -72,6 +65,19 @@ std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_worl
     // Normals are renormalised after the transform: scaling the matrix to entries <= 1 changes no
     // direction and keeps the products finite.
     inst.normal_to_world = mat3(normal_matrix * (1.0 / largest));
+}
+
+}  // namespace
+
+std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_world, std::int32_t object_id,
+                                  std::vector<std::uint32_t> material_map, const ObjectOptions& options) {
+    check_line_options(options.outline_width, options.has_outline_color, options.outline_color);
+    if (mesh >= meshes_.size())
+        throw InvalidArgument("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
+                              std::to_string(meshes_.size()) + ")");
+    Instance inst;
+    inst.mesh = mesh;
+    place(inst, object_to_world);
     inst.object_id = object_id < 0 ? static_cast<std::int32_t>(instances_.size()) : object_id;
     inst.material_map = std::move(material_map);
     inst.options = options;
@@ -79,6 +85,17 @@ std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_worl
     top_level_built_ = false;
     ++content_version_;
     return static_cast<std::uint32_t>(instances_.size() - 1);
+}
+
+void Scene::set_instance_transform(std::uint32_t instance, const mat4& object_to_world) {
+    if (instance >= instances_.size())
+        throw InvalidArgument("instance: no instance with id " + std::to_string(instance) + " (the scene has " +
+                              std::to_string(instances_.size()) + ")");
+    Instance moved = instances_[instance];  // the scene stays as it was when the transform is refused
+    place(moved, object_to_world);
+    instances_[instance] = std::move(moved);
+    top_level_built_ = false;  // prepare() rebuilds the top level only: the mesh BVHs stay
+    ++content_version_;
 }
 
 std::uint32_t Scene::add_material(Material material) {

@@ -564,4 +564,36 @@ TEST(Render, PerLightBandsOfTinyTauSaturate) {
     EXPECT_EQ(centre, std::numeric_limits<std::int32_t>::max());
 }
 
+TEST(Render, AMovedInstanceRendersAsOneBuiltThere) {
+    // set_instance_transform rebuilds the top level only, and the caches keyed on the content (node
+    // results, the irradiance cache, proofs) start again: the same bits as a scene built with it there.
+    const mat4 there = test::translate(vec3(0.3f, 0.8f, -6.5f)) * test::scale(vec3(0.8f));
+    for (const PruningMode mode : {PruningMode::Off, PruningMode::Exact}) {
+        SCOPED_TRACE(static_cast<int>(mode));
+        RenderSettings s = rich_settings();
+        s.prune.mode = mode;
+        Scene moved;
+        rich_scene(moved);
+        const RenderResult before = render(moved, s);  // builds every BVH and fills the caches
+        const std::size_t nodes = moved.bvh_node_count();
+        moved.set_instance_transform(1, there);
+        EXPECT_EQ(moved.prepare(s.prune.cone_split ? 1.0f : 0.0f).meshes_built, 0u);  // the mesh BVHs stay
+        EXPECT_EQ(moved.bvh_node_count(), nodes);
+        const RenderResult after = render(moved, s);
+        Scene fresh;
+        rich_scene(fresh);
+        fresh.set_instance_transform(1, there);
+        expect_identical(after, render(fresh, s));
+        EXPECT_NE(before.image, after.image);
+    }
+    Scene scene;
+    rich_scene(scene);
+    mat4 nan(1.0f);
+    nan[3][0] = std::numeric_limits<float>::quiet_NaN();
+    EXPECT_THROW(scene.set_instance_transform(1, nan), InvalidArgument);
+    EXPECT_THROW(scene.set_instance_transform(1, mat4(0.0f)), InvalidArgument);
+    EXPECT_THROW(scene.set_instance_transform(3, mat4(1.0f)), InvalidArgument);
+    EXPECT_EQ(scene.instances()[1].object_to_world, test::translate(vec3(1.2f, 0.3f, -7)) * test::scale(vec3(0.6f, 1.2f, 0.6f)));
+}
+
 }  // namespace celbound

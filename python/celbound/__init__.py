@@ -6,7 +6,7 @@ The renderer is the C++ core ``celbound._core``; this package adds the Python-si
 
 from __future__ import annotations
 
-from ._core import CancelledError, RenderSettings
+from ._core import CancelledError, RenderSettings, material_defaults, pruning_suspended_reason
 from .image import linear_to_srgb, write_png
 from .render import RenderResult, render
 from .scene import Scene
@@ -17,6 +17,8 @@ __all__ = [
     "RenderSettings",
     "Scene",
     "linear_to_srgb",
+    "material_defaults",
+    "pruning_suspended_reason",
     "render",
     "write_png",
 ]

@@ -174,7 +174,7 @@ out["after"] = [hasattr(bpy.types.Object, "celbound"), hasattr(bpy.types.ViewLay
     assert render["RENDER_PT_celbound_hull"][0] == "hull"
     assert render["RENDER_PT_celbound_antialias"] == ["antialias"]
     assert not any(e.startswith("label:") for e in render["RENDER_PT_celbound_pruning"])
-    assert "label:Suspended by Per-Light Bands" in out["pruning_suspended_panel"]
+    assert "label:Suspended by per-light bands" in out["pruning_suspended_panel"]
     assert out["view_layer"] == ["use_pass_lighting"]
     for name in ("OBJECT_PT_celbound", "DATA_PT_celbound_light", "VIEWLAYER_PT_celbound_passes"):
         assert name in out["registered"]

@@ -68,6 +68,13 @@ struct RenderSettings {
 // Throws InvalidArgument for settings no render can honour (sizes, counts, τ).
 void validate(const RenderSettings& settings);
 
+// Why pruning is asked for but does not run with these settings (the lighting pass or per-light bands
+// need every pixel's lighting in full), or nullptr when it runs or is off. The one statement of the rule:
+// the render, the bindings (celbound.pruning_suspended_reason) and the add-on's passes and panel use it.
+const char* pruning_suspended_reason(const RenderSettings& settings);
+// Whether a render with these settings runs the prune pass.
+bool pruning_runs(const RenderSettings& settings);
+
 struct RenderStats {
     double time_build = 0.0;      // BVHs built this render (meshes and the top level)
     double time_hierarchy = 0.0;  // pruning hierarchies built this render

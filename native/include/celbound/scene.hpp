@@ -113,6 +113,10 @@ public:
     std::uint32_t add_mesh(MeshData data);
     std::uint32_t add_instance(std::uint32_t mesh, const mat4& object_to_world, std::int32_t object_id,
                                std::vector<std::uint32_t> material_map, const ObjectOptions& options = {});
+    // Moves an instance: the next prepare() rebuilds the top level (every mesh BVH stays) and
+    // content_version() changes, so lighting caches keyed on the content start again; the scene then
+    // renders exactly as one built with the instance there. Refuses a bad index or transform, unchanged.
+    void set_instance_transform(std::uint32_t instance, const mat4& object_to_world);
     std::uint32_t add_material(Material material);
     std::uint32_t add_light(Light light);
     void set_world(const World& world);
