@@ -108,12 +108,16 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         import celbound  # here, so that a missing core is an error report, not a failed add-on
 
         from . import session
+        from .export.camera import View
         from .export.description import ExportCancelled
-        from .export.settings import frame_of, render_settings
+        from .export.settings import frame_of
 
         scene = depsgraph.scene
         frame = frame_of(scene.render)
-        settings = render_settings(scene, frame, result.lighting_pass_enabled(depsgraph.view_layer))
+        view = View.final(
+            compat.camera_override(self, scene), frame, result.lighting_pass_enabled(depsgraph.view_layer),
+            preview=self.is_preview,
+        )  # fmt: skip
         key = "preview" if self.is_preview else f"{scene.name}/{compat.view_layer_name(depsgraph)}"
         state = session.job_state(key)
         if not self.is_preview:
@@ -122,11 +126,9 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         self.show_stats("Exporting scene")
         self.show_progress(0.0)
         t0 = time.perf_counter()
-        settings_key = repr(sorted((k, v) for k, v in settings.to_dict().items() if k != "region"))
-        desc, core_scene, kept = session.prepare_frame(
-            state, depsgraph, compat.camera_override(self, scene), frame.width, frame.height, settings_key,
-            progress=ExportProgress(self), preview=self.is_preview,
-        )  # fmt: skip
+        desc, core_scene, edit = session.prepare_frame(state, depsgraph, view, progress=ExportProgress(self))
+        settings = desc.settings
+        kept = not edit.rebuild
         warnings = list(dict.fromkeys(desc.warnings))  # each once per render
         for warning in warnings:
             self.report({"WARNING"}, f"Celbound: {warning}")
@@ -145,11 +147,13 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         result.write_result(self, out, width, height, compat.view_layer_name(depsgraph))
         if not self.is_preview:
             last_stats.update(out.stats)
+            report = state.sync.report
             last_info.update(
                 time_export=t_export,
                 scene_kept=kept,
-                meshes_exported=state.meshes.exported,
-                meshes_reused=state.meshes.reused,
+                meshes_exported=report["meshes_exported"],
+                meshes_reused=report["meshes_kept"],
+                sync=dict(report),
                 frame=scene.frame_current,
                 size=(width, height),
                 warnings=warnings,

@@ -1,7 +1,9 @@
-"""One render job across frames: the exported meshes and, when only the camera moved, the core scene itself.
+"""F12 jobs across frames: one :class:`.sync.BlenderSync` per render job, and its core scene.
 
-Blender makes a new RenderEngine for every frame of ``-a`` (unless persistent data is on), so the state of a
-job lives here, keyed by scene and view layer, and is dropped when the job ends (render_complete/cancel)."""
+Blender makes a new RenderEngine for every frame of ``-a`` (unless persistent data is on), so the sync of a
+job lives here, keyed by scene and view layer, and is dropped when the job ends (render_complete/cancel).
+A frame goes through the sync as the viewport's exports do; the edit (rebuild, move instances, or only the
+camera) is applied here, on the main thread."""
 
 from __future__ import annotations
 
@@ -11,20 +13,17 @@ from typing import Any
 import celbound
 import numpy as np
 
-from .export import camera, export_depsgraph
-from .export.build import build_scene, set_camera
+from .export.build import apply_edit
 from .export.description import LightData, SceneDescription
-from .export.mesh import MeshCache
+from .sync import BlenderSync, SceneEdit
 
 
 @dataclass
 class JobState:
-    meshes: MeshCache = field(default_factory=MeshCache)
+    sync: BlenderSync = field(default_factory=BlenderSync)  # untracked: F12 frames come without updates
     scene: celbound.Scene | None = None
-    digest: str = ""
     frames: int = 0
     scenes_built: int = 0
-    build_warnings: list[str] = field(default_factory=list)  # build_scene's, said again while it is kept
 
 
 _jobs: dict[str, JobState] = {}
@@ -41,39 +40,21 @@ def end_jobs(*_args: Any) -> None:
 
 
 def prepare_frame(
-    state: JobState,
-    depsgraph: Any,
-    camera_object: Any,
-    width: int,
-    height: int,
-    settings_key: str = "",
-    progress: Any = None,
-    preview: bool = False,
-) -> tuple[SceneDescription, celbound.Scene, bool]:
-    """Exports the frame and returns (description, core scene, whether the core scene was kept: only when
-    nothing but the camera changed, geometry, materials, lights, world and ``settings_key`` alike).
-    ``progress``: :func:`.export.export_depsgraph`'s (per object; False cancels). ``preview``: a material
-    preview (:func:`light_preview`)."""
-    state.meshes.begin_frame()
-    desc = export_depsgraph(
-        depsgraph, state.meshes, camera.export_camera(depsgraph, camera_object, width, height), progress
-    )
-    if preview:
+    state: JobState, depsgraph: Any, view: Any, progress: Any = None
+) -> tuple[SceneDescription, celbound.Scene, SceneEdit]:
+    """Exports the frame through the job's sync (``view``: :meth:`.export.camera.View.final`) and applies
+    the edit to the job's core scene; returns (description, core scene, edit). ``progress``:
+    :func:`.export.export_depsgraph`'s (per object; False cancels)."""
+    desc = state.sync.export(depsgraph, view, progress)
+    if view.preview:
         light_preview(desc)
-    digest = desc.content_digest() + settings_key
-    kept = state.scene is not None and digest == state.digest
-    if kept:
-        set_camera(state.scene, desc)
-        desc.warnings.extend(state.build_warnings)
-    else:
+    edit = state.sync.edit(desc)
+    if edit.rebuild:
         state.scene = None  # free the old one before building the next
-        before = len(desc.warnings)
-        state.scene = build_scene(desc)
-        state.build_warnings = desc.warnings[before:]
-        state.digest = digest
         state.scenes_built += 1
+    state.scene = apply_edit(edit, state.scene)
     state.frames += 1
-    return desc, state.scene, kept
+    return desc, state.scene, edit
 
 
 # The material preview's key light: a sun from the camera's upper left (its travel direction in camera

@@ -1,8 +1,9 @@
 """Viewport rendered mode: the export on Blender's main thread, the core's render on a worker thread.
 
-``view_update`` (main thread) classifies the depsgraph updates and exports again only what changed: the
-meshes of objects whose geometry changed are read again, every other mesh is known by its object's name
-(:meth:`.export.mesh.MeshCache.forget`); the description goes to the worker, which builds the core scene.
+``view_update`` (main thread) hands the depsgraph updates to the session's :class:`.sync.BlenderSync`, the one
+F12 uses too, which exports again only what changed (the meshes of objects whose geometry changed, the
+materials edited; every other datablock comes from its cache by datablock); the resulting
+:class:`.sync.SceneEdit` (rebuild, or move instances) goes to the worker, which applies it to the core scene.
 ``view_draw`` (main thread) hands a new view (or new settings) to the worker as a *job* and draws the newest
 finished image, at the region's size; it waits only after handing over a new view, at most
 :data:`COARSE_WAIT`, for that view's coarse pass. The worker renders each job progressively
@@ -11,7 +12,7 @@ core's cancel callback (the core raises ``CancelledError``). Only the worker tou
 is handed over (building it, moving its camera, rendering it), so it is never mutated during a render.
 A main-thread timer (:data:`POLL_INTERVAL`) redraws the 3D views when a pass is ready.
 
-The logic (:func:`classify_updates`, :class:`ViewKey`, :class:`ViewportRenderer` with a fake core) is tested
+The logic (:class:`ViewKey`, :class:`ViewportRenderer` with a fake core, the sync's update levels) is tested
 without a window; this module imports neither bpy nor the core at the top.
 """
 
@@ -21,13 +22,9 @@ import threading
 import time
 import weakref
 from dataclasses import dataclass, field
-from typing import Any, Callable, Iterable
+from typing import Any, Callable
 
-NONE, RENDER, REBUILD = 0, 1, 2
-
-# Data whose change never alters the picture in the viewport (the 3D view's own matrices are compared
-# separately, so camera objects and their data are here too).
-_IGNORED_ID_TYPES = {"SCREEN", "WINDOWMANAGER", "WORKSPACE", "CAMERA", "BRUSH", "PALETTE", "TEXT"}
+from .sync import EXPORT, NONE, RENDER, BlenderSync
 
 # Progressive passes: the region's size divided by these, coarse first; passes under MIN_PASS_PIXELS wide
 # are skipped (a small region starts finer).
@@ -44,44 +41,6 @@ BIND_DISPLAY_SHADER = __import__("os").environ.get("CELBOUND_VIEWPORT_DISPLAY_SH
 
 # The live sessions, for scripts that measure the viewport (scripts/viewport_measure.py).
 SESSIONS: "weakref.WeakSet[ViewportSession]" = weakref.WeakSet()
-
-
-def classify_updates(updates: Iterable[Any]) -> int:
-    """NONE, RENDER (settings changed: render the kept scene again) or REBUILD (export again).
-
-    An object counts only if its geometry, transform or shading changed (selection alone does not), and a
-    camera object never does; any other changed datablock (mesh, material, light, world, image, node tree,
-    collection) needs a new export; the scene itself (render settings, frame) needs a new render."""
-    level = NONE
-    for update in updates:
-        id_type = getattr(update.id, "id_type", type(update.id).__name__.upper())
-        if id_type in _IGNORED_ID_TYPES:
-            continue
-        if id_type == "OBJECT":
-            if getattr(update.id, "type", "") == "CAMERA":
-                continue
-            if update.is_updated_geometry or update.is_updated_transform or update.is_updated_shading:
-                return REBUILD
-            continue
-        if id_type == "SCENE":
-            level = max(level, RENDER)
-            continue
-        return REBUILD
-    return level
-
-
-def changed_geometry(updates: Iterable[Any]) -> tuple[set[str], set[str]]:
-    """(objects, meshes): the names of the objects whose geometry changed and of the mesh datablocks that
-    did; the meshes of those objects are read again, every other object's is kept unread."""
-    objects: set[str] = set()
-    meshes: set[str] = set()
-    for update in updates:
-        id_type = getattr(update.id, "id_type", type(update.id).__name__.upper())
-        if id_type == "OBJECT" and update.is_updated_geometry:
-            objects.add(update.id.name)
-        elif id_type == "MESH":
-            meshes.add(update.id.name)
-    return objects, meshes
 
 
 @dataclass(frozen=True)
@@ -121,15 +80,15 @@ class Pass:
 
 @dataclass
 class Job:
-    """One view to render: a new scene description to build first (or None: keep the scene), the camera
-    and the passes. Made on the main thread, then owned by the worker."""
+    """One view to render: the sync's edit to apply to the scene first (or None: keep it as it is), the
+    camera and the passes. Made on the main thread, then owned by the worker."""
 
     generation: int
     key: Any
     view: Any  # world -> camera (4, 4)
     projection: Any
     passes: list[Pass]
-    desc: Any = None
+    edit: Any = None  # sync.SceneEdit
     submitted: float = field(default_factory=time.perf_counter)
 
 
@@ -168,10 +127,10 @@ def _core_render(scene: Any, settings: Any, cancel: Callable[[], bool]) -> Any:
     return celbound.render(scene, settings, cancel=cancel)
 
 
-def _core_build(desc: Any) -> Any:
-    from .export.build import build_scene
+def _core_apply(edit: Any, scene: Any) -> Any:
+    from .export.build import apply_edit
 
-    return build_scene(desc)
+    return apply_edit(edit, scene)
 
 
 def _core_set_camera(scene: Any, view: Any, projection: Any) -> None:
@@ -179,17 +138,18 @@ def _core_set_camera(scene: Any, view: Any, projection: Any) -> None:
 
 
 class ViewportRenderer:
-    """The worker thread. :meth:`submit` replaces the waiting job (a description not yet built is carried
-    over) and cancels the running render; :meth:`newest` is the last finished pass. ``render``, ``build``
-    and ``set_camera`` are the core's (tests pass fakes)."""
+    """The worker thread. :meth:`submit` replaces the waiting job (an edit not yet applied is carried over,
+    merged with the new job's: :meth:`.sync.SceneEdit.after`) and cancels the running render;
+    :meth:`newest` is the last finished pass. ``render``, ``apply`` (edit, scene -> scene) and
+    ``set_camera`` are the core's (tests pass fakes)."""
 
     def __init__(
         self,
         render: Callable[[Any, Any, Callable[[], bool]], Any] = _core_render,
-        build: Callable[[Any], Any] = _core_build,
+        apply: Callable[[Any, Any], Any] = _core_apply,
         set_camera: Callable[[Any, Any, Any], None] = _core_set_camera,
     ) -> None:
-        self._render, self._build, self._set_camera = render, build, set_camera
+        self._render, self._apply, self._set_camera = render, apply, set_camera
         self._lock = threading.Lock()
         self._wake = threading.Condition(self._lock)
         self._finished = threading.Condition(self._lock)  # notified with every finished pass
@@ -214,8 +174,9 @@ class ViewportRenderer:
 
     def submit(self, job: Job) -> None:
         with self._lock:
-            if self._job is not None and job.desc is None:
-                job.desc = self._job.desc  # the waiting job's scene was never built
+            waiting = self._job.edit if self._job is not None else None
+            if waiting is not None:  # the waiting job's edit was never applied
+                job.edit = waiting if job.edit is None else job.edit.after(waiting)
             self._job = job
             self._generation = job.generation
             self._wake.notify()
@@ -293,10 +254,10 @@ class ViewportRenderer:
                     self._busy = False
 
     def _do(self, job: Job) -> None:
-        if job.desc is not None:
-            self.scene = None  # free the old scene before building the next
-            self.scene = self._build(job.desc)
-            self.scenes_built += 1
+        if job.edit is not None:
+            if job.edit.rebuild:
+                self.scenes_built += 1
+            self.scene = self._apply(job.edit, self.scene)
         if self.scene is None:
             return
         self._set_camera(self.scene, job.view, job.projection)
@@ -320,25 +281,25 @@ class ViewportRenderer:
 
 
 class ViewportSession:
-    """The viewport's kept export (meshes by object), the worker and the texture of the newest pass."""
+    """The viewport's sync (tracked: every depsgraph update goes through it), the worker and the texture of
+    the newest pass."""
 
     def __init__(self, renderer_factory: Callable[[], ViewportRenderer] = ViewportRenderer) -> None:
         self._factory = renderer_factory
         self.renderer: ViewportRenderer | None = None
-        self.meshes: Any = None
+        self.sync = BlenderSync(tracked=True)
         self.desc: Any = None  # the last description exported
-        self.digest = ""
-        self.new_desc: Any = None  # exported, not yet handed to the worker
+        self.new_edit: Any = None  # exported, not yet handed to the worker
         self.view: ViewKey | None = None  # of the last job
         self.settings_key = ""
-        self.pending = REBUILD
+        self.pending = EXPORT
         self.texture: Any = None
         self.texture_frame: Frame | None = None
         self._quad: Any = None  # (shader, batch) of a unit quad, made once
         self.upload_times: list[float] = []  # seconds of each texture upload
         self.error = ""
         self.exports = 0
-        self.last_export: dict[str, float] = {}
+        self.last_export: dict[str, Any] = {}  # the sync's report of the last export
         self.jobs = 0
         self.draws = 0
         self._timer: Callable[[], float | None] | None = None
@@ -349,50 +310,30 @@ class ViewportSession:
 
     # ------------------------------------------------------------------------------------ updates
     def update(self, depsgraph: Any, context: Any = None) -> None:
-        """``view_update``: what changed; exports again (main thread) when the scene's content did."""
-        updates = list(depsgraph.updates)
-        level = classify_updates(updates)
-        if self.meshes is not None and level == REBUILD:
-            self.meshes.forget(*changed_geometry(updates))
-        self.pending = max(self.pending, level)
-        if self.pending == REBUILD or self.desc is None:
-            self.export(depsgraph, getattr(context, "region_data", None))
+        """``view_update``: the sync tags what changed; exports again (main thread) when the content did."""
+        self.pending = max(self.pending, self.sync.sync_recalc(depsgraph.updates))
+        if self.pending == EXPORT or self.desc is None:
+            self.export(depsgraph, getattr(context, "region_data", None), getattr(context, "region", None))
 
-    def export(self, depsgraph: Any, region_data: Any = None) -> None:
-        from .export import export_depsgraph
-        from .export.mesh import MeshCache
+    def export(self, depsgraph: Any, region_data: Any = None, region: Any = None) -> None:
+        from .export.camera import View
 
-        t0 = time.perf_counter()
-        if self.meshes is None:
-            self.meshes = MeshCache()
-        self.meshes.begin_frame(keep_owners=True)
+        size = (region.width, region.height) if region is not None else (1, 1)
         try:
-            desc = export_depsgraph(depsgraph, self.meshes, _view_camera(depsgraph, region_data))
+            desc = self.sync.export(depsgraph, View.region(region_data, *size))
         except Exception as exc:
             self.error = str(exc)
             self.pending = NONE
             return
         self.error = ""
-        digest = desc.content_digest()
+        edit = self.sync.edit(desc)
         self.pending = RENDER  # a new job either way (settings may have changed with the scene)
         self.exports += 1
-        self.last_export = {
-            "time": time.perf_counter() - t0,
-            "objects": len(desc.instances),
-            "meshes_read": self.meshes.read,
-            "meshes_exported": self.meshes.exported,
-            "meshes_kept": self.meshes.reused,
-            "scene_changed": digest != self.digest,
-        }
-        print(
-            f"Celbound viewport: export {self.last_export['time'] * 1000:.1f} ms, {len(desc.instances)} "
-            f"objects: {self.meshes.read} meshes read ({self.meshes.exported} new), "
-            f"{self.meshes.reused} kept unread" + ("" if digest != self.digest else "; scene unchanged")
-        )
+        self.last_export = dict(self.sync.report)
+        print(self.sync.log_line().replace("Celbound sync", "Celbound viewport"))
         self.desc = desc
-        if digest != self.digest:
-            self.digest = digest
-            self.new_desc = desc
+        if edit.rebuild or edit.moves:
+            self.new_edit = edit.after(self.new_edit)
 
     # ------------------------------------------------------------------------------------ drawing
     def needs_job(self, key: ViewKey, settings_key: str = "") -> bool:
@@ -402,17 +343,14 @@ class ViewportSession:
 
     def passes_for(self, scene: Any, key: ViewKey) -> tuple[str, list[Pass]]:
         """The settings key and the passes' settings for a region (made again only when either changes)."""
-        from .export.settings import Frame as Region
-        from .export.settings import render_settings
+        from .export.camera import View
+        from .export.settings import settings_key as key_of
 
         def at(w: int, h: int) -> Any:
-            settings = render_settings(scene, Region(w, h, 0, 0, w, h))
-            if settings.threads == 0:  # automatic: leave a core to Blender's UI
-                settings.threads = viewport_threads()
-            return settings
+            return View.region(None, w, h).settings(scene)
 
         full = at(key.width, key.height)
-        settings_key = repr(sorted(full.to_dict().items()))
+        settings_key = key_of(full)
         cached = self._pass_settings
         if cached is None or cached[0] != settings_key:
             passes = [Pass(d, w, h, full if d == 1 else at(w, h)) for d, w, h in pass_sizes(key.width, key.height)]
@@ -429,8 +367,8 @@ class ViewportSession:
         if self.renderer is None:
             self.renderer = self._factory()
             self._start_timer()
-        job = Job(self.renderer.next_generation(), key, view, projection, passes, desc=self.new_desc)
-        self.new_desc = None
+        job = Job(self.renderer.next_generation(), key, view, projection, passes, edit=self.new_edit)
+        self.new_edit = None
         self.renderer.submit(job)
         self.view, self.settings_key, self.pending = key, settings_key, NONE
         self.jobs += 1
@@ -450,7 +388,7 @@ class ViewportSession:
 
         key = ViewKey.of(context.region, context.region_data)
         if self.desc is None or self.error:  # again after an error (a panoramic camera left, say)
-            self.export(depsgraph, context.region_data)
+            self.export(depsgraph, context.region_data, context.region)
         if self.error:
             engine.update_stats("Celbound", f"Error: {self.error}")
             return
@@ -547,23 +485,3 @@ class ViewportSession:
         if renderer is not None:
             renderer.shutdown()
         self.texture = self.texture_frame = self._quad = None
-
-
-def viewport_threads() -> int:
-    """The viewport's render threads when the settings say automatic: all cores but one, which Blender's
-    main thread (drawing, events) needs to stay responsive while the worker renders."""
-    import os
-
-    return max(1, (os.cpu_count() or 2) - 1)
-
-
-def _view_camera(depsgraph: Any, region_data: Any) -> Any:
-    """The view for the description (the worker sets each job's own); identity when there is no region."""
-    import numpy as np
-
-    from .export import camera
-    from .export.description import CameraData
-
-    if region_data is None:
-        return CameraData(view=np.eye(4), projection=np.eye(4))
-    return camera.view_camera(region_data, depsgraph)

@@ -19,7 +19,6 @@ from celbound_blender import engine as cb_engine  # noqa: E402
 from celbound_blender.export import camera as cb_camera  # noqa: E402
 from celbound_blender.export import export_depsgraph  # noqa: E402
 from celbound_blender.export.build import build_scene  # noqa: E402
-from celbound_blender.export.mesh import MeshCache  # noqa: E402
 from celbound_blender.export.settings import frame_of, render_settings  # noqa: E402
 
 __all__ = [
@@ -133,8 +132,7 @@ def export(scene):
     """The scene as the add-on exports it: (description, core scene, settings, frame)."""
     depsgraph = bpy.context.evaluated_depsgraph_get()
     frame = frame_of(scene.render)
-    view = cb_camera.export_camera(depsgraph, scene.camera, frame.width, frame.height)
-    desc = export_depsgraph(depsgraph, MeshCache(), view)
+    desc = export_depsgraph(depsgraph, cb_camera.View.final(scene.camera, frame))
     return desc, build_scene(desc), render_settings(scene, frame), frame
 
 

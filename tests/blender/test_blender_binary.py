@@ -133,7 +133,6 @@ from panel_stub import drawn
 from celbound_blender import ui
 from celbound_blender.export import camera, export_depsgraph
 from celbound_blender.export.build import build_scene
-from celbound_blender.export.mesh import MeshCache
 from celbound_blender.export.settings import frame_of, render_settings
 
 out = {{}}
@@ -183,8 +182,7 @@ try:
 
     depsgraph = bpy.context.evaluated_depsgraph_get()
     frame = frame_of(scene.render)
-    view = camera.export_camera(depsgraph, scene.camera, frame.width, frame.height)
-    desc = export_depsgraph(depsgraph, MeshCache(), view)
+    desc = export_depsgraph(depsgraph, camera.View.final(scene.camera, frame))
     core = celbound.render(build_scene(desc), render_settings(scene, frame))
     on_ball, on_ground = core.passes["object"] == 0, core.passes["object"] == 1
     changed = lambda a, b: np.abs(a - b).max(axis=-1) > 0

@@ -1,24 +1,26 @@
 """Viewport rendered mode cannot run headless; its update logic can: which depsgraph updates re-export,
-which only re-render, and which change nothing."""
+which only re-render, and which change nothing (the sync's levels), and the worker with a fake core."""
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import sys
 import threading
 import time
+import types
 from types import SimpleNamespace as NS
 
 import numpy as np
 
 from .conftest import ROOT, needs_bpy, run_bpy
 
-spec = importlib.util.spec_from_file_location(
-    "cb_viewport", ROOT / "addon" / "celbound_blender" / "viewport.py"
-)
-viewport = importlib.util.module_from_spec(spec)
-sys.modules["cb_viewport"] = viewport  # the module has no bpy import at the top: it loads alone
-spec.loader.exec_module(viewport)
+# The add-on's modules as a package whose __init__ (bpy) does not run: viewport.py and sync.py import neither
+# bpy nor the core at the top, so they load alone.
+_package = types.ModuleType("cb_addon")
+_package.__path__ = [str(ROOT / "addon" / "celbound_blender")]
+sys.modules.setdefault("cb_addon", _package)
+viewport = importlib.import_module("cb_addon.viewport")
+sync = importlib.import_module("cb_addon.sync")
 
 
 def upd(id_type, obj_type="", geometry=False, transform=False, shading=False):
@@ -30,16 +32,16 @@ def upd(id_type, obj_type="", geometry=False, transform=False, shading=False):
     )
 
 
-def test_classify_updates():
-    c = viewport.classify_updates
-    assert c([]) == viewport.NONE
-    assert c([upd("OBJECT", "MESH")]) == viewport.NONE  # selection only
-    assert c([upd("OBJECT", "MESH", transform=True)]) == viewport.REBUILD
-    assert c([upd("OBJECT", "CAMERA", transform=True), upd("CAMERA")]) == viewport.NONE
-    assert c([upd("SCENE")]) == viewport.RENDER
-    assert c([upd("SCENE"), upd("MATERIAL", shading=True)]) == viewport.REBUILD
-    assert c([upd("SCREEN"), upd("WINDOWMANAGER")]) == viewport.NONE
-    assert c([upd("LIGHT")]) == viewport.REBUILD and c([upd("WORLD")]) == viewport.REBUILD
+def test_update_levels():
+    c = sync.update_level
+    assert c([]) == sync.NONE
+    assert c([upd("OBJECT", "MESH")]) == sync.NONE  # selection only
+    assert c([upd("OBJECT", "MESH", transform=True)]) == sync.EXPORT
+    assert c([upd("OBJECT", "CAMERA", transform=True), upd("CAMERA")]) == sync.NONE
+    assert c([upd("SCENE")]) == sync.RENDER
+    assert c([upd("SCENE"), upd("MATERIAL", shading=True)]) == sync.EXPORT
+    assert c([upd("SCREEN"), upd("WINDOWMANAGER")]) == sync.NONE
+    assert c([upd("LIGHT")]) == sync.EXPORT and c([upd("WORLD")]) == sync.EXPORT
 
 
 def test_view_change_needs_job():
@@ -53,14 +55,46 @@ def test_view_change_needs_job():
     assert session.needs_job(viewport.ViewKey(10, 10, (1.5,), (2.0,)), "s")
     assert session.needs_job(viewport.ViewKey(12, 10, (1.0,), (2.0,)), "s")
     session.update(NS(updates=[upd("SCENE")]))
-    assert session.needs_job(key, "s") and session.pending == viewport.RENDER
+    assert session.needs_job(key, "s") and session.pending == sync.RENDER
 
 
-def test_changed_geometry():
-    moved = NS(id=NS(id_type="OBJECT", type="MESH", name="A"), is_updated_geometry=False)
+def test_sync_recalc_tags_what_changed():
+    """The objects whose geometry changed and the mesh datablocks that did are read again, every other
+    object's mesh is kept unread (the viewport's tracked map); a material by its name."""
+    moved = NS(id=NS(id_type="OBJECT", type="MESH", name="A"), is_updated_geometry=False, is_updated_transform=True)
     edited = NS(id=NS(id_type="OBJECT", type="MESH", name="B"), is_updated_geometry=True)
     mesh = NS(id=NS(id_type="MESH", name="MeshC"), is_updated_geometry=True)
-    assert viewport.changed_geometry([moved, edited, mesh]) == ({"B"}, {"MeshC"})
+    material = NS(id=NS(id_type="MATERIAL", name="M", name_full="M"), is_updated_geometry=False)
+    s = sync.BlenderSync(tracked=True)
+    assert s.sync_recalc([moved, edited, mesh, material]) == sync.EXPORT
+    ids = s.ids
+    assert (ids._tagged_objects, ids._tagged_meshes, ids._tagged_materials) == ({"B"}, {"MeshC"}, {"M"})
+
+
+def description(transforms, materials=("red",)):
+    """A description stand-in with one instance per transform (the fields scene_edit compares)."""
+    insts = [
+        NS(name=f"O{i}", mesh="m", materials=[0], transform=np.asarray(t, float), options=lambda: ())
+        for i, t in enumerate(transforms)
+    ]
+    mats = [NS(look=lambda m=m: (m,)) for m in materials]
+    world = NS(color=(0, 0, 0), strength=1.0, transparent=False)
+    return NS(instances=insts, materials=mats, lights=[], world=world, volumes=[], meshes={"m": None})
+
+
+def test_scene_edit_moves_only_what_moved():
+    a = description([np.eye(4), np.eye(4) * 2])
+    moved = np.eye(4)
+    moved[0, 3] = 1.0
+    b = description([np.eye(4), moved])
+    assert sync.scene_edit(None, a).rebuild
+    edit = sync.scene_edit(a, b)
+    assert not edit.rebuild and list(edit.moves) == [1] and edit.summary == "1 moved"
+    assert sync.scene_edit(b, b).summary == "kept"
+    assert sync.scene_edit(b, description([np.eye(4), moved], ("blue",))).rebuild  # a material changed
+    assert sync.scene_edit(b, description([np.eye(4)])).rebuild  # an object went
+    later = sync.scene_edit(b, description([moved, moved]))
+    assert later.after(edit).moves.keys() == {0, 1} and later.after(sync.SceneEdit(a, True)).rebuild
 
 
 def test_pass_sizes():
@@ -107,11 +141,11 @@ class FakeCore:
         finally:
             self.rendering = False
 
-    def build(self, desc):
+    def apply(self, edit, scene):
         self.threads.add(threading.get_ident())
         self.touched_while_rendering |= self.rendering
-        self.builds.append(desc)
-        return {"scene": desc}
+        self.builds.append(edit.desc)
+        return {"scene": edit.desc}
 
     def set_camera(self, scene, view, projection):
         self.threads.add(threading.get_ident())
@@ -119,12 +153,13 @@ class FakeCore:
         self.cameras.append(view)
 
     def renderer(self):
-        return viewport.ViewportRenderer(self.render, self.build, self.set_camera)
+        return viewport.ViewportRenderer(self.render, self.apply, self.set_camera)
 
 
 def job(renderer, size=(160, 80), desc=None, view=0):
     passes = [viewport.Pass(d, w, h, NS(width=w, height=h)) for d, w, h in viewport.pass_sizes(*size)]
-    return viewport.Job(renderer.next_generation(), ("key", view), view, None, passes, desc=desc)
+    edit = None if desc is None else sync.SceneEdit(desc, True)
+    return viewport.Job(renderer.next_generation(), ("key", view), view, None, passes, edit=edit)
 
 
 def test_worker_renders_progressively_off_the_calling_thread():
@@ -196,7 +231,7 @@ def test_worker_reports_errors_and_goes_on():
             raise ValueError("broken")
         return core.render(scene, settings, cancel)
 
-    r = viewport.ViewportRenderer(failing, core.build, core.set_camera)
+    r = viewport.ViewportRenderer(failing, core.apply, core.set_camera)
     try:
         r.submit(job(r, desc="D"))
         assert r.wait_idle(5) and "broken" in r.error and r.newest() is None
@@ -220,12 +255,12 @@ def test_session_hands_only_changed_views_to_the_worker():
     core = FakeCore()
     session = viewport.ViewportSession(core.renderer)
     try:
-        session.new_desc = "D"
+        session.new_edit = sync.SceneEdit("D", True)
         key = viewport.ViewKey(64, 32, (1.0,), (2.0,))
         passes = [viewport.Pass(1, 64, 32, NS(width=64, height=32))]
         for _ in range(3):
             session.request(key, "V", "P", "s", passes)
-        assert session.jobs == 1 and session.new_desc is None
+        assert session.jobs == 1 and session.new_edit is None
         session.request(viewport.ViewKey(64, 32, (1.5,), (2.0,)), "V2", "P", "s", passes)
         assert session.jobs == 2 and session.renderer.wait_idle(5)
         assert core.builds == ["D"] and core.cameras == ["V", "V2"] or core.cameras == ["V2"]
@@ -238,7 +273,7 @@ def test_session_hands_only_changed_views_to_the_worker():
 def test_real_depsgraph_updates(tmp_path):
     out = run_bpy(
         """
-from celbound_blender import viewport
+from celbound_blender import sync
 scene = new_scene()
 add_camera(scene)
 bpy.ops.mesh.primitive_cube_add()
@@ -246,7 +281,7 @@ cube = bpy.context.object
 mat = principled_material("M", (1, 0, 0)); cube.data.materials.append(mat)
 levels = []
 def handler(scene, depsgraph):
-    levels.append(viewport.classify_updates(depsgraph.updates))
+    levels.append(sync.update_level(depsgraph.updates))
 dg = bpy.context.evaluated_depsgraph_get(); dg.update()
 bpy.app.handlers.depsgraph_update_post.append(handler)
 def step(name, fn):
@@ -283,15 +318,16 @@ def edit():
     monkeys[5].data.vertices[0].co.x += 0.5
     monkeys[5].data.update()
 step("edit", edit)
-out["new_desc"] = session.new_desc is not None
+out["new_edit"] = session.new_edit is not None and session.new_edit.rebuild
 """,
         tmp_path,
     )
     first, move, edit = out["first"], out["move"], out["edit"]
     assert first["meshes_read"] == 10 and first["meshes_exported"] == 1  # ten equal monkeys: one export
     assert move["meshes_read"] == 0 and move["meshes_kept"] == 10 and move["scene_changed"]
+    assert move["core"] == "1 moved" and move["instances_moved"] == ["Suzanne.003"]
     assert edit["meshes_read"] == 1 and edit["meshes_exported"] == 1 and edit["meshes_kept"] == 9
-    assert out["new_desc"]
+    assert edit["core"] == "rebuilt" and out["new_edit"]
 
 
 def test_every_pass_reaches_the_viewport_at_the_region_size():

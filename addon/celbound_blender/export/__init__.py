@@ -5,33 +5,41 @@ from __future__ import annotations
 
 from typing import Any
 
-from . import camera, light, material, mesh, object, probe, world
-from .description import CameraData, ExportCancelled, ExportError, SceneDescription
+from . import camera, light, material, mesh, object, probe, settings, world
+from .description import ExportCancelled, ExportError, SceneDescription
+from .ids import IdMap
 
 
 def export_depsgraph(
-    depsgraph: Any, meshes: mesh.MeshCache, view: CameraData, progress: object.Progress | None = None
+    depsgraph: Any, view: camera.View, ids: IdMap | None = None, progress: object.Progress | None = None
 ) -> SceneDescription:
-    """Everything Celbound renders from the evaluated depsgraph, seen through ``view``
-    (:func:`.camera.export_camera` or, in the viewport, :func:`.camera.view_camera`). ``progress(done,
-    total)`` is called after each object (``total`` counts the depsgraph's objects: an estimate when
-    instancing adds more); it returns False to stop the export (:class:`ExportCancelled`)."""
-    materials = material.MaterialTable()
+    """Everything Celbound renders from the evaluated depsgraph, seen through ``view`` (the camera and the
+    render settings come with it: :class:`.camera.View`). ``ids``: the sync's cache by datablock (a fresh
+    one exports everything). ``progress(done, total)`` is called after each object (``total`` counts the
+    depsgraph's objects: an estimate when instancing adds more); it returns False to stop the export
+    (:class:`ExportCancelled`)."""
+    ids = IdMap() if ids is None else ids
+    view_camera = view.camera(depsgraph)
+    render_settings = view.settings(depsgraph.scene)
+    materials = material.MaterialTable(ids.material)
     warnings: list[str] = []
-    instances, lights = object.export_instances(depsgraph, meshes, materials, progress, warnings)
+    instances, lights = object.export_instances(depsgraph, ids.geometry, materials, progress, warnings)
     glowing = sorted({m.name for m in materials.materials if m.emission_strength > 0 and any(m.emission_color)})
     if glowing:
         names = ", ".join(repr(n) for n in glowing[:5]) + (" …" if len(glowing) > 5 else "")
         warnings.append(f"emissive materials ({names}) glow but do not light other surfaces")
+    meshes = {inst.mesh for inst in instances}
     return SceneDescription(
-        meshes=meshes.used(),
+        meshes={k: m for k, m in sorted(ids.meshes_used().items()) if k in meshes and m is not None},
         instances=instances,
         materials=materials.materials,
         lights=lights,
         world=world.export_world(depsgraph.scene_eval),
-        camera=view,
+        camera=view_camera,
         volumes=probe.export_irradiance_volumes(depsgraph),
         warnings=warnings,
+        settings=render_settings,
+        settings_key=settings.settings_key(render_settings),
     )
 
 

@@ -1,6 +1,9 @@
-"""A :class:`SceneDescription` → a ``celbound.Scene`` (the only place that calls the core's scene API)."""
+"""A :class:`SceneDescription` → a ``celbound.Scene``, and a sync's edit applied to one (the only place that
+calls the core's scene API)."""
 
 from __future__ import annotations
+
+from typing import Any
 
 import celbound
 
@@ -8,6 +11,7 @@ from .description import SceneDescription
 
 
 def build_scene(desc: SceneDescription) -> celbound.Scene:
+    before = len(desc.warnings)
     scene = celbound.Scene()
     mesh_ids = {}
     broken: dict[str, str] = {}
@@ -20,9 +24,11 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
         if inst.mesh in broken:
             desc.warnings.append(f"object {inst.name!r} skipped: {broken[inst.mesh]}")
     material_ids = [scene.add_material(**mat.core_kwargs()) for mat in desc.materials]
-    for inst in desc.instances:
+    # Description index -> core instance (skipped objects have none), for the moves of later edits.
+    scene.instance_ids = {}
+    for index, inst in enumerate(desc.instances):
         if inst.mesh in mesh_ids:
-            scene.add_instance(
+            scene.instance_ids[index] = scene.add_instance(
                 mesh_ids[inst.mesh],
                 transform=inst.transform,
                 materials=[material_ids[i] for i in inst.materials],
@@ -45,6 +51,22 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
         scene.add_irradiance_volume(v.lo, v.hi, v.resolution)
     scene.set_world(color=desc.world.color, strength=desc.world.strength, transparent=desc.world.transparent)
     set_camera(scene, desc)
+    scene.build_warnings = desc.warnings[before:]  # said again with every edit that keeps the scene
+    return scene
+
+
+def apply_edit(edit: Any, scene: celbound.Scene | None) -> celbound.Scene:
+    """The core scene for ``edit`` (:class:`..sync.SceneEdit`): a new one when it rebuilds (or there is none),
+    else ``scene`` with its instances moved; the camera is the edit's description's either way."""
+    if edit.rebuild or scene is None:
+        scene = None  # free the old one before building the next
+        return build_scene(edit.desc)
+    for index, transform in sorted(edit.moves.items()):
+        core_index = scene.instance_ids.get(index)
+        if core_index is not None:  # an object the core refused stays out
+            scene.set_instance_transform(core_index, transform)
+    set_camera(scene, edit.desc)
+    edit.desc.warnings.extend(scene.build_warnings)
     return scene
 
 

@@ -3,6 +3,7 @@ pixel aspect) and the inverse world matrix, for the core's ``set_camera_matrices
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -37,3 +38,49 @@ def view_camera(region_data: Any, depsgraph: Any = None) -> CameraData:
         view=np.array(region_data.view_matrix, dtype=np.float64),
         projection=np.array(region_data.window_matrix, dtype=np.float64),
     )
+
+
+@dataclass
+class View:
+    """What a sync's description is seen through, with the render settings for it: F12's camera object
+    at the frame (:meth:`final`), or the 3D view's region (:meth:`region`)."""
+
+    frame: Any  # export.settings.Frame
+    camera_object: Any = None
+    region_data: Any = None
+    lighting_pass: bool = False
+    viewport: bool = False
+    preview: bool = False  # a material preview (the F12 job lights it, see session.light_preview)
+
+    @staticmethod
+    def final(camera_object: Any, frame: Any, lighting_pass: bool = False, preview: bool = False) -> "View":
+        return View(frame, camera_object=camera_object, lighting_pass=lighting_pass, preview=preview)
+
+    @staticmethod
+    def region(region_data: Any, width: int = 1, height: int = 1) -> "View":
+        from .settings import Frame
+
+        return View(Frame(width, height, 0, 0, width, height), region_data=region_data, viewport=True)
+
+    def camera(self, depsgraph: Any) -> CameraData:
+        if not self.viewport:
+            return export_camera(depsgraph, self.camera_object, self.frame.width, self.frame.height)
+        if self.region_data is None:  # no region yet: the worker sets each job's own view anyway
+            return CameraData(view=np.eye(4), projection=np.eye(4))
+        return view_camera(self.region_data, depsgraph)
+
+    def settings(self, scene: Any) -> Any:
+        from .settings import render_settings
+
+        settings = render_settings(scene, self.frame, self.lighting_pass)
+        if self.viewport and settings.threads == 0:  # automatic: leave a core to Blender's UI
+            settings.threads = viewport_threads()
+        return settings
+
+
+def viewport_threads() -> int:
+    """The viewport's render threads when the settings say automatic: all cores but one, which Blender's
+    main thread (drawing, events) needs to stay responsive while the worker renders."""
+    import os
+
+    return max(1, (os.cpu_count() or 2) - 1)

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import hashlib
+import functools
 from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numpy as np
 
@@ -45,34 +46,49 @@ class InstanceData:
         return (self.casts_shadows, self.outline, self.outline_width, self.outline_color, self.holdout)
 
 
+@functools.cache
+def material_defaults() -> dict[str, Any]:
+    """The core's material defaults (material.hpp, through ``celbound.material_defaults``); read on first use,
+    so that the add-on registers without the core and reports it missing at render time."""
+    import celbound
+
+    return celbound.material_defaults()
+
+
+def _core_default(name: str) -> Any:
+    return field(default_factory=lambda: material_defaults()[name])
+
+
 @dataclass
 class MaterialData:
+    """A material as the core's ``Scene.add_material`` takes it; unset fields are the core's defaults."""
+
     name: str
     base_color: tuple[float, float, float]
     shade_color: tuple[float, float, float] | None
-    bands: int = 0
+    bands: int = _core_default("bands")
     thresholds: list[float] | None = None
     texture: np.ndarray | None = None  # (H, W, 4) float32 linear, top row first
     texture_key: str = ""
     texture_interpolation: str = "linear"  # the Image Texture node's: "linear" or "closest"
     texture_extension: str = "repeat"  # "repeat", "extend" or "clip"
-    outline: bool = True
-    outline_width: float = 0.0
+    outline: bool = _core_default("outline")
+    outline_width: float = _core_default("outline_width")
     outline_color: tuple[float, float, float] | None = None
-    softness: float = 0.0
-    specular_size: float = 0.0  # radians; 0: no specular band
-    specular_threshold: float = 0.0
-    specular_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    rim_width: float = 0.0  # 0: no rim band
-    rim_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
-    rim_facing_light: bool = False
-    emission_color: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    emission_strength: float = 0.0
-    receives_shadows: bool = True
-    hull: bool = False
-    hull_width: float = 0.02  # world units, or pixels with hull_width_pixels
-    hull_width_pixels: bool = False
-    hull_color: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    softness: float = _core_default("softness")
+    specular_size: float = _core_default("specular_size")  # radians; 0: no specular band
+    specular_threshold: float = _core_default("specular_threshold")
+    specular_color: tuple[float, float, float] = _core_default("specular_color")
+    rim_width: float = _core_default("rim_width")  # 0: no rim band
+    rim_color: tuple[float, float, float] = _core_default("rim_color")
+    rim_facing_light: bool = _core_default("rim_facing_light")
+    emission_color: tuple[float, float, float] = _core_default("emission_color")
+    emission_strength: float = _core_default("emission_strength")
+    receives_shadows: bool = _core_default("receives_shadows")
+    hull: bool = _core_default("hull")
+    hull_width: float = _core_default("hull_width")  # world units, or pixels with hull_width_pixels
+    hull_width_pixels: bool = _core_default("hull_width_pixels")
+    hull_color: tuple[float, float, float] = _core_default("hull_color")
     # The colour attribute Base Color reads (a Color Attribute / Attribute node; "" the mesh's render colour),
     # or None. Not a core argument: the mesh carries the colours.
     vertex_color: str | None = None
@@ -129,22 +145,5 @@ class SceneDescription:
     volumes: list[VolumeData] = field(default_factory=list)
     # Said once per render in Blender's report (engine.report WARNING): skipped objects, what is not drawn.
     warnings: list[str] = field(default_factory=list)
-
-    def content_digest(self) -> str:
-        """A digest of everything but the camera: equal digests mean a core scene can be kept and only its
-        camera moved (the core then reuses its per-node lighting)."""
-        h = hashlib.blake2b(digest_size=16)
-        for inst in self.instances:
-            h.update(inst.mesh.encode())
-            h.update(np.ascontiguousarray(inst.transform, dtype=np.float64).tobytes())
-            h.update(repr((inst.materials, inst.options())).encode())
-        for mat in self.materials:
-            h.update(repr(mat.look()).encode())
-        for li in self.lights:
-            h.update(
-                repr((li.type, li.energy, li.color, sorted(li.params.items()), li.cast_shadows)).encode()
-            )
-            h.update(np.ascontiguousarray(li.transform, dtype=np.float64).tobytes())
-        h.update(repr((self.world.color, self.world.strength, self.world.transparent)).encode())
-        h.update(repr([(v.lo, v.hi, v.resolution) for v in self.volumes]).encode())
-        return h.hexdigest()
+    settings: Any = None  # the core's RenderSettings for the view (export.settings.render_settings)
+    settings_key: str = ""  # export.settings.settings_key of them

@@ -3,32 +3,37 @@
 from __future__ import annotations
 
 import hashlib
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
 from .. import compat
-from .description import ExportError, MaterialData
+from .description import ExportError, MaterialData, material_defaults
 
-DEFAULT = MaterialData(name="(none)", base_color=(0.8, 0.8, 0.8), shade_color=None)
 
-# Textures by image identity; images rarely change between frames of a render job.
-_textures: dict[tuple, tuple[np.ndarray, str]] = {}
+
+def default_material() -> MaterialData:
+    """The material of slots without one: the core's default colours."""
+    return MaterialData(name="(none)", base_color=material_defaults()["base_color"], shade_color=None)
+
+Textures = Callable[[Any], "tuple[np.ndarray, str] | None"]  # an image -> (pixels, key) or None
 
 
 class MaterialTable:
-    """Blender materials in first-use order; ``index`` gives a material's place in :attr:`materials`."""
+    """Blender materials in first-use order; ``index`` gives a material's place in :attr:`materials`.
+    ``export``: a material's export (the sync's :meth:`.ids.IdMap.material`, which keeps them across syncs)."""
 
-    def __init__(self) -> None:
+    def __init__(self, export: Callable[[Any], MaterialData] | None = None) -> None:
         self.materials: list[MaterialData] = []
         self._index: dict[int, int] = {}
         self._exported: dict[int, MaterialData] = {}
+        self._export = export or export_material
 
     def data(self, material: Any) -> MaterialData:
         """The export of a material, without numbering it."""
         key = 0 if material is None else material.as_pointer()
         if key not in self._exported:
-            self._exported[key] = DEFAULT if material is None else export_material(material)
+            self._exported[key] = default_material() if material is None else self._export(material)
         return self._exported[key]
 
     def index(self, material: Any) -> int:
@@ -39,7 +44,8 @@ class MaterialTable:
         return self._index[key]
 
 
-def export_material(material: Any) -> MaterialData:
+def export_material(material: Any, textures: Textures | None = None) -> MaterialData:
+    """``textures``: an image's pixels (the sync's :meth:`.ids.IdMap.texture` keeps them by image)."""
     settings = material.celbound
     node_color, image_node, vertex_color = _bsdf_color(material)
     image = image_node.image if image_node is not None else None
@@ -77,7 +83,7 @@ def export_material(material: Any) -> MaterialData:
     elif settings.band_mode == "THRESHOLDS":
         data.thresholds = parse_thresholds(settings.thresholds, material.name)
     if image is not None and settings.use_texture:
-        texture = image_pixels(image)
+        texture = (textures or image_pixels)(image)
         if texture is not None:
             data.texture, data.texture_key = texture
             data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
@@ -227,20 +233,15 @@ def srgb_to_linear(x: np.ndarray) -> np.ndarray:
     return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4).astype(np.float32)
 
 
-def image_pixels(image: Any) -> tuple[np.ndarray, str] | None:
-    """(H, W, 4) linear float32, top row first (Blender stores the bottom row first), and a key."""
+def image_key(image: Any) -> tuple:
+    """What an image's pixels depend on, unsaved edits aside (``is_dirty``): equal keys, equal pixels."""
     w, h = image.size
-    key = (
-        image.name_full,
-        w,
-        h,
-        image.filepath_raw,
-        image.colorspace_settings.name,
-        image.is_float,
-        bool(image.is_dirty),
-    )
-    if not image.is_dirty and key in _textures:
-        return _textures[key]
+    return (image.name_full, w, h, image.filepath_raw, image.colorspace_settings.name, image.is_float, bool(image.is_dirty))
+
+
+def image_pixels(image: Any) -> tuple[np.ndarray, str] | None:
+    """(H, W, 4) linear float32, top row first (Blender stores the bottom row first), and a digest."""
+    w, h = image.size
     if w == 0 or h == 0 or not image.has_data and not image.pixels:
         return None
     channels = image.channels
@@ -254,6 +255,4 @@ def image_pixels(image: Any) -> tuple[np.ndarray, str] | None:
     if not image.is_float and image.colorspace_settings.name == "sRGB":
         rgba[..., :3] = srgb_to_linear(rgba[..., :3])
     digest = hashlib.blake2b(rgba.tobytes(), digest_size=16).hexdigest()
-    _textures.clear()  # keep the textures of one frame at most
-    _textures[key] = (np.ascontiguousarray(rgba), digest)
-    return _textures[key]
+    return np.ascontiguousarray(rgba), digest

@@ -1,12 +1,10 @@
-"""Meshes: evaluated Blender meshes → per-corner triangle arrays, through ``foreach_get`` only.
-
-:class:`MeshCache` keys exports by the evaluated mesh datablock within a frame (instances share one export)
-and by a digest of its content across frames (an unchanged mesh is not exported again)."""
+"""Meshes: evaluated Blender meshes → per-corner triangle arrays, through ``foreach_get`` only, and the digest
+of what they read (:func:`content_key`), by which :class:`.ids.IdMap` shares and keeps the exports."""
 
 from __future__ import annotations
 
 import hashlib
-from typing import Any, Collection
+from typing import Any
 
 import numpy as np
 
@@ -104,79 +102,3 @@ def export_mesh(mesh: Any, key: str, color_layer: str | None = None) -> MeshData
         material_indices=material_indices,
         colors=corner_colors(mesh, color_layer, corner_vertex),
     )
-
-
-class MeshCache:
-    """Exports by evaluated datablock (this frame) and by content digest (across frames)."""
-
-    def __init__(self) -> None:
-        self._by_content: dict[str, MeshData | None] = {}
-        self._by_datablock: dict[int, str] = {}
-        self._used: set[str] = set()
-        # Object name -> content key, kept across frames only while the viewport says which objects
-        # changed (``keep_owners``/:meth:`forget`): an unchanged object's mesh is then not even read.
-        self._by_owner: dict[str, str] = {}
-        self._owner_data: dict[str, str] = {}  # object name -> its mesh datablock's name
-        self.exported = 0  # meshes exported from Blender data (the rest were cache hits)
-        self.reused = 0
-        self.read = 0  # meshes whose content was read to find their key (the rest were known by owner)
-
-    def begin_frame(self, keep_owners: bool = False) -> None:
-        """Forgets the datablocks of the last frame (evaluated meshes are rebuilt per frame) and drops
-        exports the last frame did not use. ``keep_owners``: the caller tracks changes (depsgraph updates)
-        and has :meth:`forget`-ten the objects whose geometry changed."""
-        self._by_content = {k: v for k, v in self._by_content.items() if k in self._used}
-        self._by_datablock.clear()
-        if not keep_owners:
-            self._by_owner.clear()
-        self._by_owner = {o: k for o, k in self._by_owner.items() if k in self._by_content}
-        self._used = set()
-        self.exported = self.reused = self.read = 0
-
-    def forget(self, owners: set[str] | None = None, meshes: Collection[str] = ()) -> None:
-        """Objects whose geometry changed, and objects whose mesh datablock (by name) changed; None: all."""
-        if owners is None:
-            self._by_owner.clear()
-            return
-        for owner in list(self._by_owner):
-            if owner.split("\0")[0] in owners or self._owner_data.get(owner) in meshes:
-                del self._by_owner[owner]
-
-    def get(
-        self, mesh: Any, by_datablock: bool = True, owner: str = "", color_layer: str | None = None
-    ) -> MeshData | None:
-        """The export of an evaluated mesh. ``by_datablock=False`` for temporary meshes (``to_mesh``), whose
-        address Blender reuses. ``owner``: the object's name, for :meth:`begin_frame`'s ``keep_owners``."""
-        pointer = (mesh.as_pointer(), color_layer)
-        if owner and color_layer is not None:
-            owner = f"{owner}\0{color_layer}"
-        key = self._by_datablock.get(pointer) if by_datablock else None
-        if key is None and owner:
-            key = self._by_owner.get(owner)
-            if key is not None:
-                self.reused += 1
-                if by_datablock:
-                    self._by_datablock[pointer] = key
-        if key is None:
-            key = content_key(mesh, color_layer)
-            self.read += 1
-            if owner:
-                self._by_owner[owner] = key
-                self._owner_data[owner] = mesh.name
-            if by_datablock:
-                self._by_datablock[pointer] = key
-            if key in self._by_content:
-                self.reused += 1
-            else:
-                try:
-                    self._by_content[key] = export_mesh(mesh, key, color_layer)
-                except ExportError:  # not cached: every object that uses it is told
-                    self._by_owner.pop(owner, None)
-                    self._by_datablock.pop(pointer, None)
-                    raise
-                self.exported += 1
-        self._used.add(key)
-        return self._by_content[key]
-
-    def used(self) -> dict[str, MeshData]:
-        return {k: m for k in sorted(self._used) if (m := self._by_content.get(k)) is not None}

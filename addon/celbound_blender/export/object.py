@@ -10,13 +10,15 @@ import numpy as np
 from . import light as light_export
 from .description import ExportCancelled, ExportError, InstanceData, LightData
 from .material import MaterialTable
-from .mesh import MeshCache
 
 # Object types whose evaluated geometry becomes triangles (non-mesh ones through ``to_mesh``).
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 
 # progress(objects done, objects in the depsgraph) -> False to stop the export
 Progress = Callable[[int, int], bool]
+# geometry(evaluated object, its instance, the colour layer its materials read) -> the mesh export or None
+# (the sync's IdMap.geometry); raises ExportError for geometry the core cannot take
+Geometry = Callable[[Any, Any, "str | None"], Any]
 
 
 def matrix(m: Any) -> np.ndarray:
@@ -25,7 +27,7 @@ def matrix(m: Any) -> np.ndarray:
 
 def export_instances(
     depsgraph: Any,
-    meshes: MeshCache,
+    geometry: Geometry,
     materials: MaterialTable,
     progress: Progress | None = None,
     warnings: list[str] | None = None,
@@ -59,14 +61,7 @@ def export_instances(
             slots = list(ob.data.materials)
         layer = _color_layer(slots, materials)
         try:
-            if ob.type == "MESH":
-                data = meshes.get(ob.data, owner="" if inst.is_instance else ob.name, color_layer=layer)
-            else:
-                temp = ob.to_mesh()
-                try:
-                    data = meshes.get(temp, by_datablock=False, color_layer=layer) if temp is not None else None
-                finally:
-                    ob.to_mesh_clear()
+            data = geometry(ob, inst, layer)
         except ExportError as exc:
             skipped.setdefault(ob.name, str(exc))
             continue

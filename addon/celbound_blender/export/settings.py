@@ -120,3 +120,9 @@ def render_settings(scene: Any, frame: Frame, lighting_pass: bool = False) -> ce
         octree_min_primitives=cb.octree_min_primitives,
         paper_verify=cb.paper_verify,
     )
+
+
+def settings_key(settings: celbound.RenderSettings) -> str:
+    """The one key of a render's settings (every setting, the region included): equal keys, equal
+    settings. The sync records it with every description; the viewport compares it to start a new job."""
+    return repr(sorted(settings.to_dict().items()))

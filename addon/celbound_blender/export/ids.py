@@ -1,0 +1,177 @@
+"""The exports kept across syncs, keyed by Blender datablock (Cycles' ``id_map``): each object's geometry,
+the mesh exports by content, materials and image textures. :class:`..sync.BlenderSync` owns one and tags
+what the depsgraph updates say changed (``sync_recalc``); the export modules ask it for every datablock.
+
+``tracked`` (the viewport): an entry that is not tagged is trusted, so an unchanged object's mesh is not even
+read. Untracked (F12 and ``-a``, where a new frame comes without a list of updates): every mesh is read again
+to find its content key, and only a new key is exported; materials are exported again (cheap), their textures
+kept by image. Entries no export used are dropped at :meth:`IdMap.end`."""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Any
+
+from .description import ExportError, MaterialData, MeshData
+
+# The export modules (they import bpy through compat) are imported where they are used, so that the sync's
+# update logic loads without Blender (tests/blender/test_viewport_logic.py).
+
+# (object name, colour layer the materials read) -> the content key of its evaluated mesh
+GeometryKey = tuple[str, "str | None"]
+
+
+class IdMap:
+    def __init__(self, tracked: bool = False) -> None:
+        self.tracked = tracked
+        self._geometry: dict[GeometryKey, str] = {}
+        self._object_data: dict[str, str] = {}  # object name -> its mesh datablock's name
+        self._meshes: dict[str, MeshData | None] = {}  # content key -> export (None: no triangles)
+        self._materials: dict[str, MaterialData] = {}  # material name_full -> export
+        self._textures: dict[tuple, tuple[Any, str]] = {}  # image key -> (pixels, digest)
+        self._tagged_objects: set[str] = set()
+        self._tagged_meshes: set[str] = set()
+        self._tagged_materials: set[str] = set()
+        self._all_tagged = True  # nothing exported yet
+        self._materials_tagged = self._images_tagged = False
+        # This sync's: evaluated datablocks (instances share one), what was used.
+        self._pointers: dict[tuple[int, str | None], str] = {}
+        self._used: dict[str, set] = {"meshes": set(), "materials": set(), "textures": set(), "geometry": set()}
+        self.counts: Counter[str] = Counter()
+
+    # ------------------------------------------------------------------------------------ sync_recalc
+    def tag_object(self, name: str) -> None:
+        """The object's evaluated geometry changed (``is_updated_geometry``)."""
+        self._tagged_objects.add(name)
+
+    def tag_mesh(self, name: str) -> None:
+        """A mesh datablock changed: the objects using it are read again."""
+        self._tagged_meshes.add(name)
+
+    def tag_material(self, name: str) -> None:
+        self._tagged_materials.add(name)
+
+    def tag_materials(self, images: bool = False) -> None:
+        """A node group, texture or (``images``) an image changed: every material is exported again."""
+        self._materials_tagged = True
+        self._images_tagged = self._images_tagged or images
+
+    def tag_all(self) -> None:
+        """Something the map cannot attribute (an image, a node group): export every entry again."""
+        self._all_tagged = True
+
+    # ------------------------------------------------------------------------------------ one sync
+    def begin(self) -> None:
+        self._pointers.clear()
+        for used in self._used.values():
+            used.clear()
+        self.counts = Counter()
+        if self._all_tagged:
+            self._geometry.clear()
+        if self._all_tagged or self._materials_tagged:
+            self._materials.clear()
+        if self._all_tagged or self._images_tagged:
+            self._textures.clear()
+
+    def end(self) -> None:
+        """Drops what this sync did not use and the tags it has acted on."""
+        used = self._used
+        self._meshes = {k: v for k, v in self._meshes.items() if k in used["meshes"]}
+        self._geometry = {k: v for k, v in self._geometry.items() if k in used["geometry"]}
+        self._materials = {k: v for k, v in self._materials.items() if k in used["materials"]}
+        self._textures = {k: v for k, v in self._textures.items() if k in used["textures"]}
+        self._tagged_objects.clear()
+        self._tagged_meshes.clear()
+        self._tagged_materials.clear()
+        self._all_tagged = self._materials_tagged = self._images_tagged = False
+
+    def _trusted(self, owner: str, data_name: str) -> bool:
+        return (
+            self.tracked
+            and not self._all_tagged
+            and owner not in self._tagged_objects
+            and data_name not in self._tagged_meshes
+        )
+
+    def geometry(self, ob: Any, inst: Any, layer: str | None) -> MeshData | None:
+        """The export of an object's evaluated geometry (None: no triangles). Raises ExportError for geometry
+        the core cannot take (the object is skipped)."""
+        if ob.type != "MESH":
+            temp = ob.to_mesh()  # a temporary mesh: its address is reused, so it is known by content only
+            try:
+                return self._mesh(temp, None, layer) if temp is not None else None
+            finally:
+                ob.to_mesh_clear()
+        mesh = ob.data
+        pointer = (mesh.as_pointer(), layer)
+        key = self._pointers.get(pointer)
+        owner = (ob.name, layer) if not inst.is_instance else None
+        if key is None and owner is not None and self._trusted(ob.name, self._object_data.get(ob.name, "")):
+            key = self._geometry.get(owner)
+            if key is not None and key in self._meshes:
+                self.counts["meshes_kept"] += 1
+                self._pointers[pointer] = key
+            else:
+                key = None
+        if key is None:
+            return self._mesh(mesh, pointer, layer, owner)
+        if owner is not None:
+            self._used["geometry"].add(owner)
+            self._geometry[owner] = key
+            self._object_data[ob.name] = mesh.name
+        self._used["meshes"].add(key)
+        return self._meshes[key]
+
+    def _mesh(self, mesh: Any, pointer: Any, layer: str | None, owner: GeometryKey | None = None) -> MeshData | None:
+        from . import mesh as mesh_export
+
+        key = mesh_export.content_key(mesh, layer)
+        self.counts["meshes_read"] += 1
+        if key in self._meshes:
+            self.counts["meshes_kept"] += 1
+        else:
+            self._meshes[key] = mesh_export.export_mesh(mesh, key, layer)  # ExportError: nothing is kept
+            self.counts["meshes_exported"] += 1
+        if pointer is not None:
+            self._pointers[pointer] = key
+        if owner is not None:
+            self._geometry[owner] = key
+            self._object_data[owner[0]] = mesh.name
+            self._used["geometry"].add(owner)
+        self._used["meshes"].add(key)
+        return self._meshes[key]
+
+    def meshes_used(self) -> dict[str, MeshData | None]:
+        """This sync's mesh exports by content key."""
+        return {k: self._meshes[k] for k in self._used["meshes"] if k in self._meshes}
+
+    def material(self, material: Any) -> MaterialData:
+        name = material.name_full
+        self._used["materials"].add(name)
+        kept = self._materials.get(name)
+        if kept is not None and self.tracked and name not in self._tagged_materials:
+            return kept
+        from . import material as material_export
+
+        data = material_export.export_material(material, self.texture)
+        self._materials[name] = data
+        self.counts["materials_exported"] += 1
+        return data
+
+    def texture(self, image: Any) -> tuple[Any, str] | None:
+        """(pixels, digest) of an image, read again only when its key (name, size, file, colour space, ...)
+        changes or it has unsaved edits."""
+        from . import material as material_export
+
+        key = material_export.image_key(image)
+        self._used["textures"].add(key)
+        if not image.is_dirty and key in self._textures:
+            return self._textures[key]
+        found = material_export.image_pixels(image)
+        self.counts["textures_read"] += 1
+        if found is not None:
+            self._textures[key] = found
+        return found
+
+
+__all__ = ["ExportError", "IdMap"]

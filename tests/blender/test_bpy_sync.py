@@ -1,0 +1,150 @@
+"""The one Blender sync (issue #14) through the bpy wheel: F12 and the viewport export through the same
+BlenderSync; moving one object re-exports nothing else and only moves that instance in the core scene
+(issue #18: the 100-Suzanne scene); editing a material re-exports that material alone; a changed setting
+renders again without an export. Every kept or edited core scene renders exactly as one built afresh."""
+
+from __future__ import annotations
+
+from .conftest import needs_bpy, run_bpy
+
+SUZANNES = """
+import time
+import celbound
+from celbound_blender import session as cb_session, sync as cb_sync, viewport
+from celbound_blender.export.build import apply_edit, build_scene
+scene = new_scene(96, 64)
+add_camera(scene, location=(13.5, -40, 25), target=(13.5, 13.5, 0), lens=35)
+red = principled_material("Red", (0.8, 0.2, 0.1))
+blue = principled_material("Blue", (0.1, 0.3, 0.9))
+monkeys = []
+for i in range(100):
+    bpy.ops.mesh.primitive_monkey_add(location=(3 * (i % 10), 3 * (i // 10), 0))
+    ob = bpy.context.object
+    ob.data.materials.append(red if i % 2 else blue)
+    monkeys.append(ob)
+bpy.ops.object.light_add(type="SUN", rotation=(0.6, 0.3, 0.4))
+scene.world.color = (0.1, 0.1, 0.12)
+settings = celbound.RenderSettings(width=96, height=64, threads=2)
+
+session = viewport.ViewportSession()  # its sync, tracked, without a window
+dg = bpy.context.evaluated_depsgraph_get(); dg.update()
+session.export(dg)
+core = apply_edit(session.new_edit, None); session.new_edit = None
+out["first"] = dict(session.last_export)
+bpy.app.handlers.depsgraph_update_post.append(lambda scene, depsgraph: session.update(depsgraph))
+
+def check(name, fn):
+    '''Edits, lets the depsgraph report it, applies the session's edit to the kept core scene and compares
+    its render with a scene built afresh from the same description.'''
+    global core
+    fn()
+    t0 = time.perf_counter()
+    bpy.context.evaluated_depsgraph_get().update()
+    t_sync = time.perf_counter() - t0
+    edit, session.new_edit = session.new_edit, None
+    t0 = time.perf_counter()
+    if edit is not None:
+        core = apply_edit(edit, core)
+    kept = celbound.render(core, settings)
+    t_render = time.perf_counter() - t0
+    fresh = celbound.render(build_scene(session.desc), settings)
+    out[name] = dict(session.last_export, t_sync=t_sync, t_render=t_render,
+                     same=bool(np.array_equal(kept.image, fresh.image)
+                               and all(np.array_equal(kept.passes[k], fresh.passes[k]) for k in fresh.passes)))
+
+celbound.render(core, settings)
+check("move", lambda: setattr(monkeys[42], "location", (14.0, 10.0, 2.0)))
+check("move_again", lambda: setattr(monkeys[42], "rotation_euler", (0.3, 0.2, 0.9)))
+check("material", lambda: red.node_tree.nodes["Principled BSDF"].inputs["Base Color"].__setattr__("default_value", (0.1, 0.9, 0.1, 1)))
+def edit_mesh():
+    monkeys[7].data.vertices[0].co.z += 0.5
+    monkeys[7].data.update()
+check("mesh", edit_mesh)
+out["same_object"] = type(session.sync) is cb_sync.BlenderSync and type(cb_session.JobState().sync) is cb_sync.BlenderSync
+"""
+
+
+@needs_bpy
+def test_moving_one_of_100_suzannes_reexports_nothing_else(tmp_path):
+    out = run_bpy(SUZANNES, tmp_path)
+    first, move, again, material, mesh = (out[k] for k in ("first", "move", "move_again", "material", "mesh"))
+    assert first["objects"] == 100 and first["meshes_read"] == 100 and first["meshes_exported"] == 1
+    for step in (move, again):  # one instance moved in the kept core scene, nothing read again
+        assert step["meshes_read"] == 0 and step["meshes_exported"] == 0 and step["materials_exported"] == 0
+        assert step["core"] == "1 moved" and step["instances_moved"] == ["Suzanne.042"], step
+        assert step["same"], "the moved core scene renders as one built afresh"
+    # A material edit re-exports that material only (the core scene is built again from the kept meshes).
+    assert material["materials_exported"] == 1 and material["meshes_read"] == 0 and material["core"] == "rebuilt"
+    assert material["same"]
+    # A mesh edit reads that object's mesh alone.
+    assert mesh["meshes_read"] == 1 and mesh["meshes_exported"] == 1 and mesh["materials_exported"] == 0
+    assert mesh["same"]
+    assert out["same_object"]
+    print(f"100 Suzannes, one moved: sync {move['t_sync'] * 1000:.1f} ms, edit + render {move['t_render'] * 1000:.1f} ms")
+
+
+F12 = """
+import celbound
+from celbound_blender import session as cb_session, sync as cb_sync
+calls = []
+export = cb_sync.BlenderSync.export
+def counted(self, depsgraph, view, progress=None):
+    calls.append("viewport" if view.viewport else "f12")
+    return export(self, depsgraph, view, progress)
+cb_sync.BlenderSync.export = counted
+scene = new_scene(96, 64)
+add_camera(scene)
+red = principled_material("Red", (0.8, 0.2, 0.1))
+bpy.ops.mesh.primitive_uv_sphere_add(radius=1.0, location=(-1.2, 0, 1))
+sphere = bpy.context.object
+sphere.data.materials.append(red)
+bpy.ops.mesh.primitive_cube_add(size=1.2, location=(1.5, 0.5, 0.6))
+cube = bpy.context.object
+cube.data.materials.append(red)
+bpy.ops.object.light_add(type="SUN", rotation=(0.6, 0.3, 0.4))
+bpy.ops.object.light_add(type="POINT", location=(2, -2, 3))
+scene.world.color = (0.1, 0.1, 0.12)
+cube.location = (1.5, 0.5, 0.6); cube.keyframe_insert("location", frame=1)
+cube.location = (1.0, 0.0, 1.5); cube.keyframe_insert("location", frame=2)
+scene.frame_start, scene.frame_end = 1, 3
+infos = []
+def post(*_):
+    infos.append(dict(cb_engine.last_info["sync"], kept=cb_engine.last_info["scene_kept"]))
+bpy.app.handlers.render_post.append(post)
+scene.render.image_settings.file_format = "PNG"
+scene.render.filepath = "frames/f_"
+bpy.ops.render.render(animation=True)  # frame 2: the cube moved; frame 3: nothing did
+out["animation"] = infos
+# A changed setting in the same job renders again without an export, as a fresh scene would.
+from celbound_blender.export.build import apply_edit
+state = cb_session.JobState()
+from celbound_blender.export.camera import View
+from celbound_blender.export.settings import frame_of
+dg = bpy.context.evaluated_depsgraph_get()
+view = View.final(scene.camera, frame_of(scene.render))
+cb_session.prepare_frame(state, dg, view)
+scene.celbound.bands = 4
+dg = bpy.context.evaluated_depsgraph_get(); dg.update()
+desc, core, edit = cb_session.prepare_frame(state, dg, view)
+out["setting"] = dict(state.sync.report)
+kept = celbound.render(core, desc.settings)
+fresh = __import__("bpy_helpers").core_render(scene)[0]
+out["setting_same"] = bool(np.array_equal(kept.image, fresh.image))
+from celbound_blender import viewport
+session = viewport.ViewportSession()
+session.export(dg)
+out["calls"] = calls
+"""
+
+
+@needs_bpy
+def test_f12_goes_through_the_same_sync(tmp_path):
+    out = run_bpy(F12, tmp_path)
+    first, moved, still = out["animation"]
+    assert first["core"] == "rebuilt" and not first["kept"]
+    assert moved["core"] == "1 moved" and moved["instances_moved"] == ["Cube"] and moved["kept"]
+    assert moved["meshes_exported"] == 0 and still["core"] == "kept" and still["meshes_exported"] == 0
+    setting = out["setting"]
+    assert setting["settings_changed"] and setting["core"] == "kept" and setting["meshes_exported"] == 0
+    assert out["setting_same"]
+    assert out["calls"] == ["f12"] * 3 + ["f12", "f12", "viewport"]
