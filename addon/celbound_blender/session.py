@@ -52,7 +52,11 @@ def prepare_frame(
     if edit.rebuild:
         state.scene = None  # free the old one before building the next
         state.scenes_built += 1
-    state.scene = apply_edit(edit, state.scene)
+    try:
+        state.scene = apply_edit(edit, state.scene)
+    except BaseException:
+        state.scene = None  # half edited: the next frame builds it from its (whole) description
+        raise
     state.frames += 1
     return desc, state.scene, edit
 

@@ -257,7 +257,11 @@ class ViewportRenderer:
         if job.edit is not None:
             if job.edit.rebuild:
                 self.scenes_built += 1
-            self.scene = self._apply(job.edit, self.scene)
+            try:
+                self.scene = self._apply(job.edit, self.scene)
+            except BaseException:
+                self.scene = None  # half edited: the next edit builds it from its (whole) description
+                raise
         if self.scene is None:
             return
         self._set_camera(self.scene, job.view, job.projection)
