@@ -6,9 +6,9 @@ edit that brings the core scene from the last description to the new one (:class
   and returns whether to export again (:data:`EXPORT`), only render again (:data:`RENDER`) or neither.
 - :meth:`BlenderSync.export` (main thread, reads bpy): the description; untagged datablocks come from the
   cache (the viewport's ``tracked`` map does not even read them).
-- :meth:`BlenderSync.edit` → :class:`SceneEdit`: rebuild the core scene (materials, lights, world, the
-  instance list or a mesh changed), or only move instances (``Scene.set_instance_transform``), or nothing
-  but the camera. ``export.build.apply_edit`` applies it: on the main thread for F12, on the viewport's
+- :meth:`BlenderSync.edit` → :class:`SceneEdit`: rebuild the core scene (materials, lights, world or the
+  instance list changed), or only move instances (``Scene.set_instance_transform``) and give edited
+  objects their new mesh (``Scene.set_instance_mesh``), or nothing but the camera. ``export.build.apply_edit`` applies it: on the main thread for F12, on the viewport's
   worker there.
 
 :attr:`BlenderSync.report` says what the last sync exported and what the core scene needed (and
@@ -61,11 +61,13 @@ def update_level(updates: Iterable[Any]) -> int:
 @dataclass
 class SceneEdit:
     """What a core scene needs to show ``desc``: ``rebuild`` it, or move the instances in ``moves``
-    (description index → world matrix); with neither, only the camera (set with every edit)."""
+    (description index → world matrix) and give those in ``remeshed`` their new mesh (description index →
+    mesh key); with none of these, only the camera (set with every edit)."""
 
     desc: Any
     rebuild: bool
     moves: dict[int, np.ndarray] = field(default_factory=dict)
+    remeshed: dict[int, str] = field(default_factory=dict)
 
     def after(self, older: "SceneEdit | None") -> "SceneEdit":
         """This edit applied to a scene that has not had ``older`` yet (the viewport's worker skips jobs)."""
@@ -73,13 +75,19 @@ class SceneEdit:
             return self
         if self.rebuild or older.rebuild:
             return SceneEdit(self.desc, True)
-        return SceneEdit(self.desc, False, {**older.moves, **self.moves})
+        return SceneEdit(self.desc, False, {**older.moves, **self.moves}, {**older.remeshed, **self.remeshed})
+
+    @property
+    def changes(self) -> bool:
+        return self.rebuild or bool(self.moves) or bool(self.remeshed)
 
     @property
     def summary(self) -> str:
         if self.rebuild:
             return "rebuilt"
-        return f"{len(self.moves)} moved" if self.moves else "kept"
+        parts = [f"{len(self.moves)} moved"] if self.moves else []
+        parts += [f"{len(self.remeshed)} remeshed"] if self.remeshed else []
+        return ", ".join(parts) or "kept"
 
 
 def _light_look(li: Any) -> tuple:
@@ -93,7 +101,6 @@ def _shared_look(desc: Any) -> tuple:
         [_light_look(li) for li in desc.lights],
         (desc.world.color, desc.world.strength, desc.world.transparent),
         [(v.lo, v.hi, v.resolution) for v in desc.volumes],
-        sorted(desc.meshes),
     )
 
 
@@ -103,12 +110,15 @@ def scene_edit(old: Any, new: Any) -> SceneEdit:
     if old is None or len(old.instances) != len(new.instances) or _shared_look(old) != _shared_look(new):
         return SceneEdit(new, True)
     moves: dict[int, np.ndarray] = {}
+    remeshed: dict[int, str] = {}
     for i, (a, b) in enumerate(zip(old.instances, new.instances)):
-        if (a.name, a.mesh, a.materials, a.options()) != (b.name, b.mesh, b.materials, b.options()):
+        if (a.name, a.materials, a.options()) != (b.name, b.materials, b.options()):
             return SceneEdit(new, True)
+        if a.mesh != b.mesh:
+            remeshed[i] = b.mesh
         if not np.array_equal(a.transform, b.transform):
             moves[i] = b.transform
-    return SceneEdit(new, False, moves)
+    return SceneEdit(new, False, moves, remeshed)
 
 
 class BlenderSync:
@@ -175,9 +185,10 @@ class BlenderSync:
         edit = scene_edit(self.desc, desc)
         self.desc = desc
         self.report.update(
-            scene_changed=edit.rebuild or bool(edit.moves),
+            scene_changed=edit.changes,
             core=edit.summary,
             instances_moved=sorted(desc.instances[i].name for i in edit.moves),
+            instances_remeshed=sorted(desc.instances[i].name for i in edit.remeshed),
         )
         return edit
 

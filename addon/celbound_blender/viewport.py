@@ -336,7 +336,7 @@ class ViewportSession:
         self.last_export = dict(self.sync.report)
         print(self.sync.log_line().replace("Celbound sync", "Celbound viewport"))
         self.desc = desc
-        if edit.rebuild or edit.moves:
+        if edit.changes:
             self.new_edit = edit.after(self.new_edit)
 
     # ------------------------------------------------------------------------------------ drawing

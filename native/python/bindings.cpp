@@ -539,6 +539,20 @@ PYBIND11_MODULE(_core, m) {
             "Moves an instance (its object-to-world matrix, row-major). The next render rebuilds only the top "
             "level of the BVH and renders exactly as a scene built with the instance there.")
         .def(
+            "set_instance_mesh",
+            [](Scene& s, std::int64_t instance, std::int64_t mesh) {
+                if (instance < 0 || static_cast<std::size_t>(instance) >= s.instances().size())
+                    bad("instance: no instance with id " + std::to_string(instance) + " (the scene has " +
+                        std::to_string(s.instances().size()) + ")");
+                if (mesh < 0 || static_cast<std::size_t>(mesh) >= s.meshes().size())
+                    bad("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
+                        std::to_string(s.meshes().size()) + ")");
+                s.set_instance_mesh(static_cast<std::uint32_t>(instance), static_cast<std::uint32_t>(mesh));
+            },
+            py::arg("instance"), py::arg("mesh"),
+            "Gives an instance another mesh (add_mesh's id): the next render rebuilds only the top level of the "
+            "BVH and renders exactly as a scene built with that mesh there.")
+        .def(
             "add_material",
             [](Scene& s, const py::object& base_color, const py::object& shade_color, int bands,
                const py::object& thresholds, const py::object& texture, bool outline, float outline_width,

@@ -98,6 +98,18 @@ void Scene::set_instance_transform(std::uint32_t instance, const mat4& object_to
     ++content_version_;
 }
 
+void Scene::set_instance_mesh(std::uint32_t instance, std::uint32_t mesh) {
+    if (instance >= instances_.size())
+        throw InvalidArgument("instance: no instance with id " + std::to_string(instance) + " (the scene has " +
+                              std::to_string(instances_.size()) + ")");
+    if (mesh >= meshes_.size())
+        throw InvalidArgument("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
+                              std::to_string(meshes_.size()) + ")");
+    instances_[instance].mesh = mesh;
+    top_level_built_ = false;
+    ++content_version_;
+}
+
 std::uint32_t Scene::add_material(Material material) {
     if (!finite_non_negative(material.base_color))
         throw InvalidArgument("base_color: must be finite and non-negative");

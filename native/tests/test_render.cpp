@@ -586,6 +586,21 @@ TEST(Render, AMovedInstanceRendersAsOneBuiltThere) {
         expect_identical(after, render(fresh, s));
         EXPECT_NE(before.image, after.image);
     }
+    {
+        SCOPED_TRACE("another mesh");
+        RenderSettings s = rich_settings();
+        Scene edited;
+        rich_scene(edited);
+        render(edited, s);
+        edited.set_instance_mesh(0, edited.add_mesh(test::uv_sphere(0.7f, 12, 6)));
+        Scene fresh;
+        fresh.add_mesh(test::uv_sphere(0.7f, 12, 6));  // mesh ids as in `edited` do not matter to the image
+        rich_scene(fresh);
+        fresh.set_instance_mesh(0, 0);
+        expect_identical(render(edited, s), render(fresh, s));
+        EXPECT_THROW(edited.set_instance_mesh(0, 9), InvalidArgument);
+        EXPECT_THROW(edited.set_instance_mesh(9, 0), InvalidArgument);
+    }
     Scene scene;
     rich_scene(scene);
     mat4 nan(1.0f);

@@ -1,6 +1,7 @@
 """The one Blender sync (issue #14) through the bpy wheel: F12 and the viewport export through the same
 BlenderSync; moving one object re-exports nothing else and only moves that instance in the core scene
-(issue #18: the 100-Suzanne scene); editing a material re-exports that material alone; a changed setting
+(issue #18: the 100-Suzanne scene); editing a mesh reads that mesh alone and gives its instance the new
+mesh in the kept core scene; editing a material re-exports that material alone; a changed setting
 renders again without an export. Every kept or edited core scene renders exactly as one built afresh."""
 
 from __future__ import annotations
@@ -76,8 +77,9 @@ def test_moving_one_of_100_suzannes_reexports_nothing_else(tmp_path):
     # A material edit re-exports that material only (the core scene is built again from the kept meshes).
     assert material["materials_exported"] == 1 and material["meshes_read"] == 0 and material["core"] == "rebuilt"
     assert material["same"]
-    # A mesh edit reads that object's mesh alone.
+    # A mesh edit reads that object's mesh alone; its instance gets the new mesh in the kept core scene.
     assert mesh["meshes_read"] == 1 and mesh["meshes_exported"] == 1 and mesh["materials_exported"] == 0
+    assert mesh["core"] == "1 remeshed" and mesh["instances_remeshed"] == ["Suzanne.007"], mesh
     assert mesh["same"]
     assert out["same_object"]
     print(f"100 Suzannes, one moved: sync {move['t_sync'] * 1000:.1f} ms, edit + render {move['t_render'] * 1000:.1f} ms")

@@ -93,6 +93,10 @@ def test_scene_edit_moves_only_what_moved():
     assert sync.scene_edit(b, b).summary == "kept"
     assert sync.scene_edit(b, description([np.eye(4), moved], ("blue",))).rebuild  # a material changed
     assert sync.scene_edit(b, description([np.eye(4)])).rebuild  # an object went
+    c = description([np.eye(4), moved])
+    c.instances[0].mesh = "edited"
+    remeshed = sync.scene_edit(b, c)
+    assert not remeshed.rebuild and remeshed.remeshed == {0: "edited"} and remeshed.summary == "1 remeshed"
     later = sync.scene_edit(b, description([moved, moved]))
     assert later.after(edit).moves.keys() == {0, 1} and later.after(sync.SceneEdit(a, True)).rebuild
 
@@ -318,7 +322,7 @@ def edit():
     monkeys[5].data.vertices[0].co.x += 0.5
     monkeys[5].data.update()
 step("edit", edit)
-out["new_edit"] = session.new_edit is not None and session.new_edit.rebuild
+out["new_edit"] = session.new_edit is not None and session.new_edit.rebuild  # the first export was never handed over
 """,
         tmp_path,
     )
@@ -327,7 +331,7 @@ out["new_edit"] = session.new_edit is not None and session.new_edit.rebuild
     assert move["meshes_read"] == 0 and move["meshes_kept"] == 10 and move["scene_changed"]
     assert move["core"] == "1 moved" and move["instances_moved"] == ["Suzanne.003"]
     assert edit["meshes_read"] == 1 and edit["meshes_exported"] == 1 and edit["meshes_kept"] == 9
-    assert edit["core"] == "rebuilt" and out["new_edit"]
+    assert edit["core"] == "1 remeshed" and out["new_edit"]
 
 
 def test_every_pass_reaches_the_viewport_at_the_region_size():

@@ -15,8 +15,9 @@ from .test_pruning import assert_identical
 MOVED = translate((0.4, -0.3, 0.2)) @ rotate("z", 0.7) @ scale(0.8)
 
 
-def crowd(moved_to=None) -> celbound.Scene:
-    """Spheres and a box on a floor in sun and point light; instance 2 at ``moved_to`` if given."""
+def crowd(moved_to=None, mesh_3=None) -> celbound.Scene:
+    """Spheres on a floor in sun and point light; instance 3 at ``moved_to`` and with the mesh ``mesh_3``
+    (positions, triangles) if given."""
     scene = celbound.Scene()
     positions, triangles, normals = prim.uv_sphere(0.6, segments=24, rings=12)
     sphere = scene.add_mesh(positions, triangles, normals=normals)
@@ -31,7 +32,8 @@ def crowd(moved_to=None) -> celbound.Scene:
         where = translate((x, 0.3 * k, 0.6))
         if k == 2 and moved_to is not None:
             where = moved_to
-        scene.add_instance(sphere, transform=where, materials=[red if k % 2 else blue])
+        mesh = sphere if k != 2 or mesh_3 is None else scene.add_mesh(*mesh_3)
+        scene.add_instance(mesh, transform=where, materials=[red if k % 2 else blue])
     scene.add_light("sun", energy=3.0, direction=(0.3, 0.5, -1.0))
     scene.add_light("point", energy=400.0, position=(2.0, -3.0, 4.0))
     scene.set_camera(look_at((0.0, -9.0, 4.0), (0.3, 0.0, 0.5)), lens=35.0)
@@ -57,6 +59,20 @@ def test_a_moved_instance_renders_as_a_scene_built_with_it_there(pruning):
         assert after.stats[key] == expected.stats[key], key
     assert after.stats["bvh_nodes"] == expected.stats["bvh_nodes"]
     assert not np.array_equal(before.image, after.image)
+
+
+@pytest.mark.parametrize("pruning", ["off", "exact"])
+def test_an_instance_given_another_mesh_renders_as_a_scene_built_with_it(pruning):
+    box_p, box_t, _ = prim.box((0.9, 0.9, 0.9))
+    edited = crowd()
+    celbound.render(edited, settings(pruning))
+    edited.set_instance_mesh(3, edited.add_mesh(box_p, box_t))
+    expected_scene = crowd(mesh_3=(box_p, box_t))
+    assert_identical(celbound.render(edited, settings(pruning)), celbound.render(expected_scene, settings(pruning)))
+    with pytest.raises(ValueError, match="mesh"):
+        edited.set_instance_mesh(3, 99)
+    with pytest.raises(ValueError, match="instance"):
+        edited.set_instance_mesh(99, 0)
 
 
 def test_bad_moves_are_refused_and_change_nothing():

@@ -24,8 +24,10 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
         if inst.mesh in broken:
             desc.warnings.append(f"object {inst.name!r} skipped: {broken[inst.mesh]}")
     material_ids = [scene.add_material(**mat.core_kwargs()) for mat in desc.materials]
-    # Description index -> core instance (skipped objects have none), for the moves of later edits.
+    # Description index -> core instance (skipped objects have none) and mesh key -> core mesh, for the
+    # edits that keep the scene.
     scene.instance_ids = {}
+    scene.mesh_ids = mesh_ids
     for index, inst in enumerate(desc.instances):
         if inst.mesh in mesh_ids:
             scene.instance_ids[index] = scene.add_instance(
@@ -56,11 +58,20 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
 
 
 def apply_edit(edit: Any, scene: celbound.Scene | None) -> celbound.Scene:
-    """The core scene for ``edit`` (:class:`..sync.SceneEdit`): a new one when it rebuilds (or there is none),
-    else ``scene`` with its instances moved; the camera is the edit's description's either way."""
-    if edit.rebuild or scene is None:
+    """The core scene for ``edit`` (:class:`..sync.SceneEdit`): a new one when it rebuilds (or there is none,
+    or an edited object's instance or new mesh is one the core refuses), else ``scene`` with its instances
+    moved and given their new meshes; the camera is the edit's description's either way."""
+    if edit.rebuild or scene is None or any(i not in scene.instance_ids for i in edit.remeshed):
         scene = None  # free the old one before building the next
         return build_scene(edit.desc)
+    try:
+        for key in sorted(set(edit.remeshed.values()) - set(scene.mesh_ids)):
+            scene.mesh_ids[key] = add_mesh(scene, edit.desc.meshes[key])
+    except ValueError:  # the core refuses the new mesh: build_scene skips that object with a warning
+        scene = None
+        return build_scene(edit.desc)
+    for index, key in sorted(edit.remeshed.items()):
+        scene.set_instance_mesh(scene.instance_ids[index], scene.mesh_ids[key])
     for index, transform in sorted(edit.moves.items()):
         core_index = scene.instance_ids.get(index)
         if core_index is not None:  # an object the core refused stays out

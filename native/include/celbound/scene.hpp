@@ -117,6 +117,10 @@ public:
     // content_version() changes, so lighting caches keyed on the content start again; the scene then
     // renders exactly as one built with the instance there. Refuses a bad index or transform, unchanged.
     void set_instance_transform(std::uint32_t instance, const mat4& object_to_world);
+    // Gives an instance another mesh (an edited object's new geometry, added with add_mesh), as
+    // set_instance_transform does: the top level is rebuilt, every other mesh BVH stays. The old mesh
+    // stays in the scene (its triangles still count in triangle_count) until the scene is built again.
+    void set_instance_mesh(std::uint32_t instance, std::uint32_t mesh);
     std::uint32_t add_material(Material material);
     std::uint32_t add_light(Light light);
     void set_world(const World& world);
