@@ -22,7 +22,7 @@ RenderResult run_frame(FrameContext& f) {
     // "off" and "exact" with the same settings trace the same hierarchy.
     stats.time_build = f.scene.prepare(f.settings.prune.cone_split ? 1.0f : 0.0f).seconds;
     stats.threads = f.pool.size();
-    stats.pruning_suspended = f.settings.prune.mode != PruningMode::Off && !f.pruning;
+    stats.pruning_suspended = pruning_suspended_reason(f.settings) != nullptr;
     f.frame = make_camera_frame(f.scene.camera(), f.settings.width, f.settings.height);
     f.tiles = make_tiles(f.width, f.height, f.settings.tile_size);
     f.g = GBuffer(f.width, f.height);
@@ -63,8 +63,16 @@ RenderResult run_frame(FrameContext& f) {
 
 }  // namespace
 
-bool pruning_runs(const RenderSettings& settings) {
-    return settings.prune.mode != PruningMode::Off && !settings.lighting_pass && !settings.per_light_bands;
+const char* pruning_suspended_reason(const RenderSettings& s) {
+    if (s.prune.mode == PruningMode::Off) return nullptr;
+    if (s.per_light_bands && s.lighting_pass) return "per-light bands and the lighting pass";
+    if (s.per_light_bands) return "per-light bands";
+    if (s.lighting_pass) return "the lighting pass";
+    return nullptr;
+}
+
+bool pruning_runs(const RenderSettings& s) {
+    return s.prune.mode != PruningMode::Off && pruning_suspended_reason(s) == nullptr;
 }
 
 RenderResult render(Scene& scene, const RenderSettings& settings, FrameCaches& caches, const PollFn& poll) {
