@@ -39,6 +39,7 @@ add_library(celbound STATIC
   native/src/shaft_polytope.cpp
   native/src/texture.cpp
   native/src/thread_pool.cpp
+  native/src/tile_progress.cpp
   native/src/tint.cpp
   native/src/toon.cpp
   native/src/triangle.cpp
@@ -80,6 +81,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_shade.cpp
     native/tests/test_shaft.cpp
     native/tests/test_thread_pool.cpp
+    native/tests/test_tile_progress.cpp
     native/tests/test_toon.cpp
     native/tests/test_triangle.cpp
   )

@@ -11,8 +11,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstring>
 #include <memory>
+#include <span>
 #include <string>
 
 namespace py = pybind11;
@@ -366,8 +368,27 @@ py::object get_setting(const RenderSettings& s, const std::string& key) {
     throw py::attribute_error("RenderSettings has no setting '" + key + "'");
 }
 
+// Finished tiles as Python sees them: a list of (x0, y0, x1, y1, pixels), pixels an (h, w, 4) float32 copy
+// of the tile's colour, top row first, in the result's coordinates.
+py::list tiles_to_python(std::span<const FinishedTile> tiles) {
+    py::list out;
+    for (const FinishedTile& t : tiles) {
+        const auto h = static_cast<py::ssize_t>(t.y1 - t.y0);
+        const auto w = static_cast<py::ssize_t>(t.x1 - t.x0);
+        py::array_t<float> pixels(std::vector<py::ssize_t>{h, w, 4});
+        float* dst = pixels.mutable_data();
+        for (py::ssize_t y = 0; y < h; ++y)
+            std::memcpy(dst + y * w * 4, t.pixels + static_cast<std::size_t>(y) * t.row_stride,
+                        static_cast<std::size_t>(w) * sizeof(vec4));
+        out.append(py::make_tuple(t.x0, t.y0, t.x1, t.y1, std::move(pixels)));
+    }
+    return out;
+}
+
 py::tuple render_to_python(Scene& scene, const RenderSettings& settings, const py::object& progress,
-                           const py::object& cancel) {
+                           const py::object& cancel, const py::object& tiles, double tile_interval) {
+    if (!(std::isfinite(tile_interval) && tile_interval >= 0.0))
+        throw InvalidArgument("tile_interval must be finite and non-negative");
     PollFn poll;
     if (!progress.is_none() || !cancel.is_none()) {
         poll = [&progress, &cancel](double fraction) {
@@ -376,10 +397,19 @@ py::tuple render_to_python(Scene& scene, const RenderSettings& settings, const p
             return cancel.is_none() || !py::cast<bool>(cancel());
         };
     }
+    // Called on this thread from the core's poll, with the GIL released around the render: take it back.
+    TileProgress tile_progress;
+    tile_progress.interval = tile_interval;
+    if (!tiles.is_none()) {
+        tile_progress.deliver = [&tiles](std::span<const FinishedTile> finished, std::size_t total) {
+            py::gil_scoped_acquire gil;
+            tiles(tiles_to_python(finished), total);
+        };
+    }
     RenderResult r;
     {
         py::gil_scoped_release release;
-        r = render(scene, settings, poll);
+        r = render(scene, settings, poll, tile_progress);
     }
     const auto h = static_cast<py::ssize_t>(r.height);
     const auto w = static_cast<py::ssize_t>(r.width);
@@ -677,5 +707,5 @@ PYBIND11_MODULE(_core, m) {
         });
 
     m.def("_render", &render_to_python, py::arg("scene"), py::arg("settings"), py::arg("progress") = py::none(),
-          py::arg("cancel") = py::none());
+          py::arg("cancel") = py::none(), py::arg("tiles") = py::none(), py::arg("tile_interval") = 0.1);
 }

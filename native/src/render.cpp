@@ -6,6 +6,7 @@
 #include "celbound/hull.hpp"
 #include "celbound/packet.hpp"
 #include "celbound/shade.hpp"
+#include "celbound/tile_progress.hpp"
 #include "celbound/tint.hpp"
 #include "indirect/irradiance_cache.hpp"
 #include "raster/visibility_raster.hpp"
@@ -237,9 +238,10 @@ namespace {
 // coordinates are within the region, and (x + x0, y + y0) in the full frame.
 class FrameRenderer {
 public:
-    FrameRenderer(Scene& scene, const RenderSettings& settings, const PollFn& poll)
-        : scene_(scene), settings_(settings), poll_(poll), region_(traced_region(scene, settings)), x0_(region_.x0),
-          y0_(region_.y0), width_(region_.x1 - region_.x0), height_(region_.y1 - region_.y0),
+    FrameRenderer(Scene& scene, const RenderSettings& settings, const PollFn& poll,
+                  const TileProgress& tile_progress)
+        : scene_(scene), settings_(settings), poll_(poll), tile_progress_(tile_progress),
+          region_(traced_region(scene, settings)), x0_(region_.x0), y0_(region_.y0), width_(region_.x1 - region_.x0), height_(region_.y1 - region_.y0),
           pixels_(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_)),
           pruning_(settings.prune.mode != PruningMode::Off && !settings.lighting_pass && !settings.per_light_bands),
           pool_(settings.threads) {}
@@ -602,6 +604,10 @@ private:
         } counts;
         // With packets, the first shadow ray of each pixel of an 8 x 8 block is traced with its neighbours'.
         const bool shadow_packets = settings_.packets && settings_.shadows && !scene_.lights().empty();
+        // Finished tiles go out as shading runs (on cancel too: the collector's destructor hands them over).
+        TileCollector finished_tiles(tile_progress_, result_.image.data(), width_, height_, settings_.tile_size,
+                                     settings_.region_x0 - x0_, settings_.region_y0 - y0_, requested_width(),
+                                     requested_height());
         pool_.parallel_for(
             tiles_.size(),
             [&](std::size_t i) {
@@ -698,10 +704,11 @@ private:
                 counts.slack += slack_pixels;
                 counts.proven += proven_pixels;
                 for (int k = 0; k < 4; ++k) counts.per_path[k] += per_path[k];
+                cover_with_hulls(tile);
+                finished_tiles.finished(tile.x0, tile.y0, tile.x1, tile.y1);
             },
-            stage_poll(poll_, 0.2, 0.9));
-        for (std::size_t p = 0; p < hull_.size(); ++p)  // hulls cover what lies behind them
-            if (hull_[p] != kInvalidIndex) result_.image[p] = vec4(scene_.material(hull_[p]).hull_color, 1.0f);
+            finished_tiles.poll(stage_poll(poll_, 0.2, 0.9)));
+        finished_tiles.deliver_all();
         RenderStats& stats = result_.stats;
         stats.time_shading = seconds_since(start);
         stats.rays_shadow = counts.shadow;
@@ -717,6 +724,24 @@ private:
         stats.pixels_proof_slack = counts.slack;
         stats.pixels_proven_visibility = counts.proven;
         if (paper_verify) stats.paper_pixels_differing = static_cast<std::int64_t>(counts.differing.load());
+    }
+
+    // The requested region's size (the result's, after crop_to_region).
+    int requested_width() const {
+        return (settings_.region_x1 < 0 ? settings_.width : settings_.region_x1) - settings_.region_x0;
+    }
+    int requested_height() const {
+        return (settings_.region_y1 < 0 ? settings_.height : settings_.region_y1) - settings_.region_y0;
+    }
+
+    // Hulls cover what lies behind them (per tile, so that a finished tile shows them).
+    void cover_with_hulls(const Tile& tile) {
+        if (hull_.empty()) return;
+        for (int y = tile.y0; y < tile.y1; ++y)
+            for (int x = tile.x0; x < tile.x1; ++x) {
+                const std::size_t p = static_cast<std::size_t>(y) * width_ + x;
+                if (hull_[p] != kInvalidIndex) result_.image[p] = vec4(scene_.material(hull_[p]).hull_color, 1.0f);
+            }
     }
 
     // Anti-aliasing where it shows: a pixel whose band, object, material, hull or highlight band differs
@@ -911,6 +936,7 @@ private:
     Scene& scene_;
     const RenderSettings& settings_;
     const PollFn& poll_;
+    const TileProgress& tile_progress_;
     const Tile region_;
     const int x0_, y0_, width_, height_;
     const std::size_t pixels_;
@@ -937,9 +963,9 @@ private:
 
 }  // namespace
 
-RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll) {
+RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll, const TileProgress& tiles) {
     validate(settings);
-    return FrameRenderer(scene, settings, poll).run();
+    return FrameRenderer(scene, settings, poll, tiles).run();
 }
 
 }  // namespace celbound

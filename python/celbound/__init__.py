@@ -8,14 +8,16 @@ from __future__ import annotations
 
 from ._core import CancelledError, RenderSettings
 from .image import linear_to_srgb, write_png
-from .render import RenderResult, render
+from .render import PartialImage, RenderResult, Tile, render
 from .scene import Scene
 
 __all__ = [
     "CancelledError",
+    "PartialImage",
     "RenderResult",
     "RenderSettings",
     "Scene",
+    "Tile",
     "linear_to_srgb",
     "render",
     "write_png",

@@ -6,6 +6,7 @@
 #include "celbound/prune.hpp"
 #include "celbound/scene.hpp"
 #include "celbound/thread_pool.hpp"
+#include "celbound/tile_progress.hpp"
 #include "celbound/toon.hpp"
 
 #include <cstddef>
@@ -152,7 +153,11 @@ struct RenderResult {
 };
 
 // Renders the scene's camera view. `poll` (optional) is called on the calling thread with the fraction
-// done and returns false to cancel, which throws Cancelled.
-RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll = {});
+// done and returns false to cancel, which throws Cancelled. `tiles` (optional) receives each tile of the
+// result once, on the calling thread, as its shading finishes (tile_progress.hpp): a render that completes
+// has handed over every tile before it returns; a cancel during shading hands over the finished ones
+// before Cancelled is thrown. Handing tiles out changes nothing in the result.
+RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll = {},
+                    const TileProgress& tiles = {});
 
 }  // namespace celbound
