@@ -13,6 +13,8 @@ from . import compat, result, viewport
 # reports (it tests Esc after every object).
 EXPORT_SHARE = 0.1
 EXPORT_REPORT_INTERVAL = 0.05
+# Seconds at least between two writes of finished tiles into the render result during F12.
+TILE_INTERVAL = 0.1
 
 # The statistics of the last final render (scripts and the demo read them; Blender shows a summary).
 last_stats: dict[str, float] = {}
@@ -90,9 +92,10 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
 
     def _end_with_empty_result(self, depsgraph: Any) -> None:
         """Ends the frame with a blank result: Blender 4.5 crashes writing an EXR for a frame that has none
-        (or one ended with ``cancel=True``). A cancelled render ends here too: the core returns its image
-        only when it completes, so there is nothing partial to keep, and an empty (transparent) but valid
-        result of the frame's size is what Blender shows and saves."""
+        (or one ended with ``cancel=True``). A render cancelled before any tile was shaded (during the
+        export, the scene build or visibility) ends here too: an empty (transparent) but valid result of the
+        frame's size is what Blender shows and saves. One cancelled later keeps its finished tiles instead
+        (``_render``)."""
         try:
             from .export.settings import frame_of
 
@@ -135,14 +138,31 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
             raise ExportCancelled("render cancelled after the export")
         self.show_stats("Rendering")
         self.show_progress(EXPORT_SHARE)
-        out = celbound.render(
-            core_scene, settings, progress=self.render_progress, cancel=self.cancel_requested
-        )
         width, height = frame.size
+        layer_name = compat.view_layer_name(depsgraph)
+        # F12 fills the render window in as tiles finish (a material preview waits for its small image).
+        progressive = None if self.is_preview else result.ProgressiveResult(self, width, height, layer_name)
+        try:
+            out = celbound.render(
+                core_scene, settings, progress=self.render_progress, cancel=self.cancel_requested,
+                tiles=progressive, tile_interval=TILE_INTERVAL,
+            )  # fmt: skip
+        except celbound.CancelledError as error:
+            partial = getattr(error, "partial", None)
+            if progressive is None or partial is None:
+                raise  # nothing shaded yet: an empty result
+            progressive.keep(partial)  # Esc keeps what was rendered
+            last_info.update(
+                cancelled=True, tiles_done=partial.tiles_done, tiles_total=partial.tiles_total,
+                partial_writes=progressive.writes,
+            )  # fmt: skip
+            self.report({"INFO"}, "Celbound: render cancelled")
+            self.show_stats(f"Cancelled | {partial.tiles_done}/{partial.tiles_total} tiles kept")
+            return
         summary = format_stats(out.stats, kept)
         # Before end_result too: Blender keeps the engine's last stats line with the finished result.
         self.show_stats(summary)
-        result.write_result(self, out, width, height, compat.view_layer_name(depsgraph))
+        result.write_result(self, out, width, height, layer_name)
         if not self.is_preview:
             last_stats.update(out.stats)
             last_info.update(
@@ -153,6 +173,7 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
                 frame=scene.frame_current,
                 size=(width, height),
                 warnings=warnings,
+                partial_writes=progressive.writes if progressive else 0,
             )
         self.show_progress(1.0)
         self.show_stats(summary)  # after end_result: the header keeps Celbound's summary

@@ -89,3 +89,54 @@ def write_result(engine: Any, result: Any, width: int, height: int, layer_name: 
             compat.write_pass(render_pass, pixels)
     finally:
         engine.end_result(blender_result)
+
+
+def _write_combined(
+    engine: Any, image: np.ndarray, rows: tuple[int, int, int, int], height: int, layer_name: str
+) -> None:
+    """Writes the colour of ``image`` (the frame's (H, W, 4), top row first) in rows [y0, y1) × columns
+    [x0, x1) into the Combined pass of a render result of that rectangle, which Blender merges into the
+    frame's result and draws in the render window on ``end_result`` (3.4 and 4.5 alike). Blender counts rows
+    from the bottom."""
+    y0, y1, x0, x1 = rows
+    blender_result = engine.begin_result(x0, height - y1, x1 - x0, y1 - y0, layer=layer_name)
+    try:
+        for render_pass in blender_result.layers[0].passes:
+            if render_pass.name == "Combined":
+                compat.write_pass(render_pass, image[y0:y1, x0:x1][::-1].reshape(-1, 4))
+    finally:
+        engine.end_result(blender_result)
+
+
+class ProgressiveResult:
+    """The core's ``tiles`` callback for F12 (:func:`celbound.render`): writes each hand-over of finished
+    tiles (at most one every ``celbound.render``'s ``tile_interval``) into Blender's render result as the
+    render runs, so the render window fills in. Only the colour: the other passes, and the outlines and
+    anti-aliasing (full-frame passes after shading), come with the final :func:`write_result`. Each write
+    covers the bounding rectangle of the hand-over's tiles, taken from the partial image (so tiles handed
+    over earlier inside it are written again, never blanked)."""
+
+    def __init__(self, engine: Any, width: int, height: int, layer_name: str = "") -> None:
+        self.engine = engine
+        self.width = width
+        self.height = height
+        self.layer_name = layer_name
+        self.writes = 0
+        self.tiles_done = 0
+        self.tiles_total = 0
+
+    def __call__(self, tiles: list, partial: Any) -> None:
+        if partial.image.shape[:2] != (self.height, self.width):
+            return  # not the frame's size (cannot happen with the engine's settings): leave it to the end
+        _write_combined(self.engine, partial.image, partial.changed, self.height, self.layer_name)
+        self.writes += 1
+        self.tiles_done, self.tiles_total = partial.tiles_done, partial.tiles_total
+
+    def keep(self, partial: Any) -> None:
+        """A cancelled render: the whole frame's colour from ``partial`` (the tiles finished before Esc; the
+        rest transparent), so that the render result holds what was rendered rather than an empty slot."""
+        if partial.image.shape[:2] != (self.height, self.width):
+            return
+        whole = (0, self.height, 0, self.width)
+        _write_combined(self.engine, partial.image, whole, self.height, self.layer_name)
+        self.tiles_done, self.tiles_total = partial.tiles_done, partial.tiles_total
