@@ -76,6 +76,7 @@ class Measure:
         self.t_esc: float | None = None
         self.t_break_seen: float | None = None
         self.esc_fallback = False
+        self.first_write: float | None = None  # of the complete render (the screenshots start there)
         self.beats: list[float] = []  # a 20 ms heartbeat timer on the main thread (the UI's stalls)
         self.wrap()
 
@@ -90,6 +91,7 @@ class Measure:
             if m.phase == "cancel":
                 m.esc_fallback = True  # stop at the first partial write (as an Esc would, without its delay)
             if m.phase == "full" and m.args.screenshot and len(m.writes) == 1:
+                m.first_write = time.perf_counter()
                 # The X screen every second from the first write on (the main thread is too busy for bpy's
                 # screenshot operator while the render runs): render-window-01.png (+1 s) ... -12.png.
                 shots = m.args.screenshot.replace(".png", "-$(printf %02d $i).png")
@@ -251,7 +253,9 @@ class Measure:
         with open(self.args.output, "w") as f:
             json.dump(self.out, f, indent=1)
         print("f12_measure:", json.dumps(self.out))
-        bpy.app.timers.register(lambda: bpy.ops.wm.quit_blender() and None, first_interval=0.5)
+        # The screenshots run for 12 s from the first partial write: let them finish.
+        wait = 13.0 - (time.perf_counter() - self.first_write) if self.first_write else 0.0
+        bpy.app.timers.register(lambda: bpy.ops.wm.quit_blender() and None, first_interval=max(0.5, wait))
         return None
 
 

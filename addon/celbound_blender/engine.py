@@ -177,6 +177,8 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
             )
         self.show_progress(1.0)
         self.show_stats(summary)  # after end_result: the header keeps Celbound's summary
+        if not self.is_preview:
+            self.keep_summary(summary)
         self.last_header = summary
 
     def render_progress(self, fraction: float) -> None:
@@ -190,6 +192,14 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
 
     def show_progress(self, fraction: float) -> None:
         self.update_progress(fraction)
+
+    def keep_summary(self, text: str) -> None:
+        """Blender draws the render window's header once more after render() returns, without the
+        engine's last update_stats text (3.4 and 4.5 alike: only "Frame | Time | Mem" stayed, issue #18);
+        what it still adds there is the render result's message (``error_set``, "displayed after the
+        render is finished"). Only for a render that completed: a script's ``bpy.ops.render.render()``
+        reports that message as an error when the render was cancelled."""
+        self.error_set(text)
 
     def cancel_requested(self) -> bool:
         """Polled by the core between tiles (Esc in the UI, or a cancelled job)."""

@@ -29,6 +29,11 @@ def record(name, args):
 # The engine's wrappers of the RNA functions (headless, nothing shows them anyway).
 E.show_progress = lambda self, *args: record("update_progress", args)
 E.show_stats = lambda self, *args: record("update_stats", ("Celbound",) + args)
+original_keep = E.keep_summary
+def keep_summary(self, text):
+    original_keep(self, text)  # the real error_set: a completed render's message, not an error
+    record("error_set", (text,))
+E.keep_summary = keep_summary
 from celbound_blender import result as cb_result
 def wrap_end(module, name):
     original = getattr(module, name)
@@ -69,6 +74,10 @@ out["stats"] = dict(cb_engine.last_stats)
     last_end = max(i for i, e in enumerate(events) if e[1] == "end_result")
     last_stats = [e for e in events[last_end:] if e[1] == "update_stats"]
     assert last_stats and last_stats[-1][2][1].startswith("Time ") and "Tris" in last_stats[-1][2][1]
+    # ... and the message Blender draws in the header after render() returned (its last stats line drops
+    # the engine's text): the same summary.
+    kept = [e for e in events[last_end:] if e[1] == "error_set"]
+    assert [e[2][0] for e in kept] == [last_stats[-1][2][1]]
     assert out["stats"]["triangles_instanced"] > 0
 
 
