@@ -195,10 +195,10 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
 
     def keep_summary(self, text: str) -> None:
         """Blender draws the render window's header once more after render() returns, without the
-        engine's last update_stats text (3.4 and 4.5 alike: only "Frame | Time | Mem" stayed, issue #18);
-        what it still adds there is the render result's message (``error_set``, "displayed after the
-        render is finished"). Only for a render that completed: a script's ``bpy.ops.render.render()``
-        reports that message as an error when the render was cancelled."""
+        engine's last update_stats text (in 3.4's window only "Frame | Time | Mem" stayed, issue #18); what
+        it still adds there is the render result's message (``error_set``, "displayed after the render is
+        finished"). Only for a render that completed: 4.x's ``bpy.ops.render.render()`` (exec) reports
+        that message as an error when the render was cancelled."""
         self.error_set(text)
 
     def cancel_requested(self) -> bool:
