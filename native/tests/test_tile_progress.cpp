@@ -114,7 +114,9 @@ TEST(TileProgress, OutlinesAndAntialiasingChangeOnlyTheirPixels) {
     Received got(73, 56);
     const RenderResult r = render(scene, s, {}, got.progress(10.0));
     test::expect_same_pixels(plain, r);
-    EXPECT_EQ(got.calls, 1u);  // a long interval: one hand-over, at the end of shading
+    // A long interval: the first hand-over as soon as a poll sees a finished tile, then only the last one.
+    EXPECT_GE(got.calls, 1u);
+    EXPECT_LE(got.calls, 2u);
     EXPECT_EQ(got.tiles, got.total);
     std::size_t differing = 0;
     for (std::size_t p = 0; p < r.image.size(); ++p) {

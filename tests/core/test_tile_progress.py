@@ -76,7 +76,8 @@ def test_tiles_equal_the_final_image_except_at_lines_and_antialiased_edges():
     got = Recorder()
     res = celbound.render(scene, settings, tiles=got, tile_interval=10.0)
     np.testing.assert_array_equal(res.image, plain.image)
-    assert got.calls == 1  # a long interval: one hand-over, at the end of shading
+    # A long interval: the first hand-over as soon as a poll sees a finished tile, then only the last one.
+    assert 1 <= got.calls <= 2
     h, w = res.image.shape[:2]
     assert (got.coverage(h, w) == 1).all()  # clipped to the region: the traced margin is not handed out
     differs = (got.partial.image != res.image).any(axis=2)
