@@ -19,7 +19,7 @@ PUBLIC = {
     "bvh.hpp": "accel", "wide_bvh.hpp": "accel",
     "camera.hpp": "scene", "light.hpp": "scene", "material.hpp": "scene", "mesh.hpp": "scene",
     "scene.hpp": "scene", "texture.hpp": "scene",
-    "frame_caches.hpp": "render", "render.hpp": "render",
+    "frame_caches.hpp": "render", "render.hpp": "render", "tile_progress.hpp": "render",
 }
 
 MAX_LINES = 420

@@ -6,14 +6,13 @@
 #include "celbound/poll.hpp"
 #include "celbound/scene.hpp"
 #include "celbound/settings.hpp"
+#include "celbound/tile_progress.hpp"
 
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
 namespace celbound {
-
-
 
 // Throws InvalidArgument for settings no render can honour (sizes, counts, τ).
 void validate(const RenderSettings& settings);
@@ -110,10 +109,15 @@ struct RenderResult {
 
 // Renders the scene's camera view. `caches` keeps what later renders of the same scene reuse (prune
 // hierarchies and node results, the irradiance cache). `poll` (optional) is called on the calling thread
-// with the fraction done and returns false to cancel, which throws Cancelled.
-RenderResult render(Scene& scene, const RenderSettings& settings, FrameCaches& caches, const PollFn& poll = {});
+// with the fraction done and returns false to cancel, which throws Cancelled. `tiles` (optional) receives
+// each tile of the result once, on the calling thread, as its shading finishes (tile_progress.hpp): a
+// render that completes has handed over every tile before it returns; a cancel during shading hands over
+// the finished ones before Cancelled is thrown. Handing tiles out changes nothing in the result.
+RenderResult render(Scene& scene, const RenderSettings& settings, FrameCaches& caches, const PollFn& poll = {},
+                    const TileProgress& tiles = {});
 
 // The same with caches of its own: nothing is kept for the next call.
-RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll = {});
+RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll = {},
+                    const TileProgress& tiles = {});
 
 }  // namespace celbound

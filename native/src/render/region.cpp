@@ -31,8 +31,8 @@ Tile traced_region(const Scene& scene, const RenderSettings& s) {
 void crop_to_region(FrameContext& f) {
     const int rx0 = f.settings.region_x0;
     const int ry0 = f.settings.region_y0;
-    const int w = (f.settings.region_x1 < 0 ? f.settings.width : f.settings.region_x1) - rx0;
-    const int h = (f.settings.region_y1 < 0 ? f.settings.height : f.settings.region_y1) - ry0;
+    const int w = f.requested_width();
+    const int h = f.requested_height();
     if (w == f.width && h == f.height) return;
     auto crop = [&](auto& v) {
         if (v.empty()) return;

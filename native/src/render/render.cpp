@@ -75,15 +75,16 @@ bool pruning_runs(const RenderSettings& s) {
     return s.prune.mode != PruningMode::Off && pruning_suspended_reason(s) == nullptr;
 }
 
-RenderResult render(Scene& scene, const RenderSettings& settings, FrameCaches& caches, const PollFn& poll) {
+RenderResult render(Scene& scene, const RenderSettings& settings, FrameCaches& caches, const PollFn& poll,
+                    const TileProgress& tiles) {
     validate(settings);
-    FrameContext frame(scene, settings, caches, poll);
+    FrameContext frame(scene, settings, caches, poll, tiles);
     return run_frame(frame);
 }
 
-RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll) {
+RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll, const TileProgress& tiles) {
     FrameCaches caches;
-    return render(scene, settings, caches, poll);
+    return render(scene, settings, caches, poll, tiles);
 }
 
 }  // namespace celbound

@@ -1,5 +1,6 @@
 #include "render/stages.hpp"
 
+#include "render/tile_collector.hpp"
 #include "scene/packet.hpp"
 
 #include <atomic>
@@ -35,6 +36,16 @@ void first_shadow_rays(const FrameContext& f, int bx, int by, int w, int h, Shad
     for (std::size_t i = 0; i < n; ++i) known[slot[i]].visible = occluded[i] == 0;
 }
 
+// Hulls cover what lies behind them (per tile, so that a finished tile shows them).
+void cover_with_hulls(FrameContext& f, const Tile& tile) {
+    if (f.hull.empty()) return;
+    for (int y = tile.y0; y < tile.y1; ++y)
+        for (int x = tile.x0; x < tile.x1; ++x) {
+            const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
+            if (f.hull[p] != kInvalidIndex) f.result.image[p] = vec4(f.scene.material(f.hull[p]).hull_color, 1.0f);
+        }
+}
+
 }  // namespace
 
 // Lighting, band and colour of every pixel: a table look-up in pruned nodes, the branch and bound (or,
@@ -62,6 +73,10 @@ void shade_pixels(FrameContext& f) {
     } counts;
     // With packets, the first shadow ray of each pixel of an 8 x 8 block is traced with its neighbours'.
     const bool shadow_packets = f.settings.packets && f.settings.shadows && !f.scene.lights().empty();
+    // Finished tiles go out as shading runs (on cancel too: the collector's destructor hands them over).
+    TileCollector finished_tiles(f.tile_progress, f.result.image.data(), f.width, f.height, f.settings.tile_size,
+                                 f.settings.region_x0 - f.x0, f.settings.region_y0 - f.y0, f.requested_width(),
+                                 f.requested_height());
     f.pool.parallel_for(
         f.tiles.size(),
         [&](std::size_t i) {
@@ -155,10 +170,11 @@ void shade_pixels(FrameContext& f) {
             counts.slack += slack_pixels;
             counts.proven += proven_pixels;
             for (int k = 0; k < 4; ++k) counts.per_path[k] += per_path[k];
+            cover_with_hulls(f, tile);
+            finished_tiles.finished(tile.x0, tile.y0, tile.x1, tile.y1);
         },
-        stage_poll(f.poll, 0.2, 0.9));
-    for (std::size_t p = 0; p < f.hull.size(); ++p)  // hulls cover what lies behind them
-        if (f.hull[p] != kInvalidIndex) f.result.image[p] = vec4(f.scene.material(f.hull[p]).hull_color, 1.0f);
+        finished_tiles.poll(stage_poll(f.poll, 0.2, 0.9)));
+    finished_tiles.deliver_all();
     RenderStats& stats = f.result.stats;
     stats.time_shading = seconds_since(start);
     stats.rays_shadow = counts.shadow;
