@@ -569,7 +569,7 @@ PYBIND11_MODULE(_core, m) {
             py::arg("holdout") = false)
         .def(
             "set_instance_transform",
-            [](Scene& s, std::int64_t instance, const py::object& transform) {
+            [](BoundScene& s, std::int64_t instance, const py::object& transform) {
                 if (instance < 0 || static_cast<std::size_t>(instance) >= s.instances().size())
                     bad("instance: no instance with id " + std::to_string(instance) + " (the scene has " +
                         std::to_string(s.instances().size()) + ")");
@@ -580,7 +580,7 @@ PYBIND11_MODULE(_core, m) {
             "level of the BVH and renders exactly as a scene built with the instance there.")
         .def(
             "set_instance_mesh",
-            [](Scene& s, std::int64_t instance, std::int64_t mesh) {
+            [](BoundScene& s, std::int64_t instance, std::int64_t mesh) {
                 if (instance < 0 || static_cast<std::size_t>(instance) >= s.instances().size())
                     bad("instance: no instance with id " + std::to_string(instance) + " (the scene has " +
                         std::to_string(s.instances().size()) + ")");
