@@ -79,6 +79,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_bvh.cpp
     native/tests/test_scene_queries.cpp
     native/tests/test_camera.cpp
+    native/tests/test_hierarchy.cpp
     native/tests/test_hull.cpp
     native/tests/test_irradiance_cache.cpp
     native/tests/test_light.cpp
@@ -86,6 +87,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_light_bounds.cpp
     native/tests/test_outline.cpp
     native/tests/test_packet.cpp
+    native/tests/test_prune.cpp
     native/tests/test_raster.cpp
     native/tests/test_render.cpp
     native/tests/test_shade.cpp
