@@ -112,16 +112,23 @@ std::vector<std::uint32_t> indices_of(const py::handle& obj, const char* name, s
     return out;
 }
 
-template <class E>
-E parse_enum(const std::string& value, const char* name, std::initializer_list<std::pair<const char*, E>> options) {
+// The value whose name is `value` (case-insensitive) among `options`, pairs of (name, value); a ValueError
+// naming the known ones otherwise.
+template <class E, class Options>
+E parse_choice(const std::string& value, const char* name, const Options& options) {
     const std::string v = lower(value);
     std::string known;
     for (const auto& [key, e] : options) {
-        if (v == key) return e;
+        if (v == key) return static_cast<E>(e);
         if (!known.empty()) known += ", ";
         known += key;
     }
     bad(std::string(name) + ": unknown value '" + value + "' (expected one of " + known + ")");
+}
+
+template <class E>
+E parse_enum(const std::string& value, const char* name, std::initializer_list<std::pair<const char*, E>> options) {
+    return parse_choice<E>(value, name, options);
 }
 
 // Hands a vector's buffer to numpy without copying; the capsule owns it from then on.
@@ -304,14 +311,7 @@ struct EnumName {
 
 template <class E, std::size_t N>
 E parse_named(const std::string& value, const char* name, const EnumName<E> (&options)[N]) {
-    const std::string v = lower(value);
-    std::string known;
-    for (const auto& [key, e] : options) {
-        if (v == key) return e;
-        if (!known.empty()) known += ", ";
-        known += key;
-    }
-    bad(std::string(name) + ": unknown value '" + value + "' (expected one of " + known + ")");
+    return parse_choice<E>(value, name, options);
 }
 
 // An enum shown as one of the strings of `Names`.
