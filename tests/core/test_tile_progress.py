@@ -94,8 +94,10 @@ def test_tiles_equal_the_final_image_except_at_lines_and_antialiased_edges():
 
 def test_cancel_during_shading_keeps_the_finished_tiles_on_the_error():
     scene = tiles_scene()
+    # Pruning off traces every bounce sample: shading takes ~0.2 s, many polls (every ~10 ms), so the cancel
+    # that follows the first hand-over lands while shading runs, however fast the machine.
     settings = analytic_settings(
-        96, 96, shadows=True, bounces=1, indirect="path", bounce_samples=256, tile_size=8, threads=2
+        96, 96, shadows=True, bounces=1, indirect="path", bounce_samples=1024, tile_size=8, threads=2, pruning="off"
     )
     full = celbound.render(scene, settings)
     got = Recorder()
