@@ -142,12 +142,16 @@ void shade_pixels(FrameContext& f) {
                     }
                 }
                 ++per_path[static_cast<int>(shading.path)];
-                const Ray ray = primary_ray(f.frame, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f);
+                // The pixel's primary ray, where highlights or blend layers need it.
+                const bool blended = material.alpha_mode == AlphaMode::Blend;
+                const Ray ray = material.has_highlights() || blended
+                                    ? primary_ray(f.frame, static_cast<float>(px) + 0.5f, static_cast<float>(py) + 0.5f)
+                                    : Ray{};
                 const Highlight highlight =
                     material.has_highlights() ? f.highlight_of(s, material, ray, !pruned, scratch, counters) : Highlight::None;
                 if (!f.highlights.empty()) f.highlights[p] = static_cast<std::uint8_t>(highlight);
-                const vec3 color = f.surface_color(s, material, shading.value, highlight);
-                f.result.image[p] = f.blend_behind(ray, s, vec4(color, 1.0f), px, py, scratch, counters);
+                const vec4 color(f.surface_color(s, material, shading.value, highlight), 1.0f);
+                f.result.image[p] = blended ? f.blend_behind(ray, s, color, px, py, scratch, counters) : color;
                 f.result.band[p] = shading.band;
                 f.result.object[p] = s.object_id;
                 f.result.normal[p] = s.shading_normal;
