@@ -71,6 +71,25 @@ def view_all_camera() -> None:
     redraw()
 
 
+def full_resolution_drawn() -> bool:
+    """Whether the viewport has drawn its full-resolution pass (the progressive passes come first)."""
+    import importlib
+
+    viewport = importlib.import_module(
+        next(name for name in sys.modules if name.endswith("celbound_blender.viewport"))
+    )
+    return any(s.drawn and s.drawn[-1][2] == 1 for s in list(viewport.SESSIONS))
+
+
+def wait_for_full_resolution() -> None:
+    """Holds the window shot back (up to a minute) until the viewport shows its full-resolution pass."""
+    waited = getattr(wait_for_full_resolution, "waited", 0.0)
+    if not full_resolution_drawn() and waited < 60.0:
+        wait_for_full_resolution.waited = waited + 0.5  # type: ignore[attr-defined]
+        STEPS.insert(0, (wait_for_full_resolution, 0.5))
+    redraw()
+
+
 def shot_window() -> None:
     with override():
         bpy.ops.screen.screenshot(filepath=os.path.join(ARGS.out, "blender-window.png"), check_existing=False)
@@ -87,6 +106,14 @@ def shot_render_properties() -> None:
 def show_material() -> None:
     _, areas = window_and_areas()
     areas["PROPERTIES"].spaces.active.context = "MATERIAL"
+    redraw()
+
+
+def scroll_to_celbound_panel() -> None:
+    """Past Blender's Surface panel (the node tree's inputs) to the Celbound panel below it."""
+    _, areas = window_and_areas()
+    with override(areas["PROPERTIES"]):
+        bpy.ops.view2d.scroll_down(page=True)
     redraw()
 
 
@@ -129,9 +156,11 @@ def main() -> None:
         [
             (setup, w),
             (view_all_camera, 2 * w),
+            (wait_for_full_resolution, 0.5),
             (shot_window, 1.0),
             (shot_render_properties, 1.0),
             (show_material, w),
+            (scroll_to_celbound_panel, w),
             (shot_material_properties, 1.0),
             (finish, 1.0),
         ]
