@@ -34,6 +34,7 @@ vec4 sample_bilinear(const Texture& texture, vec2 uv) {
     // Texel centres sit at half-integer positions; v grows upward while rows grow downward.
     const float x = uv.x * static_cast<float>(texture.width) - 0.5f;
     const float y = (1.0f - uv.y) * static_cast<float>(texture.height) - 0.5f;
+    if (!std::isfinite(x) || !std::isfinite(y)) return vec4(1.0f);  // a finite uv beyond float range in texels
     const float fx = std::floor(x);
     const float fy = std::floor(y);
     const float ax = x - fx;
@@ -55,6 +56,7 @@ vec4 sample_texture(const Texture& texture, vec2 uv) {
     if (texture.texels.empty() || !std::isfinite(uv.x) || !std::isfinite(uv.y)) return vec4(1.0f);
     const float w = static_cast<float>(texture.width);
     const float h = static_cast<float>(texture.height);
+    if (!std::isfinite(uv.x * w) || !std::isfinite((1.0f - uv.y) * h)) return vec4(1.0f);  // as for NaN uv
     const bool clip = texture.extension == TextureExtension::Clip;
     if (clip && (uv.x < 0.0f || uv.x > 1.0f || uv.y < 0.0f || uv.y > 1.0f)) return vec4(0.0f);
     // A texel index along one axis: wrapped, clamped, or -1 (transparent black) past a clipped border.
