@@ -326,7 +326,8 @@ TEST(Render, DeterministicAcrossRunsThreadsAndTiles) {
 }
 
 TEST(Render, ExactPruningIsBitIdenticalToNoPruning) {
-    // DESIGN.md's default contract: with the same settings, pruning on gives the render with pruning off.
+    // The default contract (docs/architecture.md): with the same settings, pruning on gives the render with
+    // pruning off.
     Scene scene;
     rich_scene(scene);
     Material stepped;

@@ -1,6 +1,6 @@
 // Conservative bounds of what a light delivers to every point of a region (a box whose normals lie in a
-// cone): the interval of max(0, n·l)·E over all points and normals, before shadowing. DESIGN.md,
-// "Bounds worth knowing".
+// cone): the interval of max(0, n·l)·E over all points and normals, before shadowing (docs/pruning.md,
+// "Why the band is the same, bit for bit").
 #pragma once
 
 #include "celbound/cone.hpp"

@@ -1,4 +1,4 @@
-// The prune pass (DESIGN.md, step 4): a work queue over each visible instance's pruning hierarchy that
+// The prune pass (docs/pruning.md, "The pipeline"): a work queue over each visible instance's pruning hierarchy that
 // marks a node "pruned" when every value its pixels' lighting could take lies in one band, and splits the
 // others. Node results do not depend on the camera, so they are kept across renders while the lighting,
 // the settings that shape it and the geometry stay the same.

@@ -1,4 +1,4 @@
-// The lighting term of the shading model at one surface point (DESIGN.md, "The shading model"):
+// The lighting term of the shading model at one surface point (docs/pruning.md, "The pipeline"):
 // L = ambient + (1/π) Σ V·max(0, n·l)·E + L_indirect, and its branch-and-bound evaluation, which casts a
 // shadow or bounce ray only while the band of L is still undecided and always gives the band that the
 // full evaluation gives (the float expressions are the same, and every partial bound is monotone).
