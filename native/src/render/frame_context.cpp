@@ -30,7 +30,7 @@ PollFn stage_poll(const PollFn& poll, double begin, double end) {
 FrameContext::FrameContext(Scene& scene_in, const RenderSettings& settings_in, FrameCaches& caches_in, const PollFn& poll_in,
                            const TileProgress& tile_progress_in)
     : scene(scene_in), settings(settings_in), caches(caches_in), poll(poll_in), tile_progress(tile_progress_in),
-      region(traced_region(scene_in, settings_in)),
+      requested(requested_region(settings_in)), region(traced_region(scene_in, settings_in)),
       x0(region.x0), y0(region.y0), width(region.x1 - region.x0), height(region.y1 - region.y0),
       pixels(static_cast<std::size_t>(width) * static_cast<std::size_t>(height)),
       pruning(pruning_runs(settings_in)), pool(settings_in.threads) {}
@@ -95,14 +95,6 @@ vec3 FrameContext::surface_color(const SurfacePoint& s, const Material& material
     if (highlight == Highlight::Specular) color = material.specular_color;
     if (highlight == Highlight::Rim) color = material.rim_color;
     return color + material.emission_color * material.emission_strength;
-}
-
-int FrameContext::requested_width() const {
-    return (settings.region_x1 < 0 ? settings.width : settings.region_x1) - settings.region_x0;
-}
-
-int FrameContext::requested_height() const {
-    return (settings.region_y1 < 0 ? settings.height : settings.region_y1) - settings.region_y0;
 }
 
 }  // namespace celbound

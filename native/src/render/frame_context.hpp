@@ -69,9 +69,6 @@ struct FrameContext {
     // A primary ray's colour where its front surface `front` (coloured `front_color`) may be blended: with a
     // Blend material of alpha a < 1, a·front + (1 − a)·(the layers behind, composited the same way, front to
     // back; render/blend_layers.cpp).
-    // The requested region's size (the result's, after the crop).
-    int requested_width() const;
-    int requested_height() const;
     vec4 blend_behind(const Ray& ray, const SurfacePoint& front, const vec4& front_color, std::uint32_t px,
                       std::uint32_t py, ShadingScratch& scratch, ShadingCounters& counters) const;
 
@@ -80,7 +77,8 @@ struct FrameContext {
     FrameCaches& caches;
     const PollFn& poll;
     const TileProgress& tile_progress;  // finished tiles to the caller (shading stage)
-    const Tile region;  // the traced region of the full frame (region.cpp: traced_region)
+    const Tile requested;  // the region the settings ask for: the result's (region.cpp: requested_region)
+    const Tile region;     // the traced region of the full frame (region.cpp: traced_region)
     const int x0, y0, width, height;
     const std::size_t pixels;
     const bool pruning;

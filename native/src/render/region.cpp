@@ -6,11 +6,15 @@
 
 namespace celbound {
 
+Tile requested_region(const RenderSettings& s) {
+    return Tile{s.region_x0, s.region_y0, s.region_x1 < 0 ? s.width : s.region_x1, s.region_y1 < 0 ? s.height : s.region_y1};
+}
+
 // The requested region, grown by the reach of the outlines (the widened line radius, one more with soft
 // edges, plus the one-pixel neighbourhood of an edge test) and of anti-aliasing (one pixel), so that
 // lines and anti-aliased pixels at the region's border are the full frame's.
 Tile traced_region(const Scene& scene, const RenderSettings& s) {
-    Tile r{s.region_x0, s.region_y0, s.region_x1 < 0 ? s.width : s.region_x1, s.region_y1 < 0 ? s.height : s.region_y1};
+    const Tile r = requested_region(s);
     if (!s.outline.enabled && s.antialias == 0) return r;
     int reach = 1;
     if (s.outline.enabled) {
@@ -29,10 +33,10 @@ Tile traced_region(const Scene& scene, const RenderSettings& s) {
 
 // Cuts the traced region down to the requested one.
 void crop_to_region(FrameContext& f) {
-    const int rx0 = f.settings.region_x0;
-    const int ry0 = f.settings.region_y0;
-    const int w = f.requested_width();
-    const int h = f.requested_height();
+    const int rx0 = f.requested.x0;
+    const int ry0 = f.requested.y0;
+    const int w = f.requested.x1 - rx0;
+    const int h = f.requested.y1 - ry0;
     if (w == f.width && h == f.height) return;
     auto crop = [&](auto& v) {
         if (v.empty()) return;

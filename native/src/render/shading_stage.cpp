@@ -75,8 +75,8 @@ void shade_pixels(FrameContext& f) {
     const bool shadow_packets = f.settings.packets && f.settings.shadows && !f.scene.lights().empty();
     // Finished tiles go out as shading runs (on cancel too: the collector's destructor hands them over).
     TileCollector finished_tiles(f.tile_progress, f.result.image.data(), f.width, f.height, f.settings.tile_size,
-                                 f.settings.region_x0 - f.x0, f.settings.region_y0 - f.y0, f.requested_width(),
-                                 f.requested_height());
+                                 f.requested.x0 - f.x0, f.requested.y0 - f.y0, f.requested.x1 - f.requested.x0,
+                                 f.requested.y1 - f.requested.y0);
     f.pool.parallel_for(
         f.tiles.size(),
         [&](std::size_t i) {

@@ -12,7 +12,9 @@ namespace celbound {
 std::size_t frame_bytes(std::size_t pixels);
 void require_memory(std::size_t bytes);
 
-// region.cpp: the requested region grown by the reach of lines and anti-aliasing; the crop back to it.
+// region.cpp: the region the settings ask for (x1, y1 of -1 resolved to the frame's edge); that region grown
+// by the reach of lines and anti-aliasing; the crop back to it.
+Tile requested_region(const RenderSettings& settings);
 Tile traced_region(const Scene& scene, const RenderSettings& settings);
 void crop_to_region(FrameContext& f);
 

@@ -53,10 +53,8 @@ void validate(const RenderSettings& s) {
     const OutlineSettings& o = s.outline;
     require(std::isfinite(o.width) && o.width >= 0.0f, "outline_width must be finite and non-negative");
     require(outline_width_pixels(o, s.height) <= 512.0f, "outline_width must give at most 512 pixels");
-    const int x1 = s.region_x1 < 0 ? s.width : s.region_x1;
-    const int y1 = s.region_y1 < 0 ? s.height : s.region_y1;
-    require(s.region_x0 >= 0 && s.region_y0 >= 0 && s.region_x0 < x1 && s.region_y0 < y1 && x1 <= s.width &&
-                y1 <= s.height,
+    const Tile r = requested_region(s);
+    require(r.x0 >= 0 && r.y0 >= 0 && r.x0 < r.x1 && r.y0 < r.y1 && r.x1 <= s.width && r.y1 <= s.height,
             "region must be a non-empty rectangle inside the image (x0 < x1 <= width, y0 < y1 <= height)");
     require(all_finite(o.color), "outline_color must be finite");
     require(std::isfinite(o.depth_threshold) && o.depth_threshold >= 0.0f,
