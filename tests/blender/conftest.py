@@ -12,6 +12,7 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -26,6 +27,13 @@ needs_bpy = pytest.mark.skipif(
 needs_blender = pytest.mark.skipif(
     not HAS_BLENDER, reason=f"no Blender binary {BLENDER!r} (scripts/setup.sh installs Debian's)"
 )
+
+
+def mask_iou(a, b) -> float:
+    """Intersection over union of two boolean masks (1.0 when both are empty): how masks rendered by
+    Celbound and by Cycles are compared."""
+    a, b = np.asarray(a, bool), np.asarray(b, bool)
+    return float((a & b).sum() / max(1, (a | b).sum()))
 
 
 def run_bpy(body: str, tmp_path: Path, timeout: float = 300) -> dict:

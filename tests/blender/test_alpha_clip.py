@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .conftest import needs_blender, needs_bpy, render_in_blender, run_bpy
+from .conftest import mask_iou, needs_blender, needs_bpy, render_in_blender, run_bpy
 
 SCENE = """
 scene.render.resolution_x, scene.render.resolution_y = 80, 64
@@ -46,11 +46,6 @@ scene.celbound.bands = 2; scene.celbound.bounces = 0
 """
 
 
-def iou(a, b):
-    a, b = np.asarray(a, bool), np.asarray(b, bool)
-    return float((a & b).sum() / max(1, (a | b).sum()))
-
-
 @needs_bpy
 def test_alpha_clip_mask_matches_cycles(tmp_path):
     out = run_bpy(
@@ -76,7 +71,7 @@ write_png(r"{tmp_path}/celbound.png", result.image); write_png(r"{tmp_path}/cycl
     )
     assert out["mode"] == ["clip", 0.5, 1.0, None], out["mode"]
     mask, ref = np.array(out["celbound"]), np.array(out["cycles"])
-    score = iou(mask, ref)
+    score = mask_iou(mask, ref)
     print("alpha-clip mask IoU vs Cycles:", score, int(mask.sum()), int(ref.sum()))
     assert 1500 < mask.sum() < 3500 and score >= 0.95, score
     assert not mask[32, 40] and not ref[32, 40]  # the hole in the middle

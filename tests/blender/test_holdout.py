@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .conftest import needs_blender, needs_bpy, render_in_blender, run_bpy
+from .conftest import mask_iou, needs_blender, needs_bpy, render_in_blender, run_bpy
 
 SCENE = """
 scene.render.resolution_x, scene.render.resolution_y = 96, 64
@@ -31,11 +31,6 @@ scene.world.color = (0.1, 0.1, 0.1)
 scene.render.film_transparent = False
 scene.celbound.bands = 2; scene.celbound.bounces = 0
 """
-
-
-def iou(a, b):
-    a, b = np.asarray(a, bool), np.asarray(b, bool)
-    return float((a & b).sum() / max(1, (a | b).sum()))
 
 
 @needs_bpy
@@ -64,7 +59,7 @@ write_png(r"{tmp_path}/celbound.png", result.image); write_png(r"{tmp_path}/cycl
     )
     assert out["held"] == ["HeldCube", "HeldSphere"], out["held"]
     mask, ref = np.array(out["celbound"]), np.array(out["cycles"])
-    score = iou(mask, ref)
+    score = mask_iou(mask, ref)
     print("holdout mask IoU vs Cycles:", score, int(mask.sum()), int(ref.sum()))
     assert mask.sum() > 400 and score >= 0.97, score
     assert out["opaque_rest"] and out["hole_rgb"] == 0.0
