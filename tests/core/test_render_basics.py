@@ -16,6 +16,7 @@ from .scenes import (
     add_object,
     analytic_settings,
     box,
+    lit_scene,
     look_at,
     mask_centroid,
     plane,
@@ -55,21 +56,6 @@ STAT_KEYS = [
     "memory_bytes",
     "threads",
 ]
-
-
-def lit_scene():
-    """A sphere on a plane under a sun, with a visible world: something of everything."""
-    scene = celbound.Scene()
-    scene.set_world(color=(0.1, 0.2, 0.3), strength=1.0)
-    red = scene.add_material(base_color=(0.9, 0.2, 0.1))
-    pp, pt, pn, _ = plane(3.0)
-    add_object(scene, pp, pt, normals=pn, object_id=7)
-    sp, st, sn = uv_sphere(1.0, center=(0.3, -0.2, 1.2), n_lon=48, n_lat=24)
-    add_object(scene, sp, st, normals=sn, materials=[red], material_indices=np.zeros(len(st), np.int32))
-    scene.add_light("sun", direction=(-0.4, 0.3, -1.0), energy=3.0)
-    scene.add_light("point", position=(-1.5, 1.5, 2.5), energy=200.0)
-    scene.set_camera(transform=look_at((5.0, -6.0, 4.0), (0.0, 0.0, 0.5)), type="perspective", lens=35.0)
-    return scene
 
 
 def ambient_scene(transparent=True):

@@ -10,20 +10,7 @@ import celbound
 import numpy as np
 import pytest
 
-from .scenes import add_object, analytic_settings, look_at, plane, uv_sphere
-
-
-def tiles_scene() -> celbound.Scene:
-    scene = celbound.Scene()
-    scene.set_world(color=(0.1, 0.2, 0.3), strength=1.0)
-    red = scene.add_material(base_color=(0.9, 0.2, 0.1))
-    pp, pt, pn, _ = plane(3.0)
-    add_object(scene, pp, pt, normals=pn, object_id=7)
-    sp, st, sn = uv_sphere(1.0, center=(0.3, -0.2, 1.2), n_lon=48, n_lat=24)
-    add_object(scene, sp, st, normals=sn, materials=[red], material_indices=np.zeros(len(st), np.int32))
-    scene.add_light("sun", direction=(-0.4, 0.3, -1.0), energy=3.0)
-    scene.set_camera(transform=look_at((5.0, -6.0, 4.0), (0.0, 0.0, 0.5)), type="perspective", lens=35.0)
-    return scene
+from .scenes import analytic_settings, lit_scene
 
 
 class Recorder:
@@ -50,7 +37,7 @@ class Recorder:
 
 
 def test_every_tile_once_with_the_final_pixels_and_the_same_image():
-    scene = tiles_scene()
+    scene = lit_scene()
     settings = analytic_settings(100, 70, shadows=True, tile_size=16, threads=2)
     plain = celbound.render(scene, settings)
     got = Recorder()
@@ -67,7 +54,7 @@ def test_every_tile_once_with_the_final_pixels_and_the_same_image():
 
 
 def test_tiles_equal_the_final_image_except_at_lines_and_antialiased_edges():
-    scene = tiles_scene()
+    scene = lit_scene()
     settings = analytic_settings(
         120, 90, shadows=True, tile_size=16, threads=2, outline=True, outline_width=2.0, antialias=4,
         region=(10, 6, 111, 80),
@@ -93,7 +80,7 @@ def test_tiles_equal_the_final_image_except_at_lines_and_antialiased_edges():
 
 
 def test_cancel_during_shading_keeps_the_finished_tiles_on_the_error():
-    scene = tiles_scene()
+    scene = lit_scene()
     # Pruning off traces every bounce sample: shading takes ~0.2 s, many polls (every ~10 ms), so the cancel
     # that follows the first hand-over lands while shading runs, however fast the machine.
     settings = analytic_settings(
@@ -120,10 +107,10 @@ def test_cancel_during_shading_keeps_the_finished_tiles_on_the_error():
 def test_cancel_before_shading_has_no_partial_image():
     got = Recorder()
     with pytest.raises(celbound.CancelledError) as caught:
-        celbound.render(tiles_scene(), analytic_settings(32, 32), cancel=lambda: True, tiles=got)
+        celbound.render(lit_scene(), analytic_settings(32, 32), cancel=lambda: True, tiles=got)
     assert caught.value.partial is None and got.calls == 0
 
 
 def test_bad_tile_interval_is_refused():
     with pytest.raises(ValueError, match="tile_interval"):
-        celbound.render(tiles_scene(), analytic_settings(8, 8), tiles=Recorder(), tile_interval=-1.0)
+        celbound.render(lit_scene(), analytic_settings(8, 8), tiles=Recorder(), tile_interval=-1.0)
