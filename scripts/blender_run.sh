@@ -18,7 +18,22 @@ if command -v "$BLENDER" >/dev/null 2>&1; then
   export BLENDER_USER_SCRIPTS=$USER_DIR/scripts
   export PYTHONPATH=$USER_DIR/python${PYTHONPATH:+:$PYTHONPATH}
   MODE=(-b)
-  [ -n "${CELBOUND_WINDOW:-}" ] && MODE=()  # a real window (under Xvfb: scripts/viewport_measure.sh)
+  if [ -n "${CELBOUND_WINDOW:-}" ]; then  # a real window (under Xvfb: scripts/viewport_measure.sh)
+    MODE=()
+    # Blender shows its splash screen over the window unless a file is opened: where the arguments before
+    # `--` name no .blend, open a saved factory start-up.
+    opens_file=""
+    for arg in "$@"; do
+      [ "$arg" = "--" ] && break
+      case $arg in *.blend) opens_file=1 ;; esac
+    done
+    if [ -z "$opens_file" ]; then
+      STARTUP=$USER_DIR/startup.blend
+      [ -f "$STARTUP" ] || "$BLENDER" -b --factory-startup \
+        --python-expr "import bpy; bpy.ops.wm.save_as_mainfile(filepath='$STARTUP')" >/dev/null 2>&1 || true
+      [ -f "$STARTUP" ] && set -- "$STARTUP" "$@"
+    fi
+  fi
   exec "$BLENDER" "${MODE[@]}" --factory-startup --addons celbound_blender "$@"
 fi
 echo "blender_run: no Blender binary ($BLENDER); using the bpy wheel" >&2

@@ -12,16 +12,8 @@ cd "$(dirname "$0")/.."
 OUT=${1:-build/f12-measure}
 mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
-# Blender shows its splash screen unless a file is opened: open a saved factory start-up.
-STARTUP=$OUT/startup.blend
-if [ ! -f "$STARTUP" ]; then
-  bash scripts/blender_run.sh --python-expr "import bpy; bpy.ops.wm.save_as_mainfile(filepath='$STARTUP')" \
-    > "$OUT/startup.log" 2>&1 || true
-fi
-OPEN=()
-[ -f "$STARTUP" ] && OPEN=("$STARTUP")
 CELBOUND_WINDOW=1 CELBOUND_MEASURE_DELAY=${CELBOUND_MEASURE_DELAY:-15} timeout 900 xvfb-run -a -s "-screen 0 1640x1000x24" \
-  bash scripts/blender_run.sh "${OPEN[@]}" --python scripts/f12_measure.py -- \
+  bash scripts/blender_run.sh --python scripts/f12_measure.py -- \
   --output "$OUT/f12.json" --screenshot "$OUT/render-window.png" "${@:2}" \
   > "$OUT/f12.log" 2>&1 || true
 grep -h "^f12_measure:\|Error\|Traceback" "$OUT/f12.log" | cut -c1-3000 || true

@@ -10,19 +10,11 @@ OUT=${1:-build/viewport-measure}
 mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
 # A 1640x1000 screen: the 3D view, maximised, has a region of about 1640x950.
-# Blender shows its splash screen over the 3D view unless a file is opened: open a saved factory start-up.
-STARTUP=$OUT/startup.blend
-if [ ! -f "$STARTUP" ]; then
-  bash scripts/blender_run.sh --python-expr "import bpy; bpy.ops.wm.save_as_mainfile(filepath='$STARTUP')" \
-    > "$OUT/startup.log" 2>&1 || true
-fi
-OPEN=()
-[ -f "$STARTUP" ] && OPEN=("$STARTUP")
 # SCENES="cube" and SHADING=SOLID (the same orbit without Celbound: the window's own stalls) select runs.
 SHADING=${SHADING:-RENDERED}
 for scene in ${SCENES:-cube suzannes}; do
   CELBOUND_WINDOW=1 CELBOUND_MEASURE_DELAY=${CELBOUND_MEASURE_DELAY:-15} timeout 600 xvfb-run -a -s "-screen 0 1640x1000x24" \
-    bash scripts/blender_run.sh "${OPEN[@]}" --python scripts/viewport_measure.py -- \
+    bash scripts/blender_run.sh --python scripts/viewport_measure.py -- \
     --scene "$scene" --shading "$SHADING" --output "$OUT/$scene.json" --screenshot "$OUT/$scene.png" \
     > "$OUT/$scene.log" 2>&1 || true
   grep -h "^viewport_measure:\|Error\|Traceback" "$OUT/$scene.log" | cut -c1-2000 || true
