@@ -1,8 +1,9 @@
 """Frame times of this build against another one, alternating in one run (``scripts/bench_against.sh REV``).
 
 Each repeat renders every scene once with each build, the builds taking turns, each in a fresh process that
-builds the scene, renders a warm-up frame (hierarchies, caches) and then times one frame per mode. The table
-gives medians over the repeats and the ratio new / old. The worker uses only the API both builds share."""
+builds the scene, renders a warm-up frame (hierarchies, caches) and then times one frame per mode, with the
+bench table's settings (``celbound.bench.__main__.settings_for``). The table gives medians over the repeats
+and the ratio new / old. The worker uses only what both builds have."""
 
 from __future__ import annotations
 
@@ -14,23 +15,21 @@ import subprocess
 import sys
 
 WORKER = r"""
-import json, sys, time
-from celbound import RenderSettings, render
+import argparse, json, sys, time
+from celbound import render
 from celbound.bench import scenes
+from celbound.bench.__main__ import settings_for
 name, width, height, modes = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4].split(",")
+bench_args = argparse.Namespace(width=width, height=height, threads=0, visibility="rays", indirect="cache", samples=8)
 bs = scenes.build(name)
 if bs.camera_at is not None:
     bs.set_frame(0)
-def settings(mode):
-    if mode == "floor":
-        return RenderSettings(width=width, height=height, pruning="off", shadows=False, bounces=0, outline=False)
-    return RenderSettings(width=width, height=height, bands=2, tau=0.05, pruning=mode, shadows=True, bounces=1,
-                          outline_depth=False, outline_object=False, outline_material=False)
 out = {}
 for mode in modes:
-    render(bs.scene, settings(mode))
+    settings = settings_for(mode, bench_args, "bvh", "depth_first")  # the bench table's settings
+    render(bs.scene, settings)
     start = time.perf_counter()
-    render(bs.scene, settings(mode))
+    render(bs.scene, settings)
     out[mode] = 1000.0 * (time.perf_counter() - start)
 print(json.dumps(out))
 """

@@ -12,10 +12,11 @@ import sys
 
 import numpy as np
 
+from .. import RenderSettings
 from ..demo import build_demo_scene, demo_settings
 from ..render import render
-from .. import RenderSettings
 from . import scenes
+from .__main__ import settings_for
 
 
 def _digest(array: np.ndarray) -> str:
@@ -28,20 +29,12 @@ def _counters(stats: dict) -> str:
 
 
 def _settings(mode: str, width: int, height: int, hierarchy: str) -> RenderSettings:
-    if mode == "floor":
-        return RenderSettings(width=width, height=height, pruning="off", shadows=False, bounces=0, outline=False)
-    return RenderSettings(
-        width=width,
-        height=height,
-        bands=2,
-        tau=0.05,
-        pruning="exact" if mode.startswith("exact") else mode,
-        hierarchy=hierarchy,
-        shadows=True,
-        bounces=1,
-        antialias=4 if mode == "exact_aa" else 0,
-        visibility="raster" if mode == "exact_raster" else "rays",
-    )
+    """The bench table's settings (``settings_for``); "exact_raster" is "exact" with rasterized visibility."""
+    args = argparse.Namespace(
+        width=width, height=height, threads=0, visibility="raster" if mode == "exact_raster" else "rays",
+        indirect="cache", samples=8,
+    )  # fmt: skip
+    return settings_for("exact" if mode == "exact_raster" else mode, args, hierarchy, "depth_first")
 
 
 def lines(width: int, height: int) -> list[str]:
