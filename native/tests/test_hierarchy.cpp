@@ -207,5 +207,81 @@ TEST(PruneHierarchy, ShallowAndCoarseOctreesStillHold) {
     EXPECT_EQ(counts.meshes, 9u);
 }
 
+// Large triangles split into cells: every point of a triangle, and every point near it within the
+// tolerance locate_leaf is given, finds a leaf cell of that triangle whose box and normal cone (and every
+// ancestor's) hold the point and its shading normal.
+TEST(PruneHierarchy, CellsHoldThePointsTheyAreFoundFor) {
+    std::mt19937 rng(31);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::size_t cells = 0, points = 0, refused = 0;
+    for (int which = 0; which < 6; ++which) {
+        MeshData d = which % 3 == 0 ? test::grid(3, 2.0f, -3.0f, 0.4f, static_cast<std::uint32_t>(rng()))
+                     : which % 3 == 1 ? test::uv_sphere(1.5f, 8, 4)
+                                      : test::quad(-2.0f, -1.0f, 0.5f, 3.0f, 2.0f);
+        if (which % 3 != 1) add_random_normals(rng, d, which % 2);
+        Mesh mesh = make_mesh(std::move(d));
+        ensure_built(mesh);
+        const HierarchyKind kind = which < 3 ? HierarchyKind::Bvh : HierarchyKind::Octree;
+        const PruneHierarchy h = build_prune_hierarchy(mesh, HierarchyOptions{kind, 10, 4}, 100000);
+        ASSERT_FALSE(h.cells.empty()) << "mesh " << which;
+        cells += h.cells.size();
+        EXPECT_EQ(h.receiver_count(), mesh.data.triangles.size() + h.cells.size());
+        const MeshData& md = mesh.data;
+        for (std::uint32_t t = 0; t < md.triangles.size(); ++t) {
+            const std::uint32_t root = h.leaf_of_triangle[t];
+            if (root == kInvalidIndex || h.nodes[root].cell == kInvalidIndex) continue;
+            EXPECT_EQ(h.cells[h.nodes[root].cell].level, 0u);
+            const uvec3 tri = md.triangles[t];
+            for (int k = 0; k < 400; ++k) {
+                double b1 = u(rng), b2 = u(rng);
+                if (b1 + b2 > 1.0) {
+                    b1 = 1.0 - b1;
+                    b2 = 1.0 - b2;
+                }
+                // Where the pixel's position says the hit is, and where the hit really is (its normal's):
+                // each of the three coordinates within `tolerance` of the first.
+                const double tolerance = k % 2 ? 1e-3 : 0.0;
+                const double h1 = b1 + 0.5 * tolerance * (2.0 * u(rng) - 1.0);
+                const double h2 = b2 + 0.5 * tolerance * (2.0 * u(rng) - 1.0);
+                const std::uint32_t leaf = locate_leaf(h, t, glm::dvec3(1.0 - b1 - b2, b1, b2), tolerance);
+                if (leaf == kInvalidIndex) {
+                    ++refused;
+                    continue;
+                }
+                ++points;
+                ASSERT_TRUE(h.nodes[leaf].is_leaf());
+                ASSERT_NE(h.nodes[leaf].cell, kInvalidIndex);
+                ASSERT_EQ(h.cells[h.nodes[leaf].cell].triangle, t);
+                const vec3 p = vec3(glm::dvec3(md.positions[tri.x]) * (1.0 - h1 - h2) +
+                                    glm::dvec3(md.positions[tri.y]) * h1 + glm::dvec3(md.positions[tri.z]) * h2);
+                const vec3 ns = object_shading_normal(md, t, static_cast<float>(h1), static_cast<float>(h2));
+                for (std::uint32_t n = leaf; n != kInvalidIndex; n = h.nodes[n].parent) {
+                    const PruneNode& node = h.nodes[n];
+                    ASSERT_TRUE(box_inside(Bounds3{p, p}, node.box)) << "mesh " << which << " node " << n;
+                    if (node.cone.half_angle < kPi) {
+                        ASSERT_LE(angle_between(node.cone.axis, ns), node.cone.half_angle + 1e-5f)
+                            << "mesh " << which << " node " << n << " at (" << h1 << ", " << h2 << ")";
+                    }
+                    EXPECT_LE(angle_between(face_normal(md, t), ns), node.normal_deviation + 1e-5f);
+                }
+            }
+        }
+    }
+    std::printf("cells: %zu, %zu points located, %zu refused\n", cells, points, refused);
+    EXPECT_GT(points, 1000u);
+    EXPECT_LT(refused, points / 20);  // a thousandth of the triangle is well within the cells' growth
+}
+
+// A mesh instanced many times gets no cells (its budget is small), and a budget of 0 none at all.
+TEST(PruneHierarchy, CellBudgetLimitsTheSplit) {
+    Mesh mesh = make_mesh(test::quad(-2.0f, -1.0f, 0.5f, 3.0f, 2.0f));
+    ensure_built(mesh);
+    const HierarchyOptions bvh{HierarchyKind::Bvh, 10, 4};
+    EXPECT_TRUE(build_prune_hierarchy(mesh, bvh, 0).cells.empty());
+    EXPECT_TRUE(build_prune_hierarchy(mesh, bvh, 9).cells.empty());  // one level of two triangles is 10 nodes
+    EXPECT_EQ(build_prune_hierarchy(mesh, bvh, 10).cells.size(), 10u);
+    EXPECT_EQ(build_prune_hierarchy(mesh, bvh, 1 << 20).cells.size(), 2u * (1 + 4 + 16 + 64 + 256));
+}
+
 }  // namespace
 }  // namespace celbound

@@ -52,6 +52,7 @@ struct Case {
     HierarchyKind kind = HierarchyKind::Bvh;
     Quantizer quantizer = Quantizer::Uniform;
     int bands = 3;
+    bool cells = true;
 };
 
 // A ground, spheres, a soup and a roof under 1 to 3 lights; a few materials with different band rules.
@@ -92,10 +93,13 @@ void build_scene(Scene& scene, std::mt19937& rng, std::uint32_t seed) {
 struct GBufferLite {
     std::vector<std::uint32_t> instance, triangle;
     std::vector<std::uint8_t> back_facing;
+    std::vector<vec3> position;
+    float origin_max = 0.0f;
 };
 
 GBufferLite trace_view(const Scene& scene, const vec3& eye, int n) {
     GBufferLite g;
+    g.origin_max = std::max({std::abs(eye.x), std::abs(eye.y), std::abs(eye.z)}) * (1.0f + 1e-5f);
     for (int y = 0; y < n; ++y)
         for (int x = 0; x < n; ++x) {
             const vec3 target(-6.0f + 12.0f * (static_cast<float>(x) + 0.5f) / static_cast<float>(n),
@@ -108,18 +112,21 @@ GBufferLite trace_view(const Scene& scene, const vec3& eye, int n) {
                 g.instance.push_back(kInvalidIndex);
                 g.triangle.push_back(0);
                 g.back_facing.push_back(0);
+                g.position.push_back(vec3(0.0f));
                 continue;
             }
+            const SurfacePoint s = scene.surface_at(ray, hit);
             g.instance.push_back(hit.instance);
             g.triangle.push_back(hit.triangle);
-            g.back_facing.push_back(scene.surface_at(ray, hit).back_facing ? 1 : 0);
+            g.back_facing.push_back(s.back_facing ? 1 : 0);
+            g.position.push_back(s.position);
         }
     return g;
 }
 
 struct Tally {
-    std::size_t leaves = 0, pruned_triangles = 0, triangles = 0, points = 0, slack_skipped = 0, proven_lit = 0,
-                proven_shadowed = 0, shadow_rays = 0;
+    std::size_t leaves = 0, cell_leaves = 0, triangles = 0, points = 0, cell_points = 0, slack_skipped = 0,
+                unlocated = 0, proven_lit = 0, proven_shadowed = 0, shadow_rays = 0;
 };
 
 // A primary hit on (instance, triangle) seen from `side` (back_facing), at barycentrics (b1, b2): a ray
@@ -180,68 +187,80 @@ void check_case(std::uint32_t seed, const Case& c, Tally& tally) {
     settings.mode = PruningMode::Exact;
     settings.hierarchy.kind = c.kind;
     settings.hierarchy.octree_min_primitives = 4;
+    settings.hierarchy.cells = c.cells;
 
     PruneCache cache;
     cache.prepare_hierarchies(scene, settings);
     const vec3 eye = test::random_in_box(rng, vec3(-6.0f, -6.0f, 5.0f), vec3(6.0f, 6.0f, 9.0f));
     const GBufferLite g = trace_view(scene, eye, 64);
-    const PruneStats stats = cache.run(scene, settings, inputs, g.instance, g.triangle, g.back_facing, &pool);
+    std::vector<std::uint32_t> pixel_leaf(g.instance.size(), kInvalidIndex);
+    for (std::size_t p = 0; p < g.instance.size(); ++p)
+        if (g.instance[p] != kInvalidIndex)
+            pixel_leaf[p] = cache.locate(scene, g.instance[p], g.triangle[p], g.position[p], g.origin_max);
+    const PruneStats stats = cache.run(scene, settings, inputs, g.instance, pixel_leaf, g.back_facing, &pool);
     EXPECT_GT(stats.nodes_visited, 0u);
 
-    // The visible (instance, leaf, side) triples; every triangle of such a leaf shares its decision.
-    std::set<std::tuple<std::uint32_t, std::uint32_t, bool>> leaves;
+    // The visible (instance, leaf, side) triples, whose decisions the pass resolved, and the visible
+    // (instance, triangle, side) ones whose hits are sampled (each sample finds its own leaf, a cell of a
+    // large triangle perhaps, as the render does).
+    std::set<std::tuple<std::uint32_t, std::uint32_t, bool>> leaves, triangles;
     for (std::size_t p = 0; p < g.instance.size(); ++p) {
-        if (g.instance[p] == kInvalidIndex) continue;
-        const PruneHierarchy& h = cache.hierarchy(scene.instances()[g.instance[p]].mesh);
-        leaves.insert({g.instance[p], h.leaf_of_triangle[g.triangle[p]], g.back_facing[p] != 0});
+        if (g.instance[p] == kInvalidIndex || pixel_leaf[p] == kInvalidIndex) continue;
+        leaves.insert({g.instance[p], pixel_leaf[p], g.back_facing[p] != 0});
+        triangles.insert({g.instance[p], g.triangle[p], g.back_facing[p] != 0});
+    }
+    for (const auto& [instance, leaf, side] : leaves) {
+        ++tally.leaves;
+        tally.cell_leaves += cache.hierarchy(scene.instances()[instance].mesh).nodes[leaf].cell != kInvalidIndex;
     }
     ShadingScratch scratch;
     ShadingCounters counters;
     const std::string where = "seed " + std::to_string(seed) + " shadows " + std::to_string(c.shadows) + " bounces " +
-                              std::to_string(c.bounces) + (c.kind == HierarchyKind::Bvh ? " bvh" : " octree");
-    for (const auto& [instance, leaf, side] : leaves) {
-        ++tally.leaves;
+                              std::to_string(c.bounces) + (c.kind == HierarchyKind::Bvh ? " bvh" : " octree") +
+                              (c.cells ? "" : " no cells");
+    for (const auto& [instance, t, side] : triangles) {
+        ++tally.triangles;
         const PruneHierarchy& h = cache.hierarchy(scene.instances()[instance].mesh);
-        for (std::uint32_t t = 0; t < h.leaf_of_triangle.size(); ++t) {
-            if (h.leaf_of_triangle[t] != leaf) continue;
-            const LeafDecision& decision = cache.decision(instance, t, side);
-            ++tally.triangles;
-            if (decision.pruned) ++tally.pruned_triangles;
-            std::int8_t proven[8];
+        const bool split = h.nodes[h.leaf_of_triangle[t]].cell != kInvalidIndex;
+        for (int k = 0; k < (split ? 96 : 12); ++k) {
+            SurfacePoint s;
+            float origin_max;
+            if (!sampled_hit(scene, rng, instance, t, side, s, origin_max)) continue;
+            const std::uint32_t leaf = cache.locate(scene, instance, t, s.position, origin_max);
+            if (leaf == kInvalidIndex) {  // the render shades such a hit in full
+                ++tally.unlocated;
+                continue;
+            }
+            if (!leaves.count({instance, leaf, side})) continue;  // a leaf this frame did not see
+            const LeafDecision& decision = cache.decision(instance, leaf, side);
+            const bool slack = surface_slack_holds(s.position, origin_max);
             for (std::uint32_t l = 0; l < scene.lights().size(); ++l) {
-                proven[l] = cache.proven_visibility(l, instance, t);
-                tally.proven_lit += proven[l] == 1;
-                tally.proven_shadowed += proven[l] == 0;
+                const std::int8_t proven = cache.proven_visibility(l, instance, t, leaf);
+                if (proven == -1 || !slack) continue;
+                tally.proven_lit += proven == 1;
+                tally.proven_shadowed += proven == 0;
+                const bool visible = light_visible(scene, s, light_term(scene.lights()[l], s));
+                ++tally.shadow_rays;
+                EXPECT_EQ(visible, proven == 1) << where << ": light " << l << " instance " << instance << " triangle "
+                                                << t << " leaf " << leaf << " at (" << s.position.x << ", "
+                                                << s.position.y << ", " << s.position.z << ")";
             }
-            for (int k = 0; k < 12; ++k) {
-                SurfacePoint s;
-                float origin_max;
-                if (!sampled_hit(scene, rng, instance, t, side, s, origin_max)) continue;
-                const bool slack = surface_slack_holds(s.position, origin_max);
-                for (std::uint32_t l = 0; l < scene.lights().size(); ++l) {
-                    if (proven[l] == -1 || !slack) continue;
-                    const bool visible = light_visible(scene, s, light_term(scene.lights()[l], s));
-                    ++tally.shadow_rays;
-                    EXPECT_EQ(visible, proven[l] == 1) << where << ": light " << l << " instance " << instance
-                                                        << " triangle " << t << " at (" << s.position.x << ", "
-                                                        << s.position.y << ", " << s.position.z << ")";
-                }
-                if (!decision.pruned) continue;
-                if (decision.proven && !slack) {  // the render shades this point in full
-                    ++tally.slack_skipped;
-                    continue;
-                }
-                const BandRule& rule = s.material < rules.size() ? rules[s.material] : default_rule;
-                scratch.proven.clear();  // pruning off: no proofs
-                const PointShading full = shade_point(lighting, s, rule, 0, 0, false, scratch, counters);
-                const std::int32_t band = band_of(rule, decision.lighting_lo);
-                ++tally.points;
-                ASSERT_EQ(full.band, band) << where << ": instance " << instance << " triangle " << t << " leaf " << leaf
-                                           << " side " << side << " node " << decision.node << " lighting "
-                                           << full.lighting << " node lo " << decision.lighting_lo << " proven "
-                                           << decision.proven;
-                EXPECT_EQ(full.value, band_value(rule, band)) << where << ": node " << decision.node;
+            if (!decision.pruned) continue;
+            if (decision.proven && !slack) {  // the render shades this point in full
+                ++tally.slack_skipped;
+                continue;
             }
+            const BandRule& rule = s.material < rules.size() ? rules[s.material] : default_rule;
+            scratch.proven.clear();  // pruning off: no proofs
+            const PointShading full = shade_point(lighting, s, rule, 0, 0, false, scratch, counters);
+            const std::int32_t band = band_of(rule, decision.lighting_lo);
+            ++tally.points;
+            tally.cell_points += split;
+            ASSERT_EQ(full.band, band) << where << ": instance " << instance << " triangle " << t << " leaf " << leaf
+                                       << " side " << side << " node " << decision.node << " lighting "
+                                       << full.lighting << " node lo " << decision.lighting_lo << " proven "
+                                       << decision.proven;
+            EXPECT_EQ(full.value, band_value(rule, band)) << where << ": node " << decision.node;
         }
     }
 }
@@ -250,11 +269,13 @@ void run_cases(const std::vector<Case>& cases, std::uint32_t seeds, const char* 
     Tally tally;
     for (std::uint32_t seed = 1; seed <= seeds; ++seed)
         for (const Case& c : cases) check_case(seed, c, tally);
-    std::printf("%s: %zu visible leaves (%zu triangles, %zu under pruned nodes), %zu points shaded in full, %zu "
-                "skipped for slack; proofs: %zu lit, %zu shadowed, %zu shadow rays\n",
-                name, tally.leaves, tally.triangles, tally.pruned_triangles, tally.points, tally.slack_skipped,
-                tally.proven_lit, tally.proven_shadowed, tally.shadow_rays);
+    std::printf("%s: %zu visible leaves (%zu cells) of %zu triangles, %zu pruned points shaded in full (%zu in "
+                "cells), %zu skipped for slack, %zu without a leaf; proofs: %zu lit, %zu shadowed, %zu shadow rays\n",
+                name, tally.leaves, tally.cell_leaves, tally.triangles, tally.points, tally.cell_points,
+                tally.slack_skipped, tally.unlocated, tally.proven_lit, tally.proven_shadowed, tally.shadow_rays);
     EXPECT_GT(tally.points, 1000u);  // pruning happened: the check is not vacuous
+    EXPECT_GT(tally.cell_points, 100u);                  // in cells of large triangles
+    EXPECT_GT(tally.points - tally.cell_points, 100u);   // and in leaves of whole triangles
 }
 
 TEST(PrunePass, PrunedLeavesMatchTheFullEvaluationWithoutBounces) {
@@ -263,6 +284,8 @@ TEST(PrunePass, PrunedLeavesMatchTheFullEvaluationWithoutBounces) {
         for (const HierarchyKind kind : {HierarchyKind::Bvh, HierarchyKind::Octree})
             cases.push_back(Case{shadows, 0, kind, Quantizer::Uniform, 3});
     cases.push_back(Case{true, 0, HierarchyKind::Bvh, Quantizer::Tau, 3});
+    cases.push_back(Case{true, 0, HierarchyKind::Bvh, Quantizer::Uniform, 3, false});  // whole triangles only
+    cases.push_back(Case{true, 0, HierarchyKind::Octree, Quantizer::Uniform, 3, false});
     run_cases(cases, 12, "no bounces");
 }
 
@@ -270,6 +293,7 @@ TEST(PrunePass, PrunedLeavesMatchTheFullEvaluationWithTheIrradianceCache) {
     std::vector<Case> cases;
     for (const bool shadows : {true, false})
         cases.push_back(Case{shadows, 1, shadows ? HierarchyKind::Bvh : HierarchyKind::Octree, Quantizer::Uniform, 2});
+    cases.push_back(Case{true, 1, HierarchyKind::Bvh, Quantizer::Uniform, 2, false});
     run_cases(cases, 8, "irradiance cache");
 }
 

@@ -2,6 +2,7 @@
 // Shaft proofs (shaft.hpp): soundness against the renderer's own shadow rays on random scenes, and how
 // much they prove on scenes where the answer is known.
 #include "prune/shaft.hpp"
+#include "prune/hierarchy.hpp"
 
 #include "prune/prune.hpp"
 #include "shade/shade.hpp"
@@ -465,7 +466,8 @@ TEST(ShaftSoundness, HugeGroundQuadsWithCasters) {
 
 // A 1 km ground quad with nothing on it is lit by every sun that faces it and by local lights above it,
 // and the 1 km ground as a subdivided grid with a cube on it is lit away from the cube's shadow: the
-// receiver and its coplanar neighbours are told apart from its shaft exactly (shaft.cpp step 3b).
+// receiver and its coplanar neighbours are told apart from its shaft exactly (shaft.cpp step 3b), at the
+// widest surface slack the options allow (at the prune pass's, the shaft clears them by itself).
 TEST(ShaftEffectiveness, KilometreGroundIsProvenLit) {
     for (int form = 0; form < 2; ++form) {
         for (const vec3 centre : {vec3(0.0f), vec3(-4000.0f, 2500.0f, 30.0f)}) {
@@ -479,7 +481,7 @@ TEST(ShaftEffectiveness, KilometreGroundIsProvenLit) {
             scene.add_light(local(LightType::Point, centre + vec3(3.0f, -2.0f, 600.0f)));
             scene.prepare();
             ShaftOptions options;
-            options.surface_slack = kProofSurfaceSlack;
+            options.surface_slack = 0.5;
             ShaftTester tester(scene, options);
             for (std::uint32_t li = 0; li < scene.lights().size(); ++li)
                 for (std::uint32_t t = 0; t < 2; ++t)
@@ -655,31 +657,75 @@ TEST(ShaftFlags, DegenerateTrianglesAreNeverProven) {
     EXPECT_EQ(tester.classify(7, 0, scene.lights()[0]), ShaftVerdict::Undecided);   // no such instance
 }
 
+// The hierarchies (without cells) of a scene's meshes and their receiver counts, as the prune pass keeps them.
+struct Hierarchies {
+    std::vector<PruneHierarchy> meshes;
+    std::vector<std::size_t> receivers;
+    explicit Hierarchies(const Scene& scene) {
+        for (const auto& mesh : scene.meshes()) {
+            meshes.push_back(build_prune_hierarchy(*mesh, HierarchyOptions{}));
+            receivers.push_back(meshes.back().receiver_count());
+        }
+    }
+};
+
 TEST(ShaftCache, VerdictsAreKeptUntilTheSceneChanges) {
     Scene scene;
     scene.add_instance(scene.add_mesh(test::grid(4, 1.0f, -2.0f)), mat4(1.0f), -1, {});
     scene.add_light(sun(vec3(0, 0, 1)));
     scene.prepare();
     ShaftVerdictCache cache;
-    cache.sync(scene);
     {
+        const Hierarchies h(scene);
+        cache.sync(scene, h.receivers);
         ShaftTester tester(scene);
         const std::vector<std::uint32_t> all = {0, 1, 2, 3, 4, 5, 6, 7};
-        EXPECT_EQ(cache.node_verdict(tester, 0, 0, all), ShaftVerdict::Lit);
+        EXPECT_EQ(cache.node_verdict(tester, 0, 0, all, h.meshes[0]), ShaftVerdict::Lit);
         EXPECT_EQ(tester.stats().shaft_tests, all.size());
-        EXPECT_EQ(cache.node_verdict(tester, 0, 0, all), ShaftVerdict::Lit);
+        EXPECT_EQ(cache.node_verdict(tester, 0, 0, all, h.meshes[0]), ShaftVerdict::Lit);
         EXPECT_EQ(tester.stats().shaft_tests, all.size());  // all from the cache
         EXPECT_EQ(tester.classify_all(0, {}, scene.lights()[0]), ShaftVerdict::Lit);
     }
     // A roof added: the version changes and the verdicts are computed again.
     scene.add_instance(scene.add_mesh(roof()), mat4(1.0f), -1, {});
     scene.prepare();
-    cache.sync(scene);
+    const Hierarchies h(scene);
+    cache.sync(scene, h.receivers);
     ShaftTester tester(scene);
-    EXPECT_EQ(cache.verdict(tester, 0, 0, 3), ShaftVerdict::Shadowed);
+    EXPECT_EQ(cache.verdict(tester, 0, 0, 3, h.meshes[0]), ShaftVerdict::Shadowed);
     ShaftTester fresh(scene);
-    EXPECT_EQ(cache.verdict(tester, 0, 1, 0), fresh.classify(1, 0, scene.lights()[0]));  // the roof
-    EXPECT_EQ(cache.verdict(tester, 0, 9, 0), ShaftVerdict::Undecided);  // no such instance
+    EXPECT_EQ(cache.verdict(tester, 0, 1, 0, h.meshes[1]), fresh.classify(1, 0, scene.lights()[0]));  // the roof
+    EXPECT_EQ(cache.verdict(tester, 0, 9, 0, h.meshes[0]), ShaftVerdict::Undecided);  // no such instance
+    EXPECT_EQ(cache.verdict(tester, 0, 0, 999, h.meshes[0]), ShaftVerdict::Undecided);  // no such receiver
+}
+
+// A part of a triangle (a cell) is proven on its own: a large ground triangle half under a roof is
+// neither lit nor shadowed as a whole, while its part under the roof is shadowed and its far part lit.
+TEST(ShaftRegion, PartsOfATriangleAreProvenOnTheirOwn) {
+    Scene scene;
+    MeshData ground;
+    ground.positions = {vec3(-8, -8, 0), vec3(8, -8, 0), vec3(-8, 8, 0)};
+    ground.triangles = {uvec3(0, 1, 2)};
+    scene.add_instance(scene.add_mesh(ground), mat4(1.0f), -1, {});
+    MeshData cover;  // over x < −2, y < −2 (and more)
+    cover.positions = {vec3(-12, -12, 2), vec3(-2, -12, 2), vec3(-12, -2, 2), vec3(-2, -2, 2)};
+    cover.triangles = {uvec3(0, 1, 3), uvec3(0, 3, 2)};
+    scene.add_instance(scene.add_mesh(cover), mat4(1.0f), -1, {});
+    scene.add_light(sun(vec3(0, 0, 1)));
+    scene.prepare();
+    ShaftTester tester(scene);
+    const Light& light = scene.lights()[0];
+    EXPECT_EQ(tester.classify(0, 0, light), ShaftVerdict::Undecided);
+    // (b1, b2) corners: near vertex 0 (−8, −8) under the cover, near the far edge in the open.
+    const std::array<glm::dvec2, 3> under = {glm::dvec2(0.0, 0.0), glm::dvec2(0.2, 0.0), glm::dvec2(0.0, 0.2)};
+    const std::array<glm::dvec2, 3> open = {glm::dvec2(0.8, 0.0), glm::dvec2(0.5, 0.3), glm::dvec2(0.5, 0.0)};
+    const std::array<glm::dvec2, 3> across = {glm::dvec2(0.1, 0.1), glm::dvec2(0.6, 0.1), glm::dvec2(0.1, 0.6)};
+    // The cover is two triangles: neither alone covers the shaft of `under`, which crosses its diagonal.
+    const std::array<glm::dvec2, 3> under_one = {glm::dvec2(0.05, 0.02), glm::dvec2(0.2, 0.02), glm::dvec2(0.2, 0.08)};
+    EXPECT_EQ(tester.classify(0, 0, light, &open), ShaftVerdict::Lit);
+    EXPECT_EQ(tester.classify(0, 0, light, &across), ShaftVerdict::Undecided);
+    EXPECT_EQ(tester.classify(0, 0, light, &under_one), ShaftVerdict::Shadowed);
+    EXPECT_NE(tester.classify(0, 0, light, &under), ShaftVerdict::Lit);
 }
 
 }  // namespace

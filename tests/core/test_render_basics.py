@@ -762,7 +762,9 @@ def test_region_renders_the_same_pixels_as_the_full_frame():
         part = celbound.render(scene, celbound.RenderSettings(region=(30, 20, 100, 64), **kw))
         assert part.image.shape == (44, 70, 4)
         assert np.array_equal(part.image, full.image[20:64, 30:100])
-        for name in ("depth", "band", "object", "prune", "outline", "normal"):
+        # Not the prune pass: how each pixel was decided adapts to the pixels a frame sees (the pass splits
+        # a large triangle's cells only where they cover enough of them, docs/pruning.md "Cells").
+        for name in ("depth", "band", "object", "outline", "normal"):
             assert np.array_equal(part.passes[name], full.passes[name][20:64, 30:100])
     assert celbound.RenderSettings(region=(1, 2, 3, 4)).region == (1, 2, 3, 4)
     with pytest.raises(ValueError, match="region"):

@@ -45,6 +45,9 @@ struct HierarchyOptions {
     HierarchyKind kind = HierarchyKind::Bvh;
     int octree_max_depth = 10;
     std::uint32_t octree_min_primitives = 8;  // a cell with this many triangles or fewer is a leaf
+    // Split large triangles into cells (prune/hierarchy.hpp), so that a shadow or band edge across one
+    // leaves the rest of it prunable.
+    bool cells = true;
 };
 
 enum class PruningMode { Off, Exact, Paper };

@@ -36,9 +36,11 @@ struct NodeState {
 struct MeshEntry {
     std::uint64_t bvh_version = 0;
     HierarchyOptions options;
+    std::size_t cell_budget = 0;
     bool valid = false;
     PruneHierarchy hierarchy;
-    // Per leaf node, the mesh triangles whose leaf it is (CSR: leaf_triangles[offsets[n] .. offsets[n + 1])).
+    // Per leaf node that is not a cell, the mesh triangles whose leaf it is (CSR: leaf_triangles[offsets[n]
+    // .. offsets[n + 1])).
     std::vector<std::uint32_t> leaf_offsets;
     std::vector<std::uint32_t> leaf_triangles;
 };
@@ -46,13 +48,24 @@ struct MeshEntry {
 void index_leaf_triangles(MeshEntry& e) {
     const PruneHierarchy& h = e.hierarchy;
     e.leaf_offsets.assign(h.nodes.size() + 1, 0);
+    auto is_triangle_leaf = [&](std::uint32_t n) { return n != kInvalidIndex && h.nodes[n].cell == kInvalidIndex; };
     for (const std::uint32_t leaf : h.leaf_of_triangle)
-        if (leaf != kInvalidIndex) ++e.leaf_offsets[leaf + 1];
+        if (is_triangle_leaf(leaf)) ++e.leaf_offsets[leaf + 1];
     for (std::size_t n = 0; n < h.nodes.size(); ++n) e.leaf_offsets[n + 1] += e.leaf_offsets[n];
     e.leaf_triangles.assign(e.leaf_offsets.back(), 0);
     std::vector<std::uint32_t> cursor(e.leaf_offsets.begin(), e.leaf_offsets.end() - 1);
     for (std::uint32_t t = 0; t < h.leaf_of_triangle.size(); ++t)
-        if (h.leaf_of_triangle[t] != kInvalidIndex) e.leaf_triangles[cursor[h.leaf_of_triangle[t]]++] = t;
+        if (is_triangle_leaf(h.leaf_of_triangle[t])) e.leaf_triangles[cursor[h.leaf_of_triangle[t]]++] = t;
+}
+
+// The fewest pixels a cell node must cover this frame for the pass to split it: each child costs a node
+// evaluation and a shaft test per light, about what shading a few dozen pixels in full costs.
+constexpr std::uint32_t kMinCellPixels = 64;
+
+// The cell nodes a mesh's hierarchy may hold: every instance keeps node states for all of its nodes, so
+// a mesh instanced many times gets fewer (about 2M cell nodes over the scene, at most 256k a mesh).
+std::size_t cell_budget(std::size_t instances) {
+    return std::min<std::size_t>(std::size_t{1} << 18, (std::size_t{1} << 21) / std::max<std::size_t>(1, instances));
 }
 
 struct InstanceState {
@@ -61,12 +74,14 @@ struct InstanceState {
     std::vector<std::uint8_t> visible;  // per node: bit 0 front seen, bit 1 back seen (this frame)
     std::vector<LeafDecision> resolved;  // per node and side, meaningful for visible leaves
     std::vector<std::uint32_t> visible_leaves;
+    std::vector<std::uint32_t> pixels;  // per node: its pixels this frame (leaves and cells)
     bool seen = false;
 };
 
 bool same_options(const HierarchyOptions& a, const HierarchyOptions& b) {
-    return a.kind == b.kind && (a.kind == HierarchyKind::Bvh || (a.octree_max_depth == b.octree_max_depth &&
-                                                                  a.octree_min_primitives == b.octree_min_primitives));
+    return a.kind == b.kind && a.cells == b.cells &&
+           (a.kind == HierarchyKind::Bvh ||
+            (a.octree_max_depth == b.octree_max_depth && a.octree_min_primitives == b.octree_min_primitives));
 }
 
 // A box grown by a relative margin: hit points are computed in float and may stray from their triangle's
@@ -102,27 +117,65 @@ double PruneCache::prepare_hierarchies(const Scene& scene, const PruneSettings& 
     const auto start = std::chrono::steady_clock::now();
     Impl& s = *impl_;
     s.meshes.resize(scene.meshes().size());
+    std::vector<std::size_t> instances(scene.meshes().size(), 0);
+    for (const Instance& inst : scene.instances()) ++instances[inst.mesh];
     for (std::size_t i = 0; i < scene.meshes().size(); ++i) {
         const Mesh& mesh = *scene.meshes()[i];
         MeshEntry& e = s.meshes[i];
         if (!mesh.built) continue;
-        if (e.valid && e.bvh_version == mesh.version && same_options(e.options, settings.hierarchy)) continue;
-        e.hierarchy = build_prune_hierarchy(mesh, settings.hierarchy);
+        const std::size_t budget = settings.hierarchy.cells ? cell_budget(instances[i]) : 0;
+        if (e.valid && e.bvh_version == mesh.version && same_options(e.options, settings.hierarchy) &&
+            e.cell_budget == budget)
+            continue;
+        e.hierarchy = build_prune_hierarchy(mesh, settings.hierarchy, budget);
         index_leaf_triangles(e);
         e.options = settings.hierarchy;
+        e.cell_budget = budget;
         e.bvh_version = mesh.version;
         e.valid = true;
         s.states_valid = false;  // node indices changed
+        s.verdicts.forget();     // and the cells of its receivers
     }
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 const PruneHierarchy& PruneCache::hierarchy(std::uint32_t mesh) const { return impl_->meshes[mesh].hierarchy; }
 
-const LeafDecision& PruneCache::decision(std::uint32_t instance, std::uint32_t triangle, bool back_facing) const {
+const LeafDecision& PruneCache::decision(std::uint32_t instance, std::uint32_t leaf, bool back_facing) const {
     const InstanceState& st = impl_->instances[instance];
-    const std::uint32_t leaf = impl_->meshes[st.mesh].hierarchy.leaf_of_triangle[triangle];
     return st.resolved[2 * static_cast<std::size_t>(leaf) + (back_facing ? 1 : 0)];
+}
+
+std::uint32_t PruneCache::locate(const Scene& scene, std::uint32_t instance, std::uint32_t triangle, const vec3& position,
+                                 float origin_max) const {
+    const Instance& inst = scene.instances()[instance];
+    const PruneHierarchy& h = impl_->meshes[inst.mesh].hierarchy;
+    const std::uint32_t leaf = h.leaf_of_triangle[triangle];
+    if (leaf == kInvalidIndex || h.nodes[leaf].cell == kInvalidIndex) return leaf;
+    // The hit's barycentric coordinates from its position, against the exact world triangle (float object
+    // vertices through the instance's float matrix, in double: barycentrics survive the affine map).
+    const MeshData& d = scene.meshes()[inst.mesh]->data;
+    const uvec3 t = d.triangles[triangle];
+    const glm::dmat4 m(inst.object_to_world);
+    const glm::dvec3 w0(m * glm::dvec4(glm::dvec3(d.positions[t.x]), 1.0));
+    const glm::dvec3 w1(m * glm::dvec4(glm::dvec3(d.positions[t.y]), 1.0));
+    const glm::dvec3 w2(m * glm::dvec4(glm::dvec3(d.positions[t.z]), 1.0));
+    const glm::dvec3 e1 = w1 - w0, e2 = w2 - w0, q = glm::dvec3(position) - w0;
+    const double d00 = glm::dot(e1, e1), d01 = glm::dot(e1, e2), d11 = glm::dot(e2, e2);
+    const double d20 = glm::dot(q, e1), d21 = glm::dot(q, e2);
+    const double det = d00 * d11 - d01 * d01;
+    const double longest = std::sqrt(std::max({d00, d11, glm::dot(w2 - w1, w2 - w1)}));
+    const double area2 = glm::length(glm::cross(e1, e2));
+    if (!(det > 0.0) || !(area2 > 0.0) || !std::isfinite(det + longest)) return kInvalidIndex;
+    const double b1 = (d11 * d20 - d01 * d21) / det, b2 = (d00 * d21 - d01 * d20) / det;
+    // How far the position may lie from the exact hit (surface_slack_holds' bound, four times over, for the
+    // float hit and the instance's float inverse) and the hit's own barycentrics from the exact ones (a
+    // few dozen roundings of the coordinates), per coordinate: over the triangle's least height.
+    const double o = origin_max;
+    const double pm = std::max({std::abs(position.x), std::abs(position.y), std::abs(position.z)});
+    const double error = 4.0 * (2.0 * o + 16.0 * 1.7320508 * (pm + o)) / 16777216.0 + 64.0 * (pm + o) / 16777216.0;
+    const double height = area2 / longest;
+    return locate_leaf(h, triangle, glm::dvec3(1.0 - b1 - b2, b1, b2), error / height);
 }
 
 namespace {
@@ -188,8 +241,10 @@ public:
         // where either outcome would decide it — and always at a leaf, whose triangles' verdicts its
         // shaded pixels then use (so that which pixels use proofs depends on the frame alone, not on
         // which verdicts earlier renders happened to compute).
-        if (!one_band && !paper && (node.is_leaf() ? has_unknown() : prove_pays(node))) {
-            if (prove_visibility(index, node.is_leaf())) {
+        // A cell is one receiver, proven as cheaply as a leaf (and the pass may stop splitting at it).
+        const bool as_leaf = node.is_leaf() || node.cell != kInvalidIndex;
+        if (!one_band && !paper && (as_leaf ? has_unknown() : prove_pays(node))) {
+            if (prove_visibility(index, as_leaf)) {
                 interval(lo, hi);
                 one_band = decides(node, paper, lo, hi);
                 state.proven[side] = one_band;
@@ -250,17 +305,24 @@ private:
         return pays;
     }
 
-    // Proves each unknown light lit or shadowed over every triangle under the node, where it can; returns
-    // whether any light was resolved. `complete`: compute every triangle's verdict (no early exit).
+    // Proves each unknown light lit or shadowed over every receiver under the node (its triangles; a cell
+    // stands for its whole part of a triangle), where it can; returns whether any light was resolved.
+    // `complete`: compute every receiver's verdict (no early exit).
     bool prove_visibility(std::uint32_t index, bool complete) {
         triangles_.clear();
-        const bool too_many = walk_top_down(
-            mesh_->hierarchy.nodes, index, stack_, [](std::uint32_t, const PruneNode&) { return true; },
-            [&](std::uint32_t n, const PruneNode&) {
-                triangles_.insert(triangles_.end(), mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n],
-                                  mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n + 1]);
-                return triangles_.size() > kMaxProofTriangles;
-            });
+        const PruneHierarchy& h = mesh_->hierarchy;
+        bool too_many = false;
+        auto enter = [&](std::uint32_t, const PruneNode& n) {
+            if (too_many || n.cell == kInvalidIndex) return !too_many;
+            triangles_.push_back(h.cell_receiver(n.cell));
+            too_many = triangles_.size() > kMaxProofTriangles;
+            return false;
+        };
+        too_many = walk_top_down(h.nodes, index, stack_, enter, [&](std::uint32_t n, const PruneNode&) {
+            triangles_.insert(triangles_.end(), mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n],
+                              mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n + 1]);
+            return triangles_.size() > kMaxProofTriangles;
+        }) || too_many;
         if (too_many) return false;
         if (triangles_.empty()) return false;
         bool resolved = false;
@@ -269,11 +331,11 @@ private:
             const auto light = static_cast<std::uint32_t>(i);
             ShaftVerdict v;
             if (complete) {
-                v = triangles_.empty() ? ShaftVerdict::Undecided : verdicts_->verdict(*tester_, light, instance_index_, triangles_[0]);
+                v = verdicts_->verdict(*tester_, light, instance_index_, triangles_[0], h);
                 for (std::size_t t = 1; t < triangles_.size(); ++t)
-                    if (verdicts_->verdict(*tester_, light, instance_index_, triangles_[t]) != v) v = ShaftVerdict::Undecided;
+                    if (verdicts_->verdict(*tester_, light, instance_index_, triangles_[t], h) != v) v = ShaftVerdict::Undecided;
             } else {
-                v = verdicts_->node_verdict(*tester_, light, instance_index_, triangles_);
+                v = verdicts_->node_verdict(*tester_, light, instance_index_, triangles_, mesh_->hierarchy);
             }
             if (v == ShaftVerdict::Lit) {
                 visibility_[i] = 1;
@@ -325,7 +387,7 @@ private:
 
 PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, const PruneInputs& inputs,
                            std::span<const std::uint32_t> pixel_instance,
-                           std::span<const std::uint32_t> pixel_triangle,
+                           std::span<const std::uint32_t> pixel_leaf,
                            std::span<const std::uint8_t> pixel_back_facing, ThreadPool* pool,
                            const PollFn& poll) {
     const auto start = std::chrono::steady_clock::now();
@@ -348,7 +410,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
     }
     for (std::size_t p = 0; p < pixel_instance.size(); ++p) {
         const std::uint32_t i = pixel_instance[p];
-        if (i == kInvalidIndex) continue;
+        if (i == kInvalidIndex || pixel_leaf[p] == kInvalidIndex) continue;
         InstanceState& st = s.instances[i];
         const std::uint32_t mesh = scene.instances()[i].mesh;
         const PruneHierarchy& h = s.meshes[mesh].hierarchy;
@@ -356,22 +418,38 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
             st.seen = true;
             st.mesh = mesh;
             st.visible.assign(h.nodes.size(), 0);
+            st.pixels.assign(h.nodes.size(), 0);
             st.resolved.resize(2 * h.nodes.size());
             if (st.nodes.size() != h.nodes.size()) st.nodes.assign(h.nodes.size(), NodeState{});
         }
-        const std::uint32_t leaf = h.leaf_of_triangle[pixel_triangle[p]];
+        const std::uint32_t leaf = pixel_leaf[p];
         const auto bit = static_cast<std::uint8_t>(pixel_back_facing[p] ? 2 : 1);
+        ++st.pixels[leaf];
         if (st.visible[leaf] & bit) continue;
         if (st.visible[leaf] == 0) st.visible_leaves.push_back(leaf);
         for (std::uint32_t n = leaf; n != kInvalidIndex && !(st.visible[n] & bit); n = h.nodes[n].parent)
             st.visible[n] |= bit;
     }
 
+    // Each cell's pixels: the sum over the visible cells under it.
+    for (InstanceState& st : s.instances) {
+        if (!st.seen) continue;
+        const PruneHierarchy& h = s.meshes[st.mesh].hierarchy;
+        for (const std::uint32_t leaf : st.visible_leaves)
+            if (h.nodes[leaf].cell != kInvalidIndex)
+                for (std::uint32_t n = h.nodes[leaf].parent; n != kInvalidIndex && h.nodes[n].cell != kInvalidIndex; n = h.nodes[n].parent)
+                    st.pixels[n] += st.pixels[leaf];
+    }
+
     // Visibility proofs: exact mode with shadows and some light that casts them.
     const bool proofs = inputs.prove_visibility && settings.mode == PruningMode::Exact && inputs.lighting->options.shadows &&
                         std::any_of(scene.lights().begin(), scene.lights().end(), [](const Light& l) { return l.cast_shadows; });
     s.proofs = proofs;
-    if (proofs) s.verdicts.sync(scene);
+    if (proofs) {
+        std::vector<std::size_t> receivers(s.meshes.size(), 0);
+        for (std::size_t m = 0; m < s.meshes.size(); ++m) receivers[m] = s.meshes[m].hierarchy.receiver_count();
+        s.verdicts.sync(scene, receivers);
+    }
     struct Item {
         std::uint32_t node;
         std::uint8_t sides;  // sides still undecided at this node
@@ -419,6 +497,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         };
         auto push_children = [&](std::uint32_t n, std::uint8_t open, auto&& push) {
             const PruneNode& node = h.nodes[n];
+            if (node.cell != kInvalidIndex && st.pixels[n] < kMinCellPixels) return;  // its pixels shade in full
             for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) {
                 const auto sides = static_cast<std::uint8_t>(st.visible[c] & open);
                 if (sides) push(c, sides);
@@ -522,9 +601,25 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
     return stats;
 }
 
-std::int8_t PruneCache::proven_visibility(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle) const {
+std::int8_t PruneCache::proven_visibility(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle,
+                                          std::uint32_t leaf) const {
     if (!impl_->proofs) return -1;
-    switch (impl_->verdicts.known(light, instance, triangle)) {
+    const PruneHierarchy& h = impl_->meshes[impl_->instances[instance].mesh].hierarchy;
+    ShaftVerdict v = ShaftVerdict::Unknown;
+    if (h.nodes[leaf].cell == kInvalidIndex) {
+        v = impl_->verdicts.known(light, instance, triangle);
+    } else {
+        // The verdict of the deepest cell this frame's pass can reach (it splits a cell only while it
+        // covers kMinCellPixels; a verdict an earlier frame left below it must not count), or of the nearest
+        // cell above that one that has one (it holds the cell grown).
+        const std::vector<std::uint32_t>& pixels = impl_->instances[instance].pixels;
+        auto is_cell = [&](std::uint32_t n) { return n != kInvalidIndex && h.nodes[n].cell != kInvalidIndex; };
+        std::uint32_t n = leaf;
+        while (is_cell(h.nodes[n].parent) && pixels[h.nodes[n].parent] < kMinCellPixels) n = h.nodes[n].parent;
+        for (; v == ShaftVerdict::Unknown && is_cell(n); n = h.nodes[n].parent)
+            v = impl_->verdicts.known(light, instance, h.cell_receiver(h.nodes[n].cell));
+    }
+    switch (v) {
         case ShaftVerdict::Lit: return 1;
         case ShaftVerdict::Shadowed: return 0;
         default: return -1;

@@ -52,7 +52,7 @@ struct LeafDecision {
 };
 
 // The surface slack of the shaft proofs the prune pass uses (ShaftOptions::surface_slack).
-inline constexpr double kProofSurfaceSlack = 0.5;
+inline constexpr double kProofSurfaceSlack = 0.25;
 
 // Whether a primary hit at world point p, on a ray whose origin has magnitude at most origin_max (max
 // norm), lies within the proofs' surface slack of its exact triangle: p = o + t·d rounds by a few ulps of
@@ -83,21 +83,31 @@ public:
     double prepare_hierarchies(const Scene& scene, const PruneSettings& settings);
     const PruneHierarchy& hierarchy(std::uint32_t mesh) const;
 
-    // Runs the pass for the visible (instance, triangle, side) triples of a frame, given as per-pixel arrays
-    // (instance == kInvalidIndex for background), and resolves each visible leaf. With a pool, the visible
-    // instances are processed in parallel; the results and stats are the same for every thread count.
+    // The leaf of the hierarchy that a pixel's hit stands in: its triangle's leaf, or for a triangle split
+    // into cells the cell holding the hit at world point `position` (on a primary ray whose origin has
+    // max-norm at most origin_max); kInvalidIndex where no leaf covers the hit for certain (the pixel then
+    // shades in full). After prepare_hierarchies().
+    std::uint32_t locate(const Scene& scene, std::uint32_t instance, std::uint32_t triangle, const vec3& position,
+                         float origin_max) const;
+
+    // Runs the pass for the visible (instance, leaf, side) triples of a frame, given as per-pixel arrays
+    // (instance == kInvalidIndex for background, leaf from locate(); kInvalidIndex: none), and resolves each
+    // visible leaf. With a pool, the visible instances are processed in parallel; the results and stats
+    // are the same for every thread count.
     PruneStats run(const Scene& scene, const PruneSettings& settings, const PruneInputs& inputs,
-                   std::span<const std::uint32_t> pixel_instance, std::span<const std::uint32_t> pixel_triangle,
+                   std::span<const std::uint32_t> pixel_instance, std::span<const std::uint32_t> pixel_leaf,
                    std::span<const std::uint8_t> pixel_back_facing, ThreadPool* pool = nullptr,
                    const PollFn& poll = {});
 
-    // After run(): the decision for a pixel's leaf.
-    const LeafDecision& decision(std::uint32_t instance, std::uint32_t triangle, bool back_facing) const;
+    // After run(): the decision for a visible leaf.
+    const LeafDecision& decision(std::uint32_t instance, std::uint32_t leaf, bool back_facing) const;
 
-    // After run(): what the visibility proofs of this render know of light `light` at a triangle: 1 lit
-    // (no shadow ray from it can be blocked), 0 shadowed, -1 unknown (not proven, or no proofs this render).
-    // Valid for points within the proofs' surface slack of the triangle (surface_slack_holds).
-    std::int8_t proven_visibility(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle) const;
+    // After run(): what the visibility proofs of this render know of light `light` at a hit on `triangle`
+    // in `leaf` (its triangle's verdict, or its cell's): 1 lit (no shadow ray from it can be blocked), 0
+    // shadowed, -1 unknown (not proven, or no proofs this render). Valid for points within the proofs'
+    // surface slack of the triangle (surface_slack_holds).
+    std::int8_t proven_visibility(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle,
+                                  std::uint32_t leaf) const;
 
     std::size_t memory_bytes() const;
 

@@ -190,12 +190,20 @@ ShaftTester::~ShaftTester() = default;
 namespace {
 
 // Step 1 of the argument: the receiver, or false when its shadow rays' side or origins cannot be bounded.
+// With `region`, T is that part of the triangle (its corners as barycentric (b1, b2), exact in double
+// for a cell's dyadic corners up to the rounding of its growth, far below δ); the normal stays the
+// triangle's, which is what the renderer computes at every point of it.
 bool make_receiver(const InstanceFrame& f, const std::array<vec3, 3>& object, const Light& light, double slack,
-                   Receiver& r) {
+                   const std::array<glm::dvec2, 3>* region, Receiver& r) {
     const vec3 float_cross = glm::cross(object[1] - object[0], object[2] - object[0]);
     if (!(glm::dot(float_cross, float_cross) > 0.0f) || !all_finite(float_cross)) return false;
     for (int i = 0; i < 3; ++i) r.w[i] = f.linear * dvec3(object[i]) + f.offset;
     const dvec3 c = glm::cross(r.w[1] - r.w[0], r.w[2] - r.w[0]);
+    if (region) {
+        const std::array<dvec3, 3> whole = r.w;
+        for (int i = 0; i < 3; ++i)
+            r.w[i] = whole[0] + (whole[1] - whole[0]) * (*region)[i].x + (whole[2] - whole[0]) * (*region)[i].y;
+    }
     const double area2 = glm::length(c);
     if (!(area2 > 0.0) || !std::isfinite(area2)) return false;
     dvec3 n = c / area2;
@@ -426,7 +434,8 @@ Blocking blocks_every_ray(const ShaftPolytope& p, const Light& light, const std:
 
 }  // namespace
 
-ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangle, const Light& light) {
+ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangle, const Light& light,
+                                   const std::array<glm::dvec2, 3>* region) {
     if (!light.cast_shadows) return ShaftVerdict::Lit;  // no shadow ray is ever cast towards it
     const auto start = std::chrono::steady_clock::now();
     ++stats_.shaft_tests;
@@ -445,7 +454,7 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
     const uvec3 t = data.triangles[triangle];
     Receiver r;
     if (!make_receiver(c.frames[instance], {data.positions[t.x], data.positions[t.y], data.positions[t.z]}, light,
-                       options_.surface_slack, r))
+                       options_.surface_slack, region, r))
         return finish();
     ShaftPolytope shaft;
     make_shaft(r, light, c.scene_box, shaft);
@@ -576,9 +585,10 @@ bool triangle_proven_lit(const Scene& scene, std::uint32_t instance, std::uint32
     return tester.triangle_proven_lit(instance, triangle, light);
 }
 
-void ShaftVerdictCache::sync(const Scene& scene) {
-    if (scene_ == &scene && version_ == scene.content_version() && table_) return;
+void ShaftVerdictCache::sync(const Scene& scene, const std::vector<std::size_t>& receivers_per_mesh) {
+    if (scene_ == &scene && version_ == scene.content_version() && table_ && receivers_ == receivers_per_mesh) return;
     scene_ = &scene;
+    receivers_ = receivers_per_mesh;
     version_ = scene.content_version();
     instance_count_ = scene.instances().size();
     const std::size_t n = scene.lights().size() * instance_count_;
@@ -594,7 +604,7 @@ ShaftVerdictCache::Slot* ShaftVerdictCache::slots(std::uint32_t light, std::uint
     std::lock_guard lock(allocate_mutex_);
     s = entry.load(std::memory_order_acquire);
     if (s) return s;
-    const std::size_t n = scene_->meshes()[scene_->instances()[instance].mesh]->data.triangles.size();
+    const std::size_t n = receivers_[scene_->instances()[instance].mesh];
     storage_.push_back(std::make_unique<Slot[]>(n));  // value-initialised: every verdict Unknown
     s = storage_.back().get();
     entry.store(s, std::memory_order_release);
@@ -602,11 +612,11 @@ ShaftVerdictCache::Slot* ShaftVerdictCache::slots(std::uint32_t light, std::uint
 }
 
 ShaftVerdict ShaftVerdictCache::verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance,
-                                        std::uint32_t triangle) {
-    if (!scene_ || light >= scene_->lights().size() || instance >= instance_count_) return ShaftVerdict::Undecided;
-    if (triangle >= scene_->meshes()[scene_->instances()[instance].mesh]->data.triangles.size())
+                                        std::uint32_t receiver, const PruneHierarchy& hierarchy) {
+    if (!scene_ || !table_ || light >= scene_->lights().size() || instance >= instance_count_) return ShaftVerdict::Undecided;
+    if (receiver >= receivers_[scene_->instances()[instance].mesh] || receiver >= hierarchy.receiver_count())
         return ShaftVerdict::Undecided;
-    Slot& slot = slots(light, instance)[triangle];
+    Slot& slot = slots(light, instance)[receiver];
     const std::uint32_t stored = slot.load(std::memory_order_relaxed);
     const auto known = static_cast<ShaftVerdict>(stored & 3u);
     const std::uint32_t stamp = epoch_ << 2;
@@ -615,25 +625,32 @@ ShaftVerdict ShaftVerdictCache::verdict(ShaftTester& tester, std::uint32_t light
         return known;
     }
     // Two threads may both compute it; they agree, so either store is right.
-    const ShaftVerdict v = tester.classify(instance, triangle, scene_->lights()[light]);
+    const std::size_t triangles = hierarchy.leaf_of_triangle.size();
+    ShaftVerdict v;
+    if (receiver < triangles) {
+        v = tester.classify(instance, receiver, scene_->lights()[light]);
+    } else {
+        const PruneCell& cell = hierarchy.cells[receiver - triangles];
+        const std::array<glm::dvec2, 3> region = grown_corners(cell);
+        v = tester.classify(instance, cell.triangle, scene_->lights()[light], &region);
+    }
     slot.store(stamp | static_cast<std::uint32_t>(v), std::memory_order_relaxed);
     return v;
 }
 
-ShaftVerdict ShaftVerdictCache::known(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle) const {
-    if (!scene_ || light >= scene_->lights().size() || instance >= instance_count_) return ShaftVerdict::Unknown;
+ShaftVerdict ShaftVerdictCache::known(std::uint32_t light, std::uint32_t instance, std::uint32_t receiver) const {
+    if (!scene_ || !table_ || light >= scene_->lights().size() || instance >= instance_count_) return ShaftVerdict::Unknown;
     const Slot* s = table_[static_cast<std::size_t>(light) * instance_count_ + instance].load(std::memory_order_acquire);
-    if (!s || triangle >= scene_->meshes()[scene_->instances()[instance].mesh]->data.triangles.size())
-        return ShaftVerdict::Unknown;
-    const std::uint32_t stored = s[triangle].load(std::memory_order_relaxed);
+    if (!s || receiver >= receivers_[scene_->instances()[instance].mesh]) return ShaftVerdict::Unknown;
+    const std::uint32_t stored = s[receiver].load(std::memory_order_relaxed);
     return (stored & ~3u) == (epoch_ << 2) ? static_cast<ShaftVerdict>(stored & 3u) : ShaftVerdict::Unknown;
 }
 
 ShaftVerdict ShaftVerdictCache::node_verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance,
-                                             std::span<const std::uint32_t> triangles) {
+                                             std::span<const std::uint32_t> receivers, const PruneHierarchy& hierarchy) {
     ShaftVerdict all = ShaftVerdict::Lit;
-    for (std::size_t i = 0; i < triangles.size(); ++i) {
-        const ShaftVerdict v = verdict(tester, light, instance, triangles[i]);
+    for (std::size_t i = 0; i < receivers.size(); ++i) {
+        const ShaftVerdict v = verdict(tester, light, instance, receivers[i], hierarchy);
         if (v == ShaftVerdict::Undecided) return v;
         if (i == 0) all = v;
         else if (v != all) return ShaftVerdict::Undecided;

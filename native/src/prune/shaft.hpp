@@ -14,6 +14,7 @@
 
 #include "celbound/light.hpp"
 #include "celbound/scene.hpp"
+#include "prune/hierarchy.hpp"
 
 #include <atomic>
 #include <cstdint>
@@ -65,9 +66,13 @@ public:
     ShaftTester& operator=(const ShaftTester&) = delete;
 
     // The verdict for mesh triangle `triangle` (an index into the instance's MeshData::triangles) of
-    // `instance`, towards `light`. Lit for a light that casts no shadows (no ray is ever cast towards it);
-    // Undecided for degenerate, non-finite or grazing triangles and for anything not proven.
-    ShaftVerdict classify(std::uint32_t instance, std::uint32_t triangle, const Light& light);
+    // `instance`, towards `light`; with `region`, for the part of the triangle within the triangle of
+    // those barycentric (b1, b2) corners (a grown cell) instead: its shaded points are those within the
+    // slack of that part, their normal the triangle's. Lit for a light that casts no shadows (no ray is
+    // ever cast towards it); Undecided for degenerate, non-finite or grazing triangles and for anything
+    // not proven.
+    ShaftVerdict classify(std::uint32_t instance, std::uint32_t triangle, const Light& light,
+                          const std::array<glm::dvec2, 3>* region = nullptr);
 
     bool triangle_proven_lit(std::uint32_t instance, std::uint32_t triangle, const Light& light) {
         return classify(instance, triangle, light) == ShaftVerdict::Lit;
@@ -94,8 +99,9 @@ private:
 // A one-off verdict (builds a tester: for many triangles, keep a ShaftTester).
 bool triangle_proven_lit(const Scene& scene, std::uint32_t instance, std::uint32_t triangle, const Light& light);
 
-// Verdicts per (light index, instance, triangle), computed on first use and kept while the scene's
-// content_version() stays the same. verdict()/node_verdict() may run on several threads at once, each with
+// Verdicts per (light index, instance, receiver), computed on first use and kept while the scene's
+// content_version() and the hierarchies' receivers stay the same. A receiver is a triangle or a cell of
+// the instance's mesh's pruning hierarchy (PruneHierarchy::receiver_count). verdict()/node_verdict() may run on several threads at once, each with
 // its own tester over the same scene and options; sync() may not run beside them.
 class ShaftVerdictCache {
 public:
@@ -103,21 +109,27 @@ public:
     ShaftVerdictCache(const ShaftVerdictCache&) = delete;
     ShaftVerdictCache& operator=(const ShaftVerdictCache&) = delete;
 
-    // Forgets every verdict if the scene's content changed since the last sync (or it is another scene's).
-    void sync(const Scene& scene);
+    // Forgets every verdict if the scene's content or the receivers per mesh changed since the last sync
+    // (or it is another scene's).
+    void sync(const Scene& scene, const std::vector<std::size_t>& receivers_per_mesh);
+    // Forgets every verdict (a hierarchy was rebuilt: its cells, and so the receivers, are others now).
+    void forget() { table_.reset(); }
 
-    // The verdict of scene.lights()[light] at (instance, triangle); `tester` computes it when unknown.
-    ShaftVerdict verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance, std::uint32_t triangle);
+    // The verdict of scene.lights()[light] at (instance, receiver), `hierarchy` the instance's mesh's;
+    // `tester` computes it when unknown.
+    ShaftVerdict verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance, std::uint32_t receiver,
+                         const PruneHierarchy& hierarchy);
 
     // The verdict if verdict() was asked for it since the last new_epoch() (computed then or earlier), else
     // Unknown (never computes; safe beside verdict()). Epochs let a user see only what its current work
     // asked for, so that what it does with them does not depend on what earlier work happened to ask.
-    ShaftVerdict known(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle) const;
+    ShaftVerdict known(std::uint32_t light, std::uint32_t instance, std::uint32_t receiver) const;
     void new_epoch() { ++epoch_; }
 
-    // The verdict for a set of triangles of one instance (a hierarchy node's): as ShaftTester::classify_all.
+    // The verdict for a set of receivers of one instance (a hierarchy node's): Lit (Shadowed) when every
+    // one is, else Undecided.
     ShaftVerdict node_verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance,
-                              std::span<const std::uint32_t> triangles);
+                              std::span<const std::uint32_t> receivers, const PruneHierarchy& hierarchy);
 
     std::uint64_t version() const { return version_; }
 
@@ -129,6 +141,7 @@ private:
     std::uint64_t version_ = 0;
     std::uint32_t epoch_ = 1;
     std::size_t instance_count_ = 0;
+    std::vector<std::size_t> receivers_;  // per mesh
     // Per (light, instance): a verdict per mesh triangle, allocated on first use (under allocate_mutex_).
     std::unique_ptr<std::atomic<Slot*>[]> table_;
     std::vector<std::unique_ptr<Slot[]>> storage_;

@@ -46,7 +46,8 @@ bool FrameContext::holdout_at(std::size_t p) const {
 
 // The prune pass's decision for the leaf that pixel p sees (none without pruning).
 const LeafDecision* FrameContext::decision_at(std::size_t p) const {
-    return cache ? &cache->decision(g.instance[p], g.triangle[p], g.back_facing[p] != 0) : nullptr;
+    if (!cache || leaf[p] == kInvalidIndex) return nullptr;
+    return &cache->decision(g.instance[p], leaf[p], g.back_facing[p] != 0);
 }
 
 // Pixel p's pruned decision, or null where it shades: no pruned node, or one decided by visibility
@@ -66,12 +67,12 @@ const LeafDecision* FrameContext::pruned_decision(std::size_t p, bool& slack_fai
 // triangle (where they cover its hit), or empties it. Returns whether some light is known.
 bool FrameContext::set_proven(std::size_t p, ShadingScratch& scratch) const {
     scratch.proven.clear();
-    if (!cache || !surface_slack_holds(g.surface[p].position, origin_max)) return false;
+    if (!cache || leaf[p] == kInvalidIndex || !surface_slack_holds(g.surface[p].position, origin_max)) return false;
     const std::size_t n = scene.lights().size();
     scratch.proven.resize(n);
     bool any = false;
     for (std::size_t i = 0; i < n; ++i) {
-        scratch.proven[i] = cache->proven_visibility(static_cast<std::uint32_t>(i), g.instance[p], g.triangle[p]);
+        scratch.proven[i] = cache->proven_visibility(static_cast<std::uint32_t>(i), g.instance[p], g.triangle[p], leaf[p]);
         any = any || scratch.proven[i] != -1;
     }
     return any;

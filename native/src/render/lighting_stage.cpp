@@ -36,6 +36,7 @@ std::string prune_signature(const Scene& scene, const RenderSettings& s, float t
     put(s.prune.hierarchy.kind);
     put(s.prune.hierarchy.octree_max_depth);
     put(s.prune.hierarchy.octree_min_primitives);
+    put(s.prune.hierarchy.cells);
     put(s.prune.cone_split);
     put(s.shadows);
     put(s.bounces);
@@ -61,6 +62,20 @@ float primary_origin_magnitude(const FrameContext& f) {
             m = std::max({m, std::abs(o.x), std::abs(o.y), std::abs(o.z)});
         }
     return m * (1.0f + 1e-5f);
+}
+
+// Each pixel's hierarchy leaf, by rows in parallel.
+void locate_leaves(FrameContext& f) {
+    f.leaf.resize(f.pixels);
+    f.pool.parallel_for(
+        static_cast<std::size_t>(f.height),
+        [&](std::size_t y) {
+            for (std::size_t p = y * static_cast<std::size_t>(f.width); p < (y + 1) * static_cast<std::size_t>(f.width); ++p)
+                f.leaf[p] = f.g.instance[p] == kInvalidIndex
+                                ? kInvalidIndex
+                                : f.cache->locate(f.scene, f.g.instance[p], f.g.triangle[p], f.g.surface[p].position, f.origin_max);
+        },
+        {});
 }
 
 }  // namespace
@@ -108,7 +123,9 @@ void run_prune_pass(FrameContext& f) {
     inputs.tau = f.tau;
     inputs.prove_visibility = f.settings.prove_visibility;
     inputs.signature = prune_signature(f.scene, f.settings, f.tau, f.caches.indirect().version());
-    const PruneStats ps = f.cache->run(f.scene, f.settings.prune, inputs, f.g.instance, f.g.triangle, f.g.back_facing,
+    f.origin_max = primary_origin_magnitude(f);
+    locate_leaves(f);
+    const PruneStats ps = f.cache->run(f.scene, f.settings.prune, inputs, f.g.instance, f.leaf, f.g.back_facing,
                                       &f.pool, stage_poll(f.poll, 0.2, 0.2));
     stats.time_prune = seconds_since(start);
     stats.nodes_total = ps.nodes_total;
@@ -120,7 +137,6 @@ void run_prune_pass(FrameContext& f) {
     stats.nodes_proven_shadowed = ps.nodes_proven_shadowed;
     stats.shaft_tests = ps.shaft_tests;
     stats.time_shaft = ps.shaft_seconds;
-    f.origin_max = primary_origin_magnitude(f);
     f.result.prune.resize(f.pixels);  // shading writes every pixel
 }
 
