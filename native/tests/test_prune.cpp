@@ -194,9 +194,10 @@ void check_case(std::uint32_t seed, const Case& c, Tally& tally) {
     const vec3 eye = test::random_in_box(rng, vec3(-6.0f, -6.0f, 5.0f), vec3(6.0f, 6.0f, 9.0f));
     const GBufferLite g = trace_view(scene, eye, 64);
     std::vector<std::uint32_t> pixel_leaf(g.instance.size(), kInvalidIndex);
+    PruneCache::LocateMemo memo;
     for (std::size_t p = 0; p < g.instance.size(); ++p)
         if (g.instance[p] != kInvalidIndex)
-            pixel_leaf[p] = cache.locate(scene, g.instance[p], g.triangle[p], g.position[p], g.origin_max);
+            pixel_leaf[p] = cache.locate(scene, g.instance[p], g.triangle[p], g.position[p], g.origin_max, memo);
     const PruneStats stats = cache.run(scene, settings, inputs, g.instance, pixel_leaf, g.back_facing, &pool);
     EXPECT_GT(stats.nodes_visited, 0u);
 
@@ -226,7 +227,7 @@ void check_case(std::uint32_t seed, const Case& c, Tally& tally) {
             SurfacePoint s;
             float origin_max;
             if (!sampled_hit(scene, rng, instance, t, side, s, origin_max)) continue;
-            const std::uint32_t leaf = cache.locate(scene, instance, t, s.position, origin_max);
+            const std::uint32_t leaf = cache.locate(scene, instance, t, s.position, origin_max, memo);
             if (leaf == kInvalidIndex) {  // the render shades such a hit in full
                 ++tally.unlocated;
                 continue;

@@ -16,7 +16,6 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
-#include <queue>
 
 namespace celbound {
 
@@ -63,9 +62,9 @@ void index_leaf_triangles(MeshEntry& e) {
 constexpr std::uint32_t kMinCellPixels = 64;
 
 // The cell nodes a mesh's hierarchy may hold: every instance keeps node states for all of its nodes, so
-// a mesh instanced many times gets fewer (about 2M cell nodes over the scene, at most 256k a mesh).
+// a mesh instanced many times gets fewer (about 1M cell nodes over the scene, at most 256k a mesh).
 std::size_t cell_budget(std::size_t instances) {
-    return std::min<std::size_t>(std::size_t{1} << 18, (std::size_t{1} << 21) / std::max<std::size_t>(1, instances));
+    return std::min<std::size_t>(std::size_t{1} << 18, (std::size_t{1} << 20) / std::max<std::size_t>(1, instances));
 }
 
 struct InstanceState {
@@ -75,6 +74,7 @@ struct InstanceState {
     std::vector<LeafDecision> resolved;  // per node and side, meaningful for visible leaves
     std::vector<std::uint32_t> visible_leaves;
     std::vector<std::uint32_t> pixels;  // per node: its pixels this frame (leaves and cells)
+    std::vector<std::uint32_t> touched;  // the nodes whose visible and pixels entries this frame set
     bool seen = false;
 };
 
@@ -147,35 +147,43 @@ const LeafDecision& PruneCache::decision(std::uint32_t instance, std::uint32_t l
 }
 
 std::uint32_t PruneCache::locate(const Scene& scene, std::uint32_t instance, std::uint32_t triangle, const vec3& position,
-                                 float origin_max) const {
+                                 float origin_max, LocateMemo& memo) const {
     const Instance& inst = scene.instances()[instance];
     const PruneHierarchy& h = impl_->meshes[inst.mesh].hierarchy;
     const std::uint32_t leaf = h.leaf_of_triangle[triangle];
     if (leaf == kInvalidIndex || h.nodes[leaf].cell == kInvalidIndex) return leaf;
     // The hit's barycentric coordinates from its position, against the exact world triangle (float object
     // vertices through the instance's float matrix, in double: barycentrics survive the affine map).
-    const MeshData& d = scene.meshes()[inst.mesh]->data;
-    const uvec3 t = d.triangles[triangle];
-    const glm::dmat4 m(inst.object_to_world);
-    const glm::dvec3 w0(m * glm::dvec4(glm::dvec3(d.positions[t.x]), 1.0));
-    const glm::dvec3 w1(m * glm::dvec4(glm::dvec3(d.positions[t.y]), 1.0));
-    const glm::dvec3 w2(m * glm::dvec4(glm::dvec3(d.positions[t.z]), 1.0));
-    const glm::dvec3 e1 = w1 - w0, e2 = w2 - w0, q = glm::dvec3(position) - w0;
-    const double d00 = glm::dot(e1, e1), d01 = glm::dot(e1, e2), d11 = glm::dot(e2, e2);
-    const double d20 = glm::dot(q, e1), d21 = glm::dot(q, e2);
-    const double det = d00 * d11 - d01 * d01;
-    const double longest = std::sqrt(std::max({d00, d11, glm::dot(w2 - w1, w2 - w1)}));
-    const double area2 = glm::length(glm::cross(e1, e2));
-    if (!(det > 0.0) || !(area2 > 0.0) || !std::isfinite(det + longest)) return kInvalidIndex;
-    const double b1 = (d11 * d20 - d01 * d21) / det, b2 = (d00 * d21 - d01 * d20) / det;
+    if (memo.instance != instance || memo.triangle != triangle) {
+        const MeshData& d = scene.meshes()[inst.mesh]->data;
+        const uvec3 t = d.triangles[triangle];
+        const glm::dmat4 m(inst.object_to_world);
+        memo.w0 = glm::dvec3(m * glm::dvec4(glm::dvec3(d.positions[t.x]), 1.0));
+        const glm::dvec3 w1(m * glm::dvec4(glm::dvec3(d.positions[t.y]), 1.0));
+        const glm::dvec3 w2(m * glm::dvec4(glm::dvec3(d.positions[t.z]), 1.0));
+        // The projection onto the plane in the edges' basis (the Gram matrix inverted once).
+        const glm::dvec3 e1 = w1 - memo.w0, e2 = w2 - memo.w0;
+        const double d00 = glm::dot(e1, e1), d01 = glm::dot(e1, e2), d11 = glm::dot(e2, e2);
+        const double det = d00 * d11 - d01 * d01;
+        memo.to_b1 = (e1 * d11 - e2 * d01) / det;
+        memo.to_b2 = (e2 * d00 - e1 * d01) / det;
+        const double longest = std::sqrt(std::max({d00, d11, glm::dot(w2 - w1, w2 - w1)}));
+        memo.height = glm::length(glm::cross(e1, e2)) / longest;
+        memo.valid = det > 0.0 && memo.height > 0.0 && std::isfinite(det + memo.height) &&
+                     all_finite(vec3(memo.to_b1 + memo.to_b2));
+        memo.instance = instance;
+        memo.triangle = triangle;
+    }
+    if (!memo.valid) return kInvalidIndex;
+    const glm::dvec3 q = glm::dvec3(position) - memo.w0;
+    const double b1 = glm::dot(memo.to_b1, q), b2 = glm::dot(memo.to_b2, q);
     // How far the position may lie from the exact hit (surface_slack_holds' bound, four times over, for the
     // float hit and the instance's float inverse) and the hit's own barycentrics from the exact ones (a
     // few dozen roundings of the coordinates), per coordinate: over the triangle's least height.
     const double o = origin_max;
     const double pm = std::max({std::abs(position.x), std::abs(position.y), std::abs(position.z)});
     const double error = 4.0 * (2.0 * o + 16.0 * 1.7320508 * (pm + o)) / 16777216.0 + 64.0 * (pm + o) / 16777216.0;
-    const double height = area2 / longest;
-    return locate_leaf(h, triangle, glm::dvec3(1.0 - b1 - b2, b1, b2), error / height);
+    return locate_leaf(h, triangle, glm::dvec3(1.0 - b1 - b2, b1, b2), error / memo.height);
 }
 
 namespace {
@@ -184,14 +192,23 @@ namespace {
 // so a failed proof is not repeated, but a node this large is rarely lit or shadowed as a whole).
 constexpr std::size_t kMaxProofTriangles = 4096;
 
+// A node in the pass's queue.
+struct QueueItem {
+    std::uint32_t node;
+    std::uint8_t sides;  // sides still undecided at this node
+    float width;
+};
+
 // One node's lighting interval, on one side, for one instance; and whether it prunes.
 class NodeEvaluator {
 public:
     NodeEvaluator(const Scene& scene, const PruneSettings& settings, const PruneInputs& in, ShaftVerdictCache* verdicts,
-                  ShaftTester* tester, PruneStats& stats)
-        : scene_(scene), settings_(settings), in_(in), verdicts_(verdicts), tester_(tester), stats_(stats) {}
+                  ShaftTester* tester)
+        : scene_(scene), settings_(settings), in_(in), verdicts_(verdicts), tester_(tester) {}
 
-    void set_instance(std::uint32_t index, const MeshEntry& mesh) {
+    // The instance that the next evaluations are of, and the counters they add to.
+    void set_instance(std::uint32_t index, const MeshEntry& mesh, PruneStats& stats) {
+        stats_ = &stats;
         instance_index_ = index;
         instance_ = &scene_.instances()[index];
         mesh_ = &mesh;
@@ -339,11 +356,11 @@ private:
             }
             if (v == ShaftVerdict::Lit) {
                 visibility_[i] = 1;
-                ++stats_.nodes_proven_lit;
+                ++stats_->nodes_proven_lit;
                 resolved = true;
             } else if (v == ShaftVerdict::Shadowed) {
                 visibility_[i] = 0;
-                ++stats_.nodes_proven_shadowed;
+                ++stats_->nodes_proven_shadowed;
                 resolved = true;
             }
         }
@@ -371,7 +388,7 @@ private:
     const PruneInputs& in_;
     ShaftVerdictCache* verdicts_;
     ShaftTester* tester_;
-    PruneStats& stats_;
+    PruneStats* stats_ = nullptr;
     std::uint32_t instance_index_ = 0;
     const Instance* instance_ = nullptr;
     const MeshEntry* mesh_ = nullptr;
@@ -403,22 +420,40 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
     }
     s.instances.resize(scene.instances().size());
 
-    // Mark the leaves the camera sees, and their ancestors, per side.
+    // Mark the leaves the camera sees, and their ancestors, per side (after clearing last frame's marks:
+    // only the nodes it touched, so that a frame costs what it sees, not what the hierarchies hold).
     for (InstanceState& st : s.instances) {
+        for (const std::uint32_t n : st.touched) {
+            st.visible[n] = 0;
+            st.pixels[n] = 0;
+        }
+        st.touched.clear();
         st.seen = false;
         st.visible_leaves.clear();
     }
+    // Neighbouring pixels mostly share their leaf: a pixel like the one before it only adds to its count.
+    std::uint32_t last_instance = kInvalidIndex, last_leaf = kInvalidIndex;
+    std::uint8_t last_side = 0;
     for (std::size_t p = 0; p < pixel_instance.size(); ++p) {
         const std::uint32_t i = pixel_instance[p];
         if (i == kInvalidIndex || pixel_leaf[p] == kInvalidIndex) continue;
+        if (i == last_instance && pixel_leaf[p] == last_leaf && pixel_back_facing[p] == last_side) {
+            ++s.instances[i].pixels[last_leaf];
+            continue;
+        }
+        last_instance = i;
+        last_leaf = pixel_leaf[p];
+        last_side = pixel_back_facing[p];
         InstanceState& st = s.instances[i];
         const std::uint32_t mesh = scene.instances()[i].mesh;
         const PruneHierarchy& h = s.meshes[mesh].hierarchy;
         if (!st.seen) {
             st.seen = true;
             st.mesh = mesh;
-            st.visible.assign(h.nodes.size(), 0);
-            st.pixels.assign(h.nodes.size(), 0);
+            if (st.visible.size() != h.nodes.size()) {
+                st.visible.assign(h.nodes.size(), 0);
+                st.pixels.assign(h.nodes.size(), 0);
+            }
             st.resolved.resize(2 * h.nodes.size());
             if (st.nodes.size() != h.nodes.size()) st.nodes.assign(h.nodes.size(), NodeState{});
         }
@@ -427,8 +462,10 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         ++st.pixels[leaf];
         if (st.visible[leaf] & bit) continue;
         if (st.visible[leaf] == 0) st.visible_leaves.push_back(leaf);
-        for (std::uint32_t n = leaf; n != kInvalidIndex && !(st.visible[n] & bit); n = h.nodes[n].parent)
+        for (std::uint32_t n = leaf; n != kInvalidIndex && !(st.visible[n] & bit); n = h.nodes[n].parent) {
+            if (st.visible[n] == 0) st.touched.push_back(n);
             st.visible[n] |= bit;
+        }
     }
 
     // Each cell's pixels: the sum over the visible cells under it.
@@ -450,27 +487,31 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         for (std::size_t m = 0; m < s.meshes.size(); ++m) receivers[m] = s.meshes[m].hierarchy.receiver_count();
         s.verdicts.sync(scene, receivers);
     }
-    struct Item {
-        std::uint32_t node;
-        std::uint8_t sides;  // sides still undecided at this node
-        float width;
+    auto narrower = [](const QueueItem& a, const QueueItem& b) { return a.width > b.width; };
+    // One worker per thread at a time, from a pool: its tester (with proofs), evaluator and scratch.
+    struct Worker {
+        std::unique_ptr<ShaftTester> tester;
+        NodeEvaluator evaluator;
+        std::vector<QueueItem> stack, heap;
+        std::vector<std::uint32_t> fill_stack;  // the pruned-leaf fill's walk
+        std::vector<std::pair<std::uint32_t, int>> pruned_nodes;
+        Worker(std::unique_ptr<ShaftTester> t, const Scene& sc, const PruneSettings& st, const PruneInputs& in,
+               ShaftVerdictCache* verdicts)
+            : tester(std::move(t)), evaluator(sc, st, in, verdicts, tester.get()) {}
     };
-    auto narrower = [](const Item& a, const Item& b) { return a.width > b.width; };
 
     // Instances are independent (each its own node states and leaves; the verdict cache is thread-safe
-    // and a verdict is a function of its triangle and light alone), so they run in parallel, each with its
-    // own evaluator, scratch and counters, and a tester of a pool (one per thread at a time); the counters
-    // are summed in instance order: the results and the stats do not depend on the thread count.
-    auto run_instance = [&](std::uint32_t i, PruneStats& counts, ShaftTester* tester) {
+    // and a verdict is a function of its triangle and light alone), so they run in parallel, each with a
+    // worker and its own counters; the counters are summed in instance order: the results and the stats do
+    // not depend on the thread count.
+    auto run_instance = [&](std::uint32_t i, PruneStats& counts, Worker& worker) {
         InstanceState& st = s.instances[i];
-        NodeEvaluator evaluator(scene, settings, inputs, proofs ? &s.verdicts : nullptr, tester, counts);
-        std::vector<Item> stack;
-        std::vector<std::uint32_t> fill_stack;  // the pruned-leaf fill's walk
-        std::priority_queue<Item, std::vector<Item>, decltype(narrower)> heap(narrower);
-        std::vector<std::pair<std::uint32_t, int>> pruned_nodes;
+        NodeEvaluator& evaluator = worker.evaluator;
+        std::vector<QueueItem>& stack = worker.stack;
+        auto& pruned_nodes = worker.pruned_nodes;
         const PruneHierarchy& h = s.meshes[st.mesh].hierarchy;
         counts.nodes_total += h.nodes.size();
-        evaluator.set_instance(i, s.meshes[st.mesh]);
+        evaluator.set_instance(i, s.meshes[st.mesh], counts);
         pruned_nodes.clear();
         for (std::uint32_t leaf : st.visible_leaves) st.resolved[2 * leaf] = st.resolved[2 * leaf + 1] = LeafDecision{};
 
@@ -508,7 +549,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
             stack.clear();
             stack.push_back({0, root_sides, 0.0f});
             while (!stack.empty()) {
-                const Item item = stack.back();
+                const QueueItem item = stack.back();
                 stack.pop_back();
                 float width;
                 const std::uint8_t open = visit(item.node, item.sides, width);
@@ -516,16 +557,22 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
             }
         } else {
             // Best first: the narrowest interval first (the nodes closest to pruning).
+            std::vector<QueueItem>& heap = worker.heap;
+            heap.clear();
             float width;
             const std::uint8_t open = visit(0, root_sides, width);
-            if (open) heap.push({0, open, width});
+            if (open) heap.push_back({0, open, width});
             while (!heap.empty()) {
-                const Item item = heap.top();
-                heap.pop();
+                std::pop_heap(heap.begin(), heap.end(), narrower);
+                const QueueItem item = heap.back();
+                heap.pop_back();
                 push_children(item.node, item.sides, [&](std::uint32_t c, std::uint8_t sd) {
                     float w;
                     const std::uint8_t o = visit(c, sd, w);
-                    if (o) heap.push({c, o, w});
+                    if (o) {
+                        heap.push_back({c, o, w});
+                        std::push_heap(heap.begin(), heap.end(), narrower);
+                    }
                 });
             }
         }
@@ -537,7 +584,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
             const LeafDecision d{ns.lo[side], true, n, ns.cone_angle, ns.one_material, ns.proven[side]};
             const auto bit = static_cast<std::uint8_t>(1 << side);
             auto visible = [&, n = n](std::uint32_t m, const PruneNode&) { return m == n || (st.visible[m] & bit) != 0; };
-            walk_top_down(h.nodes, n, fill_stack, visible, [&, side = side](std::uint32_t m, const PruneNode&) {
+            walk_top_down(h.nodes, n, worker.fill_stack, visible, [&, side = side](std::uint32_t m, const PruneNode&) {
                 st.resolved[2 * m + static_cast<std::uint32_t>(side)] = d;
                 return false;
             });
@@ -552,28 +599,29 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         return s.instances[a].visible_leaves.size() > s.instances[b].visible_leaves.size();
     });
     std::vector<PruneStats> parts(order.size());
-    std::mutex testers_mutex;
-    std::vector<std::unique_ptr<ShaftTester>> testers, idle;
+    std::mutex workers_mutex;
+    std::vector<std::unique_ptr<Worker>> idle;  // workers between instances (all of them at the end)
     auto work = [&](std::size_t k) {
-        ShaftTester* t = nullptr;
-        if (proofs) {
-            std::lock_guard lock(testers_mutex);
-            if (idle.empty()) {
+        std::unique_ptr<Worker> worker;
+        {
+            std::lock_guard lock(workers_mutex);
+            if (!idle.empty()) {
+                worker = std::move(idle.back());
+                idle.pop_back();
+            }
+        }
+        if (!worker) {
+            std::unique_ptr<ShaftTester> tester;
+            if (proofs) {
                 ShaftOptions options;
                 options.surface_slack = kProofSurfaceSlack;
-                idle.push_back(std::make_unique<ShaftTester>(scene, options));
+                tester = std::make_unique<ShaftTester>(scene, options);
             }
-            testers.push_back(std::move(idle.back()));
-            idle.pop_back();
-            t = testers.back().get();
+            worker = std::make_unique<Worker>(std::move(tester), scene, settings, inputs, proofs ? &s.verdicts : nullptr);
         }
-        run_instance(order[k], parts[k], t);
-        if (proofs) {
-            std::lock_guard lock(testers_mutex);
-            const auto it = std::find_if(testers.begin(), testers.end(), [&](const auto& x) { return x.get() == t; });
-            idle.push_back(std::move(*it));
-            testers.erase(it);
-        }
+        run_instance(order[k], parts[k], *worker);
+        std::lock_guard lock(workers_mutex);
+        idle.push_back(std::move(worker));
     };
     // A cancel (poll) is seen between instances: node results already written stay valid.
     if (pool && pool->size() > 1 && order.size() > 1) {
@@ -585,7 +633,8 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         }
     }
     ShaftStats shaft;
-    for (const auto& t : idle) shaft += t->stats();
+    for (const auto& w : idle)
+        if (w->tester) shaft += w->tester->stats();
     for (const PruneStats& part : parts) {
         stats.nodes_total += part.nodes_total;
         stats.nodes_visited += part.nodes_visited;
@@ -631,7 +680,7 @@ std::size_t PruneCache::memory_bytes() const {
     for (const MeshEntry& e : impl_->meshes) n += e.hierarchy.memory_bytes();
     for (const InstanceState& st : impl_->instances)
         n += st.nodes.capacity() * sizeof(NodeState) + st.visible.capacity() + st.resolved.capacity() * sizeof(LeafDecision) +
-             st.visible_leaves.capacity() * sizeof(std::uint32_t);
+             (st.visible_leaves.capacity() + st.pixels.capacity() + st.touched.capacity()) * sizeof(std::uint32_t);
     return n;
 }
 

@@ -87,8 +87,15 @@ public:
     // into cells the cell holding the hit at world point `position` (on a primary ray whose origin has
     // max-norm at most origin_max); kInvalidIndex where no leaf covers the hit for certain (the pixel then
     // shades in full). After prepare_hierarchies().
+    // `memo` keeps the last split triangle's set-up (neighbouring pixels mostly share one): one per thread.
+    struct LocateMemo {
+        std::uint32_t instance = kInvalidIndex, triangle = kInvalidIndex;
+        glm::dvec3 w0{0.0}, to_b1{0.0}, to_b2{0.0};  // b1 = to_b1·(p − w0), b2 = to_b2·(p − w0)
+        double height = 0.0;
+        bool valid = false;
+    };
     std::uint32_t locate(const Scene& scene, std::uint32_t instance, std::uint32_t triangle, const vec3& position,
-                         float origin_max) const;
+                         float origin_max, LocateMemo& memo) const;
 
     // Runs the pass for the visible (instance, leaf, side) triples of a frame, given as per-pixel arrays
     // (instance == kInvalidIndex for background, leaf from locate(); kInvalidIndex: none), and resolves each

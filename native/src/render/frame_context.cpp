@@ -56,7 +56,7 @@ const LeafDecision* FrameContext::pruned_decision(std::size_t p, bool& slack_fai
     slack_failed = false;
     const LeafDecision* d = decision_at(p);
     if (!d || !d->pruned) return nullptr;
-    if (d->proven && !surface_slack_holds(g.surface[p].position, origin_max)) {
+    if (d->proven && !slack_holds[p]) {
         slack_failed = true;
         return nullptr;
     }
@@ -67,7 +67,7 @@ const LeafDecision* FrameContext::pruned_decision(std::size_t p, bool& slack_fai
 // triangle (where they cover its hit), or empties it. Returns whether some light is known.
 bool FrameContext::set_proven(std::size_t p, ShadingScratch& scratch) const {
     scratch.proven.clear();
-    if (!cache || leaf[p] == kInvalidIndex || !surface_slack_holds(g.surface[p].position, origin_max)) return false;
+    if (!cache || leaf[p] == kInvalidIndex || !slack_holds[p]) return false;
     const std::size_t n = scene.lights().size();
     scratch.proven.resize(n);
     bool any = false;

@@ -64,20 +64,6 @@ float primary_origin_magnitude(const FrameContext& f) {
     return m * (1.0f + 1e-5f);
 }
 
-// Each pixel's hierarchy leaf, by rows in parallel.
-void locate_leaves(FrameContext& f) {
-    f.leaf.resize(f.pixels);
-    f.pool.parallel_for(
-        static_cast<std::size_t>(f.height),
-        [&](std::size_t y) {
-            for (std::size_t p = y * static_cast<std::size_t>(f.width); p < (y + 1) * static_cast<std::size_t>(f.width); ++p)
-                f.leaf[p] = f.g.instance[p] == kInvalidIndex
-                                ? kInvalidIndex
-                                : f.cache->locate(f.scene, f.g.instance[p], f.g.triangle[p], f.g.surface[p].position, f.origin_max);
-        },
-        {});
-}
-
 }  // namespace
 
 // The scene's irradiance cache, built for this content or kept from an earlier render.
@@ -111,10 +97,18 @@ void prepare_lighting(FrameContext& f) {
     f.default_rule = band_rule(default_material(), f.settings.quantizer, f.settings.bands, f.tau);
 }
 
+// Before visibility: the hierarchies (visibility finds each pixel's leaf in them) and the largest primary
+// ray origin.
+void prepare_pruning(FrameContext& f) {
+    f.result.stats.time_hierarchy = f.cache->prepare_hierarchies(f.scene, f.settings.prune);
+    f.origin_max = primary_origin_magnitude(f);
+    f.leaf.resize(f.pixels);
+    f.slack_holds.resize(f.pixels);
+}
+
 void run_prune_pass(FrameContext& f) {
     const auto start = Clock::now();
     RenderStats& stats = f.result.stats;
-    stats.time_hierarchy = f.cache->prepare_hierarchies(f.scene, f.settings.prune);
     PruneInputs inputs;
     inputs.lighting = &f.lighting;
     inputs.rules = &f.rules;
@@ -123,8 +117,6 @@ void run_prune_pass(FrameContext& f) {
     inputs.tau = f.tau;
     inputs.prove_visibility = f.settings.prove_visibility;
     inputs.signature = prune_signature(f.scene, f.settings, f.tau, f.caches.indirect().version());
-    f.origin_max = primary_origin_magnitude(f);
-    locate_leaves(f);
     const PruneStats ps = f.cache->run(f.scene, f.settings.prune, inputs, f.g.instance, f.leaf, f.g.back_facing,
                                       &f.pool, stage_poll(f.poll, 0.2, 0.2));
     stats.time_prune = seconds_since(start);

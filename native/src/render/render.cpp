@@ -28,6 +28,14 @@ RenderResult run_frame(FrameContext& f) {
     f.g = GBuffer(f.width, f.height);
     build_hulls(f);
 
+    // The prune pass's state (its hierarchies, in which visibility finds each pixel's leaf) is held for the
+    // rest of the render.
+    std::unique_lock<std::mutex> prune_lock;
+    if (f.pruning) {
+        prune_lock = std::unique_lock(f.caches.prune_mutex());
+        f.cache = &f.caches.prune();
+        prepare_pruning(f);
+    }
     trace_visibility(f);
     // The indirect cache is read by shading (and its bounds by the prune pass) for the rest of the render.
     std::unique_lock<std::mutex> indirect_lock;
@@ -36,13 +44,7 @@ RenderResult run_frame(FrameContext& f) {
         prepare_indirect_cache(f);
     }
     prepare_lighting(f);
-    // The prune pass holds the scene's pruning state for the rest of the render.
-    std::unique_lock<std::mutex> prune_lock;
-    if (f.pruning) {
-        prune_lock = std::unique_lock(f.caches.prune_mutex());
-        f.cache = &f.caches.prune();
-        run_prune_pass(f);
-    }
+    if (f.pruning) run_prune_pass(f);
     shade_pixels(f);
     antialias_edges(f);
     draw_outlines(f);

@@ -118,7 +118,9 @@ void shade_pixels(FrameContext& f) {
                 const LeafDecision* decision = f.pruned_decision(p, slack_failed);
                 const bool pruned = decision != nullptr;
                 slack_pixels += slack_failed ? 1 : 0;
-                f.set_proven(p, scratch);
+                // A pruned pixel's proofs matter only to its highlights' shadow tests.
+                if (!pruned || material.has_highlights()) f.set_proven(p, scratch);
+                else scratch.proven.clear();
                 if (pruned) {
                     shading.band = band_of(rule, decision->lighting_lo);
                     shading.value = band_value(rule, shading.band);  // the node lies off soft ramps

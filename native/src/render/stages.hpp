@@ -22,7 +22,9 @@ void crop_to_region(FrameContext& f);
 void build_hulls(FrameContext& f);
 void trace_visibility(FrameContext& f);
 
-// lighting_stage.cpp: the irradiance cache, the lighting context with τ and band rules, the prune pass.
+// lighting_stage.cpp: the pruning hierarchies (before visibility), the irradiance cache, the lighting
+// context with τ and band rules, the prune pass.
+void prepare_pruning(FrameContext& f);
 void prepare_indirect_cache(FrameContext& f);
 void prepare_lighting(FrameContext& f);
 void run_prune_pass(FrameContext& f);

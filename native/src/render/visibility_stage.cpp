@@ -66,11 +66,14 @@ bool rect_may_hit(const Bvh& top, const CameraFrame& frame, float x0, float y0, 
 
 // The G-buffer entry (and hull) of pixel (x, y) of the traced region from its primary ray, that ray's
 // closest hit and, where it hit, the surface there.
-void store_primary_hit(FrameContext& f, int x, int y, const Ray& ray, const Hit& hit, const SurfacePoint& surface) {
+// With pruning, also its hierarchy leaf and whether the proofs' slack holds there (while the surface is at hand).
+void store_primary_hit(FrameContext& f, int x, int y, const Ray& ray, const Hit& hit, const SurfacePoint& surface,
+                       PruneCache::LocateMemo& memo) {
     const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
     if (f.hulls) f.hull[p] = f.hulls->hull_before(ray, hit);
     if (!hit.found()) {
         f.g.set_background(p);
+        if (f.cache) f.leaf[p] = kInvalidIndex;
         return;
     }
     f.g.instance[p] = hit.instance;
@@ -79,6 +82,10 @@ void store_primary_hit(FrameContext& f, int x, int y, const Ray& ray, const Hit&
     f.g.back_facing[p] = surface.back_facing ? 1 : 0;
     f.g.depth[p] = view_depth(f.frame, surface.position);
     f.g.material[p] = surface.material;
+    if (f.cache) {
+        f.leaf[p] = f.cache->locate(f.scene, hit.instance, hit.triangle, surface.position, f.origin_max, memo);
+        f.slack_holds[p] = surface_slack_holds(surface.position, f.origin_max) ? 1 : 0;
+    }
 }
 
 }  // namespace
@@ -122,12 +129,17 @@ void trace_visibility(FrameContext& f) {
                 culled_pixels.fetch_add(static_cast<std::uint64_t>(tile.x1 - tile.x0) * (tile.y1 - tile.y0),
                                         std::memory_order_relaxed);
                 for (int y = tile.y0; y < tile.y1; ++y)
-                    for (int x = tile.x0; x < tile.x1; ++x) f.g.set_background(static_cast<std::size_t>(y) * f.width + x);
+                    for (int x = tile.x0; x < tile.x1; ++x) {
+                        const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
+                        f.g.set_background(p);
+                        if (f.cache) f.leaf[p] = kInvalidIndex;
+                    }
                 return;
             }
             Ray rays[kMaxPacketRays];
             Hit hits[kMaxPacketRays];
             SurfacePoint surfaces[kMaxPacketRays];
+            PruneCache::LocateMemo memo;
             raster::TileSamples samples;
             if (raster) {
                 const auto raster_start = Clock::now();
@@ -149,7 +161,7 @@ void trace_visibility(FrameContext& f) {
                 for (int dy = 0; dy < h; ++dy)
                     for (int dx = 0; dx < w; ++dx) {
                         const std::size_t k = static_cast<std::size_t>(dy) * w + dx;
-                        store_primary_hit(f, bx + dx, by + dy, rays[k], hits[k], surfaces[k]);
+                        store_primary_hit(f, bx + dx, by + dy, rays[k], hits[k], surfaces[k], memo);
                     }
             });
         },
