@@ -62,9 +62,10 @@ void index_leaf_triangles(MeshEntry& e) {
 constexpr std::uint32_t kMinCellPixels = 64;
 
 // The cell nodes a mesh's hierarchy may hold: every instance keeps node states for all of its nodes, so
-// a mesh instanced many times gets fewer (about 1M cell nodes over the scene, at most 256k a mesh).
+// a mesh instanced many times gets fewer (about 512k cell nodes over the scene, at most 64k a mesh: some
+// 15 MB of hierarchy and node states for a mesh's 64k).
 std::size_t cell_budget(std::size_t instances) {
-    return std::min<std::size_t>(std::size_t{1} << 18, (std::size_t{1} << 20) / std::max<std::size_t>(1, instances));
+    return std::min<std::size_t>(std::size_t{1} << 16, (std::size_t{1} << 19) / std::max<std::size_t>(1, instances));
 }
 
 struct InstanceState {
@@ -431,42 +432,53 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         st.seen = false;
         st.visible_leaves.clear();
     }
-    // Neighbouring pixels mostly share their leaf: a pixel like the one before it only adds to its count.
-    std::uint32_t last_instance = kInvalidIndex, last_leaf = kInvalidIndex;
-    std::uint8_t last_side = 0;
-    for (std::size_t p = 0; p < pixel_instance.size(); ++p) {
-        const std::uint32_t i = pixel_instance[p];
-        if (i == kInvalidIndex || pixel_leaf[p] == kInvalidIndex) continue;
-        if (i == last_instance && pixel_leaf[p] == last_leaf && pixel_back_facing[p] == last_side) {
-            ++s.instances[i].pixels[last_leaf];
-            continue;
-        }
-        last_instance = i;
-        last_leaf = pixel_leaf[p];
-        last_side = pixel_back_facing[p];
-        InstanceState& st = s.instances[i];
-        const std::uint32_t mesh = scene.instances()[i].mesh;
-        const PruneHierarchy& h = s.meshes[mesh].hierarchy;
-        if (!st.seen) {
-            st.seen = true;
-            st.mesh = mesh;
-            if (st.visible.size() != h.nodes.size()) {
-                st.visible.assign(h.nodes.size(), 0);
-                st.pixels.assign(h.nodes.size(), 0);
+    // Instances are marked apart, so each thread takes every k-th instance and scans the pixels for those:
+    // each instance's marks are then made in pixel order, as by one thread. Neighbouring pixels mostly
+    // share their leaf: a pixel like the one before it only adds to its count.
+    const std::size_t parts_count = pool && pool->size() > 1 ? pool->size() : 1;
+    auto mark = [&](std::size_t part) {
+        std::uint32_t last_instance = kInvalidIndex, last_leaf = kInvalidIndex;
+        std::uint8_t last_side = 0;
+        InstanceState* st = nullptr;
+        const PruneHierarchy* h = nullptr;
+        for (std::size_t p = 0; p < pixel_instance.size(); ++p) {
+            const std::uint32_t i = pixel_instance[p];
+            const std::uint32_t leaf = pixel_leaf[p];
+            if (i == kInvalidIndex || leaf == kInvalidIndex || i % parts_count != part) continue;
+            if (i == last_instance && leaf == last_leaf && pixel_back_facing[p] == last_side) {
+                ++st->pixels[leaf];
+                continue;
             }
-            st.resolved.resize(2 * h.nodes.size());
-            if (st.nodes.size() != h.nodes.size()) st.nodes.assign(h.nodes.size(), NodeState{});
+            if (i != last_instance) {
+                st = &s.instances[i];
+                const std::uint32_t mesh = scene.instances()[i].mesh;
+                h = &s.meshes[mesh].hierarchy;
+                if (!st->seen) {
+                    st->seen = true;
+                    st->mesh = mesh;
+                    if (st->visible.size() != h->nodes.size()) {
+                        st->visible.assign(h->nodes.size(), 0);
+                        st->pixels.assign(h->nodes.size(), 0);
+                    }
+                    st->resolved.resize(2 * h->nodes.size());
+                    if (st->nodes.size() != h->nodes.size()) st->nodes.assign(h->nodes.size(), NodeState{});
+                }
+            }
+            last_instance = i;
+            last_leaf = leaf;
+            last_side = pixel_back_facing[p];
+            const auto bit = static_cast<std::uint8_t>(last_side ? 2 : 1);
+            ++st->pixels[leaf];
+            if (st->visible[leaf] & bit) continue;
+            if (st->visible[leaf] == 0) st->visible_leaves.push_back(leaf);
+            for (std::uint32_t n = leaf; n != kInvalidIndex && !(st->visible[n] & bit); n = h->nodes[n].parent) {
+                if (st->visible[n] == 0) st->touched.push_back(n);
+                st->visible[n] |= bit;
+            }
         }
-        const std::uint32_t leaf = pixel_leaf[p];
-        const auto bit = static_cast<std::uint8_t>(pixel_back_facing[p] ? 2 : 1);
-        ++st.pixels[leaf];
-        if (st.visible[leaf] & bit) continue;
-        if (st.visible[leaf] == 0) st.visible_leaves.push_back(leaf);
-        for (std::uint32_t n = leaf; n != kInvalidIndex && !(st.visible[n] & bit); n = h.nodes[n].parent) {
-            if (st.visible[n] == 0) st.touched.push_back(n);
-            st.visible[n] |= bit;
-        }
-    }
+    };
+    if (parts_count > 1) pool->parallel_for(parts_count, mark, {});
+    else mark(0);
 
     // Each cell's pixels: the sum over the visible cells under it.
     for (InstanceState& st : s.instances) {
