@@ -6,9 +6,10 @@ edit that brings the core scene from the last description to the new one (:class
   and returns whether to export again (:data:`EXPORT`), only render again (:data:`RENDER`) or neither.
 - :meth:`BlenderSync.export` (main thread, reads bpy): the description; untagged datablocks come from the
   cache (the viewport's ``tracked`` map does not even read them).
-- :meth:`BlenderSync.edit` → :class:`SceneEdit`: rebuild the core scene (materials, lights, world or the
-  instance list changed), or only move instances (``Scene.set_instance_transform``) and give edited
-  objects their new mesh (``Scene.set_instance_mesh``), or nothing but the camera. ``export.build.apply_edit`` applies it: on the main thread for F12, on the viewport's
+- :meth:`BlenderSync.edit` → :class:`SceneEdit`: rebuild the core scene (materials, volumes or the instance
+  list changed), or only move instances (``Scene.set_instance_transform``), give edited objects their new
+  mesh (``Scene.set_instance_mesh``) and set the lights and world again (``Scene.clear_lights``), or
+  nothing but the camera. ``export.build.apply_edit`` applies it: on the main thread for F12, on the viewport's
   worker there.
 
 :attr:`BlenderSync.report` says what the last sync exported and what the core scene needed (and
@@ -68,6 +69,7 @@ class SceneEdit:
     rebuild: bool
     moves: dict[int, np.ndarray] = field(default_factory=dict)
     remeshed: dict[int, str] = field(default_factory=dict)
+    relight: bool = False  # the lights or the world changed: set them again in the kept scene
 
     def after(self, older: "SceneEdit | None") -> "SceneEdit":
         """This edit applied to a scene that has not had ``older`` yet (the viewport's worker skips jobs)."""
@@ -75,11 +77,17 @@ class SceneEdit:
             return self
         if self.rebuild or older.rebuild:
             return SceneEdit(self.desc, True)
-        return SceneEdit(self.desc, False, {**older.moves, **self.moves}, {**older.remeshed, **self.remeshed})
+        return SceneEdit(
+            self.desc,
+            False,
+            {**older.moves, **self.moves},
+            {**older.remeshed, **self.remeshed},
+            self.relight or older.relight,
+        )
 
     @property
     def changes(self) -> bool:
-        return self.rebuild or bool(self.moves) or bool(self.remeshed)
+        return self.rebuild or bool(self.moves) or bool(self.remeshed) or self.relight
 
     @property
     def summary(self) -> str:
@@ -87,6 +95,7 @@ class SceneEdit:
             return "rebuilt"
         parts = [f"{len(self.moves)} moved"] if self.moves else []
         parts += [f"{len(self.remeshed)} remeshed"] if self.remeshed else []
+        parts += ["relit"] if self.relight else []
         return ", ".join(parts) or "kept"
 
 
@@ -95,12 +104,16 @@ def _light_look(li: Any) -> tuple:
 
 
 def _shared_look(desc: Any) -> tuple:
-    """What every instance shares: materials (by look; a texture by its key), lights, world, volumes."""
+    """What every instance shares and only a rebuild changes: materials (by look; a texture by its key)
+    and irradiance volumes."""
+    return ([m.look() for m in desc.materials], [(v.lo, v.hi, v.resolution) for v in desc.volumes])
+
+
+def _lighting_look(desc: Any) -> tuple:
+    """What a kept scene takes again in place (``export.build.set_lighting``): the lights and the world."""
     return (
-        [m.look() for m in desc.materials],
         [_light_look(li) for li in desc.lights],
         (desc.world.color, desc.world.strength, desc.world.transparent),
-        [(v.lo, v.hi, v.resolution) for v in desc.volumes],
     )
 
 
@@ -118,7 +131,7 @@ def scene_edit(old: Any, new: Any) -> SceneEdit:
             remeshed[i] = b.mesh
         if not np.array_equal(a.transform, b.transform):
             moves[i] = b.transform
-    return SceneEdit(new, False, moves, remeshed)
+    return SceneEdit(new, False, moves, remeshed, _lighting_look(old) != _lighting_look(new))
 
 
 class BlenderSync:

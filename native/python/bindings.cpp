@@ -733,6 +733,9 @@ PYBIND11_MODULE(_core, m) {
             py::arg("lo"), py::arg("hi"), py::arg("resolution"),
             "Where the indirect-light cache places a grid of probes (a Blender Irradiance Volume): the world box "
             "lo..hi and the probe count along each axis. Finer volumes take priority over the automatic grids.")
+        .def("clear_lights", [](BoundScene& s) { s.clear_lights(); },
+             "Removes every light; meshes, instances, their hierarchies and materials stay (a light edit "
+             "without a rebuild: clear_lights, then add_light for each).")
         .def(
             "set_world",
             [](BoundScene& s, const py::object& color, float strength, bool transparent) {

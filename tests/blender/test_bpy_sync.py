@@ -61,6 +61,9 @@ def edit_mesh():
     monkeys[7].data.vertices[0].co.z += 0.5
     monkeys[7].data.update()
 check("mesh", edit_mesh)
+sun = next(ob for ob in bpy.data.objects if ob.type == "LIGHT")
+check("light", lambda: setattr(sun.data, "energy", sun.data.energy * 2.0))
+check("world", lambda: setattr(scene.world, "color", (0.3, 0.2, 0.1)))
 out["same_object"] = type(session.sync) is cb_sync.BlenderSync and type(cb_session.JobState().sync) is cb_sync.BlenderSync
 """
 
@@ -69,6 +72,7 @@ out["same_object"] = type(session.sync) is cb_sync.BlenderSync and type(cb_sessi
 def test_moving_one_of_100_suzannes_reexports_nothing_else(tmp_path):
     out = run_bpy(SUZANNES, tmp_path)
     first, move, again, material, mesh = (out[k] for k in ("first", "move", "move_again", "material", "mesh"))
+    light, world = out["light"], out["world"]
     assert first["objects"] == 100 and first["meshes_read"] == 100 and first["meshes_exported"] == 1
     for step in (move, again):  # one instance moved in the kept core scene, nothing read again
         assert step["meshes_read"] == 0 and step["meshes_exported"] == 0 and step["materials_exported"] == 0
@@ -81,6 +85,10 @@ def test_moving_one_of_100_suzannes_reexports_nothing_else(tmp_path):
     assert mesh["meshes_read"] == 1 and mesh["meshes_exported"] == 1 and mesh["materials_exported"] == 0
     assert mesh["core"] == "1 remeshed" and mesh["instances_remeshed"] == ["Suzanne.007"], mesh
     assert mesh["same"]
+    # A light or world edit sets them again in the kept core scene: no mesh read, no rebuild.
+    for step in (light, world):
+        assert step["meshes_read"] == 0 and step["meshes_exported"] == 0 and step["core"] == "relit", step
+        assert step["same"], "the relit core scene renders as one built afresh"
     assert out["same_object"]
     print(f"100 Suzannes, one moved: sync {move['t_sync'] * 1000:.1f} ms, edit + render {move['t_render'] * 1000:.1f} ms")
 

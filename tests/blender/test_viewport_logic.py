@@ -99,6 +99,15 @@ def test_scene_edit_moves_only_what_moved():
     assert not remeshed.rebuild and remeshed.remeshed == {0: "edited"} and remeshed.summary == "1 remeshed"
     later = sync.scene_edit(b, description([moved, moved]))
     assert later.after(edit).moves.keys() == {0, 1} and later.after(sync.SceneEdit(a, True)).rebuild
+    # A light or the world edited: set again in the kept scene, not a rebuild; kept across skipped jobs.
+    lit = description([np.eye(4), moved])
+    lit.lights = [NS(type="SUN", energy=2.0, color=(1, 1, 1), params={}, cast_shadows=True, transform=np.eye(4))]
+    relit = sync.scene_edit(b, lit)
+    assert not relit.rebuild and relit.relight and relit.summary == "relit"
+    dim = description([np.eye(4), moved])
+    dim.world = NS(color=(0.2, 0.1, 0.0), strength=0.5, transparent=False)
+    assert sync.scene_edit(b, dim).relight and not sync.scene_edit(b, dim).rebuild
+    assert sync.scene_edit(b, b).after(relit).relight and not sync.scene_edit(b, b).relight
 
 
 def test_pass_sizes():

@@ -689,10 +689,15 @@ def _change_world(scene):
     scene.set_world(color=(0.5, 0.4, 0.3), strength=0.6)
 
 
+def _relight(scene):
+    scene.clear_lights()
+    scene.add_light("sun", direction=(0.3, -0.5, -1.0), energy=2.5)
+
+
 @pytest.mark.parametrize(
     "change",
-    [_add_box, _add_light, _move_camera, _change_world],
-    ids=["add-instance", "add-light", "move-camera", "change-world"],
+    [_add_box, _add_light, _move_camera, _change_world, _relight],
+    ids=["add-instance", "add-light", "move-camera", "change-world", "relight"],
 )
 def test_changes_between_renders_are_seen(change):
     """A scene rendered, changed and rendered again equals a fresh scene built with the change (nothing

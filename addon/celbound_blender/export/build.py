@@ -40,18 +40,9 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
                 outline_color=inst.outline_color,
                 holdout=inst.holdout,
             )
-    for li in desc.lights:
-        scene.add_light(
-            li.type,
-            transform=li.transform,
-            energy=li.energy,
-            color=li.color,
-            cast_shadows=li.cast_shadows,
-            **li.params,
-        )
     for v in desc.volumes:
         scene.add_irradiance_volume(v.lo, v.hi, v.resolution)
-    scene.set_world(color=desc.world.color, strength=desc.world.strength, transparent=desc.world.transparent)
+    set_lighting(scene, desc)
     set_camera(scene, desc)
     scene.build_warnings = desc.warnings[before:]  # said again with every edit that keeps the scene
     return scene
@@ -76,9 +67,27 @@ def apply_edit(edit: Any, scene: celbound.Scene | None) -> celbound.Scene:
         core_index = scene.instance_ids.get(index)
         if core_index is not None:  # an object the core refused stays out
             scene.set_instance_transform(core_index, transform)
+    if edit.relight:
+        set_lighting(scene, edit.desc)
     set_camera(scene, edit.desc)
     edit.desc.warnings.extend(scene.build_warnings)
     return scene
+
+
+def set_lighting(scene: celbound.Scene, desc: SceneDescription) -> None:
+    """The description's lights (in its order, as a fresh scene gets them) and world, in place of the
+    scene's: meshes, instances and their hierarchies stay."""
+    scene.clear_lights()
+    for li in desc.lights:
+        scene.add_light(
+            li.type,
+            transform=li.transform,
+            energy=li.energy,
+            color=li.color,
+            cast_shadows=li.cast_shadows,
+            **li.params,
+        )
+    scene.set_world(color=desc.world.color, strength=desc.world.strength, transparent=desc.world.transparent)
 
 
 def add_mesh(scene: celbound.Scene, m) -> int:

@@ -121,6 +121,8 @@ public:
     void set_instance_mesh(std::uint32_t instance, std::uint32_t mesh);
     std::uint32_t add_material(Material material);
     std::uint32_t add_light(Light light);
+    // Removes every light (the next add_light is index 0 again); meshes, instances and their BVHs stay.
+    void clear_lights();
     void set_world(const World& world);
     void set_camera(const Camera& camera);
     std::uint32_t add_irradiance_volume(const IrradianceVolume& volume);

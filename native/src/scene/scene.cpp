@@ -150,6 +150,11 @@ std::uint32_t Scene::add_light(Light light) {
     return static_cast<std::uint32_t>(lights_.size() - 1);
 }
 
+void Scene::clear_lights() {
+    lights_.clear();
+    ++content_version_;
+}
+
 void Scene::set_world(const World& world) {
     if (!finite_non_negative(world.color)) throw InvalidArgument("world color: must be finite and non-negative");
     if (!std::isfinite(world.strength) || world.strength < 0.0f)
