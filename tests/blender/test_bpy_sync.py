@@ -91,6 +91,8 @@ def test_moving_one_of_100_suzannes_reexports_nothing_else(tmp_path):
         assert step["same"], "the relit core scene renders as one built afresh"
     assert out["same_object"]
     print(f"100 Suzannes, one moved: sync {move['t_sync'] * 1000:.1f} ms, edit + render {move['t_render'] * 1000:.1f} ms")
+    print(f"100 Suzannes, edit + render: light {light['t_render'] * 1000:.1f} ms (relit), material "
+          f"{material['t_render'] * 1000:.1f} ms (rebuilt)")
 
 
 F12 = """
