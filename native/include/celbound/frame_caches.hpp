@@ -14,6 +14,7 @@ namespace celbound {
 
 class PruneCache;
 class IrradianceCache;
+struct GBuffer;
 
 class FrameCaches {
 public:
@@ -32,11 +33,19 @@ public:
     // the cache built it (0 before one); takes the cache's mutex.
     void evaluate_indirect(std::span<const vec3> positions, std::span<const vec3> normals, std::span<float> out);
 
+    // The G-buffer a render of this scene left (its pages stay mapped for the next: a 1080p one is some
+    // 160 MB, which faulting in again costs every frame), or an empty one; a render takes it and keeps its
+    // own here when it finishes. Renders on several threads at once each get one.
+    GBuffer take_gbuffer();
+    void keep_gbuffer(GBuffer&& g);
+
 private:
     std::unique_ptr<PruneCache> prune_;
     std::mutex prune_mutex_;
     std::unique_ptr<IrradianceCache> indirect_;
     std::mutex indirect_mutex_;
+    std::unique_ptr<GBuffer> gbuffer_;
+    std::mutex gbuffer_mutex_;
 };
 
 }  // namespace celbound

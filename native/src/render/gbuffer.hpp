@@ -25,9 +25,26 @@ struct GBuffer {
     PixelVector<std::uint32_t> triangle;  // triangle of the instance's mesh (its leaf: the hierarchy's leaf_of_triangle)
     PixelVector<std::uint8_t> back_facing;
 
-    explicit GBuffer(int w = 0, int h = 0)
-        : width(w), height(h), surface(pixels()), instance(pixels()), depth(pixels()), material(pixels()),
-          triangle(pixels()), back_facing(pixels()) {}
+    explicit GBuffer(int w = 0, int h = 0) { resize(w, h); }
+
+    // Sized for w x h, keeping the buffers' memory where it suffices (a kept G-buffer: FrameCaches).
+    void resize(int w, int h) {
+        width = w;
+        height = h;
+        const std::size_t n = pixels();
+        surface.resize(n);
+        instance.resize(n);
+        depth.resize(n);
+        material.resize(n);
+        triangle.resize(n);
+        back_facing.resize(n);
+    }
+
+    std::size_t capacity_bytes() const {
+        return surface.capacity() * sizeof(SurfacePoint) +
+               (instance.capacity() + material.capacity() + triangle.capacity()) * sizeof(std::uint32_t) +
+               depth.capacity() * sizeof(float) + back_facing.capacity();
+    }
 
     // Pixel p sees no surface.
     void set_background(std::size_t p) {

@@ -25,7 +25,8 @@ RenderResult run_frame(FrameContext& f) {
     stats.pruning_suspended = pruning_suspended_reason(f.settings) != nullptr;
     f.frame = make_camera_frame(f.scene.camera(), f.settings.width, f.settings.height);
     f.tiles = make_tiles(f.width, f.height, f.settings.tile_size);
-    f.g = GBuffer(f.width, f.height);
+    f.g = f.caches.take_gbuffer();
+    f.g.resize(f.width, f.height);
     build_hulls(f);
 
     // The prune pass's state (its hierarchies, in which visibility finds each pixel's leaf) is held for the
@@ -56,6 +57,7 @@ RenderResult run_frame(FrameContext& f) {
     stats.triangles_degenerate = f.scene.degenerate_triangle_count();
     stats.bvh_nodes = f.scene.bvh_node_count();
     stats.memory_hierarchy_bytes = f.cache ? f.cache->memory_bytes() : 0;
+    f.caches.keep_gbuffer(std::move(f.g));
     stats.memory_bytes = f.scene.memory_bytes() + frame_bytes(f.pixels) + stats.memory_hierarchy_bytes +
                          stats.indirect_memory_bytes;
     stats.time_total = seconds_since(start);
