@@ -161,15 +161,18 @@ private:
     std::vector<std::uint32_t> triangles_;
 };
 
-// The box, normal cone and normal deviation of a grown cell (its slot is its triangle's). The renderer's
-// shading normal at barycentric b is the normalised Σ b_i·N_i of the raw vertex normals, linear in b: over
-// the grown cell, a positive combination of its values at the grown corners, so inside their cone.
-void set_cell_bounds(const MeshData& d, const TriangleInfo& triangle, const PruneCell& cell, PruneNode& node) {
+// A grown cell as add_triangle takes it: its box, normal cone and normal deviation, its triangle's slot.
+// The renderer's shading normal at barycentric b is the normalised Σ b_i·N_i of the raw vertex normals,
+// linear in b: over the grown cell, a positive combination of its values at the grown corners, so inside
+// their cone.
+TriangleInfo cell_info(const MeshData& d, const TriangleInfo& triangle, const PruneCell& cell) {
     const uvec3 t = d.triangles[cell.triangle];
     const glm::dvec3 p0(d.positions[t.x]), p1(d.positions[t.y]), p2(d.positions[t.z]);
     const vec3 ng = face_normal(d, cell.triangle);
-    NormalCone cone = cone_of(ng);
-    float deviation = triangle.deviation;
+    TriangleInfo info;
+    info.cone = cone_of(ng);
+    info.deviation = triangle.deviation;
+    info.slot = triangle.slot;
     glm::dvec3 lo(kInfinity), hi(-kInfinity);
     for (const glm::dvec2& b : grown_corners(cell)) {
         const glm::dvec3 q = p0 + (p1 - p0) * b.x + (p2 - p0) * b.y;
@@ -180,25 +183,29 @@ void set_cell_bounds(const MeshData& d, const TriangleInfo& triangle, const Prun
                              glm::dvec3(d.normals[t.z]) * b.y;
         const double len = glm::length(n);
         if (!(len > 0.0) || !std::isfinite(len)) {
-            deviation = kPi;  // a corner's normal vanishes: any direction
+            info.deviation = kPi;  // a corner's normal vanishes: any direction
             continue;
         }
         const vec3 u(n / len);
-        deviation = std::max(deviation, angle_between(u, ng));
-        cone = merge(cone, cone_of(u));
+        info.deviation = std::max(info.deviation, angle_between(u, ng));
+        info.cone = merge(info.cone, cone_of(u));
     }
-    if (cone.half_angle >= 0.5f * kPi || deviation >= 0.5f * kPi) {
-        cone.half_angle = kPi;
-        deviation = kPi;
+    if (info.cone.half_angle >= 0.5f * kPi || info.deviation >= 0.5f * kPi) {
+        info.cone.half_angle = kPi;
+        info.deviation = kPi;
     }
-    node.box = Bounds3{vec3(float_below(lo.x), float_below(lo.y), float_below(lo.z)),
+    info.box = Bounds3{vec3(float_below(lo.x), float_below(lo.y), float_below(lo.z)),
                        vec3(float_above(hi.x), float_above(hi.y), float_above(hi.z))};
-    node.cone = cone;
-    node.normal_deviation = deviation;
+    return info;
+}
+
+// Empties a node's box, cone, deviation and slots (its links stay), for add_triangle or add_child to fill.
+void clear_bounds(PruneNode& node) {
+    node.box = Bounds3{};
+    node.cone = NormalCone{};
+    node.normal_deviation = 0.0f;
     node.slot_mask = 0;
     node.high_slots = false;
-    if (triangle.slot < 64) node.slot_mask = std::uint64_t{1} << triangle.slot;
-    else node.high_slots = true;
 }
 
 // Splits the hierarchy's large triangles into cells (build_prune_hierarchy says which and how far).
@@ -271,11 +278,7 @@ public:
         for (std::size_t i = h_.nodes.size(); i-- > 0;) {
             PruneNode& n = h_.nodes[i];
             if (n.is_leaf()) continue;
-            n.box = Bounds3{};
-            n.cone = NormalCone{};
-            n.normal_deviation = 0.0f;
-            n.slot_mask = 0;
-            n.high_slots = false;
+            clear_bounds(n);
             for (std::uint32_t c = 0; c < n.child_count; ++c) add_child(n, h_.nodes[n.first_child + c]);
         }
     }
@@ -292,7 +295,8 @@ private:
         h_.cells.push_back(cell);
         PruneNode& node = h_.nodes[index];
         node.cell = id;
-        set_cell_bounds(data_, info_[cell.triangle], cell, node);
+        clear_bounds(node);  // a leaf that becomes its triangle's root cell held the whole triangle
+        add_triangle(node, cell_info(data_, info_[cell.triangle], cell));
         if (cell.level >= levels_[cell.triangle]) return;
         // The children in locate_leaf's order: the corner triangles at a, b and c, then the middle one.
         const auto& [a, b, c] = cell.corners;

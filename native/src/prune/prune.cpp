@@ -61,6 +61,11 @@ void index_leaf_triangles(MeshEntry& e) {
 // evaluation and a shaft test per light, about what shading a few dozen pixels in full costs.
 constexpr std::uint32_t kMinCellPixels = 64;
 
+// Whether the pass may split a node that covers `pixels` of this frame: any node but a cell too small.
+bool pass_splits(const PruneNode& node, std::uint32_t pixels) {
+    return node.cell == kInvalidIndex || pixels >= kMinCellPixels;
+}
+
 // The cell nodes a mesh's hierarchy may hold: every instance keeps node states for all of its nodes, so
 // a mesh instanced many times gets fewer (about 512k cell nodes over the scene, at most 64k a mesh: some
 // 15 MB of hierarchy and node states for a mesh's 64k).
@@ -92,13 +97,20 @@ Bounds3 padded(const Bounds3& b) {
     return Bounds3{b.lo - m, b.hi + m};
 }
 
+// How far a primary hit computed in float at p, on a ray whose origin has max-norm at most origin_max, may
+// lie from the exact hit: |p − o| ≤ √3 (|p|∞ + |o|∞); 16 ulps of t for the watertight test, 2 of |o| for
+// o + t·d. Also gives |p|∞.
+double primary_hit_error(const vec3& p, float origin_max, double& magnitude) {
+    const double o = origin_max;
+    magnitude = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+    return (2.0 * o + 16.0 * 1.7320508 * (magnitude + o)) / 16777216.0;
+}
+
 }  // namespace
 
 bool surface_slack_holds(const vec3& p, float origin_max) {
-    const double o = origin_max;
-    const double pm = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
-    // |p − o| ≤ √3 (|p|∞ + |o|∞); 16 ulps of t for the watertight test, 2 of |o| for o + t·d.
-    const double error = (2.0 * o + 16.0 * 1.7320508 * (pm + o)) / 16777216.0;
+    double pm;
+    const double error = primary_hit_error(p, origin_max, pm);
     return error <= kProofSurfaceSlack * 1e-4 * std::max(1.0, pm);
 }
 
@@ -181,9 +193,8 @@ std::uint32_t PruneCache::locate(const Scene& scene, std::uint32_t instance, std
     // How far the position may lie from the exact hit (surface_slack_holds' bound, four times over, for the
     // float hit and the instance's float inverse) and the hit's own barycentrics from the exact ones (a
     // few dozen roundings of the coordinates), per coordinate: over the triangle's least height.
-    const double o = origin_max;
-    const double pm = std::max({std::abs(position.x), std::abs(position.y), std::abs(position.z)});
-    const double error = 4.0 * (2.0 * o + 16.0 * 1.7320508 * (pm + o)) / 16777216.0 + 64.0 * (pm + o) / 16777216.0;
+    double pm;
+    const double error = 4.0 * primary_hit_error(position, origin_max, pm) + 64.0 * (pm + origin_max) / 16777216.0;
     return locate_leaf(h, triangle, glm::dvec3(1.0 - b1 - b2, b1, b2), error / memo.height);
 }
 
@@ -550,7 +561,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         };
         auto push_children = [&](std::uint32_t n, std::uint8_t open, auto&& push) {
             const PruneNode& node = h.nodes[n];
-            if (node.cell != kInvalidIndex && st.pixels[n] < kMinCellPixels) return;  // its pixels shade in full
+            if (!pass_splits(node, st.pixels[n])) return;  // its pixels shade in full
             for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) {
                 const auto sides = static_cast<std::uint8_t>(st.visible[c] & open);
                 if (sides) push(c, sides);
@@ -676,7 +687,8 @@ std::int8_t PruneCache::proven_visibility(std::uint32_t light, std::uint32_t ins
         const std::vector<std::uint32_t>& pixels = impl_->instances[instance].pixels;
         auto is_cell = [&](std::uint32_t n) { return n != kInvalidIndex && h.nodes[n].cell != kInvalidIndex; };
         std::uint32_t n = leaf;
-        while (is_cell(h.nodes[n].parent) && pixels[h.nodes[n].parent] < kMinCellPixels) n = h.nodes[n].parent;
+        for (std::uint32_t up = h.nodes[n].parent; is_cell(up) && !pass_splits(h.nodes[up], pixels[up]); up = h.nodes[n].parent)
+            n = up;
         for (; v == ShaftVerdict::Unknown && is_cell(n); n = h.nodes[n].parent)
             v = impl_->verdicts.known(light, instance, h.cell_receiver(h.nodes[n].cell));
     }

@@ -66,14 +66,19 @@ bool rect_may_hit(const Bvh& top, const CameraFrame& frame, float x0, float y0, 
 
 // The G-buffer entry (and hull) of pixel (x, y) of the traced region from its primary ray, that ray's
 // closest hit and, where it hit, the surface there.
+// Pixel p of the traced region sees no surface (nor, with pruning, a hierarchy leaf).
+void store_background(FrameContext& f, std::size_t p) {
+    f.g.set_background(p);
+    if (f.cache) f.leaf[p] = kInvalidIndex;
+}
+
 // With pruning, also its hierarchy leaf and whether the proofs' slack holds there (while the surface is at hand).
 void store_primary_hit(FrameContext& f, int x, int y, const Ray& ray, const Hit& hit, const SurfacePoint& surface,
                        PruneCache::LocateMemo& memo) {
     const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
     if (f.hulls) f.hull[p] = f.hulls->hull_before(ray, hit);
     if (!hit.found()) {
-        f.g.set_background(p);
-        if (f.cache) f.leaf[p] = kInvalidIndex;
+        store_background(f, p);
         return;
     }
     f.g.instance[p] = hit.instance;
@@ -129,11 +134,7 @@ void trace_visibility(FrameContext& f) {
                 culled_pixels.fetch_add(static_cast<std::uint64_t>(tile.x1 - tile.x0) * (tile.y1 - tile.y0),
                                         std::memory_order_relaxed);
                 for (int y = tile.y0; y < tile.y1; ++y)
-                    for (int x = tile.x0; x < tile.x1; ++x) {
-                        const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
-                        f.g.set_background(p);
-                        if (f.cache) f.leaf[p] = kInvalidIndex;
-                    }
+                    for (int x = tile.x0; x < tile.x1; ++x) store_background(f, static_cast<std::size_t>(y) * f.width + x);
                 return;
             }
             Ray rays[kMaxPacketRays];
