@@ -30,6 +30,7 @@
 #include "prune/shaft_polytope.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 
@@ -374,6 +375,13 @@ OwnPlane own_plane(const InstanceFrame& f, const std::array<vec3, 3>& object, co
     return plane;
 }
 
+// The low `bits` bits of x in reverse order.
+std::size_t reverse_bits(std::size_t x, int bits) {
+    std::size_t r = 0;
+    for (int b = 0; b < bits; ++b, x >>= 1) r = (r << 1) | (x & 1);
+    return r;
+}
+
 enum class Blocking { NotBetween, Partly, Wholly };
 
 // Step 4: whether occluder triangle `o` takes every ray of the shaft, with `gap` = δ_o + τ to spare
@@ -648,14 +656,23 @@ ShaftVerdict ShaftVerdictCache::known(std::uint32_t light, std::uint32_t instanc
 
 ShaftVerdict ShaftVerdictCache::node_verdict(ShaftTester& tester, std::uint32_t light, std::uint32_t instance,
                                              std::span<const std::uint32_t> receivers, const PruneHierarchy& hierarchy) {
-    ShaftVerdict all = ShaftVerdict::Lit;
-    for (std::size_t i = 0; i < receivers.size(); ++i) {
+    // The receivers in bit-reversed order (a van der Corput sequence over their indices): they lie in
+    // spatial order, so this spreads the first tests over the whole node and a node that is partly lit
+    // meets a receiver that is not after about 1/f tests (f the share of such receivers), not after all
+    // the lit ones that come first.
+    ShaftVerdict all = ShaftVerdict::Unknown;
+    const std::size_t n = receivers.size();
+    const int bits = n > 1 ? static_cast<int>(std::bit_width(n - 1)) : 0;
+    const std::size_t span = std::size_t{1} << bits;
+    for (std::size_t j = 0; j < span; ++j) {
+        const std::size_t i = bits ? reverse_bits(j, bits) : j;
+        if (i >= n) continue;
         const ShaftVerdict v = verdict(tester, light, instance, receivers[i], hierarchy);
         if (v == ShaftVerdict::Undecided) return v;
-        if (i == 0) all = v;
+        if (all == ShaftVerdict::Unknown) all = v;
         else if (v != all) return ShaftVerdict::Undecided;
     }
-    return all;
+    return all == ShaftVerdict::Unknown ? ShaftVerdict::Lit : all;
 }
 
 }  // namespace celbound

@@ -52,8 +52,15 @@ void ShaftPolytope::finish() {
         axes[axis_count++] = a;
     }
     for (int i = 0; i < edge_count; ++i)
-        for (int j = i + 1; j < edge_count; ++j)
-            if (unit_axis(edges[i], edges[j], axes[axis_count])) ++axis_count;
+        for (int j = i + 1; j < edge_count; ++j) {
+            if (!unit_axis(edges[i], edges[j], axes[axis_count])) continue;
+            // The same axis twice (the receiver's three edges give its normal three times) separates
+            // nothing the first did not: skipping one only ever makes a test say "not separated".
+            bool repeated = false;
+            for (int k = 3; k < axis_count && !repeated; ++k)
+                repeated = std::abs(glm::dot(axes[k], axes[axis_count])) > 1.0 - 1e-12;
+            if (!repeated) ++axis_count;
+        }
     for (int k = 0; k < axis_count; ++k) extent[k] = project(axes[k]);
 }
 
