@@ -347,7 +347,9 @@ def test_camera_only_change_reuses_node_results():
 def test_prune_pass_codes():
     from celbound.demo import build_demo_scene
 
-    r = render(build_demo_scene(), width=160, height=90, bands=2, bounce_samples=4)
+    # At 480×270: proofs are tried only where a node covers 8 pixels per receiver, which the demo's
+    # figures do from about this size on.
+    r = render(build_demo_scene(), width=480, height=270, bands=2, bounce_samples=4)
     prune = r.passes["prune"]
     hit = r.passes["object"] >= 0
     assert np.all(prune[~hit] == -1)
@@ -423,3 +425,62 @@ def test_prune_pass_is_the_same_for_every_thread_count(seed):
         assert_identical(one, r)
         for key in keys:
             assert r.stats[key] == one.stats[key], (threads, key)
+
+
+
+def _dense_spheres_scene(camera) -> celbound.Scene:
+    """Dense spheres on a ground plane under one sun: a pixel or less per triangle from afar, many up close."""
+    from .scenes import add_object, plane, uv_sphere
+
+    scene = celbound.Scene()
+    ground = scene.add_material(base_color=(0.5, 0.55, 0.5))
+    body = scene.add_material(base_color=(0.8, 0.4, 0.3))
+    pp, pt, pn, _ = plane(12.0)
+    add_object(scene, pp, pt, normals=pn, materials=[ground])
+    for i in range(3):
+        sp, st, sn = uv_sphere(1.0, center=(3.0 * (i - 1), 0.0, 1.0), n_lon=64, n_lat=32)
+        add_object(scene, sp, st, normals=sn, materials=[body])
+    scene.add_light("sun", direction=(0.4, 0.6, -0.7), energy=3.0)
+    scene.set_world(color=(0.6, 0.7, 0.9), strength=0.2)
+    scene.set_camera(camera, lens=50.0)
+    return scene
+
+
+_NEAR = prim.look_at((0.0, -3.2, 1.8), (0.0, 0.0, 1.0))
+_FAR = prim.look_at((0.0, -60.0, 30.0), (0.0, 0.0, 1.0))
+_DENSE_KW = dict(width=160, height=120, bands=2, shadows=True, bounces=0, pruning="exact")
+_PROOF_STATS = ("nodes_visited", "nodes_pruned", "pixels_pruned",
+                "pixels_proven_visibility", "rays_shadow", "shadow_rays_skipped", "pixels_shadow_rays")
+
+
+def test_proofs_only_where_their_pixels_pay():
+    """A node tries its visibility proofs only where it covers enough of the frame's pixels per receiver
+    (kProofPixelsPerReceiver, 8): seen from afar, the spheres' triangles each cover far less than a pixel
+    and cost no shaft test; up close the same scene proves its lit sides and skips shadow rays. The
+    images stay those of `off` either way."""
+    stats = {}
+    for name, camera in (("far", _FAR), ("near", _NEAR)):
+        exact = render(_dense_spheres_scene(camera), **_DENSE_KW)
+        assert_identical(exact, render(_dense_spheres_scene(camera), **{**_DENSE_KW, "pruning": "off"}))
+        stats[name] = exact.stats
+    far, near = stats["far"], stats["near"]
+    # From afar only the ground's cells (large triangles, many pixels each) are worth a proof.
+    assert far["shaft_tests"] < far["pixels_shaded"] / 8, far["shaft_tests"]
+    assert near["shaft_tests"] > 10 * far["shaft_tests"]
+    assert near["pixels_proven_visibility"] > 0.05 * near["pixels_shaded"]
+
+
+@pytest.mark.parametrize("first, second", [(_NEAR, _FAR), (_FAR, _NEAR)], ids=["near-then-far", "far-then-near"])
+def test_proofs_a_frame_uses_do_not_depend_on_earlier_frames(first, second):
+    """Whether a node uses its proofs depends on this frame's pixels: after a close-up has proven nodes (or
+    a distant view has left them untried), the next view's pixels use exactly the proofs a fresh render of
+    it uses — the same decisions, shadow rays and prune pass, not the verdicts the earlier frame left."""
+    scene = _dense_spheres_scene(first)
+    render(scene, **_DENSE_KW)
+    scene.set_camera(second, lens=50.0)
+    again = render(scene, **_DENSE_KW)
+    fresh = render(_dense_spheres_scene(second), **_DENSE_KW)
+    assert_identical(again, fresh)
+    assert np.array_equal(again.passes["prune"], fresh.passes["prune"])
+    for key in _PROOF_STATS:
+        assert again.stats[key] == fresh.stats[key], key

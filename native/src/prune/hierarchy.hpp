@@ -22,7 +22,7 @@ struct PruneNode {
     std::uint64_t slot_mask = 0;  // material slots 0..63 under the node
     bool high_slots = false;      // some slot >= 64 lies under the node
     std::uint32_t parent = kInvalidIndex;
-    std::uint32_t first_child = 0;  // children are contiguous
+    std::uint32_t first_child = 0;  // children are contiguous, and come after their parent
     std::uint32_t child_count = 0;  // 0: leaf
     std::uint32_t cell = kInvalidIndex;  // the node is this cell of one triangle (PruneHierarchy::cells)
     bool is_leaf() const { return child_count == 0; }

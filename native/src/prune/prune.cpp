@@ -23,11 +23,23 @@ namespace {
 
 enum NodeVerdict : std::uint8_t { kUnknown = 0, kPruned = 1, kRefine = 2 };
 
+// Whether a node's visibility proofs were tried: not yet, not needed (they could not decide it, or it is
+// decided without them), or tried (the proven result is known).
+enum ProofState : std::uint8_t { kProofUntried = 0, kProofNotNeeded = 1, kProofTried = 2 };
+
+// A node's interval and verdict on one side.
+struct SideResult {
+    std::uint8_t verdict = kUnknown;
+    float lo = 0.0f;
+    float width = 0.0f;
+};
+
+// Per side (front, back): the node's result without visibility proofs and, once tried, with them. Both are
+// functions of the node alone; which of them a frame uses depends on its pixels there (proofs_pay).
 struct NodeState {
-    std::uint8_t verdict[2] = {kUnknown, kUnknown};  // per side: front, back
-    bool proven[2] = {false, false};                  // per side: the verdict used visibility proofs
-    float lo[2] = {0.0f, 0.0f};
-    float width[2] = {0.0f, 0.0f};
+    SideResult plain[2];
+    SideResult proved[2];
+    std::uint8_t proof[2] = {kProofUntried, kProofUntried};
     float cone_angle = kPi;     // the node's world normal cone (either side)
     bool one_material = false;  // a single material covers the node
 };
@@ -42,6 +54,9 @@ struct MeshEntry {
     // .. offsets[n + 1])).
     std::vector<std::uint32_t> leaf_offsets;
     std::vector<std::uint32_t> leaf_triangles;
+    // Per node, the receivers its proofs test (prove_visibility): the triangles under it, a split
+    // triangle counted once (its top cell); 1 for a cell.
+    std::vector<std::uint32_t> receivers;
 };
 
 void index_leaf_triangles(MeshEntry& e) {
@@ -55,15 +70,47 @@ void index_leaf_triangles(MeshEntry& e) {
     std::vector<std::uint32_t> cursor(e.leaf_offsets.begin(), e.leaf_offsets.end() - 1);
     for (std::uint32_t t = 0; t < h.leaf_of_triangle.size(); ++t)
         if (is_triangle_leaf(h.leaf_of_triangle[t])) e.leaf_triangles[cursor[h.leaf_of_triangle[t]]++] = t;
+
+    // Receivers per node: children come after their parents (hierarchy.hpp), so a reverse sweep has
+    // every child's count before its parent's.
+    e.receivers.assign(h.nodes.size(), 0);
+    for (std::size_t n = h.nodes.size(); n-- > 0;) {
+        const PruneNode& node = h.nodes[n];
+        std::uint32_t count = node.cell != kInvalidIndex ? 1 : e.leaf_offsets[n + 1] - e.leaf_offsets[n];
+        if (node.cell == kInvalidIndex)
+            for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) count += e.receivers[c];
+        e.receivers[n] = count;
+    }
 }
+
+// The most receivers a node may hold for its visibility to be proven (verdicts are cached per receiver,
+// so a failed proof is not repeated, but a node this large is rarely lit or shadowed as a whole).
+constexpr std::size_t kMaxProofTriangles = 4096;
+
+// The fewest pixels per receiver that a node must cover this frame for its visibility proofs to be tried
+// (proofs_pay). A shaft test costs some 6–9 µs of one core, about what shading 10–20 pixels in full
+// costs (their shadow rays and lighting): a dense mesh seen small (a pixel or less per triangle, half of
+// them hidden) made a still's first frame cost 2–2.5× its unpruned time in proofs that its pixels could
+// never repay. Verdicts are kept across frames, so a lower bar than the one frame's break-even still pays
+// where the camera lingers; the bench scenes lose little of their pruning at 8 (docs/pruning.md).
+constexpr std::uint32_t kProofPixelsPerReceiver = 8;
 
 // The fewest pixels a cell node must cover this frame for the pass to split it: each child costs a node
 // evaluation and a shaft test per light, about what shading a few dozen pixels in full costs.
 constexpr std::uint32_t kMinCellPixels = 64;
+// The same for any other node: a node evaluation (light and indirect bounds over its box and cone) costs
+// about what shading two or three pixels in full does, and the children of a node this small seldom prune.
+constexpr std::uint32_t kMinSplitPixels = 16;
 
-// Whether the pass may split a node that covers `pixels` of this frame: any node but a cell too small.
+// Whether the pass may split a node that covers `pixels` of this frame (both sides): its pixels shade in
+// full otherwise.
 bool pass_splits(const PruneNode& node, std::uint32_t pixels) {
-    return node.cell == kInvalidIndex || pixels >= kMinCellPixels;
+    return pixels >= (node.cell == kInvalidIndex ? kMinSplitPixels : kMinCellPixels);
+}
+
+// Whether a node of `receivers` receivers that covers `pixels` of this frame tries its visibility proofs.
+bool proofs_pay(std::uint32_t receivers, std::uint32_t pixels) {
+    return receivers <= kMaxProofTriangles && std::uint64_t{pixels} >= std::uint64_t{kProofPixelsPerReceiver} * receivers;
 }
 
 // The cell nodes a mesh's hierarchy may hold: every instance keeps node states for all of its nodes, so
@@ -79,8 +126,11 @@ struct InstanceState {
     std::vector<std::uint8_t> visible;  // per node: bit 0 front seen, bit 1 back seen (this frame)
     std::vector<LeafDecision> resolved;  // per node and side, meaningful for visible leaves
     std::vector<std::uint32_t> visible_leaves;
-    std::vector<std::uint32_t> pixels;  // per node: its pixels this frame (leaves and cells)
-    std::vector<std::uint32_t> touched;  // the nodes whose visible and pixels entries this frame set
+    std::vector<std::uint32_t> pixels;  // per node: its pixels this frame (both sides, summed up the tree)
+    // Per node: this frame uses its proven result (proofs_pay held when it was visited); at a leaf or a
+    // cell, its receivers' verdicts for every light it left unknown were then asked (proven_visibility).
+    std::vector<std::uint8_t> proofs_used;
+    std::vector<std::uint32_t> touched;  // the nodes whose visible, pixels and proofs_used entries this frame set
     bool seen = false;
 };
 
@@ -114,6 +164,19 @@ bool surface_slack_holds(const vec3& p, float origin_max) {
     return error <= kProofSurfaceSlack * 1e-4 * std::max(1.0, pm);
 }
 
+// Each node's pixels this frame: the sum over the visible leaves under it (marking counted the leaves'). A
+// reverse sweep over the nodes (children come after their parents) where the instance shows many of its
+// leaves, else a walk up from each visible leaf.
+void sum_pixels(InstanceState& st, const PruneHierarchy& h) {
+    if (st.visible_leaves.size() * 8 >= h.nodes.size()) {
+        for (std::size_t n = h.nodes.size(); n-- > 1;)
+            if (st.pixels[n] != 0) st.pixels[h.nodes[n].parent] += st.pixels[n];
+        return;
+    }
+    for (const std::uint32_t leaf : st.visible_leaves)
+        for (std::uint32_t n = h.nodes[leaf].parent; n != kInvalidIndex; n = h.nodes[n].parent) st.pixels[n] += st.pixels[leaf];
+}
+
 struct PruneCache::Impl {
     std::vector<MeshEntry> meshes;
     ShaftVerdictCache verdicts;  // per (light, instance, triangle), kept while the scene's content stays
@@ -126,26 +189,41 @@ struct PruneCache::Impl {
 PruneCache::PruneCache() : impl_(std::make_unique<Impl>()) {}
 PruneCache::~PruneCache() = default;
 
-double PruneCache::prepare_hierarchies(const Scene& scene, const PruneSettings& settings) {
+double PruneCache::prepare_hierarchies(const Scene& scene, const PruneSettings& settings, ThreadPool* pool) {
     const auto start = std::chrono::steady_clock::now();
     Impl& s = *impl_;
     s.meshes.resize(scene.meshes().size());
     std::vector<std::size_t> instances(scene.meshes().size(), 0);
     for (const Instance& inst : scene.instances()) ++instances[inst.mesh];
-    for (std::size_t i = 0; i < scene.meshes().size(); ++i) {
+    std::vector<std::uint32_t> stale;  // the meshes whose hierarchy must be built
+    for (std::uint32_t i = 0; i < scene.meshes().size(); ++i) {
         const Mesh& mesh = *scene.meshes()[i];
-        MeshEntry& e = s.meshes[i];
+        const MeshEntry& e = s.meshes[i];
         if (!mesh.built) continue;
         const std::size_t budget = settings.hierarchy.cells ? cell_budget(instances[i]) : 0;
-        if (e.valid && e.bvh_version == mesh.version && same_options(e.options, settings.hierarchy) &&
-            e.cell_budget == budget)
-            continue;
-        e.hierarchy = build_prune_hierarchy(mesh, settings.hierarchy, budget);
+        if (!(e.valid && e.bvh_version == mesh.version && same_options(e.options, settings.hierarchy) &&
+              e.cell_budget == budget))
+            stale.push_back(i);
+    }
+    // Meshes build apart (each hierarchy a function of its mesh alone), the largest first.
+    std::stable_sort(stale.begin(), stale.end(), [&](std::uint32_t a, std::uint32_t b) {
+        return scene.meshes()[a]->data.triangles.size() > scene.meshes()[b]->data.triangles.size();
+    });
+    auto build = [&](std::size_t k) {
+        const std::uint32_t i = stale[k];
+        const Mesh& mesh = *scene.meshes()[i];
+        MeshEntry& e = s.meshes[i];
+        e.cell_budget = settings.hierarchy.cells ? cell_budget(instances[i]) : 0;
+        e.hierarchy = build_prune_hierarchy(mesh, settings.hierarchy, e.cell_budget);
         index_leaf_triangles(e);
         e.options = settings.hierarchy;
-        e.cell_budget = budget;
         e.bvh_version = mesh.version;
         e.valid = true;
+    };
+    if (pool && pool->size() > 1 && stale.size() > 1) pool->parallel_for(stale.size(), build, {});
+    else
+        for (std::size_t k = 0; k < stale.size(); ++k) build(k);
+    if (!stale.empty()) {
         s.states_valid = false;  // node indices changed
         s.verdicts.forget();     // and the cells of its receivers
     }
@@ -200,9 +278,6 @@ std::uint32_t PruneCache::locate(const Scene& scene, std::uint32_t instance, std
 
 namespace {
 
-// The most triangles a node may hold for its visibility to be proven (verdicts are cached per triangle,
-// so a failed proof is not repeated, but a node this large is rarely lit or shadowed as a whole).
-constexpr std::size_t kMaxProofTriangles = 4096;
 
 // A node in the pass's queue.
 struct QueueItem {
@@ -227,8 +302,9 @@ public:
         kappa_ = condition_number(instance_->normal_to_world);
     }
 
-    // Fills verdict, lo and width of `state` for `side`.
-    void evaluate(std::uint32_t index, int side, NodeState& state) {
+    // Fills state.plain[side] and state.proof[side]; with `prove`, also state.proved[side] where proofs
+    // could decide the node (state.proof[side] then kProofTried).
+    void evaluate(std::uint32_t index, int side, NodeState& state, bool prove) {
         const PruneNode& node = mesh_->hierarchy.nodes[index];
         const Bounds3 box = padded(transform_bounds(instance_->object_to_world, node.box));
         NormalCone cone = transform_cone(instance_->normal_to_world, kappa_, node.cone);
@@ -264,24 +340,26 @@ public:
         }
         float lo, hi;
         interval(lo, hi);
-        bool one_band = decides(node, paper, lo, hi);
-        state.proven[side] = false;
+        const bool one_band = decides(node, paper, lo, hi);
+        state.plain[side] = {one_band ? kPruned : kRefine, lo, hi - lo};
         // Not decided with the shadowed lights unknown: prove them lit (or shadowed) over the whole node,
         // where either outcome would decide it — and always at a leaf, whose triangles' verdicts its
-        // shaded pixels then use (so that which pixels use proofs depends on the frame alone, not on
-        // which verdicts earlier renders happened to compute).
+        // shaded pixels then use (proven_visibility: only where this frame's pass asked for them, so that
+        // which pixels use proofs depends on the frame alone, not on which verdicts earlier renders
+        // happened to compute).
         // A cell is one receiver, proven as cheaply as a leaf (and the pass may stop splitting at it).
         const bool as_leaf = node.is_leaf() || node.cell != kInvalidIndex;
-        if (!one_band && !paper && (as_leaf ? has_unknown() : prove_pays(node))) {
-            if (prove_visibility(index, as_leaf)) {
-                interval(lo, hi);
-                one_band = decides(node, paper, lo, hi);
-                state.proven[side] = one_band;
-            }
+        if (one_band || paper || !(as_leaf ? has_unknown() : prove_pays(node))) {
+            state.proof[side] = kProofNotNeeded;
+            return;
         }
-        state.lo[side] = lo;
-        state.width[side] = hi - lo;
-        state.verdict[side] = one_band ? kPruned : kRefine;
+        if (!prove) return;  // kProofUntried: a frame that covers the node with more pixels tries them
+        state.proof[side] = kProofTried;
+        state.proved[side] = state.plain[side];
+        if (prove_visibility(index, as_leaf)) {
+            interval(lo, hi);
+            state.proved[side] = {decides(node, paper, lo, hi) ? kPruned : kRefine, lo, hi - lo};
+        }
     }
 
 private:
@@ -340,19 +418,15 @@ private:
     bool prove_visibility(std::uint32_t index, bool complete) {
         triangles_.clear();
         const PruneHierarchy& h = mesh_->hierarchy;
-        bool too_many = false;
-        auto enter = [&](std::uint32_t, const PruneNode& n) {
-            if (too_many || n.cell == kInvalidIndex) return !too_many;
+        walk_top_down(h.nodes, index, stack_, [&](std::uint32_t, const PruneNode& n) {
+            if (n.cell == kInvalidIndex) return true;
             triangles_.push_back(h.cell_receiver(n.cell));
-            too_many = triangles_.size() > kMaxProofTriangles;
             return false;
-        };
-        too_many = walk_top_down(h.nodes, index, stack_, enter, [&](std::uint32_t n, const PruneNode&) {
+        }, [&](std::uint32_t n, const PruneNode&) {
             triangles_.insert(triangles_.end(), mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n],
                               mesh_->leaf_triangles.begin() + mesh_->leaf_offsets[n + 1]);
-            return triangles_.size() > kMaxProofTriangles;
-        }) || too_many;
-        if (too_many) return false;
+            return false;
+        });
         if (triangles_.empty()) return false;
         bool resolved = false;
         for (std::size_t i = 0; i < visibility_.size(); ++i) {
@@ -438,6 +512,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         for (const std::uint32_t n : st.touched) {
             st.visible[n] = 0;
             st.pixels[n] = 0;
+            st.proofs_used[n] = 0;
         }
         st.touched.clear();
         st.seen = false;
@@ -470,6 +545,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
                     if (st->visible.size() != h->nodes.size()) {
                         st->visible.assign(h->nodes.size(), 0);
                         st->pixels.assign(h->nodes.size(), 0);
+                        st->proofs_used.assign(h->nodes.size(), 0);
                     }
                     st->resolved.resize(2 * h->nodes.size());
                     if (st->nodes.size() != h->nodes.size()) st->nodes.assign(h->nodes.size(), NodeState{});
@@ -491,16 +567,6 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
     if (parts_count > 1) pool->parallel_for(parts_count, mark, {});
     else mark(0);
 
-    // Each cell's pixels: the sum over the visible cells under it.
-    for (InstanceState& st : s.instances) {
-        if (!st.seen) continue;
-        const PruneHierarchy& h = s.meshes[st.mesh].hierarchy;
-        for (const std::uint32_t leaf : st.visible_leaves)
-            if (h.nodes[leaf].cell != kInvalidIndex)
-                for (std::uint32_t n = h.nodes[leaf].parent; n != kInvalidIndex && h.nodes[n].cell != kInvalidIndex; n = h.nodes[n].parent)
-                    st.pixels[n] += st.pixels[leaf];
-    }
-
     // Visibility proofs: exact mode with shadows and some light that casts them.
     const bool proofs = inputs.prove_visibility && settings.mode == PruningMode::Exact && inputs.lighting->options.shadows &&
                         std::any_of(scene.lights().begin(), scene.lights().end(), [](const Light& l) { return l.cast_shadows; });
@@ -517,7 +583,13 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         NodeEvaluator evaluator;
         std::vector<QueueItem> stack, heap;
         std::vector<std::uint32_t> fill_stack;  // the pruned-leaf fill's walk
-        std::vector<std::pair<std::uint32_t, int>> pruned_nodes;
+        struct Pruned {
+            std::uint32_t node;
+            int side;
+            float lo;
+            bool proven;  // decided by visibility proofs
+        };
+        std::vector<Pruned> pruned_nodes;
         Worker(std::unique_ptr<ShaftTester> t, const Scene& sc, const PruneSettings& st, const PruneInputs& in,
                ShaftVerdictCache* verdicts)
             : tester(std::move(t)), evaluator(sc, st, in, verdicts, tester.get()) {}
@@ -532,8 +604,10 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         NodeEvaluator& evaluator = worker.evaluator;
         std::vector<QueueItem>& stack = worker.stack;
         auto& pruned_nodes = worker.pruned_nodes;
-        const PruneHierarchy& h = s.meshes[st.mesh].hierarchy;
+        const MeshEntry& mesh = s.meshes[st.mesh];
+        const PruneHierarchy& h = mesh.hierarchy;
         counts.nodes_total += h.nodes.size();
+        sum_pixels(st, h);
         evaluator.set_instance(i, s.meshes[st.mesh], counts);
         pruned_nodes.clear();
         for (std::uint32_t leaf : st.visible_leaves) st.resolved[2 * leaf] = st.resolved[2 * leaf + 1] = LeafDecision{};
@@ -543,18 +617,22 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         auto visit = [&](std::uint32_t n, std::uint8_t sides, float& width) -> std::uint8_t {
             ++counts.nodes_visited;
             NodeState& ns = st.nodes[n];
+            const bool pays = proofs_pay(mesh.receivers[n], st.pixels[n]);
             std::uint8_t open = 0;
             width = 0.0f;
             for (int side = 0; side < 2; ++side) {
                 if (!(sides & (1 << side))) continue;
-                if (ns.verdict[side] == kUnknown) {
-                    evaluator.evaluate(n, side, ns);
+                if (ns.plain[side].verdict == kUnknown || (pays && ns.proof[side] == kProofUntried)) {
+                    evaluator.evaluate(n, side, ns, pays);
                     ++counts.nodes_evaluated;
                 } else {
                     ++counts.nodes_reused;
                 }
-                width = std::max(width, ns.width[side]);
-                if (ns.verdict[side] == kPruned) pruned_nodes.emplace_back(n, side);
+                const bool proven = pays && ns.proof[side] == kProofTried;
+                if (proven) st.proofs_used[n] = 1;
+                const SideResult& r = proven ? ns.proved[side] : ns.plain[side];
+                width = std::max(width, r.width);
+                if (r.verdict == kPruned) pruned_nodes.push_back({n, side, r.lo, proven && ns.plain[side].verdict != kPruned});
                 else open |= static_cast<std::uint8_t>(1 << side);
             }
             return open;
@@ -602,9 +680,9 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         counts.nodes_pruned += pruned_nodes.size();
 
         // Every visible leaf under a pruned node takes that node's result.
-        for (const auto& [n, side] : pruned_nodes) {
+        for (const auto& [n, side, lo, proven] : pruned_nodes) {
             const NodeState& ns = st.nodes[n];
-            const LeafDecision d{ns.lo[side], true, n, ns.cone_angle, ns.one_material, ns.proven[side]};
+            const LeafDecision d{lo, true, n, ns.cone_angle, ns.one_material, proven};
             const auto bit = static_cast<std::uint8_t>(1 << side);
             auto visible = [&, n = n](std::uint32_t m, const PruneNode&) { return m == n || (st.visible[m] & bit) != 0; };
             walk_top_down(h.nodes, n, worker.fill_stack, visible, [&, side = side](std::uint32_t m, const PruneNode&) {
@@ -676,21 +754,21 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
 std::int8_t PruneCache::proven_visibility(std::uint32_t light, std::uint32_t instance, std::uint32_t triangle,
                                           std::uint32_t leaf) const {
     if (!impl_->proofs) return -1;
-    const PruneHierarchy& h = impl_->meshes[impl_->instances[instance].mesh].hierarchy;
+    const InstanceState& st = impl_->instances[instance];
+    const PruneHierarchy& h = impl_->meshes[st.mesh].hierarchy;
     ShaftVerdict v = ShaftVerdict::Unknown;
     if (h.nodes[leaf].cell == kInvalidIndex) {
-        v = impl_->verdicts.known(light, instance, triangle);
+        if (st.proofs_used[leaf]) v = impl_->verdicts.known(light, instance, triangle);
     } else {
         // The verdict of the deepest cell this frame's pass can reach (it splits a cell only while it
         // covers kMinCellPixels; a verdict an earlier frame left below it must not count), or of the nearest
-        // cell above that one that has one (it holds the cell grown).
-        const std::vector<std::uint32_t>& pixels = impl_->instances[instance].pixels;
+        // cell above that one that has one (it holds the cell grown); of cells whose proofs this frame used.
         auto is_cell = [&](std::uint32_t n) { return n != kInvalidIndex && h.nodes[n].cell != kInvalidIndex; };
         std::uint32_t n = leaf;
-        for (std::uint32_t up = h.nodes[n].parent; is_cell(up) && !pass_splits(h.nodes[up], pixels[up]); up = h.nodes[n].parent)
+        for (std::uint32_t up = h.nodes[n].parent; is_cell(up) && !pass_splits(h.nodes[up], st.pixels[up]); up = h.nodes[n].parent)
             n = up;
         for (; v == ShaftVerdict::Unknown && is_cell(n); n = h.nodes[n].parent)
-            v = impl_->verdicts.known(light, instance, h.cell_receiver(h.nodes[n].cell));
+            if (st.proofs_used[n]) v = impl_->verdicts.known(light, instance, h.cell_receiver(h.nodes[n].cell));
     }
     switch (v) {
         case ShaftVerdict::Lit: return 1;
@@ -704,6 +782,7 @@ std::size_t PruneCache::memory_bytes() const {
     for (const MeshEntry& e : impl_->meshes) n += e.hierarchy.memory_bytes();
     for (const InstanceState& st : impl_->instances)
         n += st.nodes.capacity() * sizeof(NodeState) + st.visible.capacity() + st.resolved.capacity() * sizeof(LeafDecision) +
+             st.proofs_used.capacity() +
              (st.visible_leaves.capacity() + st.pixels.capacity() + st.touched.capacity()) * sizeof(std::uint32_t);
     return n;
 }

@@ -79,8 +79,8 @@ public:
     PruneCache& operator=(const PruneCache&) = delete;
 
     // The pruning hierarchy of a mesh (built on first use, rebuilt when the mesh's BVH or the options
-    // changed). Returns the seconds spent building.
-    double prepare_hierarchies(const Scene& scene, const PruneSettings& settings);
+    // changed; with a pool, meshes build in parallel). Returns the seconds spent building.
+    double prepare_hierarchies(const Scene& scene, const PruneSettings& settings, ThreadPool* pool = nullptr);
     const PruneHierarchy& hierarchy(std::uint32_t mesh) const;
 
     // The leaf of the hierarchy that a pixel's hit stands in: its triangle's leaf, or for a triangle split

@@ -100,7 +100,7 @@ void prepare_lighting(FrameContext& f) {
 // Before visibility: the hierarchies (visibility finds each pixel's leaf in them) and the largest primary
 // ray origin.
 void prepare_pruning(FrameContext& f) {
-    f.result.stats.time_hierarchy = f.cache->prepare_hierarchies(f.scene, f.settings.prune);
+    f.result.stats.time_hierarchy = f.cache->prepare_hierarchies(f.scene, f.settings.prune, &f.pool);
     f.origin_max = primary_origin_magnitude(f);
     f.leaf.resize(f.pixels);
     f.slack_holds.resize(f.pixels);

@@ -2,8 +2,11 @@
 
 Each repeat renders every scene once with each build, the builds taking turns, each in a fresh process that
 builds the scene, renders a warm-up frame (hierarchies, caches) and then times one frame per mode, with the
-bench table's settings (``celbound.bench.__main__.settings_for``). The table gives medians over the repeats
-and the ratio new / old. The worker uses only what both builds have."""
+bench table's settings (``celbound.bench.__main__.settings_for``). With ``--first-frame`` it times instead
+the first frame of a scene built afresh for each mode, as a still render (F12, ``blender -b``) sees it:
+every hierarchy, cache and proof made for it. The table gives medians over the repeats and the ratio
+new / old. The worker uses only what both builds have; the scenes come from this checkout's
+``bench/scenes.py`` (loaded into the other build's package), so both builds render the same ones."""
 
 from __future__ import annotations
 
@@ -15,32 +18,44 @@ import subprocess
 import sys
 
 WORKER = r"""
-import argparse, json, sys, time
+import argparse, importlib.util, json, sys, time
 from celbound import render
-from celbound.bench import scenes
 from celbound.bench.__main__ import settings_for
-name, width, height, modes = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4].split(",")
+name, width, height, modes, first_frame, scenes_path = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4].split(","), sys.argv[5] == "1", sys.argv[6]
+spec = importlib.util.spec_from_file_location("celbound.bench._scenes_of_checkout", scenes_path)
+scenes = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(scenes)
 bench_args = argparse.Namespace(width=width, height=height, threads=0, visibility="rays", indirect="cache", samples=8)
-bs = scenes.build(name)
-if bs.camera_at is not None:
-    bs.set_frame(0)
+def fresh():
+    bs = scenes.build(name)
+    if bs.camera_at is not None:
+        bs.set_frame(0)
+    return bs
+bs = fresh()
 out = {}
 for mode in modes:
     settings = settings_for(mode, bench_args, "bvh", "depth_first")  # the bench table's settings
-    render(bs.scene, settings)
+    if first_frame:
+        bs = fresh()
+    else:
+        render(bs.scene, settings)
     start = time.perf_counter()
     render(bs.scene, settings)
     out[mode] = 1000.0 * (time.perf_counter() - start)
 print(json.dumps(out))
 """
 
+SCENES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "scenes.py")
 
-def run_worker(site: str | None, scene: str, width: int, height: int, modes: list[str]) -> dict[str, float]:
+
+def run_worker(
+    site: str | None, scene: str, width: int, height: int, modes: list[str], first_frame: bool
+) -> dict[str, float]:
     env = dict(os.environ)
     if site:
         env["PYTHONPATH"] = site + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     out = subprocess.run(
-        [sys.executable, "-c", WORKER, scene, str(width), str(height), ",".join(modes)],
+        [sys.executable, "-c", WORKER, scene, str(width), str(height), ",".join(modes), str(int(first_frame)), SCENES],
         env=env, check=True, capture_output=True, text=True,
     )
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -55,13 +70,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--width", type=int, default=1920)
     p.add_argument("--height", type=int, default=1080)
     p.add_argument("--repeats", type=int, default=5)
+    p.add_argument(
+        "--first-frame", action="store_true", help="time each mode's first frame of a freshly built scene"
+    )
     args = p.parse_args(argv)
     modes = args.modes.split(",")
     times: dict[tuple[str, str, str], list[float]] = {}
     for rep in range(args.repeats):
         for scene in args.scene.split(","):
             for build, site in ((args.label, args.old), ("new", None)):
-                for mode, ms in run_worker(site, scene, args.width, args.height, modes).items():
+                for mode, ms in run_worker(site, scene, args.width, args.height, modes, args.first_frame).items():
                     times.setdefault((scene, mode, build), []).append(ms)
         print(f"repeat {rep + 1}/{args.repeats} done", file=sys.stderr, flush=True)
     print(f"| scene | mode | {args.label} ms | new ms | new / {args.label} |")

@@ -208,7 +208,36 @@ def crowd(count: int = 400, scale: float = 1.0) -> BenchScene:
     return BenchScene("crowd", scene, f"crowd: {count} figures, one sun", lights=1, objects=count + 1)
 
 
-BUILDERS: dict[str, Callable[..., BenchScene]] = {"pan": cinematic_pan, "layered": layered, "crowd": crowd}
+def dense_objects(count: int = 100, scale: float = 1.0) -> BenchScene:
+    """Many distinct dense meshes (as a Blender file of 100 subdivided objects exports them: one mesh each,
+    about 16k triangles, a pixel or two per triangle at 1080p) on a ground, under one sun."""
+    rng = np.random.default_rng(5)
+    scene = SceneRecorder()
+    ground = scene.add_material(base_color=(0.5, 0.5, 0.5))
+    scene.add_instance(scene.add_mesh(*prim.plane(60.0, 2)[:2]), object_id=0, materials=[ground])
+    side = int(math.ceil(math.sqrt(count)))
+    segments = max(8, int(128 * scale))
+    for i in range(count):
+        positions, triangles = prim.uv_sphere(1.0, segments, segments // 2 - 2)[:2]
+        positions = np.asarray(positions, np.float32).copy()
+        positions *= 1.0 + 0.15 * np.sin(3.0 * positions[:, :1] + i) * np.cos(4.0 * positions[:, 2:3])
+        material = scene.add_material(base_color=tuple(rng.uniform(0.3, 0.9, 3)))
+        where = ((i % side - (side - 1) / 2) * 3.0, (i // side) * 3.0, 1.1)
+        scene.add_instance(
+            scene.add_mesh(positions, triangles), transform=prim.transform(where), object_id=i + 1, materials=[material]
+        )
+    scene.add_light("sun", direction=(0.4, 0.6, -0.7), energy=3.0)
+    scene.set_world(color=(0.6, 0.7, 0.9), strength=0.2)
+    scene.set_camera(prim.look_at((0.0, -14.0, 14.0), (0.0, 14.0, 0.0)), lens=30.0)
+    return BenchScene("dense", scene, f"dense: {count} distinct dense meshes, one sun", lights=1, objects=count + 1)
+
+
+BUILDERS: dict[str, Callable[..., BenchScene]] = {
+    "pan": cinematic_pan,
+    "layered": layered,
+    "crowd": crowd,
+    "dense": dense_objects,
+}
 
 
 def build(name: str, quick: bool = False) -> BenchScene:
