@@ -23,7 +23,7 @@ from celbound import render
 from celbound.bench.__main__ import settings_for
 name, width, height, modes, first_frame, scenes_path = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4].split(","), sys.argv[5] == "1", sys.argv[6]
 spec = importlib.util.spec_from_file_location("celbound.bench._scenes_of_checkout", scenes_path)
-scenes = importlib.util.module_from_spec(spec)
+scenes = sys.modules[spec.name] = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(scenes)
 bench_args = argparse.Namespace(width=width, height=height, threads=0, visibility="rays", indirect="cache", samples=8)
 def fresh():
