@@ -110,7 +110,8 @@ bool pass_splits(const PruneNode& node, std::uint32_t pixels) {
 
 // Whether a node of `receivers` receivers that covers `pixels` of this frame tries its visibility proofs.
 bool proofs_pay(std::uint32_t receivers, std::uint32_t pixels) {
-    return receivers <= kMaxProofTriangles && std::uint64_t{pixels} >= std::uint64_t{kProofPixelsPerReceiver} * receivers;
+    return receivers <= kMaxProofTriangles &&
+           std::uint64_t{pixels} >= std::uint64_t{kProofPixelsPerReceiver} * receivers;
 }
 
 // The cell nodes a mesh's hierarchy may hold: every instance keeps node states for all of its nodes, so
@@ -277,7 +278,6 @@ std::uint32_t PruneCache::locate(const Scene& scene, std::uint32_t instance, std
 }
 
 namespace {
-
 
 // A node in the pass's queue.
 struct QueueItem {
@@ -587,7 +587,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
             std::uint32_t node;
             int side;
             float lo;
-            bool proven;  // decided by visibility proofs
+            bool proven;  // decided with visibility proofs (a proven result is pruned only by them)
         };
         std::vector<Pruned> pruned_nodes;
         Worker(std::unique_ptr<ShaftTester> t, const Scene& sc, const PruneSettings& st, const PruneInputs& in,
@@ -632,7 +632,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
                 if (proven) st.proofs_used[n] = 1;
                 const SideResult& r = proven ? ns.proved[side] : ns.plain[side];
                 width = std::max(width, r.width);
-                if (r.verdict == kPruned) pruned_nodes.push_back({n, side, r.lo, proven && ns.plain[side].verdict != kPruned});
+                if (r.verdict == kPruned) pruned_nodes.push_back({n, side, r.lo, proven});
                 else open |= static_cast<std::uint8_t>(1 << side);
             }
             return open;
