@@ -11,7 +11,8 @@ ROOT=$PWD
 USER_DIR=$ROOT/build/blender-user
 mkdir -p "$USER_DIR/scripts/addons" "$USER_DIR/python"
 ln -sfn "$ROOT/addon/celbound_blender" "$USER_DIR/scripts/addons/celbound_blender"
-CORE_DIR=$(.venv/bin/python -c "import celbound, os; print(os.path.dirname(os.path.realpath(celbound.__file__)))")
+# CELBOUND_CORE_DIR: another build's celbound package (e.g. build/against-REV/celbound) for comparisons.
+CORE_DIR=${CELBOUND_CORE_DIR:-$(.venv/bin/python -c "import celbound, os; print(os.path.dirname(os.path.realpath(celbound.__file__)))")}
 ln -sfn "$CORE_DIR" "$USER_DIR/python/celbound"
 BLENDER=${BLENDER:-blender}
 if command -v "$BLENDER" >/dev/null 2>&1; then
