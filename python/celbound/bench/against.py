@@ -31,7 +31,7 @@ def fresh():
     if bs.camera_at is not None:
         bs.set_frame(0)
     return bs
-bs = fresh()
+bs = None if first_frame else fresh()
 out = {}
 for mode in modes:
     settings = settings_for(mode, bench_args, "bvh", "depth_first")  # the bench table's settings
