@@ -76,9 +76,12 @@ void index_leaf_triangles(MeshEntry& e) {
     e.receivers.assign(h.nodes.size(), 0);
     for (std::size_t n = h.nodes.size(); n-- > 0;) {
         const PruneNode& node = h.nodes[n];
-        std::uint32_t count = node.cell != kInvalidIndex ? 1 : e.leaf_offsets[n + 1] - e.leaf_offsets[n];
-        if (node.cell == kInvalidIndex)
-            for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) count += e.receivers[c];
+        if (node.cell != kInvalidIndex) {  // one receiver, whatever cells lie below it
+            e.receivers[n] = 1;
+            continue;
+        }
+        std::uint32_t count = e.leaf_offsets[n + 1] - e.leaf_offsets[n];
+        for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) count += e.receivers[c];
         e.receivers[n] = count;
     }
 }
@@ -196,7 +199,11 @@ double PruneCache::prepare_hierarchies(const Scene& scene, const PruneSettings& 
     s.meshes.resize(scene.meshes().size());
     std::vector<std::size_t> instances(scene.meshes().size(), 0);
     for (const Instance& inst : scene.instances()) ++instances[inst.mesh];
-    std::vector<std::uint32_t> stale;  // the meshes whose hierarchy must be built
+    struct Stale {
+        std::uint32_t mesh;
+        std::size_t budget;
+    };
+    std::vector<Stale> stale;  // the meshes whose hierarchy must be built, with their cell budgets
     for (std::uint32_t i = 0; i < scene.meshes().size(); ++i) {
         const Mesh& mesh = *scene.meshes()[i];
         const MeshEntry& e = s.meshes[i];
@@ -204,17 +211,16 @@ double PruneCache::prepare_hierarchies(const Scene& scene, const PruneSettings& 
         const std::size_t budget = settings.hierarchy.cells ? cell_budget(instances[i]) : 0;
         if (!(e.valid && e.bvh_version == mesh.version && same_options(e.options, settings.hierarchy) &&
               e.cell_budget == budget))
-            stale.push_back(i);
+            stale.push_back({i, budget});
     }
     // Meshes build apart (each hierarchy a function of its mesh alone), the largest first.
-    std::stable_sort(stale.begin(), stale.end(), [&](std::uint32_t a, std::uint32_t b) {
-        return scene.meshes()[a]->data.triangles.size() > scene.meshes()[b]->data.triangles.size();
+    std::stable_sort(stale.begin(), stale.end(), [&](const Stale& a, const Stale& b) {
+        return scene.meshes()[a.mesh]->data.triangles.size() > scene.meshes()[b.mesh]->data.triangles.size();
     });
     auto build = [&](std::size_t k) {
-        const std::uint32_t i = stale[k];
-        const Mesh& mesh = *scene.meshes()[i];
-        MeshEntry& e = s.meshes[i];
-        e.cell_budget = settings.hierarchy.cells ? cell_budget(instances[i]) : 0;
+        const Mesh& mesh = *scene.meshes()[stale[k].mesh];
+        MeshEntry& e = s.meshes[stale[k].mesh];
+        e.cell_budget = stale[k].budget;
         e.hierarchy = build_prune_hierarchy(mesh, settings.hierarchy, e.cell_budget);
         index_leaf_triangles(e);
         e.options = settings.hierarchy;
@@ -608,7 +614,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         const PruneHierarchy& h = mesh.hierarchy;
         counts.nodes_total += h.nodes.size();
         sum_pixels(st, h);
-        evaluator.set_instance(i, s.meshes[st.mesh], counts);
+        evaluator.set_instance(i, mesh, counts);
         pruned_nodes.clear();
         for (std::uint32_t leaf : st.visible_leaves) st.resolved[2 * leaf] = st.resolved[2 * leaf + 1] = LeafDecision{};
 
