@@ -255,7 +255,8 @@ def test_memory_limit_during_render_gives_memory_error_not_an_abort():
 
 def test_rss_grows_less_than_5_percent_over_100_renders():
     """100 consecutive renders in one process (fresh scenes, a kept scene with a moving camera, cancelled
-    renders, refused settings): resident memory after them is within 5% of what it was after warming up."""
+    renders, refused settings): resident memory after them is within 5% of what it was after warming up
+    (each the median over the last ten renders of its run)."""
     proc = run_child(
         """
         import gc, celbound
@@ -282,14 +283,19 @@ def test_rss_grows_less_than_5_percent_over_100_renders():
                     pass
                 celbound.render(kept, busy_settings(128, 96, pruning="paper", hierarchy="octree"))
 
-        for i in range(20):
-            one(i)
-        gc.collect()
-        base = rss_bytes()
-        for i in range(100):
-            one(i)
-        gc.collect()
-        end = rss_bytes()
+        # Resident memory wanders by a few MiB from render to render as the allocator's arenas grow and
+        # shrink; a leak grows steadily. So each end is the median of ten samples, one after each render.
+        def sampled(renders):
+            samples = []
+            for i in range(renders):
+                one(i)
+                if i >= renders - 10:
+                    gc.collect()
+                    samples.append(rss_bytes())
+            return sorted(samples)[len(samples) // 2]
+
+        base = sampled(20)
+        end = sampled(100)
         print("RSS", base, end, f"{100.0 * (end - base) / base:.2f}")
         """,
         timeout=600,
