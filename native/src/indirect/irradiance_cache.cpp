@@ -2,6 +2,7 @@
 // conventions at the top of this file (docs/indirect.md).
 #include "indirect/irradiance_cache.hpp"
 
+#include "base/simd_lanes.hpp"
 #include "celbound/errors.hpp"
 #include "celbound/scene.hpp"
 #include "lighting/direct_light.hpp"
@@ -105,29 +106,69 @@ float grid_weight(const ProbeGrid& g, const vec3& p) {
     return std::clamp(d / g.falloff, 0.0f, 1.0f);
 }
 
-// The cube's value for unit normal n with squared components n2.
-float cube_value(const AmbientCube& c, const vec3& n, const vec3& n2) {
-    return n2.x * c.face[n.x > 0.0f ? 0 : 1] + n2.y * c.face[n.y > 0.0f ? 2 : 3] + n2.z * c.face[n.z > 0.0f ? 4 : 5];
-}
-
+// The grid's interpolation at p for unit normal n (n2: the cube's weights): per corner c of the cell
+// (dx = c & 1, dy = c >> 1 & 1, dz = c >> 2), the trilinear weight times the facing weight (a valid probe's,
+// or kInvalidWeight of it), then Σ w·cube / Σ w in corner order. Four corners per SIMD instruction, each
+// lane the scalar expression's operations in their order (IEEE, no fused multiply-add): the same bits as
+// corner by corner, at a quarter of the square roots and divisions.
 float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& n2) {
+#if defined(CELBOUND_LANES_SSE2)
+    using V = lanes::Sse2;
+#else
+    using V = lanes::Portable;
+#endif
+    static_assert(V::width == 4);
+    using F = typename V::F;
     const vec3 q = p + n * g.normal_bias;
     const vec3 f = glm::clamp((q - g.box.lo) / g.cell - 0.5f, vec3(0.0f), vec3(g.dims - 1));
     const glm::ivec3 i0 = glm::min(glm::ivec3(glm::floor(f)), g.dims - 2);
     const vec3 t = f - vec3(i0);
     const float eps = 1e-3f * std::min({g.cell.x, g.cell.y, g.cell.z});
-    float sum_w = 0.0f, sum_wv = 0.0f;
+    // The cube's value for the normal is n2.x f_x + n2.y f_y + n2.z f_z, with the faces f the signs of n
+    // pick, the same for every corner.
+    const int face_x = n.x > 0.0f ? 0 : 1, face_y = n.y > 0.0f ? 2 : 3, face_z = n.z > 0.0f ? 4 : 5;
+    // Per corner: the probe's grid coordinates, the trilinear factors, its faces and validity.
+    alignas(16) float cx[8], cy[8], cz[8], tx[8], ty[8], tz[8], fx[8], fy[8], fz[8], invalid[8];
     for (int c = 0; c < 8; ++c) {
         const int dx = c & 1, dy = (c >> 1) & 1, dz = (c >> 2) & 1;
-        const float w_tri = (dx ? t.x : 1.0f - t.x) * (dy ? t.y : 1.0f - t.y) * (dz ? t.z : 1.0f - t.z);
         const int x = i0.x + dx, y = i0.y + dy, z = i0.z + dz;
+        cx[c] = static_cast<float>(x);
+        cy[c] = static_cast<float>(y);
+        cz[c] = static_cast<float>(z);
+        tx[c] = dx ? t.x : 1.0f - t.x;
+        ty[c] = dy ? t.y : 1.0f - t.y;
+        tz[c] = dz ? t.z : 1.0f - t.z;
         const std::size_t k = g.index(x, y, z);
-        const vec3 d = g.probe_position(x, y, z) - p;
-        const float facing = 0.5f * (glm::dot(d, n) / (glm::length(d) + eps) + 1.0f);
-        float w = w_tri * (facing * facing + kFacingFloor);
-        if (!g.valid[k]) w *= kInvalidWeight;
-        sum_w += w;
-        sum_wv += w * cube_value(g.probes[k], n, n2);
+        const AmbientCube& cube = g.probes[k];
+        fx[c] = cube.face[face_x];
+        fy[c] = cube.face[face_y];
+        fz[c] = cube.face[face_z];
+        invalid[c] = g.valid[k] ? 1.0f : kInvalidWeight;  // × 1 leaves a valid probe's weight as it is
+    }
+    alignas(16) float w[8], wv[8];
+    const F half = V::splat(0.5f), one = V::splat(1.0f);
+    for (int h = 0; h < 8; h += 4) {
+        // d = probe_position(x, y, z) - p, probe_position = lo + (i + 0.5) * cell.
+        const F dx = V::sub(V::add(V::splat(g.box.lo.x), V::mul(V::add(V::load(cx + h), half), V::splat(g.cell.x))), V::splat(p.x));
+        const F dy = V::sub(V::add(V::splat(g.box.lo.y), V::mul(V::add(V::load(cy + h), half), V::splat(g.cell.y))), V::splat(p.y));
+        const F dz = V::sub(V::add(V::splat(g.box.lo.z), V::mul(V::add(V::load(cz + h), half), V::splat(g.cell.z))), V::splat(p.z));
+        // facing = 0.5 (dot(d, n) / (length(d) + eps) + 1), glm's dot (x + y) + z.
+        const F dn = V::add(V::add(V::mul(dx, V::splat(n.x)), V::mul(dy, V::splat(n.y))), V::mul(dz, V::splat(n.z)));
+        const F length = V::sqrt(V::add(V::add(V::mul(dx, dx), V::mul(dy, dy)), V::mul(dz, dz)));
+        const F facing = V::mul(half, V::add(V::div(dn, V::add(length, V::splat(eps))), one));
+        const F w_tri = V::mul(V::mul(V::load(tx + h), V::load(ty + h)), V::load(tz + h));
+        const F weight =
+            V::mul(V::mul(w_tri, V::add(V::mul(facing, facing), V::splat(kFacingFloor))), V::load(invalid + h));
+        // The cube's value, (n2.x f_x + n2.y f_y) + n2.z f_z.
+        const F value = V::add(V::add(V::mul(V::splat(n2.x), V::load(fx + h)), V::mul(V::splat(n2.y), V::load(fy + h))),
+                               V::mul(V::splat(n2.z), V::load(fz + h)));
+        V::store(w + h, weight);
+        V::store(wv + h, V::mul(weight, value));
+    }
+    float sum_w = 0.0f, sum_wv = 0.0f;
+    for (int c = 0; c < 8; ++c) {
+        sum_w += w[c];
+        sum_wv += wv[c];
     }
     return sum_w > 0.0f ? sum_wv / sum_w : 0.0f;
 }
