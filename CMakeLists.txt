@@ -12,6 +12,21 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 
+# Link-time optimisation in optimised builds: the parts call each other's small functions (band_of,
+# light_term, ...) per pixel, which only the link can inline. No floating-point result changes with it
+# (IEEE single precision everywhere, -ffp-contract=off, no fused multiply-add in the instruction set).
+# (Release only: the sanitizer and fuzzing builds, RelWithDebInfo, keep their faster links.)
+option(CELBOUND_LTO "Link-time optimisation in Release builds" ON)
+if(CELBOUND_LTO AND CMAKE_BUILD_TYPE STREQUAL "Release")
+  include(CheckIPOSupported)
+  check_ipo_supported(RESULT celbound_ipo OUTPUT celbound_ipo_output LANGUAGES CXX)
+  if(celbound_ipo)
+    set(CMAKE_INTERPROCEDURAL_OPTIMIZATION ON)
+  else()
+    message(STATUS "celbound: no link-time optimisation (${celbound_ipo_output})")
+  endif()
+endif()
+
 find_package(glm REQUIRED)
 find_package(Threads REQUIRED)
 
@@ -32,6 +47,9 @@ function(celbound_part name)
   target_link_libraries(celbound_${name} PUBLIC celbound_flags ${PART_DEPENDS})
   target_compile_options(celbound_${name} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                                                   -Wno-sign-conversion)
+  # Nothing of the library is exported from the extension module: calls between its parts are then direct
+  # (not through the procedure linkage table) and the compiler may inline within a part.
+  set_target_properties(celbound_${name} PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 endfunction()
 
 set(SRC native/src)
