@@ -88,10 +88,11 @@ Highlight FrameContext::highlight_of(const SurfacePoint& s, const Material& mate
 // The colour of a shaded point: the band colour (times the texture), a highlight band's colour over it,
 // plus emission.
 // Light and world colour tint it (tint.hpp): a function of the point alone, the same pruned or not.
-vec3 FrameContext::surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight) const {
+vec3 FrameContext::surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight,
+                                 std::span<const LightTerm> terms) const {
     vec4 texel = material.texture ? sample_texture(*material.texture, s.uv) : vec4(1.0f);
     if (s.colored) texel *= vec4(s.color, 1.0f);
-    const vec3 lit = value > 0.0f ? lit_tint(tint, scene, s) : vec3(1.0f);
+    const vec3 lit = value > 0.0f ? lit_tint(tint, scene, s, terms) : vec3(1.0f);
     vec3 color = band_color(material, value, texel, tint.world, lit);
     if (highlight == Highlight::Specular) color = material.specular_color;
     if (highlight == Highlight::Rim) color = material.rim_color;

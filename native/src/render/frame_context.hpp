@@ -65,7 +65,9 @@ struct FrameContext {
     bool set_proven(std::size_t p, ShadingScratch& scratch) const;
     Highlight highlight_of(const SurfacePoint& s, const Material& material, const Ray& ray, bool terms_known,
                            ShadingScratch& scratch, ShadingCounters& counters) const;
-    vec3 surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight) const;
+    // `terms`: the point's light terms where the shading computed them (lit_tint), else empty.
+    vec3 surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight,
+                       std::span<const LightTerm> terms = {}) const;
     // A primary ray's colour where its front surface `front` (coloured `front_color`) may be blended: with a
     // Blend material of alpha a < 1, a·front + (1 − a)·(the layers behind, composited the same way, front to
     // back; render/blend_layers.cpp).

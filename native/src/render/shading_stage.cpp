@@ -152,7 +152,11 @@ void shade_pixels(FrameContext& f) {
                 const Highlight highlight =
                     material.has_highlights() ? f.highlight_of(s, material, ray, !pruned, scratch, counters) : Highlight::None;
                 if (!f.highlights.empty()) f.highlights[p] = static_cast<std::uint8_t>(highlight);
-                const vec4 color(f.surface_color(s, material, shading.value, highlight), 1.0f);
+                // The point's light terms are in scratch where shade_point or the highlights computed them.
+                const bool terms_known = !pruned || material.has_highlights();
+                const vec4 color(f.surface_color(s, material, shading.value, highlight,
+                                                 terms_known ? std::span<const LightTerm>(scratch.terms) : std::span<const LightTerm>{}),
+                                 1.0f);
                 f.result.image[p] = blended ? f.blend_behind(ray, s, color, px, py, scratch, counters) : color;
                 f.result.band[p] = shading.band;
                 f.result.object[p] = s.object_id;

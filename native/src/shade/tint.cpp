@@ -51,15 +51,18 @@ LightTint light_tint(const Scene& scene) {
     return t;
 }
 
-vec3 lit_tint(const LightTint& tint, const Scene& scene, const SurfacePoint& surface) {
+vec3 lit_tint(const LightTint& tint, const Scene& scene, const SurfacePoint& surface, std::span<const LightTerm> terms) {
     if (tint.kind == LightTint::Kind::White) return vec3(1.0f);
     if (tint.kind == LightTint::Kind::Constant) return tint.constant;
     const World& world = scene.world();
+    const auto& lights = scene.lights();
+    const bool known = terms.size() == lights.size();
     vec3 sum = world.color * world.strength * kPi;  // ambient L·π, in the terms' units
-    for (const Light& light : scene.lights()) {
+    for (std::size_t i = 0; i < lights.size(); ++i) {
+        const Light& light = lights[i];
         const float y = luminance(light.color);
         if (!(light.energy > 0.0f && y > 0.0f)) continue;
-        const float term = light_term(light, surface).value;
+        const float term = known ? terms[i].value : light_term(light, surface).value;
         if (term > 0.0f) sum += light.color * (term / y);
     }
     return chromaticity(sum);

@@ -9,6 +9,9 @@
 #pragma once
 
 #include "celbound/scene.hpp"
+#include "lighting/direct_light.hpp"
+
+#include <span>
 
 namespace celbound {
 
@@ -24,7 +27,8 @@ vec3 chromaticity(const vec3& rgb);
 
 LightTint light_tint(const Scene& scene);
 
-// The lit colour's tint at a shaded point.
-vec3 lit_tint(const LightTint& tint, const Scene& scene, const SurfacePoint& surface);
+// The lit colour's tint at a shaded point. `terms`, where given, are every light's light_term at that point
+// as the shading computed them (point_terms), so that they are not computed again; the same value either way.
+vec3 lit_tint(const LightTint& tint, const Scene& scene, const SurfacePoint& surface, std::span<const LightTerm> terms = {});
 
 }  // namespace celbound
