@@ -3,11 +3,14 @@ calls the core's scene API)."""
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
+
+import numpy as np
 
 import celbound
 
-from .description import SceneDescription
+from .description import MeshData, SceneDescription
 
 
 def build_scene(desc: SceneDescription) -> celbound.Scene:
@@ -25,21 +28,36 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
             desc.warnings.append(f"object {inst.name!r} skipped: {broken[inst.mesh]}")
     material_ids = [scene.add_material(**mat.core_kwargs()) for mat in desc.materials]
     # Description index -> core instance (skipped objects have none) and mesh key -> core mesh, for the
-    # edits that keep the scene.
+    # edits that keep the scene; `flattened`: the indices whose triangles went in in world space.
     scene.instance_ids = {}
     scene.mesh_ids = mesh_ids
+    scene.flattened = set()
     for index, inst in enumerate(desc.instances):
-        if inst.mesh in mesh_ids:
-            scene.instance_ids[index] = scene.add_instance(
-                mesh_ids[inst.mesh],
-                transform=inst.transform,
-                materials=[material_ids[i] for i in inst.materials],
-                casts_shadows=inst.casts_shadows,
-                outline=inst.outline,
-                outline_width=inst.outline_width,
-                outline_color=inst.outline_color,
-                holdout=inst.holdout,
-            )
+        if inst.mesh not in mesh_ids:
+            continue
+        options = dict(
+            materials=[material_ids[i] for i in inst.materials],
+            casts_shadows=inst.casts_shadows,
+            outline=inst.outline,
+            outline_width=inst.outline_width,
+            outline_color=inst.outline_color,
+            holdout=inst.holdout,
+        )
+        if not np.all(np.isfinite(inst.transform)):
+            desc.warnings.append(f"object {inst.name!r} skipped: its transform is not finite")
+            continue
+        if invertible(inst.transform):
+            try:
+                scene.instance_ids[index] = scene.add_instance(mesh_ids[inst.mesh], transform=inst.transform, **options)
+                continue
+            except ValueError:  # nearly singular after all (the core's float inverse overflows)
+                pass
+        # Scaled to zero along some axis (artists hide or flatten objects so): the core instances only what
+        # it can invert, so the triangles go in in world space, as Blender renders them (flat, or nothing
+        # where no area is left).
+        flat = flattened_mesh(desc.meshes[inst.mesh], inst.transform)
+        scene.add_instance(add_mesh(scene, flat), transform=np.eye(4), **options)
+        scene.flattened.add(index)
     for v in desc.volumes:
         scene.add_irradiance_volume(v.lo, v.hi, v.resolution)
     set_lighting(scene, desc)
@@ -52,8 +70,13 @@ def apply_edit(edit: Any, scene: celbound.Scene | None) -> celbound.Scene:
     """The core scene for ``edit`` (:class:`..sync.SceneEdit`): a new one when it rebuilds (or there is none,
     or an edited object's instance or new mesh is one the core refuses), else ``scene`` with its instances
     moved and given their new meshes; the camera is the edit's description's either way."""
-    if edit.rebuild or scene is None or any(i not in scene.instance_ids for i in edit.remeshed):
-        scene = None  # free the old one before building the next
+    if (
+        edit.rebuild
+        or scene is None
+        or any(i not in scene.instance_ids for i in edit.remeshed)
+        or any(i in scene.flattened or not invertible(m) for i, m in edit.moves.items())
+    ):
+        scene = None  # free the old one before building the next (which flattens what must be)
         return build_scene(edit.desc)
     try:
         for key in sorted(set(edit.remeshed.values()) - set(scene.mesh_ids)):
@@ -88,6 +111,29 @@ def set_lighting(scene: celbound.Scene, desc: SceneDescription) -> None:
             **li.params,
         )
     scene.set_world(color=desc.world.color, strength=desc.world.strength, transparent=desc.world.transparent)
+
+
+def invertible(transform: np.ndarray) -> bool:
+    """Whether the core takes ``transform`` as an instance's (Scene.add_instance): finite, and its linear
+    part invertible in float (the core's own test is on the float determinant and inverse)."""
+    m = np.asarray(transform, dtype=np.float32)
+    if not np.all(np.isfinite(m)):
+        return False
+    det = float(np.linalg.det(m[:3, :3].astype(np.float64)))
+    if not (abs(det) > 0.0) or abs(det) < 1e-30:
+        return False
+    with np.errstate(all="ignore"):
+        inverse = np.linalg.inv(m.astype(np.float64))
+    return bool(np.all(np.abs(inverse) < 1e30))
+
+
+def flattened_mesh(m: MeshData, transform: np.ndarray) -> MeshData:
+    """``m`` moved into world space by a transform the core cannot instance (singular): its positions
+    transformed, its normals left to its faces (every face left with an area lies in the one plane or line
+    the transform keeps)."""
+    t = np.asarray(transform, dtype=np.float64)
+    positions = (m.positions.astype(np.float64) @ t[:3, :3].T + t[:3, 3]).astype(np.float32)
+    return dataclasses.replace(m, positions=np.ascontiguousarray(positions), normals=None)
 
 
 def add_mesh(scene: celbound.Scene, m) -> int:

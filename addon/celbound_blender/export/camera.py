@@ -23,8 +23,21 @@ def export_camera(depsgraph: Any, camera_object: Any, width: int, height: int) -
     projection = cam.calc_matrix_camera(
         depsgraph, x=width, y=height, scale_x=render.pixel_aspect_x, scale_y=render.pixel_aspect_y
     )
-    view = np.linalg.inv(np.array(cam.matrix_world, dtype=np.float64))
-    return CameraData(view=view, projection=np.array(projection, dtype=np.float64))
+    return CameraData(view=camera_view(cam), projection=np.array(projection, dtype=np.float64))
+
+
+def camera_view(cam: Any) -> np.ndarray:
+    """World → camera: the inverse of the camera's world matrix with its axes made unit length, as Blender
+    renders it (a camera's scale changes nothing in its image)."""
+    model = np.array(cam.matrix_world, dtype=np.float64)
+    lengths = np.linalg.norm(model[:3, :3], axis=0)
+    if not np.all(lengths > 0.0) or not np.all(np.isfinite(model)):
+        raise ExportError(f"camera {cam.name!r}: its transform is scaled to zero or not finite")
+    model[:3, :3] /= lengths
+    try:
+        return np.linalg.inv(model)
+    except np.linalg.LinAlgError:
+        raise ExportError(f"camera {cam.name!r}: its transform cannot be inverted") from None
 
 
 def view_camera(region_data: Any, depsgraph: Any = None) -> CameraData:

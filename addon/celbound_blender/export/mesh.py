@@ -22,7 +22,8 @@ def _get(collection: Any, attr: str, count: int, dtype: type, width: int = 1) ->
 def _quantized(values: np.ndarray, step: float) -> bytes:
     """Float arrays are hashed on a grid: some modifiers (Bevel's UVs) differ by an ulp between evaluations of
     the same frame, which must not count as a change."""
-    return np.round(values.astype(np.float64) / step).astype(np.int64).tobytes()
+    with np.errstate(invalid="ignore"):  # NaN (a broken mesh, refused by export_mesh) hashes as any value
+        return np.round(values.astype(np.float64) / step).astype(np.int64).tobytes()
 
 
 def corner_colors(mesh: Any, layer: str | None, corner_vertex: np.ndarray | None = None) -> np.ndarray | None:
@@ -59,6 +60,7 @@ def content_key(mesh: Any, color_layer: str | None = None) -> str:
     h.update(_get(mesh.loops, "vertex_index", nl, np.int32).tobytes())
     h.update(_get(mesh.polygons, "loop_start", nf, np.int32).tobytes())
     h.update(_get(mesh.polygons, "material_index", nf, np.int32).tobytes())
+    h.update(np.array([len(mesh.materials)], dtype=np.int64).tobytes())  # clamps the slots (export_mesh)
     h.update(_get(mesh.polygons, "use_smooth", nf, bool).tobytes())
     uv = mesh.uv_layers.active
     if uv is not None:
@@ -84,12 +86,17 @@ def export_mesh(mesh: Any, key: str, color_layer: str | None = None) -> MeshData
         return None
     nl = len(mesh.loops)
     triangles = _get(mesh.loop_triangles, "loops", nt, np.int32, 3)
-    material_indices = _get(mesh.loop_triangles, "material_index", nt, np.int32)
+    # A face's slot past the last one takes the last (as Blender renders it: a Boolean's cutter faces, or
+    # slots removed after the faces were assigned).
+    material_indices = np.clip(
+        _get(mesh.loop_triangles, "material_index", nt, np.int32), 0, max(len(mesh.materials) - 1, 0)
+    )
     co = _get(mesh.vertices, "co", len(mesh.vertices), np.float32, 3)
     corner_vertex = _get(mesh.loops, "vertex_index", nl, np.int32)
     positions = co[corner_vertex]
-    if not np.all(np.isfinite(positions)):
-        raise ExportError(f"mesh {mesh.name!r}: vertex positions are not finite (NaN or infinity)")
+    # (Blender 3.4 keeps an infinite coordinate as ±FLT_MAX, whose normals overflow.)
+    if not np.all(np.isfinite(positions)) or (positions.size and float(np.abs(positions).max()) > 1e30):
+        raise ExportError(f"mesh {mesh.name!r}: vertex positions are not finite (NaN, infinity or beyond 1e30)")
     normals = compat.corner_normals(mesh)
     uv_layer = mesh.uv_layers.active
     uvs = _get(uv_layer.data, "uv", nl, np.float32, 2) if uv_layer is not None else None

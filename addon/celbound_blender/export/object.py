@@ -13,6 +13,7 @@ from .material import MaterialTable
 
 # Object types whose evaluated geometry becomes triangles (non-mesh ones through ``to_mesh``).
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
+CONVERTED_TYPES = GEOMETRY_TYPES - {"MESH"}
 
 # progress(objects done, objects in the depsgraph) -> False to stop the export
 Progress = Callable[[int, int], bool]
@@ -55,6 +56,8 @@ def export_instances(
         if ob.type == "CURVES" or (not inst.is_instance and _has_path_hair(ob)):
             hair.add(ob.name)
         if ob.type not in GEOMETRY_TYPES or not _visible(inst) or not _shows_self(inst):
+            continue
+        if _own_converted_geometry(inst):  # exported with its object, through to_mesh
             continue
         slots = [slot.material for slot in ob.material_slots]
         if not slots and ob.type == "MESH":
@@ -138,6 +141,19 @@ def _has_path_hair(ob: Any) -> bool:
         if settings.type == "HAIR" and settings.render_type == "PATH":
             return True
     return False
+
+
+def _own_converted_geometry(inst: Any) -> bool:
+    """The mesh instance that carries a curve's, text's, surface's or metaball's own evaluated geometry:
+    Blender (3.0+) yields it beside the object itself, which is exported already (through ``to_mesh``)."""
+    parent = inst.parent
+    return bool(
+        inst.is_instance
+        and parent is not None
+        and parent.type in CONVERTED_TYPES
+        and inst.object.type == "MESH"
+        and inst.object.original == parent.original
+    )
 
 
 def _shows_self(inst: Any) -> bool:

@@ -1,0 +1,156 @@
+"""Scenes built the way an artist builds them, which once rendered wrongly (bpy wheel, Blender 4.5): objects
+scaled to zero (flat, or hidden so), scaled cameras, faces whose material slot is past the last one, and
+text, curve and metaball objects (whose geometry the depsgraph yields twice). Each compares what Celbound
+draws with what Blender draws (Workbench's object silhouettes) or with the geometry Blender counts."""
+
+from __future__ import annotations
+
+from .conftest import needs_bpy, run_bpy
+
+# Workbench's silhouette of every object: flat colours, no lighting, one object colour each.
+SILHOUETTES = """
+def workbench_alpha(scene):
+    scene.render.engine = "BLENDER_WORKBENCH"
+    scene.display.shading.light = "FLAT"
+    scene.render.film_transparent = True
+    render_exr(scene, "wb.exr")
+    scene.render.engine = "CELBOUND"
+    scene.render.film_transparent = False
+    return read_image("wb.exr")[..., 3] > 0.5
+
+def mask_iou(a, b):
+    return float((a & b).sum() / max(1, (a | b).sum()))
+"""
+
+
+@needs_bpy
+def test_objects_scaled_to_zero_render_as_blender_draws_them(tmp_path):
+    """A cube scaled (1, 0, 1) is a flat square in Blender, one scaled 0 is hidden; both used to fail the
+    whole render (the core cannot invert their transforms). Moving an object to zero scale in a kept scene
+    (an animation keyed to 0) rebuilds it the same way."""
+    out = run_bpy(
+        SILHOUETTES
+        + """
+scene = new_scene(120, 80)
+add_camera(scene, location=(0.0, -9.0, 0.0), target=(0.0, 0.0, 0.0), lens=35)
+bpy.ops.mesh.primitive_cube_add(location=(-2.0, 0.0, 0.0)); flat = bpy.context.object; flat.scale = (1.0, 0.0, 1.0)
+bpy.ops.mesh.primitive_cube_add(location=(2.0, 0.0, 0.0)); gone = bpy.context.object; gone.scale = (0.0, 0.0, 0.0)
+bpy.ops.mesh.primitive_uv_sphere_add(location=(2.0, 0.0, 0.0), radius=0.8)
+bpy.ops.object.light_add(type="SUN")
+result, desc = core_render(scene)
+out["warnings"] = list(desc.warnings)
+covered = result.passes["object"] >= 0
+wb = workbench_alpha(scene)
+out["iou"] = mask_iou(covered, wb)
+out["covered"] = int(covered.sum())
+
+import celbound
+from celbound_blender import viewport
+from celbound_blender.export.build import apply_edit, build_scene
+settings = celbound.RenderSettings(width=120, height=80, threads=2)
+session = viewport.ViewportSession()
+dg = bpy.context.evaluated_depsgraph_get(); dg.update()
+flat.scale = (1.0, 1.0, 1.0)
+dg = bpy.context.evaluated_depsgraph_get(); dg.update()
+session.export(dg)
+core = apply_edit(session.new_edit, None); session.new_edit = None
+bpy.app.handlers.depsgraph_update_post.append(lambda scene, depsgraph: session.update(depsgraph))
+sames = []
+for scale in ((1.0, 0.0, 1.0), (1.0, 0.5, 1.0), (0.0, 0.0, 0.0)):
+    flat.scale = scale
+    bpy.context.evaluated_depsgraph_get().update()
+    edit, session.new_edit = session.new_edit, None
+    if edit is not None:
+        core = apply_edit(edit, core)
+    kept = celbound.render(core, settings)
+    fresh = celbound.render(build_scene(session.desc), settings)
+    sames.append(bool(np.array_equal(kept.image, fresh.image)))
+out["sames"] = sames
+""",
+        tmp_path,
+    )
+    assert out["warnings"] == [], out
+    assert out["covered"] > 500, out
+    assert out["iou"] > 0.97, out
+    assert out["sames"] == [True, True, True], out
+
+
+@needs_bpy
+def test_a_scaled_camera_frames_the_scene_as_blender_does(tmp_path):
+    """Blender ignores a camera's scale (orthographic or perspective, uniform or not)."""
+    out = run_bpy(
+        SILHOUETTES
+        + """
+scene = new_scene(120, 80)
+cam = add_camera(scene, location=(0.0, -9.0, 2.0), target=(0.0, 0.0, 0.0), lens=35)
+bpy.ops.mesh.primitive_cube_add(location=(-2.0, 0.0, 0.0))
+bpy.ops.mesh.primitive_uv_sphere_add(location=(1.5, 0.0, 0.5), radius=0.8)
+bpy.ops.object.light_add(type="SUN")
+ious = {}
+for kind, scale in (("persp", (1.0, 2.0, 1.0)), ("ortho", (2.0, 2.0, 2.0))):
+    if kind == "ortho":
+        cam.data.type = "ORTHO"; cam.data.ortho_scale = 7.0
+    cam.scale = scale
+    result, desc = core_render(scene)
+    ious[kind] = mask_iou(result.passes["object"] >= 0, workbench_alpha(scene))
+out["ious"] = ious
+""",
+        tmp_path,
+    )
+    assert all(v > 0.97 for v in out["ious"].values()), out
+
+
+@needs_bpy
+def test_faces_past_the_last_material_slot_take_the_last(tmp_path):
+    """A face whose material index is past the object's slots (a Boolean's cutter faces, slots removed after
+    assigning) renders with the last slot's material, as Blender renders it, not the default white."""
+    out = run_bpy(
+        """
+scene = new_scene(96, 64)
+add_camera(scene, location=(0.0, -7.0, 4.0), target=(0.0, 0.0, 0.0), lens=35)
+bpy.ops.mesh.primitive_cube_add()
+ob = bpy.context.object
+ob.data.materials.append(principled_material("Red", (0.9, 0.05, 0.05)))
+ob.data.materials.append(principled_material("Blue", (0.05, 0.05, 0.9)))
+for i, p in enumerate(ob.data.polygons):
+    p.material_index = 0 if i < 2 else 5
+bpy.ops.object.light_add(type="SUN", rotation=(0.5, 0.3, 0.2))
+result, desc = core_render(scene)
+mesh = desc.meshes[desc.instances[0].mesh]
+out["indices"] = sorted(set(mesh.material_indices.tolist()))
+px = result.image[..., :3][result.passes["object"] >= 0]
+out["whiteish"] = int(((px.min(axis=-1) > 0.3)).sum())
+out["blue"] = int(((px[:, 2] > 2 * px[:, 0]) & (px[:, 2] > 2 * px[:, 1])).sum())
+""",
+        tmp_path,
+    )
+    assert out["indices"] == [0, 1], out
+    assert out["whiteish"] == 0 and out["blue"] > 200, out
+
+
+@needs_bpy
+def test_text_curve_and_metaball_geometry_is_exported_once(tmp_path):
+    """Blender yields a text, curve or metaball object and, beside it, a mesh instance of its own evaluated
+    geometry: Celbound draws it once (a half-transparent text was composited over itself)."""
+    out = run_bpy(
+        """
+scene = new_scene(96, 64)
+add_camera(scene, location=(0.0, -12.0, 6.0), target=(0.0, 0.0, 0.0), lens=35)
+bpy.ops.object.text_add(location=(-3.0, 0.0, 0.0)); objects = [bpy.context.object]
+bpy.ops.curve.primitive_bezier_circle_add(location=(2.0, 0.0, 0.0)); objects.append(bpy.context.object)
+objects[-1].data.bevel_depth = 0.2
+bpy.ops.object.metaball_add(type="BALL", location=(0.0, 2.0, 0.0)); objects.append(bpy.context.object)
+dg = bpy.context.evaluated_depsgraph_get()
+blender = 0
+for original in objects:
+    ob = original.evaluated_get(dg)
+    mesh = ob.to_mesh(); mesh.calc_loop_triangles(); blender += len(mesh.loop_triangles); ob.to_mesh_clear()
+out["blender"] = blender
+result, desc = core_render(scene)
+out["celbound"] = int(result.stats["triangles_instanced"])
+out["instances"] = sorted(i.name for i in desc.instances)
+""",
+        tmp_path,
+    )
+    assert out["celbound"] == out["blender"] > 0, out
+    assert len(out["instances"]) == 3, out
