@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Frame times of this checkout's build against git revision REV's, alternating in one run:
-#   bash scripts/bench_against.sh REV [--width W --height H --repeats N --scene pan,layered,crowd,dense --first-frame]
+#   bash scripts/bench_against.sh REV [--width W --height H --repeats N --scene pan,layered,crowd,dense --first-frame | --session N]
 # Builds REV into build/against-REV (a pip --target directory) from a temporary worktree, then runs
 # python -m celbound.bench.against (median per scene and mode, and the ratio new / old).
 set -euo pipefail
