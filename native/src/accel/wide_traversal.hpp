@@ -19,11 +19,7 @@ namespace celbound {
 
 namespace wide_detail {
 
-#if defined(CELBOUND_LANES_SSE2)
-using V = lanes::Sse2;
-#else
-using V = lanes::Portable;
-#endif
+using V = lanes::Baseline;
 static_assert(V::width == 4);
 
 // The ray, splatted across the four lanes once per walk.

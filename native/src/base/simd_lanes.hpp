@@ -162,6 +162,13 @@ struct Sse2 {
 };
 #endif
 
+// The four lanes of the baseline instruction set (no CPU check): SSE2 where it is there, else portable.
+#if defined(CELBOUND_LANES_SSE2)
+using Baseline = Sse2;
+#else
+using Baseline = Portable;
+#endif
+
 }  // namespace celbound::lanes
 
 #if defined(CELBOUND_LANES_AVX2)

@@ -112,11 +112,7 @@ float grid_weight(const ProbeGrid& g, const vec3& p) {
 // lane the scalar expression's operations in their order (IEEE, no fused multiply-add): the same bits as
 // corner by corner, at a quarter of the square roots and divisions.
 float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& n2) {
-#if defined(CELBOUND_LANES_SSE2)
-    using V = lanes::Sse2;
-#else
-    using V = lanes::Portable;
-#endif
+    using V = lanes::Baseline;
     static_assert(V::width == 4);
     using F = typename V::F;
     const vec3 q = p + n * g.normal_bias;

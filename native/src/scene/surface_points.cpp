@@ -107,11 +107,7 @@ Vec3s<V> unit_vector3(const Vec3s<V>& v, const vec3& fallback) {  // unit_vector
 }  // namespace
 
 void Scene::surfaces_at(std::span<const Ray> rays, std::span<const Hit> hits, std::span<SurfacePoint> result) const {
-#if defined(CELBOUND_LANES_SSE2)
-    using V = lanes::Sse2;
-#else
-    using V = lanes::Portable;
-#endif
+    using V = lanes::Baseline;
     using F = typename V::F;
     constexpr int n = V::width;
     const std::size_t count = std::min({rays.size(), hits.size(), result.size()});
