@@ -3,28 +3,69 @@
 #include "render/tile_collector.hpp"
 #include "scene/packet.hpp"
 
+#include <algorithm>
 #include <atomic>
+#include <vector>
 
 namespace celbound {
 
 namespace {
 
+// What the packet pass found at each pixel of a block, for its shading: the pixel's pruned decision and,
+// where it is not pruned, the scratch that point_terms left (terms, visibility, proofs), kept per pixel.
+struct BlockPixels {
+    const LeafDecision* decision[kMaxPacketRays];
+    bool slack_failed[kMaxPacketRays];
+    bool asked[kMaxPacketRays];  // decision and slack_failed are set
+    std::uint32_t proofs_applied[kMaxPacketRays];
+    std::vector<LightTerm> terms;       // kMaxPacketRays × lights
+    std::vector<std::int8_t> visible;   // kMaxPacketRays × lights
+    std::vector<std::int8_t> proven;    // kMaxPacketRays × lights, where has_proven[k]
+    bool has_proven[kMaxPacketRays];
+
+    void keep(int k, const ShadingScratch& scratch, std::size_t lights) {
+        const std::size_t at = static_cast<std::size_t>(k) * lights;
+        std::copy(scratch.terms.begin(), scratch.terms.end(), terms.begin() + static_cast<std::ptrdiff_t>(at));
+        std::copy(scratch.visible.begin(), scratch.visible.end(), visible.begin() + static_cast<std::ptrdiff_t>(at));
+        has_proven[k] = !scratch.proven.empty();
+        if (has_proven[k])
+            std::copy(scratch.proven.begin(), scratch.proven.end(), proven.begin() + static_cast<std::ptrdiff_t>(at));
+        proofs_applied[k] = scratch.proofs_applied;
+    }
+    void restore(int k, ShadingScratch& scratch, std::size_t lights) const {
+        const auto at = static_cast<std::ptrdiff_t>(static_cast<std::size_t>(k) * lights);
+        const auto n = static_cast<std::ptrdiff_t>(lights);
+        scratch.terms.assign(terms.begin() + at, terms.begin() + at + n);
+        scratch.visible.assign(visible.begin() + at, visible.begin() + at + n);
+        if (has_proven[k]) scratch.proven.assign(proven.begin() + at, proven.begin() + at + n);
+        else scratch.proven.clear();
+        scratch.proofs_applied = proofs_applied[k];
+    }
+};
+
 // The shadow rays that shade_point casts first in the pixels of the w x h block at (bx, by) of the
 // region, traced together as one packet (any_hits gives each exactly any_hit's answer); known[k] gets
-// block pixel k's answer, or none where its shading casts no shadow ray or the pixel is not shaded.
-void first_shadow_rays(const FrameContext& f, int bx, int by, int w, int h, ShadingScratch& scratch, KnownVisibility* known) {
+// block pixel k's answer, or none where its shading casts no shadow ray or the pixel is not shaded, and
+// `block` what the pass asked at each pixel (so that its shading does not ask it again).
+void first_shadow_rays(const FrameContext& f, int bx, int by, int w, int h, ShadingScratch& scratch, KnownVisibility* known,
+                       BlockPixels& block) {
     Ray rays[kMaxPacketRays];
     int slot[kMaxPacketRays];
     std::size_t n = 0;
+    const std::size_t lights = f.scene.lights().size();
     for (int k = 0; k < w * h; ++k) {
         known[k] = KnownVisibility{};
+        block.asked[k] = false;
         const std::size_t p = static_cast<std::size_t>(by + k / w) * f.width + static_cast<std::size_t>(bx + k % w);
         if (f.g.instance[p] == kInvalidIndex) continue;
-        bool unused;
-        if (f.pruned_decision(p, unused)) continue;
+        block.asked[k] = true;
+        block.decision[k] = f.pruned_decision(p, block.slack_failed[k]);
+        if (block.decision[k]) continue;
         f.set_proven(p, scratch);
         const SurfacePoint& s = f.g.surface[p];
         const std::uint32_t light = first_shadow_light(f.lighting, s, f.rule_of(s), f.pruning, scratch, known[k].indirect);
+        block.keep(k, scratch, lights);
+        known[k].terms = true;
         if (light == kInvalidIndex) continue;
         known[k].light = light;
         rays[n] = shadow_ray(s, scratch.terms[light]);
@@ -85,7 +126,15 @@ void shade_pixels(FrameContext& f) {
             ShadingScratch scratch;
             std::uint64_t shaded = 0, invocations = 0, differing = 0, slack_pixels = 0, proven_pixels = 0;
             std::uint64_t per_path[4] = {0, 0, 0, 0};
-            auto shade_pixel = [&](int x, int y, const KnownVisibility& known) {
+            // With packets: what the packet pass asked at each pixel of the block.
+            BlockPixels block;
+            if (shadow_packets) {
+                const std::size_t lights = f.scene.lights().size();
+                block.terms.resize(kMaxPacketRays * lights);
+                block.visible.resize(kMaxPacketRays * lights);
+                block.proven.resize(kMaxPacketRays * lights);
+            }
+            auto shade_pixel = [&](int x, int y, int k, const KnownVisibility& known) {
                 const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
                 if (f.g.instance[p] == kInvalidIndex) {
                     f.result.image[p] = f.background;
@@ -115,11 +164,15 @@ void shade_pixels(FrameContext& f) {
                 PointShading shading;
                 bool proof_code = false;  // shaded without rays because proofs answered its shadow tests
                 bool slack_failed;
-                const LeafDecision* decision = f.pruned_decision(p, slack_failed);
+                const bool asked = k >= 0 && block.asked[k];
+                const LeafDecision* decision = asked ? block.decision[k] : f.pruned_decision(p, slack_failed);
+                if (asked) slack_failed = block.slack_failed[k];
                 const bool pruned = decision != nullptr;
                 slack_pixels += slack_failed ? 1 : 0;
-                // A pruned pixel's proofs matter only to its highlights' shadow tests.
-                if (!pruned || material.has_highlights()) f.set_proven(p, scratch);
+                // A pruned pixel's proofs matter only to its highlights' shadow tests; an unpruned one's the
+                // packet pass asked already, with its terms (known.terms).
+                if (known.terms) block.restore(k, scratch, f.scene.lights().size());
+                else if (!pruned || material.has_highlights()) f.set_proven(p, scratch);
                 else scratch.proven.clear();
                 if (pruned) {
                     shading.band = band_of(rule, decision->lighting_lo);
@@ -165,10 +218,14 @@ void shade_pixels(FrameContext& f) {
                 if (f.pruning) f.result.prune[p] = proof_code ? kPruneProvenNoRays : static_cast<std::int32_t>(shading.path);
             };
             KnownVisibility known[kMaxPacketRays];
+            const KnownVisibility none;
             for_each_block(tile, [&](int bx, int by, int w, int h) {
-                if (shadow_packets) first_shadow_rays(f, bx, by, w, h, scratch, known);
+                if (shadow_packets) first_shadow_rays(f, bx, by, w, h, scratch, known, block);
                 for (int dy = 0; dy < h; ++dy)
-                    for (int dx = 0; dx < w; ++dx) shade_pixel(bx + dx, by + dy, known[dy * w + dx]);
+                    for (int dx = 0; dx < w; ++dx) {
+                        const int k = dy * w + dx;
+                        shade_pixel(bx + dx, by + dy, shadow_packets ? k : -1, shadow_packets ? known[k] : none);
+                    }
             });
             counts.shadow += counters.shadow_rays;
             counts.bounce += counters.bounce_rays;

@@ -244,7 +244,7 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     const bool with_bounce = traces_bounces(o);
 
     // Exact n·l of every light. visible: 1 lit, 0 shadowed or facing away, -1 not yet tested.
-    point_terms(c, surface, scratch);
+    if (!known.terms) point_terms(c, surface, scratch);
     std::vector<LightTerm>& terms = scratch.terms;
     std::vector<std::int8_t>& visible = scratch.visible;
     if (!branch_and_bound || o.per_light_bands)

@@ -95,6 +95,9 @@ struct KnownVisibility {
     std::uint32_t light = kInvalidIndex;
     bool visible = false;
     float indirect = kNaN;  // the cached indirect term at the point, where first_shadow_light evaluated it
+    // scratch already holds point_terms' result for the point (terms, visible, proofs_applied, with the
+    // same scratch.proven): shade_point does not compute it again.
+    bool terms = false;
 };
 
 // The light whose shadow ray shade_point (with the same arguments) casts first at this point, or
