@@ -542,7 +542,7 @@ PYBIND11_MODULE(_core, m) {
             "add_instance",
             [](BoundScene& s, std::int64_t mesh, const py::object& transform, std::int64_t object_id,
                const py::object& materials, bool casts_shadows, bool outline, float outline_width,
-               const py::object& outline_color, bool holdout) {
+               const py::object& outline_color, bool holdout, bool camera_visible) {
                 if (mesh < 0 || static_cast<std::size_t>(mesh) >= s.meshes().size())
                     bad("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
                         std::to_string(s.meshes().size()) + ")");
@@ -554,6 +554,7 @@ PYBIND11_MODULE(_core, m) {
                 ObjectOptions options;
                 options.casts_shadows = casts_shadows;
                 options.holdout = holdout;
+                options.camera_visible = camera_visible;
                 options.outline = outline;
                 options.outline_width = outline_width;
                 if (!outline_color.is_none()) {
@@ -566,7 +567,7 @@ PYBIND11_MODULE(_core, m) {
             py::arg("mesh"), py::arg("transform") = py::none(), py::arg("object_id") = -1,
             py::arg("materials") = py::none(), py::kw_only(), py::arg("casts_shadows") = true,
             py::arg("outline") = true, py::arg("outline_width") = 0.0f, py::arg("outline_color") = py::none(),
-            py::arg("holdout") = false)
+            py::arg("holdout") = false, py::arg("camera_visible") = true)
         .def(
             "set_instance_transform",
             [](BoundScene& s, std::int64_t instance, const py::object& transform) {

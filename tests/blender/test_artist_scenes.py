@@ -154,3 +154,33 @@ out["instances"] = sorted(i.name for i in desc.instances)
     )
     assert out["celbound"] == out["blender"] > 0, out
     assert len(out["instances"]) == 3, out
+
+
+@needs_bpy
+def test_an_object_hidden_from_the_camera_still_casts_its_shadow(tmp_path):
+    """Visible To › Camera off: the camera sees through the object, its shadow stays (as in Cycles); with
+    Casts Shadows off as well it leaves no trace."""
+    out = run_bpy(
+        """
+scene = new_scene(96, 64)
+add_camera(scene, location=(0.0, -8.0, 5.0), target=(0.0, 0.0, 0.0), lens=35)
+bpy.ops.mesh.primitive_plane_add(size=8.0)
+bpy.ops.mesh.primitive_cube_add(location=(0.0, 0.0, 1.5), size=1.2); cube = bpy.context.object
+bpy.ops.object.light_add(type="SUN", rotation=(0.3, 0.2, 0.0)); bpy.context.object.data.energy = 4.0
+scene.celbound.bounces = 0
+seen, _ = core_render(scene)
+cube.visible_camera = False
+hidden, desc = core_render(scene)
+cube.visible_shadow = False
+gone, _ = core_render(scene)
+out["camera_visible"] = sorted(i.camera_visible for i in desc.instances)
+objects = lambda r: sorted(set(r.passes["object"].ravel().tolist()) - {-1})
+out["objects"] = [objects(seen), objects(hidden)]
+out["shadowed"] = [int((r.passes["band"] == 0).sum()) for r in (seen, hidden, gone)]
+""",
+        tmp_path,
+    )
+    assert out["camera_visible"] == [False, True], out
+    assert len(out["objects"][0]) == 2 and len(out["objects"][1]) == 1, out
+    seen, hidden, gone = out["shadowed"]
+    assert hidden > 50 and gone < hidden / 4, out

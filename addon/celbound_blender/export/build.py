@@ -42,6 +42,7 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
             outline_width=inst.outline_width,
             outline_color=inst.outline_color,
             holdout=inst.holdout,
+            camera_visible=inst.camera_visible,
         )
         if not np.all(np.isfinite(inst.transform)):
             desc.warnings.append(f"object {inst.name!r} skipped: its transform is not finite")

@@ -41,9 +41,11 @@ class InstanceData:
     outline_width: float = 0.0  # 0: the settings' width
     outline_color: tuple[float, float, float] | None = None  # None: the settings' colour
     holdout: bool = False  # a holdout object or in a holdout collection: alpha 0 where it is seen
+    camera_visible: bool = True  # Visible To › Camera: off, camera rays pass through it (it still shadows)
 
     def options(self) -> tuple[object, ...]:
-        return (self.casts_shadows, self.outline, self.outline_width, self.outline_color, self.holdout)
+        return (self.casts_shadows, self.outline, self.outline_width, self.outline_color, self.holdout,
+                self.camera_visible)
 
 
 @functools.cache

@@ -55,7 +55,7 @@ def export_instances(
             continue
         if ob.type == "CURVES" or (not inst.is_instance and _has_path_hair(ob)):
             hair.add(ob.name)
-        if ob.type not in GEOMETRY_TYPES or not _visible(inst) or not _shows_self(inst):
+        if ob.type not in GEOMETRY_TYPES or not _shows_self(inst):
             continue
         if _own_converted_geometry(inst):  # exported with its object, through to_mesh
             continue
@@ -106,11 +106,12 @@ def _color_layer(slots: list[Any], materials: MaterialTable) -> str | None:
 
 
 def object_options(ob: Any) -> dict[str, Any]:
-    """What an object adds to its instances (:class:`InstanceData`'s fields): Blender's shadow ray visibility
-    (``visible_shadow``, from 3.0 on) and ``object.celbound``'s lines."""
+    """What an object adds to its instances (:class:`InstanceData`'s fields): Blender's camera and shadow ray
+    visibility (``visible_camera``, ``visible_shadow``, from 3.0 on) and ``object.celbound``'s lines."""
     lines = ob.celbound
     return {
         "casts_shadows": bool(getattr(ob, "visible_shadow", True)),
+        "camera_visible": bool(getattr(ob, "visible_camera", True)),
         "outline": bool(lines.outline),
         "outline_width": float(lines.outline_width),
         "outline_color": tuple(lines.outline_color) if lines.use_outline_color else None,
@@ -165,9 +166,3 @@ def _shows_self(inst: Any) -> bool:
     if not inst.is_instance and len(getattr(ob, "particle_systems", ())):
         return bool(getattr(ob, "show_instancer_for_render", True))
     return True
-
-
-def _visible(inst: Any) -> bool:
-    """Camera-ray visibility (``visible_camera`` exists from 3.0 on)."""
-    ob = inst.object
-    return bool(getattr(ob, "visible_camera", True))

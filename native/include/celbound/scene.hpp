@@ -22,6 +22,9 @@ namespace celbound {
 // own line width or colour wins over these; these win over the render settings').
 struct ObjectOptions {
     bool casts_shadows = true;
+    // false: hidden from the camera (Blender's Visible To › Camera off): camera rays (RayKind::Camera) pass
+    // through it; it still casts shadows (as casts_shadows says) and bounces light.
+    bool camera_visible = true;
     // A holdout (Blender's holdout collections and objects): where it is the visible surface the image is
     // (0, 0, 0, 0) and the band pass -1; the object and normal passes keep it. It still occludes what lies
     // behind it and casts shadows.
@@ -97,6 +100,9 @@ struct IrradianceVolume {
 // Which triangles a closest-hit query skips: none, or those whose front faces the ray (in object space;
 // an instance whose transform mirrors keeps its object-space winding).
 enum class Culling { None, FrontFaces };
+// Camera rays (primary, anti-aliasing and blend-layer rays) skip instances hidden from the camera
+// (ObjectOptions::camera_visible); every other ray sees them.
+enum class RayKind { Secondary, Camera };
 
 // The material of a slot that maps to nothing.
 const Material& default_material();
@@ -154,14 +160,14 @@ public:
 
     // Ray queries; valid only after prepare(). `closest_hit` fills `hit` and returns hit.found(); the hit
     // is the best-ranked one by the order-independent rule of hit_order.hpp (packet.hpp gives the same).
-    bool closest_hit(const Ray& ray, Hit& hit, Culling culling = Culling::None) const;
+    bool closest_hit(const Ray& ray, Hit& hit, Culling culling = Culling::None, RayKind kind = RayKind::Secondary) const;
     // The top level over instances' world boxes (valid after prepare()).
     const Bvh& top_level() const { return top_level_; }
     bool any_hit(const Ray& ray) const;
     // The layers along a primary ray, front to back: the best-ranked hit that `after` outranks (hit_order.hpp),
     // with `after` set to its rank. Start from kBeforeEveryHit for closest_hit's hit. Transparent surfaces
     // are tested as closest_hit tests them (scene/alpha.hpp).
-    bool closest_hit_after(const Ray& ray, HitRank& after, Hit& hit) const;
+    bool closest_hit_after(const Ray& ray, HitRank& after, Hit& hit, RayKind kind = RayKind::Secondary) const;
     static constexpr HitRank kBeforeEveryHit{-kInfinity, -kInfinity, 0, 0};
     // Whether some material of the instance is transparent (valid after prepare()): the traversals run the
     // alpha test (scene/alpha.hpp) only in those, so opaque geometry never samples a texture there.

@@ -111,7 +111,8 @@ VisibilityRaster::VisibilityRaster(const Scene& scene, const CameraFrame& frame,
             stack.pop_back();
             if (!box_may_be_visible(world, region, node.box)) continue;
             if (node.is_leaf()) {
-                for (std::uint32_t k = node.first; k < node.first + node.count; ++k) visible.push_back(top.primitives[k]);
+                for (std::uint32_t k = node.first; k < node.first + node.count; ++k)
+                    if (scene.instances()[top.primitives[k]].options.camera_visible) visible.push_back(top.primitives[k]);
             } else {
                 stack.push_back(node.first);
                 stack.push_back(node.first + 1);
@@ -195,7 +196,7 @@ std::uint64_t VisibilityRaster::resolve(const TileSamples& samples, int bx, int 
                     continue;
                 }
             }
-            scene_.closest_hit(ray, hit);
+            scene_.closest_hit(ray, hit, Culling::None, RayKind::Camera);
             ++traced;
         }
     return traced;

@@ -15,7 +15,7 @@ vec4 sample_color(const FrameContext& f, float fx, float fy, std::uint32_t px, s
     const Ray ray = primary_ray(f.frame, fx, fy);
     scratch.proven.clear();  // a sample's own hit: the proofs of the pixel's hit do not cover it
     Hit hit;
-    const bool found = f.scene.closest_hit(ray, hit);
+    const bool found = f.scene.closest_hit(ray, hit, Culling::None, RayKind::Camera);
     if (f.hulls) {
         const std::uint32_t h = f.hulls->hull_before(ray, hit);
         if (h != kInvalidIndex) return vec4(f.scene.material(h).hull_color, 1.0f);

@@ -23,11 +23,11 @@ vec4 FrameContext::blend_behind(const Ray& ray, const SurfacePoint& front, const
     if (!(front_alpha < 1.0f)) return front_color;
     HitRank after = Scene::kBeforeEveryHit;
     Hit hit;
-    scene.closest_hit_after(ray, after, hit);  // the front surface itself
+    scene.closest_hit_after(ray, after, hit, RayKind::Camera);  // the front surface itself
     vec4 sum = front_color * front_alpha;
     float weight = 1.0f - front_alpha;
     for (int layer = 1; layer < kBlendLayers && weight > 0.0f; ++layer) {
-        if (!scene.closest_hit_after(ray, after, hit)) {
+        if (!scene.closest_hit_after(ray, after, hit, RayKind::Camera)) {
             sum += background * weight;
             break;
         }

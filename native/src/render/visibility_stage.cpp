@@ -153,9 +153,10 @@ void trace_visibility(FrameContext& f) {
                 if (raster) {
                     fallback += raster->resolve(samples, bx + f.x0, by + f.y0, w, h, rays, hits);
                 } else if (f.settings.packets) {
-                    closest_hits(f.scene, std::span<const Ray>(rays, n), std::span<Hit>(hits, n));
+                    closest_hits(f.scene, std::span<const Ray>(rays, n), std::span<Hit>(hits, n), PacketKernel::Best,
+                                 RayKind::Camera);
                 } else {
-                    for (std::size_t k = 0; k < n; ++k) f.scene.closest_hit(rays[k], hits[k]);
+                    for (std::size_t k = 0; k < n; ++k) f.scene.closest_hit(rays[k], hits[k], Culling::None, RayKind::Camera);
                 }
                 f.scene.surfaces_at(std::span<const Ray>(rays, n), std::span<const Hit>(hits, n),
                                    std::span<SurfacePoint>(surfaces, n));

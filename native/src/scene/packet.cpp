@@ -76,6 +76,7 @@ struct Packet {
     alignas(64) float top_entry[kMaxPacketRays];  // entry into the top-level leaf of the current instance
     float group_bound[Shear::kMaxGroups];         // per lane group of the kernel: the largest bound in it
     std::uint64_t settled = 0;                    // any-hit traces: the lanes found occluded
+    bool camera = false;                          // closest hits of camera rays (RayKind::Camera)
 };
 
 // Bounds over a packet's lanes of the box test's inputs (the kernels' lane_bounds and misses_all).
@@ -183,12 +184,13 @@ void run_kernel(PacketKernel kernel, Packet& p, const Scene& scene, std::span<co
 
 }  // namespace
 
-void closest_hits(const Scene& scene, std::span<const Ray> rays, std::span<Hit> hits, PacketKernel kernel) {
+void closest_hits(const Scene& scene, std::span<const Ray> rays, std::span<Hit> hits, PacketKernel kernel, RayKind kind) {
     kernel = checked_kernel("closest_hits", rays.size(), hits.size(), kernel);
     for (Hit& h : hits) h = Hit{};
     if (rays.empty() || scene.top_level().nodes.empty()) return;
     Packet p;
     p.hits = hits.data();
+    p.camera = kind == RayKind::Camera;
     run_kernel<false>(kernel, p, scene, rays);
 }
 

@@ -25,11 +25,11 @@ bool packet_kernel_available(PacketKernel kernel);
 // The kernel Best stands for on this processor.
 PacketKernel best_packet_kernel();
 
-// Fills hits[i] with exactly what scene.closest_hit(rays[i], hits[i]) gives (no culling) for each of at most
+// Fills hits[i] with exactly what scene.closest_hit(rays[i], hits[i], Culling::None, kind) gives for each of at most
 // kMaxPacketRays rays (rays.size() == hits.size()). Fast when the rays are coherent (neighbouring primary
 // rays), correct for any. Valid after scene.prepare(). Throws InvalidArgument for a kernel not available.
 void closest_hits(const Scene& scene, std::span<const Ray> rays, std::span<Hit> hits,
-                  PacketKernel kernel = PacketKernel::Best);
+                  PacketKernel kernel = PacketKernel::Best, RayKind kind = RayKind::Secondary);
 
 // Sets occluded[i] to exactly scene.any_hit(rays[i]) (1: something that casts shadows lies on the ray
 // within its (t_min, t_max)) for each of at most kMaxPacketRays rays (as many results as rays). Fast for

@@ -446,7 +446,7 @@ struct OcclusionLeaf {
 // The top level: each instance of a leaf gets the lanes that met the leaf, in its object space. Per group:
 // to_object_space, safe_reciprocal and make_watertight_ray's shear, each as the scalar function computes it.
 // With Occlusion, instances that cast no shadows are skipped (as Scene::any_hit skips them) and mesh leaves
-// are OcclusionLeaf's.
+// are OcclusionLeaf's; camera rays skip instances hidden from the camera (as Scene::closest_hit).
 template <bool Occlusion>
 struct TopLeaf {
     Packet& p;
@@ -514,6 +514,8 @@ struct TopLeaf {
                 if (!inst.options.casts_shadows) continue;
                 lanes &= ~p.settled;
                 if (lanes == 0) return;
+            } else {
+                if (p.camera && !inst.options.camera_visible) continue;  // as Scene::closest_hit skips it
             }
             for_each_group(lanes, [&](int g, unsigned active) { to_object(inst, g, active, entry); });
             const Mesh& mesh = *scene.meshes()[inst.mesh];

@@ -96,29 +96,34 @@ void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const
 
 }  // namespace
 
-bool Scene::closest_hit(const Ray& ray, Hit& hit, Culling culling) const {
+bool Scene::closest_hit(const Ray& ray, Hit& hit, Culling culling, RayKind kind) const {
     hit = Hit{};
     HitRank best;
     traverse_wide(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max, best.bound,
                   [&](std::uint32_t, const BvhNode& node, float entry) {
                       for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                          const std::uint32_t instance = top_level_.primitives[k];
+                          if (kind == RayKind::Camera && !instances_[instance].options.camera_visible) continue;
                           if (culling == Culling::FrontFaces)
-                              closest_in_instance<true>(*this, top_level_.primitives[k], ray, entry, best, hit);
+                              closest_in_instance<true>(*this, instance, ray, entry, best, hit);
                           else
-                              closest_in_instance<false>(*this, top_level_.primitives[k], ray, entry, best, hit);
+                              closest_in_instance<false>(*this, instance, ray, entry, best, hit);
                       }
                       return false;
                   });
     return hit.found();
 }
 
-bool Scene::closest_hit_after(const Ray& ray, HitRank& after, Hit& hit) const {
+bool Scene::closest_hit_after(const Ray& ray, HitRank& after, Hit& hit, RayKind kind) const {
     hit = Hit{};
     HitRank best;
     traverse_wide(top_level_, ray.origin, safe_reciprocal(ray.direction), ray.t_min, ray.t_max, best.bound,
                   [&](std::uint32_t, const BvhNode& node, float entry) {
-                      for (std::uint32_t k = node.first; k < node.first + node.count; ++k)
-                          closest_in_instance<false>(*this, top_level_.primitives[k], ray, entry, best, hit, &after);
+                      for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
+                          const std::uint32_t instance = top_level_.primitives[k];
+                          if (kind == RayKind::Camera && !instances_[instance].options.camera_visible) continue;
+                          closest_in_instance<false>(*this, instance, ray, entry, best, hit, &after);
+                      }
                       return false;
                   });
     if (hit.found()) after = best;
