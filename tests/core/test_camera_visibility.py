@@ -21,8 +21,13 @@ def scene_with_sphere(sphere: bool = True, camera_visible: bool = True, casts_sh
     scene.add_instance(scene.add_mesh(p, t, normals=n), object_id=1, materials=[mat])
     if sphere:
         p, t, n = uv_sphere(1.0, center=(0.0, 0.0, 1.2), n_lon=48, n_lat=24)
-        scene.add_instance(scene.add_mesh(p, t, normals=n), object_id=2, materials=[mat],
-                           camera_visible=camera_visible, casts_shadows=casts_shadows)
+        scene.add_instance(
+            scene.add_mesh(p, t, normals=n),
+            object_id=2,
+            materials=[mat],
+            camera_visible=camera_visible,
+            casts_shadows=casts_shadows,
+        )
     scene.add_light("sun", direction=(0.6, 0.2, -1.0), energy=3.0)
     scene.set_world(color=(0.2, 0.3, 0.5), strength=0.3)
     scene.set_camera(prim.look_at(np.array([0.0, -8.0, 4.0]), (0, 0, 0.7)), lens=40.0)
@@ -56,8 +61,13 @@ def test_hidden_and_casting_no_shadow_is_the_scene_without_it():
 
 @pytest.mark.parametrize(
     "kw",
-    [dict(bounces=1), dict(bounces=1, indirect="path", bounce_samples=4), dict(antialias=4), dict(packets=False),
-     dict(visibility="raster")],
+    [
+        dict(bounces=1),
+        dict(bounces=1, indirect="path", bounce_samples=4),
+        dict(antialias=4),
+        dict(packets=False),
+        dict(visibility="raster"),
+    ],
     ids=["cache", "path", "antialias", "single-rays", "raster"],
 )
 def test_exact_equals_off_and_every_camera_ray_skips_it(kw):

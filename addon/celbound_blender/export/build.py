@@ -49,7 +49,9 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
             continue
         if invertible(inst.transform):
             try:
-                scene.instance_ids[index] = scene.add_instance(mesh_ids[inst.mesh], transform=inst.transform, **options)
+                scene.instance_ids[index] = scene.add_instance(
+                    mesh_ids[inst.mesh], transform=inst.transform, **options
+                )
                 continue
             except ValueError:  # nearly singular after all (the core's float inverse overflows)
                 pass

@@ -96,7 +96,9 @@ def export_mesh(mesh: Any, key: str, color_layer: str | None = None) -> MeshData
     positions = co[corner_vertex]
     # (Blender 3.4 keeps an infinite coordinate as ±FLT_MAX, whose normals overflow.)
     if not np.all(np.isfinite(positions)) or (positions.size and float(np.abs(positions).max()) > 1e30):
-        raise ExportError(f"mesh {mesh.name!r}: vertex positions are not finite (NaN, infinity or beyond 1e30)")
+        raise ExportError(
+            f"mesh {mesh.name!r}: vertex positions are not finite (NaN, infinity or beyond 1e30)"
+        )
     normals = compat.corner_normals(mesh)
     uv_layer = mesh.uv_layers.active
     uvs = _get(uv_layer.data, "uv", nl, np.float32, 2) if uv_layer is not None else None
