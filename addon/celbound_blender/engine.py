@@ -245,11 +245,17 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
                 pass
 
 
+def _job_handlers() -> tuple[Any, ...]:
+    """Where F12 jobs end (session.end_jobs): a render completed or cancelled, a file loaded."""
+    h = bpy.app.handlers
+    return (h.render_complete, h.render_cancel, h.load_post)
+
+
 def register() -> None:
     from . import session
 
     bpy.utils.register_class(CelboundRenderEngine)
-    for handlers in (bpy.app.handlers.render_complete, bpy.app.handlers.render_cancel):
+    for handlers in _job_handlers():
         if session.end_jobs not in handlers:
             handlers.append(session.end_jobs)
 
@@ -257,7 +263,7 @@ def register() -> None:
 def unregister() -> None:
     from . import session
 
-    for handlers in (bpy.app.handlers.render_complete, bpy.app.handlers.render_cancel):
+    for handlers in _job_handlers():
         if session.end_jobs in handlers:
             handlers.remove(session.end_jobs)
     bpy.utils.unregister_class(CelboundRenderEngine)

@@ -36,7 +36,12 @@ def job_state(key: str) -> JobState:
 
 
 def end_jobs(*_args: Any) -> None:
+    """Frees every job's sync and core scene: after a render completes or is cancelled, and when a file is
+    loaded (registered persistent: Blender drops other handlers when it loads a file)."""
     _jobs.clear()
+
+
+end_jobs._bpy_persistent = True  # what bpy.app.handlers.persistent sets (this module imports no bpy)
 
 
 def prepare_frame(

@@ -184,3 +184,79 @@ out["shadowed"] = [int((r.passes["band"] == 0).sum()) for r in (seen, hidden, go
     assert len(out["objects"][0]) == 2 and len(out["objects"][1]) == 1, out
     seen, hidden, gone = out["shadowed"]
     assert hidden > 50 and gone < hidden / 4, out
+
+
+@needs_bpy
+def test_mix_shader_factor_render_uv_map_and_linked_world_colour(tmp_path):
+    """A Mix Shader's factor picks the BSDF whose colour the toon shading takes (Fac 0: Shader 1, as Blender
+    shows it); the UV map marked for rendering is the one used, not the one active for editing; a world
+    colour from a texture is reported, not silently replaced."""
+    out = run_bpy(
+        """
+scene = new_scene(32, 32)
+add_camera(scene, location=(0.0, 0.0, 6.0), target=(0.0, 0.0, 0.0), lens=35)
+bpy.ops.mesh.primitive_plane_add(size=4.0)
+plane = bpy.context.object
+mat = bpy.data.materials.new("Mix"); mat.use_nodes = True
+nodes, links = mat.node_tree.nodes, mat.node_tree.links
+principled = next(n for n in nodes if n.type == "BSDF_PRINCIPLED")
+principled.inputs["Base Color"].default_value = (0.9, 0.05, 0.05, 1.0)
+diffuse = nodes.new("ShaderNodeBsdfDiffuse"); diffuse.inputs["Color"].default_value = (0.05, 0.9, 0.05, 1.0)
+mix = nodes.new("ShaderNodeMixShader")
+links.new(diffuse.outputs[0], mix.inputs[1]); links.new(principled.outputs[0], mix.inputs[2])
+output = next(n for n in nodes if n.type == "OUTPUT_MATERIAL"); links.new(mix.outputs[0], output.inputs["Surface"])
+plane.data.materials.append(mat)
+colours = {}
+for fac in (0.0, 0.3, 0.7, 1.0):
+    mix.inputs[0].default_value = fac
+    desc, _, _, _ = export(scene)
+    colours[fac] = list(desc.materials[desc.instances[0].materials[0]].base_color)
+out["colours"] = colours
+second = plane.data.uv_layers.new(name="UV2")
+for d in second.data:
+    d.uv = (0.25, 0.75)
+plane.data.uv_layers.active = second
+plane.data.uv_layers["UVMap"].active_render = True
+desc, _, _, _ = export(scene)
+uvs = desc.meshes[desc.instances[0].mesh].uvs
+out["uv_spread"] = float(uvs.max() - uvs.min())
+scene.world.use_nodes = True
+tree = scene.world.node_tree
+sky = tree.nodes.new("ShaderNodeTexSky")
+tree.links.new(sky.outputs[0], next(n for n in tree.nodes if n.type == "BACKGROUND").inputs["Color"])
+desc, _, _, _ = export(scene)
+out["warnings"] = list(desc.warnings)
+""",
+        tmp_path,
+    )
+    colours = {float(k): v for k, v in out["colours"].items()}
+    green, red = [0.05, 0.9, 0.05], [0.9, 0.05, 0.05]
+    for fac, want in ((0.0, green), (0.3, green), (0.7, red), (1.0, red)):
+        assert max(abs(a - b) for a, b in zip(colours[fac], want)) < 1e-3, (fac, colours)
+    assert out["uv_spread"] > 0.5, out  # UVMap's 0..1 square, not UV2's single point
+    assert any("Background" in w and "not followed" in w for w in out["warnings"]), out
+
+
+@needs_bpy
+def test_render_jobs_end_after_a_file_is_loaded(tmp_path):
+    """The handler that frees F12 jobs survives loading a file (Blender drops handlers not marked
+    persistent), so a render after File › Open frees its core scene as the first one did."""
+    out = run_bpy(
+        """
+import os
+from celbound_blender import session
+scene = new_scene(16, 16)
+add_camera(scene)
+bpy.ops.mesh.primitive_cube_add()
+render_exr(scene, "a.exr")
+out["after_first"] = len(session._jobs)
+path = os.path.abspath("shot.blend")
+bpy.ops.wm.save_as_mainfile(filepath=path)
+bpy.ops.wm.open_mainfile(filepath=path)
+out["registered"] = session.end_jobs in bpy.app.handlers.render_complete
+render_exr(bpy.context.scene, "b.exr")
+out["after_second"] = len(session._jobs)
+""",
+        tmp_path,
+    )
+    assert out == {"after_first": 0, "registered": True, "after_second": 0}, out

@@ -30,12 +30,15 @@ def export_depsgraph(
         warnings.append(f"emissive materials ({names}) glow but do not light other surfaces")
     warnings.extend(m.warning for m in materials.materials if m.warning)
     meshes = {inst.mesh for inst in instances}
+    world_data = world.export_world(depsgraph.scene_eval)
+    if world_data.warning:
+        warnings.append(world_data.warning)
     return SceneDescription(
         meshes={k: m for k, m in sorted(ids.meshes_used().items()) if k in meshes and m is not None},
         instances=instances,
         materials=materials.materials,
         lights=lights,
-        world=world.export_world(depsgraph.scene_eval),
+        world=world_data,
         camera=view_camera,
         volumes=probe.export_irradiance_volumes(depsgraph),
         warnings=warnings,

@@ -127,6 +127,7 @@ class WorldData:
     color: tuple[float, float, float] = (0.05, 0.05, 0.05)
     strength: float = 1.0
     transparent: bool = False
+    warning: str | None = None  # a node set-up the export does not follow
 
 
 @dataclass

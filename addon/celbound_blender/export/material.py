@@ -265,20 +265,35 @@ def _value(socket: Any) -> np.ndarray:
 
 
 def _surface_bsdf(tree: Any) -> Any:
+    """The BSDF whose colour the toon shading takes: of those the active output reaches, the one of the
+    largest weight through Mix Shaders (an unlinked factor; a linked one counts as 0.5; Add Shaders pass
+    their weight to both), the first reached on a tie (Shader 1 before Shader 2). Else any BSDF."""
     outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL"]
     outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
     for out in outputs:
         surface = out.inputs.get("Surface")
-        stack = [surface.links[0].from_node] if surface is not None and surface.is_linked else []
-        seen = set()
-        while stack:  # through mix/add shaders
-            node = stack.pop()
-            if node.name in seen:
+        if surface is None or not surface.is_linked:
+            continue
+        best, best_weight = None, 0.0
+        queue = [(surface.links[0].from_node, 1.0, 0)]
+        while queue:  # breadth first, Shader 1 before Shader 2
+            node, weight, depth = queue.pop(0)
+            if depth > 16 or weight <= 0.0:
                 continue
-            seen.add(node.name)
             if node.type in compat.BSDF_COLOR_SOCKETS:
-                return node
-            stack.extend(link.from_node for sock in node.inputs if sock.is_linked for link in sock.links)
+                if weight > best_weight:
+                    best, best_weight = node, weight
+            elif node.type == "MIX_SHADER":
+                fac = 0.5 if node.inputs[0].is_linked else min(max(float(node.inputs[0].default_value), 0.0), 1.0)
+                for sock, w in ((node.inputs[1], 1.0 - fac), (node.inputs[2], fac)):
+                    if sock.is_linked:
+                        queue.append((sock.links[0].from_node, weight * w, depth + 1))
+            else:  # Add Shader and other shader nodes: every linked input
+                queue.extend(
+                    (link.from_node, weight, depth + 1) for sock in node.inputs if sock.is_linked for link in sock.links
+                )
+        if best is not None:
+            return best
     return next((n for n in tree.nodes if n.type in compat.BSDF_COLOR_SOCKETS), None)
 
 

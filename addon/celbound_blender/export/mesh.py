@@ -51,6 +51,11 @@ def corner_colors(mesh: Any, layer: str | None, corner_vertex: np.ndarray | None
     return np.ascontiguousarray(values, dtype=np.float32)
 
 
+def render_uv_layer(mesh: Any) -> Any:
+    """The UV map Blender renders with (the one marked for rendering, not the one active for editing)."""
+    return next((layer for layer in mesh.uv_layers if layer.active_render), mesh.uv_layers.active)
+
+
 def content_key(mesh: Any, color_layer: str | None = None) -> str:
     """A digest of what the export reads: vertex positions, corners, faces, UVs, normals' inputs, the colours."""
     h = hashlib.blake2b(digest_size=16)
@@ -62,7 +67,7 @@ def content_key(mesh: Any, color_layer: str | None = None) -> str:
     h.update(_get(mesh.polygons, "material_index", nf, np.int32).tobytes())
     h.update(np.array([len(mesh.materials)], dtype=np.int64).tobytes())  # clamps the slots (export_mesh)
     h.update(_get(mesh.polygons, "use_smooth", nf, bool).tobytes())
-    uv = mesh.uv_layers.active
+    uv = render_uv_layer(mesh)
     if uv is not None:
         h.update(_quantized(_get(uv.data, "uv", nl, np.float32, 2), 2.0**-16))
     if getattr(mesh, "has_custom_normals", False):
@@ -100,7 +105,7 @@ def export_mesh(mesh: Any, key: str, color_layer: str | None = None) -> MeshData
             f"mesh {mesh.name!r}: vertex positions are not finite (NaN, infinity or beyond 1e30)"
         )
     normals = compat.corner_normals(mesh)
-    uv_layer = mesh.uv_layers.active
+    uv_layer = render_uv_layer(mesh)
     uvs = _get(uv_layer.data, "uv", nl, np.float32, 2) if uv_layer is not None else None
     return MeshData(
         key=key,

@@ -19,12 +19,27 @@ def export_world(scene: Any) -> WorldData:
         if background is not None:
             color = background.inputs["Color"]
             strength = background.inputs["Strength"]
+            sources = ", ".join(
+                f"{s.name} from {s.links[0].from_node.name!r}" for s in (color, strength) if s.is_linked
+            )
+            warning = None
+            if sources:
+                warning = (
+                    f"world {world.name!r}: the Background's {sources} is not followed (textures and other nodes are "
+                    f"not rendered); its own value ({_describe(color, strength)}) is the ambient light and background"
+                )
             return WorldData(
                 color=tuple(color.default_value)[:3],
                 strength=float(strength.default_value),
                 transparent=transparent,
+                warning=warning,
             )
     return WorldData(color=tuple(world.color)[:3], strength=1.0, transparent=transparent)
+
+
+def _describe(color: Any, strength: Any) -> str:
+    r, g, b = tuple(color.default_value)[:3]
+    return f"colour ({r:.2f}, {g:.2f}, {b:.2f}), strength {float(strength.default_value):.2f}"
 
 
 def _background_node(tree: Any) -> Any:
