@@ -18,6 +18,10 @@
 
 namespace celbound {
 
+// Camera rays (primary, anti-aliasing and blend-layer rays) skip instances hidden from the camera
+// (ObjectOptions::camera_visible); every other ray sees them.
+enum class RayKind { Secondary, Camera };
+
 // What an object adds to its instance: whether it blocks shadow rays and how its lines look (a material's
 // own line width or colour wins over these; these win over the render settings').
 struct ObjectOptions {
@@ -25,6 +29,8 @@ struct ObjectOptions {
     // false: hidden from the camera (Blender's Visible To › Camera off): camera rays (RayKind::Camera) pass
     // through it; it still casts shadows (as casts_shadows says) and bounces light.
     bool camera_visible = true;
+    // Whether rays of `kind` meet the instance (the closest-hit queries' one rule).
+    bool seen_by(RayKind kind) const { return camera_visible || kind != RayKind::Camera; }
     // A holdout (Blender's holdout collections and objects): where it is the visible surface the image is
     // (0, 0, 0, 0) and the band pass -1; the object and normal passes keep it. It still occludes what lies
     // behind it and casts shadows.
@@ -100,9 +106,6 @@ struct IrradianceVolume {
 // Which triangles a closest-hit query skips: none, or those whose front faces the ray (in object space;
 // an instance whose transform mirrors keeps its object-space winding).
 enum class Culling { None, FrontFaces };
-// Camera rays (primary, anti-aliasing and blend-layer rays) skip instances hidden from the camera
-// (ObjectOptions::camera_visible); every other ray sees them.
-enum class RayKind { Secondary, Camera };
 
 // The material of a slot that maps to nothing.
 const Material& default_material();

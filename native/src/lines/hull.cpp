@@ -103,7 +103,7 @@ HullLayer::HullLayer(const Scene& scene, const CameraFrame& frame, const Outline
         return line_width_pixels(outline, mat.hull_width, image_height) * (spacing + t * spread);
     };
     for (const Instance& inst : scene.instances()) {
-        if (!inst.options.camera_visible) continue;  // a hull is seen by the camera only
+        if (!inst.options.seen_by(RayKind::Camera)) continue;  // a hull is seen by the camera only
         const MeshData& d = scene.meshes()[inst.mesh]->data;
         std::vector<uvec3> triangles;
         std::vector<std::uint32_t> materials;

@@ -112,7 +112,7 @@ VisibilityRaster::VisibilityRaster(const Scene& scene, const CameraFrame& frame,
             if (!box_may_be_visible(world, region, node.box)) continue;
             if (node.is_leaf()) {
                 for (std::uint32_t k = node.first; k < node.first + node.count; ++k)
-                    if (scene.instances()[top.primitives[k]].options.camera_visible) visible.push_back(top.primitives[k]);
+                    if (scene.instances()[top.primitives[k]].options.seen_by(RayKind::Camera)) visible.push_back(top.primitives[k]);
             } else {
                 stack.push_back(node.first);
                 stack.push_back(node.first + 1);

@@ -16,7 +16,7 @@ namespace {
 struct BlockPixels {
     const LeafDecision* decision[kMaxPacketRays];
     bool slack_failed[kMaxPacketRays];
-    bool asked[kMaxPacketRays];  // decision and slack_failed are set
+    bool asked[kMaxPacketRays] = {};  // decision and slack_failed are set (never without packets)
     std::uint32_t proofs_applied[kMaxPacketRays];
     std::vector<LightTerm> terms;       // kMaxPacketRays × lights
     std::vector<std::int8_t> visible;   // kMaxPacketRays × lights
@@ -164,7 +164,7 @@ void shade_pixels(FrameContext& f) {
                 PointShading shading;
                 bool proof_code = false;  // shaded without rays because proofs answered its shadow tests
                 bool slack_failed;
-                const bool asked = k >= 0 && block.asked[k];
+                const bool asked = block.asked[k];
                 const LeafDecision* decision = asked ? block.decision[k] : f.pruned_decision(p, slack_failed);
                 if (asked) slack_failed = block.slack_failed[k];
                 const bool pruned = decision != nullptr;
@@ -217,15 +217,11 @@ void shade_pixels(FrameContext& f) {
                 if (!f.result.lighting.empty()) f.result.lighting[p] = shading.lighting;
                 if (f.pruning) f.result.prune[p] = proof_code ? kPruneProvenNoRays : static_cast<std::int32_t>(shading.path);
             };
-            KnownVisibility known[kMaxPacketRays];
-            const KnownVisibility none;
+            KnownVisibility known[kMaxPacketRays];  // without packets: nothing known (the defaults)
             for_each_block(tile, [&](int bx, int by, int w, int h) {
                 if (shadow_packets) first_shadow_rays(f, bx, by, w, h, scratch, known, block);
                 for (int dy = 0; dy < h; ++dy)
-                    for (int dx = 0; dx < w; ++dx) {
-                        const int k = dy * w + dx;
-                        shade_pixel(bx + dx, by + dy, shadow_packets ? k : -1, shadow_packets ? known[k] : none);
-                    }
+                    for (int dx = 0; dx < w; ++dx) shade_pixel(bx + dx, by + dy, dy * w + dx, known[dy * w + dx]);
             });
             counts.shadow += counters.shadow_rays;
             counts.bounce += counters.bounce_rays;

@@ -76,7 +76,7 @@ struct Packet {
     alignas(64) float top_entry[kMaxPacketRays];  // entry into the top-level leaf of the current instance
     float group_bound[Shear::kMaxGroups];         // per lane group of the kernel: the largest bound in it
     std::uint64_t settled = 0;                    // any-hit traces: the lanes found occluded
-    bool camera = false;                          // closest hits of camera rays (RayKind::Camera)
+    RayKind kind = RayKind::Secondary;            // closest hits: which rays these are
 };
 
 // Bounds over a packet's lanes of the box test's inputs (the kernels' lane_bounds and misses_all).
@@ -190,7 +190,7 @@ void closest_hits(const Scene& scene, std::span<const Ray> rays, std::span<Hit> 
     if (rays.empty() || scene.top_level().nodes.empty()) return;
     Packet p;
     p.hits = hits.data();
-    p.camera = kind == RayKind::Camera;
+    p.kind = kind;
     run_kernel<false>(kernel, p, scene, rays);
 }
 

@@ -515,7 +515,7 @@ struct TopLeaf {
                 lanes &= ~p.settled;
                 if (lanes == 0) return;
             } else {
-                if (p.camera && !inst.options.camera_visible) continue;  // as Scene::closest_hit skips it
+                if (!inst.options.seen_by(p.kind)) continue;  // as Scene::closest_hit skips it
             }
             for_each_group(lanes, [&](int g, unsigned active) { to_object(inst, g, active, entry); });
             const Mesh& mesh = *scene.meshes()[inst.mesh];

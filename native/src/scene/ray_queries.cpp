@@ -103,7 +103,7 @@ bool Scene::closest_hit(const Ray& ray, Hit& hit, Culling culling, RayKind kind)
                   [&](std::uint32_t, const BvhNode& node, float entry) {
                       for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
                           const std::uint32_t instance = top_level_.primitives[k];
-                          if (kind == RayKind::Camera && !instances_[instance].options.camera_visible) continue;
+                          if (!instances_[instance].options.seen_by(kind)) continue;
                           if (culling == Culling::FrontFaces)
                               closest_in_instance<true>(*this, instance, ray, entry, best, hit);
                           else
@@ -121,7 +121,7 @@ bool Scene::closest_hit_after(const Ray& ray, HitRank& after, Hit& hit, RayKind 
                   [&](std::uint32_t, const BvhNode& node, float entry) {
                       for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
                           const std::uint32_t instance = top_level_.primitives[k];
-                          if (kind == RayKind::Camera && !instances_[instance].options.camera_visible) continue;
+                          if (!instances_[instance].options.seen_by(kind)) continue;
                           closest_in_instance<false>(*this, instance, ray, entry, best, hit, &after);
                       }
                       return false;
