@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import math
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -225,18 +225,13 @@ def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, boo
     tree = compat.material_node_tree(material)
     if tree is None:
         return None, True
-    outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL"]
-    outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
+    outputs = _material_outputs(tree)
     surface = outputs[0].inputs.get("Surface") if outputs else None
     if surface is None or not surface.is_linked:
         return None, True
     total = np.zeros(3)
     has_bsdf = False
-    stack = [(surface.links[0].from_node, 1.0, 0)]
-    while stack:
-        node, weight, depth = stack.pop()
-        if depth > 16 or weight <= 0.0:
-            continue
+    for node, weight in _surface_shaders(surface):
         if node.type == "EMISSION":
             total += weight * _value(node.inputs["Color"])[:3] * float(_value(node.inputs["Strength"]))
         elif node.type in compat.BSDF_COLOR_SOCKETS:
@@ -244,15 +239,6 @@ def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, boo
             color, strength = compat.principled_emission_sockets(node)
             if color is not None and strength is not None:
                 total += weight * _value(color)[:3] * float(_value(strength))
-        elif node.type == "MIX_SHADER":
-            fac = 0.5 if node.inputs[0].is_linked else float(node.inputs[0].default_value)
-            for sock, w in ((node.inputs[1], 1.0 - fac), (node.inputs[2], fac)):
-                if sock.is_linked:
-                    stack.append((sock.links[0].from_node, weight * w, depth + 1))
-        elif node.type == "ADD_SHADER":
-            for sock in node.inputs:
-                if sock.is_linked:
-                    stack.append((sock.links[0].from_node, weight, depth + 1))
         else:
             has_bsdf = True  # a shader Celbound does not follow: keep the lit bands
     if not np.any(total > 0.0):
@@ -264,34 +250,48 @@ def _value(socket: Any) -> np.ndarray:
     return np.atleast_1d(np.asarray(socket.default_value, dtype=np.float64))
 
 
-def _surface_bsdf(tree: Any) -> Any:
-    """The BSDF whose colour the toon shading takes: of those the active output reaches, the one of the
-    largest weight through Mix Shaders (an unlinked factor; a linked one counts as 0.5; Add Shaders pass
-    their weight to both), the first reached on a tie (Shader 1 before Shader 2). Else any BSDF."""
+def _material_outputs(tree: Any) -> list[Any]:
+    """The tree's Material Output nodes, the active one first."""
     outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL"]
     outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
-    for out in outputs:
+    return outputs
+
+
+def _surface_shaders(surface: Any) -> Iterator[tuple[Any, float]]:
+    """The shader nodes that a linked Surface socket reaches through Mix and Add Shaders, each with its
+    weight: a Mix Shader's branches are weighted by its unlinked factor (a linked one counts as 0.5), an Add
+    Shader's each get its whole weight; Shader 1's branch comes before Shader 2's. At most 16 deep; branches
+    of no weight are left out."""
+    stack = [(surface.links[0].from_node, 1.0, 0)]
+    while stack:
+        node, weight, depth = stack.pop()
+        if depth > 16 or weight <= 0.0:
+            continue
+        if node.type == "MIX_SHADER":
+            fac = 0.5 if node.inputs[0].is_linked else min(max(float(node.inputs[0].default_value), 0.0), 1.0)
+            branches = [(node.inputs[1], 1.0 - fac), (node.inputs[2], fac)]
+        elif node.type == "ADD_SHADER":
+            branches = [(sock, 1.0) for sock in node.inputs]
+        else:
+            yield node, weight
+            continue
+        for sock, w in reversed(branches):  # popped first to last
+            if sock.is_linked:
+                stack.append((sock.links[0].from_node, weight * w, depth + 1))
+
+
+def _surface_bsdf(tree: Any) -> Any:
+    """The BSDF whose colour the toon shading takes: of those the active output reaches
+    (:func:`_surface_shaders`), the one of the largest weight, the first reached on a tie (Shader 1 before
+    Shader 2). Else any BSDF."""
+    for out in _material_outputs(tree):
         surface = out.inputs.get("Surface")
         if surface is None or not surface.is_linked:
             continue
         best, best_weight = None, 0.0
-        queue = [(surface.links[0].from_node, 1.0, 0)]
-        while queue:  # breadth first, Shader 1 before Shader 2
-            node, weight, depth = queue.pop(0)
-            if depth > 16 or weight <= 0.0:
-                continue
-            if node.type in compat.BSDF_COLOR_SOCKETS:
-                if weight > best_weight:
-                    best, best_weight = node, weight
-            elif node.type == "MIX_SHADER":
-                fac = 0.5 if node.inputs[0].is_linked else min(max(float(node.inputs[0].default_value), 0.0), 1.0)
-                for sock, w in ((node.inputs[1], 1.0 - fac), (node.inputs[2], fac)):
-                    if sock.is_linked:
-                        queue.append((sock.links[0].from_node, weight * w, depth + 1))
-            else:  # Add Shader and other shader nodes: every linked input
-                queue.extend(
-                    (link.from_node, weight, depth + 1) for sock in node.inputs if sock.is_linked for link in sock.links
-                )
+        for node, weight in _surface_shaders(surface):
+            if node.type in compat.BSDF_COLOR_SOCKETS and weight > best_weight:
+                best, best_weight = node, weight
         if best is not None:
             return best
     return next((n for n in tree.nodes if n.type in compat.BSDF_COLOR_SOCKETS), None)
