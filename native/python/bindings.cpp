@@ -602,7 +602,7 @@ PYBIND11_MODULE(_core, m) {
                const py::object& emission_color, float emission_strength, bool receives_shadows, bool hull,
                float hull_width, bool hull_width_pixels, const py::object& hull_color,
                const std::string& texture_interpolation, const std::string& texture_extension, float alpha,
-               const std::string& alpha_mode, float alpha_threshold) {
+               const std::string& alpha_mode, float alpha_threshold, const py::object& texture_transform) {
                 Material mat;
                 mat.alpha = alpha;
                 mat.alpha_threshold = alpha_threshold;
@@ -629,6 +629,13 @@ PYBIND11_MODULE(_core, m) {
                     else if (texture_extension != "repeat")
                         bad("texture_extension: expected 'repeat', 'extend' or 'clip', got '" + texture_extension + "'");
                     mat.texture = std::make_shared<const Texture>(std::move(t));
+                }
+                if (!texture_transform.is_none()) {
+                    // Rows (u', v') of columns (u, v, 1), as numpy writes a 2 x 3 affine map.
+                    auto m = as_array<float>(texture_transform, "texture_transform", 3);
+                    if (m.shape(0) != 2) bad("texture_transform: expected a 2 x 3 matrix");
+                    mat.texture_mapping = {vec2(m.at(0, 0), m.at(1, 0)), vec2(m.at(0, 1), m.at(1, 1)),
+                                           vec2(m.at(0, 2), m.at(1, 2))};
                 }
                 mat.outline = outline;
                 mat.outline_width = outline_width;
@@ -667,7 +674,8 @@ PYBIND11_MODULE(_core, m) {
             py::arg("hull_width") = kMaterial.hull_width, py::arg("hull_width_pixels") = kMaterial.hull_width_pixels,
             py::arg("hull_color") = rgb(kMaterial.hull_color), py::arg("texture_interpolation") = "linear",
             py::arg("texture_extension") = "repeat", py::arg("alpha") = kMaterial.alpha,
-            py::arg("alpha_mode") = "opaque", py::arg("alpha_threshold") = kMaterial.alpha_threshold)
+            py::arg("alpha_mode") = "opaque", py::arg("alpha_threshold") = kMaterial.alpha_threshold,
+            py::arg("texture_transform") = py::none())
         .def(
             "_add_light",
             [](BoundScene& s, const std::string& type, const py::object& color, float energy, const py::object& position,

@@ -12,13 +12,14 @@ from celbound import primitives as prim
 from .test_pruning import assert_identical, render
 
 
-def textured_quad(uv_scale=1.0, **material):
+def textured_quad(uv_scale=1.0, alpha_checker=False, **material):
     """A 2 x 2 checker (black, white) on a quad that fills the orthographic view; uvs span [0, uv_scale]
-    shifted to centre on 0.5."""
+    shifted to centre on 0.5. With alpha_checker the black texels are transparent (alpha 0)."""
     scene = celbound.Scene()
     tex = np.zeros((2, 2, 4), dtype=np.float32)
-    tex[..., 3] = 1.0
+    tex[..., 3] = 0.0 if alpha_checker else 1.0
     tex[0, 1, :3] = tex[1, 0, :3] = 1.0
+    tex[0, 1, 3] = tex[1, 0, 3] = 1.0
     mat = scene.add_material(base_color=(1.0, 1.0, 1.0), shade_color=(1.0, 1.0, 1.0), texture=tex, **material)
     p = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], dtype=np.float32)
     lo, hi = 0.5 - 0.5 * uv_scale, 0.5 + 0.5 * uv_scale
@@ -64,5 +65,38 @@ def test_bad_names_are_refused_and_pruning_stays_exact():
     scene = textured_quad(3.0, texture_interpolation="closest", texture_extension="clip")
     scene.add_light("sun", direction=(0.2, 0.1, -1.0), energy=3.0)
     for kw in (dict(bands=2, bounces=0), dict(bands=3, bounces=1, bounce_samples=4, indirect="path")):
+        assert_identical(render(scene, width=40, height=40, pruning="off", **kw),
+                         render(scene, width=40, height=40, pruning="exact", **kw))
+
+
+def test_texture_transform_maps_uvs_as_scaled_uvs_would():
+    # u' = 2u − 0.5, v' = 2v − 0.5 (a Mapping node's scale 2 about the centre) on uvs over [0, 1] reads what
+    # uvs over [−0.5, 1.5] read: exactly, as doubling and subtracting a half are exact in float here.
+    mapped = image(textured_quad(1.0, texture_interpolation="closest", texture_transform=[[2, 0, -0.5], [0, 2, -0.5]]))
+    scaled = image(textured_quad(2.0, texture_interpolation="closest"))
+    np.testing.assert_array_equal(mapped, scaled)
+    # Swapping u and v mirrors the checker across the diagonal: a 2 x 2 checker is symmetric, so the image
+    # stays; u' = u + 0.5 shifts it by one texel, which inverts a 2 x 2 checker.
+    plain = image(textured_quad(texture_interpolation="closest"))
+    np.testing.assert_array_equal(image(textured_quad(texture_interpolation="closest", texture_transform=[[0, 1, 0], [1, 0, 0]])), plain)
+    shifted = image(textured_quad(texture_interpolation="closest", texture_transform=[[1, 0, 0.5], [0, 1, 0]]))
+    np.testing.assert_array_equal(shifted, 1.0 - plain)
+    # The identity given explicitly changes no bit.
+    linear = image(textured_quad(1.3))
+    np.testing.assert_array_equal(image(textured_quad(1.3, texture_transform=[[1, 0, 0], [0, 1, 0]])), linear)
+
+
+def test_texture_transform_is_validated_and_keeps_pruning_exact():
+    for bad in ([[1, 0], [0, 1]], [[1, 0, 0]], [[1, 0, float("nan")], [0, 1, 0]], "x"):
+        with pytest.raises(ValueError, match="texture_transform"):
+            textured_quad(texture_transform=bad)
+    # The alpha test reads the mapped texture too: a clip material whose holes the transform moves.
+    scene = textured_quad(1.0, alpha_checker=True, texture_transform=[[3.0, 0.4, 0.1], [-0.4, 3.0, 0.2]], alpha_mode="clip")
+    scene.add_light("sun", direction=(0.2, 0.1, -1.0), energy=3.0)
+    holes = render(scene, width=40, height=40).passes["object"] < 0
+    unmapped = textured_quad(1.0, alpha_checker=True, alpha_mode="clip")
+    assert 0.3 < holes.mean() < 0.7
+    assert np.count_nonzero(holes != (render(unmapped, width=40, height=40).passes["object"] < 0)) > 100
+    for kw in (dict(bands=2, bounces=0), dict(bands=3, bounces=1, bounce_samples=4, indirect="path"), dict(bands=3)):
         assert_identical(render(scene, width=40, height=40, pruning="off", **kw),
                          render(scene, width=40, height=40, pruning="exact", **kw))

@@ -74,6 +74,9 @@ class MaterialData:
     texture_key: str = ""
     texture_interpolation: str = "linear"  # the Image Texture node's: "linear" or "closest"
     texture_extension: str = "repeat"  # "repeat", "extend" or "clip"
+    # The Mapping node(s) between the UV map and the Image Texture node, as a 2 x 3 affine map of (u, v, 1);
+    # None: the UV map as it is.
+    texture_transform: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
     outline: bool = _core_default("outline")
     outline_width: float = _core_default("outline_width")
     outline_color: tuple[float, float, float] | None = None
@@ -102,10 +105,13 @@ class MaterialData:
     # The colour attribute Base Color reads (a Color Attribute / Attribute node; "" the mesh's render colour),
     # or None. Not a core argument: the mesh carries the colours.
     vertex_color: str | None = None
+    # The UV map the texture reads (a UV Map node's), or None for the mesh's render UV map. Not a core
+    # argument: the mesh carries the UVs.
+    uv_map: str | None = None
 
     def core_kwargs(self) -> dict[str, object]:
         """The keyword arguments of the core's ``Scene.add_material``: every field but the name and key."""
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key", "vertex_color", "warning")}
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key", "vertex_color", "uv_map", "warning")}
 
     def look(self) -> tuple[object, ...]:
         """Everything but the name and the texture's pixels (its key stands for them)."""

@@ -10,15 +10,18 @@ kept by image. Entries no export used are dropped at :meth:`IdMap.end`."""
 from __future__ import annotations
 
 from collections import Counter
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .description import ExportError, MaterialData, MeshData
+
+if TYPE_CHECKING:
+    from .mesh import CornerLayers
 
 # The export modules (they import bpy through compat) are imported where they are used, so that the sync's
 # update logic loads without Blender (tests/blender/test_viewport_logic.py).
 
-# (object name, colour layer the materials read) -> the content key of its evaluated mesh
-GeometryKey = tuple[str, "str | None"]
+# (object name, corner layers the materials read) -> the content key of its evaluated mesh
+GeometryKey = tuple[str, "CornerLayers"]
 
 
 class IdMap:
@@ -93,7 +96,7 @@ class IdMap:
             and data_name not in self._tagged_meshes
         )
 
-    def geometry(self, ob: Any, inst: Any, layer: str | None) -> MeshData | None:
+    def geometry(self, ob: Any, inst: Any, layer: CornerLayers) -> MeshData | None:
         """The export of an object's evaluated geometry (None: no triangles). Raises ExportError for geometry
         the core cannot take (the object is skipped)."""
         if ob.type != "MESH":
@@ -122,7 +125,7 @@ class IdMap:
         self._used["meshes"].add(key)
         return self._meshes[key]
 
-    def _mesh(self, mesh: Any, pointer: Any, layer: str | None, owner: GeometryKey | None = None) -> MeshData | None:
+    def _mesh(self, mesh: Any, pointer: Any, layer: CornerLayers, owner: GeometryKey | None = None) -> MeshData | None:
         from . import mesh as mesh_export
 
         key = mesh_export.content_key(mesh, layer)

@@ -4,12 +4,20 @@ of what they read (:func:`content_key`), by which :class:`.ids.IdMap` shares and
 from __future__ import annotations
 
 import hashlib
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from .. import compat
 from .description import ExportError, MeshData
+
+
+class CornerLayers(NamedTuple):
+    """Which per-corner layers an object's materials read: the colour attribute (None: no colours; "" the
+    render colour) and the UV map (None: the render UV map)."""
+
+    color: str | None = None
+    uv: str | None = None
 
 
 def _get(collection: Any, attr: str, count: int, dtype: type, width: int = 1) -> np.ndarray:
@@ -51,12 +59,16 @@ def corner_colors(mesh: Any, layer: str | None, corner_vertex: np.ndarray | None
     return np.ascontiguousarray(values, dtype=np.float32)
 
 
-def render_uv_layer(mesh: Any) -> Any:
-    """The UV map Blender renders with (the one marked for rendering, not the one active for editing)."""
+def render_uv_layer(mesh: Any, name: str | None = None) -> Any:
+    """The UV map named ``name`` (a UV Map node's), else the one Blender renders with (marked for rendering,
+    not the one active for editing)."""
+    named = mesh.uv_layers.get(name) if name else None
+    if named is not None:
+        return named
     return next((layer for layer in mesh.uv_layers if layer.active_render), mesh.uv_layers.active)
 
 
-def content_key(mesh: Any, color_layer: str | None = None) -> str:
+def content_key(mesh: Any, layers: CornerLayers = CornerLayers()) -> str:
     """A digest of what the export reads: vertex positions, corners, faces, UVs, normals' inputs, the colours."""
     h = hashlib.blake2b(digest_size=16)
     nv, nl, nf = len(mesh.vertices), len(mesh.loops), len(mesh.polygons)
@@ -67,7 +79,7 @@ def content_key(mesh: Any, color_layer: str | None = None) -> str:
     h.update(_get(mesh.polygons, "material_index", nf, np.int32).tobytes())
     h.update(np.array([len(mesh.materials)], dtype=np.int64).tobytes())  # clamps the slots (export_mesh)
     h.update(_get(mesh.polygons, "use_smooth", nf, bool).tobytes())
-    uv = render_uv_layer(mesh)
+    uv = render_uv_layer(mesh, layers.uv)
     if uv is not None:
         h.update(_quantized(_get(uv.data, "uv", nl, np.float32, 2), 2.0**-16))
     if getattr(mesh, "has_custom_normals", False):
@@ -75,15 +87,15 @@ def content_key(mesh: Any, color_layer: str | None = None) -> str:
     h.update(
         repr((getattr(mesh, "use_auto_smooth", False), getattr(mesh, "auto_smooth_angle", 0.0))).encode()
     )
-    if color_layer is not None:
-        h.update(repr(("colors", color_layer)).encode())
-        colors = corner_colors(mesh, color_layer)
+    if layers.color is not None:
+        h.update(repr(("colors", layers.color)).encode())
+        colors = corner_colors(mesh, layers.color)
         if colors is not None:
             h.update(_quantized(colors, 2.0**-12))
     return h.hexdigest()
 
 
-def export_mesh(mesh: Any, key: str, color_layer: str | None = None) -> MeshData | None:
+def export_mesh(mesh: Any, key: str, layers: CornerLayers = CornerLayers()) -> MeshData | None:
     """Per-corner arrays of an evaluated mesh, or None when it has no triangles."""
     compat.prepare_mesh(mesh)
     nt = len(mesh.loop_triangles)
@@ -105,7 +117,7 @@ def export_mesh(mesh: Any, key: str, color_layer: str | None = None) -> MeshData
             f"mesh {mesh.name!r}: vertex positions are not finite (NaN, infinity or beyond 1e30)"
         )
     normals = compat.corner_normals(mesh)
-    uv_layer = render_uv_layer(mesh)
+    uv_layer = render_uv_layer(mesh, layers.uv)
     uvs = _get(uv_layer.data, "uv", nl, np.float32, 2) if uv_layer is not None else None
     return MeshData(
         key=key,
@@ -114,5 +126,5 @@ def export_mesh(mesh: Any, key: str, color_layer: str | None = None) -> MeshData
         normals=normals,
         uvs=uvs,
         material_indices=material_indices,
-        colors=corner_colors(mesh, color_layer, corner_vertex),
+        colors=corner_colors(mesh, layers.color, corner_vertex),
     )

@@ -10,6 +10,7 @@ import numpy as np
 from . import light as light_export
 from .description import ExportCancelled, ExportError, InstanceData, LightData
 from .material import MaterialTable
+from .mesh import CornerLayers
 
 # Object types whose evaluated geometry becomes triangles (non-mesh ones through ``to_mesh``).
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
@@ -62,7 +63,7 @@ def export_instances(
         slots = [slot.material for slot in ob.material_slots]
         if not slots and ob.type == "MESH":
             slots = list(ob.data.materials)
-        layer = _color_layer(slots, materials)
+        layer = _corner_layers(slots, materials)
         try:
             data = geometry(ob, inst, layer)
         except ExportError as exc:
@@ -96,13 +97,13 @@ def export_instances(
     return instances, lights
 
 
-def _color_layer(slots: list[Any], materials: MaterialTable) -> str | None:
-    """The colour attribute the object's materials read into Base Color (the first one named), or None."""
-    for m in slots:
-        layer = materials.data(m).vertex_color
-        if layer is not None:
-            return layer
-    return None
+def _corner_layers(slots: list[Any], materials: MaterialTable) -> CornerLayers:
+    """The colour attribute the object's materials read into Base Color and the UV map their textures read
+    (each the first one a material names; one of each per mesh in the core)."""
+    exports = [materials.data(m) for m in slots]
+    color = next((d.vertex_color for d in exports if d.vertex_color is not None), None)
+    uv = next((d.uv_map for d in exports if d.uv_map is not None), None)
+    return CornerLayers(color, uv)
 
 
 def object_options(ob: Any) -> dict[str, Any]:

@@ -74,6 +74,7 @@ inline vec3 safe_reciprocal(const vec3& d) {
     return {rcp(d.x), rcp(d.y), rcp(d.z)};
 }
 
+inline bool all_finite(const vec2& v) { return std::isfinite(v.x) && std::isfinite(v.y); }
 inline bool all_finite(const vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 // A valid colour: every component finite and at least 0.

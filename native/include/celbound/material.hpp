@@ -21,6 +21,7 @@ struct Material {
     int bands = 0;                  // 0: use the render settings' band count
     std::vector<float> thresholds;  // ascending lighting values; non-empty overrides `bands` and the quantizer
     std::shared_ptr<const Texture> texture;  // multiplies the band colour; shared, never copied per use
+    TextureMapping texture_mapping;          // a surface point's uv into the texture
     bool outline = true;          // draw lines on this material's edges
     float outline_width = 0.0f;   // > 0: this material's line width (in the settings' unit); 0: the settings'
     bool has_outline_color = false;
@@ -58,6 +59,12 @@ struct Material {
     bool has_highlights() const { return specular_size > 0.0f || rim_width > 0.0f; }
     bool is_transparent() const { return alpha_mode != AlphaMode::Opaque; }
 };
+
+// The material's texel at a surface point's uv (white without a texture): the one look-up that colour,
+// albedo and the alpha test share.
+inline vec4 material_texel(const Material& material, vec2 uv) {
+    return material.texture ? sample_texture(*material.texture, material.texture_mapping.apply(uv)) : vec4(1.0f);
+}
 
 // The default shade colour for a base colour: the same hue, darker.
 inline vec3 default_shade_color(const vec3& base) { return base * 0.4f; }

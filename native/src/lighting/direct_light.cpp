@@ -62,14 +62,14 @@ float direct_lighting(const Scene& scene, const SurfacePoint& surface, bool shad
 
 float albedo(const Material& material, const vec2& uv) {
     vec3 c = material.base_color;
-    if (material.texture) c *= vec3(sample_texture(*material.texture, uv));
+    if (material.texture) c *= vec3(material_texel(material, uv));
     return std::min(1.0f, luminance(c));
 }
 
 float albedo(const Material& material, const SurfacePoint& surface) {
     if (!surface.colored) return albedo(material, surface.uv);
     vec3 c = material.base_color * surface.color;
-    if (material.texture) c *= vec3(sample_texture(*material.texture, surface.uv));
+    if (material.texture) c *= vec3(material_texel(material, surface.uv));
     return std::min(1.0f, luminance(c));
 }
 

@@ -90,7 +90,7 @@ Highlight FrameContext::highlight_of(const SurfacePoint& s, const Material& mate
 // Light and world colour tint it (tint.hpp): a function of the point alone, the same pruned or not.
 vec3 FrameContext::surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight,
                                  std::span<const LightTerm> terms) const {
-    vec4 texel = material.texture ? sample_texture(*material.texture, s.uv) : vec4(1.0f);
+    vec4 texel = material_texel(material, s.uv);
     if (s.colored) texel *= vec4(s.color, 1.0f);
     const vec3 lit = value > 0.0f ? lit_tint(tint, scene, s, terms) : vec3(1.0f);
     vec3 color = band_color(material, value, texel, tint.world, lit);

@@ -10,7 +10,7 @@ namespace celbound {
 
 float surface_alpha(const Material& material, const vec2& uv) {
     float alpha = material.alpha;
-    if (material.texture) alpha *= sample_texture(*material.texture, uv).w;
+    if (material.texture) alpha *= material_texel(material, uv).w;
     return std::clamp(alpha, 0.0f, 1.0f);  // NaN (never from validated input) would pass through std::clamp
 }
 

@@ -134,6 +134,9 @@ std::uint32_t Scene::add_material(Material material) {
     if (!finite_non_negative(material.hull_color)) throw InvalidArgument("hull_color: must be finite and non-negative");
     if (!in_range(material.alpha, 0.0f, 1.0f)) throw InvalidArgument("alpha: must lie in [0, 1]");
     if (!in_range(material.alpha_threshold, 0.0f, 1.0f)) throw InvalidArgument("alpha_threshold: must lie in [0, 1]");
+    const TextureMapping& mapping = material.texture_mapping;
+    if (!all_finite(mapping.u_axis) || !all_finite(mapping.v_axis) || !all_finite(mapping.offset))
+        throw InvalidArgument("texture_transform: must be finite");
     for (std::size_t i = 0; i < material.thresholds.size(); ++i) {
         if (!std::isfinite(material.thresholds[i])) throw InvalidArgument("thresholds: must be finite");
         if (i > 0 && material.thresholds[i] < material.thresholds[i - 1])
