@@ -98,7 +98,8 @@ out["half"] = [half.alpha_mode, half.alpha]
         tmp_path,
     )
     assert out["plain"] == ["opaque", 1.0]  # Alpha unlinked and 1: the image's alpha is not the surface's
-    assert out["half"] == ["hashed", 0.25]
+    # Hashed (3.4-4.1) and Dithered with a partial alpha (4.2+) render as their converged look: blended.
+    assert out["half"] == ["blend", 0.25]
 
 
 @needs_blender
@@ -112,3 +113,48 @@ def test_alpha_clip_in_blender_3_4(tmp_path):
     assert not card[32, 40]  # the hole
     assert not card[2, 18] and not card[61, 61]  # the clipped corners of the card (a disk remains)
     assert card[32, 40 + 14] and card[32, 40 - 14]  # the ring between them
+
+
+@needs_bpy
+def test_partial_alpha_renders_blended_with_clean_lines(tmp_path):
+    # A Dithered (4.2+) card of alpha 0.4 in front of a white wall, outlines on: it renders as the blend of
+    # its colour and the wall's, flat inside, with lines only along its border (a hashed sample a pixel left
+    # noise and a line around every hole: more than a third of the card's pixels dark).
+    out = run_bpy(
+        """
+scene = new_scene(80, 64)
+scene.world = bpy.data.worlds.new("W")
+scene.world.color = (0.1, 0.1, 0.1)
+def card(name, color, alpha, y, size):
+    mat = bpy.data.materials.new(name); mat.use_nodes = True
+    bsdf = next(nd for nd in mat.node_tree.nodes if nd.type == "BSDF_PRINCIPLED")
+    bsdf.inputs["Base Color"].default_value = (*color, 1.0); bsdf.inputs["Alpha"].default_value = alpha
+    if hasattr(mat, "surface_render_method"):
+        mat.surface_render_method = "DITHERED"
+    else:
+        mat.blend_method = "HASHED"
+    bpy.ops.mesh.primitive_plane_add(size=size, location=(0.0, y, 0.0), rotation=(1.5707963, 0.0, 0.0))
+    bpy.context.object.data.materials.append(mat)
+card("Wall", (1.0, 1.0, 1.0), 1.0, 1.0, 10.0)
+card("Glass", (0.0, 0.2, 1.0), 0.4, 0.0, 2.5)
+light = bpy.data.lights.new("Sun", "SUN"); light.energy = 3.0
+lo = bpy.data.objects.new("Sun", light); scene.collection.objects.link(lo); lo.rotation_euler = (1.5707963, 0.0, 0.0)
+cam = bpy.data.cameras.new("C"); cam.type = "ORTHO"; cam.ortho_scale = 5.0
+co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
+co.location = (0.0, -6.0, 0.0); co.rotation_euler = (1.5707963, 0.0, 0.0)
+scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = True
+result, desc = core_render(scene)
+out["mode"] = next(m.alpha_mode for m in desc.materials if m.name == "Glass")
+img = result.image[..., :3]
+inner = img[22:42, 30:50]  # inside the card (2.5 m of 5 m: pixels 20-60 across, 12-52 down), off its border
+out["dark"] = float(np.mean(inner.max(axis=-1) < 0.05))
+out["spread"] = float(np.ptp(inner, axis=(0, 1)).max())
+out["inner"] = inner.mean(axis=(0, 1)).tolist()
+out["wall"] = img[4, 4].tolist()
+""",
+        tmp_path,
+    )
+    assert out["mode"] == "blend", out
+    assert out["dark"] == 0.0 and out["spread"] < 1e-4, out
+    inner, wall = np.array(out["inner"]), np.array(out["wall"])
+    assert inner[2] > inner[0] + 0.1 and inner[0] < wall[0] - 0.2, out  # bluer and darker in red than the wall

@@ -184,7 +184,8 @@ def _as_affine(affine: np.ndarray, offset: np.ndarray) -> Affine | None:
 
 def export_alpha(material: Any, data: MaterialData, color_node: Any) -> None:
     """Sets data's alpha, alpha mode and threshold from the Principled BSDF's Alpha input and the material's
-    blend mode (compat.material_alpha_mode). The texture carries the alpha: the Base Color image's own when
+    blend mode (compat.material_alpha_mode): Opaque, Clip and Blend as they are; Hashed, and 4.2+ Dithered
+    with an alpha that is not 0 or 1 everywhere, as Blend (their converged look). The texture carries the alpha: the Base Color image's own when
     Alpha is linked to that image's Alpha output, an Alpha-only texture (white RGB) when Base Color has no
     image, else none (the texture's alpha set to 1). A linked Alpha the export does not follow counts as 1."""
     tree = compat.material_node_tree(material)
@@ -225,9 +226,14 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any) -> None:
     has_texture_alpha = data.texture is not None and bool(np.any(data.texture[..., 3] != 1.0))
     if alpha >= 1.0 and not has_texture_alpha:
         mode = "opaque"  # nothing to let through: the fast path
-    elif mode == "dithered":  # 4.2+: clip where alpha is binary, else hashed
+    elif mode == "dithered":  # 4.2+: clip where alpha is binary, else what dithering converges to
         binary = alpha in (0.0, 1.0) and (not has_texture_alpha or bool(np.all(np.isin(data.texture[..., 3], (0.0, 1.0)))))
-        mode, threshold = ("clip", 0.5) if binary else ("hashed", threshold)
+        mode, threshold = ("clip", 0.5) if binary else ("blend", threshold)
+    elif mode == "hashed":
+        # EEVEE's hashed (and 4.2+ dithered) transparency converges over its samples to the blended look,
+        # which Cycles renders too; one sample a pixel of the core's hashed mode would leave noise, and a line
+        # around every hole of it.
+        mode = "blend"
     data.alpha, data.alpha_mode, data.alpha_threshold = alpha, mode, threshold
     if problems:
         note = "; ".join(problems)
