@@ -602,7 +602,8 @@ PYBIND11_MODULE(_core, m) {
                const py::object& emission_color, float emission_strength, bool receives_shadows, bool hull,
                float hull_width, bool hull_width_pixels, const py::object& hull_color,
                const std::string& texture_interpolation, const std::string& texture_extension, float alpha,
-               const std::string& alpha_mode, float alpha_threshold, const py::object& texture_transform) {
+               const std::string& alpha_mode, float alpha_threshold, const py::object& texture_transform,
+               const py::object& band_colors) {
                 Material mat;
                 mat.alpha = alpha;
                 mat.alpha_threshold = alpha_threshold;
@@ -619,6 +620,7 @@ PYBIND11_MODULE(_core, m) {
                     auto t = as_array<float>(thresholds, "thresholds", 0);
                     mat.thresholds.assign(t.data(), t.data() + t.size());
                 }
+                if (!band_colors.is_none()) mat.band_colors = rows_of<vec3>(band_colors, "band_colors");
                 if (!texture.is_none()) {
                     Texture t = texture_of(texture);
                     if (texture_interpolation == "closest") t.interpolation = TextureInterpolation::Closest;
@@ -675,7 +677,7 @@ PYBIND11_MODULE(_core, m) {
             py::arg("hull_color") = rgb(kMaterial.hull_color), py::arg("texture_interpolation") = "linear",
             py::arg("texture_extension") = "repeat", py::arg("alpha") = kMaterial.alpha,
             py::arg("alpha_mode") = "opaque", py::arg("alpha_threshold") = kMaterial.alpha_threshold,
-            py::arg("texture_transform") = py::none())
+            py::arg("texture_transform") = py::none(), py::arg("band_colors") = py::none())
         .def(
             "_add_light",
             [](BoundScene& s, const std::string& type, const py::object& color, float energy, const py::object& position,

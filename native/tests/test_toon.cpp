@@ -136,6 +136,24 @@ TEST(BandColor, MixesShadeToBaseAndMultipliesTheTexel) {
     EXPECT_EQ(default_shade_color(vec3(1.0f, 0.5f, 0.0f)), vec3(0.4f, 0.2f, 0.0f));
 }
 
+TEST(BandColor, APaletteGivesEachBandItsColourAndBlendsBetween) {
+    Material m;
+    m.band_colors = {vec3(0.1f, 0.0f, 0.3f), vec3(0.5f, 0.5f, 0.5f), vec3(1.0f, 0.6f, 0.2f)};
+    const vec4 white(1.0f);
+    // Three bands (value 0, 0.5, 1): each band's own colour, whatever shade_color and base_color say.
+    EXPECT_EQ(band_color(m, 0.0f, white), m.band_colors[0]);
+    EXPECT_EQ(band_color(m, 0.5f, white), m.band_colors[1]);
+    EXPECT_EQ(band_color(m, 1.0f, white), m.band_colors[2]);
+    // Between (a soft edge's ramp): the blend of the two neighbours; out of [0, 1]: the ends.
+    const vec3 quarter = band_color(m, 0.25f, white);
+    EXPECT_NEAR(quarter.x, 0.3f, 1e-6f);
+    EXPECT_NEAR(quarter.z, 0.4f, 1e-6f);
+    EXPECT_EQ(band_color(m, 2.0f, white), m.band_colors[2]);
+    // The texel multiplies, and the tints blend from the shade's to the lit one's along the value.
+    EXPECT_EQ(band_color(m, 1.0f, vec4(0.5f, 0.5f, 0.5f, 1.0f)), m.band_colors[2] * 0.5f);
+    EXPECT_EQ(band_color(m, 1.0f, white, vec3(0.0f), vec3(1.0f, 0.5f, 1.0f)), m.band_colors[2] * vec3(1.0f, 0.5f, 1.0f));
+}
+
 TEST(Softness, FlatRangesAndRampsAroundEachEdge) {
     Material m;
     m.softness = 0.2f;

@@ -10,6 +10,7 @@ import math
 import celbound
 import numpy as np
 import pytest
+from celbound import primitives as prim
 
 from .scenes import (
     TOP_DOWN,
@@ -21,6 +22,7 @@ from .scenes import (
     set_ortho_camera,
     uv_sphere,
 )
+from .test_pruning import assert_identical, render
 
 BASE = (0.8, 0.4, 0.2)
 SHADE = (0.2, 0.1, 0.4)
@@ -252,3 +254,22 @@ def test_lighting_pass_is_the_unquantized_lighting():
 def test_bad_control_values_are_refused(kwargs):
     with pytest.raises(ValueError, match=next(iter(kwargs))):
         celbound.Scene().add_material(**kwargs)
+
+
+def test_band_colors_give_each_band_its_colour():
+    scene = celbound.Scene()
+    palette = [(0.1, 0.0, 0.3), (0.5, 0.5, 0.5), (1.0, 0.6, 0.2)]
+    mat = scene.add_material(thresholds=[0.2, 0.6], band_colors=palette)
+    verts, tris, normals = prim.uv_sphere(1.0)
+    scene.add_instance(scene.add_mesh(verts, tris, normals=normals), materials=[mat])
+    scene.add_light("sun", direction=(0.5, 0.3, -1.0), energy=3.0)
+    scene.set_camera(prim.look_at(np.array([0.0, 0.0, 5.0]), (0, 0, 0), up=(0, 1, 0)), type="orthographic", ortho_scale=2.4)
+    r = render(scene, width=48, height=48, bounces=0, outline=False)
+    band = r.passes["band"]
+    for b, colour in enumerate(palette):
+        assert np.count_nonzero(band == b) > 20
+        np.testing.assert_allclose(r.image[band == b][:, :3], np.broadcast_to(colour, (np.count_nonzero(band == b), 3)), atol=1e-6)
+    assert_identical(render(scene, width=48, height=48, pruning="off"), render(scene, width=48, height=48, pruning="exact"))
+    for bad in ([(1.0, 0.0, 0.0)], [(1.0, 0.0, float("nan")), (0, 0, 0)], [(-1.0, 0.0, 0.0), (0, 0, 0)]):
+        with pytest.raises(ValueError, match="band_colors"):
+            scene.add_material(band_colors=bad)

@@ -100,3 +100,4 @@ def test_texture_transform_is_validated_and_keeps_pruning_exact():
     for kw in (dict(bands=2, bounces=0), dict(bands=3, bounces=1, bounce_samples=4, indirect="path"), dict(bands=3)):
         assert_identical(render(scene, width=40, height=40, pruning="off", **kw),
                          render(scene, width=40, height=40, pruning="exact", **kw))
+

@@ -70,6 +70,7 @@ class MaterialData:
     shade_color: tuple[float, float, float] | None
     bands: int = _core_default("bands")
     thresholds: list[float] | None = None
+    band_colors: list[tuple[float, float, float]] | None = None  # a colour a band (a toon Color Ramp's)
     texture: np.ndarray | None = None  # (H, W, 4) float32 linear, top row first
     texture_key: str = ""
     texture_interpolation: str = "linear"  # the Image Texture node's: "linear" or "closest"

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+from dataclasses import dataclass
 from typing import Any, Callable, Iterator
 
 import numpy as np
@@ -49,7 +50,11 @@ class MaterialTable:
 def export_material(material: Any, textures: Textures | None = None) -> MaterialData:
     """``textures``: an image's pixels (the sync's :meth:`.ids.IdMap.texture` keeps them by image)."""
     settings = material.celbound
-    node_color, image_node, vertex_color = _bsdf_color(material)
+    ramp = toon_ramp(material)
+    if ramp is None:
+        node_color, image_node, vertex_color = _bsdf_color(material)
+    else:  # the ramp's colours are the bands'; the shaded BSDF's colour only moves its factor
+        node_color, image_node, vertex_color = ramp.colors[-1], None, None
     image = image_node.image if image_node is not None else None
     base = tuple(settings.lit_color) if settings.use_custom_lit_color else node_color
     data = MaterialData(
@@ -74,7 +79,9 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         hull_width_pixels=settings.hull_width_unit == "PIXELS",
         hull_color=tuple(settings.hull_color),
     )
-    if data.emission_strength <= 0.0:  # the panel's emission is off: the node tree's, if any
+    if ramp is not None:
+        _set_toon_ramp(data, ramp, settings)
+    elif data.emission_strength <= 0.0:  # the panel's emission is off: the node tree's, if any
         emitted, has_bsdf = node_emission(material)
         if emitted is not None:
             data.emission_color, data.emission_strength = emitted, 1.0
@@ -93,6 +100,109 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
     data.vertex_color = vertex_color
     export_alpha(material, data, image_node if image is not None and settings.use_texture else None)
     return data
+
+
+@dataclass
+class ToonRamp:
+    """An EEVEE toon set-up (:func:`toon_ramp`) as Celbound bands: lighting thresholds, a colour a band from
+    band 0 up, the width of soft edges, and what had to be approximated."""
+
+    thresholds: list[float]
+    colors: list[tuple[float, float, float]]
+    softness: float = 0.0
+    problem: str | None = None
+
+
+# Blender's scene-linear luminance (Rec. 709): a colour plugged into a factor socket becomes this grey.
+_LUMINANCE = (0.2126, 0.7152, 0.0722)
+
+
+def toon_ramp(material: Any) -> ToonRamp | None:
+    """The bands of EEVEE's toon set-up, or None where the material is not one: the active output's Surface
+    fed by a Color Ramp (directly, or through an Emission shader's Color, its unlinked Strength scaling) whose
+    Fac is a Shader to RGB's Color (directly or through RGB to BW) of a Diffuse, Principled or Toon BSDF.
+    EEVEE's factor is the luminance of that BSDF's shaded colour, its albedo a times Celbound's lighting L
+    (irradiance / π: both count the lights, their shadows and the world alike), so a ramp stop at position p
+    is the band threshold L = p / a. A Constant ramp's stops are hard band edges, each stop's colour its
+    band's; a Linear or Ease ramp's are soft edges midway between stops, as wide as the narrowest gap
+    (exact for two stops; approximated, and said so, for more or for Cardinal and B-Spline)."""
+    tree = compat.material_node_tree(material)
+    outputs = _material_outputs(tree) if tree is not None else []
+    surface = outputs[0].inputs.get("Surface") if outputs else None
+    if surface is None or not surface.is_linked:
+        return None
+    link, strength = _through_reroutes(surface.links[0]), 1.0
+    problems = []
+    if link.from_node.type == "EMISSION":
+        color, power = link.from_node.inputs["Color"], link.from_node.inputs["Strength"]
+        if not color.is_linked:
+            return None
+        strength = 1.0 if power.is_linked else max(float(power.default_value), 0.0)
+        if power.is_linked:
+            problems.append("the Emission's linked Strength counts as 1")
+        link = _through_reroutes(color.links[0])
+    ramp = link.from_node
+    if ramp.type != "VALTORGB" or link.from_socket.name != "Color" or not ramp.inputs["Fac"].is_linked:
+        return None
+    source = _through_reroutes(ramp.inputs["Fac"].links[0])
+    if source.from_node.type == "RGBTOBW" and source.from_node.inputs[0].is_linked:
+        source = _through_reroutes(source.from_node.inputs[0].links[0])
+    shader_to_rgb = source.from_node
+    if shader_to_rgb.type != "SHADERTORGB" or source.from_socket.name != "Color":
+        return None
+    shader = shader_to_rgb.inputs["Shader"]
+    bsdf = _through_reroutes(shader.links[0]).from_node if shader.is_linked else None
+    if bsdf is None or bsdf.type not in compat.BSDF_COLOR_SOCKETS:
+        return None
+    color_socket = bsdf.inputs[compat.BSDF_COLOR_SOCKETS[bsdf.type]]
+    albedo = 1.0
+    if color_socket.is_linked:
+        problems.append(f"the {bsdf.name!r} colour's link is not followed in the bands (white)")
+    else:
+        albedo = float(np.dot(_LUMINANCE, np.asarray(tuple(color_socket.default_value)[:3], dtype=np.float64)))
+    stops = sorted((float(e.position), tuple(float(c) * strength for c in tuple(e.color)[:3])) for e in ramp.color_ramp.elements)
+    colors = [c for _, c in stops]
+    if len(stops) == 1:
+        return ToonRamp([], colors * 2, 0.0, "; ".join(problems) or None)
+    positions = [p for p, _ in stops]
+
+    def level(p: float) -> float:  # the lighting at which the factor reaches p
+        return p / albedo if albedo > 0.0 else 1e30
+
+    interpolation = ramp.color_ramp.interpolation
+    if interpolation == "CONSTANT":
+        thresholds, softness = [level(p) for p in positions[1:]], 0.0
+    else:
+        thresholds = [level(0.5 * (a + b)) for a, b in zip(positions, positions[1:])]
+        softness = min(level(b) - level(a) for a, b in zip(positions, positions[1:]))
+        if len(stops) > 2 or interpolation not in ("LINEAR", "EASE"):
+            problems.append(f"its {interpolation.lower()} Color Ramp of {len(stops)} stops is approximated by soft band edges")
+    return ToonRamp(thresholds, colors, min(softness, 1e30), "; ".join(problems) or None)
+
+
+def _through_reroutes(link: Any) -> Any:
+    """The link that feeds a chain of Reroute nodes (at most 16)."""
+    for _ in range(16):
+        node = link.from_node
+        if node.type != "REROUTE" or not node.inputs[0].is_linked:
+            break
+        link = node.inputs[0].links[0]
+    return link
+
+
+def _set_toon_ramp(data: MaterialData, ramp: ToonRamp, settings: Any) -> None:
+    """The ramp's bands into data where the material's Celbound panel leaves them to the node tree (Bands:
+    Scene; no custom colours; Softness 0)."""
+    if settings.band_mode == "SCENE" and ramp.thresholds:
+        data.thresholds = ramp.thresholds
+    if data.softness == 0.0:
+        data.softness = ramp.softness
+    if not settings.use_custom_shade_color:
+        data.shade_color = ramp.colors[0]
+    if not settings.use_custom_lit_color and not settings.use_custom_shade_color and len(ramp.colors) > 2:
+        data.band_colors = ramp.colors
+    if ramp.problem is not None:
+        data.warning = f"material {data.name!r}: {ramp.problem}"
 
 
 def _set_coordinates(data: MaterialData, image_node: Any, name: str) -> None:

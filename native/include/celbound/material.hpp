@@ -20,6 +20,10 @@ struct Material {
     vec3 shade_color{0.8f * 0.4f};  // the colour of band 0
     int bands = 0;                  // 0: use the render settings' band count
     std::vector<float> thresholds;  // ascending lighting values; non-empty overrides `bands` and the quantizer
+    // A colour for each band from band 0 up (none, or at least two): overrides shade_color and base_color in
+    // the image. A band of value v (toon.hpp's band_value, 0 to 1) takes the blend of the colours at
+    // v·(n − 1), so with n colours for n bands each band has its own (Blender's Color Ramp of a toon set-up).
+    std::vector<vec3> band_colors;
     std::shared_ptr<const Texture> texture;  // multiplies the band colour; shared, never copied per use
     TextureMapping texture_mapping;          // a surface point's uv into the texture
     bool outline = true;          // draw lines on this material's edges

@@ -134,6 +134,9 @@ std::uint32_t Scene::add_material(Material material) {
     if (!finite_non_negative(material.hull_color)) throw InvalidArgument("hull_color: must be finite and non-negative");
     if (!in_range(material.alpha, 0.0f, 1.0f)) throw InvalidArgument("alpha: must lie in [0, 1]");
     if (!in_range(material.alpha_threshold, 0.0f, 1.0f)) throw InvalidArgument("alpha_threshold: must lie in [0, 1]");
+    if (material.band_colors.size() == 1) throw InvalidArgument("band_colors: give none or at least two colours");
+    for (const vec3& c : material.band_colors)
+        if (!finite_non_negative(c)) throw InvalidArgument("band_colors: must be finite and non-negative");
     const TextureMapping& mapping = material.texture_mapping;
     if (!all_finite(mapping.u_axis) || !all_finite(mapping.v_axis) || !all_finite(mapping.offset))
         throw InvalidArgument("texture_transform: must be finite");

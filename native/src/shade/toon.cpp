@@ -72,11 +72,17 @@ float tone_value(const BandRule& rule, float lighting) {
 }
 
 vec3 band_color(const Material& material, float value, const vec4& texel) {
-    const vec3 c = material.shade_color + (material.base_color - material.shade_color) * value;
-    return c * vec3(texel);
+    return band_color(material, value, texel, vec3(1.0f), vec3(1.0f));
 }
 
 vec3 band_color(const Material& material, float value, const vec4& texel, const vec3& shade_tint, const vec3& lit_tint) {
+    const auto& palette = material.band_colors;
+    if (palette.size() >= 2) {
+        const float x = std::clamp(value, 0.0f, 1.0f) * static_cast<float>(palette.size() - 1);
+        const std::size_t i = std::min(static_cast<std::size_t>(x), palette.size() - 2);
+        const vec3 c = palette[i] + (palette[i + 1] - palette[i]) * (x - static_cast<float>(i));
+        return c * (shade_tint + (lit_tint - shade_tint) * value) * vec3(texel);
+    }
     const vec3 shade = material.shade_color * shade_tint;
     const vec3 c = shade + (material.base_color * lit_tint - shade) * value;
     return c * vec3(texel);

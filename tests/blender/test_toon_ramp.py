@@ -1,0 +1,111 @@
+"""EEVEE toon set-ups (docs/guide.md, "Material properties"): a Diffuse BSDF → Shader to RGB → Color Ramp →
+Emission (or straight into Surface) renders with the ramp's bands, bpy wheel (Blender 4.5). Shader to RGB is
+EEVEE's only, so the reference is what that node computes, made from Cycles: the same spheres with the
+Diffuse BSDF into Surface (its shaded colour, direct light of a sun and hard shadows), the ramp applied to
+the luminance of each pixel in numpy. Two spheres: a white BSDF under a two-stop Constant ramp, and a grey
+(0.5) one under a three-stop ramp (the stops' lighting levels are position / albedo; three colours, one a
+band). Celbound's image matches the reference within 0.02 on at least 97% of each sphere's pixels off band
+edges and outlines (Cycles' pixel filter blends the pixels an edge crosses; Celbound samples their centres);
+a linear ramp of two stops gives a soft edge as wide as the stops' gap."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .conftest import needs_bpy, run_bpy
+
+RAMPS = {
+    "White": dict(albedo=1.0, stops=[(0.0, (0.1, 0.05, 0.3)), (0.4, (0.9, 0.5, 0.3))], emission=True),
+    "Grey": dict(albedo=0.5, stops=[(0.0, (0.05, 0.2, 0.1)), (0.1, (0.2, 0.6, 0.3)), (0.25, (0.8, 0.9, 0.6))], emission=False),
+}
+
+
+@needs_bpy
+def test_toon_ramp_bands_match_the_shaded_reference(tmp_path):
+    out = run_bpy(
+        f"""
+RAMPS = {RAMPS!r}
+scene = new_scene(160, 80)
+materials = {{}}
+for x, (name, r) in zip((-1.2, 1.2), RAMPS.items()):
+    m = bpy.data.materials.new(name); m.use_nodes = True
+    nodes, links = m.node_tree.nodes, m.node_tree.links
+    for n in list(nodes):
+        if n.type != "OUTPUT_MATERIAL": nodes.remove(n)
+    output = next(n for n in nodes if n.type == "OUTPUT_MATERIAL")
+    diffuse = nodes.new("ShaderNodeBsdfDiffuse"); diffuse.inputs["Color"].default_value = (r["albedo"],) * 3 + (1.0,)
+    diffuse.inputs["Roughness"].default_value = 0.0
+    to_rgb = nodes.new("ShaderNodeShaderToRGB"); ramp = nodes.new("ShaderNodeValToRGB")
+    ramp.color_ramp.interpolation = "CONSTANT"
+    while len(ramp.color_ramp.elements) < len(r["stops"]): ramp.color_ramp.elements.new(0.99)
+    for e, (p, c) in zip(ramp.color_ramp.elements, r["stops"]): e.position = p; e.color = (*c, 1.0)
+    links.new(diffuse.outputs[0], to_rgb.inputs[0]); links.new(to_rgb.outputs["Color"], ramp.inputs["Fac"])
+    if r["emission"]:
+        emission = nodes.new("ShaderNodeEmission"); links.new(ramp.outputs["Color"], emission.inputs["Color"])
+        links.new(emission.outputs[0], output.inputs["Surface"])
+    else:
+        links.new(ramp.outputs["Color"], output.inputs["Surface"])
+    materials[name] = (m, diffuse, output, ramp)
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=1.0, location=(x, 0.0, 0.0), segments=64, ring_count=32)
+    bpy.ops.object.shade_smooth(); bpy.context.object.data.materials.append(m)
+light = bpy.data.lights.new("Sun", "SUN"); light.energy = 2.5; light.angle = 0.0
+lo = bpy.data.objects.new("Sun", light); scene.collection.objects.link(lo); lo.rotation_euler = (1.0, 0.0, 0.9)
+add_camera(scene, (0.0, -8.0, 0.0), (0.0, 0.0, 0.0), ortho_scale=4.8)
+scene.celbound.bounces = 0; scene.celbound.outline = False
+result, desc = core_render(scene)
+out["materials"] = {{m.name: [m.thresholds, m.band_colors, m.shade_color, m.base_color, m.softness] for m in desc.materials}}
+cb = result.image[..., :3]
+for m, diffuse, output, ramp in materials.values():
+    m.node_tree.links.new(diffuse.outputs[0], output.inputs["Surface"])
+scene.render.engine = "CYCLES"
+c = scene.cycles
+c.device = "CPU"; c.samples = 16; c.use_denoising = False; c.max_bounces = 0
+c.filter_width = 0.01; c.pixel_filter_type = "BOX"
+render_exr(scene, "cycles.exr")
+shaded = read_image("cycles.exr")[..., :3]
+factor = shaded @ np.array([0.2126, 0.7152, 0.0722])
+reference = np.zeros_like(cb)
+halves = {{"White": slice(0, 80), "Grey": slice(80, 160)}}
+fractions = {{}}
+for name, r in RAMPS.items():
+    cols = halves[name]
+    stops = r["stops"]
+    band = np.searchsorted([p for p, _ in stops[1:]], factor[:, cols], side="right")
+    reference[:, cols] = np.array([c for _, c in stops])[band]
+    sphere = result.passes["object"][:, cols] >= 0
+    edge = np.zeros_like(sphere)
+    for axis in (0, 1):
+        step = np.diff(band, axis=axis) != 0
+        pad = [(0, 0), (0, 0)]
+        pad[axis] = (1, 0); edge |= np.pad(step, pad)
+        pad[axis] = (0, 1); edge |= np.pad(step, pad)
+    inner = sphere & ~edge
+    inner[1:-1] &= sphere[:-2] & sphere[2:]  # off the silhouette too
+    close = np.abs(cb[:, cols] - reference[:, cols]).max(axis=-1) < 0.02
+    fractions[name] = [float(close[inner].mean()), int(inner.sum()), len(np.unique(band[sphere]))]
+out["fractions"] = fractions
+from celbound.image import write_png
+write_png(r"{tmp_path}/celbound.png", cb); write_png(r"{tmp_path}/reference.png", reference)
+# A linear ramp of two stops: a soft edge centred between them, as wide as their gap.
+scene.render.engine = "CELBOUND"
+m, diffuse, output, ramp = materials["White"]
+emission = next(n for n in m.node_tree.nodes if n.type == "EMISSION")
+m.node_tree.links.new(emission.outputs[0], output.inputs["Surface"])
+ramp.color_ramp.interpolation = "LINEAR"; ramp.color_ramp.elements[0].position = 0.3; ramp.color_ramp.elements[1].position = 0.5
+result, desc = core_render(scene)
+out["linear"] = next([d.thresholds, d.softness, d.warning] for d in desc.materials if d.name == "White")
+""",
+        tmp_path,
+        timeout=600,
+    )
+    materials = out["materials"]
+    print("fraction within 0.02 of the reference, pixels, bands:", out["fractions"])
+    white, grey = materials["White"], materials["Grey"]
+    assert np.allclose(white[0], [0.4]) and white[1] is None and np.allclose(white[2], (0.1, 0.05, 0.3)), white
+    assert np.allclose(white[3], (0.9, 0.5, 0.3)), white
+    assert np.allclose(grey[0], [0.2, 0.5]) and np.allclose(grey[1], [c for _, c in RAMPS["Grey"]["stops"]]), grey
+    for name, (fraction, pixels, bands) in out["fractions"].items():
+        assert bands == len(RAMPS[name]["stops"]) and pixels > 1000, out["fractions"]
+        assert fraction >= 0.97, out["fractions"]
+    thresholds, softness, warning = out["linear"]
+    assert np.allclose(thresholds, [0.4]) and np.isclose(softness, 0.2) and warning is None, out["linear"]
