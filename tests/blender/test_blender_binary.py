@@ -101,6 +101,48 @@ def test_broken_object_is_skipped_with_a_warning(tmp_path):
     assert "Celbound: object 'Broken' skipped: mesh 'Broken': vertex positions are not finite" in proc.stdout + proc.stderr
 
 
+INSTANCES = """
+import bpy
+bpy.ops.wm.read_factory_settings(use_empty=False)
+scene = bpy.context.scene
+scene.render.engine = "CELBOUND"
+scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = 64, 48, 100
+bpy.data.objects["Cube"].hide_render = True  # the instanced object itself: only its instances render
+bpy.ops.mesh.primitive_grid_add(x_subdivisions=16, y_subdivisions=16, size=4.0)
+grid = bpy.context.object
+ng = bpy.data.node_groups.new("Points", "GeometryNodeTree")
+if hasattr(ng, "interface"):
+    ng.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    ng.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+else:
+    ng.inputs.new("NodeSocketGeometry", "Geometry"); ng.outputs.new("NodeSocketGeometry", "Geometry")
+group_in, group_out = ng.nodes.new("NodeGroupInput"), ng.nodes.new("NodeGroupOutput")
+on_points, info = ng.nodes.new("GeometryNodeInstanceOnPoints"), ng.nodes.new("GeometryNodeObjectInfo")
+info.inputs["Object"].default_value = bpy.data.objects["Cube"]
+on_points.inputs["Scale"].default_value = (0.1, 0.1, 0.1)
+ng.links.new(group_in.outputs[0], on_points.inputs["Points"])
+ng.links.new(info.outputs["Geometry"], on_points.inputs["Instance"])
+ng.links.new(on_points.outputs["Instances"], group_out.inputs[0])
+grid.modifiers.new("GN", "NODES").node_group = ng
+bpy.ops.wm.save_as_mainfile(filepath=r"{path}")
+"""
+
+
+def test_geometry_nodes_instances_render_without_leaking(tmp_path):
+    # 256 instances of a cube. Reading the Celbound properties of the temporary object Blender makes for
+    # each instance used to leave two memory blocks an instance behind, every render (and viewport sync):
+    # Blender names them at exit.
+    script, blend = tmp_path / "make_instances.py", tmp_path / "instances.blend"
+    script.write_text(INSTANCES.format(path=blend))
+    made = run_blender(["--python", str(script)])
+    assert blend.exists(), made.stdout + made.stderr
+    proc = run_blender([str(blend), "-E", "CELBOUND", "-o", str(tmp_path / "inst_####"), "-F", "PNG", "-f", "1"])
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "Not freed memory blocks" not in proc.stdout + proc.stderr, (proc.stdout + proc.stderr)[-2000:]
+    size, colors = png_size_and_colors(tmp_path / "inst_0001.png")
+    assert size == (64, 48) and colors >= 3
+
+
 def test_demo_command(tmp_path):
     out = tmp_path / "demo.png"
     proc = run_blender(

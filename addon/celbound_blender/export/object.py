@@ -47,6 +47,7 @@ def export_instances(
     skipped: dict[str, str] = {}
     hair: set[str] = set()
     total = len(depsgraph.objects) if progress is not None else 0
+    known_options: dict[int, dict[str, Any]] = {}  # object_options of the instanced objects, by original
     for done, inst in enumerate(depsgraph.object_instances):
         if progress is not None and not progress(done, max(total, done + 1)):
             raise ExportCancelled("render cancelled during the export")
@@ -74,7 +75,7 @@ def export_instances(
         name = ob.name if not inst.is_instance else f"{inst.parent.name}/{ob.name}"
         transform = matrix(inst.matrix_world)
         # Read now: an instance's object (geometry nodes instances) may not outlive the iteration.
-        options = object_options(ob)
+        options = dict(object_options(ob, inst.is_instance, known_options))
         options["holdout"] = is_holdout(inst, depsgraph.view_layer)
         found.append((name, transform.tobytes(), data.key, transform, slots, options))
     found.sort(key=lambda f: (f[0], f[1], f[2]))
@@ -106,9 +107,21 @@ def _corner_layers(slots: list[Any], materials: MaterialTable) -> CornerLayers:
     return CornerLayers(color, uv)
 
 
-def object_options(ob: Any) -> dict[str, Any]:
+def object_options(ob: Any, instance: bool = False, known: dict[int, dict[str, Any]] | None = None) -> dict[str, Any]:
     """What an object adds to its instances (:class:`InstanceData`'s fields): Blender's camera and shadow ray
-    visibility (``visible_camera``, ``visible_shadow``, from 3.0 on) and ``object.celbound``'s lines."""
+    visibility (``visible_camera``, ``visible_shadow``, from 3.0 on) and ``object.celbound``'s lines. An
+    instance's (``instance``) are its original object's, read once per original into ``known``: reading the
+    Celbound properties of the temporary object Blender makes for each geometry-nodes or particle instance
+    leaks two memory blocks an instance (Blender 3.4 and 4.5), every render and viewport sync."""
+    if instance:
+        original = getattr(ob, "original", ob)
+        key = original.as_pointer()
+        if known is not None and key in known:
+            return known[key]
+        options = object_options(original)
+        if known is not None:
+            known[key] = options
+        return options
     lines = ob.celbound
     return {
         "casts_shadows": bool(getattr(ob, "visible_shadow", True)),
