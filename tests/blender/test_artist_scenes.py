@@ -260,3 +260,29 @@ out["after_second"] = len(session._jobs)
         tmp_path,
     )
     assert out == {"after_first": 0, "registered": True, "after_second": 0}, out
+
+
+@needs_bpy
+def test_a_negative_light_is_skipped_with_a_warning(tmp_path):
+    """A light of negative power (EEVEE and Cycles subtract its light) used to fail the whole render (the
+    core refuses it); it is left out, named in the report, and the image is the scene's without it."""
+    out = run_bpy(
+        """
+scene = new_scene(64, 48)
+bpy.ops.mesh.primitive_plane_add(size=10.0)
+bpy.ops.mesh.primitive_uv_sphere_add(radius=1.0, location=(0.0, 0.0, 1.0))
+sun = bpy.data.lights.new("Sun", "SUN"); sun.energy = 3.0
+scene.collection.objects.link(bpy.data.objects.new("Sun", sun))
+add_camera(scene)
+alone, _ = core_render(scene)
+dark = bpy.data.lights.new("Dark", "POINT"); dark.energy = -500.0
+ob = bpy.data.objects.new("Dark", dark); ob.location = (1.0, -1.0, 2.0); scene.collection.objects.link(ob)
+result, desc = core_render(scene)
+out["warnings"] = list(desc.warnings)
+out["lights"] = len(desc.lights)
+out["same"] = bool(np.array_equal(result.image, alone.image))
+""",
+        tmp_path,
+    )
+    assert out["lights"] == 1 and out["same"], out
+    assert any("'Dark' skipped" in w and "negative" in w for w in out["warnings"]), out

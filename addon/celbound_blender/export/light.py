@@ -37,13 +37,19 @@ def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
 
 
 def export_light(light: Any, transform: np.ndarray) -> LightData:
+    """The light as the core takes it. Raises ExportError for a light the core cannot render: a negative or
+    non-finite power (EEVEE and Cycles subtract a negative light's; Celbound's bands and bounds count light
+    that adds), the caller skips it with a warning."""
     kind = str(light.type)
     strength, tint = node_emission(light)
     color = compat.light_color(light)
+    power = compat.light_power(light)
+    if not np.isfinite(power) or power < 0.0:
+        raise ExportError(f"its power {power:g} is negative or not finite (Celbound's lights only add light)")
     data = LightData(
         type=kind.lower(),
         transform=transform,
-        energy=compat.light_power(light) * max(0.0, strength),
+        energy=power * max(0.0, strength),
         color=tuple(max(0.0, c * t) for c, t in zip(color, tint)),  # type: ignore[arg-type]
         cast_shadows=compat.light_casts_shadows(light),
     )
@@ -64,5 +70,5 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
         size_y = light.size_y if shape in ("rectangle", "ellipse") else light.size
         data.params = {"shape": shape, "size": float(light.size) * sx, "size_y": float(size_y) * sy}
     else:
-        raise ExportError(f"light {light.name!r}: unsupported type {kind}")
+        raise ExportError(f"its type {kind} is not supported")
     return data

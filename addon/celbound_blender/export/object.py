@@ -45,6 +45,7 @@ def export_instances(
     found: list[tuple[str, bytes, str, np.ndarray, list[Any], dict[str, Any]]] = []
     lights: list[LightData] = []
     skipped: dict[str, str] = {}
+    skipped_lights: dict[str, str] = {}
     hair: set[str] = set()
     total = len(depsgraph.objects) if progress is not None else 0
     known_options: dict[int, dict[str, Any]] = {}  # object_options of the instanced objects, by original
@@ -53,7 +54,10 @@ def export_instances(
             raise ExportCancelled("render cancelled during the export")
         ob = inst.object
         if ob.type == "LIGHT":
-            lights.append(light_export.export_light(ob.data, matrix(inst.matrix_world)))
+            try:
+                lights.append(light_export.export_light(ob.data, matrix(inst.matrix_world)))
+            except ExportError as exc:
+                skipped_lights.setdefault(ob.name, str(exc))
             continue
         if ob.type == "CURVES" or (not inst.is_instance and _has_path_hair(ob)):
             hair.add(ob.name)
@@ -92,6 +96,8 @@ def export_instances(
     lights.sort(key=lambda li: (li.type, li.transform.tobytes(), li.energy))
     for name in sorted(skipped):
         warnings.append(f"object {name!r} skipped: {skipped[name]}")
+    for name in sorted(skipped_lights):
+        warnings.append(f"light {name!r} skipped: {skipped_lights[name]}")
     if hair:
         names = ", ".join(repr(n) for n in sorted(hair)[:5]) + (" …" if len(hair) > 5 else "")
         warnings.append(f"hair is not drawn ({names})")
