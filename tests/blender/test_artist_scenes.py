@@ -286,3 +286,35 @@ out["same"] = bool(np.array_equal(result.image, alone.image))
     )
     assert out["lights"] == 1 and out["same"], out
     assert any("'Dark' skipped" in w and "negative" in w for w in out["warnings"]), out
+
+
+@needs_bpy
+def test_a_missing_image_is_drawn_magenta_with_a_warning(tmp_path):
+    """An Image Texture whose file is gone: Blender draws it magenta; Celbound drew the plain base colour and
+    said nothing."""
+    out = run_bpy(
+        f"""
+scene = new_scene(32, 32)
+img = bpy.data.images.new("Gone", 4, 4)
+img.filepath_raw = r"{tmp_path}/gone.png"
+img.save()
+import os; os.remove(r"{tmp_path}/gone.png")
+img.source = "FILE"; img.reload()
+m = principled_material("Tex", (0.8, 0.8, 0.8))
+bsdf = next(n for n in m.node_tree.nodes if n.type == "BSDF_PRINCIPLED")
+tex = m.node_tree.nodes.new("ShaderNodeTexImage"); tex.image = img
+m.node_tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
+bpy.ops.mesh.primitive_plane_add(size=4.0); bpy.context.object.data.materials.append(m)
+sun = bpy.data.lights.new("Sun", "SUN"); sun.energy = 3.0
+scene.collection.objects.link(bpy.data.objects.new("Sun", sun))
+add_camera(scene, (0.0, 0.0, 5.0), (0.0, 0.0, 0.0), ortho_scale=2.0)
+scene.celbound.outline = False
+result, desc = core_render(scene)
+out["warnings"] = list(desc.warnings)
+out["centre"] = result.image[16, 16, :3].tolist()
+""",
+        tmp_path,
+    )
+    red, green, blue = out["centre"]
+    assert red > 0.2 and blue > 0.2 and green < 1e-6 and abs(red - blue) < 1e-6, out
+    assert any("'Gone'" in w and "magenta" in w for w in out["warnings"]), out

@@ -21,6 +21,9 @@ def default_material() -> MaterialData:
 
 Textures = Callable[[Any], "tuple[np.ndarray, str] | None"]  # an image -> (pixels, key) or None
 
+# What Blender draws for an image without pixels (a missing file): magenta.
+MISSING_TEXTURE = (np.array([[[1.0, 0.0, 1.0, 1.0]]], dtype=np.float32), "missing")
+
 
 class MaterialTable:
     """Blender materials in first-use order; ``index`` gives a material's place in :attr:`materials`.
@@ -93,10 +96,14 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         data.thresholds = parse_thresholds(settings.thresholds, material.name)
     if image is not None and settings.use_texture:
         texture = (textures or image_pixels)(image)
-        if texture is not None:
-            data.texture, data.texture_key = texture
-            data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
-            _set_coordinates(data, image_node, material.name)
+        if texture is None:
+            texture = MISSING_TEXTURE
+            _warn(data, f"image {image.name!r} has no pixels (a missing file?): drawn magenta, as Blender does")
+        elif getattr(image, "source", "FILE") == "TILED":
+            _warn(data, f"image {image.name!r} is a UDIM image: only its first tile is used")
+        data.texture, data.texture_key = texture
+        data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
+        _set_coordinates(data, image_node)
     data.vertex_color = vertex_color
     export_alpha(material, data, image_node if image is not None and settings.use_texture else None)
     return data
@@ -202,16 +209,20 @@ def _set_toon_ramp(data: MaterialData, ramp: ToonRamp, settings: Any) -> None:
     if not settings.use_custom_lit_color and not settings.use_custom_shade_color and len(ramp.colors) > 2:
         data.band_colors = ramp.colors
     if ramp.problem is not None:
-        data.warning = f"material {data.name!r}: {ramp.problem}"
+        _warn(data, ramp.problem)
 
 
-def _set_coordinates(data: MaterialData, image_node: Any, name: str) -> None:
+def _warn(data: MaterialData, problem: str) -> None:
+    """Adds what the export had to change or leave out to the material's warning (one line, its name once)."""
+    data.warning = f"material {data.name!r}: {problem}" if data.warning is None else f"{data.warning}; {problem}"
+
+
+def _set_coordinates(data: MaterialData, image_node: Any) -> None:
     """The texture's coordinates (:func:`texture_coordinates`) into data, and what was not followed into its
     warning."""
     data.texture_transform, data.uv_map, problem = texture_coordinates(image_node)
     if problem is not None:
-        note = f"material {name!r}: {problem}"
-        data.warning = note if data.warning is None else f"{data.warning}; {problem}"
+        _warn(data, problem)
 
 
 Affine = "tuple[tuple[float, float, float], tuple[float, float, float]]"
@@ -328,7 +339,7 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any) -> None:
             rgba[..., :3] = 1.0
             data.texture, data.texture_key = rgba, texture[1] + ":alpha"
             data.texture_interpolation, data.texture_extension = texture_sampling(alpha_node)
-            _set_coordinates(data, alpha_node, material.name)
+            _set_coordinates(data, alpha_node)
     if alpha_node is None and data.texture is not None and np.any(data.texture[..., 3] != 1.0):
         rgba = data.texture.copy()
         rgba[..., 3] = 1.0
@@ -346,8 +357,7 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any) -> None:
         mode = "blend"
     data.alpha, data.alpha_mode, data.alpha_threshold = alpha, mode, threshold
     if problems:
-        note = "; ".join(problems)
-        data.warning = f"material {material.name!r}: {note}" if data.warning is None else f"{data.warning}; {note}"
+        _warn(data, "; ".join(problems))
 
 
 def texture_sampling(node: Any) -> tuple[str, str]:
