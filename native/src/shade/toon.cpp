@@ -80,7 +80,8 @@ vec3 band_color(const Material& material, float value, const vec4& texel, const 
     if (palette.size() >= 2) {
         const float x = std::clamp(value, 0.0f, 1.0f) * static_cast<float>(palette.size() - 1);
         const std::size_t i = std::min(static_cast<std::size_t>(x), palette.size() - 2);
-        const vec3 c = palette[i] + (palette[i + 1] - palette[i]) * (x - static_cast<float>(i));
+        const float t = x - static_cast<float>(i);
+        const vec3 c = palette[i] * (1.0f - t) + palette[i + 1] * t;  // each band's own colour exactly at t = 0 and 1
         return c * (shade_tint + (lit_tint - shade_tint) * value) * vec3(texel);
     }
     const vec3 shade = material.shade_color * shade_tint;
