@@ -103,3 +103,46 @@ def test_irradiance_volumes_set_the_grid_and_are_validated():
         bs.scene.add_irradiance_volume((0.0, 0.0, 0.0), (0.0, 1.0, 1.0), (4, 4, 4))
     with pytest.raises(ValueError, match="indirect_resolution"):
         render(bs.scene, width=8, height=8, indirect_resolution=1)
+
+
+def _cube_on_a_floor(energy: float) -> celbound.Scene:
+    """A 1 m white cube on a 20 m floor under a sun (the scene found by building it in Blender)."""
+    from celbound import primitives as prim
+
+    s = celbound.Scene()
+    floor, white = s.add_material(base_color=(0.8, 0.8, 0.8)), s.add_material(base_color=(0.9, 0.9, 0.9))
+    p, t, _ = prim.plane(20.0)
+    s.add_instance(s.add_mesh(p, t), materials=[floor])
+    p, t, _ = prim.box((1, 1, 1))
+    s.add_instance(s.add_mesh(p, t), transform=prim.transform((0, 2, 0.5)), materials=[white])
+    a, b = np.radians(40), np.radians(30)
+    s.add_light("sun", direction=(np.sin(b) * np.sin(a), -np.cos(b) * np.sin(a), -np.cos(a)), energy=energy)
+    s.set_world(color=(0.3, 0.35, 0.45), strength=0.05)
+    s.set_camera(np.array(prim.look_at(np.array([0.0, -9.0, 7.0]), (0, 0, 0), up=(0, 0, 1))), lens=50.0)
+    return s
+
+
+def test_a_small_objects_bounce_on_a_floor_near_a_band_edge_is_one_smooth_region():
+    # The floor's lighting sits 0.0012 under a band edge, so the cube's faint bounce lifts a region of it one
+    # band. With one direction set for every probe the cache drew that region as streaks along its rays,
+    # metres across the floor (IoU 0.53 with the converged path estimate, its farthest pixels 25% beyond the
+    # reference's); with probes turned apart and filtered among those that see each other it is one region
+    # around the cube, close to the reference's (IoU 0.63 at this size, the reference's own noise included).
+    kw = dict(width=160, height=120, bands=4, outline=False)
+    lighting = lambda s: render(s, bounces=0, lighting_pass=True, **kw).passes["lighting"][100, 10]  # noqa: E731
+    ambient, lit = lighting(_cube_on_a_floor(0.0)), lighting(_cube_on_a_floor(3.0))
+    scene = _cube_on_a_floor(3.0 * (0.7488 - ambient) / (lit - ambient))
+    assert 0.7486 < lighting(scene) < 0.749
+    none = render(scene, bounces=0, **kw)
+    floor = none.passes["object"] == 0
+    cube = np.argwhere(none.passes["object"] == 1).mean(axis=0)
+
+    def lifted(result):
+        mask = floor & (result.passes["band"] > none.passes["band"])
+        yy, xx = np.nonzero(mask)
+        return mask, np.percentile(np.hypot(yy - cube[0], xx - cube[1]), 99)
+
+    cache, cache_reach = lifted(render(scene, **kw))
+    reference, reference_reach = lifted(render(scene, indirect="path", bounce_samples=1024, **kw))
+    iou = (cache & reference).sum() / (cache | reference).sum()
+    assert iou >= 0.58 and cache_reach <= 1.1 * reference_reach, (iou, cache_reach, reference_reach)

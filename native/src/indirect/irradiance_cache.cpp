@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 
+#include <glm/gtc/quaternion.hpp>
 #include <glm/gtx/component_wise.hpp>
 
 namespace celbound {
@@ -240,13 +241,27 @@ void probe_range(const ProbeGrid& g, const vec3& lo, const vec3& hi, glm::ivec3&
 // The one-bounce cube of a probe: for each ray, the radiance a bounce sample would gather there
 // (albedo × direct light with shadows, as the path estimator's samples), weighted by the ray's cosine with
 // each face axis; 4/N · Σ L·max(0, d·ω) estimates (1/π) ∫ L(ω) max(0, d·ω) dω over the sphere.
-void bake_probe(const Scene& scene, const vec3& position, const IrradianceCacheOptions& o, AmbientCube& cube,
+// A rotation drawn from the probe's index (a uniform random rotation from three hashed numbers, Shoemake's
+// method), so that neighbouring probes sample the sphere along different directions.
+glm::mat3 probe_rotation(std::uint64_t index) {
+    auto unit = [](std::uint64_t h) {
+        h ^= h >> 33; h *= 0xff51afd7ed558ccdULL; h ^= h >> 33; h *= 0xc4ceb9fe1a85ec53ULL; h ^= h >> 33;
+        return static_cast<double>(h >> 11) * 0x1.0p-53;
+    };
+    const double u1 = unit(3 * index + 1), u2 = unit(3 * index + 2), u3 = unit(3 * index + 3);
+    const double a = std::sqrt(1.0 - u1), b = std::sqrt(u1);
+    const glm::dquat q(b * std::cos(2.0 * kPi * u3), a * std::sin(2.0 * kPi * u2), a * std::cos(2.0 * kPi * u2), b * std::sin(2.0 * kPi * u3));
+    return glm::mat3(glm::mat3_cast(q));
+}
+
+void bake_probe(const Scene& scene, const vec3& position, std::uint64_t index, const IrradianceCacheOptions& o, AmbientCube& cube,
                 std::uint8_t& valid, std::uint64_t& rays) {
     ShadingCounters counters;
     double sums[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     int back = 0;
+    const glm::mat3 turn = probe_rotation(index);
     for (int k = 0; k < o.rays; ++k) {
-        const vec3 dir = fibonacci_direction(k, o.rays);
+        const vec3 dir = glm::normalize(turn * fibonacci_direction(k, o.rays));
         Ray ray;
         ray.origin = position;
         ray.direction = dir;
@@ -266,6 +281,47 @@ void bake_probe(const Scene& scene, const vec3& position, const IrradianceCacheO
     for (int f = 0; f < 6; ++f) cube.face[f] = static_cast<float>(4.0 * sums[f] / o.rays);
     valid = static_cast<float>(back) <= kBackFaceShare * static_cast<float>(o.rays) ? 1 : 0;
     rays += counters.shadow_rays;
+}
+
+// Each valid probe's cube becomes the weighted mean of its own and those of its valid 26 neighbours that it
+// sees (the segment between the two probes meets nothing): tent weights 1, 1/2, 1/4, 1/8 by the number of
+// axes they are off by. Each probe's 64 directions (rotated per probe) see a small object far away by one
+// ray or none; the mean over the neighbourhood's some 1,700 directions turns those hits into a smooth
+// field without reaching through walls.
+void filter_probes(const Scene& scene, ProbeGrid& g, ThreadPool& pool, const PollFn& poll, std::atomic<std::uint64_t>& rays) {
+    std::vector<AmbientCube> out = g.probes;
+    pool.parallel_for(static_cast<std::size_t>(g.dims.z) * g.dims.y, [&](std::size_t row) {
+        const int y = static_cast<int>(row % static_cast<std::size_t>(g.dims.y)), z = static_cast<int>(row / static_cast<std::size_t>(g.dims.y));
+        std::uint64_t local = 0;
+        for (int x = 0; x < g.dims.x; ++x) {
+            const std::size_t i = g.index(x, y, z);
+            if (!g.valid[i]) continue;
+            const vec3 from = g.probe_position(x, y, z);
+            double sum[6] = {0, 0, 0, 0, 0, 0}, weights = 0.0;
+            for (int dz = -1; dz <= 1; ++dz)
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dx = -1; dx <= 1; ++dx) {
+                        const int nx = x + dx, ny = y + dy, nz = z + dz;
+                        if (nx < 0 || ny < 0 || nz < 0 || nx >= g.dims.x || ny >= g.dims.y || nz >= g.dims.z) continue;
+                        const std::size_t j = g.index(nx, ny, nz);
+                        if (!g.valid[j]) continue;
+                        if (j != i) {
+                            Ray ray;
+                            ray.origin = from;
+                            ray.direction = g.probe_position(nx, ny, nz) - from;
+                            ray.t_max = 1.0f;
+                            ++local;
+                            if (scene.any_hit(ray)) continue;
+                        }
+                        const double w = 1.0 / static_cast<double>(1 << (std::abs(dx) + std::abs(dy) + std::abs(dz)));
+                        for (int f = 0; f < 6; ++f) sum[f] += w * g.probes[j].face[f];
+                        weights += w;
+                    }
+            for (int f = 0; f < 6; ++f) out[i].face[f] = static_cast<float>(sum[f] / weights);
+        }
+        rays += local;
+    }, poll);
+    g.probes = std::move(out);
 }
 
 // Gives each invalid probe the mean of its valid neighbours (26-neighbourhood), a few rings deep; those
@@ -374,7 +430,7 @@ const IrradianceCacheStats& IrradianceCache::prepare(const Scene& scene, const I
                     const auto x = static_cast<int>(i % static_cast<std::size_t>(g.dims.x));
                     const auto y = static_cast<int>((i / static_cast<std::size_t>(g.dims.x)) % static_cast<std::size_t>(g.dims.y));
                     const auto z = static_cast<int>(i / (static_cast<std::size_t>(g.dims.x) * g.dims.y));
-                    bake_probe(scene, g.probe_position(x, y, z), options, g.probes[i], g.valid[i], local);
+                    bake_probe(scene, g.probe_position(x, y, z), k, options, g.probes[i], g.valid[i], local);
                 }
                 rays.fetch_add(local, std::memory_order_relaxed);
             },
@@ -386,6 +442,7 @@ const IrradianceCacheStats& IrradianceCache::prepare(const Scene& scene, const I
     stats_ = IrradianceCacheStats{};
     for (ProbeGrid& g : grids_) {
         for (const std::uint8_t v : g.valid) stats_.probes_invalid += v ? 0 : 1;
+        filter_probes(scene, g, pool, poll, rays);
         fill_invalid(g);
         stats_.probes += g.probes.size();
         stats_.memory_bytes += g.probes.capacity() * sizeof(AmbientCube) + g.valid.capacity();
