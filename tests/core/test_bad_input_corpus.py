@@ -549,7 +549,9 @@ def a_thousand_point_lights():
         scene.add_light("point", position=p, energy=float(rng.uniform(0.5, 5.0)), radius=0.05)
     t0 = time.perf_counter()
     res = render(scene, 48, 48, bounces=1, bounce_samples=2)
-    assert time.perf_counter() - t0 < 60.0
+    # A guard against a hang, not a speed test: the irradiance cache's 16k probes gather all 1,000 lights
+    # with shadow rays at every ray hit (some 300 M rays, 45-50 s on the 2-core development machine).
+    assert time.perf_counter() - t0 < 150.0
     assert_valid(res, 48, 48)
     assert_same_image(res, render(scene, 48, 48, bounces=1, bounce_samples=2, pruning="off"), "exact vs off")
 
