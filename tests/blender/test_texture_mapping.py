@@ -7,7 +7,6 @@ crosses). Coordinates the export does not follow (Generated) are named in the re
 
 from __future__ import annotations
 
-import numpy as np
 
 from .conftest import needs_bpy, run_bpy
 
@@ -95,11 +94,15 @@ out["generated"] = [[m.texture_transform, m.uv_map, m.warning] for m in desc.mat
         tmp_path,
         timeout=600,
     )
-    print("fraction of pixels within 0.05 of Cycles (point, texture + UV Map, chain, UV Map):", out["fractions"])
+    print(
+        "fraction of pixels within 0.05 of Cycles (point, texture + UV Map, chain, UV Map):", out["fractions"]
+    )
     coords = out["coordinates"]
     assert coords["UvMap"] == [None, "Turned"], coords
-    assert coords["Texture"][1] == "Turned" and coords["Point"][1] is None and coords["Chain"][1] is None, coords
+    assert coords["Texture"][1] == "Turned" and coords["Point"][1] is None and coords["Chain"][1] is None, (
+        coords
+    )
     assert all(coords[name][0] is not None for name in ("Point", "Texture", "Chain")), coords
     assert min(out["fractions"]) >= 0.97, out["fractions"]
-    (transform, uv_map, warning), = out["generated"]
+    ((transform, uv_map, warning),) = out["generated"]
     assert transform is None and uv_map is None and "TEX_COORD" in warning, out["generated"]

@@ -16,7 +16,11 @@ from .conftest import needs_bpy, run_bpy
 
 RAMPS = {
     "White": dict(albedo=1.0, stops=[(0.0, (0.1, 0.05, 0.3)), (0.4, (0.9, 0.5, 0.3))], emission=True),
-    "Grey": dict(albedo=0.5, stops=[(0.0, (0.05, 0.2, 0.1)), (0.1, (0.2, 0.6, 0.3)), (0.25, (0.8, 0.9, 0.6))], emission=False),
+    "Grey": dict(
+        albedo=0.5,
+        stops=[(0.0, (0.05, 0.2, 0.1)), (0.1, (0.2, 0.6, 0.3)), (0.25, (0.8, 0.9, 0.6))],
+        emission=False,
+    ),
 }
 
 
@@ -101,9 +105,13 @@ out["linear"] = next([d.thresholds, d.softness, d.warning] for d in desc.materia
     materials = out["materials"]
     print("fraction within 0.02 of the reference, pixels, bands:", out["fractions"])
     white, grey = materials["White"], materials["Grey"]
-    assert np.allclose(white[0], [0.4]) and white[1] is None and np.allclose(white[2], (0.1, 0.05, 0.3)), white
+    assert np.allclose(white[0], [0.4]) and white[1] is None and np.allclose(white[2], (0.1, 0.05, 0.3)), (
+        white
+    )
     assert np.allclose(white[3], (0.9, 0.5, 0.3)), white
-    assert np.allclose(grey[0], [0.2, 0.5]) and np.allclose(grey[1], [c for _, c in RAMPS["Grey"]["stops"]]), grey
+    assert np.allclose(grey[0], [0.2, 0.5]) and np.allclose(
+        grey[1], [c for _, c in RAMPS["Grey"]["stops"]]
+    ), grey
     for name, (fraction, pixels, bands) in out["fractions"].items():
         assert bands == len(RAMPS[name]["stops"]) and pixels > 1000, out["fractions"]
         assert fraction >= 0.97, out["fractions"]

@@ -39,7 +39,12 @@ class IdMap:
         self._materials_tagged = self._images_tagged = False
         # This sync's: evaluated datablocks (instances share one), what was used.
         self._pointers: dict[tuple[int, str | None], str] = {}
-        self._used: dict[str, set] = {"meshes": set(), "materials": set(), "textures": set(), "geometry": set()}
+        self._used: dict[str, set] = {
+            "meshes": set(),
+            "materials": set(),
+            "textures": set(),
+            "geometry": set(),
+        }
         self.counts: Counter[str] = Counter()
 
     # ------------------------------------------------------------------------------------ sync_recalc
@@ -125,7 +130,9 @@ class IdMap:
         self._used["meshes"].add(key)
         return self._meshes[key]
 
-    def _mesh(self, mesh: Any, pointer: Any, layer: CornerLayers, owner: GeometryKey | None = None) -> MeshData | None:
+    def _mesh(
+        self, mesh: Any, pointer: Any, layer: CornerLayers, owner: GeometryKey | None = None
+    ) -> MeshData | None:
         from . import mesh as mesh_export
 
         key = mesh_export.content_key(mesh, layer)

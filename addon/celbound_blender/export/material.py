@@ -5,13 +5,15 @@ from __future__ import annotations
 
 import hashlib
 import math
-from dataclasses import dataclass
-from typing import Any, Callable, Iterator
+from typing import Any, Callable
 
 import numpy as np
 
 from .. import compat
 from .description import ExportError, MaterialData, material_defaults
+from .node_tree import material_outputs, surface_shaders
+from .texture_coordinates import texture_coordinates
+from .toon_ramp import ToonRamp, toon_ramp
 
 
 
@@ -109,94 +111,6 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
     return data
 
 
-@dataclass
-class ToonRamp:
-    """An EEVEE toon set-up (:func:`toon_ramp`) as Celbound bands: lighting thresholds, a colour a band from
-    band 0 up, the width of soft edges, and what had to be approximated."""
-
-    thresholds: list[float]
-    colors: list[tuple[float, float, float]]
-    softness: float = 0.0
-    problem: str | None = None
-
-
-# Blender's scene-linear luminance (Rec. 709): a colour plugged into a factor socket becomes this grey.
-_LUMINANCE = (0.2126, 0.7152, 0.0722)
-
-
-def toon_ramp(material: Any) -> ToonRamp | None:
-    """The bands of EEVEE's toon set-up, or None where the material is not one: the active output's Surface
-    fed by a Color Ramp (directly, or through an Emission shader's Color, its unlinked Strength scaling) whose
-    Fac is a Shader to RGB's Color (directly or through RGB to BW) of a Diffuse, Principled or Toon BSDF.
-    EEVEE's factor is the luminance of that BSDF's shaded colour, its albedo a times Celbound's lighting L
-    (irradiance / π: both count the lights, their shadows and the world alike), so a ramp stop at position p
-    is the band threshold L = p / a. A Constant ramp's stops are hard band edges, each stop's colour its
-    band's; a Linear or Ease ramp's are soft edges midway between stops, as wide as the narrowest gap
-    (exact for two stops; approximated, and said so, for more or for Cardinal and B-Spline)."""
-    tree = compat.material_node_tree(material)
-    outputs = _material_outputs(tree) if tree is not None else []
-    surface = outputs[0].inputs.get("Surface") if outputs else None
-    if surface is None or not surface.is_linked:
-        return None
-    link, strength = _through_reroutes(surface.links[0]), 1.0
-    problems = []
-    if link.from_node.type == "EMISSION":
-        color, power = link.from_node.inputs["Color"], link.from_node.inputs["Strength"]
-        if not color.is_linked:
-            return None
-        strength = 1.0 if power.is_linked else max(float(power.default_value), 0.0)
-        if power.is_linked:
-            problems.append("the Emission's linked Strength counts as 1")
-        link = _through_reroutes(color.links[0])
-    ramp = link.from_node
-    if ramp.type != "VALTORGB" or link.from_socket.name != "Color" or not ramp.inputs["Fac"].is_linked:
-        return None
-    source = _through_reroutes(ramp.inputs["Fac"].links[0])
-    if source.from_node.type == "RGBTOBW" and source.from_node.inputs[0].is_linked:
-        source = _through_reroutes(source.from_node.inputs[0].links[0])
-    shader_to_rgb = source.from_node
-    if shader_to_rgb.type != "SHADERTORGB" or source.from_socket.name != "Color":
-        return None
-    shader = shader_to_rgb.inputs["Shader"]
-    bsdf = _through_reroutes(shader.links[0]).from_node if shader.is_linked else None
-    if bsdf is None or bsdf.type not in compat.BSDF_COLOR_SOCKETS:
-        return None
-    color_socket = bsdf.inputs[compat.BSDF_COLOR_SOCKETS[bsdf.type]]
-    albedo = 1.0
-    if color_socket.is_linked:
-        problems.append(f"the {bsdf.name!r} colour's link is not followed in the bands (white)")
-    else:
-        albedo = float(np.dot(_LUMINANCE, np.asarray(tuple(color_socket.default_value)[:3], dtype=np.float64)))
-    stops = sorted((float(e.position), tuple(float(c) * strength for c in tuple(e.color)[:3])) for e in ramp.color_ramp.elements)
-    colors = [c for _, c in stops]
-    if len(stops) == 1:
-        return ToonRamp([], colors * 2, 0.0, "; ".join(problems) or None)
-    positions = [p for p, _ in stops]
-
-    def level(p: float) -> float:  # the lighting at which the factor reaches p
-        return p / albedo if albedo > 0.0 else 1e30
-
-    interpolation = ramp.color_ramp.interpolation
-    if interpolation == "CONSTANT":
-        thresholds, softness = [level(p) for p in positions[1:]], 0.0
-    else:
-        thresholds = [level(0.5 * (a + b)) for a, b in zip(positions, positions[1:])]
-        softness = min(level(b) - level(a) for a, b in zip(positions, positions[1:]))
-        if len(stops) > 2 or interpolation not in ("LINEAR", "EASE"):
-            problems.append(f"its {interpolation.lower()} Color Ramp of {len(stops)} stops is approximated by soft band edges")
-    return ToonRamp(thresholds, colors, min(softness, 1e30), "; ".join(problems) or None)
-
-
-def _through_reroutes(link: Any) -> Any:
-    """The link that feeds a chain of Reroute nodes (at most 16)."""
-    for _ in range(16):
-        node = link.from_node
-        if node.type != "REROUTE" or not node.inputs[0].is_linked:
-            break
-        link = node.inputs[0].links[0]
-    return link
-
-
 def _set_toon_ramp(data: MaterialData, ramp: ToonRamp, settings: Any) -> None:
     """The ramp's bands into data where the material's Celbound panel leaves them to the node tree (Bands:
     Scene; no custom colours; Softness 0)."""
@@ -223,84 +137,6 @@ def _set_coordinates(data: MaterialData, image_node: Any) -> None:
     data.texture_transform, data.uv_map, problem = texture_coordinates(image_node)
     if problem is not None:
         _warn(data, problem)
-
-
-Affine = "tuple[tuple[float, float, float], tuple[float, float, float]]"
-
-
-def texture_coordinates(image_node: Any) -> tuple[Affine | None, str | None, str | None]:
-    """Where an Image Texture node reads its image: (the 2 x 3 affine map of (u, v, 1) that Mapping nodes
-    between it and the UV map make, None for none; the UV map named by a UV Map node, None for the mesh's
-    render UV map; what was not followed, or None). Followed: an unlinked Vector (the render UV map), UV Map
-    nodes, a Texture Coordinate node's UV output and chains of Mapping nodes (Point, Texture and Vector, with
-    unlinked Location, Rotation and Scale), as Blender evaluates them with the UV's z = 0 and the image's
-    flat projection reading x and y. Anything else (other coordinates, vector math, a linked Mapping input,
-    Normal mapping, a non-flat projection) reads the render UV map as it is, and is named."""
-    affine = np.eye(3)  # acting on (u, v, 0) lifted to 3D: rows x, y, z; the offset kept apart
-    offset = np.zeros(3)
-    if getattr(image_node, "projection", "FLAT") != "FLAT":
-        return None, None, f"the image's {image_node.projection.lower()} projection is not followed (flat, on the UV map)"
-    socket = image_node.inputs.get("Vector")
-    for _ in range(16):
-        if socket is None or not socket.is_linked:
-            break
-        link = socket.links[0]
-        node = link.from_node
-        if node.type == "UVMAP":
-            return _as_affine(affine, offset), str(node.uv_map) or None, None
-        if node.type == "TEX_COORD" and link.from_socket.name == "UV":
-            return _as_affine(affine, offset), None, None
-        if node.type == "REROUTE":
-            socket = node.inputs[0]
-            continue
-        if node.type != "MAPPING":
-            return None, None, f"its image's Vector comes from a {node.type} node, which is not followed (the UV map is used)"
-        step = _mapping_affine(node)
-        if step is None:
-            return None, None, "a Mapping node with a linked input or Normal type is not followed (the UV map is used)"
-        matrix, shift = step
-        affine, offset = affine @ matrix, affine @ shift + offset
-        socket = node.inputs.get("Vector")
-        if socket is not None and not socket.is_linked:  # a Mapping of the zero vector, as Blender reads it
-            return _as_affine(np.zeros((3, 3)), offset), None, None
-    else:
-        return None, None, "a chain of more than 16 nodes before its image is not followed (the UV map is used)"
-    return _as_affine(affine, offset), None, None
-
-
-def _mapping_affine(node: Any) -> tuple[np.ndarray, np.ndarray] | None:
-    """A Mapping node as (M, t), out = M·in + t (Blender's node_shader_mapping: Point R·(S∘v) + L; Texture
-    (Rᵀ·(v − L)) ⊘ S, a zero scale giving 0; Vector R·(S∘v); the rotation Euler XYZ), or None where it cannot
-    be followed."""
-    kind = getattr(node, "vector_type", "POINT")
-    names = ("Location", "Rotation", "Scale")
-    sockets = [node.inputs.get(n) for n in names]
-    if kind == "NORMAL" or any(s is not None and s.is_linked for s in sockets):
-        return None
-    location, rotation, scale = (
-        np.zeros(3) if s is None else np.asarray(tuple(s.default_value), dtype=np.float64) for s in sockets
-    )
-    if sockets[2] is None:
-        scale = np.ones(3)
-    rx, ry, rz = rotation
-    cx, sx, cy, sy, cz, sz = np.cos(rx), np.sin(rx), np.cos(ry), np.sin(ry), np.cos(rz), np.sin(rz)
-    r = (
-        np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
-        @ np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
-        @ np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
-    )
-    if kind == "TEXTURE":
-        inverse_scale = np.divide(1.0, scale, out=np.zeros(3), where=scale != 0.0)
-        m = inverse_scale[:, None] * r.T
-        return m, -(m @ location)
-    m = r * scale[None, :]
-    return m, (location if kind == "POINT" else np.zeros(3))
-
-
-def _as_affine(affine: np.ndarray, offset: np.ndarray) -> Affine | None:
-    """The (u, v, 1) → (x, y) part of out = affine·(u, v, 0) + offset, or None for the identity."""
-    rows = tuple(tuple(float(x) for x in (affine[i, 0], affine[i, 1], offset[i])) for i in range(2))
-    return None if rows == ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0)) else rows  # type: ignore[return-value]
 
 
 def export_alpha(material: Any, data: MaterialData, color_node: Any) -> None:
@@ -441,13 +277,13 @@ def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, boo
     tree = compat.material_node_tree(material)
     if tree is None:
         return None, True
-    outputs = _material_outputs(tree)
+    outputs = material_outputs(tree)
     surface = outputs[0].inputs.get("Surface") if outputs else None
     if surface is None or not surface.is_linked:
         return None, True
     total = np.zeros(3)
     has_bsdf = False
-    for node, weight in _surface_shaders(surface):
+    for node, weight in surface_shaders(surface):
         if node.type == "EMISSION":
             total += weight * _value(node.inputs["Color"])[:3] * float(_value(node.inputs["Strength"]))
         elif node.type in compat.BSDF_COLOR_SOCKETS:
@@ -466,46 +302,16 @@ def _value(socket: Any) -> np.ndarray:
     return np.atleast_1d(np.asarray(socket.default_value, dtype=np.float64))
 
 
-def _material_outputs(tree: Any) -> list[Any]:
-    """The tree's Material Output nodes, the active one first."""
-    outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL"]
-    outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
-    return outputs
-
-
-def _surface_shaders(surface: Any) -> Iterator[tuple[Any, float]]:
-    """The shader nodes that a linked Surface socket reaches through Mix and Add Shaders, each with its
-    weight: a Mix Shader's branches are weighted by its unlinked factor (a linked one counts as 0.5), an Add
-    Shader's each get its whole weight; Shader 1's branch comes before Shader 2's. At most 16 deep; branches
-    of no weight are left out."""
-    stack = [(surface.links[0].from_node, 1.0, 0)]
-    while stack:
-        node, weight, depth = stack.pop()
-        if depth > 16 or weight <= 0.0:
-            continue
-        if node.type == "MIX_SHADER":
-            fac = 0.5 if node.inputs[0].is_linked else min(max(float(node.inputs[0].default_value), 0.0), 1.0)
-            branches = [(node.inputs[1], 1.0 - fac), (node.inputs[2], fac)]
-        elif node.type == "ADD_SHADER":
-            branches = [(sock, 1.0) for sock in node.inputs]
-        else:
-            yield node, weight
-            continue
-        for sock, w in reversed(branches):  # popped first to last
-            if sock.is_linked:
-                stack.append((sock.links[0].from_node, weight * w, depth + 1))
-
-
 def _surface_bsdf(tree: Any) -> Any:
     """The BSDF whose colour the toon shading takes: of those the active output reaches
     (:func:`_surface_shaders`), the one of the largest weight, the first reached on a tie (Shader 1 before
     Shader 2). Else any BSDF."""
-    for out in _material_outputs(tree):
+    for out in material_outputs(tree):
         surface = out.inputs.get("Surface")
         if surface is None or not surface.is_linked:
             continue
         best, best_weight = None, 0.0
-        for node, weight in _surface_shaders(surface):
+        for node, weight in surface_shaders(surface):
             if node.type in compat.BSDF_COLOR_SOCKETS and weight > best_weight:
                 best, best_weight = node, weight
         if best is not None:

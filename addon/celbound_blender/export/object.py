@@ -113,7 +113,9 @@ def _corner_layers(slots: list[Any], materials: MaterialTable) -> CornerLayers:
     return CornerLayers(color, uv)
 
 
-def object_options(ob: Any, instance: bool = False, known: dict[int, dict[str, Any]] | None = None) -> dict[str, Any]:
+def object_options(
+    ob: Any, instance: bool = False, known: dict[int, dict[str, Any]] | None = None
+) -> dict[str, Any]:
     """What an object adds to its instances (:class:`InstanceData`'s fields): Blender's camera and shadow ray
     visibility (``visible_camera``, ``visible_shadow``, from 3.0 on) and ``object.celbound``'s lines. An
     instance's (``instance``) are its original object's, read once per original into ``known``: reading the

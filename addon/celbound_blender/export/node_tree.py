@@ -1,0 +1,46 @@
+"""Walking a material's shader nodes: its outputs, the shaders its Surface reaches through Mix and Add
+Shaders, and links through Reroute nodes."""
+
+from __future__ import annotations
+
+from typing import Any, Iterator
+
+
+def material_outputs(tree: Any) -> list[Any]:
+    """The tree's Material Output nodes, the active one first."""
+    outputs = [n for n in tree.nodes if n.type == "OUTPUT_MATERIAL"]
+    outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
+    return outputs
+
+
+def surface_shaders(surface: Any) -> Iterator[tuple[Any, float]]:
+    """The shader nodes that a linked Surface socket reaches through Mix and Add Shaders, each with its
+    weight: a Mix Shader's branches are weighted by its unlinked factor (a linked one counts as 0.5), an Add
+    Shader's each get its whole weight; Shader 1's branch comes before Shader 2's. At most 16 deep; branches
+    of no weight are left out."""
+    stack = [(surface.links[0].from_node, 1.0, 0)]
+    while stack:
+        node, weight, depth = stack.pop()
+        if depth > 16 or weight <= 0.0:
+            continue
+        if node.type == "MIX_SHADER":
+            fac = 0.5 if node.inputs[0].is_linked else min(max(float(node.inputs[0].default_value), 0.0), 1.0)
+            branches = [(node.inputs[1], 1.0 - fac), (node.inputs[2], fac)]
+        elif node.type == "ADD_SHADER":
+            branches = [(sock, 1.0) for sock in node.inputs]
+        else:
+            yield node, weight
+            continue
+        for sock, w in reversed(branches):  # popped first to last
+            if sock.is_linked:
+                stack.append((sock.links[0].from_node, weight * w, depth + 1))
+
+
+def through_reroutes(link: Any) -> Any:
+    """The link that feeds a chain of Reroute nodes (at most 16)."""
+    for _ in range(16):
+        node = link.from_node
+        if node.type != "REROUTE" or not node.inputs[0].is_linked:
+            break
+        link = node.inputs[0].links[0]
+    return link

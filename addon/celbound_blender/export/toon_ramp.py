@@ -1,0 +1,96 @@
+"""EEVEE's toon set-up (a Color Ramp over a Shader to RGB of a BSDF) as Celbound bands."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import compat
+from .node_tree import material_outputs, through_reroutes
+
+
+@dataclass
+class ToonRamp:
+    """An EEVEE toon set-up (:func:`toon_ramp`) as Celbound bands: lighting thresholds, a colour a band from
+    band 0 up, the width of soft edges, and what had to be approximated."""
+
+    thresholds: list[float]
+    colors: list[tuple[float, float, float]]
+    softness: float = 0.0
+    problem: str | None = None
+
+
+# Blender's scene-linear luminance (Rec. 709): a colour plugged into a factor socket becomes this grey.
+_LUMINANCE = (0.2126, 0.7152, 0.0722)
+
+
+def toon_ramp(material: Any) -> ToonRamp | None:
+    """The bands of EEVEE's toon set-up, or None where the material is not one: the active output's Surface
+    fed by a Color Ramp (directly, or through an Emission shader's Color, its unlinked Strength scaling) whose
+    Fac is a Shader to RGB's Color (directly or through RGB to BW) of a Diffuse, Principled or Toon BSDF.
+    EEVEE's factor is the luminance of that BSDF's shaded colour, its albedo a times Celbound's lighting L
+    (irradiance / π: both count the lights, their shadows and the world alike), so a ramp stop at position p
+    is the band threshold L = p / a. A Constant ramp's stops are hard band edges, each stop's colour its
+    band's; a Linear or Ease ramp's are soft edges midway between stops, as wide as the narrowest gap
+    (exact for two stops; approximated, and said so, for more or for Cardinal and B-Spline)."""
+    tree = compat.material_node_tree(material)
+    outputs = material_outputs(tree) if tree is not None else []
+    surface = outputs[0].inputs.get("Surface") if outputs else None
+    if surface is None or not surface.is_linked:
+        return None
+    link, strength = through_reroutes(surface.links[0]), 1.0
+    problems = []
+    if link.from_node.type == "EMISSION":
+        color, power = link.from_node.inputs["Color"], link.from_node.inputs["Strength"]
+        if not color.is_linked:
+            return None
+        strength = 1.0 if power.is_linked else max(float(power.default_value), 0.0)
+        if power.is_linked:
+            problems.append("the Emission's linked Strength counts as 1")
+        link = through_reroutes(color.links[0])
+    ramp = link.from_node
+    if ramp.type != "VALTORGB" or link.from_socket.name != "Color" or not ramp.inputs["Fac"].is_linked:
+        return None
+    source = through_reroutes(ramp.inputs["Fac"].links[0])
+    if source.from_node.type == "RGBTOBW" and source.from_node.inputs[0].is_linked:
+        source = through_reroutes(source.from_node.inputs[0].links[0])
+    shader_to_rgb = source.from_node
+    if shader_to_rgb.type != "SHADERTORGB" or source.from_socket.name != "Color":
+        return None
+    shader = shader_to_rgb.inputs["Shader"]
+    bsdf = through_reroutes(shader.links[0]).from_node if shader.is_linked else None
+    if bsdf is None or bsdf.type not in compat.BSDF_COLOR_SOCKETS:
+        return None
+    color_socket = bsdf.inputs[compat.BSDF_COLOR_SOCKETS[bsdf.type]]
+    albedo = 1.0
+    if color_socket.is_linked:
+        problems.append(f"the {bsdf.name!r} colour's link is not followed in the bands (white)")
+    else:
+        albedo = float(
+            np.dot(_LUMINANCE, np.asarray(tuple(color_socket.default_value)[:3], dtype=np.float64))
+        )
+    stops = sorted(
+        (float(e.position), tuple(float(c) * strength for c in tuple(e.color)[:3]))
+        for e in ramp.color_ramp.elements
+    )
+    colors = [c for _, c in stops]
+    if len(stops) == 1:
+        return ToonRamp([], colors * 2, 0.0, "; ".join(problems) or None)
+    positions = [p for p, _ in stops]
+
+    def level(p: float) -> float:  # the lighting at which the factor reaches p
+        return p / albedo if albedo > 0.0 else 1e30
+
+    interpolation = ramp.color_ramp.interpolation
+    if interpolation == "CONSTANT":
+        thresholds, softness = [level(p) for p in positions[1:]], 0.0
+    else:
+        thresholds = [level(0.5 * (a + b)) for a, b in zip(positions, positions[1:])]
+        softness = min(level(b) - level(a) for a, b in zip(positions, positions[1:]))
+        if len(stops) > 2 or interpolation not in ("LINEAR", "EASE"):
+            problems.append(
+                f"its {interpolation.lower()} Color Ramp of {len(stops)} stops is approximated by soft band edges"
+            )
+    return ToonRamp(thresholds, colors, min(softness, 1e30), "; ".join(problems) or None)
