@@ -106,3 +106,42 @@ out["generated"] = [[m.texture_transform, m.uv_map, m.warning] for m in desc.mat
     assert min(out["fractions"]) >= 0.97, out["fractions"]
     ((transform, uv_map, warning),) = out["generated"]
     assert transform is None and uv_map is None and "TEX_COORD" in warning, out["generated"]
+
+
+@needs_bpy
+def test_one_uv_map_a_mesh_and_missing_maps_are_reported(tmp_path):
+    # One mesh carries one UV map: a first textured material on the render UV map and a second naming
+    # "Turned" keep the render UV map (the first textured material's), and the report says so; a UV Map
+    # node naming a map the mesh lacks reads the render UV map, reported too.
+    out = run_bpy(
+        """
+scene = new_scene(32, 32)
+img = bpy.data.images.new("Checker", 4, 4)
+def textured(name, uv_map=None):
+    m = bpy.data.materials.new(name); m.use_nodes = True
+    nodes, links = m.node_tree.nodes, m.node_tree.links
+    bsdf = next(n for n in nodes if n.type == "BSDF_PRINCIPLED")
+    tex = nodes.new("ShaderNodeTexImage"); tex.image = img
+    links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
+    if uv_map is not None:
+        node = nodes.new("ShaderNodeUVMap"); node.uv_map = uv_map; links.new(node.outputs[0], tex.inputs["Vector"])
+    return m
+def plane(name, x, materials):
+    bpy.ops.mesh.primitive_plane_add(size=1.0, location=(x, 0.0, 0.0))
+    ob = bpy.context.object; ob.name = name
+    ob.data.uv_layers.new(name="Turned")
+    for m in materials: ob.data.materials.append(m)
+    if len(materials) > 1: ob.data.polygons[0].material_index = 0
+plane("Both", -1.0, [textured("Plain"), textured("Second", "Turned")])
+plane("Missing", 1.0, [textured("Nowhere", "NoSuchMap")])
+plane("Fine", 3.0, [textured("Second2", "Turned")])
+add_camera(scene)
+desc, core_scene, settings, frame = export(scene)
+out["warnings"] = list(desc.warnings)
+""",
+        tmp_path,
+    )
+    warnings = out["warnings"]
+    assert any("'Both'" in w and "different UV maps" in w and "'(render UV map)' is used" in w for w in warnings), warnings
+    assert any("'Missing'" in w and "'NoSuchMap'" in w for w in warnings), warnings
+    assert not any("'Fine'" in w for w in warnings), warnings

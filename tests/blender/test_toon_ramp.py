@@ -117,3 +117,59 @@ out["linear"] = next([d.thresholds, d.softness, d.warning] for d in desc.materia
         assert fraction >= 0.97, out["fractions"]
     thresholds, softness, warning = out["linear"]
     assert np.allclose(thresholds, [0.4]) and np.isclose(softness, 0.2) and warning is None, out["linear"]
+
+
+@needs_bpy
+def test_a_ramp_times_a_texture_and_set_ups_not_followed(tmp_path):
+    # A Multiply mix after the ramp: the bands keep the ramp's colours (times the mix's other colour) and the
+    # texture multiplies them, as Celbound's texture multiplies the band colour. A Math node between Shader
+    # to RGB and the ramp is not followed: the report says so. Backface Culling is reported as not honoured.
+    out = run_bpy(
+        """
+scene = new_scene(32, 32)
+def toon(name, between=None, mix=None):
+    m = bpy.data.materials.new(name); m.use_nodes = True
+    nodes, links = m.node_tree.nodes, m.node_tree.links
+    for n in list(nodes):
+        if n.type != "OUTPUT_MATERIAL": nodes.remove(n)
+    output = next(n for n in nodes if n.type == "OUTPUT_MATERIAL")
+    diffuse, to_rgb, ramp = nodes.new("ShaderNodeBsdfDiffuse"), nodes.new("ShaderNodeShaderToRGB"), nodes.new("ShaderNodeValToRGB")
+    ramp.color_ramp.interpolation = "CONSTANT"; ramp.color_ramp.elements[1].position = 0.3
+    ramp.color_ramp.elements[0].color = (0.2, 0.2, 0.6, 1.0); ramp.color_ramp.elements[1].color = (0.8, 0.8, 1.0, 1.0)
+    diffuse.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+    links.new(diffuse.outputs[0], to_rgb.inputs[0])
+    fac = to_rgb.outputs["Color"]
+    if between is not None:
+        node = nodes.new(between); links.new(fac, node.inputs[0]); fac = node.outputs[0]
+    links.new(fac, ramp.inputs["Fac"])
+    colour = ramp.outputs["Color"]
+    if mix is not None:
+        mixer = nodes.new("ShaderNodeMix"); mixer.data_type = "RGBA"; mixer.blend_type = "MULTIPLY"
+        mixer.inputs[0].default_value = 1.0
+        rgba = [s for s in mixer.inputs if s.type == "RGBA"]
+        links.new(colour, rgba[0])
+        if mix == "texture":
+            tex = nodes.new("ShaderNodeTexImage"); tex.image = bpy.data.images.new("Stripes", 4, 4)
+            links.new(tex.outputs["Color"], rgba[1])
+        else:
+            rgba[1].default_value = (0.5, 1.0, 1.0, 1.0)
+        colour = mixer.outputs[2]
+    links.new(colour, output.inputs["Surface"])
+    return m
+from celbound_blender.export import material as M
+textured, tinted, math_between = M.export_material(toon("Textured", mix="texture")), M.export_material(toon("Tinted", mix="colour")), M.export_material(toon("Math", between="ShaderNodeMath"))
+culled = bpy.data.materials.new("Culled"); culled.use_backface_culling = True
+out["textured"] = [textured.thresholds, textured.shade_color, textured.base_color, textured.texture is not None, textured.warning]
+out["tinted"] = [tinted.thresholds, tinted.shade_color, tinted.base_color, tinted.texture is None]
+out["math"] = [math_between.thresholds, math_between.warning]
+out["culled"] = M.export_material(culled).warning
+""",
+        tmp_path,
+    )
+    thresholds, shade, base, has_texture, warning = out["textured"]
+    assert np.allclose(thresholds, [0.3]) and np.allclose(shade, (0.2, 0.2, 0.6)) and np.allclose(base, (0.8, 0.8, 1.0))
+    assert has_texture and warning is None, out
+    thresholds, shade, base, no_texture = out["tinted"]
+    assert np.allclose(shade, (0.1, 0.2, 0.6)) and np.allclose(base, (0.4, 0.8, 1.0)) and no_texture, out
+    assert out["math"][0] is None and "Shader to RGB" in out["math"][1], out
+    assert "Backface Culling" in out["culled"], out

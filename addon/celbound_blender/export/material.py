@@ -59,7 +59,7 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
     if ramp is None:
         node_color, image_node, vertex_color = _bsdf_color(material)
     else:  # the ramp's colours are the bands'; the shaded BSDF's colour only moves its factor
-        node_color, image_node, vertex_color = ramp.colors[-1], None, None
+        node_color, image_node, vertex_color = ramp.colors[-1], ramp.image_node, None
     image = image_node.image if image_node is not None else None
     base = tuple(settings.lit_color) if settings.use_custom_lit_color else node_color
     data = MaterialData(
@@ -108,6 +108,11 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         _set_coordinates(data, image_node)
     data.vertex_color = vertex_color
     export_alpha(material, data, image_node if image is not None and settings.use_texture else None)
+    tree = compat.material_node_tree(material)
+    if ramp is None and tree is not None and any(n.type == "SHADERTORGB" for n in tree.nodes):
+        _warn(data, "its Shader to RGB set-up is not one Celbound follows (the BSDF's colour is banded instead)")
+    if getattr(material, "use_backface_culling", False):
+        _warn(data, "Backface Culling is not honoured: both sides are drawn (for an outline shell, use Inverted Hull)")
     return data
 
 

@@ -46,6 +46,7 @@ def export_instances(
     lights: list[LightData] = []
     skipped: dict[str, str] = {}
     skipped_lights: dict[str, str] = {}
+    uv_problems: dict[str, str] = {}
     hair: set[str] = set()
     total = len(depsgraph.objects) if progress is not None else 0
     known_options: dict[int, dict[str, Any]] = {}  # object_options of the instanced objects, by original
@@ -68,7 +69,9 @@ def export_instances(
         slots = [slot.material for slot in ob.material_slots]
         if not slots and ob.type == "MESH":
             slots = list(ob.data.materials)
-        layer = _corner_layers(slots, materials)
+        layer, problem = _corner_layers(slots, materials, ob)
+        if problem is not None:
+            uv_problems.setdefault(ob.name, problem)
         try:
             data = geometry(ob, inst, layer)
         except ExportError as exc:
@@ -98,19 +101,31 @@ def export_instances(
         warnings.append(f"object {name!r} skipped: {skipped[name]}")
     for name in sorted(skipped_lights):
         warnings.append(f"light {name!r} skipped: {skipped_lights[name]}")
+    for name in sorted(uv_problems):
+        warnings.append(f"object {name!r}: {uv_problems[name]}")
     if hair:
         names = ", ".join(repr(n) for n in sorted(hair)[:5]) + (" …" if len(hair) > 5 else "")
         warnings.append(f"hair is not drawn ({names})")
     return instances, lights
 
 
-def _corner_layers(slots: list[Any], materials: MaterialTable) -> CornerLayers:
-    """The colour attribute the object's materials read into Base Color and the UV map their textures read
-    (each the first one a material names; one of each per mesh in the core)."""
+def _corner_layers(slots: list[Any], materials: MaterialTable, ob: Any) -> tuple[CornerLayers, str | None]:
+    """The colour attribute the object's materials read into Base Color (the first one a material names) and
+    the UV map their textures read (the first textured material's: a UV Map node's, else the render UV map;
+    one of each per mesh in the core), and what the mesh cannot give: textured materials on different UV
+    maps, or a UV map the mesh does not have (the render UV map is used)."""
     exports = [materials.data(m) for m in slots]
     color = next((d.vertex_color for d in exports if d.vertex_color is not None), None)
-    uv = next((d.uv_map for d in exports if d.uv_map is not None), None)
-    return CornerLayers(color, uv)
+    maps = [d.uv_map for d in exports if d.texture is not None]
+    uv = maps[0] if maps else None
+    problem = None
+    if len(set(maps)) > 1:
+        names = ", ".join(sorted(repr(m or "(render UV map)") for m in set(maps)))
+        problem = f"its materials' textures read different UV maps ({names}); one mesh has one: {uv or '(render UV map)'!r} is used"
+    uv_layers = getattr(getattr(ob, "data", None), "uv_layers", None)
+    if uv is not None and uv_layers is not None and uv_layers.get(uv) is None:
+        problem = f"it has no UV map {uv!r}, which a UV Map node names (its render UV map is used)"
+    return CornerLayers(color, uv), problem
 
 
 def object_options(

@@ -14,12 +14,13 @@ from .node_tree import material_outputs, through_reroutes
 @dataclass
 class ToonRamp:
     """An EEVEE toon set-up (:func:`toon_ramp`) as Celbound bands: lighting thresholds, a colour a band from
-    band 0 up, the width of soft edges, and what had to be approximated."""
+    band 0 up, the width of soft edges, what had to be approximated, and the texture that multiplies them."""
 
     thresholds: list[float]
     colors: list[tuple[float, float, float]]
     softness: float = 0.0
     problem: str | None = None
+    image_node: Any = None  # an Image Texture multiplying the ramp's colour (a Multiply mix after it)
 
 
 # Blender's scene-linear luminance (Rec. 709): a colour plugged into a factor socket becomes this grey.
@@ -28,7 +29,8 @@ _LUMINANCE = (0.2126, 0.7152, 0.0722)
 
 def toon_ramp(material: Any) -> ToonRamp | None:
     """The bands of EEVEE's toon set-up, or None where the material is not one: the active output's Surface
-    fed by a Color Ramp (directly, or through an Emission shader's Color, its unlinked Strength scaling) whose
+    fed by a Color Ramp (directly, or through an Emission shader's Color, its unlinked Strength scaling; the
+    ramp's colour may be multiplied by an Image Texture or a colour in a Multiply mix, its factor taken as 1) whose
     Fac is a Shader to RGB's Color (directly or through RGB to BW) of a Diffuse, Principled or Toon BSDF.
     EEVEE's factor is the luminance of that BSDF's shaded colour, its albedo a times Celbound's lighting L
     (irradiance / π: both count the lights, their shadows and the world alike), so a ramp stop at position p
@@ -50,6 +52,31 @@ def toon_ramp(material: Any) -> ToonRamp | None:
         if power.is_linked:
             problems.append("the Emission's linked Strength counts as 1")
         link = through_reroutes(color.links[0])
+    tint, image_node = np.ones(3), None
+    mixed = compat.multiply_inputs(link.from_node)
+    if mixed is not None:  # the ramp's colour times a texture or a colour (the factor taken as 1)
+        into_ramp = [
+            s for s in mixed if s.is_linked and through_reroutes(s.links[0]).from_node.type == "VALTORGB"
+        ]
+        if not into_ramp:
+            return None
+        for sock in mixed:
+            if sock is into_ramp[0]:
+                continue
+            source = through_reroutes(sock.links[0]) if sock.is_linked else None
+            if source is None:
+                tint *= np.asarray(tuple(sock.default_value)[:3], dtype=np.float64)
+            elif (
+                source.from_node.type == "TEX_IMAGE"
+                and source.from_socket.name == "Color"
+                and source.from_node.image
+            ):
+                image_node = source.from_node
+            else:
+                problems.append(
+                    f"the {source.from_node.type} node multiplying its Color Ramp is not followed"
+                )
+        link = through_reroutes(into_ramp[0].links[0])
     ramp = link.from_node
     if ramp.type != "VALTORGB" or link.from_socket.name != "Color" or not ramp.inputs["Fac"].is_linked:
         return None
@@ -71,13 +98,14 @@ def toon_ramp(material: Any) -> ToonRamp | None:
         albedo = float(
             np.dot(_LUMINANCE, np.asarray(tuple(color_socket.default_value)[:3], dtype=np.float64))
         )
+    scale = strength * tint
     stops = sorted(
-        (float(e.position), tuple(float(c) * strength for c in tuple(e.color)[:3]))
+        (float(e.position), tuple(float(c) * float(k) for c, k in zip(tuple(e.color)[:3], scale)))
         for e in ramp.color_ramp.elements
     )
     colors = [c for _, c in stops]
     if len(stops) == 1:
-        return ToonRamp([], colors * 2, 0.0, "; ".join(problems) or None)
+        return ToonRamp([], colors * 2, 0.0, "; ".join(problems) or None, image_node)
     positions = [p for p, _ in stops]
 
     def level(p: float) -> float:  # the lighting at which the factor reaches p
@@ -93,4 +121,4 @@ def toon_ramp(material: Any) -> ToonRamp | None:
             problems.append(
                 f"its {interpolation.lower()} Color Ramp of {len(stops)} stops is approximated by soft band edges"
             )
-    return ToonRamp(thresholds, colors, min(softness, 1e30), "; ".join(problems) or None)
+    return ToonRamp(thresholds, colors, min(softness, 1e30), "; ".join(problems) or None, image_node)
