@@ -195,6 +195,7 @@ py::dict material_defaults() {
     d["alpha"] = m.alpha;
     d["alpha_mode"] = "opaque";
     d["alpha_threshold"] = m.alpha_threshold;
+    d["backface_culling"] = m.backface_culling;
     return d;
 }
 
@@ -603,10 +604,11 @@ PYBIND11_MODULE(_core, m) {
                float hull_width, bool hull_width_pixels, const py::object& hull_color,
                const std::string& texture_interpolation, const std::string& texture_extension, float alpha,
                const std::string& alpha_mode, float alpha_threshold, const py::object& texture_transform,
-               const py::object& band_colors) {
+               const py::object& band_colors, bool backface_culling) {
                 Material mat;
                 mat.alpha = alpha;
                 mat.alpha_threshold = alpha_threshold;
+                mat.backface_culling = backface_culling;
                 if (alpha_mode == "clip") mat.alpha_mode = AlphaMode::Clip;
                 else if (alpha_mode == "hashed") mat.alpha_mode = AlphaMode::Hashed;
                 else if (alpha_mode == "blend") mat.alpha_mode = AlphaMode::Blend;
@@ -677,7 +679,8 @@ PYBIND11_MODULE(_core, m) {
             py::arg("hull_color") = rgb(kMaterial.hull_color), py::arg("texture_interpolation") = "linear",
             py::arg("texture_extension") = "repeat", py::arg("alpha") = kMaterial.alpha,
             py::arg("alpha_mode") = "opaque", py::arg("alpha_threshold") = kMaterial.alpha_threshold,
-            py::arg("texture_transform") = py::none(), py::arg("band_colors") = py::none())
+            py::arg("texture_transform") = py::none(), py::arg("band_colors") = py::none(),
+            py::arg("backface_culling") = kMaterial.backface_culling)
         .def(
             "_add_light",
             [](BoundScene& s, const std::string& type, const py::object& color, float energy, const py::object& position,

@@ -115,7 +115,7 @@ TEST(Alpha, ClosestHitSkipsHolesAndFindsWhatIsBehind) {
         const float a = alpha_at(*scene, ray, hit);
         if (m.alpha_mode == AlphaMode::Clip) {
             EXPECT_GE(a, m.alpha_threshold);
-        } else if (m.is_transparent()) {
+        } else if (m.lets_rays_through()) {
             EXPECT_GT(a, 0.0f);  // hashed and blend: never where alpha is 0
         }
         (inst.object_id == 0 ? through_to_ground : on_layers)++;

@@ -318,3 +318,41 @@ out["centre"] = result.image[16, 16, :3].tolist()
     red, green, blue = out["centre"]
     assert red > 0.2 and blue > 0.2 and green < 1e-6 and abs(red - blue) < 1e-6, out
     assert any("'Gone'" in w and "magenta" in w for w in out["warnings"]), out
+
+
+@needs_bpy
+def test_a_solidify_outline_shell_draws_a_line_around_its_object(tmp_path):
+    """The inverted-hull outline made by hand: a Solidify modifier (flipped normals, no rim, material offset
+    1) with a black material whose Backface Culling is on. EEVEE draws a thin line around the sphere; Celbound
+    drew a black disc (the shell's near side hid the sphere and shadowed it). Now the sphere's pixels render
+    as without the modifier, bit for bit, and the shell's show only as a black ring around them."""
+    out = run_bpy(
+        """
+scene = new_scene(160, 120)
+bpy.ops.mesh.primitive_plane_add(size=20.0)
+bpy.ops.mesh.primitive_uv_sphere_add(radius=0.9, location=(0.0, 0.0, 1.0)); bpy.ops.object.shade_smooth()
+sphere = bpy.context.object
+sphere.data.materials.append(principled_material("Blue", (0.3, 0.5, 0.9)))
+ink = principled_material("Ink", (0.0, 0.0, 0.0)); ink.use_backface_culling = True
+sphere.data.materials.append(ink)
+sun = bpy.data.lights.new("Sun", "SUN"); sun.energy = 3.0
+so = bpy.data.objects.new("Sun", sun); so.rotation_euler = (0.87, 0.0, 0.52); scene.collection.objects.link(so)
+add_camera(scene, (0.0, -8.0, 3.0), (0.0, 0.0, 1.0))
+scene.celbound.outline = False; scene.celbound.bounces = 0
+plain, _ = core_render(scene)
+shell = sphere.modifiers.new("Outline", "SOLIDIFY")
+shell.thickness = 0.05; shell.offset = 1.0; shell.use_flip_normals = True; shell.material_offset = 1; shell.use_rim = False
+hulled, desc = core_render(scene)
+out["culling"] = [m.backface_culling for m in desc.materials if m.name == "Ink"]
+objects = plain.passes["object"]
+sphere_px = objects == objects[60, 80]
+out["sphere"] = int(sphere_px.sum())
+out["same"] = bool(np.array_equal(hulled.image[sphere_px], plain.image[sphere_px]))
+ring = ~sphere_px & (hulled.image[..., :3].max(axis=-1) == 0.0) & (hulled.passes["object"] >= 0)
+out["ring"] = int(ring.sum())
+""",
+        tmp_path,
+    )
+    assert out["culling"] == [True], out
+    assert out["sphere"] > 1000 and out["same"], out
+    assert 80 < out["ring"] < 1000, out

@@ -123,7 +123,7 @@ out["linear"] = next([d.thresholds, d.softness, d.warning] for d in desc.materia
 def test_a_ramp_times_a_texture_and_set_ups_not_followed(tmp_path):
     # A Multiply mix after the ramp: the bands keep the ramp's colours (times the mix's other colour) and the
     # texture multiplies them, as Celbound's texture multiplies the band colour. A Math node between Shader
-    # to RGB and the ramp is not followed: the report says so. Backface Culling is reported as not honoured.
+    # to RGB and the ramp is not followed: the report says so.
     out = run_bpy(
         """
 scene = new_scene(32, 32)
@@ -158,11 +158,9 @@ def toon(name, between=None, mix=None):
     return m
 from celbound_blender.export import material as M
 textured, tinted, math_between = M.export_material(toon("Textured", mix="texture")), M.export_material(toon("Tinted", mix="colour")), M.export_material(toon("Math", between="ShaderNodeMath"))
-culled = bpy.data.materials.new("Culled"); culled.use_backface_culling = True
 out["textured"] = [textured.thresholds, textured.shade_color, textured.base_color, textured.texture is not None, textured.warning]
 out["tinted"] = [tinted.thresholds, tinted.shade_color, tinted.base_color, tinted.texture is None]
 out["math"] = [math_between.thresholds, math_between.warning]
-out["culled"] = M.export_material(culled).warning
 """,
         tmp_path,
     )
@@ -172,4 +170,3 @@ out["culled"] = M.export_material(culled).warning
     thresholds, shade, base, no_texture = out["tinted"]
     assert np.allclose(shade, (0.1, 0.2, 0.6)) and np.allclose(base, (0.4, 0.8, 1.0)) and no_texture, out
     assert out["math"][0] is None and "Shader to RGB" in out["math"][1], out
-    assert "Backface Culling" in out["culled"], out

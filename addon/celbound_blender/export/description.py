@@ -100,6 +100,7 @@ class MaterialData:
     alpha: float = _core_default("alpha")
     alpha_mode: str = _core_default("alpha_mode")
     alpha_threshold: float = _core_default("alpha_threshold")
+    backface_culling: bool = _core_default("backface_culling")  # Blender's Backface Culling (camera and shadows)
     # What the export had to change (an alpha out of range, a second image on Alpha), for the render's report.
     # Not a core argument.
     warning: str | None = None

@@ -83,6 +83,7 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         hull_width=float(settings.hull_width),
         hull_width_pixels=settings.hull_width_unit == "PIXELS",
         hull_color=tuple(settings.hull_color),
+        backface_culling=bool(getattr(material, "use_backface_culling", False)),
     )
     if ramp is not None:
         _set_toon_ramp(data, ramp, settings)
@@ -111,8 +112,6 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
     tree = compat.material_node_tree(material)
     if ramp is None and tree is not None and any(n.type == "SHADERTORGB" for n in tree.nodes):
         _warn(data, "its Shader to RGB set-up is not one Celbound follows (the BSDF's colour is banded instead)")
-    if getattr(material, "use_backface_culling", False):
-        _warn(data, "Backface Culling is not honoured: both sides are drawn (for an outline shell, use Inverted Hull)")
     return data
 
 

@@ -59,9 +59,16 @@ struct Material {
     float alpha = 1.0f;
     AlphaMode alpha_mode = AlphaMode::Opaque;
     float alpha_threshold = 0.5f;
+    // Blender's Backface Culling: camera rays pass through the triangles' back faces (the ray travels along
+    // the counter-clockwise normal), and shadow rays through the faces whose back the light sees, as a
+    // shadow map culled from the light would; bounce and probe rays see both sides. An inverted hull made
+    // by hand (a slightly larger shell, normals facing inwards) then shows only where it sticks out.
+    bool backface_culling = false;
 
     bool has_highlights() const { return specular_size > 0.0f || rim_width > 0.0f; }
-    bool is_transparent() const { return alpha_mode != AlphaMode::Opaque; }
+    // Whether some ray may pass through a triangle of this material (its alpha mode or culled faces): the
+    // traversals then ask scene/alpha.hpp at each of its hits.
+    bool lets_rays_through() const { return alpha_mode != AlphaMode::Opaque || backface_culling; }
 };
 
 // The material's texel at a surface point's uv (white without a texture): the one look-up that colour,

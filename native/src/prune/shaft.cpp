@@ -558,7 +558,7 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
                         const bool opaque =
                             !alpha_instance || !scene_.material(scene_.material_index_of(scene_.instances()[occluder_instance],
                                                                                          mesh.bvh.primitives[q]))
-                                                    .is_transparent();
+                                                    .lets_rays_through();
                         const Blocking b = opaque ? blocks_every_ray(shaft, light, w, gap) : Blocking::NotBetween;
                         if (b == Blocking::Wholly) {
                             verdict = ShaftVerdict::Shadowed;

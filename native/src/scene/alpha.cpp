@@ -57,13 +57,22 @@ bool alpha_lets_through(const Material& material, float alpha, const Mesh& mesh,
 }
 
 bool hit_lets_through(const Scene& scene, std::uint32_t instance, std::uint32_t triangle, float b1, float b2,
-                      AlphaQuery query) {
+                      const vec3& direction, AlphaQuery query) {
     const Instance& inst = scene.instances()[instance];
     const Material& material = scene.material(scene.material_index_of(inst, triangle));
-    if (!material.is_transparent()) return false;
+    if (!material.lets_rays_through()) return false;
     const Mesh& mesh = *scene.meshes()[inst.mesh];
     const MeshData& d = mesh.data;
     const uvec3 tri = d.triangles[triangle];
+    if (material.backface_culling && query != AlphaQuery::Closest) {
+        // In object space, which the sign of n·d keeps (the normal transforms by the inverse transpose):
+        // a camera ray passes a back face; a shadow ray, cast towards the light, a front face (the light
+        // sees its back).
+        const vec3& p0 = d.positions[tri.x];
+        const float facing = glm::dot(glm::cross(d.positions[tri.y] - p0, d.positions[tri.z] - p0), direction);
+        if (query == AlphaQuery::Camera ? facing > 0.0f : facing < 0.0f) return true;
+    }
+    if (material.alpha_mode == AlphaMode::Opaque) return false;
     // As Scene::surface_at interpolates them, operation for operation.
     const float b0 = 1.0f - b1 - b2;
     vec2 uv(0.0f);

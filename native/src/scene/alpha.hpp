@@ -7,16 +7,19 @@
 
 #include "celbound/geometry.hpp"
 #include "celbound/material.hpp"
+#include "celbound/scene.hpp"
 
 #include <cstdint>
 
 namespace celbound {
 
-class Scene;
-struct Mesh;
 
-// Which rays ask: closest-hit rays (primary, bounce and probe rays) or shadow rays (any hit).
-enum class AlphaQuery { Closest, Shadow };
+// Which rays ask: camera rays (primary rays, their anti-aliasing samples and blend layers), the other
+// closest-hit rays (bounce and probe rays) or shadow rays (any hit).
+enum class AlphaQuery { Camera, Closest, Shadow };
+
+// The query of a closest-hit ray of kind `kind`.
+inline AlphaQuery closest_query(RayKind kind) { return kind == RayKind::Camera ? AlphaQuery::Camera : AlphaQuery::Closest; }
 
 // A material's alpha at texture coordinate uv: material.alpha × the texture's alpha there, clamped to [0, 1]
 // (the same value at a hit in traversal and at its surface point in shading).
@@ -34,9 +37,11 @@ float hashed_alpha_threshold(const Mesh& mesh, const vec3& object_position);
 bool alpha_lets_through(const Material& material, float alpha, const Mesh& mesh, const vec3& object_position,
                         AlphaQuery query);
 
-// The test at the hit (triangle, b1, b2) of an instance (b1, b2 as intersect_triangle reports them).
-// Callers skip it for instances without transparent materials (Scene::instance_has_alpha).
+// The test at the hit (triangle, b1, b2) of an instance (b1, b2 as intersect_triangle reports them) of a ray
+// whose object-space direction is `direction` (to_object_space's, bit for bit in every traversal): a culled
+// face (Material::backface_culling) lets it through, then the alpha test. Callers skip it for instances
+// without such materials (Scene::instance_has_alpha).
 bool hit_lets_through(const Scene& scene, std::uint32_t instance, std::uint32_t triangle, float b1, float b2,
-                      AlphaQuery query);
+                      const vec3& direction, AlphaQuery query);
 
 }  // namespace celbound

@@ -283,6 +283,9 @@ inline GroupHits triangle_group(const GroupRays& r, const std::array<vec3, 3>& v
     return h;
 }
 
+// Lane i's object-space direction (to_object_space's, as the scalar queries pass it to hit_lets_through).
+inline vec3 object_direction(const Packet& p, int i) { return vec3(p.object.dx[i], p.object.dy[i], p.object.dz[i]); }
+
 // intersect_triangle for lane i of the packet's object-space rays, whose watertight form is `wray`: the
 // scalar test, which decides hits on edges in double.
 inline bool lane_hits(const Packet& p, int i, const WatertightRay& wray, const std::array<vec3, 3>& v, TriangleHit& th) {
@@ -309,7 +312,9 @@ struct MeshLeaf {
         const HitRank r{rank_bound(t, leaf_entry), t, instance, mesh.bvh.primitives[k]};
         Hit& hit = p.hits[i];
         if (!outranks(r, HitRank{p.bound[i], hit.t, hit.instance, hit.triangle})) return;
-        if (alpha_scene && hit_lets_through(*alpha_scene, instance, r.triangle, b1, b2, AlphaQuery::Closest)) return;
+        if (alpha_scene && hit_lets_through(*alpha_scene, instance, r.triangle, b1, b2, object_direction(p, i),
+                                            closest_query(p.kind)))
+            return;
         p.bound[i] = r.bound;
         refresh_group_bound(p, i / kWidth);
         hit.t = t;
@@ -382,10 +387,10 @@ struct OcclusionLeaf {
     std::uint32_t instance;
     const Scene* alpha_scene;  // the scene where the instance has transparent materials, else null
 
-    // Whether lane i's hit (th) of the triangle at leaf position k blocks it.
-    bool blocks(std::uint32_t k, float b1, float b2) const {
-        return !alpha_scene ||
-               !hit_lets_through(*alpha_scene, instance, mesh.bvh.primitives[k], b1, b2, AlphaQuery::Shadow);
+    // Whether lane i's hit (b1, b2) of the triangle at leaf position k blocks it.
+    bool blocks(int i, std::uint32_t k, float b1, float b2) const {
+        return !alpha_scene || !hit_lets_through(*alpha_scene, instance, mesh.bvh.primitives[k], b1, b2,
+                                                 object_direction(p, i), AlphaQuery::Shadow);
     }
 
     void settle(int g, unsigned lanes) {
@@ -406,7 +411,7 @@ struct OcclusionLeaf {
                     for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
                         const auto& v = mesh.leaf_vertices[k];
                         TriangleHit th;
-                        if (lane_hits(p, i, wray, v, th) && blocks(k, th.b1, th.b2)) {
+                        if (lane_hits(p, i, wray, v, th) && blocks(i, k, th.b1, th.b2)) {
                             settle(g, 1u << (i - o));
                             break;
                         }
@@ -425,13 +430,13 @@ struct OcclusionLeaf {
                     V::store(b2s, V::mul(h.w, h.inv_det));
                     for (unsigned c = h.hits; c != 0; c &= c - 1) {
                         const int lane = std::countr_zero(c);
-                        if (!blocks(k, b1s[lane], b2s[lane])) blocked &= ~(1u << lane);
+                        if (!blocks(o + lane, k, b1s[lane], b2s[lane])) blocked &= ~(1u << lane);
                     }
                 }
                 for (unsigned e = h.on_edge; e != 0; e &= e - 1) {
                     const int i = o + std::countr_zero(e);
                     TriangleHit th;
-                    if (lane_hits(p, i, p.shear.ray(p.object, i), v, th) && blocks(k, th.b1, th.b2))
+                    if (lane_hits(p, i, p.shear.ray(p.object, i), v, th) && blocks(i, k, th.b1, th.b2))
                         blocked |= 1u << (i - o);
                 }
                 if (blocked != 0) {

@@ -40,7 +40,7 @@ bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const
                           TriangleHit th;
                           if (intersect_triangle(wray, v[0], v[1], v[2], world_ray.t_min, world_ray.t_max, th)) {
                               if (alpha && hit_lets_through(scene, instance_index, mesh.bvh.primitives[k], th.b1,
-                                                            th.b2, AlphaQuery::Shadow))
+                                                            th.b2, ray.direction, AlphaQuery::Shadow))
                                   continue;
                               found = true;
                               return true;
@@ -58,7 +58,7 @@ bool any_hit_in_instance(const Scene& scene, std::uint32_t instance_index, const
 // surfaces let the ray through where scene/alpha.hpp says so.
 template <bool CullFront>
 void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const Ray& world_ray, float top_entry,
-                         HitRank& best, Hit& hit, const HitRank* after = nullptr) {
+                         AlphaQuery query, HitRank& best, Hit& hit, const HitRank* after = nullptr) {
     const Instance& inst = scene.instances()[instance_index];
     const Mesh& mesh = *scene.meshes()[inst.mesh];
     const ObjectRay ray = to_object_space(inst, world_ray.origin, world_ray.direction);
@@ -80,7 +80,7 @@ void closest_in_instance(const Scene& scene, std::uint32_t instance_index, const
                           if (!outranks(rank, best)) continue;
                           if (after && !outranks(*after, rank)) continue;
                           if (alpha && hit_lets_through(scene, instance_index, rank.triangle, th.b1, th.b2,
-                                                        AlphaQuery::Closest))
+                                                        ray.direction, query))
                               continue;
                           best = rank;
                           hit.t = th.t;
@@ -105,9 +105,9 @@ bool Scene::closest_hit(const Ray& ray, Hit& hit, Culling culling, RayKind kind)
                           const std::uint32_t instance = top_level_.primitives[k];
                           if (!instances_[instance].options.seen_by(kind)) continue;
                           if (culling == Culling::FrontFaces)
-                              closest_in_instance<true>(*this, instance, ray, entry, best, hit);
+                              closest_in_instance<true>(*this, instance, ray, entry, closest_query(kind), best, hit);
                           else
-                              closest_in_instance<false>(*this, instance, ray, entry, best, hit);
+                              closest_in_instance<false>(*this, instance, ray, entry, closest_query(kind), best, hit);
                       }
                       return false;
                   });
@@ -122,7 +122,7 @@ bool Scene::closest_hit_after(const Ray& ray, HitRank& after, Hit& hit, RayKind 
                       for (std::uint32_t k = node.first; k < node.first + node.count; ++k) {
                           const std::uint32_t instance = top_level_.primitives[k];
                           if (!instances_[instance].options.seen_by(kind)) continue;
-                          closest_in_instance<false>(*this, instance, ray, entry, best, hit, &after);
+                          closest_in_instance<false>(*this, instance, ray, entry, closest_query(kind), best, hit, &after);
                       }
                       return false;
                   });

@@ -252,7 +252,7 @@ std::uint32_t Scene::material_index_of(const Instance& instance, std::uint32_t t
 }
 
 bool Scene::has_transparent_materials() const {
-    return std::any_of(materials_.begin(), materials_.end(), [](const Material& m) { return m.is_transparent(); });
+    return std::any_of(materials_.begin(), materials_.end(), [](const Material& m) { return m.lets_rays_through(); });
 }
 
 void Scene::update_instance_alpha() {
@@ -262,7 +262,7 @@ void Scene::update_instance_alpha() {
     for (std::size_t i = 0; i < instances_.size(); ++i) {
         const auto& map = instances_[i].material_map;
         flags[i] = map.empty() ? any : std::any_of(map.begin(), map.end(), [this](std::uint32_t m) {
-            return material(m).is_transparent();
+            return material(m).lets_rays_through();
         });
     }
     if (flags != instance_alpha_) instance_alpha_ = std::move(flags);  // untouched while other renders read it
