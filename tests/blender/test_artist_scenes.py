@@ -356,3 +356,32 @@ out["ring"] = int(ring.sum())
     assert out["culling"] == [True], out
     assert out["sphere"] > 1000 and out["same"], out
     assert 80 < out["ring"] < 1000, out
+
+
+@needs_bpy
+def test_an_environment_texture_lights_as_its_mean_colour(tmp_path):
+    """A world lit by an HDRI (an Environment Texture into the Background's Color) used the Color socket's
+    hidden value as its ambient light, whatever the image. Now the image's mean over the sphere (rows weighted
+    by their solid angle) is the ambient light and the flat background, and the report says so."""
+    out = run_bpy(
+        """
+scene = new_scene(32, 32)
+img = bpy.data.images.new("Sky", 16, 8, float_buffer=True)
+px = np.zeros((8, 16, 4), np.float32); px[..., 3] = 1.0
+px[4:, :, :3] = (2.0, 1.5, 1.0)  # Blender's rows bottom first: the upper half (sky) bright, the ground dark
+img.pixels.foreach_set(px.ravel())
+world = scene.world; world.use_nodes = True
+tree = world.node_tree
+env = tree.nodes.new("ShaderNodeTexEnvironment"); env.image = img
+background = next(n for n in tree.nodes if n.type == "BACKGROUND")
+tree.links.new(env.outputs["Color"], background.inputs["Color"]); background.inputs["Strength"].default_value = 0.5
+add_camera(scene)
+desc, _, _, _ = export(scene)
+out["world"] = [list(desc.world.color), desc.world.strength, desc.world.warning]
+""",
+        tmp_path,
+    )
+    colour, strength, warning = out["world"]
+    # Half the sphere (the upper hemisphere) at (2, 1.5, 1), the other half black: the mean is half of it.
+    assert max(abs(a - b) for a, b in zip(colour, (1.0, 0.75, 0.5))) < 1e-3 and strength == 0.5, out
+    assert "Environment Texture" in warning and "mean colour" in warning, out

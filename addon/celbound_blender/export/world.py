@@ -1,8 +1,11 @@
-"""World: the Background node's colour and strength (or ``world.color``), and transparent film."""
+"""World: the Background node's colour (an Environment Texture's mean) and strength (or ``world.color``), and
+transparent film."""
 
 from __future__ import annotations
 
 from typing import Any
+
+import numpy as np
 
 from .. import compat
 from .description import WorldData
@@ -19,22 +22,54 @@ def export_world(scene: Any) -> WorldData:
         if background is not None:
             color = background.inputs["Color"]
             strength = background.inputs["Strength"]
-            sources = ", ".join(
-                f"{s.name} from {s.links[0].from_node.name!r}" for s in (color, strength) if s.is_linked
-            )
-            warning = None
+            mean = _environment_mean(color)
+            linked = [s for s in (color, strength) if s.is_linked and not (s is color and mean is not None)]
+            sources = ", ".join(f"{s.name} from {s.links[0].from_node.name!r}" for s in linked)
+            notes = []
+            if mean is not None:
+                notes.append(
+                    f"its Environment Texture renders as the image's mean colour over the sphere "
+                    f"({mean[0]:.3f}, {mean[1]:.3f}, {mean[2]:.3f}), as ambient light and as a flat background"
+                )
             if sources:
-                warning = (
-                    f"world {world.name!r}: the Background's {sources} is not followed (textures and other nodes are "
-                    f"not rendered); its own value ({_describe(color, strength)}) is the ambient light and background"
+                notes.append(
+                    f"the Background's {sources} is not followed (textures and other nodes are not rendered); its "
+                    f"own value ({_describe(color, strength)}) is the ambient light and background"
                 )
             return WorldData(
-                color=tuple(color.default_value)[:3],
+                color=mean if mean is not None else tuple(color.default_value)[:3],
                 strength=float(strength.default_value),
                 transparent=transparent,
-                warning=warning,
+                warning=f"world {world.name!r}: " + "; ".join(notes) if notes else None,
             )
     return WorldData(color=tuple(world.color)[:3], strength=1.0, transparent=transparent)
+
+
+def _environment_mean(color: Any) -> tuple[float, float, float] | None:
+    """The mean radiance over the sphere of an equirectangular Environment Texture feeding the Background's
+    Color (each row weighted by the solid angle it covers, the cosine of its latitude), or None where the
+    colour comes from anything else: a toon world is one colour, and that is the one whose ambient light
+    matches the image's on average."""
+    if not color.is_linked:
+        return None
+    node = color.links[0].from_node
+    if (
+        node.type != "TEX_ENVIRONMENT"
+        or node.image is None
+        or getattr(node, "projection", "EQUIRECTANGULAR") != "EQUIRECTANGULAR"
+    ):
+        return None
+    from .material import image_pixels
+
+    found = image_pixels(node.image)
+    if found is None:
+        return None
+    pixels = found[0][..., :3].astype(np.float64)  # top row first: latitude +90° down to -90°
+    rows = pixels.shape[0]
+    latitude = 0.5 * np.pi - np.pi * (np.arange(rows) + 0.5) / rows
+    weights = np.cos(latitude)
+    mean = (pixels.mean(axis=1) * weights[:, None]).sum(axis=0) / weights.sum()
+    return tuple(float(c) for c in mean)  # type: ignore[return-value]
 
 
 def _describe(color: Any, strength: Any) -> str:
