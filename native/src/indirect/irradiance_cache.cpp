@@ -238,24 +238,29 @@ void probe_range(const ProbeGrid& g, const vec3& lo, const vec3& hi, glm::ivec3&
     last = glm::min(glm::ivec3(glm::floor(f_hi)), g.dims - 2) + 1;
 }
 
-// The one-bounce cube of a probe: for each ray, the radiance a bounce sample would gather there
-// (albedo × direct light with shadows, as the path estimator's samples), weighted by the ray's cosine with
-// each face axis; 4/N · Σ L·max(0, d·ω) estimates (1/π) ∫ L(ω) max(0, d·ω) dω over the sphere.
-// A rotation drawn from the probe's index (a uniform random rotation from three hashed numbers, Shoemake's
-// method), so that neighbouring probes sample the sphere along different directions.
+// A rotation drawn from a probe's index (a uniform random rotation from three hashed numbers in [0, 1),
+// Shoemake's method), so that neighbouring probes sample the sphere along different directions.
 glm::mat3 probe_rotation(std::uint64_t index) {
-    auto unit = [](std::uint64_t h) {
-        h ^= h >> 33; h *= 0xff51afd7ed558ccdULL; h ^= h >> 33; h *= 0xc4ceb9fe1a85ec53ULL; h ^= h >> 33;
+    auto unit = [](std::uint64_t h) {  // the finaliser of MurmurHash3's 64-bit variant, to 53 bits
+        h ^= h >> 33;
+        h *= 0xff51afd7ed558ccdULL;
+        h ^= h >> 33;
+        h *= 0xc4ceb9fe1a85ec53ULL;
+        h ^= h >> 33;
         return static_cast<double>(h >> 11) * 0x1.0p-53;
     };
     const double u1 = unit(3 * index + 1), u2 = unit(3 * index + 2), u3 = unit(3 * index + 3);
     const double a = std::sqrt(1.0 - u1), b = std::sqrt(u1);
-    const glm::dquat q(b * std::cos(2.0 * kPi * u3), a * std::sin(2.0 * kPi * u2), a * std::cos(2.0 * kPi * u2), b * std::sin(2.0 * kPi * u3));
+    const glm::dquat q(b * std::cos(2.0 * kPi * u3), a * std::sin(2.0 * kPi * u2), a * std::cos(2.0 * kPi * u2),
+                       b * std::sin(2.0 * kPi * u3));
     return glm::mat3(glm::mat3_cast(q));
 }
 
-void bake_probe(const Scene& scene, const vec3& position, std::uint64_t index, const IrradianceCacheOptions& o, AmbientCube& cube,
-                std::uint8_t& valid, std::uint64_t& rays) {
+// The one-bounce cube of a probe: for each ray (the probe's turned direction set), the radiance a bounce
+// sample would gather there (albedo × direct light with shadows, as the path estimator's samples), weighted
+// by the ray's cosine with each face axis; 4/N · Σ L·max(0, d·ω) estimates (1/π) ∫ L(ω) max(0, d·ω) dω.
+void bake_probe(const Scene& scene, const vec3& position, std::uint64_t index, const IrradianceCacheOptions& o,
+                AmbientCube& cube, std::uint8_t& valid, std::uint64_t& rays) {
     ShadingCounters counters;
     double sums[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     int back = 0;
@@ -288,10 +293,12 @@ void bake_probe(const Scene& scene, const vec3& position, std::uint64_t index, c
 // axes they are off by. Each probe's 64 directions (rotated per probe) see a small object far away by one
 // ray or none; the mean over the neighbourhood's some 1,700 directions turns those hits into a smooth
 // field without reaching through walls.
-void filter_probes(const Scene& scene, ProbeGrid& g, ThreadPool& pool, const PollFn& poll, std::atomic<std::uint64_t>& rays) {
+void filter_probes(const Scene& scene, ProbeGrid& g, ThreadPool& pool, const PollFn& poll,
+                   std::atomic<std::uint64_t>& rays) {
     std::vector<AmbientCube> out = g.probes;
-    pool.parallel_for(static_cast<std::size_t>(g.dims.z) * g.dims.y, [&](std::size_t row) {
-        const int y = static_cast<int>(row % static_cast<std::size_t>(g.dims.y)), z = static_cast<int>(row / static_cast<std::size_t>(g.dims.y));
+    const auto rows_y = static_cast<std::size_t>(g.dims.y);
+    pool.parallel_for(static_cast<std::size_t>(g.dims.z) * rows_y, [&](std::size_t row) {
+        const int y = static_cast<int>(row % rows_y), z = static_cast<int>(row / rows_y);
         std::uint64_t local = 0;
         for (int x = 0; x < g.dims.x; ++x) {
             const std::size_t i = g.index(x, y, z);
@@ -435,6 +442,7 @@ const IrradianceCacheStats& IrradianceCache::prepare(const Scene& scene, const I
                 rays.fetch_add(local, std::memory_order_relaxed);
             },
             poll);
+        for (ProbeGrid& g : grids_) filter_probes(scene, g, pool, poll, rays);
     } catch (...) {
         grids_.clear();
         throw;
@@ -442,7 +450,6 @@ const IrradianceCacheStats& IrradianceCache::prepare(const Scene& scene, const I
     stats_ = IrradianceCacheStats{};
     for (ProbeGrid& g : grids_) {
         for (const std::uint8_t v : g.valid) stats_.probes_invalid += v ? 0 : 1;
-        filter_probes(scene, g, pool, poll, rays);
         fill_invalid(g);
         stats_.probes += g.probes.size();
         stats_.memory_bytes += g.probes.capacity() * sizeof(AmbientCube) + g.valid.capacity();

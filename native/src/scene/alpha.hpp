@@ -19,7 +19,9 @@ namespace celbound {
 enum class AlphaQuery { Camera, Closest, Shadow };
 
 // The query of a closest-hit ray of kind `kind`.
-inline AlphaQuery closest_query(RayKind kind) { return kind == RayKind::Camera ? AlphaQuery::Camera : AlphaQuery::Closest; }
+inline AlphaQuery closest_query(RayKind kind) {
+    return kind == RayKind::Camera ? AlphaQuery::Camera : AlphaQuery::Closest;
+}
 
 // A material's alpha at texture coordinate uv: material.alpha × the texture's alpha there, clamped to [0, 1]
 // (the same value at a hit in traversal and at its surface point in shading).

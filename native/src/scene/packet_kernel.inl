@@ -284,7 +284,9 @@ inline GroupHits triangle_group(const GroupRays& r, const std::array<vec3, 3>& v
 }
 
 // Lane i's object-space direction (to_object_space's, as the scalar queries pass it to hit_lets_through).
-inline vec3 object_direction(const Packet& p, int i) { return vec3(p.object.dx[i], p.object.dy[i], p.object.dz[i]); }
+inline vec3 object_direction(const Packet& p, int i) {
+    return vec3(p.object.dx[i], p.object.dy[i], p.object.dz[i]);
+}
 
 // intersect_triangle for lane i of the packet's object-space rays, whose watertight form is `wray`: the
 // scalar test, which decides hits on edges in double.
