@@ -288,6 +288,19 @@ void bake_probe(const Scene& scene, const vec3& position, std::uint64_t index, c
     rays += counters.shadow_rays;
 }
 
+// Calls visit(n, off_axes, index) for the probe at p and each of its 26 neighbours inside the grid, z, then
+// y, then x ascending (`off_axes`: along how many axes n differs from p).
+template <class Visit>
+void for_each_neighbour(const ProbeGrid& g, const glm::ivec3& p, Visit&& visit) {
+    for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                const glm::ivec3 n = p + glm::ivec3(dx, dy, dz);
+                if (glm::any(glm::lessThan(n, glm::ivec3(0))) || glm::any(glm::greaterThanEqual(n, g.dims))) continue;
+                visit(n, std::abs(dx) + std::abs(dy) + std::abs(dz), g.index(n.x, n.y, n.z));
+            }
+}
+
 // Each valid probe's cube becomes the weighted mean of its own and those of its valid 26 neighbours that it
 // sees (the segment between the two probes meets nothing): tent weights 1, 1/2, 1/4, 1/8 by the number of
 // axes they are off by. Each probe's 64 directions (rotated per probe) see a small object far away by one
@@ -305,25 +318,20 @@ void filter_probes(const Scene& scene, ProbeGrid& g, ThreadPool& pool, const Pol
             if (!g.valid[i]) continue;
             const vec3 from = g.probe_position(x, y, z);
             double sum[6] = {0, 0, 0, 0, 0, 0}, weights = 0.0;
-            for (int dz = -1; dz <= 1; ++dz)
-                for (int dy = -1; dy <= 1; ++dy)
-                    for (int dx = -1; dx <= 1; ++dx) {
-                        const int nx = x + dx, ny = y + dy, nz = z + dz;
-                        if (nx < 0 || ny < 0 || nz < 0 || nx >= g.dims.x || ny >= g.dims.y || nz >= g.dims.z) continue;
-                        const std::size_t j = g.index(nx, ny, nz);
-                        if (!g.valid[j]) continue;
-                        if (j != i) {
-                            Ray ray;
-                            ray.origin = from;
-                            ray.direction = g.probe_position(nx, ny, nz) - from;
-                            ray.t_max = 1.0f;
-                            ++local;
-                            if (scene.any_hit(ray)) continue;
-                        }
-                        const double w = 1.0 / static_cast<double>(1 << (std::abs(dx) + std::abs(dy) + std::abs(dz)));
-                        for (int f = 0; f < 6; ++f) sum[f] += w * g.probes[j].face[f];
-                        weights += w;
-                    }
+            for_each_neighbour(g, glm::ivec3(x, y, z), [&](const glm::ivec3& n, int off_axes, std::size_t j) {
+                if (!g.valid[j]) return;
+                if (j != i) {
+                    Ray ray;
+                    ray.origin = from;
+                    ray.direction = g.probe_position(n.x, n.y, n.z) - from;
+                    ray.t_max = 1.0f;
+                    ++local;
+                    if (scene.any_hit(ray)) return;
+                }
+                const double w = 1.0 / static_cast<double>(1 << off_axes);
+                for (int f = 0; f < 6; ++f) sum[f] += w * g.probes[j].face[f];
+                weights += w;
+            });
             for (int f = 0; f < 6; ++f) out[i].face[f] = static_cast<float>(sum[f] / weights);
         }
         rays += local;
@@ -346,16 +354,11 @@ void fill_invalid(ProbeGrid& g) {
                     if (known[i]) continue;
                     double sum[6] = {0, 0, 0, 0, 0, 0};
                     int count = 0;
-                    for (int dz = -1; dz <= 1; ++dz)
-                        for (int dy = -1; dy <= 1; ++dy)
-                            for (int dx = -1; dx <= 1; ++dx) {
-                                const int nx = x + dx, ny = y + dy, nz = z + dz;
-                                if (nx < 0 || ny < 0 || nz < 0 || nx >= g.dims.x || ny >= g.dims.y || nz >= g.dims.z) continue;
-                                const std::size_t j = g.index(nx, ny, nz);
-                                if (!known[j]) continue;
-                                for (int f = 0; f < 6; ++f) sum[f] += g.probes[j].face[f];
-                                ++count;
-                            }
+                    for_each_neighbour(g, glm::ivec3(x, y, z), [&](const glm::ivec3&, int, std::size_t j) {
+                        if (!known[j]) return;
+                        for (int f = 0; f < 6; ++f) sum[f] += g.probes[j].face[f];
+                        ++count;
+                    });
                     if (count == 0) continue;
                     for (int f = 0; f < 6; ++f) g.probes[i].face[f] = static_cast<float>(sum[f] / count);
                     next[i] = 1;
