@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .node_tree import through_reroutes
 
 Affine = "tuple[tuple[float, float, float], tuple[float, float, float]]"
 
@@ -31,15 +32,14 @@ def texture_coordinates(image_node: Any) -> tuple[Affine | None, str | None, str
     for _ in range(16):
         if socket is None or not socket.is_linked:
             break
-        link = socket.links[0]
+        link = through_reroutes(socket.links[0])
         node = link.from_node
         if node.type == "UVMAP":
             return _as_affine(affine, offset), str(node.uv_map) or None, None
         if node.type == "TEX_COORD" and link.from_socket.name == "UV":
             return _as_affine(affine, offset), None, None
-        if node.type == "REROUTE":
-            socket = node.inputs[0]
-            continue
+        if node.type == "REROUTE":  # a Reroute whose input is unlinked: nothing further
+            break
         if node.type != "MAPPING":
             return (
                 None,
