@@ -30,7 +30,7 @@ def export_depsgraph(
         warnings.append(f"emissive materials ({names}) glow but do not light other surfaces")
     warnings.extend(m.warning for m in materials.materials if m.warning)
     meshes = {inst.mesh for inst in instances}
-    world_data = world.export_world(depsgraph.scene_eval)
+    world_data = world.export_world(depsgraph.scene_eval, ids.texture)
     if world_data.warning:
         warnings.append(world_data.warning)
     return SceneDescription(

@@ -9,9 +9,12 @@ import numpy as np
 
 from .. import compat
 from .description import WorldData
+from .material import Textures, image_pixels
 
 
-def export_world(scene: Any) -> WorldData:
+def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
+    """``textures``: an image's pixels (the sync's :meth:`.ids.IdMap.texture`, which reads an image again only
+    when it changed)."""
     transparent = bool(scene.render.film_transparent)
     world = scene.world
     if world is None:
@@ -22,7 +25,7 @@ def export_world(scene: Any) -> WorldData:
         if background is not None:
             color = background.inputs["Color"]
             strength = background.inputs["Strength"]
-            mean = _environment_mean(color)
+            mean = _environment_mean(color, textures or image_pixels)
             linked = [s for s in (color, strength) if s.is_linked and not (s is color and mean is not None)]
             sources = ", ".join(f"{s.name} from {s.links[0].from_node.name!r}" for s in linked)
             notes = []
@@ -45,7 +48,7 @@ def export_world(scene: Any) -> WorldData:
     return WorldData(color=tuple(world.color)[:3], strength=1.0, transparent=transparent)
 
 
-def _environment_mean(color: Any) -> tuple[float, float, float] | None:
+def _environment_mean(color: Any, textures: Textures) -> tuple[float, float, float] | None:
     """The mean radiance over the sphere of an equirectangular Environment Texture feeding the Background's
     Color (each row weighted by the solid angle it covers, the cosine of its latitude), or None where the
     colour comes from anything else: a toon world is one colour, and that is the one whose ambient light
@@ -59,9 +62,7 @@ def _environment_mean(color: Any) -> tuple[float, float, float] | None:
         or getattr(node, "projection", "EQUIRECTANGULAR") != "EQUIRECTANGULAR"
     ):
         return None
-    from .material import image_pixels
-
-    found = image_pixels(node.image)
+    found = textures(node.image)
     if found is None:
         return None
     pixels = found[0][..., :3].astype(np.float64)  # top row first: latitude +90° down to -90°
