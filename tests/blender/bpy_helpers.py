@@ -34,6 +34,8 @@ __all__ = [
     "render_exr",
     "read_image",
     "core_render",
+    "render_cycles_reference",
+    "near_steps",
     "export",
     "finish",
     "look_at_rotation",
@@ -134,6 +136,36 @@ def export(scene):
     frame = frame_of(scene.render)
     desc = export_depsgraph(depsgraph, cb_camera.View.final(scene.camera, frame))
     return desc, build_scene(desc), render_settings(scene, frame), frame
+
+
+def render_cycles_reference(scene, path) -> None:
+    """Renders ``scene`` with Cycles to ``path`` (an EXR, :func:`render_exr`) as the direct-light reference the
+    texture, vertex-colour and toon comparisons use: CPU, 16 samples, no denoising, no bounces, and a box
+    pixel filter narrow enough to sample each pixel's centre."""
+    scene.render.engine = "CYCLES"
+    c = scene.cycles
+    c.device, c.samples, c.use_denoising, c.max_bounces = "CPU", 16, False, 0
+    c.filter_width, c.pixel_filter_type = 0.01, "BOX"
+    render_exr(scene, path)
+
+
+def near_steps(values, threshold: float) -> np.ndarray:
+    """The pixels on either side of a step of more than ``threshold`` to a neighbour along either axis (the
+    largest over the channels of an (H, W, C) array): where Cycles' pixel filter blends what Celbound samples
+    at pixel centres, left out of comparisons with Cycles."""
+    values = np.asarray(values, dtype=np.float64)
+    near = np.zeros(values.shape[:2], bool)
+    for axis in (0, 1):
+        step = np.abs(np.diff(values, axis=axis))
+        if step.ndim == 3:
+            step = step.max(axis=-1)
+        step = step > threshold
+        pad = [(0, 0), (0, 0)]
+        pad[axis] = (1, 0)
+        near |= np.pad(step, pad)
+        pad[axis] = (0, 1)
+        near |= np.pad(step, pad)
+    return near
 
 
 def core_render(scene):

@@ -62,11 +62,7 @@ scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = F
 result, desc = core_render(scene)
 out["coordinates"] = {{m.name: [m.texture_transform, m.uv_map] for m in desc.materials}}
 cb = result.image[..., :3]
-scene.render.engine = "CYCLES"
-c = scene.cycles
-c.device = "CPU"; c.samples = 16; c.use_denoising = False; c.max_bounces = 0
-c.filter_width = 0.01; c.pixel_filter_type = "BOX"
-render_exr(scene, "cycles.exr")
+render_cycles_reference(scene, "cycles.exr")
 cy = read_image("cycles.exr")[..., :3]
 from celbound.image import write_png
 write_png(r"{tmp_path}/celbound.png", result.image); write_png(r"{tmp_path}/cycles.png", read_image("cycles.exr"))
@@ -75,12 +71,7 @@ for x0 in (2, 50, 98, 146):  # each plane's pixels: 2 m of 8.8 m is 43.6 pixels 
     cols = slice(x0 + 3, x0 + 41)
     a, b = cb[7:41, cols], cy[7:41, cols]
     a, b = a / a.max(), b / b.max()
-    edge = np.zeros(a.shape[:2], bool)
-    for axis in (0, 1):
-        step = np.abs(np.diff(a, axis=axis)).max(axis=-1) > 0.05
-        pad = [(0, 0), (0, 0)]
-        pad[axis] = (1, 0); edge |= np.pad(step, pad)
-        pad[axis] = (0, 1); edge |= np.pad(step, pad)
+    edge = near_steps(a, 0.05)
     fractions.append(float(np.mean((np.abs(a - b).max(axis=-1) < 0.05)[~edge])))
 out["fractions"] = fractions
 # Generated coordinates are not followed: the UV map is used, and the render says so.

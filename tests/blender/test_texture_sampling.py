@@ -6,8 +6,6 @@ pixels an edge crosses; the edges fall on the same pixels)."""
 
 from __future__ import annotations
 
-import numpy as np
-
 from .conftest import needs_bpy, run_bpy
 
 
@@ -46,11 +44,7 @@ scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = F
 result, desc = core_render(scene)
 out["sampling"] = sorted((m.texture_interpolation, m.texture_extension) for m in desc.materials)
 cb = result.image[..., :3].mean(axis=-1)
-scene.render.engine = "CYCLES"
-c = scene.cycles
-c.device = "CPU"; c.samples = 16; c.use_denoising = False; c.max_bounces = 0
-c.filter_width = 0.01; c.pixel_filter_type = "BOX"
-render_exr(scene, "cycles.exr")
+render_cycles_reference(scene, "cycles.exr")
 cy = read_image("cycles.exr")[..., :3].mean(axis=-1)
 from celbound.image import write_png
 write_png(r"{tmp_path}/celbound.png", result.image); write_png(r"{tmp_path}/cycles.png", read_image("cycles.exr"))
@@ -60,12 +54,7 @@ for x0 in (3, 51, 99):  # each plane's pixels: 2 m of 6.6 m is 43.6 pixels wide,
     a, b = cb[6:42, cols], cy[6:42, cols]
     a, b = a / a.max(), b / b.max()
     # Cycles' pixel filter blends the pixels that a texel edge crosses; Celbound samples pixel centres.
-    edge = np.zeros_like(a, bool)
-    for axis in (0, 1):
-        step = np.abs(np.diff(a, axis=axis)) > 0.05
-        pad = [(0, 0), (0, 0)]
-        pad[axis] = (1, 0); edge |= np.pad(step, pad)
-        pad[axis] = (0, 1); edge |= np.pad(step, pad)
+    edge = near_steps(a, 0.05)
     fractions.append(float(np.mean((np.abs(a - b) < 0.05)[~edge])))
 out["fractions"] = fractions
 """,

@@ -61,11 +61,7 @@ out["materials"] = {{m.name: [m.thresholds, m.band_colors, m.shade_color, m.base
 cb = result.image[..., :3]
 for m, diffuse, output, ramp in materials.values():
     m.node_tree.links.new(diffuse.outputs[0], output.inputs["Surface"])
-scene.render.engine = "CYCLES"
-c = scene.cycles
-c.device = "CPU"; c.samples = 16; c.use_denoising = False; c.max_bounces = 0
-c.filter_width = 0.01; c.pixel_filter_type = "BOX"
-render_exr(scene, "cycles.exr")
+render_cycles_reference(scene, "cycles.exr")
 shaded = read_image("cycles.exr")[..., :3]
 factor = shaded @ np.array([0.2126, 0.7152, 0.0722])
 reference = np.zeros_like(cb)
@@ -77,13 +73,7 @@ for name, r in RAMPS.items():
     band = np.searchsorted([p for p, _ in stops[1:]], factor[:, cols], side="right")
     reference[:, cols] = np.array([c for _, c in stops])[band]
     sphere = result.passes["object"][:, cols] >= 0
-    edge = np.zeros_like(sphere)
-    for axis in (0, 1):
-        step = np.diff(band, axis=axis) != 0
-        pad = [(0, 0), (0, 0)]
-        pad[axis] = (1, 0); edge |= np.pad(step, pad)
-        pad[axis] = (0, 1); edge |= np.pad(step, pad)
-    inner = sphere & ~edge
+    inner = sphere & ~near_steps(band, 0.0)  # off band edges
     inner[1:-1] &= sphere[:-2] & sphere[2:]  # off the silhouette too
     close = np.abs(cb[:, cols] - reference[:, cols]).max(axis=-1) < 0.02
     fractions[name] = [float(close[inner].mean()), int(inner.sum()), len(np.unique(band[sphere]))]

@@ -93,11 +93,7 @@ band = result.passes["band"]
 out["lit"] = [bool(band[r, c] == 1) for r, c in probes]
 out["celbound"] = [result.image[r, c, :3].tolist() for r, c in probes]
 out["colored"] = [desc.meshes[i.mesh].colors is not None for i in desc.instances]
-scene.render.engine = "CYCLES"
-c = scene.cycles
-c.device = "CPU"; c.samples = 16; c.use_denoising = False; c.max_bounces = 0
-c.filter_width = 0.01; c.pixel_filter_type = "BOX"
-render_exr(scene, "cycles.exr")
+render_cycles_reference(scene, "cycles.exr")
 cy = read_image("cycles.exr")
 out["cycles"] = [cy[r, c, :3].tolist() for r, c in probes]
 from celbound.image import write_png
