@@ -40,7 +40,7 @@ lo = bpy.data.objects.new("Sun", light); scene.collection.objects.link(lo); lo.r
 cam = bpy.data.cameras.new("C"); cam.type = "ORTHO"; cam.ortho_scale = 5.0
 co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
 co.location = (0.0, -6.0, 0.0); co.rotation_euler = (1.5707963, 0.0, 0.0)
-scene.world.color = (0.1, 0.1, 0.1)
+set_world_color(scene, (0.1, 0.1, 0.1))
 scene.render.film_transparent = True
 scene.celbound.bands = 2; scene.celbound.bounces = 0
 """
@@ -124,7 +124,7 @@ def test_partial_alpha_renders_blended_with_clean_lines(tmp_path):
         """
 scene = new_scene(80, 64)
 scene.world = bpy.data.worlds.new("W")
-scene.world.color = (0.1, 0.1, 0.1)
+set_world_color(scene, (0.1, 0.1, 0.1))
 def card(name, color, alpha, y, size):
     mat = bpy.data.materials.new(name); mat.use_nodes = True
     bsdf = next(nd for nd in mat.node_tree.nodes if nd.type == "BSDF_PRINCIPLED")

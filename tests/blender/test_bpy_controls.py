@@ -31,7 +31,7 @@ for p in ball.data.polygons:
 bpy.ops.object.light_add(type="SUN", rotation=(0.5, 0.8, 0.0))
 sun = bpy.context.object
 sun.data.energy = 3.0
-scene.world.color = (0.1, 0.1, 0.1)
+set_world_color(scene, (0.1, 0.1, 0.1))
 cb = scene.celbound
 cb.bounces = 0
 BALL, GROUND = 0, 1
@@ -111,8 +111,7 @@ out["defaults"] = {
 }
 
 # The passes as the compositor sees them: a Render Layers node lists what update_render_passes registers.
-scene.use_nodes = True
-layers = scene.node_tree.nodes["Render Layers"]
+_, layers, _ = compositor(scene)
 outputs = lambda: [o.name for o in layers.outputs if o.enabled]
 out["outputs"] = outputs()
 scene.view_layers[0].celbound.use_pass_lighting = True
@@ -366,7 +365,7 @@ out["no_lines_red"] = int(is_color(img, RED).sum())
 FLOATING_SCENE = """
 scene = new_scene(64, 48)
 add_camera(scene, location=(0.0, -8.0, 1.0), target=(0.0, 0.0, 1.0))
-scene.world.color = (0.0, 0.2, 0.4)
+set_world_color(scene, (0.0, 0.2, 0.4))
 bpy.ops.mesh.primitive_uv_sphere_add(radius=1.2, location=(0.4, 1.0, 1.0))
 bpy.context.object.data.materials.append(principled_material("BallMat", (0.8, 0.3, 0.2)))
 bpy.ops.mesh.primitive_cube_add(size=1.2, location=(-0.6, -1.0, 0.8))
@@ -443,7 +442,7 @@ def test_outline_depth_falloff(tmp_path):
         """
 scene = new_scene(64, 48)
 add_camera(scene, location=(0.0, -8.0, 1.0), target=(0.0, 0.0, 1.0))
-scene.world.color = (0.0, 0.2, 0.4)
+set_world_color(scene, (0.0, 0.2, 0.4))
 mat = principled_material("M", (0.8, 0.3, 0.2))
 bpy.ops.mesh.primitive_uv_sphere_add(radius=0.8, location=(-1.2, 0.0, 1.0))  # view depth ~8
 bpy.context.object.data.materials.append(mat)
@@ -478,7 +477,7 @@ out["inverted"] = count()
 TWO_LIGHTS = """
 scene = new_scene(64, 48)
 add_camera(scene, location=(0.0, 0.0, 10.0), target=(0.0, 0.0, 0.0), ortho_scale=8.0)
-scene.world.color = (0.05, 0.05, 0.05)
+set_world_color(scene, (0.05, 0.05, 0.05))
 bpy.ops.mesh.primitive_plane_add(size=6.0)
 bpy.context.object.data.materials.append(principled_material("Ground", (0.5, 0.5, 0.5)))
 for x in (-1.2, 1.2):
@@ -534,12 +533,10 @@ def test_lighting_pass_in_the_compositor(tmp_path):
         + """
 import celbound
 from bpy_helpers import export
-scene.use_nodes = True
-tree = scene.node_tree
-layers, composite = tree.nodes["Render Layers"], tree.nodes["Composite"]
+tree, layers, composite = compositor(scene)
 
 def composite_of(pass_name):
-    tree.links.new(layers.outputs[pass_name], composite.inputs["Image"])
+    tree.links.new(layers.outputs[pass_name], composite)
     img, stats = render(pass_name)
     return img[..., 0], stats
 

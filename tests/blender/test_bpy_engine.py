@@ -28,7 +28,7 @@ bpy.ops.object.light_add(type="SUN", rotation=(0.6, 0.3, 0.4))
 bpy.context.object.data.energy = 3.0
 bpy.ops.object.light_add(type="POINT", location=(2, -2, 3))
 bpy.context.object.data.energy = 300.0
-scene.world.color = (0.1, 0.1, 0.12)
+set_world_color(scene, (0.1, 0.1, 0.12))
 """
 
 
@@ -205,7 +205,7 @@ for k, x in enumerate((-4.0, 0.0, 4.0)):
     scene.collection.objects.link(empty)
 bpy.ops.object.light_add(type="SUN")
 scene.celbound.outline = False
-scene.world.color = (0, 0, 0)
+set_world_color(scene, (0, 0, 0))
 render_exr(scene, "i.exr")
 img = read_image("i.exr")
 red = (img[..., 0] > 0.05) & (img[..., 1] < 0.01)

@@ -24,7 +24,7 @@ for i in range(100):
     ob.data.materials.append(red if i % 2 else blue)
     monkeys.append(ob)
 bpy.ops.object.light_add(type="SUN", rotation=(0.6, 0.3, 0.4))
-scene.world.color = (0.1, 0.1, 0.12)
+set_world_color(scene, (0.1, 0.1, 0.12))
 settings = celbound.RenderSettings(width=96, height=64, threads=2)
 
 session = viewport.ViewportSession()  # its sync, tracked, without a window
@@ -63,7 +63,7 @@ def edit_mesh():
 check("mesh", edit_mesh)
 sun = next(ob for ob in bpy.data.objects if ob.type == "LIGHT")
 check("light", lambda: setattr(sun.data, "energy", sun.data.energy * 2.0))
-check("world", lambda: setattr(scene.world, "color", (0.3, 0.2, 0.1)))
+check("world", lambda: set_world_color(scene, (0.3, 0.2, 0.1)))
 out["same_object"] = type(session.sync) is cb_sync.BlenderSync and type(cb_session.JobState().sync) is cb_sync.BlenderSync
 """
 
@@ -115,7 +115,7 @@ cube = bpy.context.object
 cube.data.materials.append(red)
 bpy.ops.object.light_add(type="SUN", rotation=(0.6, 0.3, 0.4))
 bpy.ops.object.light_add(type="POINT", location=(2, -2, 3))
-scene.world.color = (0.1, 0.1, 0.12)
+set_world_color(scene, (0.1, 0.1, 0.12))
 cube.location = (1.5, 0.5, 0.6); cube.keyframe_insert("location", frame=1)
 cube.location = (1.0, 0.0, 1.5); cube.keyframe_insert("location", frame=2)
 scene.frame_start, scene.frame_end = 1, 3

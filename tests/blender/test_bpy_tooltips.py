@@ -43,7 +43,7 @@ from celbound_blender import session
 from celbound_blender.export.build import build_scene
 scene = new_scene(96, 96)
 add_camera(scene, location=(0.0, -6.0, 0.0), target=(0.0, 0.0, 0.0))
-scene.world.color = (0.05, 0.05, 0.05)
+set_world_color(scene, (0.05, 0.05, 0.05))
 bpy.ops.mesh.primitive_uv_sphere_add(radius=1.5)
 bpy.context.object.data.materials.append(principled_material("Red", (0.8, 0.2, 0.1)))
 desc, core_scene, settings, frame = export(scene)

@@ -27,7 +27,7 @@ lo = bpy.data.objects.new("Sun", light); scene.collection.objects.link(lo); lo.r
 cam = bpy.data.cameras.new("C")
 co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
 co.location = (0.0, -8.0, 4.0); co.rotation_euler = (1.15, 0.0, 0.0)
-scene.world.color = (0.1, 0.1, 0.1)
+set_world_color(scene, (0.1, 0.1, 0.1))
 scene.render.film_transparent = False
 scene.celbound.bands = 2; scene.celbound.bounces = 0
 """
