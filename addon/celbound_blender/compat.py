@@ -63,7 +63,18 @@ def light_power(light: Any) -> float:
 
 
 def light_color(light: Any) -> tuple[float, float, float]:
-    return tuple(light.color)  # type: ignore[return-value]
+    """The light's colour; with 4.5's *Temperature* on, times the blackbody colour of its temperature (as
+    Cycles multiplies them)."""
+    color = tuple(float(c) for c in light.color)
+    if getattr(light, "use_temperature", False):
+        color = tuple(c * float(t) for c, t in zip(color, light.temperature_color))
+    return color  # type: ignore[return-value]
+
+
+def light_normalized(light: Any) -> bool:
+    """Blender 4.x's ``Light.normalize`` (on by default; always on before it existed): the power is spread
+    over the light's size, so a bigger light is not brighter."""
+    return bool(getattr(light, "normalize", True))
 
 
 def light_casts_shadows(light: Any) -> bool:

@@ -5,6 +5,8 @@ draws with what Blender draws (Workbench's object silhouettes) or with the geome
 
 from __future__ import annotations
 
+import numpy as np
+
 from .conftest import needs_bpy, run_bpy
 
 # Workbench's silhouette of every object: flat colours, no lighting, one object colour each.
@@ -385,3 +387,235 @@ out["world"] = [list(desc.world.color), desc.world.strength, desc.world.warning]
     # Half the sphere (the upper hemisphere) at (2, 1.5, 1), the other half black: the mean is half of it.
     assert max(abs(a - b) for a, b in zip(colour, (1.0, 0.75, 0.5))) < 1e-3 and strength == 0.5, out
     assert "Environment Texture" in warning and "mean colour" in warning, out
+
+
+@needs_bpy
+def test_each_material_of_a_mesh_reads_its_own_colour_attribute(tmp_path):
+    """Three faces of one mesh, three materials: the first multiplies its white by the colour attribute
+    'first' (red), the second is plain blue and reads none, the third names an attribute the mesh lacks. As
+    in Cycles, the first face is red, the second keeps its blue (one material's attribute used to colour
+    every face of the mesh: blue × red), the third is black (a missing attribute reads 0), with a warning."""
+    out = run_bpy(
+        """
+scene = new_scene(96, 32)
+verts = [(x, y, 0.0) for x in (-3.0, -1.0, 1.0, 3.0) for y in (-1.0, 1.0)]
+faces = [(0, 2, 3, 1), (2, 4, 5, 3), (4, 6, 7, 5)]
+me = bpy.data.meshes.new("Strip"); me.from_pydata(verts, [], faces)
+for f, slot in zip(me.polygons, (0, 1, 2)):
+    f.material_index = slot
+red = me.color_attributes.new("first", "FLOAT_COLOR", "CORNER")
+red.data.foreach_set("color", np.tile([1.0, 0.0, 0.0, 1.0], len(red.data)).astype(np.float32))
+def reading(name, layer, color=(1.0, 1.0, 1.0)):
+    mat = principled_material(name, color)
+    if layer is not None:
+        nodes = mat.node_tree.nodes
+        attr = nodes.new("ShaderNodeVertexColor"); attr.layer_name = layer
+        bsdf = next(nd for nd in nodes if nd.type == "BSDF_PRINCIPLED")
+        mat.node_tree.links.new(attr.outputs["Color"], bsdf.inputs["Base Color"])
+    return mat
+for mat in (reading("ReadsFirst", "first"), reading("Blue", None, (0.1, 0.2, 0.9)), reading("ReadsMissing", "nope")):
+    me.materials.append(mat)
+ob = bpy.data.objects.new("Strip", me); scene.collection.objects.link(ob)
+sun = bpy.data.lights.new("Sun", "SUN"); sun.energy = 3.0; sun.angle = 0.0
+scene.collection.objects.link(bpy.data.objects.new("Sun", sun))
+cam = bpy.data.cameras.new("C"); cam.type = "ORTHO"; cam.ortho_scale = 6.0
+co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
+co.location = (0.0, 0.0, 5.0)
+scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = False
+result, desc = core_render(scene)
+img = result.image[..., :3]
+out["thirds"] = [img[8:24, c - 8:c + 8].reshape(-1, 3).mean(axis=0).tolist() for c in (16, 48, 80)]
+out["warnings"] = list(desc.warnings)
+""",
+        tmp_path,
+    )
+    first, blue, missing = (np.asarray(c) for c in out["thirds"])
+    assert first[0] > 0.5 and first[1] < 0.02 and first[2] < 0.02, out
+    assert np.allclose(blue / blue.sum(), np.array([0.1, 0.2, 0.9]) / 1.2, atol=0.01), out
+    assert missing.max() < 0.01, out
+    assert any("'Strip'" in w and "'nope'" in w and "black" in w for w in out["warnings"]), out
+
+
+# Cycles 4.5.3 (16 samples, a white diffuse plane 1 m under the light; the centre's 5x5 mean) measured with
+# Normalize off and on: ratio of the two. Celbound's power with Normalize off is the normalized one times it.
+UNNORMALIZED_CYCLES = {
+    "area 2 m square": 17.47819 / 4.36955,  # 4.000: the area
+    "area 0.5 x 0.5 m, object scale 2 x 1": 4.15132 / 8.30264,  # 0.5: the scaled area
+    "disk 0.5 m": 1.83847 / 9.36324,  # 0.19635 = pi/4 * 0.5^2
+    "point radius 0.5 m": 6.27802 / 1.99835,  # 3.1416 = 4 pi r^2
+    "point radius 0": 9.97701 / 2.49425,  # 4.000
+    "spot radius 0.5 m": 4.2789 / 1.36202,  # 3.1416
+    "sun angle 0.5 rad": 0.06122 / 0.31839,  # 0.1923 = pi sin^2(angle / 2)
+}
+
+
+@needs_bpy
+def test_light_temperature_and_unnormalized_power_follow_cycles(tmp_path):
+    """4.5's light Temperature multiplies the light's colour by its blackbody colour (Cycles: 3000 K on a
+    white sun gave (0.5637, 0.2687, 0.0866) = 0.3183 × temperature_color, and × the colour on a red one); 4.x's
+    Normalize off multiplies the power by the light's size (the ratios above, measured in Cycles). Both used
+    to be ignored."""
+    out = run_bpy(
+        """
+scene = new_scene(16, 16)
+add_camera(scene)
+bpy.ops.mesh.primitive_plane_add(size=4.0)
+def exported(kind, **values):
+    light = bpy.data.lights.new("L", kind)
+    ob = bpy.data.objects.new("L", light); scene.collection.objects.link(ob)
+    scale = values.pop("scale", (1.0, 1.0, 1.0)); ob.scale = scale
+    for k, v in values.items():
+        setattr(light, k, v)
+    _, desc = core_render(scene)
+    bpy.data.objects.remove(ob)
+    return desc.lights[0], light
+cases = {
+    "area 2 m square": ("AREA", dict(size=2.0)),
+    "area 0.5 x 0.5 m, object scale 2 x 1": ("AREA", dict(size=0.5, scale=(2.0, 1.0, 1.0))),
+    "disk 0.5 m": ("AREA", dict(shape="DISK", size=0.5)),
+    "point radius 0.5 m": ("POINT", dict(shadow_soft_size=0.5)),
+    "point radius 0": ("POINT", dict(shadow_soft_size=0.0)),
+    "spot radius 0.5 m": ("SPOT", dict(shadow_soft_size=0.5)),
+    "sun angle 0.5 rad": ("SUN", dict(angle=0.5)),
+}
+out["ratios"] = {}
+for name, (kind, values) in cases.items():
+    on, _ = exported(kind, energy=100.0, **dict(values))
+    off, _ = exported(kind, energy=100.0, normalize=False, **dict(values))
+    out["ratios"][name] = off.energy / on.energy
+warm, light = exported("SUN", energy=1.0, use_temperature=True, temperature=3000.0, color=(1.0, 0.2, 0.2))
+out["warm"] = list(warm.color)
+out["expected_warm"] = [c * t for c, t in zip((1.0, 0.2, 0.2), light.temperature_color)]
+""",
+        tmp_path,
+    )
+    for name, cycles in UNNORMALIZED_CYCLES.items():
+        assert abs(out["ratios"][name] / cycles - 1.0) < 0.005, (name, out["ratios"][name], cycles)
+    assert np.allclose(out["warm"], out["expected_warm"], rtol=1e-6), out
+    # Cycles' 3000 K white sun: (0.56367, 0.26874, 0.08665) / 0.31831 per channel.
+    assert np.allclose(np.asarray(out["expected_warm"]) / (1.0, 0.2, 0.2), (1.7708, 0.8443, 0.2722), atol=2e-3), out
+
+
+@needs_bpy
+def test_spread_and_light_linking_are_reported(tmp_path):
+    """An area light's Spread and 4.x light and shadow linking are not followed: the render says so, naming
+    the light, instead of lighting (and shadowing) every object in silence."""
+    out = run_bpy(
+        """
+scene = new_scene(32, 24)
+add_camera(scene)
+bpy.ops.mesh.primitive_plane_add(size=8.0)
+bpy.ops.mesh.primitive_cube_add(location=(0.0, 0.0, 1.0))
+receivers = bpy.data.collections.new("Receivers"); receivers.objects.link(bpy.context.object)
+area = bpy.data.lights.new("Panel", "AREA"); area.spread = math.radians(15.0)
+ob = bpy.data.objects.new("Panel", area); ob.location = (0.0, 0.0, 4.0); scene.collection.objects.link(ob)
+lamp = bpy.data.lights.new("Lamp", "POINT")
+lob = bpy.data.objects.new("Lamp", lamp); lob.location = (2.0, 0.0, 3.0); scene.collection.objects.link(lob)
+lob.light_linking.receiver_collection = receivers
+lob.light_linking.blocker_collection = receivers
+_, desc = core_render(scene)
+out["warnings"] = list(desc.warnings)
+""",
+        tmp_path,
+    )
+    warnings = " | ".join(out["warnings"])
+    assert "light 'Panel'" in warnings and "Spread 15°" in warnings, out
+    assert "light 'Lamp'" in warnings and "light linking" in warnings and "shadow linking" in warnings, out
+
+
+@needs_bpy
+def test_view_layer_material_override_and_indirect_only_collections(tmp_path):
+    """The view layer's Material Override replaces every slot of every object (as Cycles renders it); an
+    object in an Indirect Only collection is hidden from the camera and keeps its shadow (Cycles), as
+    Visible To › Camera off does. Both used to render as if unset."""
+    out = run_bpy(
+        """
+scene = new_scene(64, 48)
+add_camera(scene, location=(0.0, -8.0, 5.0), target=(0.0, 0.0, 0.0), lens=35)
+bpy.ops.mesh.primitive_plane_add(size=8.0)
+bpy.context.object.data.materials.append(principled_material("Grey", (0.5, 0.5, 0.5)))
+bpy.ops.mesh.primitive_uv_sphere_add(radius=0.8, location=(-1.5, 0.0, 1.0))
+bpy.context.object.data.materials.append(principled_material("Red", (0.8, 0.1, 0.1)))
+bpy.ops.mesh.primitive_cube_add(size=1.2, location=(1.5, 0.0, 1.5)); cube = bpy.context.object
+hidden = bpy.data.collections.new("Hidden"); scene.collection.children.link(hidden)
+scene.collection.objects.unlink(cube); hidden.objects.link(cube)
+bpy.ops.object.light_add(type="SUN", rotation=(0.3, 0.2, 0.0)); bpy.context.object.data.energy = 4.0
+scene.celbound.bounces = 0
+layer = scene.view_layers[0]
+seen, _ = core_render(scene)
+layer.layer_collection.children["Hidden"].indirect_only = True
+indirect, desc = core_render(scene)
+out["camera_visible"] = {i.name: i.camera_visible for i in desc.instances}
+objects = lambda r: len(set(r.passes["object"].ravel().tolist()) - {-1})
+out["objects"] = [objects(seen), objects(indirect)]
+out["shadowed"] = [int((r.passes["band"] == 0).sum()) for r in (seen, indirect)]
+layer.material_override = principled_material("Override", (0.9, 0.9, 0.1))
+overridden, desc = core_render(scene)
+out["materials"] = sorted({desc.materials[m].name for i in desc.instances for m in i.materials})
+img = overridden.image[..., :3][overridden.passes["object"] >= 0]
+img = img[img.sum(axis=-1) > 0.05]  # not the lines
+out["hue"] = (img / np.maximum(img.sum(axis=-1, keepdims=True), 1e-6)).mean(axis=0).tolist()
+""",
+        tmp_path,
+    )
+    assert out["camera_visible"] == {"Cube": False, "Plane": True, "Sphere": True}, out
+    assert out["objects"] == [3, 2], out
+    assert abs(out["shadowed"][1] - out["shadowed"][0]) < 0.2 * out["shadowed"][0], out  # the cube's shadow stays
+    assert out["materials"] == ["Override"], out
+    assert np.allclose(out["hue"], np.array([0.9, 0.9, 0.1]) / 1.9, atol=0.02), out
+
+
+@needs_bpy
+def test_a_transparent_bsdf_mixed_in_lets_its_share_through(tmp_path):
+    """Mix Shader (Principled, Transparent BSDF, factor 0.7) with Render Method Blended on a card: 70% of the
+    light passes, as EEVEE and Cycles draw it, over a yellow wall (it used to render opaque); a Transparent
+    BSDF alone is invisible."""
+    out = run_bpy(
+        """
+scene = new_scene(64, 48)
+add_camera(scene, location=(0.0, -8.0, 1.0), target=(0.0, 0.0, 1.0), lens=40)
+bpy.ops.mesh.primitive_plane_add(size=10.0, location=(0.0, 3.0, 1.0), rotation=(1.5707963, 0.0, 0.0))
+bpy.context.object.data.materials.append(principled_material("Wall", (0.9, 0.8, 0.1)))
+def glass(name, fac, with_bsdf=True):
+    mat = principled_material(name, (0.8, 0.1, 0.1))
+    if hasattr(mat, "surface_render_method"):
+        mat.surface_render_method = "BLENDED"
+    else:
+        mat.blend_method = "BLEND"
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    out_node = next(nd for nd in nodes if nd.type == "OUTPUT_MATERIAL")
+    bsdf = next(nd for nd in nodes if nd.type == "BSDF_PRINCIPLED")
+    clear = nodes.new("ShaderNodeBsdfTransparent")
+    if not with_bsdf:
+        links.new(clear.outputs[0], out_node.inputs["Surface"])
+        return mat
+    mix = nodes.new("ShaderNodeMixShader"); mix.inputs[0].default_value = fac
+    links.new(bsdf.outputs[0], mix.inputs[1]); links.new(clear.outputs[0], mix.inputs[2])
+    links.new(mix.outputs[0], out_node.inputs["Surface"])
+    return mat
+card = lambda x: bpy.ops.mesh.primitive_plane_add(size=1.6, location=(x, 0.0, 1.0), rotation=(1.5707963, 0.0, 0.0))
+card(-1.2); bpy.context.object.data.materials.append(glass("Glass", 0.7))
+card(1.2); bpy.context.object.data.materials.append(glass("Clear", 1.0, with_bsdf=False))
+bpy.ops.object.light_add(type="SUN", rotation=(0.6, 0.0, 0.3)); bpy.context.object.data.energy = 3.0
+scene.celbound.bounces = 0; scene.celbound.outline = False
+result, desc = core_render(scene)
+out["alpha"] = {m.name: [m.alpha, m.alpha_mode] for m in desc.materials}
+mix = next(nd for nd in bpy.data.materials["Glass"].node_tree.nodes if nd.type == "MIX_SHADER")
+mix.inputs[0].default_value = 0.0
+opaque, _ = core_render(scene)
+for ob in [o for o in scene.objects if o.name.startswith("Plane.")]:
+    bpy.data.objects.remove(ob)
+wall, _ = core_render(scene)
+px = lambda r, col: r.image[24, col, :3].tolist()
+out["glass"], out["opaque"], out["wall_left"] = px(result, 20), px(opaque, 20), px(wall, 20)
+out["clear"], out["wall_right"] = px(result, 44), px(wall, 44)
+""",
+        tmp_path,
+    )
+    glass, mode = out["alpha"]["Glass"]
+    assert abs(glass - 0.3) < 1e-6 and mode == "blend", out
+    assert out["alpha"]["Clear"][0] == 0.0, out
+    # 0.3 of the red card over 0.7 of the yellow wall behind it.
+    expected = 0.3 * np.asarray(out["opaque"]) + 0.7 * np.asarray(out["wall_left"])
+    assert np.allclose(out["glass"], expected, atol=0.02), out
+    assert np.allclose(out["clear"], out["wall_right"], atol=1e-3), out

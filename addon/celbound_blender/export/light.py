@@ -3,10 +3,13 @@
 Units as Cycles: sun ``energy`` is strength (W/m²) and ``angle`` its angular diameter; point, spot and area
 ``energy`` is power (W); point/spot ``shadow_soft_size`` is the radius; spot ``spot_size`` is the full cone
 angle; area ``size``/``size_y`` are scaled by the object's scale, like Blender does. ``use_shadow`` off:
-nothing shadows the light. A light node tree's Emission node multiplies power and colour (Cycles)."""
+nothing shadows the light. A light node tree's Emission node multiplies power and colour (Cycles), as 4.5's
+*Temperature* multiplies the colour; 4.x's *Normalize* off multiplies the power by the light's size.
+``spread`` (area lights) is not followed: the export reports a spread under 180°."""
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -34,6 +37,22 @@ def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
             return float(node.inputs["Strength"].default_value), color  # type: ignore[return-value]
         return 1.0, (1.0, 1.0, 1.0)
     return 1.0, (1.0, 1.0, 1.0)
+
+
+def unnormalized_factor(light: Any, kind: str, size_x: float, size_y: float) -> float:
+    """What 4.x's *Normalize* off multiplies a light's power by, as Cycles does (measured against Cycles 4.5
+    on a diffuse plane): the area of an area light's shape (its scaled size), 4 π r² for a point or spot of
+    radius r, π sin²(angle / 2) for a sun; a light of zero size keeps its power (4× for a point or spot)."""
+    if kind == "AREA":
+        area = size_x * size_y
+        return area * math.pi / 4.0 if compat.area_shape(light) in ("disk", "ellipse") else area
+    if kind in ("POINT", "SPOT"):
+        r = float(light.shadow_soft_size)
+        return 4.0 * (math.pi * r * r if r > 0.0 else 1.0)
+    if kind == "SUN":
+        s = math.sin(0.5 * float(light.angle))
+        return math.pi * s * s if s > 0.0 else 1.0
+    return 1.0
 
 
 def export_light(light: Any, transform: np.ndarray) -> LightData:
@@ -71,4 +90,23 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
         data.params = {"shape": shape, "size": float(light.size) * sx, "size_y": float(size_y) * sy}
     else:
         raise ExportError(f"its type {kind} is not supported")
+    if not compat.light_normalized(light):
+        data.energy *= unnormalized_factor(light, kind, data.params.get("size", 0.0), data.params.get("size_y", 0.0))
     return data
+
+
+def unfollowed(ob: Any) -> list[str]:
+    """What Celbound does not follow of a light object, for the render's report: an area light's Spread
+    under 180° (it lights the whole half-space), light and shadow linking (4.x: every object receives and
+    blocks the light)."""
+    notes = []
+    light = ob.data
+    if light.type == "AREA" and float(getattr(light, "spread", math.pi)) < math.pi - 1e-6:
+        notes.append(f"its Spread {math.degrees(float(light.spread)):.0f}° is not followed (180° is used)")
+    linking = getattr(getattr(ob, "original", ob), "light_linking", None)
+    if linking is not None:
+        if getattr(linking, "receiver_collection", None) is not None:
+            notes.append("its light linking is not followed (every object receives it)")
+        if getattr(linking, "blocker_collection", None) is not None:
+            notes.append("its shadow linking is not followed (every shadow-casting object blocks it)")
+    return notes

@@ -56,8 +56,9 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
     """``textures``: an image's pixels (the sync's :meth:`.ids.IdMap.texture` keeps them by image)."""
     settings = material.celbound
     ramp = toon_ramp(material)
+    color_problem = None
     if ramp is None:
-        node_color, image_node, vertex_color = _bsdf_color(material)
+        node_color, image_node, vertex_color, color_problem = _bsdf_color(material)
     else:  # the ramp's colours are the bands'; the shaded BSDF's colour only moves its factor
         node_color, image_node, vertex_color = ramp.colors[-1], ramp.image_node, None
     image = image_node.image if image_node is not None else None
@@ -85,6 +86,8 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         hull_color=tuple(settings.hull_color),
         backface_culling=bool(getattr(material, "use_backface_culling", False)),
     )
+    if color_problem is not None and not settings.use_custom_lit_color:
+        _warn(data, color_problem)
     if ramp is not None:
         _set_toon_ramp(data, ramp, settings)
     elif data.emission_strength <= 0.0:  # the panel's emission is off: the node tree's, if any
@@ -148,7 +151,8 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any) -> None:
     blend mode (compat.material_alpha_mode): Opaque, Clip and Blend as they are; Hashed, and 4.2+ Dithered
     with an alpha that is not 0 or 1 everywhere, as Blend (their converged look). The texture carries the alpha: the Base Color image's own when
     Alpha is linked to that image's Alpha output, an Alpha-only texture (white RGB) when Base Color has no
-    image, else none (the texture's alpha set to 1). A linked Alpha the export does not follow counts as 1."""
+    image, else none (the texture's alpha set to 1). A linked Alpha the export does not follow counts as 1.
+    A Transparent BSDF mixed into the surface (Mix or Add Shader) multiplies the alpha by 1 − its weight."""
     tree = compat.material_node_tree(material)
     bsdf = _surface_bsdf(tree) if tree is not None else None
     socket = bsdf.inputs.get("Alpha") if bsdf is not None else None
@@ -162,6 +166,11 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any) -> None:
             problems.append(f"its Alpha comes from a {node.type} node, which is not followed (alpha 1)")
     elif socket is not None:
         alpha = float(socket.default_value)
+    clear, tinted = _transparent_weight(tree) if tree is not None else (0.0, False)
+    if clear > 0.0 and math.isfinite(alpha):  # a Transparent BSDF mixed in lets its weight through
+        alpha *= 1.0 - clear
+        if tinted:
+            problems.append("its Transparent BSDF's colour is not followed (white: it lets all light through)")
     if not math.isfinite(alpha) or not 0.0 <= alpha <= 1.0:
         problems.append(f"alpha {alpha!r} is not in [0, 1] (taken as {1.0 if not math.isfinite(alpha) else min(1.0, max(0.0, alpha))})")
         alpha = 1.0 if not math.isfinite(alpha) else min(1.0, max(0.0, alpha))
@@ -218,25 +227,33 @@ def parse_thresholds(text: str, name: str) -> list[float]:
     return values
 
 
-def _bsdf_color(material: Any) -> tuple[tuple[float, float, float], Any, str | None]:
-    """(base colour, linked Image Texture node or None, vertex colour layer or None) of the first BSDF reached
-    from the material output, else of any BSDF in the tree, else the viewport colour ``diffuse_color``.
+def _bsdf_color(material: Any) -> tuple[tuple[float, float, float], Any, str | None, str | None]:
+    """(base colour, linked Image Texture node or None, vertex colour layer or None, what was not followed or
+    None) of the first BSDF reached from the material output, else of any BSDF in the tree, else the
+    viewport colour ``diffuse_color``.
 
     Base Color may come from an Image Texture, a Color Attribute (legacy Vertex Color) or Attribute node, or a
     MixRGB / Mix (colour) node in Multiply mode over those (its factor taken as 1); the colour returned is then
     the product of the unlinked colours on the way (white when none). The layer is "" for the mesh's default
-    (render) colour attribute."""
+    (render) colour attribute. A link through any other node leaves the socket's own colour, and says so."""
     tree = compat.material_node_tree(material)
     if tree is not None:
         bsdf = _surface_bsdf(tree)
         if bsdf is not None:
             socket = bsdf.inputs[compat.BSDF_COLOR_SOCKETS[bsdf.type]]
+            problem = None
             if socket.is_linked:
-                found = _color_sources(socket.links[0].from_node, socket.links[0].from_socket)
+                link = socket.links[0]
+                found = _color_sources(link.from_node, link.from_socket)
                 if found is not None:
-                    return found
-            return tuple(socket.default_value)[:3], None, None
-    return tuple(material.diffuse_color)[:3], None, None
+                    return (*found, None)
+                node = link.from_node.bl_label or link.from_node.type
+                problem = (
+                    f"its {socket.name} is linked through a node Celbound does not follow ({node}, "
+                    f"{link.from_socket.name}): the socket's own colour is used"
+                )
+            return tuple(socket.default_value)[:3], None, None, problem
+    return tuple(material.diffuse_color)[:3], None, None, None
 
 
 def _color_sources(node: Any, out_socket: Any, depth: int = 0) -> tuple[tuple, Any, str | None] | None:
@@ -321,6 +338,23 @@ def _surface_bsdf(tree: Any) -> Any:
         if best is not None:
             return best
     return next((n for n in tree.nodes if n.type in compat.BSDF_COLOR_SOCKETS), None)
+
+
+def _transparent_weight(tree: Any) -> tuple[float, bool]:
+    """(weight, tinted) of the Transparent BSDFs that the active output's Surface reaches through Mix and Add
+    Shaders (:func:`surface_shaders`; at most 1): the share of the surface that lets light through, and
+    whether one of them is coloured (the core's alpha is one number)."""
+    for out in material_outputs(tree):
+        surface = out.inputs.get("Surface")
+        if surface is None or not surface.is_linked:
+            continue
+        weight, tinted = 0.0, False
+        for node, w in surface_shaders(surface):
+            if node.type == "BSDF_TRANSPARENT":
+                weight += w
+                tinted |= any(abs(float(c) - 1.0) > 1e-6 for c in node.inputs["Color"].default_value[:3])
+        return min(weight, 1.0), tinted
+    return 0.0, False
 
 
 def srgb_to_linear(x: np.ndarray) -> np.ndarray:

@@ -13,10 +13,11 @@ from .description import ExportError, MeshData
 
 
 class CornerLayers(NamedTuple):
-    """Which per-corner layers an object's materials read: the colour attribute (None: no colours; "" the
-    render colour) and the UV map (None: the render UV map)."""
+    """Which per-corner layers an object's materials read: per material slot, the colour attribute its Base
+    Color multiplies by (None: none, "" the render colour; ``colors`` is () where no slot reads one), and
+    the UV map (None: the render UV map)."""
 
-    color: str | None = None
+    colors: tuple[str | None, ...] = ()
     uv: str | None = None
 
 
@@ -34,11 +35,10 @@ def _quantized(values: np.ndarray, step: float) -> bytes:
         return np.round(values.astype(np.float64) / step).astype(np.int64).tobytes()
 
 
-def corner_colors(mesh: Any, layer: str | None, corner_vertex: np.ndarray | None = None) -> np.ndarray | None:
-    """(corners, 3) linear RGB of the colour attribute ``layer`` ("" the render colour), or None without one.
-    Point-domain colours are spread to the corners; legacy (pre-3.2) sRGB byte layers are made linear."""
-    if layer is None:
-        return None
+def layer_colors(mesh: Any, layer: str, corner_vertex: np.ndarray | None = None) -> np.ndarray | None:
+    """(corners, 3) linear RGB of the colour attribute ``layer`` ("" the render colour), or None where the mesh
+    has no such attribute. Point-domain colours are spread to the corners; legacy (pre-3.2) sRGB byte layers
+    are made linear."""
     found = compat.color_attribute(mesh, layer)
     if found is None:
         return None
@@ -57,6 +57,36 @@ def corner_colors(mesh: Any, layer: str | None, corner_vertex: np.ndarray | None
 
         values = srgb_to_linear(values)
     return np.ascontiguousarray(values, dtype=np.float32)
+
+
+def corner_colors(
+    mesh: Any, colors: tuple[str | None, ...], corner_vertex: np.ndarray | None = None
+) -> np.ndarray | None:
+    """(corners, 3) linear RGB that each corner's material multiplies its colour by, or None where no slot
+    reads a colour attribute: a face's corners take its slot's layer (``colors``, per slot; a face past the
+    last slot takes the last, as export_mesh), white where its material reads none, and black where the
+    mesh lacks the attribute it names (as Cycles and EEVEE read a missing attribute)."""
+    if not any(c is not None for c in colors):
+        return None
+    nl = len(mesh.loops)
+    if len(set(colors)) == 1:  # one layer everywhere
+        values = layer_colors(mesh, colors[0], corner_vertex)  # type: ignore[arg-type]
+        return values if values is not None else np.zeros((nl, 3), np.float32)
+    nf = len(mesh.polygons)
+    slot = np.clip(_get(mesh.polygons, "material_index", nf, np.int32), 0, len(colors) - 1)
+    starts = _get(mesh.polygons, "loop_start", nf, np.int32)
+    totals = _get(mesh.polygons, "loop_total", nf, np.int32)
+    order = np.argsort(starts, kind="stable")  # a face's corners are contiguous, the faces' in turn
+    corner_slot = np.repeat(slot[order], totals[order])
+    out = np.ones((nl, 3), np.float32)
+    for s, name in enumerate(colors):
+        if name is None:
+            continue
+        mine = corner_slot == s
+        if mine.any():
+            values = layer_colors(mesh, name, corner_vertex)
+            out[mine] = values[mine] if values is not None else 0.0
+    return out
 
 
 def render_uv_layer(mesh: Any, name: str | None = None) -> Any:
@@ -87,9 +117,9 @@ def content_key(mesh: Any, layers: CornerLayers = CornerLayers()) -> str:
     h.update(
         repr((getattr(mesh, "use_auto_smooth", False), getattr(mesh, "auto_smooth_angle", 0.0))).encode()
     )
-    if layers.color is not None:
-        h.update(repr(("colors", layers.color)).encode())
-        colors = corner_colors(mesh, layers.color)
+    if layers.colors:
+        h.update(repr(("colors", layers.colors)).encode())
+        colors = corner_colors(mesh, layers.colors)
         if colors is not None:
             h.update(_quantized(colors, 2.0**-12))
     return h.hexdigest()
@@ -126,5 +156,5 @@ def export_mesh(mesh: Any, key: str, layers: CornerLayers = CornerLayers()) -> M
         normals=normals,
         uvs=uvs,
         material_indices=material_indices,
-        colors=corner_colors(mesh, layers.color, corner_vertex),
+        colors=corner_colors(mesh, layers.colors, corner_vertex),
     )

@@ -7,6 +7,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .. import compat
 from . import light as light_export
 from .description import ExportCancelled, ExportError, InstanceData, LightData
 from .material import MaterialTable
@@ -50,6 +51,8 @@ def export_instances(
     hair: set[str] = set()
     total = len(depsgraph.objects) if progress is not None else 0
     known_options: dict[int, dict[str, Any]] = {}  # object_options of the instanced objects, by original
+    override = getattr(depsgraph.view_layer, "material_override", None)
+    light_notes: dict[str, list[str]] = {}
     for done, inst in enumerate(depsgraph.object_instances):
         if progress is not None and not progress(done, max(total, done + 1)):
             raise ExportCancelled("render cancelled during the export")
@@ -59,6 +62,10 @@ def export_instances(
                 lights.append(light_export.export_light(ob.data, matrix(inst.matrix_world)))
             except ExportError as exc:
                 skipped_lights.setdefault(ob.name, str(exc))
+                continue
+            notes = light_export.unfollowed(ob)
+            if notes:
+                light_notes.setdefault(ob.name, notes)
             continue
         if ob.type == "CURVES" or (not inst.is_instance and _has_path_hair(ob)):
             hair.add(ob.name)
@@ -69,6 +76,8 @@ def export_instances(
         slots = [slot.material for slot in ob.material_slots]
         if not slots and ob.type == "MESH":
             slots = list(ob.data.materials)
+        if override is not None:  # the view layer's Material Override replaces every slot (Cycles)
+            slots = [override] * max(1, len(slots))
         layer, problem = _corner_layers(slots, materials, ob)
         if problem is not None:
             uv_problems.setdefault(ob.name, problem)
@@ -84,6 +93,8 @@ def export_instances(
         # Read now: an instance's object (geometry nodes instances) may not outlive the iteration.
         options = dict(object_options(ob, inst.is_instance, known_options))
         options["holdout"] = is_holdout(inst, depsgraph.view_layer)
+        if options["camera_visible"] and is_indirect_only(inst, depsgraph.view_layer):
+            options["camera_visible"] = False
         found.append((name, transform.tobytes(), data.key, transform, slots, options))
     found.sort(key=lambda f: (f[0], f[1], f[2]))
     instances = [
@@ -101,6 +112,8 @@ def export_instances(
         warnings.append(f"object {name!r} skipped: {skipped[name]}")
     for name in sorted(skipped_lights):
         warnings.append(f"light {name!r} skipped: {skipped_lights[name]}")
+    for name in sorted(light_notes):
+        warnings.append(f"light {name!r}: " + "; ".join(light_notes[name]))
     for name in sorted(uv_problems):
         warnings.append(f"object {name!r}: {uv_problems[name]}")
     if hair:
@@ -110,22 +123,30 @@ def export_instances(
 
 
 def _corner_layers(slots: list[Any], materials: MaterialTable, ob: Any) -> tuple[CornerLayers, str | None]:
-    """The colour attribute the object's materials read into Base Color (the first one a material names) and
-    the UV map their textures read (the first textured material's: a UV Map node's, else the render UV map;
-    one of each per mesh in the core), and what the mesh cannot give: textured materials on different UV
-    maps, or a UV map the mesh does not have (the render UV map is used)."""
+    """The colour attribute each material slot reads into Base Color and the UV map the object's textures
+    read (the first textured material's: a UV Map node's, else the render UV map; one per mesh in the
+    core), and what the mesh cannot give: textured materials on different UV maps, a UV map or a colour
+    attribute the mesh does not have (the render UV map is used; the missing colours are black)."""
     exports = [materials.data(m) for m in slots]
-    color = next((d.vertex_color for d in exports if d.vertex_color is not None), None)
+    colors = tuple(d.vertex_color for d in exports)
+    if not any(c is not None for c in colors):
+        colors = ()
     maps = [d.uv_map for d in exports if d.texture is not None]
     uv = maps[0] if maps else None
-    problem = None
+    problems = []
     if len(set(maps)) > 1:
         names = ", ".join(sorted(repr(m or "(render UV map)") for m in set(maps)))
-        problem = f"its materials' textures read different UV maps ({names}); one mesh has one: {uv or '(render UV map)'!r} is used"
-    uv_layers = getattr(getattr(ob, "data", None), "uv_layers", None)
+        problems.append(f"its materials' textures read different UV maps ({names}); one mesh has one: {uv or '(render UV map)'!r} is used")
+    data = getattr(ob, "data", None)
+    uv_layers = getattr(data, "uv_layers", None)
     if uv is not None and uv_layers is not None and uv_layers.get(uv) is None:
-        problem = f"it has no UV map {uv!r}, which a UV Map node names (its render UV map is used)"
-    return CornerLayers(color, uv), problem
+        problems.append(f"it has no UV map {uv!r}, which a UV Map node names (its render UV map is used)")
+    if ob.type == "MESH" and data is not None:
+        missing = sorted({c for c in colors if c is not None and compat.color_attribute(data, c) is None})
+        if missing:
+            names = ", ".join(repr(c) if c else "(a render colour)" for c in missing)
+            problems.append(f"it has no colour attribute {names}, which its materials read: black, as in Cycles")
+    return CornerLayers(colors, uv), "; ".join(problems) or None
 
 
 def object_options(
@@ -158,14 +179,26 @@ def object_options(
 def is_holdout(inst: Any, view_layer: Any) -> bool:
     """A holdout object (``Object.is_holdout``, 3.0+) or one in a holdout collection of the view layer
     (``Object.holdout_get``); an instance follows its instancer as well, as Cycles does."""
+    return _layer_flag(inst, view_layer, "is_holdout", "holdout_get")
+
+
+def is_indirect_only(inst: Any, view_layer: Any) -> bool:
+    """An object in an Indirect Only collection of the view layer (``Object.indirect_only_get``): Cycles
+    hides it from the camera and keeps its shadows and bounce light, as ``visible_camera`` off does."""
+    return _layer_flag(inst, view_layer, None, "indirect_only_get")
+
+
+def _layer_flag(inst: Any, view_layer: Any, own: str | None, getter: str) -> bool:
+    """Whether the instance's object, or its instancer, has the flag ``own`` or the view layer's collection
+    flag that the Object method ``getter`` reports."""
     objects = [inst.object]
     if inst.is_instance and inst.parent is not None:
         objects.append(inst.parent)
     for ob in objects:
-        if getattr(ob, "is_holdout", False):
+        if own is not None and getattr(ob, own, False):
             return True
         try:  # the original object: the evaluated one does not know its collections' layer flags
-            if getattr(ob, "original", ob).holdout_get(view_layer=view_layer):
+            if getattr(getattr(ob, "original", ob), getter)(view_layer=view_layer):
                 return True
         except (AttributeError, TypeError, RuntimeError):
             pass
