@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs the whole test suite on a fresh machine: set-up, the C++ unit tests (ctest), the same under ASan +
-# UBSan, a bounded fuzzing run, then pytest.
+# UBSan, a bounded fuzzing run, then pytest, and the in-process Blender tests again on Blender 5.0.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -22,6 +22,10 @@ fi
 echo "== Python tests (pytest)"
 status=0
 .venv/bin/python -m pytest tests "$@" || status=$?
+# The bpy tests once more on Blender 5.0 (CELBOUND_BPY5=0 skips them).
+if [ "${CELBOUND_BPY5:-1}" != 0 ]; then
+  bash scripts/test_bpy5.sh -q || failed+=("Blender 5.0 tests (scripts/test_bpy5.sh)")
+fi
 if ((${#failed[@]})); then
   printf 'test: FAILED: %s\n' "${failed[@]}" >&2
   exit 1

@@ -1,4 +1,4 @@
-"""Every difference between the Blender versions we support (3.4 to 4.5, written for 5.x too) lives here."""
+"""Every difference between the Blender versions we support (3.4 to 5.0; tested on 3.4, 4.5 and 5.0) lives here."""
 
 from __future__ import annotations
 
