@@ -83,7 +83,9 @@ def render_in_blender(tmp_path: Path, setup: str, analyse: str, timeout: float =
     script, result, exr = tmp_path / "blender_script.py", tmp_path / "blender_result.json", tmp_path / "celbound.exr"
     script.write_text(
         f"""
-import bpy, json, numpy as np
+import bpy, json, sys, numpy as np
+sys.path.insert(0, {str(HERE)!r})
+from blender_scene import set_world_color
 bpy.ops.wm.read_factory_settings(use_empty=True)
 scene = bpy.context.scene
 scene.render.engine = "CELBOUND"
