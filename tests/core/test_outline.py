@@ -222,6 +222,25 @@ def test_object_and_material_id_edges(which, enabled):
     assert np.all(outline[rows, 19:30] == 0.0) and np.all(outline[rows, 34:45] == 0.0)
 
 
+def test_a_material_edge_on_a_floor_seen_level_is_a_straight_line():
+    """Two materials meeting along x = 0 on a floor, the camera beside the seam with no roll: along each
+    image row the floor lies at one depth, which only float rounding tells apart, so the line's side is a
+    tie (left/top pixel). It used to follow the rounding and wobble by a pixel back and forth along the
+    straight edge; now its column moves one way only, row by row."""
+    scene = world_lit_scene()
+    m0, m1 = scene.add_material(base_color=GREY), scene.add_material(base_color=(0.3, 0.6, 0.9))
+    lp, lt, _, _ = rect((-4.0, -4.0, 0.0), (4.0, 0.0, 0.0), (0.0, 8.0, 0.0))
+    rp, rt, _, _ = rect((0.0, -4.0, 0.0), (4.0, 0.0, 0.0), (0.0, 8.0, 0.0))
+    add_object(scene, np.vstack([lp, rp]), np.vstack([lt, rt + 4]), materials=[m0, m1], material_indices=[0, 0, 1, 1])
+    scene.set_camera(look_at((0.37, -6.0, 4.0), (0.37, 0.0, 0.0)), lens=50.0)
+    settings = outline_settings(320, 240, outline_depth=False, outline_normal=False, outline_object=False)
+    outline = celbound.render(scene, settings).passes["outline"]
+    columns = [int(np.flatnonzero(outline[y] == 1.0).mean()) for y in range(40, 200) if outline[y].any()]
+    assert len(columns) > 150, columns
+    steps = np.diff(columns)
+    assert np.all(steps >= 0) or np.all(steps <= 0), columns
+
+
 @pytest.mark.parametrize("use_depth", [True, False])
 def test_depth_edge_marks_the_nearer_pixel(use_depth):
     """A small square 2 units above a big one (relative depth step 0.25 > 0.05): one mesh, one material,

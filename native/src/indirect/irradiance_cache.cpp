@@ -427,6 +427,7 @@ const IrradianceCacheStats& IrradianceCache::prepare(const Scene& scene, const I
         for (std::size_t i = 0; i < grids_[g].probes.size(); ++i)
             probes.emplace_back(static_cast<std::uint32_t>(g), static_cast<std::uint32_t>(i));
     constexpr std::size_t kChunk = 16;
+    constexpr double kBakeShare = 0.8;  // of the build's fractions: the bake traces most of its rays
     std::atomic<std::uint64_t> rays{0};
     try {
         pool.parallel_for(
@@ -444,8 +445,13 @@ const IrradianceCacheStats& IrradianceCache::prepare(const Scene& scene, const I
                 }
                 rays.fetch_add(local, std::memory_order_relaxed);
             },
-            poll);
-        for (ProbeGrid& g : grids_) filter_probes(scene, g, pool, poll, rays);
+            poll_slice(poll, 0.0, kBakeShare));
+        // The filter passes share the rest of the fractions, one slice a grid, so progress never goes back.
+        for (std::size_t g = 0; g < grids_.size(); ++g) {
+            const double share = (1.0 - kBakeShare) / static_cast<double>(grids_.size());
+            filter_probes(scene, grids_[g], pool, poll_slice(poll, kBakeShare + share * static_cast<double>(g), kBakeShare + share * static_cast<double>(g + 1)),
+                          rays);
+        }
     } catch (...) {
         grids_.clear();
         throw;

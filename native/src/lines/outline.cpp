@@ -21,6 +21,12 @@ float falloff_scale(const OutlineSettings& s, float depth) {
 
 namespace {
 
+// Two neighbours' depths that only float rounding tells apart: along a row of a plane seen level (a floor
+// under a camera without roll) every pixel lies at one depth, and the rounding of each hit's position
+// would put a material edge's line on either side at random, a ±1 px wobble along a straight edge. A
+// surface's real depth step between neighbours is far larger (2⁻¹⁷ ≈ 7.6e-6 is some 64 ulps).
+bool depths_tie(float a, float b) { return std::abs(a - b) <= 0x1p-17f * std::min(a, b); }
+
 // Whether an edge lies between pixels a and b; when it does, `a_marked` says whether a is the one to mark.
 bool edge_between(const EdgeInputs& in, const OutlineSettings& s, float cos_angle, std::size_t a, std::size_t b,
                   bool& a_marked, std::uint64_t& reduced) {
@@ -70,7 +76,7 @@ std::uint64_t mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row
                 bool p_marked = false;
                 if (!edge_between(in, s, cos_angle, p, q, p_marked, reduced)) continue;
                 // Ties in depth (normal, material or object edges on one surface) go to the left/top pixel.
-                if (in.object[p] >= 0 && in.object[q] >= 0 && in.depth[p] == in.depth[q]) p_marked = k == 0 || k == 2;
+                if (in.object[p] >= 0 && in.object[q] >= 0 && depths_tie(in.depth[p], in.depth[q])) p_marked = k == 0 || k == 2;
                 if (p_marked) mark = 1;
             }
             if (mark) {

@@ -24,7 +24,7 @@ std::vector<Tile> make_tiles(int width, int height, int size) {
 PollFn stage_poll(const PollFn& poll, double begin, double end) {
     if (!poll) return {};
     if (!poll(begin)) throw Cancelled();
-    return [&poll, begin, end](double f) { return poll(begin + (end - begin) * f); };
+    return poll_slice(poll, begin, end);
 }
 
 FrameContext::FrameContext(Scene& scene_in, const RenderSettings& settings_in, FrameCaches& caches_in, const PollFn& poll_in,
