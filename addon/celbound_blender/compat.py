@@ -106,7 +106,6 @@ def material_node_tree(material: Any) -> Any:
     return material.node_tree
 
 
-# Shader node type -> name of its colour socket.
 def material_alpha_mode(material: Any) -> tuple[str, float]:
     """(mode, threshold) of a material's transparency: 3.x-4.1 ``blend_method`` OPAQUE / CLIP / HASHED / BLEND
     ("opaque", "clip", "hashed", "blend"); 4.2+ ``surface_render_method`` DITHERED ("dithered": the caller
@@ -120,11 +119,23 @@ def material_alpha_mode(material: Any) -> tuple[str, float]:
     return mode, threshold
 
 
+# Shader node type -> name of its colour socket: the BSDFs whose colour the toon band takes, the diffuse
+# ones first (a material's band comes from one of those where it has one), then the others, shaded as
+# diffuse toon surfaces too (3.x's Anisotropic and Velvet are 4.x's Glossy and Sheen).
+DIFFUSE_BSDFS = ("BSDF_PRINCIPLED", "BSDF_DIFFUSE", "BSDF_TOON", "PRINCIPLED_BSDF")
 BSDF_COLOR_SOCKETS = {
     "BSDF_PRINCIPLED": "Base Color",
     "BSDF_DIFFUSE": "Color",
     "BSDF_TOON": "Color",
     "PRINCIPLED_BSDF": "Base Color",
+    "BSDF_GLOSSY": "Color",
+    "BSDF_ANISOTROPIC": "Color",
+    "BSDF_GLASS": "Color",
+    "BSDF_REFRACTION": "Color",
+    "BSDF_TRANSLUCENT": "Color",
+    "BSDF_SHEEN": "Color",
+    "BSDF_VELVET": "Color",
+    "SUBSURFACE_SCATTERING": "Color",
 }
 
 

@@ -619,3 +619,81 @@ out["clear"], out["wall_right"] = px(result, 44), px(wall, 44)
     expected = 0.3 * np.asarray(out["opaque"]) + 0.7 * np.asarray(out["wall_left"])
     assert np.allclose(out["glass"], expected, atol=0.02), out
     assert np.allclose(out["clear"], out["wall_right"], atol=1e-3), out
+
+
+@needs_bpy
+def test_glow_through_a_transparent_mix_and_the_colours_of_other_bsdfs(tmp_path):
+    """A ghost: Mix Shader (Transparent BSDF, Emission (1, 0.6, 0.1), factor 0.5) on a sphere over a black
+    world draws its glow alone, half see-through, adding at both faces as in Cycles (0.75 × the colour at
+    the centre: 0.5 in front, 0.5 × 0.5 behind); it used to draw grey lit bands under the glow. Glass,
+    Glossy and Refraction BSDFs band their own colour (they used to take the grey viewport colour)."""
+    out = run_bpy(
+        """
+scene = new_scene(48, 48)
+add_camera(scene, location=(0.0, -6.0, 0.0), target=(0.0, 0.0, 0.0), lens=50)
+def only(name, kind, color):
+    mat = bpy.data.materials.new(name); mat.use_nodes = True
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    for nd in list(nodes):
+        if nd.type != "OUTPUT_MATERIAL": nodes.remove(nd)
+    shader = nodes.new(kind); shader.inputs["Color"].default_value = (*color, 1.0)
+    links.new(shader.outputs[0], next(nd for nd in nodes if nd.type == "OUTPUT_MATERIAL").inputs["Surface"])
+    return mat, shader
+ghost, emission = only("Ghost", "ShaderNodeEmission", (1.0, 0.6, 0.1))
+nodes, links = ghost.node_tree.nodes, ghost.node_tree.links
+mix = nodes.new("ShaderNodeMixShader"); mix.inputs[0].default_value = 0.5
+clear = nodes.new("ShaderNodeBsdfTransparent")
+links.new(clear.outputs[0], mix.inputs[1]); links.new(emission.outputs[0], mix.inputs[2])
+links.new(mix.outputs[0], next(nd for nd in nodes if nd.type == "OUTPUT_MATERIAL").inputs["Surface"])
+if hasattr(ghost, "surface_render_method"):
+    ghost.surface_render_method = "BLENDED"
+else:
+    ghost.blend_method = "BLEND"
+bpy.ops.mesh.primitive_uv_sphere_add(radius=1.0, segments=48, ring_count=24)
+bpy.context.object.data.materials.append(ghost)
+bpy.ops.object.shade_smooth()
+for x, (name, kind, color) in zip((-3.0, 3.0, 6.0), [("Glass", "ShaderNodeBsdfGlass", (0.1, 0.2, 0.9)),
+        ("Glossy", "ShaderNodeBsdfGlossy", (0.9, 0.1, 0.1)), ("Refraction", "ShaderNodeBsdfRefraction", (0.1, 0.9, 0.1))]):
+    bpy.ops.mesh.primitive_cube_add(location=(x, 4.0, 0.0))
+    bpy.context.object.data.materials.append(only(name, kind, color)[0])
+bpy.ops.object.light_add(type="SUN", rotation=(0.5, 0.3, 0.0))
+scene.celbound.outline = False; scene.celbound.bounces = 0
+result, desc = core_render(scene)
+out["materials"] = {m.name: dict(base=list(m.base_color), alpha=m.alpha, emission=list(m.emission_color)) for m in desc.materials}
+out["centre"] = result.image[24, 24, :3].tolist()
+""",
+        tmp_path,
+    )
+    ghost = out["materials"]["Ghost"]
+    assert ghost["base"] == [0.0, 0.0, 0.0] and abs(ghost["alpha"] - 0.5) < 1e-6, out
+    assert np.allclose(out["centre"], 0.75 * np.array([1.0, 0.6, 0.1]), atol=0.01), out
+    for name, color in (("Glass", (0.1, 0.2, 0.9)), ("Glossy", (0.9, 0.1, 0.1)), ("Refraction", (0.1, 0.9, 0.1))):
+        assert np.allclose(out["materials"][name]["base"], color, atol=1e-6), (name, out)
+
+
+@needs_bpy
+def test_point_clouds_and_volumes_are_reported(tmp_path):
+    """Geometry Nodes' Mesh to Points and a Volume object: Cycles draws them, Celbound does not, and the
+    render's report now says so (as for hair) instead of leaving them out in silence."""
+    out = run_bpy(
+        """
+scene = new_scene(32, 24)
+add_camera(scene)
+bpy.ops.mesh.primitive_cube_add(); cube = bpy.context.object; cube.name = "Dots"
+tree = bpy.data.node_groups.new("ToPoints", "GeometryNodeTree")
+tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+gin, gout = tree.nodes.new("NodeGroupInput"), tree.nodes.new("NodeGroupOutput")
+points = tree.nodes.new("GeometryNodeMeshToPoints")
+tree.links.new(gin.outputs[0], points.inputs["Mesh"]); tree.links.new(points.outputs["Points"], gout.inputs[0])
+cube.modifiers.new("ToPoints", "NODES").node_group = tree
+volume = bpy.data.objects.new("Smoke", bpy.data.volumes.new("Smoke")); scene.collection.objects.link(volume)
+bpy.ops.object.light_add(type="SUN")
+_, desc = core_render(scene)
+out["warnings"] = list(desc.warnings)
+""",
+        tmp_path,
+    )
+    warnings = " | ".join(out["warnings"])
+    assert "point clouds are not drawn ('Dots')" in warnings, out
+    assert "volumes are not drawn ('Smoke')" in warnings, out

@@ -56,7 +56,7 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
     """``textures``: an image's pixels (the sync's :meth:`.ids.IdMap.texture` keeps them by image)."""
     settings = material.celbound
     ramp = toon_ramp(material)
-    color_problem = None
+    color_problem, node_emits = None, False
     if ramp is None:
         node_color, image_node, vertex_color, color_problem = _bsdf_color(material)
     else:  # the ramp's colours are the bands'; the shaded BSDF's colour only moves its factor
@@ -94,6 +94,7 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         emitted, has_bsdf = node_emission(material)
         if emitted is not None:
             data.emission_color, data.emission_strength = emitted, 1.0
+            node_emits = True
             if not has_bsdf:  # an Emission shader alone: the surface is its glow, not a lit band
                 data.base_color, data.shade_color = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     if settings.band_mode == "COUNT":
@@ -111,7 +112,11 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
         _set_coordinates(data, image_node)
     data.vertex_color = vertex_color
-    export_alpha(material, data, image_node if image is not None and settings.use_texture else None)
+    clear = export_alpha(material, data, image_node if image is not None and settings.use_texture else None)
+    if node_emits and 0.0 < clear < 1.0:
+        # The emission's weight in the mix already leaves out the Transparent BSDF's share, and blending
+        # multiplies the surface's colour by its alpha again: glow adds, as in Cycles, through the clear part.
+        data.emission_color = tuple(c / (1.0 - clear) for c in data.emission_color)
     tree = compat.material_node_tree(material)
     if ramp is None and tree is not None and any(n.type == "SHADERTORGB" for n in tree.nodes):
         _warn(data, "its Shader to RGB set-up is not one Celbound follows (the BSDF's colour is banded instead)")
@@ -146,13 +151,14 @@ def _set_coordinates(data: MaterialData, image_node: Any) -> None:
         _warn(data, problem)
 
 
-def export_alpha(material: Any, data: MaterialData, color_node: Any) -> None:
+def export_alpha(material: Any, data: MaterialData, color_node: Any) -> float:
     """Sets data's alpha, alpha mode and threshold from the Principled BSDF's Alpha input and the material's
     blend mode (compat.material_alpha_mode): Opaque, Clip and Blend as they are; Hashed, and 4.2+ Dithered
     with an alpha that is not 0 or 1 everywhere, as Blend (their converged look). The texture carries the alpha: the Base Color image's own when
     Alpha is linked to that image's Alpha output, an Alpha-only texture (white RGB) when Base Color has no
     image, else none (the texture's alpha set to 1). A linked Alpha the export does not follow counts as 1.
-    A Transparent BSDF mixed into the surface (Mix or Add Shader) multiplies the alpha by 1 − its weight."""
+    A Transparent BSDF mixed into the surface (Mix or Add Shader) multiplies the alpha by 1 − its weight,
+    which is returned."""
     tree = compat.material_node_tree(material)
     bsdf = _surface_bsdf(tree) if tree is not None else None
     socket = bsdf.inputs.get("Alpha") if bsdf is not None else None
@@ -207,6 +213,7 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any) -> None:
     data.alpha, data.alpha_mode, data.alpha_threshold = alpha, mode, threshold
     if problems:
         _warn(data, "; ".join(problems))
+    return clear
 
 
 def texture_sampling(node: Any) -> tuple[str, str]:
@@ -312,6 +319,8 @@ def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, boo
             color, strength = compat.principled_emission_sockets(node)
             if color is not None and strength is not None:
                 total += weight * _value(color)[:3] * float(_value(strength))
+        elif node.type == "BSDF_TRANSPARENT":
+            pass  # lets light through: the alpha (export_alpha), not a lit band
         else:
             has_bsdf = True  # a shader Celbound does not follow: keep the lit bands
     if not np.any(total > 0.0):
@@ -325,16 +334,18 @@ def _value(socket: Any) -> np.ndarray:
 
 def _surface_bsdf(tree: Any) -> Any:
     """The BSDF whose colour the toon shading takes: of those the active output reaches
-    (:func:`_surface_shaders`), the one of the largest weight, the first reached on a tie (Shader 1 before
-    Shader 2). Else any BSDF."""
+    (:func:`_surface_shaders`), a diffuse one (compat.DIFFUSE_BSDFS) before the others (Glossy, Glass, …),
+    then the one of the largest weight, the first reached on a tie (Shader 1 before Shader 2). Else any
+    BSDF."""
     for out in material_outputs(tree):
         surface = out.inputs.get("Surface")
         if surface is None or not surface.is_linked:
             continue
-        best, best_weight = None, 0.0
+        best, best_rank = None, (False, 0.0)
         for node, weight in surface_shaders(surface):
-            if node.type in compat.BSDF_COLOR_SOCKETS and weight > best_weight:
-                best, best_weight = node, weight
+            rank = (node.type in compat.DIFFUSE_BSDFS, weight)
+            if node.type in compat.BSDF_COLOR_SOCKETS and weight > 0.0 and rank > best_rank:
+                best, best_rank = node, rank
         if best is not None:
             return best
     return next((n for n in tree.nodes if n.type in compat.BSDF_COLOR_SOCKETS), None)

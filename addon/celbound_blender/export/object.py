@@ -16,6 +16,8 @@ from .mesh import CornerLayers
 # Object types whose evaluated geometry becomes triangles (non-mesh ones through ``to_mesh``).
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 CONVERTED_TYPES = GEOMETRY_TYPES - {"MESH"}
+# Object types that Cycles draws and Celbound does not: named in the report (as hair is).
+NOT_DRAWN = {"POINTCLOUD": "point clouds", "VOLUME": "volumes"}
 
 # progress(objects done, objects in the depsgraph) -> False to stop the export
 Progress = Callable[[int, int], bool]
@@ -49,6 +51,7 @@ def export_instances(
     skipped_lights: dict[str, str] = {}
     uv_problems: dict[str, str] = {}
     hair: set[str] = set()
+    not_drawn: dict[str, set[str]] = {}
     total = len(depsgraph.objects) if progress is not None else 0
     known_options: dict[int, dict[str, Any]] = {}  # object_options of the instanced objects, by original
     override = getattr(depsgraph.view_layer, "material_override", None)
@@ -69,6 +72,9 @@ def export_instances(
             continue
         if ob.type == "CURVES" or (not inst.is_instance and _has_path_hair(ob)):
             hair.add(ob.name)
+        if ob.type in NOT_DRAWN:
+            owner = inst.parent if inst.is_instance and inst.parent is not None else ob
+            not_drawn.setdefault(NOT_DRAWN[ob.type], set()).add(owner.name)
         if ob.type not in GEOMETRY_TYPES or not _shows_self(inst):
             continue
         if _own_converted_geometry(inst):  # exported with its object, through to_mesh
@@ -116,9 +122,10 @@ def export_instances(
         warnings.append(f"light {name!r}: " + "; ".join(light_notes[name]))
     for name in sorted(uv_problems):
         warnings.append(f"object {name!r}: {uv_problems[name]}")
-    if hair:
-        names = ", ".join(repr(n) for n in sorted(hair)[:5]) + (" …" if len(hair) > 5 else "")
-        warnings.append(f"hair is not drawn ({names})")
+    for what, names in [("hair", hair), *sorted(not_drawn.items())]:
+        if names:
+            listed = ", ".join(repr(n) for n in sorted(names)[:5]) + (" …" if len(names) > 5 else "")
+            warnings.append(f"{what} {'is' if what == 'hair' else 'are'} not drawn ({listed})")
     return instances, lights
 
 
