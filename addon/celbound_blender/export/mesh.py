@@ -79,12 +79,15 @@ def corner_colors(
     order = np.argsort(starts, kind="stable")  # a face's corners are contiguous, the faces' in turn
     corner_slot = np.repeat(slot[order], totals[order])
     out = np.ones((nl, 3), np.float32)
+    read: dict[str, np.ndarray | None] = {}  # each layer once, however many slots read it
     for s, name in enumerate(colors):
         if name is None:
             continue
         mine = corner_slot == s
         if mine.any():
-            values = layer_colors(mesh, name, corner_vertex)
+            if name not in read:
+                read[name] = layer_colors(mesh, name, corner_vertex)
+            values = read[name]
             out[mine] = values[mine] if values is not None else 0.0
     return out
 
