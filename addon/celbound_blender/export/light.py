@@ -39,20 +39,20 @@ def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
     return 1.0, (1.0, 1.0, 1.0)
 
 
-def unnormalized_factor(light: Any, kind: str, size_x: float, size_y: float) -> float:
+def unnormalized_factor(data: LightData) -> float:
     """What 4.x's *Normalize* off multiplies a light's power by, as Cycles does (measured against Cycles 4.5
-    on a diffuse plane): the area of an area light's shape (its scaled size), 4 π r² for a point or spot of
-    radius r, π sin²(angle / 2) for a sun; a light of zero size keeps its power (4× for a point or spot)."""
-    if kind == "AREA":
-        area = size_x * size_y
-        return area * math.pi / 4.0 if compat.area_shape(light) in ("disk", "ellipse") else area
-    if kind in ("POINT", "SPOT"):
-        r = float(light.shadow_soft_size)
+    on a diffuse plane), from the exported light's sizes: the area of an area light's shape (its scaled
+    size), 4 π r² for a point or spot of radius r, π sin²(angle / 2) for a sun; a light of zero size keeps
+    its power (4× for a point or spot)."""
+    p = data.params
+    if data.type == "area":
+        area = float(p["size"]) * float(p["size_y"])
+        return area * math.pi / 4.0 if p["shape"] in ("disk", "ellipse") else area
+    if data.type in ("point", "spot"):
+        r = float(p["radius"])
         return 4.0 * (math.pi * r * r if r > 0.0 else 1.0)
-    if kind == "SUN":
-        s = math.sin(0.5 * float(light.angle))
-        return math.pi * s * s if s > 0.0 else 1.0
-    return 1.0
+    s = math.sin(0.5 * float(p["angle"]))  # sun
+    return math.pi * s * s if s > 0.0 else 1.0
 
 
 def export_light(light: Any, transform: np.ndarray) -> LightData:
@@ -91,7 +91,7 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
     else:
         raise ExportError(f"its type {kind} is not supported")
     if not compat.light_normalized(light):
-        data.energy *= unnormalized_factor(light, kind, data.params.get("size", 0.0), data.params.get("size_y", 0.0))
+        data.energy *= unnormalized_factor(data)
     return data
 
 

@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import compat
 from .description import ExportError, MaterialData, material_defaults
-from .node_tree import material_outputs, surface_shaders
+from .node_tree import linked_surfaces, material_outputs, surface_shaders
 from .texture_coordinates import texture_coordinates
 from .toon_ramp import ToonRamp, toon_ramp
 
@@ -337,10 +337,7 @@ def _surface_bsdf(tree: Any) -> Any:
     (:func:`_surface_shaders`), a diffuse one (compat.DIFFUSE_BSDFS) before the others (Glossy, Glass, …),
     then the one of the largest weight, the first reached on a tie (Shader 1 before Shader 2). Else any
     BSDF."""
-    for out in material_outputs(tree):
-        surface = out.inputs.get("Surface")
-        if surface is None or not surface.is_linked:
-            continue
+    for surface in linked_surfaces(tree):
         best, best_rank = None, (False, 0.0)
         for node, weight in surface_shaders(surface):
             rank = (node.type in compat.DIFFUSE_BSDFS, weight)
@@ -355,17 +352,15 @@ def _transparent_weight(tree: Any) -> tuple[float, bool]:
     """(weight, tinted) of the Transparent BSDFs that the active output's Surface reaches through Mix and Add
     Shaders (:func:`surface_shaders`; at most 1): the share of the surface that lets light through, and
     whether one of them is coloured (the core's alpha is one number)."""
-    for out in material_outputs(tree):
-        surface = out.inputs.get("Surface")
-        if surface is None or not surface.is_linked:
-            continue
-        weight, tinted = 0.0, False
-        for node, w in surface_shaders(surface):
-            if node.type == "BSDF_TRANSPARENT":
-                weight += w
-                tinted |= any(abs(float(c) - 1.0) > 1e-6 for c in node.inputs["Color"].default_value[:3])
-        return min(weight, 1.0), tinted
-    return 0.0, False
+    surface = next(linked_surfaces(tree), None)
+    if surface is None:
+        return 0.0, False
+    weight, tinted = 0.0, False
+    for node, w in surface_shaders(surface):
+        if node.type == "BSDF_TRANSPARENT":
+            weight += w
+            tinted |= any(abs(float(c) - 1.0) > 1e-6 for c in node.inputs["Color"].default_value[:3])
+    return min(weight, 1.0), tinted
 
 
 def srgb_to_linear(x: np.ndarray) -> np.ndarray:

@@ -13,6 +13,14 @@ def material_outputs(tree: Any) -> list[Any]:
     return outputs
 
 
+def linked_surfaces(tree: Any) -> Iterator[Any]:
+    """The linked Surface sockets of the tree's Material Outputs, the active output's first."""
+    for out in material_outputs(tree):
+        surface = out.inputs.get("Surface")
+        if surface is not None and surface.is_linked:
+            yield surface
+
+
 def surface_shaders(surface: Any) -> Iterator[tuple[Any, float]]:
     """The shader nodes that a linked Surface socket reaches through Mix and Add Shaders, each with its
     weight: a Mix Shader's branches are weighted by its unlinked factor (a linked one counts as 0.5), an Add

@@ -49,7 +49,7 @@ def export_instances(
     lights: list[LightData] = []
     skipped: dict[str, str] = {}
     skipped_lights: dict[str, str] = {}
-    uv_problems: dict[str, str] = {}
+    layer_problems: dict[str, str] = {}
     hair: set[str] = set()
     not_drawn: dict[str, set[str]] = {}
     total = len(depsgraph.objects) if progress is not None else 0
@@ -86,7 +86,7 @@ def export_instances(
             slots = [override] * max(1, len(slots))
         layer, problem = _corner_layers(slots, materials, ob)
         if problem is not None:
-            uv_problems.setdefault(ob.name, problem)
+            layer_problems.setdefault(ob.name, problem)
         try:
             data = geometry(ob, inst, layer)
         except ExportError as exc:
@@ -120,8 +120,8 @@ def export_instances(
         warnings.append(f"light {name!r} skipped: {skipped_lights[name]}")
     for name in sorted(light_notes):
         warnings.append(f"light {name!r}: " + "; ".join(light_notes[name]))
-    for name in sorted(uv_problems):
-        warnings.append(f"object {name!r}: {uv_problems[name]}")
+    for name in sorted(layer_problems):
+        warnings.append(f"object {name!r}: {layer_problems[name]}")
     for what, names in [("hair", hair), *sorted(not_drawn.items())]:
         if names:
             listed = ", ".join(repr(n) for n in sorted(names)[:5]) + (" …" if len(names) > 5 else "")
