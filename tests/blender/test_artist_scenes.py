@@ -418,9 +418,7 @@ for mat in (reading("ReadsFirst", "first"), reading("Blue", None, (0.1, 0.2, 0.9
 ob = bpy.data.objects.new("Strip", me); scene.collection.objects.link(ob)
 sun = bpy.data.lights.new("Sun", "SUN"); sun.energy = 3.0; sun.angle = 0.0
 scene.collection.objects.link(bpy.data.objects.new("Sun", sun))
-cam = bpy.data.cameras.new("C"); cam.type = "ORTHO"; cam.ortho_scale = 6.0
-co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
-co.location = (0.0, 0.0, 5.0)
+add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=6.0)
 scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = False
 result, desc = core_render(scene)
 img = result.image[..., :3]

@@ -55,9 +55,7 @@ plane(1.1, "Chain", [("ShaderNodeMapping", dict(vector_type="POINT", Location=(0
 plane(3.3, "UvMap", [("ShaderNodeUVMap", dict(uv_map="Turned"))])
 light = bpy.data.lights.new("Sun", "SUN"); light.energy = 3.0; light.angle = 0.0
 scene.collection.objects.link(bpy.data.objects.new("Sun", light))
-cam = bpy.data.cameras.new("C"); cam.type = "ORTHO"; cam.ortho_scale = 8.8
-co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
-co.location = (0.0, 0.0, 5.0)
+add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=8.8)
 scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = False
 result, desc = core_render(scene)
 out["coordinates"] = {{m.name: [m.texture_transform, m.uv_map] for m in desc.materials}}

@@ -37,9 +37,7 @@ plane(0.0, "Linear", "REPEAT", 1.0)
 plane(2.2, "Closest", "CLIP", 2.0)
 light = bpy.data.lights.new("Sun", "SUN"); light.energy = 3.0; light.angle = 0.0
 scene.collection.objects.link(bpy.data.objects.new("Sun", light))
-cam = bpy.data.cameras.new("C"); cam.type = "ORTHO"; cam.ortho_scale = 6.6
-co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
-co.location = (0.0, 0.0, 5.0)
+add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=6.6)
 scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = False
 result, desc = core_render(scene)
 out["sampling"] = sorted((m.texture_interpolation, m.texture_extension) for m in desc.materials)
