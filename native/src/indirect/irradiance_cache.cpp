@@ -447,10 +447,10 @@ const IrradianceCacheStats& IrradianceCache::prepare(const Scene& scene, const I
             },
             poll_slice(poll, 0.0, kBakeShare));
         // The filter passes share the rest of the fractions, one slice a grid, so progress never goes back.
+        const double share = (1.0 - kBakeShare) / static_cast<double>(grids_.size());
         for (std::size_t g = 0; g < grids_.size(); ++g) {
-            const double share = (1.0 - kBakeShare) / static_cast<double>(grids_.size());
-            filter_probes(scene, grids_[g], pool, poll_slice(poll, kBakeShare + share * static_cast<double>(g), kBakeShare + share * static_cast<double>(g + 1)),
-                          rays);
+            const double begin = kBakeShare + share * static_cast<double>(g);
+            filter_probes(scene, grids_[g], pool, poll_slice(poll, begin, begin + share), rays);
         }
     } catch (...) {
         grids_.clear();

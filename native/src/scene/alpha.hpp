@@ -13,7 +13,6 @@
 
 namespace celbound {
 
-
 // Which rays ask: camera rays (primary rays, their anti-aliasing samples and blend layers), the other
 // closest-hit rays (bounce and probe rays) or shadow rays (any hit).
 enum class AlphaQuery { Camera, Closest, Shadow };
