@@ -11,7 +11,7 @@ import numpy as np
 
 from .. import compat
 from .description import ExportError, MaterialData, material_defaults
-from .node_tree import linked_surfaces, material_outputs, surface_shaders
+from .node_tree import active_surface, linked_surfaces, surface_shaders
 from .texture_coordinates import texture_coordinates
 from .toon_ramp import ToonRamp, toon_ramp
 
@@ -303,11 +303,8 @@ def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, boo
     Shader branches are weighted by an unlinked factor (a linked one counts as 0.5), Add Shader branches
     add. Linked colour or strength inputs count by their unlinked values (a texture is not followed)."""
     tree = compat.material_node_tree(material)
-    if tree is None:
-        return None, True
-    outputs = material_outputs(tree)
-    surface = outputs[0].inputs.get("Surface") if outputs else None
-    if surface is None or not surface.is_linked:
+    surface = active_surface(tree) if tree is not None else None
+    if surface is None:
         return None, True
     total = np.zeros(3)
     has_bsdf = False

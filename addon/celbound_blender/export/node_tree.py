@@ -13,6 +13,13 @@ def material_outputs(tree: Any) -> list[Any]:
     return outputs
 
 
+def active_surface(tree: Any) -> Any:
+    """The active Material Output's Surface socket where it is linked, else None (other outputs aside)."""
+    outputs = material_outputs(tree)
+    surface = outputs[0].inputs.get("Surface") if outputs else None
+    return surface if surface is not None and surface.is_linked else None
+
+
 def linked_surfaces(tree: Any) -> Iterator[Any]:
     """The linked Surface sockets of the tree's Material Outputs, the active output's first."""
     for out in material_outputs(tree):

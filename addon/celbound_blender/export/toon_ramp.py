@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from .. import compat
-from .node_tree import material_outputs, through_reroutes
+from .node_tree import active_surface, through_reroutes
 
 
 @dataclass
@@ -38,9 +38,8 @@ def toon_ramp(material: Any) -> ToonRamp | None:
     band's; a Linear or Ease ramp's are soft edges midway between stops, as wide as the narrowest gap
     (exact for two stops; approximated, and said so, for more or for Cardinal and B-Spline)."""
     tree = compat.material_node_tree(material)
-    outputs = material_outputs(tree) if tree is not None else []
-    surface = outputs[0].inputs.get("Surface") if outputs else None
-    if surface is None or not surface.is_linked:
+    surface = active_surface(tree) if tree is not None else None
+    if surface is None:
         return None
     link, strength = through_reroutes(surface.links[0]), 1.0
     problems = []
