@@ -110,6 +110,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_render.cpp
     native/tests/test_shade.cpp
     native/tests/test_shaft.cpp
+    native/tests/test_shaft_polytope.cpp
     native/tests/test_texture.cpp
     native/tests/test_thread_pool.cpp
     native/tests/test_tile_progress.cpp

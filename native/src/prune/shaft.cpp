@@ -65,6 +65,8 @@ double infinity_norm(const dmat3& m) {
 struct InstanceFrame {
     dmat3 linear{1.0};      // object to world
     dvec3 offset{0.0};
+    dmat3 abs_linear{1.0};  // |linear| and |offset|, componentwise (the magnitudes of its boxes in the world)
+    dvec3 abs_offset{0.0};
     dmat3 inverse{1.0};     // world to object (exact, in double)
     dvec3 inverse_offset{0.0};
     double norm = 1.0;      // ‖linear‖∞
@@ -90,11 +92,13 @@ InstanceFrame frame_of(const Instance& inst) {
     const glm::dmat4 w(inst.world_to_object);
     f.linear = dmat3(m);
     f.offset = dvec3(m[3]);
+    f.abs_linear = abs_matrix(f.linear);
+    f.abs_offset = glm::abs(f.offset);
     f.inverse = glm::inverse(f.linear);
     f.inverse_offset = -(f.inverse * f.offset);
     f.norm = infinity_norm(f.linear);
     f.inverse_norm = infinity_norm(f.inverse);
-    f.mixing = std::max(1.0, infinity_norm(abs_matrix(f.linear) * abs_matrix(dmat3(w))));
+    f.mixing = std::max(1.0, infinity_norm(f.abs_linear * abs_matrix(dmat3(w))));
     const glm::dmat4 e = m * w - glm::dmat4(1.0);
     for (int r = 0; r < 3; ++r)
         f.inverse_error = std::max(f.inverse_error, std::abs(e[0][r]) + std::abs(e[1][r]) + std::abs(e[2][r]) +
@@ -492,7 +496,7 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
         const BvhNode& node = top.nodes[stack.back()];
         stack.pop_back();
         ++stats_.boxes_tested;
-        if (separated_box(shaft, axes, node.box, top_gap)) continue;
+        if (separated_box(axes, node.box, top_gap)) continue;
         if (!node.is_leaf()) {
             stack.push_back(node.first);
             stack.push_back(node.first + 1);
@@ -525,9 +529,9 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
                 }
                 const dvec3 corner = glm::max(glm::abs(dvec3(mnode.box.lo)), glm::abs(dvec3(mnode.box.hi)));
                 const Magnitudes box{r.scale, origin_object,
-                                     max_abs(abs_matrix(f.linear) * corner + glm::abs(f.offset)), max_abs(corner)};
+                                     max_abs(f.abs_linear * corner + f.abs_offset), max_abs(corner)};
                 const double box_gap = r.origin_slack + test_slack(f, box);
-                if (separated_box(shaft, mesh_axes, mnode.box, box_gap)) continue;
+                if (separated_box(mesh_axes, mnode.box, box_gap)) continue;
                 if (!mnode.is_leaf()) {
                     stack.push_back(mnode.first);
                     stack.push_back(mnode.first + 1);

@@ -35,11 +35,22 @@ struct ShaftPolytope {
     std::array<dvec3, kMaxAxes> axes{};
     std::array<Interval, kMaxAxes> extent{};
     int axis_count = 0;
+    // The vertices again, coordinate by coordinate, an even count of them (the last repeated where the
+    // count is odd), so that project() takes two at a time; finish() fills them.
+    alignas(16) std::array<double, kMaxVertices> vx{}, vy{}, vz{};
+    int paired_count = 0;
+    // The face axes and their extents the same way (padded with a zero axis on which the polytope spans
+    // everything), for separated() to test two at a time.
+    static constexpr int kPaddedAxes = (kMaxAxes + 1) / 2 * 2;
+    alignas(16) std::array<double, kPaddedAxes> axis_x{}, axis_y{}, axis_z{}, extent_lo{}, extent_hi{};
+    int paired_axes = 0;
 
     void add_vertex(const dvec3& v) { vertices[vertex_count++] = v; }
     void add_edge(const dvec3& d);  // skipped when zero or non-finite
     // Computes the face axes and the extent on each; call after the vertices and edges are in.
     void finish();
+    // The vertices' extent along `axis`: each vertex's dot product summed x, y, z in that order, whatever
+    // lanes compute it, so the same bits as glm::dot.
     Interval project(const dvec3& axis) const;
 };
 
@@ -49,20 +60,21 @@ struct ShaftPolytope {
 // best axis is found separated; degenerate triangles are tested on the axes that remain).
 bool separated(const ShaftPolytope& shaft, const std::array<dvec3, 3>& triangle, double gap);
 
-// A box of an instance's mesh BVH, in object space, with the instance's affine map x ↦ linear·x + offset.
-// True when one of the polytope's face axes separates the mapped box by more than `gap` (each world axis a
-// becomes the object-space axis linearᵀ·a, shifted by a·offset: no inverse is needed).
-bool separated_box(const ShaftPolytope& shaft, const Bounds3& box, const dmat3& linear, const dvec3& offset,
-                   double gap);
-
-// The polytope's face axes taken to one instance's object space once (linearᵀ·a and a·offset per axis),
-// for the boxes of its BVH: separated_box(shaft, axes, box, gap) decides exactly as
-// separated_box(shaft, box, linear, offset, gap), the same operations, without redoing the transform per box.
+// The polytope's face axes taken to one instance's object space once, for the boxes of its BVH (each world
+// axis a becomes the object-space axis b = linearᵀ·a, shifted by a·offset: no inverse is needed), laid out
+// axis by axis in arrays (padded with axes that never separate) so that separated_box tests two at a time.
 struct ObjectAxes {
-    std::array<dvec3, ShaftPolytope::kMaxAxes> b{};
-    std::array<double, ShaftPolytope::kMaxAxes> shift{};
+    static constexpr int kPadded = (ShaftPolytope::kMaxAxes + 1) / 2 * 2;
+    alignas(16) std::array<double, kPadded> bx{}, by{}, bz{};  // b
+    alignas(16) std::array<double, kPadded> ax{}, ay{}, az{};  // |b|
+    alignas(16) std::array<double, kPadded> shift{}, lo{}, hi{};  // a·offset; the polytope's extent on a
+    int count = 0;  // axes in use, rounded up to a pair
 };
 void object_axes(const ShaftPolytope& shaft, const dmat3& linear, const dvec3& offset, ObjectAxes& out);
-bool separated_box(const ShaftPolytope& shaft, const ObjectAxes& axes, const Bounds3& box, double gap);
+
+// True when one of the polytope's face axes separates the instance's object-space box by more than `gap`.
+// Each axis's projection is computed as (b·c + shift) ± (|b|·h)(1 + 1e-12), c and h the box's centre and
+// half extent, the dot products summed x, y, z in that order: the same operations whatever lanes run them.
+bool separated_box(const ObjectAxes& axes, const Bounds3& box, double gap);
 
 }  // namespace celbound
