@@ -455,7 +455,7 @@ _PROOF_STATS = ("nodes_visited", "nodes_pruned", "pixels_pruned",
 
 def test_proofs_only_where_their_pixels_pay():
     """A node tries its visibility proofs only where it covers enough of the frame's pixels per receiver
-    (kProofPixelsPerReceiver, 8): seen from afar, the spheres' triangles each cover far less than a pixel
+    (kProofPixelsPerReceiver, 4): seen from afar, the spheres' triangles each cover far less than a pixel
     and cost no shaft test; up close the same scene proves its lit sides and skips shadow rays. The
     images stay those of `off` either way."""
     stats = {}
@@ -465,7 +465,7 @@ def test_proofs_only_where_their_pixels_pay():
         stats[name] = exact.stats
     far, near = stats["far"], stats["near"]
     # From afar only the ground's cells (large triangles, many pixels each) are worth a proof.
-    assert far["shaft_tests"] < far["pixels_shaded"] / 8, far["shaft_tests"]
+    assert far["shaft_tests"] < far["pixels_shaded"] / 4, far["shaft_tests"]
     assert near["shaft_tests"] > 10 * far["shaft_tests"]
     assert near["pixels_proven_visibility"] > 0.05 * near["pixels_shaded"]
 

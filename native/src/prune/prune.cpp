@@ -91,12 +91,14 @@ void index_leaf_triangles(MeshEntry& e) {
 constexpr std::size_t kMaxProofTriangles = 4096;
 
 // The fewest pixels per receiver that a node must cover this frame for its visibility proofs to be tried
-// (proofs_pay). A shaft test costs some 6–9 µs of one core, about what shading 10–20 pixels in full
-// costs (their shadow rays and lighting): a dense mesh seen small (a pixel or less per triangle, half of
-// them hidden) made a still's first frame cost 2–2.5× its unpruned time in proofs that its pixels could
+// (proofs_pay). A shaft test costs some 5–7 µs of one core on the bench scenes (it was 7–10 µs before its
+// separating-axis tests took two axes at a time, when this bar was 8), about what shading 5–10 pixels in
+// full costs (their shadow rays and lighting): a dense mesh seen small (a pixel or less per triangle, half
+// of them hidden) made a still's first frame cost 2–2.5× its unpruned time in proofs that its pixels could
 // never repay. Verdicts are kept across frames, so a lower bar than the one frame's break-even still pays
-// where the camera lingers; the bench scenes lose little of their pruning at 8 (docs/pruning.md).
-constexpr std::uint32_t kProofPixelsPerReceiver = 8;
+// where the camera lingers. At 4 a first frame spends about what it spent at 8 with the slower tests, and
+// the crowd's figures (about 2 pixels a triangle) prune 4 points more of the frame (docs/pruning.md).
+constexpr std::uint32_t kProofPixelsPerReceiver = 4;
 
 // The fewest pixels a cell node must cover this frame for the pass to split it: each child costs a node
 // evaluation and a shaft test per light, about what shading a few dozen pixels in full costs.

@@ -49,7 +49,8 @@ class Row:
 
 def settings_for(mode: str, args: argparse.Namespace, hierarchy: str, order: str) -> RenderSettings:
     """The paper's baseline (two bands, τ = 0.05, normal-based outlines) plus shadows and one bounce.
-    "floor" is primary visibility alone: no lights, no shadows, no bounces, no outlines; "floor_single"
+    "floor" is primary visibility and the frame around it (each pixel's lights unshadowed, its band, colour and
+    passes): no shadows, no bounces, no outlines; "floor_single"
     the same with primary rays traced one at a time instead of in packets. "exact_aa" is "exact" with
     anti-aliasing of edge pixels."""
     common = dict(
