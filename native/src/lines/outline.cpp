@@ -60,32 +60,42 @@ std::uint64_t mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row
     const float cos_angle = std::cos(s.normal_angle);
     const int w = in.width;
     const int h = in.height;
+    const auto at = [w](int x, int y) { return static_cast<std::size_t>(y) * w + x; };
+    for (int y = row_begin; y < row_end; ++y)
+        std::fill_n(marks.begin() + static_cast<std::ptrdiff_t>(at(0, y)), w, std::uint8_t{0});
+    // Each edge between a pixel and its right or lower neighbour is tested once and marks the pixel that
+    // edge_between picks (depth ties: the left or top one). The decision is symmetric, so a lower neighbour
+    // on the next job's first row, and an upper one on the previous job's last, are tested by both jobs,
+    // each marking only its own rows: no job writes another's.
+    auto test = [&](std::size_t p, std::size_t q, bool mark_p, bool mark_q) {
+        bool p_marked = false;
+        if (!edge_between(in, s, cos_angle, p, q, p_marked, reduced)) return;
+        // What edge_between(q, p) would say of q: the side that hits, else the nearer (or equal) depth.
+        const bool hit_p = in.object[p] >= 0, hit_q = in.object[q] >= 0;
+        bool q_marked = hit_p != hit_q ? hit_q : in.depth[q] <= in.depth[p];
+        // Ties in depth (normal, material or object edges on one surface) go to the left/top pixel, p.
+        if (hit_p && hit_q && depths_tie(in.depth[p], in.depth[q])) {
+            p_marked = true;
+            q_marked = false;
+        }
+        if (p_marked && mark_p) marks[p] = 1;
+        if (q_marked && mark_q) marks[q] = 1;
+    };
     for (int y = row_begin; y < row_end; ++y) {
         for (int x = 0; x < w; ++x) {
-            const std::size_t p = static_cast<std::size_t>(y) * w + x;
-            std::uint8_t mark = 0;
-            // Each pixel looks at its four neighbours and keeps the mark when it is the nearer side; the
-            // decision is symmetric, so neighbours on other rows (other threads) agree without sharing.
-            const int dxs[4] = {1, -1, 0, 0};
-            const int dys[4] = {0, 0, 1, -1};
-            for (int k = 0; k < 4 && !mark; ++k) {
-                const int nx = x + dxs[k];
-                const int ny = y + dys[k];
-                if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-                const std::size_t q = static_cast<std::size_t>(ny) * w + nx;
-                bool p_marked = false;
-                if (!edge_between(in, s, cos_angle, p, q, p_marked, reduced)) continue;
-                // Ties in depth (normal, material or object edges on one surface) go to the left/top pixel.
-                if (in.object[p] >= 0 && in.object[q] >= 0 && depths_tie(in.depth[p], in.depth[q])) p_marked = k == 0 || k == 2;
-                if (p_marked) mark = 1;
-            }
-            if (mark) {
-                const LineStyle* style = style_of(in, style_index(in, p));
-                if (style && !style->enabled) mark = 0;
-            }
-            marks[p] = mark;
+            const std::size_t p = at(x, y);
+            if (x + 1 < w) test(p, at(x + 1, y), true, true);
+            if (y + 1 < h) test(p, at(x, y + 1), true, y + 1 < row_end);
+            if (y == row_begin && y > 0) test(at(x, y - 1), p, false, true);
         }
     }
+    for (int y = row_begin; y < row_end; ++y)
+        for (int x = 0; x < w; ++x) {
+            const std::size_t p = at(x, y);
+            if (!marks[p]) continue;
+            const LineStyle* style = style_of(in, style_index(in, p));
+            if (style && !style->enabled) marks[p] = 0;
+        }
     return reduced;
 }
 

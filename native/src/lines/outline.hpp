@@ -48,7 +48,8 @@ float falloff_scale(const OutlineSettings& settings, float depth);
 
 // Marks pixel rows [row_begin, row_end): 1 where an edge lies between the pixel and a neighbour, the
 // pixel is the nearer of the two and its material draws lines, else 0. `marks` covers the whole image.
-// Returns how many neighbour tests the smooth regions reduced to the depth test.
+// Returns how many neighbour tests (one per pair of neighbours, and one more per pair across
+// row_begin) the smooth regions reduced to the depth test.
 std::uint64_t mark_edges(const EdgeInputs& inputs, const OutlineSettings& settings, int row_begin, int row_end,
                          std::span<std::uint8_t> marks);
 
