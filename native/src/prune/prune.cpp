@@ -532,13 +532,19 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
     const std::size_t parts_count = pool && pool->size() > 1 ? pool->size() : 1;
     auto mark = [&](std::size_t part) {
         std::uint32_t last_instance = kInvalidIndex, last_leaf = kInvalidIndex;
+        std::uint32_t last_other = kInvalidIndex;  // the last instance met that another part marks
         std::uint8_t last_side = 0;
         InstanceState* st = nullptr;
         const PruneHierarchy* h = nullptr;
         for (std::size_t p = 0; p < pixel_instance.size(); ++p) {
             const std::uint32_t i = pixel_instance[p];
             const std::uint32_t leaf = pixel_leaf[p];
-            if (i == kInvalidIndex || leaf == kInvalidIndex || i % parts_count != part) continue;
+            if (i == kInvalidIndex || leaf == kInvalidIndex || i == last_other) continue;
+            // Whose instance it is, asked (a division) only where the instance changes.
+            if (i != last_instance && i % parts_count != part) {
+                last_other = i;
+                continue;
+            }
             if (i == last_instance && leaf == last_leaf && pixel_back_facing[p] == last_side) {
                 ++st->pixels[leaf];
                 continue;
