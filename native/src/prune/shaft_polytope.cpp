@@ -112,12 +112,15 @@ bool separated_on_face_axes(const ShaftPolytope& shaft, const std::array<dvec3, 
         for (int i = 0; i < 3; ++i)
             p[i] = _mm_add_pd(_mm_add_pd(_mm_mul_pd(_mm_set1_pd(t[i].x), x), _mm_mul_pd(_mm_set1_pd(t[i].y), y)),
                               _mm_mul_pd(_mm_set1_pd(t[i].z), z));
-        // The triangle's extent; min and max of finite values are exact in any order.
+        // The triangle's extent; min and max of finite values are exact in any order. A NaN (which double
+        // coordinates of float scenes never make) leaves its axis unable to separate.
         const __m128d lo = _mm_min_pd(_mm_min_pd(p[0], p[1]), p[2]);
         const __m128d hi = _mm_max_pd(_mm_max_pd(p[0], p[1]), p[2]);
+        const __m128d ordered = _mm_and_pd(_mm_and_pd(_mm_cmpord_pd(p[0], p[0]), _mm_cmpord_pd(p[1], p[1])),
+                                           _mm_cmpord_pd(p[2], p[2]));
         const __m128d above = _mm_cmpgt_pd(_mm_sub_pd(lo, _mm_load_pd(&shaft.extent_hi[k])), vgap);
         const __m128d below = _mm_cmpgt_pd(_mm_sub_pd(_mm_load_pd(&shaft.extent_lo[k]), hi), vgap);
-        if (_mm_movemask_pd(_mm_or_pd(above, below)) != 0) return true;
+        if (_mm_movemask_pd(_mm_and_pd(_mm_or_pd(above, below), ordered)) != 0) return true;
     }
     return false;
 #else
