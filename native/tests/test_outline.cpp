@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -109,6 +111,75 @@ TEST(MarkEdges, RowRangesAgreeWithTheWholeImage) {
     std::vector<std::uint8_t> parts(81, 9);
     for (int y0 = 0; y0 < 9; y0 += 2) mark_edges(b.inputs(), OutlineSettings{}, y0, std::min(9, y0 + 2), parts);
     EXPECT_EQ(whole, parts);
+}
+
+// The rule mark_edges follows, pixel by pixel: a pixel is marked when an edge lies between it and one of
+// its four neighbours and it is the nearer (the one that hits, at a silhouette); depth ties go to the left
+// or top pixel. Written out independently of mark_edges' one-test-per-pair walk.
+std::vector<std::uint8_t> four_neighbour_marks(const EdgeInputs& in, const OutlineSettings& s) {
+    const float cos_angle = std::cos(s.normal_angle);
+    std::vector<std::uint8_t> m(static_cast<std::size_t>(in.width * in.height), 0);
+    for (int y = 0; y < in.height; ++y)
+        for (int x = 0; x < in.width; ++x) {
+            const std::size_t p = static_cast<std::size_t>(y * in.width + x);
+            const int dxs[4] = {1, -1, 0, 0}, dys[4] = {0, 0, 1, -1};
+            for (int k = 0; k < 4; ++k) {
+                const int nx = x + dxs[k], ny = y + dys[k];
+                if (nx < 0 || ny < 0 || nx >= in.width || ny >= in.height) continue;
+                const std::size_t q = static_cast<std::size_t>(ny * in.width + nx);
+                const bool hp = in.object[p] >= 0, hq = in.object[q] >= 0;
+                if (!hp && !hq) continue;
+                bool edge, mine;
+                if (hp != hq) {
+                    edge = s.silhouette;
+                    mine = hp;
+                } else {
+                    const float dp = in.depth[p], dq = in.depth[q];
+                    const bool depth_edge = s.depth && std::abs(dp - dq) > s.depth_threshold * std::min(dp, dq);
+                    const bool smooth = !in.smooth_region.empty() && in.smooth_region[p] != 0 &&
+                                        in.smooth_region[p] == in.smooth_region[q];
+                    edge = smooth ? depth_edge
+                                  : (s.object && in.object[p] != in.object[q]) ||
+                                        (s.material && in.material[p] != in.material[q]) || depth_edge ||
+                                        (s.normal && glm::dot(in.normal[p], in.normal[q]) < cos_angle);
+                    mine = std::abs(dp - dq) <= 0x1p-17f * std::min(dp, dq) ? (k == 0 || k == 2) : dp <= dq;
+                }
+                if (edge && mine) m[p] = 1;
+            }
+        }
+    return m;
+}
+
+TEST(MarkEdges, EachPairTestedOnceMarksWhatTheFourNeighbourRuleMarks) {
+    std::mt19937 rng(5);
+    for (int trial = 0; trial < 60; ++trial) {
+        Buffers b(23, 37);
+        std::vector<std::uint64_t> smooth(b.depth.size(), 0);
+        // Overlapping random rectangles of objects, materials, depths (some equal: ties) and normals.
+        for (int r = 0; r < 12; ++r) {
+            const int x0 = static_cast<int>(rng() % 23), y0 = static_cast<int>(rng() % 37);
+            const int x1 = std::min(23, x0 + 1 + static_cast<int>(rng() % 9));
+            const int y1 = std::min(37, y0 + 1 + static_cast<int>(rng() % 9));
+            const float d = 1.0f + static_cast<float>(rng() % 4);
+            const vec3 n = glm::normalize(vec3(static_cast<float>(rng() % 3), 1.0f, static_cast<float>(rng() % 2)));
+            b.fill(x0, y0, x1, y1, static_cast<std::int32_t>(rng() % 3), d, n, static_cast<std::uint32_t>(rng() % 2));
+            for (int y = y0; y < y1; ++y)
+                for (int x = x0; x < x1; ++x) smooth[b.at(x, y)] = rng() % 4 ? r + 1 : 0;
+        }
+        OutlineSettings s;
+        s.depth = trial % 2 == 0;
+        s.material = trial % 3 != 0;
+        EdgeInputs in = b.inputs();
+        if (trial % 4 < 2) in.smooth_region = smooth;
+        // Row ranges of random heights, as the stage's jobs split the image.
+        std::vector<std::uint8_t> marks(b.depth.size(), 7);
+        for (int y0 = 0; y0 < 37;) {
+            const int y1 = std::min(37, y0 + 1 + static_cast<int>(rng() % 6));
+            mark_edges(in, s, y0, y1, marks);
+            y0 = y1;
+        }
+        ASSERT_EQ(marks, four_neighbour_marks(in, s)) << "trial " << trial;
+    }
 }
 
 TEST(WidenEdges, DisksOfTheLineWidth) {
