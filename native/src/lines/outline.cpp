@@ -27,19 +27,25 @@ namespace {
 // surface's real depth step between neighbours is far larger (2⁻¹⁷ ≈ 7.6e-6 is some 64 ulps).
 bool depths_tie(float a, float b) { return std::abs(a - b) <= 0x1p-17f * std::min(a, b); }
 
-// Whether an edge lies between pixels a and b; when it does, `a_marked` says whether a is the one to mark.
+// Whether an edge lies between pixel a and its right or lower neighbour b; when it does, `a_marked` and
+// `b_marked` say which of them carries the line: at a silhouette the one that hits, else the nearer (both
+// at equal depths), and on a depth tie a, the left or top pixel (normal, material or object edges on one
+// surface).
 bool edge_between(const EdgeInputs& in, const OutlineSettings& s, float cos_angle, std::size_t a, std::size_t b,
-                  bool& a_marked, std::uint64_t& reduced) {
+                  bool& a_marked, bool& b_marked, std::uint64_t& reduced) {
     const bool hit_a = in.object[a] >= 0;
     const bool hit_b = in.object[b] >= 0;
     if (!hit_a && !hit_b) return false;
     if (hit_a != hit_b) {  // silhouette against the background, on the object's side
         a_marked = hit_a;
+        b_marked = hit_b;
         return s.silhouette;
     }
     const float da = in.depth[a];
     const float db = in.depth[b];
-    a_marked = da <= db;
+    const bool tie = depths_tie(da, db);
+    a_marked = tie || da <= db;
+    b_marked = !tie && db <= da;
     const bool depth_edge = s.depth && std::abs(da - db) > s.depth_threshold * std::min(da, db);
     if (!in.smooth_region.empty() && in.smooth_region[a] != 0 && in.smooth_region[a] == in.smooth_region[b]) {
         ++reduced;  // one pruned node, one material, a narrow cone: only a depth edge is possible
@@ -63,21 +69,12 @@ std::uint64_t mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row
     const auto at = [w](int x, int y) { return static_cast<std::size_t>(y) * w + x; };
     for (int y = row_begin; y < row_end; ++y)
         std::fill_n(marks.begin() + static_cast<std::ptrdiff_t>(at(0, y)), w, std::uint8_t{0});
-    // Each edge between a pixel and its right or lower neighbour is tested once and marks the pixel that
-    // edge_between picks (depth ties: the left or top one). The decision is symmetric, so a lower neighbour
-    // on the next job's first row, and an upper one on the previous job's last, are tested by both jobs,
-    // each marking only its own rows: no job writes another's.
+    // Each edge between a pixel and its right or lower neighbour is tested once and marks the pixels that
+    // edge_between picks. A lower neighbour on the next job's first row, and an upper one on the previous
+    // job's last, are tested by both jobs, each marking only its own rows: no job writes another's.
     auto test = [&](std::size_t p, std::size_t q, bool mark_p, bool mark_q) {
-        bool p_marked = false;
-        if (!edge_between(in, s, cos_angle, p, q, p_marked, reduced)) return;
-        // What edge_between(q, p) would say of q: the side that hits, else the nearer (or equal) depth.
-        const bool hit_p = in.object[p] >= 0, hit_q = in.object[q] >= 0;
-        bool q_marked = hit_p != hit_q ? hit_q : in.depth[q] <= in.depth[p];
-        // Ties in depth (normal, material or object edges on one surface) go to the left/top pixel, p.
-        if (hit_p && hit_q && depths_tie(in.depth[p], in.depth[q])) {
-            p_marked = true;
-            q_marked = false;
-        }
+        bool p_marked = false, q_marked = false;
+        if (!edge_between(in, s, cos_angle, p, q, p_marked, q_marked, reduced)) return;
         if (p_marked && mark_p) marks[p] = 1;
         if (q_marked && mark_q) marks[q] = 1;
     };
