@@ -63,7 +63,7 @@ Interval ShaftPolytope::project(const dvec3& axis) const {
 }
 
 void ShaftPolytope::finish() {
-    paired_count = (vertex_count + 1) / 2 * 2;
+    paired_count = round_up_to_pair(vertex_count);
     for (int i = 0; i < paired_count; ++i) {
         const dvec3& v = vertices[std::min(i, vertex_count - 1)];
         vx[i] = v.x;
@@ -87,7 +87,7 @@ void ShaftPolytope::finish() {
             if (!repeated) ++axis_count;
         }
     for (int k = 0; k < axis_count; ++k) extent[k] = project(axes[k]);
-    paired_axes = (axis_count + 1) / 2 * 2;
+    paired_axes = round_up_to_pair(axis_count);
     for (int k = 0; k < paired_axes; ++k) {
         const bool pad = k == axis_count;
         axis_x[k] = pad ? 0.0 : axes[k].x;
@@ -155,15 +155,11 @@ bool separated(const ShaftPolytope& shaft, const std::array<dvec3, 3>& t, double
 }
 
 void object_axes(const ShaftPolytope& shaft, const dmat3& linear, const dvec3& offset, ObjectAxes& out) {
-    out.count = (shaft.axis_count + 1) / 2 * 2;
+    // The polytope's padded axes: the pad's zero axis maps to a zero axis (and shift), its extent stays
+    // everything, so it never separates here either.
+    out.count = shaft.paired_axes;
     for (int k = 0; k < out.count; ++k) {
-        if (k == shaft.axis_count) {  // the pad: a zero axis, on which the polytope spans everything
-            out.bx[k] = out.by[k] = out.bz[k] = out.ax[k] = out.ay[k] = out.az[k] = out.shift[k] = 0.0;
-            out.lo[k] = -kInfinity;
-            out.hi[k] = kInfinity;
-            continue;
-        }
-        const dvec3& a = shaft.axes[k];
+        const dvec3 a(shaft.axis_x[k], shaft.axis_y[k], shaft.axis_z[k]);
         const dvec3 b = glm::transpose(linear) * a;  // a·(L x + t) = (Lᵀa)·x + a·t
         out.bx[k] = b.x;
         out.by[k] = b.y;
@@ -172,8 +168,8 @@ void object_axes(const ShaftPolytope& shaft, const dmat3& linear, const dvec3& o
         out.ay[k] = std::abs(b.y);
         out.az[k] = std::abs(b.z);
         out.shift[k] = glm::dot(a, offset);
-        out.lo[k] = shaft.extent[k].lo;
-        out.hi[k] = shaft.extent[k].hi;
+        out.lo[k] = shaft.extent_lo[k];
+        out.hi[k] = shaft.extent_hi[k];
     }
 }
 

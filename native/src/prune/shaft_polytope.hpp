@@ -20,6 +20,9 @@ struct Interval {
     double hi = 0.0;
 };
 
+// n rounded up to an even count: the lanes below take two values at a time.
+constexpr int round_up_to_pair(int n) { return (n + 1) / 2 * 2; }
+
 // conv(vertices); its edges are parallel to `edges`, so the cross products of pairs of edges hold every
 // face normal. The face axes (unit, with the polytope's interval on each) are those cross products plus
 // the three coordinate axes (the polytope's box).
@@ -41,7 +44,7 @@ struct ShaftPolytope {
     int paired_count = 0;
     // The face axes and their extents the same way (padded with a zero axis on which the polytope spans
     // everything), for separated() to test two at a time.
-    static constexpr int kPaddedAxes = (kMaxAxes + 1) / 2 * 2;
+    static constexpr int kPaddedAxes = round_up_to_pair(kMaxAxes);
     alignas(16) std::array<double, kPaddedAxes> axis_x{}, axis_y{}, axis_z{}, extent_lo{}, extent_hi{};
     int paired_axes = 0;
 
@@ -64,11 +67,11 @@ bool separated(const ShaftPolytope& shaft, const std::array<dvec3, 3>& triangle,
 // axis a becomes the object-space axis b = linearᵀ·a, shifted by a·offset: no inverse is needed), laid out
 // axis by axis in arrays (padded with axes that never separate) so that separated_box tests two at a time.
 struct ObjectAxes {
-    static constexpr int kPadded = (ShaftPolytope::kMaxAxes + 1) / 2 * 2;
+    static constexpr int kPadded = ShaftPolytope::kPaddedAxes;
     alignas(16) std::array<double, kPadded> bx{}, by{}, bz{};  // b
     alignas(16) std::array<double, kPadded> ax{}, ay{}, az{};  // |b|
     alignas(16) std::array<double, kPadded> shift{}, lo{}, hi{};  // a·offset; the polytope's extent on a
-    int count = 0;  // axes in use, rounded up to a pair
+    int count = 0;  // the polytope's paired_axes
 };
 void object_axes(const ShaftPolytope& shaft, const dmat3& linear, const dvec3& offset, ObjectAxes& out);
 
