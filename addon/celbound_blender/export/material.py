@@ -346,9 +346,10 @@ def _surface_bsdf(tree: Any) -> Any:
 
 
 def _transparent_weight(tree: Any) -> tuple[float, bool]:
-    """(weight, tinted) of the Transparent BSDFs that the active output's Surface reaches through Mix and Add
-    Shaders (:func:`surface_shaders`; at most 1): the share of the surface that lets light through, and
-    whether one of them is coloured (the core's alpha is one number)."""
+    """(weight, tinted) of the Transparent BSDFs that the first linked Surface (the active output's, as for
+    :func:`_surface_bsdf`) reaches through Mix and Add Shaders (:func:`surface_shaders`; at most 1): the
+    share of the surface that lets light through, and whether one of them is coloured (the core's alpha is
+    one number)."""
     surface = next(linked_surfaces(tree), None)
     if surface is None:
         return 0.0, False
