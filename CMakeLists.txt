@@ -100,6 +100,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_hierarchy.cpp
     native/tests/test_hull.cpp
     native/tests/test_irradiance_cache.cpp
+    native/tests/test_direct_light.cpp
     native/tests/test_light.cpp
     native/tests/test_tint.cpp
     native/tests/test_light_bounds.cpp

@@ -189,6 +189,54 @@ TEST(IrradianceCache, SameBitsForAnyThreadCountAndReusedWhileContentStays) {
     EXPECT_NE(cache.version(), version);
 }
 
+// Thirty point lights over the random scene: the probes' bounce hits sample four of the lights that need a
+// shadow ray there (sampled_direct_lighting) instead of casting a ray to each. The cache then costs a
+// fraction of the rays, stays deterministic across thread counts, and gives the surfaces about the indirect
+// light of the cache that casts every ray (an unbiased estimate, averaged over the probes' rays and the
+// filter's neighbours).
+TEST(IrradianceCache, ManyLightsSampledAtBounceHitsCostFewRaysAndStayClose) {
+    Scene scene;
+    random_scene(scene, 13);
+    std::mt19937 rng(13);
+    std::uniform_real_distribution<float> xy(-5.0f, 5.0f), power(50.0f, 300.0f);
+    for (int i = 0; i < 30; ++i) {
+        Light point;
+        point.type = LightType::Point;
+        point.position = vec3(xy(rng), xy(rng), 4.5f);
+        point.energy = power(rng);
+        scene.add_light(point);
+    }
+    scene.prepare();
+    auto build = [&](int light_samples, int threads) {
+        ThreadPool pool(threads);
+        IrradianceCache cache;
+        IrradianceCacheOptions o{true, 8, 64};
+        o.light_samples = light_samples;
+        cache.prepare(scene, o, pool, {});
+        return cache;
+    };
+    const IrradianceCache every = build(1000, 2), sampled = build(4, 2), sampled_one_thread = build(4, 1);
+    EXPECT_LT(3 * sampled.stats().rays, every.stats().rays);
+    for (std::size_t g = 0; g < sampled.grids().size(); ++g) {
+        const auto& a = sampled.grids()[g].probes;
+        const auto& b = sampled_one_thread.grids()[g].probes;
+        EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(AmbientCube)), 0);
+    }
+    // Over points on the ground and on the sphere (normals up and out), the mean relative difference.
+    double diff = 0.0, total = 0.0;
+    for (int k = 0; k < 400; ++k) {
+        const float t = static_cast<float>(k) / 400.0f;
+        const bool ground = k % 2 == 0;
+        const vec3 n = ground ? vec3(0, 0, 1) : glm::normalize(vec3(std::cos(40.0f * t), std::sin(40.0f * t), 0.3f));
+        const vec3 p = ground ? vec3(-5.0f + 10.0f * t, 4.0f * std::sin(9.0f * t), 0.0f) : vec3(1.5f, -1.0f, 1.0f) + 0.8f * n;
+        const double want = every.evaluate(p, n), got = sampled.evaluate(p, n);
+        diff += std::abs(got - want);
+        total += want;
+    }
+    ASSERT_GT(total, 0.0);
+    EXPECT_LT(diff / total, 0.03);  // 1.1% when written: an unbiased estimate, averaged
+}
+
 TEST(IrradianceCache, CancelLeavesNoCache) {
     Scene scene;
     random_scene(scene, 5);

@@ -5,6 +5,7 @@
 #include "base/simd_lanes.hpp"
 #include "celbound/errors.hpp"
 #include "celbound/scene.hpp"
+#include "geometry/sampling.hpp"
 #include "lighting/direct_light.hpp"
 
 #include <algorithm>
@@ -257,11 +258,13 @@ glm::mat3 probe_rotation(std::uint64_t index) {
 }
 
 // The one-bounce cube of a probe: for each ray (the probe's turned direction set), the radiance a bounce
-// sample would gather there (albedo × direct light with shadows, as the path estimator's samples), weighted
-// by the ray's cosine with each face axis; 4/N · Σ L·max(0, d·ω) estimates (1/π) ∫ L(ω) max(0, d·ω) dω.
+// sample would gather there (albedo × direct light with shadows, as the path estimator's samples; where
+// more than light_samples lights need a shadow ray there, an unbiased estimate of it from that many rays),
+// weighted by the ray's cosine with each face axis; 4/N · Σ L·max(0, d·ω) estimates (1/π) ∫ L(ω) max(0, d·ω) dω.
 void bake_probe(const Scene& scene, const vec3& position, std::uint64_t index, const IrradianceCacheOptions& o,
                 AmbientCube& cube, std::uint8_t& valid, std::uint64_t& rays) {
     ShadingCounters counters;
+    std::vector<LightTerm> terms;
     double sums[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
     int back = 0;
     const glm::mat3 turn = probe_rotation(index);
@@ -277,7 +280,10 @@ void bake_probe(const Scene& scene, const vec3& position, std::uint64_t index, c
         if (q.back_facing) ++back;
         const float a = albedo(scene.material(q.material), q);
         if (!(a > 0.0f)) continue;
-        const double radiance = static_cast<double>(a) * direct_lighting(scene, q, o.shadows, counters);
+        // The hit's light sampling offset, from the probe's index and the ray's.
+        const float u = unit_float(pcg_hash(pcg_hash(static_cast<std::uint32_t>(index)) + static_cast<std::uint32_t>(k)));
+        const double radiance =
+            static_cast<double>(a) * sampled_direct_lighting(scene, q, o.shadows, std::max(1, o.light_samples), u, terms, counters);
         for (int f = 0; f < 6; ++f) {
             const double c = glm::dot(dir, kFaceAxis[f]);
             if (c > 0.0) sums[f] += radiance * c;

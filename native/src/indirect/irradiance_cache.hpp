@@ -23,6 +23,10 @@ struct IrradianceCacheOptions {
     bool shadows = true;  // the probes' bounce hits are lit with hard shadows, as the path estimator's are
     int resolution = 64;  // probes along the longest side of each automatic grid (at most 16384 a grid)
     int rays = 64;        // rays per probe (spherical Fibonacci directions)
+    // The most shadow rays at a probe ray's hit: where more lights need one, they are sampled by their
+    // unshadowed terms (sampled_direct_lighting), so that a scene of many lights builds in about the time of
+    // one of a few.
+    int light_samples = 4;
     bool operator==(const IrradianceCacheOptions&) const = default;
 };
 

@@ -60,6 +60,58 @@ float direct_lighting(const Scene& scene, const SurfacePoint& surface, bool shad
     return sum / kPi;
 }
 
+float sampled_direct_lighting(const Scene& scene, const SurfacePoint& surface, bool shadows, int max_shadow_rays,
+                              float u, std::vector<LightTerm>& terms, ShadingCounters& counters) {
+    const Material& material = scene.material(surface.material);
+    const auto& lights = scene.lights();
+    terms.resize(lights.size());
+    int need_rays = 0;
+    double need_total = 0.0;  // the unshadowed terms of the lights that need a shadow ray
+    for (std::size_t i = 0; i < lights.size(); ++i) {
+        terms[i] = light_term(lights[i], surface);
+        switch (initial_visibility(shadows, lights[i], material, terms[i])) {
+            case 0: terms[i].value = 0.0f; break;
+            case -1:
+                ++need_rays;
+                need_total += terms[i].value;
+                terms[i].value = -terms[i].value;  // marks "needs a ray"
+                break;
+            default: break;
+        }
+    }
+    float sum = 0.0f;
+    if (need_rays <= max_shadow_rays) {  // direct_lighting's sum, in its order
+        for (const LightTerm& t : terms) {
+            if (t.value < 0.0f) {
+                ++counters.shadow_rays;
+                if (!light_visible(scene, surface, LightTerm{-t.value, t.to_light, t.distance})) continue;
+                sum -= t.value;
+            } else if (t.value > 0.0f) {
+                sum += t.value;
+            }
+        }
+        return sum / kPi;
+    }
+    // Systematic sampling: point j at (j + u)/n of the cumulative sum; light i takes the points in its span.
+    const double weight = need_total / max_shadow_rays;
+    double sampled = 0.0, before = 0.0;
+    int next = 0;  // the first point not yet taken
+    for (const LightTerm& t : terms) {
+        if (t.value > 0.0f) sum += t.value;
+        if (!(t.value < 0.0f)) continue;
+        before -= t.value;
+        int count = 0;
+        while (next < max_shadow_rays && (next + static_cast<double>(u)) * weight < before) {
+            ++count;
+            ++next;
+        }
+        if (count == 0) continue;
+        ++counters.shadow_rays;
+        if (light_visible(scene, surface, LightTerm{-t.value, t.to_light, t.distance})) sampled += count * weight;
+    }
+    return static_cast<float>((static_cast<double>(sum) + sampled) / kPi);
+}
+
 float albedo(const Material& material, const vec2& uv) {
     vec3 c = material.base_color;
     if (material.texture) c *= vec3(material_texel(material, uv));

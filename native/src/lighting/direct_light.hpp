@@ -6,6 +6,7 @@
 #include "celbound/scene.hpp"
 
 #include <cstdint>
+#include <vector>
 
 namespace celbound {
 
@@ -40,6 +41,15 @@ float ambient_lighting(const World& world);
 
 // (1/π) Σ V·max(0, n·l)·E at a surface point, casting one shadow ray per light that faces it.
 float direct_lighting(const Scene& scene, const SurfacePoint& surface, bool shadows, ShadingCounters& counters);
+
+// direct_lighting with at most `max_shadow_rays` (≥ 1) shadow rays: the same value, bit for bit, where no
+// more lights than that need one. Where more do, those lights are sampled in proportion to their unshadowed
+// terms by systematic sampling (max_shadow_rays evenly spaced points at offset u ∈ [0, 1) along their
+// cumulative sum), each point weighing their total / max_shadow_rays: an unbiased estimate, in which a light
+// whose term is at least that weight is sampled every time (many-light sampling, for bounce hits).
+// `terms` is scratch.
+float sampled_direct_lighting(const Scene& scene, const SurfacePoint& surface, bool shadows, int max_shadow_rays,
+                              float u, std::vector<LightTerm>& terms, ShadingCounters& counters);
 
 // The diffuse albedo (luminance, at most 1) of a material at a texture coordinate.
 float albedo(const Material& material, const vec2& uv);
