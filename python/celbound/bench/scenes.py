@@ -232,11 +232,36 @@ def dense_objects(count: int = 100, scale: float = 1.0) -> BenchScene:
     return BenchScene("dense", scene, f"dense: {count} distinct dense meshes, one sun", lights=1, objects=count + 1)
 
 
+def lamps(count: int = 200, scale: float = 1.0) -> BenchScene:
+    """A square at night: boxes and spheres on a ground under 32 coloured street lamps (point lights) and a
+    dim moon, a scene of many lights (the irradiance cache's bounce hits sample them)."""
+    rng = np.random.default_rng(9)
+    scene = SceneRecorder()
+    ground = scene.add_material(base_color=(0.6, 0.6, 0.6))
+    scene.add_instance(scene.add_mesh(*prim.plane(40.0, 8)[:2]), object_id=0, materials=[ground])
+    colours = _palette(scene, rng, 5)
+    sphere = scene.add_mesh(*prim.uv_sphere(0.5, max(8, int(32 * scale)), max(4, int(16 * scale)))[:2])
+    box = scene.add_mesh(*prim.box((0.8, 0.8, 1.6))[:2])
+    for i in range(max(4, int(count * scale))):
+        x, y = rng.uniform(-15.0, 15.0, 2)
+        mesh, z = (sphere, 0.5) if i % 2 else (box, 0.8)
+        where = prim.transform((x, y, z), rotation_z=float(rng.uniform(0.0, math.pi)))
+        scene.add_instance(mesh, transform=where, object_id=i + 1, materials=[colours[i % len(colours)]])
+    for _ in range(32):
+        x, y = rng.uniform(-15.0, 15.0, 2)
+        scene.add_light("point", position=(x, y, 3.0), energy=300.0, color=tuple(rng.uniform(0.6, 1.0, 3)))
+    scene.add_light("sun", direction=(0.3, 0.4, -1.0), energy=0.3)
+    scene.set_world(color=(0.1, 0.12, 0.2), strength=0.3)
+    scene.set_camera(prim.look_at((0.0, -25.0, 14.0), (0.0, 0.0, 0.0)), lens=35.0)
+    return BenchScene("lamps", scene, "lamps: 200 objects under 32 point lights and a moon", lights=33, objects=201)
+
+
 BUILDERS: dict[str, Callable[..., BenchScene]] = {
     "pan": cinematic_pan,
     "layered": layered,
     "crowd": crowd,
     "dense": dense_objects,
+    "lamps": lamps,
 }
 
 
