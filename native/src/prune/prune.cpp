@@ -407,11 +407,19 @@ private:
 
     bool prove_pays(const PruneNode& node) {
         if (!has_unknown()) return false;
+        untried_.clear();
+        for (std::uint32_t i = 0; i < visibility_.size(); ++i)
+            if (visibility_[i] == -1) untried_.push_back(i);
+        return decidable(node, untried_);
+    }
+
+    // Whether the node would decide with every light of `lights` (unknown now) lit, or with every one
+    // shadowed; the other lights as they are.
+    bool decidable(const PruneNode& node, std::span<const std::uint32_t> lights) {
         unknown_ = visibility_;  // a member: no allocation per node
         bool pays = false;
         for (const std::int8_t hypothesis : {std::int8_t{1}, std::int8_t{0}}) {
-            for (std::size_t i = 0; i < unknown_.size(); ++i)
-                visibility_[i] = unknown_[i] == -1 ? hypothesis : unknown_[i];
+            for (const std::uint32_t i : lights) visibility_[i] = hypothesis;
             float lo, hi;
             interval(lo, hi);
             if (decides(node, false, lo, hi)) pays = true;
@@ -436,10 +444,18 @@ private:
             return false;
         });
         if (triangles_.empty()) return false;
+        // The unknown lights, the largest upper term first where the node must decide: once the lights
+        // proven so far leave no outcome of the rest that decides it, the rest are not tried.
+        untried_.clear();
+        for (std::uint32_t i = 0; i < visibility_.size(); ++i)
+            if (visibility_[i] == -1) untried_.push_back(i);
+        if (!complete)
+            std::stable_sort(untried_.begin(), untried_.end(),
+                             [&](std::uint32_t a, std::uint32_t b) { return terms_[a].hi > terms_[b].hi; });
         bool resolved = false;
-        for (std::size_t i = 0; i < visibility_.size(); ++i) {
-            if (visibility_[i] != -1) continue;
-            const auto light = static_cast<std::uint32_t>(i);
+        for (std::size_t k = 0; k < untried_.size(); ++k) {
+            if (!complete && k > 0 && !decidable(h.nodes[index], std::span(untried_).subspan(k))) break;
+            const std::uint32_t light = untried_[k];
             ShaftVerdict v;
             if (complete) {
                 v = verdicts_->verdict(*tester_, light, instance_index_, triangles_[0], h);
@@ -449,11 +465,11 @@ private:
                 v = verdicts_->node_verdict(*tester_, light, instance_index_, triangles_, mesh_->hierarchy);
             }
             if (v == ShaftVerdict::Lit) {
-                visibility_[i] = 1;
+                visibility_[light] = 1;
                 ++stats_->nodes_proven_lit;
                 resolved = true;
             } else if (v == ShaftVerdict::Shadowed) {
-                visibility_[i] = 0;
+                visibility_[light] = 0;
                 ++stats_->nodes_proven_shadowed;
                 resolved = true;
             }
@@ -489,7 +505,8 @@ private:
     float kappa_ = 1.0f;
     std::vector<Interval> terms_;
     std::vector<std::int8_t> visibility_;
-    std::vector<std::int8_t> unknown_;  // prove_pays' copy of visibility_
+    std::vector<std::int8_t> unknown_;  // decidable's copy of visibility_
+    std::vector<std::uint32_t> untried_;  // prove_visibility's lights still to prove
     float indirect_lo_ = 0.0f, indirect_hi_ = 0.0f;
     std::vector<std::uint32_t> triangles_, stack_;
 };
