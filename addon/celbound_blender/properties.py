@@ -270,7 +270,8 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         name="Depth",
         default=True,
         description="A line where the relative depth between neighbouring pixels jumps by more than Depth "
-        "Threshold (on/off). Pruning stays on",
+        "Threshold, not where a surface only slopes away, as a floor towards the horizon (on/off). "
+        "Pruning stays on",
     )
     outline_depth_threshold: FloatProperty(
         name="Depth Threshold",

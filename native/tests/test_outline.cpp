@@ -103,6 +103,31 @@ TEST(MarkEdges, DepthAndNormalThresholds) {
     EXPECT_EQ(picture(b.marks(s), 4, 1), "....\n");
 }
 
+// A floor seen at a grazing angle by a perspective camera: its depth grows by far more than the threshold
+// from one row to the next towards the horizon, but its inverse steps evenly, so no line lies on it; the
+// box standing on it keeps its lines, and the same depths under an orthographic projection (where they
+// are not a plane) do draw lines.
+TEST(MarkEdges, NoDepthLinesAlongAPlaneSeenAtAGrazingAngle) {
+    const int w = 12, h = 16;
+    Buffers b(w, h);
+    for (int y = 0; y < h; ++y) b.fill(0, y, w, y + 1, 1, 1.0f / (0.02f + 0.05f * static_cast<float>(y)));
+    ASSERT_GT(b.depth[b.at(0, 0)], 1.5f * b.depth[b.at(0, 1)]);  // 60% apart: far over the threshold
+    OutlineSettings s;
+    s.normal = false;
+    const auto floor_only = b.marks(s);
+    EXPECT_EQ(std::count(floor_only.begin(), floor_only.end(), 1), 0) << picture(floor_only, w, h);
+    b.fill(4, 6, 8, 10, 2, 2.0f);  // a box in front
+    const auto m = b.marks(s);
+    EXPECT_TRUE(m[b.at(4, 6)] && m[b.at(7, 9)] && m[b.at(4, 8)]);
+    EXPECT_FALSE(m[b.at(1, 2)] || m[b.at(10, 13)]);
+    Buffers ortho = b;
+    EdgeInputs in = ortho.inputs();
+    in.affine_depth = true;
+    std::vector<std::uint8_t> lines(static_cast<std::size_t>(w * h), 0);
+    mark_edges(in, s, 0, h, lines);
+    EXPECT_TRUE(lines[b.at(1, 1)] && lines[b.at(1, 2)]);  // the steepest rows step unevenly in depth (the nearer marked)
+}
+
 TEST(MarkEdges, RowRangesAgreeWithTheWholeImage) {
     Buffers b(9, 9);
     b.fill(1, 1, 7, 5, 1, 2.0f);
@@ -135,7 +160,21 @@ std::vector<std::uint8_t> four_neighbour_marks(const EdgeInputs& in, const Outli
                     mine = hp;
                 } else {
                     const float dp = in.depth[p], dq = in.depth[q];
-                    const bool depth_edge = s.depth && std::abs(dp - dq) > s.depth_threshold * std::min(dp, dq);
+                    // The step continues a surface's slope when the pixel beyond p (beyond q), on p's (q's)
+                    // object, extrapolates the affine quantity through p (q) to within the threshold of q (p).
+                    auto affine = [&](float d) { return in.affine_depth ? d : 1.0f / d; };
+                    auto extrapolates = [&](int fx, int fy, std::size_t from, std::size_t to) {
+                        if (fx < 0 || fy < 0 || fx >= in.width || fy >= in.height) return false;
+                        const std::size_t far = static_cast<std::size_t>(fy * in.width + fx);
+                        if (in.object[far] != in.object[from]) return false;
+                        const float want = affine(in.depth[to]);
+                        return std::abs(want - (2.0f * affine(in.depth[from]) - affine(in.depth[far]))) <=
+                               s.depth_threshold * std::abs(want);
+                    };
+                    const bool on_slope = extrapolates(x - dxs[k], y - dys[k], p, q) ||
+                                          extrapolates(nx + dxs[k], ny + dys[k], q, p);
+                    const bool depth_edge =
+                        s.depth && std::abs(dp - dq) > s.depth_threshold * std::min(dp, dq) && !on_slope;
                     const bool smooth = !in.smooth_region.empty() && in.smooth_region[p] != 0 &&
                                         in.smooth_region[p] == in.smooth_region[q];
                     edge = smooth ? depth_edge
@@ -163,6 +202,14 @@ TEST(MarkEdges, EachPairTestedOnceMarksWhatTheFourNeighbourRuleMarks) {
             const float d = 1.0f + static_cast<float>(rng() % 4);
             const vec3 n = glm::normalize(vec3(static_cast<float>(rng() % 3), 1.0f, static_cast<float>(rng() % 2)));
             b.fill(x0, y0, x1, y1, static_cast<std::int32_t>(rng() % 3), d, n, static_cast<std::uint32_t>(rng() % 2));
+            if (r % 3 == 0) {  // a slope: steep planes in depth (or in its inverse), steps of 6–30% a pixel
+                const float gx = 0.06f * static_cast<float>(rng() % 6), gy = 0.06f * static_cast<float>(rng() % 6);
+                for (int y = y0; y < y1; ++y)
+                    for (int x = x0; x < x1; ++x) {
+                        const float v = 1.0f + gx * static_cast<float>(x - x0) + gy * static_cast<float>(y - y0);
+                        b.depth[b.at(x, y)] = trial % 5 < 2 ? d * v : d / v;
+                    }
+            }
             for (int y = y0; y < y1; ++y)
                 for (int x = x0; x < x1; ++x) smooth[b.at(x, y)] = rng() % 4 ? r + 1 : 0;
         }
@@ -171,6 +218,7 @@ TEST(MarkEdges, EachPairTestedOnceMarksWhatTheFourNeighbourRuleMarks) {
         s.material = trial % 3 != 0;
         EdgeInputs in = b.inputs();
         if (trial % 4 < 2) in.smooth_region = smooth;
+        in.affine_depth = trial % 5 < 2 || trial % 7 == 0;
         // Row ranges of random heights, as the stage's jobs split the image.
         std::vector<std::uint8_t> marks(b.depth.size(), 7);
         for (int y0 = 0; y0 < 37;) {

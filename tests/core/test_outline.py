@@ -261,6 +261,33 @@ def test_depth_edge_marks_the_nearer_pixel(use_depth):
     np.testing.assert_array_equal(outline == 1.0, ring)
 
 
+@pytest.mark.parametrize("orthographic", [False, True])
+def test_a_floor_seen_at_a_grazing_angle_draws_no_depth_lines(orthographic):
+    """A 1 km floor under a low camera: towards the horizon its depth grows by far more than the 5%
+    threshold from one row to the next, but evenly (in inverse depth for a perspective camera, in depth for
+    an orthographic one), so no line lies on it: only the horizon's silhouette against the sky and the box's
+    own lines. Before, a band of depth lines some 15 pixels high blackened the horizon."""
+    scene = world_lit_scene()
+    fp, ft, _, _ = rect((-500.0, -500.0, 0.0), (1000.0, 0.0, 0.0), (0.0, 1000.0, 0.0))
+    add_object(scene, fp, ft, object_id=0)
+    bp, bt = box((0.0, 21.0, 1.0), 1.0)
+    add_object(scene, bp, bt, object_id=1)
+    eye = np.array([0.0, 0.0, 1.7])
+    if orthographic:
+        set_ortho_camera(scene, look_at(eye, (0.0, 100.0, 1.0)), 8.0)
+    else:
+        scene.set_camera(look_at(eye, (0.0, 100.0, 1.2)), lens=35.0)
+    res = celbound.render(scene, outline_settings(240, 136, outline_normal=False, outline_object=True))
+    outline, obj, depth = res.passes["outline"] == 1.0, res.passes["object"], res.passes["depth"]
+    floor = obj == 0
+    step = np.abs(np.diff(np.where(floor, depth, np.nan), axis=0)) / np.minimum(depth[1:], depth[:-1])
+    assert np.nanmax(step) > 0.2, "the floor's depth must step far over the threshold somewhere"
+    # Floor pixels with a line: only next to the sky (the horizon) or next to the box.
+    near_other = shift_any(~floor)
+    assert not (outline & floor & ~near_other).any()
+    assert (outline & (obj == 1)).sum() > 10  # the box keeps its outline
+
+
 def test_per_material_outline_on_off_width_and_colour():
     """A material's own outline settings change its lines, and only its lines."""
     scene = celbound.Scene()

@@ -35,6 +35,9 @@ struct CameraFrame {
     int height = 0;
     bool orthographic = false;
     bool from_matrices = false;
+    // Over a plane the view depth is affine in the pixel position (orthographic projections, from matrices
+    // too); else its inverse is.
+    bool affine_depth = false;
     vec3 eye{0.0f};
     mat3 rotation{1.0f};  // camera axes in world space (columns X, Y, Z)
     // The view plane at z = -1 (perspective) or the film rectangle (orthographic), in camera space.

@@ -27,12 +27,33 @@ namespace {
 // surface's real depth step between neighbours is far larger (2⁻¹⁷ ≈ 7.6e-6 is some 64 ulps).
 bool depths_tie(float a, float b) { return std::abs(a - b) <= 0x1p-17f * std::min(a, b); }
 
-// Whether an edge lies between pixel a and its right or lower neighbour b; when it does, `a_marked` and
-// `b_marked` say which of them carries the line: at a silhouette the one that hits, else the nearer (both
-// at equal depths), and on a depth tie a, the left or top pixel (normal, material or object edges on one
-// surface).
+constexpr std::size_t kNoPixel = static_cast<std::size_t>(-1);
+
+// What is affine in the pixel position over a plane: the depth under an orthographic projection, its
+// inverse under a perspective one.
+float planar(const EdgeInputs& in, float depth) { return in.affine_depth ? depth : 1.0f / depth; }
+
+// Whether the depth step from pixel a to its neighbour b continues a surface's own slope: the pixel before
+// a (after b) along the same line, on a's (b's) object, extrapolates through a (b) to within the depth
+// threshold of b (a). A plane seen at a grazing angle steps far in depth from one pixel to the next, but
+// evenly: no edge lies on it. kNoPixel: no such pixel (the image's border).
+bool slope_continues(const EdgeInputs& in, const OutlineSettings& s, std::size_t a, std::size_t b,
+                     std::size_t before_a, std::size_t after_b) {
+    auto continues = [&](std::size_t far, std::size_t from, std::size_t to) {
+        if (far == kNoPixel || in.object[far] != in.object[from]) return false;
+        const float q = planar(in, in.depth[to]);
+        const float predicted = 2.0f * planar(in, in.depth[from]) - planar(in, in.depth[far]);
+        return std::abs(q - predicted) <= s.depth_threshold * std::abs(q);
+    };
+    return continues(before_a, a, b) || continues(after_b, b, a);
+}
+
+// Whether an edge lies between pixel a and its right or lower neighbour b (before_a and after_b: the pixels
+// beyond them on that line, or kNoPixel); when it does, `a_marked` and `b_marked` say which of them carries
+// the line: at a silhouette the one that hits, else the nearer (both at equal depths), and on a depth tie
+// a, the left or top pixel (normal, material or object edges on one surface).
 bool edge_between(const EdgeInputs& in, const OutlineSettings& s, float cos_angle, std::size_t a, std::size_t b,
-                  bool& a_marked, bool& b_marked, std::uint64_t& reduced) {
+                  std::size_t before_a, std::size_t after_b, bool& a_marked, bool& b_marked, std::uint64_t& reduced) {
     const bool hit_a = in.object[a] >= 0;
     const bool hit_b = in.object[b] >= 0;
     if (!hit_a && !hit_b) return false;
@@ -46,7 +67,8 @@ bool edge_between(const EdgeInputs& in, const OutlineSettings& s, float cos_angl
     const bool tie = depths_tie(da, db);
     a_marked = tie || da <= db;
     b_marked = !tie && db <= da;
-    const bool depth_edge = s.depth && std::abs(da - db) > s.depth_threshold * std::min(da, db);
+    const bool depth_edge = s.depth && std::abs(da - db) > s.depth_threshold * std::min(da, db) &&
+                            !slope_continues(in, s, a, b, before_a, after_b);
     if (!in.smooth_region.empty() && in.smooth_region[a] != 0 && in.smooth_region[a] == in.smooth_region[b]) {
         ++reduced;  // one pruned node, one material, a narrow cone: only a depth edge is possible
         return depth_edge;
@@ -72,18 +94,21 @@ std::uint64_t mark_edges(const EdgeInputs& in, const OutlineSettings& s, int row
     // Each edge between a pixel and its right or lower neighbour is tested once and marks the pixels that
     // edge_between picks. A lower neighbour on the next job's first row, and an upper one on the previous
     // job's last, are tested by both jobs, each marking only its own rows: no job writes another's.
-    auto test = [&](std::size_t p, std::size_t q, bool mark_p, bool mark_q) {
+    auto test = [&](std::size_t p, std::size_t q, std::size_t before_p, std::size_t after_q, bool mark_p, bool mark_q) {
         bool p_marked = false, q_marked = false;
-        if (!edge_between(in, s, cos_angle, p, q, p_marked, q_marked, reduced)) return;
+        if (!edge_between(in, s, cos_angle, p, q, before_p, after_q, p_marked, q_marked, reduced)) return;
         if (p_marked && mark_p) marks[p] = 1;
         if (q_marked && mark_q) marks[q] = 1;
     };
     for (int y = row_begin; y < row_end; ++y) {
         for (int x = 0; x < w; ++x) {
             const std::size_t p = at(x, y);
-            if (x + 1 < w) test(p, at(x + 1, y), true, true);
-            if (y + 1 < h) test(p, at(x, y + 1), true, y + 1 < row_end);
-            if (y == row_begin && y > 0) test(at(x, y - 1), p, false, true);
+            if (x + 1 < w) test(p, at(x + 1, y), x > 0 ? at(x - 1, y) : kNoPixel, x + 2 < w ? at(x + 2, y) : kNoPixel, true, true);
+            if (y + 1 < h)
+                test(p, at(x, y + 1), y > 0 ? at(x, y - 1) : kNoPixel, y + 2 < h ? at(x, y + 2) : kNoPixel, true,
+                     y + 1 < row_end);
+            if (y == row_begin && y > 0)
+                test(at(x, y - 1), p, y > 1 ? at(x, y - 2) : kNoPixel, y + 1 < h ? at(x, y + 1) : kNoPixel, false, true);
         }
     }
     for (int y = row_begin; y < row_end; ++y)

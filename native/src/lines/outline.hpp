@@ -33,6 +33,9 @@ struct EdgeInputs {
     // Optional: pixels with the same non-zero id are known to share object and material and to have
     // normals closer than the edge angle (they lie in one pruned node); between them only depth is tested.
     std::span<const std::uint64_t> smooth_region;
+    // Over a plane, the depth is affine in the pixel position (an orthographic projection); else its inverse
+    // is (a perspective one). A depth step that continues its surface's slope is no edge.
+    bool affine_depth = false;
 };
 
 // A line width (in the settings' unit) in pixels at an image height.

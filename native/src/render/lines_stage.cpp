@@ -49,8 +49,8 @@ void draw_outlines(FrameContext& f) {
         const std::vector<std::uint32_t> style = line_styles(f);
         std::vector<std::uint8_t> marks(f.pixels, 0);
         std::vector<std::uint32_t> line_style(f.pixels, kInvalidIndex);
-        const EdgeInputs inputs{f.width,  f.height, f.g.depth, f.result.normal, f.result.object, f.g.material,
-                                f.styles, style,   f.smooth_region};
+        const EdgeInputs inputs{f.width,  f.height, f.g.depth,       f.result.normal,     f.result.object,
+                                f.g.material, f.styles, style, f.smooth_region, f.frame.affine_depth};
         const int rows_per_job = 16;
         const auto jobs = static_cast<std::size_t>((f.height + rows_per_job - 1) / rows_per_job);
         auto rows = [&](std::size_t j) {

@@ -59,6 +59,7 @@ CameraFrame make_camera_frame(const Camera& camera, int width, int height) {
         f.world_from_clip = glm::inverse(camera.projection * camera.view);
         const mat4 camera_to_world = glm::inverse(camera.view);
         f.eye = vec3(camera_to_world[3]);
+        f.affine_depth = camera.projection[2][3] == 0.0f;  // clip w does not depend on z
         return f;
     }
     // Blender drops the camera's scale: only its rotation and position count.
@@ -73,6 +74,7 @@ CameraFrame make_camera_frame(const Camera& camera, int width, int height) {
     camera_to_world[3] = vec4(f.eye, 1.0f);
     f.world_to_camera = glm::inverse(camera_to_world);
     f.orthographic = camera.type == ProjectionType::Orthographic;
+    f.affine_depth = f.orthographic;
     f.clip_start = camera.clip_start;
     f.clip_end = camera.clip_end;
 
