@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 
-import pytest
 
 from .conftest import needs_blender, needs_bpy, render_in_blender, run_bpy
 

@@ -43,9 +43,9 @@ scene.celbound.bounces = 0; scene.celbound.outline = False
 def test_emission_matches_cycles_and_warns_once(tmp_path):
     out = run_bpy(
         SCENE
-        + f"""
+        + """
 result, desc = core_render(scene)
-mats = {{m.name: m for m in desc.materials}}
+mats = {m.name: m for m in desc.materials}
 out["glow"] = [mats["Glow"].emission_color, mats["Glow"].emission_strength, mats["Glow"].base_color]
 out["principled"] = [mats["Principled"].emission_color, mats["Principled"].emission_strength]
 out["mixed"] = [mats["Mixed"].emission_color, mats["Mixed"].emission_strength, mats["Mixed"].base_color]

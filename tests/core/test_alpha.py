@@ -12,7 +12,7 @@ import celbound
 import numpy as np
 import pytest
 
-from .scenes import TOP_DOWN, apply, rect, require_asset, set_ortho_camera, translate
+from .scenes import TOP_DOWN, rect, require_asset, set_ortho_camera, translate
 from .test_pruning import assert_identical, random_mesh, random_rotation
 
 W = H = 64
