@@ -103,5 +103,43 @@ TEST(Albedo, LuminanceOfTheBaseColourClampedToOne) {
     EXPECT_EQ(albedo(m, vec2(0.0f)), 1.0f);
 }
 
+// Ten dim point lights, then a bright sun, all unblocked: once the sun's ray is known the point's interval
+// (the dim lights still unknown) lies in the top band, so the branch and bound, which casts the largest
+// term's ray first, stops after one ray (in light order it would cast ten more first), and the packet
+// pass's first ray (first_shadow_light) is the sun's. The band is the full evaluation's.
+TEST(BranchAndBound, CastsTheLargestTermsRayFirst) {
+    Scene scene;
+    scene.add_instance(scene.add_mesh(test::quad(-20, -20, 20, 20, 0)), mat4(1.0f), 0, {});
+    for (int i = 0; i < 10; ++i) {
+        Light dim;
+        dim.type = LightType::Point;
+        dim.energy = 1.0f;  // about 0.001 of lighting each at 5 m
+        dim.position = vec3(4.0f * std::cos(0.6f * static_cast<float>(i)), 4.0f * std::sin(0.6f * static_cast<float>(i)), 3.0f);
+        scene.add_light(dim);
+    }
+    scene.add_light(sun_towards(vec3(0, 0, 1), kPi));  // 1 at the point
+    scene.prepare();
+    LightingContext context;
+    context.scene = &scene;
+    context.options.bounces = 0;
+    const std::vector<float> thresholds{0.5f};
+    BandRule rule;
+    rule.thresholds = &thresholds;
+    const SurfacePoint s = facing_up(vec3(0.0f, 0.0f, 0.0f));
+    ShadingScratch scratch;
+    float indirect;
+    EXPECT_EQ(first_shadow_light(context, s, rule, true, scratch, indirect), 10u);
+    EXPECT_EQ(first_shadow_light(context, s, rule, false, scratch, indirect), 0u);  // the full evaluation: in order
+    ShadingCounters bounded, full;
+    const PointShading b = shade_point(context, s, rule, 0, 0, true, scratch, bounded);
+    EXPECT_EQ(bounded.shadow_rays, 1u);
+    EXPECT_EQ(bounded.shadow_rays_skipped, 10u);
+    const PointShading f = shade_point(context, s, rule, 0, 0, false, scratch, full);
+    EXPECT_EQ(full.shadow_rays, 11u);
+    EXPECT_EQ(b.band, 1);
+    EXPECT_EQ(b.band, f.band);
+    EXPECT_EQ(b.value, f.value);
+}
+
 }  // namespace
 }  // namespace celbound

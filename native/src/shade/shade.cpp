@@ -220,19 +220,32 @@ void point_terms(const LightingContext& c, const SurfacePoint& surface, ShadingS
     }
 }
 
+namespace {
+
+// The untested light the branch and bound casts its first ray to: the largest term (the lowest index of
+// equal ones); kInvalidIndex where every light is known.
+std::uint32_t largest_untested(const ShadingScratch& scratch) {
+    std::uint32_t best = kInvalidIndex;
+    for (std::uint32_t i = 0; i < scratch.visible.size(); ++i)
+        if (scratch.visible[i] == -1 && (best == kInvalidIndex || scratch.terms[i].value > scratch.terms[best].value)) best = i;
+    return best;
+}
+
+}  // namespace
+
 std::uint32_t first_shadow_light(const LightingContext& c, const SurfacePoint& surface, const BandRule& rule,
                                  bool branch_and_bound, ShadingScratch& scratch, float& indirect) {
     indirect = kNaN;
     point_terms(c, surface, scratch);
     const auto untested = std::find(scratch.visible.begin(), scratch.visible.end(), std::int8_t{-1});
     if (untested == scratch.visible.end()) return kInvalidIndex;
+    if (!branch_and_bound || c.options.per_light_bands)  // the full evaluation: in light order
+        return static_cast<std::uint32_t>(untested - scratch.visible.begin());
     PointShading unused;
-    if (branch_and_bound && !c.options.per_light_bands) {
-        const IndirectRange range = indirect_range(c, surface);
-        if (c.cache) indirect = range.lo;
-        if (decided_without_rays(c, rule, scratch, range, unused)) return kInvalidIndex;
-    }
-    return static_cast<std::uint32_t>(untested - scratch.visible.begin());
+    const IndirectRange range = indirect_range(c, surface);
+    if (c.cache) indirect = range.lo;
+    if (decided_without_rays(c, rule, scratch, range, unused)) return kInvalidIndex;
+    return largest_untested(scratch);
 }
 
 PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, const BandRule& rule,
@@ -263,16 +276,24 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
         return out;
     }
 
-    // Shadow rays, one light at a time, until the band is decided.
+    // Shadow rays, one light at a time, the largest term first (it narrows the interval most), until the
+    // band is decided: which rays are cast changes no result, only how soon the bounds decide.
+    std::vector<std::uint32_t>& order = scratch.ray_order;
+    order.clear();
+    for (std::uint32_t i = 0; i < lights.size(); ++i)
+        if (visible[i] == -1) order.push_back(i);
+    for (std::size_t k = 1; k < order.size(); ++k)  // insertion sort: stable, no allocation, few lights
+        for (std::size_t j = k; j > 0 && terms[order[j]].value > terms[order[j - 1]].value; --j)
+            std::swap(order[j], order[j - 1]);
     bool cast_shadow = false;
-    for (std::size_t i = 0; i < lights.size(); ++i) {
-        if (visible[i] != -1) continue;
+    for (std::size_t k = 0; k < order.size(); ++k) {
+        const std::uint32_t i = order[k];
         ++counters.shadow_rays;
         cast_shadow = true;
         visible[i] = visible_at(scene, surface, terms[i], i, known) ? 1 : 0;
         point_bounds(d_lo, d_hi);
         if (decided(rule, c.ambient, d_lo, d_hi, indirect.lo, indirect.hi, out)) {
-            for (std::size_t j = i + 1; j < lights.size(); ++j) counters.shadow_rays_skipped += visible[j] == -1 ? 1 : 0;
+            counters.shadow_rays_skipped += order.size() - k - 1;
             if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
             out.path = ShadingPath::ShadowRays;
             return out;

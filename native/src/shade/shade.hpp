@@ -75,6 +75,7 @@ struct ShadingScratch {
     // the caller before shading it; empty: nothing. point_terms takes it where a shadow ray would be cast.
     std::vector<std::int8_t> proven;
     std::uint32_t proofs_applied = 0;  // point_terms: lights whose shadow test `proven` answered
+    std::vector<std::uint32_t> ray_order;  // shade_point: the lights whose rays it may cast, in its order
 };
 
 struct PointShading {
