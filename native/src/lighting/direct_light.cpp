@@ -79,37 +79,29 @@ float sampled_direct_lighting(const Scene& scene, const SurfacePoint& surface, b
             default: break;
         }
     }
-    float sum = 0.0f;
-    if (need_rays <= max_shadow_rays) {  // direct_lighting's sum, in its order
-        for (const LightTerm& t : terms) {
-            if (t.value < 0.0f) {
-                ++counters.shadow_rays;
-                if (!light_visible(scene, surface, LightTerm{-t.value, t.to_light, t.distance})) continue;
-                sum -= t.value;
-            } else if (t.value > 0.0f) {
-                sum += t.value;
-            }
-        }
-        return sum / kPi;
-    }
-    // Systematic sampling: point j at (j + u)/n of the cumulative sum; light i takes the points in its span.
+    // Every light that needs a ray gets one while the budget allows: direct_lighting's float sum, in its
+    // order. Else systematic sampling: point j at (j + u)·weight along the cumulative sum of their terms,
+    // each light casting one ray for the points in its span and counting `weight` for each.
+    const bool every = need_rays <= max_shadow_rays;
     const double weight = need_total / max_shadow_rays;
+    float sum = 0.0f;
     double sampled = 0.0, before = 0.0;
     int next = 0;  // the first point not yet taken
     for (const LightTerm& t : terms) {
         if (t.value > 0.0f) sum += t.value;
         if (!(t.value < 0.0f)) continue;
-        before -= t.value;
-        int count = 0;
-        while (next < max_shadow_rays && (next + static_cast<double>(u)) * weight < before) {
-            ++count;
-            ++next;
+        int count = 1;
+        if (!every) {
+            before -= t.value;
+            for (count = 0; next < max_shadow_rays && (next + static_cast<double>(u)) * weight < before; ++next) ++count;
+            if (count == 0) continue;
         }
-        if (count == 0) continue;
         ++counters.shadow_rays;
-        if (light_visible(scene, surface, LightTerm{-t.value, t.to_light, t.distance})) sampled += count * weight;
+        if (!light_visible(scene, surface, LightTerm{-t.value, t.to_light, t.distance})) continue;
+        if (every) sum -= t.value;
+        else sampled += count * weight;
     }
-    return static_cast<float>((static_cast<double>(sum) + sampled) / kPi);
+    return every ? sum / kPi : static_cast<float>((static_cast<double>(sum) + sampled) / kPi);
 }
 
 float albedo(const Material& material, const vec2& uv) {

@@ -407,10 +407,15 @@ private:
 
     bool prove_pays(const PruneNode& node) {
         if (!has_unknown()) return false;
+        collect_unknown();
+        return decidable(node, untried_);
+    }
+
+    // untried_ = the lights whose visibility is unknown, in light order.
+    void collect_unknown() {
         untried_.clear();
         for (std::uint32_t i = 0; i < visibility_.size(); ++i)
             if (visibility_[i] == -1) untried_.push_back(i);
-        return decidable(node, untried_);
     }
 
     // Whether the node would decide with every light of `lights` (unknown now) lit, or with every one
@@ -446,12 +451,11 @@ private:
         if (triangles_.empty()) return false;
         // The unknown lights, the largest upper term first where the node must decide: once the lights
         // proven so far leave no outcome of the rest that decides it, the rest are not tried.
-        untried_.clear();
-        for (std::uint32_t i = 0; i < visibility_.size(); ++i)
-            if (visibility_[i] == -1) untried_.push_back(i);
+        collect_unknown();
         if (!complete)
-            std::stable_sort(untried_.begin(), untried_.end(),
-                             [&](std::uint32_t a, std::uint32_t b) { return terms_[a].hi > terms_[b].hi; });
+            std::sort(untried_.begin(), untried_.end(), [&](std::uint32_t a, std::uint32_t b) {
+                return terms_[a].hi != terms_[b].hi ? terms_[a].hi > terms_[b].hi : a < b;
+            });
         bool resolved = false;
         for (std::size_t k = 0; k < untried_.size(); ++k) {
             if (!complete && k > 0 && !decidable(h.nodes[index], std::span(untried_).subspan(k))) break;
