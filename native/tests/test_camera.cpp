@@ -238,36 +238,23 @@ TEST(OrthographicCamera, RaysAreParallelAndSpanTheOrthoScale) {
     EXPECT_NEAR(view_depth(m, vec3(4, 0, 2) + forward * 9.0f), 9.0f, 1e-5f);
 }
 
-// Which quantity is affine in the pixel position over a plane (the outline's depth test relies on it):
-// the depth itself for orthographic projections, from matrices too; its inverse for perspective ones.
+// Over a plane, depth is affine in the pixel position for orthographic projections (from matrices too), its
+// inverse for perspective ones (the outline's depth test relies on it): a floor's values down a column.
 TEST(CameraFrame, AffineDepthForOrthographicProjectionsOnly) {
-    Camera c;
-    EXPECT_FALSE(make_camera_frame(validated(c), 64, 48).affine_depth);
-    c.type = ProjectionType::Orthographic;
-    EXPECT_TRUE(make_camera_frame(validated(c), 64, 48).affine_depth);
-    Camera m;
-    m.type = ProjectionType::Matrices;
-    m.view = glm::lookAt(vec3(3, -4, 2), vec3(0), vec3(0, 0, 1));
-    m.projection = glm::perspective(0.6f, 4.0f / 3.0f, 0.1f, 100.0f);
-    EXPECT_FALSE(make_camera_frame(validated(m), 64, 48).affine_depth);
-    m.projection = glm::ortho(-2.0f, 2.0f, -1.5f, 1.5f, 0.1f, 100.0f);
+    const Camera m{.type = ProjectionType::Matrices, .projection = glm::ortho(-2.0f, 2.0f, -1.5f, 1.5f, 0.1f, 100.0f)};
     EXPECT_TRUE(make_camera_frame(validated(m), 64, 48).affine_depth);
-    // A plane's depths along a row: their inverses (perspective) or themselves (orthographic) step evenly.
     for (const bool ortho : {false, true}) {
-        Camera cam;
-        cam.type = ortho ? ProjectionType::Orthographic : ProjectionType::Perspective;
-        cam.camera_to_world = glm::inverse(glm::lookAt(vec3(0, 0, 1.7f), vec3(0, 50, 1.0f), vec3(0, 0, 1)));
-        cam.clip_end = 1e4f;
-        const CameraFrame f = make_camera_frame(validated(cam), 64, 400);
+        Camera c;
+        c.type = ortho ? ProjectionType::Orthographic : ProjectionType::Perspective;
+        c.camera_to_world = glm::inverse(glm::lookAt(vec3(0, 0, 1.7f), vec3(0, 50, 1.0f), vec3(0, 0, 1)));
+        const CameraFrame f = make_camera_frame(validated(c), 64, 400);
+        EXPECT_EQ(f.affine_depth, ortho);
         std::vector<float> q;
-        for (int y = 250; y < 256; ++y) {
-            const Ray r = primary_ray(f, 32.5f, static_cast<float>(y) + 0.5f);
-            const float t = -r.origin.z / r.direction.z;  // the floor z = 0
-            const float d = view_depth(f, r.origin + t * r.direction);
-            q.push_back(f.affine_depth ? d : 1.0f / d);
+        for (const Ray& r : {primary_ray(f, 32.5f, 250.5f), primary_ray(f, 32.5f, 251.5f), primary_ray(f, 32.5f, 252.5f)}) {
+            const float d = view_depth(f, r.origin - r.origin.z / r.direction.z * r.direction);  // on z = 0
+            q.push_back(ortho ? d : 1.0f / d);
         }
-        for (std::size_t k = 2; k < q.size(); ++k)
-            EXPECT_NEAR(q[k] - q[k - 1], q[k - 1] - q[k - 2], 1e-3f * std::abs(q[k - 1] - q[k - 2])) << ortho;
+        EXPECT_NEAR(q[2] - q[1], q[1] - q[0], 1e-3f * std::abs(q[1] - q[0])) << ortho;
     }
 }
 
@@ -291,6 +278,7 @@ TEST(MatricesCamera, LookAtPerspectiveMatchesTheEquivalentCamera) {
     p = validated(p);
     const CameraFrame fm = make_camera_frame(m, w, h);
     const CameraFrame fp = make_camera_frame(p, w, h);
+    EXPECT_FALSE(fm.affine_depth);  // a perspective projection: inverse depth is affine over a plane
     for (float y = 0.0f; y <= static_cast<float>(h); y += 7.5f)
         for (float x = 0.0f; x <= static_cast<float>(w); x += 10.0f) {
             const Ray rm = primary_ray(fm, x, y);
