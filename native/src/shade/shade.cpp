@@ -222,12 +222,17 @@ void point_terms(const LightingContext& c, const SurfacePoint& surface, ShadingS
 
 namespace {
 
-// The untested light the branch and bound casts its first ray to: the largest term (the lowest index of
-// equal ones); kInvalidIndex where every light is known.
+// The branch and bound's ray order: light a's shadow ray before b's when its term is larger (equal terms
+// in light order, as the stable sort in shade_point and the scan below keep them).
+bool ray_before(const std::vector<LightTerm>& terms, std::uint32_t a, std::uint32_t b) {
+    return terms[a].value > terms[b].value;
+}
+
+// The untested light the branch and bound casts its first ray to; kInvalidIndex where every light is known.
 std::uint32_t largest_untested(const ShadingScratch& scratch) {
     std::uint32_t best = kInvalidIndex;
     for (std::uint32_t i = 0; i < scratch.visible.size(); ++i)
-        if (scratch.visible[i] == -1 && (best == kInvalidIndex || scratch.terms[i].value > scratch.terms[best].value)) best = i;
+        if (scratch.visible[i] == -1 && (best == kInvalidIndex || ray_before(scratch.terms, i, best))) best = i;
     return best;
 }
 
@@ -283,7 +288,7 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     for (std::uint32_t i = 0; i < lights.size(); ++i)
         if (visible[i] == -1) order.push_back(i);
     for (std::size_t k = 1; k < order.size(); ++k)  // insertion sort: stable, no allocation, few lights
-        for (std::size_t j = k; j > 0 && terms[order[j]].value > terms[order[j - 1]].value; --j)
+        for (std::size_t j = k; j > 0 && ray_before(terms, order[j], order[j - 1]); --j)
             std::swap(order[j], order[j - 1]);
     bool cast_shadow = false;
     for (std::size_t k = 0; k < order.size(); ++k) {
