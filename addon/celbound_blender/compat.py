@@ -169,6 +169,30 @@ def multiply_inputs(node: Any) -> list[Any] | None:
     return None
 
 
+def mix_sockets(node: Any) -> tuple[str, str, Any, Any, Any, bool, bool] | None:
+    """(data type "RGBA" or "FLOAT", blend mode, factor, A, B, clamp factor, clamp result) of a MixRGB
+    (legacy "MIX_RGB": its factor always clamped) or a Mix node (3.4+ "MIX") mixing colours or floats by one
+    factor; None for vector mixes and non-uniform factors."""
+    if node.type == "MIX_RGB":
+        ins = node.inputs
+        return "RGBA", node.blend_type, ins["Fac"], ins["Color1"], ins["Color2"], True, bool(node.use_clamp)
+    if node.type != "MIX" or node.data_type not in ("RGBA", "FLOAT"):
+        return None
+    if node.data_type == "RGBA" and getattr(node, "factor_mode", "UNIFORM") != "UNIFORM":
+        return None
+    suffix = "Color" if node.data_type == "RGBA" else "Float"
+    by_id = {s.identifier: s for s in node.inputs}
+    return (
+        node.data_type,
+        node.blend_type,
+        by_id["Factor_Float"],
+        by_id[f"A_{suffix}"],
+        by_id[f"B_{suffix}"],
+        bool(node.clamp_factor),
+        bool(node.clamp_result) and node.data_type == "RGBA",
+    )
+
+
 def color_attribute(mesh: Any, name: str) -> tuple[Any, str] | None:
     """(attribute, domain 'POINT' or 'CORNER') of a mesh's colour attribute by name ("" the render colour,
     else the active one), through ``color_attributes`` (3.2+) or the legacy per-corner ``vertex_colors``.

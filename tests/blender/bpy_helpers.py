@@ -140,13 +140,13 @@ def export(scene):
     return desc, build_scene(desc), render_settings(scene, frame), frame
 
 
-def render_cycles_reference(scene, path) -> None:
+def render_cycles_reference(scene, path, samples: int = 16) -> None:
     """Renders ``scene`` with Cycles to ``path`` (an EXR, :func:`render_exr`) as the direct-light reference the
     texture, vertex-colour and toon comparisons use: CPU, 16 samples, no denoising, no bounces, and a box
     pixel filter narrow enough to sample each pixel's centre."""
     scene.render.engine = "CYCLES"
     c = scene.cycles
-    c.device, c.samples, c.use_denoising, c.max_bounces = "CPU", 16, False, 0
+    c.device, c.samples, c.use_denoising, c.max_bounces = "CPU", samples, False, 0
     c.filter_width, c.pixel_filter_type = 0.01, "BOX"
     render_exr(scene, path)
 

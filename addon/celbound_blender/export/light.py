@@ -15,13 +15,15 @@ from typing import Any
 import numpy as np
 
 from .. import compat
+from .color_nodes import socket_value
 from .description import ExportError, LightData
 
 
 def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
     """(strength, colour) of the Emission node feeding the light's Light Output when the light uses nodes
-    (``light.use_nodes``), else (1, white): Cycles multiplies the light's power and colour by them. Linked
-    inputs count by their unlinked values (a texture or ramp is not followed)."""
+    (``light.use_nodes``), else (1, white): Cycles multiplies the light's power and colour by them. A linked
+    input counts by its chain's value where that is a constant (RGB, Value, Math, ... nodes), else by its own
+    unlinked value (a texture is not followed)."""
     tree = getattr(light, "node_tree", None)
     if not getattr(light, "use_nodes", False) or tree is None:
         return 1.0, (1.0, 1.0, 1.0)
@@ -33,8 +35,8 @@ def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
             continue
         node = surface.links[0].from_node
         if node.type == "EMISSION":
-            color = tuple(float(c) for c in node.inputs["Color"].default_value[:3])
-            return float(node.inputs["Strength"].default_value), color  # type: ignore[return-value]
+            color = tuple(float(c) for c in socket_value(node.inputs["Color"])[:3])
+            return float(socket_value(node.inputs["Strength"])[0]), color  # type: ignore[return-value]
         return 1.0, (1.0, 1.0, 1.0)
     return 1.0, (1.0, 1.0, 1.0)
 

@@ -5,13 +5,15 @@ from __future__ import annotations
 
 import hashlib
 import math
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
 
 from .. import compat
+from . import color_nodes
 from .description import ExportError, MaterialData, material_defaults
-from .node_tree import active_surface, linked_surfaces, surface_shaders
+from .node_tree import active_surface, linked_surfaces, surface_shaders, through_reroutes
 from .texture_coordinates import texture_coordinates
 from .toon_ramp import ToonRamp, toon_ramp
 
@@ -56,11 +58,12 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
     """``textures``: an image's pixels (the sync's :meth:`.ids.IdMap.texture` keeps them by image)."""
     settings = material.celbound
     ramp = toon_ramp(material)
-    color_problem, node_emits = None, False
+    node_emits = False
     if ramp is None:
-        node_color, image_node, vertex_color, color_problem = _bsdf_color(material)
+        source = _bsdf_color(material)
     else:  # the ramp's colours are the bands'; the shaded BSDF's colour only moves its factor
-        node_color, image_node, vertex_color = ramp.colors[-1], ramp.image_node, None
+        source = BaseColor(ramp.colors[-1], ramp.image_node)
+    node_color, image_node, vertex_color = source.color, source.image_node, source.vertex_color
     image = image_node.image if image_node is not None else None
     base = tuple(settings.lit_color) if settings.use_custom_lit_color else node_color
     data = MaterialData(
@@ -86,8 +89,8 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         hull_color=tuple(settings.hull_color),
         backface_culling=bool(getattr(material, "use_backface_culling", False)),
     )
-    if color_problem is not None and not settings.use_custom_lit_color:
-        _warn(data, color_problem)
+    if source.problem is not None and not settings.use_custom_lit_color:
+        _warn(data, source.problem)
     if ramp is not None:
         _set_toon_ramp(data, ramp, settings)
     elif data.emission_strength <= 0.0:  # the panel's emission is off: the node tree's, if any
@@ -106,13 +109,16 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         if texture is None:
             texture = MISSING_TEXTURE
             _warn(data, f"image {image.name!r} has no pixels (a missing file?): drawn magenta, as Blender does")
-        elif getattr(image, "source", "FILE") == "TILED":
-            _warn(data, f"image {image.name!r} is a UDIM image: only its first tile is used")
+        else:
+            if getattr(image, "source", "FILE") == "TILED":
+                _warn(data, f"image {image.name!r} is a UDIM image: only its first tile is used")
+            if source.chain is not None:
+                texture = color_nodes.baked_texture(source.chain, texture)
         data.texture, data.texture_key = texture
         data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
         _set_coordinates(data, image_node)
     data.vertex_color = vertex_color
-    clear = export_alpha(material, data, image_node if image is not None and settings.use_texture else None)
+    clear = export_alpha(material, data, image_node if image is not None and settings.use_texture else None, textures)
     if node_emits and 0.0 < clear < 1.0:
         # The emission's weight in the mix already leaves out the Transparent BSDF's share, and blending
         # multiplies the surface's colour by its alpha again: glow adds, as in Cycles, through the clear part.
@@ -151,32 +157,42 @@ def _set_coordinates(data: MaterialData, image_node: Any) -> None:
         _warn(data, problem)
 
 
-def export_alpha(material: Any, data: MaterialData, color_node: Any) -> float:
-    """Sets data's alpha, alpha mode and threshold from the Principled BSDF's Alpha input and the material's
-    blend mode (compat.material_alpha_mode): Opaque, Clip and Blend as they are; Hashed, and 4.2+ Dithered
-    with an alpha that is not 0 or 1 everywhere, as Blend (their converged look). The texture carries the alpha: the Base Color image's own when
-    Alpha is linked to that image's Alpha output, an Alpha-only texture (white RGB) when Base Color has no
-    image, else none (the texture's alpha set to 1). A linked Alpha the export does not follow counts as 1.
-    A Transparent BSDF mixed into the surface (Mix or Add Shader) multiplies the alpha by 1 − its weight,
-    which is returned."""
+def export_alpha(material: Any, data: MaterialData, color_node: Any, textures: Textures | None = None) -> float:
+    """Sets data's alpha, alpha mode and threshold from the BSDF's Alpha input and the material's blend mode
+    (compat.material_alpha_mode): Opaque, Clip and Blend as they are; Hashed, and 4.2+ Dithered with an alpha
+    that is not 0 or 1 everywhere, as Blend (their converged look).
+
+    The alpha is the BSDF's Alpha times 1 − the share of the Transparent BSDFs mixed into the surface (Mix
+    and Add Shaders, :func:`_clear_share`), both evaluated as :mod:`.color_nodes` evaluates colours: a
+    constant is the material's alpha; one that varies over an Image Texture is baked into the texture's alpha
+    (the Base Color image's texture, or an Alpha-only texture, white RGB, where Base Color has no image), so
+    an image's Alpha output plugged in directly, through Math nodes or into a Mix Shader's factor all work.
+    Where nothing varies, the texture's alpha is set to 1. A chain the evaluation does not follow counts as
+    1 (a Mix Shader's factor as 0.5), and says so. Returns the Transparent BSDFs' share where it is
+    constant (0 where it varies)."""
     tree = compat.material_node_tree(material)
     bsdf = _surface_bsdf(tree) if tree is not None else None
     socket = bsdf.inputs.get("Alpha") if bsdf is not None else None
-    alpha, alpha_node, problems = 1.0, None, []
-    if socket is not None and socket.is_linked:
-        link = socket.links[0]
-        node = link.from_node
-        if node.type == "TEX_IMAGE" and link.from_socket.name == "Alpha" and node.image is not None:
-            alpha_node = node
-        else:
-            problems.append(f"its Alpha comes from a {node.type} node, which is not followed (alpha 1)")
-    elif socket is not None:
-        alpha = float(socket.default_value)
-    clear, tinted = _transparent_weight(tree) if tree is not None else (0.0, False)
-    if clear > 0.0 and math.isfinite(alpha):  # a Transparent BSDF mixed in lets its weight through
-        alpha *= 1.0 - clear
-        if tinted:
-            problems.append("its Transparent BSDF's colour is not followed (white: it lets all light through)")
+    problems: list[str] = []
+    own = color_nodes.value_chain(1.0)
+    if socket is not None:
+        try:
+            own = color_nodes.compile_value(socket)
+        except color_nodes.NotFollowed as not_followed:
+            problems.append(f"its Alpha comes through a node Celbound does not follow ({not_followed}): alpha 1")
+    clear, tinted = _clear_share(tree) if tree is not None else (color_nodes.value_chain(0.0), False)
+    if tinted:
+        problems.append("its Transparent BSDF's colour is not followed (white: it lets all light through)")
+    try:
+        chain = color_nodes.product_with_complement(own, clear)
+    except color_nodes.NotFollowed as not_followed:  # the Alpha and the Mix Shader read two images
+        problems.append(f"its Alpha and its Mix Shader's factor read {not_followed}: the factor counts as 0.5")
+        chain = color_nodes.product_with_complement(own, color_nodes.value_chain(0.5))
+    alpha, alpha_node = 1.0, None
+    if chain.image_node is None:
+        alpha = float(color_nodes.evaluate(chain.expr, None))
+    else:
+        alpha_node = chain.image_node
     if not math.isfinite(alpha) or not 0.0 <= alpha <= 1.0:
         problems.append(f"alpha {alpha!r} is not in [0, 1] (taken as {1.0 if not math.isfinite(alpha) else min(1.0, max(0.0, alpha))})")
         alpha = 1.0 if not math.isfinite(alpha) else min(1.0, max(0.0, alpha))
@@ -184,18 +200,13 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any) -> float:
     if not math.isfinite(threshold) or not 0.0 <= threshold <= 1.0:
         problems.append(f"alpha threshold {threshold!r} is not in [0, 1] (0.5 used)")
         threshold = 0.5
-    if alpha_node is not None and color_node is not None and alpha_node.image != color_node.image:
+    key = color_nodes.image_key
+    if alpha_node is not None and color_node is not None and key(alpha_node) != key(color_node):
         problems.append("its Alpha and Base Color use different images (the Base Color image's alpha is used)")
-        alpha_node = color_node
-    if alpha_node is not None and data.texture is None:
-        texture = image_pixels(alpha_node.image)
-        if texture is not None:
-            rgba = texture[0].copy()
-            rgba[..., :3] = 1.0
-            data.texture, data.texture_key = rgba, texture[1] + ":alpha"
-            data.texture_interpolation, data.texture_extension = texture_sampling(alpha_node)
-            _set_coordinates(data, alpha_node)
-    if alpha_node is None and data.texture is not None and np.any(data.texture[..., 3] != 1.0):
+        alpha_node, chain = color_node, color_nodes.ColorChain(color_nodes.Expr("image_alpha", "value"), color_node)
+    if alpha_node is not None:
+        _set_texture_alpha(data, chain, textures)
+    elif data.texture is not None and np.any(data.texture[..., 3] != 1.0):
         rgba = data.texture.copy()
         rgba[..., 3] = 1.0
         data.texture, data.texture_key = rgba, data.texture_key + ":rgb"
@@ -213,7 +224,31 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any) -> float:
     data.alpha, data.alpha_mode, data.alpha_threshold = alpha, mode, threshold
     if problems:
         _warn(data, "; ".join(problems))
-    return clear
+    return float(color_nodes.evaluate(clear.expr, None)) if clear.image_node is None else 0.0
+
+
+def _set_texture_alpha(data: MaterialData, chain: color_nodes.ColorChain, textures: Textures | None) -> None:
+    """The texture's alpha channel from ``chain``, which varies over an image: the Base Color texture's
+    (the same image), or a white Alpha-only texture of that image."""
+    node = chain.image_node
+    if chain.expr.op == "image_alpha" and data.texture is not None:
+        return  # the Base Color texture carries its image's alpha already
+    found = (textures or image_pixels)(node.image)
+    if found is None:
+        return
+    texels, digest = found
+    values = np.clip(np.nan_to_num(color_nodes.evaluate(chain.expr, texels), nan=1.0), 0.0, 1.0)
+    suffix = "" if chain.expr.op == "image_alpha" else chain.key()
+    if data.texture is None:
+        rgba = np.ones_like(texels)
+        rgba[..., 3] = values
+        data.texture, data.texture_key = rgba, f"{digest}:alpha{suffix}"
+        data.texture_interpolation, data.texture_extension = texture_sampling(node)
+        _set_coordinates(data, node)
+    else:
+        rgba = data.texture.copy()
+        rgba[..., 3] = values
+        data.texture, data.texture_key = rgba, f"{data.texture_key}:alpha{suffix}"
 
 
 def texture_sampling(node: Any) -> tuple[str, str]:
@@ -234,15 +269,28 @@ def parse_thresholds(text: str, name: str) -> list[float]:
     return values
 
 
-def _bsdf_color(material: Any) -> tuple[tuple[float, float, float], Any, str | None, str | None]:
-    """(base colour, linked Image Texture node or None, vertex colour layer or None, what was not followed or
-    None) of the first BSDF reached from the material output, else of any BSDF in the tree, else the
-    viewport colour ``diffuse_color``.
+@dataclass
+class BaseColor:
+    """Where a material's lit colour comes from: a colour, times an Image Texture's pixels (or those pixels
+    put through ``chain``, :mod:`.color_nodes`) and a vertex colour layer ("" the mesh's render colour);
+    ``problem``: what was not followed."""
 
-    Base Color may come from an Image Texture, a Color Attribute (legacy Vertex Color) or Attribute node, or a
-    MixRGB / Mix (colour) node in Multiply mode over those (its factor taken as 1); the colour returned is then
-    the product of the unlinked colours on the way (white when none). The layer is "" for the mesh's default
-    (render) colour attribute. A link through any other node leaves the socket's own colour, and says so."""
+    color: tuple[float, float, float]
+    image_node: Any = None
+    vertex_color: str | None = None
+    problem: str | None = None
+    chain: color_nodes.ColorChain | None = None
+
+
+def _bsdf_color(material: Any) -> BaseColor:
+    """The base colour of the first BSDF reached from the material output, else of any BSDF in the tree,
+    else the viewport colour ``diffuse_color``.
+
+    A linked Base Color is evaluated as Cycles would (:func:`.color_nodes.compile_color`): constants fold to
+    the colour, and an Image Texture put through colour nodes is baked. A chain with a Color Attribute
+    (legacy Vertex Color) or Attribute node may be that, or a MixRGB / Mix (colour) node in Multiply mode
+    over it and images or colours (its factor taken as 1; :func:`_color_sources`). A link through any other
+    node leaves the socket's own colour, and says so."""
     tree = compat.material_node_tree(material)
     if tree is not None:
         bsdf = _surface_bsdf(tree)
@@ -250,17 +298,23 @@ def _bsdf_color(material: Any) -> tuple[tuple[float, float, float], Any, str | N
             socket = bsdf.inputs[compat.BSDF_COLOR_SOCKETS[bsdf.type]]
             problem = None
             if socket.is_linked:
-                link = socket.links[0]
-                found = _color_sources(link.from_node, link.from_socket)
-                if found is not None:
-                    return (*found, None)
-                node = link.from_node.bl_label or link.from_node.type
-                problem = (
-                    f"its {socket.name} is linked through a node Celbound does not follow ({node}, "
-                    f"{link.from_socket.name}): the socket's own colour is used"
-                )
-            return tuple(socket.default_value)[:3], None, None, problem
-    return tuple(material.diffuse_color)[:3], None, None, None
+                try:
+                    chain = color_nodes.compile_color(socket)
+                except color_nodes.NotFollowed as not_followed:
+                    link = socket.links[0]
+                    found = _color_sources(link.from_node, link.from_socket)
+                    if found is not None:
+                        return BaseColor(*found)
+                    problem = (
+                        f"its {socket.name} is linked through a node Celbound does not follow ({not_followed}): "
+                        "the socket's own colour is used"
+                    )
+                else:
+                    if chain.image_node is None:
+                        return BaseColor(tuple(float(x) for x in color_nodes.bake(chain, None)))
+                    return BaseColor((1.0, 1.0, 1.0), chain.image_node, chain=None if chain.is_plain_image else chain)
+            return BaseColor(tuple(socket.default_value)[:3], problem=problem)
+    return BaseColor(tuple(material.diffuse_color)[:3])
 
 
 def _color_sources(node: Any, out_socket: Any, depth: int = 0) -> tuple[tuple, Any, str | None] | None:
@@ -301,21 +355,23 @@ def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, boo
     emits; whether a BSDF is reached too). Emission shaders count their Color × Strength, Principled BSDFs
     their emission (4.x "Emission Color" × "Emission Strength", 3.x "Emission" × "Emission Strength"); Mix
     Shader branches are weighted by an unlinked factor (a linked one counts as 0.5), Add Shader branches
-    add. Linked colour or strength inputs count by their unlinked values (a texture is not followed)."""
+    add. A linked colour or strength counts by its chain's value where that is a constant (RGB, Value, Math,
+    ... nodes), else by its own unlinked value (a texture is not followed)."""
     tree = compat.material_node_tree(material)
     surface = active_surface(tree) if tree is not None else None
     if surface is None:
         return None, True
     total = np.zeros(3)
     has_bsdf = False
+    value = color_nodes.socket_value
     for node, weight in surface_shaders(surface):
         if node.type == "EMISSION":
-            total += weight * _value(node.inputs["Color"])[:3] * float(_value(node.inputs["Strength"]))
+            total += weight * value(node.inputs["Color"])[:3] * float(value(node.inputs["Strength"])[0])
         elif node.type in compat.BSDF_COLOR_SOCKETS:
             has_bsdf = True
             color, strength = compat.principled_emission_sockets(node)
             if color is not None and strength is not None:
-                total += weight * _value(color)[:3] * float(_value(strength))
+                total += weight * value(color)[:3] * float(value(strength)[0])
         elif node.type == "BSDF_TRANSPARENT":
             pass  # lets light through: the alpha (export_alpha), not a lit band
         else:
@@ -323,10 +379,6 @@ def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, boo
     if not np.any(total > 0.0):
         return None, has_bsdf
     return tuple(float(x) for x in total), has_bsdf
-
-
-def _value(socket: Any) -> np.ndarray:
-    return np.atleast_1d(np.asarray(socket.default_value, dtype=np.float64))
 
 
 def _surface_bsdf(tree: Any) -> Any:
@@ -345,20 +397,36 @@ def _surface_bsdf(tree: Any) -> Any:
     return next((n for n in tree.nodes if n.type in compat.BSDF_COLOR_SOCKETS), None)
 
 
-def _transparent_weight(tree: Any) -> tuple[float, bool]:
-    """(weight, tinted) of the Transparent BSDFs that the first linked Surface (the active output's, as for
-    :func:`_surface_bsdf`) reaches through Mix and Add Shaders (:func:`surface_shaders`; at most 1): the
-    share of the surface that lets light through, and whether one of them is coloured (the core's alpha is
+def _clear_share(tree: Any) -> tuple[color_nodes.ColorChain, bool]:
+    """(share, tinted) of the Transparent BSDFs that the first linked Surface (the active output's, as for
+    :func:`_surface_bsdf`) reaches through Mix and Add Shaders: the share of the surface that lets light
+    through (a Mix Shader's factor evaluated and clamped to [0, 1], as Cycles does; one not followed, or one
+    reading a second image, counts as 0.5), and whether a Transparent BSDF is coloured (the core's alpha is
     one number)."""
     surface = next(linked_surfaces(tree), None)
     if surface is None:
-        return 0.0, False
-    weight, tinted = 0.0, False
-    for node, w in surface_shaders(surface):
+        return color_nodes.value_chain(0.0), False
+    tinted = False
+
+    def share(node: Any, depth: int) -> color_nodes.ColorChain:
+        nonlocal tinted
         if node.type == "BSDF_TRANSPARENT":
-            weight += w
             tinted |= any(abs(float(c) - 1.0) > 1e-6 for c in node.inputs["Color"].default_value[:3])
-    return min(weight, 1.0), tinted
+            return color_nodes.value_chain(1.0)
+        if node.type not in ("MIX_SHADER", "ADD_SHADER") or depth > 16:
+            return color_nodes.value_chain(0.0)
+        a, b = (
+            share(through_reroutes(s.links[0]).from_node, depth + 1) if s.is_linked else color_nodes.value_chain(0.0)
+            for s in node.inputs[-2:]
+        )
+        if node.type == "ADD_SHADER":
+            return color_nodes.summed(a, b)
+        try:
+            return color_nodes.mixed(color_nodes.compile_value(node.inputs[0]), a, b)
+        except color_nodes.NotFollowed:
+            return color_nodes.mixed(color_nodes.value_chain(0.5), a, b)
+
+    return share(through_reroutes(surface.links[0]).from_node, 0), tinted
 
 
 def srgb_to_linear(x: np.ndarray) -> np.ndarray:

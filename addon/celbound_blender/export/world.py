@@ -1,5 +1,6 @@
 """World: the Background node's colour (an Environment Texture's mean) and strength (or ``world.color``), and
-transparent film."""
+transparent film. A linked colour or strength counts by its chain's value where that folds to a constant
+(RGB, Value, Math, ... nodes: :func:`.color_nodes.constant_of`)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from .. import compat
+from .color_nodes import constant_of, socket_value
 from .description import WorldData
 from .material import Textures, image_pixels
 
@@ -26,7 +28,12 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
             color = background.inputs["Color"]
             strength = background.inputs["Strength"]
             mean = _environment_mean(color, textures or image_pixels)
-            linked = [s for s in (color, strength) if s.is_linked and not (s is color and mean is not None)]
+            folded = {id(s): constant_of(s) if s.is_linked else None for s in (color, strength)}
+            linked = [
+                s
+                for s in (color, strength)
+                if s.is_linked and folded[id(s)] is None and not (s is color and mean is not None)
+            ]
             sources = ", ".join(f"{s.name} from {s.links[0].from_node.name!r}" for s in linked)
             notes = []
             if mean is not None:
@@ -40,8 +47,8 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
                     f"own value ({_describe(color, strength)}) is the ambient light and background"
                 )
             return WorldData(
-                color=mean if mean is not None else tuple(color.default_value)[:3],
-                strength=float(strength.default_value),
+                color=mean if mean is not None else tuple(float(c) for c in socket_value(color)[:3]),
+                strength=float(socket_value(strength)[0]),
                 transparent=transparent,
                 warning=f"world {world.name!r}: " + "; ".join(notes) if notes else None,
             )
@@ -74,8 +81,8 @@ def _environment_mean(color: Any, textures: Textures) -> tuple[float, float, flo
 
 
 def _describe(color: Any, strength: Any) -> str:
-    r, g, b = tuple(color.default_value)[:3]
-    return f"colour ({r:.2f}, {g:.2f}, {b:.2f}), strength {float(strength.default_value):.2f}"
+    r, g, b = socket_value(color)[:3]
+    return f"colour ({r:.2f}, {g:.2f}, {b:.2f}), strength {float(socket_value(strength)[0]):.2f}"
 
 
 def _background_node(tree: Any) -> Any:

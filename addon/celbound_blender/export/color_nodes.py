@@ -1,0 +1,404 @@
+"""A Base Color's (or an Alpha's) node chain evaluated as Cycles evaluates it: a branch of constants (RGB,
+Value, Mix, Hue/Saturation/Value, Color Ramp, Math, ...) folds to one colour, and per-texel operations over
+one Image Texture are applied to that image's pixels (a baked texture), so an image darkened, tinted, ramped
+or mixed with a colour renders as Blender shows it.
+
+:func:`compile_color` turns the link into an :class:`Expr` (or says which node it cannot follow); :func:`bake`
+evaluates it over an image's texels (or over nothing, for a constant). The formulas are Cycles'
+(:mod:`.color_math`); Color Ramps and RGB Curves go through 256-entry tables of Blender's own curves, as
+Cycles' do. Applying an operation to the texels before the texture is filtered differs from applying it to the
+filtered colour only where the operation is not linear and the filter blends two texels (Linear
+interpolation, at texel edges)."""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import compat
+from .color_math import BLENDS, LUMINANCE, MATH, OPS, TABLE_SIZE
+from .node_tree import through_reroutes
+
+_MAX_DEPTH = 64
+
+
+class NotFollowed(Exception):
+    """The chain holds a node (or a set-up) the evaluation does not follow; the message names it."""
+
+
+@dataclass(frozen=True)
+class Expr:
+    """One operation of a chain: ``op`` over ``args`` with constant ``params``. Leaves: ``const`` (params: the
+    value, a float or an RGB triple), ``image_color`` and ``image_alpha`` (the chain's one image). ``kind`` is
+    "color" (RGB) or "value" (a float) — vectors travel as colours."""
+
+    op: str
+    kind: str
+    args: tuple["Expr", ...] = ()
+    params: tuple = ()
+
+    @property
+    def constant(self) -> bool:
+        return self.op == "const" or (not self.op.startswith("image") and all(a.constant for a in self.args))
+
+
+def const(value: Any, kind: str) -> Expr:
+    if kind == "value":
+        return Expr("const", "value", params=(float(np.ravel(value)[0]),))
+    v = np.ravel(np.asarray(value, dtype=np.float64))
+    rgb = (v[0], v[0], v[0]) if v.size == 1 else tuple(v[:3])
+    return Expr("const", "color", params=tuple(float(x) for x in rgb))
+
+
+@dataclass
+class ColorChain:
+    """A compiled Base Color: the expression, and the Image Texture node its image leaves read (None for a
+    constant)."""
+
+    expr: Expr
+    image_node: Any = None
+
+    @property
+    def is_plain_image(self) -> bool:
+        """The image's colour as it is (nothing to bake)."""
+        return self.expr.op == "image_color"
+
+    def key(self) -> str:
+        return hashlib.blake2b(repr(self.expr).encode(), digest_size=8).hexdigest()
+
+
+# ------------------------------------------------------------------------------------------- compiling
+class _Compiler:
+    def __init__(self) -> None:
+        self.image_node: Any = None
+        self.image_key: tuple | None = None
+
+    def output(self, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+        """The value of ``node``'s output ``socket`` (as its own kind)."""
+        if depth > _MAX_DEPTH:
+            raise NotFollowed("a chain of more than 64 nodes")
+        kind = _kind(socket)
+        if getattr(node, "mute", False):
+            for link in getattr(node, "internal_links", ()):
+                if link.to_socket.identifier == socket.identifier:
+                    return convert(self.input(link.from_socket, groups, depth + 1), kind)
+            return const(0.0, kind)
+        t = node.type
+        handler = _NODES.get(t)
+        if handler is not None:
+            return handler(self, node, socket, groups, depth + 1)
+        if t == "GROUP":
+            return self.group_output(node, socket, groups, depth + 1)
+        if t == "GROUP_INPUT":
+            if not groups:
+                raise NotFollowed("a Group Input outside a group")
+            inner = _by_identifier(groups[-1].inputs, socket.identifier)
+            if inner is None:
+                raise NotFollowed(f"the group input {socket.name!r}")
+            return convert(self.input(inner, groups[:-1], depth + 1), kind)
+        if t in ("VERTEX_COLOR", "ATTRIBUTE"):
+            raise NotFollowed(
+                f"{node.bl_label}: a colour attribute is followed alone or through Multiply mixes"
+            )
+        raise NotFollowed(node.bl_label or t)
+
+    def input(self, socket: Any, groups: tuple, depth: int) -> Expr:
+        """The value an input socket receives: its link's, converted to its kind, else its own value."""
+        kind = _kind(socket)
+        if socket.is_linked:
+            link = through_reroutes(socket.links[0])
+            if not getattr(link, "is_muted", False) and getattr(link, "is_valid", True):
+                if link.from_node.type == "REROUTE":  # a Reroute fed by nothing
+                    return const(0.0, kind)
+                return convert(self.output(link.from_node, link.from_socket, groups, depth), kind)
+        if not hasattr(socket, "default_value"):
+            raise NotFollowed(f"the unlinked {socket.name!r} input")
+        return const(socket.default_value, kind)
+
+    def group_output(self, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+        tree = node.node_tree
+        if tree is None:
+            return const(0.0, _kind(socket))
+        outputs = [n for n in tree.nodes if n.type == "GROUP_OUTPUT"]
+        outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
+        if not outputs:
+            return const(0.0, _kind(socket))
+        inner = _by_identifier(outputs[0].inputs, socket.identifier)
+        if inner is None:
+            raise NotFollowed(f"the group output {socket.name!r} of {tree.name!r}")
+        return convert(self.input(inner, (*groups, node), depth), _kind(socket))
+
+    def image(self, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+        if node.image is None:  # Cycles' missing image: magenta, opaque
+            return const((1.0, 0.0, 1.0), "color") if socket.name == "Color" else const(1.0, "value")
+        key = image_key(node)
+        if self.image_key is not None and key != self.image_key:
+            raise NotFollowed("two Image Textures (other images or other coordinates)")
+        self.image_node, self.image_key = self.image_node or node, key
+        return Expr("image_alpha", "value") if socket.name == "Alpha" else Expr("image_color", "color")
+
+
+def _by_identifier(sockets: Any, identifier: str) -> Any:
+    return next((s for s in sockets if s.identifier == identifier), None)
+
+
+def _kind(socket: Any) -> str:
+    return "value" if socket.type in ("VALUE", "INT", "BOOLEAN") else "color"
+
+
+def convert(e: Expr, kind: str) -> Expr:
+    """Blender's implicit conversion between sockets: colour to value by luminance, value to a grey."""
+    if e.kind == kind:
+        return e
+    if e.op == "const":
+        if kind == "value":
+            return const(float(np.dot(np.asarray(e.params, dtype=np.float32), LUMINANCE)), "value")
+        return const(e.params[0], "color")
+    return Expr("to_value" if kind == "value" else "to_color", kind, (e,))
+
+
+def _inputs(c: _Compiler, node: Any, names: tuple[str, ...], groups: tuple, depth: int) -> tuple[Expr, ...]:
+    return tuple(c.input(node.inputs[n], groups, depth) for n in names)
+
+
+def _fold(e: Expr) -> Expr:
+    """A constant expression as its value (so equal colours give equal keys)."""
+    if e.op == "const" or not e.constant:
+        return e
+    return const(evaluate(e, None), e.kind)
+
+
+def _simple(op: str, kind: str, names: tuple[str, ...], params: Any = None):
+    def handler(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+        p = params(node) if params is not None else ()
+        return _fold(Expr(op, kind, _inputs(c, node, names, groups, depth), p))
+
+    return handler
+
+
+def _rgb(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+    return const(node.outputs[0].default_value, _kind(node.outputs[0]))
+
+
+def _mix(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+    mix = compat.mix_sockets(node)
+    if mix is None:
+        raise NotFollowed(f"a {getattr(node, 'data_type', '')} Mix")
+    data, blend, fac, a, b, clamp_factor, clamp_result = mix
+    args = (c.input(fac, groups, depth), c.input(a, groups, depth), c.input(b, groups, depth))
+    if data == "FLOAT":
+        return _fold(Expr("mix_value", "value", args, (clamp_factor,)))
+    if blend not in BLENDS:
+        raise NotFollowed(f"a Mix in {blend} mode")
+    return _fold(Expr("mix", "color", args, (blend, clamp_factor, clamp_result)))
+
+
+def _ramp(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+    ramp = node.color_ramp
+    if ramp.color_mode != "RGB":
+        raise NotFollowed(f"a Color Ramp in {ramp.color_mode} mode")
+    table = tuple(tuple(float(x) for x in ramp.evaluate(i / (TABLE_SIZE - 1))) for i in range(TABLE_SIZE))
+    (fac,) = _inputs(c, node, ("Fac",), groups, depth)
+    alpha = socket.name == "Alpha"
+    return _fold(
+        Expr("ramp", "value" if alpha else "color", (fac,), (ramp.interpolation == "CONSTANT", alpha, table))
+    )
+
+
+def _curves(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+    """RGB Curves as Cycles bakes them: each channel's curve after the combined one, tabulated over the
+    curves' points' x range, extrapolated beyond it where the mapping's extend is Extrapolated."""
+    mapping = node.mapping
+    mapping.initialize()
+    xs = [p.location[0] for curve in mapping.curves for p in (curve.points[0], curve.points[-1])]
+    lo, hi = min(xs), max(xs)
+    combined = mapping.curves[3]
+    table = tuple(
+        tuple(float(mapping.evaluate(mapping.curves[k], mapping.evaluate(combined, x))) for k in range(3))
+        for x in (lo + (hi - lo) * i / (TABLE_SIZE - 1) for i in range(TABLE_SIZE))
+    )
+    fac, color = _inputs(c, node, ("Fac", "Color"), groups, depth)
+    extrapolate = getattr(mapping, "extend", "EXTRAPOLATED") == "EXTRAPOLATED"
+    return _fold(Expr("curves", "color", (fac, color), (lo, hi, extrapolate, table)))
+
+
+def _separate(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+    mode = getattr(node, "mode", "HSV" if node.type == "SEPHSV" else "RGB")
+    if mode not in ("RGB", "HSV"):
+        raise NotFollowed(f"a Separate Color in {mode} mode")
+    channel = [s.identifier for s in node.outputs].index(socket.identifier)
+    (color,) = _inputs(c, node, (node.inputs[0].identifier,), groups, depth)
+    return _fold(Expr("separate", "value", (color,), (mode, channel)))
+
+
+def _combine(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+    mode = getattr(node, "mode", "HSV" if node.type == "COMBHSV" else "RGB")
+    if mode not in ("RGB", "HSV"):
+        raise NotFollowed(f"a Combine Color in {mode} mode")
+    names = tuple(s.identifier for s in node.inputs)[:3]
+    return _fold(Expr("combine", "color", _inputs(c, node, names, groups, depth), (mode,)))
+
+
+def _math(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+    if node.operation not in MATH:
+        raise NotFollowed(f"a Math node's {node.operation}")
+    args = tuple(c.input(s, groups, depth) for s in list(node.inputs)[:3])
+    return _fold(Expr("math", "value", args, (node.operation, bool(node.use_clamp))))
+
+
+def _clamp(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+    args = _inputs(c, node, ("Value", "Min", "Max"), groups, depth)
+    return _fold(Expr("clamp", "value", args, (node.clamp_type,)))
+
+
+def _map_range(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+    if node.data_type != "FLOAT" or node.interpolation_type != "LINEAR":
+        raise NotFollowed(f"a {node.data_type} {node.interpolation_type} Map Range")
+    args = tuple(c.input(node.inputs[i], groups, depth) for i in range(5))
+    return _fold(Expr("map_range", "value", args, (bool(node.clamp),)))
+
+
+_NODES = {
+    "RGB": _rgb,
+    "VALUE": _rgb,
+    "TEX_IMAGE": _Compiler.image,
+    "MIX": _mix,
+    "MIX_RGB": _mix,
+    "HUE_SAT": _simple("hsv", "color", ("Hue", "Saturation", "Value", "Fac", "Color")),
+    "INVERT": _simple("invert", "color", ("Fac", "Color")),
+    "GAMMA": _simple("gamma", "color", ("Color", "Gamma")),
+    "BRIGHTCONTRAST": _simple("bright_contrast", "color", ("Color", "Bright", "Contrast")),
+    "RGBTOBW": _simple("to_value", "value", ("Color",)),
+    "VALTORGB": _ramp,
+    "CURVE_RGB": _curves,
+    "SEPARATE_COLOR": _separate,
+    "SEPRGB": _separate,
+    "SEPHSV": _separate,
+    "COMBINE_COLOR": _combine,
+    "COMBRGB": _combine,
+    "COMBHSV": _combine,
+    "MATH": _math,
+    "CLAMP": _clamp,
+    "MAP_RANGE": _map_range,
+}
+
+
+def image_key(node: Any) -> tuple:
+    """What an Image Texture node reads: its image, coordinates and sampling (equal keys, equal texels)."""
+    from .material import texture_sampling
+    from .texture_coordinates import texture_coordinates
+
+    return (node.image.name_full, repr(texture_coordinates(node)[:2]), texture_sampling(node))
+
+
+def _compile(socket: Any, kind: str) -> ColorChain:
+    c = _Compiler()
+    expr = convert(c.input(socket, (), 0), kind)
+    return ColorChain(expr, None if expr.constant else c.image_node)
+
+
+def compile_color(socket: Any) -> ColorChain:
+    """The chain that feeds a colour input socket (a BSDF's Base Color). Raises :class:`NotFollowed`."""
+    return _compile(socket, "color")
+
+
+def compile_value(socket: Any) -> ColorChain:
+    """The chain that feeds a value input socket (a BSDF's Alpha, a Mix Shader's factor)."""
+    return _compile(socket, "value")
+
+
+def constant_of(socket: Any) -> np.ndarray | None:
+    """The value an input socket receives where that is one constant (its own value, or a chain of RGB,
+    Value, Math, Mix, ... nodes folded): float32, (3,) for colours, () for values; None where the chain
+    varies (an image) or holds a node the evaluation does not follow."""
+    try:
+        chain = _compile(socket, _kind(socket))
+    except NotFollowed:
+        return None
+    return evaluate(chain.expr, None) if chain.image_node is None else None
+
+
+def socket_value(socket: Any) -> np.ndarray:
+    """A socket's value, float64 and at least 1-d: its chain's where that folds to a constant
+    (:func:`constant_of`), else its own unlinked value."""
+    folded = constant_of(socket) if getattr(socket, "is_linked", False) else None
+    return np.atleast_1d(np.asarray(socket.default_value if folded is None else folded, dtype=np.float64))
+
+
+def value_chain(value: float) -> ColorChain:
+    return ColorChain(const(value, "value"))
+
+
+def combine(op: str, chains: list[ColorChain], params: tuple) -> ColorChain:
+    """A value operation (``op`` of :data:`_OPS`) over chains, which must read one image at most."""
+    nodes = {image_key(c.image_node): c.image_node for c in chains if c.image_node is not None}
+    if len(nodes) > 1:
+        raise NotFollowed("two Image Textures (other images or other coordinates)")
+    expr = _fold(Expr(op, "value", tuple(c.expr for c in chains), params))
+    return ColorChain(expr, None if expr.constant else next(iter(nodes.values())))
+
+
+def mixed(fac: ColorChain, a: ColorChain, b: ColorChain) -> ColorChain:
+    """(1 − fac) a + fac b, the factor clamped to [0, 1] (a Mix Shader's weights)."""
+    return combine("mix_value", [fac, a, b], (True,))
+
+
+def summed(a: ColorChain, b: ColorChain) -> ColorChain:
+    return combine("math", [a, b, value_chain(0.0)], ("ADD", False))
+
+
+def product_with_complement(a: ColorChain, share: ColorChain) -> ColorChain:
+    """a (1 − min(share, 1)): an alpha times what a transparent share lets stay."""
+    capped = combine("math", [share, value_chain(1.0), value_chain(0.0)], ("MINIMUM", False))
+    kept = combine("math", [value_chain(1.0), capped, value_chain(0.0)], ("SUBTRACT", False))
+    return combine("math", [a, kept, value_chain(0.0)], ("MULTIPLY", False))
+
+
+# ------------------------------------------------------------------------------------------- evaluating
+def bake(chain: ColorChain, texels: np.ndarray | None) -> np.ndarray:
+    """The chain's colour: (3,) for a constant, else (H, W, 4) over ``texels`` (the image's (H, W, 4) linear
+    pixels), their alpha kept. float32; a negative or non-finite channel (a Subtract mix, an overflow) is 0,
+    a surface colour being neither."""
+    rgb = evaluate(chain.expr, texels)
+    rgb = np.maximum(np.nan_to_num(rgb, nan=0.0, posinf=0.0, neginf=0.0), 0.0)
+    if texels is None or chain.expr.constant:
+        return np.asarray(rgb, dtype=np.float32).reshape(3)
+    out = np.empty(texels.shape, dtype=np.float32)
+    out[..., :3] = np.broadcast_to(rgb, texels.shape[:-1] + (3,))
+    out[..., 3] = texels[..., 3]
+    return out
+
+
+_BAKED: dict[tuple[str, str], tuple[np.ndarray, str]] = {}
+_BAKED_BYTES = 256 << 20  # what the kept baked textures may hold
+
+
+def baked_texture(chain: ColorChain, texture: tuple[np.ndarray, str]) -> tuple[np.ndarray, str]:
+    """(pixels, digest) of an image's texture put through the chain. The most recent ones (up to 256 MiB)
+    are kept by (image digest, chain), so that exporting a material again (every F12 frame) does not bake it
+    again."""
+    key = (texture[1], chain.key())
+    found = _BAKED.pop(key, None)
+    if found is None:
+        found = (bake(chain, texture[0]), f"{texture[1]}:{key[1]}")
+    _BAKED[key] = found  # the most recent last
+    while len(_BAKED) > 1 and sum(pixels.nbytes for pixels, _ in _BAKED.values()) > _BAKED_BYTES:
+        del _BAKED[next(iter(_BAKED))]
+    return found
+
+
+def evaluate(e: Expr, texels: np.ndarray | None) -> np.ndarray:
+    """The expression's value: a float32 array of shape () / (3,) for constants, (H, W) / (H, W, 3) over
+    the texels."""
+    if e.op == "const":
+        return np.asarray(e.params[0] if e.kind == "value" else e.params, dtype=np.float32)
+    if e.op == "image_color":
+        return texels[..., :3]
+    if e.op == "image_alpha":
+        return texels[..., 3]
+    args = [evaluate(a, texels) for a in e.args]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        return np.asarray(OPS[e.op](*args, *e.params), dtype=np.float32)

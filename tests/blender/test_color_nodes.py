@@ -1,0 +1,351 @@
+"""Colour nodes between an Image Texture (or constants) and a Base Color (docs/guide.md, "Materials"), bpy
+wheel (Blender 4.5, and 5.0 in its pass) against Cycles: 31 planes side by side, each with its own chain
+(every Mix blend mode, legacy MixRGB, Hue/Saturation/Value, Invert, Gamma, Bright/Contrast, Color Ramps,
+RGB Curves, Separate/Combine Color in HSV, Math, Map Range, Clamp, a node group, a muted node, a Reroute,
+constant chains). The same chain also feeds an Emission shader, which Cycles renders: its pixel at each
+texel's centre is the chain's value there, exactly what the export must give (the baked texture times the
+base colour, or the base colour of a constant chain). Then Celbound renders the planes under a sun: each
+plane's lit colour follows its export."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .conftest import needs_bpy, run_bpy
+
+TEXELS = 4  # a 4 x 4 texture
+PIXELS = 16  # a plane's side in pixels: 4 per texel, sampled 1.5 px off texel edges
+
+
+@needs_bpy
+def test_color_node_chains_match_cycles(tmp_path):
+    out = run_bpy(
+        f"""
+def by_id(sockets, identifier):
+    return next(s for s in sockets if s.identifier == identifier)
+
+scene = new_scene({PIXELS}, {PIXELS})  # a fresh file first: it drops the image and group made before
+rng = np.random.default_rng(7)
+px = np.ones(({TEXELS}, {TEXELS}, 4), dtype=np.float32)
+px[..., :3] = rng.uniform(0.0, 1.0, ({TEXELS}, {TEXELS}, 3))
+px[0, 0, :3], px[0, 1, :3], px[1, 0, :3], px[1, 1, :3] = (0, 0, 0), (1, 1, 1), (1.3, 0.5, 0.0), (0.5, 0.5, 0.5)
+img = bpy.data.images.new("Texels", {TEXELS}, {TEXELS}, float_buffer=True)
+img.pixels.foreach_set(px[::-1].ravel())  # Blender's rows bottom first
+
+def image(nt):
+    tex = nt.nodes.new("ShaderNodeTexImage"); tex.image = img; tex.interpolation = "Closest"
+    return tex.outputs["Color"]
+
+def mix(nt, blend, a, b, fac=0.7, legacy=False, clamp=False):
+    if legacy:
+        node = nt.nodes.new("ShaderNodeMixRGB"); node.blend_type = blend; node.use_clamp = clamp
+        ins, result = [node.inputs["Fac"], node.inputs["Color1"], node.inputs["Color2"]], node.outputs[0]
+    else:
+        node = nt.nodes.new("ShaderNodeMix"); node.data_type = "RGBA"; node.blend_type = blend
+        node.clamp_result = clamp
+        ins = [by_id(node.inputs, i) for i in ("Factor_Float", "A_Color", "B_Color")]
+        result = by_id(node.outputs, "Result_Color")
+    ins[0].default_value = fac
+    for sock, value in zip(ins[1:], (a, b)):
+        if isinstance(value, tuple): sock.default_value = (*value, 1.0)
+        else: nt.links.new(value, sock)
+    return result
+
+def node(nt, kind, inputs=(), **settings):
+    n = nt.nodes.new(kind)
+    for key, value in settings.items(): setattr(n, key, value)
+    for key, value in inputs:
+        sock = n.inputs[key]
+        if isinstance(value, (int, float, tuple)): sock.default_value = value
+        else: nt.links.new(value, sock)
+    return n
+
+def ramp(nt, fac, interpolation, stops):
+    n = node(nt, "ShaderNodeValToRGB", [("Fac", fac)])
+    r = n.color_ramp; r.interpolation = interpolation
+    r.elements[0].position, r.elements[0].color = stops[0]
+    r.elements[1].position, r.elements[1].color = stops[-1]
+    for pos, color in stops[1:-1]:
+        e = r.elements.new(pos); e.color = color
+    return n
+
+def rgb(nt, value):
+    n = nt.nodes.new("ShaderNodeRGB"); n.outputs[0].default_value = value
+    return n.outputs[0]
+
+def hsv_chain(nt):
+    sep = node(nt, "ShaderNodeSeparateColor", [("Color", image(nt))], mode="HSV")
+    hue = node(nt, "ShaderNodeMath", [(0, sep.outputs[0]), (1, 0.3)], operation="ADD")
+    hue = node(nt, "ShaderNodeMath", [(0, hue.outputs[0])], operation="FRACT")
+    val = node(nt, "ShaderNodeMapRange", [("Value", sep.outputs[2]), ("From Max", 1.3), ("To Min", 0.2), ("To Max", 0.9)])
+    sat = node(nt, "ShaderNodeClamp", [("Value", sep.outputs[1]), ("Min", 0.2), ("Max", 0.8)])
+    comb = node(nt, "ShaderNodeCombineColor", [("Red", hue.outputs[0]), ("Green", sat.outputs[0]), ("Blue", val.outputs[0])], mode="HSV")
+    return comb.outputs[0]
+
+group = bpy.data.node_groups.new("Tint", "ShaderNodeTree")
+group.interface.new_socket("Color", in_out="INPUT", socket_type="NodeSocketColor")
+group.interface.new_socket("Amount", in_out="INPUT", socket_type="NodeSocketFloat")
+group.interface.new_socket("Color", in_out="OUTPUT", socket_type="NodeSocketColor")
+gi, go = group.nodes.new("NodeGroupInput"), group.nodes.new("NodeGroupOutput")
+inner = mix(group, "OVERLAY", gi.outputs[0], (0.9, 0.2, 0.4), fac=0.5)
+group.links.new(gi.outputs[1], by_id(inner.node.inputs, "Factor_Float"))
+group.links.new(inner, go.inputs[0])
+
+def grouped(nt):
+    g = nt.nodes.new("ShaderNodeGroup"); g.node_tree = group
+    nt.links.new(image(nt), g.inputs[0]); g.inputs[1].default_value = 0.6
+    return g.outputs[0]
+
+def curves(nt):
+    n = node(nt, "ShaderNodeRGBCurve", [("Color", image(nt)), ("Fac", 0.8)])
+    n.mapping.curves[3].points.new(0.4, 0.7)
+    n.mapping.curves[0].points.new(0.5, 0.2)
+    n.mapping.update()
+    return n.outputs[0]
+
+def muted(nt):
+    n = node(nt, "ShaderNodeInvert", [("Color", image(nt))]); n.mute = True
+    return n.outputs[0]
+
+def rerouted(nt):
+    r = nt.nodes.new("NodeReroute"); nt.links.new(image(nt), r.inputs[0])
+    return node(nt, "ShaderNodeGamma", [("Color", r.outputs[0]), ("Gamma", 0.45)]).outputs[0]
+
+BLENDS = ["MIX", "DARKEN", "MULTIPLY", "BURN", "LIGHTEN", "SCREEN", "DODGE", "ADD", "OVERLAY", "SOFT_LIGHT",
+          "LINEAR_LIGHT", "DIFFERENCE", "EXCLUSION", "SUBTRACT", "DIVIDE", "HUE", "SATURATION", "COLOR", "VALUE"]
+chains = {{}}
+for i, blend in enumerate(BLENDS):  # the image as A, then as B; a result clamped on every third
+    chains["Mix " + blend] = (lambda nt, blend=blend, i=i: mix(nt, blend, image(nt), (0.3, 0.6, 0.9), clamp=i % 3 == 0)
+                             if i % 2 == 0 else mix(nt, blend, (0.3, 0.6, 0.0), image(nt), clamp=i % 3 == 0))
+chains.update({{
+    "MixRGB overlay": lambda nt: mix(nt, "OVERLAY", image(nt), (0.2, 0.7, 0.5), fac=0.5, legacy=True, clamp=True),
+    "Hue Saturation": lambda nt: node(nt, "ShaderNodeHueSaturation", [("Color", image(nt)), ("Hue", 0.8),
+                                   ("Saturation", 1.4), ("Value", 0.7), ("Fac", 0.9)]).outputs[0],
+    "Invert Gamma Contrast": lambda nt: node(nt, "ShaderNodeBrightContrast", [("Color", node(nt, "ShaderNodeGamma", [
+        ("Color", node(nt, "ShaderNodeInvert", [("Color", image(nt)), ("Fac", 0.7)]).outputs[0]), ("Gamma", 2.2)]).outputs[0]),
+        ("Bright", 0.1), ("Contrast", 0.3)]).outputs[0],
+    "Ramp constant": lambda nt: ramp(nt, image(nt), "CONSTANT", [(0.1, (0.1, 0.0, 0.3, 1)), (0.35, (0.9, 0.5, 0.1, 1)),
+                                                                 (0.7, (0.2, 0.8, 0.9, 1))]).outputs[0],
+    "Ramp ease": lambda nt: ramp(nt, image(nt), "EASE", [(0.2, (1.0, 0.2, 0.1, 1)), (0.8, (0.1, 0.3, 1.0, 1))]).outputs[0],
+    "HSV math": hsv_chain,
+    "Group": grouped,
+    "Curves": curves,
+    "Muted": muted,
+    "Reroute": rerouted,
+    "Constant HSV": lambda nt: node(nt, "ShaderNodeHueSaturation", [("Color", rgb(nt, (0.8, 0.3, 0.1, 1.0))),
+                                   ("Hue", 0.6), ("Saturation", 0.7), ("Value", 1.3)]).outputs[0],
+    "Constant ramp": lambda nt: ramp(nt, node(nt, "ShaderNodeMath", [(0, 0.3), (1, 0.5)], operation="POWER").outputs[0],
+                                     "LINEAR", [(0.0, (0.1, 0.2, 0.9, 1)), (1.0, (0.9, 0.8, 0.1, 1))]).outputs[0],
+}})
+names = list(chains)
+n = len(names)
+scene.render.resolution_x = {PIXELS} * n
+for i, name in enumerate(names):
+    bpy.ops.mesh.primitive_plane_add(size=1.0, location=(i + 0.5 - n / 2, 0.0, 0.0))
+    m = bpy.data.materials.new(name); m.use_nodes = True
+    nt = m.node_tree
+    bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
+    bsdf.inputs["Roughness"].default_value = 1.0
+    bsdf.inputs["Specular IOR Level"].default_value = 0.0
+    result = chains[name](nt)
+    nt.links.new(result, bsdf.inputs["Base Color"])
+    emission = nt.nodes.new("ShaderNodeEmission"); nt.links.new(result, emission.inputs["Color"])
+    bpy.context.object.data.materials.append(m)
+light = bpy.data.lights.new("Sun", "SUN"); light.energy = 2.0; light.angle = 0.0
+scene.collection.objects.link(bpy.data.objects.new("Sun", light))
+add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=float(n))
+scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = False
+result, desc = core_render(scene)
+mats = {{m.name: m for m in desc.materials}}
+rows = [4 * r + 2 for r in range({TEXELS})]
+exported, cycles, celbound, warnings = {{}}, {{}}, {{}}, {{}}
+for i, name in enumerate(names):
+    m = mats[name]
+    warnings[name] = m.warning
+    base = np.asarray(m.base_color, dtype=np.float64)
+    tex = np.ones(({TEXELS}, {TEXELS}, 3)) if m.texture is None else np.asarray(m.texture)[..., :3]
+    exported[name] = (tex * base).tolist()
+    cols = [{PIXELS} * i + 4 * c + 2 for c in range({TEXELS})]
+    celbound[name] = result.image[np.ix_(rows, cols)][..., :3].tolist()
+for m in bpy.data.materials:  # Cycles renders each chain's value: the Emission as the surface
+    nt = m.node_tree
+    nt.links.new(next(x for x in nt.nodes if x.type == "EMISSION").outputs[0],
+                 next(x for x in nt.nodes if x.type == "OUTPUT_MATERIAL").inputs["Surface"])
+bpy.data.objects["Sun"].hide_render = True
+render_cycles_reference(scene, "cycles.exr")
+cy = read_image("cycles.exr")
+for i, name in enumerate(names):
+    cols = [{PIXELS} * i + 4 * c + 2 for c in range({TEXELS})]
+    cycles[name] = cy[np.ix_(rows, cols)][..., :3].tolist()
+out.update(exported=exported, cycles=cycles, celbound=celbound, warnings=warnings, names=names)
+""",
+        tmp_path,
+    )
+    assert "exception" not in out, out.get("exception")
+    failures = []
+    for name in out["names"]:
+        assert out["warnings"][name] is None, out["warnings"][name]
+        exported, cycles = np.array(out["exported"][name]), np.array(out["cycles"][name])
+        # A surface colour is not negative: the export clamps at 0 what Cycles' emission keeps (Subtract, Linear
+        # Light). float32 in both; Cycles' HSV and table look-ups round differently by a few ulp.
+        cycles = np.maximum(cycles, 0.0)
+        if not np.allclose(exported, cycles, rtol=2e-3, atol=2e-3):
+            failures.append(f"{name}: max |export - Cycles| {np.abs(exported - cycles).max():.4f}")
+        # Celbound's lit band is the exported colour times one light factor (a sun straight down, 2 bands).
+        lit, colour = np.array(out["celbound"][name]), exported
+        seen = colour > 0.05
+        ratios = lit[seen] / colour[seen]
+        if ratios.size and not np.allclose(ratios, np.median(ratios), rtol=2e-2):
+            failures.append(
+                f"{name}: Celbound's pixels are not the export's colour times one factor: {ratios}"
+            )
+    assert not failures, "\n".join(failures)
+
+
+@needs_bpy
+def test_alpha_chains_match_cycles(tmp_path):
+    """The alpha evaluated as the colour is: an image's Alpha through Math nodes into the BSDF's Alpha, a Mix
+    Shader with a Transparent BSDF whose factor is an image's alpha or a test on its colour, and a constant
+    chain. Cycles renders them over a transparent film: its alpha is 1 − what the surface lets through, which
+    the export's alpha times its texture's alpha must give. Cycles picks transparency by sample, so its alpha
+    is the mean of 4,096 samples over each texel's 2 x 2 middle pixels (standard deviation at most 0.004):
+    0.02 apart fails."""
+    out = run_bpy(
+        f"""
+scene = new_scene({PIXELS}, {PIXELS})
+rng = np.random.default_rng(11)
+px = rng.uniform(0.0, 1.0, ({TEXELS}, {TEXELS}, 4)).astype(np.float32)
+px[0, 0, 3], px[0, 1, 3] = 0.0, 1.0
+img = bpy.data.images.new("Texels", {TEXELS}, {TEXELS}, alpha=True, float_buffer=True)
+img.pixels.foreach_set(px[::-1].ravel())
+
+def image(nt, output="Alpha"):
+    tex = nt.nodes.new("ShaderNodeTexImage"); tex.image = img; tex.interpolation = "Closest"
+    return tex.outputs[output]
+
+def math(nt, operation, a, b):
+    n = nt.nodes.new("ShaderNodeMath"); n.operation = operation
+    for sock, v in zip(n.inputs, (a, b)):
+        if isinstance(v, float): sock.default_value = v
+        else: nt.links.new(v, sock)
+    return n.outputs[0]
+
+def through_mix_shader(nt, bsdf, out, fac, transparent_first):
+    mix = nt.nodes.new("ShaderNodeMixShader"); clear = nt.nodes.new("ShaderNodeBsdfTransparent")
+    nt.links.new(fac, mix.inputs[0])
+    nt.links.new(clear.outputs[0], mix.inputs[1 if transparent_first else 2])
+    nt.links.new(bsdf.outputs[0], mix.inputs[2 if transparent_first else 1])
+    nt.links.new(mix.outputs[0], out.inputs["Surface"])
+
+cases = {{
+    "Alpha times half": lambda nt, bsdf, out: nt.links.new(math(nt, "MULTIPLY", image(nt), 0.5), bsdf.inputs["Alpha"]),
+    "Mix Shader by alpha": lambda nt, bsdf, out: through_mix_shader(nt, bsdf, out, image(nt), True),
+    "Mix Shader by colour": lambda nt, bsdf, out: through_mix_shader(
+        nt, bsdf, out, math(nt, "LESS_THAN", image(nt, "Color"), 0.5), False),
+    "Both": lambda nt, bsdf, out: (nt.links.new(math(nt, "POWER", image(nt), 0.5), bsdf.inputs["Alpha"]),
+                                   through_mix_shader(nt, bsdf, out, math(nt, "MULTIPLY", image(nt), 0.8), True)),
+    "Constant": lambda nt, bsdf, out: nt.links.new(math(nt, "POWER", 0.6, 2.0), bsdf.inputs["Alpha"]),
+}}
+names = list(cases)
+n = len(names)
+scene.render.resolution_x = {PIXELS} * n
+scene.render.film_transparent = True
+for i, name in enumerate(names):
+    bpy.ops.mesh.primitive_plane_add(size=1.0, location=(i + 0.5 - n / 2, 0.0, 0.0))
+    m = bpy.data.materials.new(name); m.use_nodes = True
+    nt = m.node_tree
+    bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
+    cases[name](nt, bsdf, next(x for x in nt.nodes if x.type == "OUTPUT_MATERIAL"))
+    if hasattr(m, "surface_render_method"): m.surface_render_method = "BLENDED"
+    else: m.blend_method = "BLEND"
+    bpy.context.object.data.materials.append(m)
+add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=float(n))
+desc, *_ = export(scene)
+mats = {{m.name: m for m in desc.materials}}
+exported, cycles, warnings = {{}}, {{}}, {{}}
+for name in names:
+    m = mats[name]
+    warnings[name] = m.warning
+    tex = np.ones(({TEXELS}, {TEXELS})) if m.texture is None else np.asarray(m.texture)[..., 3]
+    exported[name] = (m.alpha * tex).tolist()
+render_cycles_reference(scene, "cycles.exr", samples=1024)
+cy = read_image("cycles.exr")[..., 3]
+middles = cy.reshape({TEXELS}, 4, n * {TEXELS}, 4)[:, 1:3, :, 1:3].mean(axis=(1, 3))  # texel rows, texel columns
+for i, name in enumerate(names):
+    cycles[name] = middles[:, {TEXELS} * i : {TEXELS} * (i + 1)].tolist()
+out.update(exported=exported, cycles=cycles, warnings=warnings, names=names)
+""",
+        tmp_path,
+    )
+    assert "exception" not in out, out.get("exception")
+    for name in out["names"]:
+        assert out["warnings"][name] is None, out["warnings"][name]
+        exported, cycles = np.array(out["exported"][name]), np.array(out["cycles"][name])
+        assert np.allclose(exported, cycles, atol=0.02), (name, exported.round(3), cycles.round(3))
+
+
+@needs_bpy
+def test_constant_chains_set_emission_world_and_light_colours(tmp_path):
+    """A material's Emission, the world's Background and a light's Emission node fed by constant chains (RGB,
+    Value, Math, Mix nodes) take the chains' values, as Cycles does, with nothing in the report; a chain over
+    a texture still counts by the socket's own value and says so (the world)."""
+    out = run_bpy(
+        """
+scene = new_scene(32, 32)
+def rgb(nt, value):
+    n = nt.nodes.new("ShaderNodeRGB"); n.outputs[0].default_value = (*value, 1.0)
+    return n.outputs[0]
+def times(nt, a, b):
+    n = nt.nodes.new("ShaderNodeMath"); n.operation = "MULTIPLY"; n.inputs[0].default_value = a
+    n.inputs[1].default_value = b
+    return n.outputs[0]
+m = bpy.data.materials.new("Glow"); m.use_nodes = True; nt = m.node_tree
+bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
+mix = nt.nodes.new("ShaderNodeMix"); mix.data_type = "RGBA"
+ins = {s.identifier: s for s in mix.inputs}
+ins["Factor_Float"].default_value = 0.25
+nt.links.new(rgb(nt, (1.0, 0.0, 0.0)), ins["A_Color"]); nt.links.new(rgb(nt, (0.0, 0.0, 1.0)), ins["B_Color"])
+nt.links.new(next(s for s in mix.outputs if s.identifier == "Result_Color"), bsdf.inputs["Emission Color"])
+nt.links.new(times(nt, 2.0, 1.5), bsdf.inputs["Emission Strength"])
+bpy.ops.mesh.primitive_plane_add(size=1.0); bpy.context.object.data.materials.append(m)
+if scene.world.node_tree is None:  # up to 4.5 a new world uses no nodes
+    scene.world.use_nodes = True
+wt = scene.world.node_tree
+bg = next(x for x in wt.nodes if x.type == "BACKGROUND")
+wt.links.new(rgb(wt, (0.1, 0.2, 0.3)), bg.inputs["Color"]); wt.links.new(times(wt, 0.5, 0.8), bg.inputs["Strength"])
+light = bpy.data.lights.new("Lamp", "POINT"); light.energy = 10.0; light.color = (1.0, 0.5, 1.0)
+light.use_nodes = True
+lt = light.node_tree
+emission = next(x for x in lt.nodes if x.type == "EMISSION")
+lt.links.new(rgb(lt, (0.5, 1.0, 0.25)), emission.inputs["Color"]); lt.links.new(times(lt, 3.0, 1.0), emission.inputs["Strength"])
+scene.collection.objects.link(bpy.data.objects.new("Lamp", light))
+add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=2.0)
+desc, *_ = export(scene)
+glow = next(x for x in desc.materials if x.name == "Glow")
+out["emission"] = [list(glow.emission_color), glow.emission_strength, glow.warning]
+out["world"] = [list(desc.world.color), desc.world.strength, desc.world.warning]
+out["light"] = [list(desc.lights[0].color), desc.lights[0].energy]
+light.node_tree.links.remove(emission.inputs["Strength"].links[0])
+emission.inputs["Strength"].default_value = 1.0
+lt.links.remove(emission.inputs["Color"].links[0])
+desc, *_ = export(scene)
+out["light_plain"] = [list(desc.lights[0].color), desc.lights[0].energy]
+tex = wt.nodes.new("ShaderNodeTexNoise"); wt.links.new(tex.outputs["Color"], bg.inputs["Color"])
+desc, *_ = export(scene)
+out["world_noise"] = [list(desc.world.color), desc.world.strength, desc.world.warning]
+""",
+        tmp_path,
+    )
+    assert "exception" not in out, out.get("exception")
+    color, strength, warning = out["emission"]
+    assert warning is None
+    np.testing.assert_allclose(np.array(color) * strength, np.array([0.75, 0.0, 0.25]) * 3.0, rtol=1e-5)
+    color, strength, warning = out["world"]
+    assert warning is None
+    np.testing.assert_allclose(color, [0.1, 0.2, 0.3], rtol=1e-5)
+    assert abs(strength - 0.4) < 1e-6
+    (color, energy), (plain_color, plain_energy) = out["light"], out["light_plain"]
+    np.testing.assert_allclose(np.array(color) / np.array(plain_color), [0.5, 1.0, 0.25], rtol=1e-5)
+    assert abs(energy / plain_energy - 3.0) < 1e-5
+    color, strength, warning = out["world_noise"]
+    assert "Noise" in warning and abs(strength - 0.4) < 1e-6, warning
