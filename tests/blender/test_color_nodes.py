@@ -349,3 +349,112 @@ out["world_noise"] = [list(desc.world.color), desc.world.strength, desc.world.wa
     assert abs(energy / plain_energy - 3.0) < 1e-5
     color, strength, warning = out["world_noise"]
     assert "Noise" in warning and abs(strength - 0.4) < 1e-6, warning
+
+
+@needs_bpy
+def test_colour_attribute_chains_match_cycles(tmp_path):
+    """A Color Attribute put through colour nodes: its corner colours go through the chain (the mesh's
+    colours), as Cycles evaluates the chain on them. Each plane is 4 x 4 faces of one colour each (every
+    corner of a face alike, so interpolation cannot tell before from after); Cycles' emission at each face's
+    centre against the exported corner colours there, and Celbound's lit pixels against them."""
+    out = run_bpy(
+        f"""
+scene = new_scene({PIXELS}, {PIXELS})
+rng = np.random.default_rng(5)
+face_colors = rng.uniform(0.0, 1.0, ({TEXELS} * {TEXELS}, 3)).astype(np.float32)
+face_colors[0], face_colors[1] = (0.0, 0.0, 0.0), (1.0, 1.0, 1.0)
+
+def grid_mesh(name):
+    verts, faces = [], []
+    for r in range({TEXELS}):  # row 0 at the top (+y), as the image rows
+        for c in range({TEXELS}):
+            x0, y1 = c / {TEXELS} - 0.5, 0.5 - r / {TEXELS}
+            k = len(verts)
+            verts += [(x0, y1 - 0.25, 0), (x0 + 0.25, y1 - 0.25, 0), (x0 + 0.25, y1, 0), (x0, y1, 0)]
+            faces.append((k, k + 1, k + 2, k + 3))
+    me = bpy.data.meshes.new(name); me.from_pydata(verts, [], faces); me.update()
+    attr = me.color_attributes.new("Paint", "FLOAT_COLOR", "CORNER")
+    rgba = np.ones((len(me.loops), 4), np.float32); rgba[:, :3] = np.repeat(face_colors, 4, axis=0)
+    attr.data.foreach_set("color", rgba.ravel())
+    return me
+
+def paint(nt):
+    n = nt.nodes.new("ShaderNodeVertexColor"); n.layer_name = "Paint"
+    return n.outputs["Color"]
+
+def mix(nt, blend, fac, color):
+    n = nt.nodes.new("ShaderNodeMix"); n.data_type = "RGBA"; n.blend_type = blend
+    ins = {{s.identifier: s for s in n.inputs}}
+    ins["Factor_Float"].default_value = fac; ins["B_Color"].default_value = (*color, 1.0)
+    nt.links.new(paint(nt), ins["A_Color"])
+    return next(s for s in n.outputs if s.identifier == "Result_Color")
+
+def hue(nt):
+    n = nt.nodes.new("ShaderNodeHueSaturation"); n.inputs["Hue"].default_value = 0.3
+    n.inputs["Saturation"].default_value = 1.5; nt.links.new(paint(nt), n.inputs["Color"])
+    return n.outputs[0]
+
+def ramp(nt):
+    n = nt.nodes.new("ShaderNodeValToRGB"); n.color_ramp.interpolation = "CONSTANT"
+    n.color_ramp.elements[1].position = 0.4; n.color_ramp.elements[1].color = (0.9, 0.6, 0.1, 1.0)
+    nt.links.new(paint(nt), n.inputs["Fac"])
+    return n.outputs["Color"]
+
+chains = {{
+    "Multiply half": lambda nt: mix(nt, "MULTIPLY", 0.5, (0.2, 0.5, 1.0)),
+    "Overlay": lambda nt: mix(nt, "OVERLAY", 0.8, (0.9, 0.3, 0.2)),
+    "Hue": hue,
+    "Ramp": ramp,
+}}
+names = list(chains)
+n = len(names)
+scene.render.resolution_x = {PIXELS} * n
+for i, name in enumerate(names):
+    ob = bpy.data.objects.new(name, grid_mesh(name)); scene.collection.objects.link(ob)
+    ob.location = (i + 0.5 - n / 2, 0.0, 0.0)
+    m = bpy.data.materials.new(name); m.use_nodes = True
+    nt = m.node_tree
+    bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
+    bsdf.inputs["Roughness"].default_value = 1.0
+    bsdf.inputs["Specular IOR Level"].default_value = 0.0
+    result = chains[name](nt)
+    nt.links.new(result, bsdf.inputs["Base Color"])
+    nt.links.new(result, nt.nodes.new("ShaderNodeEmission").inputs["Color"])
+    ob.data.materials.append(m)
+light = bpy.data.lights.new("Sun", "SUN"); light.energy = 2.0; light.angle = 0.0
+scene.collection.objects.link(bpy.data.objects.new("Sun", light))
+add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=float(n))
+scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = False
+desc, core_scene, settings, frame = export(scene)
+import celbound
+result = celbound.render(core_scene, settings)
+rows = [4 * r + 2 for r in range({TEXELS})]
+exported, cycles, celbound_px, warnings = {{}}, {{}}, {{}}, {{}}
+for i, name in enumerate(names):
+    warnings[name] = next(m for m in desc.materials if m.name == name).warning
+    inst = next(x for x in desc.instances if x.name == name)
+    colors = np.asarray(desc.meshes[inst.mesh].colors)
+    exported[name] = colors[::4].reshape({TEXELS}, {TEXELS}, 3).tolist()  # each face's first corner
+    cols = [{PIXELS} * i + 4 * c + 2 for c in range({TEXELS})]
+    celbound_px[name] = result.image[np.ix_(rows, cols)][..., :3].tolist()
+for m in bpy.data.materials:
+    nt = m.node_tree
+    nt.links.new(next(x for x in nt.nodes if x.type == "EMISSION").outputs[0],
+                 next(x for x in nt.nodes if x.type == "OUTPUT_MATERIAL").inputs["Surface"])
+bpy.data.objects["Sun"].hide_render = True
+render_cycles_reference(scene, "cycles.exr")
+cy = read_image("cycles.exr")
+for i, name in enumerate(names):
+    cycles[name] = cy[np.ix_(rows, [{PIXELS} * i + 4 * c + 2 for c in range({TEXELS})])][..., :3].tolist()
+out.update(exported=exported, cycles=cycles, celbound=celbound_px, warnings=warnings, names=names)
+""",
+        tmp_path,
+    )
+    assert "exception" not in out, out.get("exception")
+    for name in out["names"]:
+        assert out["warnings"][name] is None, out["warnings"][name]
+        exported, cycles = np.array(out["exported"][name]), np.array(out["cycles"][name])
+        assert np.allclose(exported, np.maximum(cycles, 0.0), rtol=2e-3, atol=2e-3), (name, exported, cycles)
+        lit, seen = np.array(out["celbound"][name]), exported > 0.05
+        ratios = lit[seen] / exported[seen]
+        assert np.allclose(ratios, np.median(ratios), rtol=2e-2), (name, ratios)

@@ -42,7 +42,7 @@ class Expr:
 
     @property
     def constant(self) -> bool:
-        return self.op == "const" or (not self.op.startswith("image") and all(a.constant for a in self.args))
+        return self.op == "const" or (not self.op.startswith("source") and all(a.constant for a in self.args))
 
 
 def const(value: Any, kind: str) -> Expr:
@@ -55,16 +55,18 @@ def const(value: Any, kind: str) -> Expr:
 
 @dataclass
 class ColorChain:
-    """A compiled Base Color: the expression, and the Image Texture node its image leaves read (None for a
-    constant)."""
+    """A compiled Base Color (or Alpha): the expression, and what its ``source_*`` leaves read: an Image
+    Texture node's texels, or a colour attribute's corner colours (``attribute``: its name, "" the render
+    colour). Both None for a constant."""
 
     expr: Expr
     image_node: Any = None
+    attribute: str | None = None
 
     @property
-    def is_plain_image(self) -> bool:
-        """The image's colour as it is (nothing to bake)."""
-        return self.expr.op == "image_color"
+    def is_plain(self) -> bool:
+        """The source's colour as it is (nothing to bake)."""
+        return self.expr.op == "source_color"
 
     def key(self) -> str:
         return hashlib.blake2b(repr(self.expr).encode(), digest_size=8).hexdigest()
@@ -74,7 +76,14 @@ class ColorChain:
 class _Compiler:
     def __init__(self) -> None:
         self.image_node: Any = None
-        self.image_key: tuple | None = None
+        self.attribute: str | None = None
+        self.source: tuple | None = None  # ("image", image_key) or ("attribute", name): one per chain
+
+    def read(self, source: tuple, socket: Any) -> Expr:
+        if self.source is not None and source != self.source:
+            raise NotFollowed("two images or colour attributes in one chain")
+        self.source = source
+        return Expr("source_alpha", "value") if socket.name == "Alpha" else Expr("source_color", "color")
 
     def output(self, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
         """The value of ``node``'s output ``socket`` (as its own kind)."""
@@ -99,10 +108,14 @@ class _Compiler:
             if inner is None:
                 raise NotFollowed(f"the group input {socket.name!r}")
             return convert(self.input(inner, groups[:-1], depth + 1), kind)
-        if t in ("VERTEX_COLOR", "ATTRIBUTE"):
-            raise NotFollowed(
-                f"{node.bl_label}: a colour attribute is followed alone or through Multiply mixes"
-            )
+        if t == "VERTEX_COLOR" or (
+            t == "ATTRIBUTE" and getattr(node, "attribute_type", "GEOMETRY") == "GEOMETRY"
+        ):
+            if socket.name not in ("Color", "Vector"):
+                raise NotFollowed(f"{node.bl_label}'s {socket.name}")
+            name = str(getattr(node, "layer_name", "") if t == "VERTEX_COLOR" else node.attribute_name)
+            self.attribute = name
+            return self.read(("attribute", name), socket)
         raise NotFollowed(node.bl_label or t)
 
     def input(self, socket: Any, groups: tuple, depth: int) -> Expr:
@@ -134,11 +147,9 @@ class _Compiler:
     def image(self, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
         if node.image is None:  # Cycles' missing image: magenta, opaque
             return const((1.0, 0.0, 1.0), "color") if socket.name == "Color" else const(1.0, "value")
-        key = image_key(node)
-        if self.image_key is not None and key != self.image_key:
-            raise NotFollowed("two Image Textures (other images or other coordinates)")
-        self.image_node, self.image_key = self.image_node or node, key
-        return Expr("image_alpha", "value") if socket.name == "Alpha" else Expr("image_color", "color")
+        expr = self.read(("image", image_key(node)), socket)
+        self.image_node = self.image_node or node
+        return expr
 
 
 def _by_identifier(sockets: Any, identifier: str) -> Any:
@@ -297,7 +308,9 @@ def image_key(node: Any) -> tuple:
 def _compile(socket: Any, kind: str) -> ColorChain:
     c = _Compiler()
     expr = convert(c.input(socket, (), 0), kind)
-    return ColorChain(expr, None if expr.constant else c.image_node)
+    if expr.constant:
+        return ColorChain(expr)
+    return ColorChain(expr, c.image_node, c.attribute)
 
 
 def compile_color(socket: Any) -> ColorChain:
@@ -305,9 +318,13 @@ def compile_color(socket: Any) -> ColorChain:
     return _compile(socket, "color")
 
 
-def compile_value(socket: Any) -> ColorChain:
-    """The chain that feeds a value input socket (a BSDF's Alpha, a Mix Shader's factor)."""
-    return _compile(socket, "value")
+def compile_alpha(socket: Any) -> ColorChain:
+    """The chain that feeds a value input socket that makes an alpha (a BSDF's Alpha, a Mix Shader's factor):
+    constant, or over one image (the texture carries the alpha; corner colours do not)."""
+    chain = _compile(socket, "value")
+    if chain.attribute is not None:
+        raise NotFollowed("a colour attribute (the mesh's colours carry no alpha)")
+    return chain
 
 
 def constant_of(socket: Any) -> np.ndarray | None:
@@ -318,7 +335,7 @@ def constant_of(socket: Any) -> np.ndarray | None:
         chain = _compile(socket, _kind(socket))
     except NotFollowed:
         return None
-    return evaluate(chain.expr, None) if chain.image_node is None else None
+    return evaluate(chain.expr, None) if chain.expr.constant else None
 
 
 def socket_value(socket: Any) -> np.ndarray:
@@ -372,6 +389,13 @@ def bake(chain: ColorChain, texels: np.ndarray | None) -> np.ndarray:
     return out
 
 
+def bake_colors(expr: Expr, colors: np.ndarray) -> np.ndarray:
+    """(N, 3) colours (a mesh's corner colours) put through a chain's expression, as :func:`bake`."""
+    texels = np.ones((colors.shape[0], 4), dtype=np.float32)
+    texels[:, :3] = colors
+    return np.ascontiguousarray(bake(ColorChain(expr), texels)[:, :3])
+
+
 _BAKED: dict[tuple[str, str], tuple[np.ndarray, str]] = {}
 _BAKED_BYTES = 256 << 20  # what the kept baked textures may hold
 
@@ -395,9 +419,9 @@ def evaluate(e: Expr, texels: np.ndarray | None) -> np.ndarray:
     the texels."""
     if e.op == "const":
         return np.asarray(e.params[0] if e.kind == "value" else e.params, dtype=np.float32)
-    if e.op == "image_color":
+    if e.op == "source_color":
         return texels[..., :3]
-    if e.op == "image_alpha":
+    if e.op == "source_alpha":
         return texels[..., 3]
     args = [evaluate(a, texels) for a in e.args]
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):

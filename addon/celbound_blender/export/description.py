@@ -107,13 +107,15 @@ class MaterialData:
     # The colour attribute Base Color reads (a Color Attribute / Attribute node; "" the mesh's render colour),
     # or None. Not a core argument: the mesh carries the colours.
     vertex_color: str | None = None
+    # What the mesh's colours for it go through (a .color_nodes.Expr over them), or None. Not a core argument.
+    vertex_color_chain: Any = None
     # The UV map the texture reads (a UV Map node's), or None for the mesh's render UV map. Not a core
     # argument: the mesh carries the UVs.
     uv_map: str | None = None
 
     def core_kwargs(self) -> dict[str, object]:
         """The keyword arguments of the core's ``Scene.add_material``: every field but the name and key."""
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key", "vertex_color", "uv_map", "warning")}
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key", "vertex_color", "vertex_color_chain", "uv_map", "warning")}
 
     def look(self) -> tuple[object, ...]:
         """Everything but the name and the texture's pixels (its key stands for them)."""

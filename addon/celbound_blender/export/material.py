@@ -118,6 +118,7 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
         _set_coordinates(data, image_node)
     data.vertex_color = vertex_color
+    data.vertex_color_chain = source.vertex_chain.expr if source.vertex_chain is not None else None
     clear = export_alpha(material, data, image_node if image is not None and settings.use_texture else None, textures)
     if node_emits and 0.0 < clear < 1.0:
         # The emission's weight in the mix already leaves out the Transparent BSDF's share, and blending
@@ -177,7 +178,7 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any, textures: T
     own = color_nodes.value_chain(1.0)
     if socket is not None:
         try:
-            own = color_nodes.compile_value(socket)
+            own = color_nodes.compile_alpha(socket)
         except color_nodes.NotFollowed as not_followed:
             problems.append(f"its Alpha comes through a node Celbound does not follow ({not_followed}): alpha 1")
     clear, tinted = _clear_share(tree) if tree is not None else (color_nodes.value_chain(0.0), False)
@@ -279,7 +280,8 @@ class BaseColor:
     image_node: Any = None
     vertex_color: str | None = None
     problem: str | None = None
-    chain: color_nodes.ColorChain | None = None
+    chain: color_nodes.ColorChain | None = None  # what the image's texels go through
+    vertex_chain: color_nodes.ColorChain | None = None  # what the colour attribute's colours go through
 
 
 def _bsdf_color(material: Any) -> BaseColor:
@@ -287,10 +289,11 @@ def _bsdf_color(material: Any) -> BaseColor:
     else the viewport colour ``diffuse_color``.
 
     A linked Base Color is evaluated as Cycles would (:func:`.color_nodes.compile_color`): constants fold to
-    the colour, and an Image Texture put through colour nodes is baked. A chain with a Color Attribute
-    (legacy Vertex Color) or Attribute node may be that, or a MixRGB / Mix (colour) node in Multiply mode
-    over it and images or colours (its factor taken as 1; :func:`_color_sources`). A link through any other
-    node leaves the socket's own colour, and says so."""
+    the colour, and an Image Texture or a Color Attribute (legacy Vertex Color, or Attribute) node put
+    through colour nodes is baked into the texture or goes with the mesh's colours. A chain that reads an
+    image and an attribute may be MixRGB / Mix (colour) nodes in Multiply mode over them and colours (their
+    factor taken as 1; :func:`_color_sources`). A link through any other node leaves the socket's own
+    colour, and says so."""
     tree = compat.material_node_tree(material)
     if tree is not None:
         bsdf = _surface_bsdf(tree)
@@ -310,9 +313,12 @@ def _bsdf_color(material: Any) -> BaseColor:
                         "the socket's own colour is used"
                     )
                 else:
-                    if chain.image_node is None:
+                    if chain.expr.constant:
                         return BaseColor(tuple(float(x) for x in color_nodes.bake(chain, None)))
-                    return BaseColor((1.0, 1.0, 1.0), chain.image_node, chain=None if chain.is_plain_image else chain)
+                    baked = None if chain.is_plain else chain
+                    if chain.attribute is not None:
+                        return BaseColor((1.0, 1.0, 1.0), vertex_color=chain.attribute, vertex_chain=baked)
+                    return BaseColor((1.0, 1.0, 1.0), chain.image_node, chain=baked)
             return BaseColor(tuple(socket.default_value)[:3], problem=problem)
     return BaseColor(tuple(material.diffuse_color)[:3])
 
@@ -422,7 +428,7 @@ def _clear_share(tree: Any) -> tuple[color_nodes.ColorChain, bool]:
         if node.type == "ADD_SHADER":
             return color_nodes.summed(a, b)
         try:
-            return color_nodes.mixed(color_nodes.compile_value(node.inputs[0]), a, b)
+            return color_nodes.mixed(color_nodes.compile_alpha(node.inputs[0]), a, b)
         except color_nodes.NotFollowed:
             return color_nodes.mixed(color_nodes.value_chain(0.5), a, b)
 

@@ -9,16 +9,19 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .. import compat
+from . import color_nodes
 from .description import ExportError, MeshData
 
 
 class CornerLayers(NamedTuple):
     """Which per-corner layers an object's materials read: per material slot, the colour attribute its Base
-    Color multiplies by (None: none, "" the render colour; ``colors`` is () where no slot reads one), and
-    the UV map (None: the render UV map)."""
+    Color multiplies by (None: none, "" the render colour; ``colors`` is () where no slot reads one) and
+    what colour nodes its colours go through (``chains``, a :class:`.color_nodes.Expr` or None per slot;
+    () for none), and the UV map (None: the render UV map)."""
 
     colors: tuple[str | None, ...] = ()
     uv: str | None = None
+    chains: tuple[Any, ...] = ()
 
 
 def _get(collection: Any, attr: str, count: int, dtype: type, width: int = 1) -> np.ndarray:
@@ -60,18 +63,26 @@ def layer_colors(mesh: Any, layer: str, corner_vertex: np.ndarray | None = None)
 
 
 def corner_colors(
-    mesh: Any, colors: tuple[str | None, ...], corner_vertex: np.ndarray | None = None
+    mesh: Any, layers: CornerLayers, corner_vertex: np.ndarray | None = None
 ) -> np.ndarray | None:
     """(corners, 3) linear RGB that each corner's material multiplies its colour by, or None where no slot
-    reads a colour attribute: a face's corners take its slot's layer (``colors``, per slot; a face past the
-    last slot takes the last, as export_mesh), white where its material reads none, and black where the
-    mesh lacks the attribute it names (as Cycles and EEVEE read a missing attribute)."""
+    reads a colour attribute: a face's corners take its slot's layer (``layers.colors``, per slot; a face
+    past the last slot takes the last, as export_mesh) through its slot's colour nodes (``layers.chains``),
+    white where its material reads none, and black where the mesh lacks the attribute it names (as Cycles
+    and EEVEE read a missing attribute)."""
+    colors = layers.colors
     if not any(c is not None for c in colors):
         return None
+    chains = layers.chains or (None,) * len(colors)
     nl = len(mesh.loops)
-    if len(set(colors)) == 1:  # one layer everywhere
-        values = layer_colors(mesh, colors[0], corner_vertex)  # type: ignore[arg-type]
-        return values if values is not None else np.zeros((nl, 3), np.float32)
+
+    def through(values: np.ndarray | None, count: int, s: int) -> np.ndarray:
+        if values is None:
+            values = np.zeros((count, 3), np.float32)
+        return values if chains[s] is None else color_nodes.bake_colors(chains[s], values)
+
+    if len(set(zip(colors, chains))) == 1:  # one layer everywhere
+        return through(layer_colors(mesh, colors[0], corner_vertex), nl, 0)  # type: ignore[arg-type]
     nf = len(mesh.polygons)
     slot = np.clip(_get(mesh.polygons, "material_index", nf, np.int32), 0, len(colors) - 1)
     starts = _get(mesh.polygons, "loop_start", nf, np.int32)
@@ -88,7 +99,7 @@ def corner_colors(
             if name not in read:
                 read[name] = layer_colors(mesh, name, corner_vertex)
             values = read[name]
-            out[mine] = values[mine] if values is not None else 0.0
+            out[mine] = through(values[mine] if values is not None else None, int(mine.sum()), s)
     return out
 
 
@@ -121,8 +132,8 @@ def content_key(mesh: Any, layers: CornerLayers = CornerLayers()) -> str:
         repr((getattr(mesh, "use_auto_smooth", False), getattr(mesh, "auto_smooth_angle", 0.0))).encode()
     )
     if layers.colors:
-        h.update(repr(("colors", layers.colors)).encode())
-        colors = corner_colors(mesh, layers.colors)
+        h.update(repr(("colors", layers.colors, layers.chains)).encode())
+        colors = corner_colors(mesh, layers)
         if colors is not None:
             h.update(_quantized(colors, 2.0**-12))
     return h.hexdigest()
@@ -159,5 +170,5 @@ def export_mesh(mesh: Any, key: str, layers: CornerLayers = CornerLayers()) -> M
         normals=normals,
         uvs=uvs,
         material_indices=material_indices,
-        colors=corner_colors(mesh, layers.colors, corner_vertex),
+        colors=corner_colors(mesh, layers, corner_vertex),
     )

@@ -136,8 +136,11 @@ def _corner_layers(slots: list[Any], materials: MaterialTable, ob: Any) -> tuple
     attribute the mesh does not have (the render UV map is used; the missing colours are black)."""
     exports = [materials.data(m) for m in slots]
     colors = tuple(d.vertex_color for d in exports)
+    chains = tuple(d.vertex_color_chain for d in exports)
     if not any(c is not None for c in colors):
-        colors = ()
+        colors = chains = ()
+    elif not any(c is not None for c in chains):
+        chains = ()
     maps = [d.uv_map for d in exports if d.texture is not None]
     uv = maps[0] if maps else None
     problems = []
@@ -153,7 +156,7 @@ def _corner_layers(slots: list[Any], materials: MaterialTable, ob: Any) -> tuple
         if missing:
             names = ", ".join(repr(c) if c else "(a render colour)" for c in missing)
             problems.append(f"it has no colour attribute {names}, which its materials read: black, as in Cycles")
-    return CornerLayers(colors, uv), "; ".join(problems) or None
+    return CornerLayers(colors, uv, chains), "; ".join(problems) or None
 
 
 def object_options(
