@@ -604,7 +604,7 @@ PYBIND11_MODULE(_core, m) {
                float hull_width, bool hull_width_pixels, const py::object& hull_color,
                const std::string& texture_interpolation, const std::string& texture_extension, float alpha,
                const std::string& alpha_mode, float alpha_threshold, const py::object& texture_transform,
-               const py::object& band_colors, bool backface_culling) {
+               const py::object& band_colors, bool backface_culling, const py::object& emission_texture) {
                 Material mat;
                 mat.alpha = alpha;
                 mat.alpha_threshold = alpha_threshold;
@@ -623,8 +623,9 @@ PYBIND11_MODULE(_core, m) {
                     mat.thresholds.assign(t.data(), t.data() + t.size());
                 }
                 if (!band_colors.is_none()) mat.band_colors = rows_of<vec3>(band_colors, "band_colors");
-                if (!texture.is_none()) {
-                    Texture t = texture_of(texture);
+                // Both textures are sampled alike: texture_interpolation, texture_extension, texture_transform.
+                const auto sampled = [&](const py::object& pixels) {
+                    Texture t = texture_of(pixels);
                     if (texture_interpolation == "closest") t.interpolation = TextureInterpolation::Closest;
                     else if (texture_interpolation != "linear")
                         bad("texture_interpolation: expected 'linear' or 'closest', got '" + texture_interpolation + "'");
@@ -632,8 +633,10 @@ PYBIND11_MODULE(_core, m) {
                     else if (texture_extension == "clip") t.extension = TextureExtension::Clip;
                     else if (texture_extension != "repeat")
                         bad("texture_extension: expected 'repeat', 'extend' or 'clip', got '" + texture_extension + "'");
-                    mat.texture = std::make_shared<const Texture>(std::move(t));
-                }
+                    return std::make_shared<const Texture>(std::move(t));
+                };
+                if (!texture.is_none()) mat.texture = sampled(texture);
+                if (!emission_texture.is_none()) mat.emission_texture = sampled(emission_texture);
                 if (!texture_transform.is_none()) {
                     // Rows (u', v') of columns (u, v, 1), as numpy writes a 2 x 3 affine map.
                     auto m = as_array<float>(texture_transform, "texture_transform", 3);
@@ -680,7 +683,7 @@ PYBIND11_MODULE(_core, m) {
             py::arg("texture_extension") = "repeat", py::arg("alpha") = kMaterial.alpha,
             py::arg("alpha_mode") = "opaque", py::arg("alpha_threshold") = kMaterial.alpha_threshold,
             py::arg("texture_transform") = py::none(), py::arg("band_colors") = py::none(),
-            py::arg("backface_culling") = kMaterial.backface_culling)
+            py::arg("backface_culling") = kMaterial.backface_culling, py::arg("emission_texture") = py::none())
         .def(
             "_add_light",
             [](BoundScene& s, const std::string& type, const py::object& color, float energy, const py::object& position,

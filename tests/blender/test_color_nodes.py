@@ -458,3 +458,70 @@ out.update(exported=exported, cycles=cycles, celbound=celbound_px, warnings=warn
         lit, seen = np.array(out["celbound"][name]), exported > 0.05
         ratios = lit[seen] / exported[seen]
         assert np.allclose(ratios, np.median(ratios), rtol=2e-2), (name, ratios)
+
+
+@needs_bpy
+def test_an_emissive_map_glows_per_texel_as_in_cycles(tmp_path):
+    """A glTF-style emissive map: an Image Texture, times a colour in a Multiply mix, into the Principled
+    BSDF's Emission Color at Strength 2, the Base Color another image. The export's emission texture times
+    its emission colour and strength is Cycles' emission of the same chain at each texel's centre, and
+    Celbound's pixels are those of the material without emission plus that glow."""
+    out = run_bpy(
+        f"""
+scene = new_scene({PIXELS}, {PIXELS})
+rng = np.random.default_rng(3)
+def image(name, px):
+    img = bpy.data.images.new(name, {TEXELS}, {TEXELS}, float_buffer=True)
+    img.pixels.foreach_set(px[::-1].ravel())
+    return img
+glow_px = np.ones(({TEXELS}, {TEXELS}, 4), np.float32)
+glow_px[..., :3] = rng.uniform(0.0, 1.0, ({TEXELS}, {TEXELS}, 3)) * (rng.uniform(size=({TEXELS}, {TEXELS}, 1)) > 0.5)
+base_px = np.ones(({TEXELS}, {TEXELS}, 4), np.float32); base_px[..., :3] = rng.uniform(0.2, 0.9, ({TEXELS}, {TEXELS}, 3))
+glow_img, base_img = image("Glow", glow_px), image("Base", base_px)
+m = bpy.data.materials.new("Emissive"); m.use_nodes = True; nt = m.node_tree
+bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
+bsdf.inputs["Roughness"].default_value = 1.0; bsdf.inputs["Specular IOR Level"].default_value = 0.0
+def tex(img):
+    t = nt.nodes.new("ShaderNodeTexImage"); t.image = img; t.interpolation = "Closest"
+    return t.outputs["Color"]
+nt.links.new(tex(base_img), bsdf.inputs["Base Color"])
+mix = nt.nodes.new("ShaderNodeMix"); mix.data_type = "RGBA"; mix.blend_type = "MULTIPLY"
+ins = {{s.identifier: s for s in mix.inputs}}
+ins["Factor_Float"].default_value = 1.0; ins["B_Color"].default_value = (1.0, 0.8, 0.5, 1.0)
+nt.links.new(tex(glow_img), ins["A_Color"])
+result_socket = next(s for s in mix.outputs if s.identifier == "Result_Color")
+nt.links.new(result_socket, bsdf.inputs["Emission Color"])
+bsdf.inputs["Emission Strength"].default_value = 2.0
+bpy.ops.mesh.primitive_plane_add(size=1.0); bpy.context.object.data.materials.append(m)
+light = bpy.data.lights.new("Sun", "SUN"); light.energy = 2.0; light.angle = 0.0
+scene.collection.objects.link(bpy.data.objects.new("Sun", light))
+add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=1.0)
+scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = False
+rows = [4 * r + 2 for r in range({TEXELS})]
+result, desc = core_render(scene)
+mat = desc.materials[0]
+out["warning"] = mat.warning
+out["exported"] = (np.asarray(mat.emission_texture) * np.asarray(mat.emission_color) * mat.emission_strength).tolist()
+out["lit"] = result.image[np.ix_(rows, rows)][..., :3].tolist()
+bsdf.inputs["Emission Strength"].default_value = 0.0
+dark, desc = core_render(scene)
+out["dark"] = dark.image[np.ix_(rows, rows)][..., :3].tolist()
+out["dark_emission"] = [desc.materials[0].emission_strength, desc.materials[0].emission_texture is None]
+emission = nt.nodes.new("ShaderNodeEmission"); emission.inputs["Strength"].default_value = 2.0
+nt.links.new(result_socket, emission.inputs["Color"])
+nt.links.new(emission.outputs[0], next(x for x in nt.nodes if x.type == "OUTPUT_MATERIAL").inputs["Surface"])
+bpy.data.objects["Sun"].hide_render = True
+render_cycles_reference(scene, "cycles.exr")
+out["cycles"] = read_image("cycles.exr")[np.ix_(rows, rows)][..., :3].tolist()
+""",
+        tmp_path,
+    )
+    assert "exception" not in out, out.get("exception")
+    assert out["warning"] is None, out["warning"]
+    exported, cycles = np.array(out["exported"]), np.array(out["cycles"])
+    assert (
+        cycles.max() > 0.5 and (cycles.max(axis=-1) == 0.0).any()
+    )  # texels that glow and texels that do not
+    np.testing.assert_allclose(exported, cycles, rtol=2e-3, atol=2e-3)
+    assert out["dark_emission"] == [0.0, True]
+    np.testing.assert_allclose(np.array(out["lit"]) - np.array(out["dark"]), exported, atol=1e-5)

@@ -358,6 +358,18 @@ def combine(op: str, chains: list[ColorChain], params: tuple) -> ColorChain:
     return ColorChain(expr, None if expr.constant else next(iter(nodes.values())))
 
 
+def weighted_sum(terms: list[tuple[float, ColorChain]], constant: Any) -> ColorChain:
+    """constant + Σ weight · chain, colours over one image (raises :class:`NotFollowed` for two)."""
+    nodes = {image_key(c.image_node): c.image_node for _, c in terms if c.image_node is not None}
+    if len(nodes) > 1:
+        raise NotFollowed("two Image Textures (other images or other coordinates)")
+    expr = const(constant, "color")
+    for weight, chain in terms:  # a + w b: an Add mix of factor w, unclamped
+        expr = Expr("mix", "color", (const(weight, "value"), expr, chain.expr), ("ADD", False, False))
+    expr = _fold(expr)
+    return ColorChain(expr) if expr.constant else ColorChain(expr, next(iter(nodes.values())))
+
+
 def mixed(fac: ColorChain, a: ColorChain, b: ColorChain) -> ColorChain:
     """(1 − fac) a + fac b, the factor clamped to [0, 1] (a Mix Shader's weights)."""
     return combine("mix_value", [fac, a, b], (True,))

@@ -90,6 +90,10 @@ class MaterialData:
     rim_facing_light: bool = _core_default("rim_facing_light")
     emission_color: tuple[float, float, float] = _core_default("emission_color")
     emission_strength: float = _core_default("emission_strength")
+    # An emissive map (H, W, 3) multiplying the emission, read as the texture is; its key stands for it as
+    # texture_key for texture (not a core argument).
+    emission_texture: np.ndarray | None = None
+    emission_texture_key: str = ""
     receives_shadows: bool = _core_default("receives_shadows")
     hull: bool = _core_default("hull")
     hull_width: float = _core_default("hull_width")  # world units, or pixels with hull_width_pixels
@@ -115,11 +119,14 @@ class MaterialData:
 
     def core_kwargs(self) -> dict[str, object]:
         """The keyword arguments of the core's ``Scene.add_material``: every field but the name and key."""
-        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture_key", "vertex_color", "vertex_color_chain", "uv_map", "warning")}
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in _NOT_CORE}
 
     def look(self) -> tuple[object, ...]:
         """Everything but the name and the texture's pixels (its key stands for them)."""
-        return tuple(getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture"))
+        return tuple(getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture", "emission_texture"))
+
+
+_NOT_CORE = ("name", "texture_key", "emission_texture_key", "vertex_color", "vertex_color_chain", "uv_map", "warning")
 
 
 @dataclass

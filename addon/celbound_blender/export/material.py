@@ -58,7 +58,7 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
     """``textures``: an image's pixels (the sync's :meth:`.ids.IdMap.texture` keeps them by image)."""
     settings = material.celbound
     ramp = toon_ramp(material)
-    node_emits = False
+    node_emits, glow = False, None
     if ramp is None:
         source = _bsdf_color(material)
     else:  # the ramp's colours are the bands'; the shaded BSDF's colour only moves its factor
@@ -94,7 +94,7 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
     if ramp is not None:
         _set_toon_ramp(data, ramp, settings)
     elif data.emission_strength <= 0.0:  # the panel's emission is off: the node tree's, if any
-        emitted, has_bsdf = node_emission(material)
+        emitted, has_bsdf, glow = node_emission(material)
         if emitted is not None:
             data.emission_color, data.emission_strength = emitted, 1.0
             node_emits = True
@@ -117,6 +117,8 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         data.texture, data.texture_key = texture
         data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
         _set_coordinates(data, image_node)
+    if glow is not None:
+        _set_emission_texture(data, glow, textures, image_node if data.texture is not None else None)
     data.vertex_color = vertex_color
     data.vertex_color_chain = source.vertex_chain.expr if source.vertex_chain is not None else None
     clear = export_alpha(material, data, image_node if image is not None and settings.use_texture else None, textures)
@@ -356,35 +358,79 @@ def _color_sources(node: Any, out_socket: Any, depth: int = 0) -> tuple[tuple, A
     return (tuple(float(x) for x in color), image, layer)
 
 
-def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, bool]:
+def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, bool, color_nodes.ColorChain | None]:
     """(the emitted colour × strength of the shaders reached from the material output, or None when nothing
-    emits; whether a BSDF is reached too). Emission shaders count their Color × Strength, Principled BSDFs
-    their emission (4.x "Emission Color" × "Emission Strength", 3.x "Emission" × "Emission Strength"); Mix
-    Shader branches are weighted by an unlinked factor (a linked one counts as 0.5), Add Shader branches
-    add. A linked colour or strength counts by its chain's value where that is a constant (RGB, Value, Math,
-    ... nodes), else by its own unlinked value (a texture is not followed)."""
+    emits; whether a BSDF is reached too; the glow over an image, or None). Emission shaders count their
+    Color × Strength, Principled BSDFs their emission (4.x "Emission Color" × "Emission Strength", 3.x
+    "Emission" × "Emission Strength"); Mix Shader branches are weighted by an unlinked factor (a linked one
+    counts as 0.5), Add Shader branches add. A colour linked through an Image Texture (and colour nodes:
+    an emissive map) makes the glow a chain over that image, the colour returned then white; other linked
+    colours and strengths count by their chain's value where that is a constant (RGB, Value, Math, ...
+    nodes), else by their own unlinked value."""
     tree = compat.material_node_tree(material)
     surface = active_surface(tree) if tree is not None else None
     if surface is None:
-        return None, True
+        return None, True, None
     total = np.zeros(3)
     has_bsdf = False
     value = color_nodes.socket_value
+    mapped: list[tuple[float, color_nodes.ColorChain, Any]] = []  # (weight × strength, chain, socket)
     for node, weight in surface_shaders(surface):
         if node.type == "EMISSION":
-            total += weight * value(node.inputs["Color"])[:3] * float(value(node.inputs["Strength"])[0])
+            color, strength = node.inputs["Color"], node.inputs["Strength"]
         elif node.type in compat.BSDF_COLOR_SOCKETS:
             has_bsdf = True
             color, strength = compat.principled_emission_sockets(node)
-            if color is not None and strength is not None:
-                total += weight * value(color)[:3] * float(value(strength)[0])
-        elif node.type == "BSDF_TRANSPARENT":
-            pass  # lets light through: the alpha (export_alpha), not a lit band
+            if color is None or strength is None:
+                continue
         else:
-            has_bsdf = True  # a shader Celbound does not follow: keep the lit bands
+            has_bsdf |= node.type != "BSDF_TRANSPARENT"  # a Transparent BSDF lets light through (the alpha)
+            continue
+        scale = weight * float(value(strength)[0])
+        chain = _image_chain(color) if scale != 0.0 else None
+        if chain is not None:
+            mapped.append((scale, chain, color))
+        else:
+            total += scale * value(color)[:3]
+    glow = None
+    if mapped:
+        try:
+            glow = color_nodes.weighted_sum([(w, c) for w, c, _ in mapped], total)
+        except color_nodes.NotFollowed:  # two images: their sockets' own colours
+            total += sum(w * value(socket)[:3] for w, _, socket in mapped)
+    if glow is not None:
+        return (1.0, 1.0, 1.0), has_bsdf, glow
     if not np.any(total > 0.0):
-        return None, has_bsdf
-    return tuple(float(x) for x in total), has_bsdf
+        return None, has_bsdf, None
+    return tuple(float(x) for x in total), has_bsdf, None
+
+
+def _image_chain(socket: Any) -> color_nodes.ColorChain | None:
+    """The chain into a linked colour socket where it varies over an image, else None."""
+    if not socket.is_linked:
+        return None
+    try:
+        chain = color_nodes.compile_color(socket)
+    except color_nodes.NotFollowed:
+        return None
+    return chain if chain.image_node is not None else None
+
+
+def _set_emission_texture(data: MaterialData, glow: color_nodes.ColorChain, textures: Textures | None, base: Any) -> None:
+    """The emissive map: the glow's chain over its image's texels. It is read as the Base Color texture is
+    (``base``, its Image Texture node, or None: then through the glow image's own coordinates and sampling),
+    and the report says where the two differ."""
+    found = (textures or image_pixels)(glow.image_node.image)
+    if found is None:
+        _warn(data, f"image {glow.image_node.image.name!r} has no pixels: no emission texture")
+        return
+    pixels, key = color_nodes.baked_texture(glow, found)
+    data.emission_texture, data.emission_texture_key = np.ascontiguousarray(pixels[..., :3]), key
+    if base is None:
+        data.texture_interpolation, data.texture_extension = texture_sampling(glow.image_node)
+        _set_coordinates(data, glow.image_node)
+    elif color_nodes.image_key(base)[1:] != color_nodes.image_key(glow.image_node)[1:]:
+        _warn(data, "its emission texture is read through the Base Color texture's coordinates and sampling")
 
 
 def _surface_bsdf(tree: Any) -> Any:

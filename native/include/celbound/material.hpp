@@ -47,6 +47,8 @@ struct Material {
     // Added to the colour; it does not light other surfaces.
     vec3 emission_color{0.0f};
     float emission_strength = 0.0f;
+    // Multiplies the emission (its RGB), read through texture_mapping as `texture` is: an emissive map.
+    std::shared_ptr<const Texture> emission_texture;
     bool receives_shadows = true;  // false: shadow rays are never cast from this material's points
     // An inverted hull around this material's triangles (hull.hpp): its width in world units, or in pixels
     // (the settings' line unit) with hull_width_pixels, and its colour.

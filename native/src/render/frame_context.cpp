@@ -86,7 +86,7 @@ Highlight FrameContext::highlight_of(const SurfacePoint& s, const Material& mate
 }
 
 // The colour of a shaded point: the band colour (times the texture), a highlight band's colour over it,
-// plus emission.
+// plus emission (times the emission texture).
 // Light and world colour tint it (tint.hpp): a function of the point alone, the same pruned or not.
 vec3 FrameContext::surface_color(const SurfacePoint& s, const Material& material, float value, Highlight highlight,
                                  std::span<const LightTerm> terms) const {
@@ -96,7 +96,10 @@ vec3 FrameContext::surface_color(const SurfacePoint& s, const Material& material
     vec3 color = band_color(material, value, texel, tint.world, lit);
     if (highlight == Highlight::Specular) color = material.specular_color;
     if (highlight == Highlight::Rim) color = material.rim_color;
-    return color + material.emission_color * material.emission_strength;
+    vec3 glow = material.emission_color * material.emission_strength;
+    if (material.emission_texture)
+        glow *= vec3(sample_texture(*material.emission_texture, material.texture_mapping.apply(s.uv)));
+    return color + glow;
 }
 
 }  // namespace celbound
