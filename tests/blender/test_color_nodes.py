@@ -16,11 +16,41 @@ from .conftest import needs_bpy, run_bpy
 TEXELS = 4  # a 4 x 4 texture
 PIXELS = 16  # a plane's side in pixels: 4 per texel, sampled 1.5 px off texel edges
 
+# Shared by the scripts of the chain tests: a material whose chain feeds its BSDF's Base Color and an
+# Emission shader (for Cycles: to_emission makes that the surface), a row of n planes under a sun straight
+# down seen by an orthographic camera, one plane's pixels per texel-sized square.
+CHAIN_SCENE = """
+def chain_material(name, build):
+    m = bpy.data.materials.new(name); m.use_nodes = True
+    nt = m.node_tree
+    bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
+    bsdf.inputs["Roughness"].default_value = 1.0
+    bsdf.inputs["Specular IOR Level"].default_value = 0.0
+    result = build(nt)
+    nt.links.new(result, bsdf.inputs["Base Color"])
+    nt.links.new(result, nt.nodes.new("ShaderNodeEmission").inputs["Color"])
+    return m
+
+def light_and_camera(scene, n):
+    light = bpy.data.lights.new("Sun", "SUN"); light.energy = 2.0; light.angle = 0.0
+    scene.collection.objects.link(bpy.data.objects.new("Sun", light))
+    add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=float(n))
+    scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = False
+
+def to_emission():
+    for m in bpy.data.materials:
+        nt = m.node_tree
+        nt.links.new(next(x for x in nt.nodes if x.type == "EMISSION").outputs[0],
+                     next(x for x in nt.nodes if x.type == "OUTPUT_MATERIAL").inputs["Surface"])
+    bpy.data.objects["Sun"].hide_render = True
+"""
+
 
 @needs_bpy
 def test_color_node_chains_match_cycles(tmp_path):
     out = run_bpy(
         f"""
+{CHAIN_SCENE}
 def by_id(sockets, identifier):
     return next(s for s in sockets if s.identifier == identifier)
 
@@ -142,19 +172,8 @@ n = len(names)
 scene.render.resolution_x = {PIXELS} * n
 for i, name in enumerate(names):
     bpy.ops.mesh.primitive_plane_add(size=1.0, location=(i + 0.5 - n / 2, 0.0, 0.0))
-    m = bpy.data.materials.new(name); m.use_nodes = True
-    nt = m.node_tree
-    bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
-    bsdf.inputs["Roughness"].default_value = 1.0
-    bsdf.inputs["Specular IOR Level"].default_value = 0.0
-    result = chains[name](nt)
-    nt.links.new(result, bsdf.inputs["Base Color"])
-    emission = nt.nodes.new("ShaderNodeEmission"); nt.links.new(result, emission.inputs["Color"])
-    bpy.context.object.data.materials.append(m)
-light = bpy.data.lights.new("Sun", "SUN"); light.energy = 2.0; light.angle = 0.0
-scene.collection.objects.link(bpy.data.objects.new("Sun", light))
-add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=float(n))
-scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = False
+    bpy.context.object.data.materials.append(chain_material(name, chains[name]))
+light_and_camera(scene, n)
 result, desc = core_render(scene)
 mats = {{m.name: m for m in desc.materials}}
 rows = [4 * r + 2 for r in range({TEXELS})]
@@ -167,11 +186,7 @@ for i, name in enumerate(names):
     exported[name] = (tex * base).tolist()
     cols = [{PIXELS} * i + 4 * c + 2 for c in range({TEXELS})]
     celbound[name] = result.image[np.ix_(rows, cols)][..., :3].tolist()
-for m in bpy.data.materials:  # Cycles renders each chain's value: the Emission as the surface
-    nt = m.node_tree
-    nt.links.new(next(x for x in nt.nodes if x.type == "EMISSION").outputs[0],
-                 next(x for x in nt.nodes if x.type == "OUTPUT_MATERIAL").inputs["Surface"])
-bpy.data.objects["Sun"].hide_render = True
+to_emission()  # Cycles renders each chain's value
 render_cycles_reference(scene, "cycles.exr")
 cy = read_image("cycles.exr")
 for i, name in enumerate(names):
@@ -359,6 +374,7 @@ def test_colour_attribute_chains_match_cycles(tmp_path):
     centre against the exported corner colours there, and Celbound's lit pixels against them."""
     out = run_bpy(
         f"""
+{CHAIN_SCENE}
 scene = new_scene({PIXELS}, {PIXELS})
 rng = np.random.default_rng(5)
 face_colors = rng.uniform(0.0, 1.0, ({TEXELS} * {TEXELS}, 3)).astype(np.float32)
@@ -412,19 +428,8 @@ scene.render.resolution_x = {PIXELS} * n
 for i, name in enumerate(names):
     ob = bpy.data.objects.new(name, grid_mesh(name)); scene.collection.objects.link(ob)
     ob.location = (i + 0.5 - n / 2, 0.0, 0.0)
-    m = bpy.data.materials.new(name); m.use_nodes = True
-    nt = m.node_tree
-    bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
-    bsdf.inputs["Roughness"].default_value = 1.0
-    bsdf.inputs["Specular IOR Level"].default_value = 0.0
-    result = chains[name](nt)
-    nt.links.new(result, bsdf.inputs["Base Color"])
-    nt.links.new(result, nt.nodes.new("ShaderNodeEmission").inputs["Color"])
-    ob.data.materials.append(m)
-light = bpy.data.lights.new("Sun", "SUN"); light.energy = 2.0; light.angle = 0.0
-scene.collection.objects.link(bpy.data.objects.new("Sun", light))
-add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=float(n))
-scene.celbound.bands = 2; scene.celbound.bounces = 0; scene.celbound.outline = False
+    ob.data.materials.append(chain_material(name, chains[name]))
+light_and_camera(scene, n)
 desc, core_scene, settings, frame = export(scene)
 import celbound
 result = celbound.render(core_scene, settings)
@@ -437,11 +442,7 @@ for i, name in enumerate(names):
     exported[name] = colors[::4].reshape({TEXELS}, {TEXELS}, 3).tolist()  # each face's first corner
     cols = [{PIXELS} * i + 4 * c + 2 for c in range({TEXELS})]
     celbound_px[name] = result.image[np.ix_(rows, cols)][..., :3].tolist()
-for m in bpy.data.materials:
-    nt = m.node_tree
-    nt.links.new(next(x for x in nt.nodes if x.type == "EMISSION").outputs[0],
-                 next(x for x in nt.nodes if x.type == "OUTPUT_MATERIAL").inputs["Surface"])
-bpy.data.objects["Sun"].hide_render = True
+to_emission()
 render_cycles_reference(scene, "cycles.exr")
 cy = read_image("cycles.exr")
 for i, name in enumerate(names):
