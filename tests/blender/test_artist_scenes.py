@@ -190,8 +190,8 @@ out["shadowed"] = [int((r.passes["band"] == 0).sum()) for r in (seen, hidden, go
 
 @needs_bpy
 def test_mix_shader_factor_render_uv_map_and_linked_world_colour(tmp_path):
-    """A Mix Shader's factor picks the BSDF whose colour the toon shading takes (Fac 0: Shader 1, as Blender
-    shows it); the UV map marked for rendering is the one used, not the one active for editing; a world
+    """A Mix Shader's factor mixes the colours of the two diffuse BSDFs it mixes (Fac 0: Shader 1's, as
+    Blender shows it; test_color_nodes.py checks the mix against Cycles); the UV map marked for rendering is the one used, not the one active for editing; a world
     colour from a texture is reported, not silently replaced."""
     out = run_bpy(
         """
@@ -233,7 +233,8 @@ out["warnings"] = list(desc.warnings)
     )
     colours = {float(k): v for k, v in out["colours"].items()}
     green, red = [0.05, 0.9, 0.05], [0.9, 0.05, 0.05]
-    for fac, want in ((0.0, green), (0.3, green), (0.7, red), (1.0, red)):
+    for fac in (0.0, 0.3, 0.7, 1.0):
+        want = [(1.0 - fac) * g + fac * r for g, r in zip(green, red)]
         assert max(abs(a - b) for a, b in zip(colours[fac], want)) < 1e-3, (fac, colours)
     assert out["uv_spread"] > 0.5, out  # UVMap's 0..1 square, not UV2's single point
     assert any("Background" in w and "not followed" in w for w in out["warnings"]), out

@@ -526,3 +526,86 @@ out["cycles"] = read_image("cycles.exr")[np.ix_(rows, rows)][..., :3].tolist()
     np.testing.assert_allclose(exported, cycles, rtol=2e-3, atol=2e-3)
     assert out["dark_emission"] == [0.0, True]
     np.testing.assert_allclose(np.array(out["lit"]) - np.array(out["dark"]), exported, atol=1e-5)
+
+
+@needs_bpy
+def test_mixed_diffuse_bsdfs_take_the_mixed_albedo_as_cycles_shades_it(tmp_path):
+    """Two or more Diffuse BSDFs mixed (by a constant, by a mask image, through an Add Shader, with a
+    Glossy BSDF beside them) shade as one Lambertian BSDF of the mixed albedo. Cycles renders them lit by a
+    sun straight down (direct light only): π / E times its pixel at each texel's centre is the albedo there,
+    which the export must give (within 1%: the Glossy's own share is not Celbound's, so that plane is
+    compared on its diffuse part, rendered without the Glossy)."""
+    out = run_bpy(
+        f"""
+scene = new_scene({PIXELS}, {PIXELS})
+rng = np.random.default_rng(9)
+mask = np.ones(({TEXELS}, {TEXELS}, 4), np.float32)
+mask[..., :3] = rng.uniform(0.0, 1.0, ({TEXELS}, {TEXELS}, 1))
+mask[0, 0, :3], mask[0, 1, :3] = 0.0, 1.0
+img = bpy.data.images.new("Mask", {TEXELS}, {TEXELS}, float_buffer=True)
+img.pixels.foreach_set(mask[::-1].ravel())
+
+def diffuse(nt, color):
+    d = nt.nodes.new("ShaderNodeBsdfDiffuse"); d.inputs["Roughness"].default_value = 0.0
+    d.inputs["Color"].default_value = (*color, 1.0)
+    return d.outputs[0]
+
+def shader(nt, kind, fac, a, b):
+    n = nt.nodes.new(kind)
+    if fac is not None:
+        if isinstance(fac, float): n.inputs[0].default_value = fac
+        else: nt.links.new(fac, n.inputs[0])
+    nt.links.new(a, n.inputs[-2]); nt.links.new(b, n.inputs[-1])
+    return n.outputs[0]
+
+def masked(nt):
+    t = nt.nodes.new("ShaderNodeTexImage"); t.image = img; t.interpolation = "Closest"
+    return t.outputs["Color"]
+
+RED, BLUE, GREEN = (0.8, 0.1, 0.1), (0.1, 0.2, 0.9), (0.1, 0.5, 0.1)
+cases = {{
+    "Constant": lambda nt, glossy: shader(nt, "ShaderNodeMixShader", 0.25, diffuse(nt, RED), diffuse(nt, BLUE)),
+    "Mask": lambda nt, glossy: shader(nt, "ShaderNodeMixShader", masked(nt), diffuse(nt, RED), diffuse(nt, BLUE)),
+    "Add": lambda nt, glossy: shader(nt, "ShaderNodeAddShader", None, diffuse(nt, RED), diffuse(nt, GREEN)),
+    "With glossy": lambda nt, glossy: shader(
+        nt, "ShaderNodeMixShader", 0.3,
+        shader(nt, "ShaderNodeMixShader", masked(nt), diffuse(nt, RED), diffuse(nt, GREEN)),
+        nt.nodes.new("ShaderNodeBsdfGlossy").outputs[0] if glossy else diffuse(nt, (0.0, 0.0, 0.0))),
+}}
+names = list(cases)
+n = len(names)
+scene.render.resolution_x = {PIXELS} * n
+for i, name in enumerate(names):
+    bpy.ops.mesh.primitive_plane_add(size=1.0, location=(i + 0.5 - n / 2, 0.0, 0.0))
+    m = bpy.data.materials.new(name); m.use_nodes = True; nt = m.node_tree
+    for x in [x for x in nt.nodes if x.type != "OUTPUT_MATERIAL"]: nt.nodes.remove(x)
+    nt.links.new(cases[name](nt, True), next(x for x in nt.nodes if x.type == "OUTPUT_MATERIAL").inputs["Surface"])
+    bpy.context.object.data.materials.append(m)
+light = bpy.data.lights.new("Sun", "SUN"); light.energy = 2.0; light.angle = 0.0
+scene.collection.objects.link(bpy.data.objects.new("Sun", light))
+add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=float(n))
+desc, *_ = export(scene)
+rows = [4 * r + 2 for r in range({TEXELS})]
+exported, warnings = {{}}, {{}}
+for name in names:
+    m = next(x for x in desc.materials if x.name == name)
+    tex = np.ones(({TEXELS}, {TEXELS}, 3)) if m.texture is None else np.asarray(m.texture)[..., :3]
+    exported[name] = (tex * np.asarray(m.base_color)).tolist()
+    warnings[name] = m.warning
+m = bpy.data.materials["With glossy"]; nt = m.node_tree  # its diffuse part alone (a black diffuse for the glossy)
+for x in [x for x in nt.nodes if x.type != "OUTPUT_MATERIAL"]: nt.nodes.remove(x)
+nt.links.new(cases["With glossy"](nt, False), next(x for x in nt.nodes if x.type == "OUTPUT_MATERIAL").inputs["Surface"])
+render_cycles_reference(scene, "cycles.exr")
+cy = read_image("cycles.exr")[..., :3] * (np.pi / 2.0)
+out.update(exported=exported, warnings=warnings, names=names, cycles={{
+    name: cy[np.ix_(rows, [{PIXELS} * i + 4 * c + 2 for c in range({TEXELS})])].tolist() for i, name in enumerate(names)}})
+""",
+        tmp_path,
+    )
+    assert "exception" not in out, out.get("exception")
+    for name in out["names"]:
+        assert out["warnings"][name] is None, out["warnings"][name]
+        exported, cycles = np.array(out["exported"][name]), np.array(out["cycles"][name])
+        if name == "With glossy":  # the diffuse part is 0.7 of the surface: Celbound's albedo is undimmed
+            cycles = cycles / 0.7
+        np.testing.assert_allclose(exported, cycles, rtol=1e-2, atol=2e-3, err_msg=name)

@@ -64,6 +64,13 @@ class ColorChain:
     attribute: str | None = None
 
     @property
+    def source(self) -> tuple | None:
+        """What the chain reads: ("image", its key), ("attribute", its name), or None (a constant)."""
+        if self.image_node is not None:
+            return ("image", image_key(self.image_node))
+        return ("attribute", self.attribute) if self.attribute is not None else None
+
+    @property
     def is_plain(self) -> bool:
         """The source's colour as it is (nothing to bake)."""
         return self.expr.op == "source_color"
@@ -318,6 +325,11 @@ def compile_color(socket: Any) -> ColorChain:
     return _compile(socket, "color")
 
 
+def compile_value(socket: Any) -> ColorChain:
+    """The chain that feeds a value input socket (a Mix Shader's factor)."""
+    return _compile(socket, "value")
+
+
 def compile_alpha(socket: Any) -> ColorChain:
     """The chain that feeds a value input socket that makes an alpha (a BSDF's Alpha, a Mix Shader's factor):
     constant, or over one image (the texture carries the alpha; corner colours do not)."""
@@ -349,34 +361,50 @@ def value_chain(value: float) -> ColorChain:
     return ColorChain(const(value, "value"))
 
 
-def combine(op: str, chains: list[ColorChain], params: tuple) -> ColorChain:
-    """A value operation (``op`` of :data:`_OPS`) over chains, which must read one image at most."""
-    nodes = {image_key(c.image_node): c.image_node for c in chains if c.image_node is not None}
-    if len(nodes) > 1:
-        raise NotFollowed("two Image Textures (other images or other coordinates)")
-    expr = _fold(Expr(op, "value", tuple(c.expr for c in chains), params))
-    return ColorChain(expr, None if expr.constant else next(iter(nodes.values())))
+def combine(op: str, chains: list[ColorChain], params: tuple, kind: str = "value") -> ColorChain:
+    """An operation (``op`` of :data:`OPS`, giving ``kind``) over chains, which must read one image or
+    attribute at most (else :class:`NotFollowed`)."""
+    sources = {c.source: c for c in chains if c.source is not None}
+    if len(sources) > 1:
+        raise NotFollowed("two images or colour attributes in one chain")
+    expr = _fold(Expr(op, kind, tuple(c.expr for c in chains), params))
+    if expr.constant or not sources:
+        return ColorChain(expr)
+    read = next(iter(sources.values()))
+    return ColorChain(expr, read.image_node, read.attribute)
 
 
 def weighted_sum(terms: list[tuple[float, ColorChain]], constant: Any) -> ColorChain:
-    """constant + Σ weight · chain, colours over one image (raises :class:`NotFollowed` for two)."""
-    nodes = {image_key(c.image_node): c.image_node for _, c in terms if c.image_node is not None}
-    if len(nodes) > 1:
-        raise NotFollowed("two Image Textures (other images or other coordinates)")
-    expr = const(constant, "color")
+    """constant + Σ weight · chain (colours; raises :class:`NotFollowed` for two images)."""
+    total = ColorChain(const(constant, "color"))
     for weight, chain in terms:  # a + w b: an Add mix of factor w, unclamped
-        expr = Expr("mix", "color", (const(weight, "value"), expr, chain.expr), ("ADD", False, False))
-    expr = _fold(expr)
-    return ColorChain(expr) if expr.constant else ColorChain(expr, next(iter(nodes.values())))
+        total = combine("mix", [value_chain(weight), total, chain], ("ADD", False, False), "color")
+    return total
 
 
 def mixed(fac: ColorChain, a: ColorChain, b: ColorChain) -> ColorChain:
-    """(1 − fac) a + fac b, the factor clamped to [0, 1] (a Mix Shader's weights)."""
+    """(1 − fac) a + fac b, the factor clamped to [0, 1] (a Mix Shader's weights), of values or colours."""
+    if a.expr.kind == "color":
+        return combine("mix", [fac, a, b], ("MIX", True, False), "color")
     return combine("mix_value", [fac, a, b], (True,))
 
 
 def summed(a: ColorChain, b: ColorChain) -> ColorChain:
+    """a + b, of values or colours."""
+    if a.expr.kind == "color":
+        return combine("mix", [value_chain(1.0), a, b], ("ADD", False, False), "color")
     return combine("math", [a, b, value_chain(0.0)], ("ADD", False))
+
+
+def larger(a: ColorChain, b: ColorChain) -> ColorChain:
+    """max(a, b) of values."""
+    return combine("math", [a, b, value_chain(0.0)], ("MAXIMUM", False))
+
+
+def normalized(color: ColorChain, weight: ColorChain) -> ColorChain:
+    """color / weight (a colour by a value; the colour where the weight is 0)."""
+    as_color = combine("to_color", [weight], (), "color")
+    return combine("mix", [value_chain(1.0), color, as_color], ("DIVIDE", False, False), "color")
 
 
 def product_with_complement(a: ColorChain, share: ColorChain) -> ColorChain:

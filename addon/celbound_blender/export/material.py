@@ -298,13 +298,19 @@ def _bsdf_color(material: Any) -> BaseColor:
     colour, and says so."""
     tree = compat.material_node_tree(material)
     if tree is not None:
+        try:
+            mix = _diffuse_mix(tree)
+        except color_nodes.NotFollowed:
+            mix = None  # the BSDF of the largest weight, below
+        if mix is not None:
+            return _from_chain(mix)
         bsdf = _surface_bsdf(tree)
         if bsdf is not None:
             socket = bsdf.inputs[compat.BSDF_COLOR_SOCKETS[bsdf.type]]
             problem = None
             if socket.is_linked:
                 try:
-                    chain = color_nodes.compile_color(socket)
+                    return _from_chain(color_nodes.compile_color(socket))
                 except color_nodes.NotFollowed as not_followed:
                     link = socket.links[0]
                     found = _color_sources(link.from_node, link.from_socket)
@@ -314,15 +320,55 @@ def _bsdf_color(material: Any) -> BaseColor:
                         f"its {socket.name} is linked through a node Celbound does not follow ({not_followed}): "
                         "the socket's own colour is used"
                     )
-                else:
-                    if chain.expr.constant:
-                        return BaseColor(tuple(float(x) for x in color_nodes.bake(chain, None)))
-                    baked = None if chain.is_plain else chain
-                    if chain.attribute is not None:
-                        return BaseColor((1.0, 1.0, 1.0), vertex_color=chain.attribute, vertex_chain=baked)
-                    return BaseColor((1.0, 1.0, 1.0), chain.image_node, chain=baked)
             return BaseColor(tuple(socket.default_value)[:3], problem=problem)
     return BaseColor(tuple(material.diffuse_color)[:3])
+
+
+def _from_chain(chain: color_nodes.ColorChain) -> BaseColor:
+    """A compiled colour as the material takes it: a constant colour, or white times the image's texels or
+    the attribute's colours (through the chain, unless it is the source as it is)."""
+    if chain.expr.constant:
+        return BaseColor(tuple(float(x) for x in color_nodes.bake(chain, None)))
+    baked = None if chain.is_plain else chain
+    if chain.attribute is not None:
+        return BaseColor((1.0, 1.0, 1.0), vertex_color=chain.attribute, vertex_chain=baked)
+    return BaseColor((1.0, 1.0, 1.0), chain.image_node, chain=baked)
+
+
+def _diffuse_mix(tree: Any) -> color_nodes.ColorChain | None:
+    """The albedo of a surface whose active output mixes two or more diffuse BSDFs (compat.DIFFUSE_BSDFS)
+    through Mix and Add Shaders: Σ wᵢ colourᵢ / s, the weights wᵢ from the Mix Shaders' factors (evaluated,
+    clamped to [0, 1], so a mask image mixes texel by texel; an Add Shader's branches each keep theirs). A
+    mix of Lambertian BSDFs is the Lambertian BSDF of the mixed albedo, which is what Celbound's diffuse toon
+    shading takes. Other shaders in the mix (Glossy, Transparent, Emission) add no albedo and, as where one
+    BSDF is mixed with them, do not dim it: s is the diffuse BSDFs' share of the mixes (the larger branch's
+    of an Add Shader). None where fewer than two diffuse BSDFs are reached; raises NotFollowed where a
+    colour or factor is not followed, or the chains read two images."""
+    surface = next(linked_surfaces(tree), None)
+    if surface is None:
+        return None
+    found = 0
+    none = (color_nodes.ColorChain(color_nodes.const((0.0, 0.0, 0.0), "color")), color_nodes.value_chain(0.0))
+
+    def walk(node: Any, depth: int) -> tuple[color_nodes.ColorChain, color_nodes.ColorChain]:
+        nonlocal found
+        if node.type in compat.DIFFUSE_BSDFS:
+            found += 1
+            socket = node.inputs[compat.BSDF_COLOR_SOCKETS[node.type]]
+            return color_nodes.compile_color(socket), color_nodes.value_chain(1.0)
+        if node.type not in ("MIX_SHADER", "ADD_SHADER") or depth > 16:
+            return none
+        (color_a, weight_a), (color_b, weight_b) = (
+            walk(through_reroutes(s.links[0]).from_node, depth + 1) if s.is_linked else none
+            for s in node.inputs[-2:]
+        )
+        if node.type == "ADD_SHADER":  # albedos add; a branch without a diffuse BSDF dims nothing
+            return color_nodes.summed(color_a, color_b), color_nodes.larger(weight_a, weight_b)
+        fac = color_nodes.compile_value(node.inputs[0])
+        return color_nodes.mixed(fac, color_a, color_b), color_nodes.mixed(fac, weight_a, weight_b)
+
+    color, weight = walk(through_reroutes(surface.links[0]).from_node, 0)
+    return color_nodes.normalized(color, weight) if found >= 2 else None
 
 
 def _color_sources(node: Any, out_socket: Any, depth: int = 0) -> tuple[tuple, Any, str | None] | None:
