@@ -1,7 +1,8 @@
-"""A Base Color's (or an Alpha's) node chain evaluated as Cycles evaluates it: a branch of constants (RGB,
-Value, Mix, Hue/Saturation/Value, Color Ramp, Math, ...) folds to one colour, and per-texel operations over
-one Image Texture are applied to that image's pixels (a baked texture), so an image darkened, tinted, ramped
-or mixed with a colour renders as Blender shows it.
+"""A Base Color's (or an Alpha's, an emission's) node chain evaluated as Cycles evaluates it: a branch of
+constants (RGB, Value, Mix, Hue/Saturation/Value, Color Ramp, Math, ...) folds to one colour, and per-texel
+operations over one Image Texture are applied to that image's pixels (a baked texture) — or over one colour
+attribute, to the mesh's corner colours — so an image darkened, tinted, ramped or mixed with a colour
+renders as Blender shows it.
 
 :func:`compile_color` turns the link into an :class:`Expr` (or says which node it cannot follow); :func:`bake`
 evaluates it over an image's texels (or over nothing, for a constant). The formulas are Cycles'
@@ -31,9 +32,11 @@ class NotFollowed(Exception):
 
 @dataclass(frozen=True)
 class Expr:
-    """One operation of a chain: ``op`` over ``args`` with constant ``params``. Leaves: ``const`` (params: the
-    value, a float or an RGB triple), ``image_color`` and ``image_alpha`` (the chain's one image). ``kind`` is
-    "color" (RGB) or "value" (a float) — vectors travel as colours."""
+    """One operation of a chain: ``op`` (a name of :data:`.color_math.OPS`) over ``args`` with constant
+    ``params``. Leaves: ``const`` (params: the value, a float or an RGB triple), ``source_color`` and
+    ``source_alpha`` (the chain's one image's texels, or one colour attribute's corner colours). ``kind`` is
+    "color" (RGB) or "value" (a float); vectors travel as colours. Frozen and made of tuples, so equal
+    chains have equal reprs (:meth:`ColorChain.key`) and hash alike."""
 
     op: str
     kind: str
