@@ -373,8 +373,8 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
     use_texture: BoolProperty(
         name="Use Texture",
         default=True,
-        description="Multiply the lit colour by the image texture linked to the base colour (on/off). "
-        "Pruning stays on",
+        description="Multiply the lit colour by the image texture linked to the base colour (on/off; off, "
+        "colour nodes after the image see white). Pruning stays on",
     )
     use_custom_shade_color: BoolProperty(
         name="Custom Shade Color",

@@ -609,3 +609,32 @@ out.update(exported=exported, warnings=warnings, names=names, cycles={{
         if name == "With glossy":  # the diffuse part is 0.7 of the surface: Celbound's albedo is undimmed
             cycles = cycles / 0.7
         np.testing.assert_allclose(exported, cycles, rtol=1e-2, atol=2e-3, err_msg=name)
+
+
+@needs_bpy
+def test_use_texture_off_sees_a_white_image_through_the_chain(tmp_path):
+    """The material panel's Use Texture off: no texture, and the colour nodes after the image see white
+    (a Mix of 0.3 towards a colour gives 0.7 white plus 0.3 of it), not the socket's own colour."""
+    out = run_bpy(
+        """
+scene = new_scene(16, 16)
+img = bpy.data.images.new("Any", 2, 2)
+m = bpy.data.materials.new("Tinted"); m.use_nodes = True; nt = m.node_tree
+bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
+tex = nt.nodes.new("ShaderNodeTexImage"); tex.image = img
+mix = nt.nodes.new("ShaderNodeMix"); mix.data_type = "RGBA"
+ins = {s.identifier: s for s in mix.inputs}
+ins["Factor_Float"].default_value = 0.3; ins["B_Color"].default_value = (0.2, 0.4, 0.0, 1.0)
+nt.links.new(tex.outputs["Color"], ins["A_Color"])
+nt.links.new(next(s for s in mix.outputs if s.identifier == "Result_Color"), bsdf.inputs["Base Color"])
+m.celbound.use_texture = False
+bpy.ops.mesh.primitive_plane_add(); bpy.context.object.data.materials.append(m)
+add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=2.0)
+desc, *_ = export(scene)
+out["base"], out["texture"] = list(desc.materials[0].base_color), desc.materials[0].texture is None
+""",
+        tmp_path,
+    )
+    assert "exception" not in out, out.get("exception")
+    assert out["texture"]
+    np.testing.assert_allclose(out["base"], [0.76, 0.82, 0.7], rtol=1e-5)

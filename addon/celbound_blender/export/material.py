@@ -65,6 +65,8 @@ def export_material(material: Any, textures: Textures | None = None) -> Material
         source = BaseColor(ramp.colors[-1], ramp.image_node)
     node_color, image_node, vertex_color = source.color, source.image_node, source.vertex_color
     image = image_node.image if image_node is not None else None
+    if image is not None and not settings.use_texture and source.chain is not None:
+        node_color = tuple(float(c) for c in color_nodes.bake(source.chain, np.ones((1, 4), np.float32))[0, :3])
     base = tuple(settings.lit_color) if settings.use_custom_lit_color else node_color
     data = MaterialData(
         name=material.name,
