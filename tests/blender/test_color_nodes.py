@@ -638,3 +638,67 @@ out["base"], out["texture"] = list(desc.materials[0].base_color), desc.materials
     assert "exception" not in out, out.get("exception")
     assert out["texture"]
     np.testing.assert_allclose(out["base"], [0.76, 0.82, 0.7], rtol=1e-5)
+
+
+@needs_bpy
+def test_object_info_gives_each_object_its_own_colour_as_in_cycles(tmp_path):
+    """One material on six planes and two collection instances of a seventh, its Base Color from an Object
+    Info node: the object's colour mixed with its Random number (a hash of the object's name, or the
+    instance's random id) through a Color Ramp, and its pass index through Math. It is exported once per
+    object (eight materials), and each plane's colour is Cycles' emission of the same chain there; a
+    material that reads no Object Info stays one."""
+    out = run_bpy(
+        """
+scene = new_scene(8 * 8, 8)
+m = bpy.data.materials.new("Scatter"); m.use_nodes = True; nt = m.node_tree
+bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
+info = nt.nodes.new("ShaderNodeObjectInfo")
+ramp = nt.nodes.new("ShaderNodeValToRGB")
+ramp.color_ramp.elements[0].color = (0.9, 0.1, 0.1, 1.0); ramp.color_ramp.elements[1].color = (0.1, 0.2, 0.9, 1.0)
+nt.links.new(info.outputs["Random"], ramp.inputs["Fac"])
+index = nt.nodes.new("ShaderNodeMath"); index.operation = "MULTIPLY"; index.inputs[1].default_value = 0.1
+nt.links.new(info.outputs["Object Index"], index.inputs[0])
+mix = nt.nodes.new("ShaderNodeMix"); mix.data_type = "RGBA"; mix.blend_type = "MULTIPLY"
+ins = {s.identifier: s for s in mix.inputs}
+nt.links.new(index.outputs[0], ins["Factor_Float"])
+nt.links.new(ramp.outputs["Color"], ins["A_Color"]); nt.links.new(info.outputs["Color"], ins["B_Color"])
+result = next(s for s in mix.outputs if s.identifier == "Result_Color")
+nt.links.new(result, bsdf.inputs["Base Color"])
+emission = nt.nodes.new("ShaderNodeEmission"); nt.links.new(result, emission.inputs["Color"])
+plain = bpy.data.materials.new("Plain")
+rng = np.random.default_rng(2)
+for i in range(6):
+    bpy.ops.mesh.primitive_plane_add(size=1.0, location=(i + 0.5 - 4.0, 0.0, 0.0))
+    ob = bpy.context.object; ob.name = f"Pebble.{i:03d}"
+    ob.color = (*rng.uniform(0.2, 1.0, 3), 1.0); ob.pass_index = i * 2
+    ob.data.materials.append(m if i < 5 else plain)
+    if i == 5: ob.material_slots[0].link = "OBJECT"; ob.material_slots[0].material = m
+bpy.ops.mesh.primitive_plane_add(size=0.2, location=(0.0, 0.0, -1.0)); bpy.context.object.data.materials.append(plain)
+rocks = bpy.data.collections.new("Rocks")
+rock = bpy.data.objects.new("Rock", bpy.data.meshes.new("Rock"))
+bpy.ops.mesh.primitive_plane_add(size=1.0); src = bpy.context.object
+rock.data = src.data.copy(); rock.data.materials.clear(); rock.data.materials.append(m)
+bpy.data.objects.remove(src); rocks.objects.link(rock)
+for i, x in enumerate((2.5, 3.5)):
+    empty = bpy.data.objects.new(f"RockInstance.{i}", None); scene.collection.objects.link(empty)
+    empty.instance_type = "COLLECTION"; empty.instance_collection = rocks; empty.location = (x, 0.0, 0.0)
+add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=8.0)
+desc, *_ = export(scene)
+by_name = {inst.name: desc.materials[inst.materials[0]] for inst in desc.instances}
+out["names"] = [f"Pebble.{i:03d}" for i in range(6)] + [f"RockInstance.{i}/Rock" for i in range(2)]
+out["exported"] = [list(by_name[n].base_color) for n in out["names"]]
+out["materials"] = sorted(x.name for x in desc.materials)
+out["warnings"] = [x.warning for x in desc.materials]
+nt.links.new(emission.outputs[0], next(x for x in nt.nodes if x.type == "OUTPUT_MATERIAL").inputs["Surface"])
+render_cycles_reference(scene, "cycles.exr")
+cy = read_image("cycles.exr")
+out["cycles"] = [cy[4, 8 * i + 4, :3].tolist() for i in range(8)]
+""",
+        tmp_path,
+    )
+    assert "exception" not in out, out.get("exception")
+    assert out["materials"] == ["Plain"] + ["Scatter"] * 8, out["materials"]
+    assert not any(out["warnings"]), out["warnings"]
+    exported, cycles = np.array(out["exported"]), np.array(out["cycles"])
+    assert np.ptp(exported, axis=0).max() > 0.1  # the objects differ
+    np.testing.assert_allclose(exported, cycles, rtol=2e-3, atol=2e-3)

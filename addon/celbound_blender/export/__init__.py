@@ -28,7 +28,7 @@ def export_depsgraph(
     if glowing:
         names = ", ".join(repr(n) for n in glowing[:5]) + (" …" if len(glowing) > 5 else "")
         warnings.append(f"emissive materials ({names}) glow but do not light other surfaces")
-    warnings.extend(m.warning for m in materials.materials if m.warning)
+    warnings.extend(dict.fromkeys(m.warning for m in materials.materials if m.warning))  # once per material
     meshes = {inst.mesh for inst in instances}
     world_data = world.export_world(depsgraph.scene_eval, ids.texture)
     if world_data.warning:

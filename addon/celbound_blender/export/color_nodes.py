@@ -14,8 +14,10 @@ interpolation, at texel edges)."""
 from __future__ import annotations
 
 import hashlib
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
@@ -24,6 +26,80 @@ from .color_math import BLENDS, LUMINANCE, MATH, OPS, TABLE_SIZE
 from .node_tree import through_reroutes
 
 _MAX_DEPTH = 64
+
+
+@dataclass(frozen=True)
+class ObjectInfo:
+    """What an Object Info node gives for one object: its colour (Object › Viewport Display, RGBA), Cycles'
+    random number (the depsgraph instance's ``random_id`` over 2³² − 1), its pass index and location."""
+
+    color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    random: float = 0.0
+    index: int = 0
+    location: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @staticmethod
+    def of(instance: Any) -> "ObjectInfo":
+        """Of a depsgraph object instance (``depsgraph.object_instances``). Cycles' random id: an instance's
+        own (``random_id``), else a hash of the object's name."""
+        ob = instance.object
+        if instance.is_instance:
+            random_id = int(instance.random_id) & 0xFFFFFFFF
+        else:
+            random_id = _lookup3_2(_name_hash(ob.name), 0)
+        location = tuple(float(x) for x in instance.matrix_world.translation)
+        random = float(np.float32(random_id) * np.float32(1.0 / 0xFFFFFFFF))  # as Cycles, in float
+        color = tuple(float(c) for c in ob.color)
+        return ObjectInfo(color, random, int(ob.pass_index), location)  # type: ignore[arg-type]
+
+
+def _name_hash(name: str) -> int:
+    """Cycles' string hash of an object's name: h · 37 + each byte (a C char, signed), modulo 2³²."""
+    h = 0
+    for byte in name.encode("utf-8"):
+        h = (h * 37 + (byte if byte < 128 else byte - 256)) & 0xFFFFFFFF
+    return h
+
+
+def _lookup3_2(x: int, y: int) -> int:
+    """Bob Jenkins' lookup3 hash of two 32-bit words (its "final" mix), as Cycles' hash_uint2."""
+
+    def rot(v: int, k: int) -> int:
+        return ((v << k) | (v >> (32 - k))) & 0xFFFFFFFF
+
+    def step(v: int, w: int, k: int) -> int:  # v ^= w; v -= rot(w, k)
+        return ((v ^ w) - rot(w, k)) & 0xFFFFFFFF
+
+    a = b = c = (0xDEADBEEF + (2 << 2) + 13) & 0xFFFFFFFF
+    a, b = (a + x) & 0xFFFFFFFF, (b + y) & 0xFFFFFFFF
+    c = step(c, b, 14)
+    a = step(a, c, 11)
+    b = step(b, a, 25)
+    c = step(c, b, 16)
+    a = step(a, c, 4)
+    b = step(b, a, 14)
+    return step(c, b, 24)
+
+
+@dataclass
+class _ObjectContext:
+    info: ObjectInfo
+    read: bool = False  # whether a chain compiled in the context read the Object Info
+
+
+_OBJECT: ContextVar[_ObjectContext | None] = ContextVar("celbound_object_info", default=None)
+
+
+@contextmanager
+def for_object(info: ObjectInfo | None) -> Iterator[_ObjectContext]:
+    """Chains compiled inside read ``info`` through Object Info nodes (the defaults where it is None); the
+    context's ``read`` says afterwards whether one did (the material then depends on the object)."""
+    context = _ObjectContext(info or ObjectInfo())
+    token = _OBJECT.set(context)
+    try:
+        yield context
+    finally:
+        _OBJECT.reset(token)
 
 
 class NotFollowed(Exception):
@@ -204,6 +280,24 @@ def _rgb(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Exp
     return const(node.outputs[0].default_value, _kind(node.outputs[0]))
 
 
+def _object_info(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+    """An Object Info node: a constant for the object being exported (:func:`for_object`)."""
+    context = _OBJECT.get()
+    info = context.info if context is not None else ObjectInfo()
+    if context is not None:
+        context.read = True
+    values = {
+        "Color": info.color[:3],
+        "Alpha": info.color[3],
+        "Random": info.random,
+        "Object Index": float(info.index),
+        "Location": info.location,
+    }
+    if socket.name not in values:
+        raise NotFollowed(f"Object Info's {socket.name}")
+    return const(values[socket.name], _kind(socket))
+
+
 def _mix(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
     mix = compat.mix_sockets(node)
     if mix is None:
@@ -285,6 +379,7 @@ def _map_range(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) 
 _NODES = {
     "RGB": _rgb,
     "VALUE": _rgb,
+    "OBJECT_INFO": _object_info,
     "TEX_IMAGE": _Compiler.image,
     "MIX": _mix,
     "MIX_RGB": _mix,

@@ -111,6 +111,8 @@ class MaterialData:
     # The colour attribute Base Color reads (a Color Attribute / Attribute node; "" the mesh's render colour),
     # or None. Not a core argument: the mesh carries the colours.
     vertex_color: str | None = None
+    # Whether its nodes read an Object Info node (then it is exported per object). Not a core argument.
+    reads_object: bool = False
     # What the mesh's colours for it go through (a .color_nodes.Expr over them), or None. Not a core argument.
     vertex_color_chain: Any = None
     # The UV map the texture reads (a UV Map node's), or None for the mesh's render UV map. Not a core
@@ -126,7 +128,10 @@ class MaterialData:
         return tuple(getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture", "emission_texture"))
 
 
-_NOT_CORE = ("name", "texture_key", "emission_texture_key", "vertex_color", "vertex_color_chain", "uv_map", "warning")
+_NOT_CORE = (
+    "name", "texture_key", "emission_texture_key", "vertex_color", "vertex_color_chain", "uv_map", "warning",
+    "reads_object",
+)
 
 
 @dataclass

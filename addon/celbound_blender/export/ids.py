@@ -30,7 +30,7 @@ class IdMap:
         self._geometry: dict[GeometryKey, str] = {}
         self._object_data: dict[str, str] = {}  # object name -> its mesh datablock's name
         self._meshes: dict[str, MeshData | None] = {}  # content key -> export (None: no triangles)
-        self._materials: dict[str, MaterialData] = {}  # material name_full -> export
+        self._materials: dict[Any, MaterialData] = {}  # material name_full (, ObjectInfo) -> export
         self._textures: dict[tuple, tuple[Any, str]] = {}  # image key -> (pixels, digest)
         self._tagged_objects: set[str] = set()
         self._tagged_meshes: set[str] = set()
@@ -155,16 +155,19 @@ class IdMap:
         """This sync's mesh exports by content key."""
         return {k: self._meshes[k] for k in self._used["meshes"] if k in self._meshes}
 
-    def material(self, material: Any) -> MaterialData:
+    def material(self, material: Any, info: Any = None) -> MaterialData:
+        """A material's export; ``info``: for one object (a material that reads Object Info, exported per
+        object: :class:`.material.MaterialTable`)."""
         name = material.name_full
-        self._used["materials"].add(name)
-        kept = self._materials.get(name)
+        key = name if info is None else (name, info)
+        self._used["materials"].add(key)
+        kept = self._materials.get(key)
         if kept is not None and self.tracked and name not in self._tagged_materials:
             return kept
         from . import material as material_export
 
-        data = material_export.export_material(material, self.texture)
-        self._materials[name] = data
+        data = material_export.export_material(material, info, self.texture)
+        self._materials[key] = data
         self.counts["materials_exported"] += 1
         return data
 

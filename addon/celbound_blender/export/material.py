@@ -31,31 +31,50 @@ MISSING_TEXTURE = (np.array([[[1.0, 0.0, 1.0, 1.0]]], dtype=np.float32), "missin
 
 class MaterialTable:
     """Blender materials in first-use order; ``index`` gives a material's place in :attr:`materials`.
-    ``export``: a material's export (the sync's :meth:`.ids.IdMap.material`, which keeps them across syncs)."""
+    ``export``: a material's export (the sync's :meth:`.ids.IdMap.material`, which keeps them across syncs).
+    A material whose nodes read an Object Info node is exported once per object it shows on (by its
+    :class:`.color_nodes.ObjectInfo`), the others once."""
 
-    def __init__(self, export: Callable[[Any], MaterialData] | None = None) -> None:
+    def __init__(self, export: Callable[[Any, Any], MaterialData] | None = None) -> None:
         self.materials: list[MaterialData] = []
-        self._index: dict[int, int] = {}
-        self._exported: dict[int, MaterialData] = {}
+        self._index: dict[Any, int] = {}
+        self._exported: dict[Any, MaterialData] = {}
         self._export = export or export_material
 
-    def data(self, material: Any) -> MaterialData:
-        """The export of a material, without numbering it."""
+    def _key(self, material: Any, info: color_nodes.ObjectInfo | None) -> Any:
         key = 0 if material is None else material.as_pointer()
         if key not in self._exported:
-            self._exported[key] = default_material() if material is None else self._export(material)
+            self._exported[key] = default_material() if material is None else self._export(material, None)
+        return (key, info) if info is not None and self._exported[key].reads_object else key
+
+    def data(self, material: Any, info: color_nodes.ObjectInfo | None = None) -> MaterialData:
+        """The export of a material (for the object of ``info``), without numbering it."""
+        key = self._key(material, info)
+        if key not in self._exported:
+            self._exported[key] = self._export(material, info)
         return self._exported[key]
 
-    def index(self, material: Any) -> int:
-        key = 0 if material is None else material.as_pointer()
+    def index(self, material: Any, info: color_nodes.ObjectInfo | None = None) -> int:
+        key = self._key(material, info)
         if key not in self._index:
             self._index[key] = len(self.materials)
-            self.materials.append(self.data(material))
+            self.materials.append(self.data(material, info))
         return self._index[key]
 
 
-def export_material(material: Any, textures: Textures | None = None) -> MaterialData:
-    """``textures``: an image's pixels (the sync's :meth:`.ids.IdMap.texture` keeps them by image)."""
+def export_material(
+    material: Any, info: color_nodes.ObjectInfo | None = None, textures: Textures | None = None
+) -> MaterialData:
+    """``info``: the object whose Object Info nodes the chains read (None: the defaults; the export's
+    ``reads_object`` then says whether it matters). ``textures``: an image's pixels (the sync's
+    :meth:`.ids.IdMap.texture` keeps them by image)."""
+    with color_nodes.for_object(info) as context:
+        data = _export_material(material, textures)
+    data.reads_object = context.read
+    return data
+
+
+def _export_material(material: Any, textures: Textures | None) -> MaterialData:
     settings = material.celbound
     ramp = toon_ramp(material)
     node_emits, glow = False, None

@@ -10,6 +10,7 @@ import numpy as np
 from .. import compat
 from . import light as light_export
 from .description import ExportCancelled, ExportError, InstanceData, LightData
+from .color_nodes import ObjectInfo
 from .material import MaterialTable
 from .mesh import CornerLayers
 
@@ -84,7 +85,8 @@ def export_instances(
             slots = list(ob.data.materials)
         if override is not None:  # the view layer's Material Override replaces every slot (Cycles)
             slots = [override] * max(1, len(slots))
-        layer, problem = _corner_layers(slots, materials, ob)
+        info = ObjectInfo.of(inst)
+        layer, problem = _corner_layers(slots, materials, ob, info)
         if problem is not None:
             layer_problems.setdefault(ob.name, problem)
         try:
@@ -101,17 +103,17 @@ def export_instances(
         options["holdout"] = is_holdout(inst, depsgraph.view_layer)
         if options["camera_visible"] and is_indirect_only(inst, depsgraph.view_layer):
             options["camera_visible"] = False
-        found.append((name, transform.tobytes(), data.key, transform, slots, options))
+        found.append((name, transform.tobytes(), data.key, transform, slots, options, info))
     found.sort(key=lambda f: (f[0], f[1], f[2]))
     instances = [
         InstanceData(
             mesh=key,
             transform=transform,
             name=name,
-            materials=[materials.index(m) for m in slots] or [materials.index(None)],
+            materials=[materials.index(m, info) for m in slots] or [materials.index(None)],
             **options,
         )
-        for name, _, key, transform, slots, options in found
+        for name, _, key, transform, slots, options, info in found
     ]
     lights.sort(key=lambda li: (li.type, li.transform.tobytes(), li.energy))
     for name in sorted(skipped):
@@ -129,12 +131,14 @@ def export_instances(
     return instances, lights
 
 
-def _corner_layers(slots: list[Any], materials: MaterialTable, ob: Any) -> tuple[CornerLayers, str | None]:
+def _corner_layers(
+    slots: list[Any], materials: MaterialTable, ob: Any, info: ObjectInfo | None = None
+) -> tuple[CornerLayers, str | None]:
     """The colour attribute each material slot reads into Base Color and the UV map the object's textures
     read (the first textured material's: a UV Map node's, else the render UV map; one per mesh in the
     core), and what the mesh cannot give: textured materials on different UV maps, a UV map or a colour
     attribute the mesh does not have (the render UV map is used; the missing colours are black)."""
-    exports = [materials.data(m) for m in slots]
+    exports = [materials.data(m, info) for m in slots]
     colors = tuple(d.vertex_color for d in exports)
     chains = tuple(d.vertex_color_chain for d in exports)
     if not any(c is not None for c in colors):
