@@ -5,6 +5,8 @@ operations (:data:`OPS`, by name)."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 # Blender's scene-linear luminance (Rec. 709): a colour plugged into a value socket becomes this grey.
@@ -180,13 +182,19 @@ def _table_lookup(
     return out
 
 
+@functools.lru_cache(maxsize=64)
+def _table_array(table: tuple) -> np.ndarray:
+    """A Color Ramp's or RGB Curves' table as an array (the same tables come back for every object)."""
+    return np.asarray(table, dtype=np.float32)
+
+
 def _ramp_eval(fac, constant: bool, alpha: bool, table: tuple):
-    out = _table_lookup(np.asarray(table, dtype=np.float32), np.asarray(fac, dtype=np.float32), not constant)
+    out = _table_lookup(_table_array(table), np.asarray(fac, dtype=np.float32), not constant)
     return out[..., 3] if alpha else out[..., :3]
 
 
 def _curves_eval(fac, color, lo: float, hi: float, extrapolate: bool, table: tuple):
-    tab = np.asarray(table, dtype=np.float32)
+    tab = _table_array(table)
     x = (np.asarray(color, dtype=np.float32) - lo) / (hi - lo if hi != lo else 1.0)
     curved = np.stack(
         [_table_lookup(tab[:, k : k + 1], x[..., k], True, extrapolate)[..., 0] for k in range(3)], axis=-1

@@ -315,12 +315,28 @@ def _ramp(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Ex
     ramp = node.color_ramp
     if ramp.color_mode != "RGB":
         raise NotFollowed(f"a Color Ramp in {ramp.color_mode} mode")
-    table = tuple(tuple(float(x) for x in ramp.evaluate(i / (TABLE_SIZE - 1))) for i in range(TABLE_SIZE))
+    table = _ramp_table(ramp)
     (fac,) = _inputs(c, node, ("Fac",), groups, depth)
     alpha = socket.name == "Alpha"
     return _fold(
         Expr("ramp", "value" if alpha else "color", (fac,), (ramp.interpolation == "CONSTANT", alpha, table))
     )
+
+
+_RAMP_TABLES: dict[tuple, tuple] = {}  # a Color Ramp's stops -> its table (every object's export reads it)
+
+
+def _ramp_table(ramp: Any) -> tuple:
+    """A Color Ramp's 256 entries from Blender's own ``evaluate``, kept by what they depend on."""
+    stops = tuple((float(e.position), tuple(float(x) for x in e.color)) for e in ramp.elements)
+    key = (ramp.interpolation, ramp.color_mode, getattr(ramp, "hue_interpolation", ""), stops)
+    table = _RAMP_TABLES.get(key)
+    if table is None:
+        table = tuple(tuple(float(x) for x in ramp.evaluate(i / (TABLE_SIZE - 1))) for i in range(TABLE_SIZE))
+        if len(_RAMP_TABLES) >= 256:
+            _RAMP_TABLES.clear()
+        _RAMP_TABLES[key] = table
+    return table
 
 
 def _curves(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:

@@ -366,7 +366,7 @@ def _diffuse_mix(tree: Any) -> color_nodes.ColorChain | None:
     of an Add Shader). None where fewer than two diffuse BSDFs are reached; raises NotFollowed where a
     colour or factor is not followed, or the chains read two images."""
     surface = next(linked_surfaces(tree), None)
-    if surface is None:
+    if surface is None or sum(n.type in compat.DIFFUSE_BSDFS for n, _ in surface_shaders(surface)) < 2:
         return None
     found = 0
     none = (color_nodes.ColorChain(color_nodes.const((0.0, 0.0, 0.0), "color")), color_nodes.value_chain(0.0))
