@@ -702,3 +702,36 @@ out["cycles"] = [cy[4, 8 * i + 4, :3].tolist() for i in range(8)]
     exported, cycles = np.array(out["exported"]), np.array(out["cycles"])
     assert np.ptp(exported, axis=0).max() > 0.1  # the objects differ
     np.testing.assert_allclose(exported, cycles, rtol=2e-3, atol=2e-3)
+
+
+@needs_bpy
+def test_a_textured_material_reading_object_info_stays_one_material_and_says_so(tmp_path):
+    """Object Info mixed with an image on 50 objects: per-object exports would each hold (and the core copy)
+    the image's pixels, so the material is exported once, with the defaults, and the report says so."""
+    out = run_bpy(
+        """
+scene = new_scene(16, 16)
+img = bpy.data.images.new("Rock", 64, 64)
+m = bpy.data.materials.new("Rocks"); m.use_nodes = True; nt = m.node_tree
+bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
+tex = nt.nodes.new("ShaderNodeTexImage"); tex.image = img
+info = nt.nodes.new("ShaderNodeObjectInfo")
+mix = nt.nodes.new("ShaderNodeMix"); mix.data_type = "RGBA"; mix.blend_type = "MULTIPLY"
+ins = {s.identifier: s for s in mix.inputs}
+nt.links.new(tex.outputs["Color"], ins["A_Color"]); nt.links.new(info.outputs["Color"], ins["B_Color"])
+nt.links.new(next(s for s in mix.outputs if s.identifier == "Result_Color"), bsdf.inputs["Base Color"])
+bpy.ops.mesh.primitive_plane_add(size=0.1); src = bpy.context.object; src.data.materials.append(m)
+for i in range(49):
+    o = src.copy(); scene.collection.objects.link(o); o.location = (i * 0.1, 0.0, 0.0); o.color = (i / 49, 0.5, 0.5, 1.0)
+add_camera(scene)
+desc, *_ = export(scene)
+out["materials"] = len(desc.materials)
+out["warnings"] = list(desc.warnings)
+""",
+        tmp_path,
+    )
+    assert "exception" not in out, out.get("exception")
+    assert out["materials"] == 1
+    assert any("Object Info" in w and "not exported per object" in w for w in out["warnings"]), out[
+        "warnings"
+    ]

@@ -66,11 +66,20 @@ def export_material(
     material: Any, info: color_nodes.ObjectInfo | None = None, textures: Textures | None = None
 ) -> MaterialData:
     """``info``: the object whose Object Info nodes the chains read (None: the defaults; the export's
-    ``reads_object`` then says whether it matters). ``textures``: an image's pixels (the sync's
+    ``reads_object`` then says whether it matters: only for materials without textures, whose pixels every
+    per-object variant would otherwise hold). ``textures``: an image's pixels (the sync's
     :meth:`.ids.IdMap.texture` keeps them by image)."""
     with color_nodes.for_object(info) as context:
         data = _export_material(material, textures)
-    data.reads_object = context.read
+    # Per object only without textures: each variant would hold (and the core copy) its own pixels.
+    textured = any(x is not None for x in (data.texture, data.emission_texture, data.vertex_color_chain))
+    data.reads_object = context.read and not textured
+    if context.read and textured:
+        _warn(
+            data,
+            "its Object Info gives every object the defaults (white, Random 0): "
+            "a textured material is not exported per object",
+        )
     return data
 
 
