@@ -39,6 +39,7 @@ __all__ = [
     "core_render",
     "render_cycles_reference",
     "near_steps",
+    "rgba_mix",
     "export",
     "finish",
     "look_at_rotation",
@@ -149,6 +150,14 @@ def render_cycles_reference(scene, path, samples: int = 16) -> None:
     c.device, c.samples, c.use_denoising, c.max_bounces = "CPU", samples, False, 0
     c.filter_width, c.pixel_filter_type = 0.01, "BOX"
     render_exr(scene, path)
+
+
+def rgba_mix(nt, blend: str = "MIX"):
+    """A Mix node (colour data) in ``nt``: (its inputs by identifier — Factor_Float, A_Color, B_Color, … —
+    and its colour result socket)."""
+    node = nt.nodes.new("ShaderNodeMix")
+    node.data_type, node.blend_type = "RGBA", blend
+    return {s.identifier: s for s in node.inputs}, next(s for s in node.outputs if s.identifier == "Result_Color")
 
 
 def near_steps(values, threshold: float) -> np.ndarray:

@@ -71,10 +71,9 @@ def mix(nt, blend, a, b, fac=0.7, legacy=False, clamp=False):
         node = nt.nodes.new("ShaderNodeMixRGB"); node.blend_type = blend; node.use_clamp = clamp
         ins, result = [node.inputs["Fac"], node.inputs["Color1"], node.inputs["Color2"]], node.outputs[0]
     else:
-        node = nt.nodes.new("ShaderNodeMix"); node.data_type = "RGBA"; node.blend_type = blend
-        node.clamp_result = clamp
-        ins = [by_id(node.inputs, i) for i in ("Factor_Float", "A_Color", "B_Color")]
-        result = by_id(node.outputs, "Result_Color")
+        sockets, result = rgba_mix(nt, blend)
+        result.node.clamp_result = clamp
+        ins = [sockets[i] for i in ("Factor_Float", "A_Color", "B_Color")]
     ins[0].default_value = fac
     for sock, value in zip(ins[1:], (a, b)):
         if isinstance(value, tuple): sock.default_value = (*value, 1.0)
@@ -316,11 +315,10 @@ def times(nt, a, b):
     return n.outputs[0]
 m = bpy.data.materials.new("Glow"); m.use_nodes = True; nt = m.node_tree
 bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
-mix = nt.nodes.new("ShaderNodeMix"); mix.data_type = "RGBA"
-ins = {s.identifier: s for s in mix.inputs}
+ins, mixed = rgba_mix(nt)
 ins["Factor_Float"].default_value = 0.25
 nt.links.new(rgb(nt, (1.0, 0.0, 0.0)), ins["A_Color"]); nt.links.new(rgb(nt, (0.0, 0.0, 1.0)), ins["B_Color"])
-nt.links.new(next(s for s in mix.outputs if s.identifier == "Result_Color"), bsdf.inputs["Emission Color"])
+nt.links.new(mixed, bsdf.inputs["Emission Color"])
 nt.links.new(times(nt, 2.0, 1.5), bsdf.inputs["Emission Strength"])
 bpy.ops.mesh.primitive_plane_add(size=1.0); bpy.context.object.data.materials.append(m)
 if scene.world.node_tree is None:  # up to 4.5 a new world uses no nodes
@@ -399,11 +397,10 @@ def paint(nt):
     return n.outputs["Color"]
 
 def mix(nt, blend, fac, color):
-    n = nt.nodes.new("ShaderNodeMix"); n.data_type = "RGBA"; n.blend_type = blend
-    ins = {{s.identifier: s for s in n.inputs}}
+    ins, result = rgba_mix(nt, blend)
     ins["Factor_Float"].default_value = fac; ins["B_Color"].default_value = (*color, 1.0)
     nt.links.new(paint(nt), ins["A_Color"])
-    return next(s for s in n.outputs if s.identifier == "Result_Color")
+    return result
 
 def hue(nt):
     n = nt.nodes.new("ShaderNodeHueSaturation"); n.inputs["Hue"].default_value = 0.3
@@ -486,11 +483,9 @@ def tex(img):
     t = nt.nodes.new("ShaderNodeTexImage"); t.image = img; t.interpolation = "Closest"
     return t.outputs["Color"]
 nt.links.new(tex(base_img), bsdf.inputs["Base Color"])
-mix = nt.nodes.new("ShaderNodeMix"); mix.data_type = "RGBA"; mix.blend_type = "MULTIPLY"
-ins = {{s.identifier: s for s in mix.inputs}}
+ins, result_socket = rgba_mix(nt, "MULTIPLY")
 ins["Factor_Float"].default_value = 1.0; ins["B_Color"].default_value = (1.0, 0.8, 0.5, 1.0)
 nt.links.new(tex(glow_img), ins["A_Color"])
-result_socket = next(s for s in mix.outputs if s.identifier == "Result_Color")
 nt.links.new(result_socket, bsdf.inputs["Emission Color"])
 bsdf.inputs["Emission Strength"].default_value = 2.0
 bpy.ops.mesh.primitive_plane_add(size=1.0); bpy.context.object.data.materials.append(m)
@@ -622,11 +617,10 @@ img = bpy.data.images.new("Any", 2, 2)
 m = bpy.data.materials.new("Tinted"); m.use_nodes = True; nt = m.node_tree
 bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
 tex = nt.nodes.new("ShaderNodeTexImage"); tex.image = img
-mix = nt.nodes.new("ShaderNodeMix"); mix.data_type = "RGBA"
-ins = {s.identifier: s for s in mix.inputs}
+ins, mixed = rgba_mix(nt)
 ins["Factor_Float"].default_value = 0.3; ins["B_Color"].default_value = (0.2, 0.4, 0.0, 1.0)
 nt.links.new(tex.outputs["Color"], ins["A_Color"])
-nt.links.new(next(s for s in mix.outputs if s.identifier == "Result_Color"), bsdf.inputs["Base Color"])
+nt.links.new(mixed, bsdf.inputs["Base Color"])
 m.celbound.use_texture = False
 bpy.ops.mesh.primitive_plane_add(); bpy.context.object.data.materials.append(m)
 add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=2.0)
@@ -658,11 +652,9 @@ ramp.color_ramp.elements[0].color = (0.9, 0.1, 0.1, 1.0); ramp.color_ramp.elemen
 nt.links.new(info.outputs["Random"], ramp.inputs["Fac"])
 index = nt.nodes.new("ShaderNodeMath"); index.operation = "MULTIPLY"; index.inputs[1].default_value = 0.1
 nt.links.new(info.outputs["Object Index"], index.inputs[0])
-mix = nt.nodes.new("ShaderNodeMix"); mix.data_type = "RGBA"; mix.blend_type = "MULTIPLY"
-ins = {s.identifier: s for s in mix.inputs}
+ins, result = rgba_mix(nt, "MULTIPLY")
 nt.links.new(index.outputs[0], ins["Factor_Float"])
 nt.links.new(ramp.outputs["Color"], ins["A_Color"]); nt.links.new(info.outputs["Color"], ins["B_Color"])
-result = next(s for s in mix.outputs if s.identifier == "Result_Color")
 nt.links.new(result, bsdf.inputs["Base Color"])
 emission = nt.nodes.new("ShaderNodeEmission"); nt.links.new(result, emission.inputs["Color"])
 plain = bpy.data.materials.new("Plain")
@@ -716,10 +708,9 @@ m = bpy.data.materials.new("Rocks"); m.use_nodes = True; nt = m.node_tree
 bsdf = next(x for x in nt.nodes if x.type == "BSDF_PRINCIPLED")
 tex = nt.nodes.new("ShaderNodeTexImage"); tex.image = img
 info = nt.nodes.new("ShaderNodeObjectInfo")
-mix = nt.nodes.new("ShaderNodeMix"); mix.data_type = "RGBA"; mix.blend_type = "MULTIPLY"
-ins = {s.identifier: s for s in mix.inputs}
+ins, mixed = rgba_mix(nt, "MULTIPLY")
 nt.links.new(tex.outputs["Color"], ins["A_Color"]); nt.links.new(info.outputs["Color"], ins["B_Color"])
-nt.links.new(next(s for s in mix.outputs if s.identifier == "Result_Color"), bsdf.inputs["Base Color"])
+nt.links.new(mixed, bsdf.inputs["Base Color"])
 bpy.ops.mesh.primitive_plane_add(size=0.1); src = bpy.context.object; src.data.materials.append(m)
 for i in range(49):
     o = src.copy(); scene.collection.objects.link(o); o.location = (i * 0.1, 0.0, 0.0); o.color = (i / 49, 0.5, 0.5, 1.0)

@@ -10,7 +10,8 @@ import functools
 import numpy as np
 
 # Blender's scene-linear luminance (Rec. 709): a colour plugged into a value socket becomes this grey.
-LUMINANCE = np.array((0.2126, 0.7152, 0.0722), dtype=np.float32)
+REC709_LUMINANCE = (0.2126, 0.7152, 0.0722)
+LUMINANCE = np.array(REC709_LUMINANCE, dtype=np.float32)
 TABLE_SIZE = 256  # Cycles' RAMP_TABLE_SIZE: Color Ramps and RGB Curves are looked up in tables this long
 
 

@@ -151,8 +151,13 @@ class ColorChain:
 
     @property
     def is_plain(self) -> bool:
-        """The source's colour as it is (nothing to bake)."""
-        return self.expr.op == "source_color"
+        """The source's colour (or alpha) as it is (nothing to bake)."""
+        return self.expr.op in ("source_color", "source_alpha")
+
+    @staticmethod
+    def alpha_of(image_node: Any) -> "ColorChain":
+        """An Image Texture's alpha as it is."""
+        return ColorChain(Expr("source_alpha", "value"), image_node)
 
     def key(self) -> str:
         return hashlib.blake2b(repr(self.expr).encode(), digest_size=8).hexdigest()

@@ -236,7 +236,7 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any, textures: T
     key = color_nodes.image_key
     if alpha_node is not None and color_node is not None and key(alpha_node) != key(color_node):
         problems.append("its Alpha and Base Color use different images (the Base Color image's alpha is used)")
-        alpha_node, chain = color_node, color_nodes.ColorChain(color_nodes.Expr("image_alpha", "value"), color_node)
+        alpha_node, chain = color_node, color_nodes.ColorChain.alpha_of(color_node)
     if alpha_node is not None:
         _set_texture_alpha(data, chain, textures)
     elif data.texture is not None and np.any(data.texture[..., 3] != 1.0):
@@ -264,14 +264,14 @@ def _set_texture_alpha(data: MaterialData, chain: color_nodes.ColorChain, textur
     """The texture's alpha channel from ``chain``, which varies over an image: the Base Color texture's
     (the same image), or a white Alpha-only texture of that image."""
     node = chain.image_node
-    if chain.expr.op == "image_alpha" and data.texture is not None:
+    if chain.is_plain and data.texture is not None:
         return  # the Base Color texture carries its image's alpha already
     found = (textures or image_pixels)(node.image)
     if found is None:
         return
     texels, digest = found
     values = np.clip(np.nan_to_num(color_nodes.evaluate(chain.expr, texels), nan=1.0), 0.0, 1.0)
-    suffix = "" if chain.expr.op == "image_alpha" else chain.key()
+    suffix = "" if chain.is_plain else chain.key()
     if data.texture is None:
         rgba = np.ones_like(texels)
         rgba[..., 3] = values
@@ -463,17 +463,19 @@ def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, boo
             has_bsdf |= node.type != "BSDF_TRANSPARENT"  # a Transparent BSDF lets light through (the alpha)
             continue
         scale = weight * float(value(strength)[0])
-        chain = _image_chain(color) if scale != 0.0 else None
-        if chain is not None:
+        chain = _compiled(color) if scale != 0.0 and color.is_linked else None
+        if chain is not None and chain.image_node is not None:
             mapped.append((scale, chain, color))
-        else:
-            total += scale * value(color)[:3]
+        elif chain is not None and chain.expr.constant:
+            total += scale * color_nodes.evaluate(chain.expr, None)
+        else:  # its own value: unlinked, not followed, or a colour attribute (not a glow map)
+            total += scale * _own_color(color)
     glow = None
     if mapped:
         try:
             glow = color_nodes.weighted_sum([(w, c) for w, c, _ in mapped], total)
         except color_nodes.NotFollowed:  # two images: their sockets' own colours
-            total += sum(w * value(socket)[:3] for w, _, socket in mapped)
+            total += sum(w * _own_color(socket) for w, _, socket in mapped)
     if glow is not None:
         return (1.0, 1.0, 1.0), has_bsdf, glow
     if not np.any(total > 0.0):
@@ -481,15 +483,16 @@ def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, boo
     return tuple(float(x) for x in total), has_bsdf, None
 
 
-def _image_chain(socket: Any) -> color_nodes.ColorChain | None:
-    """The chain into a linked colour socket where it varies over an image, else None."""
-    if not socket.is_linked:
-        return None
+def _own_color(socket: Any) -> np.ndarray:
+    return np.asarray(tuple(socket.default_value)[:3], dtype=np.float64)
+
+
+def _compiled(socket: Any) -> color_nodes.ColorChain | None:
+    """The chain into a colour socket, or None where the evaluation does not follow it."""
     try:
-        chain = color_nodes.compile_color(socket)
+        return color_nodes.compile_color(socket)
     except color_nodes.NotFollowed:
         return None
-    return chain if chain.image_node is not None else None
 
 
 def _set_emission_texture(data: MaterialData, glow: color_nodes.ColorChain, textures: Textures | None, base: Any) -> None:

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from .. import compat
+from .color_math import REC709_LUMINANCE
 from .node_tree import active_surface, through_reroutes
 
 
@@ -23,8 +24,6 @@ class ToonRamp:
     image_node: Any = None  # an Image Texture multiplying the ramp's colour (a Multiply mix after it)
 
 
-# Blender's scene-linear luminance (Rec. 709): a colour plugged into a factor socket becomes this grey.
-_LUMINANCE = (0.2126, 0.7152, 0.0722)
 
 
 def toon_ramp(material: Any) -> ToonRamp | None:
@@ -95,7 +94,7 @@ def toon_ramp(material: Any) -> ToonRamp | None:
         problems.append(f"the {bsdf.name!r} colour's link is not followed in the bands (white)")
     else:
         albedo = float(
-            np.dot(_LUMINANCE, np.asarray(tuple(color_socket.default_value)[:3], dtype=np.float64))
+            np.dot(REC709_LUMINANCE, np.asarray(tuple(color_socket.default_value)[:3], dtype=np.float64))
         )
     scale = strength * tint
     stops = sorted(

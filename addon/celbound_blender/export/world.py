@@ -28,11 +28,10 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
             color = background.inputs["Color"]
             strength = background.inputs["Strength"]
             mean = _environment_mean(color, textures or image_pixels)
-            folded = {id(s): constant_of(s) if s.is_linked else None for s in (color, strength)}
             linked = [
                 s
                 for s in (color, strength)
-                if s.is_linked and folded[id(s)] is None and not (s is color and mean is not None)
+                if s.is_linked and not (s is color and mean is not None) and constant_of(s) is None
             ]
             sources = ", ".join(f"{s.name} from {s.links[0].from_node.name!r}" for s in linked)
             notes = []
