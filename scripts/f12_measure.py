@@ -36,10 +36,16 @@ def parse() -> argparse.Namespace:
     p.add_argument("--height", type=int, default=1080)
     p.add_argument("--count", type=int, default=100)
     p.add_argument("--esc-at", type=int, default=10, help="Esc as this object is exported")
-    p.add_argument("--no-3d-view", action="store_true",
-                   help="a control: the main window's 3D view becomes a text editor (nothing big to draw)")
-    p.add_argument("--phases", default="full,esc,cancel",
-                   help="renders: full (complete), esc (Esc in the export), cancel (stopped in shading)")
+    p.add_argument(
+        "--no-3d-view",
+        action="store_true",
+        help="a control: the main window's 3D view becomes a text editor (nothing big to draw)",
+    )
+    p.add_argument(
+        "--phases",
+        default="full,esc,cancel",
+        help="renders: full (complete), esc (Esc in the export), cancel (stopped in shading)",
+    )
     return p.parse_args(argv)
 
 
@@ -95,7 +101,7 @@ class Measure:
                 # The X screen every second from the first write on (the main thread is too busy for bpy's
                 # screenshot operator while the render runs): render-window-01.png (+1 s) ... -12.png.
                 shots = m.args.screenshot.replace(".png", "-$(printf %02d $i).png")
-                loop = f"for i in $(seq 1 12); do sleep 1; import -window root \"{shots}\"; done"
+                loop = f'for i in $(seq 1 12); do sleep 1; import -window root "{shots}"; done'
                 subprocess.Popen(["sh", "-c", loop])
 
         cb_result._write_combined = write_combined

@@ -56,7 +56,9 @@ def card(scene: celbound.Scene, material: int, centre, size: float, angle: float
     p = np.array([[-h, 0, -h], [h, 0, -h], [h, 0, h], [-h, 0, h]], dtype=float)
     uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
     m = prim.transform(centre, rotation_z=angle)
-    mesh = scene.add_mesh(p, np.array([[0, 1, 2], [0, 2, 3]]), normals=np.tile([0.0, -1.0, 0.0], (4, 1)), uvs=uv)
+    mesh = scene.add_mesh(
+        p, np.array([[0, 1, 2], [0, 2, 3]]), normals=np.tile([0.0, -1.0, 0.0], (4, 1)), uvs=uv
+    )
     scene.add_instance(mesh, transform=m, materials=[material])
 
 
@@ -72,14 +74,23 @@ def build(coloured: bool) -> celbound.Scene:
     p, t, n = prim.plane(30.0)
     scene.add_instance(scene.add_mesh(p, t, normals=n), materials=[ground])
     add_vrm(scene, body)
-    for x, y, z, s, a in ((-1.3, 0.4, 0.9, 1.2, 0.3), (1.25, 0.2, 0.75, 1.0, -0.4), (-0.6, 1.2, 1.5, 1.4, 0.1),
-                          (0.9, 1.1, 1.6, 1.3, -0.2), (1.7, -0.6, 0.5, 0.8, 0.8)):
+    for x, y, z, s, a in (
+        (-1.3, 0.4, 0.9, 1.2, 0.3),
+        (1.25, 0.2, 0.75, 1.0, -0.4),
+        (-0.6, 1.2, 1.5, 1.4, 0.1),
+        (0.9, 1.1, 1.6, 1.3, -0.2),
+        (1.7, -0.6, 0.5, 0.8, 0.8),
+    ):
         card(scene, leaves, (x, y, z), s, a)
     pane = scene.add_mesh(*prim.plane(0.7)[:2])
-    scene.add_instance(pane, transform=prim.transform((-0.35, -1.0, 0.45)) @ _rot_x(math.pi / 2), materials=[glass])
+    scene.add_instance(
+        pane, transform=prim.transform((-0.35, -1.0, 0.45)) @ _rot_x(math.pi / 2), materials=[glass]
+    )
     if coloured:
         scene.add_light("sun", energy=3.2, color=(1.0, 0.62, 0.3), direction=(0.5, 0.7, -0.6))
-        scene.add_light("point", energy=450.0, color=(0.25, 0.45, 1.0), position=(-2.5, -2.0, 2.2), radius=0.1)
+        scene.add_light(
+            "point", energy=450.0, color=(0.25, 0.45, 1.0), position=(-2.5, -2.0, 2.2), radius=0.1
+        )
     else:
         scene.add_light("sun", energy=3.5, direction=(0.5, 0.7, -0.6))
     scene.set_camera(prim.look_at((0.4, -5.2, 1.6), (0.0, 0.0, 0.95)), lens=40.0)
@@ -94,7 +105,9 @@ def _rot_x(angle: float) -> np.ndarray:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "guide")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)

@@ -35,8 +35,12 @@ def parse() -> argparse.Namespace:
     p.add_argument("--scene", choices=("cube", "suzannes"), default="cube")
     p.add_argument("--output", required=True)
     p.add_argument("--screenshot", default="")
-    p.add_argument("--shading", choices=("RENDERED", "SOLID"), default="RENDERED",
-                   help="SOLID: the same orbit without Celbound (the window's own cost, a control)")
+    p.add_argument(
+        "--shading",
+        choices=("RENDERED", "SOLID"),
+        default="RENDERED",
+        help="SOLID: the same orbit without Celbound (the window's own cost, a control)",
+    )
     return p.parse_args(argv)
 
 
@@ -48,7 +52,9 @@ def build_scene(kind: str) -> None:
             if ob.type == "MESH":
                 bpy.data.objects.remove(ob)
         for i in range(100):
-            bpy.ops.mesh.primitive_monkey_add(size=0.8, location=((i % 10) * 2.0 - 9.0, (i // 10) * 2.0 - 9.0, 0))
+            bpy.ops.mesh.primitive_monkey_add(
+                size=0.8, location=((i % 10) * 2.0 - 9.0, (i // 10) * 2.0 - 9.0, 0)
+            )
             ob = bpy.context.object
             ob.modifiers.new("Subdivision", "SUBSURF").levels = 2
             ob.modifiers["Subdivision"].render_levels = 2
@@ -268,7 +274,7 @@ def main() -> None:
     build_scene(args.scene)
     m = Measure(args)
     bpy.app.timers.register(m.heartbeat, first_interval=HEARTBEAT, persistent=True)
-    bpy.app.timers.register(m.tick, first_interval=float(os.environ.get('CELBOUND_MEASURE_DELAY', '8')))
+    bpy.app.timers.register(m.tick, first_interval=float(os.environ.get("CELBOUND_MEASURE_DELAY", "8")))
 
 
 main()

@@ -115,7 +115,9 @@ def material_alpha_mode(material: Any) -> tuple[str, float]:
     method = getattr(material, "surface_render_method", None)
     if method is not None:
         return ("blend" if method == "BLENDED" else "dithered"), threshold
-    mode = {"CLIP": "clip", "HASHED": "hashed", "BLEND": "blend"}.get(getattr(material, "blend_method", "OPAQUE"), "opaque")
+    mode = {"CLIP": "clip", "HASHED": "hashed", "BLEND": "blend"}.get(
+        getattr(material, "blend_method", "OPAQUE"), "opaque"
+    )
     return mode, threshold
 
 

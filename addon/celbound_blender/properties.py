@@ -445,8 +445,7 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         precision=3,
         step=1,
         description="Width, in lighting units, of a smooth ramp centred on each band edge (0: hard edges) "
-        "(lighting units). "
-        + _SAME_PRUNED,
+        "(lighting units). " + _SAME_PRUNED,
     )
     use_specular: BoolProperty(
         name="Specular",
@@ -462,8 +461,7 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         max=math.pi / 2.0,
         description="Angular radius of the specular band: where the normal is within this angle of the "
         "half-vector, a light lights the point unshadowed and its direct light reaches the threshold "
-        "(angle, degrees in the UI). "
-        + _SAME_PRUNED,
+        "(angle, degrees in the UI). " + _SAME_PRUNED,
     )
     specular_threshold: FloatProperty(
         name="Threshold",
@@ -472,8 +470,7 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         soft_max=1.0,
         precision=3,
         description="The least direct light (lighting units) of the light that makes the specular band "
-        "(lighting units). "
-        + _SAME_PRUNED,
+        "(lighting units). " + _SAME_PRUNED,
     )
     specular_color: _color(
         "Color",
@@ -494,15 +491,13 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         max=1.0,
         subtype="FACTOR",
         description="The rim band covers the surface where n·v (normal towards eye) is at most this (n·v, "
-        "0-1). "
-        + _SAME_PRUNED,
+        "0-1). " + _SAME_PRUNED,
     )
     rim_color: _color(
         "Color",
         (1.0, 1.0, 1.0),
         description="The rim band's colour: it replaces the band colour (a specular band wins over it) "
-        "(linear RGB, 0-1). "
-        + _SAME_PRUNED,
+        "(linear RGB, 0-1). " + _SAME_PRUNED,
     )
     rim_facing_light: BoolProperty(
         name="Facing Light",
@@ -513,8 +508,7 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         "Color",
         (1.0, 1.0, 1.0),
         description="Emission colour: colour times strength is added to the pixel; it does not light "
-        "other surfaces (linear RGB, 0-1). "
-        + _SAME_PRUNED,
+        "other surfaces (linear RGB, 0-1). " + _SAME_PRUNED,
     )
     emission_strength: FloatProperty(
         name="Strength",
@@ -534,8 +528,7 @@ class CelboundMaterialSettings(bpy.types.PropertyGroup):
         default=False,
         description="A shell around this material's faces, pushed out along smoothed normals and seen "
         "only from inside: a line around silhouettes that hard edges do not break. Seen by camera rays "
-        "only (it casts no shadows and lights nothing). Works with the edge lines. "
-        + _SAME_PRUNED,
+        "only (it casts no shadows and lights nothing). Works with the edge lines. " + _SAME_PRUNED,
     )
     hull_width_unit: EnumProperty(
         name="Width Unit",

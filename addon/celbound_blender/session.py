@@ -85,6 +85,11 @@ def light_preview(desc: SceneDescription) -> None:
     transform = np.eye(4)
     transform[:3, 0], transform[:3, 1], transform[:3, 2] = x, np.cross(z, x), z
     desc.lights.append(
-        LightData(type="sun", transform=transform, energy=PREVIEW_SUN_STRENGTH, color=(1.0, 1.0, 1.0),
-                  params={"angle": 0.05})  # fmt: skip
+        LightData(
+            type="sun",
+            transform=transform,
+            energy=PREVIEW_SUN_STRENGTH,
+            color=(1.0, 1.0, 1.0),
+            params={"angle": 0.05},
+        )  # fmt: skip
     )

@@ -228,7 +228,9 @@ class RENDER_PT_celbound_pruning(CelboundPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(cb, "pruning")
-        suspended_by = result.pruning_suspended_reason(context.scene, result.lighting_pass_enabled(context.view_layer))
+        suspended_by = result.pruning_suspended_reason(
+            context.scene, result.lighting_pass_enabled(context.view_layer)
+        )
         if suspended_by:
             layout.label(text="Suspended by " + suspended_by, icon="INFO")
         col = layout.column()

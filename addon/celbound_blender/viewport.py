@@ -357,13 +357,13 @@ class ViewportSession:
         settings_key = key_of(full)
         cached = self._pass_settings
         if cached is None or cached[0] != settings_key:
-            passes = [Pass(d, w, h, full if d == 1 else at(w, h)) for d, w, h in pass_sizes(key.width, key.height)]
+            passes = [
+                Pass(d, w, h, full if d == 1 else at(w, h)) for d, w, h in pass_sizes(key.width, key.height)
+            ]
             self._pass_settings = cached = (settings_key, passes)
         return cached
 
-    def request(
-        self, key: ViewKey, view: Any, projection: Any, settings_key: str, passes: list[Pass]
-    ) -> int:
+    def request(self, key: ViewKey, view: Any, projection: Any, settings_key: str, passes: list[Pass]) -> int:
         """Hands a job to the worker (starting it on first use) unless it would render what the last one
         did; its generation, or 0 when there was nothing new to render."""
         if not self.needs_job(key, settings_key):

@@ -22,7 +22,9 @@ class SceneRecorder:
     world: dict[str, Any] = field(default_factory=dict)
     camera: dict[str, Any] = field(default_factory=dict)
 
-    def add_mesh(self, positions, triangles, normals=None, uvs=None, material_indices=None, colors=None) -> int:
+    def add_mesh(
+        self, positions, triangles, normals=None, uvs=None, material_indices=None, colors=None
+    ) -> int:
         copy = lambda a: None if a is None else np.array(a)  # noqa: E731
         self.meshes.append(
             dict(

@@ -157,7 +157,9 @@ def rgba_mix(nt, blend: str = "MIX"):
     and its colour result socket)."""
     node = nt.nodes.new("ShaderNodeMix")
     node.data_type, node.blend_type = "RGBA", blend
-    return {s.identifier: s for s in node.inputs}, next(s for s in node.outputs if s.identifier == "Result_Color")
+    return {s.identifier: s for s in node.inputs}, next(
+        s for s in node.outputs if s.identifier == "Result_Color"
+    )
 
 
 def near_steps(values, threshold: float) -> np.ndarray:

@@ -80,7 +80,11 @@ def render_in_blender(tmp_path: Path, setup: str, analyse: str, timeout: float =
     """Renders a scene with the CELBOUND engine in Debian's ``blender -b`` (:func:`run_blender`) to a 32-bit
     RGBA EXR: ``setup`` builds the scene (``bpy``, ``np`` and ``scene`` are there), ``analyse`` fills the
     dict ``out`` from ``px``, the EXR's (H, W, 4) float pixels, top row first; ``out`` comes back."""
-    script, result, exr = tmp_path / "blender_script.py", tmp_path / "blender_result.json", tmp_path / "celbound.exr"
+    script, result, exr = (
+        tmp_path / "blender_script.py",
+        tmp_path / "blender_result.json",
+        tmp_path / "celbound.exr",
+    )
     script.write_text(
         f"""
 import bpy, json, sys, numpy as np

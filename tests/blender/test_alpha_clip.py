@@ -157,4 +157,6 @@ out["wall"] = img[4, 4].tolist()
     assert out["mode"] == "blend", out
     assert out["dark"] == 0.0 and out["spread"] < 1e-4, out
     inner, wall = np.array(out["inner"]), np.array(out["wall"])
-    assert inner[2] > inner[0] + 0.1 and inner[0] < wall[0] - 0.2, out  # bluer and darker in red than the wall
+    assert inner[2] > inner[0] + 0.1 and inner[0] < wall[0] - 0.2, (
+        out
+    )  # bluer and darker in red than the wall

@@ -492,7 +492,9 @@ out["expected_warm"] = [c * t for c, t in zip((1.0, 0.2, 0.2), light.temperature
         assert abs(out["ratios"][name] / cycles - 1.0) < 0.005, (name, out["ratios"][name], cycles)
     assert np.allclose(out["warm"], out["expected_warm"], rtol=1e-6), out
     # Cycles' 3000 K white sun: (0.56367, 0.26874, 0.08665) / 0.31831 per channel.
-    assert np.allclose(np.asarray(out["expected_warm"]) / (1.0, 0.2, 0.2), (1.7708, 0.8443, 0.2722), atol=2e-3), out
+    assert np.allclose(
+        np.asarray(out["expected_warm"]) / (1.0, 0.2, 0.2), (1.7708, 0.8443, 0.2722), atol=2e-3
+    ), out
 
 
 @needs_bpy
@@ -559,7 +561,9 @@ out["hue"] = (img / np.maximum(img.sum(axis=-1, keepdims=True), 1e-6)).mean(axis
     )
     assert out["camera_visible"] == {"Cube": False, "Plane": True, "Sphere": True}, out
     assert out["objects"] == [3, 2], out
-    assert abs(out["shadowed"][1] - out["shadowed"][0]) < 0.2 * out["shadowed"][0], out  # the cube's shadow stays
+    assert abs(out["shadowed"][1] - out["shadowed"][0]) < 0.2 * out["shadowed"][0], (
+        out
+    )  # the cube's shadow stays
     assert out["materials"] == ["Override"], out
     assert np.allclose(out["hue"], np.array([0.9, 0.9, 0.1]) / 1.9, atol=0.02), out
 
@@ -666,7 +670,11 @@ out["centre"] = result.image[24, 24, :3].tolist()
     ghost = out["materials"]["Ghost"]
     assert ghost["base"] == [0.0, 0.0, 0.0] and abs(ghost["alpha"] - 0.5) < 1e-6, out
     assert np.allclose(out["centre"], 0.75 * np.array([1.0, 0.6, 0.1]), atol=0.01), out
-    for name, color in (("Glass", (0.1, 0.2, 0.9)), ("Glossy", (0.9, 0.1, 0.1)), ("Refraction", (0.1, 0.9, 0.1))):
+    for name, color in (
+        ("Glass", (0.1, 0.2, 0.9)),
+        ("Glossy", (0.9, 0.1, 0.1)),
+        ("Refraction", (0.1, 0.9, 0.1)),
+    ):
         assert np.allclose(out["materials"][name]["base"], color, atol=1e-6), (name, out)
 
 

@@ -98,7 +98,10 @@ def test_broken_object_is_skipped_with_a_warning(tmp_path):
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert (tmp_path / "bad_0001.png").exists()
-    assert "Celbound: object 'Broken' skipped: mesh 'Broken': vertex positions are not finite" in proc.stdout + proc.stderr
+    assert (
+        "Celbound: object 'Broken' skipped: mesh 'Broken': vertex positions are not finite"
+        in proc.stdout + proc.stderr
+    )
 
 
 INSTANCES = """
@@ -136,7 +139,9 @@ def test_geometry_nodes_instances_render_without_leaking(tmp_path):
     script.write_text(INSTANCES.format(path=blend))
     made = run_blender(["--python", str(script)])
     assert blend.exists(), made.stdout + made.stderr
-    proc = run_blender([str(blend), "-E", "CELBOUND", "-o", str(tmp_path / "inst_####"), "-F", "PNG", "-f", "1"])
+    proc = run_blender(
+        [str(blend), "-E", "CELBOUND", "-o", str(tmp_path / "inst_####"), "-F", "PNG", "-f", "1"]
+    )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "Not freed memory blocks" not in proc.stdout + proc.stderr, (proc.stdout + proc.stderr)[-2000:]
     size, colors = png_size_and_colors(tmp_path / "inst_0001.png")

@@ -664,7 +664,9 @@ out["volume"] = [list(v.lo), list(v.hi), list(v.resolution), res.stats["indirect
     assert probes > 0 and bounce_rays == 0 and volumes == 0
     assert out["path"][0] == 0 and out["path"][1] > 0
     lo, hi, resolution, grids = out["volume"]
-    assert lo == pytest.approx([-2.0, -2.0, -0.5], abs=1e-5) and hi == pytest.approx([2.0, 2.0, 2.5], abs=1e-5)
+    assert lo == pytest.approx([-2.0, -2.0, -0.5], abs=1e-5) and hi == pytest.approx(
+        [2.0, 2.0, 2.5], abs=1e-5
+    )
     assert resolution == [5, 6, 3] and grids == 2
 
 

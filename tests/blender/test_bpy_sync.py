@@ -79,7 +79,9 @@ def test_moving_one_of_100_suzannes_reexports_nothing_else(tmp_path):
         assert step["core"] == "1 moved" and step["instances_moved"] == ["Suzanne.042"], step
         assert step["same"], "the moved core scene renders as one built afresh"
     # A material edit re-exports that material only (the core scene is built again from the kept meshes).
-    assert material["materials_exported"] == 1 and material["meshes_read"] == 0 and material["core"] == "rebuilt"
+    assert (
+        material["materials_exported"] == 1 and material["meshes_read"] == 0 and material["core"] == "rebuilt"
+    )
     assert material["same"]
     # A mesh edit reads that object's mesh alone; its instance gets the new mesh in the kept core scene.
     assert mesh["meshes_read"] == 1 and mesh["meshes_exported"] == 1 and mesh["materials_exported"] == 0
@@ -90,9 +92,13 @@ def test_moving_one_of_100_suzannes_reexports_nothing_else(tmp_path):
         assert step["meshes_read"] == 0 and step["meshes_exported"] == 0 and step["core"] == "relit", step
         assert step["same"], "the relit core scene renders as one built afresh"
     assert out["same_object"]
-    print(f"100 Suzannes, one moved: sync {move['t_sync'] * 1000:.1f} ms, edit + render {move['t_render'] * 1000:.1f} ms")
-    print(f"100 Suzannes, edit + render: light {light['t_render'] * 1000:.1f} ms (relit), material "
-          f"{material['t_render'] * 1000:.1f} ms (rebuilt)")
+    print(
+        f"100 Suzannes, one moved: sync {move['t_sync'] * 1000:.1f} ms, edit + render {move['t_render'] * 1000:.1f} ms"
+    )
+    print(
+        f"100 Suzannes, edit + render: light {light['t_render'] * 1000:.1f} ms (relit), material "
+        f"{material['t_render'] * 1000:.1f} ms (rebuilt)"
+    )
 
 
 F12 = """

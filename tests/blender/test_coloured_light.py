@@ -101,4 +101,7 @@ out = {"lit": chroma(bright).mean(axis=0).tolist(), "n": int(len(bright))}
 """
     out = render_in_blender(tmp_path, setup, analyse)
     assert out["n"] > 200, out
-    assert close(out["lit"], luminance_chroma([s * 3.0 * math.cos(0.6) / math.pi + w * 0.3 for s, w in zip(SUN, WORLD)])), out
+    assert close(
+        out["lit"],
+        luminance_chroma([s * 3.0 * math.cos(0.6) / math.pi + w * 0.3 for s, w in zip(SUN, WORLD)]),
+    ), out

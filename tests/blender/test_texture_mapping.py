@@ -131,6 +131,8 @@ out["warnings"] = list(desc.warnings)
         tmp_path,
     )
     warnings = out["warnings"]
-    assert any("'Both'" in w and "different UV maps" in w and "'(render UV map)' is used" in w for w in warnings), warnings
+    assert any(
+        "'Both'" in w and "different UV maps" in w and "'(render UV map)' is used" in w for w in warnings
+    ), warnings
     assert any("'Missing'" in w and "'NoSuchMap'" in w for w in warnings), warnings
     assert not any("'Fine'" in w for w in warnings), warnings

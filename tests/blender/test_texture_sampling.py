@@ -59,6 +59,8 @@ out["fractions"] = fractions
         tmp_path,
         timeout=600,
     )
-    print("fraction of pixels within 0.05 of Cycles (closest+repeat, linear, closest+clip):", out["fractions"])
+    print(
+        "fraction of pixels within 0.05 of Cycles (closest+repeat, linear, closest+clip):", out["fractions"]
+    )
     assert out["sampling"] == [["closest", "clip"], ["closest", "repeat"], ["linear", "repeat"]], out
     assert min(out["fractions"]) >= 0.97, out["fractions"]

@@ -155,7 +155,11 @@ out["math"] = [math_between.thresholds, math_between.warning]
         tmp_path,
     )
     thresholds, shade, base, has_texture, warning = out["textured"]
-    assert np.allclose(thresholds, [0.3]) and np.allclose(shade, (0.2, 0.2, 0.6)) and np.allclose(base, (0.8, 0.8, 1.0))
+    assert (
+        np.allclose(thresholds, [0.3])
+        and np.allclose(shade, (0.2, 0.2, 0.6))
+        and np.allclose(base, (0.8, 0.8, 1.0))
+    )
     assert has_texture and warning is None, out
     thresholds, shade, base, no_texture = out["tinted"]
     assert np.allclose(shade, (0.1, 0.2, 0.6)) and np.allclose(base, (0.4, 0.8, 1.0)) and no_texture, out

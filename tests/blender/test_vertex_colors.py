@@ -116,7 +116,9 @@ scene.view_settings.view_transform = "Standard"
 w = bpy.data.worlds.new("W"); w.color = (0, 0, 0); scene.world = w
 {SCENE.format(mix="MIX_RGB", domain="POINT")}
 """
-    out = render_in_blender(tmp_path, setup, f'out["probes"] = [px[r, c, :3].tolist() for r, c in {PROBES!r}]')
+    out = render_in_blender(
+        tmp_path, setup, f'out["probes"] = [px[r, c, :3].tolist() for r, c in {PROBES!r}]'
+    )
     got = out["probes"]
     want = [expected(r, c) for r, c in PROBES]
     diff = np.abs(ratio(got) - ratio(want)).max()

@@ -61,7 +61,9 @@ def test_view_change_needs_job():
 def test_sync_recalc_tags_what_changed():
     """The objects whose geometry changed and the mesh datablocks that did are read again, every other
     object's mesh is kept unread (the viewport's tracked map); a material by its name."""
-    moved = NS(id=NS(id_type="OBJECT", type="MESH", name="A"), is_updated_geometry=False, is_updated_transform=True)
+    moved = NS(
+        id=NS(id_type="OBJECT", type="MESH", name="A"), is_updated_geometry=False, is_updated_transform=True
+    )
     edited = NS(id=NS(id_type="OBJECT", type="MESH", name="B"), is_updated_geometry=True)
     mesh = NS(id=NS(id_type="MESH", name="MeshC"), is_updated_geometry=True)
     material = NS(id=NS(id_type="MATERIAL", name="M", name_full="M"), is_updated_geometry=False)
@@ -101,7 +103,9 @@ def test_scene_edit_moves_only_what_moved():
     assert later.after(edit).moves.keys() == {0, 1} and later.after(sync.SceneEdit(a, True)).rebuild
     # A light or the world edited: set again in the kept scene, not a rebuild; kept across skipped jobs.
     lit = description([np.eye(4), moved])
-    lit.lights = [NS(type="SUN", energy=2.0, color=(1, 1, 1), params={}, cast_shadows=True, transform=np.eye(4))]
+    lit.lights = [
+        NS(type="SUN", energy=2.0, color=(1, 1, 1), params={}, cast_shadows=True, transform=np.eye(4))
+    ]
     relit = sync.scene_edit(b, lit)
     assert not relit.rebuild and relit.relight and relit.summary == "relit"
     dim = description([np.eye(4), moved])
@@ -150,7 +154,9 @@ class FakeCore:
             if cancel():
                 raise CancelledError("cancelled")
             self.renders.append((scene, settings.width))
-            return NS(image=np.full((settings.height, settings.width, 4), settings.width, np.float32), stats={})
+            return NS(
+                image=np.full((settings.height, settings.width, 4), settings.width, np.float32), stats={}
+            )
         finally:
             self.rendering = False
 

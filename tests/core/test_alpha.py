@@ -26,7 +26,9 @@ def hole_texture(n: int = 8) -> np.ndarray:
     return tex
 
 
-def quad_scene(alpha_mode="clip", *, quad_origin=(-2.0, -2.0, 1.0), quad_size=4.0, sun=None, alpha=1.0, **material):
+def quad_scene(
+    alpha_mode="clip", *, quad_origin=(-2.0, -2.0, 1.0), quad_size=4.0, sun=None, alpha=1.0, **material
+):
     """A red ground at z = 0 and, over it, a white quad with a square hole in its texture's alpha; seen from
     straight above by an orthographic camera 8 units wide."""
     scene = celbound.Scene()
@@ -113,7 +115,9 @@ def test_blend_shadows_clip_at_the_threshold():
 def test_blend_composites_front_to_back():
     a = 0.25
     front = render(quad_scene("opaque")).image
-    behind = render(quad_scene("opaque", alpha=0.0, quad_origin=(-2.0, -2.0, -5.0))).image  # quad under the ground
+    behind = render(
+        quad_scene("opaque", alpha=0.0, quad_origin=(-2.0, -2.0, -5.0))
+    ).image  # quad under the ground
     blended = render(quad_scene("blend", alpha=a)).image
     rim = pixel_of(-1.5, 1.5)
     np.testing.assert_allclose(blended[rim], a * front[rim] + (1 - a) * behind[rim], rtol=1e-5, atol=1e-6)
@@ -194,7 +198,11 @@ def random_alpha_scene(seed: int) -> celbound.Scene:
         p, t, n = random_mesh(rng)
         meshes.append(
             scene.add_mesh(
-                p, t, normals=n, uvs=rng.uniform(0, 1, size=(len(p), 2)), material_indices=rng.integers(0, 3, len(t))
+                p,
+                t,
+                normals=n,
+                uvs=rng.uniform(0, 1, size=(len(p), 2)),
+                material_indices=rng.integers(0, 3, len(t)),
             )
         )
     for _ in range(int(rng.integers(2, 10))):
@@ -272,7 +280,9 @@ def test_irradiance_cache_probe_rays_see_through_holes():
     results = {}
     for mode in ("opaque", "clip"):
         scene = quad_scene(mode, quad_origin=(-10.0, -10.0, 2.0), quad_size=20.0, sun=(0.2, 0.1, -1.0))
-        results[mode] = render(scene, bounces=1, indirect="cache", shadows=True, lighting_pass=True, pruning="off")
+        results[mode] = render(
+            scene, bounces=1, indirect="cache", shadows=True, lighting_pass=True, pruning="off"
+        )
     assert not np.array_equal(results["opaque"].image, results["clip"].image)
 
 

@@ -426,7 +426,14 @@ def _bounce_scene_render(
         scene.add_light("sun", direction=(0.0, 0.0, -1.0), energy=math.pi)
     set_ortho_camera(scene, look_at((8.0, 1.0, 4.0), (0.0, 0.0, 1.5)), 7.0)
     settings = analytic_settings(
-        96, 96, quantizer="tau", tau=TAU, shadows=True, bounces=bounces, bounce_samples=samples, seed=seed,
+        96,
+        96,
+        quantizer="tau",
+        tau=TAU,
+        shadows=True,
+        bounces=bounces,
+        bounce_samples=samples,
+        seed=seed,
         indirect=indirect,
     )
     return celbound.render(scene, settings)
@@ -461,7 +468,9 @@ def test_cached_bounce_lights_wall_in_shadow_as_the_path_estimate_does():
     L_cache = cached.passes["band"][wall] * TAU
     assert L_cache.mean() == pytest.approx(L_ref.mean(), rel=0.15)
     assert cached.stats["rays_bounce"] == 0 and cached.stats["indirect_probes"] > 0
-    np.testing.assert_array_equal(cached.passes["band"], _bounce_scene_render(1, indirect="cache", seed=8).passes["band"])
+    np.testing.assert_array_equal(
+        cached.passes["band"], _bounce_scene_render(1, indirect="cache", seed=8).passes["band"]
+    )
 
 
 def test_bounce_is_deterministic_and_depends_on_seed():

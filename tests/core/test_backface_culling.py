@@ -16,7 +16,9 @@ def sphere_in_a_shell(shell: bool, culling: bool = True) -> celbound.Scene:
     scene = celbound.Scene()
     red = scene.add_material(base_color=(0.9, 0.3, 0.2))
     grey = scene.add_material(base_color=(0.7, 0.7, 0.7))
-    ink = scene.add_material(base_color=(0.0, 0.0, 0.0), shade_color=(0.0, 0.0, 0.0), backface_culling=culling)
+    ink = scene.add_material(
+        base_color=(0.0, 0.0, 0.0), shade_color=(0.0, 0.0, 0.0), backface_culling=culling
+    )
     p, t, _ = prim.plane(12.0)
     scene.add_instance(scene.add_mesh(p, t), materials=[grey])
     p, t, n = prim.uv_sphere(1.0, 48, 24)
@@ -51,7 +53,11 @@ def test_a_hand_made_inverted_hull_draws_an_outline_and_shadows_nothing_of_its_o
 
 def test_culling_keeps_pruning_exact_and_every_traversal_alike():
     scene = sphere_in_a_shell(True)
-    for kw in (dict(bands=2, bounces=0), dict(bands=3, bounces=1), dict(bands=3, bounces=1, indirect="path", bounce_samples=4)):
+    for kw in (
+        dict(bands=2, bounces=0),
+        dict(bands=3, bounces=1),
+        dict(bands=3, bounces=1, indirect="path", bounce_samples=4),
+    ):
         off = render(scene, width=64, height=48, pruning="off", **kw)
         assert_identical(off, render(scene, width=64, height=48, pruning="exact", **kw))
         assert_identical(off, render(scene, width=64, height=48, pruning="off", packets=False, **kw))

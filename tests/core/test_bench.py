@@ -33,9 +33,23 @@ def test_speckle_table_is_made():
     """`python -m celbound.bench.speckle` (issue #15's islands against a converged reference), tiny."""
     run = subprocess.run(
         [
-            sys.executable, "-m", "celbound.bench.speckle", "--scenes", "pan",
-            "--width", "96", "--height", "54", "--reference-samples", "2", "--reference-seeds", "2",
-            "--cache-variants", ";indirect_rays=16", "--objects", "2",
+            sys.executable,
+            "-m",
+            "celbound.bench.speckle",
+            "--scenes",
+            "pan",
+            "--width",
+            "96",
+            "--height",
+            "54",
+            "--reference-samples",
+            "2",
+            "--reference-seeds",
+            "2",
+            "--cache-variants",
+            ";indirect_rays=16",
+            "--objects",
+            "2",
         ],  # fmt: skip
         capture_output=True,
         text=True,

@@ -21,8 +21,15 @@ def coloured_scene(world=(0.1, 0.2, 0.5)) -> celbound.Scene:
     add_object(scene, positions, triangles, normals=normals)
     scene.add_light("sun", direction=(0.4, 0.3, -1.0), energy=3.0, color=(1.0, 0.55, 0.15))
     scene.add_light("point", position=(-3.0, -2.0, 3.0), energy=400.0, color=(0.2, 0.4, 1.0))
-    scene.add_light("area", position=(2.0, -3.0, 2.5), direction=(-0.5, 0.8, -0.6), energy=300.0,
-                    color=(0.3, 1.0, 0.3), size=1.5, shape="disk")
+    scene.add_light(
+        "area",
+        position=(2.0, -3.0, 2.5),
+        direction=(-0.5, 0.8, -0.6),
+        energy=300.0,
+        color=(0.3, 1.0, 0.3),
+        size=1.5,
+        shape="disk",
+    )
     scene.set_world(color=world, strength=0.4)
     scene.set_camera(prim.look_at(np.array([0.0, -9.0, 5.0]), (0, 0, 0.5)), lens=35.0)
     return scene
@@ -31,7 +38,12 @@ def coloured_scene(world=(0.1, 0.2, 0.5)) -> celbound.Scene:
 def test_exact_equals_off_with_coloured_lights_and_world():
     scene = coloured_scene()
     pruned = 0
-    for kw in (dict(bands=2, bounces=0, shadows=False), dict(bands=3, bounces=0), dict(bands=2, bounces=1, bounce_samples=8), dict(quantizer="tau", tau=0.2)):
+    for kw in (
+        dict(bands=2, bounces=0, shadows=False),
+        dict(bands=3, bounces=0),
+        dict(bands=2, bounces=1, bounce_samples=8),
+        dict(quantizer="tau", tau=0.2),
+    ):
         off = render(scene, width=96, height=72, pruning="off", **kw)
         exact = render(scene, width=96, height=72, pruning="exact", **kw)
         assert_identical(off, exact)

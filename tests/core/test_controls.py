@@ -263,13 +263,19 @@ def test_band_colors_give_each_band_its_colour():
     verts, tris, normals = prim.uv_sphere(1.0)
     scene.add_instance(scene.add_mesh(verts, tris, normals=normals), materials=[mat])
     scene.add_light("sun", direction=(0.5, 0.3, -1.0), energy=3.0)
-    scene.set_camera(prim.look_at(np.array([0.0, 0.0, 5.0]), (0, 0, 0), up=(0, 1, 0)), type="orthographic", ortho_scale=2.4)
+    scene.set_camera(
+        prim.look_at(np.array([0.0, 0.0, 5.0]), (0, 0, 0), up=(0, 1, 0)), type="orthographic", ortho_scale=2.4
+    )
     r = render(scene, width=48, height=48, bounces=0, outline=False)
     band = r.passes["band"]
     for b, colour in enumerate(palette):
         assert np.count_nonzero(band == b) > 20
-        np.testing.assert_allclose(r.image[band == b][:, :3], np.broadcast_to(colour, (np.count_nonzero(band == b), 3)), atol=1e-6)
-    assert_identical(render(scene, width=48, height=48, pruning="off"), render(scene, width=48, height=48, pruning="exact"))
+        np.testing.assert_allclose(
+            r.image[band == b][:, :3], np.broadcast_to(colour, (np.count_nonzero(band == b), 3)), atol=1e-6
+        )
+    assert_identical(
+        render(scene, width=48, height=48, pruning="off"), render(scene, width=48, height=48, pruning="exact")
+    )
     for bad in ([(1.0, 0.0, 0.0)], [(1.0, 0.0, float("nan")), (0, 0, 0)], [(-1.0, 0.0, 0.0), (0, 0, 0)]):
         with pytest.raises(ValueError, match="band_colors"):
             scene.add_material(band_colors=bad)

@@ -16,8 +16,12 @@ from .test_pruning import render
 def scene_with(emission_strength):
     scene = celbound.Scene()
     white = scene.add_material(base_color=(1.0, 1.0, 1.0))
-    glow = scene.add_material(base_color=(0.0, 0.0, 0.0), shade_color=(0.0, 0.0, 0.0),
-                              emission_color=(0.8, 0.3, 0.1), emission_strength=emission_strength)
+    glow = scene.add_material(
+        base_color=(0.0, 0.0, 0.0),
+        shade_color=(0.0, 0.0, 0.0),
+        emission_color=(0.8, 0.3, 0.1),
+        emission_strength=emission_strength,
+    )
     p, t, n, _ = plane(6.0)
     scene.add_instance(scene.add_mesh(p, t, normals=n), object_id=1, materials=[white])
     p, t, n = uv_sphere(1.0, center=(0.0, 0.0, 1.0), n_lon=48, n_lat=24)
@@ -33,9 +37,12 @@ def test_emission_only_material_shows_its_emission_and_lights_nothing():
     glowing, dark = render(scene_with(2.0), **kw), render(scene_with(0.0), **kw)
     sphere = glowing.passes["object"] == 2
     assert sphere.sum() > 500
-    np.testing.assert_allclose(glowing.image[sphere][:, :3], np.broadcast_to((1.6, 0.6, 0.2), (sphere.sum(), 3)),
-                               rtol=1e-6)
-    np.testing.assert_array_equal(glowing.image[~sphere], dark.image[~sphere])  # the plane gets no light from it
+    np.testing.assert_allclose(
+        glowing.image[sphere][:, :3], np.broadcast_to((1.6, 0.6, 0.2), (sphere.sum(), 3)), rtol=1e-6
+    )
+    np.testing.assert_array_equal(
+        glowing.image[~sphere], dark.image[~sphere]
+    )  # the plane gets no light from it
 
 
 def test_an_emission_texture_multiplies_the_emission_where_it_is_read_and_exact_equals_off():
@@ -49,8 +56,12 @@ def test_an_emission_texture_multiplies_the_emission_where_it_is_read_and_exact_
     def scene(emission_texture, transform=None):
         s = celbound.Scene()
         glow = s.add_material(
-            base_color=(0.2, 0.2, 0.2), emission_color=(0.5, 0.5, 0.5), emission_strength=2.0,
-            emission_texture=emission_texture, texture_interpolation="closest", texture_transform=transform,
+            base_color=(0.2, 0.2, 0.2),
+            emission_color=(0.5, 0.5, 0.5),
+            emission_strength=2.0,
+            emission_texture=emission_texture,
+            texture_interpolation="closest",
+            texture_transform=transform,
         )
         p, t, n, uv = plane(1.0)
         s.add_instance(s.add_mesh(p, t, normals=n, uvs=uv), object_id=1, materials=[glow])

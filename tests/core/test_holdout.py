@@ -52,7 +52,12 @@ def test_holdout_with_antialiasing_blends_alpha():
 
 def test_exact_equals_off_with_a_holdout():
     scene = holdout_scene(True)
-    for kw in (dict(bands=2, bounces=0), dict(bands=3, bounces=1, bounce_samples=8, indirect="path"),
-               dict(bands=3, antialias=2)):
-        assert_identical(render(scene, width=80, height=60, pruning="off", **kw),
-                         render(scene, width=80, height=60, pruning="exact", **kw))
+    for kw in (
+        dict(bands=2, bounces=0),
+        dict(bands=3, bounces=1, bounce_samples=8, indirect="path"),
+        dict(bands=3, antialias=2),
+    ):
+        assert_identical(
+            render(scene, width=80, height=60, pruning="off", **kw),
+            render(scene, width=80, height=60, pruning="exact", **kw),
+        )

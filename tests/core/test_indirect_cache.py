@@ -54,7 +54,10 @@ def test_same_bits_across_threads_and_processes():
     here = _hash(render(bs.scene, width=96, height=54, threads=2))
     for threads in (1, 3):
         out = subprocess.run(
-            [sys.executable, "-c", _PROCESS_SCRIPT.format(threads=threads)], capture_output=True, text=True, check=True
+            [sys.executable, "-c", _PROCESS_SCRIPT.format(threads=threads)],
+            capture_output=True,
+            text=True,
+            check=True,
         )
         assert out.stdout.strip() == here, f"threads={threads} in a fresh process"
 

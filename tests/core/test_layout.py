@@ -9,17 +9,41 @@ from pathlib import Path
 NATIVE = Path(__file__).resolve().parents[2] / "native"
 
 # The parts from the bottom up; a file may include headers of its own part and of the parts below.
-PARTS = ["base", "geometry", "accel", "scene", "bounds", "lighting", "indirect", "shade", "prune", "lines", "raster",
-         "render"]
+PARTS = [
+    "base",
+    "geometry",
+    "accel",
+    "scene",
+    "bounds",
+    "lighting",
+    "indirect",
+    "shade",
+    "prune",
+    "lines",
+    "raster",
+    "render",
+]
 
 # The public headers (native/include/celbound) and the part each belongs to.
 PUBLIC = {
-    "errors.hpp": "base", "poll.hpp": "base", "pixel_buffer.hpp": "base",
-    "geometry.hpp": "geometry", "cone.hpp": "geometry", "hit_order.hpp": "geometry", "settings.hpp": "geometry",
-    "bvh.hpp": "accel", "wide_bvh.hpp": "accel",
-    "camera.hpp": "scene", "light.hpp": "scene", "material.hpp": "scene", "mesh.hpp": "scene",
-    "scene.hpp": "scene", "texture.hpp": "scene",
-    "frame_caches.hpp": "render", "render.hpp": "render", "tile_progress.hpp": "render",
+    "errors.hpp": "base",
+    "poll.hpp": "base",
+    "pixel_buffer.hpp": "base",
+    "geometry.hpp": "geometry",
+    "cone.hpp": "geometry",
+    "hit_order.hpp": "geometry",
+    "settings.hpp": "geometry",
+    "bvh.hpp": "accel",
+    "wide_bvh.hpp": "accel",
+    "camera.hpp": "scene",
+    "light.hpp": "scene",
+    "material.hpp": "scene",
+    "mesh.hpp": "scene",
+    "scene.hpp": "scene",
+    "texture.hpp": "scene",
+    "frame_caches.hpp": "render",
+    "render.hpp": "render",
+    "tile_progress.hpp": "render",
 }
 
 MAX_LINES = 420
@@ -48,7 +72,9 @@ def part_of_file(path: Path) -> str:
 def test_every_public_header_and_source_folder_is_a_known_part() -> None:
     assert sorted(p.name for p in (NATIVE / "include" / "celbound").glob("*.hpp")) == sorted(PUBLIC)
     assert sorted(d.name for d in (NATIVE / "src").iterdir() if d.is_dir()) == sorted(PARTS)
-    assert not [p.name for p in (NATIVE / "src").iterdir() if p.is_file()], "every source lives in a part's folder"
+    assert not [p.name for p in (NATIVE / "src").iterdir() if p.is_file()], (
+        "every source lives in a part's folder"
+    )
 
 
 def test_no_part_includes_a_part_above_it() -> None:
@@ -70,6 +96,6 @@ def test_long_files_say_why() -> None:
         text = path.read_text()
         if text.count("\n") > MAX_LINES and "Longer than 400 lines" not in "\n".join(text.splitlines()[:12]):
             unexplained.append(f"{path.relative_to(NATIVE)}: {text.count(chr(10))} lines")
-    assert not unexplained, "files over ~400 lines without 'Longer than 400 lines: <why>' at the top:\n" + "\n".join(
-        unexplained
+    assert not unexplained, (
+        "files over ~400 lines without 'Longer than 400 lines: <why>' at the top:\n" + "\n".join(unexplained)
     )

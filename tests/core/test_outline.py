@@ -231,7 +231,9 @@ def test_a_material_edge_on_a_floor_seen_level_is_a_straight_line():
     m0, m1 = scene.add_material(base_color=GREY), scene.add_material(base_color=(0.3, 0.6, 0.9))
     lp, lt, _, _ = rect((-4.0, -4.0, 0.0), (4.0, 0.0, 0.0), (0.0, 8.0, 0.0))
     rp, rt, _, _ = rect((0.0, -4.0, 0.0), (4.0, 0.0, 0.0), (0.0, 8.0, 0.0))
-    add_object(scene, np.vstack([lp, rp]), np.vstack([lt, rt + 4]), materials=[m0, m1], material_indices=[0, 0, 1, 1])
+    add_object(
+        scene, np.vstack([lp, rp]), np.vstack([lt, rt + 4]), materials=[m0, m1], material_indices=[0, 0, 1, 1]
+    )
     scene.set_camera(look_at((0.37, -6.0, 4.0), (0.37, 0.0, 0.0)), lens=50.0)
     settings = outline_settings(320, 240, outline_depth=False, outline_normal=False, outline_object=False)
     outline = celbound.render(scene, settings).passes["outline"]

@@ -368,7 +368,9 @@ def test_pruning_saves_rays_without_changing_pixels():
     from celbound.demo import build_demo_scene
 
     scene = build_demo_scene()
-    kw = dict(width=160, height=90, bands=2, bounce_samples=8, indirect="path")  # the per-pixel bounce's branch and bound
+    kw = dict(
+        width=160, height=90, bands=2, bounce_samples=8, indirect="path"
+    )  # the per-pixel bounce's branch and bound
     off = render(scene, pruning="off", **kw)
     exact = render(scene, pruning="exact", **kw)
     assert_identical(off, exact)
@@ -416,8 +418,17 @@ def test_prune_pass_is_the_same_for_every_thread_count(seed):
     counters, and the image do not depend on the thread count (each render on a fresh copy, so the verdict
     cache starts empty every time)."""
     kw = dict(width=96, height=72, shadows=True, bounces=1, bounce_samples=4, seed=seed, pruning="exact")
-    keys = ("nodes_total", "nodes_visited", "nodes_pruned", "nodes_evaluated", "nodes_proven_lit",
-            "nodes_proven_shadowed", "shaft_tests", "pixels_proof_slack", "rays_shadow")
+    keys = (
+        "nodes_total",
+        "nodes_visited",
+        "nodes_pruned",
+        "nodes_evaluated",
+        "nodes_proven_lit",
+        "nodes_proven_shadowed",
+        "shaft_tests",
+        "pixels_proof_slack",
+        "rays_shadow",
+    )
     results = {threads: render(random_scene(seed), threads=threads, **kw) for threads in (1, 2, 4, 7)}
     one = results[1]
     assert one.stats["nodes_visited"] > 0 and one.stats["shaft_tests"] > 0
@@ -425,7 +436,6 @@ def test_prune_pass_is_the_same_for_every_thread_count(seed):
         assert_identical(one, r)
         for key in keys:
             assert r.stats[key] == one.stats[key], (threads, key)
-
 
 
 def _dense_spheres_scene(camera) -> celbound.Scene:
@@ -449,8 +459,15 @@ def _dense_spheres_scene(camera) -> celbound.Scene:
 _NEAR = prim.look_at((0.0, -3.2, 1.8), (0.0, 0.0, 1.0))
 _FAR = prim.look_at((0.0, -60.0, 30.0), (0.0, 0.0, 1.0))
 _DENSE_KW = dict(width=160, height=120, bands=2, shadows=True, bounces=0, pruning="exact")
-_PROOF_STATS = ("nodes_visited", "nodes_pruned", "pixels_pruned",
-                "pixels_proven_visibility", "rays_shadow", "shadow_rays_skipped", "pixels_shadow_rays")
+_PROOF_STATS = (
+    "nodes_visited",
+    "nodes_pruned",
+    "pixels_pruned",
+    "pixels_proven_visibility",
+    "rays_shadow",
+    "shadow_rays_skipped",
+    "pixels_shadow_rays",
+)
 
 
 def test_proofs_only_where_their_pixels_pay():
@@ -470,7 +487,9 @@ def test_proofs_only_where_their_pixels_pay():
     assert near["pixels_proven_visibility"] > 0.05 * near["pixels_shaded"]
 
 
-@pytest.mark.parametrize("first, second", [(_NEAR, _FAR), (_FAR, _NEAR)], ids=["near-then-far", "far-then-near"])
+@pytest.mark.parametrize(
+    "first, second", [(_NEAR, _FAR), (_FAR, _NEAR)], ids=["near-then-far", "far-then-near"]
+)
 def test_proofs_a_frame_uses_do_not_depend_on_earlier_frames(first, second):
     """Whether a node uses its proofs depends on this frame's pixels: after a close-up has proven nodes (or
     a distant view has left them untried), the next view's pixels use exactly the proofs a fresh render of

@@ -55,7 +55,9 @@ def test_instanced_scene_renders_the_same(camera):
     eye = look_at((7.0, -6.0, 4.0), (0.0, 0.0, 0.0))
     scene.set_camera(transform=eye, type=camera, lens=35.0, ortho_scale=9.0, shift_x=0.1)
     for tile_size, pruning, aa, threads in [(32, "exact", 0, 2), (7, "off", 2, 1), (64, "paper", 0, 2)]:
-        s = busy_settings(120, 80, tile_size=tile_size, pruning=pruning, antialias=aa, bounces=0, threads=threads)
+        s = busy_settings(
+            120, 80, tile_size=tile_size, pruning=pruning, antialias=aa, bounces=0, threads=threads
+        )
         # Two coincident instances tie on every pixel they cover: those pixels are traced.
         full = both(scene, s, f"{camera}, tile {tile_size}, {pruning}", max_fallback=0.4)
         s.region = (23, 9, 101, 64)

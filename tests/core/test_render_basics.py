@@ -744,7 +744,9 @@ def test_seed_only_matters_for_bounces_and_odd_tilings_agree():
 
 def test_bounce_samples_zero_gives_no_indirect_light():
     scene = lit_scene()
-    zero = celbound.render(scene, analytic_settings(40, 30, shadows=True, bounces=1, bounce_samples=0, indirect="path"))
+    zero = celbound.render(
+        scene, analytic_settings(40, 30, shadows=True, bounces=1, bounce_samples=0, indirect="path")
+    )
     none = celbound.render(scene, analytic_settings(40, 30, shadows=True, bounces=0))
     np.testing.assert_array_equal(zero.passes["band"], none.passes["band"])
     assert np.all(np.isfinite(zero.image))

@@ -68,7 +68,9 @@ def test_an_instance_given_another_mesh_renders_as_a_scene_built_with_it(pruning
     celbound.render(edited, settings(pruning))
     edited.set_instance_mesh(3, edited.add_mesh(box_p, box_t))
     expected_scene = crowd(mesh_3=(box_p, box_t))
-    assert_identical(celbound.render(edited, settings(pruning)), celbound.render(expected_scene, settings(pruning)))
+    assert_identical(
+        celbound.render(edited, settings(pruning)), celbound.render(expected_scene, settings(pruning))
+    )
     with pytest.raises(ValueError, match="mesh"):
         edited.set_instance_mesh(3, 99)
     with pytest.raises(ValueError, match="instance"):
@@ -101,7 +103,12 @@ def test_pruning_suspended_reason_is_the_renders_rule():
     assert reason(celbound.RenderSettings(lighting_pass=True)) == "the lighting pass"
     assert "and" in reason(celbound.RenderSettings(lighting_pass=True, per_light_bands=True))
     scene = crowd()
-    for kw in ({}, {"per_light_bands": True}, {"lighting_pass": True}, {"pruning": "off", "lighting_pass": True}):
+    for kw in (
+        {},
+        {"per_light_bands": True},
+        {"lighting_pass": True},
+        {"pruning": "off", "lighting_pass": True},
+    ):
         st = settings("exact")
         for k, v in kw.items():
             setattr(st, k, v)

@@ -26,12 +26,16 @@ def textured_quad(uv_scale=1.0, alpha_checker=False, **material):
     uv = np.array([[lo, lo], [hi, lo], [hi, hi], [lo, hi]], dtype=np.float32)
     scene.add_instance(scene.add_mesh(p, np.array([[0, 1, 2], [0, 2, 3]]), uvs=uv), materials=[mat])
     scene.set_world(color=(1.0, 1.0, 1.0), strength=1.0)
-    scene.set_camera(prim.look_at(np.array([0.0, 0.0, 5.0]), (0, 0, 0), up=(0, 1, 0)), type="orthographic", ortho_scale=2.0)
+    scene.set_camera(
+        prim.look_at(np.array([0.0, 0.0, 5.0]), (0, 0, 0), up=(0, 1, 0)), type="orthographic", ortho_scale=2.0
+    )
     return scene
 
 
 def image(scene, **kw):
-    return render(scene, width=32, height=32, bands=1, bounces=0, shadows=False, outline=False, **kw).image[..., 0]
+    return render(scene, width=32, height=32, bands=1, bounces=0, shadows=False, outline=False, **kw).image[
+        ..., 0
+    ]
 
 
 def test_closest_gives_only_texel_values_and_linear_blends():
@@ -65,21 +69,29 @@ def test_bad_names_are_refused_and_pruning_stays_exact():
     scene = textured_quad(3.0, texture_interpolation="closest", texture_extension="clip")
     scene.add_light("sun", direction=(0.2, 0.1, -1.0), energy=3.0)
     for kw in (dict(bands=2, bounces=0), dict(bands=3, bounces=1, bounce_samples=4, indirect="path")):
-        assert_identical(render(scene, width=40, height=40, pruning="off", **kw),
-                         render(scene, width=40, height=40, pruning="exact", **kw))
+        assert_identical(
+            render(scene, width=40, height=40, pruning="off", **kw),
+            render(scene, width=40, height=40, pruning="exact", **kw),
+        )
 
 
 def test_texture_transform_maps_uvs_as_scaled_uvs_would():
     # u' = 2u − 0.5, v' = 2v − 0.5 (a Mapping node's scale 2 about the centre) on uvs over [0, 1] reads what
     # uvs over [−0.5, 1.5] read: exactly, as doubling and subtracting a half are exact in float here.
-    mapped = image(textured_quad(1.0, texture_interpolation="closest", texture_transform=[[2, 0, -0.5], [0, 2, -0.5]]))
+    mapped = image(
+        textured_quad(1.0, texture_interpolation="closest", texture_transform=[[2, 0, -0.5], [0, 2, -0.5]])
+    )
     scaled = image(textured_quad(2.0, texture_interpolation="closest"))
     np.testing.assert_array_equal(mapped, scaled)
     # Swapping u and v mirrors the checker across the diagonal: a 2 x 2 checker is symmetric, so the image
     # stays; u' = u + 0.5 shifts it by one texel, which inverts a 2 x 2 checker.
     plain = image(textured_quad(texture_interpolation="closest"))
-    np.testing.assert_array_equal(image(textured_quad(texture_interpolation="closest", texture_transform=[[0, 1, 0], [1, 0, 0]])), plain)
-    shifted = image(textured_quad(texture_interpolation="closest", texture_transform=[[1, 0, 0.5], [0, 1, 0]]))
+    np.testing.assert_array_equal(
+        image(textured_quad(texture_interpolation="closest", texture_transform=[[0, 1, 0], [1, 0, 0]])), plain
+    )
+    shifted = image(
+        textured_quad(texture_interpolation="closest", texture_transform=[[1, 0, 0.5], [0, 1, 0]])
+    )
     np.testing.assert_array_equal(shifted, 1.0 - plain)
     # The identity given explicitly changes no bit.
     linear = image(textured_quad(1.3))
@@ -91,13 +103,20 @@ def test_texture_transform_is_validated_and_keeps_pruning_exact():
         with pytest.raises(ValueError, match="texture_transform"):
             textured_quad(texture_transform=bad)
     # The alpha test reads the mapped texture too: a clip material whose holes the transform moves.
-    scene = textured_quad(1.0, alpha_checker=True, texture_transform=[[3.0, 0.4, 0.1], [-0.4, 3.0, 0.2]], alpha_mode="clip")
+    scene = textured_quad(
+        1.0, alpha_checker=True, texture_transform=[[3.0, 0.4, 0.1], [-0.4, 3.0, 0.2]], alpha_mode="clip"
+    )
     scene.add_light("sun", direction=(0.2, 0.1, -1.0), energy=3.0)
     holes = render(scene, width=40, height=40).passes["object"] < 0
     unmapped = textured_quad(1.0, alpha_checker=True, alpha_mode="clip")
     assert 0.3 < holes.mean() < 0.7
     assert np.count_nonzero(holes != (render(unmapped, width=40, height=40).passes["object"] < 0)) > 100
-    for kw in (dict(bands=2, bounces=0), dict(bands=3, bounces=1, bounce_samples=4, indirect="path"), dict(bands=3)):
-        assert_identical(render(scene, width=40, height=40, pruning="off", **kw),
-                         render(scene, width=40, height=40, pruning="exact", **kw))
-
+    for kw in (
+        dict(bands=2, bounces=0),
+        dict(bands=3, bounces=1, bounce_samples=4, indirect="path"),
+        dict(bands=3),
+    ):
+        assert_identical(
+            render(scene, width=40, height=40, pruning="off", **kw),
+            render(scene, width=40, height=40, pruning="exact", **kw),
+        )

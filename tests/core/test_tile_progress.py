@@ -84,7 +84,15 @@ def test_cancel_during_shading_keeps_the_finished_tiles_on_the_error():
     # Pruning off traces every bounce sample: shading takes ~0.2 s, many polls (every ~10 ms), so the cancel
     # that follows the first hand-over lands while shading runs, however fast the machine.
     settings = analytic_settings(
-        96, 96, shadows=True, bounces=1, indirect="path", bounce_samples=1024, tile_size=8, threads=2, pruning="off"
+        96,
+        96,
+        shadows=True,
+        bounces=1,
+        indirect="path",
+        bounce_samples=1024,
+        tile_size=8,
+        threads=2,
+        pruning="off",
     )
     full = celbound.render(scene, settings)
     got = Recorder()

@@ -32,7 +32,9 @@ def left_red_right_green(p):
 
 def test_vertex_colours_multiply_the_band_colour():
     plain = render(coloured_plane(None), width=64, height=64, bands=2, bounces=0, outline=False)
-    result = render(coloured_plane(left_red_right_green), width=64, height=64, bands=2, bounces=0, outline=False)
+    result = render(
+        coloured_plane(left_red_right_green), width=64, height=64, bands=2, bounces=0, outline=False
+    )
     base = plain.image[32, 32, :3]
     # Vertices at x = ±4 only: the colour is interpolated linearly across the plane.
     left, right, mid = result.image[32, 4, :3], result.image[32, 59, :3], result.image[32, 32, :3]
@@ -44,8 +46,14 @@ def test_vertex_colours_multiply_the_band_colour():
 def test_vertex_colours_multiply_the_texture():
     texture = np.zeros((2, 2, 4), dtype=np.float32)
     texture[...] = (0.5, 1.0, 1.0, 1.0)
-    result = render(coloured_plane(lambda p: np.full((len(p), 3), (1.0, 0.5, 1.0)), texture), width=32,
-                    height=32, bands=2, bounces=0, outline=False)
+    result = render(
+        coloured_plane(lambda p: np.full((len(p), 3), (1.0, 0.5, 1.0)), texture),
+        width=32,
+        height=32,
+        bands=2,
+        bounces=0,
+        outline=False,
+    )
     plain = render(coloured_plane(None), width=32, height=32, bands=2, bounces=0, outline=False)
     np.testing.assert_allclose(result.image[16, 16, :3], plain.image[16, 16, :3] * (0.5, 0.5, 1.0), rtol=1e-5)
 
@@ -68,8 +76,12 @@ def bounce_scene(wall_color):
     positions, triangles, normals, _ = plane(6.0)
     add_object(scene, positions, triangles, normals=normals)
     wall = np.array([[2, -6, 0], [2, 6, 0], [2, 6, 6], [2, -6, 6]], dtype=np.float32)
-    add_object(scene, wall, np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int32),
-               colors=np.full((4, 3), wall_color, dtype=np.float32))
+    add_object(
+        scene,
+        wall,
+        np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int32),
+        colors=np.full((4, 3), wall_color, dtype=np.float32),
+    )
     sphere_p, sphere_t, sphere_n = uv_sphere(0.8, center=(-1.0, 0.0, 0.8), n_lon=32, n_lat=16)
     add_object(scene, sphere_p, sphere_t, normals=sphere_n)
     scene.add_light("sun", direction=(1.0, 0.0, -0.3), energy=4.0)
@@ -80,7 +92,9 @@ def bounce_scene(wall_color):
 
 @pytest.mark.parametrize("indirect", ["path", "cache"])
 def test_albedo_takes_the_vertex_colour_in_bounces(indirect):
-    kw = dict(width=64, height=48, bands=3, bounces=1, bounce_samples=8, indirect=indirect, lighting_pass=True)
+    kw = dict(
+        width=64, height=48, bands=3, bounces=1, bounce_samples=8, indirect=indirect, lighting_pass=True
+    )
     white = render(bounce_scene((1.0, 1.0, 1.0)), **kw)
     black = render(bounce_scene((0.0, 0.0, 0.0)), **kw)
     floor = white.passes["object"] == 0
@@ -95,8 +109,11 @@ def test_exact_equals_off_with_vertex_colours():
     scene = bounce_scene((0.3, 0.9, 0.6))
     positions, triangles, normals = uv_sphere(0.7, center=(1.0, -2.0, 0.7), n_lon=32, n_lat=16)
     add_object(scene, positions, triangles, normals=normals, colors=rng.random((len(positions), 3)))
-    for kw in (dict(bands=2, bounces=0), dict(bands=3, bounces=1, bounce_samples=8, indirect="path"),
-               dict(bands=3, bounces=1, indirect="cache")):
+    for kw in (
+        dict(bands=2, bounces=0),
+        dict(bands=3, bounces=1, bounce_samples=8, indirect="path"),
+        dict(bands=3, bounces=1, indirect="cache"),
+    ):
         off = render(scene, width=80, height=60, pruning="off", **kw)
         exact = render(scene, width=80, height=60, pruning="exact", **kw)
         assert_identical(off, exact)

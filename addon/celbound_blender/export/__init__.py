@@ -24,7 +24,9 @@ def export_depsgraph(
     materials = material.MaterialTable(ids.material)
     warnings: list[str] = []
     instances, lights = object.export_instances(depsgraph, ids.geometry, materials, progress, warnings)
-    glowing = sorted({m.name for m in materials.materials if m.emission_strength > 0 and any(m.emission_color)})
+    glowing = sorted(
+        {m.name for m in materials.materials if m.emission_strength > 0 and any(m.emission_color)}
+    )
     if glowing:
         names = ", ".join(repr(n) for n in glowing[:5]) + (" …" if len(glowing) > 5 else "")
         warnings.append(f"emissive materials ({names}) glow but do not light other surfaces")

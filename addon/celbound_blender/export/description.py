@@ -44,8 +44,14 @@ class InstanceData:
     camera_visible: bool = True  # Visible To › Camera: off, camera rays pass through it (it still shadows)
 
     def options(self) -> tuple[object, ...]:
-        return (self.casts_shadows, self.outline, self.outline_width, self.outline_color, self.holdout,
-                self.camera_visible)
+        return (
+            self.casts_shadows,
+            self.outline,
+            self.outline_width,
+            self.outline_color,
+            self.holdout,
+            self.camera_visible,
+        )
 
 
 @functools.cache
@@ -104,7 +110,9 @@ class MaterialData:
     alpha: float = _core_default("alpha")
     alpha_mode: str = _core_default("alpha_mode")
     alpha_threshold: float = _core_default("alpha_threshold")
-    backface_culling: bool = _core_default("backface_culling")  # Blender's Backface Culling (camera and shadows)
+    backface_culling: bool = _core_default(
+        "backface_culling"
+    )  # Blender's Backface Culling (camera and shadows)
     # What the export had to change (an alpha out of range, a second image on Alpha), for the render's report.
     # Not a core argument.
     warning: str | None = None
@@ -125,11 +133,21 @@ class MaterialData:
 
     def look(self) -> tuple[object, ...]:
         """Everything but the name and the texture's pixels (its key stands for them)."""
-        return tuple(getattr(self, f.name) for f in fields(self) if f.name not in ("name", "texture", "emission_texture"))
+        return tuple(
+            getattr(self, f.name)
+            for f in fields(self)
+            if f.name not in ("name", "texture", "emission_texture")
+        )
 
 
 _NOT_CORE = (
-    "name", "texture_key", "emission_texture_key", "vertex_color", "vertex_color_chain", "uv_map", "warning",
+    "name",
+    "texture_key",
+    "emission_texture_key",
+    "vertex_color",
+    "vertex_color_chain",
+    "uv_map",
+    "warning",
     "reads_object",
 )
 

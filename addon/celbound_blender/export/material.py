@@ -18,10 +18,10 @@ from .texture_coordinates import texture_coordinates
 from .toon_ramp import ToonRamp, toon_ramp
 
 
-
 def default_material() -> MaterialData:
     """The material of slots without one: the core's default colours."""
     return MaterialData(name="(none)", base_color=material_defaults()["base_color"], shade_color=None)
+
 
 Textures = Callable[[Any], "tuple[np.ndarray, str] | None"]  # an image -> (pixels, key) or None
 
@@ -94,7 +94,9 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
     node_color, image_node, vertex_color = source.color, source.image_node, source.vertex_color
     image = image_node.image if image_node is not None else None
     if image is not None and not settings.use_texture and source.chain is not None:
-        node_color = tuple(float(c) for c in color_nodes.bake(source.chain, np.ones((1, 4), np.float32))[0, :3])
+        node_color = tuple(
+            float(c) for c in color_nodes.bake(source.chain, np.ones((1, 4), np.float32))[0, :3]
+        )
     base = tuple(settings.lit_color) if settings.use_custom_lit_color else node_color
     data = MaterialData(
         name=material.name,
@@ -138,7 +140,9 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
         texture = (textures or image_pixels)(image)
         if texture is None:
             texture = MISSING_TEXTURE
-            _warn(data, f"image {image.name!r} has no pixels (a missing file?): drawn magenta, as Blender does")
+            _warn(
+                data, f"image {image.name!r} has no pixels (a missing file?): drawn magenta, as Blender does"
+            )
         else:
             if getattr(image, "source", "FILE") == "TILED":
                 _warn(data, f"image {image.name!r} is a UDIM image: only its first tile is used")
@@ -151,14 +155,18 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
         _set_emission_texture(data, glow, textures, image_node if data.texture is not None else None)
     data.vertex_color = vertex_color
     data.vertex_color_chain = source.vertex_chain.expr if source.vertex_chain is not None else None
-    clear = export_alpha(material, data, image_node if image is not None and settings.use_texture else None, textures)
+    clear = export_alpha(
+        material, data, image_node if image is not None and settings.use_texture else None, textures
+    )
     if node_emits and 0.0 < clear < 1.0:
         # The emission's weight in the mix already leaves out the Transparent BSDF's share, and blending
         # multiplies the surface's colour by its alpha again: glow adds, as in Cycles, through the clear part.
         data.emission_color = tuple(c / (1.0 - clear) for c in data.emission_color)
     tree = compat.material_node_tree(material)
     if ramp is None and tree is not None and any(n.type == "SHADERTORGB" for n in tree.nodes):
-        _warn(data, "its Shader to RGB set-up is not one Celbound follows (the BSDF's colour is banded instead)")
+        _warn(
+            data, "its Shader to RGB set-up is not one Celbound follows (the BSDF's colour is banded instead)"
+        )
     return data
 
 
@@ -179,7 +187,9 @@ def _set_toon_ramp(data: MaterialData, ramp: ToonRamp, settings: Any) -> None:
 
 def _warn(data: MaterialData, problem: str) -> None:
     """Adds what the export had to change or leave out to the material's warning (one line, its name once)."""
-    data.warning = f"material {data.name!r}: {problem}" if data.warning is None else f"{data.warning}; {problem}"
+    data.warning = (
+        f"material {data.name!r}: {problem}" if data.warning is None else f"{data.warning}; {problem}"
+    )
 
 
 def _set_coordinates(data: MaterialData, image_node: Any) -> None:
@@ -190,7 +200,9 @@ def _set_coordinates(data: MaterialData, image_node: Any) -> None:
         _warn(data, problem)
 
 
-def export_alpha(material: Any, data: MaterialData, color_node: Any, textures: Textures | None = None) -> float:
+def export_alpha(
+    material: Any, data: MaterialData, color_node: Any, textures: Textures | None = None
+) -> float:
     """Sets data's alpha, alpha mode and threshold from the BSDF's Alpha input and the material's blend mode
     (compat.material_alpha_mode): Opaque, Clip and Blend as they are; Hashed, and 4.2+ Dithered with an alpha
     that is not 0 or 1 everywhere, as Blend (their converged look).
@@ -212,14 +224,18 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any, textures: T
         try:
             own = color_nodes.compile_alpha(socket)
         except color_nodes.NotFollowed as not_followed:
-            problems.append(f"its Alpha comes through a node Celbound does not follow ({not_followed}): alpha 1")
+            problems.append(
+                f"its Alpha comes through a node Celbound does not follow ({not_followed}): alpha 1"
+            )
     clear, tinted = _clear_share(tree) if tree is not None else (color_nodes.value_chain(0.0), False)
     if tinted:
         problems.append("its Transparent BSDF's colour is not followed (white: it lets all light through)")
     try:
         chain = color_nodes.product_with_complement(own, clear)
     except color_nodes.NotFollowed as not_followed:  # the Alpha and the Mix Shader read two images
-        problems.append(f"its Alpha and its Mix Shader's factor read {not_followed}: the factor counts as 0.5")
+        problems.append(
+            f"its Alpha and its Mix Shader's factor read {not_followed}: the factor counts as 0.5"
+        )
         chain = color_nodes.product_with_complement(own, color_nodes.value_chain(0.5))
     alpha, alpha_node = 1.0, None
     if chain.image_node is None:
@@ -227,7 +243,9 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any, textures: T
     else:
         alpha_node = chain.image_node
     if not math.isfinite(alpha) or not 0.0 <= alpha <= 1.0:
-        problems.append(f"alpha {alpha!r} is not in [0, 1] (taken as {1.0 if not math.isfinite(alpha) else min(1.0, max(0.0, alpha))})")
+        problems.append(
+            f"alpha {alpha!r} is not in [0, 1] (taken as {1.0 if not math.isfinite(alpha) else min(1.0, max(0.0, alpha))})"
+        )
         alpha = 1.0 if not math.isfinite(alpha) else min(1.0, max(0.0, alpha))
     mode, threshold = compat.material_alpha_mode(material)
     if not math.isfinite(threshold) or not 0.0 <= threshold <= 1.0:
@@ -235,7 +253,9 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any, textures: T
         threshold = 0.5
     key = color_nodes.image_key
     if alpha_node is not None and color_node is not None and key(alpha_node) != key(color_node):
-        problems.append("its Alpha and Base Color use different images (the Base Color image's alpha is used)")
+        problems.append(
+            "its Alpha and Base Color use different images (the Base Color image's alpha is used)"
+        )
         alpha_node, chain = color_node, color_nodes.ColorChain.alpha_of(color_node)
     if alpha_node is not None:
         _set_texture_alpha(data, chain, textures)
@@ -247,7 +267,9 @@ def export_alpha(material: Any, data: MaterialData, color_node: Any, textures: T
     if alpha >= 1.0 and not has_texture_alpha:
         mode = "opaque"  # nothing to let through: the fast path
     elif mode == "dithered":  # 4.2+: clip where alpha is binary, else what dithering converges to
-        binary = alpha in (0.0, 1.0) and (not has_texture_alpha or bool(np.all(np.isin(data.texture[..., 3], (0.0, 1.0)))))
+        binary = alpha in (0.0, 1.0) and (
+            not has_texture_alpha or bool(np.all(np.isin(data.texture[..., 3], (0.0, 1.0))))
+        )
         mode, threshold = ("clip", 0.5) if binary else ("blend", threshold)
     elif mode == "hashed":
         # EEVEE's hashed (and 4.2+ dithered) transparency converges over its samples to the blended look,
@@ -434,7 +456,9 @@ def _color_sources(node: Any, out_socket: Any, depth: int = 0) -> tuple[tuple, A
     return (tuple(float(x) for x in color), image, layer)
 
 
-def node_emission(material: Any) -> tuple[tuple[float, float, float] | None, bool, color_nodes.ColorChain | None]:
+def node_emission(
+    material: Any,
+) -> tuple[tuple[float, float, float] | None, bool, color_nodes.ColorChain | None]:
     """(the emitted colour × strength of the shaders reached from the material output, or None when nothing
     emits; whether a BSDF is reached too; the glow over an image, or None). Emission shaders count their
     Color × Strength, Principled BSDFs their emission (4.x "Emission Color" × "Emission Strength", 3.x
@@ -495,7 +519,9 @@ def _compiled(socket: Any) -> color_nodes.ColorChain | None:
         return None
 
 
-def _set_emission_texture(data: MaterialData, glow: color_nodes.ColorChain, textures: Textures | None, base: Any) -> None:
+def _set_emission_texture(
+    data: MaterialData, glow: color_nodes.ColorChain, textures: Textures | None, base: Any
+) -> None:
     """The emissive map: the glow's chain over its image's texels. It is read as the Base Color texture is
     (``base``, its Image Texture node, or None: then through the glow image's own coordinates and sampling),
     and the report says where the two differ."""
@@ -547,7 +573,9 @@ def _clear_share(tree: Any) -> tuple[color_nodes.ColorChain, bool]:
         if node.type not in ("MIX_SHADER", "ADD_SHADER") or depth > 16:
             return color_nodes.value_chain(0.0)
         a, b = (
-            share(through_reroutes(s.links[0]).from_node, depth + 1) if s.is_linked else color_nodes.value_chain(0.0)
+            share(through_reroutes(s.links[0]).from_node, depth + 1)
+            if s.is_linked
+            else color_nodes.value_chain(0.0)
             for s in node.inputs[-2:]
         )
         if node.type == "ADD_SHADER":
@@ -567,7 +595,15 @@ def srgb_to_linear(x: np.ndarray) -> np.ndarray:
 def image_key(image: Any) -> tuple:
     """What an image's pixels depend on, unsaved edits aside (``is_dirty``): equal keys, equal pixels."""
     w, h = image.size
-    return (image.name_full, w, h, image.filepath_raw, image.colorspace_settings.name, image.is_float, bool(image.is_dirty))
+    return (
+        image.name_full,
+        w,
+        h,
+        image.filepath_raw,
+        image.colorspace_settings.name,
+        image.is_float,
+        bool(image.is_dirty),
+    )
 
 
 def image_pixels(image: Any) -> tuple[np.ndarray, str] | None:

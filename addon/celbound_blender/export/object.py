@@ -150,7 +150,9 @@ def _corner_layers(
     problems = []
     if len(set(maps)) > 1:
         names = ", ".join(sorted(repr(m or "(render UV map)") for m in set(maps)))
-        problems.append(f"its materials' textures read different UV maps ({names}); one mesh has one: {uv or '(render UV map)'!r} is used")
+        problems.append(
+            f"its materials' textures read different UV maps ({names}); one mesh has one: {uv or '(render UV map)'!r} is used"
+        )
     data = getattr(ob, "data", None)
     uv_layers = getattr(data, "uv_layers", None)
     if uv is not None and uv_layers is not None and uv_layers.get(uv) is None:
@@ -159,7 +161,9 @@ def _corner_layers(
         missing = sorted({c for c in colors if c is not None and compat.color_attribute(data, c) is None})
         if missing:
             names = ", ".join(repr(c) if c else "(a render colour)" for c in missing)
-            problems.append(f"it has no colour attribute {names}, which its materials read: black, as in Cycles")
+            problems.append(
+                f"it has no colour attribute {names}, which its materials read: black, as in Cycles"
+            )
     return CornerLayers(colors, uv, chains), "; ".join(problems) or None
 
 

@@ -24,8 +24,6 @@ class ToonRamp:
     image_node: Any = None  # an Image Texture multiplying the ramp's colour (a Multiply mix after it)
 
 
-
-
 def toon_ramp(material: Any) -> ToonRamp | None:
     """The bands of EEVEE's toon set-up, or None where the material is not one: the active output's Surface
     fed by a Color Ramp (directly, or through an Emission shader's Color, its unlinked Strength scaling; the

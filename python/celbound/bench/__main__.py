@@ -256,7 +256,9 @@ def table(rows: list[Row]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m celbound.bench", description=__doc__.splitlines()[0])
-    p.add_argument("--scene", default="pan,layered,crowd", help="comma-separated: pan, layered, crowd, dense, lamps")
+    p.add_argument(
+        "--scene", default="pan,layered,crowd", help="comma-separated: pan, layered, crowd, dense, lamps"
+    )
     p.add_argument("--width", type=int, default=1920)
     p.add_argument("--height", type=int, default=1080)
     p.add_argument(

@@ -63,7 +63,10 @@ def run_worker(
         env["PYTHONPATH"] = site + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     out = subprocess.run(
         [sys.executable, "-c", WORKER, scene, str(width), str(height), ",".join(modes), str(frames), SCENES],
-        env=env, check=True, capture_output=True, text=True,
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
     )
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -81,7 +84,10 @@ def main(argv: list[str] | None = None) -> int:
         "--first-frame", action="store_true", help="time each mode's first frame of a freshly built scene"
     )
     p.add_argument(
-        "--session", type=int, default=0, metavar="N",
+        "--session",
+        type=int,
+        default=0,
+        metavar="N",
         help="time the first N frames of one unchanged view of a freshly built scene per mode",
     )
     args = p.parse_args(argv)

@@ -48,7 +48,12 @@ def read_obj(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]
             for k in range(1, len(idx) - 1):
                 triangles.append([idx[0], idx[k], idx[k + 1]])
                 slots.append(slot)
-    return np.asarray(positions, np.float32), np.asarray(triangles, np.int32), np.asarray(slots, np.int32), names
+    return (
+        np.asarray(positions, np.float32),
+        np.asarray(triangles, np.int32),
+        np.asarray(slots, np.int32),
+        names,
+    )
 
 
 def _require(name: str) -> Path:
@@ -69,7 +74,9 @@ def cornell() -> Scene:
     lo, hi = positions.min(axis=0), positions.max(axis=0)
     centre = (lo + hi) / 2
     scene.add_light("point", position=tuple(centre + [0.0, 0.85 * (hi - lo)[1] / 2, 0.0]), energy=40.0)
-    scene.set_camera(prim.look_at(tuple(centre + [0.0, 0.0, 3.4]), tuple(centre), up=(0.0, 1.0, 0.0)), lens=35)
+    scene.set_camera(
+        prim.look_at(tuple(centre + [0.0, 0.0, 3.4]), tuple(centre), up=(0.0, 1.0, 0.0)), lens=35
+    )
     return scene
 
 

@@ -33,7 +33,9 @@ def _scene(name: str):
     return asset_scene(name)
 
 
-def compare(name: str, width: int, height: int, reference_samples: int, cache: dict[str, int]) -> dict[str, float]:
+def compare(
+    name: str, width: int, height: int, reference_samples: int, cache: dict[str, int]
+) -> dict[str, float]:
     scene = _scene(name)
     common = dict(width=width, height=height, bands=2, tau=0.05, outline=False, **cache)
 
@@ -66,7 +68,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--width", type=int, default=320)
     p.add_argument("--height", type=int, default=180)
     p.add_argument("--reference-samples", type=int, default=1024)
-    p.add_argument("--resolution", type=int, default=None, help="the cache's indirect_resolution (default: its default)")
+    p.add_argument(
+        "--resolution", type=int, default=None, help="the cache's indirect_resolution (default: its default)"
+    )
     p.add_argument("--rays", type=int, default=None, help="the cache's indirect_rays (default: its default)")
     args = p.parse_args(argv)
     print(
@@ -75,7 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     print("|---|---|---|---|---|---|")
     for name in args.scenes.split(","):
-        cache = {k: v for k, v in (("indirect_resolution", args.resolution), ("indirect_rays", args.rays)) if v}
+        cache = {
+            k: v for k, v in (("indirect_resolution", args.resolution), ("indirect_rays", args.rays)) if v
+        }
         r = compare(name, args.width, args.height, args.reference_samples, cache)
         print(
             f"| {name} | {r['cache_band_agreement']:.2f} | {r['path8_band_agreement']:.2f} "

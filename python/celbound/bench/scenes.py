@@ -224,12 +224,17 @@ def dense_objects(count: int = 100, scale: float = 1.0) -> BenchScene:
         material = scene.add_material(base_color=tuple(rng.uniform(0.3, 0.9, 3)))
         where = ((i % side - (side - 1) / 2) * 3.0, (i // side) * 3.0, 1.1)
         scene.add_instance(
-            scene.add_mesh(positions, triangles), transform=prim.transform(where), object_id=i + 1, materials=[material]
+            scene.add_mesh(positions, triangles),
+            transform=prim.transform(where),
+            object_id=i + 1,
+            materials=[material],
         )
     scene.add_light("sun", direction=(0.4, 0.6, -0.7), energy=3.0)
     scene.set_world(color=(0.6, 0.7, 0.9), strength=0.2)
     scene.set_camera(prim.look_at((0.0, -14.0, 14.0), (0.0, 14.0, 0.0)), lens=30.0)
-    return BenchScene("dense", scene, f"dense: {count} distinct dense meshes, one sun", lights=1, objects=count + 1)
+    return BenchScene(
+        "dense", scene, f"dense: {count} distinct dense meshes, one sun", lights=1, objects=count + 1
+    )
 
 
 def lamps(count: int = 200, scale: float = 1.0) -> BenchScene:
@@ -253,7 +258,9 @@ def lamps(count: int = 200, scale: float = 1.0) -> BenchScene:
     scene.add_light("sun", direction=(0.3, 0.4, -1.0), energy=0.3)
     scene.set_world(color=(0.1, 0.12, 0.2), strength=0.3)
     scene.set_camera(prim.look_at((0.0, -25.0, 14.0), (0.0, 0.0, 0.0)), lens=35.0)
-    return BenchScene("lamps", scene, "lamps: 200 objects under 32 point lights and a moon", lights=33, objects=201)
+    return BenchScene(
+        "lamps", scene, "lamps: 200 objects under 32 point lights and a moon", lights=33, objects=201
+    )
 
 
 BUILDERS: dict[str, Callable[..., BenchScene]] = {

@@ -98,8 +98,13 @@ def measure(name: str, args: argparse.Namespace) -> dict:
     none, obj, _ = run("bounces=0", bounces=0)
     cache, _, cache_seconds = run("cache", bounces=1, indirect="cache")
     refs = [
-        run(f"path {args.reference_samples} seed {s}", bounces=1, indirect="path",
-            bounce_samples=args.reference_samples, seed=s)[0]
+        run(
+            f"path {args.reference_samples} seed {s}",
+            bounces=1,
+            indirect="path",
+            bounce_samples=args.reference_samples,
+            seed=s,
+        )[0]
         for s in range(args.reference_seeds)
     ]
     on = obj >= 0
@@ -205,8 +210,12 @@ def main(argv: list[str] | None = None) -> int:
         "(an empty item: the default cache)",
     )
     p.add_argument("--objects", type=int, default=0, help="list the N objects holding the most islands")
-    p.add_argument("--save", default=None, help="a folder that keeps each render's lighting pass (npz) and "
-                   "gives it back to later runs with the same scene, size and settings")
+    p.add_argument(
+        "--save",
+        default=None,
+        help="a folder that keeps each render's lighting pass (npz) and "
+        "gives it back to later runs with the same scene, size and settings",
+    )
     args = p.parse_args(argv)
     rows = [measure(name, args) for name in args.scenes.split(",")]
     samples = list(rows[0]["convergence"])
@@ -225,7 +234,8 @@ def main(argv: list[str] | None = None) -> int:
         print(
             f"| {r['scene']} | {r['object_pixels']:,} "
             f"| {r['mean_indirect']:.3f} / {r['mean_indirect_reference']:.3f} "
-            f"| {none:.1f} | {cell(v['cache'])} | " + " | ".join(cell(x) for x in r["convergence"].values())
+            f"| {none:.1f} | {cell(v['cache'])} | "
+            + " | ".join(cell(x) for x in r["convergence"].values())
             + f" | {cell(r['both_halves'])} | {cell(v['shift'])} | {cell(v['object shift'])} |"
         )
     print()
