@@ -704,3 +704,43 @@ out["warnings"] = list(desc.warnings)
     warnings = " | ".join(out["warnings"])
     assert "point clouds are not drawn ('Dots')" in warnings, out
     assert "volumes are not drawn ('Smoke')" in warnings, out
+
+
+@needs_bpy
+def test_normal_maps_bump_and_displacement_are_reported(tmp_path):
+    """Relief from a Normal Map, a Bump node (through a Reroute) or a Displacement output is not rendered: the
+    report names each material's sources instead of shading flat in silence; a muted link is no source."""
+    out = run_bpy(
+        """
+scene = new_scene(32, 24)
+add_camera(scene)
+def relief_material(name):
+    m = bpy.data.materials.new(name); m.use_nodes = True
+    return m, m.node_tree, m.node_tree.nodes["Principled BSDF"]
+mapped, tree, bsdf = relief_material("Mapped")
+nmap = tree.nodes.new("ShaderNodeNormalMap"); nmap.name = "Detail"
+tree.links.new(nmap.outputs["Normal"], bsdf.inputs["Normal"])
+bumped, tree, bsdf = relief_material("Bumped")
+bump = tree.nodes.new("ShaderNodeBump"); bump.name = "Grain"
+reroute = tree.nodes.new("NodeReroute")
+tree.links.new(bump.outputs["Normal"], reroute.inputs[0]); tree.links.new(reroute.outputs[0], bsdf.inputs["Normal"])
+disp = tree.nodes.new("ShaderNodeDisplacement"); disp.name = "Height"
+tree.links.new(disp.outputs[0], tree.nodes["Material Output"].inputs["Displacement"])
+muted, tree, bsdf = relief_material("Muted")
+nmap = tree.nodes.new("ShaderNodeNormalMap")
+tree.links.new(nmap.outputs["Normal"], bsdf.inputs["Normal"]).is_muted = True
+for i, m in enumerate((mapped, bumped, muted)):
+    bpy.ops.mesh.primitive_cube_add(location=(2.5 * i - 2.5, 0.0, 0.0)); bpy.context.object.data.materials.append(m)
+bpy.ops.object.light_add(type="SUN")
+_, desc = core_render(scene)
+out["warnings"] = list(desc.warnings)
+""",
+        tmp_path,
+    )
+    by_material = {w.split("'")[1]: w for w in out["warnings"] if w.startswith("material ")}
+    assert "'Principled BSDF''s Normal (from 'Detail') is not rendered" in by_material["Mapped"], out
+    assert (
+        "Normal (from 'Grain') and the output's Displacement (from 'Height') are not rendered"
+        in by_material["Bumped"]
+    ), out
+    assert "Muted" not in by_material, out

@@ -13,7 +13,7 @@ import numpy as np
 from .. import compat
 from . import color_nodes
 from .description import ExportError, MaterialData, material_defaults
-from .node_tree import active_surface, linked_surfaces, surface_shaders, through_reroutes
+from .node_tree import active_surface, linked_surfaces, surface_shaders, through_reroutes, unrendered_relief
 from .texture_coordinates import texture_coordinates
 from .toon_ramp import ToonRamp, toon_ramp
 
@@ -167,6 +167,10 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
         _warn(
             data, "its Shader to RGB set-up is not one Celbound follows (the BSDF's colour is banded instead)"
         )
+    relief = unrendered_relief(tree) if tree is not None else []
+    if relief:
+        verb = "is" if len(relief) == 1 else "are"
+        _warn(data, f"{' and '.join(relief)} {verb} not rendered: the mesh's own normals shade it")
     return data
 
 

@@ -59,3 +59,28 @@ def through_reroutes(link: Any) -> Any:
             break
         link = node.inputs[0].links[0]
     return link
+
+
+def unrendered_relief(tree: Any) -> list[str]:
+    """What gives the surface relief that the toon shading leaves out, each named once: a linked Normal input
+    of a shader the active Surface reaches (a Normal Map, Bump or any other node) and a linked Displacement
+    of the active output. Muted links count as unlinked."""
+
+    def source(socket: Any) -> Any:
+        if not socket.is_linked or socket.links[0].is_muted:
+            return None
+        link = through_reroutes(socket.links[0])
+        return None if link.is_muted else link.from_node
+
+    found: list[str] = []
+    surface = active_surface(tree)
+    shaders = [node for node, _ in surface_shaders(surface)] if surface is not None else []
+    for node in shaders:
+        for socket in node.inputs:
+            if socket.name == "Normal" and (feeding := source(socket)) is not None:
+                found.append(f"{node.name!r}'s Normal (from {feeding.name!r})")
+    outputs = material_outputs(tree)
+    displacement = outputs[0].inputs.get("Displacement") if outputs else None
+    if displacement is not None and (feeding := source(displacement)) is not None:
+        found.append(f"the output's Displacement (from {feeding.name!r})")
+    return list(dict.fromkeys(found))
