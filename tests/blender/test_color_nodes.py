@@ -1,8 +1,9 @@
 """Colour nodes between an Image Texture (or constants) and a Base Color (docs/guide.md, "Materials"), bpy
-wheel (Blender 4.5, and 5.0 in its pass) against Cycles: 31 planes side by side, each with its own chain
-(every Mix blend mode, legacy MixRGB, Hue/Saturation/Value, Invert, Gamma, Bright/Contrast, Color Ramps,
-RGB Curves, Separate/Combine Color in HSV, Math, Map Range, Clamp, a node group, a muted node, a Reroute,
-constant chains). The same chain also feeds an Emission shader, which Cycles renders: its pixel at each
+wheel (Blender 4.5, and 5.0 in its pass) against Cycles: 37 planes side by side, each with its own chain
+(every Mix blend mode, legacy MixRGB, Hue/Saturation/Value, Invert, Gamma (0 too), Bright/Contrast, Color
+Ramps (a Fac just past a Constant ramp's stop), RGB Curves, Separate/Combine Color in HSV, Math, Map Range,
+Clamp, a node group, a muted node, a Reroute, a muted link behind one, outputs shared by 2^24 paths, Object
+Info's Location into a value and Random of a non-ASCII name, constant chains). The same chain also feeds an Emission shader, which Cycles renders: its pixel at each
 texel's centre is the chain's value there, exactly what the export must give (the baked texture times the
 base colour, or the base colour of a constant chain). Then Celbound renders the planes under a sun: each
 plane's lit colour follows its export."""
@@ -140,6 +141,31 @@ def rerouted(nt):
     r = nt.nodes.new("NodeReroute"); nt.links.new(image(nt), r.inputs[0])
     return node(nt, "ShaderNodeGamma", [("Color", r.outputs[0]), ("Gamma", 0.45)]).outputs[0]
 
+def gamma_zero(nt):  # Cycles: white wherever gamma is 0, the black texel too
+    return node(nt, "ShaderNodeGamma", [("Color", image(nt)), ("Gamma", 0.0)]).outputs[0]
+
+def muted_after_reroute(nt):  # the muted link behind the Reroute: the Invert reads its own colour
+    r = nt.nodes.new("NodeReroute"); nt.links.new(image(nt), r.inputs[0])
+    n = node(nt, "ShaderNodeInvert", [("Fac", 0.6)]); n.inputs["Color"].default_value = (0.2, 0.5, 0.7, 1.0)
+    nt.links.new(r.outputs[0], n.inputs["Color"]).is_muted = True
+    return n.outputs[0]
+
+def shared(nt):  # each level's two inputs both from the level below: 2^24 paths, one value (the image)
+    x = image(nt)
+    for _ in range(24):
+        x = node(nt, "ShaderNodeMath", [(0, x), (1, x)], operation="ADD").outputs[0]
+        x = node(nt, "ShaderNodeMath", [(0, x), (1, 0.5)], operation="MULTIPLY").outputs[0]
+    return node(nt, "ShaderNodeCombineColor", [("Red", x), ("Green", 0.5), ("Blue", x)]).outputs[0]
+
+def located(nt):  # a vector into a value socket is the mean of its components (the plane's x / 3)
+    info = nt.nodes.new("ShaderNodeObjectInfo")
+    v = node(nt, "ShaderNodeMath", [(0, info.outputs["Location"]), (1, 20.0)], operation="ADD")
+    return node(nt, "ShaderNodeMath", [(0, v.outputs[0]), (1, 0.02)], operation="MULTIPLY").outputs[0]
+
+def randomised(nt):  # Object Info's Random of an object whose name is not ASCII
+    info = nt.nodes.new("ShaderNodeObjectInfo")
+    return node(nt, "ShaderNodeCombineColor", [("Red", info.outputs["Random"]), ("Green", 0.3)]).outputs[0]
+
 BLENDS = ["MIX", "DARKEN", "MULTIPLY", "BURN", "LIGHTEN", "SCREEN", "DODGE", "ADD", "OVERLAY", "SOFT_LIGHT",
           "LINEAR_LIGHT", "DIFFERENCE", "EXCLUSION", "SUBTRACT", "DIVIDE", "HUE", "SATURATION", "COLOR", "VALUE"]
 chains = {{}}
@@ -163,6 +189,14 @@ chains.update({{
     "Reroute": rerouted,
     "Constant HSV": lambda nt: node(nt, "ShaderNodeHueSaturation", [("Color", rgb(nt, (0.8, 0.3, 0.1, 1.0))),
                                    ("Hue", 0.6), ("Saturation", 0.7), ("Value", 1.3)]).outputs[0],
+    "Gamma zero": gamma_zero,
+    "Muted after a Reroute": muted_after_reroute,
+    "Shared outputs": shared,
+    "Location as a value": located,
+    "Random": randomised,
+    # Cycles tabulates a ramp at 257 points, i / 256 apart: a Fac just past a stop is the stop's colour.
+    "Constant ramp past its stop": lambda nt: ramp(nt, node(nt, "ShaderNodeMath", [(0, 0.2505), (1, 2.0)],
+        operation="MULTIPLY").outputs[0], "CONSTANT", [(0.0, (0.1, 0.2, 0.3, 1)), (0.5, (0.9, 0.8, 0.7, 1))]).outputs[0],
     "Constant ramp": lambda nt: ramp(nt, node(nt, "ShaderNodeMath", [(0, 0.3), (1, 0.5)], operation="POWER").outputs[0],
                                      "LINEAR", [(0.0, (0.1, 0.2, 0.9, 1)), (1.0, (0.9, 0.8, 0.1, 1))]).outputs[0],
 }})
@@ -171,6 +205,7 @@ n = len(names)
 scene.render.resolution_x = {PIXELS} * n
 for i, name in enumerate(names):
     bpy.ops.mesh.primitive_plane_add(size=1.0, location=(i + 0.5 - n / 2, 0.0, 0.0))
+    bpy.context.object.name = f"Ebene Ä{{i}}"
     bpy.context.object.data.materials.append(chain_material(name, chains[name]))
 light_and_camera(scene, n)
 result, desc = core_render(scene)

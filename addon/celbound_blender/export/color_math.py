@@ -12,7 +12,9 @@ import numpy as np
 # Blender's scene-linear luminance (Rec. 709): a colour plugged into a value socket becomes this grey.
 REC709_LUMINANCE = (0.2126, 0.7152, 0.0722)
 LUMINANCE = np.array(REC709_LUMINANCE, dtype=np.float32)
-TABLE_SIZE = 256  # Cycles' RAMP_TABLE_SIZE: Color Ramps and RGB Curves are looked up in tables this long
+TABLE_SIZE = (
+    256  # Cycles' RAMP_TABLE_SIZE: Color Ramps and RGB Curves are tables of this many steps (257 entries)
+)
 
 
 def _c(v: np.ndarray) -> np.ndarray:
@@ -84,8 +86,9 @@ def _hue(t, a, b):
 
 def _saturation(t, a, b):
     ha = _hsv(a)
+    grey = ha[..., 1] == 0.0
     ha[..., 1] = _lerp(ha[..., 1], _hsv(b)[..., 1], t[..., 0])
-    return np.where(_c(_hsv(a)[..., 1] != 0.0), _rgb_of_hsv(ha), a)
+    return np.where(_c(~grey), _rgb_of_hsv(ha), a)
 
 
 def _value(t, a, b):
@@ -155,7 +158,9 @@ def _hsv_node(hue, sat, val, fac, color):
 
 
 def _gamma(color, gamma):
-    return np.where(color > 0.0, np.power(np.maximum(color, 0.0), _c(gamma)), color)
+    """svm_math_gamma_color: each channel above 0 to the power gamma; every channel 1 where gamma is 0."""
+    g = _c(gamma)
+    return np.where(g == 0.0, 1.0, np.where(color > 0.0, np.power(np.maximum(color, 0.0), g), color))
 
 
 def _bright_contrast(color, bright, contrast):
@@ -280,6 +285,7 @@ def _map_range_eval(value, from_min, from_max, to_min, to_max, clamp: bool):
 
 OPS = {
     "to_value": lambda color: np.asarray(color) @ LUMINANCE,
+    "average": lambda vector: np.sum(np.asarray(vector, dtype=np.float32), axis=-1) * np.float32(1.0 / 3.0),
     "to_color": lambda value: np.repeat(_c(value), 3, axis=-1),
     "mix": _mix_color,
     "mix_value": _mix_value,

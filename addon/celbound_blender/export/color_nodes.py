@@ -16,14 +16,13 @@ from __future__ import annotations
 import hashlib
 from contextlib import contextmanager
 from contextvars import ContextVar
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Iterator
 
 import numpy as np
 
 from .. import compat
-from .color_math import BLENDS, LUMINANCE, MATH, OPS, TABLE_SIZE
-from .node_tree import through_reroutes
+from .color_math import BLENDS, MATH, OPS, TABLE_SIZE
 
 _MAX_DEPTH = 64
 
@@ -54,10 +53,11 @@ class ObjectInfo:
 
 
 def _name_hash(name: str) -> int:
-    """Cycles' string hash of an object's name: h · 37 + each byte (a C char, signed), modulo 2³²."""
+    """Cycles' string hash of an object's name: h · 37 + each byte of its UTF-8, modulo 2³² (the bytes
+    unsigned, as Blender builds it: checked against Cycles on names with non-ASCII letters)."""
     h = 0
     for byte in name.encode("utf-8"):
-        h = (h * 37 + (byte if byte < 128 else byte - 256)) & 0xFFFFFFFF
+        h = (h * 37 + byte) & 0xFFFFFFFF
     return h
 
 
@@ -106,22 +106,38 @@ class NotFollowed(Exception):
     """The chain holds a node (or a set-up) the evaluation does not follow; the message names it."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False, repr=False)
 class Expr:
     """One operation of a chain: ``op`` (a name of :data:`.color_math.OPS`) over ``args`` with constant
     ``params``. Leaves: ``const`` (params: the value, a float or an RGB triple), ``source_color`` and
     ``source_alpha`` (the chain's one image's texels, or one colour attribute's corner colours). ``kind`` is
-    "color" (RGB) or "value" (a float); vectors travel as colours. Frozen and made of tuples, so equal
-    chains have equal reprs (:meth:`ColorChain.key`) and hash alike."""
+    "color" (RGB) or "value" (a float); vectors travel as colours.
+
+    A chain is a graph: one node's output may feed several inputs. So what a walk of the whole tree would
+    give is worked out once per operation, from its arguments', when it is made: ``digest`` (equal chains
+    have equal digests, which stand for them in keys, equality, hashing and repr) and ``constant``."""
 
     op: str
     kind: str
     args: tuple["Expr", ...] = ()
     params: tuple = ()
+    digest: str = field(init=False)
+    constant: bool = field(init=False)  # no source leaf below it
 
-    @property
-    def constant(self) -> bool:
-        return self.op == "const" or (not self.op.startswith("source") and all(a.constant for a in self.args))
+    def __post_init__(self) -> None:
+        content = repr((self.op, self.kind, self.params, tuple(a.digest for a in self.args))).encode()
+        object.__setattr__(self, "digest", hashlib.blake2b(content, digest_size=16).hexdigest())
+        leafless = not self.op.startswith("source") and all(a.constant for a in self.args)
+        object.__setattr__(self, "constant", self.op == "const" or leafless)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Expr) and other.digest == self.digest
+
+    def __hash__(self) -> int:
+        return hash(self.digest)
+
+    def __repr__(self) -> str:
+        return f"Expr({self.op}, {self.digest})"
 
 
 def const(value: Any, kind: str) -> Expr:
@@ -160,7 +176,7 @@ class ColorChain:
         return ColorChain(Expr("source_alpha", "value"), image_node)
 
     def key(self) -> str:
-        return hashlib.blake2b(repr(self.expr).encode(), digest_size=8).hexdigest()
+        return self.expr.digest
 
 
 # ------------------------------------------------------------------------------------------- compiling
@@ -169,6 +185,10 @@ class _Compiler:
         self.image_node: Any = None
         self.attribute: str | None = None
         self.source: tuple | None = None  # ("image", image_key) or ("attribute", name): one per chain
+        # Each (node, output, group path) compiled once: an output that feeds several inputs downstream
+        # (Separate into Combine, one mask into Fac and B) would otherwise be compiled once per path, which
+        # grows exponentially with the depth of such sharing.
+        self._outputs: dict[tuple, Expr] = {}
 
     def read(self, source: tuple, socket: Any) -> Expr:
         if self.source is not None and source != self.source:
@@ -178,6 +198,13 @@ class _Compiler:
 
     def output(self, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
         """The value of ``node``'s output ``socket`` (as its own kind)."""
+        key = (_identity(node), socket.identifier, tuple(_identity(g) for g in groups))
+        found = self._outputs.get(key)
+        if found is None:
+            found = self._outputs[key] = self._compile_output(node, socket, groups, depth)
+        return found
+
+    def _compile_output(self, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
         if depth > _MAX_DEPTH:
             raise NotFollowed("a chain of more than 64 nodes")
         kind = _kind(socket)
@@ -213,11 +240,12 @@ class _Compiler:
         """The value an input socket receives: its link's, converted to its kind, else its own value."""
         kind = _kind(socket)
         if socket.is_linked:
-            link = through_reroutes(socket.links[0])
-            if not getattr(link, "is_muted", False) and getattr(link, "is_valid", True):
+            link = _live_link(socket.links[0])
+            if link is not None:
                 if link.from_node.type == "REROUTE":  # a Reroute fed by nothing
                     return const(0.0, kind)
-                return convert(self.output(link.from_node, link.from_socket, groups, depth), kind)
+                vector = getattr(link.from_socket, "type", "") == "VECTOR"
+                return convert(self.output(link.from_node, link.from_socket, groups, depth), kind, vector)
         if not hasattr(socket, "default_value"):
             raise NotFollowed(f"the unlinked {socket.name!r} input")
         return const(socket.default_value, kind)
@@ -243,6 +271,24 @@ class _Compiler:
         return expr
 
 
+def _live_link(link: Any) -> Any:
+    """The link that feeds ``link`` through any Reroutes, or None where a link on the way is muted or invalid
+    (the socket then takes its own value, as in Cycles)."""
+    for _ in range(_MAX_DEPTH):
+        if getattr(link, "is_muted", False) or not getattr(link, "is_valid", True):
+            return None
+        node = link.from_node
+        if node.type != "REROUTE" or not node.inputs[0].is_linked:
+            return link
+        link = node.inputs[0].links[0]
+    raise NotFollowed(f"a chain of more than {_MAX_DEPTH} Reroutes")
+
+
+def _identity(node: Any) -> int:
+    """The node itself, whichever Python object bpy hands out for it."""
+    return node.as_pointer() if hasattr(node, "as_pointer") else id(node)
+
+
 def _by_identifier(sockets: Any, identifier: str) -> Any:
     return next((s for s in sockets if s.identifier == identifier), None)
 
@@ -251,15 +297,19 @@ def _kind(socket: Any) -> str:
     return "value" if socket.type in ("VALUE", "INT", "BOOLEAN") else "color"
 
 
-def convert(e: Expr, kind: str) -> Expr:
-    """Blender's implicit conversion between sockets: colour to value by luminance, value to a grey."""
+def convert(e: Expr, kind: str, vector: bool = False) -> Expr:
+    """Blender's implicit conversion between sockets: a colour to a value by its luminance, a ``vector`` (a
+    vector socket's value, which travels as a colour) by the mean of its components, a value to a grey."""
     if e.kind == kind:
         return e
-    if e.op == "const":
-        if kind == "value":
-            return const(float(np.dot(np.asarray(e.params, dtype=np.float32), LUMINANCE)), "value")
-        return const(e.params[0], "color")
-    return Expr("to_value" if kind == "value" else "to_color", kind, (e,))
+    if kind == "value":
+        op = "average" if vector else "to_value"
+        return (
+            const(evaluate(Expr(op, "value", (e,)), None), "value")
+            if e.op == "const"
+            else Expr(op, kind, (e,))
+        )
+    return const(e.params[0], "color") if e.op == "const" else Expr("to_color", kind, (e,))
 
 
 def _inputs(c: _Compiler, node: Any, names: tuple[str, ...], groups: tuple, depth: int) -> tuple[Expr, ...]:
@@ -328,19 +378,52 @@ def _ramp(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Ex
     )
 
 
-_RAMP_TABLES: dict[tuple, tuple] = {}  # a Color Ramp's stops -> its table (every object's export reads it)
+_TABLES: dict[
+    tuple, tuple
+] = {}  # a Color Ramp's stops (or RGB Curves' points) -> its table (every object's export reads it)
 
 
 def _ramp_table(ramp: Any) -> tuple:
-    """A Color Ramp's 256 entries from Blender's own ``evaluate``, kept by what they depend on."""
+    """A Color Ramp's table from Blender's own ``evaluate`` (:func:`_table_points`), kept by what it depends on."""
     stops = tuple((float(e.position), tuple(float(x) for x in e.color)) for e in ramp.elements)
     key = (ramp.interpolation, ramp.color_mode, getattr(ramp, "hue_interpolation", ""), stops)
-    table = _RAMP_TABLES.get(key)
+    table = _TABLES.get(key)
     if table is None:
-        table = tuple(tuple(float(x) for x in ramp.evaluate(i / (TABLE_SIZE - 1))) for i in range(TABLE_SIZE))
-        if len(_RAMP_TABLES) >= 256:
-            _RAMP_TABLES.clear()
-        _RAMP_TABLES[key] = table
+        table = tuple(tuple(float(x) for x in ramp.evaluate(x)) for x in _table_points(0.0, 1.0))
+        if len(_TABLES) >= 256:
+            _TABLES.clear()
+        _TABLES[key] = table
+    return table
+
+
+def _table_points(lo: float, hi: float) -> list[float]:
+    """Where Cycles tabulates a Color Ramp (over [0, 1]) or RGB Curves (over their points' x range): at
+    TABLE_SIZE + 1 points, i / TABLE_SIZE of the way (colorramp_to_array, curvemapping_color_to_array)."""
+    return [lo + i / TABLE_SIZE * (hi - lo) for i in range(TABLE_SIZE + 1)]
+
+
+def _curves_table(mapping: Any, lo: float, hi: float) -> tuple:
+    """RGB Curves' table over [lo, hi] from Blender's own ``evaluate`` (each channel's curve after the
+    combined one), kept by what it depends on: the curves' points and handles, and the clipping."""
+    curves = tuple(
+        tuple((float(p.location[0]), float(p.location[1]), p.handle_type) for p in curve.points)
+        for curve in mapping.curves
+    )
+    clip = tuple(
+        getattr(mapping, a, None)
+        for a in ("use_clip", "clip_min_x", "clip_min_y", "clip_max_x", "clip_max_y")
+    )
+    key = ("curves", lo, hi, getattr(mapping, "extend", ""), clip, curves)
+    table = _TABLES.get(key)
+    if table is None:
+        combined = mapping.curves[3]
+        table = tuple(
+            tuple(float(mapping.evaluate(mapping.curves[k], mapping.evaluate(combined, x))) for k in range(3))
+            for x in _table_points(lo, hi)
+        )
+        if len(_TABLES) >= 256:
+            _TABLES.clear()
+        _TABLES[key] = table
     return table
 
 
@@ -351,11 +434,7 @@ def _curves(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> 
     mapping.initialize()
     xs = [p.location[0] for curve in mapping.curves for p in (curve.points[0], curve.points[-1])]
     lo, hi = min(xs), max(xs)
-    combined = mapping.curves[3]
-    table = tuple(
-        tuple(float(mapping.evaluate(mapping.curves[k], mapping.evaluate(combined, x))) for k in range(3))
-        for x in (lo + (hi - lo) * i / (TABLE_SIZE - 1) for i in range(TABLE_SIZE))
-    )
+    table = _curves_table(mapping, lo, hi)
     fac, color = _inputs(c, node, ("Fac", "Color"), groups, depth)
     extrapolate = getattr(mapping, "extend", "EXTRAPOLATED") == "EXTRAPOLATED"
     return _fold(Expr("curves", "color", (fac, color), (lo, hi, extrapolate, table)))
@@ -469,10 +548,11 @@ def constant_of(socket: Any) -> np.ndarray | None:
     return evaluate(chain.expr, None) if chain.expr.constant else None
 
 
-def socket_value(socket: Any) -> np.ndarray:
+def socket_value(socket: Any, folded: np.ndarray | None = None) -> np.ndarray:
     """A socket's value, float64 and at least 1-d: its chain's where that folds to a constant
-    (:func:`constant_of`), else its own unlinked value."""
-    folded = constant_of(socket) if getattr(socket, "is_linked", False) else None
+    (:func:`constant_of`; ``folded``, where the caller has it), else its own unlinked value."""
+    if folded is None and getattr(socket, "is_linked", False):
+        folded = constant_of(socket)
     return np.atleast_1d(np.asarray(socket.default_value if folded is None else folded, dtype=np.float64))
 
 
@@ -573,15 +653,19 @@ def baked_texture(chain: ColorChain, texture: tuple[np.ndarray, str]) -> tuple[n
     return found
 
 
-def evaluate(e: Expr, texels: np.ndarray | None) -> np.ndarray:
+def evaluate(e: Expr, texels: np.ndarray | None, done: dict[str, np.ndarray] | None = None) -> np.ndarray:
     """The expression's value: a float32 array of shape () / (3,) for constants, (H, W) / (H, W, 3) over
-    the texels."""
+    the texels. ``done``: the values of the operations evaluated so far (each shared one is evaluated once)."""
     if e.op == "const":
         return np.asarray(e.params[0] if e.kind == "value" else e.params, dtype=np.float32)
     if e.op == "source_color":
         return texels[..., :3]
     if e.op == "source_alpha":
         return texels[..., 3]
-    args = [evaluate(a, texels) for a in e.args]
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        return np.asarray(OPS[e.op](*args, *e.params), dtype=np.float32)
+    done = {} if done is None else done
+    value = done.get(e.digest)
+    if value is None:
+        args = [evaluate(a, texels, done) for a in e.args]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            value = done[e.digest] = np.asarray(OPS[e.op](*args, *e.params), dtype=np.float32)
+    return value

@@ -133,7 +133,8 @@ def content_key(mesh: Any, layers: CornerLayers = CornerLayers()) -> str:
     )
     if layers.colors:
         h.update(repr(("colors", layers.colors, layers.chains)).encode())
-        colors = corner_colors(mesh, layers)
+        # The attribute's colours before the chains: the repr above has the chains.
+        colors = corner_colors(mesh, layers._replace(chains=()))
         if colors is not None:
             h.update(_quantized(colors, 2.0**-12))
     return h.hexdigest()

@@ -145,7 +145,7 @@ def _corner_layers(
         colors = chains = ()
     elif not any(c is not None for c in chains):
         chains = ()
-    maps = [d.uv_map for d in exports if d.texture is not None]
+    maps = [d.uv_map for d in exports if d.texture is not None or d.emission_texture is not None]
     uv = maps[0] if maps else None
     problems = []
     if len(set(maps)) > 1:

@@ -28,10 +28,12 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
             color = background.inputs["Color"]
             strength = background.inputs["Strength"]
             mean = _environment_mean(color, textures or image_pixels)
+            folded = {s.name: constant_of(s) if s.is_linked else None for s in (color, strength)}
+            values = {s.name: socket_value(s, folded[s.name]) for s in (color, strength)}
             linked = [
                 s
                 for s in (color, strength)
-                if s.is_linked and not (s is color and mean is not None) and constant_of(s) is None
+                if s.is_linked and not (s is color and mean is not None) and folded[s.name] is None
             ]
             sources = ", ".join(f"{s.name} from {s.links[0].from_node.name!r}" for s in linked)
             notes = []
@@ -43,11 +45,11 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
             if sources:
                 notes.append(
                     f"the Background's {sources} is not followed (textures and other nodes are not rendered); its "
-                    f"own value ({_describe(color, strength)}) is the ambient light and background"
+                    f"own value ({_describe(values['Color'], values['Strength'])}) is the ambient light and background"
                 )
             return WorldData(
-                color=mean if mean is not None else tuple(float(c) for c in socket_value(color)[:3]),
-                strength=float(socket_value(strength)[0]),
+                color=mean if mean is not None else tuple(float(c) for c in values["Color"][:3]),
+                strength=float(values["Strength"][0]),
                 transparent=transparent,
                 warning=f"world {world.name!r}: " + "; ".join(notes) if notes else None,
             )
@@ -79,9 +81,9 @@ def _environment_mean(color: Any, textures: Textures) -> tuple[float, float, flo
     return tuple(float(c) for c in mean)  # type: ignore[return-value]
 
 
-def _describe(color: Any, strength: Any) -> str:
-    r, g, b = socket_value(color)[:3]
-    return f"colour ({r:.2f}, {g:.2f}, {b:.2f}), strength {float(socket_value(strength)[0]):.2f}"
+def _describe(color: np.ndarray, strength: np.ndarray) -> str:
+    r, g, b = color[:3]
+    return f"colour ({r:.2f}, {g:.2f}, {b:.2f}), strength {float(strength[0]):.2f}"
 
 
 def _background_node(tree: Any) -> Any:
