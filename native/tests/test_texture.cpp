@@ -1,10 +1,13 @@
-// Texture sampling (scene/texture.cpp): every interpolation and extension at ordinary and extreme uv.
+// Texture sampling (scene/texture.cpp): every interpolation and extension at ordinary and extreme uv; the
+// scene's count of texture memory.
+#include "celbound/scene.hpp"
 #include "celbound/texture.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <vector>
 
 namespace celbound {
@@ -41,6 +44,34 @@ TEST(Texture, ExtremeCoordinatesSampleWithoutOverflow) {
         }
     EXPECT_EQ(sample_bilinear(checker(TextureInterpolation::Linear, TextureExtension::Repeat), vec2(1e38f, 0.5f)),
               vec4(1.0f));  // as a NaN uv samples
+}
+
+}  // namespace
+}  // namespace celbound
+
+namespace celbound {
+namespace {
+
+// The scene's memory counts each texture once, however many materials (and material slots: base colour,
+// emission) share it.
+TEST(Texture, SceneMemoryCountsEachTextureOnce) {
+    auto texture = std::make_shared<const Texture>(checker(TextureInterpolation::Linear, TextureExtension::Repeat));
+    Scene plain;
+    const std::size_t base = plain.memory_bytes();
+    Scene one;
+    Material m;
+    m.texture = texture;
+    one.add_material(m);
+    const std::size_t texels = 16 * sizeof(vec4);
+    EXPECT_GE(one.memory_bytes(), base + texels);
+    Scene shared;
+    m.emission_texture = texture;
+    for (int i = 0; i < 3; ++i) shared.add_material(m);
+    EXPECT_EQ(shared.memory_bytes(), one.memory_bytes());
+    Scene two;
+    m.emission_texture = std::make_shared<const Texture>(checker(TextureInterpolation::Closest, TextureExtension::Clip));
+    two.add_material(m);
+    EXPECT_EQ(two.memory_bytes(), one.memory_bytes() + texels);
 }
 
 }  // namespace
