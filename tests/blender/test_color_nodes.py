@@ -675,7 +675,7 @@ def test_object_info_gives_each_object_its_own_colour_as_in_cycles(tmp_path):
     Info node: the object's colour mixed with its Random number (a hash of the object's name, or the
     instance's random id) through a Color Ramp, and its pass index through Math. It is exported once per
     object (eight materials), and each plane's colour is Cycles' emission of the same chain there; a
-    material that reads no Object Info stays one."""
+    material that reads no Object Info stays one, and one that reads only the pass index is one per index."""
     out = run_bpy(
         """
 scene = new_scene(8 * 8, 8)
@@ -709,6 +709,13 @@ bpy.data.objects.remove(src); rocks.objects.link(rock)
 for i, x in enumerate((2.5, 3.5)):
     empty = bpy.data.objects.new(f"RockInstance.{i}", None); scene.collection.objects.link(empty)
     empty.instance_type = "COLLECTION"; empty.instance_collection = rocks; empty.location = (x, 0.0, 0.0)
+by_index = bpy.data.materials.new("ByIndex"); by_index.use_nodes = True; bt = by_index.node_tree
+grey = bt.nodes.new("ShaderNodeMath"); grey.operation = "MULTIPLY"; grey.inputs[1].default_value = 0.2
+bt.links.new(bt.nodes.new("ShaderNodeObjectInfo").outputs["Object Index"], grey.inputs[0])
+bt.links.new(grey.outputs[0], next(x for x in bt.nodes if x.type == "BSDF_PRINCIPLED").inputs["Base Color"])
+for i, index in enumerate((1, 1, 2)):  # out of view; the first two differ only in what it does not read
+    bpy.ops.mesh.primitive_plane_add(size=0.2, location=(i, 0.0, -1.0)); ob = bpy.context.object
+    ob.pass_index = index; ob.color = (0.1 * i, 0.5, 0.5, 1.0); ob.data.materials.append(by_index)
 add_camera(scene, location=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0), ortho_scale=8.0)
 desc, *_ = export(scene)
 by_name = {inst.name: desc.materials[inst.materials[0]] for inst in desc.instances}
@@ -724,7 +731,8 @@ out["cycles"] = [cy[4, 8 * i + 4, :3].tolist() for i in range(8)]
         tmp_path,
     )
     assert "exception" not in out, out.get("exception")
-    assert out["materials"] == ["Plain"] + ["Scatter"] * 8, out["materials"]
+    # ByIndex reads only the pass index: objects that differ in nothing else share one export.
+    assert out["materials"] == ["ByIndex"] * 2 + ["Plain"] + ["Scatter"] * 8, out["materials"]
     assert not any(out["warnings"]), out["warnings"]
     exported, cycles = np.array(out["exported"]), np.array(out["cycles"])
     assert np.ptp(exported, axis=0).max() > 0.1  # the objects differ

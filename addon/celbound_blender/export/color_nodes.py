@@ -13,6 +13,7 @@ interpolation, at texel edges)."""
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 from contextlib import contextmanager
 from contextvars import ContextVar
@@ -36,6 +37,11 @@ class ObjectInfo:
     random: float = 0.0
     index: int = 0
     location: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def only(self, fields: tuple[str, ...]) -> "ObjectInfo":
+        """This object's values of ``fields``, the defaults for the others: objects that agree on what a
+        material reads share its export."""
+        return dataclasses.replace(ObjectInfo(), **{f: getattr(self, f) for f in fields})
 
     @staticmethod
     def of(instance: Any) -> "ObjectInfo":
@@ -84,7 +90,7 @@ def _lookup3_2(x: int, y: int) -> int:
 @dataclass
 class _ObjectContext:
     info: ObjectInfo
-    read: bool = False  # whether a chain compiled in the context read the Object Info
+    read: set[str] = field(default_factory=set)  # the ObjectInfo fields that chains compiled in it read
 
 
 _OBJECT: ContextVar[_ObjectContext | None] = ContextVar("celbound_object_info", default=None)
@@ -93,7 +99,7 @@ _OBJECT: ContextVar[_ObjectContext | None] = ContextVar("celbound_object_info", 
 @contextmanager
 def for_object(info: ObjectInfo | None) -> Iterator[_ObjectContext]:
     """Chains compiled inside read ``info`` through Object Info nodes (the defaults where it is None); the
-    context's ``read`` says afterwards whether one did (the material then depends on the object)."""
+    context's ``read`` says afterwards which of its fields they read (the material then depends on those)."""
     context = _ObjectContext(info or ObjectInfo())
     token = _OBJECT.set(context)
     try:
@@ -339,18 +345,19 @@ def _object_info(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int
     """An Object Info node: a constant for the object being exported (:func:`for_object`)."""
     context = _OBJECT.get()
     info = context.info if context is not None else ObjectInfo()
-    if context is not None:
-        context.read = True
     values = {
-        "Color": info.color[:3],
-        "Alpha": info.color[3],
-        "Random": info.random,
-        "Object Index": float(info.index),
-        "Location": info.location,
+        "Color": ("color", info.color[:3]),
+        "Alpha": ("color", info.color[3]),
+        "Random": ("random", info.random),
+        "Object Index": ("index", float(info.index)),
+        "Location": ("location", info.location),
     }
     if socket.name not in values:
         raise NotFollowed(f"Object Info's {socket.name}")
-    return const(values[socket.name], _kind(socket))
+    name, value = values[socket.name]
+    if context is not None:
+        context.read.add(name)
+    return const(value, _kind(socket))
 
 
 def _mix(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:

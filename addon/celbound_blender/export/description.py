@@ -119,8 +119,9 @@ class MaterialData:
     # The colour attribute Base Color reads (a Color Attribute / Attribute node; "" the mesh's render colour),
     # or None. Not a core argument: the mesh carries the colours.
     vertex_color: str | None = None
-    # Whether its nodes read an Object Info node (then it is exported per object). Not a core argument.
-    reads_object: bool = False
+    # The Object Info values (color_nodes.ObjectInfo's fields) its nodes read: it is exported once per object
+    # that differs in them. Not a core argument.
+    object_fields: tuple[str, ...] = ()
     # What the mesh's colours for it go through (a .color_nodes.Expr over them), or None. Not a core argument.
     vertex_color_chain: Any = None
     # The UV map the texture reads (a UV Map node's), or None for the mesh's render UV map. Not a core
@@ -148,7 +149,7 @@ _NOT_CORE = (
     "vertex_color_chain",
     "uv_map",
     "warning",
-    "reads_object",
+    "object_fields",
 )
 
 

@@ -33,7 +33,7 @@ class MaterialTable:
     """Blender materials in first-use order; ``index`` gives a material's place in :attr:`materials`.
     ``export``: a material's export (the sync's :meth:`.ids.IdMap.material`, which keeps them across syncs).
     A material whose nodes read an Object Info node is exported once per object it shows on (by its
-    :class:`.color_nodes.ObjectInfo`), the others once."""
+    :class:`.color_nodes.ObjectInfo`, of the fields it reads), the others once."""
 
     def __init__(self, export: Callable[[Any, Any], MaterialData] | None = None) -> None:
         self.materials: list[MaterialData] = []
@@ -45,13 +45,14 @@ class MaterialTable:
         key = 0 if material is None else material.as_pointer()
         if key not in self._exported:
             self._exported[key] = default_material() if material is None else self._export(material, None)
-        return (key, info) if info is not None and self._exported[key].reads_object else key
+        fields = self._exported[key].object_fields
+        return (key, info.only(fields)) if info is not None and fields else key
 
     def data(self, material: Any, info: color_nodes.ObjectInfo | None = None) -> MaterialData:
         """The export of a material (for the object of ``info``), without numbering it."""
         key = self._key(material, info)
-        if key not in self._exported:
-            self._exported[key] = self._export(material, info)
+        if key not in self._exported:  # a variant: the object's values of what the material reads
+            self._exported[key] = self._export(material, key[1])
         return self._exported[key]
 
     def index(self, material: Any, info: color_nodes.ObjectInfo | None = None) -> int:
@@ -66,14 +67,14 @@ def export_material(
     material: Any, info: color_nodes.ObjectInfo | None = None, textures: Textures | None = None
 ) -> MaterialData:
     """``info``: the object whose Object Info nodes the chains read (None: the defaults; the export's
-    ``reads_object`` then says whether it matters: only for materials without textures, whose pixels every
+    ``object_fields`` then says which of its values matter: only for materials without textures, whose pixels every
     per-object variant would otherwise hold). ``textures``: an image's pixels (the sync's
     :meth:`.ids.IdMap.texture` keeps them by image)."""
     with color_nodes.for_object(info) as context:
         data = _export_material(material, textures)
     # Per object only without textures: each variant would hold (and the core copy) its own pixels.
     textured = any(x is not None for x in (data.texture, data.emission_texture, data.vertex_color_chain))
-    data.reads_object = context.read and not textured
+    data.object_fields = () if textured else tuple(sorted(context.read))
     if context.read and textured:
         _warn(
             data,
