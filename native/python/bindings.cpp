@@ -196,6 +196,7 @@ py::dict material_defaults() {
     d["alpha_mode"] = "opaque";
     d["alpha_threshold"] = m.alpha_threshold;
     d["backface_culling"] = m.backface_culling;
+    d["normal_strength"] = m.normal_strength;
     return d;
 }
 
@@ -524,7 +525,8 @@ PYBIND11_MODULE(_core, m) {
         .def(
             "add_mesh",
             [](BoundScene& s, const py::object& positions, const py::object& triangles, const py::object& normals,
-               const py::object& uvs, const py::object& material_indices, const py::object& colors) {
+               const py::object& uvs, const py::object& material_indices, const py::object& colors,
+               const py::object& tangents) {
                 MeshData d;
                 d.positions = rows_of<vec3>(positions, "positions");
                 const auto tri = indices_of(triangles, "triangles", 3, d.positions.size(), "vertex count");
@@ -533,12 +535,13 @@ PYBIND11_MODULE(_core, m) {
                 if (!normals.is_none()) d.normals = rows_of<vec3>(normals, "normals");
                 if (!uvs.is_none()) d.uvs = rows_of<vec2>(uvs, "uvs");
                 if (!colors.is_none()) d.colors = rows_of<vec3>(colors, "colors");
+                if (!tangents.is_none()) d.tangents = rows_of<vec4>(tangents, "tangents");
                 if (!material_indices.is_none())
                     d.material_slots = indices_of(material_indices, "material_indices", 0, 1u << 20, "limit");
                 return s.add_mesh(std::move(d));
             },
             py::arg("positions"), py::arg("triangles"), py::arg("normals") = py::none(), py::arg("uvs") = py::none(),
-            py::arg("material_indices") = py::none(), py::arg("colors") = py::none())
+            py::arg("material_indices") = py::none(), py::arg("colors") = py::none(), py::arg("tangents") = py::none())
         .def(
             "add_instance",
             [](BoundScene& s, std::int64_t mesh, const py::object& transform, std::int64_t object_id,
@@ -604,7 +607,8 @@ PYBIND11_MODULE(_core, m) {
                float hull_width, bool hull_width_pixels, const py::object& hull_color,
                const std::string& texture_interpolation, const std::string& texture_extension, float alpha,
                const std::string& alpha_mode, float alpha_threshold, const py::object& texture_transform,
-               const py::object& band_colors, bool backface_culling, const py::object& emission_texture) {
+               const py::object& band_colors, bool backface_culling, const py::object& emission_texture,
+               const py::object& normal_texture, float normal_strength) {
                 Material mat;
                 mat.alpha = alpha;
                 mat.alpha_threshold = alpha_threshold;
@@ -623,7 +627,7 @@ PYBIND11_MODULE(_core, m) {
                     mat.thresholds.assign(t.data(), t.data() + t.size());
                 }
                 if (!band_colors.is_none()) mat.band_colors = rows_of<vec3>(band_colors, "band_colors");
-                // Both textures are sampled alike: texture_interpolation, texture_extension, texture_transform.
+                // Every texture is sampled alike: texture_interpolation, texture_extension, texture_transform.
                 const auto sampled = [&](const py::object& pixels) {
                     Texture t = texture_of(pixels);
                     if (texture_interpolation == "closest") t.interpolation = TextureInterpolation::Closest;
@@ -637,6 +641,8 @@ PYBIND11_MODULE(_core, m) {
                 };
                 if (!texture.is_none()) mat.texture = sampled(texture);
                 if (!emission_texture.is_none()) mat.emission_texture = sampled(emission_texture);
+                if (!normal_texture.is_none()) mat.normal_texture = sampled(normal_texture);
+                mat.normal_strength = normal_strength;
                 if (!texture_transform.is_none()) {
                     // Rows (u', v') of columns (u, v, 1), as numpy writes a 2 x 3 affine map.
                     auto m = as_array<float>(texture_transform, "texture_transform", 3);
@@ -683,7 +689,8 @@ PYBIND11_MODULE(_core, m) {
             py::arg("texture_extension") = "repeat", py::arg("alpha") = kMaterial.alpha,
             py::arg("alpha_mode") = "opaque", py::arg("alpha_threshold") = kMaterial.alpha_threshold,
             py::arg("texture_transform") = py::none(), py::arg("band_colors") = py::none(),
-            py::arg("backface_culling") = kMaterial.backface_culling, py::arg("emission_texture") = py::none())
+            py::arg("backface_culling") = kMaterial.backface_culling, py::arg("emission_texture") = py::none(),
+            py::arg("normal_texture") = py::none(), py::arg("normal_strength") = kMaterial.normal_strength)
         .def(
             "_add_light",
             [](BoundScene& s, const std::string& type, const py::object& color, float energy, const py::object& position,

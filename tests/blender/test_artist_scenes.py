@@ -708,7 +708,7 @@ out["warnings"] = list(desc.warnings)
 
 @needs_bpy
 def test_normal_maps_bump_and_displacement_are_reported(tmp_path):
-    """Relief from a Normal Map, a Bump node (through a Reroute) or a Displacement output is not rendered: the
+    """Relief from an object-space Normal Map, a Bump node (through a Reroute) or a Displacement output is not rendered: the
     report names each material's sources instead of shading flat in silence; a muted link is no source."""
     out = run_bpy(
         """
@@ -718,7 +718,7 @@ def relief_material(name):
     m = bpy.data.materials.new(name); m.use_nodes = True
     return m, m.node_tree, m.node_tree.nodes["Principled BSDF"]
 mapped, tree, bsdf = relief_material("Mapped")
-nmap = tree.nodes.new("ShaderNodeNormalMap"); nmap.name = "Detail"
+nmap = tree.nodes.new("ShaderNodeNormalMap"); nmap.name = "Detail"; nmap.space = "OBJECT"  # tangent space is followed
 tree.links.new(nmap.outputs["Normal"], bsdf.inputs["Normal"])
 bumped, tree, bsdf = relief_material("Bumped")
 bump = tree.nodes.new("ShaderNodeBump"); bump.name = "Grain"
@@ -738,9 +738,9 @@ out["warnings"] = list(desc.warnings)
         tmp_path,
     )
     by_material = {w.split("'")[1]: w for w in out["warnings"] if w.startswith("material ")}
-    assert "'Principled BSDF''s Normal (from 'Detail') is not rendered" in by_material["Mapped"], out
+    assert "the Normal of 'Principled BSDF' (from 'Detail') is not rendered" in by_material["Mapped"], out
     assert (
-        "Normal (from 'Grain') and the output's Displacement (from 'Height') are not rendered"
+        "the Normal of 'Principled BSDF' (from 'Grain') and the output's Displacement (from 'Height') are not rendered"
         in by_material["Bumped"]
     ), out
     assert "Muted" not in by_material, out

@@ -133,10 +133,10 @@ def invertible(transform: np.ndarray) -> bool:
 def flattened_mesh(m: MeshData, transform: np.ndarray) -> MeshData:
     """``m`` moved into world space by a transform the core cannot instance (singular): its positions
     transformed, its normals left to its faces (every face left with an area lies in the one plane or line
-    the transform keeps)."""
+    the transform keeps, and so does a normal map: its tangents are dropped)."""
     t = np.asarray(transform, dtype=np.float64)
     positions = (m.positions.astype(np.float64) @ t[:3, :3].T + t[:3, 3]).astype(np.float32)
-    return dataclasses.replace(m, positions=np.ascontiguousarray(positions), normals=None)
+    return dataclasses.replace(m, positions=np.ascontiguousarray(positions), normals=None, tangents=None)
 
 
 def add_mesh(scene: celbound.Scene, m) -> int:
@@ -147,6 +147,7 @@ def add_mesh(scene: celbound.Scene, m) -> int:
         uvs=m.uvs,
         material_indices=m.material_indices,
         colors=m.colors,
+        tangents=m.tangents,
     )
 
 

@@ -28,6 +28,7 @@ class MeshData:
     uvs: np.ndarray | None  # (N, 2) float32
     material_indices: np.ndarray  # (M,) int32, material slots
     colors: np.ndarray | None = None  # (N, 3) float32 linear vertex colours, per corner
+    tangents: np.ndarray | None = None  # (N, 4) float32 tangent and bitangent sign per corner (normal maps)
 
 
 @dataclass
@@ -100,6 +101,11 @@ class MaterialData:
     # texture_key for texture (not a core argument).
     emission_texture: np.ndarray | None = None
     emission_texture_key: str = ""
+    # A tangent-space normal map (H, W, 3), read as the texture is (the mesh carries the tangents), and its
+    # strength; its key stands for it as texture_key for texture (not a core argument).
+    normal_texture: np.ndarray | None = None
+    normal_texture_key: str = ""
+    normal_strength: float = _core_default("normal_strength")
     receives_shadows: bool = _core_default("receives_shadows")
     hull: bool = _core_default("hull")
     hull_width: float = _core_default("hull_width")  # world units, or pixels with hull_width_pixels
@@ -137,7 +143,7 @@ class MaterialData:
         return tuple(
             getattr(self, f.name)
             for f in fields(self)
-            if f.name not in ("name", "texture", "emission_texture")
+            if f.name not in ("name", "texture", "emission_texture", "normal_texture")
         )
 
 
@@ -145,6 +151,7 @@ _NOT_CORE = (
     "name",
     "texture_key",
     "emission_texture_key",
+    "normal_texture_key",
     "vertex_color",
     "vertex_color_chain",
     "uv_map",

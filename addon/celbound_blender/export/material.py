@@ -13,7 +13,14 @@ import numpy as np
 from .. import compat
 from . import color_nodes
 from .description import ExportError, MaterialData, material_defaults
-from .node_tree import active_surface, linked_surfaces, surface_shaders, through_reroutes, unrendered_relief
+from .node_tree import (
+    active_surface,
+    feeding_node,
+    linked_surfaces,
+    surface_shaders,
+    through_reroutes,
+    unrendered_relief,
+)
 from .texture_coordinates import texture_coordinates
 from .toon_ramp import ToonRamp, toon_ramp
 
@@ -152,8 +159,11 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
         data.texture, data.texture_key = texture
         data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
         _set_coordinates(data, image_node)
+    coordinates = image_node if data.texture is not None else None  # the Image Texture the textures follow
     if glow is not None:
-        _set_emission_texture(data, glow, textures, image_node if data.texture is not None else None)
+        _set_emission_texture(data, glow, textures, coordinates)
+        if coordinates is None and data.emission_texture is not None:
+            coordinates = glow.image_node
     data.vertex_color = vertex_color
     data.vertex_color_chain = source.vertex_chain.expr if source.vertex_chain is not None else None
     clear = export_alpha(
@@ -168,7 +178,8 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
         _warn(
             data, "its Shader to RGB set-up is not one Celbound follows (the BSDF's colour is banded instead)"
         )
-    relief = unrendered_relief(tree) if tree is not None else []
+    followed = _set_normal_map(data, tree, textures, coordinates) if tree is not None else None
+    relief = unrendered_relief(tree, followed) if tree is not None else []
     if relief:
         verb = "is" if len(relief) == 1 else "are"
         _warn(data, f"{' and '.join(relief)} {verb} not rendered: the mesh's own normals shade it")
@@ -541,6 +552,44 @@ def _set_emission_texture(
         _set_coordinates(data, glow.image_node)
     elif color_nodes.image_key(base)[1:] != color_nodes.image_key(glow.image_node)[1:]:
         _warn(data, "its emission texture is read through the Base Color texture's coordinates and sampling")
+
+
+def _set_normal_map(data: MaterialData, tree: Any, textures: Textures | None, base: Any) -> Any:
+    """The shaded BSDF's tangent-space Normal Map of an Image Texture into data (its RGB, strength and UV
+    map; the mesh then carries that UV map's tangents), and the Normal Map node, or None where its Normal is
+    not one (a Bump node, an object- or world-space map, a chain between image and map: the report names
+    them). It is read as the material's textures are: through the coordinates and sampling of ``base`` (the
+    Image Texture node they follow, or None: then the normal map's own), said where they differ."""
+    bsdf = _surface_bsdf(tree)
+    node = feeding_node(bsdf.inputs["Normal"]) if bsdf is not None and "Normal" in bsdf.inputs else None
+    if node is None or node.type != "NORMAL_MAP" or node.space != "TANGENT":
+        return None
+    image_node = feeding_node(node.inputs["Color"])
+    if image_node is None:
+        return node if not node.inputs["Color"].is_linked else None  # its own colour: no bend
+    if image_node.type != "TEX_IMAGE" or image_node.image is None:
+        return None
+    strength = node.inputs["Strength"]
+    value = color_nodes.socket_value(strength)
+    if strength.is_linked and color_nodes.constant_of(strength) is None:
+        _warn(data, f"its Normal Map's linked Strength counts as its own value ({float(value[0]):.2f})")
+    found = (textures or image_pixels)(image_node.image)
+    if found is None:
+        _warn(data, f"image {image_node.image.name!r} has no pixels: no normal map")
+        return node
+    data.normal_texture = np.ascontiguousarray(found[0][..., :3])
+    data.normal_texture_key = found[1]
+    data.normal_strength = max(float(value[0]), 0.0)
+    tangent_map = node.uv_map or None  # the UV map whose tangents the map is in (None: the render one)
+    if base is None:
+        data.texture_interpolation, data.texture_extension = texture_sampling(image_node)
+        _set_coordinates(data, image_node)
+        data.uv_map = data.uv_map or tangent_map
+    elif color_nodes.image_key(base)[1:] != color_nodes.image_key(image_node)[1:]:
+        _warn(data, "its normal map is read through the Base Color texture's coordinates and sampling")
+    if tangent_map not in (None, data.uv_map):
+        _warn(data, f"its Normal Map's tangents come from the UV map its textures read, not {tangent_map!r}")
+    return node
 
 
 def _surface_bsdf(tree: Any) -> Any:

@@ -17,11 +17,13 @@ class CornerLayers(NamedTuple):
     """Which per-corner layers an object's materials read: per material slot, the colour attribute its Base
     Color multiplies by (None: none, "" the render colour; ``colors`` is () where no slot reads one) and
     what colour nodes its colours go through (``chains``, a :class:`.color_nodes.Expr` or None per slot;
-    () for none), and the UV map (None: the render UV map)."""
+    () for none), the UV map (None: the render UV map), and whether some slot's normal map needs the UV
+    map's tangents (``tangents``)."""
 
     colors: tuple[str | None, ...] = ()
     uv: str | None = None
     chains: tuple[Any, ...] = ()
+    tangents: bool = False
 
 
 def _get(collection: Any, attr: str, count: int, dtype: type, width: int = 1) -> np.ndarray:
@@ -131,6 +133,7 @@ def content_key(mesh: Any, layers: CornerLayers = CornerLayers()) -> str:
     h.update(
         repr((getattr(mesh, "use_auto_smooth", False), getattr(mesh, "auto_smooth_angle", 0.0))).encode()
     )
+    h.update(repr(("tangents", layers.tangents)).encode())  # they follow from the UVs, normals and corners
     if layers.colors:
         h.update(repr(("colors", layers.colors, layers.chains)).encode())
         # The attribute's colours before the chains: the repr above has the chains.
@@ -164,6 +167,9 @@ def export_mesh(mesh: Any, key: str, layers: CornerLayers = CornerLayers()) -> M
     normals = compat.corner_normals(mesh)
     uv_layer = render_uv_layer(mesh, layers.uv)
     uvs = _get(uv_layer.data, "uv", nl, np.float32, 2) if uv_layer is not None else None
+    tangents = (
+        corner_tangents(mesh, uv_layer, positions, normals, uvs, triangles) if layers.tangents else None
+    )
     return MeshData(
         key=key,
         positions=positions,
@@ -172,4 +178,59 @@ def export_mesh(mesh: Any, key: str, layers: CornerLayers = CornerLayers()) -> M
         uvs=uvs,
         material_indices=material_indices,
         colors=corner_colors(mesh, layers, corner_vertex),
+        tangents=tangents,
     )
+
+
+def corner_tangents(
+    mesh: Any,
+    uv_layer: Any,
+    positions: np.ndarray,
+    normals: np.ndarray,
+    uvs: np.ndarray | None,
+    triangles: np.ndarray,
+) -> np.ndarray | None:
+    """(corners, 4) tangent and bitangent sign of each face corner for a tangent-space normal map: Blender's
+    MikkTSpace tangents of the UV map (``Mesh.calc_tangents``, which Cycles uses too), or where Blender
+    cannot make them (faces of more than four corners) each loop triangle's own tangent from its UVs,
+    orthogonal to the corner's normal. None without a UV map."""
+    if uv_layer is None or uvs is None:
+        return None
+    nl = len(mesh.loops)
+    try:
+        mesh.calc_tangents(uvmap=uv_layer.name)
+    except RuntimeError:  # an n-gon: "Tangent space can only be computed for tris/quads"
+        return _triangle_tangents(positions, normals, uvs, triangles)
+    try:
+        tangents = np.empty((nl, 4), np.float32)
+        tangents[:, :3] = _get(mesh.loops, "tangent", nl, np.float32, 3)
+        tangents[:, 3] = _get(mesh.loops, "bitangent_sign", nl, np.float32)
+    finally:
+        mesh.free_tangents()
+    return tangents
+
+
+def _triangle_tangents(
+    positions: np.ndarray, normals: np.ndarray, uvs: np.ndarray, triangles: np.ndarray
+) -> np.ndarray:
+    """Each loop triangle's tangent (the direction of increasing u over it) and handedness, written to its
+    corners and made orthogonal to each corner's normal; corners a triangle's UVs cannot orient keep x."""
+    p, uv = positions[triangles].astype(np.float64), uvs[triangles].astype(np.float64)
+    e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+    d1, d2 = uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]
+    det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+    safe = np.where(np.abs(det) > 1e-20, det, 1.0)[:, None]
+    t = (e1 * d2[:, 1:2] - e2 * d1[:, 1:2]) / safe
+    b = (e2 * d1[:, 0:1] - e1 * d2[:, 0:1]) / safe
+    out = np.zeros((len(positions), 4), np.float32)
+    out[:, 0], out[:, 3] = 1.0, 1.0
+    for k in range(3):
+        corner = triangles[:, k]
+        n = normals[corner].astype(np.float64)
+        tk = t - n * np.sum(n * t, axis=1, keepdims=True)
+        length = np.linalg.norm(tk, axis=1)
+        ok = (np.abs(det) > 1e-20) & (length > 1e-20)
+        sign = np.where(np.sum(np.cross(n, tk) * b, axis=1) < 0.0, -1.0, 1.0)
+        out[corner[ok], :3] = tk[ok] / length[ok, None]
+        out[corner[ok], 3] = sign[ok]
+    return out

@@ -61,26 +61,38 @@ def through_reroutes(link: Any) -> Any:
     return link
 
 
-def unrendered_relief(tree: Any) -> list[str]:
-    """What gives the surface relief that the toon shading leaves out, each named once: a linked Normal input
-    of a shader the active Surface reaches (a Normal Map, Bump or any other node) and a linked Displacement
-    of the active output. Muted links count as unlinked."""
-
-    def source(socket: Any) -> Any:
-        if not socket.is_linked or socket.links[0].is_muted:
+def feeding_node(socket: Any) -> Any:
+    """The node whose output reaches an input socket through any Reroutes, or None where it is unlinked or a
+    link on the way is muted."""
+    if not socket.is_linked:
+        return None
+    link = socket.links[0]
+    for _ in range(64):
+        if getattr(link, "is_muted", False):
             return None
-        link = through_reroutes(socket.links[0])
-        return None if link.is_muted else link.from_node
+        node = link.from_node
+        if node.type != "REROUTE":
+            return node
+        if not node.inputs[0].is_linked:
+            return None
+        link = node.inputs[0].links[0]
+    return None
 
+
+def unrendered_relief(tree: Any, rendered: Any = None) -> list[str]:
+    """What gives the surface relief that the toon shading leaves out, each named once: a linked Normal input
+    of a shader the active Surface reaches (a Bump or any other node but ``rendered``, the Normal Map that
+    the export follows) and a linked Displacement of the active output. Muted links count as unlinked."""
     found: list[str] = []
     surface = active_surface(tree)
     shaders = [node for node, _ in surface_shaders(surface)] if surface is not None else []
     for node in shaders:
         for socket in node.inputs:
-            if socket.name == "Normal" and (feeding := source(socket)) is not None:
-                found.append(f"{node.name!r}'s Normal (from {feeding.name!r})")
+            feeding = feeding_node(socket) if socket.name == "Normal" else None
+            if feeding is not None and feeding != rendered:
+                found.append(f"the Normal of {node.name!r} (from {feeding.name!r})")
     outputs = material_outputs(tree)
     displacement = outputs[0].inputs.get("Displacement") if outputs else None
-    if displacement is not None and (feeding := source(displacement)) is not None:
+    if displacement is not None and (feeding := feeding_node(displacement)) is not None:
         found.append(f"the output's Displacement (from {feeding.name!r})")
     return list(dict.fromkeys(found))

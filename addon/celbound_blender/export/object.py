@@ -145,7 +145,10 @@ def _corner_layers(
         colors = chains = ()
     elif not any(c is not None for c in chains):
         chains = ()
-    maps = [d.uv_map for d in exports if d.texture is not None or d.emission_texture is not None]
+    textured = [
+        d for d in exports if any(x is not None for x in (d.texture, d.emission_texture, d.normal_texture))
+    ]
+    maps = [d.uv_map for d in textured]
     uv = maps[0] if maps else None
     problems = []
     if len(set(maps)) > 1:
@@ -164,7 +167,10 @@ def _corner_layers(
             problems.append(
                 f"it has no colour attribute {names}, which its materials read: black, as in Cycles"
             )
-    return CornerLayers(colors, uv, chains), "; ".join(problems) or None
+    tangents = any(d.normal_texture is not None for d in exports)
+    if tangents and ob.type == "MESH" and uv_layers is not None and len(uv_layers) == 0:
+        problems.append("it has no UV map, so its materials' normal maps have no tangents: not rendered")
+    return CornerLayers(colors, uv, chains, tangents), "; ".join(problems) or None
 
 
 def object_options(

@@ -49,6 +49,11 @@ struct Material {
     float emission_strength = 0.0f;
     // Multiplies the emission (its RGB), read through texture_mapping as `texture` is: an emissive map.
     std::shared_ptr<const Texture> emission_texture;
+    // A tangent-space normal map (Cycles' Normal Map node in Tangent space), read through texture_mapping as
+    // `texture` is: its RGB (non-colour data) 2·rgb − 1 in the mesh's tangent, bitangent and normal bends the
+    // shading normal of meshes that have tangents, by `normal_strength` (0: not at all, 1: fully).
+    std::shared_ptr<const Texture> normal_texture;
+    float normal_strength = 1.0f;
     bool receives_shadows = true;  // false: shadow rays are never cast from this material's points
     // An inverted hull around this material's triangles (hull.hpp): its width in world units, or in pixels
     // (the settings' line unit) with hull_width_pixels, and its colour.

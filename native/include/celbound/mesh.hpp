@@ -19,6 +19,10 @@ struct MeshData {
     // Per vertex (the add-on's vertices are face corners, so this is Blender's per-corner colour): linear
     // RGB, clamped to [0, 1] by make_mesh; multiplies the base colour and the albedo. Empty: white.
     std::vector<vec3> colors;
+    // Per vertex: the tangent (xyz, object space) and the bitangent's sign (w, ±1) of a tangent-space normal
+    // map (Blender's MikkTSpace tangents), which bends the shading normal where a material has a
+    // normal_texture. Empty: normal maps do nothing. Its triangles' normal cones are then any direction.
+    std::vector<vec4> tangents;
     std::vector<std::uint32_t> material_slots;  // per triangle; empty: slot 0 everywhere
 };
 

@@ -187,6 +187,8 @@ public:
     std::uint32_t material_index_of(const Instance& instance, std::uint32_t triangle) const;
 
 private:
+    // The normal map's bend of a surface point's shading normal (surface_points.cpp), its uv and material set.
+    void apply_normal_map(const Hit& hit, SurfacePoint& s) const;
     void update_instance_alpha();
 
     std::vector<std::shared_ptr<Mesh>> meshes_;  // shared: instances and later frames reuse them

@@ -178,7 +178,7 @@ TriangleInfo cell_info(const MeshData& d, const TriangleInfo& triangle, const Pr
         const glm::dvec3 q = p0 + (p1 - p0) * b.x + (p2 - p0) * b.y;
         lo = glm::min(lo, q);
         hi = glm::max(hi, q);
-        if (d.normals.empty()) continue;
+        if (d.normals.empty() || !d.tangents.empty()) continue;  // with tangents the triangle's cone is any direction
         const glm::dvec3 n = glm::dvec3(d.normals[t.x]) * (1.0 - b.x - b.y) + glm::dvec3(d.normals[t.y]) * b.x +
                              glm::dvec3(d.normals[t.z]) * b.y;
         const double len = glm::length(n);

@@ -31,6 +31,12 @@ void validate(const MeshData& data) {
         for (const vec3& c : data.colors)
             if (!all_finite(c)) throw InvalidArgument("colors: contain NaN or infinite values");
     }
+    if (!data.tangents.empty()) {
+        if (data.tangents.size() != n) throw InvalidArgument("tangents: expected one tangent per position");
+        for (const vec4& t : data.tangents)
+            if (!all_finite(vec3(t)) || !std::isfinite(t.w))
+                throw InvalidArgument("tangents: contain NaN or infinite values");
+    }
     if (!data.material_slots.empty() && data.material_slots.size() != data.triangles.size())
         throw InvalidArgument("material_indices: expected one material index per triangle");
 }
@@ -55,6 +61,10 @@ NormalCone triangle_normal_cone(const MeshData& data, std::uint32_t triangle, fl
     const vec3 ng = face_normal(data, triangle);
     NormalCone cone = cone_of(ng);
     deviation = 0.0f;
+    if (!data.tangents.empty()) {  // a normal map may bend the shading normal anywhere
+        deviation = kPi;
+        return NormalCone{ng, kPi};
+    }
     if (data.normals.empty()) return cone;
     const uvec3 t = data.triangles[triangle];
     for (const std::uint32_t v : {t.x, t.y, t.z}) {
@@ -117,7 +127,7 @@ bool ensure_built(Mesh& mesh, float cone_weight) {
 std::size_t Mesh::memory_bytes() const {
     return data.positions.capacity() * sizeof(vec3) + data.triangles.capacity() * sizeof(uvec3) +
            data.normals.capacity() * sizeof(vec3) + data.uvs.capacity() * sizeof(vec2) + data.colors.capacity() * sizeof(vec3) +
-           data.material_slots.capacity() * sizeof(std::uint32_t) + bvh.memory_bytes() +
+           data.tangents.capacity() * sizeof(vec4) + data.material_slots.capacity() * sizeof(std::uint32_t) + bvh.memory_bytes() +
            leaf_vertices.capacity() * sizeof(leaf_vertices[0]);
 }
 

@@ -130,6 +130,8 @@ std::uint32_t Scene::add_material(Material material) {
         throw InvalidArgument("emission_color: must be finite and non-negative");
     if (!in_range(material.emission_strength, 0.0f, 1e30f))
         throw InvalidArgument("emission_strength: must be finite and non-negative");
+    if (!in_range(material.normal_strength, 0.0f, 1e30f))
+        throw InvalidArgument("normal_strength: must be finite and non-negative");
     if (!in_range(material.hull_width, 0.0f, 1e30f)) throw InvalidArgument("hull_width: must be finite and non-negative");
     if (!finite_non_negative(material.hull_color)) throw InvalidArgument("hull_color: must be finite and non-negative");
     if (!in_range(material.alpha, 0.0f, 1.0f)) throw InvalidArgument("alpha: must lie in [0, 1]");

@@ -9,6 +9,46 @@
 
 namespace celbound {
 
+namespace {
+
+// Cycles' Normal Map node in tangent space (svm_node_normal_map), then its strength: the normal map's texel
+// at the point's uv (through the material's mapping) as 2·rgb − 1 in the interpolated object-space frame
+// (tangent T, bitangent w·(N × T) with the interpolated sign w, the interpolated vertex normal N, or the face
+// normal of a flat mesh), to world space by the instance's normal matrix, then mixed with the unbent
+// shading normal by the strength. Worked out on the object's side of the surface and turned to the ray as
+// the shading normal was, so that surface_at and surfaces_at give the same bits.
+void bend_shading_normal(const Instance& inst, const MeshData& d, const Material& m, const Hit& hit, SurfacePoint& s) {
+    const uvec3 tri = d.triangles[hit.triangle];
+    const float b0 = 1.0f - hit.b1 - hit.b2;
+    const vec4 tangent = d.tangents[tri.x] * b0 + d.tangents[tri.y] * hit.b1 + d.tangents[tri.z] * hit.b2;
+    const vec3 t(tangent);
+    const vec3 n = d.normals.empty()
+                       ? unit_vector(glm::cross(d.positions[tri.y] - d.positions[tri.x], d.positions[tri.z] - d.positions[tri.x]),
+                                     vec3(0.0f, 0.0f, 1.0f))
+                       : d.normals[tri.x] * b0 + d.normals[tri.y] * hit.b1 + d.normals[tri.z] * hit.b2;
+    const vec3 texel(sample_texture(*m.normal_texture, m.texture_mapping.apply(s.uv)));
+    const vec3 c = 2.0f * (texel - vec3(0.5f));
+    const vec3 object_bent = c.x * t + c.y * (tangent.w * glm::cross(n, t)) + c.z * n;
+    const vec3 zero(0.0f);
+    vec3 bent = unit_vector(inst.normal_to_world * unit_vector(object_bent, zero), zero);
+    const vec3 unbent = s.back_facing ? -s.shading_normal : s.shading_normal;
+    if (m.normal_strength != 1.0f && bent != zero)
+        bent = unit_vector(unbent + (bent - unbent) * std::max(m.normal_strength, 0.0f), zero);
+    if (bent == zero) return;  // a texel that cancels the frame: the normal stays
+    s.shading_normal = s.back_facing ? -bent : bent;
+}
+
+}  // namespace
+
+// Bends the point's shading normal where its material has a normal map and its mesh tangents.
+void Scene::apply_normal_map(const Hit& hit, SurfacePoint& s) const {
+    const Instance& inst = instances_[hit.instance];
+    const MeshData& d = meshes_[inst.mesh]->data;
+    if (d.tangents.empty()) return;
+    const Material& m = material(s.material);
+    if (m.normal_texture) bend_shading_normal(inst, d, m, hit, s);
+}
+
 SurfacePoint Scene::surface_at(const Ray& ray, const Hit& hit) const {
     const Instance& inst = instances_[hit.instance];
     const MeshData& d = meshes_[inst.mesh]->data;
@@ -47,6 +87,7 @@ SurfacePoint Scene::surface_at(const Ray& ray, const Hit& hit) const {
     }
     s.material = material_index_of(inst, hit.triangle);
     s.object_id = inst.object_id;
+    apply_normal_map(hit, s);
     return s;
 }
 
@@ -203,6 +244,7 @@ void Scene::surfaces_at(std::span<const Ray> rays, std::span<const Hit> hits, st
             }
             s.material = material_index_of(inst, hit.triangle);
             s.object_id = inst.object_id;
+            apply_normal_map(hit, s);
         }
     }
 }
