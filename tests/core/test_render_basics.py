@@ -549,6 +549,24 @@ def test_set_camera_matrices_matches_set_camera(camera_type):
     assert np.mean(np.any(np.abs(ra.image - rb.image) > 1e-3, axis=-1)) < 0.01
 
 
+@pytest.mark.parametrize("near, far", [(1e-3, 1e5), (1e-4, 1e4), (0.1, 1e7), (1e-5, 100.0), (1e-2, 1e12)])
+def test_matrices_of_a_wide_clip_range_frame_the_scene_as_set_camera_does(near, far):
+    """Blender's float32 matrices of a 1 mm to 100 km clip range: composed and inverted in float they gave a
+    blank image (the far plane's point came out of a nearly singular inverse) or one moved by pixels; a far
+    plane the float matrix rounds to infinity (P[2][2] = -1) leaves the rays unbounded."""
+    W, H = 96, 64
+    cam = look_at((5.0, -6.0, 4.0), (0.0, 0.0, 0.5))
+    a, b = lit_scene(), lit_scene()
+    a.set_camera(transform=cam, type="perspective", lens=35.0, clip_start=near, clip_end=min(far, 1e9))
+    proj = _gl_perspective(2 * math.atan(36.0 / (2 * 35.0)), W / H, near, far).astype(np.float32)
+    b.set_camera_matrices(np.linalg.inv(cam).astype(np.float32), proj)
+    settings = analytic_settings(W, H, shadows=True)
+    ra, rb = celbound.render(a, settings), celbound.render(b, settings)
+    assert (ra.passes["object"] >= 0).sum() > 1000
+    assert np.mean(ra.passes["object"] != rb.passes["object"]) < 0.005
+    assert np.mean(np.any(np.abs(ra.image - rb.image) > 1e-3, axis=-1)) < 0.01
+
+
 @pytest.mark.parametrize(
     "W, H, fit, sensor_kw, focal_px",
     [

@@ -43,7 +43,10 @@ struct CameraFrame {
     // The view plane at z = -1 (perspective) or the film rectangle (orthographic), in camera space.
     float x_min = -1.0f, x_max = 1.0f, y_min = -1.0f, y_max = 1.0f;
     float clip_start = 0.1f, clip_end = 1000.0f;
-    mat4 world_from_clip{1.0f};
+    // From matrices, in double: the float matrices of a wide clip range (1 mm to 100 km) compose and invert
+    // too coarsely in float, which moved or emptied the image.
+    glm::dmat4 clip_from_world{1.0};
+    glm::dmat4 world_from_clip{1.0};
     mat4 world_to_camera{1.0f};
 };
 

@@ -126,7 +126,7 @@ ClipRows world_clip_rows(const CameraFrame& f) {
     const dvec4 one(0.0, 0.0, 0.0, 1.0);
     const double width = f.width, height = f.height;
     if (f.from_matrices) {
-        const glm::dmat4 clip = glm::inverse(glm::dmat4(f.world_from_clip));
+        const glm::dmat4& clip = f.clip_from_world;
         const dvec4 cx = row_of(clip, 0), cy = row_of(clip, 1), cz = row_of(clip, 2), cw = row_of(clip, 3);
         r.rows[ClipRows::X] = (cx + cw) * (0.5 * width);
         r.rows[ClipRows::Y] = (cw - cy) * (0.5 * height);

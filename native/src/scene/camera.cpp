@@ -56,7 +56,8 @@ CameraFrame make_camera_frame(const Camera& camera, int width, int height) {
     if (camera.type == ProjectionType::Matrices) {
         f.from_matrices = true;
         f.world_to_camera = camera.view;
-        f.world_from_clip = glm::inverse(camera.projection * camera.view);
+        f.clip_from_world = glm::dmat4(camera.projection) * glm::dmat4(camera.view);
+        f.world_from_clip = glm::inverse(f.clip_from_world);
         const mat4 camera_to_world = glm::inverse(camera.view);
         f.eye = vec3(camera_to_world[3]);
         f.affine_depth = camera.projection[2][3] == 0.0f;  // clip w does not depend on z
@@ -107,17 +108,21 @@ Ray primary_ray(const CameraFrame& f, float x, float y) {
     const float v = y / static_cast<float>(f.height);
     Ray ray;
     if (f.from_matrices) {
-        const vec2 ndc(2.0f * u - 1.0f, 1.0f - 2.0f * v);
-        const vec4 near_h = f.world_from_clip * vec4(ndc, -1.0f, 1.0f);
-        const vec4 far_h = f.world_from_clip * vec4(ndc, 1.0f, 1.0f);
-        const vec3 near_p = vec3(near_h) / near_h.w;
-        const vec3 far_p = vec3(far_h) / far_h.w;
-        const vec3 span = far_p - near_p;
-        const float length = glm::length(span);
-        ray.origin = near_p;
-        ray.direction = span / length;
+        // The near and far plane points of the pixel, in double. A far plane at (or, rounded, past)
+        // infinity, as a float projection matrix of a clip range beyond ~1e7 has it: the ray through the
+        // plane z = 0 (always in front of the near plane), unbounded.
+        const glm::dvec2 ndc(2.0 * static_cast<double>(u) - 1.0, 1.0 - 2.0 * static_cast<double>(v));
+        const glm::dvec4 near_h = f.world_from_clip * glm::dvec4(ndc, -1.0, 1.0);
+        const glm::dvec4 far_h = f.world_from_clip * glm::dvec4(ndc, 1.0, 1.0);
+        const glm::dvec3 near_p = glm::dvec3(near_h) / near_h.w;
+        const bool far_finite = far_h.w * near_h.w > 0.0 && std::abs(far_h.w) > 1e-12 * std::abs(near_h.w);
+        const glm::dvec4 toward_h = far_finite ? far_h : f.world_from_clip * glm::dvec4(ndc, 0.0, 1.0);
+        const glm::dvec3 span = glm::dvec3(toward_h) / toward_h.w - near_p;
+        const double length = glm::length(span);
+        ray.origin = vec3(near_p);
+        ray.direction = vec3(span / length);
         ray.t_min = 0.0f;
-        ray.t_max = length;
+        ray.t_max = far_finite ? static_cast<float>(length) : kInfinity;
         return ray;
     }
     const float px = f.x_min + u * (f.x_max - f.x_min);
