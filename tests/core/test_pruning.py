@@ -10,6 +10,7 @@ import pytest
 import celbound
 from celbound import primitives as prim
 
+from . import scenes
 from .scenes import require_asset, vertex_normals
 
 PASSES = ("depth", "normal", "band", "outline", "object")
@@ -503,3 +504,20 @@ def test_proofs_a_frame_uses_do_not_depend_on_earlier_frames(first, second):
     assert np.array_equal(again.passes["prune"], fresh.passes["prune"])
     for key in _PROOF_STATS:
         assert again.stats[key] == fresh.stats[key], key
+
+
+@pytest.mark.parametrize("scale", [1e10, 1e14, 1e20])
+def test_exact_equals_off_under_a_dome_of_huge_coordinates(scale):
+    """A sky-dome sphere of radius 0.6·scale around a small scene (QA: an artist's dome scaled 1e14, which
+    the add-on puts in world space). Past ~6e12 the float watertight test overflows and reports no hit, so
+    the sun's shadow rays pass the dome; the shaft proof must not call that shadowed (it did)."""
+    scene = celbound.Scene()
+    p, t, n, _ = scenes.plane(10.0)
+    scene.add_instance(scene.add_mesh(p, t, normals=n))
+    scene.add_instance(scene.add_mesh(*scenes.box((0.0, 0.0, 0.5), 0.5)))
+    p, t, n = scenes.uv_sphere(0.6, n_lon=32, n_lat=16)
+    scene.add_instance(scene.add_mesh(p * scale + (0.0, 0.0, 0.6), t, normals=n))
+    scene.add_light("sun", direction=(-0.3, 0.4, -1.0), energy=3.0)
+    scene.set_camera(scenes.look_at((0, -8, 3), (0, 0, 0.6)), lens=35.0)
+    kw = dict(width=96, height=72, shadows=True, bounces=0)
+    assert_identical(render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw))

@@ -24,7 +24,8 @@
 // 4. Shadowed: one occluder triangle O of a shadow-casting instance with every origin on its far side and
 //    every ray (all lie in P) crossing its plane before t_max, at points inside O by more than the slack
 //    each rounding can move a crossing: the watertight test then reports that hit (the robust slab test
-//    lets the walk reach its leaf), so any_hit is true.
+//    lets the walk reach its leaf), so any_hit is true, while the coordinates stay within
+//    kMaxShadowedMagnitude (beyond it the float test overflows and misses).
 #include "prune/shaft.hpp"
 
 #include "prune/shaft_polytope.hpp"
@@ -49,6 +50,10 @@ double face_the_sun(const Light& sun, dvec3& n) {
 constexpr double kFloatEpsilon = 1.0 / 16777216.0;  // 2^-24: float's unit roundoff
 constexpr double kOffsetScale = 1e-4;                // offset_origin: 1e-4·max(1, |p|∞)
 constexpr double kRayStop = 1e-4;                    // shadow_ray: t_max = distance·(1 − 1e-4)
+// Step 4 holds while the watertight test's products stay finite in float: its distance term is a sum of
+// cubes of the coordinates (relative to the origin, sheared), which overflows past about 6e12, and then
+// the test reports no hit. A shadow is proven only with every coordinate involved within this.
+constexpr double kMaxShadowedMagnitude = 1e11;
 
 double max_abs(const dvec3& v) { return std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}); }
 
@@ -563,7 +568,10 @@ ShaftVerdict ShaftTester::classify(std::uint32_t instance, std::uint32_t triangl
                             !alpha_instance || !scene_.material(scene_.material_index_of(scene_.instances()[occluder_instance],
                                                                                          mesh.bvh.primitives[q]))
                                                     .lets_rays_through();
-                        const Blocking b = opaque ? blocks_every_ray(shaft, light, w, gap) : Blocking::NotBetween;
+                        const bool in_range = std::max({r.scale, origin_object, world_scale, object_scale}) <=
+                                              kMaxShadowedMagnitude;
+                        const Blocking b =
+                            opaque && in_range ? blocks_every_ray(shaft, light, w, gap) : Blocking::NotBetween;
                         if (b == Blocking::Wholly) {
                             verdict = ShaftVerdict::Shadowed;
                             break;
