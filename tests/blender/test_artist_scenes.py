@@ -744,3 +744,47 @@ out["warnings"] = list(desc.warnings)
         in by_material["Bumped"]
     ), out
     assert "Muted" not in by_material, out
+
+
+@needs_bpy
+def test_unlinked_surfaces_non_finite_values_and_shadow_catchers(tmp_path):
+    """QA's scenes built by hand: a material whose Material Output has nothing in Surface is black (Cycles); a
+    NaN Base Color or world colour renders with 0 there and says so (it failed the whole render); a light
+    with a NaN colour is skipped and named (it made a cyan light); a shadow catcher is named. (An infinite
+    location is Blender's largest float, a place too far to show anything, as in Cycles.)"""
+    out = run_bpy(
+        """
+scene = new_scene(32, 24)
+add_camera(scene)
+empty = bpy.data.materials.new("Empty"); empty.use_nodes = True
+tree = empty.node_tree
+tree.links.remove(tree.nodes["Material Output"].inputs["Surface"].links[0])
+broken = bpy.data.materials.new("Broken"); broken.use_nodes = True
+broken.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = (float("nan"), 0.5, 0.25, 1.0)
+for i, m in enumerate((empty, broken)):
+    bpy.ops.mesh.primitive_cube_add(location=(2.5 * i - 1.25, 0.0, 0.0)); bpy.context.object.data.materials.append(m)
+bpy.ops.mesh.primitive_plane_add(size=8.0, location=(0.0, 0.0, -1.0)); bpy.context.object.name = "Catcher"
+bpy.context.object.is_shadow_catcher = True
+cyan = bpy.data.lights.new("Cyan", "POINT"); cyan.color = (float("nan"), 1.0, 1.0)
+ob = bpy.data.objects.new("Cyan", cyan); ob.location = (0.0, 0.0, 3.0); scene.collection.objects.link(ob)
+bpy.ops.object.light_add(type="SUN")
+set_world_color(scene, (float("nan"), 0.1, 0.1))
+result, desc = core_render(scene)
+out["warnings"] = list(desc.warnings)
+out["materials"] = {m.name: list(m.base_color) for m in desc.materials}
+out["lights"] = len(desc.lights)
+out["world"] = list(desc.world.color)
+""",
+        tmp_path,
+    )
+    assert "exception" not in out, out.get("exception")
+    warnings = " | ".join(out["warnings"])
+    assert (
+        out["materials"]["Empty"] == [0.0, 0.0, 0.0]
+        and "nothing is linked to its Material Output" in warnings
+    )
+    assert out["materials"]["Broken"] == [0.0, 0.5, 0.25] and "its base color" in warnings, out
+    assert out["world"][0] == 0.0 and "world" in warnings and "not finite" in warnings, out
+    assert out["lights"] == 1, out
+    assert "light 'Cyan' skipped" in warnings, warnings
+    assert "shadow catchers are drawn as ordinary objects ('Catcher')" in warnings, warnings

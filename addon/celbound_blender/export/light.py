@@ -67,6 +67,10 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
     power = compat.light_power(light)
     if not np.isfinite(power) or power < 0.0:
         raise ExportError(f"its power {power:g} is negative or not finite (Celbound's lights only add light)")
+    if not np.all(np.isfinite(color)) or not np.all(np.isfinite(tint)) or not np.isfinite(strength):
+        raise ExportError("its colour or its Emission node's is not finite")
+    if not np.all(np.isfinite(transform)):
+        raise ExportError("its transform is not finite")
     data = LightData(
         type=kind.lower(),
         transform=transform,

@@ -178,12 +178,47 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
         _warn(
             data, "its Shader to RGB set-up is not one Celbound follows (the BSDF's colour is banded instead)"
         )
+    _finite_colors(data)
     followed = _set_normal_map(data, tree, textures, coordinates) if tree is not None else None
     relief = unrendered_relief(tree, followed) if tree is not None else []
     if relief:
         verb = "is" if len(relief) == 1 else "are"
         _warn(data, f"{' and '.join(relief)} {verb} not rendered: the mesh's own normals shade it")
     return data
+
+
+_COLORS = (
+    "base_color",
+    "shade_color",
+    "specular_color",
+    "rim_color",
+    "emission_color",
+    "outline_color",
+    "hull_color",
+)
+
+
+def _finite_colors(data: MaterialData) -> None:
+    """Colours the core cannot take (NaN, infinite or negative channels, which a script or a driver can set)
+    as 0 there, and said, instead of failing the render."""
+    for name in _COLORS:
+        value = getattr(data, name)
+        if value is not None and nonnegative(value) != tuple(value):
+            setattr(data, name, nonnegative(value))
+            _warn(
+                data, f"its {name.replace('_', ' ')} {tuple(value)} is not finite and non-negative: 0 there"
+            )
+    if data.band_colors and any(nonnegative(rgb) != tuple(rgb) for rgb in data.band_colors):
+        data.band_colors = [nonnegative(rgb) for rgb in data.band_colors]
+        _warn(data, "its band colours are not all finite and non-negative: 0 there")
+    if nonnegative((data.emission_strength,)) != (data.emission_strength,):
+        _warn(data, f"its emission strength {data.emission_strength!r} is not finite and non-negative: 0")
+        data.emission_strength = 0.0
+
+
+def nonnegative(values: Any) -> tuple[float, ...]:
+    """Each value as it is where it is finite and non-negative, else 0."""
+    return tuple(float(c) if math.isfinite(c) and c >= 0.0 else 0.0 for c in values)
 
 
 def _set_toon_ramp(data: MaterialData, ramp: ToonRamp, settings: Any) -> None:
@@ -363,9 +398,15 @@ def _bsdf_color(material: Any) -> BaseColor:
     through colour nodes is baked into the texture or goes with the mesh's colours. A chain that reads an
     image and an attribute may be MixRGB / Mix (colour) nodes in Multiply mode over them and colours (their
     factor taken as 1; :func:`_color_sources`). A link through any other node leaves the socket's own
-    colour, and says so."""
+    colour, and says so. A node tree whose Material Outputs have nothing in Surface is black, as Cycles
+    renders it."""
     tree = compat.material_node_tree(material)
     if tree is not None:
+        if next(linked_surfaces(tree), None) is None:
+            return BaseColor(
+                (0.0, 0.0, 0.0),
+                problem="nothing is linked to its Material Output's Surface: black, as in Cycles",
+            )
         try:
             mix = _diffuse_mix(tree)
         except color_nodes.NotFollowed:

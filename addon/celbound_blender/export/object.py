@@ -52,6 +52,7 @@ def export_instances(
     skipped_lights: dict[str, str] = {}
     layer_problems: dict[str, str] = {}
     hair: set[str] = set()
+    catchers: set[str] = set()  # Cycles' shadow catchers: drawn as the objects they are
     not_drawn: dict[str, set[str]] = {}
     total = len(depsgraph.objects) if progress is not None else 0
     known_options: dict[int, dict[str, Any]] = {}  # object_options of the instanced objects, by original
@@ -78,6 +79,8 @@ def export_instances(
             not_drawn.setdefault(NOT_DRAWN[ob.type], set()).add(owner.name)
         if ob.type not in GEOMETRY_TYPES or not _shows_self(inst):
             continue
+        if getattr(ob, "is_shadow_catcher", False):
+            catchers.add(ob.name)
         if _own_converted_geometry(inst):  # exported with its object, through to_mesh
             continue
         slots = [slot.material for slot in ob.material_slots]
@@ -126,9 +129,18 @@ def export_instances(
         warnings.append(f"object {name!r}: {layer_problems[name]}")
     for what, names in [("hair", hair), *sorted(not_drawn.items())]:
         if names:
-            listed = ", ".join(repr(n) for n in sorted(names)[:5]) + (" …" if len(names) > 5 else "")
-            warnings.append(f"{what} {'is' if what == 'hair' else 'are'} not drawn ({listed})")
+            warnings.append(f"{what} {'is' if what == 'hair' else 'are'} not drawn ({_listed(names)})")
+    if catchers:
+        listed = ", ".join(repr(n) for n in sorted(catchers)[:5]) + (" …" if len(catchers) > 5 else "")
+        warnings.append(
+            f"shadow catchers are drawn as ordinary objects ({listed}): Celbound has no shadow catcher"
+        )
     return instances, lights
+
+
+def _listed(names: set[str]) -> str:
+    """The first five names, sorted and quoted, and an ellipsis for the rest."""
+    return ", ".join(repr(n) for n in sorted(names)[:5]) + (" …" if len(names) > 5 else "")
 
 
 def _corner_layers(

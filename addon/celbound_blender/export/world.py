@@ -11,7 +11,7 @@ import numpy as np
 from .. import compat
 from .color_nodes import constant_of, socket_value
 from .description import WorldData
-from .material import Textures, image_pixels
+from .material import Textures, image_pixels, nonnegative
 
 
 def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
@@ -47,13 +47,24 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
                     f"the Background's {sources} is not followed (textures and other nodes are not rendered); its "
                     f"own value ({_describe(values['Color'], values['Strength'])}) is the ambient light and background"
                 )
+            color_value = mean if mean is not None else tuple(float(c) for c in values["Color"][:3])
+            strength_value = float(values["Strength"][0])
+            if nonnegative((*color_value, strength_value)) != (*color_value, strength_value):
+                notes.append(
+                    f"its colour {color_value} or strength {strength_value!r} is not finite and non-negative: 0 there"
+                )
+                *color_value, strength_value = nonnegative((*color_value, strength_value))
             return WorldData(
-                color=mean if mean is not None else tuple(float(c) for c in values["Color"][:3]),
-                strength=float(values["Strength"][0]),
+                color=tuple(color_value),
+                strength=strength_value,
                 transparent=transparent,
                 warning=f"world {world.name!r}: " + "; ".join(notes) if notes else None,
             )
-    return WorldData(color=tuple(world.color)[:3], strength=1.0, transparent=transparent)
+    color = tuple(world.color)[:3]
+    if nonnegative(color) != color:
+        warning = f"world {world.name!r}: its colour {color} is not finite and non-negative: 0 there"
+        return WorldData(color=nonnegative(color), strength=1.0, transparent=transparent, warning=warning)
+    return WorldData(color=color, strength=1.0, transparent=transparent)
 
 
 def _environment_mean(color: Any, textures: Textures) -> tuple[float, float, float] | None:
