@@ -141,6 +141,16 @@ BSDF_COLOR_SOCKETS = {
 }
 
 
+# A Principled BSDF's looks that Celbound's diffuse toon shading leaves out, by the weight socket that turns
+# each on: 4.x names first, then 3.x's.
+PRINCIPLED_LOOKS = (
+    ("Metallic", ("Metallic",)),
+    ("Transmission", ("Transmission Weight", "Transmission")),
+    ("Coat", ("Coat Weight", "Clearcoat")),
+    ("Subsurface", ("Subsurface Weight", "Subsurface")),
+)
+
+
 def principled_emission_sockets(node: Any) -> tuple[Any, Any]:
     """(colour, strength) inputs of a BSDF's emission: 4.x "Emission Color", 3.x "Emission"; (None, None)
     for BSDFs without emission."""

@@ -751,7 +751,8 @@ def test_unlinked_surfaces_non_finite_values_and_shadow_catchers(tmp_path):
     """QA's scenes built by hand: a material whose Material Output has nothing in Surface is black (Cycles); a
     NaN Base Color or world colour renders with 0 there and says so (it failed the whole render); a light
     with a NaN colour is skipped and named (it made a cyan light); a shadow catcher is named. (An infinite
-    location is Blender's largest float, a place too far to show anything, as in Cycles.)"""
+    location is Blender's largest float, a place too far to show anything, as in Cycles.) A Principled BSDF's
+    Metallic and Coat are named as not rendered."""
     out = run_bpy(
         """
 scene = new_scene(32, 24)
@@ -761,7 +762,10 @@ tree = empty.node_tree
 tree.links.remove(tree.nodes["Material Output"].inputs["Surface"].links[0])
 broken = bpy.data.materials.new("Broken"); broken.use_nodes = True
 broken.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = (float("nan"), 0.5, 0.25, 1.0)
-for i, m in enumerate((empty, broken)):
+metal = bpy.data.materials.new("Metal"); metal.use_nodes = True
+metal.node_tree.nodes["Principled BSDF"].inputs["Metallic"].default_value = 1.0
+metal.node_tree.nodes["Principled BSDF"].inputs["Coat Weight"].default_value = 0.5
+for i, m in enumerate((empty, broken, metal)):
     bpy.ops.mesh.primitive_cube_add(location=(2.5 * i - 1.25, 0.0, 0.0)); bpy.context.object.data.materials.append(m)
 bpy.ops.mesh.primitive_plane_add(size=8.0, location=(0.0, 0.0, -1.0)); bpy.context.object.name = "Catcher"
 bpy.context.object.is_shadow_catcher = True
@@ -788,3 +792,7 @@ out["world"] = list(desc.world.color)
     assert out["lights"] == 1, out
     assert "light 'Cyan' skipped" in warnings, warnings
     assert "shadow catchers are drawn as ordinary objects ('Catcher')" in warnings, warnings
+    assert "material 'Metal': its Metallic 1, Coat 0.5 are not rendered (diffuse toon shading)" in warnings, (
+        warnings
+    )
+    assert sum("not rendered (diffuse" in w for w in out["warnings"]) == 1, warnings

@@ -179,6 +179,13 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
             data, "its Shader to RGB set-up is not one Celbound follows (the BSDF's colour is banded instead)"
         )
     _finite_colors(data)
+    if tree is not None and ramp is None:
+        looks = _unrendered_looks(_surface_bsdf(tree))
+        if looks:
+            _warn(
+                data,
+                f"its {', '.join(looks)} {'is' if len(looks) == 1 else 'are'} not rendered (diffuse toon shading)",
+            )
     followed = _set_normal_map(data, tree, textures, coordinates) if tree is not None else None
     relief = unrendered_relief(tree, followed) if tree is not None else []
     if relief:
@@ -631,6 +638,23 @@ def _set_normal_map(data: MaterialData, tree: Any, textures: Textures | None, ba
     if tangent_map not in (None, data.uv_map):
         _warn(data, f"its Normal Map's tangents come from the UV map its textures read, not {tangent_map!r}")
     return node
+
+
+def _unrendered_looks(bsdf: Any) -> list[str]:
+    """The Principled BSDF's looks that are on (a weight above 0, or linked) and not rendered: Metallic,
+    Transmission, Coat, Subsurface, each with its weight."""
+    if bsdf is None or bsdf.type != "BSDF_PRINCIPLED":
+        return []
+    found = []
+    for look, names in compat.PRINCIPLED_LOOKS:
+        socket = next((bsdf.inputs[n] for n in names if n in bsdf.inputs), None)
+        if socket is None:
+            continue
+        if socket.is_linked and color_nodes.constant_of(socket) is None:
+            found.append(f"{look} (linked)")
+        elif (value := float(color_nodes.socket_value(socket)[0])) > 0.0:
+            found.append(f"{look} {value:g}")
+    return found
 
 
 def _surface_bsdf(tree: Any) -> Any:
