@@ -103,6 +103,35 @@ out["ious"] = ious
 
 
 @needs_bpy
+def test_a_light_or_a_mesh_as_the_scene_camera_frames_the_scene_as_blender_does(tmp_path):
+    """Any object can be the scene's camera (Blender looks through a spot light with a lens from its spot
+    size, through other objects with 35 mm): it was refused."""
+    out = run_bpy(
+        SILHOUETTES
+        + """
+scene = new_scene(120, 80)
+bpy.ops.mesh.primitive_cube_add(location=(-2.0, 0.0, 0.0))
+bpy.ops.mesh.primitive_uv_sphere_add(location=(1.5, 0.0, 0.5), radius=0.8)
+bpy.ops.object.light_add(type="SUN")
+spot = bpy.data.lights.new("Spot", "SPOT"); spot.spot_size = 1.2
+looking = {"spot": bpy.data.objects.new("Spot", spot), "empty": bpy.data.objects.new("Eye", None)}
+ious = {}
+for kind, ob in looking.items():
+    scene.collection.objects.link(ob)
+    ob.location = (0.0, -9.0, 2.0); ob.rotation_euler = (math.radians(78.0), 0.0, 0.0)
+    scene.camera = ob
+    result, desc = core_render(scene)
+    ious[kind] = mask_iou(result.passes["object"] >= 0, workbench_alpha(scene))
+out["ious"] = ious
+""",
+        tmp_path,
+    )
+    # The lens matters: the spot's (16 / tan(spot_size / 2), about 23 mm) draws the objects at 0.44 times the
+    # area of 35 mm's. Workbench's anti-aliased edges, taken at alpha 0.5, are a few tenths of a pixel in.
+    assert all(v > 0.95 for v in out["ious"].values()), out
+
+
+@needs_bpy
 def test_faces_past_the_last_material_slot_take_the_last(tmp_path):
     """A face whose material index is past the object's slots (a Boolean's cutter faces, slots removed after
     assigning) renders with the last slot's material, as Blender renders it, not the default white."""

@@ -15,9 +15,9 @@ def export_camera(depsgraph: Any, camera_object: Any, width: int, height: int) -
     if camera_object is None:
         raise ExportError("the scene has no camera")
     cam = camera_object.evaluated_get(depsgraph)
-    if cam.type != "CAMERA":
-        raise ExportError(f"{cam.name!r} is not a camera")
-    if cam.data.type == "PANO":
+    # Any object can be the scene's camera: Blender (and Cycles) look through a light with a lens from its
+    # spot size and through other objects with a 35 mm lens, which calc_matrix_camera gives.
+    if cam.type == "CAMERA" and cam.data.type == "PANO":
         raise ExportError(f"camera {cam.name!r}: panoramic cameras are not supported")
     render = depsgraph.scene_eval.render
     projection = cam.calc_matrix_camera(
