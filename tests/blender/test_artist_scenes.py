@@ -781,7 +781,8 @@ def test_unlinked_surfaces_non_finite_values_and_shadow_catchers(tmp_path):
     NaN Base Color or world colour renders with 0 there and says so (it failed the whole render); a light
     with a NaN colour is skipped and named (it made a cyan light); a shadow catcher is named. (An infinite
     location is Blender's largest float, a place too far to show anything, as in Cycles.) A Principled BSDF's
-    Metallic and Coat are named as not rendered."""
+    Metallic and Coat are named as not rendered, and so is a mix of diffuse BSDFs by a factor that is not
+    followed (a Layer Weight)."""
     out = run_bpy(
         """
 scene = new_scene(32, 24)
@@ -794,7 +795,12 @@ broken.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = (
 metal = bpy.data.materials.new("Metal"); metal.use_nodes = True
 metal.node_tree.nodes["Principled BSDF"].inputs["Metallic"].default_value = 1.0
 metal.node_tree.nodes["Principled BSDF"].inputs["Coat Weight"].default_value = 0.5
-for i, m in enumerate((empty, broken, metal)):
+fresnel = bpy.data.materials.new("Fresnel"); fresnel.use_nodes = True; nt = fresnel.node_tree
+mix = nt.nodes.new("ShaderNodeMixShader"); diffuse = nt.nodes.new("ShaderNodeBsdfDiffuse")
+nt.links.new(nt.nodes.new("ShaderNodeLayerWeight").outputs["Facing"], mix.inputs[0])
+nt.links.new(nt.nodes["Principled BSDF"].outputs[0], mix.inputs[1]); nt.links.new(diffuse.outputs[0], mix.inputs[2])
+nt.links.new(mix.outputs[0], nt.nodes["Material Output"].inputs["Surface"])
+for i, m in enumerate((empty, broken, metal, fresnel)):
     bpy.ops.mesh.primitive_cube_add(location=(2.5 * i - 1.25, 0.0, 0.0)); bpy.context.object.data.materials.append(m)
 bpy.ops.mesh.primitive_plane_add(size=8.0, location=(0.0, 0.0, -1.0)); bpy.context.object.name = "Catcher"
 bpy.context.object.is_shadow_catcher = True
@@ -825,3 +831,4 @@ out["world"] = list(desc.world.color)
         warnings
     )
     assert sum("not rendered (diffuse" in w for w in out["warnings"]) == 1, warnings
+    assert "material 'Fresnel': its diffuse BSDFs' mix is not followed (Layer Weight)" in warnings, warnings

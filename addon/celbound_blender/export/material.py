@@ -416,28 +416,39 @@ def _bsdf_color(material: Any) -> BaseColor:
             )
         try:
             mix = _diffuse_mix(tree)
-        except color_nodes.NotFollowed:
-            mix = None  # the BSDF of the largest weight, below
-        if mix is not None:
-            return _from_chain(mix)
-        bsdf = _surface_bsdf(tree)
-        if bsdf is not None:
-            socket = bsdf.inputs[compat.BSDF_COLOR_SOCKETS[bsdf.type]]
-            problem = None
-            if socket.is_linked:
-                try:
-                    return _from_chain(color_nodes.compile_color(socket))
-                except color_nodes.NotFollowed as not_followed:
-                    link = socket.links[0]
-                    found = _color_sources(link.from_node, link.from_socket)
-                    if found is not None:
-                        return BaseColor(*found)
-                    problem = (
-                        f"its {socket.name} is linked through a node Celbound does not follow ({not_followed}): "
-                        "the socket's own colour is used"
-                    )
-            return BaseColor(tuple(socket.default_value)[:3], problem=problem)
+        except color_nodes.NotFollowed as not_followed:  # the BSDF of the largest weight instead
+            found = _bsdf_node_color(tree)
+            if found is not None:
+                why = f"its diffuse BSDFs' mix is not followed ({not_followed}): the one of the largest weight is shaded"
+                found.problem = "; ".join(p for p in (why, found.problem) if p)
+                return found
+        else:
+            found = _from_chain(mix) if mix is not None else _bsdf_node_color(tree)
+            if found is not None:
+                return found
     return BaseColor(tuple(material.diffuse_color)[:3])
+
+
+def _bsdf_node_color(tree: Any) -> BaseColor | None:
+    """The colour of the BSDF the toon shading takes (:func:`_surface_bsdf`), or None without one."""
+    bsdf = _surface_bsdf(tree)
+    if bsdf is None:
+        return None
+    socket = bsdf.inputs[compat.BSDF_COLOR_SOCKETS[bsdf.type]]
+    if not socket.is_linked:
+        return BaseColor(tuple(socket.default_value)[:3])
+    try:
+        return _from_chain(color_nodes.compile_color(socket))
+    except color_nodes.NotFollowed as not_followed:
+        link = socket.links[0]
+        found = _color_sources(link.from_node, link.from_socket)
+        if found is not None:
+            return BaseColor(*found)
+        problem = (
+            f"its {socket.name} is linked through a node Celbound does not follow ({not_followed}): "
+            "the socket's own colour is used"
+        )
+        return BaseColor(tuple(socket.default_value)[:3], problem=problem)
 
 
 def _from_chain(chain: color_nodes.ColorChain) -> BaseColor:
