@@ -91,3 +91,56 @@ out["cycles"] = read_image("normal.exr")[..., :3].tolist()
             name,
             np.percentile(error, [50, 95, 100]),
         )
+
+
+@needs_bpy
+def test_a_normal_map_added_in_the_viewport_reaches_the_kept_scene(tmp_path):
+    """The viewport's sync: a Normal Map linked into a material after the first export re-exports that
+    object's mesh with tangents (its corner layers change), and the kept core scene renders as one built
+    afresh; unlinking it again takes the tangents away."""
+    out = run_bpy(
+        """
+import celbound
+from celbound_blender import viewport
+from celbound_blender.export.build import apply_edit, build_scene
+scene = new_scene(64, 48)
+add_camera(scene, location=(0.0, -5.0, 1.0), target=(0.0, 0.0, 0.0))
+bpy.ops.mesh.primitive_uv_sphere_add(); bpy.ops.object.shade_smooth()
+m = bpy.data.materials.new("Skin"); m.use_nodes = True; nt = m.node_tree
+bpy.context.object.data.materials.append(m)
+bpy.ops.object.light_add(type="SUN", rotation=(0.6, 0.3, 0.4))
+img = bpy.data.images.new("Bumps", 4, 4, float_buffer=True); img.colorspace_settings.name = "Non-Color"
+px = np.ones((4, 4, 4), np.float32); px[..., :3] = np.random.default_rng(1).uniform(0.2, 0.8, (4, 4, 3)); px[..., 2] = 1.0
+img.pixels.foreach_set(px.ravel())
+settings = celbound.RenderSettings(width=64, height=48, threads=2)
+session = viewport.ViewportSession()
+dg = bpy.context.evaluated_depsgraph_get(); dg.update()
+session.export(dg)
+core = apply_edit(session.new_edit, None); session.new_edit = None
+bpy.app.handlers.depsgraph_update_post.append(lambda scene, depsgraph: session.update(depsgraph))
+normals = [celbound.render(core, settings).passes["normal"]]
+def check(fn):
+    global core
+    fn()
+    bpy.context.evaluated_depsgraph_get().update()
+    edit, session.new_edit = session.new_edit, None
+    if edit is not None:
+        core = apply_edit(edit, core)
+    kept, fresh = celbound.render(core, settings), celbound.render(build_scene(session.desc), settings)
+    normals.append(kept.passes["normal"])
+    return bool(np.array_equal(kept.image, fresh.image)) and all(np.array_equal(kept.passes[k], fresh.passes[k]) for k in fresh.passes)
+tex = nt.nodes.new("ShaderNodeTexImage"); tex.image = img
+nmap = nt.nodes.new("ShaderNodeNormalMap"); nt.links.new(tex.outputs["Color"], nmap.inputs["Color"])
+bsdf = nt.nodes["Principled BSDF"]
+out["added"] = check(lambda: nt.links.new(nmap.outputs["Normal"], bsdf.inputs["Normal"]))
+out["tangents"] = [m.tangents is not None for m in session.desc.meshes.values()]
+out["removed"] = check(lambda: nt.links.remove(bsdf.inputs["Normal"].links[0]))
+out["tangents_after"] = [m.tangents is not None for m in session.desc.meshes.values()]
+out["changed"] = bool(np.abs(normals[1] - normals[0]).max() > 0.1) and bool(np.array_equal(normals[0], normals[2]))
+""",
+        tmp_path,
+    )
+    assert "exception" not in out, out.get("exception")
+    assert out["added"] and out["removed"], out
+    assert out["tangents"] == [True] and out["tangents_after"] == [False], out
+    assert out["changed"], out
