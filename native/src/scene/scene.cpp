@@ -212,10 +212,10 @@ std::size_t Scene::bvh_node_count() const {
 std::size_t Scene::memory_bytes() const {
     std::size_t n = top_level_.memory_bytes() + instances_.capacity() * sizeof(Instance);
     for (const auto& m : meshes_) n += m->memory_bytes();
-    // Each texture once: materials share them (shared_ptr), and a material may hold two.
+    // Each texture once: materials share them (shared_ptr), and a material may hold three.
     std::vector<const Texture*> counted;
     for (const Material& mat : materials_)
-        for (const Texture* t : {mat.texture.get(), mat.emission_texture.get()})
+        for (const Texture* t : {mat.texture.get(), mat.emission_texture.get(), mat.normal_texture.get()})
             if (t && std::find(counted.begin(), counted.end(), t) == counted.end()) {
                 counted.push_back(t);
                 n += t->texels.capacity() * sizeof(vec4);
