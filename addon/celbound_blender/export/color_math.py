@@ -12,9 +12,8 @@ import numpy as np
 # Blender's scene-linear luminance (Rec. 709): a colour plugged into a value socket becomes this grey.
 REC709_LUMINANCE = (0.2126, 0.7152, 0.0722)
 LUMINANCE = np.array(REC709_LUMINANCE, dtype=np.float32)
-TABLE_SIZE = (
-    256  # Cycles' RAMP_TABLE_SIZE: Color Ramps and RGB Curves are tables of this many steps (257 entries)
-)
+# Cycles' RAMP_TABLE_SIZE: Color Ramps and RGB Curves are tables of this many steps (257 entries).
+TABLE_SIZE = 256
 
 
 def _c(v: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@ import hashlib
 from contextlib import contextmanager
 from contextvars import ContextVar
 from dataclasses import dataclass, field
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -385,22 +385,27 @@ def _ramp(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Ex
     )
 
 
-_TABLES: dict[
-    tuple, tuple
-] = {}  # a Color Ramp's stops (or RGB Curves' points) -> its table (every object's export reads it)
+# A Color Ramp's stops (or RGB Curves' points) -> its table: every object's export reads it.
+_TABLES: dict[tuple, tuple] = {}
+
+
+def _kept_table(key: tuple, make: Callable[[], tuple]) -> tuple:
+    """The table kept for ``key``, made by ``make`` the first time (at most 256 kept)."""
+    table = _TABLES.get(key)
+    if table is None:
+        if len(_TABLES) >= 256:
+            _TABLES.clear()
+        table = _TABLES[key] = make()
+    return table
 
 
 def _ramp_table(ramp: Any) -> tuple:
     """A Color Ramp's table from Blender's own ``evaluate`` (:func:`_table_points`), kept by what it depends on."""
     stops = tuple((float(e.position), tuple(float(x) for x in e.color)) for e in ramp.elements)
     key = (ramp.interpolation, ramp.color_mode, getattr(ramp, "hue_interpolation", ""), stops)
-    table = _TABLES.get(key)
-    if table is None:
-        table = tuple(tuple(float(x) for x in ramp.evaluate(x)) for x in _table_points(0.0, 1.0))
-        if len(_TABLES) >= 256:
-            _TABLES.clear()
-        _TABLES[key] = table
-    return table
+    return _kept_table(
+        key, lambda: tuple(tuple(float(x) for x in ramp.evaluate(x)) for x in _table_points(0.0, 1.0))
+    )
 
 
 def _table_points(lo: float, hi: float) -> list[float]:
@@ -421,17 +426,14 @@ def _curves_table(mapping: Any, lo: float, hi: float) -> tuple:
         for a in ("use_clip", "clip_min_x", "clip_min_y", "clip_max_x", "clip_max_y")
     )
     key = ("curves", lo, hi, getattr(mapping, "extend", ""), clip, curves)
-    table = _TABLES.get(key)
-    if table is None:
-        combined = mapping.curves[3]
-        table = tuple(
+    combined = mapping.curves[3]
+    return _kept_table(
+        key,
+        lambda: tuple(
             tuple(float(mapping.evaluate(mapping.curves[k], mapping.evaluate(combined, x))) for k in range(3))
             for x in _table_points(lo, hi)
-        )
-        if len(_TABLES) >= 256:
-            _TABLES.clear()
-        _TABLES[key] = table
-    return table
+        ),
+    )
 
 
 def _curves(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
