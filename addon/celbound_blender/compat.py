@@ -141,6 +141,11 @@ BSDF_COLOR_SOCKETS = {
 }
 
 
+# Cycles applies a tangent-space Normal Map's Strength to the map's components from Blender 4 on (measured
+# on 4.5 and 5.0: x·s, y·s, mix(1, z, min(s, 1))); 3.x's mixes the bent and unbent world normals (measured
+# on 3.4).
+NORMAL_STRENGTH_IN_TANGENT_SPACE = VERSION >= (4, 0, 0)
+
 # A Principled BSDF's looks that Celbound's diffuse toon shading leaves out, by the weight socket that turns
 # each on: 4.x names first, then 3.x's.
 PRINCIPLED_LOOKS = (

@@ -197,6 +197,7 @@ py::dict material_defaults() {
     d["alpha_threshold"] = m.alpha_threshold;
     d["backface_culling"] = m.backface_culling;
     d["normal_strength"] = m.normal_strength;
+    d["normal_strength_world"] = m.normal_strength_world;
     return d;
 }
 
@@ -608,7 +609,7 @@ PYBIND11_MODULE(_core, m) {
                const std::string& texture_interpolation, const std::string& texture_extension, float alpha,
                const std::string& alpha_mode, float alpha_threshold, const py::object& texture_transform,
                const py::object& band_colors, bool backface_culling, const py::object& emission_texture,
-               const py::object& normal_texture, float normal_strength) {
+               const py::object& normal_texture, float normal_strength, bool normal_strength_world) {
                 Material mat;
                 mat.alpha = alpha;
                 mat.alpha_threshold = alpha_threshold;
@@ -643,6 +644,7 @@ PYBIND11_MODULE(_core, m) {
                 if (!emission_texture.is_none()) mat.emission_texture = sampled(emission_texture);
                 if (!normal_texture.is_none()) mat.normal_texture = sampled(normal_texture);
                 mat.normal_strength = normal_strength;
+                mat.normal_strength_world = normal_strength_world;
                 if (!texture_transform.is_none()) {
                     // Rows (u', v') of columns (u, v, 1), as numpy writes a 2 x 3 affine map.
                     auto m = as_array<float>(texture_transform, "texture_transform", 3);
@@ -690,7 +692,8 @@ PYBIND11_MODULE(_core, m) {
             py::arg("alpha_mode") = "opaque", py::arg("alpha_threshold") = kMaterial.alpha_threshold,
             py::arg("texture_transform") = py::none(), py::arg("band_colors") = py::none(),
             py::arg("backface_culling") = kMaterial.backface_culling, py::arg("emission_texture") = py::none(),
-            py::arg("normal_texture") = py::none(), py::arg("normal_strength") = kMaterial.normal_strength)
+            py::arg("normal_texture") = py::none(), py::arg("normal_strength") = kMaterial.normal_strength,
+            py::arg("normal_strength_world") = kMaterial.normal_strength_world)
         .def(
             "_add_light",
             [](BoundScene& s, const std::string& type, const py::object& color, float energy, const py::object& position,

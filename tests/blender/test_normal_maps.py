@@ -1,7 +1,7 @@
 """Tangent-space normal maps (docs/guide.md, "Normal maps"), bpy wheel (Blender 4.5, and 5.0 in its pass)
 against Cycles: a plane seen from above and a UV sphere seen from the side, each under a Principled BSDF
-whose Normal is a Normal Map (Tangent space, strength 0.8 on the sphere) of an image of random normals.
-Cycles' Normal pass (its closures' normal, through a box filter narrow enough to sample each pixel's centre)
+whose Normal is a Normal Map (Tangent space, strength 2 on the plane, 0.8 on the sphere) of an image of
+random normals. Cycles' Normal pass (its closures' normal, through a box filter narrow enough to sample each pixel's centre)
 is the bent normal at each pixel; Celbound's normal pass must give the same, from Blender's own MikkTSpace
 tangents. A Bump node is still named in the report."""
 
@@ -40,7 +40,7 @@ def mapped(name, interpolation, strength, bump=False):
     return m
 
 bpy.ops.mesh.primitive_plane_add(size=2.0, location=(-1.2, 0.0, 0.0))
-bpy.context.object.data.materials.append(mapped("Plane", "Closest", 1.0))
+bpy.context.object.data.materials.append(mapped("Plane", "Closest", 2.0))  # strength: in tangent space
 bpy.ops.mesh.primitive_uv_sphere_add(radius=0.9, location=(1.2, 0.0, 0.0), segments=48, ring_count=24, rotation=(1.5708, 0.0, 0.0))
 bpy.ops.object.shade_smooth()
 bpy.context.object.data.materials.append(mapped("Sphere", "Linear", 0.8))

@@ -20,14 +20,19 @@ def encoded(normal) -> np.ndarray:
     return (0.5 * np.asarray(normal, dtype=np.float32) + 0.5).reshape(1, 1, 3)
 
 
-def flat_scene(texture, strength=1.0, sign=1.0, transform=None, tangent=(1.0, 0.0, 0.0)):
+def flat_scene(texture, strength=1.0, sign=1.0, transform=None, tangent=(1.0, 0.0, 0.0), world=False):
     """A plane facing +z (uv along x and y) seen straight down, under a sun."""
     scene = celbound.Scene()
     scene.set_world(color=(0.0, 0.0, 0.0), strength=0.0)
     p, t, n, uv = plane(2.0)
     tangents = np.tile([*tangent, sign], (len(p), 1))
     mesh = scene.add_mesh(p, t, normals=n, uvs=uv, tangents=tangents)
-    mat = scene.add_material(base_color=(1.0, 1.0, 1.0), normal_texture=texture, normal_strength=strength)
+    mat = scene.add_material(
+        base_color=(1.0, 1.0, 1.0),
+        normal_texture=texture,
+        normal_strength=strength,
+        normal_strength_world=world,
+    )
     scene.add_instance(mesh, transform=transform, object_id=1, materials=[mat])
     scene.add_light("sun", direction=(0.3, -0.2, -1.0), energy=2.0)
     set_ortho_camera(scene, prim.look_at((0.0, 0.0, 5.0), (0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0)), 3.0)
@@ -58,16 +63,20 @@ def test_a_uniform_normal_map_tilts_the_shading_normal_and_its_lighting():
 
 
 @pytest.mark.parametrize(
-    "strength,sign,tangent,expected",
+    "strength,world,tangent,expected",
     [
-        (0.0, 1.0, (1, 0, 0), (0.0, 0.0, 1.0)),  # no bend at all
-        (1.0, 1.0, (0, 1, 0), (0.0, 0.6, 0.8)),  # the tangent along y carries x there
-        (0.5, 1.0, (1, 0, 0), normalize(np.array([0.3, 0.0, 0.9]))),  # half way, then unit length
+        (0.0, False, (1, 0, 0), (0.0, 0.0, 1.0)),  # no bend at all
+        (1.0, False, (0, 1, 0), (0.0, 0.6, 0.8)),  # the tangent along y carries x there
+        (0.5, False, (1, 0, 0), normalize(np.array([0.3, 0.0, 0.9]))),  # x, y halved, z half way to 1
+        (2.0, False, (1, 0, 0), normalize(np.array([1.2, 0.0, 0.8]))),  # x, y doubled, z as it is
+        (2.0, True, (1, 0, 0), normalize(np.array([1.2, 0.0, 0.6]))),  # Blender 3.x: N + (n' − N)·2
+        (0.0, True, (1, 0, 0), (0.0, 0.0, 1.0)),
     ],
 )
-def test_strength_sign_and_tangent(strength, sign, tangent, expected):
-    texture = encoded((0.6, 0.0, 0.8))
-    scene = flat_scene(texture, strength=strength, sign=sign, tangent=tangent)
+def test_strength_and_tangent(strength, world, tangent, expected):
+    """Cycles applies the strength to the map's tangent components from Blender 4 on; Blender 3.x's mixes the
+    bent and unbent world normals (normal_strength_world)."""
+    scene = flat_scene(encoded((0.6, 0.0, 0.8)), strength=strength, tangent=tangent, world=world)
     normals, _ = seen(lit(scene))
     np.testing.assert_allclose(normals, np.broadcast_to(expected, normals.shape), atol=2e-6)
 

@@ -106,6 +106,7 @@ class MaterialData:
     normal_texture: np.ndarray | None = None
     normal_texture_key: str = ""
     normal_strength: float = _core_default("normal_strength")
+    normal_strength_world: bool = _core_default("normal_strength_world")
     receives_shadows: bool = _core_default("receives_shadows")
     hull: bool = _core_default("hull")
     hull_width: float = _core_default("hull_width")  # world units, or pixels with hull_width_pixels

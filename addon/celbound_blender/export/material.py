@@ -623,22 +623,33 @@ def _set_normal_map(data: MaterialData, tree: Any, textures: Textures | None, ba
     node = feeding_node(bsdf.inputs["Normal"]) if bsdf is not None and "Normal" in bsdf.inputs else None
     if node is None or node.type != "NORMAL_MAP" or node.space != "TANGENT":
         return None
-    image_node = feeding_node(node.inputs["Color"])
-    if image_node is None:
-        return node if not node.inputs["Color"].is_linked else None  # its own colour: no bend
-    if image_node.type != "TEX_IMAGE" or image_node.image is None:
-        return None
     strength = node.inputs["Strength"]
     value = color_nodes.socket_value(strength)
+    data.normal_strength = max(float(value[0]), 0.0)
+    data.normal_strength_world = not compat.NORMAL_STRENGTH_IN_TANGENT_SPACE
+    color = node.inputs["Color"]
+    image_node = feeding_node(color)
+    if image_node is None:
+        if color.is_linked:
+            return None
+        # Its own colour bends the whole surface (the default, (0.5, 0.5, 1), does not).
+        rgb = np.asarray(tuple(color.default_value)[:3], np.float32)
+        if not np.allclose(rgb, (0.5, 0.5, 1.0)):
+            data.normal_texture, data.normal_texture_key = (
+                rgb.reshape(1, 1, 3),
+                f"color:{rgb.tobytes().hex()}",
+            )
+        return node
+    if image_node.type != "TEX_IMAGE" or image_node.image is None:
+        return None
     if strength.is_linked and color_nodes.constant_of(strength) is None:
         _warn(data, f"its Normal Map's linked Strength counts as its own value ({float(value[0]):.2f})")
     found = (textures or image_pixels)(image_node.image)
-    if found is None:
-        _warn(data, f"image {image_node.image.name!r} has no pixels: no normal map")
-        return node
+    if found is None:  # Cycles' missing image: magenta, which bends too
+        _warn(data, f"its normal map's image {image_node.image.name!r} has no pixels: magenta, as in Cycles")
+        found = MISSING_TEXTURE
     data.normal_texture = np.ascontiguousarray(found[0][..., :3])
     data.normal_texture_key = found[1]
-    data.normal_strength = max(float(value[0]), 0.0)
     tangent_map = node.uv_map or None  # the UV map whose tangents the map is in (None: the render one)
     if base is None:
         data.texture_interpolation, data.texture_extension = texture_sampling(image_node)

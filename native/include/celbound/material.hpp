@@ -51,9 +51,12 @@ struct Material {
     std::shared_ptr<const Texture> emission_texture;
     // A tangent-space normal map (Cycles' Normal Map node in Tangent space), read through texture_mapping as
     // `texture` is: its RGB (non-colour data) 2·rgb − 1 in the mesh's tangent, bitangent and normal bends the
-    // shading normal of meshes that have tangents, by `normal_strength` (0: not at all, 1: fully).
+    // shading normal of meshes that have tangents, by `normal_strength` (0: not at all, 1: fully). The
+    // strength scales the map's tangent components (Cycles from Blender 4: x·s, y·s, mix(1, z, min(s, 1)));
+    // with normal_strength_world, as Blender 3.x's Cycles, it mixes the bent and unbent world normals.
     std::shared_ptr<const Texture> normal_texture;
     float normal_strength = 1.0f;
+    bool normal_strength_world = false;
     bool receives_shadows = true;  // false: shadow rays are never cast from this material's points
     // An inverted hull around this material's triangles (hull.hpp): its width in world units, or in pixels
     // (the settings' line unit) with hull_width_pixels, and its colour.

@@ -11,7 +11,8 @@ namespace celbound {
 
 namespace {
 
-// Cycles' Normal Map node in tangent space (svm_node_normal_map), then its strength: the normal map's texel
+// Cycles' Normal Map node in tangent space (svm_node_normal_map) with its strength (in tangent space, or
+// Blender 3.x's mix of world normals): the normal map's texel
 // at the point's uv (through the material's mapping) as 2·rgb − 1 in the interpolated object-space frame
 // (tangent T, bitangent w·(N × T) with the interpolated sign w, the interpolated vertex normal N, or the face
 // normal of a flat mesh), to world space by the instance's normal matrix, then mixed with the unbent
@@ -27,13 +28,19 @@ void bend_shading_normal(const Instance& inst, const MeshData& d, const Material
                                      vec3(0.0f, 0.0f, 1.0f))
                        : d.normals[tri.x] * b0 + d.normals[tri.y] * hit.b1 + d.normals[tri.z] * hit.b2;
     const vec3 texel(sample_texture(*m.normal_texture, m.texture_mapping.apply(s.uv)));
-    const vec3 c = 2.0f * (texel - vec3(0.5f));
+    vec3 c = 2.0f * (texel - vec3(0.5f));
+    const float strength = std::max(m.normal_strength, 0.0f);
+    if (!m.normal_strength_world) {
+        c.x *= strength;
+        c.y *= strength;
+        c.z = glm::mix(1.0f, c.z, std::min(strength, 1.0f));
+    }
     const vec3 object_bent = c.x * t + c.y * (tangent.w * glm::cross(n, t)) + c.z * n;
     const vec3 zero(0.0f);
     vec3 bent = unit_vector(inst.normal_to_world * unit_vector(object_bent, zero), zero);
     const vec3 unbent = s.back_facing ? -s.shading_normal : s.shading_normal;
-    if (m.normal_strength != 1.0f && bent != zero)
-        bent = unit_vector(unbent + (bent - unbent) * std::max(m.normal_strength, 0.0f), zero);
+    if (m.normal_strength_world && m.normal_strength != 1.0f && bent != zero)
+        bent = unit_vector(unbent + (bent - unbent) * strength, zero);
     if (bent == zero) return;  // a texel that cancels the frame: the normal stays
     s.shading_normal = s.back_facing ? -bent : bent;
 }
