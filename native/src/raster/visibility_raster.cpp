@@ -77,7 +77,8 @@ bool VisibilityRaster::supports(const CameraFrame& frame, const PixelRect& regio
     for (const float x : xs)
         for (const float y : ys) {
             const Ray ray = primary_ray(frame, x, y);
-            const float far = std::isfinite(ray.t_max) ? ray.t_max : ray.t_min + 1.0f;
+            if (!std::isfinite(ray.t_max)) return false;  // a far plane at infinity: traced instead
+            const float far = ray.t_max;
             for (const float t : {ray.t_min, far}) {
                 const vec3 p = ray.origin + ray.direction * t;
                 if (!all_finite(p) || !(glm::dot(w, glm::dvec4(p.x, p.y, p.z, 1.0)) > 0.0)) return false;

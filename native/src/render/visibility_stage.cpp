@@ -49,9 +49,11 @@ bool rect_may_hit(const Bvh& top, const CameraFrame& frame, float x0, float y0, 
         const float far = std::isfinite(r.t_max) ? r.t_max : r.t_min + 1.0f;
         return inside(r.origin + r.direction * r.t_min, slack) && inside(r.origin + r.direction * far, slack);
     };
+    // Unbounded rays of a matrix camera (its far plane at infinity) need not stay between the planes past
+    // any segment end: nothing is culled.
     for (const Ray& r : corner)
-        if (!segment_inside(r, 1e-4f)) return true;
-    if (!segment_inside(middle, 0.0f)) return true;
+        if (!segment_inside(r, 1e-4f) || (frame.from_matrices && !std::isfinite(r.t_max))) return true;
+    if (!segment_inside(middle, 0.0f) || (frame.from_matrices && !std::isfinite(middle.t_max))) return true;
     std::vector<std::uint32_t> stack;
     auto meets_box = [&](std::uint32_t, const BvhNode& node) {
         for (const Plane& p : planes) {
