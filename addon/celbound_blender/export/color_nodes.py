@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import compat
 from .color_math import BLENDS, MATH, OPS, TABLE_SIZE
+from .node_tree import live_link
 
 _MAX_DEPTH = 64
 
@@ -246,10 +247,12 @@ class _Compiler:
         """The value an input socket receives: its link's, converted to its kind, else its own value."""
         kind = _kind(socket)
         if socket.is_linked:
-            link = _live_link(socket.links[0])
+            link = live_link(socket.links[0])
             if link is not None:
-                if link.from_node.type == "REROUTE":  # a Reroute fed by nothing
-                    return const(0.0, kind)
+                if link.from_node.type == "REROUTE":
+                    if link.from_node.inputs[0].is_linked:
+                        raise NotFollowed("a chain of more than 64 Reroutes")
+                    return const(0.0, kind)  # a Reroute fed by nothing
                 vector = getattr(link.from_socket, "type", "") == "VECTOR"
                 return convert(self.output(link.from_node, link.from_socket, groups, depth), kind, vector)
         if not hasattr(socket, "default_value"):
@@ -275,19 +278,6 @@ class _Compiler:
         expr = self.read(("image", image_key(node)), socket)
         self.image_node = self.image_node or node
         return expr
-
-
-def _live_link(link: Any) -> Any:
-    """The link that feeds ``link`` through any Reroutes, or None where a link on the way is muted or invalid
-    (the socket then takes its own value, as in Cycles)."""
-    for _ in range(_MAX_DEPTH):
-        if getattr(link, "is_muted", False) or not getattr(link, "is_valid", True):
-            return None
-        node = link.from_node
-        if node.type != "REROUTE" or not node.inputs[0].is_linked:
-            return link
-        link = node.inputs[0].links[0]
-    raise NotFollowed(f"a chain of more than {_MAX_DEPTH} Reroutes")
 
 
 def _identity(node: Any) -> int:

@@ -61,22 +61,25 @@ def through_reroutes(link: Any) -> Any:
     return link
 
 
-def feeding_node(socket: Any) -> Any:
-    """The node whose output reaches an input socket through any Reroutes, or None where it is unlinked or a
-    link on the way is muted."""
-    if not socket.is_linked:
-        return None
-    link = socket.links[0]
+def live_link(link: Any) -> Any:
+    """The link that feeds ``link`` through any Reroutes (at most 64), or None where a link on the way is
+    muted or invalid (the socket then takes its own value, as in Cycles). Its node is a Reroute where one is
+    fed by nothing, or the chain is longer."""
     for _ in range(64):
-        if getattr(link, "is_muted", False):
+        if getattr(link, "is_muted", False) or not getattr(link, "is_valid", True):
             return None
         node = link.from_node
-        if node.type != "REROUTE":
-            return node
-        if not node.inputs[0].is_linked:
-            return None
+        if node.type != "REROUTE" or not node.inputs[0].is_linked:
+            return link
         link = node.inputs[0].links[0]
-    return None
+    return link
+
+
+def feeding_node(socket: Any) -> Any:
+    """The node whose output reaches an input socket through any Reroutes (:func:`live_link`), or None where
+    it is unlinked, a link on the way is muted or a Reroute is fed by nothing."""
+    link = live_link(socket.links[0]) if socket.is_linked else None
+    return None if link is None or link.from_node.type == "REROUTE" else link.from_node
 
 
 def unrendered_relief(tree: Any, rendered: Any = None) -> list[str]:
