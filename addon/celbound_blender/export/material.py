@@ -179,14 +179,15 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
             data, "its Shader to RGB set-up is not one Celbound follows (the BSDF's colour is banded instead)"
         )
     _finite_colors(data)
-    if tree is not None and ramp is None:
-        looks = _unrendered_looks(_surface_bsdf(tree))
+    bsdf = _surface_bsdf(tree) if tree is not None else None
+    if ramp is None:
+        looks = _unrendered_looks(bsdf)
         if looks:
             _warn(
                 data,
                 f"its {', '.join(looks)} {'is' if len(looks) == 1 else 'are'} not rendered (diffuse toon shading)",
             )
-    followed = _set_normal_map(data, tree, textures, coordinates) if tree is not None else None
+    followed = _set_normal_map(data, bsdf, textures, coordinates)
     relief = unrendered_relief(tree, followed) if tree is not None else []
     if relief:
         verb = "is" if len(relief) == 1 else "are"
@@ -613,18 +614,18 @@ def _set_emission_texture(
         _warn(data, "its emission texture is read through the Base Color texture's coordinates and sampling")
 
 
-def _set_normal_map(data: MaterialData, tree: Any, textures: Textures | None, base: Any) -> Any:
-    """The shaded BSDF's tangent-space Normal Map of an Image Texture into data (its RGB, strength and UV
+def _set_normal_map(data: MaterialData, bsdf: Any, textures: Textures | None, base: Any) -> Any:
+    """The shaded BSDF's (``bsdf``, :func:`_surface_bsdf`) tangent-space Normal Map of an Image Texture into data (its RGB, strength and UV
     map; the mesh then carries that UV map's tangents), and the Normal Map node, or None where its Normal is
     not one (a Bump node, an object- or world-space map, a chain between image and map: the report names
     them). It is read as the material's textures are: through the coordinates and sampling of ``base`` (the
     Image Texture node they follow, or None: then the normal map's own), said where they differ."""
-    bsdf = _surface_bsdf(tree)
     node = feeding_node(bsdf.inputs["Normal"]) if bsdf is not None and "Normal" in bsdf.inputs else None
     if node is None or node.type != "NORMAL_MAP" or node.space != "TANGENT":
         return None
     strength = node.inputs["Strength"]
-    value = color_nodes.socket_value(strength)
+    folded = color_nodes.constant_of(strength) if strength.is_linked else None
+    value = color_nodes.socket_value(strength, folded)
     data.normal_strength = max(float(value[0]), 0.0)
     data.normal_strength_world = not compat.NORMAL_STRENGTH_IN_TANGENT_SPACE
     color = node.inputs["Color"]
@@ -642,7 +643,7 @@ def _set_normal_map(data: MaterialData, tree: Any, textures: Textures | None, ba
         return node
     if image_node.type != "TEX_IMAGE" or image_node.image is None:
         return None
-    if strength.is_linked and color_nodes.constant_of(strength) is None:
+    if strength.is_linked and folded is None:
         _warn(data, f"its Normal Map's linked Strength counts as its own value ({float(value[0]):.2f})")
     found = (textures or image_pixels)(image_node.image)
     if found is None:  # Cycles' missing image: magenta, which bends too
@@ -672,9 +673,10 @@ def _unrendered_looks(bsdf: Any) -> list[str]:
         socket = next((bsdf.inputs[n] for n in names if n in bsdf.inputs), None)
         if socket is None:
             continue
-        if socket.is_linked and color_nodes.constant_of(socket) is None:
+        folded = color_nodes.constant_of(socket) if socket.is_linked else None
+        if socket.is_linked and folded is None:
             found.append(f"{look} (linked)")
-        elif (value := float(color_nodes.socket_value(socket)[0])) > 0.0:
+        elif (value := float(color_nodes.socket_value(socket, folded)[0])) > 0.0:
             found.append(f"{look} {value:g}")
     return found
 
