@@ -22,6 +22,17 @@ def workbench_alpha(scene):
 
 def mask_iou(a, b):
     return float((a & b).sum() / max(1, (a | b).sum()))
+
+def framed_scene():  # a cube and a sphere under a sun, 120 x 80, for the framing tests
+    scene = new_scene(120, 80)
+    bpy.ops.mesh.primitive_cube_add(location=(-2.0, 0.0, 0.0))
+    bpy.ops.mesh.primitive_uv_sphere_add(location=(1.5, 0.0, 0.5), radius=0.8)
+    bpy.ops.object.light_add(type="SUN")
+    return scene
+
+def silhouette_iou(scene):  # how well Celbound's object pixels cover Workbench's silhouettes
+    result, _ = core_render(scene)
+    return mask_iou(result.passes["object"] >= 0, workbench_alpha(scene))
 """
 
 
@@ -83,18 +94,14 @@ def test_a_scaled_camera_frames_the_scene_as_blender_does(tmp_path):
     out = run_bpy(
         SILHOUETTES
         + """
-scene = new_scene(120, 80)
+scene = framed_scene()
 cam = add_camera(scene, location=(0.0, -9.0, 2.0), target=(0.0, 0.0, 0.0), lens=35)
-bpy.ops.mesh.primitive_cube_add(location=(-2.0, 0.0, 0.0))
-bpy.ops.mesh.primitive_uv_sphere_add(location=(1.5, 0.0, 0.5), radius=0.8)
-bpy.ops.object.light_add(type="SUN")
 ious = {}
 for kind, scale in (("persp", (1.0, 2.0, 1.0)), ("ortho", (2.0, 2.0, 2.0))):
     if kind == "ortho":
         cam.data.type = "ORTHO"; cam.data.ortho_scale = 7.0
     cam.scale = scale
-    result, desc = core_render(scene)
-    ious[kind] = mask_iou(result.passes["object"] >= 0, workbench_alpha(scene))
+    ious[kind] = silhouette_iou(scene)
 out["ious"] = ious
 """,
         tmp_path,
@@ -109,10 +116,7 @@ def test_a_light_or_a_mesh_as_the_scene_camera_frames_the_scene_as_blender_does(
     out = run_bpy(
         SILHOUETTES
         + """
-scene = new_scene(120, 80)
-bpy.ops.mesh.primitive_cube_add(location=(-2.0, 0.0, 0.0))
-bpy.ops.mesh.primitive_uv_sphere_add(location=(1.5, 0.0, 0.5), radius=0.8)
-bpy.ops.object.light_add(type="SUN")
+scene = framed_scene()
 spot = bpy.data.lights.new("Spot", "SPOT"); spot.spot_size = 1.2
 looking = {"spot": bpy.data.objects.new("Spot", spot), "empty": bpy.data.objects.new("Eye", None)}
 ious = {}
@@ -120,8 +124,7 @@ for kind, ob in looking.items():
     scene.collection.objects.link(ob)
     ob.location = (0.0, -9.0, 2.0); ob.rotation_euler = (math.radians(78.0), 0.0, 0.0)
     scene.camera = ob
-    result, desc = core_render(scene)
-    ious[kind] = mask_iou(result.passes["object"] >= 0, workbench_alpha(scene))
+    ious[kind] = silhouette_iou(scene)
 out["ious"] = ious
 """,
         tmp_path,
