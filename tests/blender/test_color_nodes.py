@@ -741,8 +741,9 @@ out["cycles"] = [cy[4, 8 * i + 4, :3].tolist() for i in range(8)]
 
 @needs_bpy
 def test_a_textured_material_reading_object_info_stays_one_material_and_says_so(tmp_path):
-    """Object Info mixed with an image on 50 objects: per-object exports would each hold (and the core copy)
-    the image's pixels, so the material is exported once, with the defaults, and the report says so."""
+    """Object Info mixed with an image on 50 objects, and beside a normal map in a second slot: per-object
+    exports would each hold (and the core copy) the image's pixels, so each material is exported once, with
+    the defaults, and the report says so."""
     out = run_bpy(
         """
 scene = new_scene(16, 16)
@@ -754,7 +755,12 @@ info = nt.nodes.new("ShaderNodeObjectInfo")
 ins, mixed = rgba_mix(nt, "MULTIPLY")
 nt.links.new(tex.outputs["Color"], ins["A_Color"]); nt.links.new(info.outputs["Color"], ins["B_Color"])
 nt.links.new(mixed, bsdf.inputs["Base Color"])
+bumped = bpy.data.materials.new("Bumped"); bumped.use_nodes = True; bt = bumped.node_tree
+bt.links.new(bt.nodes.new("ShaderNodeObjectInfo").outputs["Color"], bt.nodes["Principled BSDF"].inputs["Base Color"])
+nmap = bt.nodes.new("ShaderNodeNormalMap"); bump_tex = bt.nodes.new("ShaderNodeTexImage"); bump_tex.image = img
+bt.links.new(bump_tex.outputs["Color"], nmap.inputs["Color"]); bt.links.new(nmap.outputs["Normal"], bt.nodes["Principled BSDF"].inputs["Normal"])
 bpy.ops.mesh.primitive_plane_add(size=0.1); src = bpy.context.object; src.data.materials.append(m)
+src.data.materials.append(bumped)
 for i in range(49):
     o = src.copy(); scene.collection.objects.link(o); o.location = (i * 0.1, 0.0, 0.0); o.color = (i / 49, 0.5, 0.5, 1.0)
 add_camera(scene)
@@ -765,7 +771,7 @@ out["warnings"] = list(desc.warnings)
         tmp_path,
     )
     assert "exception" not in out, out.get("exception")
-    assert out["materials"] == 1
-    assert any("Object Info" in w and "not exported per object" in w for w in out["warnings"]), out[
+    assert out["materials"] == 2  # Rocks and Bumped (its normal map's pixels count as a texture's)
+    assert sum("Object Info" in w and "not exported per object" in w for w in out["warnings"]) == 2, out[
         "warnings"
     ]

@@ -80,7 +80,8 @@ def export_material(
     with color_nodes.for_object(info) as context:
         data = _export_material(material, textures)
     # Per object only without textures: each variant would hold (and the core copy) its own pixels.
-    textured = any(x is not None for x in (data.texture, data.emission_texture, data.vertex_color_chain))
+    maps = (data.texture, data.emission_texture, data.normal_texture, data.vertex_color_chain)
+    textured = any(x is not None for x in maps)
     data.object_fields = () if textured else tuple(sorted(context.read))
     if context.read and textured:
         _warn(
