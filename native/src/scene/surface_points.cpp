@@ -23,10 +23,8 @@ void bend_shading_normal(const Instance& inst, const MeshData& d, const Material
     const float b0 = 1.0f - hit.b1 - hit.b2;
     const vec4 tangent = d.tangents[tri.x] * b0 + d.tangents[tri.y] * hit.b1 + d.tangents[tri.z] * hit.b2;
     const vec3 t(tangent);
-    const vec3 n = d.normals.empty()
-                       ? unit_vector(glm::cross(d.positions[tri.y] - d.positions[tri.x], d.positions[tri.z] - d.positions[tri.x]),
-                                     vec3(0.0f, 0.0f, 1.0f))
-                       : d.normals[tri.x] * b0 + d.normals[tri.y] * hit.b1 + d.normals[tri.z] * hit.b2;
+    const vec3 n = d.normals.empty() ? face_normal(d, hit.triangle)
+                                     : d.normals[tri.x] * b0 + d.normals[tri.y] * hit.b1 + d.normals[tri.z] * hit.b2;
     const vec3 texel(sample_texture(*m.normal_texture, m.texture_mapping.apply(s.uv)));
     vec3 c = 2.0f * (texel - vec3(0.5f));
     const float strength = std::max(m.normal_strength, 0.0f);
