@@ -46,8 +46,8 @@ bool FrameContext::holdout_at(std::size_t p) const {
 
 // The prune pass's decision for the leaf that pixel p sees (none without pruning).
 const LeafDecision* FrameContext::decision_at(std::size_t p) const {
-    if (!cache || leaf[p] == kInvalidIndex) return nullptr;
-    return &cache->decision(g.instance[p], leaf[p], g.back_facing[p] != 0);
+    if (!cache || g.leaf[p] == kInvalidIndex) return nullptr;
+    return &cache->decision(g.instance[p], g.leaf[p], g.back_facing[p] != 0);
 }
 
 // Pixel p's pruned decision, or null where it shades: no pruned node, or one decided by visibility
@@ -56,7 +56,7 @@ const LeafDecision* FrameContext::pruned_decision(std::size_t p, bool& slack_fai
     slack_failed = false;
     const LeafDecision* d = decision_at(p);
     if (!d || !d->pruned) return nullptr;
-    if (d->proven && !slack_holds[p]) {
+    if (d->proven && !g.slack_holds[p]) {
         slack_failed = true;
         return nullptr;
     }
@@ -67,12 +67,12 @@ const LeafDecision* FrameContext::pruned_decision(std::size_t p, bool& slack_fai
 // triangle (where they cover its hit), or empties it. Returns whether some light is known.
 bool FrameContext::set_proven(std::size_t p, ShadingScratch& scratch) const {
     scratch.proven.clear();
-    if (!cache || leaf[p] == kInvalidIndex || !slack_holds[p]) return false;
+    if (!cache || g.leaf[p] == kInvalidIndex || !g.slack_holds[p]) return false;
     const std::size_t n = scene.lights().size();
     scratch.proven.resize(n);
     bool any = false;
     for (std::size_t i = 0; i < n; ++i) {
-        scratch.proven[i] = cache->proven_visibility(static_cast<std::uint32_t>(i), g.instance[p], g.triangle[p], leaf[p]);
+        scratch.proven[i] = cache->proven_visibility(static_cast<std::uint32_t>(i), g.instance[p], g.triangle[p], g.leaf[p]);
         any = any || scratch.proven[i] != -1;
     }
     return any;

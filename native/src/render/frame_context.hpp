@@ -95,9 +95,8 @@ struct FrameContext {
     BandRule default_rule;
     PruneCache* cache = nullptr;                // the prune pass's cache, with pruning
     float origin_max = 0.0f;                    // primary_origin_magnitude (with pruning)
-    std::vector<std::uint32_t> leaf;            // per pixel: its hierarchy leaf (PruneCache::locate), with pruning
-    std::vector<std::uint8_t> slack_holds;      // per pixel: surface_slack_holds at its hit, with pruning
-    std::vector<std::uint64_t> smooth_region;   // per pixel: its pruned node's id where edges need only depth
+    PixelVector<std::uint64_t> smooth_region;   // per pixel: its pruned node's id where edges need only depth, else 0
+                                                // (sized, not filled: shading writes every pixel)
     std::vector<LineStyle> styles;              // line styles (lines stage)
     std::unique_ptr<HullLayer> hulls;           // this frame's hull shells (null: none)
     std::vector<std::uint32_t> hull;            // per pixel: the material whose hull covers it, or kInvalidIndex

@@ -24,6 +24,10 @@ struct GBuffer {
     PixelVector<std::uint32_t> material;  // scene material id (kInvalidIndex on background)
     PixelVector<std::uint32_t> triangle;  // triangle of the instance's mesh (its leaf: the hierarchy's leaf_of_triangle)
     PixelVector<std::uint8_t> back_facing;
+    // With pruning (read only then): the pixel's hierarchy leaf (PruneCache::locate; kInvalidIndex on
+    // background) and, where it has one, whether the proofs' slack holds at its hit (surface_slack_holds).
+    PixelVector<std::uint32_t> leaf;
+    PixelVector<std::uint8_t> slack_holds;
 
     explicit GBuffer(int w = 0, int h = 0) { resize(w, h); }
 
@@ -38,12 +42,14 @@ struct GBuffer {
         material.resize(n);
         triangle.resize(n);
         back_facing.resize(n);
+        leaf.resize(n);
+        slack_holds.resize(n);
     }
 
     std::size_t capacity_bytes() const {
         return surface.capacity() * sizeof(SurfacePoint) +
-               (instance.capacity() + material.capacity() + triangle.capacity()) * sizeof(std::uint32_t) +
-               depth.capacity() * sizeof(float) + back_facing.capacity();
+               (instance.capacity() + material.capacity() + triangle.capacity() + leaf.capacity()) * sizeof(std::uint32_t) +
+               depth.capacity() * sizeof(float) + back_facing.capacity() + slack_holds.capacity();
     }
 
     // Pixel p sees no surface.
@@ -56,7 +62,7 @@ struct GBuffer {
     }
 
     std::size_t pixels() const { return static_cast<std::size_t>(width) * static_cast<std::size_t>(height); }
-    static constexpr std::size_t bytes_per_pixel = sizeof(SurfacePoint) + 4 * sizeof(std::uint32_t) + 1;
+    static constexpr std::size_t bytes_per_pixel = sizeof(SurfacePoint) + 5 * sizeof(std::uint32_t) + 2;
 };
 
 }  // namespace celbound

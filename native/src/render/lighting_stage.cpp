@@ -102,8 +102,6 @@ void prepare_lighting(FrameContext& f) {
 void prepare_pruning(FrameContext& f) {
     f.result.stats.time_hierarchy = f.cache->prepare_hierarchies(f.scene, f.settings.prune, &f.pool);
     f.origin_max = primary_origin_magnitude(f);
-    f.leaf.resize(f.pixels);
-    f.slack_holds.resize(f.pixels);
 }
 
 void run_prune_pass(FrameContext& f) {
@@ -117,7 +115,7 @@ void run_prune_pass(FrameContext& f) {
     inputs.tau = f.tau;
     inputs.prove_visibility = f.settings.prove_visibility;
     inputs.signature = prune_signature(f.scene, f.settings, f.tau, f.caches.indirect().version());
-    const PruneStats ps = f.cache->run(f.scene, f.settings.prune, inputs, f.g.instance, f.leaf, f.g.back_facing,
+    const PruneStats ps = f.cache->run(f.scene, f.settings.prune, inputs, f.g.instance, f.g.leaf, f.g.back_facing,
                                       &f.pool, stage_poll(f.poll, 0.2, 0.2));
     stats.time_prune = seconds_since(start);
     stats.nodes_total = ps.nodes_total;

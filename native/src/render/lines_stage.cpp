@@ -41,14 +41,17 @@ std::vector<std::uint32_t> line_styles(FrameContext& f) {
 // Edges from the G-buffer, widened to the line width and drawn over the shaded image.
 void draw_outlines(FrameContext& f) {
     const auto start = Clock::now();
-    f.result.outline.assign(f.pixels, 0.0f);
     const OutlineSettings& outline = f.settings.outline;
     const float line_width = outline_width_pixels(outline, f.settings.height);
     std::atomic<std::uint64_t> reduced{0};  // edge tests that smooth regions cut to the depth test
-    if (outline.enabled && line_width > 0.0f) {
+    if (!(outline.enabled && line_width > 0.0f)) {
+        f.result.outline.assign(f.pixels, 0.0f);
+    } else {
         const std::vector<std::uint32_t> style = line_styles(f);
-        std::vector<std::uint8_t> marks(f.pixels, 0);
-        std::vector<std::uint32_t> line_style(f.pixels, kInvalidIndex);
+        // Sized, not filled: each job writes its rows of all three (mark_edges the marks, widen_edges the rest).
+        f.result.outline.resize(f.pixels);
+        PixelVector<std::uint8_t> marks(f.pixels);
+        PixelVector<std::uint32_t> line_style(f.pixels);
         const EdgeInputs inputs{f.width,  f.height, f.g.depth,       f.result.normal,     f.result.object,
                                 f.g.material, f.styles, style, f.smooth_region, f.frame.affine_depth};
         const int rows_per_job = 16;

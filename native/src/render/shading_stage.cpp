@@ -106,7 +106,7 @@ void shade_pixels(FrameContext& f) {
     f.background = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
     const bool paper_verify = f.settings.prune.mode == PruningMode::Paper && f.settings.prune.paper_verify;
     const OutlineSettings& outline = f.settings.outline;
-    if (f.pruning && outline.enabled) f.smooth_region.assign(f.pixels, 0);
+    if (f.pruning && outline.enabled) f.smooth_region.resize(f.pixels);  // shading writes every pixel
     struct Counts {
         std::atomic<std::uint64_t> shadow{0}, bounce{0}, shadow_skipped{0}, bounce_skipped{0}, shaded{0},
             invocations{0}, differing{0}, slack{0}, proven{0};
@@ -136,6 +136,7 @@ void shade_pixels(FrameContext& f) {
             }
             auto shade_pixel = [&](int x, int y, int k, const KnownVisibility& known) {
                 const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
+                if (!f.smooth_region.empty()) f.smooth_region[p] = 0;  // set below in a pruned node's smooth region
                 if (f.g.instance[p] == kInvalidIndex) {
                     f.result.image[p] = f.background;
                     f.result.band[p] = -1;

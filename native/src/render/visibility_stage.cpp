@@ -71,7 +71,7 @@ bool rect_may_hit(const Bvh& top, const CameraFrame& frame, float x0, float y0, 
 // Pixel p of the traced region sees no surface (nor, with pruning, a hierarchy leaf).
 void store_background(FrameContext& f, std::size_t p) {
     f.g.set_background(p);
-    if (f.cache) f.leaf[p] = kInvalidIndex;
+    if (f.cache) f.g.leaf[p] = kInvalidIndex;
 }
 
 // With pruning, also its hierarchy leaf and whether the proofs' slack holds there (while the surface is at hand).
@@ -90,8 +90,8 @@ void store_primary_hit(FrameContext& f, int x, int y, const Ray& ray, const Hit&
     f.g.depth[p] = view_depth(f.frame, surface.position);
     f.g.material[p] = surface.material;
     if (f.cache) {
-        f.leaf[p] = f.cache->locate(f.scene, hit.instance, hit.triangle, surface.position, f.origin_max, memo);
-        f.slack_holds[p] = surface_slack_holds(surface.position, f.origin_max) ? 1 : 0;
+        f.g.leaf[p] = f.cache->locate(f.scene, hit.instance, hit.triangle, surface.position, f.origin_max, memo);
+        f.g.slack_holds[p] = surface_slack_holds(surface.position, f.origin_max) ? 1 : 0;
     }
 }
 
