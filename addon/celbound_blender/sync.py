@@ -163,7 +163,10 @@ class BlenderSync:
                 continue  # a material's own tree: the material's update comes with it
             elif id_type in ("IMAGE", "NODETREE", "TEXTURE"):  # images and node groups: any material
                 self.ids.tag_materials(images=id_type == "IMAGE")
-        return update_level(updates)
+        level = update_level(updates)
+        if level == RENDER and self.ids.reads_sequences:  # a new frame can show another frame of a sequence
+            return EXPORT
+        return level
 
     def export(self, depsgraph: Any, view: Any, progress: Any = None) -> Any:
         """The depsgraph seen through ``view`` (:class:`.export.camera.View`) as a description; ``progress``

@@ -165,7 +165,8 @@ out["blue"] = int(((px[:, 2] > 2 * px[:, 0]) & (px[:, 2] > 2 * px[:, 1])).sum())
 @needs_bpy
 def test_text_curve_and_metaball_geometry_is_exported_once(tmp_path):
     """Blender yields a text, curve or metaball object and, beside it, a mesh instance of its own evaluated
-    geometry: Celbound draws it once (a half-transparent text was composited over itself)."""
+    geometry: Celbound draws it once (a half-transparent text was composited over itself) — and once per
+    collection instance of it (there both come with the instancing Empty as their parent)."""
     out = run_bpy(
         """
 scene = new_scene(96, 64)
@@ -183,11 +184,31 @@ out["blender"] = blender
 result, desc = core_render(scene)
 out["celbound"] = int(result.stats["triangles_instanced"])
 out["instances"] = sorted(i.name for i in desc.instances)
+# The text and the curve in a collection, excluded, shown by two collection instances.
+source = bpy.data.collections.new("Source"); scene.collection.children.link(source)
+for ob in objects[:2]:
+    scene.collection.objects.unlink(ob); source.objects.link(ob)
+bpy.context.view_layer.layer_collection.children["Source"].exclude = True
+for name, x in (("A", 0.0), ("B", 4.0)):
+    empty = bpy.data.objects.new(name, None); empty.location.x = x
+    empty.instance_type = "COLLECTION"; empty.instance_collection = source
+    scene.collection.objects.link(empty)
+dg = bpy.context.evaluated_depsgraph_get()
+shown = 0
+for original in objects[:2]:
+    ob = original.evaluated_get(dg)
+    mesh = ob.to_mesh(); mesh.calc_loop_triangles(); shown += len(mesh.loop_triangles); ob.to_mesh_clear()
+out["instanced_blender"] = 2 * shown + out["blender"] - shown  # two instances of each, the metaball as before
+result, desc = core_render(scene)
+out["instanced_celbound"] = int(result.stats["triangles_instanced"])
+out["instanced_names"] = sorted(i.name for i in desc.instances)
 """,
         tmp_path,
     )
     assert out["celbound"] == out["blender"] > 0, out
     assert len(out["instances"]) == 3, out
+    assert out["instanced_celbound"] == out["instanced_blender"], out
+    assert len(out["instanced_names"]) == 5, out  # A/Text, A/BézierCircle, B/…, and the metaball
 
 
 @needs_bpy
@@ -835,3 +856,55 @@ out["world"] = list(desc.world.color)
     )
     assert sum("not rendered (diffuse" in w for w in out["warnings"]) == 1, warnings
     assert "material 'Fresnel': its diffuse BSDFs' mix is not followed (Layer Weight)" in warnings, warnings
+
+
+@needs_bpy
+def test_a_light_whose_diffuse_ray_visibility_is_off_lights_nothing(tmp_path):
+    """Object › Visibility › Ray Visibility › Diffuse off on a light: Cycles' diffuse surfaces get none of its
+    light, nor do Celbound's bands (the light is left out, and the report says its glossy light is lost)."""
+    out = run_bpy(
+        """
+scene = new_scene(64, 48)
+add_camera(scene, location=(0.0, 0.0, 6.0), target=(0.0, 0.0, 0.0), lens=30)
+scene.celbound.bounces = 0; scene.celbound.outline = False
+bpy.ops.mesh.primitive_plane_add(size=8.0)
+def point(name, x):
+    ob = bpy.data.objects.new(name, bpy.data.lights.new(name, "POINT"))
+    ob.data.energy = 500.0; ob.location = (x, 0.0, 2.0); scene.collection.objects.link(ob)
+    return ob
+point("Right", 2.0)
+result, desc = core_render(scene)
+out["one_image"] = float(result.image[..., :3].mean())
+hidden = point("Hidden", -2.0)
+hidden.visible_diffuse = False
+result, desc = core_render(scene)
+out["hidden_image"] = float(result.image[..., :3].mean())
+out["lights"] = len(desc.lights)
+out["warnings"] = desc.warnings
+""",
+        tmp_path,
+    )
+    assert out["lights"] == 1, out
+    assert out["hidden_image"] == out["one_image"], out
+    assert any("'Hidden'" in w and "Diffuse ray visibility is off" in w for w in out["warnings"]), out
+
+
+@needs_bpy
+def test_motion_blur_and_depth_of_field_are_reported_as_not_rendered(tmp_path):
+    out = run_bpy(
+        """
+scene = new_scene(32, 24)
+add_camera(scene, location=(0.0, -6.0, 2.0), target=(0.0, 0.0, 0.0), lens=35)
+bpy.ops.mesh.primitive_cube_add()
+_, plain = core_render(scene)
+scene.render.use_motion_blur = True
+scene.camera.data.dof.use_dof = True
+_, asked = core_render(scene)
+out["plain"] = plain.warnings
+out["asked"] = asked.warnings
+""",
+        tmp_path,
+    )
+    assert not any("motion blur" in w or "depth of field" in w for w in out["plain"]), out
+    assert any("motion blur is not rendered" in w for w in out["asked"]), out
+    assert any("depth of field is not rendered" in w for w in out["asked"]), out

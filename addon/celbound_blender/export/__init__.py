@@ -19,6 +19,7 @@ def export_depsgraph(
     depsgraph's objects: an estimate when instancing adds more); it returns False to stop the export
     (:class:`ExportCancelled`)."""
     ids = IdMap() if ids is None else ids
+    ids.scene_frame = depsgraph.scene.frame_current
     view_camera = view.camera(depsgraph)
     render_settings = view.settings(depsgraph.scene)
     materials = material.MaterialTable(ids.material)
@@ -35,6 +36,8 @@ def export_depsgraph(
     world_data = world.export_world(depsgraph.scene_eval, ids.texture)
     if world_data.warning:
         warnings.append(world_data.warning)
+    if not view.viewport:
+        warnings.extend(_unrendered_camera_effects(depsgraph.scene_eval, view.camera_object))
     return SceneDescription(
         meshes={k: m for k, m in sorted(ids.meshes_used().items()) if k in meshes and m is not None},
         instances=instances,
@@ -47,6 +50,20 @@ def export_depsgraph(
         settings=render_settings,
         settings_key=settings.settings_key(render_settings),
     )
+
+
+def _unrendered_camera_effects(scene: Any, camera_object: Any) -> list[str]:
+    """What a final render's camera and settings ask for that Celbound does not render (docs/guide.md):
+    motion blur, and the camera's depth of field."""
+    notes = []
+    if getattr(scene.render, "use_motion_blur", False):
+        notes.append("motion blur is not rendered (every object is drawn at the frame's instant)")
+    dof = getattr(getattr(camera_object, "data", None), "dof", None)
+    if getattr(camera_object, "type", "") == "CAMERA" and getattr(dof, "use_dof", False):
+        notes.append(
+            f"camera {camera_object.name!r}: depth of field is not rendered (everything is in focus)"
+        )
+    return notes
 
 
 __all__ = [

@@ -46,6 +46,11 @@ class IdMap:
             "geometry": set(),
         }
         self.counts: Counter[str] = Counter()
+        # The scene frame of this sync (image sequences show a frame of it), and per material export that
+        # read a sequence's frame, the scene frame it was read at (kept only while that frame stays).
+        self.scene_frame: int | None = None
+        self.sequence_read = False
+        self._sequence_frames: dict[Any, int | None] = {}
 
     # ------------------------------------------------------------------------------------ sync_recalc
     def tag_object(self, name: str) -> None:
@@ -87,6 +92,7 @@ class IdMap:
         self._meshes = {k: v for k, v in self._meshes.items() if k in used["meshes"]}
         self._geometry = {k: v for k, v in self._geometry.items() if k in used["geometry"]}
         self._materials = {k: v for k, v in self._materials.items() if k in used["materials"]}
+        self._sequence_frames = {k: v for k, v in self._sequence_frames.items() if k in self._materials}
         self._textures = {k: v for k, v in self._textures.items() if k in used["textures"]}
         self._tagged_objects.clear()
         self._tagged_meshes.clear()
@@ -162,25 +168,41 @@ class IdMap:
         key = name if info is None else (name, info)
         self._used["materials"].add(key)
         kept = self._materials.get(key)
-        if kept is not None and self.tracked and name not in self._tagged_materials:
+        same_frame = self._sequence_frames.get(key, self.scene_frame) == self.scene_frame
+        if kept is not None and self.tracked and name not in self._tagged_materials and same_frame:
             return kept
         from . import material as material_export
 
+        self.sequence_read = False
         data = material_export.export_material(material, info, self.texture)
+        if self.sequence_read:
+            self._sequence_frames[key] = self.scene_frame
+        else:
+            self._sequence_frames.pop(key, None)
         self._materials[key] = data
         self.counts["materials_exported"] += 1
         return data
 
-    def texture(self, image: Any) -> tuple[Any, str] | None:
+    @property
+    def reads_sequences(self) -> bool:
+        """Some kept material shows a frame of an image sequence (a new scene frame can change it)."""
+        return bool(self._sequence_frames)
+
+    def texture(self, image: Any, user: Any = None) -> tuple[Any, str] | None:
         """(pixels, digest) of an image, read again only when its key (name, size, file, colour space, ...)
-        changes or it has unsaved edits."""
+        changes or it has unsaved edits; of an image sequence, the frame that ``user`` (the node's
+        ImageUser) shows at this sync's scene frame."""
+        from . import image_sequence
         from . import material as material_export
 
         key = material_export.image_key(image)
+        if image_sequence.is_sequence(image) and user is not None and self.scene_frame is not None:
+            key += (image_sequence.sequence_frame(user, self.scene_frame),)
+            self.sequence_read = True
         self._used["textures"].add(key)
         if not image.is_dirty and key in self._textures:
             return self._textures[key]
-        found = material_export.image_pixels(image)
+        found = material_export.image_pixels(image, user, self.scene_frame)
         self.counts["textures_read"] += 1
         if found is not None:
             self._textures[key] = found

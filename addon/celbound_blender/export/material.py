@@ -11,7 +11,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import compat
-from . import color_nodes
+from . import color_nodes, image_sequence
 from .description import ExportError, MaterialData, material_defaults
 from .node_tree import (
     active_surface,
@@ -30,7 +30,8 @@ def default_material() -> MaterialData:
     return MaterialData(name="(none)", base_color=material_defaults()["base_color"], shade_color=None)
 
 
-Textures = Callable[[Any], "tuple[np.ndarray, str] | None"]  # an image -> (pixels, key) or None
+# (an image, the ImageUser of the node that reads it: the frame of a sequence) -> (pixels, key) or None
+Textures = Callable[[Any, Any], "tuple[np.ndarray, str] | None"]
 
 # What Blender draws for an image without pixels (a missing file): magenta.
 MISSING_TEXTURE = (np.array([[[1.0, 0.0, 1.0, 1.0]]], dtype=np.float32), "missing")
@@ -146,12 +147,10 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
     elif settings.band_mode == "THRESHOLDS":
         data.thresholds = parse_thresholds(settings.thresholds, material.name)
     if image is not None and settings.use_texture:
-        texture = (textures or image_pixels)(image)
+        texture = (textures or image_pixels)(image, image_node.image_user)
         if texture is None:
             texture = MISSING_TEXTURE
-            _warn(
-                data, f"image {image.name!r} has no pixels (a missing file?): drawn magenta, as Blender does"
-            )
+            _warn(data, f"{_unread_image(image)}: drawn magenta, as Blender does")
         else:
             if getattr(image, "source", "FILE") == "TILED":
                 _warn(data, f"image {image.name!r} is a UDIM image: only its first tile is used")
@@ -348,7 +347,7 @@ def _set_texture_alpha(data: MaterialData, chain: color_nodes.ColorChain, textur
     node = chain.image_node
     if chain.is_plain and data.texture is not None:
         return  # the Base Color texture carries its image's alpha already
-    found = (textures or image_pixels)(node.image)
+    found = (textures or image_pixels)(node.image, node.image_user)
     if found is None:
         return
     texels, digest = found
@@ -602,9 +601,9 @@ def _set_emission_texture(
     """The emissive map: the glow's chain over its image's texels. It is read as the Base Color texture is
     (``base``, its Image Texture node, or None: then through the glow image's own coordinates and sampling),
     and the report says where the two differ."""
-    found = (textures or image_pixels)(glow.image_node.image)
+    found = (textures or image_pixels)(glow.image_node.image, glow.image_node.image_user)
     if found is None:
-        _warn(data, f"image {glow.image_node.image.name!r} has no pixels: no emission texture")
+        _warn(data, f"{_unread_image(glow.image_node.image)}: no emission texture")
         return
     pixels, key = color_nodes.baked_texture(glow, found)
     data.emission_texture, data.emission_texture_key = np.ascontiguousarray(pixels[..., :3]), key
@@ -646,9 +645,9 @@ def _set_normal_map(data: MaterialData, bsdf: Any, textures: Textures | None, ba
         return None
     if strength.is_linked and folded is None:
         _warn(data, f"its Normal Map's linked Strength counts as its own value ({float(value[0]):.2f})")
-    found = (textures or image_pixels)(image_node.image)
+    found = (textures or image_pixels)(image_node.image, image_node.image_user)
     if found is None:  # Cycles' missing image: magenta, which bends too
-        _warn(data, f"its normal map's image {image_node.image.name!r} has no pixels: magenta, as in Cycles")
+        _warn(data, f"its normal map's {_unread_image(image_node.image)}: magenta, as in Cycles")
         found = MISSING_TEXTURE
     data.normal_texture = np.ascontiguousarray(found[0][..., :3])
     data.normal_texture_key = found[1]
@@ -750,8 +749,38 @@ def image_key(image: Any) -> tuple:
     )
 
 
-def image_pixels(image: Any) -> tuple[np.ndarray, str] | None:
-    """(H, W, 4) linear float32, top row first (Blender stores the bottom row first), and a digest."""
+def image_pixels(
+    image: Any, user: Any = None, scene_frame: int | None = None
+) -> tuple[np.ndarray, str] | None:
+    """(H, W, 4) linear float32, top row first (Blender stores the bottom row first), and a digest; None
+    where the image has no pixels. Of an image sequence, the frame that ``user`` (the node's ImageUser)
+    shows at ``scene_frame`` (default: the scene's current frame); a movie is not read."""
+    if image_sequence.is_sequence(image):
+        if user is None:
+            return None
+        if scene_frame is None:
+            import bpy
+
+            scene_frame = bpy.context.scene.frame_current
+        frame = image_sequence.sequence_frame(user, scene_frame)
+        return image_sequence.frame_pixels(image, frame, _file_pixels)
+    if getattr(image, "source", "FILE") == "MOVIE":
+        return None
+    return _file_pixels(image)
+
+
+def _unread_image(image: Any) -> str:
+    """What the report says of an image that gave no pixels."""
+    source = getattr(image, "source", "FILE")
+    if source == "MOVIE":
+        return f"image {image.name!r} is a movie: movie textures are not read"
+    if source == "SEQUENCE":
+        return f"image sequence {image.name!r} has no readable file for this frame"
+    return f"image {image.name!r} has no pixels (a missing file?)"
+
+
+def _file_pixels(image: Any) -> tuple[np.ndarray, str] | None:
+    """image_pixels of an image whose pixels Blender holds (a file, packed or generated)."""
     w, h = image.size
     if w == 0 or h == 0 or not image.has_data and not image.pixels:
         return None

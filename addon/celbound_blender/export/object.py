@@ -19,6 +19,11 @@ GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 CONVERTED_TYPES = GEOMETRY_TYPES - {"MESH"}
 # Object types that Cycles draws and Celbound does not: named in the report (as hair is).
 NOT_DRAWN = {"POINTCLOUD": "point clouds", "VOLUME": "volumes"}
+# A light object whose Ray Visibility › Diffuse is off lights no diffuse surface (Cycles): Celbound, whose
+# bands are diffuse light, leaves it out; where it still lights glossy surfaces the report says so.
+GLOSSY_ONLY = (
+    "its Diffuse ray visibility is off, so it lights nothing here (its glossy light is not rendered)"
+)
 
 # progress(objects done, objects in the depsgraph) -> False to stop the export
 Progress = Callable[[int, int], bool]
@@ -63,6 +68,10 @@ def export_instances(
             raise ExportCancelled("render cancelled during the export")
         ob = inst.object
         if ob.type == "LIGHT":
+            if not getattr(ob, "visible_diffuse", True):  # Ray Visibility › Diffuse off: no diffuse light
+                if getattr(ob, "visible_glossy", False):
+                    light_notes.setdefault(ob.name, [GLOSSY_ONLY])
+                continue
             try:
                 lights.append(light_export.export_light(ob.data, matrix(inst.matrix_world)))
             except ExportError as exc:
@@ -252,15 +261,13 @@ def _has_path_hair(ob: Any) -> bool:
 
 def _own_converted_geometry(inst: Any) -> bool:
     """The mesh instance that carries a curve's, text's, surface's or metaball's own evaluated geometry:
-    Blender (3.0+) yields it beside the object itself, which is exported already (through ``to_mesh``)."""
-    parent = inst.parent
-    return bool(
-        inst.is_instance
-        and parent is not None
-        and parent.type in CONVERTED_TYPES
-        and inst.object.type == "MESH"
-        and inst.object.original == parent.original
-    )
+    Blender (3.0+) yields it beside the object itself, which is exported already (through ``to_mesh``) —
+    as the object's own instance (its parent is the object) or, inside a collection instance, beside the
+    object's instance there (both with the instancing Empty as parent)."""
+    if not inst.is_instance or inst.object.type != "MESH":
+        return False
+    original = inst.object.original
+    return original is not None and original.type in CONVERTED_TYPES
 
 
 def _shows_self(inst: Any) -> bool:

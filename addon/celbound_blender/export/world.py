@@ -81,7 +81,7 @@ def _environment_mean(color: Any, textures: Textures) -> tuple[float, float, flo
         or getattr(node, "projection", "EQUIRECTANGULAR") != "EQUIRECTANGULAR"
     ):
         return None
-    found = textures(node.image)
+    found = textures(node.image, node.image_user)
     if found is None:
         return None
     pixels = found[0][..., :3].astype(np.float64)  # top row first: latitude +90° down to -90°
