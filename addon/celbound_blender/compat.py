@@ -83,6 +83,25 @@ def light_casts_shadows(light: Any) -> bool:
     return bool(getattr(light, "use_shadow", True))
 
 
+# Whether Cycles stretches a spot's cone with its object's scale (3.5 on; 3.4's does not, measured).
+SPOT_FOLLOWS_SCALE = VERSION >= (3, 5, 0)
+
+
+def spot_scale(transform: np.ndarray) -> tuple[float, float, float]:
+    """The scale a spot's cone follows: the lengths of the light object's X, Y and Z axes in its world
+    matrix. Cycles makes a non-uniformly scaled spot's cone elliptical from 3.5 on (its ray divided by the
+    scale in the light's frame); 3.4's Cycles ignores the scale (a round cone, measured; 3.4's EEVEE does
+    stretch it), so there every spot is exported unscaled, as the reference renders it. A scale uniform to
+    float rounding (a rotated object's axes) is exported as none: the round cone, bit for bit."""
+    if not SPOT_FOLLOWS_SCALE:
+        return (1.0, 1.0, 1.0)
+    m = np.asarray(transform, dtype=np.float64)
+    scale = tuple(float(np.linalg.norm(m[:3, k])) for k in range(3))
+    if min(scale) > 0.0 and max(scale) / min(scale) - 1.0 < 1e-6:
+        return (1.0, 1.0, 1.0)
+    return scale  # type: ignore[return-value]
+
+
 # Whether lights have an exposure (4.x), and whether Blender's own panels show the area light's shape and
 # size to other engines (``DATA_PT_area``, 3.x).
 LIGHT_HAS_EXPOSURE = "exposure" in bpy.types.Light.bl_rna.properties

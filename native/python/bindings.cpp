@@ -698,7 +698,8 @@ PYBIND11_MODULE(_core, m) {
             "_add_light",
             [](BoundScene& s, const std::string& type, const py::object& color, float energy, const py::object& position,
                const py::object& direction, float angle, float radius, float spot_size, float spot_blend,
-               const std::string& shape, float size, float size_y, const py::object& axis_x, bool cast_shadows) {
+               const std::string& shape, float size, float size_y, const py::object& axis_x,
+               const py::object& spot_scale, bool cast_shadows) {
                 Light l;
                 l.type = parse_enum<LightType>(type, "type",
                                                {{"sun", LightType::Sun},
@@ -721,12 +722,13 @@ PYBIND11_MODULE(_core, m) {
                 l.size_x = size;
                 l.size_y = size_y;
                 l.axis_x = to_vec3(axis_x, "axis_x");
+                l.spot_scale = to_vec3(spot_scale, "spot_scale");
                 l.cast_shadows = cast_shadows;
                 return s.add_light(l);
             },
             py::arg("type"), py::arg("color"), py::arg("energy"), py::arg("position"), py::arg("direction"),
             py::arg("angle"), py::arg("radius"), py::arg("spot_size"), py::arg("spot_blend"), py::arg("shape"),
-            py::arg("size"), py::arg("size_y"), py::arg("axis_x"),
+            py::arg("size"), py::arg("size_y"), py::arg("axis_x"), py::arg("spot_scale"),
             py::arg("cast_shadows"))
         .def(
             "indirect_light",

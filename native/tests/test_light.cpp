@@ -1,11 +1,13 @@
 // Lights in Blender's units: what each delivers to a point, the spot cone, and validation.
 #include "celbound/errors.hpp"
 #include "celbound/light.hpp"
+#include "test_support.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
+#include <random>
 
 namespace celbound {
 namespace {
@@ -118,6 +120,49 @@ TEST(SpotLight, HardEdgeWithoutBlend) {
     EXPECT_EQ(spot_factor(l, cos_half + 1e-6f), 1.0f);
     EXPECT_EQ(spot_factor(l, cos_half - 1e-6f), 0.0f);
     EXPECT_EQ(spot_factor(l, 1.0f), 1.0f);
+}
+
+TEST(SpotLight, ScaledObjectLightsAnEllipse) {
+    // Cone half angle 20°, hard edge, pointing down; the object scaled (2, 0.7, 1) along its X, Y, Z: the
+    // edge lies where the direction, divided by the scale in the light's frame, is 20° off the axis, so at
+    // tan θ = 2 tan 20° along X and 0.7 tan 20° along Y.
+    Light l;
+    l.type = LightType::Spot;
+    l.energy = 100.0f;
+    l.position = vec3(0, 0, 5);
+    l.direction = vec3(0, 0, -1);
+    l.spot_size = 2.0f * 0.349066f;
+    l.spot_blend = 0.0f;
+    l.axis_x = vec3(1, 0, 0);
+    l.spot_scale = vec3(2.0f, 0.7f, 1.0f);
+    l = validated(l);
+    const float t = std::tan(0.349066f);
+    const auto lit = [&](float x, float y) { return sample_light(l, vec3(x, y, 0.0f)).irradiance > 0.0f; };
+    EXPECT_TRUE(lit(5.0f * 2.0f * t * 0.98f, 0.0f));
+    EXPECT_FALSE(lit(5.0f * 2.0f * t * 1.02f, 0.0f));
+    EXPECT_TRUE(lit(0.0f, 5.0f * 0.7f * t * 0.98f));
+    EXPECT_FALSE(lit(0.0f, 5.0f * 0.7f * t * 1.02f));
+    EXPECT_FALSE(lit(0.0f, 5.0f * t));  // inside the unscaled circle, outside the ellipse
+    // The frame is the object's: axis_x along world Y swaps the ellipse.
+    Light turned = l;
+    turned.axis_x = vec3(0, 1, 0);
+    turned = validated(turned);
+    EXPECT_TRUE(sample_light(turned, vec3(0.0f, 5.0f * 2.0f * t * 0.98f, 0.0f)).irradiance > 0.0f);
+    EXPECT_FALSE(sample_light(turned, vec3(5.0f * 0.7f * t * 1.02f, 0.0f, 0.0f)).irradiance > 0.0f);
+    // The Z scale narrows the cone along both axes; a uniform scale changes no bit.
+    Light deep = l;
+    deep.spot_scale = vec3(2.0f, 2.0f, 2.0f);
+    Light plain = l;
+    plain.spot_scale = vec3(1.0f);
+    std::mt19937 rng(7);
+    for (int k = 0; k < 200; ++k) {
+        const vec3 d = test::random_unit(rng);
+        EXPECT_EQ(spot_cosine(deep, d), glm::dot(l.direction, d));
+        EXPECT_EQ(spot_cosine(plain, d), glm::dot(l.direction, d));
+    }
+    Light tall = l;
+    tall.spot_scale = vec3(1.0f, 1.0f, 2.0f);
+    EXPECT_NEAR(spot_cosine(tall, glm::normalize(vec3(1, 0, -1))), 1.0f / std::sqrt(5.0f), 1e-6f);  // tan θ' = 2
 }
 
 TEST(AreaLight, CosineAtTheLightOverPiDSquared) {
@@ -259,6 +304,10 @@ TEST(LightValidation, NormalisesAndRejects) {
     rejects([](Light& x) { x.spot_blend = 1.5f; });
     rejects([](Light& x) { x.spot_blend = kNaN; });
     rejects([](Light& x) { x.size_x = -2.0f; });
+    rejects([](Light& x) { x.spot_scale = vec3(1.0f, 0.0f, 1.0f); });
+    rejects([](Light& x) { x.spot_scale = vec3(1.0f, 1.0f, -1.0f); });
+    rejects([](Light& x) { x.spot_scale = vec3(kNaN, 1.0f, 1.0f); });
+    rejects([](Light& x) { x.spot_scale = vec3(1.0f, kInfinity, 1.0f); });
     Light zero;
     zero.energy = 0.0f;
     EXPECT_NO_THROW(validated(zero));

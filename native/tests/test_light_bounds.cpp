@@ -79,6 +79,36 @@ TEST(LightBounds, EverySampledPointAndNormalLiesInsideTheNodeInterval) {
     EXPECT_GT(nonzero, checked / 10);  // the property is not vacuous
 }
 
+// Spots whose object is scaled unevenly (elliptical cones, up to 30:1 between the axes, and extreme ratios
+// where the bound may give up): the same property.
+TEST(LightBounds, ScaledSpotsKeepEverySampleInsideTheNodeInterval) {
+    std::mt19937 rng(4321);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    int checked = 0, nonzero = 0;
+    for (int trial = 0; trial < 3000; ++trial) {
+        Light light = random_light(rng, static_cast<int>(LightType::Spot));
+        const float range = trial % 50 == 0 ? 60.0f : 5.0f;  // now and then ratios up to 2^60
+        const auto scale = [&]() { return std::exp2(range * (u(rng) - 0.5f)); };
+        light.spot_scale = vec3(scale(), scale(), trial % 3 == 0 ? 1.0f : scale());
+        light = validated(light);
+        const vec3 c = random_in_box(rng, vec3(-4.0f), vec3(4.0f));
+        const vec3 half = random_in_box(rng, vec3(0.0f), vec3(trial % 7 == 0 ? 0.0f : 1.5f));
+        const Bounds3 box{c - half, c + half};
+        const NormalCone cone{random_unit(rng), (trial % 5 == 0) ? 0.0f : 1.6f * u(rng) * u(rng)};
+        const Interval bound = light_term_bounds(light, box, cone);
+        ASSERT_LE(bound.lo, bound.hi);
+        for (int s = 0; s < 64; ++s) {
+            const SurfacePoint p = sample_of_region(rng, box, cone, s);
+            const float value = light_term(light, p).value;
+            ASSERT_GE(static_cast<double>(value), bound.lo) << "trial " << trial;
+            ASSERT_LE(static_cast<double>(value), bound.hi) << "trial " << trial;
+            ++checked;
+            nonzero += value > 0.0f;
+        }
+    }
+    EXPECT_GT(nonzero, checked / 20);  // the property is not vacuous
+}
+
 // Area lights large and close: the exact polygon term stays inside the node interval, for boxes beside,
 // under and touching the light, and the bounce bound's largest irradiance holds too.
 TEST(LightBounds, AreaLightsCloseAndLargeStayInsideTheInterval) {

@@ -81,7 +81,13 @@ void build_scene(Scene& scene, std::mt19937& rng, std::uint32_t seed) {
     // A roof over part of the ground: shadows wide enough for the proofs to prove some shadowed.
     scene.add_instance(scene.add_mesh(test::quad(-3.0f, -2.0f, 0.0f, 2.0f, 1.8f)), mat4(1.0f), 5, pick());
     const int lights = 1 + static_cast<int>(seed % 3);
-    for (int k = 0; k < lights; ++k) scene.add_light(random_light(rng, static_cast<int>((seed + k) % 4)));
+    for (int k = 0; k < lights; ++k) {
+        Light light = random_light(rng, static_cast<int>((seed + k) % 4));
+        if (light.type == LightType::Spot && seed % 3 != 0)  // an unevenly scaled object: an elliptical cone
+            light.spot_scale = vec3(0.5f + 0.3f * static_cast<float>(seed % 5),
+                                    1.7f - 0.3f * static_cast<float>(seed % 4), 0.8f + 0.2f * static_cast<float>(k));
+        scene.add_light(validated(light));
+    }
     World world;
     world.color = vec3(0.05f + 0.1f * u(rng));
     scene.set_world(world);

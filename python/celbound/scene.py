@@ -41,11 +41,13 @@ class Scene(_core.Scene):
         size: float = 1.0,
         size_y: float | None = None,
         axis_x: Vec3 | None = None,
+        spot_scale: Vec3 = (1.0, 1.0, 1.0),
         cast_shadows: bool = True,
     ) -> int:
         """Adds a light. ``transform`` (a light object's ``matrix_world``) gives position, direction (its
-        -Z axis) and an area light's ``axis_x`` (its local X, along ``size``) unless they are given
-        explicitly."""
+        -Z axis) and ``axis_x`` (its local X: an area light's along ``size``, a spot's frame) unless they
+        are given explicitly. ``spot_scale``: the spot object's scale along its local X, Y, Z, which its
+        cone follows as in Cycles (an elliptical cone when not uniform); it is not read from ``transform``."""
         if transform is not None:
             m = _matrix(transform, "transform")
             if position is None:
@@ -68,6 +70,7 @@ class Scene(_core.Scene):
             size=size,
             size_y=size if size_y is None else size_y,
             axis_x=(1.0, 0.0, 0.0) if axis_x is None else axis_x,
+            spot_scale=spot_scale,
             cast_shadows=cast_shadows,
         )
 

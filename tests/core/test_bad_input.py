@@ -300,6 +300,10 @@ def test_unknown_area_shape():
         (dict(direction=(0.0, 0.0, 0.0)), "direction"),
         (dict(direction=(np.nan, 0.0, -1.0)), "direction"),
         (dict(energy=np.inf), "energy"),
+        (dict(spot_scale=(1.0, 0.0, 1.0)), "spot_scale"),
+        (dict(spot_scale=(1.0, 1.0, -2.0)), "spot_scale"),
+        (dict(spot_scale=(np.nan, 1.0, 1.0)), "spot_scale"),
+        (dict(spot_scale=(1.0, 1.0)), "spot_scale"),
     ],
 )
 def test_bad_light_values(kwargs, arg):

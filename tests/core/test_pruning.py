@@ -195,6 +195,38 @@ def test_exact_equals_off_on_random_scenes_with_controls(seed):
     assert_identical(render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw))
 
 
+@pytest.mark.parametrize("seed", range(12))
+def test_exact_equals_off_with_scaled_spots(seed):
+    """Spots whose objects are scaled unevenly (elliptical cones, in random frames) light random scenes."""
+    scene = random_scene(900 + seed)
+    rng = np.random.default_rng(seed)
+    for _ in range(int(rng.integers(1, 3))):
+        pos = rng.uniform(-4, 4, size=3) * (1, 1, 0) + (0, 0, rng.uniform(3, 7))
+        z = pos - rng.normal(scale=1.5, size=3)  # the light's +Z: it points down -Z, at the scene
+        z /= np.linalg.norm(z)
+        x = np.cross(z, rng.normal(size=3))
+        x /= np.linalg.norm(x)
+        m = np.eye(4)
+        m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, np.cross(z, x), z, pos
+        scale = np.exp2(rng.uniform(-1.5, 1.5, size=3))
+        if seed % 4 == 0:
+            scale[2] = 1.0
+        scene.add_light(
+            "spot",
+            transform=m,
+            spot_scale=tuple(scale),
+            energy=float(rng.uniform(300.0, 3000.0)),
+            spot_size=float(rng.uniform(0.4, 2.0)),
+            spot_blend=float(rng.choice([0.0, rng.uniform(0, 1)])),
+        )
+    variant = SETTINGS_VARIANTS[seed % len(SETTINGS_VARIANTS)]
+    kw = dict(width=80, height=60, shadows=True, bounces=1, bounce_samples=4, seed=seed) | variant
+    off = render(scene, pruning="off", **kw)
+    exact = render(scene, pruning="exact", **kw)
+    assert_identical(off, exact)
+    assert exact.stats["nodes_visited"] > 0
+
+
 @pytest.mark.parametrize("hierarchy", ["bvh", "octree"])
 @pytest.mark.parametrize("order", ["depth_first", "best_first"])
 @pytest.mark.parametrize("bands,quantizer,tau", [(2, "uniform", 0.05), (3, "uniform", 0.05), (0, "tau", 0.1)])

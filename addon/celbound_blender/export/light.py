@@ -2,7 +2,8 @@
 
 Units as Cycles: sun ``energy`` is strength (W/m²) and ``angle`` its angular diameter; point, spot and area
 ``energy`` is power (W); point/spot ``shadow_soft_size`` is the radius; spot ``spot_size`` is the full cone
-angle; area ``size``/``size_y`` are scaled by the object's scale, like Blender does. ``use_shadow`` off:
+angle; area ``size``/``size_y`` are scaled by the object's scale, like Blender does, and a spot's cone follows
+it (elliptical under a non-uniform scale, as Cycles from 3.5 on: ``compat.spot_scale``). ``use_shadow`` off:
 nothing shadows the light. A light node tree's Emission node multiplies power and colour (Cycles), as 4.5's
 *Temperature* multiplies the colour; 4.x's *Normalize* off multiplies the power by the light's size.
 ``spread`` (area lights) is not followed: the export reports a spread under 180°."""
@@ -83,10 +84,14 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
     elif kind == "POINT":
         data.params = {"radius": float(light.shadow_soft_size)}
     elif kind == "SPOT":
+        scale = compat.spot_scale(transform)
+        if not all(s > 0.0 for s in scale):
+            raise ExportError("its object's scale is zero along an axis (its spot cone is undefined)")
         data.params = {
             "radius": float(light.shadow_soft_size),
             "spot_size": float(light.spot_size),
             "spot_blend": float(light.spot_blend),
+            "spot_scale": scale,
         }
     elif kind == "AREA":
         sx = float(np.linalg.norm(transform[:3, 0]))

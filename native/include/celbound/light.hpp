@@ -21,7 +21,8 @@ struct Light {
     AreaShape shape = AreaShape::Square;
     float size_x = 1.0f;  // area: size along the light's local X (diameter for disks)
     float size_y = 1.0f;  // area: size along local Y (Rectangle and Ellipse only)
-    vec3 axis_x{1.0f, 0.0f, 0.0f};  // area: the light object's local X axis (validated: unit, ⟂ direction)
+    vec3 axis_x{1.0f, 0.0f, 0.0f};  // area, spot: the light object's local X axis (validated: unit, ⟂ direction)
+    vec3 spot_scale{1.0f};          // spot: the object's scale along its local X, Y, Z (its cone follows it)
     bool cast_shadows = true;  // false: nothing shadows this light (no shadow rays towards it)
 };
 
@@ -53,7 +54,14 @@ double area_radiance(const Light& light);
 double area_of(const Light& light);
 double area_bounding_radius(const Light& light);
 
-// The spot cone factor for the cosine of the angle between the spot's axis and the direction to the point.
+// The cosine the spot's cone is compared against, for the unit direction from the light to a point: as
+// Cycles, the direction taken into the light's frame (axis_x, its Y, -direction) divided by spot_scale and
+// normalised, its component along the axis. A uniform scale leaves the plain cosine to the axis (the same
+// bits); a non-uniform one makes the lit cone elliptical.
+float spot_cosine(const Light& light, const vec3& from_light);
+
+// The spot cone factor for the (scaled) cosine between the spot's axis and the direction to the point:
+// non-decreasing in it.
 float spot_factor(const Light& light, float cos_to_axis);
 
 }  // namespace celbound

@@ -1,5 +1,6 @@
 #include "bounds/light_bounds.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace celbound {
@@ -55,6 +56,24 @@ Interval axis_cosine_range(const Light& light, const Bounds3& box) {
             std::cos(std::max(0.0, phi - towards_light.half_angle))};
 }
 
+// The spot's scaled cosine (spot_cosine) over directions whose plain cosine to its axis lies in `c`. With
+// k = scale_z / scale_x or scale_z / scale_y, it is c / sqrt(c² + k²(1 − c²)) for a k between the two: increasing
+// in c, and in k decreasing where c > 0 and increasing where c < 0, so the ends come from the extreme k.
+// Widened for the per-pixel rounding: its float frame is orthonormal to a few 1e-7, an error k² amplifies.
+Interval spot_cosine_range(const Light& light, const Interval& c) {
+    const vec3& s = light.spot_scale;
+    if (s.x == s.z && s.y == s.z) return c;
+    const double kx = static_cast<double>(s.z) / s.x, ky = static_cast<double>(s.z) / s.y;
+    const double k_lo = std::min(kx, ky), k_hi = std::max(kx, ky);
+    const auto scaled = [](double cos, double k) {
+        cos = std::clamp(cos, -1.0, 1.0);
+        return cos / std::sqrt(cos * cos + k * k * (1.0 - cos * cos));
+    };
+    const double margin = kCosineMargin * std::max(1.0, k_hi * k_hi);
+    return {(c.lo >= 0.0 ? scaled(c.lo, k_hi) : scaled(c.lo, k_lo)) - margin,
+            (c.hi >= 0.0 ? scaled(c.hi, k_lo) : scaled(c.hi, k_hi)) + margin};
+}
+
 // An area light of positive area (light_term_value integrates over its polygon): every direction from a
 // box point to a light point lies within `spread` of the centres' axis (the two bounding spheres); the term
 // ∫ max(0, n·ω) L dω = L ∫ max(0, cos θ) cos θ_light / r² dA lies between A·cos_lo·cos_light_lo / r_max² (no
@@ -107,7 +126,7 @@ Interval light_term_bounds(const Light& light, const Bounds3& box, const NormalC
             e = {power / (4.0 * kPi * d2.hi), power / (4.0 * kPi * d2.lo)};
             break;
         case LightType::Spot: {
-            const Interval a = widened_cosines(axis_cosine_range(light, box));
+            const Interval a = spot_cosine_range(light, widened_cosines(axis_cosine_range(light, box)));
             // spot_factor is non-decreasing in the cosine.
             const double f_lo = spot_factor(light, static_cast<float>(std::max(-1.0, a.lo)));
             const double f_hi = spot_factor(light, static_cast<float>(std::min(1.0, a.hi)));

@@ -98,10 +98,25 @@ Light validated(Light light) {
             "spot_size must lie in (0, pi]");
     require(std::isfinite(light.spot_blend) && light.spot_blend >= 0.0f && light.spot_blend <= 1.0f,
             "spot_blend must lie in [0, 1]");
+    require(all_finite(light.spot_scale) && light.spot_scale.x > 0.0f && light.spot_scale.y > 0.0f &&
+                light.spot_scale.z > 0.0f,
+            "spot_scale must be finite and positive");
     require(std::isfinite(light.size_x) && light.size_x >= 0.0f && std::isfinite(light.size_y) &&
                 light.size_y >= 0.0f,
             "size must be finite and non-negative");
     return light;
+}
+
+float spot_cosine(const Light& light, const vec3& from_light) {
+    const float cos_to_axis = glm::dot(light.direction, from_light);
+    const vec3& scale = light.spot_scale;
+    if (scale.x == scale.z && scale.y == scale.z) return cos_to_axis;
+    // In double: scales of any positive float ratio divide without overflow.
+    const glm::dvec3 d(light.direction), x(light.axis_x), ray(from_light);
+    const glm::dvec3 y = glm::cross(-d, x);  // the light's local Y: Z × X with Z = -direction
+    const glm::dvec3 local(glm::dot(x, ray) / scale.x, glm::dot(y, ray) / scale.y, glm::dot(d, ray) / scale.z);
+    const double length = glm::length(local);
+    return length > 0.0 ? static_cast<float>(local.z / length) : 0.0f;
 }
 
 float spot_factor(const Light& light, float cos_to_axis) {
@@ -138,7 +153,7 @@ LightSample sample_light(const Light& light, const vec3& point) {
             s.irradiance = power / (4.0f * kPi * d2);
             break;
         case LightType::Spot:
-            s.irradiance = power / (4.0f * kPi * d2) * spot_factor(light, glm::dot(light.direction, -s.to_light));
+            s.irradiance = power / (4.0f * kPi * d2) * spot_factor(light, spot_cosine(light, -s.to_light));
             break;
         case LightType::Area: {
             // As Cycles (measured against Cycles 4.5 by tests/blender/test_light_units.py): seen from a
