@@ -49,22 +49,32 @@ class MaterialTable:
         self._exported: dict[Any, MaterialData] = {}
         self._export = export or export_material
 
-    def _key(self, material: Any, info: color_nodes.ObjectInfo | None) -> Any:
+    def _plain(self, material: Any) -> MaterialData:
+        """The material's export for the defaults of Object Info (the only one, unless it reads them)."""
         key = 0 if material is None else material.as_pointer()
         if key not in self._exported:
             self._exported[key] = default_material() if material is None else self._export(material, None)
-        fields = self._exported[key].object_fields
+        return self._exported[key]
+
+    def object_fields(self, material: Any) -> tuple[str, ...]:
+        """What the material reads of its object's Object Info (none: one export for every object)."""
+        return self._plain(material).object_fields
+
+    def key(self, material: Any, info: color_nodes.ObjectInfo | None) -> Any:
+        """Which export of the material the object of ``info`` gets: equal keys, one export."""
+        key = 0 if material is None else material.as_pointer()
+        fields = self._plain(material).object_fields
         return (key, info.only(fields)) if info is not None and fields else key
 
     def data(self, material: Any, info: color_nodes.ObjectInfo | None = None) -> MaterialData:
         """The export of a material (for the object of ``info``), without numbering it."""
-        key = self._key(material, info)
+        key = self.key(material, info)
         if key not in self._exported:  # a variant: the object's values of what the material reads
             self._exported[key] = self._export(material, key[1])
         return self._exported[key]
 
     def index(self, material: Any, info: color_nodes.ObjectInfo | None = None) -> int:
-        key = self._key(material, info)
+        key = self.key(material, info)
         if key not in self._index:
             self._index[key] = len(self.materials)
             self.materials.append(self.data(material, info))

@@ -33,7 +33,9 @@ Geometry = Callable[[Any, Any, "str | None"], Any]
 
 
 def matrix(m: Any) -> np.ndarray:
-    return np.array(m, dtype=np.float64).reshape(4, 4)
+    """A 4 × 4 mathutils Matrix as float64 (its rows unpacked: numpy's sequence protocol over a Matrix
+    costs five times as much, per instance of a scatter of thousands)."""
+    return np.array([*m[0], *m[1], *m[2], *m[3]], dtype=np.float64).reshape(4, 4)
 
 
 def export_instances(
@@ -63,6 +65,9 @@ def export_instances(
     known_options: dict[int, dict[str, Any]] = {}  # object_options of the instanced objects, by original
     override = getattr(depsgraph.view_layer, "material_override", None)
     light_notes: dict[str, list[str]] = {}
+    layer_flags: dict[
+        tuple[int, int], tuple[bool, bool]
+    ] = {}  # (holdout, indirect only) by object and instancer
     for done, inst in enumerate(depsgraph.object_instances):
         if progress is not None and not progress(done, max(total, done + 1)):
             raise ExportCancelled("render cancelled during the export")
@@ -97,7 +102,8 @@ def export_instances(
             slots = list(ob.data.materials)
         if override is not None:  # the view layer's Material Override replaces every slot (Cycles)
             slots = [override] * max(1, len(slots))
-        info = ObjectInfo.of(inst)
+        # Read only where a material reads it (a scatter's thousands of instances mostly need none).
+        info = ObjectInfo.of(inst) if any(materials.object_fields(m) for m in slots) else None
         layer, problem = _corner_layers(slots, materials, ob, info)
         if problem is not None:
             layer_problems.setdefault(ob.name, problem)
@@ -112,8 +118,16 @@ def export_instances(
         transform = matrix(inst.matrix_world)
         # Read now: an instance's object (geometry nodes instances) may not outlive the iteration.
         options = dict(object_options(ob, inst.is_instance, known_options))
-        options["holdout"] = is_holdout(inst, depsgraph.view_layer)
-        if options["camera_visible"] and is_indirect_only(inst, depsgraph.view_layer):
+        parent = inst.parent if inst.is_instance else None
+        # By original object and instancer (the evaluated ones of instances are temporary).
+        flags_key = (ob.original.as_pointer(), 0 if parent is None else parent.original.as_pointer())
+        if flags_key not in layer_flags:
+            layer_flags[flags_key] = (
+                is_holdout(inst, depsgraph.view_layer),
+                is_indirect_only(inst, depsgraph.view_layer),
+            )
+        options["holdout"], indirect_only = layer_flags[flags_key]
+        if options["camera_visible"] and indirect_only:
             options["camera_visible"] = False
         found.append((name, transform.tobytes(), data.key, transform, slots, options, info))
     found.sort(key=lambda f: (f[0], f[1], f[2]))
