@@ -60,6 +60,46 @@ class ExportProgress:
         return True
 
 
+class ViewsRun:
+    """The views of one F12 frame (:func:`.result.render_views`; none without Stereoscopy) as they are
+    rendered: the progress bar's share of each, the core's results, and the summary Blender shows."""
+
+    def __init__(self, views: list[str], kept: bool) -> None:
+        self.views = views
+        self.kept = kept
+        self.outs: dict[str, Any] = {}
+        self.partial_writes = 0
+
+    def progress_start(self) -> float:
+        return EXPORT_SHARE + (1.0 - EXPORT_SHARE) * len(self.outs) / max(len(self.views), 1)
+
+    def progress(self, engine: Any, view: str) -> Any:
+        """The core's progress callback for ``view``: the engine's own without Stereoscopy, else the
+        view's share of the bar after the views already rendered."""
+        if not view:
+            return engine.render_progress
+        done, count = len(self.outs), max(len(self.views), 1)
+        return lambda fraction: engine.render_progress((done + float(fraction)) / count)
+
+    def done(self, view: str, out: Any, partial_writes: int) -> None:
+        self.outs[view] = out
+        self.partial_writes += partial_writes
+
+    def stats(self) -> dict[str, float]:
+        """The last view's statistics, with the render time of all the views rendered so far."""
+        last = list(self.outs.values())[-1]
+        stats = dict(last.stats)
+        if self.views:
+            stats["time_total"] = sum(float(o.stats.get("time_total", 0.0)) for o in self.outs.values())
+        return stats
+
+    def summary(self) -> str:
+        text = format_stats(self.stats(), self.kept)
+        if not self.views:
+            return text
+        return f"Views {len(self.outs)}/{len(self.views)} | {text}"
+
+
 class CelboundRenderEngine(bpy.types.RenderEngine):
     bl_idname = "CELBOUND"
     bl_label = "Celbound"
@@ -108,10 +148,11 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
             pass
 
     def _render(self, depsgraph: Any) -> None:
-        import celbound  # here, so that a missing core is an error report, not a failed add-on
+        import celbound  # noqa: F401  here, so that a missing core is an error report, not a failed add-on
 
         from . import session
-        from .export.camera import View
+        from .export.build import set_view_camera
+        from .export.camera import View, view_of_engine
         from .export.description import ExportCancelled
         from .export.settings import frame_of
 
@@ -138,35 +179,34 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         t_export = time.perf_counter() - t0
         if self.cancel_requested():
             raise ExportCancelled("render cancelled after the export")
-        self.show_stats("Rendering")
-        self.show_progress(EXPORT_SHARE)
         width, height = frame.size
         layer_name = compat.view_layer_name(depsgraph)
-        # F12 fills the render window in as tiles finish (a material preview waits for its small image).
-        progressive = None if self.is_preview else result.ProgressiveResult(self, width, height, layer_name)
-        try:
-            out = celbound.render(
-                core_scene, settings, progress=self.render_progress, cancel=self.cancel_requested,
-                tiles=progressive, tile_interval=TILE_INTERVAL,
-            )  # fmt: skip
-        except celbound.CancelledError as error:
-            partial = getattr(error, "partial", None)
-            if progressive is None or partial is None:
-                raise  # nothing shaded yet: an empty result
-            progressive.keep(partial)  # Esc keeps what was rendered
-            last_info.update(
-                cancelled=True, tiles_done=partial.tiles_done, tiles_total=partial.tiles_total,
-                partial_writes=progressive.writes,
-            )  # fmt: skip
-            self.report({"INFO"}, "Celbound: render cancelled")
-            self.show_stats(f"Cancelled | {partial.tiles_done}/{partial.tiles_total} tiles kept")
-            return
-        summary = format_stats(out.stats, kept)
-        # Before end_result too: Blender keeps the engine's last stats line with the finished result.
-        self.show_stats(summary)
-        result.write_result(self, out, width, height, layer_name)
+        # Stereoscopy: every view Blender asks for (none without it: the one nameless view, whose camera the
+        # export set), each from its own camera into its own view of the result. The scene is the one
+        # export's; only its camera changes, as between frames (the core keeps its frame caches).
+        views = [] if self.is_preview else result.render_views(self, scene)
+        run = ViewsRun(views, kept)
+        for view_name in views or [""]:
+            if view_name:
+                self.active_view_set(view_name)
+                camera_object = compat.camera_override(self, scene)
+                if camera_object.type != "CAMERA" and scene.render.views_format == "STEREO_3D":
+                    warning = f"stereoscopy: {camera_object.name!r} is not a camera object: both eyes render from it unmoved"
+                    if warning not in warnings:
+                        warnings.append(warning)
+                        self.report({"WARNING"}, f"Celbound: {warning}")
+                camera = view_of_engine(self, depsgraph, camera_object, width, height)
+                set_view_camera(core_scene, camera)
+                self.show_stats(f"Rendering view {view_name}")
+                self.show_progress(run.progress_start())
+            else:
+                self.show_stats("Rendering")
+                self.show_progress(EXPORT_SHARE)
+            if not self._render_view(run, core_scene, settings, width, height, layer_name, view_name):
+                return  # cancelled: the finished tiles are kept
+        summary = run.summary()
         if not self.is_preview:
-            last_stats.update(out.stats)
+            last_stats.update(run.stats())
             report = state.sync.report
             last_info.update(
                 time_export=t_export,
@@ -177,13 +217,64 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
                 frame=scene.frame_current,
                 size=(width, height),
                 warnings=warnings,
-                partial_writes=progressive.writes if progressive else 0,
+                partial_writes=run.partial_writes,
             )
+            if views:
+                last_info.update(
+                    views=list(views), view_stats={n: dict(o.stats) for n, o in run.outs.items()}
+                )
         self.show_progress(1.0)
         self.show_stats(summary)  # after end_result: the header keeps Celbound's summary
         if not self.is_preview:
             self.keep_summary(summary)
         self.last_header = summary
+
+    def _render_view(
+        self,
+        run: "ViewsRun",
+        core_scene: Any,
+        settings: Any,
+        width: int,
+        height: int,
+        layer_name: str,
+        view: str,
+    ) -> bool:
+        """Renders the core scene through its camera as set, into the render result's ``view`` ("" without
+        Stereoscopy); False when Esc cancelled it (the tiles finished before are kept)."""
+        import celbound
+
+        # F12 fills the render window in as tiles finish (a material preview waits for its small image).
+        progressive = None
+        if not self.is_preview:
+            progressive = result.ProgressiveResult(self, width, height, layer_name, view)
+        try:
+            out = celbound.render(
+                core_scene, settings, progress=run.progress(self, view), cancel=self.cancel_requested,
+                tiles=progressive, tile_interval=TILE_INTERVAL,
+            )  # fmt: skip
+        except celbound.CancelledError as error:
+            partial = getattr(error, "partial", None)
+            if progressive is None or (partial is None and not run.outs):
+                raise  # nothing shaded yet: an empty result
+            if partial is None:  # a later view, before its first tile: the views rendered stay
+                last_info.update(cancelled=True, partial_writes=run.partial_writes)
+                self.show_stats(f"Cancelled | views {len(run.outs)}/{len(run.views)} kept")
+            else:
+                progressive.keep(partial)  # Esc keeps what was rendered
+                last_info.update(
+                    cancelled=True, tiles_done=partial.tiles_done, tiles_total=partial.tiles_total,
+                    partial_writes=run.partial_writes + progressive.writes,
+                )  # fmt: skip
+                self.show_stats(f"Cancelled | {partial.tiles_done}/{partial.tiles_total} tiles kept")
+            if view:
+                last_info.update(view=view, views=list(run.views))
+            self.report({"INFO"}, "Celbound: render cancelled")
+            return False
+        run.done(view, out, progressive.writes if progressive else 0)
+        # Before end_result too: Blender keeps the engine's last stats line with the finished result.
+        self.show_stats(run.summary())
+        result.write_result(self, out, width, height, layer_name, **({"view": view} if view else {}))
+        return True
 
     def render_progress(self, fraction: float) -> None:
         """The core's progress (0..1) after the export's share of the bar."""

@@ -77,11 +77,23 @@ def pass_pixels(spec: PassSpec, result: Any) -> np.ndarray | None:
     return arr.reshape(-1, spec.channels)
 
 
-def write_result(engine: Any, result: Any, width: int, height: int, layer_name: str = "") -> None:
+def render_views(engine: Any, scene: Any) -> list[str]:
+    """The names of the views Blender asks this render for with Stereoscopy on (Stereo 3D: left and right,
+    Multi-View: each view whose box is ticked; the render result has exactly those), or [] without it (one
+    nameless view, the scene's camera: nothing to set per view)."""
+    if not scene.render.use_multiview:
+        return []
+    return [view.name for view in engine.get_result().views]
+
+
+def write_result(
+    engine: Any, result: Any, width: int, height: int, layer_name: str = "", view: str = ""
+) -> None:
     """Writes every pass the render result has and the core produced. ``width × height`` is the rendered
-    region: Blender's result covers the border already, so it starts at (0, 0)."""
+    region: Blender's result covers the border already, so it starts at (0, 0). ``view``: the stereo or
+    multi-view view (:func:`render_views`) the result is of; "" without Stereoscopy."""
     specs = {p.name: p for p in PASSES}
-    blender_result = engine.begin_result(0, 0, width, height, layer=layer_name)
+    blender_result = engine.begin_result(0, 0, width, height, layer=layer_name, view=view)
     try:
         layer = blender_result.layers[0]
         for render_pass in layer.passes:
@@ -102,14 +114,19 @@ def write_result(engine: Any, result: Any, width: int, height: int, layer_name: 
 
 
 def _write_combined(
-    engine: Any, image: np.ndarray, rows: tuple[int, int, int, int], height: int, layer_name: str
+    engine: Any,
+    image: np.ndarray,
+    rows: tuple[int, int, int, int],
+    height: int,
+    layer_name: str,
+    view: str = "",
 ) -> None:
     """Writes the colour of ``image`` (the frame's (H, W, 4), top row first) in rows [y0, y1) × columns
     [x0, x1) into the Combined pass of a render result of that rectangle, which Blender merges into the
     frame's result and draws in the render window on ``end_result`` (3.4 and 4.5 alike). Blender counts rows
     from the bottom."""
     y0, y1, x0, x1 = rows
-    blender_result = engine.begin_result(x0, height - y1, x1 - x0, y1 - y0, layer=layer_name)
+    blender_result = engine.begin_result(x0, height - y1, x1 - x0, y1 - y0, layer=layer_name, view=view)
     try:
         for render_pass in blender_result.layers[0].passes:
             if render_pass.name == "Combined":
@@ -124,13 +141,15 @@ class ProgressiveResult:
     render runs, so the render window fills in. Only the colour: the other passes, and the outlines and
     anti-aliasing (full-frame passes after shading), come with the final :func:`write_result`. Each write
     covers the bounding rectangle of the hand-over's tiles, taken from the partial image (so tiles handed
-    over earlier inside it are written again, never blanked)."""
+    over earlier inside it are written again, never blanked). ``view``: as :func:`write_result`'s."""
 
-    def __init__(self, engine: Any, width: int, height: int, layer_name: str = "") -> None:
+    def __init__(self, engine: Any, width: int, height: int, layer_name: str = "", view: str = "") -> None:
         self.engine = engine
         self.width = width
         self.height = height
         self.layer_name = layer_name
+        self.view = view
+        self._view = {"view": view} if view else {}  # a render without Stereoscopy calls as it always did
         self.writes = 0
         self.tiles_done = 0
         self.tiles_total = 0
@@ -138,7 +157,9 @@ class ProgressiveResult:
     def __call__(self, tiles: list, partial: Any) -> None:
         if partial.image.shape[:2] != (self.height, self.width):
             return  # not the frame's size (cannot happen with the engine's settings): leave it to the end
-        _write_combined(self.engine, partial.image, partial.changed, self.height, self.layer_name)
+        _write_combined(
+            self.engine, partial.image, partial.changed, self.height, self.layer_name, **self._view
+        )
         self.writes += 1
         self.tiles_done, self.tiles_total = partial.tiles_done, partial.tiles_total
 
@@ -148,5 +169,5 @@ class ProgressiveResult:
         if partial.image.shape[:2] != (self.height, self.width):
             return
         whole = (0, self.height, 0, self.width)
-        _write_combined(self.engine, partial.image, whole, self.height, self.layer_name)
+        _write_combined(self.engine, partial.image, whole, self.height, self.layer_name, **self._view)
         self.tiles_done, self.tiles_total = partial.tiles_done, partial.tiles_total

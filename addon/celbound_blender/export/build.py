@@ -10,7 +10,7 @@ import numpy as np
 
 import celbound
 
-from .description import MeshData, SceneDescription
+from .description import CameraData, MeshData, SceneDescription
 
 
 def build_scene(desc: SceneDescription) -> celbound.Scene:
@@ -152,4 +152,10 @@ def add_mesh(scene: celbound.Scene, m) -> int:
 
 
 def set_camera(scene: celbound.Scene, desc: SceneDescription) -> None:
-    scene.set_camera_matrices(desc.camera.view, desc.camera.projection)
+    set_view_camera(scene, desc.camera)
+
+
+def set_view_camera(scene: celbound.Scene, camera: CameraData) -> None:
+    """Only the camera (a stereo or multi-view view's, ``camera.view_of_engine``): the rest of the scene and
+    its frame caches stay, as between two frames where only the camera moved."""
+    scene.set_camera_matrices(camera.view, camera.projection)
