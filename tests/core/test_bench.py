@@ -61,3 +61,25 @@ def test_speckle_table_is_made():
     assert sum(line.startswith("| pan") for line in lines) == 2
     assert any(line.startswith("| default") for line in lines)
     assert any(line.startswith("| indirect_rays=16") for line in lines)
+
+
+def test_against_times_two_builds_in_cpu_time():
+    """`python -m celbound.bench.against` (scripts/bench_against.sh), here this build against itself: one
+    row per scene and mode with the ratio, in CPU time with --cpu."""
+    import os
+
+    import celbound
+
+    site = os.path.dirname(os.path.dirname(os.path.abspath(celbound.__file__)))
+    run = subprocess.run(
+        [sys.executable, "-m", "celbound.bench.against", "--old", site, "--label", "same", "--scene", "pan",
+         "--modes", "floor", "--width", "64", "--height", "36", "--repeats", "1", "--cpu"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    lines = [line for line in run.stdout.splitlines() if line.startswith("| ")]
+    assert "same CPU ms" in lines[0] and lines[1].startswith("| pan | floor |"), lines
+    ratio = float(lines[1].rstrip(" |").split("|")[-1])
+    assert ratio > 0.0

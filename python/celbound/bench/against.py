@@ -6,8 +6,10 @@ bench table's settings (``celbound.bench.__main__.settings_for``). With ``--firs
 the first frame of a scene built afresh for each mode, as a still render (F12, ``blender -b``) sees it:
 every hierarchy, cache and proof made for it. With ``--session N`` it times N frames of one unchanged view
 of a freshly built scene per mode (a view that lingers: the viewport, a still re-rendered), and the table
-gives the first frame, the median of the last five and the session's total. The table gives medians over
-the repeats and the ratio new / old. The worker uses only what both builds have; the scenes come from this checkout's
+gives the first frame, the median of the last five and the session's total. With ``--cpu`` every figure is
+the process's CPU time (all its threads) instead of wall time: on a machine that other work shares, wall
+times wander with the load while CPU times stay close. The table gives medians over the repeats and the
+ratio new / old. The worker uses only what both builds have; the scenes come from this checkout's
 ``bench/scenes.py`` (loaded into the other build's package), so both builds render the same ones."""
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import argparse, importlib.util, json, sys, time
 from celbound import render
 from celbound.bench.__main__ import settings_for
 name, width, height, modes, frames, scenes_path = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), sys.argv[4].split(","), int(sys.argv[5]), sys.argv[6]
+clock = time.process_time if sys.argv[7] == "cpu" else time.perf_counter
 first_frame = frames > 0
 spec = importlib.util.spec_from_file_location("celbound.bench._scenes_of_checkout", scenes_path)
 scenes = sys.modules[spec.name] = importlib.util.module_from_spec(spec)
@@ -44,9 +47,9 @@ for mode in modes:
         render(bs.scene, settings)
     out[mode] = []
     for _ in range(max(frames, 1)):
-        start = time.perf_counter()
+        start = clock()
         render(bs.scene, settings)
-        out[mode].append(1000.0 * (time.perf_counter() - start))
+        out[mode].append(1000.0 * (clock() - start))
 print(json.dumps(out))
 """
 
@@ -54,15 +57,26 @@ SCENES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "scenes.py")
 
 
 def run_worker(
-    site: str | None, scene: str, width: int, height: int, modes: list[str], frames: int
+    site: str | None, scene: str, width: int, height: int, modes: list[str], frames: int, clock: str = "wall"
 ) -> dict[str, list[float]]:
-    """Each mode's frame times (ms): one frame after a warm-up when ``frames`` is 0, else the first
-    ``frames`` frames of a freshly built scene."""
+    """Each mode's frame times (ms, by ``clock``: "wall" or "cpu"): one frame after a warm-up when ``frames``
+    is 0, else the first ``frames`` frames of a freshly built scene."""
     env = dict(os.environ)
     if site:
         env["PYTHONPATH"] = site + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     out = subprocess.run(
-        [sys.executable, "-c", WORKER, scene, str(width), str(height), ",".join(modes), str(frames), SCENES],
+        [
+            sys.executable,
+            "-c",
+            WORKER,
+            scene,
+            str(width),
+            str(height),
+            ",".join(modes),
+            str(frames),
+            SCENES,
+            clock,
+        ],
         env=env,
         check=True,
         capture_output=True,
@@ -90,6 +104,11 @@ def main(argv: list[str] | None = None) -> int:
         metavar="N",
         help="time the first N frames of one unchanged view of a freshly built scene per mode",
     )
+    p.add_argument(
+        "--cpu",
+        action="store_true",
+        help="the process's CPU time (all its threads) instead of wall time: steadier on a shared machine",
+    )
     args = p.parse_args(argv)
     if args.session < 0 or (args.session and args.session < 5):
         p.error("--session needs at least 5 frames")
@@ -99,14 +118,17 @@ def main(argv: list[str] | None = None) -> int:
     for rep in range(args.repeats):
         for scene in args.scene.split(","):
             for build, site in ((args.label, args.old), ("new", None)):
-                for mode, ms in run_worker(site, scene, args.width, args.height, modes, frames).items():
+                clock = "cpu" if args.cpu else "wall"
+                for mode, ms in run_worker(
+                    site, scene, args.width, args.height, modes, frames, clock
+                ).items():
                     times.setdefault((scene, mode, build), []).append(ms)
         print(f"repeat {rep + 1}/{args.repeats} done", file=sys.stderr, flush=True)
 
     def median_of(scene: str, mode: str, build: str, figure) -> float:
         return statistics.median(figure(run) for run in times[(scene, mode, build)])
 
-    figures = [("ms", lambda run: run[0])]
+    figures = [("CPU ms" if args.cpu else "ms", lambda run: run[0])]
     if args.session:
         figures = [
             ("frame 1 ms", lambda run: run[0]),
