@@ -47,6 +47,10 @@ class ExportProgress:
         self.calls = 0
         self.reports: list[tuple[int, int]] = []
 
+    def cancelled(self) -> bool:
+        """Esc (or Blender quitting): what waits within an object's export asks it too."""
+        return bool(self.engine.cancel_requested())
+
     def __call__(self, done: int, total: int) -> bool:
         self.calls += 1
         if self.engine.cancel_requested():
@@ -100,6 +104,10 @@ class ViewsRun:
         return f"Views {len(self.outs)}/{len(self.views)} | {text}"
 
 
+# Each engine's viewport session, by id(engine), for __del__ (see there).
+_viewport_sessions: dict[int, Any] = {}
+
+
 class CelboundRenderEngine(bpy.types.RenderEngine):
     bl_idname = "CELBOUND"
     bl_label = "Celbound"
@@ -109,7 +117,7 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        self.viewport = viewport.ViewportSession()
+        self.viewport = _viewport_sessions[id(self)] = viewport.ViewportSession()
         self.last_header = ""
 
     # ------------------------------------------------------------------------------------------ final
@@ -327,8 +335,10 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
             self.update_stats("Celbound", f"Error: {exc}")
 
     def __del__(self) -> None:
-        """Blender frees the engine (viewport left Rendered mode, F12 done): stop the viewport's worker."""
-        session = getattr(self, "viewport", None)
+        """Blender frees the engine (viewport left Rendered mode, F12 done): stop the viewport's worker. The
+        session is found by the object's id: Blender may have freed the engine's own data (its attributes)
+        first."""
+        session = _viewport_sessions.pop(id(self), None)
         if session is not None:
             try:
                 session.free()
@@ -344,8 +354,10 @@ def _job_handlers() -> tuple[Any, ...]:
 
 def register() -> None:
     from . import session
+    from .export import image_sequence
 
     bpy.utils.register_class(CelboundRenderEngine)
+    image_sequence.register()
     for handlers in _job_handlers():
         if session.end_jobs not in handlers:
             handlers.append(session.end_jobs)
@@ -353,7 +365,9 @@ def register() -> None:
 
 def unregister() -> None:
     from . import session
+    from .export import image_sequence
 
+    image_sequence.unregister()
     for handlers in _job_handlers():
         if session.end_jobs in handlers:
             handlers.remove(session.end_jobs)

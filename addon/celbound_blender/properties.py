@@ -194,8 +194,9 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         name="Seed",
         default=0,
         min=0,
-        description="Seed of the random numbers of the bounce and cache rays: another seed gives another "
-        "noise pattern (integer, no unit). Pruning stays on",
+        description="Path estimator: seed of the bounce rays' random numbers, another seed gives another "
+        "noise pattern (the irradiance cache's probes are the same at every seed) (integer, no unit). "
+        "Pruning stays on",
     )
     antialias: IntProperty(
         name="Edge Samples",
@@ -225,7 +226,8 @@ class CelboundRenderSettings(bpy.types.PropertyGroup):
         soft_max=20.0,
         precision=4,
         description="Line width in the Width Unit: pixels, pixels at the reference height, or a fraction "
-        "of the image height (Width Unit). Pruning stays on",
+        "of the image height (Width Unit). Without Edge Samples lines are 1, 3, 5, ... pixels wide (the "
+        "odd width up to this one); with them any width shows. Pruning stays on",
     )
     outline_width_unit: EnumProperty(
         name="Width Unit",

@@ -83,7 +83,7 @@ def render_views(engine: Any, scene: Any) -> list[str]:
     nameless view, the scene's camera: nothing to set per view)."""
     if not scene.render.use_multiview:
         return []
-    return [view.name for view in engine.get_result().views]
+    return [view.name for view in engine.get_result().views if view.name]  # none ticked: one nameless view
 
 
 def write_result(

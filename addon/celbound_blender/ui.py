@@ -89,17 +89,15 @@ class RENDER_PT_celbound_shading(CelboundPanel, bpy.types.Panel):
         layout.prop(cb, "quantizer")
         if cb.quantizer == "UNIFORM":
             layout.prop(cb, "bands")
-        adaptive = cb.quantizer != "UNIFORM"  # per-light bands do not apply to uniform bands
-        uses_tau = adaptive or cb.pruning == "PAPER"  # tau: the tau quantizer's and paper pruning's width
+        # tau: the tau quantizer's and paper pruning's band width
+        uses_tau = cb.quantizer != "UNIFORM" or cb.pruning == "PAPER"
         row = layout.row(heading="Tau")
         row.active = uses_tau
         row.prop(cb, "use_auto_tau", text="Auto")
         sub = row.row()
         sub.active = uses_tau and not cb.use_auto_tau
         sub.prop(cb, "tau", text="")
-        sub = layout.row()
-        sub.active = adaptive
-        sub.prop(cb, "per_light_bands")
+        layout.prop(cb, "per_light_bands")  # with either quantizer
 
 
 class RENDER_PT_celbound_light(CelboundPanel, bpy.types.Panel):
@@ -122,7 +120,7 @@ class RENDER_PT_celbound_light(CelboundPanel, bpy.types.Panel):
         path = col.column()
         path.active = cb.indirect == "PATH"
         path.prop(cb, "bounce_samples")
-        layout.prop(cb, "seed")
+        path.prop(cb, "seed")
 
 
 class RENDER_PT_celbound_outline(CelboundPanel, bpy.types.Panel):

@@ -908,3 +908,44 @@ out["asked"] = asked.warnings
     assert not any("motion blur" in w or "depth of field" in w for w in out["plain"]), out
     assert any("motion blur is not rendered" in w for w in out["asked"]), out
     assert any("depth of field is not rendered" in w for w in out["asked"]), out
+
+
+@needs_bpy
+def test_geometry_nodes_instances_on_a_curve_are_drawn_beside_its_own_mesh(tmp_path):
+    """A bevelled curve whose geometry nodes put cubes on a grid's points (one of them at the curve's own
+    origin): Blender yields the curve, its own mesh and each cube as instances of the curve; Celbound draws
+    the curve's mesh once and every cube."""
+    out = run_bpy(
+        """
+scene = new_scene(64, 48)
+add_camera(scene, location=(0, -12, 6), target=(0, 0, 0), lens=30)
+bpy.ops.curve.primitive_bezier_circle_add(radius=3)
+curve = bpy.context.object
+curve.data.bevel_depth = 0.1
+curve.data.name = "Rail"  # the curve's data named apart from its object
+tree = bpy.data.node_groups.new("Scatter", "GeometryNodeTree")
+curve.modifiers.new("GN", "NODES").node_group = tree
+tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+n = tree.nodes
+gi = n.new("NodeGroupInput"); go = n.new("NodeGroupOutput")
+grid = n.new("GeometryNodeMeshGrid")
+grid.inputs["Vertices X"].default_value = 3; grid.inputs["Vertices Y"].default_value = 3
+grid.inputs["Size X"].default_value = 4; grid.inputs["Size Y"].default_value = 4
+cube = n.new("GeometryNodeMeshCube"); cube.inputs["Size"].default_value = (0.5, 0.5, 0.5)
+points = n.new("GeometryNodeInstanceOnPoints"); join = n.new("GeometryNodeJoinGeometry")
+tree.links.new(grid.outputs["Mesh"], points.inputs["Points"])
+tree.links.new(cube.outputs["Mesh"], points.inputs["Instance"])
+tree.links.new(gi.outputs[0], join.inputs[0]); tree.links.new(points.outputs["Instances"], join.inputs[0])
+tree.links.new(join.outputs[0], go.inputs[0])
+dg = bpy.context.evaluated_depsgraph_get()
+ob = curve.evaluated_get(dg)
+mesh = ob.to_mesh(); mesh.calc_loop_triangles(); out["curve"] = len(mesh.loop_triangles); ob.to_mesh_clear()
+result, desc = core_render(scene)
+out["celbound"] = int(result.stats["triangles_instanced"])
+out["instances"] = len(desc.instances)
+""",
+        tmp_path,
+    )
+    assert out["instances"] == 1 + 9, out
+    assert out["celbound"] == out["curve"] + 9 * 12, out

@@ -116,3 +116,42 @@ out["pixel"] = result.image[12, 16, :3].tolist()
         tmp_path,
     )
     assert any("is a movie" in w for w in out["warnings"]), out["warnings"]
+
+
+@needs_bpy
+def test_frame_files_by_blenders_rule_and_frames_read_for_a_render_thread(tmp_path):
+    """The frame's file: the last number before the extension (not a digit of '.jp2'), a name without one
+    the same file at every frame. A render on another thread (F12 from a window) has the main thread load
+    the frame (its queue's timer: drained here by hand, as the window's timer would) and gets its pixels; a
+    cancelled wait gives none."""
+    out = run_bpy(
+        SCENE
+        + """
+import threading, time
+from celbound_blender.export import image_sequence
+from celbound_blender.export.material import image_pixels
+class Named:
+    def __init__(self, path): self.filepath = path; self.library = None
+out["jp2"] = os.path.basename(image_sequence.frame_path(Named("/x/mouth_001.jp2"), 3))
+out["plain"] = os.path.basename(image_sequence.frame_path(Named("/x/mouth.png"), 7))
+out["negative"] = os.path.basename(image_sequence.frame_path(Named("/x/f_0010.png"), -2))
+results = {}
+def render_thread():
+    results["pixels"] = image_pixels(image, user, 3)
+    results["cancelled"] = image_pixels(image, user, 2, cancelled=lambda: True)
+worker = threading.Thread(target=render_thread); worker.start()
+while worker.is_alive():
+    if "pixels" in results:
+        time.sleep(0.3)  # the cancelled wait gives up before the queue is drained again
+    image_sequence._drain(); time.sleep(0.01)
+image_sequence._drain()  # what the cancelled wait left runs now, its image removed
+out["thread_pixel"] = results["pixels"][0][0, 0, :3].tolist()
+out["cancelled"] = results["cancelled"] is None
+out["images_left"] = sorted(i.name for i in bpy.data.images)
+""",
+        tmp_path,
+    )
+    assert out["jp2"] == "mouth_003.jp2" and out["plain"] == "mouth.png" and out["negative"] == "f_-002.png"
+    assert out["thread_pixel"] == [0.0, 0.0, 1.0]  # frame 3: file 3, blue
+    assert out["cancelled"]
+    assert out["images_left"] == ["flip_001.png"], out  # no frame's image stays behind

@@ -20,6 +20,7 @@ def export_depsgraph(
     (:class:`ExportCancelled`)."""
     ids = IdMap() if ids is None else ids
     ids.scene_frame = depsgraph.scene.frame_current
+    ids.cancelled = getattr(progress, "cancelled", None)
     view_camera = view.camera(depsgraph)
     render_settings = view.settings(depsgraph.scene)
     materials = material.MaterialTable(ids.material)

@@ -51,6 +51,8 @@ class IdMap:
         self.scene_frame: int | None = None
         self.sequence_read = False
         self._sequence_frames: dict[Any, int | None] = {}
+        self._sequence_this_sync = self._sequence_last_sync = False  # any texture read one (the world's too)
+        self.cancelled: Any = None  # () -> bool: stop waiting for a sequence's frame (the export's Esc)
 
     # ------------------------------------------------------------------------------------ sync_recalc
     def tag_object(self, name: str) -> None:
@@ -76,6 +78,7 @@ class IdMap:
     # ------------------------------------------------------------------------------------ one sync
     def begin(self) -> None:
         self._pointers.clear()
+        self._sequence_this_sync = False
         for used in self._used.values():
             used.clear()
         self.counts = Counter()
@@ -93,6 +96,7 @@ class IdMap:
         self._geometry = {k: v for k, v in self._geometry.items() if k in used["geometry"]}
         self._materials = {k: v for k, v in self._materials.items() if k in used["materials"]}
         self._sequence_frames = {k: v for k, v in self._sequence_frames.items() if k in self._materials}
+        self._sequence_last_sync = self._sequence_this_sync
         self._textures = {k: v for k, v in self._textures.items() if k in used["textures"]}
         self._tagged_objects.clear()
         self._tagged_meshes.clear()
@@ -185,8 +189,9 @@ class IdMap:
 
     @property
     def reads_sequences(self) -> bool:
-        """Some kept material shows a frame of an image sequence (a new scene frame can change it)."""
-        return bool(self._sequence_frames)
+        """Some kept material, or the world, shows a frame of an image sequence (a new scene frame can
+        change it)."""
+        return bool(self._sequence_frames) or self._sequence_last_sync
 
     def texture(self, image: Any, user: Any = None) -> tuple[Any, str] | None:
         """(pixels, digest) of an image, read again only when its key (name, size, file, colour space, ...)
@@ -198,11 +203,11 @@ class IdMap:
         key = material_export.image_key(image)
         if image_sequence.is_sequence(image) and user is not None and self.scene_frame is not None:
             key += (image_sequence.sequence_frame(user, self.scene_frame),)
-            self.sequence_read = True
+            self.sequence_read = self._sequence_this_sync = True
         self._used["textures"].add(key)
         if not image.is_dirty and key in self._textures:
             return self._textures[key]
-        found = material_export.image_pixels(image, user, self.scene_frame)
+        found = material_export.image_pixels(image, user, self.scene_frame, self.cancelled)
         self.counts["textures_read"] += 1
         if found is not None:
             self._textures[key] = found

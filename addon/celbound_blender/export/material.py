@@ -760,11 +760,12 @@ def image_key(image: Any) -> tuple:
 
 
 def image_pixels(
-    image: Any, user: Any = None, scene_frame: int | None = None
+    image: Any, user: Any = None, scene_frame: int | None = None, cancelled: Any = None
 ) -> tuple[np.ndarray, str] | None:
     """(H, W, 4) linear float32, top row first (Blender stores the bottom row first), and a digest; None
     where the image has no pixels. Of an image sequence, the frame that ``user`` (the node's ImageUser)
-    shows at ``scene_frame`` (default: the scene's current frame); a movie is not read."""
+    shows at ``scene_frame`` (default: the scene's current frame; ``cancelled``: see
+    image_sequence.frame_pixels); a movie is not read."""
     if image_sequence.is_sequence(image):
         if user is None:
             return None
@@ -773,7 +774,7 @@ def image_pixels(
 
             scene_frame = bpy.context.scene.frame_current
         frame = image_sequence.sequence_frame(user, scene_frame)
-        return image_sequence.frame_pixels(image, frame, _file_pixels)
+        return image_sequence.frame_pixels(image, frame, _file_pixels, cancelled)
     if getattr(image, "source", "FILE") == "MOVIE":
         return None
     return _file_pixels(image)

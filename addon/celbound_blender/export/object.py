@@ -65,9 +65,9 @@ def export_instances(
     known_options: dict[int, dict[str, Any]] = {}  # object_options of the instanced objects, by original
     override = getattr(depsgraph.view_layer, "material_override", None)
     light_notes: dict[str, list[str]] = {}
-    layer_flags: dict[
-        tuple[int, int], tuple[bool, bool]
-    ] = {}  # (holdout, indirect only) by object and instancer
+    # (holdout, indirect only) by object and instancer
+    layer_flags: dict[tuple[int, int], tuple[bool, bool]] = {}
+    converted: set[tuple[int, bytes, str]] = set()  # curves, texts, ... exported (_converted_key)
     for done, inst in enumerate(depsgraph.object_instances):
         if progress is not None and not progress(done, max(total, done + 1)):
             raise ExportCancelled("render cancelled during the export")
@@ -95,7 +95,10 @@ def export_instances(
             continue
         if getattr(ob, "is_shadow_catcher", False):
             catchers.add(ob.name)
-        if _own_converted_geometry(inst):  # exported with its object, through to_mesh
+        transform = matrix(inst.matrix_world)
+        if ob.type in CONVERTED_TYPES:
+            converted.add(_converted_key(ob, transform))
+        elif _own_converted_geometry(inst, transform, converted):  # exported with its object, through to_mesh
             continue
         slots = [slot.material for slot in ob.material_slots]
         if not slots and ob.type == "MESH":
@@ -115,7 +118,6 @@ def export_instances(
         if data is None:
             continue
         name = ob.name if not inst.is_instance else f"{inst.parent.name}/{ob.name}"
-        transform = matrix(inst.matrix_world)
         # Read now: an instance's object (geometry nodes instances) may not outlive the iteration.
         options = dict(object_options(ob, inst.is_instance, known_options))
         parent = inst.parent if inst.is_instance else None
@@ -273,15 +275,26 @@ def _has_path_hair(ob: Any) -> bool:
     return False
 
 
-def _own_converted_geometry(inst: Any) -> bool:
+def _converted_key(ob: Any, transform: np.ndarray) -> tuple[int, bytes, str]:
+    """What a curve's, text's or surface's own mesh shares with the object: its original, its world matrix
+    and the name of its data (Blender names the evaluated mesh after the curve's data). A metaball's mesh
+    is named otherwise, but a metaball has no geometry nodes: its original and matrix tell its mesh."""
+    data = getattr(ob, "data", None)
+    name = "" if data is None or ob.original.type == "META" else data.name
+    return (ob.original.as_pointer(), transform.tobytes(), name)
+
+
+def _own_converted_geometry(inst: Any, transform: np.ndarray, converted: set[tuple[int, bytes, str]]) -> bool:
     """The mesh instance that carries a curve's, text's, surface's or metaball's own evaluated geometry:
-    Blender (3.0+) yields it beside the object itself, which is exported already (through ``to_mesh``) —
-    as the object's own instance (its parent is the object) or, inside a collection instance, beside the
-    object's instance there (both with the instancing Empty as parent)."""
+    Blender (3.0+) yields it after the object itself (in a collection instance, after the object's instance
+    there), which is exported already, through ``to_mesh``. Geometry-nodes instances on a curve are
+    instances of the curve too, but each of its own mesh (and mostly elsewhere): they are drawn."""
     if not inst.is_instance or inst.object.type != "MESH":
         return False
     original = inst.object.original
-    return original is not None and original.type in CONVERTED_TYPES
+    if original is None or original.type not in CONVERTED_TYPES:
+        return False
+    return _converted_key(inst.object, transform) in converted
 
 
 def _shows_self(inst: Any) -> bool:
