@@ -949,3 +949,32 @@ out["instances"] = len(desc.instances)
     )
     assert out["instances"] == 1 + 9, out
     assert out["celbound"] == out["curve"] + 9 * 12, out
+
+
+@needs_bpy
+def test_a_shader_inside_a_node_group_is_reported_as_not_followed(tmp_path):
+    """A material whose Surface comes from a Group node wrapping a BSDF (a shader library): Celbound does
+    not follow shaders into groups; it uses the viewport colour and the report says so."""
+    out = run_bpy(
+        """
+scene = new_scene(32, 24)
+add_camera(scene, location=(0.0, -6.0, 2.0), target=(0.0, 0.0, 0.0), lens=35)
+bpy.ops.mesh.primitive_uv_sphere_add()
+mat = bpy.data.materials.new("Skin"); mat.use_nodes = True
+bpy.context.object.data.materials.append(mat)
+group = bpy.data.node_groups.new("ToonSkin", "ShaderNodeTree")
+group.interface.new_socket("Shader", in_out="OUTPUT", socket_type="NodeSocketShader")
+inner = group.nodes.new("ShaderNodeBsdfDiffuse"); output = group.nodes.new("NodeGroupOutput")
+group.links.new(inner.outputs[0], output.inputs[0])
+nodes = mat.node_tree.nodes
+for nd in list(nodes):
+    if nd.type != "OUTPUT_MATERIAL":
+        nodes.remove(nd)
+node = nodes.new("ShaderNodeGroup"); node.node_tree = group
+mat.node_tree.links.new(node.outputs[0], nodes["Material Output"].inputs["Surface"])
+_, desc = core_render(scene)
+out["warnings"] = desc.warnings
+""",
+        tmp_path,
+    )
+    assert any("node group" in w and "not followed" in w for w in out["warnings"]), out

@@ -437,6 +437,21 @@ def _bsdf_color(material: Any) -> BaseColor:
             found = _from_chain(mix) if mix is not None else _bsdf_node_color(tree)
             if found is not None:
                 return found
+        groups = sorted(
+            {
+                node.name
+                for s in linked_surfaces(tree)
+                for node, _ in surface_shaders(s)
+                if node.type == "GROUP"
+            }
+        )
+        if groups:
+            names = ", ".join(repr(g) for g in groups)
+            return BaseColor(
+                tuple(material.diffuse_color)[:3],
+                problem=f"its surface comes from node group {names}, whose shaders are not followed: "
+                "its viewport colour is used",
+            )
     return BaseColor(tuple(material.diffuse_color)[:3])
 
 
