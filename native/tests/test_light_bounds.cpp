@@ -54,26 +54,32 @@ Light random_light(std::mt19937& rng, int type) {
     return validated(l);
 }
 
+// A random box (a point now and then) and normal cone (a single normal now and then): the light's term at
+// 64 points and normals sampled over them lies inside its interval. Counts the samples and the lit ones.
+void expect_samples_inside(std::mt19937& rng, const Light& light, int trial, int& checked, int& nonzero) {
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    const vec3 c = random_in_box(rng, vec3(-4.0f), vec3(4.0f));
+    const vec3 half = random_in_box(rng, vec3(0.0f), vec3(trial % 7 == 0 ? 0.0f : 1.5f));
+    const Bounds3 box{c - half, c + half};
+    const NormalCone cone{random_unit(rng), (trial % 5 == 0) ? 0.0f : 1.6f * u(rng) * u(rng)};
+    const Interval bound = light_term_bounds(light, box, cone);
+    ASSERT_LE(bound.lo, bound.hi);
+    for (int s = 0; s < 64; ++s) {
+        const SurfacePoint p = sample_of_region(rng, box, cone, s);
+        const float value = light_term(light, p).value;
+        ASSERT_GE(static_cast<double>(value), bound.lo) << "trial " << trial << " type " << static_cast<int>(light.type);
+        ASSERT_LE(static_cast<double>(value), bound.hi) << "trial " << trial << " type " << static_cast<int>(light.type);
+        ++checked;
+        nonzero += value > 0.0f;
+    }
+}
+
 TEST(LightBounds, EverySampledPointAndNormalLiesInsideTheNodeInterval) {
     std::mt19937 rng(1234);
-    std::uniform_real_distribution<float> u(0.0f, 1.0f);
     int checked = 0, nonzero = 0;
     for (int trial = 0; trial < 4000; ++trial) {
-        const Light light = random_light(rng, trial % 4);
-        const vec3 c = random_in_box(rng, vec3(-4.0f), vec3(4.0f));
-        const vec3 half = random_in_box(rng, vec3(0.0f), vec3(trial % 7 == 0 ? 0.0f : 1.5f));
-        const Bounds3 box{c - half, c + half};
-        const NormalCone cone{random_unit(rng), (trial % 5 == 0) ? 0.0f : 1.6f * u(rng) * u(rng)};
-        const Interval bound = light_term_bounds(light, box, cone);
-        ASSERT_LE(bound.lo, bound.hi);
-        for (int s = 0; s < 64; ++s) {
-            const SurfacePoint p = sample_of_region(rng, box, cone, s);
-            const float value = light_term(light, p).value;
-            ASSERT_GE(static_cast<double>(value), bound.lo) << "trial " << trial << " type " << trial % 4;
-            ASSERT_LE(static_cast<double>(value), bound.hi) << "trial " << trial << " type " << trial % 4;
-            ++checked;
-            nonzero += value > 0.0f;
-        }
+        expect_samples_inside(rng, random_light(rng, trial % 4), trial, checked, nonzero);
+        if (HasFatalFailure()) return;
     }
     EXPECT_GT(checked, 200000);
     EXPECT_GT(nonzero, checked / 10);  // the property is not vacuous
@@ -90,21 +96,8 @@ TEST(LightBounds, ScaledSpotsKeepEverySampleInsideTheNodeInterval) {
         const float range = trial % 50 == 0 ? 60.0f : 5.0f;  // now and then ratios up to 2^60
         const auto scale = [&]() { return std::exp2(range * (u(rng) - 0.5f)); };
         light.spot_scale = vec3(scale(), scale(), trial % 3 == 0 ? 1.0f : scale());
-        light = validated(light);
-        const vec3 c = random_in_box(rng, vec3(-4.0f), vec3(4.0f));
-        const vec3 half = random_in_box(rng, vec3(0.0f), vec3(trial % 7 == 0 ? 0.0f : 1.5f));
-        const Bounds3 box{c - half, c + half};
-        const NormalCone cone{random_unit(rng), (trial % 5 == 0) ? 0.0f : 1.6f * u(rng) * u(rng)};
-        const Interval bound = light_term_bounds(light, box, cone);
-        ASSERT_LE(bound.lo, bound.hi);
-        for (int s = 0; s < 64; ++s) {
-            const SurfacePoint p = sample_of_region(rng, box, cone, s);
-            const float value = light_term(light, p).value;
-            ASSERT_GE(static_cast<double>(value), bound.lo) << "trial " << trial;
-            ASSERT_LE(static_cast<double>(value), bound.hi) << "trial " << trial;
-            ++checked;
-            nonzero += value > 0.0f;
-        }
+        expect_samples_inside(rng, validated(light), trial, checked, nonzero);
+        if (HasFatalFailure()) return;
     }
     EXPECT_GT(nonzero, checked / 20);  // the property is not vacuous
 }

@@ -173,15 +173,19 @@ SETTINGS_VARIANTS = [
 ]
 
 
-@pytest.mark.parametrize("seed", range(24))
-def test_exact_equals_off_on_random_scenes(seed):
-    scene = random_scene(seed)
+def assert_exact_equals_off_with_a_variant(scene, seed: int) -> None:
+    """Exact and off with the settings variant of ``seed`` (SETTINGS_VARIANTS), shadows and one bounce."""
     variant = SETTINGS_VARIANTS[seed % len(SETTINGS_VARIANTS)]
     kw = dict(width=80, height=60, shadows=True, bounces=1, bounce_samples=4, seed=seed) | variant
     off = render(scene, pruning="off", **kw)
     exact = render(scene, pruning="exact", **kw)
     assert_identical(off, exact)
     assert exact.stats["nodes_visited"] > 0
+
+
+@pytest.mark.parametrize("seed", range(24))
+def test_exact_equals_off_on_random_scenes(seed):
+    assert_exact_equals_off_with_a_variant(random_scene(seed), seed)
 
 
 @pytest.mark.parametrize("seed", range(24))
@@ -219,12 +223,7 @@ def test_exact_equals_off_with_scaled_spots(seed):
             spot_size=float(rng.uniform(0.4, 2.0)),
             spot_blend=float(rng.choice([0.0, rng.uniform(0, 1)])),
         )
-    variant = SETTINGS_VARIANTS[seed % len(SETTINGS_VARIANTS)]
-    kw = dict(width=80, height=60, shadows=True, bounces=1, bounce_samples=4, seed=seed) | variant
-    off = render(scene, pruning="off", **kw)
-    exact = render(scene, pruning="exact", **kw)
-    assert_identical(off, exact)
-    assert exact.stats["nodes_visited"] > 0
+    assert_exact_equals_off_with_a_variant(scene, seed)
 
 
 @pytest.mark.parametrize("hierarchy", ["bvh", "octree"])
