@@ -49,7 +49,7 @@ class IdMap:
         # The scene frame of this sync (image sequences show a frame of it), and per material export that
         # read a sequence's frame, the scene frame it was read at (kept only while that frame stays).
         self.scene_frame: int | None = None
-        self.sequence_read = False
+        self._sequence_read = False
         self._sequence_frames: dict[Any, int | None] = {}
         self._sequence_this_sync = self._sequence_last_sync = False  # any texture read one (the world's too)
         self.cancelled: Any = None  # () -> bool: stop waiting for a sequence's frame (the export's Esc)
@@ -177,9 +177,9 @@ class IdMap:
             return kept
         from . import material as material_export
 
-        self.sequence_read = False
+        self._sequence_read = False
         data = material_export.export_material(material, info, self.texture)
-        if self.sequence_read:
+        if self._sequence_read:
             self._sequence_frames[key] = self.scene_frame
         else:
             self._sequence_frames.pop(key, None)
@@ -203,7 +203,7 @@ class IdMap:
         key = material_export.image_key(image)
         if image_sequence.is_sequence(image) and user is not None and self.scene_frame is not None:
             key += (image_sequence.sequence_frame(user, self.scene_frame),)
-            self.sequence_read = self._sequence_this_sync = True
+            self._sequence_read = self._sequence_this_sync = True
         self._used["textures"].add(key)
         if not image.is_dirty and key in self._textures:
             return self._textures[key]
