@@ -248,6 +248,27 @@ TEST(IrradianceCache, CancelLeavesNoCache) {
     EXPECT_FALSE(cache.empty());
 }
 
+// Above a wide lit ground, irradiance falls as (1 + cos θ)/2 with the normal's angle θ from straight down:
+// linear in the normal, which is what the cube's odd part is. (The classic ambient cube, Σ n_i²·face(sign
+// n_i), gives (1 + cos² θ)/2 there: 17% dark at 60° and 50% bright at 120°.)
+TEST(IrradianceCache, OddPartLinearInTheNormalAboveALitGround) {
+    Scene scene;
+    white_ground(scene, 10.0f);
+    scene.add_instance(scene.add_mesh(cube_mesh(vec3(8, 8, 0), vec3(9, 9, 4))), mat4(1.0f), 1, {});  // height
+    add_sun(scene, vec3(0.2f, 0.1f, -1.0f));
+    scene.prepare();
+    const IrradianceCache cache = built_cache(scene, 12, 256);
+    const vec3 p(-1.0f, 0.5f, 2.0f);
+    for (const float degrees : {0.0f, 30.0f, 60.0f, 90.0f, 120.0f, 150.0f}) {
+        const float a = degrees * kPi / 180.0f;
+        const vec3 n(std::sin(a), 0.0f, -std::cos(a));
+        const double ref = reference_indirect(scene, p, n, 4096);
+        // 6% of the reference (the ground's edge, 79° from straight down, and the grid's interpolation),
+        // plus 1% of the ground's brightest value.
+        EXPECT_NEAR(cache.evaluate(p, n), ref, 0.06 * ref + 0.01) << degrees << " degrees from straight down";
+    }
+}
+
 // A cube resting on a ground plane under a sun: probes inside the cube and under the one-sided ground see
 // back faces and are filled from their neighbours, so the ground at the cube's foot and the cube's sides get
 // about the reference's indirect light, neither darkened by the probes inside nor lit by them.

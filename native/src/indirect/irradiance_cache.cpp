@@ -36,6 +36,27 @@ constexpr float kFacingFloor = 0.05f;
 const vec3 kFaceAxis[6] = {{1.0f, 0.0f, 0.0f}, {-1.0f, 0.0f, 0.0f}, {0.0f, 1.0f, 0.0f},
                            {0.0f, -1.0f, 0.0f}, {0.0f, 0.0f, 1.0f}, {0.0f, 0.0f, -1.0f}};
 
+// A cube's value for unit normal n: Σ_i e_i·n_i² + o_i·n_i, with the even part e_i = (face(+e_i) +
+// face(−e_i))/2 weighted as the ambient cube weights it and the odd part o_i = (face(+e_i) − face(−e_i))/2
+// linear in n, as irradiance's odd (first-order) part is exactly: the faces are cosine lobes, whose
+// difference (1/2π)∫ L(ω) ω_i dω is the first moment. (Σ n_i² · face(sign n_i, i), the classic ambient cube,
+// agrees on the axes and makes the odd part n_i·|n_i|: flat near each axis, too bright between two lit
+// faces.) At least 0 after interpolation. As weights of the faces: plus_i = (w_i + n_i)/2 for face(+e_i),
+// minus_i = (w_i − n_i)/2 for face(−e_i), with w_i = n_i² / Σ n_j² (1 up to rounding).
+struct CubeLookup {
+    float plus[3];
+    float minus[3];
+};
+
+CubeLookup cube_lookup(const vec3& n, const vec3& w) {
+    CubeLookup look{};
+    for (int i = 0; i < 3; ++i) {
+        look.plus[i] = 0.5f * (w[i] + n[i]);
+        look.minus[i] = 0.5f * (w[i] - n[i]);
+    }
+    return look;
+}
+
 // Direction k of n on the unit sphere: a spherical Fibonacci point set (equal areas, stratified in z).
 vec3 fibonacci_direction(int k, int n) {
     constexpr double golden_angle = 2.39996322972865332;
@@ -108,12 +129,12 @@ float grid_weight(const ProbeGrid& g, const vec3& p) {
     return std::clamp(d / g.falloff, 0.0f, 1.0f);
 }
 
-// The grid's interpolation at p for unit normal n (n2: the cube's weights): per corner c of the cell
-// (dx = c & 1, dy = c >> 1 & 1, dz = c >> 2), the trilinear weight times the facing weight (a valid probe's,
-// or kInvalidWeight of it), then Σ w·cube / Σ w in corner order. Four corners per SIMD instruction, each
-// lane the scalar expression's operations in their order (IEEE, no fused multiply-add): the same bits as
-// corner by corner, at a quarter of the square roots and divisions.
-float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& n2) {
+// The grid's interpolation at p for unit normal n (w: the cube's even weights, n_i² normalised): per corner
+// c of the cell (dx = c & 1, dy = c >> 1 & 1, dz = c >> 2), the trilinear weight times the facing weight (a
+// valid probe's, or kInvalidWeight of it), then Σ weight·cube / Σ weight in corner order, at least 0. Four
+// corners per SIMD instruction, each lane the scalar expression's operations in their order (IEEE, no fused
+// multiply-add): the same bits as corner by corner, at a quarter of the square roots and divisions.
+float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& w) {
     using V = lanes::Baseline;
     static_assert(V::width == 4);
     using F = typename V::F;
@@ -122,11 +143,11 @@ float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& n
     const glm::ivec3 i0 = glm::min(glm::ivec3(glm::floor(f)), g.dims - 2);
     const vec3 t = f - vec3(i0);
     const float eps = 1e-3f * std::min({g.cell.x, g.cell.y, g.cell.z});
-    // The cube's value for the normal is n2.x f_x + n2.y f_y + n2.z f_z, with the faces f the signs of n
-    // pick, the same for every corner.
-    const int face_x = n.x > 0.0f ? 0 : 1, face_y = n.y > 0.0f ? 2 : 3, face_z = n.z > 0.0f ? 4 : 5;
+    // The cube's value for the normal, Σ_i plus_i·face(+e_i) + minus_i·face(−e_i) (cube_value), with
+    // weights that are the same for every corner.
+    const CubeLookup look = cube_lookup(n, w);
     // Per corner: the probe's grid coordinates, the trilinear factors, its faces and validity.
-    alignas(16) float cx[8], cy[8], cz[8], tx[8], ty[8], tz[8], fx[8], fy[8], fz[8], invalid[8];
+    alignas(16) float cx[8], cy[8], cz[8], tx[8], ty[8], tz[8], face[6][8], invalid[8];
     for (int c = 0; c < 8; ++c) {
         const int dx = c & 1, dy = (c >> 1) & 1, dz = (c >> 2) & 1;
         const int x = i0.x + dx, y = i0.y + dy, z = i0.z + dz;
@@ -137,13 +158,10 @@ float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& n
         ty[c] = dy ? t.y : 1.0f - t.y;
         tz[c] = dz ? t.z : 1.0f - t.z;
         const std::size_t k = g.index(x, y, z);
-        const AmbientCube& cube = g.probes[k];
-        fx[c] = cube.face[face_x];
-        fy[c] = cube.face[face_y];
-        fz[c] = cube.face[face_z];
+        for (int i = 0; i < 6; ++i) face[i][c] = g.probes[k].face[i];
         invalid[c] = g.valid[k] ? 1.0f : kInvalidWeight;  // × 1 leaves a valid probe's weight as it is
     }
-    alignas(16) float w[8], wv[8];
+    alignas(16) float weights[8], weighted[8];
     const F half = V::splat(0.5f), one = V::splat(1.0f);
     for (int h = 0; h < 8; h += 4) {
         // d = probe_position(x, y, z) - p, probe_position = lo + (i + 0.5) * cell.
@@ -157,74 +175,82 @@ float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& n
         const F w_tri = V::mul(V::mul(V::load(tx + h), V::load(ty + h)), V::load(tz + h));
         const F weight =
             V::mul(V::mul(w_tri, V::add(V::mul(facing, facing), V::splat(kFacingFloor))), V::load(invalid + h));
-        // The cube's value, (n2.x f_x + n2.y f_y) + n2.z f_z.
-        const F value = V::add(V::add(V::mul(V::splat(n2.x), V::load(fx + h)), V::mul(V::splat(n2.y), V::load(fy + h))),
-                               V::mul(V::splat(n2.z), V::load(fz + h)));
-        V::store(w + h, weight);
-        V::store(wv + h, V::mul(weight, value));
+        // The cube's value, axis by axis (plus·face₊ + minus·face₋), summed x + y, then + z.
+        F axis[3];
+        for (int i = 0; i < 3; ++i)
+            axis[i] = V::add(V::mul(V::splat(look.plus[i]), V::load(face[2 * i] + h)),
+                             V::mul(V::splat(look.minus[i]), V::load(face[2 * i + 1] + h)));
+        const F value = V::add(V::add(axis[0], axis[1]), axis[2]);
+        V::store(weights + h, weight);
+        V::store(weighted + h, V::mul(weight, value));
     }
     float sum_w = 0.0f, sum_wv = 0.0f;
     for (int c = 0; c < 8; ++c) {
-        sum_w += w[c];
-        sum_wv += wv[c];
+        sum_w += weights[c];
+        sum_wv += weighted[c];
     }
-    return sum_w > 0.0f ? sum_wv / sum_w : 0.0f;
+    return sum_w > 0.0f ? std::max(0.0f, sum_wv / sum_w) : 0.0f;
 }
 
-// What a normal cone allows of the cube's weights n_i² (i = x, y, z) and of the faces they pick (the sign of
-// n_i): per axis, the range of n_i² over the cone and whether n_i can be positive / negative there. With a
-// margin of a milliradian on the angles and 1e-6 on the weights, for the rounding of the float normal and
-// of its normalisation.
+// What a normal cone allows of a cube's weights (cube_lookup): per axis, the range of the even weight n_i²
+// over the cone, and the cone itself for the odd part. With a margin of a milliradian on the angles and
+// 1e-6 on the weights, for the rounding of the float normal and of its normalisation.
 struct CubeWeights {
     double lo[3] = {0.0, 0.0, 0.0};
     double hi[3] = {1.0, 1.0, 1.0};
-    bool positive[3] = {true, true, true};
-    bool negative[3] = {true, true, true};
+    glm::dvec3 axis{0.0, 0.0, 1.0};
+    double theta = 2.0 * kPi;  // the cone's half-angle with the margin; ≥ π: every direction
 };
 
 CubeWeights cube_weights(const NormalCone& cone) {
     CubeWeights w;
-    if (cone.half_angle >= 0.5f * kPi) return w;
     constexpr double margin = 1e-3;
-    const double theta = static_cast<double>(cone.half_angle) + margin;
+    w.axis = glm::normalize(glm::dvec3(cone.axis));
+    w.theta = static_cast<double>(cone.half_angle) + margin;
+    if (cone.half_angle >= 0.5f * kPi) return w;
     for (int i = 0; i < 3; ++i) {
         const double to_plus = angle_between(cone.axis, kFaceAxis[2 * i]);  // angle to +e_i, in [0, π]
         const double to_pole = std::min(to_plus, kPi - to_plus);            // to the nearer of ±e_i
-        w.positive[i] = to_plus - theta < 0.5 * kPi;
-        w.negative[i] = (kPi - to_plus) - theta < 0.5 * kPi;
         // |n_i| = cos(angle to the nearer pole) over the cone: largest nearest the pole, smallest farthest.
-        const double nearest = std::max(0.0, to_pole - theta);
-        const double farthest = std::min(0.5 * kPi, to_pole + theta);
+        const double nearest = std::max(0.0, to_pole - w.theta);
+        const double farthest = std::min(0.5 * kPi, to_pole + w.theta);
         w.hi[i] = std::min(1.0, std::cos(nearest) * std::cos(nearest) + 1e-6);
         w.lo[i] = std::max(0.0, std::cos(farthest) * std::cos(farthest) - 1e-6);
     }
     return w;
 }
 
-// The least (or, with largest, the greatest) value Σ w_i·face_i of a cube over the weights the cone allows
-// (w_i in [lo_i, hi_i], Σ w_i = 1): each axis takes its lower weight, then the rest goes to the axes with
-// the least (greatest) face value first, up to their upper weights — the optimum of a linear function over
-// a box cut by the simplex. An axis whose sign can flip counts with its less (more) favourable face.
+// The least (or, with largest, the greatest) value of a cube over the cone. Its even part Σ w_i·e_i
+// (e_i = (face(+e_i) + face(−e_i))/2) over the weights the cone allows (w_i in [lo_i, hi_i], Σ w_i = 1):
+// each axis takes its lower weight, then the rest goes to the axes with the least (greatest) e first, up to
+// their upper weights — the optimum of a linear function over a box cut by the simplex. Its odd part o·n
+// (o_i = (face(+e_i) − face(−e_i))/2) over the cone: |o| times the cosine of the angle from o to the
+// cone's nearest (farthest) direction. The two parts are taken apart, which can only widen the range.
 double cube_extreme(const AmbientCube& c, const CubeWeights& w, bool largest) {
-    double value[3];
+    double even[3];
+    glm::dvec3 odd;
     for (int i = 0; i < 3; ++i) {
         const double plus = c.face[2 * i], minus = c.face[2 * i + 1];
-        if (w.positive[i] && w.negative[i]) value[i] = largest ? std::max(plus, minus) : std::min(plus, minus);
-        else value[i] = w.positive[i] ? plus : minus;
+        even[i] = 0.5 * (plus + minus);
+        odd[i] = 0.5 * (plus - minus);
     }
     int order[3] = {0, 1, 2};
-    std::sort(order, order + 3, [&](int a, int b) { return largest ? value[a] > value[b] : value[a] < value[b]; });
+    std::sort(order, order + 3, [&](int a, int b) { return largest ? even[a] > even[b] : even[a] < even[b]; });
     double rest = 1.0, sum = 0.0;
     for (int i = 0; i < 3; ++i) {
-        sum += w.lo[i] * value[i];
+        sum += w.lo[i] * even[i];
         rest -= w.lo[i];
     }
     for (const int i : order) {
         const double extra = std::clamp(rest, 0.0, w.hi[i] - w.lo[i]);
-        sum += extra * value[i];
+        sum += extra * even[i];
         rest -= extra;
     }
-    return sum;
+    const double length = glm::length(odd);
+    if (!(length > 0.0)) return sum;
+    const double psi = std::acos(std::clamp(glm::dot(w.axis, odd) / length, -1.0, 1.0));  // from the axis to o
+    const double angle = largest ? std::max(0.0, psi - w.theta) : std::min(static_cast<double>(kPi), psi + w.theta);
+    return sum + length * std::cos(angle);
 }
 
 // Probe index range per axis that trilinear interpolation can use for lookup positions in [lo, hi]. The
@@ -487,12 +513,12 @@ float IrradianceCache::evaluate(const vec3& p, const vec3& normal) const {
     const vec3 n = normal / std::sqrt(len2);
     const vec3 n2 = n * n;
     const float norm = n2.x + n2.y + n2.z;  // 1 up to rounding: the cube's weights are divided by it
-    const vec3 w3 = n2 / norm;
+    const vec3 even = n2 / norm;
     float value = 0.0f, remaining = 1.0f;
     for (const ProbeGrid& g : grids_) {
         const float w = grid_weight(g, p);
         if (!(w > 0.0f)) continue;
-        value += remaining * w * grid_value(g, p, n, w3);
+        value += remaining * w * grid_value(g, p, n, even);
         remaining *= 1.0f - w;
         if (!(remaining > 0.0f)) break;
     }
@@ -510,7 +536,7 @@ Interval IrradianceCache::bounds(const Bounds3& box, const NormalCone& cone) con
         return Interval{0.0, top * (1.0 + margin)};
     }
     const CubeWeights weights = cube_weights(cone);
-    double lo = kInfinity, hi = 0.0;
+    double lo = kInfinity, hi = 0.0, top = 0.0;
     for (const ProbeGrid& g : grids_) {
         // The grid's weight over the box: none where the box misses its interior, and all of it where the
         // box lies a falloff inside (the grids after it then have no weight anywhere in the box).
@@ -526,6 +552,7 @@ Interval IrradianceCache::bounds(const Bounds3& box, const NormalCone& cone) con
                     const AmbientCube& c = g.probes[g.index(x, y, z)];
                     lo = std::min(lo, cube_extreme(c, weights, false));
                     hi = std::max(hi, cube_extreme(c, weights, true));
+                    for (const float f : c.face) top = std::max(top, static_cast<double>(f));
                 }
         // (A percent of slack: grid_weight's float arithmetic must reach 1 there too.)
         const vec3 inner(1.01f * g.falloff);
@@ -534,8 +561,9 @@ Interval IrradianceCache::bounds(const Bounds3& box, const NormalCone& cone) con
         if (covers) break;
     }
     if (lo > hi) return Interval{0.0, 0.0};
-    // evaluate() forms convex combinations in float: a few dozen roundings, each of relative size 2^-24.
-    return Interval{std::max(0.0, lo * (1.0 - margin)), hi * (1.0 + margin)};
+    // evaluate() forms the cubes' sums and their convex combinations in float: a few dozen roundings, each
+    // of relative size 2^-24 of terms no larger than the largest face (a cube's terms can cancel).
+    return Interval{std::max(0.0, lo - margin * (std::abs(lo) + top)), hi + margin * (hi + top)};
 }
 
 }  // namespace celbound

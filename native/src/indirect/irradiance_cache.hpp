@@ -41,7 +41,8 @@ struct IrradianceCacheStats {
 };
 
 // One-bounce lighting L_indirect(d) for the six axis directions d = +x, −x, +y, −y, +z, −z. For a unit
-// normal n the cube gives Σ n_i² · face(sign n_i, i): a convex combination of three faces.
+// normal n the cube gives Σ_i n_i²·(face(+e_i) + face(−e_i))/2 + n_i·(face(+e_i) − face(−e_i))/2: its even
+// part as the ambient cube weights it, its odd part linear in n (irradiance_cache.cpp, cube_lookup).
 struct AmbientCube {
     float face[6] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
 };
