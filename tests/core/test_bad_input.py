@@ -523,6 +523,8 @@ def test_pathological_geometry_renders_or_is_refused_without_crashing(case):
         print("RENDERED", int((res.passes["object"] >= 0).sum()), res.stats["triangles_degenerate"])
     """)
     )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    # 600 s: "identical-triangles" puts 5,000 coincident triangles in one BVH leaf, so each of the irradiance
+    # cache's ~1.4 M build rays that meets them tests all 5,000: 130-170 s on a loaded 2-core machine.
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, f"child exited with {proc.returncode}: {proc.stderr[-3000:]}"
     assert proc.stdout.startswith(("REFUSED", "RENDERED")), proc.stdout
