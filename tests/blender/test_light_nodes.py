@@ -50,3 +50,66 @@ out["cycles"] = np.median(read_image("cycles.exr")[..., :3].reshape(-1, 3), axis
     assert abs(out["L"] / luminance - 1.0) < 0.01, (out["L"], luminance)
     ratio = lambda c: np.asarray(c) / np.sum(c)  # noqa: E731
     assert np.abs(ratio(out["rgb"]) - ratio(cy)).max() < 0.01, out
+
+
+@needs_bpy
+def test_light_trees_beyond_one_emission_node_match_cycles(tmp_path):
+    """A light node tree whose Light Output's Surface is unlinked emits nothing in Cycles, one with an Add
+    Shader of two Emission nodes (Strength 1 and 0.5, one orange) emits their sum; Celbound's lighting value
+    follows Cycles' luminance within 2% in each (it used to light them at full power, silently), and the
+    report names what it cannot follow: an unlinked output and a Blackbody on an Emission's Color."""
+    out = run_bpy(
+        """
+import celbound
+scene = new_scene(32, 32)
+bpy.ops.mesh.primitive_plane_add(size=8.0); bpy.context.object.data.materials.append(diffuse_material())
+light = bpy.data.lights.new("Sun", "SUN"); light.energy = 2.0; light.angle = 0.0
+light.use_nodes = True
+scene.collection.objects.link(bpy.data.objects.new("Sun", light))
+cam = bpy.data.cameras.new("C"); cam.type = "ORTHO"; cam.ortho_scale = 2.0
+co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
+co.location = (0.0, 0.0, 5.0)
+cb = scene.celbound; cb.bands = 2; cb.bounces = 0; cb.outline = False
+nt = light.node_tree
+em, output = nt.nodes["Emission"], nt.nodes["Light Output"]
+
+def measure(tag):
+    desc, core_scene, settings, frame = export(scene)
+    settings.lighting_pass = True
+    result = celbound.render(core_scene, settings)
+    scene.render.engine = "CYCLES"
+    c = scene.cycles
+    c.device = "CPU"; c.samples = 4; c.use_denoising = False; c.max_bounces = 0
+    render_exr(scene, f"cycles_{tag}.exr")
+    scene.render.engine = "CELBOUND"
+    cy = np.median(read_image(f"cycles_{tag}.exr")[..., :3].reshape(-1, 3), axis=0)
+    out[tag] = dict(
+        L=float(np.median(result.passes["lighting"])),
+        cycles=float(0.2126 * cy[0] + 0.7152 * cy[1] + 0.0722 * cy[2]),
+        energy=desc.lights[0].energy if desc.lights else None,
+        warnings=desc.warnings,
+    )
+
+for link in list(nt.links):
+    nt.links.remove(link)
+measure("unlinked")
+em2 = nt.nodes.new("ShaderNodeEmission")
+em2.inputs["Strength"].default_value = 0.5; em2.inputs["Color"].default_value = (1.0, 0.5, 0.2, 1.0)
+add = nt.nodes.new("ShaderNodeAddShader")
+nt.links.new(em.outputs[0], add.inputs[0]); nt.links.new(em2.outputs[0], add.inputs[1])
+nt.links.new(add.outputs[0], output.inputs["Surface"])
+measure("added")
+bb = nt.nodes.new("ShaderNodeBlackbody")
+nt.links.new(bb.outputs[0], em2.inputs["Color"])
+out["blackbody"] = export(scene)[0].warnings
+""",
+        tmp_path,
+        timeout=600,
+    )
+    print(out)
+    unlinked, added = out["unlinked"], out["added"]
+    assert unlinked["cycles"] < 1e-6 and unlinked["L"] < 1e-6 and unlinked["energy"] == 0.0, unlinked
+    assert any("nothing is linked to its Light Output" in w for w in unlinked["warnings"]), unlinked
+    assert added["cycles"] > 0.5 and abs(added["L"] / added["cycles"] - 1.0) < 0.02, added
+    assert not added["warnings"], added
+    assert any("'Emission.001' Color from 'Blackbody' is not followed" in w for w in out["blackbody"]), out

@@ -4,8 +4,9 @@ Units as Cycles: sun ``energy`` is strength (W/m²) and ``angle`` its angular di
 ``energy`` is power (W); point/spot ``shadow_soft_size`` is the radius; spot ``spot_size`` is the full cone
 angle; area ``size``/``size_y`` are scaled by the object's scale, like Blender does, and a spot's cone follows
 it (elliptical under a non-uniform scale, as Cycles from 3.5 on: ``compat.spot_scale``). ``use_shadow`` off:
-nothing shadows the light. A light node tree's Emission node multiplies power and colour (Cycles), as 4.5's
-*Temperature* multiplies the colour; 4.x's *Normalize* off multiplies the power by the light's size.
+nothing shadows the light. A light node tree's Emission nodes multiply power and colour (Cycles; without one
+it emits nothing), as 4.5's *Temperature* multiplies the colour; 4.x's *Normalize* off multiplies the power by
+the light's size.
 ``spread`` (area lights) is not followed: the export reports a spread under 180°."""
 
 from __future__ import annotations
@@ -16,30 +17,79 @@ from typing import Any
 import numpy as np
 
 from .. import compat
-from .color_nodes import socket_value
+from .color_nodes import constant_of, socket_value
 from .description import ExportError, LightData
+from .node_tree import surface_shaders
 
 
-def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
-    """(strength, colour) of the Emission node feeding the light's Light Output when the light uses nodes
-    (``light.use_nodes``), else (1, white): Cycles multiplies the light's power and colour by them. A linked
-    input counts by its chain's value where that is a constant (RGB, Value, Math, ... nodes), else by its own
-    unlinked value (a texture is not followed)."""
+def _light_surface(light: Any) -> Any:
+    """The Surface socket of the light's active Light Output when the light uses nodes
+    (``light.use_nodes``), linked or not; None without nodes or without a Light Output."""
     tree = getattr(light, "node_tree", None)
     if not getattr(light, "use_nodes", False) or tree is None:
-        return 1.0, (1.0, 1.0, 1.0)
+        return None
     outputs = [n for n in tree.nodes if n.type == "OUTPUT_LIGHT"]
     outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
     for out in outputs:
         surface = out.inputs.get("Surface")
-        if surface is None or not surface.is_linked:
-            continue
-        node = surface.links[0].from_node
-        if node.type == "EMISSION":
-            color = tuple(float(c) for c in socket_value(node.inputs["Color"])[:3])
-            return float(socket_value(node.inputs["Strength"])[0]), color  # type: ignore[return-value]
+        if surface is not None and surface.is_linked:
+            return surface
+    return outputs[0].inputs.get("Surface") if outputs else None
+
+
+def _emissions(surface: Any) -> list[tuple[Any, float]]:
+    """The Emission nodes a linked Surface reaches through Mix and Add Shaders, each with its weight
+    (:func:`.node_tree.surface_shaders`); other shaders emit nothing from a light (Cycles)."""
+    return [(node, weight) for node, weight in surface_shaders(surface) if node.type == "EMISSION"]
+
+
+def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
+    """(strength, colour) that the light's node tree multiplies its power and colour by (Cycles), when it
+    uses nodes (``light.use_nodes``), else (1, white): an Emission node's Strength and Color, the weighted
+    sum of those reached through Mix and Add Shaders, or nothing (0) where the Light Output's Surface is
+    unlinked or reaches no Emission node. A linked input counts by its chain's value where that is a
+    constant (RGB, Value, Math, ... nodes), else by its own unlinked value (:func:`node_notes` reports it)."""
+    surface = _light_surface(light)
+    if surface is None:
         return 1.0, (1.0, 1.0, 1.0)
-    return 1.0, (1.0, 1.0, 1.0)
+    if not surface.is_linked:
+        return 0.0, (1.0, 1.0, 1.0)
+    node = surface.links[0].from_node
+    if node.type == "EMISSION":  # the default tree: its values as they are
+        color = tuple(float(c) for c in socket_value(node.inputs["Color"])[:3])
+        return float(socket_value(node.inputs["Strength"])[0]), color  # type: ignore[return-value]
+    total = np.zeros(3)
+    for emission, weight in _emissions(surface):
+        strength = float(socket_value(emission.inputs["Strength"])[0])
+        total += weight * strength * socket_value(emission.inputs["Color"])[:3]
+    peak = float(total.max())
+    if not peak > 0.0:
+        return 0.0, (1.0, 1.0, 1.0)
+    return peak, tuple(float(c) / peak for c in total)  # type: ignore[return-value]
+
+
+def node_notes(light: Any) -> list[str]:
+    """What of the light's node tree :func:`node_emission` does not follow, for the render's report: an
+    unlinked Light Output (it emits nothing), a tree reaching no Emission node, and an Emission input linked
+    to nodes that do not fold to a constant (a texture, a Blackbody, ...; its own value is used)."""
+    surface = _light_surface(light)
+    if surface is None:
+        return []
+    if not surface.is_linked:
+        return ["nothing is linked to its Light Output's Surface: it emits nothing, as in Cycles"]
+    emissions = _emissions(surface)
+    if not emissions:
+        return ["its Light Output reaches no Emission node: it emits nothing, as in Cycles"]
+    notes = []
+    for emission, _ in emissions:
+        for name in ("Color", "Strength"):
+            socket = emission.inputs[name]
+            if socket.is_linked and constant_of(socket) is None:
+                source = socket.links[0].from_node.name
+                notes.append(
+                    f"its {emission.name!r} {name} from {source!r} is not followed (its own value is used)"
+                )
+    return notes
 
 
 def unnormalized_factor(data: LightData) -> float:
@@ -109,9 +159,9 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
 def unfollowed(ob: Any) -> list[str]:
     """What Celbound does not follow of a light object, for the render's report: an area light's Spread
     under 180° (it lights the whole half-space), light and shadow linking (4.x: every object receives and
-    blocks the light)."""
-    notes = []
+    blocks the light); what of its node tree is not followed (:func:`node_notes`)."""
     light = ob.data
+    notes = node_notes(light)
     if light.type == "AREA" and float(getattr(light, "spread", math.pi)) < math.pi - 1e-6:
         notes.append(f"its Spread {math.degrees(float(light.spread)):.0f}° is not followed (180° is used)")
     linking = getattr(getattr(ob, "original", ob), "light_linking", None)
