@@ -134,6 +134,9 @@ class MaterialData:
     # The UV map the texture reads (a UV Map node's), or None for the mesh's render UV map. Not a core
     # argument: the mesh carries the UVs.
     uv_map: str | None = None
+    # Its Surface is a Holdout shader: the objects whose every slot holds it are holdouts
+    # (InstanceData.holdout, alpha 0 where they are seen). Not a core argument.
+    holdout: bool = False
 
     def core_kwargs(self) -> dict[str, object]:
         """The keyword arguments of the core's ``Scene.add_material``: every field but the name and key."""
@@ -158,6 +161,7 @@ _NOT_CORE = (
     "uv_map",
     "warning",
     "object_fields",
+    "holdout",
 )
 
 

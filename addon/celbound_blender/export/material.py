@@ -16,10 +16,13 @@ from .description import ExportError, MaterialData, material_defaults
 from .node_tree import (
     active_surface,
     feeding_node,
+    holdout_surface,
     linked_surfaces,
+    linked_volume,
     surface_shaders,
     through_reroutes,
     unrendered_relief,
+    volume_only,
 )
 from .texture_coordinates import texture_coordinates
 from .toon_ramp import ToonRamp, toon_ramp
@@ -188,6 +191,7 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
         _warn(
             data, "its Shader to RGB set-up is not one Celbound follows (the BSDF's colour is banded instead)"
         )
+    _set_holdout(data, tree)
     _finite_colors(data)
     bsdf = _surface_bsdf(tree) if tree is not None else None
     if ramp is None:
@@ -197,6 +201,8 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
                 data,
                 f"its {', '.join(looks)} {'is' if len(looks) == 1 else 'are'} not rendered (diffuse toon shading)",
             )
+    if tree is not None and linked_volume(tree) and not volume_only(tree):
+        _warn(data, "its Volume shader is not rendered (only its surface is)")
     followed = _set_normal_map(data, bsdf, textures, coordinates)
     relief = unrendered_relief(tree, followed) if tree is not None else []
     if relief:
@@ -214,6 +220,22 @@ _COLORS = (
     "outline_color",
     "hull_color",
 )
+
+
+def _set_holdout(data: MaterialData, tree: Any) -> None:
+    """A Holdout shader (Cycles: a hole, alpha 0, in the image): the material is marked for the object export,
+    which holds out the objects all of whose slots hold it; its own colours are black (RGB 0, as Cycles'
+    hole), what faces of it show on an object with other materials. A Holdout mixed with other shaders is
+    not followed (named in the report)."""
+    held = holdout_surface(tree) if tree is not None else ""
+    if held == "all":
+        data.holdout = True
+        data.base_color = data.shade_color = (0.0, 0.0, 0.0)
+        data.band_colors = None
+        data.emission_strength = data.specular_size = data.rim_width = 0.0
+        data.texture = data.emission_texture = None
+    elif held == "some":
+        _warn(data, "its Holdout shader is mixed with other shaders: not followed (the others are drawn)")
 
 
 def _finite_colors(data: MaterialData) -> None:
@@ -282,9 +304,13 @@ def export_alpha(
     (the Base Color image's texture, or an Alpha-only texture, white RGB, where Base Color has no image), so
     an image's Alpha output plugged in directly, through Math nodes or into a Mix Shader's factor all work.
     Where nothing varies, the texture's alpha is set to 1. A chain the evaluation does not follow counts as
-    1 (a Mix Shader's factor as 0.5), and says so. Returns the Transparent BSDFs' share where it is
-    constant (0 where it varies)."""
+    1 (a Mix Shader's factor as 0.5), and says so. A material with only a Volume shader (nothing in
+    Surface) is clipped away everywhere, as Cycles renders no surface for it. Returns the Transparent BSDFs'
+    share where it is constant (0 where it varies; 1 for a volume-only material)."""
     tree = compat.material_node_tree(material)
+    if tree is not None and volume_only(tree):  # no surface: camera, shadow and bounce rays pass through
+        data.alpha, data.alpha_mode, data.alpha_threshold = 0.0, "clip", 0.5
+        return 1.0
     bsdf = _surface_bsdf(tree) if tree is not None else None
     socket = bsdf.inputs.get("Alpha") if bsdf is not None else None
     problems: list[str] = []
@@ -407,6 +433,13 @@ class BaseColor:
     vertex_chain: color_nodes.ColorChain | None = None  # what the colour attribute's colours go through
 
 
+# A material whose Material Output has a Volume shader and nothing in Surface (a fog box around the scene).
+VOLUME_ONLY = (
+    "it has only a Volume shader (nothing in its Material Output's Surface): its surface is transparent, as "
+    "in Cycles, and the volume is not rendered"
+)
+
+
 def _bsdf_color(material: Any) -> BaseColor:
     """The base colour of the first BSDF reached from the material output, else of any BSDF in the tree,
     else the viewport colour ``diffuse_color``.
@@ -417,9 +450,11 @@ def _bsdf_color(material: Any) -> BaseColor:
     image and an attribute may be MixRGB / Mix (colour) nodes in Multiply mode over them and colours (their
     factor taken as 1; :func:`_color_sources`). A link through any other node leaves the socket's own
     colour, and says so. A node tree whose Material Outputs have nothing in Surface is black, as Cycles
-    renders it."""
+    renders it; one with only a Volume linked has no surface (:data:`VOLUME_ONLY`)."""
     tree = compat.material_node_tree(material)
     if tree is not None:
+        if volume_only(tree):
+            return BaseColor((0.0, 0.0, 0.0), problem=VOLUME_ONLY)
         if next(linked_surfaces(tree), None) is None:
             return BaseColor(
                 (0.0, 0.0, 0.0),

@@ -28,6 +28,20 @@ def linked_surfaces(tree: Any) -> Iterator[Any]:
             yield surface
 
 
+def linked_volume(tree: Any) -> bool:
+    """Whether one of the tree's Material Outputs has something in Volume."""
+    return any(
+        out.inputs.get("Volume") is not None and out.inputs["Volume"].is_linked
+        for out in material_outputs(tree)
+    )
+
+
+def volume_only(tree: Any) -> bool:
+    """Whether the tree's Material Outputs have nothing in Surface and something in Volume (a fog box, an
+    atmosphere around the scene): Cycles renders no surface there, only the volume inside."""
+    return next(linked_surfaces(tree), None) is None and linked_volume(tree)
+
+
 def surface_shaders(surface: Any) -> Iterator[tuple[Any, float]]:
     """The shader nodes that a linked Surface socket reaches through Mix and Add Shaders, each with its
     weight: a Mix Shader's branches are weighted by its unlinked factor (a linked one counts as 0.5), an Add
@@ -99,3 +113,16 @@ def unrendered_relief(tree: Any, rendered: Any = None) -> list[str]:
     if displacement is not None and (feeding := feeding_node(displacement)) is not None:
         found.append(f"the output's Displacement (from {feeding.name!r})")
     return list(dict.fromkeys(found))
+
+
+def holdout_surface(tree: Any) -> str:
+    """How much of the active Material Output's Surface is a Holdout shader (through Mix and Add Shaders,
+    :func:`surface_shaders`): "all" where every shader it reaches is one, "some" where one is among others,
+    "" where none is (or nothing is linked)."""
+    surface = active_surface(tree)
+    if surface is None:
+        return ""
+    kinds = [node.type == "HOLDOUT" for node, _ in surface_shaders(surface)]
+    if kinds and all(kinds):
+        return "all"
+    return "some" if any(kinds) else ""

@@ -86,7 +86,7 @@ def export_instances(
             if notes:
                 light_notes.setdefault(ob.name, notes)
             continue
-        if ob.type == "CURVES" or (not inst.is_instance and _has_path_hair(ob)):
+        if (ob.type == "CURVES" and _has_curves(ob)) or (not inst.is_instance and _has_path_hair(ob)):
             hair.add(ob.name)
         if ob.type in NOT_DRAWN:
             owner = inst.parent if inst.is_instance and inst.parent is not None else ob
@@ -129,6 +129,18 @@ def export_instances(
                 is_indirect_only(inst, depsgraph.view_layer),
             )
         options["holdout"], indirect_only = layer_flags[flags_key]
+        held = [m for m in slots if m is not None and materials.data(m, info).holdout]
+        if held and len(held) == len(slots):  # every slot a Holdout shader: a holdout object, as in Cycles
+            options["holdout"] = True
+        elif held:
+            names = {m.name for m in held}
+            layer_problems.setdefault(
+                ob.name,
+                f"its Holdout material{'s' if len(names) > 1 else ''} ({_listed(names)}) cannot hold out "
+                "part of an object in Celbound (only whole objects): those faces are drawn black",
+            )
+        if options["holdout"]:  # a hole, as in Cycles: no lines around it on the film (or on what it hides)
+            options["outline"] = False
         if options["camera_visible"] and indirect_only:
             options["camera_visible"] = False
         found.append((name, transform.tobytes(), data.key, transform, slots, options, info))
@@ -264,6 +276,12 @@ def _layer_flag(inst: Any, view_layer: Any, own: str | None, getter: str) -> boo
         except (AttributeError, TypeError, RuntimeError):
             pass
     return False
+
+
+def _has_curves(ob: Any) -> bool:
+    """Whether an evaluated Curves (hair) object still has curves: geometry nodes may have turned them all
+    into a mesh (Curve to Mesh: toon hair tubes or cards), which is drawn as the object's mesh instance."""
+    return len(getattr(getattr(ob, "data", None), "curves", ())) > 0
 
 
 def _has_path_hair(ob: Any) -> bool:
