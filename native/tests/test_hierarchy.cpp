@@ -38,7 +38,7 @@ void add_random_normals(std::mt19937& rng, MeshData& d, int style) {
 }
 
 // The shading normal Scene::surface_at interpolates at barycentrics (b1, b2), in object space and
-// before it is turned to the face's side: the face normal where the interpolation gives none.
+// before it is turned to the ray: the face normal where the interpolation gives none.
 vec3 object_shading_normal(const MeshData& d, std::uint32_t triangle, float b1, float b2) {
     const uvec3 t = d.triangles[triangle];
     const vec3 ng = face_normal(d, triangle);
@@ -99,7 +99,6 @@ void check_hierarchy(std::mt19937& rng, const Mesh& mesh, const PruneHierarchy& 
                 EXPECT_TRUE(box_inside(child.box, node.box)) << "child " << c << " outside parent " << n;
                 EXPECT_EQ(child.slot_mask & ~node.slot_mask, 0u) << "child " << c;
                 EXPECT_TRUE(!child.high_slots || node.high_slots);
-                EXPECT_LE(child.normal_deviation, node.normal_deviation);
                 if (node.cone.half_angle < kPi && !child.cone.is_empty()) {
                     EXPECT_LE(angle_between(node.cone.axis, child.cone.axis) + child.cone.half_angle,
                               node.cone.half_angle + 1e-4f)
@@ -141,8 +140,6 @@ void check_hierarchy(std::mt19937& rng, const Mesh& mesh, const PruneHierarchy& 
                 ++counts.normals;
                 ASSERT_LE(angle_between(node.cone.axis, ns), node.cone.half_angle + 1e-5f)
                     << "node " << n << " triangle " << t << " sample " << s << " (" << b1 << ", " << b2 << ")";
-                // The deviation bounds the angle between the face normal and what is interpolated.
-                EXPECT_LE(angle_between(ng, ns), node.normal_deviation + 1e-5f) << "node " << n << " triangle " << t;
             }
         }
     }
@@ -262,7 +259,6 @@ TEST(PruneHierarchy, CellsHoldThePointsTheyAreFoundFor) {
                         ASSERT_LE(angle_between(node.cone.axis, ns), node.cone.half_angle + 1e-5f)
                             << "mesh " << which << " node " << n << " at (" << h1 << ", " << h2 << ")";
                     }
-                    EXPECT_LE(angle_between(face_normal(md, t), ns), node.normal_deviation + 1e-5f);
                 }
             }
         }

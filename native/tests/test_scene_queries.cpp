@@ -391,6 +391,36 @@ TEST(SceneQueries, SurfacesAtIsSurfaceAt) {
     }
 }
 
+// A wall whose custom normals all point up (a foliage card shaded like the ground), leaning so that its face
+// normal points 2° below the horizon: the shading normal is the given one, up, on the front (and down from
+// behind, turned with the face), as Cycles shades it, not turned over to the face's side.
+TEST(SceneQueries, CustomNormalsBehindTheFaceAreKept) {
+    Scene scene;
+    MeshData wall;
+    const float lean = std::tan(0.035f);  // its top 2° further along −y than its foot
+    wall.positions = {vec3(-1, 0, -1), vec3(1, 0, -1), vec3(1, -2 * lean, 1), vec3(-1, -2 * lean, 1)};
+    wall.triangles = {uvec3(0, 1, 2), uvec3(0, 2, 3)};
+    wall.normals.assign(4, vec3(0.0f, 0.0f, 1.0f));
+    const vec3 ng = glm::normalize(glm::cross(wall.positions[1] - wall.positions[0], wall.positions[2] - wall.positions[0]));
+    ASSERT_LT(ng.z, -0.03f);  // below the horizon: the up normals lie 92° from it
+    ASSERT_LT(ng.y, -0.99f);
+    scene.add_instance(scene.add_mesh(wall), mat4(1.0f), 0, {});
+    scene.prepare();
+    for (const bool front : {true, false}) {
+        Ray ray;
+        ray.origin = vec3(0.2f, 0.0f, 0.1f) + (front ? 5.0f : -5.0f) * ng;
+        ray.direction = front ? -ng : ng;
+        Hit hit;
+        ASSERT_TRUE(scene.closest_hit(ray, hit));
+        const SurfacePoint s = scene.surface_at(ray, hit);
+        EXPECT_EQ(s.back_facing, !front);
+        EXPECT_GT(s.shading_normal.z * (front ? 1.0f : -1.0f), 0.999f) << (front ? "front" : "back");
+        SurfacePoint batched;
+        scene.surfaces_at(std::span<const Ray>(&ray, 1), std::span<const Hit>(&hit, 1), std::span<SurfacePoint>(&batched, 1));
+        EXPECT_EQ(std::memcmp(&batched.shading_normal, &s.shading_normal, sizeof(vec3)), 0);
+    }
+}
+
 TEST(SceneQueries, EmptyScenesHitNothing) {
     Scene empty;
     empty.prepare();

@@ -35,7 +35,6 @@ std::vector<TriangleInfo> triangle_infos(const Mesh& mesh) {
 void add_triangle(PruneNode& node, const TriangleInfo& t) {
     grow(node.box, t.box);
     node.cone = merge(node.cone, t.cone);
-    node.normal_deviation = std::max(node.normal_deviation, t.deviation);
     if (t.slot < 64) node.slot_mask |= std::uint64_t{1} << t.slot;
     else node.high_slots = true;
 }
@@ -43,7 +42,6 @@ void add_triangle(PruneNode& node, const TriangleInfo& t) {
 void add_child(PruneNode& node, const PruneNode& child) {
     grow(node.box, child.box);
     node.cone = merge(node.cone, child.cone);
-    node.normal_deviation = std::max(node.normal_deviation, child.normal_deviation);
     node.slot_mask |= child.slot_mask;
     node.high_slots = node.high_slots || child.high_slots;
 }
@@ -199,11 +197,10 @@ TriangleInfo cell_info(const MeshData& d, const TriangleInfo& triangle, const Pr
     return info;
 }
 
-// Empties a node's box, cone, deviation and slots (its links stay), for add_triangle or add_child to fill.
+// Empties a node's box, cone and slots (its links stay), for add_triangle or add_child to fill.
 void clear_bounds(PruneNode& node) {
     node.box = Bounds3{};
     node.cone = NormalCone{};
-    node.normal_deviation = 0.0f;
     node.slot_mask = 0;
     node.high_slots = false;
 }

@@ -16,9 +16,6 @@ namespace celbound {
 struct PruneNode {
     Bounds3 box;
     NormalCone cone;  // holds every shading normal of the node's triangles (see build notes)
-    // The largest angle between a triangle's face normal and the shading normals it interpolates: bounds
-    // whether the renderer's "turn the shading normal to the face's side" rule can trigger.
-    float normal_deviation = 0.0f;
     std::uint64_t slot_mask = 0;  // material slots 0..63 under the node
     bool high_slots = false;      // some slot >= 64 lies under the node
     std::uint32_t parent = kInvalidIndex;

@@ -316,10 +316,6 @@ public:
         const PruneNode& node = mesh_->hierarchy.nodes[index];
         const Bounds3 box = padded(transform_bounds(instance_->object_to_world, node.box));
         NormalCone cone = transform_cone(instance_->normal_to_world, kappa_, node.cone);
-        // The renderer turns a shading normal to its face's side when they disagree; that cannot happen
-        // while the deviation stays under 90° after the transform, and otherwise any normal is possible.
-        if (node.normal_deviation >= 0.5f * kPi || kappa_ * std::tan(node.normal_deviation) >= 1.0f)
-            cone.half_angle = kPi;
         if (side == 1) cone.axis = -cone.axis;
         state.cone_angle = cone.half_angle;
         state.one_material = !node.high_slots && std::popcount(node.slot_mask) == 1;

@@ -71,10 +71,9 @@ SurfacePoint Scene::surface_at(const Ray& ray, const Hit& hit) const {
         // Zero-length or cancelling vertex normals fall back to the face normal.
         const vec3 zero(0.0f);
         const vec3 world_ns = unit_vector(inst.normal_to_world * unit_vector(object_ns, zero), zero);
-        if (world_ns != zero) {
-            ns = world_ns;
-            if (glm::dot(ns, ng) < 0.0f) ns = -ns;  // normals given inward: keep them on the face's side
-        }
+        // As given, also where it points behind the face (custom normals in the face's plane, normals
+        // transferred from a proxy): Cycles turns it only with the face, to the ray.
+        if (world_ns != zero) ns = world_ns;
     }
     // Two-sided: face the ray.
     const bool back_facing = glm::dot(ng, ray.direction) > 0.0f;
@@ -210,11 +209,10 @@ void Scene::surfaces_at(std::span<const Ray> rays, std::span<const Hit> hits, st
                                  V::add(V::add(V::mul(n0.y, w0), V::mul(n1.y, w1)), V::mul(n2.y, w2)),
                                  V::add(V::add(V::mul(n0.z, w0), V::mul(n1.z, w1)), V::mul(n2.z, w2))};
         const Vec3s<V> world_ns = unit_vector3<V>(transform3<V>(normal_matrix, unit_vector3<V>(object_ns, zero)), zero);
-        // world_ns != 0 (a zero vector comes only from the fallback), then turned to ng's side.
+        // world_ns != 0 (a zero vector comes only from the fallback).
         const F z = V::splat(0.0f);
         const unsigned nonzero =
             ~V::bits(V::both(V::both(V::eq(world_ns.x, z), V::eq(world_ns.y, z)), V::eq(world_ns.z, z)));
-        const unsigned inward = V::bits(V::lt(dot3<V>(world_ns, ng), z));
         const unsigned back_facing = V::bits(V::gt(dot3<V>(ng, dir), z));
         // Lane values for the scalar assembly below: position, ng, world_ns (each also negated: -x is exact).
         alignas(16) float out[5][3][n];
@@ -233,13 +231,11 @@ void Scene::surfaces_at(std::span<const Ray> rays, std::span<const Hit> hits, st
             SurfacePoint& s = result[i];
             s = SurfacePoint{};
             s.position = lane(0, k);
-            // As surface_at: ns = ng, or the interpolated normal turned to ng's side; both turned to the ray.
+            // As surface_at: ns = ng, or the interpolated normal; both turned to the ray.
             const bool interpolated = (smooth >> k) & (nonzero >> k) & 1u;
-            const bool turned = (inward >> k) & 1u;
             s.back_facing = (back_facing >> k) & 1u;
             s.geometric_normal = lane(s.back_facing ? 2 : 1, k);
-            s.shading_normal =
-                interpolated ? lane(s.back_facing != turned ? 4 : 3, k) : lane(s.back_facing ? 2 : 1, k);
+            s.shading_normal = interpolated ? lane(s.back_facing ? 4 : 3, k) : lane(s.back_facing ? 2 : 1, k);
             const uvec3 tri = md.triangles[hit.triangle];
             const float b0 = 1.0f - hit.b1 - hit.b2;
             if (!md.uvs.empty()) s.uv = md.uvs[tri.x] * b0 + md.uvs[tri.y] * hit.b1 + md.uvs[tri.z] * hit.b2;
