@@ -104,3 +104,33 @@ def test_volume_only_material_is_transparent_in_blender(tmp_path):
         "out['centre'] = px[24, 32, :3].tolist()",
     )
     assert out["centre"][0] > 0.2 and out["centre"][0] > 3 * out["centre"][2], out["centre"]
+
+
+@needs_bpy
+def test_world_volume_is_reported(tmp_path):
+    """World fog (a Principled Volume in the World Output's Volume) is not rendered; the report says so, and
+    the Background still gives the ambient light."""
+    out = run_bpy(
+        """
+scene = new_scene(32, 24)
+bpy.ops.mesh.primitive_plane_add(size=2.0)
+add_camera(scene, location=(0.0, -4.0, 2.0), target=(0.0, 0.0, 0.0))
+scene.world = bpy.data.worlds.new("Foggy")
+scene.world.use_nodes = True
+tree = scene.world.node_tree
+next(n for n in tree.nodes if n.type == "BACKGROUND").inputs["Color"].default_value = (0.2, 0.3, 0.4, 1.0)
+output = next(n for n in tree.nodes if n.type == "OUTPUT_WORLD")
+out["plain"] = [w for w in export(scene)[0].warnings if "Foggy" in w]
+fog = tree.nodes.new("ShaderNodeVolumePrincipled")
+tree.links.new(fog.outputs[0], output.inputs["Volume"])
+desc = export(scene)[0]
+out["warnings"] = [w for w in desc.warnings if "Foggy" in w]
+out["color"] = list(desc.world.color)
+""",
+        tmp_path,
+    )
+    assert out["plain"] == [], out
+    assert (
+        len(out["warnings"]) == 1 and "Volume (fog over the scene) is not rendered" in out["warnings"][0]
+    ), out
+    assert np.allclose(out["color"], (0.2, 0.3, 0.4), atol=1e-3), out

@@ -22,6 +22,7 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
     if world is None:
         return WorldData(color=(0.0, 0.0, 0.0), strength=1.0, transparent=transparent)
     tree = compat.world_node_tree(world)
+    fog = [VOLUME_NOTE] if tree is not None and _has_volume(tree) else []
     if tree is not None:
         background = _background_node(tree)
         if background is not None:
@@ -36,7 +37,7 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
                 if s.is_linked and not (s is color and mean is not None) and folded[s.name] is None
             ]
             sources = ", ".join(f"{s.name} from {s.links[0].from_node.name!r}" for s in linked)
-            notes = []
+            notes = list(fog)
             if mean is not None:
                 notes.append(
                     f"its Environment Texture renders as the image's mean colour over the sphere "
@@ -61,10 +62,26 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
                 warning=f"world {world.name!r}: " + "; ".join(notes) if notes else None,
             )
     color = tuple(world.color)[:3]
+    notes = list(fog)
     if nonnegative(color) != color:
-        warning = f"world {world.name!r}: its colour {color} is not finite and non-negative: 0 there"
-        return WorldData(color=nonnegative(color), strength=1.0, transparent=transparent, warning=warning)
-    return WorldData(color=color, strength=1.0, transparent=transparent)
+        notes.append(f"its colour {color} is not finite and non-negative: 0 there")
+    warning = f"world {world.name!r}: " + "; ".join(notes) if notes else None
+    return WorldData(color=nonnegative(color), strength=1.0, transparent=transparent, warning=warning)
+
+
+# A World Output's Volume (fog over the whole scene, a Principled Volume or Volume Scatter).
+VOLUME_NOTE = "its Volume (fog over the scene) is not rendered"
+
+
+def _has_volume(tree: Any) -> bool:
+    """Whether the active World Output has something in Volume."""
+    return any(
+        node.type == "OUTPUT_WORLD"
+        and getattr(node, "is_active_output", True)
+        and (volume := node.inputs.get("Volume")) is not None
+        and volume.is_linked
+        for node in tree.nodes
+    )
 
 
 def _environment_mean(color: Any, textures: Textures) -> tuple[float, float, float] | None:
