@@ -146,8 +146,8 @@ float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& w
     // The cube's value for the normal, Σ_i plus_i·face(+e_i) + minus_i·face(−e_i) (cube_value), with
     // weights that are the same for every corner.
     const CubeLookup look = cube_lookup(n, w);
-    // Per corner: the probe's grid coordinates, the trilinear factors, its faces and validity.
-    alignas(16) float cx[8], cy[8], cz[8], tx[8], ty[8], tz[8], face[6][8], invalid[8];
+    // Per corner: the probe's grid coordinates, the trilinear factors, its cube's value and validity.
+    alignas(16) float cx[8], cy[8], cz[8], tx[8], ty[8], tz[8], value[8], invalid[8];
     for (int c = 0; c < 8; ++c) {
         const int dx = c & 1, dy = (c >> 1) & 1, dz = (c >> 2) & 1;
         const int x = i0.x + dx, y = i0.y + dy, z = i0.z + dz;
@@ -158,7 +158,10 @@ float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& w
         ty[c] = dy ? t.y : 1.0f - t.y;
         tz[c] = dz ? t.z : 1.0f - t.z;
         const std::size_t k = g.index(x, y, z);
-        for (int i = 0; i < 6; ++i) face[i][c] = g.probes[k].face[i];
+        const float* face = g.probes[k].face;
+        // Axis by axis (plus·face₊ + minus·face₋), summed x + y, then + z.
+        value[c] = ((look.plus[0] * face[0] + look.minus[0] * face[1]) + (look.plus[1] * face[2] + look.minus[1] * face[3])) +
+                   (look.plus[2] * face[4] + look.minus[2] * face[5]);
         invalid[c] = g.valid[k] ? 1.0f : kInvalidWeight;  // × 1 leaves a valid probe's weight as it is
     }
     alignas(16) float weights[8], weighted[8];
@@ -175,14 +178,8 @@ float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& w
         const F w_tri = V::mul(V::mul(V::load(tx + h), V::load(ty + h)), V::load(tz + h));
         const F weight =
             V::mul(V::mul(w_tri, V::add(V::mul(facing, facing), V::splat(kFacingFloor))), V::load(invalid + h));
-        // The cube's value, axis by axis (plus·face₊ + minus·face₋), summed x + y, then + z.
-        F axis[3];
-        for (int i = 0; i < 3; ++i)
-            axis[i] = V::add(V::mul(V::splat(look.plus[i]), V::load(face[2 * i] + h)),
-                             V::mul(V::splat(look.minus[i]), V::load(face[2 * i + 1] + h)));
-        const F value = V::add(V::add(axis[0], axis[1]), axis[2]);
         V::store(weights + h, weight);
-        V::store(weighted + h, V::mul(weight, value));
+        V::store(weighted + h, V::mul(weight, V::load(value + h)));
     }
     float sum_w = 0.0f, sum_wv = 0.0f;
     for (int c = 0; c < 8; ++c) {
