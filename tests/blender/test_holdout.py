@@ -10,7 +10,17 @@ import numpy as np
 
 from .conftest import mask_iou, needs_blender, needs_bpy, render_in_blender, run_bpy
 
-SCENE = """
+# The sun, the camera and the world of both scenes.
+LIGHT_AND_CAMERA = """
+light = bpy.data.lights.new("Sun", "SUN"); light.energy = 3.0; light.angle = 0.0
+lo = bpy.data.objects.new("Sun", light); scene.collection.objects.link(lo); lo.rotation_euler = (0.5, 0.3, 0.0)
+cam = bpy.data.cameras.new("C")
+co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
+co.location = (0.0, -8.0, 4.0); co.rotation_euler = (1.15, 0.0, 0.0)
+set_world_color(scene, (0.1, 0.1, 0.1))
+"""
+
+SCENE = f"""
 scene.render.resolution_x, scene.render.resolution_y = 96, 64
 bpy.ops.mesh.primitive_plane_add(size=12.0)
 bpy.ops.mesh.primitive_uv_sphere_add(radius=0.9, location=(-1.2, 0.0, 1.0))
@@ -22,12 +32,7 @@ held = bpy.data.collections.new("Held"); scene.collection.children.link(held)
 for c in list(cube.users_collection): c.objects.unlink(cube)
 held.objects.link(cube)
 bpy.context.view_layer.layer_collection.children["Held"].holdout = True
-light = bpy.data.lights.new("Sun", "SUN"); light.energy = 3.0; light.angle = 0.0
-lo = bpy.data.objects.new("Sun", light); scene.collection.objects.link(lo); lo.rotation_euler = (0.5, 0.3, 0.0)
-cam = bpy.data.cameras.new("C")
-co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
-co.location = (0.0, -8.0, 4.0); co.rotation_euler = (1.15, 0.0, 0.0)
-set_world_color(scene, (0.1, 0.1, 0.1))
+{LIGHT_AND_CAMERA}
 scene.render.film_transparent = False
 scene.celbound.bands = 2; scene.celbound.bounces = 0
 """
@@ -77,7 +82,7 @@ def test_holdouts_in_blender_3_4(tmp_path):
     assert not holes[:6].any() and not holes[-4:].any()
 
 
-HOLDOUT_SHADERS = """
+HOLDOUT_SHADERS = f"""
 scene.render.resolution_x, scene.render.resolution_y = 96, 64
 def holdout_material(name, mixed=False):
     m = bpy.data.materials.new(name); m.use_nodes = True; nt = m.node_tree
@@ -100,12 +105,7 @@ cube.data.materials.append(bpy.data.materials["Hold"]); cube.data.materials.appe
 for p in cube.data.polygons: p.material_index = p.index % 2
 bpy.ops.mesh.primitive_ico_sphere_add(radius=0.4, location=(0.2, -1.5, 0.4))
 bpy.context.object.name = "MixedBall"; bpy.context.object.data.materials.append(holdout_material("HoldMix", True))
-light = bpy.data.lights.new("Sun", "SUN"); light.energy = 3.0; light.angle = 0.0
-lo = bpy.data.objects.new("Sun", light); scene.collection.objects.link(lo); lo.rotation_euler = (0.5, 0.3, 0.0)
-cam = bpy.data.cameras.new("C")
-co = bpy.data.objects.new("C", cam); scene.collection.objects.link(co); scene.camera = co
-co.location = (0.0, -8.0, 4.0); co.rotation_euler = (1.15, 0.0, 0.0)
-set_world_color(scene, (0.1, 0.1, 0.1))
+{LIGHT_AND_CAMERA}
 scene.celbound.bands = 2; scene.celbound.bounces = 0
 """
 
