@@ -137,6 +137,41 @@ TEST(IrradianceCache, BoundsHoldForEverySampledPointAndNormal) {
     }
 }
 
+// A box that reaches past 1e30 gets the bound over every probe and normal: a cube's odd part makes a value
+// above its largest face where the light comes from between the axes (a lit card along (1, 1, 1) from the
+// probes), up to (1 + √3)/2 of it.
+TEST(IrradianceCache, BoundsBeyondRangeHoldBetweenTheAxes) {
+    Scene scene;
+    Material white;
+    white.base_color = vec3(0.9f);
+    scene.add_material(white);
+    const vec3 d = glm::normalize(vec3(1.0f));
+    // A card at 3d facing the origin (quad() faces +z: turn +z to −d), and a small cube at the origin.
+    const vec3 axis = glm::cross(vec3(0, 0, 1), -d);
+    const float angle = std::acos(glm::dot(vec3(0, 0, 1), -d));
+    scene.add_instance(scene.add_mesh(test::quad(-1, -1, 1, 1, 0)),
+                       test::translate(3.0f * d) * test::rotate(angle, glm::normalize(axis)), 0, {});
+    scene.add_instance(scene.add_mesh(cube_mesh(vec3(-0.1f), vec3(0.1f))), mat4(1.0f), 0, {});
+    add_sun(scene, d);  // travelling along d: it lights the card's face towards the origin
+    scene.prepare();
+    const IrradianceCache cache = built_cache(scene, 8, 128);
+    double top = 0.0;
+    for (const ProbeGrid& g : cache.grids())
+        for (const AmbientCube& c : g.probes)
+            for (const float f : c.face) top = std::max(top, static_cast<double>(f));
+    const Interval iv = cache.bounds(Bounds3{vec3(-2e30f), vec3(2e30f)}, NormalCone{d, kPi});
+    double best = 0.0;
+    std::mt19937 rng(5);
+    for (int k = 0; k < 4000; ++k) {
+        const vec3 p = (0.2f + 2.6f * static_cast<float>(k % 40) / 40.0f) * d + 0.3f * test::random_unit(rng);
+        const vec3 n = k % 40 == 0 ? d : glm::normalize(d + 0.3f * test::random_unit(rng));
+        const double v = cache.evaluate(p, n);
+        best = std::max(best, v);
+        EXPECT_LE(v, iv.hi) << "normal " << n.x << " " << n.y << " " << n.z;
+    }
+    ASSERT_GT(best, 1.05 * top) << "the test needs a value above the largest face to mean anything";
+}
+
 TEST(IrradianceCache, ContinuousInPositionAndNormal) {
     Scene scene;
     random_scene(scene, 7);

@@ -13,13 +13,14 @@ from .scenes import plane, uv_sphere
 from .test_pruning import assert_identical, render
 
 
-def holdout_scene(holdout=True, occluder_behind=True):
+def holdout_scene(holdout=True, occluder_behind=True, hull=False):
     scene = celbound.Scene()
     mat = scene.add_material(base_color=(1.0, 1.0, 1.0))
     p, t, n, _ = plane(6.0)
     scene.add_instance(scene.add_mesh(p, t, normals=n), object_id=1, materials=[mat])
     p, t, n = uv_sphere(1.0, center=(0.0, 0.0, 1.0), n_lon=48, n_lat=24)
-    scene.add_instance(scene.add_mesh(p, t, normals=n), object_id=2, materials=[mat], holdout=holdout)
+    held = scene.add_material(base_color=(1.0, 1.0, 1.0), hull=hull, hull_width=0.08) if hull else mat
+    scene.add_instance(scene.add_mesh(p, t, normals=n), object_id=2, materials=[held], holdout=holdout)
     scene.add_light("sun", direction=(0.6, 0.0, -1.0), energy=3.0)
     scene.set_world(color=(0.2, 0.3, 0.5), strength=0.3)
     scene.set_camera(prim.look_at(np.array([0.0, -8.0, 4.0]), (0, 0, 0.7)), lens=40.0)
@@ -42,6 +43,18 @@ def test_holdout_is_a_transparent_hole_that_still_shadows():
     shadow = rest & (normal.passes["object"] == 1) & (normal.passes["band"] == 0)
     assert shadow.sum() > 100, "the holdout casts its shadow"
     assert np.all(held.image[~sphere][..., 3] == 1.0)
+
+
+def test_a_holdout_draws_no_inverted_hull():
+    """A hole draws no lines (docs/guide.md, "Holdouts"), its material's inverted hull neither."""
+    kw = dict(width=96, height=72, bands=2, bounces=0)
+    shown = render(holdout_scene(False, hull=True), **kw)
+    plain = render(holdout_scene(False), **kw)
+    assert np.sum(np.any(shown.image != plain.image, axis=-1)) > 50, "the hull must show on a plain sphere"
+    held_hull = render(holdout_scene(True, hull=True), **kw)
+    held = render(holdout_scene(True), **kw)
+    np.testing.assert_array_equal(held_hull.image, held.image)
+    np.testing.assert_array_equal(held_hull.passes["outline"], held.passes["outline"])
 
 
 def test_holdout_with_antialiasing_blends_alpha():

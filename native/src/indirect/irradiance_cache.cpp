@@ -202,7 +202,9 @@ struct CubeWeights {
 CubeWeights cube_weights(const NormalCone& cone) {
     CubeWeights w;
     constexpr double margin = 1e-3;
-    w.axis = glm::normalize(glm::dvec3(cone.axis));
+    const glm::dvec3 axis(cone.axis);
+    if (!(glm::length(axis) > 0.0)) return w;  // no axis: every direction (the defaults)
+    w.axis = glm::normalize(axis);
     w.theta = static_cast<double>(cone.half_angle) + margin;
     if (cone.half_angle >= 0.5f * kPi) return w;
     for (int i = 0; i < 3; ++i) {
@@ -530,7 +532,10 @@ Interval IrradianceCache::bounds(const Bounds3& box, const NormalCone& cone) con
         for (const ProbeGrid& g : grids_)
             for (const AmbientCube& c : g.probes)
                 for (const float f : c.face) top = std::max(top, static_cast<double>(f));
-        return Interval{0.0, top * (1.0 + margin)};
+        // A cube's face weights plus_i, minus_i (cube_lookup) have positive parts summing to
+        // (1 + Σ|n_i|)/2 ≤ (1 + √3)/2: no cube value exceeds that many times its largest face.
+        constexpr double most = 0.5 * (1.0 + 1.7320508075688772);
+        return Interval{0.0, top * most * (1.0 + margin) + margin * top};
     }
     const CubeWeights weights = cube_weights(cone);
     double lo = kInfinity, hi = 0.0, top = 0.0;

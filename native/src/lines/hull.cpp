@@ -104,6 +104,7 @@ HullLayer::HullLayer(const Scene& scene, const CameraFrame& frame, const Outline
     };
     for (const Instance& inst : scene.instances()) {
         if (!inst.options.seen_by(RayKind::Camera)) continue;  // a hull is seen by the camera only
+        if (inst.options.holdout) continue;                    // a hole draws no lines, its hull neither
         const MeshData& d = scene.meshes()[inst.mesh]->data;
         std::vector<uvec3> triangles;
         std::vector<std::uint32_t> materials;
