@@ -113,3 +113,37 @@ out["blackbody"] = export(scene)[0].warnings
     assert added["cycles"] > 0.5 and abs(added["L"] / added["cycles"] - 1.0) < 0.02, added
     assert not added["warnings"], added
     assert any("'Emission.001' Color from 'Blackbody' is not followed" in w for w in out["blackbody"]), out
+
+
+@needs_bpy
+def test_light_trees_through_reroutes_and_groups(tmp_path):
+    """An Emission node reached through a Reroute counts as if linked directly (a Mix Shader's factor weighs
+    its branches); a node group is not followed: the light keeps its own power and colour, and says so
+    (before, a Reroute or a group in the way switched the light off and called that Cycles' behaviour)."""
+    out = run_bpy(
+        """
+from celbound_blender.export.light import node_emission, node_notes
+light = bpy.data.lights.new("L", "POINT"); light.use_nodes = True
+nt = light.node_tree
+em = next(n for n in nt.nodes if n.type == "EMISSION")
+em.inputs["Strength"].default_value = 3.0; em.inputs["Color"].default_value = (1.0, 0.5, 0.25, 1.0)
+output = next(n for n in nt.nodes if n.type == "OUTPUT_LIGHT")
+reroute = nt.nodes.new("NodeReroute")
+nt.links.new(em.outputs[0], reroute.inputs[0]); nt.links.new(reroute.outputs[0], output.inputs["Surface"])
+out["reroute"] = [node_emission(light)[0], list(node_emission(light)[1]), node_notes(light)]
+mix = nt.nodes.new("ShaderNodeMixShader"); mix.inputs[0].default_value = 0.25
+nt.links.new(reroute.outputs[0], mix.inputs[2]); nt.links.new(mix.outputs[0], output.inputs["Surface"])
+out["mix"] = node_emission(light)[0]
+group = bpy.data.node_groups.new("Glow", "ShaderNodeTree")
+group.interface.new_socket("Shader", in_out="OUTPUT", socket_type="NodeSocketShader")
+node = nt.nodes.new("ShaderNodeGroup"); node.node_tree = group
+nt.links.new(node.outputs[0], output.inputs["Surface"])
+out["group"] = [node_emission(light)[0], node_notes(light)]
+""",
+        tmp_path,
+    )
+    strength, color, notes = out["reroute"]
+    assert strength == 3.0 and color == [1.0, 0.5, 0.25] and notes == [], out
+    assert abs(out["mix"] - 0.75) < 1e-6, out  # Shader 2's share of the Mix: 0.25 of 3
+    strength, notes = out["group"]
+    assert strength == 1.0 and len(notes) == 1 and "'Glow'" in notes[0] and "not followed" in notes[0], out

@@ -1,8 +1,9 @@
 """A material with only a Volume shader (Principled Volume into the Material Output's Volume, nothing in
 Surface): the artist's fog box around a scene. Cycles renders no surface for it (only the fog inside), so
 the objects in the box stay visible and lit. Celbound does not render volumes; the box's surface must be
-transparent to camera and shadow rays (alpha 0, clipped), with a warning that says so, instead of an opaque
-black box that hides the scene and shades it (bpy wheel, Blender 4.5; Debian's ``blender -b``, 3.4). A
+transparent to camera and shadow rays, instead of an opaque black box that hides the scene and shades it:
+an object whose every material is such is left out (the report names it; no geometry in the way of the
+pruning's proofs), and such a material on a slot beside surfaces is alpha 0, clipped, with a warning (bpy wheel, Blender 4.5; Debian's ``blender -b``, 3.4). A
 material with a Surface and a Volume (glass with absorption inside) renders its surface, and the report
 says that its volume is not rendered."""
 
@@ -46,7 +47,10 @@ def test_volume_only_material_is_transparent(tmp_path):
 scene = new_scene(64, 48)
 {SCENE}
 desc = export(scene)[0]
-fog = next(m for m in desc.materials if m.name == "Fog")
+out["instances"] = [i.name for i in desc.instances]
+out["not_drawn"] = [w for w in desc.warnings if "only a Volume shader" in w]
+from celbound_blender.export.material import export_material
+fog = export_material(bpy.data.materials["Fog"])  # on an object's slot next to surfaces
 out["fog"] = [fog.alpha, fog.alpha_mode, fog.warning]
 render_exr(scene, "fog.exr")
 out["warnings"] = list(cb_engine.last_info.get("warnings", []))
@@ -60,10 +64,14 @@ out["differing"] = int((np.abs(with_fog - without).max(axis=-1) > 0.02).sum())
 """,
         tmp_path,
     )
+    # The box is left out (no surface, no volume), and said; its material, on a slot beside surfaces, is
+    # transparent to every ray.
+    assert "FogBox" not in out["instances"] and len(out["instances"]) == 2, out["instances"]
+    assert len(out["not_drawn"]) == 1 and "'FogBox'" in out["not_drawn"][0], out["not_drawn"]
+    assert any("only a Volume shader" in w for w in out["warnings"]), out["warnings"]
     alpha, mode, warning = out["fog"]
     assert (alpha, mode) == (0.0, "clip"), out["fog"]
     assert "only a Volume shader" in warning and "transparent" in warning, warning
-    assert any("only a Volume shader" in w for w in out["warnings"]), out["warnings"]
     # The red cube in the middle is seen through the box, lit as without it.
     assert out["centre"][0] > 0.2 and out["centre"][0] > 3 * out["centre"][2], out["centre"]
     assert np.allclose(out["centre"], out["centre_without"], atol=0.02), (

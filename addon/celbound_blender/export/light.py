@@ -19,7 +19,7 @@ import numpy as np
 from .. import compat
 from .color_nodes import constant_of, socket_value
 from .description import ExportError, LightData
-from .node_tree import surface_shaders
+from .node_tree import feeding_node, surface_shaders
 
 
 def _light_surface(light: Any) -> Any:
@@ -29,11 +29,7 @@ def _light_surface(light: Any) -> Any:
     if not getattr(light, "use_nodes", False) or tree is None:
         return None
     outputs = [n for n in tree.nodes if n.type == "OUTPUT_LIGHT"]
-    outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))
-    for out in outputs:
-        surface = out.inputs.get("Surface")
-        if surface is not None and surface.is_linked:
-            return surface
+    outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))  # the active one, as Cycles
     return outputs[0].inputs.get("Surface") if outputs else None
 
 
@@ -41,6 +37,12 @@ def _emissions(surface: Any) -> list[tuple[Any, float]]:
     """The Emission nodes a linked Surface reaches through Mix and Add Shaders, each with its weight
     (:func:`.node_tree.surface_shaders`); other shaders emit nothing from a light (Cycles)."""
     return [(node, weight) for node, weight in surface_shaders(surface) if node.type == "EMISSION"]
+
+
+def _groups(surface: Any) -> list[Any]:
+    """The node groups a linked Surface reaches through Mix and Add Shaders: not followed, so the light
+    keeps its own power and colour there."""
+    return [node for node, _ in surface_shaders(surface) if node.type == "GROUP"]
 
 
 def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
@@ -54,8 +56,10 @@ def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
         return 1.0, (1.0, 1.0, 1.0)
     if not surface.is_linked:
         return 0.0, (1.0, 1.0, 1.0)
-    node = surface.links[0].from_node
-    if node.type == "EMISSION":  # the default tree: its values as they are
+    if _groups(surface):  # not followed (node_notes says so): the light as without nodes
+        return 1.0, (1.0, 1.0, 1.0)
+    node = feeding_node(surface)
+    if node is not None and node.type == "EMISSION":  # the default tree: its values as they are
         color = tuple(float(c) for c in socket_value(node.inputs["Color"])[:3])
         return float(socket_value(node.inputs["Strength"])[0]), color  # type: ignore[return-value]
     total = np.zeros(3)
@@ -77,6 +81,13 @@ def node_notes(light: Any) -> list[str]:
         return []
     if not surface.is_linked:
         return ["nothing is linked to its Light Output's Surface: it emits nothing, as in Cycles"]
+    groups = _groups(surface)
+    if groups:
+        names = ", ".join(repr(getattr(g.node_tree, "name", g.name)) for g in groups)
+        return [
+            f"its node group{'s' if len(groups) > 1 else ''} {names} in the Light Output's Surface "
+            "is not followed (the light's own power and colour are used)"
+        ]
     emissions = _emissions(surface)
     if not emissions:
         return ["its Light Output reaches no Emission node: it emits nothing, as in Cycles"]

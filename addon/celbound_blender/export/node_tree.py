@@ -29,11 +29,10 @@ def linked_surfaces(tree: Any) -> Iterator[Any]:
 
 
 def linked_volume(tree: Any) -> bool:
-    """Whether one of the tree's Material Outputs has something in Volume."""
-    return any(
-        out.inputs.get("Volume") is not None and out.inputs["Volume"].is_linked
-        for out in material_outputs(tree)
-    )
+    """Whether the tree's active Material Output has something in Volume."""
+    outputs = material_outputs(tree)
+    volume = outputs[0].inputs.get("Volume") if outputs else None
+    return volume is not None and volume.is_linked
 
 
 def volume_only(tree: Any) -> bool:
@@ -45,12 +44,13 @@ def volume_only(tree: Any) -> bool:
 def surface_shaders(surface: Any) -> Iterator[tuple[Any, float]]:
     """The shader nodes that a linked Surface socket reaches through Mix and Add Shaders, each with its
     weight: a Mix Shader's branches are weighted by its unlinked factor (a linked one counts as 0.5), an Add
-    Shader's each get its whole weight; Shader 1's branch comes before Shader 2's. At most 16 deep; branches
-    of no weight are left out."""
-    stack = [(surface.links[0].from_node, 1.0, 0)]
+    Shader's each get its whole weight; Shader 1's branch comes before Shader 2's. Links are followed through
+    Reroutes; a muted link feeds nothing (:func:`feeding_node`). At most 16 deep; branches of no weight are
+    left out."""
+    stack = [(feeding_node(surface), 1.0, 0)]
     while stack:
         node, weight, depth = stack.pop()
-        if depth > 16 or weight <= 0.0:
+        if node is None or depth > 16 or weight <= 0.0:
             continue
         if node.type == "MIX_SHADER":
             fac = 0.5 if node.inputs[0].is_linked else min(max(float(node.inputs[0].default_value), 0.0), 1.0)
@@ -62,7 +62,7 @@ def surface_shaders(surface: Any) -> Iterator[tuple[Any, float]]:
             continue
         for sock, w in reversed(branches):  # popped first to last
             if sock.is_linked:
-                stack.append((sock.links[0].from_node, weight * w, depth + 1))
+                stack.append((feeding_node(sock), weight * w, depth + 1))
 
 
 def through_reroutes(link: Any) -> Any:

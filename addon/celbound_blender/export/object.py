@@ -13,6 +13,7 @@ from .description import ExportCancelled, ExportError, InstanceData, LightData
 from .color_nodes import ObjectInfo
 from .material import MaterialTable
 from .mesh import CornerLayers
+from .node_tree import volume_only
 
 # Object types whose evaluated geometry becomes triangles (non-mesh ones through ``to_mesh``).
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
@@ -68,6 +69,7 @@ def export_instances(
     # (holdout, indirect only) by object and instancer
     layer_flags: dict[tuple[int, int], tuple[bool, bool]] = {}
     converted: set[tuple[int, bytes, str]] = set()  # curves, texts, ... exported (_converted_key)
+    fogs: dict[int, bool] = {}  # _volume_only by material
     for done, inst in enumerate(depsgraph.object_instances):
         if progress is not None and not progress(done, max(total, done + 1)):
             raise ExportCancelled("render cancelled during the export")
@@ -105,6 +107,10 @@ def export_instances(
             slots = list(ob.data.materials)
         if override is not None:  # the view layer's Material Override replaces every slot (Cycles)
             slots = [override] * max(1, len(slots))
+        if slots and all(_volume_only(m, fogs) for m in slots):  # a fog box: no surface (Cycles), no volume
+            owner = inst.parent if inst.is_instance and inst.parent is not None else ob
+            not_drawn.setdefault(FOG, set()).add(owner.name)
+            continue
         # Read only where a material reads it (a scatter's thousands of instances mostly need none).
         info = ObjectInfo.of(inst) if any(materials.object_fields(m) for m in slots) else None
         layer, problem = _corner_layers(slots, materials, ob, info)
@@ -134,11 +140,13 @@ def export_instances(
             options["holdout"] = True
         elif held:
             names = {m.name for m in held}
-            layer_problems.setdefault(
-                ob.name,
+            partial = (
                 f"its Holdout material{'s' if len(names) > 1 else ''} ({_listed(names)}) cannot hold out "
-                "part of an object in Celbound (only whole objects): those faces are drawn black",
+                "part of an object in Celbound (only whole objects): those faces are drawn black"
             )
+            known = layer_problems.get(ob.name)
+            if known is None or partial not in known:
+                layer_problems[ob.name] = partial if known is None else f"{known}; {partial}"
         if options["holdout"]:  # a hole, as in Cycles: no lines around it on the film (or on what it hides)
             options["outline"] = False
         if options["camera_visible"] and indirect_only:
@@ -173,6 +181,21 @@ def export_instances(
             f"shadow catchers are drawn as ordinary objects ({listed}): Celbound has no shadow catcher"
         )
     return instances, lights
+
+
+# What the report calls objects whose every material has only a Volume shader.
+FOG = "objects whose materials have only a Volume shader (Celbound renders no volumes; Cycles, no surface)"
+
+
+def _volume_only(material: Any, known: dict[int, bool]) -> bool:
+    """Whether a slot's material has only a Volume shader (:func:`.node_tree.volume_only`), by material."""
+    if material is None:
+        return False
+    key = material.as_pointer()
+    if key not in known:
+        tree = compat.material_node_tree(material)
+        known[key] = tree is not None and volume_only(tree)
+    return known[key]
 
 
 def _listed(names: set[str]) -> str:
