@@ -373,13 +373,15 @@ def zero_length_normals():
 @case
 def cancelling_and_partly_zero_normals():
     """Vertex normals that are zero on some vertices and opposite on others (they cancel when
-    interpolated): finite unit normals everywhere, the face normal where they cancel."""
+    interpolated): finite unit normals everywhere, along ±z as interpolated (a normal that points behind
+    the face is kept, as Cycles keeps it), and some on each side."""
     n = np.array([[0, 0, 1], [0, 0, -1], [0, 0, 0], [0, 0, 1]], float)
     scene = base_scene()
     add_object(scene, QUAD_P, QUAD_T, normals=n)
     res = render(scene, bounces=1, bounce_samples=2)
     assert_valid(res)
-    assert np.all(res.passes["normal"][quad_mask()][:, 2] > 0.999)
+    z = res.passes["normal"][quad_mask()][:, 2]
+    assert np.all(np.abs(z) > 0.999) and np.any(z > 0.999) and np.any(z < -0.999)
 
 
 # ---------------------------------------------------------------------------------------------- camera
