@@ -33,16 +33,12 @@ def _light_surface(light: Any) -> Any:
     return outputs[0].inputs.get("Surface") if outputs else None
 
 
-def _emissions(surface: Any) -> list[tuple[Any, float]]:
-    """The Emission nodes a linked Surface reaches through Mix and Add Shaders, each with its weight
-    (:func:`.node_tree.surface_shaders`); other shaders emit nothing from a light (Cycles)."""
-    return [(node, weight) for node, weight in surface_shaders(surface) if node.type == "EMISSION"]
-
-
-def _groups(surface: Any) -> list[Any]:
-    """The node groups a linked Surface reaches through Mix and Add Shaders: not followed, so the light
-    keeps its own power and colour there."""
-    return [node for node, _ in surface_shaders(surface) if node.type == "GROUP"]
+def _reached(surface: Any) -> tuple[list[tuple[Any, float]], list[Any]]:
+    """What a linked Surface reaches through Mix and Add Shaders (:func:`.node_tree.surface_shaders`): its
+    Emission nodes, each with its weight (other shaders emit nothing from a light, Cycles), and its node
+    groups (not followed: the light keeps its own power and colour there)."""
+    shaders = list(surface_shaders(surface))
+    return [(n, w) for n, w in shaders if n.type == "EMISSION"], [n for n, _ in shaders if n.type == "GROUP"]
 
 
 def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
@@ -56,14 +52,15 @@ def node_emission(light: Any) -> tuple[float, tuple[float, float, float]]:
         return 1.0, (1.0, 1.0, 1.0)
     if not surface.is_linked:
         return 0.0, (1.0, 1.0, 1.0)
-    if _groups(surface):  # not followed (node_notes says so): the light as without nodes
+    emissions, groups = _reached(surface)
+    if groups:  # not followed (node_notes says so): the light as without nodes
         return 1.0, (1.0, 1.0, 1.0)
     node = feeding_node(surface)
     if node is not None and node.type == "EMISSION":  # the default tree: its values as they are
         color = tuple(float(c) for c in socket_value(node.inputs["Color"])[:3])
         return float(socket_value(node.inputs["Strength"])[0]), color  # type: ignore[return-value]
     total = np.zeros(3)
-    for emission, weight in _emissions(surface):
+    for emission, weight in emissions:
         strength = float(socket_value(emission.inputs["Strength"])[0])
         total += weight * strength * socket_value(emission.inputs["Color"])[:3]
     peak = float(total.max())
@@ -81,14 +78,13 @@ def node_notes(light: Any) -> list[str]:
         return []
     if not surface.is_linked:
         return ["nothing is linked to its Light Output's Surface: it emits nothing, as in Cycles"]
-    groups = _groups(surface)
+    emissions, groups = _reached(surface)
     if groups:
         names = ", ".join(repr(getattr(g.node_tree, "name", g.name)) for g in groups)
         return [
             f"its node group{'s' if len(groups) > 1 else ''} {names} in the Light Output's Surface "
             "is not followed (the light's own power and colour are used)"
         ]
-    emissions = _emissions(surface)
     if not emissions:
         return ["its Light Output reaches no Emission node: it emits nothing, as in Cycles"]
     notes = []

@@ -91,7 +91,7 @@ def export_instances(
         if (ob.type == "CURVES" and _has_curves(ob)) or (not inst.is_instance and _has_path_hair(ob)):
             hair.add(ob.name)
         if ob.type in NOT_DRAWN:
-            owner = inst.parent if inst.is_instance and inst.parent is not None else ob
+            owner = _owner(inst)
             not_drawn.setdefault(NOT_DRAWN[ob.type], set()).add(owner.name)
         if ob.type not in GEOMETRY_TYPES or not _shows_self(inst):
             continue
@@ -108,7 +108,7 @@ def export_instances(
         if override is not None:  # the view layer's Material Override replaces every slot (Cycles)
             slots = [override] * max(1, len(slots))
         if slots and all(_volume_only(m, fogs) for m in slots):  # a fog box: no surface (Cycles), no volume
-            owner = inst.parent if inst.is_instance and inst.parent is not None else ob
+            owner = _owner(inst)
             not_drawn.setdefault(FOG, set()).add(owner.name)
             continue
         # Read only where a material reads it (a scatter's thousands of instances mostly need none).
@@ -196,6 +196,11 @@ def _volume_only(material: Any, known: dict[int, bool]) -> bool:
         tree = compat.material_node_tree(material)
         known[key] = tree is not None and volume_only(tree)
     return known[key]
+
+
+def _owner(inst: Any) -> Any:
+    """The object a report names for a depsgraph instance: its instancer where it is an instance."""
+    return inst.parent if inst.is_instance and inst.parent is not None else inst.object
 
 
 def _listed(names: set[str]) -> str:

@@ -59,14 +59,20 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
                 color=tuple(color_value),
                 strength=strength_value,
                 transparent=transparent,
-                warning=f"world {world.name!r}: " + "; ".join(notes) if notes else None,
+                warning=_warning(world, notes),
             )
     color = tuple(world.color)[:3]
     notes = list(fog)
     if nonnegative(color) != color:
         notes.append(f"its colour {color} is not finite and non-negative: 0 there")
-    warning = f"world {world.name!r}: " + "; ".join(notes) if notes else None
-    return WorldData(color=nonnegative(color), strength=1.0, transparent=transparent, warning=warning)
+    return WorldData(
+        color=nonnegative(color), strength=1.0, transparent=transparent, warning=_warning(world, notes)
+    )
+
+
+def _warning(world: Any, notes: list[str]) -> str | None:
+    """The report's line for the world's notes, or None without any."""
+    return f"world {world.name!r}: " + "; ".join(notes) if notes else None
 
 
 # A World Output's Volume (fog over the whole scene, a Principled Volume or Volume Scatter).
