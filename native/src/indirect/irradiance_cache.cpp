@@ -40,8 +40,8 @@ const vec3 kFaceAxis[6] = {{1.0f, 0.0f, 0.0f}, {-1.0f, 0.0f, 0.0f}, {0.0f, 1.0f,
 // face(−e_i))/2 weighted as the ambient cube weights it and the odd part o_i = (face(+e_i) − face(−e_i))/2
 // linear in n, as irradiance's odd (first-order) part is exactly: the faces are cosine lobes, whose
 // difference (1/2π)∫ L(ω) ω_i dω is the first moment. (Σ n_i² · face(sign n_i, i), the classic ambient cube,
-// agrees on the axes and makes the odd part n_i·|n_i|: flat near each axis, too bright between two lit
-// faces.) At least 0 after interpolation. As weights of the faces: plus_i = (w_i + n_i)/2 for face(+e_i),
+// agrees on the axes and makes the odd part n_i·|n_i|: flat near each axis, too dark between two lit
+// faces, too bright turned towards an unlit one.) At least 0 after interpolation. As weights of the faces: plus_i = (w_i + n_i)/2 for face(+e_i),
 // minus_i = (w_i − n_i)/2 for face(−e_i), with w_i = n_i² / Σ n_j² (1 up to rounding).
 struct CubeLookup {
     float plus[3];
@@ -143,7 +143,7 @@ float grid_value(const ProbeGrid& g, const vec3& p, const vec3& n, const vec3& w
     const glm::ivec3 i0 = glm::min(glm::ivec3(glm::floor(f)), g.dims - 2);
     const vec3 t = f - vec3(i0);
     const float eps = 1e-3f * std::min({g.cell.x, g.cell.y, g.cell.z});
-    // The cube's value for the normal, Σ_i plus_i·face(+e_i) + minus_i·face(−e_i) (cube_value), with
+    // The cube's value for the normal, Σ_i plus_i·face(+e_i) + minus_i·face(−e_i) (cube_lookup), with
     // weights that are the same for every corner.
     const CubeLookup look = cube_lookup(n, w);
     // Per corner: the probe's grid coordinates, the trilinear factors, its cube's value and validity.
