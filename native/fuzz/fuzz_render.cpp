@@ -539,7 +539,7 @@ struct Fuzz {
         const RenderStats &x = a.stats, &y = b.stats;
         return a.prune == b.prune && x.rays_shadow == y.rays_shadow && x.rays_bounce == y.rays_bounce &&
                x.shadow_rays_skipped == y.shadow_rays_skipped && x.bounce_samples_skipped == y.bounce_samples_skipped &&
-               x.pixels_antialiased == y.pixels_antialiased;
+               x.indirect_lookups_saved == y.indirect_lookups_saved && x.pixels_antialiased == y.pixels_antialiased;
     }
 
     void render_command(Bytes& in) {

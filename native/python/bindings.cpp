@@ -275,6 +275,7 @@ const StatRow kStats[] = {
     stat<&RS::pixels_bounce_rays>("pixels_bounce_rays"),
     stat<&RS::shadow_rays_skipped>("shadow_rays_skipped"),
     stat<&RS::bounce_samples_skipped>("bounce_samples_skipped"),
+    stat<&RS::indirect_lookups_saved>("indirect_lookups_saved"),
     stat<&RS::paper_pixels_differing>("paper_pixels_differing"),
     stat<&RS::outline_tests_reduced>("outline_tests_reduced"),
     stat<&RS::pruning_suspended>("pruning_suspended"),

@@ -364,6 +364,7 @@ void expect_same_render(const RenderResult& a, const RenderResult& b) {
     EXPECT_EQ(a.stats.rays_bounce, b.stats.rays_bounce);
     EXPECT_EQ(a.stats.shadow_rays_skipped, b.stats.shadow_rays_skipped);
     EXPECT_EQ(a.stats.bounce_samples_skipped, b.stats.bounce_samples_skipped);
+    EXPECT_EQ(a.stats.indirect_lookups_saved, b.stats.indirect_lookups_saved);
     EXPECT_EQ(a.stats.pixels_shadow_rays, b.stats.pixels_shadow_rays);
 }
 

@@ -132,7 +132,8 @@ GBufferLite trace_view(const Scene& scene, const vec3& eye, int n) {
 
 struct Tally {
     std::size_t leaves = 0, cell_leaves = 0, triangles = 0, points = 0, cell_points = 0, slack_skipped = 0,
-                unlocated = 0, proven_lit = 0, proven_shadowed = 0, shadow_rays = 0;
+                unlocated = 0, proven_lit = 0, proven_shadowed = 0, shadow_rays = 0, indirect_points = 0,
+                indirect_unpruned = 0;
 };
 
 // A primary hit on (instance, triangle) seen from `side` (back_facing), at barycentrics (b1, b2): a ray
@@ -252,6 +253,16 @@ void check_case(std::uint32_t seed, const Case& c, Tally& tally) {
                                                 << t << " leaf " << leaf << " at (" << s.position.x << ", "
                                                 << s.position.y << ", " << s.position.z << ")";
             }
+            // Pruned or not, the leaf's bounds on the cached indirect term hold at the point: a pixel that
+            // shades tries them before its look-up.
+            if (lighting.cache && decision.indirect_hi < kInfinity) {
+                const float v = cached_indirect(lighting, s);
+                ++tally.indirect_points;
+                tally.indirect_unpruned += !decision.pruned;
+                EXPECT_TRUE(v >= decision.indirect_lo && v <= decision.indirect_hi)
+                    << where << ": instance " << instance << " triangle " << t << " leaf " << leaf << " side " << side
+                    << " indirect " << v << " not in [" << decision.indirect_lo << ", " << decision.indirect_hi << "]";
+            }
             if (!decision.pruned) continue;
             if (decision.proven && !slack) {  // the render shades this point in full
                 ++tally.slack_skipped;
@@ -272,7 +283,7 @@ void check_case(std::uint32_t seed, const Case& c, Tally& tally) {
     }
 }
 
-void run_cases(const std::vector<Case>& cases, std::uint32_t seeds, const char* name) {
+Tally run_cases(const std::vector<Case>& cases, std::uint32_t seeds, const char* name) {
     Tally tally;
     for (std::uint32_t seed = 1; seed <= seeds; ++seed)
         for (const Case& c : cases) check_case(seed, c, tally);
@@ -283,6 +294,7 @@ void run_cases(const std::vector<Case>& cases, std::uint32_t seeds, const char* 
     EXPECT_GT(tally.points, 1000u);  // pruning happened: the check is not vacuous
     EXPECT_GT(tally.cell_points, 100u);                  // in cells of large triangles
     EXPECT_GT(tally.points - tally.cell_points, 100u);   // and in leaves of whole triangles
+    return tally;
 }
 
 TEST(PrunePass, PrunedLeavesMatchTheFullEvaluationWithoutBounces) {
@@ -301,7 +313,10 @@ TEST(PrunePass, PrunedLeavesMatchTheFullEvaluationWithTheIrradianceCache) {
     for (const bool shadows : {true, false})
         cases.push_back(Case{shadows, 1, shadows ? HierarchyKind::Bvh : HierarchyKind::Octree, Quantizer::Uniform, 2});
     cases.push_back(Case{true, 1, HierarchyKind::Bvh, Quantizer::Uniform, 2, false});
-    run_cases(cases, 8, "irradiance cache");
+    const Tally tally = run_cases(cases, 8, "irradiance cache");
+    std::printf("irradiance cache: the leaves' indirect bounds held at %zu points (%zu in leaves not pruned)\n",
+                tally.indirect_points, tally.indirect_unpruned);
+    EXPECT_GT(tally.indirect_unpruned, 1000u);  // the bounds reach the leaves that shade, too
 }
 
 }  // namespace

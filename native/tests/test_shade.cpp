@@ -1,6 +1,8 @@
 // The lighting term at a surface point: ambient, direct light with hard shadows, one-bounce indirect light.
 #include "shade/shade.hpp"
 
+#include "base/thread_pool.hpp"
+#include "indirect/irradiance_cache.hpp"
 #include "test_support.hpp"
 
 #include <gtest/gtest.h>
@@ -127,9 +129,9 @@ TEST(BranchAndBound, CastsTheLargestTermsRayFirst) {
     rule.thresholds = &thresholds;
     const SurfacePoint s = facing_up(vec3(0.0f, 0.0f, 0.0f));
     ShadingScratch scratch;
-    float indirect;
-    EXPECT_EQ(first_shadow_light(context, s, rule, true, scratch, indirect), 10u);
-    EXPECT_EQ(first_shadow_light(context, s, rule, false, scratch, indirect), 0u);  // the full evaluation: in order
+    KnownVisibility known;
+    EXPECT_EQ(first_shadow_light(context, s, rule, true, scratch, known), 10u);
+    EXPECT_EQ(first_shadow_light(context, s, rule, false, scratch, known), 0u);  // the full evaluation: in order
     ShadingCounters bounded, full;
     const PointShading b = shade_point(context, s, rule, 0, 0, true, scratch, bounded);
     EXPECT_EQ(bounded.shadow_rays, 1u);
@@ -139,6 +141,49 @@ TEST(BranchAndBound, CastsTheLargestTermsRayFirst) {
     EXPECT_EQ(b.band, 1);
     EXPECT_EQ(b.band, f.band);
     EXPECT_EQ(b.value, f.value);
+}
+
+// The prune pass's bounds on the cached indirect term (KnownVisibility::indirect_lo, indirect_hi): where
+// they decide the band with the point's light terms, the branch and bound looks nothing up; where they do
+// not, it looks the cache up. Either way the band and value are the full evaluation's.
+TEST(BranchAndBound, IndirectBoundsSpareTheCacheLookUpWhereTheyDecide) {
+    Scene scene;
+    scene.add_instance(scene.add_mesh(test::quad(-4, -4, 4, 4, 0)), mat4(1.0f), 0, {});
+    scene.add_instance(scene.add_mesh(test::quad(-1, -1, 1, 1, 1)), mat4(1.0f), 1, {});
+    scene.add_light(sun_towards(vec3(0, 0, 1), kPi));
+    scene.prepare();
+    ThreadPool pool(1);
+    IrradianceCache cache;
+    cache.prepare(scene, IrradianceCacheOptions{false, 8, 32}, pool, {});
+    ASSERT_FALSE(cache.empty());
+    LightingContext context;
+    context.scene = &scene;
+    context.options.shadows = false;  // every light term known: only the indirect term can leave it open
+    context.cache = &cache;
+    // Under the small quad, facing the lit ground: no direct light, some indirect.
+    const SurfacePoint s = facing_up(vec3(0.5f, 0.5f, 0.9f), vec3(0, 0, -1));
+    const float v = cached_indirect(context, s);
+    ASSERT_GT(v, 0.0f);
+    const std::vector<float> thresholds{2.0f * v + 0.1f};  // the point's lighting lies well inside band 0
+    BandRule rule;
+    rule.thresholds = &thresholds;
+    ShadingScratch scratch;
+    ShadingCounters unused;
+    const PointShading full = shade_point(context, s, rule, 0, 0, false, scratch, unused);
+    auto bounded = [&](float lo, float hi, std::uint64_t saved) {
+        KnownVisibility known;
+        known.indirect_lo = lo;
+        known.indirect_hi = hi;
+        ShadingCounters counters;
+        const PointShading b = shade_point(context, s, rule, 0, 0, true, scratch, counters, known);
+        EXPECT_EQ(counters.indirect_lookups_saved, saved) << "[" << lo << ", " << hi << "]";
+        EXPECT_EQ(b.band, full.band);
+        EXPECT_EQ(b.value, full.value);
+        KnownVisibility first = known;  // the packet pass's test agrees: no ray either way
+        EXPECT_EQ(first_shadow_light(context, s, rule, true, scratch, first), kInvalidIndex);
+    };
+    bounded(v, v, 1);
+    bounded(0.0f, 1e30f, 0);
 }
 
 }  // namespace

@@ -76,8 +76,8 @@ struct RenderStats {
     std::uint64_t nodes_proven_shadowed = 0;
     std::uint64_t shaft_tests = 0;  // triangle verdicts computed this render (the rest cached)
     double time_shaft = 0.0;
-    std::uint64_t pixels_proof_slack = 0;
-    std::uint64_t pixels_proven_visibility = 0;  // shaded pixels (not pruned) where a proof answered some light's shadow test  // pixels of proven nodes shaded in full: too far from the camera's precision
+    std::uint64_t pixels_proof_slack = 0;  // pixels of proven nodes shaded in full: too far from the camera's precision
+    std::uint64_t pixels_proven_visibility = 0;  // shaded pixels (not pruned) where a proof answered some light's shadow test
     std::uint64_t pixels_shaded = 0;  // pixels that hit geometry
     std::uint64_t pixels_pruned = 0;  // of those, decided by a pruned node
     std::uint64_t pixels_no_rays = 0;
@@ -85,6 +85,7 @@ struct RenderStats {
     std::uint64_t pixels_bounce_rays = 0;
     std::uint64_t shadow_rays_skipped = 0;
     std::uint64_t bounce_samples_skipped = 0;
+    std::uint64_t indirect_lookups_saved = 0;  // shaded pixels whose band the pass's indirect bounds decided: no cache look-up
     std::int64_t paper_pixels_differing = -1;  // paper mode with paper_verify: pixels whose band differs from exact
     std::uint64_t outline_tests_reduced = 0;  // neighbour tests that pruned nodes reduced to the depth test
     bool pruning_suspended = false;  // pruning was asked for, but the lighting pass or per-light bands need every pixel in full

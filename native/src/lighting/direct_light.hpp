@@ -16,6 +16,8 @@ struct ShadingCounters {
     std::uint64_t bounce_rays = 0;
     std::uint64_t shadow_rays_skipped = 0;  // shadow tests at the shaded point that the bounds made needless
     std::uint64_t bounce_samples_skipped = 0;
+    // Points whose band the prune pass's bound on the cached indirect term decided: no cache look-up.
+    std::uint64_t indirect_lookups_saved = 0;
 };
 
 // What one light gives a surface point before shadowing: value = max(0, n·l)·E (0 when facing away).

@@ -42,6 +42,9 @@ struct NodeState {
     std::uint8_t proof[2] = {kProofUntried, kProofUntried};
     float cone_angle = kPi;     // the node's world normal cone (either side)
     bool one_material = false;  // a single material covers the node
+    // Per side: the irradiance cache's interval over the node (LeafDecision::indirect_lo, indirect_hi).
+    float indirect_lo[2] = {0.0f, 0.0f};
+    float indirect_hi[2] = {kInfinity, kInfinity};
 };
 
 struct MeshEntry {
@@ -341,6 +344,8 @@ public:
             const Interval iv = lighting.cache->bounds(box, cone);
             indirect_lo_ = float_below(iv.lo);
             indirect_hi_ = float_above(iv.hi);
+            state.indirect_lo[side] = indirect_lo_;
+            state.indirect_hi[side] = indirect_hi_;
         }
         float lo, hi;
         interval(lo, hi);
@@ -621,6 +626,11 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
             bool proven;  // decided with visibility proofs (a proven result is pruned only by them)
         };
         std::vector<Pruned> pruned_nodes;
+        struct Open {  // a node side left undecided that the pass does not split: its pixels shade
+            std::uint32_t node;
+            int side;
+        };
+        std::vector<Open> open_nodes;
         Worker(std::unique_ptr<ShaftTester> t, const Scene& sc, const PruneSettings& st, const PruneInputs& in,
                ShaftVerdictCache* verdicts)
             : tester(std::move(t)), evaluator(sc, st, in, verdicts, tester.get()) {}
@@ -635,12 +645,14 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         NodeEvaluator& evaluator = worker.evaluator;
         std::vector<QueueItem>& stack = worker.stack;
         auto& pruned_nodes = worker.pruned_nodes;
+        auto& open_nodes = worker.open_nodes;
         const MeshEntry& mesh = s.meshes[st.mesh];
         const PruneHierarchy& h = mesh.hierarchy;
         counts.nodes_total += h.nodes.size();
         sum_pixels(st, h);
         evaluator.set_instance(i, mesh, counts);
         pruned_nodes.clear();
+        open_nodes.clear();
         for (std::uint32_t leaf : st.visible_leaves) st.resolved[2 * leaf] = st.resolved[2 * leaf + 1] = LeafDecision{};
 
         // Visits a node: decides each of its visible sides (reusing earlier results) and returns the sides
@@ -670,7 +682,11 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         };
         auto push_children = [&](std::uint32_t n, std::uint8_t open, auto&& push) {
             const PruneNode& node = h.nodes[n];
-            if (!pass_splits(node, st.pixels[n])) return;  // its pixels shade in full
+            if (node.is_leaf() || !pass_splits(node, st.pixels[n])) {  // its pixels shade in full
+                for (int side = 0; side < 2; ++side)
+                    if (open & (1 << side)) open_nodes.push_back({n, side});
+                return;
+            }
             for (std::uint32_t c = node.first_child; c < node.first_child + node.child_count; ++c) {
                 const auto sides = static_cast<std::uint8_t>(st.visible[c] & open);
                 if (sides) push(c, sides);
@@ -710,16 +726,26 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         }
         counts.nodes_pruned += pruned_nodes.size();
 
-        // Every visible leaf under a pruned node takes that node's result.
-        for (const auto& [n, side, lo, proven] : pruned_nodes) {
-            const NodeState& ns = st.nodes[n];
-            const LeafDecision d{lo, true, n, ns.cone_angle, ns.one_material, proven};
+        // Every visible leaf under a pruned node takes that node's result; under an open one, its
+        // indirect interval alone.
+        auto fill = [&](std::uint32_t n, int side, const LeafDecision& d) {
             const auto bit = static_cast<std::uint8_t>(1 << side);
-            auto visible = [&, n = n](std::uint32_t m, const PruneNode&) { return m == n || (st.visible[m] & bit) != 0; };
-            walk_top_down(h.nodes, n, worker.fill_stack, visible, [&, side = side](std::uint32_t m, const PruneNode&) {
+            auto visible = [&](std::uint32_t m, const PruneNode&) { return m == n || (st.visible[m] & bit) != 0; };
+            walk_top_down(h.nodes, n, worker.fill_stack, visible, [&](std::uint32_t m, const PruneNode&) {
                 st.resolved[2 * m + static_cast<std::uint32_t>(side)] = d;
                 return false;
             });
+        };
+        for (const auto& [n, side, lo, proven] : pruned_nodes) {
+            const NodeState& ns = st.nodes[n];
+            fill(n, side, LeafDecision{lo, true, n, ns.cone_angle, ns.one_material, proven, ns.indirect_lo[side],
+                                       ns.indirect_hi[side]});
+        }
+        for (const auto& [n, side] : open_nodes) {
+            LeafDecision d;
+            d.indirect_lo = st.nodes[n].indirect_lo[side];
+            d.indirect_hi = st.nodes[n].indirect_hi[side];
+            fill(n, side, d);
         }
     };
 

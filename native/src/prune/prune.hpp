@@ -49,6 +49,12 @@ struct LeafDecision {
     // The decision relies on visibility proofs, which hold for points within the shaft tests' surface slack
     // of their triangle: a pixel whose primary hit may stray further (surface_slack_holds) shades in full.
     bool proven = false;
+    // Pruned or not: bounds on the irradiance cache's value at any hit in the leaf on this side, the
+    // interval of the deepest node the pass evaluated over it (IrradianceCache::bounds over the node's box
+    // and normal cone), which lets a pixel that shades decide its band before it looks the cache up;
+    // [0, +inf] where the pass has none (no cache, or a leaf it did not reach).
+    float indirect_lo = 0.0f;
+    float indirect_hi = kInfinity;
 };
 
 // The surface slack of the shaft proofs the prune pass uses (ShaftOptions::surface_slack).

@@ -63,6 +63,15 @@ const LeafDecision* FrameContext::pruned_decision(std::size_t p, bool& slack_fai
     return d;
 }
 
+// The prune pass's bounds on the cached indirect term at pixel p (known.indirect_lo, indirect_hi), where
+// it has them: the pixel's leaf's, on the side it sees.
+void FrameContext::bound_indirect(std::size_t p, KnownVisibility& known) const {
+    if (const LeafDecision* d = decision_at(p)) {
+        known.indirect_lo = d->indirect_lo;
+        known.indirect_hi = d->indirect_hi;
+    }
+}
+
 // Fills scratch.proven with what the prune pass's visibility proofs know of each light at pixel p's
 // triangle (where they cover its hit), or empties it. Returns whether some light is known.
 bool FrameContext::set_proven(std::size_t p, ShadingScratch& scratch) const {

@@ -62,6 +62,7 @@ struct FrameContext {
     bool holdout_at(std::size_t p) const;
     const LeafDecision* decision_at(std::size_t p) const;
     const LeafDecision* pruned_decision(std::size_t p, bool& slack_failed) const;
+    void bound_indirect(std::size_t p, KnownVisibility& known) const;
     bool set_proven(std::size_t p, ShadingScratch& scratch) const;
     Highlight highlight_of(const SurfacePoint& s, const Material& material, const Ray& ray, bool terms_known,
                            ShadingScratch& scratch, ShadingCounters& counters) const;

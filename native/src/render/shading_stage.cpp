@@ -62,8 +62,9 @@ void first_shadow_rays(const FrameContext& f, int bx, int by, int w, int h, Shad
         block.decision[k] = f.pruned_decision(p, block.slack_failed[k]);
         if (block.decision[k]) continue;
         f.set_proven(p, scratch);
+        f.bound_indirect(p, known[k]);
         const SurfacePoint& s = f.g.surface[p];
-        const std::uint32_t light = first_shadow_light(f.lighting, s, f.rule_of(s), f.pruning, scratch, known[k].indirect);
+        const std::uint32_t light = first_shadow_light(f.lighting, s, f.rule_of(s), f.pruning, scratch, known[k]);
         block.keep(k, scratch, lights);
         known[k].terms = true;
         if (light == kInvalidIndex) continue;
@@ -108,7 +109,7 @@ void shade_pixels(FrameContext& f) {
     const OutlineSettings& outline = f.settings.outline;
     if (f.pruning && outline.enabled) f.smooth_region.resize(f.pixels);  // shading writes every pixel
     struct Counts {
-        std::atomic<std::uint64_t> shadow{0}, bounce{0}, shadow_skipped{0}, bounce_skipped{0}, shaded{0},
+        std::atomic<std::uint64_t> shadow{0}, bounce{0}, shadow_skipped{0}, bounce_skipped{0}, lookups_saved{0}, shaded{0},
             invocations{0}, differing{0}, slack{0}, proven{0};
         std::atomic<std::uint64_t> per_path[4] = {0, 0, 0, 0};
     } counts;
@@ -190,7 +191,9 @@ void shade_pixels(FrameContext& f) {
                             ++differing;
                     }
                 } else {
-                    shading = shade_point(f.lighting, s, rule, px, py, f.pruning, scratch, counters, known);
+                    KnownVisibility here = known;  // with the pass's bounds on the indirect term (as the packet pass's)
+                    f.bound_indirect(p, here);
+                    shading = shade_point(f.lighting, s, rule, px, py, f.pruning, scratch, counters, here);
                     ++invocations;
                     if (scratch.proofs_applied > 0) {
                         ++proven_pixels;
@@ -228,6 +231,7 @@ void shade_pixels(FrameContext& f) {
             counts.bounce += counters.bounce_rays;
             counts.shadow_skipped += counters.shadow_rays_skipped;
             counts.bounce_skipped += counters.bounce_samples_skipped;
+            counts.lookups_saved += counters.indirect_lookups_saved;
             counts.shaded += shaded;
             counts.invocations += invocations;
             counts.differing += differing;
@@ -245,6 +249,7 @@ void shade_pixels(FrameContext& f) {
     stats.rays_bounce = counts.bounce;
     stats.shadow_rays_skipped = counts.shadow_skipped;
     stats.bounce_samples_skipped = counts.bounce_skipped;
+    stats.indirect_lookups_saved = counts.lookups_saved;
     stats.shading_invocations = counts.invocations;
     stats.pixels_shaded = counts.shaded;
     stats.pixels_pruned = counts.per_path[0];

@@ -130,19 +130,24 @@ bool visible_at(const Scene& scene, const SurfacePoint& surface, const LightTerm
     return i == known.light ? known.visible : light_visible(scene, surface, term);
 }
 
-// The indirect term's interval at a point before any ray: the cached value itself, or the path
+// The indirect term's interval at a point before any ray: with the cache, the prune pass's bounds on its
+// value where known has them (`bound`: not looked up yet), else the cached value itself; the path
 // estimator's [0, indirect_upper_bound] (0 without a bounce).
 struct IndirectRange {
     float lo = 0.0f;
     float hi = 0.0f;
+    bool bound = false;
 };
 
-IndirectRange indirect_range(const LightingContext& c, const SurfacePoint& surface, float known = kNaN) {
-    if (c.cache) {
-        const float v = std::isnan(known) ? cached_indirect(c, surface) : known;
-        return {v, v};
-    }
-    return {0.0f, indirect_upper_bound(c)};
+IndirectRange looked_up(const LightingContext& c, const SurfacePoint& surface, const KnownVisibility& known) {
+    const float v = std::isnan(known.indirect) ? cached_indirect(c, surface) : known.indirect;
+    return {v, v, false};
+}
+
+IndirectRange indirect_range(const LightingContext& c, const SurfacePoint& surface, const KnownVisibility& known) {
+    if (!c.cache) return {0.0f, indirect_upper_bound(c), false};
+    if (std::isnan(known.indirect) && known.indirect_hi < kInfinity) return {known.indirect_lo, known.indirect_hi, true};
+    return looked_up(c, surface, known);
 }
 
 // Whether the branch and bound decides the band from the point's terms alone: the lights not yet tested
@@ -239,16 +244,20 @@ std::uint32_t largest_untested(const ShadingScratch& scratch) {
 }  // namespace
 
 std::uint32_t first_shadow_light(const LightingContext& c, const SurfacePoint& surface, const BandRule& rule,
-                                 bool branch_and_bound, ShadingScratch& scratch, float& indirect) {
-    indirect = kNaN;
+                                 bool branch_and_bound, ShadingScratch& scratch, KnownVisibility& known) {
+    known.indirect = kNaN;
     point_terms(c, surface, scratch);
     const auto untested = std::find(scratch.visible.begin(), scratch.visible.end(), std::int8_t{-1});
     if (untested == scratch.visible.end()) return kInvalidIndex;
     if (!branch_and_bound || c.options.per_light_bands)  // the full evaluation: in light order
         return static_cast<std::uint32_t>(untested - scratch.visible.begin());
     PointShading unused;
-    const IndirectRange range = indirect_range(c, surface);
-    if (c.cache) indirect = range.lo;
+    IndirectRange range = indirect_range(c, surface, known);
+    if (range.bound) {
+        if (decided_without_rays(c, rule, scratch, range, unused)) return kInvalidIndex;
+        range = looked_up(c, surface, known);
+    }
+    if (c.cache) known.indirect = range.lo;
     if (decided_without_rays(c, rule, scratch, range, unused)) return kInvalidIndex;
     return largest_untested(scratch);
 }
@@ -272,11 +281,15 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     // keep the order of the full sum.
     PointShading out;
     auto point_bounds = [&](float& lo, float& hi) { direct_bounds(terms.data(), visible.data(), terms.size(), lo, hi); };
-    const IndirectRange indirect = indirect_range(c, surface, known.indirect);
+    // The cache is looked up only where the prune pass's bounds on its value do not decide the band.
+    IndirectRange indirect = indirect_range(c, surface, known);
+    const bool by_bound = indirect.bound && decided_without_rays(c, rule, scratch, indirect, out);
+    if (indirect.bound && !by_bound) indirect = looked_up(c, surface, known);
     float d_lo, d_hi;
-    if (decided_without_rays(c, rule, scratch, indirect, out)) {
+    if (by_bound || decided_without_rays(c, rule, scratch, indirect, out)) {
         for (const std::int8_t v : visible) counters.shadow_rays_skipped += v == -1 ? 1 : 0;
         if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
+        counters.indirect_lookups_saved += by_bound ? 1 : 0;
         out.path = ShadingPath::NoRays;
         return out;
     }

@@ -96,16 +96,21 @@ struct KnownVisibility {
     std::uint32_t light = kInvalidIndex;
     bool visible = false;
     float indirect = kNaN;  // the cached indirect term at the point, where first_shadow_light evaluated it
+    // Bounds on the cached indirect term at the point (the prune pass's, LeafDecision::indirect_lo and
+    // indirect_hi; +inf: none). The branch and bound tries them before it looks the cache up.
+    float indirect_lo = 0.0f;
+    float indirect_hi = kInfinity;
     // scratch already holds point_terms' result for the point (terms, visible, proofs_applied, with the
     // same scratch.proven): shade_point does not compute it again.
     bool terms = false;
 };
 
-// The light whose shadow ray shade_point (with the same arguments) casts first at this point, or
-// kInvalidIndex when it casts none. Leaves scratch.terms as shade_point computes them, and `indirect` the
-// cached indirect term where it evaluated it (NaN elsewhere), for shade_point to take (KnownVisibility).
+// The light whose shadow ray shade_point (with the same arguments and `known`'s bounds on the indirect
+// term) casts first at this point, or kInvalidIndex when it casts none. Leaves scratch.terms as
+// shade_point computes them, and known.indirect the cached indirect term where it evaluated it (NaN
+// elsewhere), for shade_point to take.
 std::uint32_t first_shadow_light(const LightingContext& context, const SurfacePoint& surface, const BandRule& rule,
-                                 bool branch_and_bound, ShadingScratch& scratch, float& indirect);
+                                 bool branch_and_bound, ShadingScratch& scratch, KnownVisibility& known);
 
 // The band and tone value of the point under `rule`. With branch_and_bound false this is the plain full
 // evaluation (every shadow and bounce ray); with it true, rays stop as soon as the band is decided and the
