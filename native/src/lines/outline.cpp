@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace celbound {
 
@@ -133,8 +134,41 @@ void widen_edges(std::span<const std::uint8_t> marks, const EdgeInputs& in, cons
     const int reach = static_cast<int>(std::ceil(coverage ? widest + 0.5f : widest));
     const int width = in.width;
     const int height = in.height;
-    for (int y = row_begin; y < row_end; ++y) {
+    // Most pixels have no mark within `reach` of them, and no line: near[y][x] says whether row y has a mark
+    // within `reach` columns of x (a running count over the row), window[x] whether the rows within `reach`
+    // of the row being widened do, and only those pixels scan their square.
+    // (With reach 0 the square is the pixel itself: its mark says it.)
+    const bool screened = reach > 0;
+    const int top = std::max(0, row_begin - reach), bottom = std::min(height, row_end + reach);
+    std::vector<std::uint8_t> near, window;
+    if (screened) {
+        near.resize(static_cast<std::size_t>(std::max(0, bottom - top)) * width);
+        window.resize(width);
+    }
+    for (int y = top; screened && y < bottom; ++y) {
+        const std::uint8_t* row = marks.data() + static_cast<std::size_t>(y) * width;
+        std::uint8_t* out = near.data() + static_cast<std::size_t>(y - top) * width;
+        int count = 0;  // marks in columns [x − reach, x + reach]
+        for (int x = 0; x < std::min(reach, width); ++x) count += row[x];
         for (int x = 0; x < width; ++x) {
+            if (x + reach < width) count += row[x + reach];
+            out[x] = count != 0 ? 1 : 0;
+            if (x - reach >= 0) count -= row[x - reach];
+        }
+    }
+    for (int y = row_begin; y < row_end; ++y) {
+        std::fill(window.begin(), window.end(), std::uint8_t{0});
+        for (int ny = std::max(top, y - reach); screened && ny < std::min(bottom, y + reach + 1); ++ny) {
+            const std::uint8_t* row = near.data() + static_cast<std::size_t>(ny - top) * width;
+            for (int x = 0; x < width; ++x) window[x] |= row[x];
+        }
+        for (int x = 0; x < width; ++x) {
+            const std::size_t p = static_cast<std::size_t>(y) * width + x;
+            if (!(screened ? window[x] : marks[p])) {
+                outline[p] = 0.0f;
+                line_style[p] = kInvalidIndex;
+                continue;
+            }
             std::uint32_t covering = kInvalidIndex;
             float best = 0.0f;
             for (int dy = -reach; dy <= reach && best < 1.0f; ++dy) {
@@ -161,7 +195,6 @@ void widen_edges(std::span<const std::uint8_t> marks, const EdgeInputs& in, cons
                     if (best >= 1.0f) break;
                 }
             }
-            const std::size_t p = static_cast<std::size_t>(y) * width + x;
             outline[p] = best;
             line_style[p] = covering;
         }
