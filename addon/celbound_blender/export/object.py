@@ -133,8 +133,11 @@ def export_instances(
             layer_flags[flags_key] = (
                 is_holdout(inst, depsgraph.view_layer),
                 is_indirect_only(inst, depsgraph.view_layer),
+                instancer_visibility(parent),
             )
-        options["holdout"], indirect_only = layer_flags[flags_key]
+        options["holdout"], indirect_only, (seen, shadows) = layer_flags[flags_key]
+        options["camera_visible"] = options["camera_visible"] and seen
+        options["casts_shadows"] = options["casts_shadows"] and shadows
         held = [m for m in slots if m is not None and materials.data(m, info).holdout]
         if held and len(held) == len(slots):  # every slot a Holdout shader: a holdout object, as in Cycles
             options["holdout"] = True
@@ -275,6 +278,15 @@ def object_options(
         "outline_width": float(lines.outline_width),
         "outline_color": tuple(lines.outline_color) if lines.use_outline_color else None,
     }
+
+
+def instancer_visibility(parent: Any) -> tuple[bool, bool]:
+    """(camera, shadow) ray visibility of an instance's instancer (``None``: not an instance). Cycles shows
+    an instance only to the rays that both its object and its instancer (a collection instance, a particle
+    emitter, a geometry-nodes object) are visible to."""
+    if parent is None:
+        return True, True
+    return bool(getattr(parent, "visible_camera", True)), bool(getattr(parent, "visible_shadow", True))
 
 
 def is_holdout(inst: Any, view_layer: Any) -> bool:
