@@ -104,6 +104,8 @@ def test_irradiance_volumes_set_the_grid_and_are_validated():
     assert placed["indirect_grids"] >= 2 and placed["indirect_probes"] != auto["indirect_probes"]
     with pytest.raises(ValueError, match="irradiance volume"):
         bs.scene.add_irradiance_volume((0.0, 0.0, 0.0), (0.0, 1.0, 1.0), (4, 4, 4))
+    with pytest.raises(ValueError, match="irradiance volume"):  # finite corners, a size past float's range
+        bs.scene.add_irradiance_volume((-2e38, -2e38, -2e38), (2e38, 2e38, 2e38), (4, 4, 4))
     with pytest.raises(ValueError, match="indirect_resolution"):
         render(bs.scene, width=8, height=8, indirect_resolution=1)
 

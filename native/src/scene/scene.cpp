@@ -175,8 +175,11 @@ void Scene::set_camera(const Camera& camera) { camera_ = validated(camera); }
 
 std::uint32_t Scene::add_irradiance_volume(const IrradianceVolume& volume) {
     const Bounds3& b = volume.box;
-    if (!all_finite(b.lo) || !all_finite(b.hi) || !(b.lo.x < b.hi.x && b.lo.y < b.hi.y && b.lo.z < b.hi.z))
-        throw InvalidArgument("irradiance volume: the box must be finite with lo < hi on every axis");
+    // Its size too: a box from -2e38 to 2e38 is finite, but hi - lo overflows and the grid's cells are
+    // infinite (the render crashed).
+    if (!all_finite(b.lo) || !all_finite(b.hi) || !all_finite(b.hi - b.lo) ||
+        !(b.lo.x < b.hi.x && b.lo.y < b.hi.y && b.lo.z < b.hi.z))
+        throw InvalidArgument("irradiance volume: the box must be finite (its size too) with lo < hi on every axis");
     for (int a = 0; a < 3; ++a)
         if (volume.resolution[a] < 1 || volume.resolution[a] > 64)
             throw InvalidArgument("irradiance volume: resolution must lie in [1, 64] on every axis");
