@@ -552,3 +552,54 @@ def test_exact_equals_off_under_a_dome_of_huge_coordinates(scale):
     scene.set_camera(scenes.look_at((0, -8, 3), (0, 0, 0.6)), lens=35.0)
     kw = dict(width=96, height=72, shadows=True, bounces=0)
     assert_identical(render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw))
+
+
+def test_a_material_that_receives_no_shadows_is_not_proven_shadowed():
+    """A ground whose material receives no shadows, under a plane that the visibility proofs show shadows
+    it: off renders it lit, and exact must too (a shadowed proof counts only for materials that receive
+    shadows)."""
+    scene = celbound.Scene()
+    scene.set_world(color=(0, 0, 0), strength=0.0)
+    no_shadows = scene.add_material(base_color=(0.8, 0.8, 0.8), receives_shadows=False)
+    plain = scene.add_material(base_color=(0.8, 0.8, 0.8))
+    p, t, _ = prim.plane(4.0, 1)
+    scene.add_instance(scene.add_mesh(p, t), materials=[no_shadows])
+    p, t, _ = prim.plane(40.0, 1)  # one-sided, above the ground
+    scene.add_instance(scene.add_mesh(p, t), transform=prim.transform((0, 0, 3)), materials=[plain])
+    scene.add_light("sun", direction=(0, 0, -1), energy=3.0)
+    scene.set_camera(prim.look_at((0, -3, 2), (0, 0, 0)), lens=30.0)
+    kw = dict(width=64, height=48, bands=2, shadows=True, bounces=0, outline=False)
+    off = render(scene, pruning="off", **kw)
+    exact = render(scene, pruning="exact", **kw)
+    assert_identical(off, exact)
+    ground = off.passes["object"] == 0
+    assert ground.sum() > 1000 and np.all(off.passes["band"][ground] == 1)  # lit: it receives no shadows
+    assert np.sum(exact.passes["prune"][ground] == 0) > 1000  # and pruned there
+
+
+def test_a_huge_ground_triangle_near_the_camera_keeps_its_shadow_rays_own_answer():
+    """One ground quad 3 km across seen from near the origin: the watertight test's rounding scales with the
+    triangle's coordinates, so a few of off's shadow rays meet the ground itself. The proofs' slack must
+    count the triangle's size, so that exact shades those pixels in full and matches off bit for bit."""
+    scene = celbound.Scene()
+    scene.set_world(color=(0, 0, 0), strength=0.0)
+    half = 1500.0
+    p = np.array([[-half, -half, 0], [half, -half, 0], [-half, half, 0], [half, half, 0.0]])
+    m = np.eye(4)
+    m[2, 3] = -0.5
+    scene.add_instance(scene.add_mesh(p, np.array([[0, 1, 3], [0, 3, 2]])), transform=m)
+    scene.add_light("sun", direction=(2.619, 2.146, -4.831), energy=1.3)
+    cam = np.array(
+        [
+            [0.964, 0.186, -0.188, -0.526],
+            [-0.265, 0.679, -0.684, -1.534],
+            [0.0, 0.71, 0.704, 1.713],
+            [0, 0, 0, 1.0],
+        ]
+    )
+    scene.set_camera(transform=cam, lens=21.0, clip_start=0.001, clip_end=1e5)
+    kw = dict(width=96, height=60, bands=8, shadows=True, bounces=0, outline=False)
+    off = render(scene, pruning="off", **kw)
+    exact = render(scene, pruning="exact", **kw)
+    assert_identical(off, exact)
+    assert exact.stats["pixels_proof_slack"] > 0  # the proofs' slack did not hold there

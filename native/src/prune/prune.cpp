@@ -159,17 +159,17 @@ Bounds3 padded(const Bounds3& b) {
 // How far a primary hit computed in float at p, on a ray whose origin has max-norm at most origin_max, may
 // lie from the exact hit: |p − o| ≤ √3 (|p|∞ + |o|∞); 16 ulps of t for the watertight test, 2 of |o| for
 // o + t·d. Also gives |p|∞.
-double primary_hit_error(const vec3& p, float origin_max, double& magnitude) {
+double primary_hit_error(const vec3& p, float origin_max, double& magnitude, double triangle_magnitude = 0.0) {
     const double o = origin_max;
     magnitude = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
-    return (2.0 * o + 16.0 * 1.7320508 * (magnitude + o)) / 16777216.0;
+    return (2.0 * o + 16.0 * 1.7320508 * (std::max(magnitude, triangle_magnitude) + o)) / 16777216.0;
 }
 
 }  // namespace
 
-bool surface_slack_holds(const vec3& p, float origin_max) {
+bool surface_slack_holds(const vec3& p, float origin_max, double triangle_magnitude) {
     double pm;
-    const double error = primary_hit_error(p, origin_max, pm);
+    const double error = primary_hit_error(p, origin_max, pm, triangle_magnitude);
     return error <= kProofSurfaceSlack * 1e-4 * std::max(1.0, pm);
 }
 
@@ -328,13 +328,19 @@ public:
         const bool paper = settings_.mode == PruningMode::Paper;
         const auto& lights = scene_.lights();
         terms_.resize(lights.size());
+        // Which materials under the node receive shadows (Material::receives_shadows): a pixel of one that
+        // does not is lit by every light that reaches it (initial_visibility), whatever a proof says.
+        bool any_receives = false;
+        some_ignore_shadows_ = false;
+        for_each_material(node, [&](const Material& m) { (m.receives_shadows ? any_receives : some_ignore_shadows_) = true; });
         // Per light: 1 counts at both ends (no shadow can take it), -1 unknown (only at the upper end).
         visibility_.resize(lights.size());
         for (std::size_t i = 0; i < lights.size(); ++i) {
             terms_[i] = light_term_bounds(lights[i], box, cone);
-            // Shadow visibility is unknown: a light may add nothing, unless it casts no shadows. The paper's
-            // rule ignores shadows.
-            visibility_[i] = (!shadows || paper || !lights[i].cast_shadows || !(terms_[i].hi > 0.0)) ? 1 : -1;
+            // Shadow visibility is unknown: a light may add nothing, unless it casts no shadows or no
+            // material under the node receives them. The paper's rule ignores shadows.
+            visibility_[i] =
+                (!shadows || paper || !lights[i].cast_shadows || !any_receives || !(terms_[i].hi > 0.0)) ? 1 : -1;
         }
         // The indirect term: the cache's interval over the node (its records that can reach the box over
         // the cone), or the path estimator's global [0, indirect_hi], which the paper's rule ignores.
@@ -473,7 +479,7 @@ private:
                 visibility_[light] = 1;
                 ++stats_->nodes_proven_lit;
                 resolved = true;
-            } else if (v == ShaftVerdict::Shadowed) {
+            } else if (v == ShaftVerdict::Shadowed && !some_ignore_shadows_) {  // else its pixels stay lit
                 visibility_[light] = 0;
                 ++stats_->nodes_proven_shadowed;
                 resolved = true;
@@ -482,20 +488,31 @@ private:
         return resolved;
     }
 
+    // The scene material ids that the node's slots can reach on this instance (kInvalidIndex: the default
+    // material); slots past 64 (high_slots) can reach any of them.
+    template <class Fn>
+    void for_each_material_id(const PruneNode& node, Fn&& fn) const {
+        const auto& map = instance_->material_map;
+        auto material_of_slot = [&](std::uint32_t slot) {
+            return map.empty() ? slot : (slot < map.size() ? map[slot] : kInvalidIndex);
+        };
+        for (std::uint64_t mask = node.slot_mask; mask != 0; mask &= mask - 1)
+            fn(material_of_slot(static_cast<std::uint32_t>(std::countr_zero(mask))));
+        if (node.high_slots) {
+            for (std::uint32_t m = 0; m < scene_.materials().size(); ++m) fn(m);
+            fn(kInvalidIndex);
+        }
+    }
+
+    template <class Fn>
+    void for_each_material(const PruneNode& node, Fn&& fn) const {
+        for_each_material_id(node, [&](std::uint32_t m) { fn(scene_.material(m)); });
+    }
+
     template <class Fn>
     void for_each_rule(const PruneNode& node, Fn&& fn) const {
         const auto& rules = *in_.rules;
-        auto rule_of_slot = [&](std::uint32_t slot) -> const BandRule& {
-            const auto& map = instance_->material_map;
-            const std::uint32_t m = map.empty() ? slot : (slot < map.size() ? map[slot] : kInvalidIndex);
-            return m < rules.size() ? rules[m] : *in_.default_rule;
-        };
-        for (std::uint64_t mask = node.slot_mask; mask != 0; mask &= mask - 1)
-            fn(rule_of_slot(static_cast<std::uint32_t>(std::countr_zero(mask))));
-        if (node.high_slots) {  // slots past 64: any material the instance can reach
-            for (const BandRule& r : rules) fn(r);
-            fn(*in_.default_rule);
-        }
+        for_each_material_id(node, [&](std::uint32_t m) { fn(m < rules.size() ? rules[m] : *in_.default_rule); });
     }
 
     const Scene& scene_;
@@ -513,6 +530,7 @@ private:
     std::vector<std::int8_t> unknown_;  // decidable's copy of visibility_
     std::vector<std::uint32_t> untried_;  // prove_visibility's lights still to prove
     float indirect_lo_ = 0.0f, indirect_hi_ = 0.0f;
+    bool some_ignore_shadows_ = false;  // a material under the node receives no shadows
     std::vector<std::uint32_t> triangles_, stack_;
 };
 

@@ -63,7 +63,10 @@ inline constexpr double kProofSurfaceSlack = 0.25;
 // Whether a primary hit at world point p, on a ray whose origin has magnitude at most origin_max (max
 // norm), lies within the proofs' surface slack of its exact triangle: p = o + t·d rounds by a few ulps of
 // |o| and t·|d| (the watertight test's t by some more), against the slack's kProofSurfaceSlack·1e-4·max(1, |p|∞).
-bool surface_slack_holds(const vec3& p, float origin_max);
+// The watertight test's t rounds by ulps of the hit triangle's coordinates (relative to the origin), not
+// of |p|: triangle_magnitude is the largest of them (max norm, world space, and object space scaled by the
+// instance's ‖matrix‖∞), so that a huge ground triangle seen near the origin does not count as within the slack.
+bool surface_slack_holds(const vec3& p, float origin_max, double triangle_magnitude = 0.0);
 
 // Everything the pass needs from the render.
 struct PruneInputs {

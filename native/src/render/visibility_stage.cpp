@@ -5,6 +5,7 @@
 #include "scene/packet.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <vector>
 
@@ -74,9 +75,36 @@ void store_background(FrameContext& f, std::size_t p) {
     if (f.cache) f.g.leaf[p] = kInvalidIndex;
 }
 
+// The largest coordinate (max norm) of the hit triangle: in world space, and in object space times the
+// instance's ‖matrix‖∞ (what the watertight test's roundings there amount to in the world). `memo` keeps
+// the last triangle's (neighbouring pixels mostly share one).
+struct TriangleMagnitudeMemo {
+    std::uint32_t instance = kInvalidIndex, triangle = kInvalidIndex;
+    double magnitude = 0.0;
+};
+
+double triangle_magnitude(const Scene& scene, const Hit& hit, TriangleMagnitudeMemo& memo) {
+    if (memo.instance == hit.instance && memo.triangle == hit.triangle) return memo.magnitude;
+    const Instance& inst = scene.instances()[hit.instance];
+    const MeshData& d = scene.meshes()[inst.mesh]->data;
+    const uvec3 t = d.triangles[hit.triangle];
+    const glm::dmat4 m(inst.object_to_world);
+    double norm = 0.0;
+    for (int r = 0; r < 3; ++r) norm = std::max(norm, std::abs(m[0][r]) + std::abs(m[1][r]) + std::abs(m[2][r]));
+    double magnitude = 0.0;
+    for (const std::uint32_t v : {t.x, t.y, t.z}) {
+        const glm::dvec3 o(d.positions[v]);
+        const glm::dvec3 w(m * glm::dvec4(o, 1.0));
+        magnitude = std::max({magnitude, std::abs(w.x), std::abs(w.y), std::abs(w.z),
+                              norm * std::max({std::abs(o.x), std::abs(o.y), std::abs(o.z)})});
+    }
+    memo = {hit.instance, hit.triangle, magnitude};
+    return magnitude;
+}
+
 // With pruning, also its hierarchy leaf and whether the proofs' slack holds there (while the surface is at hand).
 void store_primary_hit(FrameContext& f, int x, int y, const Ray& ray, const Hit& hit, const SurfacePoint& surface,
-                       PruneCache::LocateMemo& memo) {
+                       PruneCache::LocateMemo& memo, TriangleMagnitudeMemo& magnitude) {
     const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
     if (f.hulls) f.hull[p] = f.hulls->hull_before(ray, hit);
     if (!hit.found()) {
@@ -91,7 +119,7 @@ void store_primary_hit(FrameContext& f, int x, int y, const Ray& ray, const Hit&
     f.g.material[p] = surface.material;
     if (f.cache) {
         f.g.leaf[p] = f.cache->locate(f.scene, hit.instance, hit.triangle, surface.position, f.origin_max, memo);
-        f.g.slack_holds[p] = surface_slack_holds(surface.position, f.origin_max) ? 1 : 0;
+        f.g.slack_holds[p] = surface_slack_holds(surface.position, f.origin_max, triangle_magnitude(f.scene, hit, magnitude)) ? 1 : 0;
     }
 }
 
@@ -143,6 +171,7 @@ void trace_visibility(FrameContext& f) {
             Hit hits[kMaxPacketRays];
             SurfacePoint surfaces[kMaxPacketRays];
             PruneCache::LocateMemo memo;
+            TriangleMagnitudeMemo magnitude;
             raster::TileSamples samples;
             if (raster) {
                 const auto raster_start = Clock::now();
@@ -165,7 +194,7 @@ void trace_visibility(FrameContext& f) {
                 for (int dy = 0; dy < h; ++dy)
                     for (int dx = 0; dx < w; ++dx) {
                         const std::size_t k = static_cast<std::size_t>(dy) * w + dx;
-                        store_primary_hit(f, bx + dx, by + dy, rays[k], hits[k], surfaces[k], memo);
+                        store_primary_hit(f, bx + dx, by + dy, rays[k], hits[k], surfaces[k], memo, magnitude);
                     }
             });
         },
