@@ -1,5 +1,5 @@
-"""An instancer's ray visibility (Object › Visibility › Ray Visibility of a collection instance): Cycles shows
-an instance only to the rays both its object and its instancer are visible to."""
+"""Ray visibility (Object › Visibility › Ray Visibility): Cycles shows an instance only to the rays both its
+object and its instancer are visible to; Diffuse off, which Celbound does not follow, is reported."""
 
 from __future__ import annotations
 
@@ -36,3 +36,23 @@ out["middle_is_floor"] = int(objects[50, 80]) == int(objects[85, 80])
     assert out["flags"]["Inst1/Box"] == [False, True]
     assert out["flags"]["Inst2/Box"] == [True, False]
     assert out["middle_is_floor"]
+
+
+@needs_bpy
+def test_diffuse_ray_visibility_off_is_reported(tmp_path):
+    out = run_bpy(
+        """
+scene = new_scene(64, 36)
+add_camera(scene, location=(0.0, -8.0, 2.0), target=(0.0, 0.0, 0.0))
+bpy.ops.object.light_add(type="SUN")
+bpy.ops.mesh.primitive_cube_add(); bpy.context.object.name = "Wall"
+bpy.context.object.visible_diffuse = False
+bpy.ops.mesh.primitive_plane_add(size=8.0, location=(0.0, 0.0, -1.0))
+result, desc = core_render(scene)
+out["warnings"] = list(desc.warnings)
+""",
+        tmp_path,
+    )
+    warnings = " | ".join(out["warnings"])
+    assert "Ray Visibility › Diffuse off is not followed ('Wall')" in warnings, warnings
+    assert "Plane" not in warnings, warnings

@@ -61,13 +61,14 @@ def export_instances(
     layer_problems: dict[str, str] = {}
     hair: set[str] = set()
     catchers: set[str] = set()  # Cycles' shadow catchers: drawn as the objects they are
+    no_diffuse: set[str] = set()  # Ray Visibility › Diffuse off: still seen by the bounce
     not_drawn: dict[str, set[str]] = {}
     total = len(depsgraph.objects) if progress is not None else 0
     known_options: dict[int, dict[str, Any]] = {}  # object_options of the instanced objects, by original
     override = getattr(depsgraph.view_layer, "material_override", None)
     light_notes: dict[str, list[str]] = {}
-    # (holdout, indirect only) by object and instancer
-    layer_flags: dict[tuple[int, int], tuple[bool, bool]] = {}
+    # (holdout, indirect only, the instancer's (camera, shadow) ray visibility) by object and instancer
+    layer_flags: dict[tuple[int, int], tuple[bool, bool, tuple[bool, bool]]] = {}
     converted: set[tuple[int, bytes, str]] = set()  # curves, texts, ... exported (_converted_key)
     fogs: dict[int, bool] = {}  # _volume_only by material
     for done, inst in enumerate(depsgraph.object_instances):
@@ -97,6 +98,8 @@ def export_instances(
             continue
         if getattr(ob, "is_shadow_catcher", False):
             catchers.add(ob.name)
+        if not getattr(ob, "visible_diffuse", True):
+            no_diffuse.add(ob.name)
         transform = matrix(inst.matrix_world)
         if ob.type in CONVERTED_TYPES:
             converted.add(_converted_key(ob, transform))
@@ -179,9 +182,13 @@ def export_instances(
         if names:
             warnings.append(f"{what} {'is' if what == 'hair' else 'are'} not drawn ({_listed(names)})")
     if catchers:
-        listed = ", ".join(repr(n) for n in sorted(catchers)[:5]) + (" …" if len(catchers) > 5 else "")
         warnings.append(
-            f"shadow catchers are drawn as ordinary objects ({listed}): Celbound has no shadow catcher"
+            f"shadow catchers are drawn as ordinary objects ({_listed(catchers)}): Celbound has no shadow catcher"
+        )
+    if no_diffuse:
+        warnings.append(
+            f"Ray Visibility › Diffuse off is not followed ({_listed(no_diffuse)}): "
+            "they still reflect light onto other objects"
         )
     return instances, lights
 

@@ -5,8 +5,8 @@
 #include "scene/packet.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <atomic>
+#include <cmath>
 #include <vector>
 
 namespace celbound {
@@ -75,14 +75,14 @@ void store_background(FrameContext& f, std::size_t p) {
     if (f.cache) f.g.leaf[p] = kInvalidIndex;
 }
 
-// The largest coordinate (max norm) of the hit triangle: in world space, and in object space times the
-// instance's ‖matrix‖∞ (what the watertight test's roundings there amount to in the world). `memo` keeps
-// the last triangle's (neighbouring pixels mostly share one).
+// The last triangle's triangle_magnitude (neighbouring pixels mostly share one): one per thread.
 struct TriangleMagnitudeMemo {
     std::uint32_t instance = kInvalidIndex, triangle = kInvalidIndex;
     double magnitude = 0.0;
 };
 
+// The largest coordinate (max norm) of the hit triangle: in world space, and in object space times the
+// instance's ‖matrix‖∞ (what the watertight test's roundings there amount to in the world).
 double triangle_magnitude(const Scene& scene, const Hit& hit, TriangleMagnitudeMemo& memo) {
     if (memo.instance == hit.instance && memo.triangle == hit.triangle) return memo.magnitude;
     const Instance& inst = scene.instances()[hit.instance];
@@ -119,7 +119,8 @@ void store_primary_hit(FrameContext& f, int x, int y, const Ray& ray, const Hit&
     f.g.material[p] = surface.material;
     if (f.cache) {
         f.g.leaf[p] = f.cache->locate(f.scene, hit.instance, hit.triangle, surface.position, f.origin_max, memo);
-        f.g.slack_holds[p] = surface_slack_holds(surface.position, f.origin_max, triangle_magnitude(f.scene, hit, magnitude)) ? 1 : 0;
+        const double size = triangle_magnitude(f.scene, hit, magnitude);
+        f.g.slack_holds[p] = surface_slack_holds(surface.position, f.origin_max, size) ? 1 : 0;
     }
 }
 
