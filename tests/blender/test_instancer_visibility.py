@@ -48,11 +48,19 @@ bpy.ops.object.light_add(type="SUN")
 bpy.ops.mesh.primitive_cube_add(); bpy.context.object.name = "Wall"
 bpy.context.object.visible_diffuse = False
 bpy.ops.mesh.primitive_plane_add(size=8.0, location=(0.0, 0.0, -1.0))
+src = bpy.data.collections.new("Src"); scene.collection.children.link(src)
+bpy.ops.mesh.primitive_uv_sphere_add(location=(0.0, 0.0, 4.0)); ball = bpy.context.object
+scene.collection.objects.unlink(ball); src.objects.link(ball)
+scene.view_layers[0].layer_collection.children["Src"].exclude = True
+inst = bpy.data.objects.new("Balls", None)
+inst.instance_type, inst.instance_collection = "COLLECTION", src
+inst.visible_diffuse = False
+scene.collection.objects.link(inst)
 result, desc = core_render(scene)
 out["warnings"] = list(desc.warnings)
 """,
         tmp_path,
     )
     warnings = " | ".join(out["warnings"])
-    assert "Ray Visibility › Diffuse off is not followed ('Wall')" in warnings, warnings
+    assert "Ray Visibility › Diffuse off is not followed ('Balls', 'Wall')" in warnings, warnings
     assert "Plane" not in warnings, warnings

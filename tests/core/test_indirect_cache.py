@@ -29,6 +29,25 @@ def test_exact_equals_off_with_the_cache(seed, hierarchy, order):
     assert exact.stats["rays_bounce"] == 0 and exact.stats["indirect_probes"] > 0
 
 
+def test_node_bounds_spare_look_ups_and_keep_the_bits_across_frames_and_edits():
+    """A pixel that shades tries its leaf's bounds on the cached indirect term before it looks the cache up
+    (indirect_lookups_saved): exact stays off's bit for bit on a first frame, on a later one that reuses the
+    node results (a camera move), and after a light edit that rebuilds the cache."""
+    bs = bench_scenes.build("pan", quick=True)
+    kw = dict(width=160, height=90, bands=3)
+    saved = 0
+    for step in range(3):
+        if step == 2:
+            bs.scene.add_light("point", position=(1.0, -2.0, 3.0), energy=300.0)
+        bs.set_frame(2 + step)
+        off = render(bs.scene, pruning="off", **kw)
+        exact = render(bs.scene, pruning="exact", **kw)
+        assert_identical(off, exact)
+        assert off.stats["indirect_reused"] == (step == 1) and exact.stats["indirect_reused"]
+        saved += exact.stats["indirect_lookups_saved"]
+    assert saved > 0
+
+
 def _hash(result: celbound.RenderResult) -> str:
     h = hashlib.sha256(result.image.tobytes())
     for name in ("band", "depth", "normal"):

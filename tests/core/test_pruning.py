@@ -577,6 +577,30 @@ def test_a_material_that_receives_no_shadows_is_not_proven_shadowed():
     assert np.sum(exact.passes["prune"][ground] == 0) > 1000  # and pruned there
 
 
+def test_a_mesh_partly_receiving_no_shadows_keeps_both_materials_bands():
+    """One ground mesh of two materials, one of which receives no shadows, under a plane that the proofs
+    show shadows all of it: off shades the one lit and the other shadowed, and exact must too (a node of
+    both materials takes a shadowed verdict for neither)."""
+    scene = celbound.Scene()
+    scene.set_world(color=(0, 0, 0), strength=0.0)
+    receiving = scene.add_material(base_color=(0.8, 0.8, 0.8))
+    no_shadows = scene.add_material(base_color=(0.8, 0.8, 0.8), receives_shadows=False)
+    p, t, _ = prim.plane(4.0, 8)
+    centres = p[t].mean(axis=1)
+    slots = (centres[:, 0] > 0).astype(np.uint32)  # the right half receives no shadows
+    scene.add_instance(scene.add_mesh(p, t, material_indices=slots), materials=[receiving, no_shadows])
+    p, t, _ = prim.plane(40.0, 1)
+    scene.add_instance(scene.add_mesh(p, t), transform=prim.transform((0, 0, 3)), materials=[receiving])
+    scene.add_light("sun", direction=(0, 0, -1), energy=3.0)
+    scene.set_camera(prim.look_at((0, -3, 2), (0, 0, 0)), lens=30.0)
+    kw = dict(width=64, height=48, bands=2, shadows=True, bounces=0, outline=False)
+    off = render(scene, pruning="off", **kw)
+    exact = render(scene, pruning="exact", **kw)
+    assert_identical(off, exact)
+    ground = off.passes["object"] == 0
+    assert set(np.unique(off.passes["band"][ground])) == {0, 1}
+
+
 def test_a_huge_ground_triangle_near_the_camera_keeps_its_shadow_rays_own_answer():
     """One ground quad 3 km across seen from near the origin: the watertight test's rounding scales with the
     triangle's coordinates, so a few of off's shadow rays meet the ground itself. The proofs' slack must

@@ -100,6 +100,10 @@ def export_instances(
             catchers.add(ob.name)
         if not getattr(ob, "visible_diffuse", True):
             no_diffuse.add(ob.name)
+        elif (
+            inst.is_instance and inst.parent is not None and not getattr(inst.parent, "visible_diffuse", True)
+        ):
+            no_diffuse.add(inst.parent.name)  # an instancer's Diffuse off, as Cycles follows it
         transform = matrix(inst.matrix_world)
         if ob.type in CONVERTED_TYPES:
             converted.add(_converted_key(ob, transform))

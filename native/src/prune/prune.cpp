@@ -631,6 +631,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         s.verdicts.sync(scene, receivers);
     }
     auto narrower = [](const QueueItem& a, const QueueItem& b) { return a.width > b.width; };
+    const bool with_cache = inputs.lighting->cache != nullptr;  // open leaves get its bounds (LeafDecision)
     // One worker per thread at a time, from a pool: its tester (with proofs), evaluator and scratch.
     struct Worker {
         std::unique_ptr<ShaftTester> tester;
@@ -701,7 +702,7 @@ PruneStats PruneCache::run(const Scene& scene, const PruneSettings& settings, co
         auto push_children = [&](std::uint32_t n, std::uint8_t open, auto&& push) {
             const PruneNode& node = h.nodes[n];
             if (node.is_leaf() || !pass_splits(node, st.pixels[n])) {  // its pixels shade in full
-                for (int side = 0; side < 2; ++side)
+                for (int side = 0; side < 2 && with_cache; ++side)  // with the node's indirect bounds
                     if (open & (1 << side)) open_nodes.push_back({n, side});
                 return;
             }

@@ -36,7 +36,8 @@ struct PruneStats {
 };
 
 // A pixel's lookup: whether its leaf (on the side the camera sees) lies in a pruned node, and the lower
-// end of that node's lighting interval, whose band is the pixel's band.
+// end of that node's lighting interval, whose band is the pixel's band; pruned or not, the bounds on the
+// cached indirect term there (below).
 struct LeafDecision {
     float lighting_lo = 0.0f;
     bool pruned = false;

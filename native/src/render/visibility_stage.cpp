@@ -75,36 +75,57 @@ void store_background(FrameContext& f, std::size_t p) {
     if (f.cache) f.g.leaf[p] = kInvalidIndex;
 }
 
-// The last triangle's triangle_magnitude (neighbouring pixels mostly share one): one per thread.
-struct TriangleMagnitudeMemo {
-    std::uint32_t instance = kInvalidIndex, triangle = kInvalidIndex;
-    double magnitude = 0.0;
-};
-
-// The largest coordinate (max norm) of the hit triangle: in world space, and in object space times the
-// instance's ‖matrix‖∞ (what the watertight test's roundings there amount to in the world).
-double triangle_magnitude(const Scene& scene, const Hit& hit, TriangleMagnitudeMemo& memo) {
-    if (memo.instance == hit.instance && memo.triangle == hit.triangle) return memo.magnitude;
-    const Instance& inst = scene.instances()[hit.instance];
-    const MeshData& d = scene.meshes()[inst.mesh]->data;
-    const uvec3 t = d.triangles[hit.triangle];
-    const glm::dmat4 m(inst.object_to_world);
-    double norm = 0.0;
-    for (int r = 0; r < 3; ++r) norm = std::max(norm, std::abs(m[0][r]) + std::abs(m[1][r]) + std::abs(m[2][r]));
-    double magnitude = 0.0;
-    for (const std::uint32_t v : {t.x, t.y, t.z}) {
-        const glm::dvec3 o(d.positions[v]);
-        const glm::dvec3 w(m * glm::dvec4(o, 1.0));
-        magnitude = std::max({magnitude, std::abs(w.x), std::abs(w.y), std::abs(w.z),
-                              norm * std::max({std::abs(o.x), std::abs(o.y), std::abs(o.z)})});
+// Whether the proofs' surface slack holds at a primary hit (surface_slack_holds), with the hit triangle's
+// largest coordinate as the magnitude that the watertight test rounds by: in world space, and in object
+// space times the instance's ‖matrix‖∞ (what its roundings there amount to in the world). The instance's
+// bound on it (its mesh's box, both ways) answers first, and only where that fails is the triangle's own
+// computed; the last instance's and triangle's are kept (neighbouring pixels mostly share them): one per
+// thread.
+class SlackTest {
+public:
+    bool holds(const Scene& scene, const Hit& hit, const vec3& p, float origin_max) {
+        const Instance& inst = scene.instances()[hit.instance];
+        const Mesh& mesh = *scene.meshes()[inst.mesh];
+        if (instance_ != hit.instance) {
+            instance_ = hit.instance;
+            triangle_ = kInvalidIndex;
+            m_ = glm::dmat4(inst.object_to_world);
+            norm_ = 0.0;
+            for (int r = 0; r < 3; ++r)
+                norm_ = std::max(norm_, std::abs(m_[0][r]) + std::abs(m_[1][r]) + std::abs(m_[2][r]));
+            instance_bound_ = 0.0;
+            for (int c = 0; c < 8; ++c) {
+                const glm::dvec3 o(c & 1 ? mesh.bounds.hi.x : mesh.bounds.lo.x, c & 2 ? mesh.bounds.hi.y : mesh.bounds.lo.y,
+                                   c & 4 ? mesh.bounds.hi.z : mesh.bounds.lo.z);
+                instance_bound_ = std::max(instance_bound_, magnitude(o));
+            }
+        }
+        if (surface_slack_holds(p, origin_max, instance_bound_)) return true;
+        if (triangle_ != hit.triangle) {
+            triangle_ = hit.triangle;
+            triangle_bound_ = 0.0;
+            const uvec3 t = mesh.data.triangles[hit.triangle];
+            for (const std::uint32_t v : {t.x, t.y, t.z})
+                triangle_bound_ = std::max(triangle_bound_, magnitude(glm::dvec3(mesh.data.positions[v])));
+        }
+        return surface_slack_holds(p, origin_max, triangle_bound_);
     }
-    memo = {hit.instance, hit.triangle, magnitude};
-    return magnitude;
-}
+
+private:
+    // An object-space point's largest coordinate in the world and times the matrix's norm.
+    double magnitude(const glm::dvec3& o) const {
+        const glm::dvec3 w(m_ * glm::dvec4(o, 1.0));
+        return std::max({std::abs(w.x), std::abs(w.y), std::abs(w.z), norm_ * std::max({std::abs(o.x), std::abs(o.y), std::abs(o.z)})});
+    }
+
+    std::uint32_t instance_ = kInvalidIndex, triangle_ = kInvalidIndex;
+    glm::dmat4 m_{1.0};
+    double norm_ = 0.0, instance_bound_ = 0.0, triangle_bound_ = 0.0;
+};
 
 // With pruning, also its hierarchy leaf and whether the proofs' slack holds there (while the surface is at hand).
 void store_primary_hit(FrameContext& f, int x, int y, const Ray& ray, const Hit& hit, const SurfacePoint& surface,
-                       PruneCache::LocateMemo& memo, TriangleMagnitudeMemo& magnitude) {
+                       PruneCache::LocateMemo& memo, SlackTest& slack) {
     const std::size_t p = static_cast<std::size_t>(y) * f.width + x;
     if (f.hulls) f.hull[p] = f.hulls->hull_before(ray, hit);
     if (!hit.found()) {
@@ -119,8 +140,7 @@ void store_primary_hit(FrameContext& f, int x, int y, const Ray& ray, const Hit&
     f.g.material[p] = surface.material;
     if (f.cache) {
         f.g.leaf[p] = f.cache->locate(f.scene, hit.instance, hit.triangle, surface.position, f.origin_max, memo);
-        const double size = triangle_magnitude(f.scene, hit, magnitude);
-        f.g.slack_holds[p] = surface_slack_holds(surface.position, f.origin_max, size) ? 1 : 0;
+        f.g.slack_holds[p] = slack.holds(f.scene, hit, surface.position, f.origin_max) ? 1 : 0;
     }
 }
 
@@ -172,7 +192,7 @@ void trace_visibility(FrameContext& f) {
             Hit hits[kMaxPacketRays];
             SurfacePoint surfaces[kMaxPacketRays];
             PruneCache::LocateMemo memo;
-            TriangleMagnitudeMemo magnitude;
+            SlackTest slack;
             raster::TileSamples samples;
             if (raster) {
                 const auto raster_start = Clock::now();
@@ -195,7 +215,7 @@ void trace_visibility(FrameContext& f) {
                 for (int dy = 0; dy < h; ++dy)
                     for (int dx = 0; dx < w; ++dx) {
                         const std::size_t k = static_cast<std::size_t>(dy) * w + dx;
-                        store_primary_hit(f, bx + dx, by + dy, rays[k], hits[k], surfaces[k], memo, magnitude);
+                        store_primary_hit(f, bx + dx, by + dy, rays[k], hits[k], surfaces[k], memo, slack);
                     }
             });
         },
