@@ -554,16 +554,16 @@ def test_exact_equals_off_under_a_dome_of_huge_coordinates(scale):
     assert_identical(render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw))
 
 
-def test_a_material_that_receives_no_shadows_is_not_proven_shadowed():
-    """A ground whose material receives no shadows, under a plane that the visibility proofs show shadows
-    it: off renders it lit, and exact must too (a shadowed proof counts only for materials that receive
-    shadows)."""
+def _ground_under_a_shadowing_plane(ground: tuple, slots, materials: list) -> tuple:
+    """Renders off and exact (checked bit-identical) of a ground mesh (positions, triangles) with `slots`
+    (material indices or None) and `materials` (their receives_shadows flags) under a plane 3 m up
+    that the visibility proofs show shadows all of it from a sun straight above. Returns (off, the ground's
+    pixels, exact)."""
     scene = celbound.Scene()
     scene.set_world(color=(0, 0, 0), strength=0.0)
-    no_shadows = scene.add_material(base_color=(0.8, 0.8, 0.8), receives_shadows=False)
+    ids = [scene.add_material(base_color=(0.8, 0.8, 0.8), receives_shadows=r) for r in materials]
+    scene.add_instance(scene.add_mesh(*ground, material_indices=slots), materials=ids)
     plain = scene.add_material(base_color=(0.8, 0.8, 0.8))
-    p, t, _ = prim.plane(4.0, 1)
-    scene.add_instance(scene.add_mesh(p, t), materials=[no_shadows])
     p, t, _ = prim.plane(40.0, 1)  # one-sided, above the ground
     scene.add_instance(scene.add_mesh(p, t), transform=prim.transform((0, 0, 3)), materials=[plain])
     scene.add_light("sun", direction=(0, 0, -1), energy=3.0)
@@ -572,7 +572,15 @@ def test_a_material_that_receives_no_shadows_is_not_proven_shadowed():
     off = render(scene, pruning="off", **kw)
     exact = render(scene, pruning="exact", **kw)
     assert_identical(off, exact)
-    ground = off.passes["object"] == 0
+    return off, off.passes["object"] == 0, exact
+
+
+def test_a_material_that_receives_no_shadows_is_not_proven_shadowed():
+    """A ground whose material receives no shadows, under a plane that the visibility proofs show shadows
+    it: off renders it lit, and exact must too (a shadowed proof counts only for materials that receive
+    shadows)."""
+    p, t, _ = prim.plane(4.0, 1)
+    off, ground, exact = _ground_under_a_shadowing_plane((p, t), None, [False])
     assert ground.sum() > 1000 and np.all(off.passes["band"][ground] == 1)  # lit: it receives no shadows
     assert np.sum(exact.passes["prune"][ground] == 0) > 1000  # and pruned there
 
@@ -581,23 +589,9 @@ def test_a_mesh_partly_receiving_no_shadows_keeps_both_materials_bands():
     """One ground mesh of two materials, one of which receives no shadows, under a plane that the proofs
     show shadows all of it: off shades the one lit and the other shadowed, and exact must too (a node of
     both materials takes a shadowed verdict for neither)."""
-    scene = celbound.Scene()
-    scene.set_world(color=(0, 0, 0), strength=0.0)
-    receiving = scene.add_material(base_color=(0.8, 0.8, 0.8))
-    no_shadows = scene.add_material(base_color=(0.8, 0.8, 0.8), receives_shadows=False)
     p, t, _ = prim.plane(4.0, 8)
-    centres = p[t].mean(axis=1)
-    slots = (centres[:, 0] > 0).astype(np.uint32)  # the right half receives no shadows
-    scene.add_instance(scene.add_mesh(p, t, material_indices=slots), materials=[receiving, no_shadows])
-    p, t, _ = prim.plane(40.0, 1)
-    scene.add_instance(scene.add_mesh(p, t), transform=prim.transform((0, 0, 3)), materials=[receiving])
-    scene.add_light("sun", direction=(0, 0, -1), energy=3.0)
-    scene.set_camera(prim.look_at((0, -3, 2), (0, 0, 0)), lens=30.0)
-    kw = dict(width=64, height=48, bands=2, shadows=True, bounces=0, outline=False)
-    off = render(scene, pruning="off", **kw)
-    exact = render(scene, pruning="exact", **kw)
-    assert_identical(off, exact)
-    ground = off.passes["object"] == 0
+    slots = (p[t].mean(axis=1)[:, 0] > 0).astype(np.uint32)  # the right half receives no shadows
+    off, ground, _ = _ground_under_a_shadowing_plane((p, t), slots, [True, False])
     assert set(np.unique(off.passes["band"][ground])) == {0, 1}
 
 

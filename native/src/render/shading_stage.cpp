@@ -191,8 +191,8 @@ void shade_pixels(FrameContext& f) {
                             ++differing;
                     }
                 } else {
-                    KnownVisibility here = known;  // with the pass's bounds on the indirect term (as the packet pass's)
-                    f.bound_indirect(p, here);
+                    KnownVisibility here = known;  // with the pass's bounds on the indirect term
+                    if (!known.terms) f.bound_indirect(p, here);  // (the packet pass set them where it ran)
                     shading = shade_point(f.lighting, s, rule, px, py, f.pruning, scratch, counters, here);
                     ++invocations;
                     if (scratch.proofs_applied > 0) {

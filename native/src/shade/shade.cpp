@@ -151,11 +151,18 @@ IndirectRange indirect_range(const LightingContext& c, const SurfacePoint& surfa
 }
 
 // Whether the branch and bound decides the band from the point's terms alone: the lights not yet tested
-// anywhere in [shadowed, lit], the indirect term anywhere in its range.
+// anywhere in [shadowed, lit], the indirect term anywhere in its range. The range is the prune pass's
+// bounds on the cached value first, where known has them (`by_bound` when they decide), else the cached
+// value, looked up only then; `indirect` is left with the range last tried.
 bool decided_without_rays(const LightingContext& c, const BandRule& rule, const ShadingScratch& scratch,
-                          const IndirectRange& indirect, PointShading& out) {
+                          const SurfacePoint& surface, const KnownVisibility& known, IndirectRange& indirect,
+                          bool& by_bound, PointShading& out) {
     float d_lo, d_hi;
     direct_bounds(scratch.terms.data(), scratch.visible.data(), scratch.terms.size(), d_lo, d_hi);
+    indirect = indirect_range(c, surface, known);
+    by_bound = indirect.bound && decided(rule, c.ambient, d_lo, d_hi, indirect.lo, indirect.hi, out);
+    if (by_bound) return true;
+    if (indirect.bound) indirect = looked_up(c, surface, known);
     return decided(rule, c.ambient, d_lo, d_hi, indirect.lo, indirect.hi, out);
 }
 
@@ -252,14 +259,11 @@ std::uint32_t first_shadow_light(const LightingContext& c, const SurfacePoint& s
     if (!branch_and_bound || c.options.per_light_bands)  // the full evaluation: in light order
         return static_cast<std::uint32_t>(untested - scratch.visible.begin());
     PointShading unused;
-    IndirectRange range = indirect_range(c, surface, known);
-    if (range.bound) {
-        if (decided_without_rays(c, rule, scratch, range, unused)) return kInvalidIndex;
-        range = looked_up(c, surface, known);
-    }
-    if (c.cache) known.indirect = range.lo;
-    if (decided_without_rays(c, rule, scratch, range, unused)) return kInvalidIndex;
-    return largest_untested(scratch);
+    IndirectRange range;
+    bool by_bound;
+    const bool decided_here = decided_without_rays(c, rule, scratch, surface, known, range, by_bound, unused);
+    if (c.cache && !by_bound) known.indirect = range.lo;  // looked up: shade_point takes it
+    return decided_here ? kInvalidIndex : largest_untested(scratch);
 }
 
 PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, const BandRule& rule,
@@ -282,11 +286,10 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     PointShading out;
     auto point_bounds = [&](float& lo, float& hi) { direct_bounds(terms.data(), visible.data(), terms.size(), lo, hi); };
     // The cache is looked up only where the prune pass's bounds on its value do not decide the band.
-    IndirectRange indirect = indirect_range(c, surface, known);
-    const bool by_bound = indirect.bound && decided_without_rays(c, rule, scratch, indirect, out);
-    if (indirect.bound && !by_bound) indirect = looked_up(c, surface, known);
+    IndirectRange indirect;
+    bool by_bound;
     float d_lo, d_hi;
-    if (by_bound || decided_without_rays(c, rule, scratch, indirect, out)) {
+    if (decided_without_rays(c, rule, scratch, surface, known, indirect, by_bound, out)) {
         for (const std::int8_t v : visible) counters.shadow_rays_skipped += v == -1 ? 1 : 0;
         if (with_bounce) counters.bounce_samples_skipped += static_cast<std::uint64_t>(o.bounce_samples);
         counters.indirect_lookups_saved += by_bound ? 1 : 0;
