@@ -73,7 +73,8 @@ celbound_part(raster SOURCES ${SRC}/raster/raster_setup.cpp ${SRC}/raster/raster
 celbound_part(render SOURCES ${SRC}/render/antialias_stage.cpp ${SRC}/render/blend_layers.cpp
               ${SRC}/render/frame_caches.cpp ${SRC}/render/frame_context.cpp ${SRC}/render/lighting_stage.cpp
               ${SRC}/render/lines_stage.cpp ${SRC}/render/region.cpp ${SRC}/render/render.cpp
-              ${SRC}/render/shading_stage.cpp ${SRC}/render/tile_collector.cpp ${SRC}/render/validate.cpp
+              ${SRC}/render/shading_stage.cpp ${SRC}/render/spare_buffers.cpp ${SRC}/render/tile_collector.cpp
+              ${SRC}/render/validate.cpp
               ${SRC}/render/visibility_stage.cpp
               DEPENDS celbound_raster)
 # The whole library: what the bindings, the tests and the fuzzer link.
@@ -112,6 +113,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_shade.cpp
     native/tests/test_shaft.cpp
     native/tests/test_shaft_polytope.cpp
+    native/tests/test_spare_buffers.cpp
     native/tests/test_texture.cpp
     native/tests/test_thread_pool.cpp
     native/tests/test_tile_progress.cpp

@@ -131,13 +131,22 @@ E parse_enum(const std::string& value, const char* name, std::initializer_list<s
     return parse_choice<E>(value, name, options);
 }
 
-// Hands a vector's buffer to numpy without copying; the capsule owns it from then on.
-template <class Scalar, class T, class Allocator>
-py::array to_numpy(std::vector<T, Allocator>&& values, std::vector<py::ssize_t> shape) {
-    using Vector = std::vector<T, Allocator>;
-    auto owner = std::make_unique<Vector>(std::move(values));
-    auto* data = reinterpret_cast<Scalar*>(owner->data());
-    py::capsule capsule(owner.get(), [](void* p) { std::unique_ptr<Vector>(static_cast<Vector*>(p)); });
+// Hands a pass's buffer to numpy without copying; the capsule owns it from then on, and when numpy frees
+// the array, gives it back to the scene's spare buffers for its next renders (while the scene lives).
+template <class Scalar, class T>
+py::array to_numpy(PixelVector<T>&& values, std::vector<py::ssize_t> shape, std::weak_ptr<SpareBuffers> spares) {
+    struct Owner {
+        PixelVector<T> values;
+        std::weak_ptr<SpareBuffers> spares;
+        ~Owner() {
+            if (auto to = spares.lock()) to->give(std::move(values));
+        }
+    };
+    auto owner = std::make_unique<Owner>();
+    owner->values = std::move(values);
+    owner->spares = std::move(spares);
+    auto* data = reinterpret_cast<Scalar*>(owner->values.data());
+    py::capsule capsule(owner.get(), [](void* p) { std::unique_ptr<Owner>(static_cast<Owner*>(p)); });
     owner.release();
     return py::array_t<Scalar>(shape, data, capsule);
 }
@@ -493,15 +502,16 @@ py::tuple render_to_python(BoundScene& scene, const RenderSettings& settings, co
     }
     const auto h = static_cast<py::ssize_t>(r.height);
     const auto w = static_cast<py::ssize_t>(r.width);
+    const std::weak_ptr<SpareBuffers> spares = scene.caches.buffers_handle();
     py::dict passes;
-    passes["depth"] = to_numpy<float>(std::move(r.depth), {h, w});
-    passes["normal"] = to_numpy<float>(std::move(r.normal), {h, w, 3});
-    passes["band"] = to_numpy<std::int32_t>(std::move(r.band), {h, w});
-    passes["outline"] = to_numpy<float>(std::move(r.outline), {h, w});
-    passes["object"] = to_numpy<std::int32_t>(std::move(r.object), {h, w});
-    if (!r.prune.empty()) passes["prune"] = to_numpy<std::int32_t>(std::move(r.prune), {h, w});
-    if (!r.lighting.empty()) passes["lighting"] = to_numpy<float>(std::move(r.lighting), {h, w});
-    return py::make_tuple(to_numpy<float>(std::move(r.image), {h, w, 4}), passes, stats_dict(r.stats));
+    passes["depth"] = to_numpy<float>(std::move(r.depth), {h, w}, spares);
+    passes["normal"] = to_numpy<float>(std::move(r.normal), {h, w, 3}, spares);
+    passes["band"] = to_numpy<std::int32_t>(std::move(r.band), {h, w}, spares);
+    passes["outline"] = to_numpy<float>(std::move(r.outline), {h, w}, spares);
+    passes["object"] = to_numpy<std::int32_t>(std::move(r.object), {h, w}, spares);
+    if (!r.prune.empty()) passes["prune"] = to_numpy<std::int32_t>(std::move(r.prune), {h, w}, spares);
+    if (!r.lighting.empty()) passes["lighting"] = to_numpy<float>(std::move(r.lighting), {h, w}, spares);
+    return py::make_tuple(to_numpy<float>(std::move(r.image), {h, w, 4}, spares), passes, stats_dict(r.stats));
 }
 
 }  // namespace

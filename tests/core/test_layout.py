@@ -42,6 +42,7 @@ PUBLIC = {
     "scene.hpp": "scene",
     "texture.hpp": "scene",
     "frame_caches.hpp": "render",
+    "spare_buffers.hpp": "render",
     "render.hpp": "render",
     "tile_progress.hpp": "render",
 }

@@ -1,10 +1,11 @@
 // What renders of one scene keep from one frame to the next: the prune pass's hierarchies and node
-// results, and the irradiance cache. The render call takes them (render.hpp) and they belong to no part
-// below it, so that the scene knows nothing of pruning or of the cache. Each is used under its mutex, so
-// renders of one scene may run on several threads.
+// results, the irradiance cache, the last G-buffer and spare per-pixel buffers. The render call takes
+// them (render.hpp) and they belong to no part below it, so that the scene knows nothing of pruning or of
+// the cache. Each is used under its mutex, so renders of one scene may run on several threads.
 #pragma once
 
 #include "celbound/geometry.hpp"
+#include "celbound/spare_buffers.hpp"
 
 #include <memory>
 #include <mutex>
@@ -39,6 +40,11 @@ public:
     GBuffer take_gbuffer();
     void keep_gbuffer(GBuffer&& g);
 
+    // Spare pass and scratch buffers (spare_buffers.hpp). Shared: a result's passes may be handed back
+    // after the caches are gone (then they are simply freed).
+    SpareBuffers& buffers() { return *buffers_; }
+    std::weak_ptr<SpareBuffers> buffers_handle() const { return buffers_; }
+
 private:
     std::unique_ptr<PruneCache> prune_;
     std::mutex prune_mutex_;
@@ -46,6 +52,7 @@ private:
     std::mutex indirect_mutex_;
     std::unique_ptr<GBuffer> gbuffer_;
     std::mutex gbuffer_mutex_;
+    std::shared_ptr<SpareBuffers> buffers_ = std::make_shared<SpareBuffers>();
 };
 
 }  // namespace celbound

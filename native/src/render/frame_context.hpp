@@ -6,6 +6,7 @@
 #pragma once
 
 #include "base/thread_pool.hpp"
+#include "celbound/frame_caches.hpp"
 #include "celbound/render.hpp"
 #include "lines/hull.hpp"
 #include "prune/prune.hpp"

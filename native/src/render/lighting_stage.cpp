@@ -30,6 +30,7 @@ float weber_tau(const Scene& scene, const GBuffer& g, float ambient) {
 // Everything that node results depend on, except the camera: a changed signature drops them.
 std::string prune_signature(const Scene& scene, const RenderSettings& s, float tau, std::uint64_t indirect_version) {
     std::string sig;
+    sig.reserve(128);  // past the small-string buffer from the start (the fields below are some 70 bytes)
     auto put = [&sig](const auto& v) { sig.append(reinterpret_cast<const char*>(&v), sizeof(v)); };
     put(scene.content_version());
     put(s.prune.mode);
@@ -127,7 +128,7 @@ void run_prune_pass(FrameContext& f) {
     stats.nodes_proven_shadowed = ps.nodes_proven_shadowed;
     stats.shaft_tests = ps.shaft_tests;
     stats.time_shaft = ps.shaft_seconds;
-    f.result.prune.resize(f.pixels);  // shading writes every pixel
+    f.caches.buffers().take(f.result.prune, f.pixels);  // shading writes every pixel
 }
 
 }  // namespace celbound

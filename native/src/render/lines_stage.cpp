@@ -44,14 +44,17 @@ void draw_outlines(FrameContext& f) {
     const OutlineSettings& outline = f.settings.outline;
     const float line_width = outline_width_pixels(outline, f.settings.height);
     std::atomic<std::uint64_t> reduced{0};  // edge tests that smooth regions cut to the depth test
+    SpareBuffers& buffers = f.caches.buffers();
+    buffers.take(f.result.outline, f.pixels);
     if (!(outline.enabled && line_width > 0.0f)) {
-        f.result.outline.assign(f.pixels, 0.0f);
+        std::fill(f.result.outline.begin(), f.result.outline.end(), 0.0f);
     } else {
         const std::vector<std::uint32_t> style = line_styles(f);
         // Sized, not filled: each job writes its rows of all three (mark_edges the marks, widen_edges the rest).
-        f.result.outline.resize(f.pixels);
-        PixelVector<std::uint8_t> marks(f.pixels);
-        PixelVector<std::uint32_t> line_style(f.pixels);
+        PixelVector<std::uint8_t> marks;
+        PixelVector<std::uint32_t> line_style;
+        buffers.take(marks, f.pixels);
+        buffers.take(line_style, f.pixels);
         const EdgeInputs inputs{f.width,  f.height, f.g.depth,       f.result.normal,     f.result.object,
                                 f.g.material, f.styles, style, f.smooth_region, f.frame.affine_depth};
         const int rows_per_job = 16;
@@ -82,6 +85,8 @@ void draw_outlines(FrameContext& f) {
                 }
             },
             stage_poll(f.poll, 0.975, 1.0));
+        buffers.give(std::move(marks));
+        buffers.give(std::move(line_style));
     }
     for (std::size_t p = 0; p < f.hull.size(); ++p)  // hull pixels are outline pixels too
         if (f.hull[p] != kInvalidIndex) f.result.outline[p] = 1.0f;

@@ -40,12 +40,14 @@ void crop_to_region(FrameContext& f) {
     if (w == f.width && h == f.height) return;
     auto crop = [&](auto& v) {
         if (v.empty()) return;
-        std::remove_reference_t<decltype(v)> out(static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
+        std::remove_reference_t<decltype(v)> out;
+        f.caches.buffers().take(out, static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
         for (int y = 0; y < h; ++y) {
             const auto src = v.begin() + static_cast<std::ptrdiff_t>(y + ry0 - f.y0) * f.width + (rx0 - f.x0);
             std::copy(src, src + w, out.begin() + static_cast<std::ptrdiff_t>(y) * w);
         }
-        v = std::move(out);
+        std::swap(v, out);
+        f.caches.buffers().give(std::move(out));
     };
     crop(f.result.image);
     crop(f.result.depth);

@@ -26,6 +26,7 @@ RenderResult run_frame(FrameContext& f) {
     f.frame = make_camera_frame(f.scene.camera(), f.settings.width, f.settings.height);
     f.tiles = make_tiles(f.width, f.height, f.settings.tile_size);
     f.g = f.caches.take_gbuffer();
+    f.caches.buffers().take(f.g.depth, f.pixels);  // the last frame's went out with its result
     f.g.resize(f.width, f.height);
     build_hulls(f);
 
@@ -58,6 +59,7 @@ RenderResult run_frame(FrameContext& f) {
     stats.bvh_nodes = f.scene.bvh_node_count();
     stats.memory_hierarchy_bytes = f.cache ? f.cache->memory_bytes() : 0;
     f.caches.keep_gbuffer(std::move(f.g));
+    f.caches.buffers().give(std::move(f.smooth_region));
     stats.memory_bytes = f.scene.memory_bytes() + frame_bytes(f.pixels) + stats.memory_hierarchy_bytes +
                          stats.indirect_memory_bytes;
     stats.time_total = seconds_since(start);

@@ -97,17 +97,18 @@ void shade_pixels(FrameContext& f) {
     f.result.width = f.width;
     f.result.height = f.height;
     // Sized, not filled: every pixel is written below, by the thread that shades its tile.
-    f.result.image.resize(f.pixels);
-    f.result.band.resize(f.pixels);
-    f.result.object.resize(f.pixels);
-    f.result.normal.resize(f.pixels);
-    if (f.settings.lighting_pass) f.result.lighting.resize(f.pixels);
+    SpareBuffers& buffers = f.caches.buffers();
+    buffers.take(f.result.image, f.pixels);
+    buffers.take(f.result.band, f.pixels);
+    buffers.take(f.result.object, f.pixels);
+    buffers.take(f.result.normal, f.pixels);
+    if (f.settings.lighting_pass) buffers.take(f.result.lighting, f.pixels);
     if (f.settings.antialias > 0) f.highlights.assign(f.pixels, 0);
     const World& world = f.scene.world();
     f.background = world.transparent ? vec4(0.0f) : vec4(world.color * world.strength, 1.0f);
     const bool paper_verify = f.settings.prune.mode == PruningMode::Paper && f.settings.prune.paper_verify;
     const OutlineSettings& outline = f.settings.outline;
-    if (f.pruning && outline.enabled) f.smooth_region.resize(f.pixels);  // shading writes every pixel
+    if (f.pruning && outline.enabled) buffers.take(f.smooth_region, f.pixels);  // shading writes every pixel
     struct Counts {
         std::atomic<std::uint64_t> shadow{0}, bounce{0}, shadow_skipped{0}, bounce_skipped{0}, lookups_saved{0}, shaded{0},
             invocations{0}, differing{0}, slack{0}, proven{0};
