@@ -16,7 +16,10 @@
 #include <cstring>
 #include <memory>
 #include <span>
+#include <stdexcept>
 #include <string>
+#include <thread>
+#include <vector>
 
 namespace py = pybind11;
 using namespace celbound;
@@ -34,6 +37,45 @@ std::string lower(std::string s) {
 // results and the irradiance cache), as the render call takes them.
 struct BoundScene : Scene {
     FrameCaches caches;
+    // The threads that are rendering this scene now, one entry per render in flight. Read and written only
+    // with the GIL held (render_to_python changes it before it releases the GIL and after it takes it back),
+    // so an edit, which runs with the GIL, never overlaps the start or the end of a render.
+    std::vector<std::thread::id> rendering;
+};
+
+bool rendering_on_this_thread(const BoundScene& s) {
+    return std::find(s.rendering.begin(), s.rendering.end(), std::this_thread::get_id()) != s.rendering.end();
+}
+
+// A render reads the scene without a lock while the GIL is released, and its caches take the scene's content
+// version as their key: an edit while it runs (from its progress, cancel or tiles callback, or from another
+// Python thread) could free what its workers read, or leave caches built from the old content under the new
+// version. Refused instead.
+void refuse_while_rendering(const BoundScene& s, const char* what) {
+    if (!s.rendering.empty())
+        throw std::runtime_error(std::string(what) +
+                                 ": the scene is being rendered; edit it before or after the render, not "
+                                 "during it (from a callback or another thread)");
+}
+
+// The render holds the scene's cache locks on this thread while it calls the callbacks: a second render of
+// the scene, or a look-up of its indirect cache, from one of them would wait for itself.
+void refuse_reentry(const BoundScene& s, const char* what) {
+    if (rendering_on_this_thread(s))
+        throw std::runtime_error(std::string(what) +
+                                 ": the scene is being rendered on this thread (this is a progress, cancel or "
+                                 "tiles callback of its render)");
+}
+
+struct RenderingMark {
+    BoundScene& scene;
+    explicit RenderingMark(BoundScene& s) : scene(s) { scene.rendering.push_back(std::this_thread::get_id()); }
+    ~RenderingMark() {  // with the GIL held: py::gil_scoped_release's scope has ended before
+        auto it = std::find(scene.rendering.begin(), scene.rendering.end(), std::this_thread::get_id());
+        if (it != scene.rendering.end()) scene.rendering.erase(it);
+    }
+    RenderingMark(const RenderingMark&) = delete;
+    RenderingMark& operator=(const RenderingMark&) = delete;
 };
 
 // Converts any array-like to a C-ordered array of T with `columns` columns (0: one-dimensional), naming
@@ -448,7 +490,14 @@ const SettingRow* setting_row(const std::string& key) {
 void set_setting(RenderSettings& s, const std::string& key, const py::handle& value) {
     const SettingRow* row = setting_row(key);
     if (!row) throw py::type_error("RenderSettings: unknown setting '" + key + "'");
-    row->set(s, value, row->name);
+    try {
+        row->set(s, value, row->name);
+    } catch (const py::cast_error&) {
+        // pybind11's own message names neither the setting nor the value ("Unable to cast Python instance
+        // of type <class 'float'> to C++ type '?'", a RuntimeError): say which, as every other bad setting.
+        throw py::type_error("RenderSettings." + key + ": cannot take " + std::string(py::repr(value)) +
+                             " (wrong type, or an integer out of range)");
+    }
 }
 
 py::object get_setting(const RenderSettings& s, const std::string& key) {
@@ -483,7 +532,7 @@ py::tuple render_to_python(BoundScene& scene, const RenderSettings& settings, co
         poll = [&progress, &cancel](double fraction) {
             py::gil_scoped_acquire gil;
             if (!progress.is_none()) progress(fraction);
-            return cancel.is_none() || !py::cast<bool>(cancel());
+            return cancel.is_none() || !static_cast<bool>(py::bool_(cancel()));  // Python truthiness
         };
     }
     // Called on this thread from the core's poll, with the GIL released around the render: take it back.
@@ -495,8 +544,10 @@ py::tuple render_to_python(BoundScene& scene, const RenderSettings& settings, co
             tiles(tiles_to_python(finished), total);
         };
     }
+    refuse_reentry(scene, "render");
     RenderResult r;
     {
+        RenderingMark mark(scene);
         py::gil_scoped_release release;
         r = render(scene, settings, scene.caches, poll, tile_progress);
     }
@@ -539,6 +590,7 @@ PYBIND11_MODULE(_core, m) {
             [](BoundScene& s, const py::object& positions, const py::object& triangles, const py::object& normals,
                const py::object& uvs, const py::object& material_indices, const py::object& colors,
                const py::object& tangents) {
+                refuse_while_rendering(s, "add_mesh");
                 MeshData d;
                 d.positions = rows_of<vec3>(positions, "positions");
                 const auto tri = indices_of(triangles, "triangles", 3, d.positions.size(), "vertex count");
@@ -559,6 +611,7 @@ PYBIND11_MODULE(_core, m) {
             [](BoundScene& s, std::int64_t mesh, const py::object& transform, std::int64_t object_id,
                const py::object& materials, bool casts_shadows, bool outline, float outline_width,
                const py::object& outline_color, bool holdout, bool camera_visible) {
+                refuse_while_rendering(s, "add_instance");
                 if (mesh < 0 || static_cast<std::size_t>(mesh) >= s.meshes().size())
                     bad("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
                         std::to_string(s.meshes().size()) + ")");
@@ -587,6 +640,7 @@ PYBIND11_MODULE(_core, m) {
         .def(
             "set_instance_transform",
             [](BoundScene& s, std::int64_t instance, const py::object& transform) {
+                refuse_while_rendering(s, "set_instance_transform");
                 if (instance < 0 || static_cast<std::size_t>(instance) >= s.instances().size())
                     bad("instance: no instance with id " + std::to_string(instance) + " (the scene has " +
                         std::to_string(s.instances().size()) + ")");
@@ -598,6 +652,7 @@ PYBIND11_MODULE(_core, m) {
         .def(
             "set_instance_mesh",
             [](BoundScene& s, std::int64_t instance, std::int64_t mesh) {
+                refuse_while_rendering(s, "set_instance_mesh");
                 if (instance < 0 || static_cast<std::size_t>(instance) >= s.instances().size())
                     bad("instance: no instance with id " + std::to_string(instance) + " (the scene has " +
                         std::to_string(s.instances().size()) + ")");
@@ -621,6 +676,7 @@ PYBIND11_MODULE(_core, m) {
                const std::string& alpha_mode, float alpha_threshold, const py::object& texture_transform,
                const py::object& band_colors, bool backface_culling, const py::object& emission_texture,
                const py::object& normal_texture, float normal_strength, bool normal_strength_world) {
+                refuse_while_rendering(s, "add_material");
                 Material mat;
                 mat.alpha = alpha;
                 mat.alpha_threshold = alpha_threshold;
@@ -711,6 +767,7 @@ PYBIND11_MODULE(_core, m) {
                const py::object& direction, float angle, float radius, float spot_size, float spot_blend,
                const std::string& shape, float size, float size_y, const py::object& axis_x,
                const py::object& spot_scale, bool cast_shadows) {
+                refuse_while_rendering(s, "add_light");
                 Light l;
                 l.type = parse_enum<LightType>(type, "type",
                                                {{"sun", LightType::Sun},
@@ -744,6 +801,7 @@ PYBIND11_MODULE(_core, m) {
         .def(
             "indirect_light",
             [](BoundScene& s, const py::handle& positions, const py::handle& normals) {
+                refuse_reentry(s, "indirect_light");
                 auto p = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(positions);
                 auto n = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(normals);
                 if (!p || !n || p.ndim() != 2 || p.shape(1) != 3 || n.ndim() != 2 || n.shape(1) != 3 ||
@@ -765,7 +823,13 @@ PYBIND11_MODULE(_core, m) {
         .def(
             "add_irradiance_volume",
             [](BoundScene& s, const py::object& lo, const py::object& hi, const py::object& resolution) {
-                const auto r = resolution.cast<std::vector<int>>();
+                refuse_while_rendering(s, "add_irradiance_volume");
+                std::vector<int> r;
+                try {
+                    r = resolution.cast<std::vector<int>>();
+                } catch (const py::cast_error&) {
+                    bad("add_irradiance_volume: resolution must be three integers (nx, ny, nz)");
+                }
                 if (r.size() != 3) bad("add_irradiance_volume: resolution must be (nx, ny, nz)");
                 return s.add_irradiance_volume(
                     IrradianceVolume{Bounds3{to_vec3(lo, "lo"), to_vec3(hi, "hi")}, glm::ivec3(r[0], r[1], r[2])});
@@ -773,12 +837,13 @@ PYBIND11_MODULE(_core, m) {
             py::arg("lo"), py::arg("hi"), py::arg("resolution"),
             "Where the indirect-light cache places a grid of probes (a Blender Irradiance Volume): the world box "
             "lo..hi and the probe count along each axis. Finer volumes take priority over the automatic grids.")
-        .def("clear_lights", [](BoundScene& s) { s.clear_lights(); },
+        .def("clear_lights", [](BoundScene& s) { refuse_while_rendering(s, "clear_lights"); s.clear_lights(); },
              "Removes every light; meshes, instances, their hierarchies and materials stay (a light edit "
              "without a rebuild: clear_lights, then add_light for each).")
         .def(
             "set_world",
             [](BoundScene& s, const py::object& color, float strength, bool transparent) {
+                refuse_while_rendering(s, "set_world");
                 s.set_world(World{to_vec3(color, "color"), strength, transparent});
             },
             py::arg("color") = py::make_tuple(0.05, 0.05, 0.05), py::arg("strength") = 1.0f,
@@ -788,6 +853,7 @@ PYBIND11_MODULE(_core, m) {
             [](BoundScene& s, const std::string& type, const py::object& transform, float lens, float sensor_width,
                float sensor_height, const std::string& sensor_fit, float shift_x, float shift_y, float ortho_scale,
                float clip_start, float clip_end, float pixel_aspect) {
+                refuse_while_rendering(s, "set_camera");
                 Camera c;
                 c.type = parse_enum<ProjectionType>(type, "type",
                                                     {{"perspective", ProjectionType::Perspective},
@@ -816,6 +882,7 @@ PYBIND11_MODULE(_core, m) {
         .def(
             "set_camera_matrices",
             [](BoundScene& s, const py::object& view, const py::object& projection) {
+                refuse_while_rendering(s, "set_camera_matrices");
                 Camera c;
                 c.type = ProjectionType::Matrices;
                 c.view = to_mat4(view, "view");

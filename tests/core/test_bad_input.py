@@ -528,3 +528,35 @@ def test_pathological_geometry_renders_or_is_refused_without_crashing(case):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, f"child exited with {proc.returncode}: {proc.stderr[-3000:]}"
     assert proc.stdout.startswith(("REFUSED", "RENDERED")), proc.stdout
+
+
+@pytest.mark.parametrize(
+    "setting, value",
+    [
+        ("width", 48.5),
+        ("width", 2**31),
+        ("bands", 2**31),
+        ("seed", -1),
+        ("seed", 2**64),
+        ("region", (0, 0, float("nan"), 4)),
+    ],
+)
+def test_a_setting_of_the_wrong_type_or_range_is_named_in_a_type_error(setting, value):
+    """pybind11's own cast error names neither ("Unable to cast … to C++ type '?'", a RuntimeError)."""
+    with pytest.raises(TypeError, match=rf"RenderSettings\.{setting}: cannot take"):
+        celbound.RenderSettings(**{setting: value})
+    s = celbound.RenderSettings()
+    with pytest.raises(TypeError, match=rf"RenderSettings\.{setting}: cannot take"):
+        setattr(s, setting, value)
+
+
+def test_an_irradiance_volume_resolution_of_non_integers_is_a_value_error():
+    with pytest.raises(ValueError, match="resolution must be three integers"):
+        celbound.Scene().add_irradiance_volume((0, 0, 0), (1, 1, 1), (2.5, 2, 2))
+
+
+def test_cancel_answers_by_python_truthiness():
+    scene = celbound.Scene()
+    with pytest.raises(celbound.CancelledError):
+        celbound.render(scene, celbound.RenderSettings(width=8, height=8), cancel=lambda: "yes")
+    celbound.render(scene, celbound.RenderSettings(width=8, height=8), cancel=lambda: [])
