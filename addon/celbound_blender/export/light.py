@@ -155,7 +155,13 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
         sy = float(np.linalg.norm(transform[:3, 1]))
         shape = compat.area_shape(light)
         size_y = light.size_y if shape in ("rectangle", "ellipse") else light.size
-        data.params = {"shape": shape, "size": float(light.size) * sx, "size_y": float(size_y) * sy}
+        size, size_y = float(light.size) * sx, float(size_y) * sy
+        if shape in ("square", "disk") and abs(size - size_y) > 1e-6 * max(size, size_y):
+            # A non-uniform scale stretches a square into a rectangle and a disk into an ellipse (Cycles).
+            shape = "rectangle" if shape == "square" else "ellipse"
+        data.params = {"shape": shape, "size": size, "size_y": size_y}
+        if not size * size_y > 0.0:  # a light of no area (its size or scale 0) emits nothing, as in Cycles
+            data.energy = 0.0
     else:
         raise ExportError(f"its type {kind} is not supported")
     if not compat.light_normalized(light):
