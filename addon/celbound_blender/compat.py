@@ -83,6 +83,12 @@ def light_casts_shadows(light: Any) -> bool:
     return bool(getattr(light, "use_shadow", True))
 
 
+def light_is_portal(light: Any) -> bool:
+    """Whether an area light is a Cycles light portal (``light.cycles.is_portal``, 3.4 to 5.0): it guides the
+    sampling of the world's light through a window and emits nothing itself."""
+    return light.type == "AREA" and bool(getattr(getattr(light, "cycles", None), "is_portal", False))
+
+
 # Whether Cycles stretches a spot's cone with its object's scale (3.5 on; 3.4's does not, measured).
 SPOT_FOLLOWS_SCALE = VERSION >= (3, 5, 0)
 
@@ -230,9 +236,11 @@ def mix_sockets(node: Any) -> tuple[str, str, Any, Any, Any, bool, bool] | None:
 
 
 def color_attribute(mesh: Any, name: str) -> tuple[Any, str] | None:
-    """(attribute, domain 'POINT' or 'CORNER') of a mesh's colour attribute by name ("" the render colour,
-    else the active one), through ``color_attributes`` (3.2+) or the legacy per-corner ``vertex_colors``.
-    Their ``color`` is linear for byte and float colours alike (3.2+); legacy layers hold sRGB bytes."""
+    """(attribute, domain 'POINT', 'CORNER' or 'FACE') of a mesh's colour attribute by name ("" the render
+    colour, else the active one), through ``color_attributes`` (3.2+) or the legacy per-corner
+    ``vertex_colors``. By name, an Attribute node reads a colour, vector or float attribute of the point,
+    corner or face domain, as Cycles does (a float is grey). Their ``color`` is linear for byte and float
+    colours alike (3.2+); legacy layers hold sRGB bytes."""
     attrs = getattr(mesh, "color_attributes", None)
     if attrs is not None:
         attr = None
@@ -240,12 +248,17 @@ def color_attribute(mesh: Any, name: str) -> tuple[Any, str] | None:
             attr = attrs.get(name)
             if attr is None:
                 other = mesh.attributes.get(name)
-                if other is not None and other.data_type in ("FLOAT_COLOR", "BYTE_COLOR", "FLOAT_VECTOR"):
+                if other is not None and other.data_type in (
+                    "FLOAT_COLOR",
+                    "BYTE_COLOR",
+                    "FLOAT_VECTOR",
+                    "FLOAT",
+                ):
                     attr = other
         elif len(attrs):
             index = getattr(attrs, "render_color_index", -1)
             attr = attrs[index] if 0 <= index < len(attrs) else attrs.active_color
-        if attr is None or attr.domain not in ("POINT", "CORNER"):
+        if attr is None or attr.domain not in ("POINT", "CORNER", "FACE"):
             return None
         return attr, attr.domain
     layers = getattr(mesh, "vertex_colors", None)

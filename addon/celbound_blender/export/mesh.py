@@ -49,14 +49,22 @@ def layer_colors(mesh: Any, layer: str, corner_vertex: np.ndarray | None = None)
         return None
     attr, domain = found
     nl = len(mesh.loops)
-    vector = getattr(attr, "data_type", "") == "FLOAT_VECTOR"
-    width, key = (3, "vector") if vector else (4, "color")
-    count = len(mesh.vertices) if domain == "POINT" else nl
-    values = _get(attr.data, key, count, np.float32, width)[:, :3]
+    data_type = getattr(attr, "data_type", "")
+    width, key = {"FLOAT_VECTOR": (3, "vector"), "FLOAT": (1, "value")}.get(data_type, (4, "color"))
+    count = {"POINT": len(mesh.vertices), "FACE": len(mesh.polygons)}.get(domain, nl)
+    values = _get(attr.data, key, count, np.float32, width).reshape(count, width)
+    values = np.repeat(values, 3, axis=1) if width == 1 else values[:, :3]  # a float reads as grey
     if domain == "POINT":
         if corner_vertex is None:
             corner_vertex = _get(mesh.loops, "vertex_index", nl, np.int32)
         values = values[corner_vertex]
+    elif domain == "FACE":  # each face's value on its corners
+        totals = _get(mesh.polygons, "loop_total", count, np.int32)
+        starts = _get(mesh.polygons, "loop_start", count, np.int32)
+        within = np.arange(int(totals.sum())) - np.repeat(np.cumsum(totals) - totals, totals)
+        corner_face = np.zeros(nl, dtype=np.int64)
+        corner_face[np.repeat(starts, totals) + within] = np.repeat(np.arange(count), totals)
+        values = values[corner_face]
     elif domain == "CORNER_SRGB":
         from .material import srgb_to_linear
 
