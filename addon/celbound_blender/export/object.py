@@ -80,6 +80,8 @@ def export_instances(
                 if getattr(ob, "visible_glossy", False):
                     light_notes.setdefault(ob.name, [GLOSSY_ONLY])
                 continue
+            if compat.light_is_portal(ob.data):  # a Cycles portal emits nothing (the world is uniform here)
+                continue
             try:
                 lights.append(light_export.export_light(ob.data, matrix(inst.matrix_world)))
             except ExportError as exc:
