@@ -62,8 +62,8 @@ celbound_part(scene SOURCES ${SRC}/scene/alpha.cpp ${SRC}/scene/camera.cpp ${SRC
 celbound_part(bounds SOURCES ${SRC}/bounds/float_rounding.cpp ${SRC}/bounds/light_bounds.cpp DEPENDS celbound_scene)
 celbound_part(lighting SOURCES ${SRC}/lighting/direct_light.cpp DEPENDS celbound_bounds)
 celbound_part(indirect SOURCES ${SRC}/indirect/irradiance_cache.cpp DEPENDS celbound_lighting)
-celbound_part(shade SOURCES ${SRC}/shade/highlight.cpp ${SRC}/shade/shade.cpp ${SRC}/shade/tint.cpp
-              ${SRC}/shade/toon.cpp DEPENDS celbound_indirect)
+celbound_part(shade SOURCES ${SRC}/shade/direct_screen.cpp ${SRC}/shade/highlight.cpp ${SRC}/shade/shade.cpp
+              ${SRC}/shade/tint.cpp ${SRC}/shade/toon.cpp DEPENDS celbound_indirect)
 celbound_part(prune SOURCES ${SRC}/prune/hierarchy.cpp ${SRC}/prune/prune.cpp ${SRC}/prune/shaft.cpp
               ${SRC}/prune/shaft_polytope.cpp DEPENDS celbound_shade)
 celbound_part(lines SOURCES ${SRC}/lines/hull.cpp ${SRC}/lines/line_style.cpp ${SRC}/lines/outline.cpp
@@ -102,6 +102,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_hull.cpp
     native/tests/test_irradiance_cache.cpp
     native/tests/test_direct_light.cpp
+    native/tests/test_direct_screen.cpp
     native/tests/test_light.cpp
     native/tests/test_tint.cpp
     native/tests/test_light_bounds.cpp

@@ -5,10 +5,12 @@
 #include "bounds/light_bounds.hpp"
 #include "geometry/sampling.hpp"
 #include "indirect/irradiance_cache.hpp"
+#include "shade/direct_screen.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace celbound {
 
@@ -234,10 +236,12 @@ void point_terms(const LightingContext& c, const SurfacePoint& surface, ShadingS
 
 namespace {
 
-// The branch and bound's ray order: light a's shadow ray before b's when its term is larger (equal terms
-// in light order, as the stable sort in shade_point and the scan below keep them).
+// The branch and bound's ray order: light a's shadow ray before b's when its term is larger, equal terms
+// in light order. A NaN term counts as −∞: the order is strict and total, as std::sort needs.
 bool ray_before(const std::vector<LightTerm>& terms, std::uint32_t a, std::uint32_t b) {
-    return terms[a].value > terms[b].value;
+    auto key = [](float v) { return std::isnan(v) ? -std::numeric_limits<float>::infinity() : v; };
+    const float ka = key(terms[a].value), kb = key(terms[b].value);
+    return ka > kb || (ka == kb && a < b);
 }
 
 // The untested light the branch and bound casts its first ray to; kInvalidIndex where every light is known.
@@ -303,15 +307,20 @@ PointShading shade_point(const LightingContext& c, const SurfacePoint& surface, 
     order.clear();
     for (std::uint32_t i = 0; i < lights.size(); ++i)
         if (visible[i] == -1) order.push_back(i);
-    for (std::size_t k = 1; k < order.size(); ++k)  // insertion sort: stable, no allocation, few lights
-        for (std::size_t j = k; j > 0 && ray_before(terms, order[j], order[j - 1]); --j)
-            std::swap(order[j], order[j - 1]);
+    std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return ray_before(terms, a, b); });
+    // With many lights, the bounds' test runs only where a running sum says it may pass (direct_screen.hpp).
+    std::optional<DirectScreen> screen;
+    if (order.size() >= DirectScreen::kMinLights) screen.emplace(rule, c.ambient, terms, visible, indirect.lo, indirect.hi);
     bool cast_shadow = false;
     for (std::size_t k = 0; k < order.size(); ++k) {
         const std::uint32_t i = order[k];
         ++counters.shadow_rays;
         cast_shadow = true;
         visible[i] = visible_at(scene, surface, terms[i], i, known) ? 1 : 0;
+        if (screen) {
+            screen->tested(terms[i].value, visible[i] == 1);
+            if (!screen->may_decide()) continue;
+        }
         point_bounds(d_lo, d_hi);
         if (decided(rule, c.ambient, d_lo, d_hi, indirect.lo, indirect.hi, out)) {
             counters.shadow_rays_skipped += order.size() - k - 1;
