@@ -23,18 +23,15 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
     if world is None:
         return WorldData(color=(0.0, 0.0, 0.0), strength=1.0, transparent=transparent)
     tree = compat.world_node_tree(world)
-    fog = [VOLUME_NOTE] if tree is not None and _has_volume(tree) else []
+    notes = [VOLUME_NOTE] if tree is not None and _has_volume(tree) else []
     if tree is not None:
-        background, reached = _background_node(tree)
-        if background is None and not reached[0].startswith(GROUP_NOTE):
+        background, reached, black = _background_node(tree)
+        notes += reached
+        if black:
             return WorldData(
-                color=(0.0, 0.0, 0.0),
-                strength=1.0,
-                transparent=transparent,
-                warning=_warning(world, [*fog, *reached]),
+                color=(0.0, 0.0, 0.0), strength=1.0, transparent=transparent, warning=_warning(world, notes)
             )
-        fog = [*fog, *reached] if background is None else fog  # a node group: the world's colour below
-        if background is not None:
+        if background is not None:  # else a node group: the world's colour below
             color = background.inputs["Color"]
             strength = background.inputs["Strength"]
             mean = _environment_mean(color, textures or image_pixels)
@@ -46,7 +43,6 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
                 if s.is_linked and not (s is color and mean is not None) and folded[s.name] is None
             ]
             sources = ", ".join(f"{s.name} from {s.links[0].from_node.name!r}" for s in linked)
-            notes = [*fog, *reached]
             if mean is not None:
                 notes.append(
                     f"its Environment Texture renders as the image's mean colour over the sphere "
@@ -71,7 +67,6 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
                 warning=_warning(world, notes),
             )
     color = tuple(world.color)[:3]
-    notes = list(fog)
     if nonnegative(color) != color:
         notes.append(f"its colour {color} is not finite and non-negative: 0 there")
     return WorldData(
@@ -83,9 +78,6 @@ def _warning(world: Any, notes: list[str]) -> str | None:
     """The report's line for the world's notes, or None without any."""
     return f"world {world.name!r}: " + "; ".join(notes) if notes else None
 
-
-# How the notes on a node group in the World Output's Surface begin (not followed: the viewport colour).
-GROUP_NOTE = "the node group in its World Output's Surface"
 
 # A World Output's Volume (fog over the whole scene, a Principled Volume or Volume Scatter).
 VOLUME_NOTE = "its Volume (fog over the scene) is not rendered"
@@ -132,27 +124,33 @@ def _describe(color: np.ndarray, strength: np.ndarray) -> str:
     return f"colour ({r:.2f}, {g:.2f}, {b:.2f}), strength {float(strength[0]):.2f}"
 
 
-def _background_node(tree: Any) -> tuple[Any, list[str]]:
+def _background_node(tree: Any) -> tuple[Any, list[str], bool]:
     """The Background (or Emission: Cycles lights a world with either) that the active World Output's
-    Surface reaches through Reroutes and Mix and Add Shaders (:func:`.node_tree.surface_shaders`), and the
-    report's notes on it. Where the Surface reaches several, the one of the largest weight is used and the
-    notes say so; (None, [why]) where it is unlinked or reaches none: the world is black and lights
-    nothing, as in Cycles."""
+    Surface reaches through Reroutes and Mix and Add Shaders (:func:`.node_tree.surface_shaders`), the
+    report's notes on it, and whether the world is black. Where the Surface reaches several, the one of the
+    largest weight is used and the notes say so; (None, [why], True) where it is unlinked or reaches none:
+    the world is black and lights nothing, as in Cycles; (None, [why], False) where it reaches only node
+    groups, which are not followed (the world's viewport colour is used)."""
     outputs = [n for n in tree.nodes if n.type == "OUTPUT_WORLD"]
     outputs.sort(key=lambda n: not getattr(n, "is_active_output", False))  # the active one, as Cycles
     surface = outputs[0].inputs.get("Surface") if outputs else None
     if surface is None:
-        return None, ["it has no World Output: black, as in Cycles"]
+        return None, ["it has no World Output: black, as in Cycles"], True
     shaders = list(surface_shaders(surface)) if surface.is_linked else []
     lit = [(n, w) for n, w in shaders if n.type in ("BACKGROUND", "EMISSION") and not n.mute]
     groups = [n for n, _ in shaders if n.type == "GROUP"]
     if not lit and groups:
         names = ", ".join(repr(getattr(g.node_tree, "name", g.name)) for g in groups)
-        return None, [f"{GROUP_NOTE} ({names}) is not followed (the world's viewport colour is used)"]
+        note = f"the node group in its World Output's Surface ({names}) is not followed (the world's viewport colour is used)"
+        return None, [note], False
     if not lit:
-        return None, ["nothing that emits reaches its World Output's Surface: black, as in Cycles"]
+        return None, ["nothing that emits reaches its World Output's Surface: black, as in Cycles"], True
     best = max(lit, key=lambda nw: nw[1])[0]  # max keeps the first of a tie
     if len(shaders) == 1:
-        return best, []
+        return best, [], False
     names = ", ".join(repr(n.name) for n, _ in shaders[:5]) + (" …" if len(shaders) > 5 else "")
-    return best, [f"its Surface mixes shaders ({names}); Celbound takes one world colour, {best.name!r}"]
+    return (
+        best,
+        [f"its Surface mixes shaders ({names}); Celbound takes one world colour, {best.name!r}"],
+        False,
+    )
