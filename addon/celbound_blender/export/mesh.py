@@ -40,10 +40,19 @@ def _quantized(values: np.ndarray, step: float) -> bytes:
         return np.round(values.astype(np.float64) / step).astype(np.int64).tobytes()
 
 
+def corner_faces(mesh: Any) -> np.ndarray:
+    """(corners,) the face of each corner: a face's corners are contiguous, the faces' in turn."""
+    nf = len(mesh.polygons)
+    starts = _get(mesh.polygons, "loop_start", nf, np.int32)
+    totals = _get(mesh.polygons, "loop_total", nf, np.int32)
+    order = np.argsort(starts, kind="stable")
+    return np.repeat(order, totals[order])
+
+
 def layer_colors(mesh: Any, layer: str, corner_vertex: np.ndarray | None = None) -> np.ndarray | None:
     """(corners, 3) linear RGB of the colour attribute ``layer`` ("" the render colour), or None where the mesh
-    has no such attribute. Point-domain colours are spread to the corners; legacy (pre-3.2) sRGB byte layers
-    are made linear."""
+    has no such attribute. Point- and face-domain values are spread to the corners; legacy (pre-3.2) sRGB
+    byte layers are made linear."""
     found = compat.color_attribute(mesh, layer)
     if found is None:
         return None
@@ -58,13 +67,8 @@ def layer_colors(mesh: Any, layer: str, corner_vertex: np.ndarray | None = None)
         if corner_vertex is None:
             corner_vertex = _get(mesh.loops, "vertex_index", nl, np.int32)
         values = values[corner_vertex]
-    elif domain == "FACE":  # each face's value on its corners
-        totals = _get(mesh.polygons, "loop_total", count, np.int32)
-        starts = _get(mesh.polygons, "loop_start", count, np.int32)
-        within = np.arange(int(totals.sum())) - np.repeat(np.cumsum(totals) - totals, totals)
-        corner_face = np.zeros(nl, dtype=np.int64)
-        corner_face[np.repeat(starts, totals) + within] = np.repeat(np.arange(count), totals)
-        values = values[corner_face]
+    elif domain == "FACE":
+        values = values[corner_faces(mesh)]
     elif domain == "CORNER_SRGB":
         from .material import srgb_to_linear
 
@@ -95,10 +99,7 @@ def corner_colors(
         return through(layer_colors(mesh, colors[0], corner_vertex), nl, 0)  # type: ignore[arg-type]
     nf = len(mesh.polygons)
     slot = np.clip(_get(mesh.polygons, "material_index", nf, np.int32), 0, len(colors) - 1)
-    starts = _get(mesh.polygons, "loop_start", nf, np.int32)
-    totals = _get(mesh.polygons, "loop_total", nf, np.int32)
-    order = np.argsort(starts, kind="stable")  # a face's corners are contiguous, the faces' in turn
-    corner_slot = np.repeat(slot[order], totals[order])
+    corner_slot = slot[corner_faces(mesh)]
     out = np.ones((nl, 3), np.float32)
     read: dict[str, np.ndarray | None] = {}  # each layer once, however many slots read it
     for s, name in enumerate(colors):
