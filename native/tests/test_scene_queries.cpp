@@ -527,6 +527,16 @@ TEST(SceneInput, RejectsMalformedMeshesAndTransforms) {
     mat4 bad(1.0f);
     bad[3][0] = kInfinity;
     EXPECT_THROW(scene.add_instance(m, bad, 0, {}), InvalidArgument);
+    // A projective last row: points would go to the world by the upper 3 x 4, rays back by the whole
+    // inverse, two different maps (the fuzzer's exact != off).
+    mat4 projective(1.0f);
+    projective[0].w = 0.25f;
+    EXPECT_THROW(scene.add_instance(m, projective, 0, {}), InvalidArgument);
+    projective = mat4(2.0f);  // w = 2: a uniform scale of 1/2 to a renderer that divides, 2 to one that does not
+    EXPECT_THROW(scene.add_instance(m, projective, 0, {}), InvalidArgument);
+    const auto kept = scene.add_instance(m, mat4(1.0f), 0, {});
+    EXPECT_THROW(scene.set_instance_transform(kept, projective), InvalidArgument);
+    EXPECT_EQ(scene.instances()[kept].object_to_world, mat4(1.0f));
 }
 
 }  // namespace

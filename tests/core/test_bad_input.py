@@ -230,8 +230,10 @@ def test_instance_of_missing_mesh(mesh_id):
         np.eye(4)[:3],
         np.full((4, 4), np.nan),
         np.array([[1, 0, 0, np.inf], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]),
+        np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0.5, 0, 0, 1]]),
+        np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 2]]),
     ],
-    ids=["3x3", "3x4", "nan", "inf"],
+    ids=["3x3", "3x4", "nan", "inf", "projective", "w=2"],
 )
 def test_bad_instance_transform(transform):
     scene = world_scene()

@@ -35,8 +35,10 @@ Geometry = Callable[[Any, Any, "str | None"], Any]
 
 def matrix(m: Any) -> np.ndarray:
     """A 4 × 4 mathutils Matrix as float64 (its rows unpacked: numpy's sequence protocol over a Matrix
-    costs five times as much, per instance of a scatter of thousands)."""
-    return np.array([*m[0], *m[1], *m[2], *m[3]], dtype=np.float64).reshape(4, 4)
+    costs five times as much, per instance of a scatter of thousands). Its last row is taken as
+    (0, 0, 0, 1), as Cycles takes an object's transform (3 × 4): a script can set any 4 × 4, and the core
+    refuses a projective one."""
+    return np.array([*m[0], *m[1], *m[2], 0.0, 0.0, 0.0, 1.0], dtype=np.float64).reshape(4, 4)
 
 
 def export_instances(

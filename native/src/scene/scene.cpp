@@ -45,6 +45,11 @@ void place(Instance& inst, const mat4& object_to_world) {
     for (int c = 0; c < 4; ++c)
         if (!all_finite(vec3(object_to_world[c])) || !std::isfinite(object_to_world[c].w))
             throw InvalidArgument("transform: contains NaN or infinite values");
+    // Points go to the world by the upper 3 × 4 (as Blender's renderers take an object's matrix), rays to
+    // the object by the inverse of the whole: they are one map only where the last row is (0, 0, 0, 1).
+    if (object_to_world[0].w != 0.0f || object_to_world[1].w != 0.0f || object_to_world[2].w != 0.0f ||
+        object_to_world[3].w != 1.0f)
+        throw InvalidArgument("transform: the last row must be (0, 0, 0, 1) (an affine map; projective ones are not taken)");
     const mat3 linear(object_to_world);
     const float det = glm::determinant(linear);
     if (!(std::abs(det) > 0.0f) || !std::isfinite(det))
