@@ -403,6 +403,13 @@ def test_huge_resolution_is_refused_without_crashing():
         (dict(lens=0.0), "lens"),
         (dict(lens=-50.0), "lens"),
         (dict(type="orthographic", ortho_scale=0.0), "ortho_scale"),
+        # Positive but denormal: the projection overflows, and rasterised and traced visibility part.
+        (dict(lens=1e-39), "lens"),
+        (dict(sensor_width=1.5e-39), "sensor_width"),
+        (dict(sensor_height=1e-39, sensor_fit="vertical"), "sensor_height"),
+        (dict(pixel_aspect=5.8e-39), "pixel_aspect"),
+        (dict(pixel_aspect=1e5), "pixel_aspect"),
+        (dict(type="orthographic", ortho_scale=1e-30), "ortho_scale"),
         (dict(transform=np.full((4, 4), np.nan)), "transform"),
         (dict(transform=np.eye(3)), "transform"),
     ],

@@ -15,6 +15,8 @@ void require(bool ok, const char* what) {
     if (!ok) throw InvalidArgument(std::string("camera: ") + what);
 }
 
+bool in_range(float v, float lo, float hi) { return v >= lo && v <= hi; }  // false for NaN
+
 bool finite_matrix(const mat4& m) {
     for (int c = 0; c < 4; ++c)
         if (!all_finite(vec3(m[c])) || !std::isfinite(m[c].w)) return false;
@@ -30,17 +32,20 @@ Camera validated(Camera camera) {
     const vec3 zero(0.0f);
     const mat3 axes(unit_vector(linear[0], zero), unit_vector(linear[1], zero), unit_vector(linear[2], zero));
     require(std::abs(glm::determinant(axes)) > 1e-6f, "transform must not be singular");
-    require(std::isfinite(camera.lens) && camera.lens > 0.0f, "lens must be positive");
-    require(std::isfinite(camera.sensor_width) && camera.sensor_width > 0.0f, "sensor_width must be positive");
-    require(std::isfinite(camera.sensor_height) && camera.sensor_height > 0.0f, "sensor_height must be positive");
+    // Bounded, not only positive: their ratios make the projection, and a lens or sensor of 1e-39 mm (or a
+    // pixel aspect of 1e-39) overflows it, where rasterised and traced visibility part. The bounds hold
+    // Blender's ranges (lens and sensor from 1 mm, ortho_scale from 0.001, pixel aspect 1/200 to 200).
+    require(in_range(camera.lens, 1e-3f, 1e6f), "lens must be positive, from 0.001 to 1e6 (mm)");
+    require(in_range(camera.sensor_width, 1e-3f, 1e6f), "sensor_width must be positive, from 0.001 to 1e6 (mm)");
+    require(in_range(camera.sensor_height, 1e-3f, 1e6f), "sensor_height must be positive, from 0.001 to 1e6 (mm)");
     require(std::isfinite(camera.shift_x) && std::isfinite(camera.shift_y), "shift must be finite");
-    require(std::isfinite(camera.ortho_scale) && camera.ortho_scale > 0.0f, "ortho_scale must be positive");
+    require(in_range(camera.ortho_scale, 1e-6f, 1e9f), "ortho_scale must be positive, from 1e-6 to 1e9");
     require(std::isfinite(camera.clip_start) && std::isfinite(camera.clip_end) && camera.clip_start >= 0.0f &&
                 camera.clip_end > camera.clip_start,
             "clip range must satisfy 0 <= clip_start < clip_end");
     require(camera.type != ProjectionType::Perspective || camera.clip_start > 0.0f,
             "clip_start must be positive for a perspective camera");
-    require(std::isfinite(camera.pixel_aspect) && camera.pixel_aspect > 0.0f, "pixel_aspect must be positive");
+    require(in_range(camera.pixel_aspect, 1e-3f, 1e3f), "pixel_aspect must be positive, from 0.001 to 1000");
     if (camera.type == ProjectionType::Matrices) {
         require(finite_matrix(camera.view) && finite_matrix(camera.projection), "matrices must be finite");
         require(std::abs(glm::determinant(camera.projection * camera.view)) > 0.0f,
