@@ -139,8 +139,10 @@ option(CELBOUND_FUZZ "Build the libFuzzer target celbound_fuzz_render (clang onl
 # "undefined" group but not GCC's; name it so both compilers check it.
 set(CELBOUND_SANITIZER_FLAGS -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
                              -fno-omit-frame-pointer -g)
+# Both also fill new pixels with NaN / 0xA5 (pixel_buffer.hpp), so a pixel a stage forgets to write shows.
 if(CELBOUND_SANITIZE)
   target_compile_options(celbound_flags INTERFACE ${CELBOUND_SANITIZER_FLAGS})
+  target_compile_definitions(celbound_flags INTERFACE CELBOUND_POISON_PIXELS)
   target_link_options(celbound_flags INTERFACE ${CELBOUND_SANITIZER_FLAGS})
   # A program that leaks on purpose: scripts/test_sanitizers.sh runs it to learn whether LeakSanitizer
   # works on this machine (it needs ptrace), so that a missing leak check is said, not silently skipped.
@@ -159,6 +161,7 @@ if(CELBOUND_FUZZ)
   # The library gets coverage instrumentation (fuzzer-no-link) and the sanitizers; the target links libFuzzer.
   set(CELBOUND_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
   target_compile_options(celbound_flags INTERFACE ${CELBOUND_FUZZ_FLAGS} -fsanitize=fuzzer-no-link)
+  target_compile_definitions(celbound_flags INTERFACE CELBOUND_POISON_PIXELS)
   target_link_options(celbound_flags INTERFACE ${CELBOUND_FUZZ_FLAGS})
   add_executable(celbound_fuzz_render native/fuzz/fuzz_render.cpp)
   target_link_libraries(celbound_fuzz_render PRIVATE celbound)
