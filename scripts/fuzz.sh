@@ -9,6 +9,8 @@
 #   CELBOUND_FUZZ_JOBS     parallel fuzzing processes (default 1)
 #   CELBOUND_FUZZ_ORACLES  1: also check exact pruning == pruning off, and independence of thread count,
 #                          tile size, packets (one ray at a time) and visibility (raster against rays)
+#   CELBOUND_FUZZ_SEED     libFuzzer's -seed with one job (default 1: a fixed seed, so that a run repeats as far
+#                          as the threads' timing lets it; 0 picks one at random, to explore)
 #   CELBOUND_FUZZ_ARGS     extra libFuzzer arguments
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -72,8 +74,8 @@ WORK=$BUILD/corpus
 rm -rf "$WORK"
 mkdir -p "$WORK"
 LOG=$BUILD/fuzz.log
-PARALLEL=()
-if [ "$JOBS" -gt 1 ]; then PARALLEL=(-jobs="$JOBS" -workers="$JOBS"); fi  # each job logs to fuzz-N.log
+PARALLEL=(-seed="${CELBOUND_FUZZ_SEED:-1}")
+if [ "$JOBS" -gt 1 ]; then PARALLEL=(-jobs="$JOBS" -workers="$JOBS"); fi  # each job logs to fuzz-N.log (own seeds)
 set +e
 "$FUZZER" "$WORK" "$CORPUS" "${LIMITS[@]}" -max_total_time="$SECONDS_TOTAL" -max_len=4096 -print_final_stats=1 \
   "${PARALLEL[@]}" -artifact_prefix="$CRASHES/" ${CELBOUND_FUZZ_ARGS:-} >"$LOG" 2>&1
@@ -83,6 +85,8 @@ if [ "$JOBS" -gt 1 ]; then cat fuzz-*.log >>"$LOG" 2>/dev/null && rm -f fuzz-*.l
 grep -E "^INFO: (Seed|Loaded|-max_len)|INITED|DONE|^stat::" "$LOG" || true
 if [ "$rc" -ne 0 ]; then
   tail -n 100 "$LOG" >&2
+  # Said again last, where a shortened log keeps it: the seed that repeats the run, and what broke.
+  grep -E "^INFO: Seed|BUG:|ERROR:|runtime error|Test unit written" "$LOG" | head -n 8 >&2 || true
   echo "fuzz: FAILED (exit $rc); the input is in $CRASHES/ (see 'Test unit written to' above)." >&2
   echo "fuzz: reproduce with: $FUZZER $CRASHES/<file>  (or build/asan/celbound_fuzz_replay <file>)" >&2
   exit "$rc"

@@ -12,8 +12,9 @@
 //               index: u8; 255 is the out-of-range index nv, else u8 % max(nv, 1)
 //   1 instance  mesh:u8%(meshes+1)  transform  object_id:u8 (<128: -1, else u8-128)
 //               map_count:u8%5  map_count×u8%20
-//               transform: kind:u8%4; 0 identity; 1 TRS; 2 16×real(3) row-major; 3 TRS × the transform of
-//               the previous instance (an instance of an instance, flattened)
+//               transform: kind:u8%4; 0 identity; 1 TRS; 2 16×real(3) row-major, the last row then set to
+//               0 0 0 1 (the core refuses projective ones; unit tests check that); 3 TRS × the transform of the
+//               previous instance (an instance of an instance, flattened)
 //               TRS: translation 3×real(4), axis 3×real(1), angle real(4), scale 3×real(2)
 //   2 material  base 3×unit·1.5  shade 3×unit·1.5  bands:u8%5  thresholds: n:u8%4, sorted:u8&1, n×real(1.5)
 //               texture:u8&1 [w:u8%5 h:u8%5 w·h×(4×unit)]  outline:u8&1  outline_width:positive(0,4)
@@ -55,6 +56,7 @@
 #include "celbound/render.hpp"
 #include "celbound/scene.hpp"
 
+#include <glm/gtc/matrix_access.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
@@ -67,6 +69,7 @@
 #include <exception>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace {
@@ -288,7 +291,10 @@ struct Fuzz {
         switch (in.u8() % 4) {
             case 0: break;
             case 1: m = read_trs(in); break;
-            case 2: m = in.raw_matrix(3.0f); break;
+            case 2:
+                m = in.raw_matrix(3.0f);
+                m = glm::row(m, 3, vec4(0.0f, 0.0f, 0.0f, 1.0f));
+                break;
             default: m = read_trs(in) * last_instance; break;
         }
         const std::uint8_t id_byte = in.u8();
@@ -525,12 +531,47 @@ struct Fuzz {
         }
     }
 
-    static bool same(const RenderResult& a, const RenderResult& b) {
-        auto eq = [](const auto& x, const auto& y) {
-            return x.size() == y.size() && (x.empty() || std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0);
+    template <class T>
+    static std::string describe(const T& v) {
+        char text[128];
+        if constexpr (std::is_arithmetic_v<T>) {
+            std::snprintf(text, sizeof text, "%.9g", static_cast<double>(v));
+        } else {
+            std::string list;
+            for (int i = 0; i < v.length(); ++i) {
+                if (i > 0) list += ' ';
+                list += describe(v[i]);
+            }
+            return "(" + list + ")";
+        }
+        return text;
+    }
+
+    // Empty where a and b are the same bits, else which pass differs first and at which pixel.
+    static std::string difference(const RenderResult& a, const RenderResult& b) {
+        std::string what;
+        auto compare = [&](const char* name, const auto& x, const auto& y) {
+            if (!what.empty()) return;
+            if (x.size() != y.size()) {
+                what = std::string(name) + " pass sizes differ";
+                return;
+            }
+            for (std::size_t p = 0; p < x.size(); ++p)
+                if (std::memcmp(&x[p], &y[p], sizeof(x[p])) != 0) {
+                    const auto w = static_cast<std::size_t>(std::max(a.width, 1));
+                    what = std::string(name) + " pass differs first at pixel (" + std::to_string(p % w) + ", " +
+                           std::to_string(p / w) + "): " + describe(x[p]) + " against " + describe(y[p]);
+                    return;
+                }
         };
-        return eq(a.image, b.image) && eq(a.band, b.band) && eq(a.depth, b.depth) && eq(a.normal, b.normal) &&
-               eq(a.object, b.object) && eq(a.outline, b.outline) && eq(a.lighting, b.lighting);
+        compare("image", a.image, b.image);
+        compare("band", a.band, b.band);
+        compare("depth", a.depth, b.depth);
+        compare("normal", a.normal, b.normal);
+        compare("object", a.object, b.object);
+        compare("outline", a.outline, b.outline);
+        compare("lighting", a.lighting, b.lighting);
+        return what;
     }
 
     // The same work per pixel: the prune pass image and the ray counts (which thread, tile or packet traced
@@ -575,12 +616,14 @@ struct Fuzz {
         // and rasterized visibility against traced rays
         other.visibility = s.visibility == Visibility::Rays ? Visibility::Raster : Visibility::Rays;
         const RenderResult again = render(scene, other, caches);
-        check(same(r, again), "the image depends on the thread count, tile size, packets or visibility");
+        const std::string changed = difference(r, again);
+        check(changed.empty(), "the image depends on the thread count, tile size, packets or visibility: " + changed);
         check(same_work(r, again), "the prune pass or ray counts depend on the thread count, tile size, packets or visibility");
         if (s.prune.mode == PruningMode::Exact) {
             RenderSettings off = s;
             off.prune.mode = PruningMode::Off;
-            check(same(r, render(scene, off, caches)), "exact pruning differs from pruning off");
+            const std::string differs = difference(r, render(scene, off, caches));
+            check(differs.empty(), "exact pruning differs from pruning off: " + differs);
         }
     }
 
