@@ -429,6 +429,8 @@ struct Fuzz {
         const mat4& cm = type < 2 ? c.camera_to_world : c.projection;
         for (int r = 0; r < 4 && kVerbose; ++r)
             LOG("  | %.9g %.9g %.9g %.9g\n", cm[0][r], cm[1][r], cm[2][r], cm[3][r]);
+        for (int r = 0; r < 4 && kVerbose && type == 2; ++r)
+            LOG("  view | %.9g %.9g %.9g %.9g\n", c.view[0][r], c.view[1][r], c.view[2][r], c.view[3][r]);
     }
 
     RenderSettings read_settings(Bytes& in, int& cancel_after) const {

@@ -193,6 +193,52 @@ TEST(Raster, RendersAreBitIdenticalToRays) {
     }
 }
 
+// A quad of two triangles, one vertex 1e20 to 6.5e32 away, whose long edges still cross the frame (the
+// fuzzer's): an edge's offset taken through that far vertex, or a near-plane crossing interpolated from it,
+// kept its size as rounding error, and pixels the rasterizer called sure background were the quad's.
+TEST(Raster, EdgesOfAFarVertexStayInPlace) {
+    for (const float far : {1e20f, 6.49037107e32f}) {
+        MeshData quad;
+        quad.positions = {{-2, -2, 0}, {2, -2, 0}, {2, 2, 0}, {-2, far, 0}};
+        quad.triangles = {{0, 1, 2}, {0, 2, 3}};
+        Scene scene;
+        const auto mesh = scene.add_mesh(quad);
+        Light sun;
+        sun.type = LightType::Sun;
+        sun.direction = vec3(0.0f, 0.0f, -1.0f);
+        scene.add_light(sun);
+        mat4 skew(1.0f);  // row-major (-0.25 -0.98 0 0; -0.24 1.0 0 0; 0 0 -0.81 -4)
+        skew[0] = vec4(-0.250065476f, -0.244882151f, 0.0f, 0.0f);
+        skew[1] = vec4(-0.979528606f, 1.0002619f, 0.0f, 0.0f);
+        skew[2] = vec4(0.0f, 0.0f, -0.809017003f, 0.0f);
+        skew[3] = vec4(0.0f, 0.0f, -4.0f, 1.0f);
+        scene.add_instance(mesh, skew, -1, {});
+        scene.add_instance(mesh, translate(vec3(0.0f, 0.0f, -4.0f)), -1, {});
+        scene.add_instance(mesh, mat4(1.0f), -1, {});
+        Camera matrices;  // an orthographic projection, looking at the quads from above and aside
+        matrices.type = ProjectionType::Matrices;
+        matrices.view = glm::transpose(mat4(-0.773282528f, -0.634061456f, 1.49011576e-08f, 2.56840301f,  //
+                                            0.387869686f, -0.473034382f, 0.791072309f, -1.28828073f,  //
+                                            -0.501588523f, 0.611722529f, 0.611722589f, -8.27860546f,  //
+                                            0.0f, 0.0f, 0.0f, 1.0f));
+        matrices.projection = glm::transpose(mat4(0.128642291f, 0.0f, 0.0f, 0.0f, 0.0f, 0.128642291f, 0.0f, 0.0f,  //
+                                                  0.0f, 0.0f, -0.00258140173f, -1.00200665f, 0.0f, 0.0f, 0.0f, 1.0f));
+        for (const Camera& camera : {Camera{}, matrices}) {
+            scene.set_camera(camera);
+            RenderSettings s;
+            s.width = 15;
+            s.height = 4;
+            s.bounces = 0;
+            s.outline.enabled = false;
+            RenderSettings r = s;
+            r.visibility = Visibility::Raster;
+            SCOPED_TRACE(std::string(camera.type == ProjectionType::Matrices ? "matrices" : "perspective") +
+                         ", far vertex at " + std::to_string(far));
+            test::expect_same_pixels(render(scene, s), render(scene, r));
+        }
+    }
+}
+
 TEST(Raster, EmptySceneAndBackground) {
     Scene scene;
     scene.set_camera(Camera{});

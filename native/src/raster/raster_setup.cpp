@@ -20,9 +20,14 @@ int clip_polygon(const ClipVertex* in, int n, int plane, ClipVertex* out) {
         const double da = a.v[plane], db = b.v[plane];
         if (da >= 0.0) out[m++] = a;
         if ((da >= 0.0) != (db >= 0.0)) {
-            const double t = da / (da - db);
+            // From the endpoint nearer the plane (t <= 1/2): from the other, t rounds to 1 and the far
+            // endpoint's size (a vertex at 1e20) is left in the point as its rounding error.
+            const bool from_a = std::abs(da) <= std::abs(db);
+            const ClipVertex& s = from_a ? a : b;
+            const ClipVertex& e = from_a ? b : a;
+            const double t = s.v[plane] / (s.v[plane] - e.v[plane]);
             ClipVertex c{};
-            for (int k = 0; k < 6; ++k) c.v[k] = a.v[k] + t * (b.v[k] - a.v[k]);
+            for (int k = 0; k < 6; ++k) c.v[k] = s.v[k] + t * (e.v[k] - s.v[k]);
             c.v[plane] = 0.0;
             out[m++] = c;
         }
@@ -82,6 +87,7 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
         out.push_back(t);
         return;
     }
+    auto size = [](const ScreenVertex& v) { return std::abs(v.x) + std::abs(v.y); };
     for (int i = 0; i < 3; ++i) {
         const ScreenVertex& a = *p[i];
         const ScreenVertex& b = *p[(i + 1) % 3];
@@ -89,7 +95,13 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
         const double ea = -(b.y - a.y) * inv, eb = (b.x - a.x) * inv;
         t.a[i] = static_cast<float>(ea);
         t.b[i] = static_cast<float>(eb);
-        t.c[i] = static_cast<float>(-(ea * a.x + eb * a.y));
+        // The offset through the endpoint nearer the origin: through one far off screen (a vertex at 1e32
+        // pixels whose edge still crosses the frame) the two products cancel to nothing of the edge's
+        // place. Where even the nearer one is far enough for double's rounding to near the edge slack,
+        // the edges are not trusted (both endpoints far: an edge from 1e14 to -1e14 pixels).
+        const ScreenVertex& n = size(a) <= size(b) ? a : b;
+        if (!(size(n) * 1e-15 < kEdgeSlack * (1.0 / 64.0))) t.unsure = true;
+        t.c[i] = static_cast<float>(-(ea * n.x + eb * n.y));
         // Top-left rule (y down, E > 0 inside): a left edge has its inside towards +x, a top edge
         // (horizontal) towards +y. Pixel centres exactly on an edge belong to the triangle only there.
         if (t.a[i] > 0.0f || (t.a[i] == 0.0f && t.b[i] > 0.0f)) t.top_left |= 1u << i;
@@ -98,7 +110,8 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
     const double inv_area2 = 1.0 / area2;
     const double ka = (dk1 * (p2.y - p0.y) - dk2 * (p1.y - p0.y)) * inv_area2;
     const double kb = ((p1.x - p0.x) * dk2 - (p2.x - p0.x) * dk1) * inv_area2;
-    const double kc = p0.key - ka * p0.x - kb * p0.y;
+    const ScreenVertex& n = size(p0) <= size(p1) && size(p0) <= size(p2) ? p0 : size(p1) <= size(p2) ? p1 : p2;
+    const double kc = n.key - ka * n.x - kb * n.y;  // through the vertex nearest the origin, as c above
     t.ka = static_cast<float>(ka);
     t.kb = static_cast<float>(kb);
     t.kc = static_cast<float>(kc);
