@@ -563,6 +563,9 @@ struct Fuzz {
                     const auto w = static_cast<std::size_t>(std::max(a.width, 1));
                     what = std::string(name) + " pass differs first at pixel (" + std::to_string(p % w) + ", " +
                            std::to_string(p / w) + "): " + describe(x[p]) + " against " + describe(y[p]);
+                    if (p < a.object.size() && p < b.object.size() && p < a.depth.size() && p < b.depth.size())
+                        what += "; object " + describe(a.object[p]) + " against " + describe(b.object[p]) + ", depth " +
+                                describe(a.depth[p]) + " against " + describe(b.depth[p]);
                     return;
                 }
         };
