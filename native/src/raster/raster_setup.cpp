@@ -62,10 +62,14 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
     const double margin = kEdgeSlack + 1e-3;
     ScreenTriangle t{};
     t.owner = owner;
-    t.x0 = std::max(rect.x0, static_cast<int>(std::ceil(std::max(min_x - 0.5 - margin, rect.x0 - 1.0))));
-    t.x1 = std::min(rect.x1, static_cast<int>(std::floor(std::min(max_x - 0.5 + margin, rect.x1 + 1.0))) + 1);
-    t.y0 = std::max(rect.y0, static_cast<int>(std::ceil(std::max(min_y - 0.5 - margin, rect.y0 - 1.0))));
-    t.y1 = std::min(rect.y1, static_cast<int>(std::floor(std::min(max_y - 0.5 + margin, rect.y1 + 1.0))) + 1);
+    // Clamped to the region in double before the conversion: a box wholly off it (at 1e35 pixels) must
+    // not convert to int out of range.
+    auto column = [&](double v) { return std::clamp(v, rect.x0 - 1.0, rect.x1 + 1.0); };
+    auto row = [&](double v) { return std::clamp(v, rect.y0 - 1.0, rect.y1 + 1.0); };
+    t.x0 = std::max(rect.x0, static_cast<int>(std::ceil(column(min_x - 0.5 - margin))));
+    t.x1 = std::min(rect.x1, static_cast<int>(std::floor(column(max_x - 0.5 + margin))) + 1);
+    t.y0 = std::max(rect.y0, static_cast<int>(std::ceil(row(min_y - 0.5 - margin))));
+    t.y1 = std::min(rect.y1, static_cast<int>(std::floor(row(max_y - 0.5 + margin))) + 1);
     if (t.x0 >= t.x1 || t.y0 >= t.y1) return;
     double key_min = std::min({p0.key, p1.key, p2.key}), key_max = std::max({p0.key, p1.key, p2.key});
     double err = 0.0;
