@@ -84,7 +84,11 @@ def test_bad_moves_are_refused_and_change_nothing():
     bad[0, 3] = np.nan
     with pytest.raises(ValueError, match="transform"):
         scene.set_instance_transform(1, bad)
+    flat = np.zeros((4, 4))  # affine, with a zero linear part
+    flat[3, 3] = 1.0
     with pytest.raises(ValueError, match="singular"):
+        scene.set_instance_transform(1, flat)
+    with pytest.raises(ValueError, match="last row"):
         scene.set_instance_transform(1, np.zeros((4, 4)))
     with pytest.raises(ValueError, match="instance"):
         scene.set_instance_transform(5, np.eye(4))
