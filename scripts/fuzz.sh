@@ -74,11 +74,11 @@ WORK=$BUILD/corpus
 rm -rf "$WORK"
 mkdir -p "$WORK"
 LOG=$BUILD/fuzz.log
-PARALLEL=(-seed="${CELBOUND_FUZZ_SEED:-1}")
-if [ "$JOBS" -gt 1 ]; then PARALLEL=(-jobs="$JOBS" -workers="$JOBS"); fi  # each job logs to fuzz-N.log (own seeds)
+RUN=(-seed="${CELBOUND_FUZZ_SEED:-1}")  # one job, one seed
+if [ "$JOBS" -gt 1 ]; then RUN=(-jobs="$JOBS" -workers="$JOBS"); fi  # each job logs to fuzz-N.log (own seeds)
 set +e
 "$FUZZER" "$WORK" "$CORPUS" "${LIMITS[@]}" -max_total_time="$SECONDS_TOTAL" -max_len=4096 -print_final_stats=1 \
-  "${PARALLEL[@]}" -artifact_prefix="$CRASHES/" ${CELBOUND_FUZZ_ARGS:-} >"$LOG" 2>&1
+  "${RUN[@]}" -artifact_prefix="$CRASHES/" ${CELBOUND_FUZZ_ARGS:-} >"$LOG" 2>&1
 rc=$?
 set -e
 if [ "$JOBS" -gt 1 ]; then cat fuzz-*.log >>"$LOG" 2>/dev/null && rm -f fuzz-*.log; fi

@@ -114,7 +114,9 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
     const double inv_area2 = 1.0 / area2;
     const double ka = (dk1 * (p2.y - p0.y) - dk2 * (p1.y - p0.y)) * inv_area2;
     const double kb = ((p1.x - p0.x) * dk2 - (p2.x - p0.x) * dk1) * inv_area2;
-    const ScreenVertex& n = size(p0) <= size(p1) && size(p0) <= size(p2) ? p0 : size(p1) <= size(p2) ? p1 : p2;
+    const ScreenVertex& n = **std::min_element(p, p + 3, [&](const ScreenVertex* u, const ScreenVertex* v) {
+        return size(*u) < size(*v);
+    });
     const double kc = n.key - ka * n.x - kb * n.y;  // through the vertex nearest the origin, as c above
     t.ka = static_cast<float>(ka);
     t.kb = static_cast<float>(kb);
