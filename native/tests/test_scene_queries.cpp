@@ -539,5 +539,33 @@ TEST(SceneInput, RejectsMalformedMeshesAndTransforms) {
     EXPECT_EQ(scene.instances()[kept].object_to_world, mat4(1.0f));
 }
 
+// Rays reach an instance through its float inverse. A rotation and scale keeps their rounding (each
+// object-space coordinate's 1/s meets its s on the way back), whatever the scales; a shear of a scale near
+// zero spreads the 1/s over every coordinate, and above 1000-fold the core refuses it (the add-on then puts
+// the triangles in in world space). The fuzzer's shear of condition number 5e7 made rays "hit" noise.
+TEST(SceneInput, ShearsOfANearZeroScaleAreRefusedRotatedScalesAreNot) {
+    Scene scene;
+    const auto m = scene.add_mesh(test::quad(0, 0, 1, 1, 0));
+    const mat4 turn = test::rotate(0.7f, vec3(1, 0, 0));
+    const mat4 strip = test::translate(vec3(3, -2, 1)) * turn * test::scale(vec3(1e3f, 1e-3f, 1e-6f));
+    const auto thin = scene.add_instance(m, strip, 0, {});
+    EXPECT_NO_THROW(scene.add_instance(m, turn * test::scale(vec3(0.1f, 1, 1)) * test::rotate(0.6f, vec3(0, 0, 1)), 1, {}));
+    const mat4 shear = turn * test::scale(vec3(1e-4f, 1, 1)) * test::rotate(0.6f, vec3(0, 0, 1));
+    EXPECT_THROW(scene.add_instance(m, shear, 2, {}), InvalidArgument);
+    EXPECT_THROW(scene.set_instance_transform(thin, shear), InvalidArgument);
+    EXPECT_EQ(scene.instances()[thin].object_to_world, strip);
+    scene.prepare();
+    // A ray down the strip's normal meets it where its world-space triangles are, at (0.5, 0.5) of the quad.
+    const vec3 centre(strip * vec4(0.5f, 0.5f, 0.0f, 1.0f));
+    const vec3 normal = glm::normalize(vec3(turn * vec4(0, 0, 1, 0)));
+    Ray ray;
+    ray.origin = centre + 10.0f * normal;
+    ray.direction = -normal;
+    Hit hit;
+    ASSERT_TRUE(scene.closest_hit(ray, hit));
+    EXPECT_EQ(hit.instance, thin);
+    EXPECT_NEAR(hit.t, 10.0f, 1e-4f);
+}
+
 }  // namespace
 }  // namespace celbound

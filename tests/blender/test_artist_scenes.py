@@ -39,8 +39,10 @@ def silhouette_iou(scene):  # how well Celbound's object pixels cover Workbench'
 @needs_bpy
 def test_objects_scaled_to_zero_render_as_blender_draws_them(tmp_path):
     """A cube scaled (1, 0, 1) is a flat square in Blender, one scaled 0 is hidden; both used to fail the
-    whole render (the core cannot invert their transforms). Moving an object to zero scale in a kept scene
-    (an animation keyed to 0) rebuilds it the same way."""
+    whole render (the core cannot invert their transforms). A cube turned under a parent squashed to 1e-4
+    along the view is a shear the core refuses (float rays in its object space would lose their precision):
+    it goes in in world space too. Moving an object to zero scale in a kept scene (an animation keyed to 0)
+    rebuilds it the same way."""
     out = run_bpy(
         SILHOUETTES
         + """
@@ -49,9 +51,14 @@ add_camera(scene, location=(0.0, -9.0, 0.0), target=(0.0, 0.0, 0.0), lens=35)
 bpy.ops.mesh.primitive_cube_add(location=(-2.0, 0.0, 0.0)); flat = bpy.context.object; flat.scale = (1.0, 0.0, 1.0)
 bpy.ops.mesh.primitive_cube_add(location=(2.0, 0.0, 0.0)); gone = bpy.context.object; gone.scale = (0.0, 0.0, 0.0)
 bpy.ops.mesh.primitive_uv_sphere_add(location=(2.0, 0.0, 0.0), radius=0.8)
+bpy.ops.object.empty_add(location=(0.0, 0.0, 2.0)); squash = bpy.context.object; squash.scale = (1.0, 1e-4, 1.0)
+bpy.ops.mesh.primitive_cube_add(size=1.0); sheared = bpy.context.object
+sheared.parent = squash; sheared.rotation_euler = (0.0, 0.0, 0.785)
 bpy.ops.object.light_add(type="SUN")
 result, desc = core_render(scene)
 out["warnings"] = list(desc.warnings)
+from celbound_blender.export.build import build_scene
+out["flattened"] = len(build_scene(desc).flattened)
 covered = result.passes["object"] >= 0
 wb = workbench_alpha(scene)
 out["iou"] = mask_iou(covered, wb)
@@ -83,6 +90,7 @@ out["sames"] = sames
         tmp_path,
     )
     assert out["warnings"] == [], out
+    assert out["flattened"] == 3, out  # the two scaled to zero and the sheared one
     assert out["covered"] > 500, out
     assert out["iou"] > 0.97, out
     assert out["sames"] == [True, True, True], out

@@ -232,8 +232,12 @@ def test_instance_of_missing_mesh(mesh_id):
         np.array([[1, 0, 0, np.inf], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]),
         np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0.5, 0, 0, 1]]),
         np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 2]]),
+        # a scale of 1e-5 turned 45 degrees both sides: rays' rounding in object space grows ~1e5-fold
+        np.array(
+            [[-0.5 + 5e-6, -0.5 - 5e-6, 0, 0], [0.5 + 5e-6, 0.5 - 5e-6, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+        ),
     ],
-    ids=["3x3", "3x4", "nan", "inf", "projective", "w=2"],
+    ids=["3x3", "3x4", "nan", "inf", "projective", "w=2", "sheared near-zero scale"],
 )
 def test_bad_instance_transform(transform):
     scene = world_scene()

@@ -47,17 +47,16 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
         if not np.all(np.isfinite(inst.transform)):
             desc.warnings.append(f"object {inst.name!r} skipped: its transform is not finite")
             continue
-        if invertible(inst.transform):
-            try:
-                scene.instance_ids[index] = scene.add_instance(
-                    mesh_ids[inst.mesh], transform=inst.transform, **options
-                )
-                continue
-            except ValueError:  # nearly singular after all (the core's float inverse overflows)
-                pass
-        # Scaled to zero along some axis (artists hide or flatten objects so): the core instances only what
-        # it can invert, so the triangles go in in world space, as Blender renders them (flat, or nothing
-        # where no area is left).
+        try:
+            scene.instance_ids[index] = scene.add_instance(
+                mesh_ids[inst.mesh], transform=inst.transform, **options
+            )
+            continue
+        except ValueError:
+            pass
+        # Scaled to zero along some axis (artists hide or flatten objects so), or a rotated child of a parent
+        # squashed nearly flat: the core instances only what it can invert with float rays, so the triangles
+        # go in in world space, as Blender renders them (flat, or nothing where no area is left).
         flat = flattened_mesh(desc.meshes[inst.mesh], inst.transform)
         scene.add_instance(add_mesh(scene, flat), transform=np.eye(4), **options)
         scene.flattened.add(index)
@@ -77,7 +76,7 @@ def apply_edit(edit: Any, scene: celbound.Scene | None) -> celbound.Scene:
         edit.rebuild
         or scene is None
         or any(i not in scene.instance_ids for i in edit.remeshed)
-        or any(i in scene.flattened or not invertible(m) for i, m in edit.moves.items())
+        or any(i in scene.flattened for i in edit.moves)
     ):
         scene = None  # free the old one before building the next (which flattens what must be)
         return build_scene(edit.desc)
@@ -89,10 +88,14 @@ def apply_edit(edit: Any, scene: celbound.Scene | None) -> celbound.Scene:
         return build_scene(edit.desc)
     for index, key in sorted(edit.remeshed.items()):
         scene.set_instance_mesh(scene.instance_ids[index], scene.mesh_ids[key])
-    for index, transform in sorted(edit.moves.items()):
-        core_index = scene.instance_ids.get(index)
-        if core_index is not None:  # an object the core refused stays out
-            scene.set_instance_transform(core_index, transform)
+    try:
+        for index, transform in sorted(edit.moves.items()):
+            core_index = scene.instance_ids.get(index)
+            if core_index is not None:  # an object the core refused stays out
+                scene.set_instance_transform(core_index, transform)
+    except ValueError:  # a move the core cannot instance: build_scene puts that object in in world space
+        scene = None
+        return build_scene(edit.desc)
     if edit.relight:
         set_lighting(scene, edit.desc)
     set_camera(scene, edit.desc)
@@ -114,20 +117,6 @@ def set_lighting(scene: celbound.Scene, desc: SceneDescription) -> None:
             **li.params,
         )
     scene.set_world(color=desc.world.color, strength=desc.world.strength, transparent=desc.world.transparent)
-
-
-def invertible(transform: np.ndarray) -> bool:
-    """Whether the core takes ``transform`` as an instance's (Scene.add_instance): finite, and its linear
-    part invertible in float (the core's own test is on the float determinant and inverse)."""
-    m = np.asarray(transform, dtype=np.float32)
-    if not np.all(np.isfinite(m)):
-        return False
-    det = float(np.linalg.det(m[:3, :3].astype(np.float64)))
-    if not (abs(det) > 0.0) or abs(det) < 1e-30:
-        return False
-    with np.errstate(all="ignore"):
-        inverse = np.linalg.inv(m.astype(np.float64))
-    return bool(np.all(np.abs(inverse) < 1e30))
 
 
 def flattened_mesh(m: MeshData, transform: np.ndarray) -> MeshData:

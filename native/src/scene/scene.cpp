@@ -39,6 +39,25 @@ void check_line_options(float outline_width, bool has_outline_color, const vec3&
         throw InvalidArgument("outline_color: must be finite and non-negative");
 }
 
+// How much a traced ray's float rounding grows on its way through an instance with linear part `l` and back.
+// The ray's object-space coordinate i is a float dot product of row i of the inverse with the world origin or
+// direction, so it carries a rounding of |row i| times their world size, and a displacement along that
+// coordinate moves the world point by column i of `l`. Summed over the axes: 3 for every rotation and scale,
+// whatever the scales (Blender's location, rotation and scale: each row's 1/s meets its column's s), but
+// about the condition number for a shear of a scale near zero (a rotated child of a parent squashed along
+// one axis), whose rows all carry the 1/s.
+double ray_rounding_amplification(const glm::dmat3& l, const glm::dmat3& inverse) {
+    double sum = 0.0;
+    for (int i = 0; i < 3; ++i)
+        sum += glm::length(glm::dvec3(inverse[0][i], inverse[1][i], inverse[2][i])) * glm::length(l[i]);
+    return sum;
+}
+
+// Above this, a traced ray's world rounding (some 6e-8 of the coordinates' size) grows to about 6e-5 of it
+// in an instance and more: rays would meet or miss its surfaces by more than the rasterizer's world-space
+// triangles do (a fuzzer's shear of condition number 5e7 made traced rays "hit" nothing but rounding noise).
+constexpr double kMaxRayRoundingAmplification = 1000.0;
+
 // Sets an instance's three matrices from its object-to-world transform, refusing what cannot be inverted
 // in float (the transform's validation for add_instance and set_instance_transform alike).
 void place(Instance& inst, const mat4& object_to_world) {
@@ -54,10 +73,18 @@ void place(Instance& inst, const mat4& object_to_world) {
     const float det = glm::determinant(linear);
     if (!(std::abs(det) > 0.0f) || !std::isfinite(det))
         throw InvalidArgument("transform: the matrix is singular (zero scale)");
+    // In double: the inverse of a nearly singular float matrix can overflow float.
+    const glm::dmat3 inverse = glm::inverse(glm::dmat3(linear));
+    if (const double amplification = ray_rounding_amplification(glm::dmat3(linear), inverse);
+        !(amplification <= kMaxRayRoundingAmplification))
+        throw InvalidArgument("transform: the matrix is nearly singular for rays in object space (a shear of a "
+                              "scale near zero grows their float rounding " +
+                              std::to_string(static_cast<long long>(std::min(amplification, 1e18))) +
+                              "-fold, more than " + std::to_string(static_cast<int>(kMaxRayRoundingAmplification)) +
+                              "); put its triangles in in world space");
     inst.object_to_world = object_to_world;
     inst.world_to_object = glm::inverse(object_to_world);
-    // The normal matrix in double (the inverse of a nearly singular float matrix can overflow float).
-    const glm::dmat3 normal_matrix = glm::transpose(glm::inverse(glm::dmat3(linear)));
+    const glm::dmat3 normal_matrix = glm::transpose(inverse);
     double largest = 0.0;
     for (int c = 0; c < 3; ++c) largest = std::max({largest, std::abs(normal_matrix[c].x), std::abs(normal_matrix[c].y),
                                                     std::abs(normal_matrix[c].z)});
