@@ -136,6 +136,47 @@ TEST(LightBounds, AreaLightsCloseAndLargeStayInsideTheInterval) {
     EXPECT_GT(lower, 50);  // the lower bound is not always 0 (96 of 6000 boxes, close lights are wide)
 }
 
+// Area lights small for their distance (sizes from 1e-30 to 1e-2 of it, both sides of the far field):
+// the term stays inside the node interval, and within 1e-6 of the far-field value A·cos θ·cos θ_light·L / d²
+// where the light is under 3e-4 of its distance across and well above the surface's horizon. Lambert's edge sum alone cancelled there (a
+// relative error of about 1e-16 · (d / size)²): a light 1e-8 across at 5 m lit nothing, one 1e-30 across
+// lit every pixel's bound and no pixel.
+TEST(LightBounds, AreaLightsSmallAndFarKeepTheirValue) {
+    std::mt19937 rng(77);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    int checked = 0, compared = 0;
+    for (int trial = 0; trial < 3000; ++trial) {
+        Light light = random_light(rng, static_cast<int>(LightType::Area));
+        const vec3 c = random_in_box(rng, vec3(-4.0f), vec3(4.0f));
+        const float distance = glm::length(light.position - c);
+        const float ratio = std::pow(10.0f, -30.0f + 28.0f * u(rng));
+        light.size_x = distance * ratio;
+        light.size_y = distance * ratio * (0.5f + u(rng));
+        light = validated(light);
+        const vec3 half = random_in_box(rng, vec3(0.0f), vec3(trial % 3 == 0 ? 0.0f : 0.5f));
+        const Bounds3 box{c - half, c + half};
+        const NormalCone cone{random_unit(rng), (trial % 5 == 0) ? 0.0f : 1.2f * u(rng) * u(rng)};
+        const Interval bound = light_term_bounds(light, box, cone);
+        for (int s = 0; s < 16; ++s) {
+            const SurfacePoint p = sample_of_region(rng, box, cone, s);
+            const float value = light_term(light, p).value;
+            ASSERT_GE(static_cast<double>(value), bound.lo) << "trial " << trial << " ratio " << ratio;
+            ASSERT_LE(static_cast<double>(value), bound.hi) << "trial " << trial << " ratio " << ratio;
+            ++checked;
+            const glm::dvec3 to_light = glm::dvec3(light.position) - glm::dvec3(p.position);
+            const double d = glm::length(to_light);
+            const double cos_n = glm::dot(glm::dvec3(p.shading_normal), to_light) / d;
+            const double cos_l = -glm::dot(glm::dvec3(light.direction), to_light) / d;
+            // Near a horizon the polygon's clipped part counts; above 3e-4 of the distance, its (size / d)².
+            if (cos_n < 0.1 || cos_l < 0.1 || std::max(light.size_x, light.size_y) > 3e-4 * d) continue;
+            const double far = area_radiance(light) * area_of(light) * cos_n * cos_l / (d * d);
+            EXPECT_NEAR(value / far, 1.0, 1e-6) << "trial " << trial << " ratio " << ratio;
+            ++compared;
+        }
+    }
+    EXPECT_GT(compared, checked / 10);
+}
+
 TEST(LightBounds, SunIntervalIsTightForANarrowCone) {
     Light sun;
     sun.type = LightType::Sun;

@@ -325,6 +325,7 @@ def test_bad_light_values(kwargs, arg):
     "kwargs, arg",
     [
         (dict(bands=-1), "bands"),
+        (dict(bands=65537), "bands"),  # as RenderSettings.bands: floor(L · bands) overflowed int at 2**31 - 1
         (dict(thresholds=[0.5, 0.2]), "thresholds"),
         (dict(thresholds=[0.2, np.nan]), "thresholds"),
         (dict(texture=np.zeros((4, 4, 2), np.float32)), "texture"),

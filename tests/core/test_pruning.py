@@ -621,3 +621,23 @@ def test_a_huge_ground_triangle_near_the_camera_keeps_its_shadow_rays_own_answer
     exact = render(scene, pruning="exact", **kw)
     assert_identical(off, exact)
     assert exact.stats["pixels_proof_slack"] > 0  # the proofs' slack did not hold there
+
+
+@pytest.mark.parametrize("size", [1e-30, 1e-12, 1e-8, 1e-5])
+def test_exact_equals_off_for_an_area_light_tiny_for_its_distance(size):
+    """Lambert's edge sum cancels for a light far smaller than its distance (a relative error of about
+    1e-16 · (d / size)²): off shaded the plane dark where the bounds, and a light of size 0, light it. The
+    term is now the far-field one there, so both modes agree and the plane is lit as by size 0."""
+    results = []
+    for s in (size, 0.0):
+        scene = celbound.Scene()
+        plane = scene.add_mesh([(-5, -5, 0), (5, -5, 0), (5, 5, 0), (-5, 5, 0)], [(0, 1, 2), (0, 2, 3)])
+        scene.add_instance(plane)
+        scene.add_light("area", position=(0, 0, 5), direction=(0, 0, -1), size=s, energy=2000.0)
+        scene.set_camera(prim.look_at((0, 0.01, 12), (0, 0, 0)), clip_start=0.1, clip_end=100)
+        kw = dict(width=64, height=48, shadows=False, bounces=0, bands=2)
+        off, exact = render(scene, pruning="off", **kw), render(scene, pruning="exact", **kw)
+        assert_identical(off, exact)
+        results.append(off)
+    assert np.array_equal(results[0].passes["band"], results[1].passes["band"])
+    assert (results[0].passes["band"] == 1).mean() > 0.5  # lit, not dark

@@ -22,6 +22,9 @@ double equal_area_scale(int n) {
     return std::sqrt(step / std::sin(step));
 }
 
+// A light whose bounding radius is under this fraction of its distance is integrated by its centre alone.
+constexpr double kFarFieldRatio = 1e-4;
+
 bool is_round(const Light& light) { return light.shape == AreaShape::Disk || light.shape == AreaShape::Ellipse; }
 
 // Half extents of the shape along the light's local X and Y.
@@ -197,6 +200,16 @@ float light_term_value(const Light& light, const LightSample& sample, const vec3
     if (!(height > 0.0)) return 0.0f;                // one-sided: behind or on the plane, no light
     const glm::dvec2 h = half_extents(light);
     const glm::dvec3 n(normal);
+    const double d = glm::length(centre);
+    if (area_bounding_radius(light) < kFarFieldRatio * d) {
+        // Far away for its size: the light's centre alone, A · max(0, n·ω) · cos θ_light / d², one of the
+        // values the integrand times A takes over the polygon (so inside the node bounds, which bound it at
+        // every light point), within (reach / d)² ≤ 1e-8 of the integral. Lambert's sum would cancel there:
+        // its edge terms are of order reach / d and their sum of order (reach / d)², so double rounding
+        // left a relative error of about 1e-16 · (d / reach)² (size 1e-8 at 5 m: none of the value left).
+        const double cos_n = std::max(0.0, glm::dot(n, centre) / d);
+        return static_cast<float>(area_radiance(light) * area_of(light) * cos_n * (height / d) / (d * d));
+    }
     double integral = 0.0;
     if (!is_round(light)) {
         const auto corner = [&](int i) {

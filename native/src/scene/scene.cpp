@@ -146,7 +146,8 @@ std::uint32_t Scene::add_material(Material material) {
         throw InvalidArgument("base_color: must be finite and non-negative");
     if (!finite_non_negative(material.shade_color))
         throw InvalidArgument("shade_color: must be finite and non-negative");
-    if (material.bands < 0) throw InvalidArgument("bands: must be 0 (use the render setting) or positive");
+    if (material.bands < 0 || material.bands > 65536)  // as RenderSettings.bands: floor(L · bands) stays an int
+        throw InvalidArgument("bands: must be 0 (use the render setting) or lie in [1, 65536]");
     check_line_options(material.outline_width, material.has_outline_color, material.outline_color);
     auto in_range = [](float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; };
     if (!in_range(material.softness, 0.0f, 1e30f)) throw InvalidArgument("softness: must be finite and non-negative");
