@@ -193,6 +193,49 @@ TEST(Raster, RendersAreBitIdenticalToRays) {
     }
 }
 
+// Where a traced ray's own rounding exceeds the edge slack, the rasterizer leaves the triangle to rays: a
+// camera 50 km out with a 350 m lens (a pixel spans 3e-7 rad, some five float roundings), and a sphere turned
+// about a scale of 9.2e-4 (near the ray amplification's limit, 1000). Both found by QA: traced rays met the
+// sphere at silhouette pixels that the rasterizer called sure background.
+TEST(Raster, RaysRoundingBeyondTheSlackIsLeftToRays) {
+    const mat4 turn = rotate(0.6f, glm::normalize(vec3(1, 2, 3)));
+    const mat4 squashed = turn * scale(vec3(9.2e-4f, 1.0f, 1.0f)) * rotate(0.9f, glm::normalize(vec3(3, -1, 2)));
+    std::mt19937 rng(7);
+    int fallback_renders = 0;
+    for (int view = 0; view < 24; ++view) {
+        const bool far = view % 2 == 0;
+        Scene scene;
+        const auto sphere = scene.add_mesh(test::uv_sphere(1.0f, 12, 6));
+        const auto id = scene.add_instance(sphere, far ? mat4(1.0f) : squashed, 0, {});
+        Light sun;
+        sun.type = LightType::Sun;
+        sun.direction = glm::normalize(vec3(0.3f, 0.5f, -1.0f));
+        scene.add_light(sun);
+        Camera camera;
+        camera.camera_to_world = look_at(random_unit(rng) * (far ? 5e4f : 6.0f), vec3(0.0f));
+        camera.lens = far ? 3.5e5f : 50.0f;
+        camera.clip_start = far ? 1.0f : 0.1f;
+        camera.clip_end = 1e7f;
+        scene.set_camera(camera);
+        scene.prepare();
+        SCOPED_TRACE((far ? "far narrow camera, view " : "amplifying instance, view ") + std::to_string(view));
+        EXPECT_LE(scene.instances()[id].ray_amplification, 1000.0);
+        RenderSettings s;
+        s.width = far ? 64 : 160;
+        s.height = far ? 48 : 120;
+        s.bounces = 0;
+        s.shadows = false;
+        s.threads = 1;
+        RenderSettings r = s;
+        r.visibility = Visibility::Raster;
+        const RenderResult rays = render(scene, s);
+        const RenderResult raster = render(scene, r);
+        test::expect_same_pixels(rays, raster);
+        fallback_renders += raster.stats.pixels_raster_fallback > 0;
+    }
+    EXPECT_EQ(fallback_renders, 24);
+}
+
 // A quad of two triangles, one vertex 1e20 to 6.5e32 away, whose long edges still cross the frame (the
 // fuzzer's): an edge's offset taken through that far vertex, or a near-plane crossing interpolated from it,
 // kept its size as rounding error, and pixels the rasterizer called sure background were the quad's.

@@ -46,6 +46,9 @@ struct Instance {
     mat4 object_to_world{1.0f};
     mat4 world_to_object{1.0f};
     mat3 normal_to_world{1.0f};  // inverse transpose of the linear part
+    // How much a traced ray's float rounding grows through the instance (3 for any rotation and scale;
+    // at most 1000: scene.cpp, place).
+    double ray_amplification = 3.0;
     std::int32_t object_id = 0;
     std::vector<std::uint32_t> material_map;  // mesh slot -> scene material; empty: slot is the material
     ObjectOptions options;

@@ -50,7 +50,7 @@ double key_error(double key, double w, bool perspective_key, double scale) {
 }
 
 void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelRect& rect, bool perspective_key,
-          double scale, std::uint32_t owner, std::vector<ScreenTriangle>& out) {
+          double scale, double rounding, std::uint32_t owner, std::vector<ScreenTriangle>& out) {
     double area2 = (p1.x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (p1.y - p0.y);
     if (area2 < 0.0) {
         std::swap(p1, p2);
@@ -59,17 +59,22 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
     const ScreenVertex* p[3] = {&p0, &p1, &p2};
     const double min_x = std::min({p0.x, p1.x, p2.x}), max_x = std::max({p0.x, p1.x, p2.x});
     const double min_y = std::min({p0.y, p1.y, p2.y}), max_y = std::max({p0.y, p1.y, p2.y});
-    const double margin = kEdgeSlack + 1e-3;
+    // The rays' rounding here, in pixels, at the triangle's least W (W is affine and positive over it:
+    // least at a vertex); refined below where the key plane gives W.
+    double ray_error = rounding / std::min({p0.w, p1.w, p2.w});
     ScreenTriangle t{};
     t.owner = owner;
-    // Clamped to the region in double before the conversion: a box wholly off it (at 1e35 pixels) must
-    // not convert to int out of range.
-    auto column = [&](double v) { return std::clamp(v, rect.x0 - 1.0, rect.x1 + 1.0); };
-    auto row = [&](double v) { return std::clamp(v, rect.y0 - 1.0, rect.y1 + 1.0); };
-    t.x0 = std::max(rect.x0, static_cast<int>(std::ceil(column(min_x - 0.5 - margin))));
-    t.x1 = std::min(rect.x1, static_cast<int>(std::floor(column(max_x - 0.5 + margin))) + 1);
-    t.y0 = std::max(rect.y0, static_cast<int>(std::ceil(row(min_y - 0.5 - margin))));
-    t.y1 = std::min(rect.y1, static_cast<int>(std::floor(row(max_y - 0.5 + margin))) + 1);
+    // The pixels whose centre may lie within `margin` of it. Clamped to the region in double before the
+    // conversion: a box wholly off it (at 1e35 pixels) must not convert to int out of range.
+    auto set_box = [&](double margin) {
+        auto column = [&](double v) { return std::clamp(v, rect.x0 - 1.0, rect.x1 + 1.0); };
+        auto row = [&](double v) { return std::clamp(v, rect.y0 - 1.0, rect.y1 + 1.0); };
+        t.x0 = std::max(rect.x0, static_cast<int>(std::ceil(column(min_x - 0.5 - margin))));
+        t.x1 = std::min(rect.x1, static_cast<int>(std::floor(column(max_x - 0.5 + margin))) + 1);
+        t.y0 = std::max(rect.y0, static_cast<int>(std::ceil(row(min_y - 0.5 - margin))));
+        t.y1 = std::min(rect.y1, static_cast<int>(std::floor(row(max_y - 0.5 + margin))) + 1);
+    };
+    set_box(kEdgeSlack + 1e-3);
     if (t.x0 >= t.x1 || t.y0 >= t.y1) return;
     double key_min = std::min({p0.key, p1.key, p2.key}), key_max = std::max({p0.key, p1.key, p2.key});
     double err = 0.0;
@@ -82,13 +87,17 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
         max_length = std::max(max_length, length[i]);
         min_length = std::min(min_length, length[i]);
     }
-    // Thinner than the edge slack (or degenerate): its orientation and edges are not to be trusted, so
-    // every pixel of its box is left to a ray.
-    if (!(min_length > 0.0) || !(area2 > max_length * kEdgeSlack) || !finite(area2)) {
+    // Every pixel of its box left to a ray, the box grown by the rays' rounding where that exceeds the slack.
+    auto leave_to_rays = [&](double key) {
+        if (!(ray_error <= kEdgeSlack)) set_box(kEdgeSlack + 1e-3 + std::min(ray_error, 1e9));
         t.unsure = true;
-        t.key_min = t.key_max = t.kc = static_cast<float>(key_min);
+        t.key_min = t.key_max = t.kc = static_cast<float>(key);
         t.slack = static_cast<float>(err);
         out.push_back(t);
+    };
+    // Thinner than the edge slack (or degenerate): its orientation and edges are not to be trusted.
+    if (!(min_length > 0.0) || !(area2 > max_length * kEdgeSlack) || !finite(area2)) {
+        leave_to_rays(key_min);
         return;
     }
     auto size = [](const ScreenVertex& v) { return std::abs(v.x) + std::abs(v.y); };
@@ -118,6 +127,22 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
         return size(*u) < size(*v);
     });
     const double kc = n.key - ka * n.x - kb * n.y;  // through the vertex nearest the origin, as c above
+    if (!(ray_error <= kEdgeSlack)) {
+        // 1/W is affine on screen (the perspective-correct interpolant): over the pixels of the box it is
+        // at most its largest value at a corner (a ground quad crossing the near plane is seen far from it).
+        const double i0 = 1.0 / p0.w, d1 = 1.0 / p1.w - i0, d2 = 1.0 / p2.w - i0;
+        const double ia = (d1 * (p2.y - p0.y) - d2 * (p1.y - p0.y)) * inv_area2;
+        const double ib = ((p1.x - p0.x) * d2 - (p2.x - p0.x) * d1) * inv_area2;
+        const double ic = 1.0 / n.w - ia * n.x - ib * n.y;
+        double inv_w = 0.0;
+        for (const double x : {t.x0 + 0.5, t.x1 - 0.5})
+            for (const double y : {t.y0 + 0.5, t.y1 - 0.5}) inv_w = std::max(inv_w, ia * x + ib * y + ic);
+        ray_error = std::min(ray_error, rounding * inv_w * (1.0 + 1e-6));
+    }
+    if (!(ray_error <= kEdgeSlack)) {
+        leave_to_rays(key_min);
+        return;
+    }
     t.ka = static_cast<float>(ka);
     t.kb = static_cast<float>(kb);
     t.kc = static_cast<float>(kc);
@@ -200,7 +225,19 @@ bool box_may_be_visible(const ClipRows& rows, const PixelRect& rect, const Bound
     return true;
 }
 
-int setup_triangle(const PixelRect& rect, bool perspective_key, double scale, const ClipVertex& v0,
+double ray_rounding_pixels(const ClipRows& world, const PixelRect& rect, double scale) {
+    // d(X/W) = (X - x·W)·dp / W per world step dp: the linear parts' combination is largest at an end of
+    // the region's range of x (a norm of an affine function of x), likewise for y.
+    auto linear = [&](int row) { return glm::dvec3(world.rows[static_cast<std::size_t>(row)]); };
+    const glm::dvec3 x = linear(ClipRows::X), y = linear(ClipRows::Y), w = linear(ClipRows::W);
+    auto widest = [&](const glm::dvec3& row, double lo, double hi) {
+        return std::max(glm::length(row - w * lo), glm::length(row - w * hi));
+    };
+    const double per_unit = widest(x, rect.x0 - 1.0, rect.x1 + 1.0) + widest(y, rect.y0 - 1.0, rect.y1 + 1.0);
+    return 2.0 * 6e-8 * scale * per_unit;
+}
+
+int setup_triangle(const PixelRect& rect, bool perspective_key, double scale, double rounding, const ClipVertex& v0,
                    const ClipVertex& v1, const ClipVertex& v2, std::uint32_t owner, std::vector<ScreenTriangle>& out) {
     // Wholly behind the near or beyond the far plane.
     for (const int plane : {static_cast<int>(ClipRows::Near), static_cast<int>(ClipRows::Far)})
@@ -244,7 +281,7 @@ int setup_triangle(const PixelRect& rect, bool perspective_key, double scale, co
         return 1;
     }
     if (max_x < rect.x0 - 1.0 || min_x > rect.x1 + 1.0 || max_y < rect.y0 - 1.0 || min_y > rect.y1 + 1.0) return 0;
-    for (int i = 1; i + 1 < n; ++i) emit(s[0], s[i], s[i + 1], rect, perspective_key, scale, owner, out);
+    for (int i = 1; i + 1 < n; ++i) emit(s[0], s[i], s[i + 1], rect, perspective_key, scale, rounding, owner, out);
     return static_cast<int>(out.size() - before);
 }
 

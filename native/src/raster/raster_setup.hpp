@@ -65,11 +65,19 @@ struct ClipVertex {
 };
 ClipVertex clip_vertex(const ClipRows& rows, const vec3& p);
 
+// How far, in pixels times the clip W of the point, a traced ray's rounding can move what it meets: twice
+// the float rounding (6e-8) of `scale`, the coordinates' magnitude as coordinate_scale gives it (the eye's,
+// the instance's box', times its ray amplification over a rotation's), through the largest pixel motion
+// a unit world step makes over the region. A triangle where this, over its least W, exceeds kEdgeSlack is
+// left to rays wholly (a camera far from the origin with a narrow lens, an instance that grows rounding):
+// its edges' slack would not cover what the rays do.
+double ray_rounding_pixels(const ClipRows& world, const PixelRect& rect, double scale);
+
 // Sets up the triangle of clip vertices (v0, v1, v2) (clip_vertex under object_clip_rows): culls it, clips it against
 // the near and far planes and appends its screen triangles (none, one, or a fan of up to three) to `out`.
-// `scale` is the magnitude of the coordinates involved (for the key's absolute error). Returns the number
-// of screen triangles appended.
-int setup_triangle(const PixelRect& rect, bool perspective_key, double scale, const ClipVertex& v0,
+// `scale` is the magnitude of the coordinates involved (for the key's absolute error), `rounding`
+// ray_rounding_pixels'. Returns the number of screen triangles appended.
+int setup_triangle(const PixelRect& rect, bool perspective_key, double scale, double rounding, const ClipVertex& v0,
                    const ClipVertex& v1, const ClipVertex& v2, std::uint32_t owner, std::vector<ScreenTriangle>& out);
 
 }  // namespace celbound::raster

@@ -10,14 +10,15 @@ namespace celbound::raster {
 
 namespace {
 
-// The largest coordinate magnitude a ray query against this instance involves (its world box and the eye).
+// The largest coordinate magnitude a ray query against this instance involves (its world box and the eye),
+// times how much the instance grows a ray's rounding over a rotation's (Instance::ray_amplification / 3).
 double coordinate_scale(const Instance& inst, const Mesh& mesh, const CameraFrame& frame) {
     const Bounds3 box = transform_bounds(inst.object_to_world, mesh.bvh.nodes[0].box);
     double s = 0.0;
     for (int k = 0; k < 3; ++k)
         s = std::max({s, std::abs(static_cast<double>(box.lo[k])), std::abs(static_cast<double>(box.hi[k])),
                       std::abs(static_cast<double>(frame.eye[k]))});
-    return s;
+    return s * std::max(1.0, inst.ray_amplification / 3.0);
 }
 
 // One instance's triangles that may show: its mesh BVH walked with the frustum test, leaves in walk order.
@@ -29,6 +30,7 @@ void setup_instance(const Scene& scene, const CameraFrame& frame, const ClipRows
     const ClipRows rows = object_clip_rows(world, inst.object_to_world);
     const bool perspective_key = !frame.orthographic && !frame.from_matrices;
     const double scale = coordinate_scale(inst, mesh, frame);
+    const double rounding = ray_rounding_pixels(world, region, scale);
     // Each vertex under the clip functionals once (on first use).
     const MeshData& d = mesh.data;
     std::vector<ClipVertex> clip(d.positions.size());
@@ -54,7 +56,8 @@ void setup_instance(const Scene& scene, const CameraFrame& frame, const ClipRows
             const std::uint32_t triangle = mesh.bvh.primitives[k];
             const uvec3 t = d.triangles[triangle];
             const auto owner = static_cast<std::uint32_t>(sources.size());
-            if (setup_triangle(region, perspective_key, scale, vertex(t.x), vertex(t.y), vertex(t.z), owner, screen) > 0)
+            if (setup_triangle(region, perspective_key, scale, rounding, vertex(t.x), vertex(t.y), vertex(t.z), owner,
+                               screen) > 0)
                 sources.push_back({index, triangle, node_index, k});
         }
     }

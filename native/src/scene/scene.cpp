@@ -75,8 +75,8 @@ void place(Instance& inst, const mat4& object_to_world) {
         throw InvalidArgument("transform: the matrix is singular (zero scale)");
     // In double: the inverse of a nearly singular float matrix can overflow float.
     const glm::dmat3 inverse = glm::inverse(glm::dmat3(linear));
-    if (const double amplification = ray_rounding_amplification(glm::dmat3(linear), inverse);
-        !(amplification <= kMaxRayRoundingAmplification))
+    const double amplification = ray_rounding_amplification(glm::dmat3(linear), inverse);
+    if (!(amplification <= kMaxRayRoundingAmplification))
         throw InvalidArgument("transform: the matrix is nearly singular for rays in object space (a shear of a "
                               "scale near zero grows their float rounding " +
                               std::to_string(static_cast<long long>(std::min(amplification, 1e18))) +
@@ -84,6 +84,7 @@ void place(Instance& inst, const mat4& object_to_world) {
                               "); put its triangles in in world space");
     inst.object_to_world = object_to_world;
     inst.world_to_object = glm::inverse(object_to_world);
+    inst.ray_amplification = amplification;
     const glm::dmat3 normal_matrix = glm::transpose(inverse);
     double largest = 0.0;
     for (int c = 0; c < 3; ++c) largest = std::max({largest, std::abs(normal_matrix[c].x), std::abs(normal_matrix[c].y),
