@@ -72,7 +72,10 @@ void place(Instance& inst, const mat4& object_to_world) {
     const mat3 linear(object_to_world);
     const float det = glm::determinant(linear);
     if (!(std::abs(det) > 0.0f) || !std::isfinite(det))
-        throw InvalidArgument("transform: the matrix is singular (zero scale)");
+        throw InvalidArgument(glm::determinant(glm::dmat3(linear)) == 0.0
+                                  ? "transform: the matrix is singular (zero scale)"
+                                  : "transform: the matrix's scale is beyond float's range (its determinant "
+                                    "under- or overflows float)");
     // In double: the inverse of a nearly singular float matrix can overflow float.
     const glm::dmat3 inverse = glm::inverse(glm::dmat3(linear));
     const double amplification = ray_rounding_amplification(glm::dmat3(linear), inverse);
@@ -93,7 +96,8 @@ void place(Instance& inst, const mat4& object_to_world) {
     for (int c = 0; c < 4; ++c)
         finite_inverse = finite_inverse && all_finite(vec3(inst.world_to_object[c])) && std::isfinite(inst.world_to_object[c].w);
     if (!finite_inverse)
-        throw InvalidArgument("transform: the matrix is nearly singular (its inverse overflows float)");
+        throw InvalidArgument("transform: the matrix's scale is beyond float's range (its inverse under- or "
+                              "overflows float)");
     // Normals are renormalised after the transform: scaling the matrix to entries <= 1 changes no
     // direction and keeps the products finite.
     inst.normal_to_world = mat3(normal_matrix * (1.0 / largest));
