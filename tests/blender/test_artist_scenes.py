@@ -97,6 +97,58 @@ out["sames"] = sames
 
 
 @needs_bpy
+def test_non_finite_attributes_spoil_corners_not_the_render(tmp_path):
+    """A NaN UV, vertex colour or texel (an importer's, an EXR bake's) spoils a corner or a texel in Cycles,
+    not the object or the frame: they take 0 with a warning naming them, and the cube is drawn. A light with
+    a NaN radius is skipped with a warning naming it; a camera with a NaN lens fails naming the camera."""
+    out = run_bpy(
+        SILHOUETTES
+        + """
+nan = float("nan")
+scene = new_scene(120, 80)
+add_camera(scene, location=(0.0, -9.0, 0.0), target=(0.0, 0.0, 0.0), lens=35)
+bpy.ops.mesh.primitive_cube_add(location=(-1.5, 0.0, 0.0)); cube = bpy.context.object
+cube.data.uv_layers[0].data[0].uv = (nan, 0.5)
+colors = cube.data.color_attributes.new("Col", "FLOAT_COLOR", "POINT")
+colors.data[0].color = (nan, 0.0, 0.0, 1.0)
+mat = bpy.data.materials.new("Painted"); mat.use_nodes = True; cube.data.materials.append(mat)
+nt = mat.node_tree; bsdf = nt.nodes["Principled BSDF"]
+image = bpy.data.images.new("paint", 8, 8, float_buffer=True)
+px = np.full((8, 8, 4), 0.5, np.float32); px[3, 3, 0] = nan
+image.pixels[:] = px.ravel()
+tex = nt.nodes.new("ShaderNodeTexImage"); tex.image = image
+vc = nt.nodes.new("ShaderNodeVertexColor"); vc.layer_name = "Col"
+mix = nt.nodes.new("ShaderNodeMix"); mix.data_type = "RGBA"; mix.blend_type = "MULTIPLY"
+mix.inputs["Factor"].default_value = 1.0
+nt.links.new(tex.outputs["Color"], mix.inputs[6]); nt.links.new(vc.outputs["Color"], mix.inputs[7])
+nt.links.new(mix.outputs[2], bsdf.inputs["Base Color"])
+bpy.ops.mesh.primitive_uv_sphere_add(location=(1.5, 0.0, 0.0), radius=0.8)
+bpy.ops.object.light_add(type="SUN")
+bpy.ops.object.light_add(type="POINT", location=(0.0, -3.0, 2.0)); bpy.context.object.data.shadow_soft_size = nan
+result, desc = core_render(scene)
+out["warnings"] = list(desc.warnings)
+covered = result.passes["object"] >= 0
+out["iou"] = mask_iou(covered, workbench_alpha(scene))
+out["finite"] = bool(np.all(np.isfinite(result.image)))
+scene.camera.data.lens = nan
+try:
+    core_render(scene)
+    out["lens"] = "rendered"
+except Exception as exc:
+    out["lens"] = str(exc)
+""",
+        tmp_path,
+    )
+    text = " | ".join(out["warnings"])
+    assert "1 of 24 corners' UV coordinates ('UVMap') are not finite: 0 there" in text, out
+    assert "corners' vertex colours are not finite: 0 there" in text, out
+    assert "image 'paint': 1 of its 64 texels are not finite: 0 there" in text, out
+    assert "light 'Point' skipped: its radius nan is not finite" in text, out
+    assert out["iou"] > 0.95 and out["finite"], out  # silhouette edges at 120 x 80; without the cube ~0.5
+    assert "camera 'Camera'" in out["lens"] and "not finite" in out["lens"], out
+
+
+@needs_bpy
 def test_a_scaled_camera_frames_the_scene_as_blender_does(tmp_path):
     """Blender ignores a camera's scale (orthographic or perspective, uniform or not)."""
     out = run_bpy(

@@ -37,6 +37,8 @@ def export_camera(
     )
     if shift_x is not None and cam.type == "CAMERA" and shift_x != float(cam.data.shift_x):
         projection = shifted_projection(projection, cam.data, shift_x - float(cam.data.shift_x))
+    if not np.all(np.isfinite(projection)):  # a NaN lens, sensor, shift or clip (a driver's, a script's)
+        raise ExportError(f"camera {cam.name!r}: its lens, sensor, shift or clip range is not finite")
     return CameraData(view=camera_view(cam, model), projection=projection)
 
 

@@ -29,6 +29,7 @@ class MeshData:
     material_indices: np.ndarray  # (M,) int32, material slots
     colors: np.ndarray | None = None  # (N, 3) float32 linear vertex colours, per corner
     tangents: np.ndarray | None = None  # (N, 4) float32 tangent and bitangent sign per corner (normal maps)
+    notes: tuple[str, ...] = ()  # what the export repaired (non-finite attributes), for the objects' warnings
 
 
 @dataclass

@@ -164,6 +164,9 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
             data.energy = 0.0
     else:
         raise ExportError(f"its type {kind} is not supported")
+    for name, value in data.params.items():
+        if name != "shape" and not np.all(np.isfinite(value)):
+            raise ExportError(f"its {name.replace('_', ' ')} {value} is not finite")
     if not compat.light_normalized(light):
         data.energy *= unnormalized_factor(data)
     return data

@@ -160,7 +160,7 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
     elif settings.band_mode == "THRESHOLDS":
         data.thresholds = parse_thresholds(settings.thresholds, material.name)
     if image is not None and settings.use_texture:
-        texture = (textures or image_pixels)(image, image_node.image_user)
+        texture = _texels(data, image, image_node.image_user, textures)
         if texture is None:
             texture = MISSING_TEXTURE
             _warn(data, f"{_unread_image(image)}: drawn magenta, as Blender does")
@@ -276,6 +276,21 @@ def _set_toon_ramp(data: MaterialData, ramp: ToonRamp, settings: Any) -> None:
         _warn(data, ramp.problem)
 
 
+def _texels(
+    data: MaterialData, image: Any, user: Any, textures: Textures | None
+) -> tuple[np.ndarray, str] | None:
+    """An image's pixels and key for ``data`` (from the sync's ``textures``, else image_pixels), its NaN or
+    infinite texels (an EXR bake's, a paint-over's) 0, with a warning: Cycles renders past them."""
+    found = (textures or image_pixels)(image, user)
+    if found is None or bool(np.all(np.isfinite(found[0]))):
+        return found
+    pixels, key = found
+    bad = ~np.isfinite(pixels)
+    count, total = int(bad.any(axis=-1).sum()), pixels.shape[0] * pixels.shape[1]
+    _warn(data, f"image {image.name!r}: {count} of its {total} texels are not finite: 0 there")
+    return np.where(bad, np.float32(0.0), pixels).astype(np.float32), f"{key}:finite"
+
+
 def _warn(data: MaterialData, problem: str) -> None:
     """Adds what the export had to change or leave out to the material's warning (one line, its name once)."""
     data.warning = (
@@ -383,7 +398,7 @@ def _set_texture_alpha(data: MaterialData, chain: color_nodes.ColorChain, textur
     node = chain.image_node
     if chain.is_plain and data.texture is not None:
         return  # the Base Color texture carries its image's alpha already
-    found = (textures or image_pixels)(node.image, node.image_user)
+    found = _texels(data, node.image, node.image_user, textures)
     if found is None:
         return
     texels, digest = found
@@ -661,7 +676,7 @@ def _set_emission_texture(
     """The emissive map: the glow's chain over its image's texels. It is read as the Base Color texture is
     (``base``, its Image Texture node, or None: then through the glow image's own coordinates and sampling),
     and the report says where the two differ."""
-    found = (textures or image_pixels)(glow.image_node.image, glow.image_node.image_user)
+    found = _texels(data, glow.image_node.image, glow.image_node.image_user, textures)
     if found is None:
         _warn(data, f"{_unread_image(glow.image_node.image)}: no emission texture")
         return
@@ -705,7 +720,7 @@ def _set_normal_map(data: MaterialData, bsdf: Any, textures: Textures | None, ba
         return None
     if strength.is_linked and folded is None:
         _warn(data, f"its Normal Map's linked Strength counts as its own value ({float(value[0]):.2f})")
-    found = (textures or image_pixels)(image_node.image, image_node.image_user)
+    found = _texels(data, image_node.image, image_node.image_user, textures)
     if found is None:  # Cycles' missing image: magenta, which bends too
         _warn(data, f"its normal map's {_unread_image(image_node.image)}: magenta, as in Cycles")
         found = MISSING_TEXTURE

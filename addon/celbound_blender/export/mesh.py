@@ -173,9 +173,13 @@ def export_mesh(mesh: Any, key: str, layers: CornerLayers = CornerLayers()) -> M
         raise ExportError(
             f"mesh {mesh.name!r}: vertex positions are not finite (NaN, infinity or beyond 1e30)"
         )
-    normals = compat.corner_normals(mesh)
+    notes: list[str] = []
+    # A NaN in an attribute (an importer's, a degenerate face's unwrap) spoils one corner in Cycles, not the
+    # object: those corners take 0 (a zero normal or tangent: the face's own), with a warning.
+    normals = _finite(compat.corner_normals(mesh), "custom normals", notes)
     uv_layer = render_uv_layer(mesh, layers.uv)
     uvs = _get(uv_layer.data, "uv", nl, np.float32, 2) if uv_layer is not None else None
+    uvs = _finite(uvs, f"UV coordinates ({uv_layer.name!r})" if uv_layer is not None else "", notes)
     tangents = (
         corner_tangents(mesh, uv_layer, positions, normals, uvs, triangles) if layers.tangents else None
     )
@@ -186,9 +190,21 @@ def export_mesh(mesh: Any, key: str, layers: CornerLayers = CornerLayers()) -> M
         normals=normals,
         uvs=uvs,
         material_indices=material_indices,
-        colors=corner_colors(mesh, layers, corner_vertex),
-        tangents=tangents,
+        colors=_finite(corner_colors(mesh, layers, corner_vertex), "vertex colours", notes),
+        tangents=_finite(tangents, "normal-map tangents", notes),
+        notes=tuple(notes),
     )
+
+
+def _finite(values: np.ndarray | None, what: str, notes: list[str]) -> np.ndarray | None:
+    """``values`` with each corner that has a NaN or infinite component set to 0, noted in ``notes``."""
+    if values is None or bool(np.all(np.isfinite(values))):
+        return values
+    bad = ~np.all(np.isfinite(values), axis=1)
+    notes.append(f"{int(bad.sum())} of {len(values)} corners' {what} are not finite: 0 there")
+    out = np.array(values, dtype=np.float32)
+    out[bad] = 0.0
+    return out
 
 
 def corner_tangents(

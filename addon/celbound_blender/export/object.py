@@ -134,6 +134,8 @@ def export_instances(
             continue
         if data is None:
             continue
+        for note in data.notes:
+            _add_problem(layer_problems, ob.name, note)
         name = ob.name if not inst.is_instance else f"{inst.parent.name}/{ob.name}"
         # Read now: an instance's object (geometry nodes instances) may not outlive the iteration.
         options = dict(object_options(ob, inst.is_instance, known_options))
@@ -158,9 +160,7 @@ def export_instances(
                 f"its Holdout material{'s' if len(names) > 1 else ''} ({_listed(names)}) cannot hold out "
                 "part of an object in Celbound (only whole objects): those faces are drawn black"
             )
-            known = layer_problems.get(ob.name)
-            if known is None or partial not in known:
-                layer_problems[ob.name] = partial if known is None else f"{known}; {partial}"
+            _add_problem(layer_problems, ob.name, partial)
         if options["holdout"]:  # a hole, as in Cycles: no lines around it on the film (or on what it hides)
             options["outline"] = False
         if options["camera_visible"] and indirect_only:
@@ -379,3 +379,10 @@ def _shows_self(inst: Any) -> bool:
     if not inst.is_instance and len(getattr(ob, "particle_systems", ())):
         return bool(getattr(ob, "show_instancer_for_render", True))
     return True
+
+
+def _add_problem(problems: dict[str, str], name: str, problem: str) -> None:
+    """Adds ``problem`` to the object's warning (said once however many of its instances have it)."""
+    known = problems.get(name)
+    if known is None or problem not in known:
+        problems[name] = problem if known is None else f"{known}; {problem}"
