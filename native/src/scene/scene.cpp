@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 namespace celbound {
@@ -79,12 +80,13 @@ void place(Instance& inst, const mat4& object_to_world) {
     // In double: the inverse of a nearly singular float matrix can overflow float.
     const glm::dmat3 inverse = glm::inverse(glm::dmat3(linear));
     const double amplification = ray_rounding_amplification(glm::dmat3(linear), inverse);
-    if (!(amplification <= kMaxRayRoundingAmplification))
-        throw InvalidArgument("transform: the matrix is nearly singular for rays in object space (a shear of a "
-                              "scale near zero grows their float rounding " +
-                              std::to_string(static_cast<long long>(std::min(amplification, 1e18))) +
-                              "-fold, more than " + std::to_string(static_cast<int>(kMaxRayRoundingAmplification)) +
-                              "); put its triangles in in world space");
+    if (!(amplification <= kMaxRayRoundingAmplification)) {
+        char grown[64];  // printf's %g: NaN and infinity too (an inverse that overflows double gives them)
+        std::snprintf(grown, sizeof grown, "%.3g, more than %.0f", amplification, kMaxRayRoundingAmplification);
+        throw InvalidArgument(std::string("transform: the matrix is nearly singular for rays in object space (a "
+                                          "shear of a scale near zero grows their float rounding by ") +
+                              grown + "); put its triangles in in world space");
+    }
     inst.object_to_world = object_to_world;
     inst.world_to_object = glm::inverse(object_to_world);
     inst.ray_amplification = amplification;
