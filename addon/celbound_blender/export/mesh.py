@@ -178,8 +178,11 @@ def export_mesh(mesh: Any, key: str, layers: CornerLayers = CornerLayers()) -> M
     # object: those corners take 0 (a zero normal or tangent: the face's own), with a warning.
     normals = _finite(compat.corner_normals(mesh), "custom normals", notes)
     uv_layer = render_uv_layer(mesh, layers.uv)
-    uvs = _get(uv_layer.data, "uv", nl, np.float32, 2) if uv_layer is not None else None
-    uvs = _finite(uvs, f"UV coordinates ({uv_layer.name!r})" if uv_layer is not None else "", notes)
+    uvs = (
+        _finite(_get(uv_layer.data, "uv", nl, np.float32, 2), f"UV coordinates ({uv_layer.name!r})", notes)
+        if uv_layer is not None
+        else None
+    )
     tangents = (
         corner_tangents(mesh, uv_layer, positions, normals, uvs, triangles) if layers.tangents else None
     )

@@ -15,6 +15,9 @@ namespace celbound {
 // rays, clips at alpha_threshold.
 enum class AlphaMode { Opaque, Clip, Hashed, Blend };
 
+// The most bands a material or the render settings may ask for (floor(L · bands) stays an int).
+inline constexpr int kMaxBands = 65536;
+
 struct Material {
     vec3 base_color{0.8f};          // the lit colour (top band)
     vec3 shade_color{0.8f * 0.4f};  // the colour of band 0

@@ -88,16 +88,16 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
         min_length = std::min(min_length, length[i]);
     }
     // Every pixel of its box left to a ray, the box grown by the rays' rounding where that exceeds the slack.
-    auto leave_to_rays = [&](double key) {
+    auto leave_to_rays = [&] {
         if (!(ray_error <= kEdgeSlack)) set_box(kEdgeSlack + 1e-3 + std::min(ray_error, 1e9));
         t.unsure = true;
-        t.key_min = t.key_max = t.kc = static_cast<float>(key);
+        t.key_min = t.key_max = t.kc = static_cast<float>(key_min);
         t.slack = static_cast<float>(err);
         out.push_back(t);
     };
     // Thinner than the edge slack (or degenerate): its orientation and edges are not to be trusted.
     if (!(min_length > 0.0) || !(area2 > max_length * kEdgeSlack) || !finite(area2)) {
-        leave_to_rays(key_min);
+        leave_to_rays();
         return;
     }
     auto size = [](const ScreenVertex& v) { return std::abs(v.x) + std::abs(v.y); };
@@ -140,7 +140,7 @@ void emit(const ScreenVertex& p0, ScreenVertex p1, ScreenVertex p2, const PixelR
         ray_error = std::min(ray_error, rounding * inv_w * (1.0 + 1e-6));
     }
     if (!(ray_error <= kEdgeSlack)) {
-        leave_to_rays(key_min);
+        leave_to_rays();
         return;
     }
     t.ka = static_cast<float>(ka);

@@ -1,6 +1,7 @@
 #include "render/stages.hpp"
 
 #include "celbound/errors.hpp"
+#include "celbound/material.hpp"
 
 #include <unistd.h>
 
@@ -39,7 +40,7 @@ void validate(const RenderSettings& s) {
     require(s.width > 0 && s.height > 0, "width and height must be positive, got " + std::to_string(s.width) + "x" +
                                              std::to_string(s.height));
     require(s.width <= 65536 && s.height <= 65536, "width and height must be at most 65536");
-    require(s.bands >= 1 && s.bands <= 65536, "bands must lie in [1, 65536]");
+    require(s.bands >= 1 && s.bands <= kMaxBands, "bands must lie in [1, " + std::to_string(kMaxBands) + "]");
     require(std::isfinite(s.tau) && s.tau > 0.0f, "tau must be positive and finite");
     require(s.bounces == 0 || s.bounces == 1, "bounces must be 0 or 1");
     require(s.bounce_samples >= 0 && s.bounce_samples <= 4096, "bounce_samples must lie in [0, 4096]");

@@ -71,15 +71,16 @@ void place(Instance& inst, const mat4& object_to_world) {
         object_to_world[3].w != 1.0f)
         throw InvalidArgument("transform: the last row must be (0, 0, 0, 1) (an affine map; projective ones are not taken)");
     const mat3 linear(object_to_world);
+    const glm::dmat3 exact(linear);  // the float matrix in double
     const float det = glm::determinant(linear);
     if (!(std::abs(det) > 0.0f) || !std::isfinite(det))
-        throw InvalidArgument(glm::determinant(glm::dmat3(linear)) == 0.0
+        throw InvalidArgument(glm::determinant(exact) == 0.0
                                   ? "transform: the matrix is singular (zero scale)"
                                   : "transform: the matrix's scale is beyond float's range (its determinant "
                                     "under- or overflows float)");
     // In double: the inverse of a nearly singular float matrix can overflow float.
-    const glm::dmat3 inverse = glm::inverse(glm::dmat3(linear));
-    const double amplification = ray_rounding_amplification(glm::dmat3(linear), inverse);
+    const glm::dmat3 inverse = glm::inverse(exact);
+    const double amplification = ray_rounding_amplification(exact, inverse);
     if (!(amplification <= kMaxRayRoundingAmplification)) {
         char grown[64];  // printf's %g: NaN and infinity too (an inverse that overflows double gives them)
         std::snprintf(grown, sizeof grown, "%.3g, more than %.0f", amplification, kMaxRayRoundingAmplification);
@@ -153,8 +154,9 @@ std::uint32_t Scene::add_material(Material material) {
         throw InvalidArgument("base_color: must be finite and non-negative");
     if (!finite_non_negative(material.shade_color))
         throw InvalidArgument("shade_color: must be finite and non-negative");
-    if (material.bands < 0 || material.bands > 65536)  // as RenderSettings.bands: floor(L · bands) stays an int
-        throw InvalidArgument("bands: must be 0 (use the render setting) or lie in [1, 65536]");
+    if (material.bands < 0 || material.bands > kMaxBands)
+        throw InvalidArgument("bands: must be 0 (use the render setting) or lie in [1, " + std::to_string(kMaxBands) +
+                              "]");
     check_line_options(material.outline_width, material.has_outline_color, material.outline_color);
     auto in_range = [](float v, float lo, float hi) { return std::isfinite(v) && v >= lo && v <= hi; };
     if (!in_range(material.softness, 0.0f, 1e30f)) throw InvalidArgument("softness: must be finite and non-negative");
