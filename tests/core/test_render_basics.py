@@ -6,6 +6,7 @@ from __future__ import annotations
 import functools
 import math
 import threading
+import warnings
 
 import celbound
 import numpy as np
@@ -678,6 +679,20 @@ def test_write_png_and_linear_to_srgb(tmp_path):
     assert tuple(back[1, 2][:3]) == (188, 188, 188)  # sRGB(0.5) = 0.7354 -> 187.5 -> 188
     celbound.write_png(tmp_path / "rgb.png", img[..., :3])
     assert np.asarray(Image.open(tmp_path / "rgb.png")).shape == (2, 3, 3)
+
+
+def test_write_png_takes_nan_as_zero_and_refuses_empty_images(tmp_path):
+    Image = pytest.importorskip("PIL.Image")
+    img = np.array([[[np.nan, np.inf, -np.inf, np.nan], [0.5, np.nan, 1.0, 1.0]]], np.float32)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "invalid value encountered in cast"
+        celbound.write_png(tmp_path / "nan.png", img)
+    back = np.asarray(Image.open(tmp_path / "nan.png").convert("RGBA"))
+    assert back.tolist() == [[[0, 255, 0, 0], [188, 0, 255, 255]]]
+    for shape in ((0, 4, 4), (4, 0, 3)):
+        with pytest.raises(ValueError, match="at least one pixel"):
+            celbound.write_png(tmp_path / "empty.png", np.zeros(shape, np.float32))
+        assert not (tmp_path / "empty.png").exists()
 
 
 # ---------------------------------------------------------------------------------------------- re-rendering
