@@ -794,7 +794,7 @@ out["centre"] = result.image[24, 24, :3].tolist()
 @needs_bpy
 def test_point_clouds_and_volumes_are_reported(tmp_path):
     """Geometry Nodes' Mesh to Points and a Volume object: Cycles draws them, Celbound does not, and the
-    render's report now says so (as for hair) instead of leaving them out in silence; Grease Pencil too."""
+    render's report now says so (as for hair) instead of leaving them out in silence."""
     out = run_bpy(
         """
 scene = new_scene(32, 24)
@@ -809,12 +809,6 @@ tree.links.new(gin.outputs[0], points.inputs["Mesh"]); tree.links.new(points.out
 cube.modifiers.new("ToPoints", "NODES").node_group = tree
 volume = bpy.data.objects.new("Smoke", bpy.data.volumes.new("Smoke")); scene.collection.objects.link(volume)
 bpy.ops.object.light_add(type="SUN")
-# A Grease Pencil stroke (legacy GPENCIL data up to 4.2, GREASEPENCIL from 4.3).
-if hasattr(bpy.data, "grease_pencils_v3"):
-    pencil = bpy.data.grease_pencils_v3.new("Ink")
-else:
-    pencil = bpy.data.grease_pencils.new("Ink")
-sketch = bpy.data.objects.new("Sketch", pencil); scene.collection.objects.link(sketch)
 _, desc = core_render(scene)
 out["warnings"] = list(desc.warnings)
 """,
@@ -823,7 +817,6 @@ out["warnings"] = list(desc.warnings)
     warnings = " | ".join(out["warnings"])
     assert "point clouds are not drawn ('Dots')" in warnings, out
     assert "volumes are not drawn ('Smoke')" in warnings, out
-    assert "Grease Pencil objects are not drawn ('Sketch')" in warnings, out
 
 
 @needs_bpy

@@ -18,14 +18,8 @@ from .node_tree import volume_only
 # Object types whose evaluated geometry becomes triangles (non-mesh ones through ``to_mesh``).
 GEOMETRY_TYPES = {"MESH", "CURVE", "SURFACE", "FONT", "META"}
 CONVERTED_TYPES = GEOMETRY_TYPES - {"MESH"}
-# Object types that Cycles draws and Celbound does not: named in the report (as hair is). Grease Pencil
-# is "GPENCIL" up to Blender 4.2 and "GREASEPENCIL" from 4.3 (Cycles' F12 composites its strokes).
-NOT_DRAWN = {
-    "POINTCLOUD": "point clouds",
-    "VOLUME": "volumes",
-    "GPENCIL": "Grease Pencil objects",
-    "GREASEPENCIL": "Grease Pencil objects",
-}
+# Object types that Cycles draws and Celbound does not: named in the report (as hair is).
+NOT_DRAWN = {"POINTCLOUD": "point clouds", "VOLUME": "volumes"}
 # A light object whose Ray Visibility › Diffuse is off lights no diffuse surface (Cycles): Celbound, whose
 # bands are diffuse light, leaves it out; where it still lights glossy surfaces the report says so.
 GLOSSY_ONLY = (
