@@ -23,6 +23,34 @@ bool finite_matrix(const mat4& m) {
     return true;
 }
 
+constexpr const char* kReverseDepth =
+    "projection must map the near plane to clip z = -1 and the far plane to +1 (OpenGL's convention, as "
+    "Blender's matrices are): this one puts the near plane at infinity or behind the far plane (a reverse-Z "
+    "projection?)";
+
+// Whether primary rays, which start on the plane clip z = -1 and run towards z = +1 (primary_ray), start on
+// the near plane: that plane is a finite distance away and, for a perspective projection, nearer the eye
+// (the point clip (0, 0, 1, 0) comes from) than the far plane or, for a far plane at infinity, than the
+// plane z = 0. An orthographic projection has no eye to tell which end is near: OpenGL's convention holds.
+bool near_plane_first(const Camera& camera) {
+    const glm::dmat4 world_from_clip = glm::inverse(glm::dmat4(camera.projection) * glm::dmat4(camera.view));
+    const glm::dvec4 near_h = world_from_clip * glm::dvec4(0.0, 0.0, -1.0, 1.0);
+    const glm::dvec4 far_h = world_from_clip * glm::dvec4(0.0, 0.0, 1.0, 1.0);
+    const glm::dvec4 eye_h = world_from_clip * glm::dvec4(0.0, 0.0, 1.0, 0.0);
+    auto finite_point = [](const glm::dvec4& h) {
+        return std::abs(h.w) > 1e-12 * glm::length(glm::dvec3(h)) && std::isfinite(glm::length(glm::dvec3(h) / h.w));
+    };
+    if (!finite_point(near_h)) return false;
+    if (!finite_point(eye_h)) return true;  // orthographic
+    const glm::dvec3 near_p = glm::dvec3(near_h) / near_h.w;
+    const glm::dvec3 eye = glm::dvec3(eye_h) / eye_h.w;
+    const glm::dvec4 toward_h = far_h.w * near_h.w > 0.0 && finite_point(far_h)
+                                    ? far_h
+                                    : world_from_clip * glm::dvec4(0.0, 0.0, 0.0, 1.0);
+    const glm::dvec3 toward = glm::dvec3(toward_h) / toward_h.w;
+    return glm::dot(toward - near_p, near_p - eye) > 0.0;
+}
+
 }  // namespace
 
 Camera validated(Camera camera) {
@@ -50,6 +78,7 @@ Camera validated(Camera camera) {
         require(finite_matrix(camera.view) && finite_matrix(camera.projection), "matrices must be finite");
         require(std::abs(glm::determinant(camera.projection * camera.view)) > 0.0f,
                 "view * projection must be invertible");
+        require(near_plane_first(camera), kReverseDepth);
     }
     return camera;
 }
