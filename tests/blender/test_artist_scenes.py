@@ -405,6 +405,42 @@ out["same"] = bool(np.array_equal(result.image, alone.image))
 
 
 @needs_bpy
+def test_lights_scaled_to_zero_along_z_render_as_cycles(tmp_path):
+    """A light object scaled to zero along Z (flattened, or keyed to 0 to switch it off) failed the whole
+    render with the core's unnamed "light: direction must be finite and non-zero". A point light has no
+    direction: it lights as unscaled (Cycles); a sun or area light shines along no direction and Cycles' emits
+    nothing (measured, 4.5): it is skipped, named in the report, and the image is the scene's without it."""
+    out = run_bpy(
+        """
+scene = new_scene(64, 48)
+bpy.ops.mesh.primitive_plane_add(size=10.0)
+bpy.ops.mesh.primitive_uv_sphere_add(radius=1.0, location=(0.0, 0.0, 1.0))
+add_camera(scene)
+point = bpy.data.lights.new("Point", "POINT"); point.energy = 500.0
+ob = bpy.data.objects.new("Point", point); ob.location = (1.0, -1.0, 3.0); scene.collection.objects.link(ob)
+alone, _ = core_render(scene)
+ob.scale = (1.0, 1.0, 0.0)
+flat, desc = core_render(scene)
+out["point_same"] = bool(np.array_equal(flat.image, alone.image))
+out["point_warnings"] = list(desc.warnings)
+for kind in ("SUN", "AREA"):
+    light = bpy.data.lights.new("Flat" + kind, kind)
+    lob = bpy.data.objects.new("Flat" + kind, light); lob.location = (0.0, 0.0, 4.0); lob.scale = (2.0, 2.0, 0.0)
+    scene.collection.objects.link(lob)
+result, desc = core_render(scene)
+out["warnings"] = list(desc.warnings)
+out["lights"] = len(desc.lights)
+out["same"] = bool(np.array_equal(result.image, alone.image))
+""",
+        tmp_path,
+    )
+    assert out["point_same"] and not out["point_warnings"], out
+    assert out["lights"] == 1 and out["same"], out
+    for name in ("FlatSUN", "FlatAREA"):
+        assert any(f"light {name!r} skipped" in w and "zero along Z" in w for w in out["warnings"]), out
+
+
+@needs_bpy
 def test_a_missing_image_is_drawn_magenta_with_a_warning(tmp_path):
     """An Image Texture whose file is gone: Blender draws it magenta; Celbound drew the plain base colour and
     said nothing."""

@@ -129,6 +129,14 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
         raise ExportError("its colour or its Emission node's is not finite")
     if not np.all(np.isfinite(transform)):
         raise ExportError("its transform is not finite")
+    if not np.any(np.asarray(transform[:3, 2], dtype=np.float32) != 0.0):  # scaled to 0 along its Z
+        if kind in ("SUN", "AREA"):  # it shines along no direction: Cycles' emits nothing
+            raise ExportError(
+                "its object's scale is zero along Z (it shines along no direction: nothing, as in Cycles)"
+            )
+        if kind == "POINT":  # a point light has no direction: it lights as unscaled (Cycles)
+            transform = np.array(transform, dtype=np.float64)
+            transform[:3, 2] = (0.0, 0.0, 1.0)
     data = LightData(
         type=kind.lower(),
         transform=transform,
