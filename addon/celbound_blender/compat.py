@@ -52,6 +52,25 @@ def corner_normals(mesh: Any) -> np.ndarray:
     return out.reshape(-1, 3)
 
 
+def sharp_edges(mesh: Any) -> np.ndarray | None:
+    """(edges,) bool: the edges marked sharp (Mark Sharp, Set Shade Smooth on edges, Smooth by Angle), which
+    split the corner normals; None where none is. From 4.1 on they are the boolean "sharp_edge" attribute
+    (absent: none), before it ``MeshEdge.use_edge_sharp`` (which 3.x follows under Auto Smooth only)."""
+    n = len(mesh.edges)
+    if VERSION >= (4, 1, 0):
+        attr = mesh.attributes.get("sharp_edge")
+        if attr is None or attr.domain != "EDGE" or attr.data_type != "BOOLEAN" or len(attr.data) != n:
+            return None
+        out = np.empty(n, dtype=bool)
+        if n:
+            attr.data.foreach_get("value", out)
+        return out
+    out = np.empty(n, dtype=bool)
+    if n:
+        mesh.edges.foreach_get("use_edge_sharp", out)
+    return out
+
+
 def area_shape(light: Any) -> str:
     """The core's area shape name from Blender's enum ('SQUARE', 'RECTANGLE', 'DISK', 'ELLIPSE')."""
     return str(light.shape).lower()

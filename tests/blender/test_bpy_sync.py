@@ -166,3 +166,66 @@ def test_f12_goes_through_the_same_sync(tmp_path):
     assert setting["settings_changed"] and setting["core"] == "kept" and setting["meshes_exported"] == 0
     assert out["setting_same"]
     assert out["calls"] == ["f12"] * 3 + ["f12", "f12", "viewport"]
+
+
+SHARP = """
+import math
+from celbound_blender import viewport
+from celbound_blender.export.camera import View
+from celbound_blender.sync import BlenderSync
+from celbound_blender.export.settings import frame_of
+scene = new_scene(64, 48)
+add_camera(scene)
+bpy.ops.mesh.primitive_uv_sphere_add(radius=1.5, segments=12, ring_count=6)
+sphere = bpy.context.object
+bpy.ops.object.shade_smooth()
+if hasattr(sphere.data, "use_auto_smooth"):  # 3.x/4.0: sharp edges split the normals under Auto Smooth
+    sphere.data.use_auto_smooth = True; sphere.data.auto_smooth_angle = math.pi
+bpy.ops.object.light_add(type="SUN")
+def normals(desc):
+    return np.concatenate([desc.meshes[i.mesh].normals for i in desc.instances if i.mesh in desc.meshes])
+def fresh_normals():
+    return normals(BlenderSync().export(bpy.context.evaluated_depsgraph_get(), View.final(scene.camera, frame_of(scene.render))))
+session = viewport.ViewportSession()  # its sync, tracked, without a window
+dg = bpy.context.evaluated_depsgraph_get(); dg.update()
+session.export(dg)
+bpy.app.handlers.depsgraph_update_post.append(lambda scene, depsgraph: session.update(depsgraph))
+smooth = normals(session.desc)
+for e in sphere.data.edges:  # Edge › Mark Sharp on every edge
+    e.use_edge_sharp = True
+sphere.data.update()
+bpy.context.evaluated_depsgraph_get().update()
+out["viewport"] = float(np.abs(normals(session.desc) - fresh_normals()).max())
+out["changed"] = float(np.abs(normals(session.desc) - smooth).max())
+bpy.app.handlers.depsgraph_update_post.clear()
+if bpy.app.version >= (4, 1, 0):  # sharp edges keyed through geometry nodes, one sync over the frames
+    for e in sphere.data.edges:
+        e.use_edge_sharp = False
+    mod = sphere.modifiers.new("GN", "NODES"); tree = bpy.data.node_groups.new("Sharp", "GeometryNodeTree")
+    mod.node_group = tree
+    tree.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    tree.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    gi = tree.nodes.new("NodeGroupInput"); go = tree.nodes.new("NodeGroupOutput")
+    ss = tree.nodes.new("GeometryNodeSetShadeSmooth"); ss.domain = "EDGE"
+    tree.links.new(gi.outputs[0], ss.inputs["Geometry"]); tree.links.new(ss.outputs[0], go.inputs[0])
+    sock = ss.inputs["Shade Smooth"]
+    sock.default_value = True; sock.keyframe_insert("default_value", frame=1)
+    sock.default_value = False; sock.keyframe_insert("default_value", frame=3)
+    sync = BlenderSync()
+    scene.frame_set(1)
+    sync.export(bpy.context.evaluated_depsgraph_get(), View.final(scene.camera, frame_of(scene.render)))
+    scene.frame_set(3)
+    kept = normals(sync.export(bpy.context.evaluated_depsgraph_get(), View.final(scene.camera, frame_of(scene.render))))
+    out["animation"] = float(np.abs(kept - fresh_normals()).max())
+"""
+
+
+@needs_bpy
+def test_sharp_edges_reach_the_kept_normals(tmp_path):
+    """Edges marked sharp (Mark Sharp in the viewport; 4.1+: Set Shade Smooth on edges keyed in an animation)
+    split the normals: the mesh's content key covers them, so the kept sync exports the new normals, as a
+    fresh export does (it kept the earlier smooth ones: the key hashed only the faces' smooth flags)."""
+    out = run_bpy(SHARP, tmp_path)
+    assert out["changed"] > 0.1, out  # marking the edges sharp changes the normals at all
+    assert out["viewport"] < 1e-6, out
+    assert out.get("animation", 0.0) < 1e-6, out

@@ -124,7 +124,8 @@ def render_uv_layer(mesh: Any, name: str | None = None) -> Any:
 
 
 def content_key(mesh: Any, layers: CornerLayers = CornerLayers()) -> str:
-    """A digest of what the export reads: vertex positions, corners, faces, UVs, normals' inputs, the colours."""
+    """A digest of what the export reads: vertex positions, corners, faces, UVs, the colours, and what the
+    corner normals follow from: the faces' smooth flags, the sharp edges, custom normals, 3.x's Auto Smooth."""
     h = hashlib.blake2b(digest_size=16)
     nv, nl, nf = len(mesh.vertices), len(mesh.loops), len(mesh.polygons)
     h.update(np.array([nv, nl, nf], dtype=np.int64).tobytes())
@@ -133,7 +134,12 @@ def content_key(mesh: Any, layers: CornerLayers = CornerLayers()) -> str:
     h.update(_get(mesh.polygons, "loop_start", nf, np.int32).tobytes())
     h.update(_get(mesh.polygons, "material_index", nf, np.int32).tobytes())
     h.update(np.array([len(mesh.materials)], dtype=np.int64).tobytes())  # clamps the slots (export_mesh)
-    h.update(_get(mesh.polygons, "use_smooth", nf, bool).tobytes())
+    h.update(_get(mesh.polygons, "use_smooth", nf, bool).tobytes())  # (4.1+: not "sharp_face")
+    sharp = compat.sharp_edges(mesh)  # they split the corner normals
+    if sharp is not None:
+        h.update(b"sharp edges")
+        h.update(_get(mesh.loops, "edge_index", nl, np.int32).tobytes())
+        h.update(sharp.tobytes())
     uv = render_uv_layer(mesh, layers.uv)
     if uv is not None:
         h.update(_quantized(_get(uv.data, "uv", nl, np.float32, 2), 2.0**-16))
