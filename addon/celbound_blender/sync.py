@@ -149,16 +149,17 @@ class BlenderSync:
 
     def sync_recalc(self, updates: Iterable[Any]) -> int:
         """Tags the datablocks the depsgraph updates name; returns :func:`update_level` of them."""
+        from .export.ids import id_key
+
         updates = list(updates)
         for update in updates:
             id_type = _id_type(update)
-            name = getattr(update.id, "name", "")
             if id_type == "OBJECT" and update.is_updated_geometry:
-                self.ids.tag_object(name)
+                self.ids.tag_object(id_key(update.id))
             elif id_type == "MESH" and update.is_updated_geometry:  # not a shading-only update
-                self.ids.tag_mesh(name)
+                self.ids.tag_mesh(id_key(update.id))
             elif id_type == "MATERIAL":
-                self.ids.tag_material(getattr(update.id, "name_full", name))
+                self.ids.tag_material(getattr(update.id, "name_full", getattr(update.id, "name", "")))
             elif id_type == "NODETREE" and getattr(update.id, "is_embedded_data", False):
                 continue  # a material's own tree: the material's update comes with it
             elif id_type in ("IMAGE", "NODETREE", "TEXTURE"):  # images and node groups: any material

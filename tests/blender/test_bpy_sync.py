@@ -229,3 +229,47 @@ def test_sharp_edges_reach_the_kept_normals(tmp_path):
     assert out["changed"] > 0.1, out  # marking the edges sharp changes the normals at all
     assert out["viewport"] < 1e-6, out
     assert out.get("animation", 0.0) < 1e-6, out
+
+
+SAME_NAME = """
+import os
+from celbound_blender import viewport
+lib = os.path.abspath("lib.blend")
+bpy.ops.wm.read_factory_settings(use_empty=True)
+bpy.ops.mesh.primitive_uv_sphere_add(segments=16, ring_count=8)  # a library asset that happens to be 'Cube'
+bpy.context.object.name = "Cube"; bpy.context.object.data.name = "SphereMesh"
+bpy.ops.wm.save_as_mainfile(filepath=lib)
+scene = new_scene(64, 48)
+add_camera(scene)
+bpy.ops.mesh.primitive_cube_add(location=(3.0, 0.0, 0.0)); bpy.context.object.name = "Cube"
+with bpy.data.libraries.load(lib, link=True) as (src, dst):
+    dst.objects = ["Cube"]
+scene.collection.objects.link(dst.objects[0])
+bpy.ops.object.light_add(type="POINT", location=(0.0, -3.0, 3.0)); light = bpy.context.object
+def meshes(desc):
+    return sorted(
+        (round(float(i.transform[0, 3]), 2), len(desc.meshes[i.mesh].positions))
+        for i in desc.instances if i.mesh in desc.meshes
+    )
+session = viewport.ViewportSession()  # its sync, tracked, without a window
+dg = bpy.context.evaluated_depsgraph_get(); dg.update()
+session.export(dg)
+bpy.app.handlers.depsgraph_update_post.append(lambda scene, depsgraph: session.update(depsgraph))
+out["names"] = sorted(o.name_full for o in bpy.data.objects if o.type == "MESH")
+out["first"] = meshes(session.desc)
+light.location.x += 0.5  # a change elsewhere: both cubes' meshes come from the kept map
+bpy.context.evaluated_depsgraph_get().update()
+out["second"] = meshes(session.desc)
+out["exported"] = session.last_export.get("meshes_exported")
+"""
+
+
+@needs_bpy
+def test_objects_of_one_name_keep_their_own_meshes(tmp_path):
+    """A local 'Cube' and a 'Cube' linked from a library: the viewport's kept map knows objects by a key
+    unique to each (session_uid; 3.x: name_full), so after a change elsewhere each keeps its own mesh (keyed
+    by name, they shared one entry and swapped meshes)."""
+    out = run_bpy(SAME_NAME, tmp_path)
+    assert out["names"] == ["Cube", "Cube [lib.blend]"], out
+    assert len({n for _, n in out["first"]}) == 2, out
+    assert out["second"] == out["first"] and out["exported"] == 0, out

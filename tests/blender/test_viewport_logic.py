@@ -71,6 +71,15 @@ def test_sync_recalc_tags_what_changed():
     assert s.sync_recalc([moved, edited, mesh, material]) == sync.EXPORT
     ids = s.ids
     assert (ids._tagged_objects, ids._tagged_meshes, ids._tagged_materials) == ({"B"}, {"MeshC"}, {"M"})
+    # Objects of one name (a local one and one linked from a library) are told apart: by the original's
+    # session_uid, without one (3.x) by name_full.
+    local = NS(
+        id=NS(id_type="OBJECT", name="Cube", name_full="Cube", session_uid=7), is_updated_geometry=True
+    )
+    linked = NS(id=NS(id_type="OBJECT", name="Cube", name_full="Cube [lib.blend]"), is_updated_geometry=True)
+    s = sync.BlenderSync(tracked=True)
+    s.sync_recalc([local, linked])
+    assert s.ids._tagged_objects == {7, "Cube [lib.blend]"}
 
 
 def description(transforms, materials=("red",)):

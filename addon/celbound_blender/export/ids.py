@@ -20,20 +20,36 @@ if TYPE_CHECKING:
 # The export modules (they import bpy through compat) are imported where they are used, so that the sync's
 # update logic loads without Blender (tests/blender/test_viewport_logic.py).
 
-# (object name, corner layers the materials read) -> the content key of its evaluated mesh
-GeometryKey = tuple[str, "CornerLayers"]
+# An ID's key (:func:`id_key`): its original's session_uid, or before Blender exposes one its name_full.
+IdKey = int | str
+
+# (object key, corner layers the materials read) -> the content key of its evaluated mesh
+GeometryKey = tuple[IdKey, "CornerLayers"]
+
+
+def id_key(id_data: Any) -> IdKey:
+    """A key unique to a datablock in this Blender session, the same for its evaluated copy and across
+    renames: its original's ``session_uid`` (in Python from 4.x; an evaluated copy's is another, so the
+    original's), else (3.x) its ``name_full`` — not ``name``: a local "Cube" and one linked from a library
+    share that. (The version difference lives here, not in compat.py: this module and sync.py load without
+    bpy, tests/blender/test_viewport_logic.py.)"""
+    original = getattr(id_data, "original", None) or id_data
+    uid = getattr(original, "session_uid", None)
+    if uid:
+        return int(uid)
+    return str(getattr(original, "name_full", None) or getattr(original, "name", ""))
 
 
 class IdMap:
     def __init__(self, tracked: bool = False) -> None:
         self.tracked = tracked
         self._geometry: dict[GeometryKey, str] = {}
-        self._object_data: dict[str, str] = {}  # object name -> its mesh datablock's name
+        self._object_data: dict[IdKey, IdKey] = {}  # object -> its original data's (id_key)
         self._meshes: dict[str, MeshData | None] = {}  # content key -> export (None: no triangles)
         self._materials: dict[Any, MaterialData] = {}  # material name_full (, ObjectInfo) -> export
         self._textures: dict[tuple, tuple[Any, str]] = {}  # image key -> (pixels, digest)
-        self._tagged_objects: set[str] = set()
-        self._tagged_meshes: set[str] = set()
+        self._tagged_objects: set[IdKey] = set()
+        self._tagged_meshes: set[IdKey] = set()
         self._tagged_materials: set[str] = set()
         self._all_tagged = True  # nothing exported yet
         self._materials_tagged = self._images_tagged = False
@@ -55,13 +71,13 @@ class IdMap:
         self.cancelled: Any = None  # () -> bool: stop waiting for a sequence's frame (the export's Esc)
 
     # ------------------------------------------------------------------------------------ sync_recalc
-    def tag_object(self, name: str) -> None:
-        """The object's evaluated geometry changed (``is_updated_geometry``)."""
-        self._tagged_objects.add(name)
+    def tag_object(self, key: IdKey) -> None:
+        """The object (its :func:`id_key`)'s evaluated geometry changed (``is_updated_geometry``)."""
+        self._tagged_objects.add(key)
 
-    def tag_mesh(self, name: str) -> None:
-        """A mesh datablock changed: the objects using it are read again."""
-        self._tagged_meshes.add(name)
+    def tag_mesh(self, key: IdKey) -> None:
+        """A mesh datablock (its :func:`id_key`) changed: the objects using it are read again."""
+        self._tagged_meshes.add(key)
 
     def tag_material(self, name: str) -> None:
         self._tagged_materials.add(name)
@@ -103,12 +119,13 @@ class IdMap:
         self._tagged_materials.clear()
         self._all_tagged = self._materials_tagged = self._images_tagged = False
 
-    def _trusted(self, owner: str, data_name: str) -> bool:
+    def _trusted(self, owner: IdKey, data: IdKey | None) -> bool:
         return (
             self.tracked
             and not self._all_tagged
             and owner not in self._tagged_objects
-            and data_name not in self._tagged_meshes
+            and data is not None
+            and data not in self._tagged_meshes
         )
 
     def geometry(self, ob: Any, inst: Any, layer: CornerLayers) -> MeshData | None:
@@ -123,8 +140,9 @@ class IdMap:
         mesh = ob.data
         pointer = (mesh.as_pointer(), layer)
         key = self._pointers.get(pointer)
-        owner = (ob.name, layer) if not inst.is_instance else None
-        if key is None and owner is not None and self._trusted(ob.name, self._object_data.get(ob.name, "")):
+        ob_key = id_key(ob)
+        owner = (ob_key, layer) if not inst.is_instance else None
+        if key is None and owner is not None and self._trusted(ob_key, self._object_data.get(ob_key)):
             key = self._geometry.get(owner)
             if key is not None and key in self._meshes:
                 self.counts["meshes_kept"] += 1
@@ -132,16 +150,21 @@ class IdMap:
             else:
                 key = None
         if key is None:
-            return self._mesh(mesh, pointer, layer, owner)
+            return self._mesh(mesh, pointer, layer, owner, _data_key(ob))
         if owner is not None:
             self._used["geometry"].add(owner)
             self._geometry[owner] = key
-            self._object_data[ob.name] = mesh.name
+            self._object_data[ob_key] = _data_key(ob)
         self._used["meshes"].add(key)
         return self._meshes[key]
 
     def _mesh(
-        self, mesh: Any, pointer: Any, layer: CornerLayers, owner: GeometryKey | None = None
+        self,
+        mesh: Any,
+        pointer: Any,
+        layer: CornerLayers,
+        owner: GeometryKey | None = None,
+        data: IdKey | None = None,
     ) -> MeshData | None:
         from . import mesh as mesh_export
 
@@ -156,7 +179,7 @@ class IdMap:
             self._pointers[pointer] = key
         if owner is not None:
             self._geometry[owner] = key
-            self._object_data[owner[0]] = mesh.name
+            self._object_data[owner[0]] = data
             self._used["geometry"].add(owner)
         self._used["meshes"].add(key)
         return self._meshes[key]
@@ -214,4 +237,11 @@ class IdMap:
         return found
 
 
-__all__ = ["ExportError", "IdMap"]
+def _data_key(ob: Any) -> IdKey:
+    """The :func:`id_key` of an evaluated object's original data (its evaluated mesh, after modifiers, is
+    another datablock, whose ``original`` is itself), which a mesh's updates name."""
+    original = getattr(ob, "original", None) or ob
+    return id_key(getattr(original, "data", None) or ob.data)
+
+
+__all__ = ["ExportError", "IdMap", "id_key"]
