@@ -3,7 +3,7 @@
 edit that brings the core scene from the last description to the new one (:class:`SceneEdit`).
 
 - :meth:`BlenderSync.sync_recalc` (viewport: ``view_update``): tags what the depsgraph updates say changed
-  and returns whether to export again (:data:`EXPORT`), only render again (:data:`RENDER`) or neither.
+  and returns whether to export again (:data:`EXPORT`) or not (:data:`NONE`).
 - :meth:`BlenderSync.export` (main thread, reads bpy): the description; untagged datablocks come from the
   cache (the viewport's ``tracked`` map does not even read them).
 - :meth:`BlenderSync.edit` → :class:`SceneEdit`: rebuild the core scene (materials, volumes or the instance
@@ -36,12 +36,15 @@ def _id_type(update: Any) -> str:
 
 
 def update_level(updates: Iterable[Any]) -> int:
-    """NONE, RENDER (the scene's settings or frame: render the kept scene again) or EXPORT.
+    """NONE or EXPORT (:data:`RENDER`, the kept scene rendered again, is the viewport's after an export).
 
     An object counts only if its geometry, transform or shading changed (selection alone does not), and a
     camera object never does; any other changed datablock (mesh, material, light, world, image, node tree,
-    collection) needs an export; the scene itself (render settings, frame) a new render."""
-    level = NONE
+    collection) needs an export, and so does the scene itself: an update of the Scene ID alone comes with
+    edits that change what is drawn (an object hidden with the eye icon, a collection excluded or made
+    Holdout or Indirect Only, the view layer's Material Override, Film › Transparent, the frame), as with
+    its render settings. Untagged objects keep their meshes (the tracked map): such an export reads no mesh
+    or material, and an edit that changes nothing renders the kept scene again."""
     for update in updates:
         id_type = _id_type(update)
         if id_type in _IGNORED_ID_TYPES:
@@ -52,11 +55,8 @@ def update_level(updates: Iterable[Any]) -> int:
             if update.is_updated_geometry or update.is_updated_transform or update.is_updated_shading:
                 return EXPORT
             continue
-        if id_type == "SCENE":
-            level = max(level, RENDER)
-            continue
         return EXPORT
-    return level
+    return NONE
 
 
 @dataclass
@@ -164,10 +164,7 @@ class BlenderSync:
                 continue  # a material's own tree: the material's update comes with it
             elif id_type in ("IMAGE", "NODETREE", "TEXTURE"):  # images and node groups: any material
                 self.ids.tag_materials(images=id_type == "IMAGE")
-        level = update_level(updates)
-        if level == RENDER and self.ids.reads_sequences:  # a new frame can show another frame of a sequence
-            return EXPORT
-        return level
+        return update_level(updates)
 
     def export(self, depsgraph: Any, view: Any, progress: Any = None) -> Any:
         """The depsgraph seen through ``view`` (:class:`.export.camera.View`) as a description; ``progress``

@@ -273,3 +273,71 @@ def test_objects_of_one_name_keep_their_own_meshes(tmp_path):
     assert out["names"] == ["Cube", "Cube [lib.blend]"], out
     assert len({n for _, n in out["first"]}) == 2, out
     assert out["second"] == out["first"] and out["exported"] == 0, out
+
+
+SCENE_UPDATES = """
+from celbound_blender import viewport
+scene = new_scene(64, 48)
+add_camera(scene)
+scene.render.film_transparent = False
+layer = bpy.context.view_layer
+override = principled_material("Override", (0.9, 0.0, 0.0))
+props = bpy.data.collections.new("Props"); scene.collection.children.link(props)
+bpy.ops.mesh.primitive_uv_sphere_add(location=(0.0, 0.0, 2.0)); sphere = bpy.context.object; sphere.name = "Sphere"
+for c in sphere.users_collection:
+    c.objects.unlink(sphere)
+props.objects.link(sphere)
+bpy.ops.mesh.primitive_cube_add(); cube = bpy.context.object; cube.name = "Cube"
+cube.data.materials.append(principled_material("Own", (0.1, 0.3, 0.9)))
+bpy.ops.object.light_add(type="SUN")
+lc = layer.layer_collection.children["Props"]
+session = viewport.ViewportSession()  # its sync, tracked, without a window
+dg = bpy.context.evaluated_depsgraph_get(); dg.update()
+session.export(dg)
+seen = []
+def post(scene, depsgraph):
+    seen.append(sorted({type(u.id).__name__ for u in depsgraph.updates}))
+    session.update(depsgraph)
+bpy.app.handlers.depsgraph_update_post.append(post)
+def sphere_of(d):
+    return next((i for i in d.instances if i.name == "Sphere"), None)
+steps = [
+    ("override_set", lambda: setattr(layer, "material_override", override),
+     lambda d: [m.name for m in d.materials] == ["Override"]),
+    ("override_cleared", lambda: setattr(layer, "material_override", None),
+     lambda d: "Override" not in [m.name for m in d.materials]),
+    ("film_transparent", lambda: setattr(scene.render, "film_transparent", True), lambda d: d.world.transparent),
+    ("holdout", lambda: setattr(lc, "holdout", True), lambda d: sphere_of(d).holdout),
+    ("indirect_only", lambda: (setattr(lc, "holdout", False), setattr(lc, "indirect_only", True)),
+     lambda d: not sphere_of(d).holdout and not sphere_of(d).camera_visible),
+    ("hide_set", lambda: cube.hide_set(True), lambda d: all(i.name != "Cube" for i in d.instances)),
+    ("exclude", lambda: setattr(lc, "exclude", True), lambda d: sphere_of(d) is None),
+]
+for name, change, check in steps:
+    seen.clear()
+    change()
+    bpy.context.evaluated_depsgraph_get().update()
+    out[name] = dict(ok=bool(check(session.desc)), updates=list(seen), meshes_read=session.last_export.get("meshes_read"))
+"""
+
+
+@needs_bpy
+def test_scene_only_updates_reach_the_viewport(tmp_path):
+    """Edits that the depsgraph reports as an update of the Scene alone — the view layer's Material Override
+    set and cleared, Film › Transparent, a collection's Holdout and Indirect Only, an object hidden with the
+    eye icon (hide_set), a collection excluded — are exported by the viewport's sync (they only rendered the
+    kept scene again: the viewport showed the old one until another edit); the kept meshes are not read."""
+    out = run_bpy(SCENE_UPDATES, tmp_path)
+    names = (
+        "override_set",
+        "override_cleared",
+        "film_transparent",
+        "holdout",
+        "indirect_only",
+        "hide_set",
+        "exclude",
+    )
+    for name in names:
+        assert out[name]["ok"], (name, out)
+        assert out[name]["meshes_read"] == 0, (name, out)
+    print({name: out[name]["updates"] for name in names})

@@ -38,7 +38,9 @@ def test_update_levels():
     assert c([upd("OBJECT", "MESH")]) == sync.NONE  # selection only
     assert c([upd("OBJECT", "MESH", transform=True)]) == sync.EXPORT
     assert c([upd("OBJECT", "CAMERA", transform=True), upd("CAMERA")]) == sync.NONE
-    assert c([upd("SCENE")]) == sync.RENDER
+    # The Scene alone: an object hidden (eye icon), a collection excluded, Holdout, Material Override, Film
+    # › Transparent, the frame or a setting: exported again (the untagged meshes kept unread).
+    assert c([upd("SCENE")]) == sync.EXPORT
     assert c([upd("SCENE"), upd("MATERIAL", shading=True)]) == sync.EXPORT
     assert c([upd("SCREEN"), upd("WINDOWMANAGER")]) == sync.NONE
     assert c([upd("LIGHT")]) == sync.EXPORT and c([upd("WORLD")]) == sync.EXPORT
@@ -49,13 +51,17 @@ def test_view_change_needs_job():
     key = viewport.ViewKey(10, 10, (1.0,), (2.0,))
     assert session.needs_job(key)
     session.pending, session.view, session.settings_key = viewport.NONE, key, "s"
-    session.desc = object()  # exported already: a SCENE update does not export again
+    session.desc = object()  # exported already
     assert not session.needs_job(key, "s")
     assert session.needs_job(key, "s2")  # render settings edited
     assert session.needs_job(viewport.ViewKey(10, 10, (1.5,), (2.0,)), "s")
     assert session.needs_job(viewport.ViewKey(12, 10, (1.0,), (2.0,)), "s")
-    session.update(NS(updates=[upd("SCENE")]))
-    assert session.needs_job(key, "s") and session.pending == sync.RENDER
+    exported = []
+    session.export = lambda depsgraph, *args: exported.append(depsgraph)  # type: ignore[method-assign]
+    session.update(NS(updates=[upd("SCREEN")]))
+    assert not exported and not session.needs_job(key, "s")
+    session.update(NS(updates=[upd("SCENE")]))  # the scene's visibility, layer flags, override, film
+    assert len(exported) == 1 and session.needs_job(key, "s")
 
 
 def test_sync_recalc_tags_what_changed():
