@@ -71,6 +71,22 @@ def sharp_edges(mesh: Any) -> np.ndarray | None:
     return out
 
 
+# Colour spaces of Blender 3.x's OpenColorIO config by the names 4.x gives them (4.x keeps the old names as
+# aliases, not in the image's list).
+_COLORSPACES_3X = {
+    "Linear": "Linear Rec.709",
+    "Raw": "Non-Color",
+    "XYZ": "Linear CIE-XYZ D65",
+    "Linear ACES": "ACES2065-1",
+    "Linear ACEScg": "ACEScg",
+}
+
+
+def colorspace_name(name: str) -> str:
+    """An image's colour space by its 4.x name (:mod:`.export.colorspace` converts by those)."""
+    return _COLORSPACES_3X.get(name, name)
+
+
 def area_shape(light: Any) -> str:
     """The core's area shape name from Blender's enum ('SQUARE', 'RECTANGLE', 'DISK', 'ELLIPSE')."""
     return str(light.shape).lower()

@@ -11,7 +11,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import compat
-from . import color_nodes, image_sequence
+from . import color_nodes, colorspace, image_sequence
 from .description import ExportError, MaterialData, material_defaults
 from .node_tree import (
     active_surface,
@@ -282,6 +282,12 @@ def _texels(
     """An image's pixels and key for ``data`` (from the sync's ``textures``, else image_pixels), its NaN or
     infinite texels (an EXR bake's, a paint-over's) 0, with a warning: Cycles renders past them."""
     found = (textures or image_pixels)(image, user)
+    if found is not None and not image.is_float:
+        problem = colorspace.note(image.colorspace_settings.name)
+        if problem is not None and (
+            data.warning is None or f"image {image.name!r}: {problem}" not in data.warning
+        ):
+            _warn(data, f"image {image.name!r}: {problem}")
     if found is None or bool(np.all(np.isfinite(found[0]))):
         return found
     pixels, key = found
@@ -806,10 +812,6 @@ def _clear_share(tree: Any) -> tuple[color_nodes.ColorChain, bool]:
     return share(through_reroutes(surface.links[0]).from_node, 0), tinted
 
 
-def srgb_to_linear(x: np.ndarray) -> np.ndarray:
-    return np.where(x <= 0.04045, x / 12.92, ((x + 0.055) / 1.055) ** 2.4).astype(np.float32)
-
-
 def image_key(image: Any) -> tuple:
     """What an image's pixels depend on, unsaved edits aside (``is_dirty``): equal keys, equal pixels."""
     w, h = image.size
@@ -868,7 +870,7 @@ def _file_pixels(image: Any) -> tuple[np.ndarray, str] | None:
     rgba[..., : min(channels, 4)] = px[..., :4]
     if channels < 3:
         rgba[..., 1:3] = rgba[..., :1]
-    if not image.is_float and image.colorspace_settings.name == "sRGB":
-        rgba[..., :3] = srgb_to_linear(rgba[..., :3])
+    if not image.is_float:  # a float image's buffer is scene linear already
+        rgba[..., :3] = colorspace.byte_to_linear(rgba[..., :3], image.colorspace_settings.name)
     digest = hashlib.blake2b(rgba.tobytes(), digest_size=16).hexdigest()
     return np.ascontiguousarray(rgba), digest

@@ -70,7 +70,7 @@ def layer_colors(mesh: Any, layer: str, corner_vertex: np.ndarray | None = None)
     elif domain == "FACE":
         values = values[corner_faces(mesh)]
     elif domain == "CORNER_SRGB":
-        from .material import srgb_to_linear
+        from .colorspace import srgb_to_linear
 
         values = srgb_to_linear(values)
     return np.ascontiguousarray(values, dtype=np.float32)
