@@ -545,11 +545,13 @@ py::tuple render_to_python(BoundScene& scene, const RenderSettings& settings, co
         };
     }
     refuse_reentry(scene, "render");
+    // The settings as they are now: a callback or another thread may change the Python object meanwhile.
+    const RenderSettings frozen = settings;
     RenderResult r;
     {
         RenderingMark mark(scene);
         py::gil_scoped_release release;
-        r = render(scene, settings, scene.caches, poll, tile_progress);
+        r = render(scene, frozen, scene.caches, poll, tile_progress);
     }
     const auto h = static_cast<py::ssize_t>(r.height);
     const auto w = static_cast<py::ssize_t>(r.width);
@@ -814,7 +816,11 @@ PYBIND11_MODULE(_core, m) {
                     points[i] = vec3(p.data()[3 * i], p.data()[3 * i + 1], p.data()[3 * i + 2]);
                     directions[i] = vec3(n.data()[3 * i], n.data()[3 * i + 1], n.data()[3 * i + 2]);
                 }
-                s.caches.evaluate_indirect(points, directions, std::span(out.mutable_data(), count));
+                {
+                    // A render in flight on another thread holds the cache's lock, and its callbacks need the GIL.
+                    py::gil_scoped_release release;
+                    s.caches.evaluate_indirect(points, directions, std::span(out.mutable_data(), count));
+                }
                 return out;
             },
             py::arg("positions"), py::arg("normals"),

@@ -325,6 +325,32 @@ TEST(Render, DeterministicAcrossRunsThreadsAndTiles) {
     EXPECT_TRUE(same_bits(first.object, reseeded.object));
 }
 
+// Renders of one scene on several threads at once, half with cone-split BVHs: the BVHs are rebuilt in
+// place for a new cone weight, so a render of the other weight waits for those in flight (HierarchyHold).
+// Each result equals the same render done alone (with the race, some differed or the process crashed).
+TEST(Render, ConcurrentRendersOfBothConeSplitsEqualTheirRendersAlone) {
+    Scene scene;
+    rich_scene(scene);
+    RenderSettings plain = rich_settings();
+    plain.threads = 1;
+    plain.width = 48;
+    plain.height = 32;
+    RenderSettings split = plain;
+    split.prune.cone_split = true;
+    const RenderResult alone[2] = {render(scene, plain), render(scene, split)};
+    std::vector<RenderResult> results(8);
+    std::vector<std::thread> threads;
+    for (std::size_t i = 0; i < results.size(); ++i)
+        threads.emplace_back([&, i] {
+            for (int k = 0; k < 6; ++k) results[i] = render(scene, i % 2 == 0 ? plain : split);
+        });
+    for (std::thread& t : threads) t.join();
+    for (std::size_t i = 0; i < results.size(); ++i) {
+        SCOPED_TRACE(i % 2 == 0 ? "plain" : "cone split");
+        expect_identical(alone[i % 2], results[i]);
+    }
+}
+
 TEST(Render, ExactPruningIsBitIdenticalToNoPruning) {
     // The default contract (docs/architecture.md): with the same settings, pruning on gives the render with
     // pruning off.

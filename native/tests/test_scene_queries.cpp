@@ -543,6 +543,25 @@ TEST(SceneInput, RejectsMalformedMeshesAndTransforms) {
 // object-space coordinate's 1/s meets its s on the way back), whatever the scales; a shear of a scale near
 // zero spreads the 1/s over every coordinate, and above 1000-fold the core refuses it (the add-on then puts
 // the triangles in in world space). The fuzzer's shear of condition number 5e7 made rays "hit" noise.
+// A transform that is fine by itself (determinant 1) but places the mesh beyond float's range is refused
+// at the edit, where the caller can still change it, not at every later render; so is a mesh that the
+// instance's transform would place so.
+TEST(SceneInput, PlacementsBeyondFloatRangeAreRefusedAtTheEdit) {
+    Scene scene;
+    const auto m = scene.add_mesh(test::quad(0, 0, 1, 1, 0));
+    const auto big = scene.add_mesh(test::quad(0, 0, 1e30f, 1e30f, 0));
+    const mat4 far = test::translate(vec3(3.39e38f, 0, 0)) * test::scale(vec3(1e37f, 1e-37f, 1));
+    EXPECT_THROW(scene.add_instance(m, far, 0, {}), InvalidArgument);
+    const auto inst = scene.add_instance(m, mat4(1.0f), 0, {});
+    EXPECT_THROW(scene.set_instance_transform(inst, far), InvalidArgument);
+    const mat4 scaled = test::scale(vec3(1e9f, 1e9f, 1.0f));
+    scene.set_instance_transform(inst, scaled);
+    EXPECT_THROW(scene.set_instance_mesh(inst, big), InvalidArgument);
+    EXPECT_EQ(scene.instances()[inst].mesh, m);
+    EXPECT_EQ(scene.instances()[inst].object_to_world, scaled);
+    EXPECT_NO_THROW(scene.prepare());
+}
+
 TEST(SceneInput, ShearsOfANearZeroScaleAreRefusedRotatedScalesAreNot) {
     Scene scene;
     const auto m = scene.add_mesh(test::quad(0, 0, 1, 1, 0));

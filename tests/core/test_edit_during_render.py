@@ -91,3 +91,64 @@ def test_a_render_or_look_up_of_the_same_scene_from_its_callback_is_refused_not_
     celbound.render(scene, _settings(), progress=progress)
     assert seen
     celbound.render(scene, _settings(width=8, height=8))  # the scene renders again afterwards
+
+
+_LOOK_UP_WHILE_RENDERING = """
+import threading, time
+import celbound, numpy as np
+from tests.core.scenes import lit_scene
+scene = lit_scene()
+settings = celbound.RenderSettings(width=160, height=120, threads=1, tile_size=8, bounces=1, indirect="cache")
+started, done = threading.Event(), threading.Event()
+def progress(_):
+    started.set()
+    time.sleep(0.002)  # the render (and the cache's lock) goes on while the other thread asks
+def look_up():
+    started.wait(30)
+    while not done.is_set():
+        scene.indirect_light(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]))
+t = threading.Thread(target=look_up)
+t.start()
+celbound.render(scene, settings, progress=progress)
+done.set()
+t.join()
+print("finished")
+"""
+
+
+def test_a_look_up_from_another_thread_waits_for_the_render_not_a_deadlock():
+    """Scene.indirect_light from another thread while a render with a callback runs: the look-up took the
+    cache's lock with the GIL held while the render held the lock and its callback waited for the GIL. It
+    now waits for the render without the GIL. In a child process: a deadlock would hold the GIL, past any
+    timeout of this one."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    done = subprocess.run(
+        [sys.executable, "-c", _LOOK_UP_WHILE_RENDERING],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0 and "finished" in done.stdout, done.stderr
+
+
+def test_settings_changed_during_a_render_apply_to_the_next_one():
+    """The render takes the settings as they are when it is called: changing the RenderSettings object from
+    its callback (or another thread) used to reach the frame halfway, mixing the old and the new."""
+    scene = lit_scene()
+    before = celbound.render(scene, _settings(threads=1))
+    after = celbound.render(scene, _settings(threads=1, shadows=False, outline_width=5.0))
+    assert not np.array_equal(before.image, after.image), "test set-up: the change shows"
+    settings = _settings(threads=1)
+
+    def change(_):
+        settings.shadows = False
+        settings.outline_width = 5.0
+
+    changed = celbound.render(scene, settings, progress=change)
+    np.testing.assert_array_equal(changed.image, before.image)
+    np.testing.assert_array_equal(celbound.render(scene, settings).image, after.image)

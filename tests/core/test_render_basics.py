@@ -809,3 +809,36 @@ def test_region_renders_the_same_pixels_as_the_full_frame():
     assert celbound.RenderSettings(region=(1, 2, 3, 4)).region == (1, 2, 3, 4)
     with pytest.raises(ValueError, match="region"):
         celbound.render(scene, celbound.RenderSettings(width=10, height=10, region=(5, 5, 20, 8)))
+
+
+def test_region_margins_hold_the_depth_edges_slope_rule():
+    """The depth edge test reads the pixel beyond a neighbour pair (a step that continues a grazing
+    surface's slope draws no line), two pixels from the pixel it marks: a region traces that far around
+    itself, or at its margin that pixel is missing and a line appears that the full frame does not have
+    (QA: 44 outline pixels in a 4-pixel-wide region of a wall seen edge-on behind a pole)."""
+    scene = celbound.Scene()
+    wall = np.array([(0, -50, -5), (0, 50, -5), (0, 50, 5), (0, -50, 5)], float)
+    scene.add_instance(scene.add_mesh(wall, np.array([(0, 1, 2), (0, 2, 3)])))
+    pole = box(center=(0.9, -1.0, 0.0), half=(0.1, 0.1, 3.0))
+    scene.add_instance(scene.add_mesh(*pole))
+    scene.add_light("sun", direction=(-1, 0.2, -0.5), energy=3.0)
+    a = np.radians(25.0)
+    forward = np.array([-np.sin(a), np.cos(a), 0.0])
+    right = np.cross(forward, (0, 0, 1))
+    right /= np.linalg.norm(right)
+    camera = np.eye(4)
+    camera[:3, 0], camera[:3, 1], camera[:3, 2], camera[:3, 3] = (
+        right,
+        np.cross(right, forward),
+        -forward,
+        (3, -6, 0),
+    )
+    scene.set_camera(camera, lens=35)
+    kw = dict(width=96, height=64, threads=1, bounces=0, pruning="off", outline_depth_threshold=0.003)
+    kw |= dict(outline_normal=False, outline_object=False, outline_material=False, outline_silhouette=False)
+    full = celbound.render(scene, celbound.RenderSettings(**kw))
+    assert full.passes["outline"].sum() > 0, "test set-up: the pole's depth edges draw lines"
+    for x1 in range(4, 97, 2):
+        part = celbound.render(scene, celbound.RenderSettings(region=(x1 - 4, 10, x1, 54), **kw))
+        assert np.array_equal(part.passes["outline"], full.passes["outline"][10:54, x1 - 4 : x1]), x1
+        assert np.array_equal(part.image, full.image[10:54, x1 - 4 : x1]), x1

@@ -58,7 +58,12 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
         # squashed nearly flat: the core instances only what it can invert with float rays, so the triangles
         # go in in world space, as Blender renders them (flat, or nothing where no area is left).
         flat = flattened_mesh(desc.meshes[inst.mesh], inst.transform)
-        scene.add_instance(add_mesh(scene, flat), transform=np.eye(4), **options)
+        try:
+            flat_id = add_mesh(scene, flat)
+        except ValueError as exc:  # placed beyond float's range: skipped, the rest renders
+            desc.warnings.append(f"object {inst.name!r} skipped: {exc}")
+            continue
+        scene.add_instance(flat_id, transform=np.eye(4), **options)
         scene.flattened.add(index)
     for v in desc.volumes:
         scene.add_irradiance_volume(v.lo, v.hi, v.resolution)

@@ -9,6 +9,7 @@
 #include "celbound/material.hpp"
 #include "celbound/mesh.hpp"
 
+#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -157,9 +158,27 @@ public:
     std::size_t bvh_node_count() const;
     std::size_t memory_bytes() const;
 
-    // Builds what is missing (mesh BVHs, the top level). Safe to call from several threads at once.
-    // `cone_weight` > 0 asks for mesh BVHs whose splits also narrow normal cones.
+    // Builds what is missing (mesh BVHs, the top level). Safe to call from several threads at once, but
+    // not while another thread traces the scene with BVHs of another cone weight (they are rebuilt in
+    // place): renders take a HierarchyHold instead. `cone_weight` > 0 asks for mesh BVHs whose splits also
+    // narrow normal cones.
     BuildStats prepare(float cone_weight = 0.0f);
+
+    // A render's hold on the scene's hierarchies for its whole run: prepare(cone_weight) once no render of
+    // another cone weight holds them, and until it is released no render of another weight rebuilds them.
+    // Renders of one weight run together; one of another waits for them.
+    class HierarchyHold {
+    public:
+        HierarchyHold(Scene& scene, float cone_weight);
+        ~HierarchyHold();
+        HierarchyHold(const HierarchyHold&) = delete;
+        HierarchyHold& operator=(const HierarchyHold&) = delete;
+        const BuildStats& stats() const { return stats_; }
+
+    private:
+        Scene& scene_;
+        BuildStats stats_;
+    };
 
     // Changes whenever anything but the camera changes, so that cached lighting results can tell.
     std::uint64_t content_version() const { return content_version_; }
@@ -206,6 +225,11 @@ private:
     bool top_level_built_ = false;
     std::vector<std::uint8_t> instance_alpha_;  // per instance: instance_has_alpha
     std::mutex build_mutex_;
+    // HierarchyHold's count of holders and their cone weight, under hold_mutex_.
+    std::mutex hold_mutex_;
+    std::condition_variable hold_released_;
+    int holders_ = 0;
+    float held_cone_weight_ = 0.0f;
     std::uint64_t content_version_ = 0;
 };
 

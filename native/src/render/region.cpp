@@ -11,8 +11,10 @@ Tile requested_region(const RenderSettings& s) {
 }
 
 // The requested region, grown by the reach of the outlines (the widened line radius, one more with soft
-// edges, plus the one-pixel neighbourhood of an edge test) and of anti-aliasing (one pixel), so that
-// lines and anti-aliased pixels at the region's border are the full frame's.
+// edges, plus the two pixels an edge test reads on either side of its mark: the neighbour, and the pixel
+// beyond the pair whose depth tells a surface's slope from a step, outline.cpp's slope_continues) and of
+// anti-aliasing (one pixel), so that lines and anti-aliased pixels at the region's border are the full
+// frame's.
 Tile traced_region(const Scene& scene, const RenderSettings& s) {
     const Tile r = requested_region(s);
     if (!s.outline.enabled && s.antialias == 0) return r;
@@ -25,7 +27,7 @@ Tile traced_region(const Scene& scene, const RenderSettings& s) {
         for (const Material& m : scene.materials()) widen(m.outline_width);
         for (const Instance& inst : scene.instances()) widen(inst.options.outline_width);
         const float radius = std::max(0.0f, 0.5f * (widest - 1.0f));
-        reach = static_cast<int>(std::ceil(radius)) + 1 + (s.antialias > 0 ? 1 : 0);
+        reach = static_cast<int>(std::ceil(radius)) + 2 + (s.antialias > 0 ? 1 : 0);
     }
     return Tile{std::max(0, r.x0 - reach), std::max(0, r.y0 - reach), std::min(s.width, r.x1 + reach),
                 std::min(s.height, r.y1 + reach)};

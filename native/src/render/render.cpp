@@ -20,7 +20,9 @@ RenderResult run_frame(FrameContext& f) {
     RenderStats& stats = f.result.stats;
     // The cone-narrowing split shapes the traversal BVH too, so it applies with pruning off as well:
     // "off" and "exact" with the same settings trace the same hierarchy.
-    stats.time_build = f.scene.prepare(f.settings.prune.cone_split ? 1.0f : 0.0f).seconds;
+    // Held to the end: no render of another cone split rebuilds the BVHs while this one traces them.
+    const Scene::HierarchyHold hierarchies(f.scene, f.settings.prune.cone_split ? 1.0f : 0.0f);
+    stats.time_build = hierarchies.stats().seconds;
     stats.threads = f.pool.size();
     stats.pruning_suspended = pruning_suspended_reason(f.settings) != nullptr;
     f.frame = make_camera_frame(f.scene.camera(), f.settings.width, f.settings.height);

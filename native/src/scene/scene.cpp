@@ -106,6 +106,15 @@ void place(Instance& inst, const mat4& object_to_world) {
     inst.normal_to_world = mat3(normal_matrix * (1.0 / largest));
 }
 
+// Refuses a placement whose world box (of the mesh's vertices) overflows float, which no render could trace
+// (prepare() would refuse it at every render, with the scene left unrenderable until the instance moves).
+void check_world_box(const Instance& inst, const Mesh& mesh) {
+    if (mesh.data.positions.empty()) return;
+    const Bounds3 box = transform_bounds(inst.object_to_world, mesh.bounds);
+    if (!all_finite(box.lo) || !all_finite(box.hi))
+        throw InvalidArgument("transform: the mesh, placed so, reaches beyond the range of float coordinates");
+}
+
 }  // namespace
 
 std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_world, std::int32_t object_id,
@@ -117,6 +126,7 @@ std::uint32_t Scene::add_instance(std::uint32_t mesh, const mat4& object_to_worl
     Instance inst;
     inst.mesh = mesh;
     place(inst, object_to_world);
+    check_world_box(inst, *meshes_[mesh]);
     inst.object_id = object_id < 0 ? static_cast<std::int32_t>(instances_.size()) : object_id;
     inst.material_map = std::move(material_map);
     inst.options = options;
@@ -132,6 +142,7 @@ void Scene::set_instance_transform(std::uint32_t instance, const mat4& object_to
                               std::to_string(instances_.size()) + ")");
     Instance moved = instances_[instance];  // the scene stays as it was when the transform is refused
     place(moved, object_to_world);
+    check_world_box(moved, *meshes_[moved.mesh]);
     instances_[instance] = std::move(moved);
     top_level_built_ = false;  // prepare() rebuilds the top level only: the mesh BVHs stay
     ++content_version_;
@@ -144,6 +155,7 @@ void Scene::set_instance_mesh(std::uint32_t instance, std::uint32_t mesh) {
     if (mesh >= meshes_.size())
         throw InvalidArgument("mesh: no mesh with id " + std::to_string(mesh) + " (the scene has " +
                               std::to_string(meshes_.size()) + ")");
+    check_world_box(instances_[instance], *meshes_[mesh]);
     instances_[instance].mesh = mesh;
     top_level_built_ = false;
     ++content_version_;
@@ -295,6 +307,29 @@ BuildStats Scene::prepare(float cone_weight) {
     update_instance_alpha();
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return stats;
+}
+
+Scene::HierarchyHold::HierarchyHold(Scene& scene, float cone_weight) : scene_(scene) {
+    {
+        std::unique_lock lock(scene_.hold_mutex_);
+        scene_.hold_released_.wait(lock, [&] { return scene_.holders_ == 0 || scene_.held_cone_weight_ == cone_weight; });
+        scene_.held_cone_weight_ = cone_weight;
+        ++scene_.holders_;
+    }
+    try {
+        stats_ = scene_.prepare(cone_weight);
+    } catch (...) {
+        std::lock_guard lock(scene_.hold_mutex_);
+        --scene_.holders_;
+        scene_.hold_released_.notify_all();
+        throw;
+    }
+}
+
+Scene::HierarchyHold::~HierarchyHold() {
+    std::lock_guard lock(scene_.hold_mutex_);
+    --scene_.holders_;
+    scene_.hold_released_.notify_all();
 }
 
 std::uint32_t Scene::material_index_of(const Instance& instance, std::uint32_t triangle) const {
