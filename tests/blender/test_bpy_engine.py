@@ -331,3 +331,28 @@ out["diffuse"] = export_material(diffuse).base_color
     assert np.allclose(out["tex_px"][:3], [srgb(0.5), srgb(0.25), 1.0], atol=0.01)
     assert np.allclose(out["shade2"], (0.1, 0.0, 0.2)) and out["thr"] == [0.2, 0.6]
     assert np.allclose(out["diffuse"], (0.3, 0.6, 0.9))
+
+
+def test_bad_thresholds_name_the_material_and_what_is_wrong(tmp_path):
+    out = run_bpy(
+        """
+from celbound_blender.export.description import ExportError
+from celbound_blender.export.material import export_material
+mat = principled_material("Skin", (0.8, 0.6, 0.5))
+mat.celbound.band_mode = "THRESHOLDS"
+out["errors"] = {}
+for text in ("nan, 0.5", "0.2, inf", "", " , ", "0.6, 0.2", "a, b"):
+    mat.celbound.thresholds = text
+    try:
+        export_material(mat)
+        out["errors"][text] = None
+    except ExportError as e:
+        out["errors"][text] = str(e)
+""",
+        tmp_path,
+    )
+    errors = out["errors"]
+    assert all(e is not None and e.startswith("material 'Skin': ") for e in errors.values()), errors
+    assert "finite" in errors["nan, 0.5"] and "finite" in errors["0.2, inf"], errors
+    assert "empty" in errors[""] and "empty" in errors[" , "], errors
+    assert "ascending" in errors["0.6, 0.2"] and "numbers" in errors["a, b"], errors

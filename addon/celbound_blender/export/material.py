@@ -435,7 +435,11 @@ def parse_thresholds(text: str, name: str) -> list[float]:
         values = [float(v) for v in text.replace(";", ",").split(",") if v.strip()]
     except ValueError:
         raise ExportError(f"material {name!r}: thresholds must be numbers separated by commas, got {text!r}")
-    if not values or any(b <= a for a, b in zip(values, values[1:])):
+    if not values:
+        raise ExportError(f"material {name!r}: thresholds are empty (give at least one number)")
+    if not all(math.isfinite(v) for v in values):
+        raise ExportError(f"material {name!r}: thresholds must be finite numbers, got {text!r}")
+    if any(b <= a for a, b in zip(values, values[1:])):
         raise ExportError(f"material {name!r}: thresholds must be ascending, got {text!r}")
     return values
 
