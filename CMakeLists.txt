@@ -98,6 +98,7 @@ if(CELBOUND_BUILD_TESTS)
     native/tests/test_bvh.cpp
     native/tests/test_scene_queries.cpp
     native/tests/test_camera.cpp
+    native/tests/test_camera_validation.cpp
     native/tests/test_hierarchy.cpp
     native/tests/test_hull.cpp
     native/tests/test_irradiance_cache.cpp
