@@ -52,7 +52,7 @@ def workbench(scene):
     scene.render.film_transparent = False
     return read_image("wb.exr")
 
-def compare(scene):
+def compare(scene):  # (the figures, Celbound's object mask)
     result, desc = core_render(scene)
     reference = workbench(scene)
     covered, drawn = result.passes["object"] >= 0, reference[..., 3] > 0.5
@@ -68,8 +68,18 @@ def compare(scene):
         "chroma": float(np.abs(chroma(result.image) - chroma(reference)).mean()),
         "reference_chroma": chroma(reference).mean(0),
         "warnings": list(desc.warnings),
-    }
+    }, covered
 """
+
+
+def _imported(name: str) -> str:
+    """The script that imports the model ``name`` into a 320 × 240 scene and frames it (COMPARE's functions
+    defined); skips the test where ../shared/assets does not hold it."""
+    path = ASSETS / name
+    if not path.exists():
+        pytest.skip(f"{path} is not there (../shared/assets)")
+    return COMPARE + (f"new_scene(320, 240)\nscene = import_model({str(path)!r})\nframe_meshes(scene)\n")
+
 
 # (file, the least silhouette IoU, the most chromaticity difference). The IoU bounds are under 1 by what
 # pixel-centre coverage and Workbench's anti-aliased silhouette part by along the outline (a few percent
@@ -90,20 +100,7 @@ MODELS = [
 def test_imported_models_render_as_blender_draws_them(tmp_path, name, least_iou, most_chroma):
     """Each model, imported by Blender, renders without an error, covers what Workbench draws, and shows
     its texture or material colours (the Duck is yellow, the Cornell box's walls red and green)."""
-    path = ASSETS / name
-    if not path.exists():
-        pytest.skip(f"{path} is not there (../shared/assets)")
-    out = run_bpy(
-        COMPARE
-        + f"""
-scene = new_scene(320, 240)
-scene = import_model({str(path)!r})
-scene.render.resolution_x, scene.render.resolution_y = 320, 240
-frame_meshes(scene)
-out.update(compare(scene))
-""",
-        tmp_path,
-    )
+    out = run_bpy(_imported(name) + "out.update(compare(scene)[0])\n", tmp_path)
     assert out["pixels"] > 1500, out
     assert out["iou"] >= least_iou, out
     assert out["lit"] > 0.5 * out["pixels"], out
@@ -117,22 +114,14 @@ out.update(compare(scene))
 def test_an_imported_skinned_animation_follows_its_frames(tmp_path):
     """CesiumMan walks (glTF skinning: an armature deforms the mesh). Two frames of the walk give two
     silhouettes, each what Workbench draws at that frame: the armature's pose reaches the render."""
-    path = ASSETS / "CesiumMan.glb"
-    if not path.exists():
-        pytest.skip(f"{path} is not there (../shared/assets)")
     out = run_bpy(
-        COMPARE
-        + f"""
-scene = new_scene(320, 240)
-scene = import_model({str(path)!r})
-scene.render.resolution_x, scene.render.resolution_y = 320, 240
-frame_meshes(scene)
+        _imported("CesiumMan.glb")
+        + """
 masks = []
 for frame in (1, 12):
     scene.frame_set(frame)
-    out[f"frame {{frame}}"] = compare(scene)
-    result, _ = core_render(scene)
-    masks.append(result.passes["object"] >= 0)
+    out[f"frame {frame}"], covered = compare(scene)
+    masks.append(covered)
 out["moved"] = int((masks[0] != masks[1]).sum())
 """,
         tmp_path,
