@@ -138,3 +138,22 @@ def byte_to_linear(rgb: np.ndarray, name: str) -> np.ndarray:
     if matrix is not None:
         rgb = rgb @ matrix.T.astype(np.float32)
     return np.asarray(rgb, dtype=np.float32)
+
+
+def _linear_to_srgb(x: np.ndarray) -> np.ndarray:
+    x = np.maximum(x, 0.0)
+    return np.where(x <= 0.0031308, x * 12.92, 1.055 * np.power(x, 1.0 / 2.4) - 0.055).astype(np.float32)
+
+
+def byte_associated(rgb: np.ndarray, alpha: np.ndarray, name: str) -> np.ndarray:
+    """The scene-linear colour (..., 3) of a byte image of straight alpha in colour space ``name`` times its
+    alpha (..., 1) as Cycles associates it on loading: the encoded values times alpha, then to scene linear
+    (:func:`byte_to_linear` undone, multiplied, done again)."""
+    space = compat.colorspace_name(name)
+    matrix, transfer = _LINEAR_709.get(space) or _LINEAR_709[_fallback(space)]
+    encoded = rgb if matrix is None else rgb @ np.linalg.inv(matrix).T.astype(np.float32)
+    if transfer == "srgb":
+        encoded = _linear_to_srgb(encoded)
+    elif transfer == "gamma24":
+        encoded = np.power(np.maximum(encoded, 0.0), 1.0 / 2.4)
+    return byte_to_linear(np.asarray(encoded * alpha, dtype=np.float32), name)

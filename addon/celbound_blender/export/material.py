@@ -167,6 +167,7 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
         else:
             if getattr(image, "source", "FILE") == "TILED":
                 _warn(data, f"image {image.name!r} is a UDIM image: only its first tile is used")
+            texture = _associated(texture, image_node)
             if source.chain is not None:
                 texture = color_nodes.baked_texture(source.chain, texture)
         data.texture, data.texture_key = texture
@@ -295,6 +296,32 @@ def _texels(
     count, total = int(bad.any(axis=-1).sum()), pixels.shape[0] * pixels.shape[1]
     _warn(data, f"image {image.name!r}: {count} of its {total} texels are not finite: 0 there")
     return np.where(bad, np.float32(0.0), pixels).astype(np.float32), f"{key}:finite"
+
+
+def _associated(found: tuple[np.ndarray, str], node: Any) -> tuple[np.ndarray, str]:
+    """An Image Texture's texels (and key) as its Color output gives them where its Alpha output is not
+    linked: Cycles keeps an image of straight alpha associated (each colour times its alpha, a byte image's
+    in its encoded values) and gives the colour back unassociated only to a node tree that reads the alpha.
+    So a transparent texel, whatever RGB the file keeps under it, is black there. Premultiplied, channel
+    packed, alpha-less and Non-Color images keep their texels."""
+    texels, key = found
+    image = node.image
+    alpha_used = any(s.is_linked for s in node.outputs if s.name == "Alpha")
+    if (
+        alpha_used
+        or getattr(image, "alpha_mode", "STRAIGHT") != "STRAIGHT"
+        or compat.colorspace_name(image.colorspace_settings.name) == "Non-Color"
+        or bool(np.all(texels[..., 3] == 1.0))
+    ):
+        return found
+    rgba = texels.copy()
+    if image.is_float:  # scene linear already
+        rgba[..., :3] *= rgba[..., 3:]
+    else:
+        rgba[..., :3] = colorspace.byte_associated(
+            rgba[..., :3], rgba[..., 3:], image.colorspace_settings.name
+        )
+    return rgba, f"{key}:associated"
 
 
 def _warn(data: MaterialData, problem: str) -> None:
@@ -690,7 +717,7 @@ def _set_emission_texture(
     if found is None:
         _warn(data, f"{_unread_image(glow.image_node.image)}: no emission texture")
         return
-    pixels, key = color_nodes.baked_texture(glow, found)
+    pixels, key = color_nodes.baked_texture(glow, _associated(found, glow.image_node))
     data.emission_texture, data.emission_texture_key = np.ascontiguousarray(pixels[..., :3]), key
     if base is None:
         data.texture_interpolation, data.texture_extension = texture_sampling(glow.image_node)
