@@ -82,3 +82,32 @@ out["linked_rgb"] = [float(glow[..., c].min()) for c in range(3)] + [float(glow[
     lo, hi = np.array(out["linked_rgb"][:3]), np.array(out["linked_rgb"][3:])
     straight = np.array([((c + 0.055) / 1.055) ** 2.4 for c in (0.2, 0.6, 0.9)])
     assert np.allclose(lo, hi) and np.allclose(lo / lo.sum(), straight / straight.sum(), atol=0.002), out
+
+
+@needs_bpy
+def test_an_image_of_alpha_none_cuts_no_holes(tmp_path):
+    """Alpha: None ignores the image's alpha (Cycles, EEVEE). A file image so set loads without it, but one
+    made in memory (pixels set by a script, a bake) keeps its buffer's alpha, which cut holes through the
+    material where its Alpha output feeds the BSDF's."""
+    out = run_bpy(
+        """
+from celbound_blender.export.material import export_material
+img = bpy.data.images.new("baked", 4, 4, alpha=True)
+px = np.ones((4, 4, 4), np.float32); px[:, :2, 3] = 0.0
+img.pixels.foreach_set(px.ravel())
+mat = principled_material("Card", (1.0, 1.0, 1.0))
+nt = mat.node_tree
+tex = nt.nodes.new("ShaderNodeTexImage"); tex.image = img
+bsdf = next(n for n in nt.nodes if n.type == "BSDF_PRINCIPLED")
+nt.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
+nt.links.new(tex.outputs["Alpha"], bsdf.inputs["Alpha"])
+out["straight"] = export_material(mat).alpha_mode
+img.alpha_mode = "NONE"
+d = export_material(mat)
+out["none"] = d.alpha_mode
+out["alpha"] = float(d.texture[..., 3].min())
+""",
+        tmp_path,
+    )
+    assert out["straight"] != "opaque", out  # test set-up: the alpha cuts holes while it counts
+    assert out["none"] == "opaque" and out["alpha"] == 1.0, out

@@ -903,5 +903,7 @@ def _file_pixels(image: Any) -> tuple[np.ndarray, str] | None:
         rgba[..., 1:3] = rgba[..., :1]
     if not image.is_float:  # a float image's buffer is scene linear already
         rgba[..., :3] = colorspace.byte_to_linear(rgba[..., :3], image.colorspace_settings.name)
+    if getattr(image, "alpha_mode", "STRAIGHT") == "NONE":  # Alpha: None (a generated image keeps its alpha)
+        rgba[..., 3] = 1.0
     digest = hashlib.blake2b(rgba.tobytes(), digest_size=16).hexdigest()
     return np.ascontiguousarray(rgba), digest
