@@ -537,6 +537,29 @@ out["world"] = [list(desc.world.color), desc.world.strength, desc.world.warning]
     # Half the sphere (the upper hemisphere) at (2, 1.5, 1), the other half black: the mean is half of it.
     assert max(abs(a - b) for a, b in zip(colour, (1.0, 0.75, 0.5))) < 1e-3 and strength == 0.5, out
     assert "Environment Texture" in warning and "mean colour" in warning, out
+    assert "colour space" not in warning, out  # a float image: scene linear, nothing to say
+
+
+@needs_bpy
+def test_an_environment_texture_in_a_tone_mapping_space_is_named(tmp_path):
+    """A byte sky image in a tone-mapping space (AgX Base sRGB) is read by its display's encoding, and the
+    world's report line names the space, as a material's does (it said nothing)."""
+    out = run_bpy(
+        """
+scene = new_scene(16, 16)
+img = bpy.data.images.new("Sky", 8, 4)
+img.colorspace_settings.name = "AgX Base sRGB"
+world = scene.world; world.use_nodes = True
+tree = world.node_tree
+env = tree.nodes.new("ShaderNodeTexEnvironment"); env.image = img
+tree.links.new(env.outputs["Color"], next(n for n in tree.nodes if n.type == "BACKGROUND").inputs["Color"])
+add_camera(scene)
+desc, _, _, _ = export(scene)
+out["warning"] = desc.world.warning
+""",
+        tmp_path,
+    )
+    assert "image 'Sky'" in out["warning"] and "'AgX Base sRGB'" in out["warning"], out
 
 
 @needs_bpy
@@ -825,6 +848,45 @@ out["centre"] = result.image[24, 24, :3].tolist()
         ("Refraction", (0.1, 0.9, 0.1)),
     ):
         assert np.allclose(out["materials"][name]["base"], color, atol=1e-6), (name, out)
+
+
+@needs_bpy
+def test_glow_mixed_with_a_transparent_bsdf_by_a_linked_factor_keeps_its_strength(tmp_path):
+    """Mix Shader (Transparent BSDF, Emission (1, 0.6, 0.1)) on flat planes over a black world, the factor
+    linked to a Value node of 0.3 (folded: alpha 0.3) and unlinked at 0.3: both draw 0.3 × the colour, as
+    Cycles does. The linked factor's emission was weighed by 0.5 and divided by the folded 0.7 (0.21 ×)."""
+    out = run_bpy(
+        """
+scene = new_scene(64, 32)
+add_camera(scene, location=(0.0, 0.0, 4.0), target=(0.0, 0.0, 0.0), ortho_scale=2.0)
+for x, name in ((-0.5, "Value"), (0.5, "Unlinked")):
+    mat = bpy.data.materials.new(name); mat.use_nodes = True
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    for nd in list(nodes):
+        if nd.type != "OUTPUT_MATERIAL": nodes.remove(nd)
+    glow = nodes.new("ShaderNodeEmission"); glow.inputs["Color"].default_value = (1.0, 0.6, 0.1, 1.0)
+    mix = nodes.new("ShaderNodeMixShader"); clear = nodes.new("ShaderNodeBsdfTransparent")
+    links.new(clear.outputs[0], mix.inputs[1]); links.new(glow.outputs[0], mix.inputs[2])
+    if name == "Value":
+        value = nodes.new("ShaderNodeValue"); value.outputs[0].default_value = 0.3
+        links.new(value.outputs[0], mix.inputs[0])
+    else:
+        mix.inputs[0].default_value = 0.3
+    links.new(mix.outputs[0], next(nd for nd in nodes if nd.type == "OUTPUT_MATERIAL").inputs["Surface"])
+    if hasattr(mat, "surface_render_method"):
+        mat.surface_render_method = "BLENDED"
+    else:
+        mat.blend_method = "BLEND"
+    bpy.ops.mesh.primitive_plane_add(size=0.8, location=(x, 0.0, 0.0))
+    bpy.context.object.data.materials.append(mat)
+scene.celbound.outline = False; scene.celbound.bounces = 0
+result, desc = core_render(scene)
+out["value"], out["unlinked"] = result.image[16, 16, :3].tolist(), result.image[16, 48, :3].tolist()
+""",
+        tmp_path,
+    )
+    for name in ("value", "unlinked"):
+        assert np.allclose(out[name], 0.3 * np.array([1.0, 0.6, 0.1]), atol=0.005), out
 
 
 @needs_bpy

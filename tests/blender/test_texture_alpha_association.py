@@ -4,7 +4,9 @@ only for a node tree that reads the alpha, so a transparent texel, whatever RGB 
 black. Celbound showed the straight colour. Emission-only planes of a 4 x 4 8-bit PNG whose alpha steps
 from 0 to 1 (4 x 4 pixels a texel), Celbound's core against Cycles' render of the same scene (bpy wheel):
 Alpha unlinked (associated) and a Channel Packed image (its alpha never touches the colour); with the
-Alpha linked (to a Mix Shader with a Transparent BSDF), the texture keeps the straight colour."""
+Alpha linked (the factor of a Mix Shader with a Transparent BSDF), the texture keeps the straight colour and
+the emission glows through the clear part at its full strength (it was weighed by a constant 0.5: half as
+bright as Cycles where the alpha is 1)."""
 
 from __future__ import annotations
 
@@ -60,8 +62,7 @@ out["max"] = [float(d.max()) for d in diff]
 out["kept"] = [int(len(d)) for d in diff]
 # The transparent corner texel (alpha 0) of the unlinked and the packed planes.
 out["darkest"] = [float(cb[1:15, 16 * k + 1:16 * k + 15].sum(-1).min()) for k in range(len(cases))]
-# The linked plane's emission texture (its render is not compared: Celbound weighs an emission in a Mix
-# Shader by a constant factor, where Cycles weighs it by the alpha).
+# The linked plane's emission texture.
 linked = next(m for m in desc.materials if m.name == "linked")
 glow = linked.emission_texture
 out["linked_rgb"] = [float(glow[..., c].min()) for c in range(3)] + [float(glow[..., c].max()) for c in range(3)]
@@ -72,13 +73,12 @@ out["linked_rgb"] = [float(glow[..., c].min()) for c in range(3)] + [float(glow[
     print(dict(zip(CASES, out["max"])), "pixels", out["kept"], out["warnings"])
     # Cycles rounds the associated byte values to 8 bits (one step: 1/255 of the encoded value).
     for case, worst in zip(CASES, out["max"]):
-        if case != "linked":
-            assert worst < 0.01, (case, worst, out)
+        assert worst < 0.01, (case, worst, out)
     assert min(out["kept"]) >= 50, out
     assert out["darkest"][0] == 0.0, out  # unlinked: the transparent texel is black
     assert out["darkest"][2] > 1.0, out  # channel packed: its colour as stored everywhere
-    # Linked: the emission texture does not vary with the alpha (the Mix Shader's factor scales it by a
-    # constant) and keeps the straight colour's hue.
+    # Linked: the emission texture does not vary with the alpha (blending by the alpha weighs it) and keeps
+    # the straight colour's hue.
     lo, hi = np.array(out["linked_rgb"][:3]), np.array(out["linked_rgb"][3:])
     straight = np.array([((c + 0.055) / 1.055) ** 2.4 for c in (0.2, 0.6, 0.9)])
     assert np.allclose(lo, hi) and np.allclose(lo / lo.sum(), straight / straight.sum(), atol=0.002), out

@@ -109,7 +109,7 @@ def export_material(
 def _export_material(material: Any, textures: Textures | None) -> MaterialData:
     settings = material.celbound
     ramp = toon_ramp(material)
-    node_emits, glow = False, None
+    node_emits, glow, clear_weight = False, None, 0.0
     if ramp is None:
         source = _bsdf_color(material)
     else:  # the ramp's colours are the bands'; the shaded BSDF's colour only moves its factor
@@ -149,11 +149,12 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
     if ramp is not None:
         _set_toon_ramp(data, ramp, settings)
     elif data.emission_strength <= 0.0:  # the panel's emission is off: the node tree's, if any
-        emitted, has_bsdf, glow = node_emission(material)
-        if emitted is not None:
-            data.emission_color, data.emission_strength = emitted, 1.0
-            node_emits = True
-            if not has_bsdf:  # an Emission shader alone: the surface is its glow, not a lit band
+        emission = node_emission(material)
+        glow = emission.glow
+        if emission.color is not None:
+            data.emission_color, data.emission_strength = emission.color, 1.0
+            node_emits, clear_weight = True, emission.clear
+            if not emission.has_bsdf:  # an Emission shader alone: the surface is its glow, not a lit band
                 data.base_color, data.shade_color = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
     if settings.band_mode == "COUNT":
         data.bands = int(settings.bands)
@@ -183,10 +184,13 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
     clear = export_alpha(
         material, data, image_node if image is not None and settings.use_texture else None, textures
     )
-    if node_emits and 0.0 < clear < 1.0:
+    see_through = clear > 0.0 or (data.texture is not None and bool(np.any(data.texture[..., 3] != 1.0)))
+    if node_emits and see_through and 0.0 < clear_weight < 1.0:
         # The emission's weight in the mix already leaves out the Transparent BSDF's share, and blending
-        # multiplies the surface's colour by its alpha again: glow adds, as in Cycles, through the clear part.
-        data.emission_color = tuple(c / (1.0 - clear) for c in data.emission_color)
+        # multiplies the surface's colour by its alpha again: glow adds, as in Cycles, through the clear
+        # part. Both shares are weighed alike (a linked factor as 0.5), so an emission mixed with a
+        # Transparent BSDF by an image's alpha glows at full strength where the alpha is 1.
+        data.emission_color = tuple(c / (1.0 - clear_weight) for c in data.emission_color)
     tree = compat.material_node_tree(material)
     if ramp is None and tree is not None and any(n.type == "SHADERTORGB" for n in tree.nodes):
         _warn(
@@ -644,23 +648,30 @@ def _color_sources(node: Any, out_socket: Any, depth: int = 0) -> tuple[tuple, A
     return (tuple(float(x) for x in color), image, layer)
 
 
-def node_emission(
-    material: Any,
-) -> tuple[tuple[float, float, float] | None, bool, color_nodes.ColorChain | None]:
-    """(the emitted colour × strength of the shaders reached from the material output, or None when nothing
-    emits; whether a BSDF is reached too; the glow over an image, or None). Emission shaders count their
-    Color × Strength, Principled BSDFs their emission (4.x "Emission Color" × "Emission Strength", 3.x
-    "Emission" × "Emission Strength"); Mix Shader branches are weighted by an unlinked factor (a linked one
-    counts as 0.5), Add Shader branches add. A colour linked through an Image Texture (and colour nodes:
-    an emissive map) makes the glow a chain over that image, the colour returned then white; other linked
-    colours and strengths count by their chain's value where that is a constant (RGB, Value, Math, ...
-    nodes), else by their own unlinked value."""
+@dataclass(frozen=True)
+class NodeEmission:
+    """What a material's node tree emits (:func:`node_emission`)."""
+
+    color: tuple[float, float, float] | None  # colour × strength, None where nothing emits
+    has_bsdf: bool  # a BSDF is reached too
+    glow: color_nodes.ColorChain | None  # the glow over an image, or None
+    clear: float = 0.0  # the Transparent BSDFs' share of the surface, weighed as the emission is
+
+
+def node_emission(material: Any) -> NodeEmission:
+    """What the shaders reached from the material output emit (:class:`NodeEmission`). Emission shaders
+    count their Color × Strength, Principled BSDFs their emission (4.x "Emission Color" × "Emission
+    Strength", 3.x "Emission" × "Emission Strength"); Mix Shader branches are weighted by an unlinked factor
+    (a linked one counts as 0.5), Add Shader branches add; Transparent BSDFs add their weight to the clear
+    share. A colour linked through an Image Texture (and colour nodes: an emissive map) makes the glow a
+    chain over that image, the colour returned then white; other linked colours and strengths count by their
+    chain's value where that is a constant (RGB, Value, Math, ... nodes), else by their own unlinked value."""
     tree = compat.material_node_tree(material)
     surface = active_surface(tree) if tree is not None else None
     if surface is None:
-        return None, True, None
+        return NodeEmission(None, True, None)
     total = np.zeros(3)
-    has_bsdf = False
+    has_bsdf, clear = False, 0.0
     value = color_nodes.socket_value
     mapped: list[tuple[float, color_nodes.ColorChain, Any]] = []  # (weight × strength, chain, socket)
     for node, weight in surface_shaders(surface):
@@ -671,8 +682,11 @@ def node_emission(
             color, strength = compat.principled_emission_sockets(node)
             if color is None or strength is None:
                 continue
+        elif node.type == "BSDF_TRANSPARENT":  # it lets light through (the alpha)
+            clear += weight
+            continue
         else:
-            has_bsdf |= node.type != "BSDF_TRANSPARENT"  # a Transparent BSDF lets light through (the alpha)
+            has_bsdf = True
             continue
         scale = weight * float(value(strength)[0])
         chain = _compiled(color) if scale != 0.0 and color.is_linked else None
@@ -689,10 +703,10 @@ def node_emission(
         except color_nodes.NotFollowed:  # two images: their sockets' own colours
             total += sum(w * _own_color(socket) for w, _, socket in mapped)
     if glow is not None:
-        return (1.0, 1.0, 1.0), has_bsdf, glow
+        return NodeEmission((1.0, 1.0, 1.0), has_bsdf, glow, clear)
     if not np.any(total > 0.0):
-        return None, has_bsdf, None
-    return tuple(float(x) for x in total), has_bsdf, None
+        return NodeEmission(None, has_bsdf, None, clear)
+    return NodeEmission(tuple(float(x) for x in total), has_bsdf, None, clear)  # type: ignore[arg-type]
 
 
 def _own_color(socket: Any) -> np.ndarray:

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from .. import compat
+from . import colorspace
 from .color_nodes import constant_of, socket_value
 from .description import WorldData
 from .material import Textures, image_pixels, nonnegative
@@ -48,6 +49,10 @@ def export_world(scene: Any, textures: Textures | None = None) -> WorldData:
                     f"its Environment Texture renders as the image's mean colour over the sphere "
                     f"({mean[0]:.3f}, {mean[1]:.3f}, {mean[2]:.3f}), as ambient light and as a flat background"
                 )
+                image = color.links[0].from_node.image
+                problem = None if image.is_float else colorspace.note(image.colorspace_settings.name)
+                if problem is not None:
+                    notes.append(f"image {image.name!r}: {problem}")
             if sources:
                 notes.append(
                     f"the Background's {sources} is not followed (textures and other nodes are not rendered); its "
