@@ -1,12 +1,15 @@
-"""An Image Texture whose Alpha output is not linked gives its colour times its alpha, as Cycles does: it
-keeps an image of straight alpha associated (a byte image's encoded values times alpha) and unassociates it
-only for a node tree that reads the alpha, so a transparent texel, whatever RGB the PNG keeps under it, is
-black. Celbound showed the straight colour. Emission-only planes of a 4 x 4 8-bit PNG whose alpha steps
-from 0 to 1 (4 x 4 pixels a texel), Celbound's core against Cycles' render of the same scene (bpy wheel):
-Alpha unlinked (associated) and a Channel Packed image (its alpha never touches the colour); with the
-Alpha linked (the factor of a Mix Shader with a Transparent BSDF), the texture keeps the straight colour and
-the emission glows through the clear part at its full strength (it was weighed by a constant 0.5: half as
-bright as Cycles where the alpha is 1)."""
+"""An Image Texture's Color output as Cycles gives it. Blender holds a byte image with straight alpha and a
+float image associated, whatever the file holds; Cycles keeps every image associated and unassociates the
+colour only for a node tree that reads the Alpha output. So a byte image whose Alpha is not linked gives
+colour × alpha (a byte image's encoded values times alpha): a transparent texel, whatever RGB the PNG keeps
+under it, is black — Celbound showed the straight colour, of a Premultiplied PNG too. A float image whose
+Alpha is linked gives colour ÷ alpha — Celbound kept the associated colour, dark at every soft edge (and
+multiplied a Straight EXR's by its alpha again). Emission-only planes of 4 x 4 images whose alpha steps from
+0 to 1 (4 x 4 pixels a texel), Celbound's core against Cycles' render of the same scene (bpy wheel): 8-bit
+PNGs, Straight and Premultiplied, and an EXR, Premultiplied (as Blender loads one) and Straight, with the
+Alpha unlinked and linked (the factor of a Mix Shader with a Transparent BSDF), and a Channel Packed PNG (its
+alpha never touches the colour). With the Alpha linked the emission glows through the clear part at its
+full strength (it was weighed by a constant 0.5: half as bright as Cycles where the alpha is 1)."""
 
 from __future__ import annotations
 
@@ -14,7 +17,24 @@ import numpy as np
 
 from .conftest import needs_bpy, run_bpy
 
-CASES = ("unlinked", "linked", "channel packed")
+# (name, file, alpha mode, Alpha output linked, the render it must match: Cycles' or Celbound's of a case)
+# — linked "mix": the factor of a Mix Shader with a Transparent BSDF; "glow": the Emission's colour.
+CASES = (
+    ("unlinked", "straight.png", "STRAIGHT", None, ("cycles", "unlinked")),
+    ("linked", "straight.png", "STRAIGHT", "mix", ("cycles", "linked")),
+    ("channel packed", "straight.png", "CHANNEL_PACKED", None, ("cycles", "channel packed")),
+    ("exr", "premul.exr", "PREMUL", None, ("cycles", "exr")),
+    ("exr linked", "premul.exr", "PREMUL", "mix", ("cycles", "exr linked")),
+    # The Alpha mode against the file's convention: Blender converts on loading (Celbound, as EEVEE, draws
+    # the image the mode says the file holds); Cycles 4.5 reads a PNG as straight and an EXR as associated
+    # whatever the mode. The PNG of colour × alpha so marked looks as the straight PNG does in Cycles; the
+    # EXR so marked looks the same whether its alpha is read or not (Cycles: both the file's colour).
+    ("premultiplied", "premul.png", "PREMUL", None, ("cycles", "unlinked")),
+    ("premultiplied linked", "premul.png", "PREMUL", "mix", ("cycles", "linked")),
+    ("exr straight", "straight.exr", "STRAIGHT", None, ("celbound", "exr straight linked")),
+    ("exr straight linked", "straight.exr", "STRAIGHT", "mix", None),
+    ("exr alpha", "straight.exr", "STRAIGHT", "glow", None),
+)
 
 
 @needs_bpy
@@ -28,21 +48,25 @@ y, x = np.mgrid[0:4, 0:4]
 px = np.ones((4, 4, 4), np.float32)
 px[..., 0], px[..., 1], px[..., 2] = 0.2, 0.6, 0.9
 px[..., 3] = (x + 4 * y) / 15.0  # 16 alphas from 0 to 1
-src = bpy.data.images.new("src", 4, 4, alpha=True); src.pixels.foreach_set(px.ravel())
-src.filepath_raw = os.path.abspath("alpha.png"); src.file_format = "PNG"; src.save()
-for k, case in enumerate(cases):
-    img = bpy.data.images.load(os.path.abspath("alpha.png"), check_existing=False); img.name = case
-    if case == "channel packed":
-        img.alpha_mode = "CHANNEL_PACKED"
+associated = px.copy(); associated[..., :3] *= px[..., 3:]
+for name, pixels in (("straight", px), ("premul", associated)):
+    for ext, fmt, is_float in (("png", "PNG", False), ("exr", "OPEN_EXR", True)):
+        src = bpy.data.images.new(name, 4, 4, alpha=True, float_buffer=is_float)
+        src.pixels.foreach_set(pixels.ravel())
+        src.filepath_raw = os.path.abspath(f"{{name}}.{{ext}}"); src.file_format = fmt; src.save()
+for k, (case, path, mode, linked, _) in enumerate(cases):
+    img = bpy.data.images.load(os.path.abspath(path), check_existing=False)
+    img.name, img.alpha_mode = case, mode
     bpy.ops.mesh.primitive_plane_add(size=1.0, location=(k - (len(cases) - 1) / 2, 0.0, 0.0))
     m = bpy.data.materials.new(case); m.use_nodes = True; nt = m.node_tree
     for n in list(nt.nodes):
         if n.type != "OUTPUT_MATERIAL":
             nt.nodes.remove(n)
     tex = nt.nodes.new("ShaderNodeTexImage"); tex.image = img; tex.interpolation = "Closest"
-    em = nt.nodes.new("ShaderNodeEmission"); nt.links.new(tex.outputs["Color"], em.inputs["Color"])
+    em = nt.nodes.new("ShaderNodeEmission")
+    nt.links.new(tex.outputs["Alpha" if linked == "glow" else "Color"], em.inputs["Color"])
     surface = em.outputs[0]
-    if case == "linked":  # Alpha read: the straight colour over the (black) world by alpha
+    if linked == "mix":  # Alpha read: the unassociated colour over the (black) world by alpha
         clear = nt.nodes.new("ShaderNodeBsdfTransparent"); mix = nt.nodes.new("ShaderNodeMixShader")
         nt.links.new(tex.outputs["Alpha"], mix.inputs["Fac"])
         nt.links.new(clear.outputs[0], mix.inputs[1]); nt.links.new(em.outputs[0], mix.inputs[2])
@@ -57,28 +81,46 @@ cb = result.image[..., :3]
 render_cycles_reference(scene, "cycles.exr", samples=4)
 cy = read_image("cycles.exr")[..., :3]
 edge = near_steps(cy, 1e-3) | near_steps(cb, 1e-3)
-diff = [np.abs(cb - cy)[1:15, 16 * k + 1:16 * k + 15][~edge[1:15, 16 * k + 1:16 * k + 15]] for k in range(len(cases))]
-out["max"] = [float(d.max()) for d in diff]
-out["kept"] = [int(len(d)) for d in diff]
-# The transparent corner texel (alpha 0) of the unlinked and the packed planes.
+index = {{c[0]: k for k, c in enumerate(cases)}}
+inner = lambda image, k: image[1:15, 16 * k + 1:16 * k + 15]
+out["max"], out["kept"] = [], []
+for k, (*_, match) in enumerate(cases):
+    if match is None:
+        continue
+    engine, reference = match
+    r = index[reference]
+    ref = inner(cy if engine == "cycles" else cb, r)
+    skip = inner(edge, k) | inner(edge, r)
+    out["max"].append(float(np.abs(inner(cb, k) - ref)[~skip].max()))
+    out["kept"].append(int((~skip).sum()))
+# The Straight EXR drawn associated: Cycles' reading of the file's colour times the alpha (Cycles' too).
+straight = index["exr straight"]
+skip = inner(edge, straight) | inner(edge, index["exr alpha"])
+associated = inner(cy, straight) * inner(cy, index["exr alpha"])
+out["straight_exr"] = float(np.abs(inner(cb, straight) - associated)[~skip].max())
+# The transparent corner texel (alpha 0) of each plane.
 out["darkest"] = [float(cb[1:15, 16 * k + 1:16 * k + 15].sum(-1).min()) for k in range(len(cases))]
-# The linked plane's emission texture.
-linked = next(m for m in desc.materials if m.name == "linked")
-glow = linked.emission_texture
+# The straight PNG's emission texture, its Alpha linked.
+glow = np.asarray(next(m for m in desc.materials if m.name == "linked").emission_texture)
 out["linked_rgb"] = [float(glow[..., c].min()) for c in range(3)] + [float(glow[..., c].max()) for c in range(3)]
 """,
         tmp_path,
         timeout=600,
     )
-    print(dict(zip(CASES, out["max"])), "pixels", out["kept"], out["warnings"])
-    # Cycles rounds the associated byte values to 8 bits (one step: 1/255 of the encoded value).
-    for case, worst in zip(CASES, out["max"]):
+    names = [case for case, *_ in CASES]
+    compared = [case for case, *_, match in CASES if match is not None]
+    print(dict(zip(compared, out["max"])), "pixels", out["kept"], out["warnings"])
+    # Cycles rounds the associated byte values to 8 bits (one step: 1/255 of the encoded value); the
+    # premultiplied PNG's bytes are colour × alpha rounded, which Blender divides on loading.
+    for case, worst in zip(compared, out["max"]):
         assert worst < 0.01, (case, worst, out)
     assert min(out["kept"]) >= 50, out
-    assert out["darkest"][0] == 0.0, out  # unlinked: the transparent texel is black
-    assert out["darkest"][2] > 1.0, out  # channel packed: its colour as stored everywhere
-    # Linked: the emission texture does not vary with the alpha (blending by the alpha weighs it) and keeps
-    # the straight colour's hue.
+    assert out["straight_exr"] < 1e-4, out
+    darkest = dict(zip(names, out["darkest"]))
+    assert darkest["unlinked"] == 0.0, out  # the transparent texel is black
+    assert darkest["channel packed"] > 1.0, out  # its colour as stored everywhere
+    # Linked: the straight PNG's emission texture holds the straight colour (its hue; the Mix Shader's
+    # weight scales it), whatever the alpha: blending by the alpha weighs it.
     lo, hi = np.array(out["linked_rgb"][:3]), np.array(out["linked_rgb"][3:])
     straight = np.array([((c + 0.055) / 1.055) ** 2.4 for c in (0.2, 0.6, 0.9)])
     assert np.allclose(lo, hi) and np.allclose(lo / lo.sum(), straight / straight.sum(), atol=0.002), out

@@ -168,7 +168,7 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
         else:
             if getattr(image, "source", "FILE") == "TILED":
                 _warn(data, f"image {image.name!r} is a UDIM image: only its first tile is used")
-            texture = _associated(texture, image_node)
+            texture = _as_color_output(texture, image_node)
             if source.chain is not None:
                 texture = color_nodes.baked_texture(source.chain, texture)
         data.texture, data.texture_key = texture
@@ -302,29 +302,32 @@ def _texels(
     return np.where(bad, np.float32(0.0), pixels).astype(np.float32), f"{key}:finite"
 
 
-def _associated(found: tuple[np.ndarray, str], node: Any) -> tuple[np.ndarray, str]:
-    """An Image Texture's texels (and key) as its Color output gives them where its Alpha output is not
-    linked: Cycles keeps an image of straight alpha associated (each colour times its alpha, a byte image's
-    in its encoded values) and gives the colour back unassociated only to a node tree that reads the alpha.
-    So a transparent texel, whatever RGB the file keeps under it, is black there. Premultiplied, channel
-    packed, alpha-less and Non-Color images keep their texels."""
+def _as_color_output(found: tuple[np.ndarray, str], node: Any) -> tuple[np.ndarray, str]:
+    """An Image Texture's texels (and key) as its Color output gives them. Blender holds a byte image's
+    pixels with straight alpha and a float image's associated (premultiplied), whichever its Alpha mode
+    says the file holds (it converts on loading); Cycles keeps every image associated (a byte image's values
+    multiplied by alpha in their encoding) and gives the colour unassociated only to a node tree that reads
+    the Alpha output. So a byte image whose Alpha is not linked gives colour × alpha (a transparent texel is
+    black, whatever RGB the file keeps under it), and a float image whose Alpha is linked gives colour ÷
+    alpha (where the alpha is neither 0 nor 1). The others keep their texels, as do Channel Packed, alpha-less
+    and Non-Color images."""
     texels, key = found
     image = node.image
     alpha_used = any(s.is_linked for s in node.outputs if s.name == "Alpha")
     if (
-        alpha_used
-        or getattr(image, "alpha_mode", "STRAIGHT") != "STRAIGHT"
+        getattr(image, "alpha_mode", "STRAIGHT") not in ("STRAIGHT", "PREMUL")
+        or alpha_used != bool(image.is_float)
         or compat.colorspace_name(image.colorspace_settings.name) == "Non-Color"
         or bool(np.all(texels[..., 3] == 1.0))
     ):
         return found
     rgba = texels.copy()
-    if image.is_float:  # scene linear already
-        rgba[..., :3] *= rgba[..., 3:]
-    else:
-        rgba[..., :3] = colorspace.byte_associated(
-            rgba[..., :3], rgba[..., 3:], image.colorspace_settings.name
-        )
+    alpha = rgba[..., 3:]
+    if image.is_float:  # scene linear, associated: divided where the alpha is partial
+        partial = (alpha > 0.0) & (alpha < 1.0)
+        rgba[..., :3] /= np.where(partial, alpha, np.float32(1.0))
+        return rgba, f"{key}:unassociated"
+    rgba[..., :3] = colorspace.byte_associated(rgba[..., :3], alpha, image.colorspace_settings.name)
     return rgba, f"{key}:associated"
 
 
@@ -731,7 +734,7 @@ def _set_emission_texture(
     if found is None:
         _warn(data, f"{_unread_image(glow.image_node.image)}: no emission texture")
         return
-    pixels, key = color_nodes.baked_texture(glow, _associated(found, glow.image_node))
+    pixels, key = color_nodes.baked_texture(glow, _as_color_output(found, glow.image_node))
     data.emission_texture, data.emission_texture_key = np.ascontiguousarray(pixels[..., :3]), key
     if base is None:
         data.texture_interpolation, data.texture_extension = texture_sampling(glow.image_node)
