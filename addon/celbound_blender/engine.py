@@ -203,7 +203,7 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
                     if warning not in warnings:
                         warnings.append(warning)
                         self.report({"WARNING"}, f"Celbound: {warning}")
-                camera = view_of_engine(self, depsgraph, camera_object, width, height)
+                camera = view_of_engine(self, depsgraph, camera_object, frame.width, frame.height)
                 set_view_camera(core_scene, camera)
                 self.show_stats(f"Rendering view {view_name}")
                 self.show_progress(run.progress_start())

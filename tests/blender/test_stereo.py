@@ -73,6 +73,28 @@ for mode, pivot in (("OFFAXIS", "LEFT"), ("TOE", "CENTER")):
         assert mask_iou(cb["L"], cy["R"]) < mask_iou(cb["L"], cy["L"]) - 0.05  # ... as Cycles' do
 
 
+def test_stereo_eyes_with_a_render_border_match_cycles(tmp_path):
+    """A render border, cropped or not: each eye is framed for the whole frame and the border cut from it, as
+    without stereoscopy (each eye was framed for an image of the border's size: zoomed and shifted, IoU ~0.7
+    against Cycles' same eye)."""
+    out = run_bpy(
+        STEREO_SCENE
+        + """
+r.use_border = True
+r.border_min_x, r.border_max_x, r.border_min_y, r.border_max_y = 0.2, 0.7, 0.2, 0.9
+for crop in (True, False):
+    r.use_crop_to_border = crop
+    out[str(crop)] = {"celbound": masks(render_views(f"cb_{crop}")), "cycles": masks(render_views(f"cy_{crop}", "CYCLES"))}
+""",
+        tmp_path,
+    )
+    for crop in ("True", "False"):
+        cb, cy = out[crop]["celbound"], out[crop]["cycles"]
+        assert sorted(cb) == sorted(cy) == ["L", "R"], crop
+        for eye in "LR":
+            assert mask_iou(cb[eye], cy[eye]) >= 0.95, (crop, eye, mask_iou(cb[eye], cy[eye]))
+
+
 def test_each_view_renders_as_its_own_camera_with_its_passes(tmp_path):
     """The right eye (off-axis, pivot left: the camera moved by the interocular distance along its x, the
     lens shifted towards the left eye's convergence plane) renders as a mono render from a camera placed
