@@ -78,26 +78,45 @@ struct RenderingMark {
     RenderingMark& operator=(const RenderingMark&) = delete;
 };
 
+template <class T>
+using CArray = py::array_t<T, py::array::c_style | py::array::forcecast>;
+
+// `raw` as a C-ordered array of T: a MemoryError of the copy reaches Python as itself, any other failure
+// as an InvalidArgument naming the argument (array_t::ensure would hand back a null array instead).
+template <class T>
+CArray<T> converted(const py::array& raw, const std::string& name) {
+    try {
+        return CArray<T>(raw);
+    } catch (py::error_already_set& e) {
+        if (e.matches(PyExc_MemoryError)) throw;
+        bad(name + ": cannot convert to the required type");
+    }
+}
+
 // Converts any array-like to a C-ordered array of T with `columns` columns (0: one-dimensional), naming
 // the argument in every error.
 template <class T>
-py::array_t<T, py::array::c_style | py::array::forcecast> as_array(const py::handle& obj, const char* name,
-                                                                    int columns) {
+CArray<T> as_array(const py::handle& obj, const char* name, int columns) {
     py::array raw;
     try {
         raw = py::array::ensure(obj);
     } catch (const py::error_already_set&) {
     }
     if (!raw) bad(std::string(name) + ": expected an array");
+    if (columns > 0 && raw.ndim() == 1 && raw.size() == 0)  // [] : no rows
+        raw = raw.attr("reshape")(0, columns).cast<py::array>();
     const char kind = raw.dtype().kind();
     if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'b')
         bad(std::string(name) + ": expected a numeric array, got dtype " + std::string(py::str(raw.dtype())));
     if constexpr (std::is_integral_v<T>) {
-        if (kind == 'f') bad(std::string(name) + ": expected an integer array, got dtype " +
-                             std::string(py::str(raw.dtype())));
+        // (an empty one of any numeric dtype: np.asarray([]) is float64)
+        if (kind == 'f' && raw.size() > 0)
+            bad(std::string(name) + ": expected an integer array, got dtype " + std::string(py::str(raw.dtype())));
+        if (kind == 'u' && raw.itemsize() == 8 && raw.size() > 0 &&
+            py::cast<std::uint64_t>(raw.attr("max")()) > static_cast<std::uint64_t>(INT64_MAX))
+            bad(std::string(name) + ": values must be below 2**63");
     }
-    auto arr = py::array_t<T, py::array::c_style | py::array::forcecast>::ensure(raw);
-    if (!arr) bad(std::string(name) + ": cannot convert to the required type");
+    auto arr = converted<T>(raw, name);
     if (columns == 0) {
         if (arr.ndim() != 1) bad(std::string(name) + ": expected a one-dimensional array");
     } else if (arr.ndim() != 2 || arr.shape(1) != columns) {
@@ -203,7 +222,7 @@ Texture texture_of(const py::handle& obj) {
         bad("texture: expected an (H, W, 3) or (H, W, 4) array");
     const char kind = raw.dtype().kind();
     if (kind != 'f' && kind != 'u' && kind != 'i') bad("texture: expected a numeric array");
-    auto arr = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(raw);
+    auto arr = converted<float>(raw, "texture");
     const auto h = static_cast<int>(arr.shape(0));
     const auto w = static_cast<int>(arr.shape(1));
     const auto c = static_cast<int>(arr.shape(2));
@@ -467,6 +486,7 @@ const SettingRow kSettings[] = {
          }
          const auto r = v.cast<std::vector<int>>();
          if (r.size() != 4) bad("region: expected (x0, y0, x1, y1) in pixels");
+         if (r[0] < 0 || r[1] < 0 || r[2] < 0 || r[3] < 0) bad("region: pixel coordinates must be non-negative");
          s.region_x0 = r[0];
          s.region_y0 = r[1];
          s.region_x1 = r[2];
@@ -480,6 +500,12 @@ const SettingRow kSettings[] = {
 };
 
 #undef CELBOUND_FIELD
+
+py::dict settings_dict(const RenderSettings& s) {
+    py::dict d;
+    for (const SettingRow& row : kSettings) d[row.name] = row.get(s);
+    return d;
+}
 
 const SettingRow* setting_row(const std::string& key) {
     for (const SettingRow& row : kSettings)
@@ -698,15 +724,16 @@ PYBIND11_MODULE(_core, m) {
                 }
                 if (!band_colors.is_none()) mat.band_colors = rows_of<vec3>(band_colors, "band_colors");
                 // Every texture is sampled alike: texture_interpolation, texture_extension, texture_transform.
+                // (checked with or without a texture: a misspelt name is an error, not ignored)
+                if (texture_interpolation != "linear" && texture_interpolation != "closest")
+                    bad("texture_interpolation: expected 'linear' or 'closest', got '" + texture_interpolation + "'");
+                if (texture_extension != "repeat" && texture_extension != "extend" && texture_extension != "clip")
+                    bad("texture_extension: expected 'repeat', 'extend' or 'clip', got '" + texture_extension + "'");
                 const auto sampled = [&](const py::object& pixels) {
                     Texture t = texture_of(pixels);
                     if (texture_interpolation == "closest") t.interpolation = TextureInterpolation::Closest;
-                    else if (texture_interpolation != "linear")
-                        bad("texture_interpolation: expected 'linear' or 'closest', got '" + texture_interpolation + "'");
                     if (texture_extension == "extend") t.extension = TextureExtension::Extend;
                     else if (texture_extension == "clip") t.extension = TextureExtension::Clip;
-                    else if (texture_extension != "repeat")
-                        bad("texture_extension: expected 'repeat', 'extend' or 'clip', got '" + texture_extension + "'");
                     return std::make_shared<const Texture>(std::move(t));
                 };
                 if (!texture.is_none()) mat.texture = sampled(texture);
@@ -804,10 +831,9 @@ PYBIND11_MODULE(_core, m) {
             "indirect_light",
             [](BoundScene& s, const py::handle& positions, const py::handle& normals) {
                 refuse_reentry(s, "indirect_light");
-                auto p = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(positions);
-                auto n = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(normals);
-                if (!p || !n || p.ndim() != 2 || p.shape(1) != 3 || n.ndim() != 2 || n.shape(1) != 3 ||
-                    p.shape(0) != n.shape(0))
+                auto p = as_array<float>(positions, "indirect_light: positions", 3);
+                auto n = as_array<float>(normals, "indirect_light: normals", 3);
+                if (p.shape(0) != n.shape(0))
                     bad("indirect_light: expected positions and normals as (N, 3) arrays of the same N");
                 py::array_t<float> out(p.shape(0));
                 const auto count = static_cast<std::size_t>(p.shape(0));
@@ -815,6 +841,8 @@ PYBIND11_MODULE(_core, m) {
                 for (std::size_t i = 0; i < count; ++i) {
                     points[i] = vec3(p.data()[3 * i], p.data()[3 * i + 1], p.data()[3 * i + 2]);
                     directions[i] = vec3(n.data()[3 * i], n.data()[3 * i + 1], n.data()[3 * i + 2]);
+                    if (!all_finite(points[i]) || !all_finite(directions[i]))
+                        bad("indirect_light: positions and normals must be finite (row " + std::to_string(i) + ")");
                 }
                 {
                     // A render in flight on another thread holds the cache's lock, and its callbacks need the GIL.
@@ -917,11 +945,14 @@ PYBIND11_MODULE(_core, m) {
             for (const SettingRow& row : kSettings) names.append(row.name);
             return names;
         })
-        .def("to_dict", [](const RenderSettings& s) {
-            py::dict d;
-            for (const SettingRow& row : kSettings) d[row.name] = row.get(s);
-            return d;
-        })
+        .def("to_dict", &settings_dict)
+        .def("__copy__", [](const RenderSettings& s) { return s; })
+        .def("__deepcopy__", [](const RenderSettings& s, const py::dict&) { return s; })
+        .def(py::pickle(&settings_dict, [](const py::dict& d) {
+            RenderSettings s;
+            for (const auto& [key, value] : d) set_setting(s, py::cast<std::string>(key), value);
+            return s;
+        }))
         .def("__repr__", [](const RenderSettings& s) {
             std::string out = "RenderSettings(";
             for (const SettingRow& row : kSettings) {

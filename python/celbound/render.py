@@ -81,15 +81,16 @@ def render(
         image, passes, stats = _core._render(scene, settings, progress, cancel)
         return RenderResult(image=image, passes=dict(passes), stats=dict(stats))
     partial: PartialImage | None = None
+    region = settings.region  # as the render takes them: a change from a callback applies to the next one
+    w, h = (
+        (settings.width, settings.height)
+        if region is None
+        else (region[2] - region[0], region[3] - region[1])
+    )
 
     def receive(batch: list[tuple], total: int) -> None:
         nonlocal partial
         if partial is None:
-            region = settings.region
-            if region is None:
-                w, h = settings.width, settings.height
-            else:
-                w, h = region[2] - region[0], region[3] - region[1]
             partial = PartialImage(np.zeros((h, w, 4), dtype=np.float32))
         finished = [Tile(*t) for t in batch]
         partial.add(finished, total)

@@ -98,17 +98,25 @@ class Scene(_core.Scene):
                 raise ValueError("fov: must lie in (0, pi) radians")
             sensor = sensor_height if sensor_fit.lower() == "vertical" else sensor_width
             lens = sensor / (2.0 * math.tan(0.5 * fov))
-        self._set_camera(
-            type=type,
-            transform=None if transform is None else _matrix(transform, "transform"),
-            lens=lens,
-            sensor_width=sensor_width,
-            sensor_height=sensor_height,
-            sensor_fit=sensor_fit,
-            shift_x=shift_x,
-            shift_y=shift_y,
-            ortho_scale=ortho_scale,
-            clip_start=clip_start,
-            clip_end=clip_end,
-            pixel_aspect=pixel_aspect,
-        )
+        try:
+            self._set_camera(
+                type=type,
+                transform=None if transform is None else _matrix(transform, "transform"),
+                lens=lens,
+                sensor_width=sensor_width,
+                sensor_height=sensor_height,
+                sensor_fit=sensor_fit,
+                shift_x=shift_x,
+                shift_y=shift_y,
+                ortho_scale=ortho_scale,
+                clip_start=clip_start,
+                clip_end=clip_end,
+                pixel_aspect=pixel_aspect,
+            )
+        except ValueError as error:
+            if fov is None or "lens" not in str(error):
+                raise
+            raise ValueError(
+                f"fov: {fov!r} radians on a {sensor:g} mm sensor gives a lens of {lens:.4g} mm, "
+                f"outside the camera's range ({error})"
+            ) from None

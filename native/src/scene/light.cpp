@@ -80,6 +80,8 @@ void require(bool ok, const char* what) {
 Light validated(Light light) {
     require(finite_non_negative(light.color), "color must be finite and non-negative");
     require(std::isfinite(light.energy) && light.energy >= 0.0f, "energy must be finite and non-negative");
+    require(std::isfinite(light.energy * luminance(light.color)),
+            "energy times the colour's luminance must be finite (within float's range)");
     require(all_finite(light.position), "position must be finite");
     require(all_finite(light.direction) && light.direction != vec3(0.0f), "direction must be finite and non-zero");
     light.direction = unit_vector(light.direction, vec3(0.0f, 0.0f, -1.0f));

@@ -25,8 +25,9 @@ Scene::Scene() = default;
 Scene::~Scene() = default;
 
 std::uint32_t Scene::add_mesh(MeshData data) {
+    auto mesh = std::make_shared<Mesh>(make_mesh(std::move(data)));  // a refused mesh changes nothing
+    meshes_.push_back(std::move(mesh));
     ++content_version_;
-    meshes_.push_back(std::make_shared<Mesh>(make_mesh(std::move(data))));
     return static_cast<std::uint32_t>(meshes_.size() - 1);
 }
 
@@ -221,6 +222,8 @@ void Scene::set_world(const World& world) {
     if (!finite_non_negative(world.color)) throw InvalidArgument("world color: must be finite and non-negative");
     if (!std::isfinite(world.strength) || world.strength < 0.0f)
         throw InvalidArgument("world strength: must be finite and non-negative");
+    if (!std::isfinite(luminance(world.color) * world.strength))
+        throw InvalidArgument("world: strength times the colour's luminance must be finite (within float's range)");
     world_ = world;
     ++content_version_;
 }

@@ -2,6 +2,8 @@
 
 #include "shade/shade.hpp"
 
+#include <cmath>
+
 namespace celbound {
 
 vec3 chromaticity(const vec3& rgb) {
@@ -57,15 +59,22 @@ vec3 lit_tint(const LightTint& tint, const Scene& scene, const SurfacePoint& sur
     const World& world = scene.world();
     const auto& lights = scene.lights();
     const bool known = terms.size() == lights.size();
-    vec3 sum = world.color * world.strength * kPi;  // ambient L·π, in the terms' units
+    // In double: each light's term is a finite float, but their sum may pass float's range (the tint then
+    // came out inf / inf: NaN pixels). A term that overflowed float itself outweighs every finite one.
+    glm::dvec3 sum = glm::dvec3(world.color) * (static_cast<double>(world.strength) * static_cast<double>(kPi));  // ambient L·π
+    glm::dvec3 beyond{0.0};
     for (std::size_t i = 0; i < lights.size(); ++i) {
         const Light& light = lights[i];
         const float y = luminance(light.color);
         if (!(light.energy > 0.0f && y > 0.0f)) continue;
         const float term = known ? terms[i].value : light_term(light, surface).value;
-        if (term > 0.0f) sum += light.color * (term / y);
+        if (!(term > 0.0f)) continue;
+        if (std::isfinite(term)) sum += glm::dvec3(light.color) * (static_cast<double>(term) / y);
+        else beyond += glm::dvec3(light.color) / static_cast<double>(y);
     }
-    return chromaticity(sum);
+    if (beyond != glm::dvec3(0.0)) sum = beyond;
+    const double y = 0.2126 * sum.x + 0.7152 * sum.y + 0.0722 * sum.z;
+    return y > 0.0 && std::isfinite(y) ? vec3(sum / y) : vec3(1.0f);
 }
 
 }  // namespace celbound
