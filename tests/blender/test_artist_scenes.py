@@ -381,7 +381,8 @@ out["after_second"] = len(session._jobs)
 @needs_bpy
 def test_a_negative_light_is_skipped_with_a_warning(tmp_path):
     """A light of negative power (EEVEE and Cycles subtract its light) used to fail the whole render (the
-    core refuses it); it is left out, named in the report, and the image is the scene's without it."""
+    core refuses it); it is left out, named in the report, and the image is the scene's without it. So is one
+    whose power passes float's range."""
     out = run_bpy(
         """
 scene = new_scene(64, 48)
@@ -393,6 +394,11 @@ add_camera(scene)
 alone, _ = core_render(scene)
 dark = bpy.data.lights.new("Dark", "POINT"); dark.energy = -500.0
 ob = bpy.data.objects.new("Dark", dark); ob.location = (1.0, -1.0, 2.0); scene.collection.objects.link(ob)
+# A light whose power passes float's range (an Emission node's Strength of 1e30 on 1e30 W): the core
+# refuses it (it used to give NaN pixels); skipped and named too.
+huge = bpy.data.lights.new("Huge", "POINT"); huge.energy = 1e30; huge.use_nodes = True
+next(n for n in huge.node_tree.nodes if n.type == "EMISSION").inputs["Strength"].default_value = 1e30
+ob = bpy.data.objects.new("Huge", huge); ob.location = (-1.0, 1.0, 2.0); scene.collection.objects.link(ob)
 result, desc = core_render(scene)
 out["warnings"] = list(desc.warnings)
 out["lights"] = len(desc.lights)
@@ -402,6 +408,7 @@ out["same"] = bool(np.array_equal(result.image, alone.image))
     )
     assert out["lights"] == 1 and out["same"], out
     assert any("'Dark' skipped" in w and "negative" in w for w in out["warnings"]), out
+    assert any("'Huge' skipped" in w and "float's range" in w for w in out["warnings"]), out
 
 
 @needs_bpy

@@ -21,6 +21,8 @@ from .color_nodes import constant_of, socket_value
 from .description import ExportError, LightData
 from .node_tree import feeding_node, surface_shaders
 
+FLOAT_MAX = float(np.finfo(np.float32).max)  # the core's lights are float
+
 
 def _light_surface(light: Any) -> Any:
     """The Surface socket of the light's active Light Output when the light uses nodes
@@ -177,6 +179,11 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
             raise ExportError(f"its {name.replace('_', ' ')} {value} is not finite")
     if not compat.light_normalized(light):
         data.energy *= unnormalized_factor(data)
+    luminance = 0.2126 * data.color[0] + 0.7152 * data.color[1] + 0.0722 * data.color[2]
+    if not max(data.energy, data.energy * luminance) < FLOAT_MAX:  # the core refuses it
+        raise ExportError(
+            f"its power {data.energy:g} W times its colour's luminance {luminance:g} is beyond float's range"
+        )
     return data
 
 
