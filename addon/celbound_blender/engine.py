@@ -147,11 +147,11 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         try:
             from .export.settings import frame_of
 
-            width, height = frame_of(depsgraph.scene.render).size
+            width, height = frame_of(self.render).size
         except Exception:
             width, height = self.resolution_x, self.resolution_y
-        try:
-            self.end_result(self.begin_result(0, 0, width, height))
+        try:  # this view layer's: the layers rendered before it in the frame keep their images
+            self.end_result(self.begin_result(0, 0, width, height, layer=compat.view_layer_name(depsgraph)))
         except Exception:
             pass
 
@@ -165,7 +165,10 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         from .export.settings import frame_of
 
         scene = depsgraph.scene
-        frame = frame_of(scene.render)
+        # The render's settings (RenderEngine.render: bpy finds the RNA property before this class's
+        # render()), not the scene's own: a scene a compositor's Render Layers node shows renders at the
+        # size of the main scene's frame.
+        frame = frame_of(self.render)
         view = View.final(
             compat.camera_override(self, scene), frame, result.lighting_pass_enabled(depsgraph.view_layer),
             preview=self.is_preview,

@@ -356,3 +356,70 @@ for text in ("nan, 0.5", "0.2, inf", "", " , ", "0.6, 0.2", "a, b"):
     assert "finite" in errors["nan, 0.5"] and "finite" in errors["0.2, inf"], errors
     assert "empty" in errors[""] and "empty" in errors[" , "], errors
     assert "ascending" in errors["0.6, 0.2"] and "numbers" in errors["a, b"], errors
+
+
+def test_compositor_render_layers_of_another_scene(tmp_path):
+    """A Render Layers node showing another Celbound scene: Blender renders that scene at the main scene's
+    size (RenderEngine.render), whatever that scene's own Output resolution says, and so does Celbound now.
+    It rendered at the other scene's resolution and failed writing the result ("TypeError: expected sequence
+    size 12288, got 32000"), leaving the node empty where Cycles fills it (QA)."""
+    out = run_bpy(
+        """
+scene = new_scene(64, 48)
+add_camera(scene)
+bpy.ops.mesh.primitive_uv_sphere_add(location=(0, 0, 1))
+other = bpy.data.scenes.new("Other")
+other.render.engine = "CELBOUND"
+other.render.resolution_x, other.render.resolution_y, other.render.resolution_percentage = 100, 80, 100
+other.view_settings.view_transform = "Standard"
+other.world = scene.world
+other.camera = scene.camera
+other.collection.objects.link(scene.camera)
+bpy.ops.mesh.primitive_cube_add(location=(0, 0, 1))
+cube = bpy.context.active_object
+scene.collection.objects.unlink(cube)
+other.collection.objects.link(cube)
+tree, layers, composite = compositor(scene)
+rl2 = tree.nodes.new("CompositorNodeRLayers")
+rl2.scene = other
+tree.links.new(rl2.outputs["Image"], composite)
+render_exr(scene, "composite.exr")
+img = read_image("composite.exr")
+out["shape"] = img.shape
+out["covered"] = int((img[..., 3] > 0).sum())
+out["frame"] = img.shape[0] * img.shape[1]
+""",
+        tmp_path,
+    )
+    assert out["shape"] == [48, 64, 4]
+    assert out["covered"] == out["frame"], out  # the other scene's (opaque) render fills the node
+
+
+def test_error_in_one_view_layer_keeps_the_others(tmp_path):
+    """Two view layers; layer B's Material Override has a bad threshold list (an error, reported). Layer A,
+    rendered before it, keeps its image: the blank result of a failed (or cancelled) layer was begun without
+    a layer name, i.e. for every layer, and blanked layer A too (QA)."""
+    out = run_bpy(
+        """
+scene = new_scene(64, 48)
+add_camera(scene)
+bpy.ops.mesh.primitive_uv_sphere_add(location=(0, 0, 1))
+bpy.ops.mesh.primitive_plane_add(size=10)
+scene.view_layers[0].name = "A"
+bad = principled_material("Bad", (0.1, 0.8, 0.1))
+bad.celbound.band_mode = "THRESHOLDS"
+bad.celbound.thresholds = "0.7, 0.3, oops"
+scene.view_layers.new("B").material_override = bad
+try:
+    render_exr(scene, "frame.exr")
+except RuntimeError as exc:
+    out["error"] = str(exc)
+scene.render.image_settings.file_format = "OPEN_EXR"
+bpy.data.images["Render Result"].save_render("result.exr", scene=scene)  # the first layer, A
+a = read_image("result.exr")
+out["layer_a_alpha_max"] = float(a[..., 3].max())
+""",
+        tmp_path,
+    )
+    assert "thresholds" in out.get("error", ""), out
+    assert out["layer_a_alpha_max"] == 1.0, out  # layer A's opaque render, not a blank
