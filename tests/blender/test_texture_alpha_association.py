@@ -49,11 +49,16 @@ px = np.ones((4, 4, 4), np.float32)
 px[..., 0], px[..., 1], px[..., 2] = 0.2, 0.6, 0.9
 px[..., 3] = (x + 4 * y) / 15.0  # 16 alphas from 0 to 1
 associated = px.copy(); associated[..., :3] *= px[..., 3:]
+settings = scene.render.image_settings
+settings.file_format, settings.color_depth, settings.color_mode = "OPEN_EXR", "32", "RGBA"
 for name, pixels in (("straight", px), ("premul", associated)):
-    for ext, fmt, is_float in (("png", "PNG", False), ("exr", "OPEN_EXR", True)):
-        src = bpy.data.images.new(name, 4, 4, alpha=True, float_buffer=is_float)
-        src.pixels.foreach_set(pixels.ravel())
-        src.filepath_raw = os.path.abspath(f"{{name}}.{{ext}}"); src.file_format = fmt; src.save()
+    src = bpy.data.images.new(name, 4, 4, alpha=True)
+    src.pixels.foreach_set(pixels.ravel())
+    src.filepath_raw = os.path.abspath(f"{{name}}.png"); src.file_format = "PNG"; src.save()
+    # A float image's save() writes its (sRGB) encoding; save_render writes the values as they are: linear.
+    src = bpy.data.images.new(name, 4, 4, alpha=True, float_buffer=True)
+    src.pixels.foreach_set(pixels.ravel())
+    src.save_render(os.path.abspath(f"{{name}}.exr"), scene=scene)
 for k, (case, path, mode, linked, _) in enumerate(cases):
     img = bpy.data.images.load(os.path.abspath(path), check_existing=False)
     img.name, img.alpha_mode = case, mode
