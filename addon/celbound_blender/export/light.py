@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from .. import compat
+from .color_math import REC709_LUMINANCE
 from .color_nodes import constant_of, socket_value
 from .description import ExportError, LightData
 from .node_tree import feeding_node, surface_shaders
@@ -179,7 +180,7 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
             raise ExportError(f"its {name.replace('_', ' ')} {value} is not finite")
     if not compat.light_normalized(light):
         data.energy *= unnormalized_factor(data)
-    luminance = 0.2126 * data.color[0] + 0.7152 * data.color[1] + 0.0722 * data.color[2]
+    luminance = sum(w * c for w, c in zip(REC709_LUMINANCE, data.color))
     if not max(data.energy, data.energy * luminance) < FLOAT_MAX:  # the core refuses it
         raise ExportError(
             f"its power {data.energy:g} W times its colour's luminance {luminance:g} is beyond float's range"

@@ -2,6 +2,7 @@
 
 #include "shade/shade.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace celbound {
@@ -61,7 +62,8 @@ vec3 lit_tint(const LightTint& tint, const Scene& scene, const SurfacePoint& sur
     const bool known = terms.size() == lights.size();
     // In double: each light's term is a finite float, but their sum may pass float's range (the tint then
     // came out inf / inf: NaN pixels). A term that overflowed float itself outweighs every finite one.
-    glm::dvec3 sum = glm::dvec3(world.color) * (static_cast<double>(world.strength) * static_cast<double>(kPi));  // ambient L·π
+    const double ambient = static_cast<double>(world.strength) * static_cast<double>(kPi);  // L·π, the terms' units
+    glm::dvec3 sum = glm::dvec3(world.color) * ambient;
     glm::dvec3 beyond{0.0};
     for (std::size_t i = 0; i < lights.size(); ++i) {
         const Light& light = lights[i];
@@ -73,8 +75,8 @@ vec3 lit_tint(const LightTint& tint, const Scene& scene, const SurfacePoint& sur
         else beyond += glm::dvec3(light.color) / static_cast<double>(y);
     }
     if (beyond != glm::dvec3(0.0)) sum = beyond;
-    const double y = 0.2126 * sum.x + 0.7152 * sum.y + 0.0722 * sum.z;
-    return y > 0.0 && std::isfinite(y) ? vec3(sum / y) : vec3(1.0f);
+    const double peak = std::max({sum.x, sum.y, sum.z});  // brought into float's range: the tint is a ratio
+    return peak > 0.0 && std::isfinite(peak) ? chromaticity(vec3(sum / peak)) : vec3(1.0f);
 }
 
 }  // namespace celbound
