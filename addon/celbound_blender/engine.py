@@ -104,6 +104,17 @@ class ViewsRun:
         return f"Views {len(self.outs)}/{len(self.views)} | {text}"
 
 
+def _layer_position(depsgraph: Any) -> tuple[bool, bool]:
+    """Whether the view layer being rendered is the first and the last one of its scene's frame (the layers
+    marked Use for Rendering, in order; the one layer of a Render Single Layer render)."""
+    scene = depsgraph.scene
+    if getattr(scene.render, "use_single_layer", False):
+        return True, True
+    names = [layer.name for layer in scene.view_layers if layer.use]
+    name = compat.view_layer_name(depsgraph)
+    return (not names or names[0] == name), (not names or names[-1] == name)
+
+
 # Each engine's viewport session, by id(engine), for __del__ (see there).
 _viewport_sessions: dict[int, Any] = {}
 
@@ -119,12 +130,17 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
         super().__init__(*args, **kwargs)
         self.viewport = _viewport_sessions[id(self)] = viewport.ViewportSession()
         self.last_header = ""
+        self.frame_failed = False  # a view layer of the frame being rendered failed or was cancelled
 
     # ------------------------------------------------------------------------------------------ final
     def render(self, depsgraph: Any) -> None:
+        first, _ = _layer_position(depsgraph)
+        if first:
+            self.frame_failed = False
         try:
             self._render(depsgraph)
         except Exception as exc:  # never let Blender go down; report instead
+            self.frame_failed = True
             from .export.description import ExportError
 
             from .export.description import ExportCancelled
@@ -236,8 +252,8 @@ class CelboundRenderEngine(bpy.types.RenderEngine):
                 )
         self.show_progress(1.0)
         self.show_stats(summary)  # after end_result: the header keeps Celbound's summary
-        if not self.is_preview:
-            self.keep_summary(summary)
+        if not self.is_preview and _layer_position(depsgraph)[1] and not self.frame_failed:
+            self.keep_summary(summary)  # once a frame: 4.x reports it as an error where a layer failed
         self.last_header = summary
 
     def _render_view(

@@ -398,7 +398,10 @@ out["frame"] = img.shape[0] * img.shape[1]
 def test_error_in_one_view_layer_keeps_the_others(tmp_path):
     """Two view layers; layer B's Material Override has a bad threshold list (an error, reported). Layer A,
     rendered before it, keeps its image: the blank result of a failed (or cancelled) layer was begun without
-    a layer name, i.e. for every layer, and blanked layer A too (QA)."""
+    a layer name, i.e. for every layer, and blanked layer A too (QA). The error is the only message: the
+    summary a completed layer kept in the result (error_set) was reported as an error too ("Error: Time
+    0.21 s | …"); the summary is kept once a frame, by its last layer, where none failed. Layer A failing and
+    B rendering likewise."""
     out = run_bpy(
         """
 scene = new_scene(64, 48)
@@ -418,8 +421,15 @@ scene.render.image_settings.file_format = "OPEN_EXR"
 bpy.data.images["Render Result"].save_render("result.exr", scene=scene)  # the first layer, A
 a = read_image("result.exr")
 out["layer_a_alpha_max"] = float(a[..., 3].max())
+scene.view_layers["B"].material_override, scene.view_layers["A"].material_override = None, bad
+try:
+    render_exr(scene, "frame.exr")
+except RuntimeError as exc:
+    out["error_a"] = str(exc)
 """,
         tmp_path,
     )
     assert "thresholds" in out.get("error", ""), out
     assert out["layer_a_alpha_max"] == 1.0, out  # layer A's opaque render, not a blank
+    for error in (out["error"], out.get("error_a", "")):
+        assert "thresholds" in error and "Time" not in error, out
