@@ -184,7 +184,7 @@ def _export_material(material: Any, textures: Textures | None) -> MaterialData:
     clear = export_alpha(
         material, data, image_node if image is not None and settings.use_texture else None, textures
     )
-    see_through = clear > 0.0 or (data.texture is not None and bool(np.any(data.texture[..., 3] != 1.0)))
+    see_through = clear > 0.0 or _has_texture_alpha(data)
     if node_emits and see_through and 0.0 < clear_weight < 1.0:
         # The emission's weight in the mix already leaves out the Transparent BSDF's share, and blending
         # multiplies the surface's colour by its alpha again: glow adds, as in Cycles, through the clear
@@ -409,11 +409,11 @@ def export_alpha(
         alpha_node, chain = color_node, color_nodes.ColorChain.alpha_of(color_node)
     if alpha_node is not None:
         _set_texture_alpha(data, chain, textures)
-    elif data.texture is not None and np.any(data.texture[..., 3] != 1.0):
+    elif _has_texture_alpha(data):
         rgba = data.texture.copy()
         rgba[..., 3] = 1.0
         data.texture, data.texture_key = rgba, data.texture_key + ":rgb"
-    has_texture_alpha = data.texture is not None and bool(np.any(data.texture[..., 3] != 1.0))
+    has_texture_alpha = _has_texture_alpha(data)
     if alpha >= 1.0 and not has_texture_alpha:
         mode = "opaque"  # nothing to let through: the fast path
     elif mode == "dithered":  # 4.2+: clip where alpha is binary, else what dithering converges to
@@ -430,6 +430,11 @@ def export_alpha(
     if problems:
         _warn(data, "; ".join(problems))
     return float(color_nodes.evaluate(clear.expr, None)) if clear.image_node is None else 0.0
+
+
+def _has_texture_alpha(data: MaterialData) -> bool:
+    """Whether the material's texture has an alpha other than 1 somewhere."""
+    return data.texture is not None and bool(np.any(data.texture[..., 3] != 1.0))
 
 
 def _set_texture_alpha(data: MaterialData, chain: color_nodes.ColorChain, textures: Textures | None) -> None:
