@@ -1,5 +1,6 @@
 // The spare buffers that a scene's renders reuse (celbound/spare_buffers.hpp): which spare a buffer gets,
 // how many are kept, and that a render's passes and scratch come back to them.
+#include "celbound/errors.hpp"
 #include "celbound/frame_caches.hpp"
 #include "celbound/render.hpp"
 #include "celbound/spare_buffers.hpp"
@@ -55,8 +56,7 @@ TEST(SpareBuffers, KeepsTheLargestFewOfEachTypeAndNothingEmpty) {
     EXPECT_EQ(spares.bytes(), 0u);
 }
 
-TEST(SpareBuffers, ARenderLeavesItsScratchAndTakesThePassesGivenBack) {
-    Scene scene;
+void sphere_in_sunlight(Scene& scene) {
     scene.add_instance(scene.add_mesh(test::uv_sphere(1.0f, 24, 12)), test::translate(vec3(0, 0, -5)), 1, {});
     Light sun;
     sun.type = LightType::Sun;
@@ -64,10 +64,20 @@ TEST(SpareBuffers, ARenderLeavesItsScratchAndTakesThePassesGivenBack) {
     sun.direction = glm::normalize(vec3(0.3f, -0.4f, -1.0f));
     scene.add_light(sun);
     scene.set_camera(Camera{});
+}
+
+RenderSettings exact_settings() {
     RenderSettings s;
     s.width = 64;
     s.height = 48;
     s.prune.mode = PruningMode::Exact;
+    return s;
+}
+
+TEST(SpareBuffers, ARenderLeavesItsScratchAndTakesThePassesGivenBack) {
+    Scene scene;
+    sphere_in_sunlight(scene);
+    const RenderSettings s = exact_settings();
     FrameCaches caches;
     RenderResult first = render(scene, s, caches);
     const std::size_t scratch = caches.buffers().bytes();
@@ -76,6 +86,23 @@ TEST(SpareBuffers, ARenderLeavesItsScratchAndTakesThePassesGivenBack) {
     caches.buffers().give(std::move(first.image));
     RenderResult second = render(scene, s, caches);
     EXPECT_EQ(second.image.data(), image);
+}
+
+// A cancelled frame keeps its passes and G-buffer as a finished one does (letting a 4K frame's pages go
+// took some 200 ms between the cancel and the return), and the next frame, drawn in them, is unchanged.
+TEST(SpareBuffers, ACancelledRenderKeepsItsBuffersForTheNext) {
+    Scene scene;
+    sphere_in_sunlight(scene);
+    const RenderSettings s = exact_settings();
+    FrameCaches caches;
+    const std::size_t before = caches.buffers().bytes();
+    // Cancelled at the lines stage: after shading has taken the image and the other passes.
+    EXPECT_THROW(render(scene, s, caches, [](double f) { return f < 0.95; }), Cancelled);
+    EXPECT_GE(caches.buffers().bytes(), before + s.width * s.height * sizeof(vec4));  // the image at least
+    const RenderResult next = render(scene, s, caches);
+    const RenderResult fresh = render(scene, s);
+    ASSERT_EQ(next.image.size(), fresh.image.size());
+    for (std::size_t p = 0; p < fresh.image.size(); ++p) ASSERT_EQ(next.image[p], fresh.image[p]) << "pixel " << p;
 }
 
 }  // namespace

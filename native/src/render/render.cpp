@@ -3,12 +3,14 @@
 // is a function of the FrameContext in its own file (render/stages.hpp).
 #include "celbound/render.hpp"
 
+#include "celbound/errors.hpp"
 #include "celbound/frame_caches.hpp"
 #include "indirect/irradiance_cache.hpp"
 #include "render/frame_context.hpp"
 #include "render/stages.hpp"
 
 #include <mutex>
+#include <new>
 
 namespace celbound {
 
@@ -69,6 +71,27 @@ RenderResult run_frame(FrameContext& f) {
     return std::move(f.result);
 }
 
+// A frame that a cancel (or a callback's error) stopped keeps its buffers for the next frame, as a finished
+// frame does: letting a 4K frame's pages go is some 200 ms of unmapping, all of it between the cancel and
+// the call's return. (A frame out of memory lets them go.) Keeping them may itself fail: then they go.
+void keep_buffers(FrameContext& f) noexcept {
+    try {
+        SpareBuffers& spares = f.caches.buffers();
+        RenderResult& r = f.result;
+        spares.give(std::move(r.image));
+        spares.give(std::move(r.depth));
+        spares.give(std::move(r.normal));
+        spares.give(std::move(r.band));
+        spares.give(std::move(r.outline));
+        spares.give(std::move(r.object));
+        spares.give(std::move(r.prune));
+        spares.give(std::move(r.lighting));
+        spares.give(std::move(f.smooth_region));
+        f.caches.keep_gbuffer(std::move(f.g));
+    } catch (...) {
+    }
+}
+
 }  // namespace
 
 const char* pruning_suspended_reason(const RenderSettings& s) {
@@ -87,7 +110,16 @@ RenderResult render(Scene& scene, const RenderSettings& settings, FrameCaches& c
                     const TileProgress& tiles) {
     validate(settings);
     FrameContext frame(scene, settings, caches, poll, tiles);
-    return run_frame(frame);
+    try {
+        return run_frame(frame);
+    } catch (const OutOfMemory&) {
+        throw;
+    } catch (const std::bad_alloc&) {
+        throw;
+    } catch (...) {
+        keep_buffers(frame);
+        throw;
+    }
 }
 
 RenderResult render(Scene& scene, const RenderSettings& settings, const PollFn& poll, const TileProgress& tiles) {
