@@ -301,6 +301,65 @@ out["files"] = sorted(os.listdir("frames"))
     assert infos[1]["nodes_reused"] > 0 and infos[2]["nodes_reused"] > 0
 
 
+def test_animation_frames_equal_frames_rendered_alone_however_small_the_change(tmp_path):
+    """A mesh export is kept from frame to frame where only a few ulp of evaluation noise tell the meshes
+    apart (the test above: Bevel's UVs), not where a colour fades or a UV scrolls by less than the key's grid
+    cell: frames 2 and 3 of the job showed frame 1's colours and texture."""
+    out = run_bpy(
+        """
+scene = new_scene(96, 64)
+add_camera(scene)
+bpy.ops.mesh.primitive_plane_add(size=10.0)
+ground = bpy.context.object
+image = bpy.data.images.new("Grid", 256, 256, float_buffer=True)
+image.generated_type = "COLOR_GRID"
+grid = principled_material("Grid", (1.0, 1.0, 1.0))
+tex = grid.node_tree.nodes.new("ShaderNodeTexImage")
+tex.image = image
+grid.node_tree.links.new(tex.outputs["Color"], grid.node_tree.nodes["Principled BSDF"].inputs["Base Color"])
+ground.data.materials.append(grid)
+warp = ground.modifiers.new("Scroll", "UV_WARP")
+for frame, u in ((1, 0.0), (2, 4e-6), (3, 8e-6)):  # 2^-16 is 1.5e-5
+    warp.offset = (u, 0.0)
+    warp.keyframe_insert("offset", frame=frame)
+bpy.ops.mesh.primitive_uv_sphere_add(radius=1.0, location=(0, 0, 1))
+sphere = bpy.context.object
+sphere.data.color_attributes.new("Col", "FLOAT_COLOR", "POINT")
+faded = principled_material("Faded", (1.0, 1.0, 1.0))
+vc = faded.node_tree.nodes.new("ShaderNodeVertexColor")
+vc.layer_name = "Col"
+faded.node_tree.links.new(vc.outputs["Color"], faded.node_tree.nodes["Principled BSDF"].inputs["Base Color"])
+sphere.data.materials.append(faded)
+RED = {1: 0.5, 2: 0.50005, 3: 0.5001}  # 2^-12 is 2.4e-4
+
+def fade(sc, *_):
+    attr = sphere.data.color_attributes["Col"]
+    attr.data.foreach_set("color", [RED[sc.frame_current], 0.3, 0.2, 1.0] * len(sphere.data.vertices))
+    sphere.data.update()
+
+bpy.app.handlers.frame_change_pre.append(fade)
+bpy.ops.object.light_add(type="SUN", rotation=(0.6, 0.3, 0.4))
+set_world_color(scene, (0.1, 0.1, 0.12))
+scene.frame_start, scene.frame_end = 1, 3
+render_exr(scene, "anim_", animation=True)  # one job, as blender -b -a
+from celbound_blender import session
+frames = {}
+for f in RED:
+    scene.frame_set(f)
+    session.end_jobs()
+    render_exr(scene, f"alone_{f}.exr")
+    job, alone = read_image(f"anim_{f:04d}.exr"), read_image(f"alone_{f}.exr")
+    frames[f] = job
+    out[f"frame {f}"] = float(np.abs(job - alone).max())
+out["frame 3 vs 1"] = float(np.abs(frames[3] - frames[1]).max())
+""",
+        tmp_path,
+    )
+    assert out["frame 3 vs 1"] > 1e-5, "test set-up: the fade and the scroll should show"
+    for f in (1, 2, 3):
+        assert out[f"frame {f}"] == 0.0, f"frame {f} of the job differs from the frame alone: {out}"
+
+
 def test_material_colors_from_nodes(tmp_path):
     out = run_bpy(
         """

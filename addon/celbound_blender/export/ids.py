@@ -46,6 +46,8 @@ class IdMap:
         self._geometry: dict[GeometryKey, str] = {}
         self._object_data: dict[IdKey, IdKey] = {}  # object -> its original data's (id_key)
         self._meshes: dict[str, MeshData | None] = {}  # content key -> export (None: no triangles)
+        self._mesh_floats: dict[str, tuple] = {}  # content key -> the float arrays it was exported from
+        self._near: dict[str, str] = {}  # key on the grid (mesh.MeshContent) -> the content key kept for it
         self._materials: dict[Any, MaterialData] = {}  # material name_full (, ObjectInfo) -> export
         self._textures: dict[tuple, tuple[Any, str]] = {}  # image key -> (pixels, digest)
         self._tagged_objects: set[IdKey] = set()
@@ -109,6 +111,8 @@ class IdMap:
         """Drops what this sync did not use and the tags it has acted on."""
         used = self._used
         self._meshes = {k: v for k, v in self._meshes.items() if k in used["meshes"]}
+        self._mesh_floats = {k: v for k, v in self._mesh_floats.items() if k in self._meshes}
+        self._near = {g: k for g, k in self._near.items() if k in self._meshes}
         self._geometry = {k: v for k, v in self._geometry.items() if k in used["geometry"]}
         self._materials = {k: v for k, v in self._materials.items() if k in used["materials"]}
         self._sequence_frames = {k: v for k, v in self._sequence_frames.items() if k in self._materials}
@@ -168,12 +172,19 @@ class IdMap:
     ) -> MeshData | None:
         from . import mesh as mesh_export
 
-        key = mesh_export.content_key(mesh, layer)
+        # The key names one content for as long as the core scene may hold it (build.py keeps core meshes by
+        # key): the exact one, or that of a kept export a few ulp away.
+        content = mesh_export.mesh_content(mesh, layer)
+        key = self._near.get(content.grid_key)
+        if key is None or not content.same_as(self._mesh_floats[key]):
+            key = content.exact_key()
         self.counts["meshes_read"] += 1
         if key in self._meshes:
             self.counts["meshes_kept"] += 1
         else:
             self._meshes[key] = mesh_export.export_mesh(mesh, key, layer)  # ExportError: nothing is kept
+            self._mesh_floats[key] = content.floats
+            self._near[content.grid_key] = key
             self.counts["meshes_exported"] += 1
         if pointer is not None:
             self._pointers[pointer] = key

@@ -1,5 +1,5 @@
 """Meshes: evaluated Blender meshes → per-corner triangle arrays, through ``foreach_get`` only, and the digest
-of what they read (:func:`content_key`), by which :class:`.ids.IdMap` shares and keeps the exports."""
+of what they read (:func:`mesh_content`), by which :class:`.ids.IdMap` shares and keeps the exports."""
 
 from __future__ import annotations
 
@@ -33,11 +33,47 @@ def _get(collection: Any, attr: str, count: int, dtype: type, width: int = 1) ->
     return out.reshape(-1, width) if width > 1 else out
 
 
-def _quantized(values: np.ndarray, step: float) -> bytes:
-    """Float arrays are hashed on a grid: some modifiers (Bevel's UVs) differ by an ulp between evaluations of
-    the same frame, which must not count as a change."""
+# Two evaluations of one mesh may differ by a few ulp (Bevel's UVs, from frame to frame), which must not count
+# as a change, while any larger change must, however small (a slow fade of a colour, a scrolling UV): meshes
+# are found by their float arrays on a grid, and told apart by the arrays themselves, within this share of
+# each array's largest magnitude (some 32 ulp of it).
+_SAME_WITHIN = 2.0**-18
+
+
+def _on_grid(values: np.ndarray, step: float) -> bytes:
     with np.errstate(invalid="ignore"):  # NaN (a broken mesh, refused by export_mesh) hashes as any value
         return np.round(values.astype(np.float64) / step).astype(np.int64).tobytes()
+
+
+def _close(a: np.ndarray, b: np.ndarray) -> bool:
+    if a.shape != b.shape:
+        return False
+    if np.array_equal(a, b, equal_nan=True):
+        return True
+    scale = max(
+        float(np.max(np.abs(x), initial=0.0, where=np.isfinite(x))) for x in (a, b)
+    )  # (a non-finite value is refused or zeroed by the export)
+    with np.errstate(invalid="ignore"):
+        return bool(np.all(np.abs(a - b) <= _SAME_WITHIN * scale))
+
+
+class MeshContent(NamedTuple):
+    """What the export of a mesh reads, as :class:`.ids.IdMap` tells meshes apart: ``grid_key`` digests it with
+    its float arrays on a grid (evaluation noise seldom moves a value to another cell), ``floats`` are those
+    arrays as read; :meth:`exact_key` digests them bit for bit."""
+
+    grid_key: str
+    floats: tuple[np.ndarray, ...]
+
+    def same_as(self, floats: tuple[np.ndarray, ...]) -> bool:
+        """Whether a mesh of this grid key whose arrays were ``floats`` shows the same (within a few ulp)."""
+        return len(floats) == len(self.floats) and all(_close(a, b) for a, b in zip(self.floats, floats))
+
+    def exact_key(self) -> str:
+        h = hashlib.blake2b(self.grid_key.encode(), digest_size=16)
+        for values in self.floats:
+            h.update(values.tobytes())
+        return h.hexdigest()
 
 
 def corner_faces(mesh: Any) -> np.ndarray:
@@ -123,13 +159,19 @@ def render_uv_layer(mesh: Any, name: str | None = None) -> Any:
     return next((layer for layer in mesh.uv_layers if layer.active_render), mesh.uv_layers.active)
 
 
-def content_key(mesh: Any, layers: CornerLayers = CornerLayers()) -> str:
-    """A digest of what the export reads: vertex positions, corners, faces, UVs, the colours, and what the
-    corner normals follow from: the faces' smooth flags, the sharp edges, custom normals, 3.x's Auto Smooth."""
+def mesh_content(mesh: Any, layers: CornerLayers = CornerLayers()) -> MeshContent:
+    """What the export reads: vertex positions, corners, faces, UVs, the colours, and what the corner normals
+    follow from: the faces' smooth flags, the sharp edges, custom normals, 3.x's Auto Smooth."""
     h = hashlib.blake2b(digest_size=16)
+    floats: list[np.ndarray] = []
+
+    def add_floats(values: np.ndarray, step: float) -> None:
+        floats.append(values)
+        h.update(_on_grid(values, step))
+
     nv, nl, nf = len(mesh.vertices), len(mesh.loops), len(mesh.polygons)
     h.update(np.array([nv, nl, nf], dtype=np.int64).tobytes())
-    h.update(_quantized(_get(mesh.vertices, "co", nv, np.float32, 3), 2.0**-20))
+    add_floats(_get(mesh.vertices, "co", nv, np.float32, 3), 2.0**-20)
     h.update(_get(mesh.loops, "vertex_index", nl, np.int32).tobytes())
     h.update(_get(mesh.polygons, "loop_start", nf, np.int32).tobytes())
     h.update(_get(mesh.polygons, "material_index", nf, np.int32).tobytes())
@@ -142,9 +184,9 @@ def content_key(mesh: Any, layers: CornerLayers = CornerLayers()) -> str:
         h.update(sharp.tobytes())
     uv = render_uv_layer(mesh, layers.uv)
     if uv is not None:
-        h.update(_quantized(_get(uv.data, "uv", nl, np.float32, 2), 2.0**-16))
+        add_floats(_get(uv.data, "uv", nl, np.float32, 2), 2.0**-16)
     if getattr(mesh, "has_custom_normals", False):
-        h.update(_quantized(compat.corner_normals(mesh), 2.0**-16))
+        add_floats(compat.corner_normals(mesh), 2.0**-16)
     h.update(
         repr((getattr(mesh, "use_auto_smooth", False), getattr(mesh, "auto_smooth_angle", 0.0))).encode()
     )
@@ -154,8 +196,8 @@ def content_key(mesh: Any, layers: CornerLayers = CornerLayers()) -> str:
         # The attribute's colours before the chains: the repr above has the chains.
         colors = corner_colors(mesh, layers._replace(chains=()))
         if colors is not None:
-            h.update(_quantized(colors, 2.0**-12))
-    return h.hexdigest()
+            add_floats(colors, 2.0**-12)
+    return MeshContent(h.hexdigest(), tuple(floats))
 
 
 def export_mesh(mesh: Any, key: str, layers: CornerLayers = CornerLayers()) -> MeshData | None:
