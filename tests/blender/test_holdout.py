@@ -70,6 +70,55 @@ write_png(r"{tmp_path}/celbound.png", result.image); write_png(r"{tmp_path}/cycl
     assert out["opaque_rest"] and out["hole_rgb"] == 0.0
 
 
+@needs_bpy
+def test_instances_take_holdout_and_indirect_only_from_their_instancer_only(tmp_path):
+    """Scatter sources kept in a Holdout or an Indirect Only collection, or marked Holdout themselves in an
+    excluded collection (the usual asset layout), hold out or hide only themselves: their instances (a
+    collection-instance empty) render as Cycles draws them (Cycles: the instancer's ``holdout_get``)."""
+    out = run_bpy(
+        f"""
+scene = new_scene(64, 48)
+{LIGHT_AND_CAMERA}
+bpy.ops.mesh.primitive_plane_add(size=12.0)
+sources = bpy.data.collections.new("Sources"); scene.collection.children.link(sources)
+bpy.ops.mesh.primitive_cube_add(size=1.5, location=(0.0, 30.0, 0.75))  # the source: out of view
+source = bpy.context.object; source.name = "Rock"
+for c in list(source.users_collection): c.objects.unlink(source)
+sources.objects.link(source)
+sources.instance_offset = (0.0, 30.0, 0.0)
+for k in range(2):
+    e = bpy.data.objects.new(f"Scatter{{k}}", None); scene.collection.objects.link(e)
+    e.instance_type = "COLLECTION"; e.instance_collection = sources; e.location = (-1.5 + 3.0 * k, 0.0, 0.0)
+layer = bpy.context.view_layer.layer_collection.children["Sources"]
+for case in ("holdout", "indirect_only", "own holdout, excluded"):
+    layer.holdout = case == "holdout"
+    layer.indirect_only = case == "indirect_only"
+    layer.exclude = source.is_holdout = case.startswith("own")
+    result, desc = core_render(scene)
+    out[case] = {{i.name: [i.holdout, i.camera_visible] for i in desc.instances if "Rock" in i.name}}
+    out[case + " opaque"] = int((result.image[..., 3] > 0.5).sum())
+scene.render.film_transparent = True  # the last case, against Cycles
+out["celbound"] = (np.asarray(core_render(scene)[0].image)[..., 3] > 0.5).tolist()
+scene.render.engine = "CYCLES"
+scene.cycles.samples = 4
+scene.cycles.use_denoising = False
+render_exr(scene, "cycles.exr")
+out["cycles"] = (read_image("cycles.exr")[..., 3] > 0.5).tolist()
+""",
+        tmp_path,
+        timeout=600,
+    )
+    for case in ("holdout", "indirect_only"):  # the source itself holds out, or hides from the camera
+        assert out[case]["Rock"] == ([True, True] if case == "holdout" else [False, False]), out[case]
+    for case in ("holdout", "indirect_only", "own holdout, excluded"):
+        instances = {name: flags for name, flags in out[case].items() if name != "Rock"}
+        assert sorted(instances) == ["Scatter0/Rock", "Scatter1/Rock"], out[case]
+        assert all(flags == [False, True] for flags in instances.values()), (case, out[case])
+        assert out[case + " opaque"] == 64 * 48, (case, out[case + " opaque"])  # no hole in the plane
+    mask, ref = np.array(out["celbound"]), np.array(out["cycles"])
+    assert mask_iou(mask, ref) >= 0.97, mask_iou(mask, ref)
+
+
 @needs_blender
 def test_holdouts_in_blender_3_4(tmp_path):
     out = render_in_blender(

@@ -306,31 +306,28 @@ def instancer_visibility(parent: Any) -> tuple[bool, bool]:
 
 def is_holdout(inst: Any, view_layer: Any) -> bool:
     """A holdout object (``Object.is_holdout``, 3.0+) or one in a holdout collection of the view layer
-    (``Object.holdout_get``); an instance follows its instancer as well, as Cycles does."""
+    (``Object.holdout_get``); an instance is one where its instancer is (Cycles: ``b_parent.holdout_get``):
+    a scatter source kept in a holdout collection, or holding out itself, does not hold out its instances."""
     return _layer_flag(inst, view_layer, "is_holdout", "holdout_get")
 
 
 def is_indirect_only(inst: Any, view_layer: Any) -> bool:
     """An object in an Indirect Only collection of the view layer (``Object.indirect_only_get``): Cycles
-    hides it from the camera and keeps its shadows and bounce light, as ``visible_camera`` off does."""
+    hides it from the camera and keeps its shadows and bounce light, as ``visible_camera`` off does. An
+    instance follows its instancer only, as for holdouts."""
     return _layer_flag(inst, view_layer, None, "indirect_only_get")
 
 
 def _layer_flag(inst: Any, view_layer: Any, own: str | None, getter: str) -> bool:
-    """Whether the instance's object, or its instancer, has the flag ``own`` or the view layer's collection
-    flag that the Object method ``getter`` reports."""
-    objects = [inst.object]
-    if inst.is_instance and inst.parent is not None:
-        objects.append(inst.parent)
-    for ob in objects:
-        if own is not None and getattr(ob, own, False):
-            return True
-        try:  # the original object: the evaluated one does not know its collections' layer flags
-            if getattr(getattr(ob, "original", ob), getter)(view_layer=view_layer):
-                return True
-        except (AttributeError, TypeError, RuntimeError):
-            pass
-    return False
+    """Whether the instance's object, or for an instance its instancer, has the flag ``own`` or the view
+    layer's collection flag that the Object method ``getter`` reports."""
+    ob = inst.parent if inst.is_instance and inst.parent is not None else inst.object
+    if own is not None and getattr(ob, own, False):
+        return True
+    try:  # the original object: the evaluated one does not know its collections' layer flags
+        return bool(getattr(getattr(ob, "original", ob), getter)(view_layer=view_layer))
+    except (AttributeError, TypeError, RuntimeError):
+        return False
 
 
 def _has_curves(ob: Any) -> bool:
