@@ -270,12 +270,29 @@ def mix_sockets(node: Any) -> tuple[str, str, Any, Any, Any, bool, bool] | None:
     )
 
 
+# What an Attribute node reads of each numeric attribute type, as Cycles does: (values per element, the
+# property of an element, its type). A single value reads as grey, a 2-D vector as (x, y, 0); integers and
+# booleans as numbers. (Types a Blender release lacks never occur in it.)
+NUMERIC_ATTRIBUTES: dict[str, tuple[int, str, type]] = {
+    "FLOAT_COLOR": (4, "color", np.float32),
+    "BYTE_COLOR": (4, "color", np.float32),
+    "FLOAT_VECTOR": (3, "vector", np.float32),
+    "FLOAT": (1, "value", np.float32),
+    "INT": (1, "value", np.int32),
+    "INT8": (1, "value", np.int32),
+    "BOOLEAN": (1, "value", bool),
+    "FLOAT2": (2, "vector", np.float32),
+    "INT32_2D": (2, "value", np.int32),
+    "INT16_2D": (2, "value", np.int32),
+}
+
+
 def color_attribute(mesh: Any, name: str) -> tuple[Any, str] | None:
     """(attribute, domain 'POINT', 'CORNER' or 'FACE') of a mesh's colour attribute by name ("" the render
     colour, else the active one), through ``color_attributes`` (3.2+) or the legacy per-corner
-    ``vertex_colors``. By name, an Attribute node reads a colour, vector or float attribute of the point,
-    corner or face domain, as Cycles does (a float is grey). Their ``color`` is linear for byte and float
-    colours alike (3.2+); legacy layers hold sRGB bytes."""
+    ``vertex_colors``. By name, an Attribute node reads any attribute of :data:`NUMERIC_ATTRIBUTES` of the
+    point, corner or face domain, as Cycles does. Their ``color`` is linear for byte and float colours alike
+    (3.2+); legacy layers hold sRGB bytes."""
     attrs = getattr(mesh, "color_attributes", None)
     if attrs is not None:
         attr = None
@@ -283,12 +300,7 @@ def color_attribute(mesh: Any, name: str) -> tuple[Any, str] | None:
             attr = attrs.get(name)
             if attr is None:
                 other = mesh.attributes.get(name)
-                if other is not None and other.data_type in (
-                    "FLOAT_COLOR",
-                    "BYTE_COLOR",
-                    "FLOAT_VECTOR",
-                    "FLOAT",
-                ):
+                if other is not None and other.data_type in NUMERIC_ATTRIBUTES:
                     attr = other
         elif len(attrs):
             index = getattr(attrs, "render_color_index", -1)

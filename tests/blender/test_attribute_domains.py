@@ -1,6 +1,6 @@
 """Attribute nodes over face-domain and float attributes (docs/guide.md, "Vertex colours"): Cycles reads a
-colour, vector or float attribute of the point, corner or face domain through an Attribute node (a float as
-grey); Celbound reads them too, instead of rendering black with a report that calls them missing."""
+colour, vector, float, integer, boolean or 2-D attribute of the point, corner or face domain through an
+Attribute node (a number as grey, a 2-D vector as (x, y, 0)); Celbound reads them too, instead of rendering black with a report that calls them missing."""
 
 from __future__ import annotations
 
@@ -24,6 +24,27 @@ out["face"] = float(np.abs(cb_mesh.layer_colors(me, "fcol") - expected).max())
 out["fvec"] = float(np.abs(cb_mesh.layer_colors(me, "fvec") - expected).max())
 grey = np.linspace(0, 1, len(me.vertices))[[l.vertex_index for l in me.loops]]
 out["float"] = float(np.abs(cb_mesh.layer_colors(me, "pf") - grey[:, None]).max())
+# Integers and booleans read as numbers (grey), 2-D vectors as (x, y, 0), as in Cycles.
+corner_point = np.array([l.vertex_index for l in me.loops])
+nv = len(me.vertices)
+numbers = {
+    "INT": np.arange(nv) % 3 - 1,
+    "INT8": np.arange(nv) % 5,
+    "BOOLEAN": np.arange(nv) % 2 == 1,
+}
+for data_type, values in numbers.items():
+    me.attributes.new(data_type, data_type, "POINT").data.foreach_set("value", values)
+    want = values.astype(np.float32)[corner_point][:, None]
+    out[data_type] = float(np.abs(cb_mesh.layer_colors(me, data_type) - want).max())
+uv_like = np.random.default_rng(2).random((nl, 2)).astype(np.float32)
+me.attributes.new("FLOAT2", "FLOAT2", "CORNER").data.foreach_set("vector", uv_like.ravel())
+want = np.concatenate([uv_like, np.zeros((nl, 1), np.float32)], axis=1)
+out["FLOAT2"] = float(np.abs(cb_mesh.layer_colors(me, "FLOAT2") - want).max())
+pairs = np.arange(nf * 2, dtype=np.int32).reshape(nf, 2) - 3
+me.attributes.new("INT32_2D", "INT32_2D", "FACE").data.foreach_set("value", pairs.ravel())
+want = np.concatenate([pairs.astype(np.float32), np.zeros((nf, 1), np.float32)], axis=1)
+want = want[[p.index for p in me.polygons for _ in range(p.loop_total)]]
+out["INT32_2D"] = float(np.abs(cb_mesh.layer_colors(me, "INT32_2D") - want).max())
 # A sphere whose Attribute node reads a constant face attribute renders as the same colour set as Base Color.
 renders = []
 for kind in ("attr", "plain"):
@@ -54,5 +75,7 @@ def test_face_and_float_attributes_are_read(tmp_path):
     out = run_bpy(BODY, tmp_path)
     assert out["face"] < 1e-6 and out["fvec"] < 1e-6  # each face's colour on its own corners
     assert out["float"] < 1e-6  # a float attribute reads as grey
+    for data_type in ("INT", "INT8", "BOOLEAN", "FLOAT2", "INT32_2D"):
+        assert out[data_type] == 0.0, (data_type, out[data_type])
     assert out["render_diff"] < 1e-6, out
     assert not any("no colour attribute" in w for w in out["attr_warnings"]), out["attr_warnings"]

@@ -94,11 +94,17 @@ def layer_colors(mesh: Any, layer: str, corner_vertex: np.ndarray | None = None)
         return None
     attr, domain = found
     nl = len(mesh.loops)
-    data_type = getattr(attr, "data_type", "")
-    width, key = {"FLOAT_VECTOR": (3, "vector"), "FLOAT": (1, "value")}.get(data_type, (4, "color"))
+    # (A legacy layer has no data type: colours.)
+    width, key, dtype = compat.NUMERIC_ATTRIBUTES.get(
+        getattr(attr, "data_type", ""), (4, "color", np.float32)
+    )
     count = {"POINT": len(mesh.vertices), "FACE": len(mesh.polygons)}.get(domain, nl)
-    values = _get(attr.data, key, count, np.float32, width).reshape(count, width)
-    values = np.repeat(values, 3, axis=1) if width == 1 else values[:, :3]  # a float reads as grey
+    values = _get(attr.data, key, count, dtype, width).reshape(count, width).astype(np.float32)
+    if width == 1:  # a number reads as grey
+        values = np.repeat(values, 3, axis=1)
+    elif width == 2:  # a 2-D vector as (x, y, 0)
+        values = np.concatenate([values, np.zeros((count, 1), np.float32)], axis=1)
+    values = values[:, :3]
     if domain == "POINT":
         if corner_vertex is None:
             corner_vertex = _get(mesh.loops, "vertex_index", nl, np.int32)
