@@ -147,3 +147,27 @@ out["group"] = [node_emission(light)[0], node_notes(light)]
     assert abs(out["mix"] - 0.75) < 1e-6, out  # Shader 2's share of the Mix: 0.25 of 3
     strength, notes = out["group"]
     assert strength == 1.0 and len(notes) == 1 and "'Glow'" in notes[0] and "not followed" in notes[0], out
+
+
+@needs_bpy
+def test_a_negative_emission_strength_skips_the_light_with_a_report(tmp_path):
+    """A light whose Emission node's Strength is negative subtracts light in Cycles; Celbound's lights only
+    add light, so it is skipped and named, as a light of negative power is (it was dropped silently)."""
+    out = run_bpy(
+        """
+scene = new_scene(32, 24)
+add_camera(scene)
+bpy.ops.mesh.primitive_plane_add(size=4.0)
+for name, strength in (("Kept", 1.0), ("Negative", -2.0)):
+    light = bpy.data.lights.new(name, "POINT"); light.energy = 100.0; light.use_nodes = True
+    emission = next(n for n in light.node_tree.nodes if n.type == "EMISSION")
+    emission.inputs["Strength"].default_value = strength
+    ob = bpy.data.objects.new(name, light); scene.collection.objects.link(ob); ob.location = (0.0, 0.0, 2.0)
+desc = export(scene)[0]
+out["lights"] = [round(l.energy, 3) for l in desc.lights]
+out["warnings"] = list(desc.warnings)
+""",
+        tmp_path,
+    )
+    assert out["lights"] == [100.0], out
+    assert any("Negative" in w and "-2" in w and "negative" in w for w in out["warnings"]), out["warnings"]

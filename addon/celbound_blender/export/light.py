@@ -130,6 +130,10 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
         raise ExportError(f"its power {power:g} is negative or not finite (Celbound's lights only add light)")
     if not np.all(np.isfinite(color)) or not np.all(np.isfinite(tint)) or not np.isfinite(strength):
         raise ExportError("its colour or its Emission node's is not finite")
+    if strength < 0.0:  # its power times the node's: negative as well
+        raise ExportError(
+            f"its Emission node's strength {strength:g} is negative (Celbound's lights only add light)"
+        )
     if not np.all(np.isfinite(transform)):
         raise ExportError("its transform is not finite")
     if not np.any(np.asarray(transform[:3, 2], dtype=np.float32) != 0.0):  # scaled to 0 along its Z
@@ -143,7 +147,7 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
     data = LightData(
         type=kind.lower(),
         transform=transform,
-        energy=power * max(0.0, strength),
+        energy=power * strength,
         color=tuple(max(0.0, c * t) for c, t in zip(color, tint)),  # type: ignore[arg-type]
         cast_shadows=compat.light_casts_shadows(light),
     )
