@@ -400,7 +400,7 @@ from celbound_blender.export.material import export_material
 mat = principled_material("Skin", (0.8, 0.6, 0.5))
 mat.celbound.band_mode = "THRESHOLDS"
 out["errors"] = {}
-for text in ("nan, 0.5", "0.2, inf", "", " , ", "0.6, 0.2", "a, b"):
+for text in ("nan, 0.5", "0.2, inf", "", " , ", "0.6, 0.2", "a, b", "0.3, 1e40", "0.1, 0.1000000000001"):
     mat.celbound.thresholds = text
     try:
         export_material(mat)
@@ -415,6 +415,8 @@ for text in ("nan, 0.5", "0.2, inf", "", " , ", "0.6, 0.2", "a, b"):
     assert "finite" in errors["nan, 0.5"] and "finite" in errors["0.2, inf"], errors
     assert "empty" in errors[""] and "empty" in errors[" , "], errors
     assert "ascending" in errors["0.6, 0.2"] and "numbers" in errors["a, b"], errors
+    # As the core holds them (float32): beyond its range, and equal there (the core's error named no material).
+    assert "finite" in errors["0.3, 1e40"] and "ascending" in errors["0.1, 0.1000000000001"], errors
 
 
 def test_compositor_render_layers_of_another_scene(tmp_path):

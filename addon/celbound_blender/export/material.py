@@ -476,9 +476,14 @@ def parse_thresholds(text: str, name: str) -> list[float]:
         raise ExportError(f"material {name!r}: thresholds must be numbers separated by commas, got {text!r}")
     if not values:
         raise ExportError(f"material {name!r}: thresholds are empty (give at least one number)")
-    if not all(math.isfinite(v) for v in values):
-        raise ExportError(f"material {name!r}: thresholds must be finite numbers, got {text!r}")
-    if any(b <= a for a, b in zip(values, values[1:])):
+    # As the core holds them: float32 (1e40 is finite in Python, not there; 0.1 and 0.1 + 1e-12 are equal).
+    with np.errstate(over="ignore"):
+        held = np.asarray(values, dtype=np.float32)
+    if not np.all(np.isfinite(held)):
+        raise ExportError(
+            f"material {name!r}: thresholds must be finite numbers within ±3.4e38, got {text!r}"
+        )
+    if np.any(held[1:] <= held[:-1]):
         raise ExportError(f"material {name!r}: thresholds must be ascending, got {text!r}")
     return values
 
