@@ -7,7 +7,7 @@ Whether an object casts shadows and a light casts them are Blender's own ``Objec
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Callable
 
 import bpy
 from bpy.props import (
@@ -591,6 +591,30 @@ class CelboundViewLayerSettings(bpy.types.PropertyGroup):
         update=_update_render_passes,
     )
 
+
+def _tag_material(self: Any, _context: Any) -> None:
+    self.id_data.update_tag()  # (a shading update: the viewport exports the material again)
+
+
+def _tag_object(self: Any, _context: Any) -> None:
+    self.id_data.update_tag(refresh={"OBJECT"})  # (its transform: no modifier runs again)
+
+
+def _tagging(cls: type, tag: Callable[[Any, Any], None]) -> type:
+    """Gives each setting of ``cls`` that has no update function one that tags its datablock: Blender tags
+    no datablock when a script's property changes (from Python, at least), so the evaluated copies, and the
+    viewport that exports them, kept the old value until something else changed the datablock."""
+    for name, prop in cls.__annotations__.items():
+        if isinstance(prop, str):  # (postponed: what register_class would evaluate, here)
+            prop = eval(prop, globals())  # noqa: S307 - this module's own annotation
+        if "update" not in prop.keywords and prop.function is not PointerProperty:
+            prop = prop.function(**prop.keywords, update=tag)
+        cls.__annotations__[name] = prop
+    return cls
+
+
+_tagging(CelboundMaterialSettings, _tag_material)
+_tagging(CelboundObjectSettings, _tag_object)
 
 _CLASSES = (
     CelboundRenderSettings,

@@ -310,8 +310,12 @@ steps = [
     ("holdout", lambda: setattr(lc, "holdout", True), lambda d: sphere_of(d).holdout),
     ("indirect_only", lambda: (setattr(lc, "holdout", False), setattr(lc, "indirect_only", True)),
      lambda d: not sphere_of(d).holdout and not sphere_of(d).camera_visible),
-    ("hide_set", lambda: cube.hide_set(True), lambda d: all(i.name != "Cube" for i in d.instances)),
+    ("material_setting", lambda: setattr(bpy.data.materials["Own"].celbound, "softness", 0.25),
+     lambda d: [m.softness for m in d.materials if m.name == "Own"] == [0.25]),
+    ("object_setting", lambda: setattr(cube.celbound, "outline_width", 3.0),
+     lambda d: [i.outline_width for i in d.instances if i.name == "Cube"] == [3.0]),
     ("exclude", lambda: setattr(lc, "exclude", True), lambda d: sphere_of(d) is None),
+    ("hide_set", lambda: cube.hide_set(True), lambda d: all(i.name != "Cube" for i in d.instances)),
 ]
 for name, change, check in steps:
     seen.clear()
@@ -340,4 +344,8 @@ def test_scene_only_updates_reach_the_viewport(tmp_path):
     for name in names:
         assert out[name]["ok"], (name, out)
         assert out[name]["meshes_read"] == 0, (name, out)
+    # Celbound's own material and object settings set from Python: Blender tags no datablock for a script's
+    # property, so the viewport kept the old export until something else changed (their update functions
+    # tag them now).
+    assert out["material_setting"]["ok"] and out["object_setting"]["ok"], out
     print({name: out[name]["updates"] for name in names})
