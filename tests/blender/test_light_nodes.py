@@ -171,3 +171,43 @@ out["warnings"] = list(desc.warnings)
     )
     assert out["lights"] == [100.0], out
     assert any("Negative" in w and "-2" in w and "negative" in w for w in out["warnings"]), out["warnings"]
+
+
+@needs_bpy
+def test_a_light_falloff_quadratic_output_counts_as_its_strength(tmp_path):
+    """A Light Falloff's Quadratic output (Smooth 0) into the Emission Strength is its Strength: Cycles
+    renders it as the Strength set on the Emission node itself; its Linear output is not followed (named)."""
+    out = run_bpy(
+        """
+scene = new_scene(32, 24)
+add_camera(scene, location=(0.0, 0.0, 6.0), target=(0.0, 0.0, 0.0))
+bpy.ops.mesh.primitive_plane_add(size=6.0)
+light = bpy.data.lights.new("Lamp", "POINT"); light.energy = 100.0; light.shadow_soft_size = 0.0
+light.use_nodes = True
+ob = bpy.data.objects.new("Lamp", light); scene.collection.objects.link(ob); ob.location = (0.5, 0.0, 2.0)
+nt = light.node_tree
+emission = next(n for n in nt.nodes if n.type == "EMISSION")
+falloff = nt.nodes.new("ShaderNodeLightFalloff"); falloff.inputs["Strength"].default_value = 2.0
+scene.render.engine = "CYCLES"; scene.cycles.samples = 16; scene.cycles.use_denoising = False
+means = {}
+for how in ("direct", "Quadratic", "Linear"):
+    for link in list(emission.inputs["Strength"].links):
+        nt.links.remove(link)
+    if how == "direct":
+        emission.inputs["Strength"].default_value = 2.0
+    else:
+        emission.inputs["Strength"].default_value = 1.0
+        nt.links.new(falloff.outputs[how], emission.inputs["Strength"])
+    desc = export(scene)[0]
+    out[how] = dict(energy=[l.energy for l in desc.lights], warnings=list(desc.warnings))
+    render_exr(scene, f"{how}.exr")
+    means[how] = float(read_image(f"{how}.exr")[..., :3].mean())
+out["cycles_quadratic_vs_direct"] = means["Quadratic"] / means["direct"]
+""",
+        tmp_path,
+        timeout=600,
+    )
+    assert abs(out["cycles_quadratic_vs_direct"] - 1.0) < 1e-3, out  # (test set-up: as Cycles reads it)
+    assert out["Quadratic"]["energy"] == out["direct"]["energy"] == [200.0], out
+    assert not any("Falloff" in w for w in out["Quadratic"]["warnings"]), out
+    assert any("Falloff" in w and "not followed" in w for w in out["Linear"]["warnings"]), out

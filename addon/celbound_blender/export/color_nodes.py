@@ -475,7 +475,20 @@ def _map_range(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) 
     return _fold(Expr("map_range", "value", args, (bool(node.clamp),)))
 
 
+def _light_falloff(c: _Compiler, node: Any, socket: Any, groups: tuple, depth: int) -> Expr:
+    """A Light Falloff's Quadratic output is its Strength where its Smooth is 0 (Cycles'
+    svm_node_light_falloff: the light's own inverse-square falloff, nothing added); Linear and Constant
+    scale it by the distance, and Smooth by one depending on it: not followed."""
+    if socket.identifier != "Quadratic":
+        raise NotFollowed(f"a Light Falloff's {socket.name} output")
+    smooth = c.input(node.inputs["Smooth"], groups, depth)
+    if not (smooth.constant and float(np.max(evaluate(smooth, None))) <= 0.0):
+        raise NotFollowed("a Light Falloff's Smooth")
+    return convert(c.input(node.inputs["Strength"], groups, depth), _kind(socket))
+
+
 _NODES = {
+    "LIGHT_FALLOFF": _light_falloff,
     "RGB": _rgb,
     "VALUE": _rgb,
     "OBJECT_INFO": _object_info,
