@@ -62,3 +62,29 @@ out["masks"] = [celbound_lit.tolist(), round_lit.tolist(), cycles_lit.tolist()]
     assert iou >= 0.9, (name, iou)
     if name != "unscaled":  # the scale matters here: the round cone does not match
         assert mask_iou(round_lit, cycles_lit) < 0.8, name
+
+
+@needs_bpy
+def test_a_sheared_spot_or_area_light_is_named_in_the_report(tmp_path):
+    """A spot or area light rotated inside a non-uniformly scaled parent has a sheared world matrix: Cycles
+    shears its cone or shape, Celbound takes its axes at right angles (a lit pool some 0.6 IoU off Cycles',
+    QA); the report names the light. A uniformly scaled parent, or a sheared point light, says nothing."""
+    out = run_bpy(
+        """
+scene = new_scene(32, 24)
+add_camera(scene)
+bpy.ops.mesh.primitive_plane_add(size=8.0)
+for kind, scale in (("SPOT", (1, 2, 1)), ("AREA", (1, 2, 1)), ("SPOT", (2, 2, 2)), ("POINT", (1, 2, 1))):
+    rig = bpy.data.objects.new(f"Rig{kind}{scale[0]}", None); scene.collection.objects.link(rig)
+    rig.scale = scale; rig.rotation_euler = (0.0, 0.0, 0.7)
+    light = bpy.data.objects.new(f"{kind}{scale[0]}", bpy.data.lights.new(kind, kind))
+    scene.collection.objects.link(light); light.parent = rig
+    light.location = (0.0, 0.0, 3.0); light.rotation_euler = (0.4, 0.0, 0.0)
+out["warnings"] = list(export(scene)[0].warnings)
+""",
+        tmp_path,
+    )
+    sheared = [w for w in out["warnings"] if "sheared" in w]
+    assert len(sheared) == 2, out["warnings"]
+    assert any("SPOT1" in w and "spot cone" in w for w in sheared), sheared
+    assert any("AREA1" in w and "shape" in w for w in sheared), sheared

@@ -192,12 +192,31 @@ def export_light(light: Any, transform: np.ndarray) -> LightData:
     return data
 
 
-def unfollowed(ob: Any) -> list[str]:
-    """What Celbound does not follow of a light object, for the render's report: an area light's Spread
-    under 180° (it lights the whole half-space), light and shadow linking (4.x: every object receives and
-    blocks the light); what of its node tree is not followed (:func:`node_notes`)."""
+def _sheared(transform: np.ndarray) -> bool:
+    """Whether the axes of a world matrix are not at right angles (an object rotated inside a non-uniformly
+    scaled parent, an ordinary rig)."""
+    axes = [np.asarray(transform[:3, k], dtype=np.float64) for k in range(3)]
+    lengths = [float(np.linalg.norm(a)) for a in axes]
+    if not min(lengths) > 0.0:
+        return False
+    unit = [a / n for a, n in zip(axes, lengths)]
+    return max(abs(float(np.dot(unit[i], unit[j]))) for i, j in ((0, 1), (0, 2), (1, 2))) > 1e-4
+
+
+def unfollowed(ob: Any, transform: np.ndarray) -> list[str]:
+    """What Celbound does not follow of a light object placed by ``transform``, for the render's report: an
+    area light's Spread under 180° (it lights the whole half-space), light and shadow linking (4.x: every
+    object receives and blocks the light), a sheared spot cone or area shape (taken unsheared: the light's
+    axes at right angles); what of its node tree is not followed (:func:`node_notes`)."""
     light = ob.data
     notes = node_notes(light)
+    shaped = light.type == "AREA" or (light.type == "SPOT" and compat.SPOT_FOLLOWS_SCALE)
+    if shaped and _sheared(transform):
+        what = "spot cone" if light.type == "SPOT" else "shape"
+        notes.append(
+            f"its transform is sheared (rotated inside a non-uniformly scaled parent): its {what} is taken "
+            "unsheared, where Cycles shears it"
+        )
     if light.type == "AREA" and float(getattr(light, "spread", math.pi)) < math.pi - 1e-6:
         notes.append(f"its Spread {math.degrees(float(light.spread)):.0f}° is not followed (180° is used)")
     linking = getattr(getattr(ob, "original", ob), "light_linking", None)

@@ -84,12 +84,13 @@ def export_instances(
                 continue
             if compat.light_is_portal(ob.data):  # a Cycles portal emits nothing (the world is uniform here)
                 continue
+            transform = matrix(inst.matrix_world)
             try:
-                lights.append(light_export.export_light(ob.data, matrix(inst.matrix_world)))
+                lights.append(light_export.export_light(ob.data, transform))
             except ExportError as exc:
                 skipped_lights.setdefault(ob.name, str(exc))
                 continue
-            notes = light_export.unfollowed(ob)
+            notes = light_export.unfollowed(ob, transform)
             if notes:
                 light_notes.setdefault(ob.name, notes)
             continue
