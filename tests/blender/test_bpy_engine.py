@@ -360,6 +360,36 @@ out["frame 3 vs 1"] = float(np.abs(frames[3] - frames[1]).max())
         assert out[f"frame {f}"] == 0.0, f"frame {f} of the job differs from the frame alone: {out}"
 
 
+def test_an_object_placed_at_nan_on_one_frame_comes_back_on_the_next(tmp_path):
+    """An object whose location is NaN on frame 1 only (a driver, a frame handler) is skipped there, with a
+    warning, and rendered on frames 2 and 3: the kept core scene left it out for the rest of the job (a move
+    of a skipped instance was dropped; the viewport kept it out the same way, QA)."""
+    out = run_bpy(
+        """
+scene = new_scene(48, 32)
+add_camera(scene)
+bpy.ops.mesh.primitive_cube_add(); cube = bpy.context.object
+bpy.ops.object.light_add(type="SUN")
+
+def place(sc, *_):
+    cube.location.x = float("nan") if sc.frame_current == 1 else 0.0
+
+bpy.app.handlers.frame_change_pre.append(place)
+triangles = {}
+bpy.app.handlers.render_post.append(
+    lambda sc, *_: triangles.__setitem__(sc.frame_current, cb_engine.last_stats.get("triangles_instanced"))
+)
+scene.frame_start, scene.frame_end = 1, 3
+scene.render.filepath = "frame_"
+scene.render.image_settings.file_format = "PNG"
+bpy.ops.render.render(animation=True)
+out["triangles"] = [triangles[f] for f in (1, 2, 3)]
+""",
+        tmp_path,
+    )
+    assert out["triangles"] == [0, 12, 12], out
+
+
 def test_material_colors_from_nodes(tmp_path):
     out = run_bpy(
         """

@@ -73,6 +73,12 @@ def build_scene(desc: SceneDescription) -> celbound.Scene:
     return scene
 
 
+def _refused_placement(scene: celbound.Scene, desc: SceneDescription, index: int) -> bool:
+    """Whether build_scene skipped an instance for where it was placed (a transform not finite, or beyond
+    float's range), not for its mesh: moved, it may go in now (an object NaN on one frame only)."""
+    return index not in scene.instance_ids and desc.instances[index].mesh in scene.mesh_ids
+
+
 def apply_edit(edit: Any, scene: celbound.Scene | None) -> celbound.Scene:
     """The core scene for ``edit`` (:class:`..sync.SceneEdit`): a new one when it rebuilds (or there is none,
     or an edited object's instance or new mesh is one the core refuses), else ``scene`` with its instances
@@ -81,7 +87,7 @@ def apply_edit(edit: Any, scene: celbound.Scene | None) -> celbound.Scene:
         edit.rebuild
         or scene is None
         or any(i not in scene.instance_ids for i in edit.remeshed)
-        or any(i in scene.flattened for i in edit.moves)
+        or any(i in scene.flattened or _refused_placement(scene, edit.desc, i) for i in edit.moves)
     ):
         scene = None  # free the old one before building the next (which flattens what must be)
         return build_scene(edit.desc)
@@ -96,7 +102,7 @@ def apply_edit(edit: Any, scene: celbound.Scene | None) -> celbound.Scene:
     try:
         for index, transform in sorted(edit.moves.items()):
             core_index = scene.instance_ids.get(index)
-            if core_index is not None:  # an object the core refused stays out
+            if core_index is not None:  # (one refused for its mesh stays out)
                 scene.set_instance_transform(core_index, transform)
     except ValueError:  # a move the core cannot instance: build_scene puts that object in in world space
         scene = None
