@@ -412,6 +412,15 @@ class ViewportSession:
         self._draw_frame(engine, depsgraph.scene, frame, key)
         self.draws += 1
 
+    def warning_text(self) -> str:
+        """The export's warnings for the viewport's status line (F12 reports each in Blender's report): the
+        first, and how many more (a skipped light or object must not go unsaid)."""
+        warnings = list(dict.fromkeys(self.desc.warnings)) if self.desc is not None else []
+        if not warnings:
+            return ""
+        more = f" (+{len(warnings) - 1} more)" if len(warnings) > 1 else ""
+        return f" | Warning: {warnings[0]}{more}"
+
     def _draw_frame(self, engine: Any, scene: Any, frame: Frame, key: ViewKey) -> None:
         """Uploads a new pass into a texture of the region's size (:func:`.compat.upload_texture`; every pass
         has that size, see :func:`upscale`) and draws it with one shader and unit quad made once
@@ -436,7 +445,7 @@ class ViewportSession:
             scale = "" if frame.divisor == 1 else f" (1/{frame.divisor})"
             engine.update_stats(
                 "Celbound", f"{w}x{h}{scale} | {stats.get('time_total', 0.0) * 1000:.0f} ms | "
-                f"{frame.latency * 1000:.0f} ms after the change"
+                f"{frame.latency * 1000:.0f} ms after the change{self.warning_text()}"
             )  # fmt: skip
         if self._quad is None:
             self._quad = compat.image_quad()

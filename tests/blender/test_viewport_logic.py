@@ -413,3 +413,29 @@ def test_a_new_view_waits_briefly_for_its_coarse_pass():
         assert f.key == ("key", 2) and 0.03 < waited < 0.2  # the old image, after at most the timeout
     finally:
         r.shutdown()
+
+
+def test_viewport_status_line_names_what_the_export_skipped(tmp_path):
+    """The viewport's status line carries the export's warnings, as F12's report does: a light of negative
+    power rendered without it and said nothing in the viewport (QA)."""
+    out = run_bpy(
+        """
+from celbound_blender import viewport
+scene = new_scene()
+add_camera(scene)
+bpy.ops.mesh.primitive_cube_add()
+session = viewport.ViewportSession()
+dg = bpy.context.evaluated_depsgraph_get(); dg.update()
+session.export(dg)
+out["clean"] = session.warning_text()
+bpy.ops.object.light_add(type="POINT", location=(2, -2, 3)); bpy.context.object.data.energy = -100.0
+bpy.ops.object.light_add(type="SUN"); bpy.context.object.data.energy = -1.0
+dg = bpy.context.evaluated_depsgraph_get(); dg.update()
+session.export(dg)
+out["skipped"] = session.warning_text()
+""",
+        tmp_path,
+    )
+    assert out["clean"] == "", out
+    text = out["skipped"]
+    assert text.startswith(" | Warning: light ") and "skipped" in text and text.endswith("(+1 more)"), text
