@@ -380,7 +380,7 @@ bpy.app.handlers.render_post.append(
     lambda sc, *_: triangles.__setitem__(sc.frame_current, cb_engine.last_stats.get("triangles_instanced"))
 )
 scene.frame_start, scene.frame_end = 1, 3
-scene.render.filepath = "frame_"
+scene.render.filepath = "frames/f_"
 scene.render.image_settings.file_format = "PNG"
 bpy.ops.render.render(animation=True)
 out["triangles"] = [triangles[f] for f in (1, 2, 3)]
