@@ -16,6 +16,12 @@ namespace celbound {
 
 namespace {
 
+// The G-buffer and the scratch buffers go back to the caches for the next frame.
+void keep_scratch(FrameContext& f) {
+    f.caches.keep_gbuffer(std::move(f.g));
+    f.caches.buffers().give(std::move(f.smooth_region));
+}
+
 RenderResult run_frame(FrameContext& f) {
     const auto start = Clock::now();
     require_memory(frame_bytes(f.pixels) + f.scene.memory_bytes());
@@ -62,8 +68,7 @@ RenderResult run_frame(FrameContext& f) {
     stats.triangles_degenerate = f.scene.degenerate_triangle_count();
     stats.bvh_nodes = f.scene.bvh_node_count();
     stats.memory_hierarchy_bytes = f.cache ? f.cache->memory_bytes() : 0;
-    f.caches.keep_gbuffer(std::move(f.g));
-    f.caches.buffers().give(std::move(f.smooth_region));
+    keep_scratch(f);
     stats.memory_bytes = f.scene.memory_bytes() + frame_bytes(f.pixels) + stats.memory_hierarchy_bytes +
                          stats.indirect_memory_bytes;
     stats.time_total = seconds_since(start);
@@ -71,9 +76,10 @@ RenderResult run_frame(FrameContext& f) {
     return std::move(f.result);
 }
 
-// A frame that a cancel (or a callback's error) stopped keeps its buffers for the next frame, as a finished
-// frame does: letting a 4K frame's pages go is some 200 ms of unmapping, all of it between the cancel and
-// the call's return. (A frame out of memory lets them go.) Keeping them may itself fail: then they go.
+// A frame that a cancel (or a callback's error) stopped keeps its passes and scratch for the next frame, as
+// a finished frame keeps its scratch: letting a 4K frame's pages go is some 200 ms of unmapping, all of it
+// between the cancel and the call's return. (A frame out of memory lets them go.) Keeping them may itself
+// fail: then they go.
 void keep_buffers(FrameContext& f) noexcept {
     try {
         SpareBuffers& spares = f.caches.buffers();
@@ -86,8 +92,7 @@ void keep_buffers(FrameContext& f) noexcept {
         spares.give(std::move(r.object));
         spares.give(std::move(r.prune));
         spares.give(std::move(r.lighting));
-        spares.give(std::move(f.smooth_region));
-        f.caches.keep_gbuffer(std::move(f.g));
+        keep_scratch(f);
     } catch (...) {
     }
 }
